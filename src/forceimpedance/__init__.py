@@ -1,0 +1,40 @@
+"""forceimpedance: force-impedance control of robot manipulators.
+
+Controllers (:mod:`.controllers`), plants and environments, simulators, closed-loop
+analysis (:mod:`.analysis`) and the ``fic`` command line.
+"""
+
+from .controllers import (
+    ForceImpedanceController,
+    ImpedanceController,
+    NewImpedanceController,
+)
+from .environment import ElasticSurface
+from .errors import ForceImpedanceError, ParameterError, SimulationError, StabilityWarning
+from .gains import ForceLoop, Impedance, paper_impedance
+from .plant import InnerLoop
+from .record import SimulationResult
+from .simulation import Constant, Rates, Step, Waypoints, simulate_1dof
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Constant",
+    "ElasticSurface",
+    "ForceImpedanceController",
+    "ForceImpedanceError",
+    "ForceLoop",
+    "Impedance",
+    "ImpedanceController",
+    "InnerLoop",
+    "NewImpedanceController",
+    "ParameterError",
+    "Rates",
+    "SimulationError",
+    "SimulationResult",
+    "StabilityWarning",
+    "Step",
+    "Waypoints",
+    "paper_impedance",
+    "simulate_1dof",
+]

@@ -1,0 +1,28 @@
+"""Optional compilation of the numeric kernels.
+
+The kernels are plain Python on numpy arrays, written in the subset numba compiles.
+With numba installed (the ``fast`` extra) they are compiled on first use and cached;
+without it the very same functions run in the interpreter. Either way there is one
+copy of every control law and model. ``FORCEIMPEDANCE_NO_JIT=1`` forces the interpreter.
+"""
+
+from __future__ import annotations
+
+import os
+
+try:  # pragma: no cover - depends on the environment
+    if os.environ.get("FORCEIMPEDANCE_NO_JIT", "") not in ("", "0"):
+        raise ImportError("compilation disabled by FORCEIMPEDANCE_NO_JIT")
+    import numba as _numba
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover
+    _numba = None
+    HAVE_NUMBA = False
+
+
+def kernel(func):
+    """Compile ``func`` in nopython mode when numba is available, else return it."""
+    if HAVE_NUMBA:
+        return _numba.njit(cache=True, nogil=True)(func)
+    return func

@@ -1,0 +1,92 @@
+"""Validation helpers: each check raises ParameterError naming the parameter and its value."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .errors import ParameterError
+
+MAX_AXES = 6
+
+
+def _as_float(name: str, value: object) -> float:
+    if isinstance(value, bool):
+        raise ParameterError(f"{name} must be a real number, got {value!r}")
+    try:
+        out = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(out):
+        raise ParameterError(f"{name} must be finite, got {out!r}")
+    return out
+
+
+def positive(name: str, value: object) -> float:
+    """Return ``value`` as a float, requiring it finite and > 0."""
+    out = _as_float(name, value)
+    if out <= 0.0:
+        raise ParameterError(f"{name} must be > 0, got {out!r}")
+    return out
+
+
+def nonnegative(name: str, value: object) -> float:
+    """Return ``value`` as a float, requiring it finite and >= 0."""
+    out = _as_float(name, value)
+    if out < 0.0:
+        raise ParameterError(f"{name} must be >= 0, got {out!r}")
+    return out
+
+
+def finite(name: str, value: object) -> float:
+    """Return ``value`` as a float, requiring it finite."""
+    return _as_float(name, value)
+
+
+def in_range(name: str, value: object, low: float, high: float) -> float:
+    """Return ``value`` as a float, requiring low <= value <= high."""
+    out = _as_float(name, value)
+    if not low <= out <= high:
+        raise ParameterError(f"{name} must be in [{low}, {high}], got {out!r}")
+    return out
+
+
+def axis_vector(
+    name: str, value: object, check=positive, n: int | None = None
+) -> np.ndarray:
+    """Per-axis values as a read-only float array of 1 to 6 entries.
+
+    ``value`` is a scalar (broadcast to ``n`` axes, or one axis) or a sequence;
+    ``check`` validates each entry and names it ``name[i]``.
+    """
+    if np.isscalar(value) or isinstance(value, (int, float)):
+        count = 1 if n is None else n
+        arr = np.full(count, check(name, value))
+    else:
+        seq = list(value) if isinstance(value, (Sequence, np.ndarray)) else None
+        if seq is None:
+            raise ParameterError(f"{name} must be a number or a sequence of numbers, got {value!r}")
+        if not 1 <= len(seq) <= MAX_AXES:
+            raise ParameterError(
+                f"{name} must have 1 to {MAX_AXES} axis values, got {len(seq)}"
+            )
+        if n is not None and len(seq) not in (1, n):
+            raise ParameterError(f"{name} must have {n} axis values, got {len(seq)}")
+        arr = np.array([check(f"{name}[{i}]", v) for i, v in enumerate(seq)], dtype=float)
+        if n is not None and arr.size == 1:
+            arr = np.full(n, arr[0])
+    arr.setflags(write=False)
+    return arr
+
+
+def whole_multiple(name: str, value: float, base_name: str, base: float) -> int:
+    """Return value/base as an int, requiring it whole (to 1e-9 relative)."""
+    ratio = value / base
+    k = round(ratio)
+    if k < 1 or abs(ratio - k) > 1e-9 * max(1.0, ratio):
+        raise ParameterError(
+            f"{name} ({value!r} s) must be a whole multiple of {base_name} ({base!r} s)"
+        )
+    return int(k)

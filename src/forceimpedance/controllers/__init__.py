@@ -1,0 +1,13 @@
+"""Discrete-time interaction controllers (one kernel, :mod:`._kernel`)."""
+
+from .base import Controller, ControllerOutput, ControllerState
+from .laws import ForceImpedanceController, ImpedanceController, NewImpedanceController
+
+__all__ = [
+    "Controller",
+    "ControllerOutput",
+    "ControllerState",
+    "ForceImpedanceController",
+    "ImpedanceController",
+    "NewImpedanceController",
+]

@@ -1,0 +1,136 @@
+"""The discrete-time controller object around :func:`controller_step`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate as v
+from ..gains import ForceLoop, Impedance
+from . import _kernel as k
+
+
+@dataclass(frozen=True)
+class ControllerState:
+    """Internal state of a controller, per axis (copies).
+
+    x_delta, v_delta : contact displacement [m] and its rate [m/s] (Fig. 2).
+    u_push, u_pull : outputs of the push (<= 0) and pull (>= 0) limited integrators [m].
+    """
+
+    x_delta: np.ndarray
+    v_delta: np.ndarray
+    u_push: np.ndarray
+    u_pull: np.ndarray
+
+
+@dataclass(frozen=True)
+class ControllerOutput:
+    """One step's output (views into the controller's buffer, overwritten each step).
+
+    acc_ref : acceleration reference for the inner acceleration loop [m/s^2].
+    x_ref, v_ref : compliant position and velocity references [m], [m/s], for robots
+        that only accept position commands: ``xd + x_delta + u`` and ``vd + v_delta``.
+    """
+
+    acc_ref: np.ndarray
+    x_ref: np.ndarray
+    v_ref: np.ndarray
+
+
+class Controller:
+    """Base of the interaction controllers: n axes (1..6), fixed sample period.
+
+    Not built directly: use :class:`ImpedanceController`, :class:`NewImpedanceController`
+    or :class:`ForceImpedanceController`.
+    """
+
+    kind = "controller"
+
+    def __init__(
+        self,
+        period: float,
+        free: Impedance,
+        contact: Impedance,
+        force_loop: ForceLoop | None,
+        form: float,
+    ):
+        self.period = v.positive("period", period)
+        n = max(free.n_axes, contact.n_axes)
+        self.free = free.broadcast(n)
+        self.contact = contact.broadcast(n)
+        self.force_loop = force_loop.broadcast(n) if force_loop is not None else None
+        kf = self.force_loop.KF if self.force_loop else np.zeros(n)
+        alpha = self.force_loop.alpha if self.force_loop else np.zeros(n)
+        self.n_axes = n
+        self.params = k.pack(
+            self.period,
+            self.free.M, self.free.B, self.free.K,
+            self.contact.M, self.contact.B, self.contact.K,
+            kf, alpha, form,
+        )  # fmt: skip
+        self.params.setflags(write=False)
+        self._s = np.zeros((n, k.N_STATE))
+        self._out = np.zeros((n, k.N_OUT))
+        self._zeros = np.zeros(n)
+        self._inf = np.full(n, np.inf)
+        self.output = ControllerOutput(self._out[:, k.ACC], self._out[:, k.XC], self._out[:, k.VC])
+
+    # -- state ---------------------------------------------------------------------
+    @property
+    def state(self) -> ControllerState:
+        s = self._s.copy()
+        return ControllerState(s[:, k.XD], s[:, k.VD], s[:, k.UP], s[:, k.UL])
+
+    @property
+    def state_array(self) -> np.ndarray:
+        """The raw (n, 4) state array (live): x_delta, v_delta, u_push, u_pull."""
+        return self._s
+
+    def reset(self, x_delta=0.0, v_delta=0.0, u_push=0.0, u_pull=0.0) -> None:
+        """Set the internal state (default: all zero, as before any contact)."""
+        n = self.n_axes
+        xs = v.axis_vector("x_delta", x_delta, v.finite, n)
+        vs = v.axis_vector("v_delta", v_delta, v.finite, n)
+        up = v.axis_vector("u_push", u_push, v.finite, n)
+        ul = v.axis_vector("u_pull", u_pull, v.finite, n)
+        if np.any(up > 0.0):
+            raise v.ParameterError(f"u_push must be <= 0 (push integrator limit), got {up}")
+        if np.any(ul < 0.0):
+            raise v.ParameterError(f"u_pull must be >= 0 (pull integrator limit), got {ul}")
+        self._s[:, k.XD] = xs
+        self._s[:, k.VD] = vs
+        self._s[:, k.UP] = up
+        self._s[:, k.UL] = ul
+
+    # -- stepping ------------------------------------------------------------------
+    def _vec(self, a, default):
+        if a is None:
+            return default
+        if type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (self.n_axes,):
+            return a
+        return np.broadcast_to(np.asarray(a, dtype=float), (self.n_axes,)).copy()
+
+    def step(self, x, v, fe, xd, vd=None, ad=None, fd=None) -> ControllerOutput:
+        """Advance one period.
+
+        Parameters are per-axis arrays of length ``n_axes`` (scalars are broadcast):
+        measured position ``x`` [m], velocity ``v`` [m/s], contact force ``fe`` [N]
+        (positive when the environment pushes back); desired position, velocity and
+        acceleration ``xd``, ``vd``, ``ad`` (default 0); force limit ``fd`` >= 0 [N]
+        (default: none, i.e. +inf; ignored by the impedance controllers).
+
+        Returns the :class:`ControllerOutput` views of this step.
+        """
+        z = self._zeros
+        k.controller_step(
+            self.params, self._s,
+            self._vec(x, z), self._vec(v, z), self._vec(fe, z),
+            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, self._inf),
+            self._out,
+        )  # fmt: skip
+        return self.output
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(period={self.period}, n_axes={self.n_axes})"

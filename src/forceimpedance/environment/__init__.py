@@ -1,0 +1,5 @@
+"""Contact environments."""
+
+from .surface import ElasticSurface
+
+__all__ = ["ElasticSurface"]

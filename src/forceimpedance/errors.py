@@ -1,0 +1,21 @@
+"""Exception and warning hierarchy of forceimpedance.
+
+Every error the library raises on purpose derives from :class:`ForceImpedanceError`,
+so the command line can turn it into a one-line message without a traceback.
+"""
+
+
+class ForceImpedanceError(Exception):
+    """Base class of every error raised on purpose by forceimpedance."""
+
+
+class ParameterError(ForceImpedanceError, ValueError):
+    """A parameter is out of its allowed range; the message names it and its value."""
+
+
+class SimulationError(ForceImpedanceError, RuntimeError):
+    """A simulation could not go on (non-finite state, physical limit exceeded)."""
+
+
+class StabilityWarning(UserWarning):
+    """A gain lies beyond a stability bound predicted by the analysis."""

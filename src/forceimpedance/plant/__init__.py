@@ -1,0 +1,5 @@
+"""Plants driven by the controllers' acceleration reference."""
+
+from .inner_loop import InnerLoop
+
+__all__ = ["InnerLoop"]

@@ -1,0 +1,111 @@
+"""Reference profiles: desired position trajectory and force limit, as functions of time."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate as v
+from ..errors import ParameterError
+
+
+class Profile:
+    """A scalar signal of time with its first two derivatives."""
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Constant(Profile):
+    """A constant value."""
+
+    value: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "value", v.finite("value", self.value))
+
+    def sample(self, t):
+        t = np.asarray(t, dtype=float)
+        z = np.zeros_like(t)
+        return np.full_like(t, self.value), z, z.copy()
+
+
+@dataclass(frozen=True)
+class Waypoints(Profile):
+    """Minimum-jerk (quintic) segments between waypoints, at rest at each waypoint.
+
+    Before the first time the value holds the first waypoint, after the last the last.
+    A segment whose two values are equal is a dwell.
+
+    Parameters
+    ----------
+    times : sequence of float
+        Strictly increasing times [s].
+    values : sequence of float
+        Values at those times (position [m] or force [N]).
+    """
+
+    times: tuple
+    values: tuple
+
+    def __post_init__(self):
+        ts = tuple(v.finite(f"times[{i}]", t) for i, t in enumerate(self.times))
+        vs = tuple(v.finite(f"values[{i}]", x) for i, x in enumerate(self.values))
+        if len(ts) < 1 or len(ts) != len(vs):
+            raise ParameterError(
+                f"times and values must have the same length >= 1, got {len(ts)} and {len(vs)}"
+            )
+        for i in range(1, len(ts)):
+            if ts[i] <= ts[i - 1]:
+                raise ParameterError(
+                    f"times must increase strictly, got times[{i}]={ts[i]} <= {ts[i - 1]}"
+                )
+        object.__setattr__(self, "times", ts)
+        object.__setattr__(self, "values", vs)
+
+    def sample(self, t):
+        t = np.asarray(t, dtype=float)
+        ts = np.array(self.times)
+        vs = np.array(self.values)
+        p = np.full_like(t, vs[-1])
+        vel = np.zeros_like(t)
+        acc = np.zeros_like(t)
+        p[t <= ts[0]] = vs[0]
+        for i in range(len(ts) - 1):
+            m = (t > ts[i]) & (t <= ts[i + 1])
+            if not m.any():
+                continue
+            d = ts[i + 1] - ts[i]
+            s = (t[m] - ts[i]) / d
+            h = vs[i + 1] - vs[i]
+            p[m] = vs[i] + h * (10 * s**3 - 15 * s**4 + 6 * s**5)
+            vel[m] = h / d * (30 * s**2 - 60 * s**3 + 30 * s**4)
+            acc[m] = h / d**2 * (60 * s - 180 * s**2 + 120 * s**3)
+        return p, vel, acc
+
+
+@dataclass(frozen=True)
+class Step(Profile):
+    """``before`` until ``time``, ``after`` from then on (derivatives taken as zero)."""
+
+    time: float
+    before: float
+    after: float
+
+    def __post_init__(self):
+        for name in ("time", "before", "after"):
+            object.__setattr__(self, name, v.finite(name, getattr(self, name)))
+
+    def sample(self, t):
+        t = np.asarray(t, dtype=float)
+        z = np.zeros_like(t)
+        return np.where(t < self.time, self.before, self.after), z, z.copy()
+
+
+def as_profile(name: str, value) -> Profile:
+    """Accept a Profile or a number (constant)."""
+    if isinstance(value, Profile):
+        return value
+    return Constant(v.finite(name, value))

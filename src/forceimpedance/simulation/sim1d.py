@@ -1,0 +1,204 @@
+"""Multi-rate simulation of one axis: controller -> inner loop -> plant -> surface.
+
+Timing per controller period ``Tc``: the controller samples position, velocity and contact
+force, computes the acceleration reference and holds it; the inner loop samples it every
+``Ti`` and drives the plant, whose state is advanced (exactly, see
+:mod:`forceimpedance.plant.inner_loop`) every plant step ``h``. The contact force is
+evaluated from the plant state at every plant step for the record.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .. import _validate as v
+from ..analysis.stability import kf_max
+from ..controllers.base import Controller
+from ..environment.surface import ElasticSurface
+from ..errors import ParameterError, SimulationError, StabilityWarning
+from ..plant.inner_loop import InnerLoop, discretize
+from ..record import SimulationResult
+from .rates import Rates
+from .reference import Profile, as_profile
+
+UNITS = {
+    "t": "s",
+    "x": "m",
+    "v": "m/s",
+    "a": "m/s^2",
+    "xd": "m",
+    "vd": "m/s",
+    "fd": "N",
+    "fe": "N",
+    "xe": "m",
+    "acc_ref": "m/s^2",
+    "x_ref": "m",
+    "x_delta": "m",
+    "u_push": "m",
+    "u_pull": "m",
+}
+
+
+def check_stability(controller: Controller, Ke: float, inner_loop: InnerLoop | None = None):
+    """Warn (StabilityWarning) when an axis's KF exceeds the continuous-time bound for this
+    Ke and inner loop (sampling not included)."""
+    if controller.force_loop is None:
+        return
+    loop = "ideal inner loop" if inner_loop is None or inner_loop.kind == "ideal" else (
+        f"{inner_loop.kind} inner loop at {inner_loop.bandwidth:g} rad/s"
+    )
+    for i in range(controller.n_axes):
+        bound = kf_max(controller.free, controller.contact, Ke, i, inner_loop)
+        KF = float(controller.force_loop.KF[i])
+        if KF >= bound:
+            warnings.warn(
+                f"KF={KF:g} 1/s on axis {i} exceeds the stability bound {bound:.4g} 1/s "
+                f"for Ke={Ke:g} N/m ({loop})",
+                StabilityWarning,
+                stacklevel=3,
+            )
+
+
+def simulate_1dof(
+    controller: Controller,
+    surface: ElasticSurface,
+    xd: Profile | float,
+    fd: Profile | float = np.inf,
+    duration: float = 1.0,
+    rates: Rates | None = None,
+    inner_loop: InnerLoop | None = None,
+    x0: float | None = None,
+    v0: float = 0.0,
+) -> SimulationResult:
+    """Simulate one axis of ``controller`` against ``surface``.
+
+    Parameters
+    ----------
+    controller : Controller
+        A 1-axis controller whose period equals ``rates.controller_dt``; it is stepped from
+        its current state (call ``reset`` first for a fresh run).
+    surface : ElasticSurface
+    xd : Profile or float
+        Desired position [m] (with its derivatives).
+    fd : Profile or float
+        Force limit [N], >= 0 at every sample (``inf``: no limit).
+    duration : float
+        Simulated time [s], > 0.
+    rates : Rates
+        Plant step, inner-loop and controller periods (default 0.1 / 1 / 2 ms).
+    inner_loop : InnerLoop
+        Default: second order at 400 rad/s.
+    x0, v0 : float
+        Initial position [m] (default: the desired position at t = 0) and velocity [m/s].
+        The plant starts with zero acceleration.
+    """
+    rates = rates or Rates()
+    inner_loop = inner_loop or InnerLoop()
+    duration = v.positive("duration", duration)
+    if controller.n_axes != 1:
+        raise ParameterError(f"simulate_1dof needs a 1-axis controller, got {controller.n_axes}")
+    if abs(controller.period - rates.controller_dt) > 1e-12 * rates.controller_dt:
+        raise ParameterError(
+            f"controller period ({controller.period!r} s) must equal "
+            f"controller_dt ({rates.controller_dt!r} s)"
+        )
+    xd_p = as_profile("xd", xd)
+    fd_is_inf = not isinstance(fd, Profile) and float(fd) == np.inf
+    fd_p = None if fd_is_inf else as_profile("fd", fd)
+    check_stability(controller, surface.stiffness, inner_loop)
+
+    m_inner = rates.plant_per_inner
+    m_ctrl = rates.inner_per_controller
+    n_ctrl = int(round(duration / rates.controller_dt))
+    if n_ctrl < 1:
+        raise ParameterError(
+            f"duration ({duration!r} s) must be at least controller_dt ({rates.controller_dt!r} s)"
+        )
+    t_ctrl = np.arange(n_ctrl) * rates.controller_dt
+    xd_s, vd_s, ad_s = xd_p.sample(t_ctrl)
+    fd_s = np.full(n_ctrl, np.inf) if fd_p is None else fd_p.sample(t_ctrl)[0]
+    if np.any(fd_s < 0.0):
+        i = int(np.argmax(fd_s < 0.0))
+        raise ParameterError(f"fd must be >= 0, got {fd_s[i]!r} N at t={t_ctrl[i]:g} s")
+
+    a_mat, b_vec = inner_loop.state_space()
+    phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
+    nz = a_mat.shape[0]
+    z = np.zeros(nz)
+    z[0] = xd_s[0] if x0 is None else v.finite("x0", x0)
+    z[1] = v.finite("v0", v0)
+
+    n_rec = n_ctrl * m_ctrl * m_inner
+    states = np.empty((n_rec, nz))
+    acc_cmd = np.empty(n_rec)
+    ctrl_out = np.empty((n_ctrl, 3))
+    ctrl_state = np.empty((n_ctrl, 4))
+
+    x = np.zeros(1)
+    vel = np.zeros(1)
+    fe = np.zeros(1)
+    sd = np.zeros(1)
+    svd = np.zeros(1)
+    sad = np.zeros(1)
+    sfd = np.zeros(1)
+    Ke, xe, Ce = surface.stiffness, surface.position, surface.damping
+    row = 0
+    for kc in range(n_ctrl):
+        x[0] = z[0]
+        vel[0] = z[1]
+        pen = z[0] - xe
+        fe[0] = max(Ke * pen + Ce * z[1], 0.0) if pen > 0.0 else 0.0
+        sd[0], svd[0], sad[0], sfd[0] = xd_s[kc], vd_s[kc], ad_s[kc], fd_s[kc]
+        ctrl_state[kc] = controller.state_array[0]
+        out = controller.step(x, vel, fe, sd, svd, sad, sfd)
+        a_ref = float(out.acc_ref[0])
+        ctrl_out[kc] = out.acc_ref[0], out.x_ref[0], out.v_ref[0]
+        for _ in range(m_ctrl):
+            # Inner loop: sample the held reference, advance the plant over one inner period.
+            blk = phi @ z + gam * a_ref
+            states[row : row + m_inner] = np.vstack((z, blk[:-1]))
+            acc_cmd[row : row + m_inner] = a_ref
+            row += m_inner
+            z = blk[-1]
+        if not np.all(np.isfinite(z)):
+            raise SimulationError(
+                f"plant state became non-finite at t={(kc + 1) * rates.controller_dt:g} s"
+            )
+
+    t = np.arange(n_rec) * rates.plant_dt
+    per = m_ctrl * m_inner
+    xs = states[:, 0]
+    vs = states[:, 1]
+    acc = states[:, 2] if nz > 2 else acc_cmd
+    fe_all = surface.force(xs, vs)
+    hold = np.repeat
+    signals = {
+        "t": t,
+        "x": xs.copy(),
+        "v": vs.copy(),
+        "a": acc.copy(),
+        "xd": xd_p.sample(t)[0],
+        "vd": xd_p.sample(t)[1],
+        "fd": hold(np.where(np.isinf(fd_s), np.nan, fd_s), per),
+        "fe": fe_all,
+        "xe": np.full(n_rec, xe),
+        "acc_ref": hold(ctrl_out[:, 0], per),
+        "x_ref": hold(ctrl_out[:, 1], per),
+        "x_delta": hold(ctrl_state[:, 0], per),
+        "u_push": hold(ctrl_state[:, 2], per),
+        "u_pull": hold(ctrl_state[:, 3], per),
+    }
+    if fd_p is None:
+        del signals["fd"]
+    meta = {
+        "controller": controller.kind,
+        "plant_dt": rates.plant_dt,
+        "inner_dt": rates.inner_dt,
+        "controller_dt": rates.controller_dt,
+        "inner_loop": inner_loop.kind,
+        "Ke": Ke,
+        "xe": xe,
+    }
+    return SimulationResult(signals, {k: UNITS[k] for k in signals}, meta)
