@@ -53,9 +53,7 @@ def in_range(name: str, value: object, low: float, high: float) -> float:
     return out
 
 
-def axis_vector(
-    name: str, value: object, check=positive, n: int | None = None
-) -> np.ndarray:
+def axis_vector(name: str, value: object, check=positive, n: int | None = None) -> np.ndarray:
     """Per-axis values as a read-only float array of 1 to 6 entries.
 
     ``value`` is a scalar (broadcast to ``n`` axes, or one axis) or a sequence;
@@ -69,9 +67,7 @@ def axis_vector(
         if seq is None:
             raise ParameterError(f"{name} must be a number or a sequence of numbers, got {value!r}")
         if not 1 <= len(seq) <= MAX_AXES:
-            raise ParameterError(
-                f"{name} must have 1 to {MAX_AXES} axis values, got {len(seq)}"
-            )
+            raise ParameterError(f"{name} must have 1 to {MAX_AXES} axis values, got {len(seq)}")
         if n is not None and len(seq) not in (1, n):
             raise ParameterError(f"{name} must have {n} axis values, got {len(seq)}")
         arr = np.array([check(f"{name}[{i}]", v) for i, v in enumerate(seq)], dtype=float)

@@ -31,7 +31,9 @@ def routh_table(coeffs) -> np.ndarray:
         if pivot == 0.0:
             pivot = table[i - 1, 0] = eps
         for j in range(width - 1):
-            table[i, j] = (pivot * table[i - 2, j + 1] - table[i - 2, 0] * table[i - 1, j + 1]) / pivot
+            table[i, j] = (
+                pivot * table[i - 2, j + 1] - table[i - 2, 0] * table[i - 1, j + 1]
+            ) / pivot
     return table
 
 
@@ -43,7 +45,9 @@ def routh_stable(coeffs) -> bool:
 
 def kf_bound_eq16(Md: float, Bd: float, Kd: float, Ke: float) -> float:
     """Eq. 16: ``KF < Bd (Kd + Ke) / (Md Ke)`` [1/s] (equal dynamics, ideal inner loop)."""
-    Md, Bd, Kd, Ke = (v.positive(n, x) for n, x in zip(("Md", "Bd", "Kd", "Ke"), (Md, Bd, Kd, Ke), strict=True))
+    Md, Bd, Kd, Ke = (
+        v.positive(n, x) for n, x in zip(("Md", "Bd", "Kd", "Ke"), (Md, Bd, Kd, Ke), strict=True)
+    )
     return Bd * (Kd + Ke) / (Md * Ke)
 
 
@@ -142,9 +146,7 @@ def kf_max_general(
     return math.inf if stable(2.0 * lo + 1.0) else lo
 
 
-def kf_max(
-    free: Impedance, contact: Impedance, Ke: float, axis: int = 0, inner_loop=None
-) -> float:
+def kf_max(free: Impedance, contact: Impedance, Ke: float, axis: int = 0, inner_loop=None) -> float:
     """Largest stable KF [1/s]: eq. 16 for equal dynamics and an ideal inner loop, else the
     general numeric test (:func:`kf_max_general`)."""
     ideal = inner_loop is None or inner_loop.kind == "ideal"

@@ -80,15 +80,20 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, out):
         u = s[i, UP] + s[i, UL]
         f = fe[i]
         if p[i, FORM] == FORM_DIRECT:
-            # eq. 2, plus the force-loop output through Kd (Fig. 5): Md e'' + Bd e' + Kd e = -fe + Kd u
-            acc = ad[i] + (-f + p[i, BX] * (vd[i] - v[i]) + p[i, KX] * (xd[i] + u - x[i])) / p[i, MX]
+            # eq. 2, plus the force-loop output through Kd (Fig. 5):
+            # Md e'' + Bd e' + Kd e = -fe + Kd u
+            acc = (
+                ad[i] + (-f + p[i, BX] * (vd[i] - v[i]) + p[i, KX] * (xd[i] + u - x[i])) / p[i, MX]
+            )
         else:
             # eq. 5 (Fig. 2): contact admittance driven by the force
             a_d = (-f - p[i, BF] * v_d - p[i, KF] * x_d) / p[i, MF]
             # eq. 6 with the force loop (Fig. 4, eq. 7): track xd + xD, u through Kx only
-            acc = ad[i] + a_d + (
-                p[i, BX] * (vd[i] + v_d - v[i]) + p[i, KX] * (xd[i] + x_d + u - x[i])
-            ) / p[i, MX]
+            acc = (
+                ad[i]
+                + a_d
+                + (p[i, BX] * (vd[i] + v_d - v[i]) + p[i, KX] * (xd[i] + x_d + u - x[i])) / p[i, MX]
+            )
         out[i, ACC] = acc
         out[i, XC] = xd[i] + x_d + u
         out[i, VC] = vd[i] + v_d

@@ -46,8 +46,10 @@ def check_stability(controller: Controller, Ke: float, inner_loop: InnerLoop | N
     Ke and inner loop (sampling not included)."""
     if controller.force_loop is None:
         return
-    loop = "ideal inner loop" if inner_loop is None or inner_loop.kind == "ideal" else (
-        f"{inner_loop.kind} inner loop at {inner_loop.bandwidth:g} rad/s"
+    loop = (
+        "ideal inner loop"
+        if inner_loop is None or inner_loop.kind == "ideal"
+        else (f"{inner_loop.kind} inner loop at {inner_loop.bandwidth:g} rad/s")
     )
     for i in range(controller.n_axes):
         bound = kf_max(controller.free, controller.contact, Ke, i, inner_loop)
@@ -121,7 +123,7 @@ def simulate_1dof(
     fd_s = np.full(n_ctrl, np.inf) if fd_p is None else fd_p.sample(t_ctrl)[0]
     if np.any(fd_s < 0.0):
         i = int(np.argmax(fd_s < 0.0))
-        raise ParameterError(f"fd must be >= 0, got {fd_s[i]!r} N at t={t_ctrl[i]:g} s")
+        raise ParameterError(f"fd must be >= 0, got {float(fd_s[i])!r} N at t={t_ctrl[i]:g} s")
 
     a_mat, b_vec = inner_loop.state_space()
     phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)

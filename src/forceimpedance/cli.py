@@ -1,0 +1,289 @@
+"""The ``fic`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ForceImpedanceError
+from .gains import DEFAULT_ALPHA, PAPER_BD, PAPER_KD, PAPER_KE, PAPER_KF, PAPER_MD, Impedance
+
+INNER_CHOICES = ("ideal", "first_order", "second_order")
+
+
+def _add_gains(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("gains (one axis, SI units; default: the paper's translational axis)")
+    g.add_argument(
+        "--Md",
+        type=float,
+        default=PAPER_MD[0],
+        help="desired inertia Md [kg] (default %(default)g)",
+    )
+    g.add_argument(
+        "--Bd",
+        type=float,
+        default=PAPER_BD[0],
+        help="desired damping Bd [N s/m] (default %(default)g)",
+    )
+    g.add_argument(
+        "--Kd",
+        type=float,
+        default=PAPER_KD[0],
+        help="desired stiffness Kd [N/m] (default %(default)g)",
+    )
+    for letter, unit in (("M", "kg"), ("B", "N s/m"), ("K", "N/m")):
+        g.add_argument(
+            f"--{letter}x",
+            type=float,
+            default=None,
+            help=f"free-space {letter}x [{unit}] (default: {letter}d)",
+        )
+        g.add_argument(
+            f"--{letter}f",
+            type=float,
+            default=None,
+            help=f"contact {letter}f [{unit}] (default: {letter}d)",
+        )
+    g.add_argument(
+        "--KF",
+        type=float,
+        default=PAPER_KF,
+        help="force-loop integral gain KF [1/s] (default %(default)g)",
+    )
+    g.add_argument(
+        "--Ke",
+        type=float,
+        default=PAPER_KE,
+        help="environment stiffness Ke [N/m] (default %(default)g)",
+    )
+
+
+def _add_inner(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--inner-loop",
+        choices=INNER_CHOICES,
+        default=default,
+        help="inner acceleration loop model Gaa(s) (default %(default)s)",
+    )
+    p.add_argument(
+        "--inner-bandwidth",
+        type=float,
+        default=400.0,
+        help="inner-loop bandwidth [rad/s] (default %(default)g)",
+    )
+    p.add_argument(
+        "--inner-damping",
+        type=float,
+        default=2.0**-0.5,
+        help="second-order inner-loop damping ratio (default %(default).4g)",
+    )
+
+
+def _inner(args):
+    from .plant import InnerLoop
+
+    return InnerLoop(args.inner_loop, args.inner_bandwidth, args.inner_damping)
+
+
+def _dynamics(args) -> tuple[Impedance, Impedance]:
+    def pick(name, fallback):
+        val = getattr(args, name)
+        return fallback if val is None else val
+
+    Impedance(args.Md, args.Bd, args.Kd, "d")  # validate the desired impedance first
+    free = Impedance(pick("Mx", args.Md), pick("Bx", args.Bd), pick("Kx", args.Kd), "x")
+    contact = Impedance(pick("Mf", args.Md), pick("Bf", args.Bd), pick("Kf", args.Kd), "f")
+    return free, contact
+
+
+def cmd_stability(args) -> int:
+    from . import _validate as v
+    from .analysis import (
+        characteristic_split,
+        closed_loop_poles,
+        kf_bound_eq16,
+        kf_bound_ke_independent,
+        kf_max,
+        routh_table,
+    )
+
+    free, contact = _dynamics(args)
+    KF = v.positive("KF", args.KF)
+    Ke = v.positive("Ke", args.Ke)
+    inner = _inner(args)
+    equal = free.same_as(contact)
+    bound = kf_max(free, contact, Ke, 0, inner)
+    poles = closed_loop_poles(free, contact, KF, Ke, 0, inner)
+    p0, p1 = characteristic_split(free, contact, Ke, 0, inner)
+    char = np.polyadd(p0, KF * p1)
+    if equal and inner.kind == "ideal":
+        char = np.array([free.M[0], free.B[0], free.K[0] + Ke, KF * Ke])  # eq. 15 cubic
+    table = routh_table(char)
+    stable = bool(np.all(poles.real < 0.0))
+    out = {
+        "kf_max": bound,
+        "KF": KF,
+        "Ke": Ke,
+        "stable": stable,
+        "equal_dynamics": equal,
+        "inner_loop": inner.kind,
+        "kf_bound_eq16": kf_bound_eq16(args.Md, args.Bd, args.Kd, Ke) if equal else None,
+        "kf_bound_ke_independent": kf_bound_ke_independent(args.Md, args.Bd) if equal else None,
+        "poles": [{"re": float(p.real), "im": float(p.imag)} for p in poles],
+        "characteristic_polynomial": [float(c) for c in char],
+        "routh_first_column": [float(c) for c in table[:, 0]],
+    }
+    if args.json:
+        print(
+            json.dumps(out, allow_nan=False, default=str)
+            if np.isfinite(bound)
+            else json.dumps({**out, "kf_max": None, "kf_max_note": "no finite bound"})
+        )
+        return 0
+    print(
+        f"inner loop: {inner.kind}"
+        + ("" if inner.kind == "ideal" else f" at {inner.bandwidth:g} rad/s")
+    )
+    print(f"dynamics: {'equal (Fig. 5, eq. 15)' if equal else 'general (eq. 14)'}; Ke = {Ke:g} N/m")
+    print(f"KF bound (largest stable KF): {bound:.6g} 1/s")
+    if equal:
+        print(f"  eq. 16 bound Bd(Kd+Ke)/(Md Ke): {out['kf_bound_eq16']:.6g} 1/s")
+        print(f"  Ke-independent bound Bd/Md:     {out['kf_bound_ke_independent']:.6g} 1/s")
+    print(f"KF = {KF:g} 1/s: {'stable' if stable else 'UNSTABLE'}")
+    print("closed-loop poles [1/s]:")
+    for p in poles:
+        wn = abs(p)
+        zeta = -p.real / wn if wn > 0 else 1.0
+        print(f"  {p.real:12.5g} {p.imag:+12.5g}j   |p| = {wn:9.4g} rad/s, zeta = {zeta:6.3f}")
+    print("Routh first column:", " ".join(f"{c:.4g}" for c in table[:, 0]))
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from .plots import plot_1dof
+    from .simulation import Rates
+    from .tasks import approach_contact_retract
+
+    free, contact = _dynamics(args)
+    rates = Rates(args.plant_dt, args.inner_dt, args.controller_dt)
+    res = approach_contact_retract(
+        Ke=args.Ke, fd=args.fd, KF=args.KF, alpha=args.alpha, impedance=free,
+        rates=rates, inner_loop=_inner(args),
+    )  # fmt: skip
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    every = max(1, int(round(1e-3 / rates.plant_dt)))
+    csv_path = res.to_csv(out / "demo.csv", every=every)
+    png_path = plot_1dof(
+        res, out / "demo.png", "1-dof force-impedance control: approach, contact, retract"
+    )
+    shallow = res.window(1.7, 2.0).fe.mean()
+    deep = res.window(3.7, 4.0).fe.mean()
+    print(f"force on the shallow dwell: {shallow:.2f} N (impedance regime)")
+    print(f"force on the deep dwell:    {deep:.2f} N (limit fd = {args.fd:g} N)")
+    print(f"peak contact force:         {res.fe.max():.2f} N")
+    print(f"largest x - xd:             {(res.x - res.xd).max() * 1e3:.4f} mm")
+    print(f"wrote {csv_path} and {png_path}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from . import bench
+
+    figures = bench.run(quick=args.quick)
+    if args.json:
+        print(json.dumps(figures))
+    else:
+        for k, val in figures.items():
+            print(f"{k}: {val:.4g}" if isinstance(val, float) else f"{k}: {val}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="fic", description="Force-impedance control: analysis and simulation."
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    s = sub.add_parser(
+        "stability",
+        help="KF stability bound and closed-loop poles of one axis",
+        description="Largest stable force-loop gain KF (eq. 16, or the general "
+        "case of eq. 14, optionally with an inner-loop model) and the closed-loop poles.",
+    )
+    _add_gains(s)
+    _add_inner(s, "ideal")
+    s.add_argument("--json", action="store_true", help="print one JSON object (key kf_max in 1/s)")
+    s.set_defaults(func=cmd_stability)
+
+    d = sub.add_parser(
+        "demo",
+        help="1-dof approach-contact-retract task: PNG plot and CSV",
+        description="Simulate one axis approaching an elastic surface, pressing below "
+        "and above the force limit, and retracting; writes demo.png and demo.csv.",
+    )
+    _add_gains(d)
+    d.add_argument(
+        "--fd", type=float, default=100.0, help="force limit fd [N] (default %(default)g)"
+    )
+    d.add_argument(
+        "--alpha",
+        type=float,
+        default=DEFAULT_ALPHA,
+        help="pulling limit factor alpha (default %(default)g)",
+    )
+    d.add_argument(
+        "--plant-dt",
+        type=float,
+        default=1e-4,
+        help="plant integration step [s] (default %(default)g)",
+    )
+    d.add_argument(
+        "--inner-dt", type=float, default=1e-3, help="inner-loop period [s] (default %(default)g)"
+    )
+    d.add_argument(
+        "--controller-dt",
+        type=float,
+        default=2e-3,
+        help="controller period [s] (default %(default)g)",
+    )
+    _add_inner(d, "ideal")
+    d.add_argument("--out", required=True, help="output folder (created if missing)")
+    d.set_defaults(func=cmd_demo)
+
+    b = sub.add_parser(
+        "bench",
+        help="performance figures (controller step cost)",
+        description="Median microseconds per controller step for 1 and 6 axes, from a Python loop.",
+    )
+    b.add_argument("--json", action="store_true", help="print one JSON object")
+    b.add_argument("--quick", action="store_true", help="fewer steps (rougher figures)")
+    b.set_defaults(func=cmd_bench)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"fic: warning: {message}", file=sys.stderr)
+
+    previous = warnings.showwarning
+    warnings.showwarning = show
+    try:
+        return int(args.func(args) or 0)
+    except (ForceImpedanceError, OSError) as exc:
+        print(f"fic: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        warnings.showwarning = previous
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,73 @@
+"""The command line: stability figures and the demo's files."""
+
+import json
+
+import numpy as np
+import pytest
+
+from forceimpedance.cli import main
+
+
+def test_stability_json_paper_values(capsys):
+    assert main(["stability", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["kf_max"] == pytest.approx(65.4)
+    assert out["kf_bound_ke_independent"] == pytest.approx(60.0)
+    assert out["stable"] is True
+    poles = np.array([p["re"] + 1j * p["im"] for p in out["poles"]])
+    # the eq. 15 cubic 200 s^3 + 1.2e4 s^2 + 2.18e6 s + 8e7 has exactly these roots
+    np.testing.assert_allclose(
+        np.sort_complex(poles), np.sort_complex(np.roots([200, 1.2e4, 2.18e6, 8e7])), rtol=1e-9
+    )
+
+
+def test_stability_general_case_and_inner_loop(capsys):
+    assert (
+        main(
+            [
+                "stability",
+                "--json",
+                "--Kx",
+                "4e5",
+                "--Bx",
+                "2e4",
+                "--inner-loop",
+                "second_order",
+                "--KF",
+                "5",
+            ]
+        )
+        == 0
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert out["equal_dynamics"] is False and out["kf_bound_eq16"] is None
+    assert 5.0 < out["kf_max"] < 65.4
+    assert out["stable"] is True
+
+
+def test_stability_text_reports_instability(capsys):
+    assert main(["stability", "--KF", "70"]) == 0
+    text = capsys.readouterr().out
+    assert "KF bound (largest stable KF): 65.4 1/s" in text
+    assert "UNSTABLE" in text
+
+
+def test_demo_writes_plot_and_csv(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert (tmp_path / "demo.png").stat().st_size > 10_000
+    data = np.genfromtxt(tmp_path / "demo.csv", delimiter=",", names=True)
+    assert len(data) == 6000  # 6 s at 1 kHz
+    fe = data["fe_N"]
+    t = data["t_s"]
+    # shallow dwell: impedance force Ks * 0.3 mm; deep dwell: capped at fd = 100 N
+    ks = 1.8e5 * 2e6 / 2.18e6
+    assert fe[(t > 1.7) & (t < 2.0)].mean() == pytest.approx(ks * 0.3e-3, rel=5e-3)
+    assert fe[(t > 3.7) & (t < 4.0)].mean() == pytest.approx(100.0, rel=5e-3)
+    assert "limit fd = 100 N" in text
+
+
+def test_demo_warns_when_beyond_the_inner_loop_bound(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path), "--inner-loop", "second_order"]) == 0
+    err = capsys.readouterr().err
+    assert "fic: warning: KF=40 1/s on axis 0 exceeds the stability bound" in err

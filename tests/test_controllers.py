@@ -1,0 +1,130 @@
+"""Controller laws: Fig. 5 == Fig. 4, limits, state, axes, discretisation."""
+
+import numpy as np
+import pytest
+
+import forceimpedance as fi
+from forceimpedance.controllers import _kernel as k
+
+T = 2e-3
+
+
+def random_inputs(rng, n_steps, n_axes):
+    """Measurement and reference sequences exercising both integrator limits."""
+    return dict(
+        x=rng.normal(0.0, 2e-3, (n_steps, n_axes)),
+        v=rng.normal(0.0, 2e-2, (n_steps, n_axes)),
+        fe=rng.normal(40.0, 150.0, (n_steps, n_axes)),
+        xd=rng.normal(1e-3, 2e-3, (n_steps, n_axes)),
+        vd=rng.normal(0.0, 1e-2, (n_steps, n_axes)),
+        ad=rng.normal(0.0, 1e-1, (n_steps, n_axes)),
+        fd=rng.uniform(0.0, 150.0, (n_steps, n_axes)),
+    )
+
+
+def run(ctrl, seq):
+    outs = []
+    states = []
+    for i in range(seq["x"].shape[0]):
+        o = ctrl.step(*(seq[name][i] for name in ("x", "v", "fe", "xd", "vd", "ad", "fd")))
+        outs.append(np.stack([o.acc_ref, o.x_ref, o.v_ref]).copy())
+        states.append(ctrl.state_array.copy())
+    return np.array(outs), np.array(states)
+
+
+def test_fig5_form_equals_fig4_form(rng):
+    imp = fi.paper_impedance(6)
+    seq = random_inputs(rng, 500, 6)
+    a, sa = run(fi.ForceImpedanceController(T, imp, imp, KF=40.0, form="fig4"), seq)
+    b, sb = run(fi.ForceImpedanceController(T, imp, imp, KF=40.0, form="fig5"), seq)
+    # Algebraically identical; the two expressions differ only by rounding (xD cancels).
+    scale = np.max(np.abs(a[:, 0]))
+    np.testing.assert_allclose(a[:, 0], b[:, 0], rtol=0, atol=1e-12 * scale)
+    np.testing.assert_array_equal(a[:, 1:], b[:, 1:])
+    np.testing.assert_array_equal(sa, sb)
+
+
+def test_fig5_requires_equal_dynamics():
+    with pytest.raises(fi.ParameterError, match="fig5"):
+        fi.ForceImpedanceController(T, fi.Impedance(1, 2, 3), fi.Impedance(1, 2, 4), form="fig5")
+
+
+def test_integrators_stay_on_their_side(rng):
+    imp = fi.paper_impedance(3)
+    _, s = run(fi.ForceImpedanceController(T, imp, KF=40.0), random_inputs(rng, 2000, 3))
+    assert np.all(s[:, :, k.UP] <= 0.0) and np.all(s[:, :, k.UL] >= 0.0)
+    assert np.any(s[:, :, k.UP] < 0.0) and np.any(s[:, :, k.UL] > 0.0)  # both were active
+
+
+def test_below_the_limit_it_is_the_new_impedance_controller(rng):
+    free = fi.Impedance(100.0, 2e4, 4e5)
+    contact = fi.Impedance(300.0, 9e3, 1e5)
+    seq = random_inputs(rng, 300, 1)
+    seq["fe"] = np.abs(seq["fe"]) * 0.1  # pushing, below the limit
+    seq["fd"][:] = 1e9
+    fic = fi.ForceImpedanceController(T, free, contact, KF=40.0)
+    a, s = run(fic, seq)
+    b, _ = run(fi.NewImpedanceController(T, free, contact), seq)
+    assert np.all(s[:, :, k.UP] == 0.0) and np.all(s[:, :, k.UL] == 0.0)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_conventional_impedance_is_eq2(rng):
+    imp = fi.Impedance(200.0, 1.2e4, 1.8e5)
+    c = fi.ImpedanceController(T, imp)
+    x, v, fe, xd, vd, ad = rng.normal(size=6)
+    o = c.step(x, v, fe, xd, vd, ad)
+    expected = ad + (-fe + 1.2e4 * (vd - v) + 1.8e5 * (xd - x)) / 200.0  # eq. 2
+    assert o.acc_ref[0] == pytest.approx(expected, rel=1e-14)
+
+
+def test_axes_are_independent(rng):
+    imp6 = fi.paper_impedance(6)
+    seq = random_inputs(rng, 200, 6)
+    a, _ = run(fi.ForceImpedanceController(T, imp6, KF=[10, 20, 30, 40, 50, 60]), seq)
+    for i in range(6):
+        imp1 = fi.Impedance(imp6.M[i], imp6.B[i], imp6.K[i])
+        one = {n: s[:, i : i + 1] for n, s in seq.items()}
+        b, _ = run(fi.ForceImpedanceController(T, imp1, KF=10.0 * (i + 1)), one)
+        np.testing.assert_array_equal(a[:, :, i], b[:, :, 0])
+
+
+def test_state_inspect_and_reset():
+    c = fi.ForceImpedanceController(T, fi.paper_impedance(2), KF=40.0)
+    c.step([0, 0], [0, 0], [500.0, 0.0], [0, 0], fd=[100.0, 100.0])
+    st = c.state
+    assert st.u_push[0] < 0.0 and st.u_push[1] == 0.0
+    assert st.x_delta[0] < 0.0  # pushed back by the force
+    c.reset()
+    assert np.all(c.state_array == 0.0)
+    c.reset(u_push=-1e-3, x_delta=[1e-4, 2e-4])
+    assert c.state.u_push.tolist() == [-1e-3, -1e-3]
+    with pytest.raises(fi.ParameterError, match="u_push"):
+        c.reset(u_push=1e-3)
+    with pytest.raises(fi.ParameterError, match="u_pull"):
+        c.reset(u_pull=-1e-3)
+
+
+def test_compliant_references():
+    imp = fi.paper_impedance(1)
+    c = fi.ForceImpedanceController(T, imp, KF=40.0)
+    c.reset(x_delta=-2e-4, v_delta=1e-3, u_push=-1e-3)
+    o = c.step(0.0, 0.0, 0.0, 5e-3, 2e-3, 0.0, 100.0)
+    assert o.x_ref[0] == pytest.approx(5e-3 - 2e-4 - 1e-3)
+    assert o.v_ref[0] == pytest.approx(2e-3 + 1e-3)
+
+
+def test_admittance_discretisation_is_exact():
+    # Constant force held: the ZOH update must equal the analytic step response of 1/B(s).
+    from scipy.signal import lti, step
+
+    contact = fi.Impedance(200.0, 1.2e4, 1.8e5)
+    c = fi.NewImpedanceController(T, contact, contact)
+    n = 100
+    xs = []
+    for _ in range(n):
+        c.step(0.0, 0.0, 50.0, 0.0)
+        xs.append(c.state.x_delta[0])
+    t = np.arange(n + 1) * T
+    _, y = step(lti([-50.0], [200.0, 1.2e4, 1.8e5]), T=t)
+    np.testing.assert_allclose(xs, y[1:], rtol=1e-9, atol=1e-15)
