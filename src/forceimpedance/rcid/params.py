@@ -111,7 +111,7 @@ class MassProperties:
 class Actuators:
     """Voice-coil force actuators behind current amplifiers, commanded through a DAC."""
 
-    bandwidth: float = 2500.0  # rad/s, force response of amplifier + coil (first order)
+    bandwidth: float = 420.0  # rad/s, force response of each leg actuator (first order)
     force_max: float = 250.0  # N, saturation of each leg force
     dac_bits: int = 16  # over [-force_max, force_max]
 
@@ -146,7 +146,7 @@ class InnerLoopDesign:
     """The 1 kHz task-space acceleration loop (model-based linearisation and decoupling)."""
 
     period: float = 1e-3  # s
-    integral_gain: float = 300.0  # 1/s, integral action on the acceleration error
+    integral_gain: float = 0.0  # 1/s, integral action on the acceleration error (off: see docs)
     feedforward: float = 1.0  # share of the reference acceleration fed forward
 
     def __post_init__(self):

@@ -8,6 +8,7 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import ParameterError
+from ._profile import minjerk_many
 
 
 class Profile:
@@ -66,24 +67,16 @@ class Waypoints(Profile):
         object.__setattr__(self, "values", vs)
 
     def sample(self, t):
-        t = np.asarray(t, dtype=float)
-        ts = np.array(self.times)
-        vs = np.array(self.values)
-        p = np.full_like(t, vs[-1])
-        vel = np.zeros_like(t)
-        acc = np.zeros_like(t)
-        p[t <= ts[0]] = vs[0]
-        for i in range(len(ts) - 1):
-            m = (t > ts[i]) & (t <= ts[i + 1])
-            if not m.any():
-                continue
-            d = ts[i + 1] - ts[i]
-            s = (t[m] - ts[i]) / d
-            h = vs[i + 1] - vs[i]
-            p[m] = vs[i] + h * (10 * s**3 - 15 * s**4 + 6 * s**5)
-            vel[m] = h / d * (30 * s**2 - 60 * s**3 + 30 * s**4)
-            acc[m] = h / d**2 * (60 * s - 180 * s**2 + 120 * s**3)
+        t = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)))
+        p = np.empty_like(t)
+        vel = np.empty_like(t)
+        acc = np.empty_like(t)
+        minjerk_many(np.array(self.times), np.array(self.values), t, p, vel, acc)
         return p, vel, acc
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times, values) as float arrays, for the compiled simulators."""
+        return np.array(self.times), np.array(self.values)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,343 @@
+"""The compiled multi-rate loop of the RCID simulation.
+
+Per inner-loop tick (period Ti): sensors are sampled, the pose is found by forward kinematics
+from the measured leg lengths, the velocity observer is updated; every ``m_ctrl`` ticks the
+force-impedance controller (the same kernel as :class:`ForceImpedanceController`) computes the
+task acceleration reference; the inner loop turns it into leg force commands (DAC), held
+while the plant (rigid bodies + actuators + contact) is integrated by RK4 over ``m_plant``
+steps of h. State ``y``: platform CoM position c (3), quaternion (4), linear and angular
+velocity (6), actual leg forces (6), all in the base frame B.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import kernel
+from .._linalg import cross, quat_apply_rotvec, quat_rotvec, quat_to_rot, solve_inplace
+from ..controllers._kernel import ACC, UL, UP, XD, controller_step
+from ..simulation._profile import minjerk
+from .model import dynamics_terms, forward_kinematics, leg_vectors
+from .observer import observer_update
+from .sensors import quantize
+from .surface import contact_force
+
+N_Y = 19
+# Record columns (one row per inner-loop tick).
+R_T = 0
+R_TIP = 1  # tool-tip position in W (3)
+R_ORI = 4  # orientation error rotation vector (3)
+R_TIPV = 7  # tool-tip velocity in W (3)
+R_FE = 10  # true contact force, fe = -(force on the tool), W (3)
+R_FEM = 13  # measured fe (6: force, torque about the tip)
+R_XH = 19  # observer position estimate (6)
+R_VH = 25  # observer velocity estimate (6)
+R_ACC = 31  # controller acceleration reference (6)
+R_UP = 37  # push integrators (6)
+R_UL = 43  # pull integrators (6)
+R_XDL = 49  # controller contact displacement x_delta (6)
+R_LEGF = 55  # actual leg forces (6)
+R_PEN = 61  # normal penetration
+R_BASE = 62  # base position in W (3)
+R_XD = 65  # desired tip position (3)
+R_FD = 68  # force limit on z
+R_TIPA = 69  # true tool-tip acceleration in W (3 linear, 3 angular)
+N_REC = 75
+
+STATUS_OK = 0
+STATUS_NONFINITE = 1
+STATUS_PENETRATION = 2
+STATUS_FK = 3
+STATUS_STROKE = 4
+
+
+@kernel
+def base_motion(bt, bv, bn, t, pos, vel, acc):
+    for a in range(3):
+        p, v, ac = minjerk(bt[a], bv[a], bn[a], t)
+        pos[a] = p
+        vel[a] = v
+        acc[a] = ac
+
+
+@kernel
+def plant_derivative(y, fcmd, t, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn,
+                     dy, force_tip, ws):  # fmt: skip
+    """dy/dt; force_tip receives the contact force on the tool (W). Returns penetration."""
+    rot = ws.rot
+    quat_to_rot(y[3:7], rot)
+    bp = ws.v3a
+    bvel = ws.v3b
+    bacc = ws.v3c
+    base_motion(bt, bv, bn, t, bp, bvel, bacc)
+    geff = ws.v3d
+    for a in range(3):
+        geff[a] = g[a] - bacc[a]
+    # tool tip
+    rt = ws.v3e
+    for a in range(3):
+        rt[a] = rot[a, 0] * rtool[0] + rot[a, 1] * rtool[1] + rot[a, 2] * rtool[2]
+    wr = ws.v3f
+    cross(y[10:13], rt, wr)
+    tip = ws.v3g
+    tipv = ws.v3h
+    for a in range(3):
+        tip[a] = bp[a] + y[a] + rt[a]
+        tipv[a] = bvel[a] + y[7 + a] + wr[a]
+    pen = contact_force(sp, tip, tipv, force_tip)
+    wrench = ws.w6
+    tq = ws.v3i
+    cross(rt, force_tip, tq)
+    for a in range(3):
+        wrench[a] = force_tip[a]
+        wrench[3 + a] = tq[a]
+    dynamics_terms(y[0:3], rot, y[7:10], y[10:13], base, plat, mp, geff,
+                   ws.mass, ws.bias, ws.grav, ws.jac, ws.ldot, ws.work)  # fmt: skip
+    acc = ws.acc
+    cl = mp[10]
+    for a in range(6):
+        s = ws.grav[a] + wrench[a] - ws.bias[a]
+        for i in range(6):
+            s += ws.jac[i, a] * (y[13 + i] - cl * ws.ldot[i])
+        acc[a] = s
+    solve_inplace(ws.mass, acc, 6)
+    # kinematics
+    for a in range(3):
+        dy[a] = y[7 + a]
+    w0, w1, w2 = y[10], y[11], y[12]
+    q0, q1, q2, q3 = y[3], y[4], y[5], y[6]
+    dy[3] = 0.5 * (-w0 * q1 - w1 * q2 - w2 * q3)
+    dy[4] = 0.5 * (w0 * q0 + w1 * q3 - w2 * q2)
+    dy[5] = 0.5 * (-w0 * q3 + w1 * q0 + w2 * q1)
+    dy[6] = 0.5 * (w0 * q2 - w1 * q1 + w2 * q0)
+    for a in range(6):
+        dy[7 + a] = acc[a]
+        dy[13 + a] = act_bw * (fcmd[a] - y[13 + a])
+    return pen
+
+
+@kernel
+def rk4_step(y, fcmd, t, h, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn, ws):
+    """One RK4 step of the plant in place. Returns the penetration at the start."""
+    k1, k2, k3, k4, ytmp, ftip = ws.k1, ws.k2, ws.k3, ws.k4, ws.ytmp, ws.ftip
+    pen = plant_derivative(y, fcmd, t, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn,
+                           k1, ftip, ws)  # fmt: skip
+    for i in range(N_Y):
+        ytmp[i] = y[i] + 0.5 * h * k1[i]
+    plant_derivative(ytmp, fcmd, t + 0.5 * h, base, plat, rtool, mp, g, act_bw, sp, bt, bv,
+                     bn, k2, ftip, ws)  # fmt: skip
+    for i in range(N_Y):
+        ytmp[i] = y[i] + 0.5 * h * k2[i]
+    plant_derivative(ytmp, fcmd, t + 0.5 * h, base, plat, rtool, mp, g, act_bw, sp, bt, bv,
+                     bn, k3, ftip, ws)  # fmt: skip
+    for i in range(N_Y):
+        ytmp[i] = y[i] + h * k3[i]
+    plant_derivative(ytmp, fcmd, t + h, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn,
+                     k4, ftip, ws)  # fmt: skip
+    for i in range(N_Y):
+        y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    qn = math.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2 + y[6] ** 2)
+    for i in range(3, 7):
+        y[i] /= qn
+    return pen
+
+
+@kernel
+def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, sens, noise,
+             inner, obs, cp, cs, xd, vd, ad, fd, bt, bv, bn, sp, pen_limit, lhome, stroke, rec,
+             ws, inject, use_inject):  # fmt: skip
+    """Run the whole simulation; fills ``rec`` row by row. Returns (status, rows written).
+
+    With ``use_inject``, ``inject[kc]`` (n_ctrl, 6) is added to the controller's task
+    acceleration reference (to measure the inner loop with the outer loop holding the pose).
+
+    act = (bandwidth, force_max, dac_step); sens = (5, 2) noise/resolution table;
+    inner = (integral gain, feedforward share); obs = (l1, l2)."""
+    act_bw, fmax, dac = act[0], act[1], act[2]
+    ki, ff = inner[0], inner[1]
+    l1, l2 = obs[0], obs[1]
+    rot = np.empty((3, 3))
+    cest = y[0:3].copy()
+    qest = y[3:7].copy()
+    lmeas = np.empty(6)
+    lt = np.empty(6)
+    xm = np.zeros(6)
+    am = np.zeros(6)
+    xh = np.zeros(6)
+    vh = np.zeros(6)
+    fem = np.zeros(6)
+    fcmd = y[13:19].copy()
+    zint = np.zeros(6)
+    acc_ref = np.zeros(6)
+    cout = np.zeros((6, 3))
+    bp = np.empty(3)
+    bvel = np.empty(3)
+    bacc = np.empty(3)
+    rt = np.empty(3)
+    tmp3 = np.empty(3)
+    tmp3b = np.empty(3)
+    wrench = np.empty(6)
+    adesp = np.empty(6)
+    qcmd = np.empty(6)
+    acmd = np.empty(6)
+    mass = np.empty((6, 6))
+    bias = np.empty(6)
+    grav = np.empty(6)
+    jac = np.empty((6, 6))
+    jt = np.empty((6, 6))
+    ldot = np.empty(6)
+    xi = np.empty(6)
+    geff = np.empty(3)
+    dy0 = np.empty(N_Y)
+    ftrue = np.empty(3)
+    rr = np.empty((6, 3))
+    uu = np.empty((6, 3))
+    from_fk = np.empty(6)
+    amt = np.empty(6)
+    xdk = np.zeros(6)
+    vdk = np.zeros(6)
+    adk = np.zeros(6)
+    fdk = np.zeros(6)
+    kc = -1
+    for k in range(n_inner):
+        t = k * ti
+        # --- true state and its derivative (accelerometers read the true acceleration)
+        pen = plant_derivative(y, fcmd, t, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn,
+                               dy0, ftrue, ws)  # fmt: skip
+        for i in range(N_Y):
+            if not math.isfinite(y[i]):
+                return STATUS_NONFINITE, k
+        if pen > pen_limit:
+            return STATUS_PENETRATION, k
+        base_motion(bt, bv, bn, t, bp, bvel, bacc)
+        quat_to_rot(y[3:7], rot)
+        # --- sensors
+        leg_vectors(y[0:3], rot, base, plat, rr, uu, lt)
+        for i in range(6):
+            if abs(lt[i] - lhome[i]) > stroke:
+                return STATUS_STROKE, k
+        for i in range(6):
+            lmeas[i] = quantize(lt[i] + sens[0, 0] * noise[k, i], sens[0, 1])
+        for a in range(3):
+            am[a] = quantize(dy0[7 + a] + bacc[a] + sens[1, 0] * noise[k, 6 + a], sens[1, 1])
+            am[3 + a] = quantize(dy0[10 + a] + sens[2, 0] * noise[k, 9 + a], sens[2, 1])
+            # fe = -(force on the tool); torque about the tip is zero for a point contact
+            fem[a] = quantize(-ftrue[a] + sens[3, 0] * noise[k, 12 + a], sens[3, 1])
+            fem[3 + a] = quantize(sens[4, 0] * noise[k, 15 + a], sens[4, 1])
+        # --- pose from the measured legs (warm start)
+        it = forward_kinematics(lmeas, cest, qest, base, plat, 1e-12, 4)
+        if it == -1:
+            return STATUS_FK, k
+        quat_to_rot(qest, rot)
+        for a in range(3):
+            rt[a] = rot[a, 0] * rtool[0] + rot[a, 1] * rtool[1] + rot[a, 2] * rtool[2]
+        quat_rotvec(qest, tmp3)
+        for a in range(3):
+            xm[a] = bp[a] + cest[a] + rt[a]
+            xm[3 + a] = tmp3[a]
+        # tip acceleration from the platform's: a_tip = a_c + alpha x r + w x (w x r)
+        cross(am[3:6], rt, tmp3)
+        cross(vh[3:6], rt, tmp3b)
+        cross(vh[3:6], tmp3b, from_fk[0:3])
+        for a in range(3):
+            amt[a] = am[a] + tmp3[a] + from_fk[a]
+            amt[3 + a] = am[3 + a]
+        if k == 0:
+            for i in range(6):
+                xh[i] = xm[i]
+                vh[i] = 0.0
+        else:
+            observer_update(xh, vh, xm, amt, l1, l2, ti)
+        # --- outer loop: force-impedance controller at its own rate
+        if k % m_ctrl == 0:
+            kc += 1
+            for i in range(6):
+                xdk[i] = xd[kc, i]
+                vdk[i] = vd[kc, i]
+                adk[i] = ad[kc, i]
+                fdk[i] = fd[kc, i]
+            controller_step(cp, cs, xh, vh, fem, xdk, vdk, adk, fdk, cout)
+            for i in range(6):
+                acc_ref[i] = cout[i, ACC]
+                if use_inject:
+                    acc_ref[i] += inject[kc, i]
+        # --- inner loop: platform acceleration wanted in B
+        cross(acc_ref[3:6], rt, tmp3)
+        cross(vh[3:6], rt, tmp3b)
+        cross(vh[3:6], tmp3b, from_fk[0:3])
+        for a in range(3):
+            adesp[a] = acc_ref[a] - bacc[a] - tmp3[a] - from_fk[a]
+            adesp[3 + a] = acc_ref[3 + a]
+        # measured platform acceleration in B: a_c = am - b''
+        for a in range(6):
+            meas = am[a] - bacc[a] if a < 3 else am[a]
+            zint[a] += ki * ti * (adesp[a] - meas)
+            acmd[a] = ff * adesp[a] + zint[a]
+        # estimated twist of the platform in B
+        cross(vh[3:6], rt, tmp3)
+        for a in range(3):
+            xi[a] = vh[a] - bvel[a] - tmp3[a]
+            xi[3 + a] = vh[3 + a]
+            geff[a] = g[a] - bacc[a]
+        dynamics_terms(cest, rot, xi[0:3], xi[3:6], base, plat, mp, geff, mass, bias, grav,
+                       jac, ldot, ws.work)  # fmt: skip
+        # measured contact wrench on the platform at its CoM (force on the tool = -fe)
+        cross(rt, fem[0:3], tmp3)
+        for a in range(3):
+            wrench[a] = -fem[a]
+            wrench[3 + a] = -tmp3[a] - fem[3 + a]
+        for a in range(6):
+            s = bias[a] - grav[a] - wrench[a]
+            for b in range(6):
+                s += mass[a, b] * acmd[b]
+            for i in range(6):
+                s += jac[i, a] * mp[10] * ldot[i]
+            qcmd[a] = s
+        for a in range(6):
+            for b in range(6):
+                jt[a, b] = jac[b, a]
+        if not solve_inplace(jt, qcmd, 6):
+            return STATUS_FK, k
+        for i in range(6):
+            f = min(max(qcmd[i], -fmax), fmax)
+            fcmd[i] = quantize(f, dac)
+        # --- record
+        row = rec[k]
+        row[R_T] = t
+        for a in range(3):
+            row[R_TIP + a] = bp[a] + y[a] + (rot[a, 0] * rtool[0] + rot[a, 1] * rtool[1]
+                                              + rot[a, 2] * rtool[2])  # fmt: skip
+            row[R_FE + a] = -ftrue[a]
+            row[R_BASE + a] = bp[a]
+            row[R_XD + a] = xdk[a]
+        quat_rotvec(y[3:7], tmp3)
+        for a in range(3):
+            row[R_ORI + a] = tmp3[a]
+        quat_to_rot(y[3:7], rot)
+        for a in range(3):
+            rt[a] = rot[a, 0] * rtool[0] + rot[a, 1] * rtool[1] + rot[a, 2] * rtool[2]
+        cross(y[10:13], rt, tmp3)
+        for a in range(3):
+            row[R_TIPV + a] = bvel[a] + y[7 + a] + tmp3[a]
+        cross(dy0[10:13], rt, tmp3b)
+        cross(y[10:13], tmp3, from_fk[0:3])
+        for a in range(3):
+            row[R_TIPA + a] = bacc[a] + dy0[7 + a] + tmp3b[a] + from_fk[a]
+            row[R_TIPA + 3 + a] = dy0[10 + a]
+        for i in range(6):
+            row[R_FEM + i] = fem[i]
+            row[R_XH + i] = xh[i]
+            row[R_VH + i] = vh[i]
+            row[R_ACC + i] = acc_ref[i]
+            row[R_UP + i] = cs[i, UP]
+            row[R_UL + i] = cs[i, UL]
+            row[R_XDL + i] = cs[i, XD]
+            row[R_LEGF + i] = y[13 + i]
+        row[R_PEN] = pen
+        row[R_FD] = fdk[2]
+        # --- plant over one inner period
+        for j in range(m_plant):
+            rk4_step(y, fcmd, t + j * h, h, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn, ws)
+    return STATUS_OK, n_inner
