@@ -192,6 +192,57 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_scenarios(args) -> int:
+    from .scenario import registry
+
+    for name, desc in registry().items():
+        print(f"{name:10s} {desc}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .plots_rcid import time_panels
+    from .reproduce import run_case
+
+    sc, run, res, metrics = run_case(args.scenario, args.set or ())
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    res.to_csv(out / f"{sc.name}.csv", every=args.every)
+    time_panels(res, out / f"{sc.name}.png", sc.name)
+    metrics["wall_time_s"] = res.meta["wall_time_s"]
+    (out / f"{sc.name}_metrics.json").write_text(json.dumps(metrics, indent=2))
+    for k, val in metrics.items():
+        print(f"{k}: {val:.6g}" if isinstance(val, float) else f"{k}: {val}")
+    print(f"wrote {out / (sc.name + '.csv')}, {out / (sc.name + '.png')} and the metrics")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    metrics = reproduce(Path(args.out), args.set or ())
+    print((Path(args.out) / "metrics.md").read_text())
+    return 0
+
+
+def cmd_inner_loop(args) -> int:
+    from .rcid.bandwidth import measure_inner_loop
+    from .scenario import load
+
+    sc = load(args.scenario)
+    if args.set:
+        sc = sc.with_overrides(args.set)
+    resp = measure_inner_loop(sc.build())
+    d = resp.as_dict()
+    if args.json:
+        print(json.dumps(d))
+    else:
+        print("axis  bandwidth (rad/s)  cross-coupling (max off-axis/on-axis)")
+        for ax in d["bandwidth_rad_s"]:
+            print(f"{ax:4s}  {d['bandwidth_rad_s'][ax]:17.1f}  {d['cross_coupling'][ax]:.4f}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from . import bench
 
@@ -255,6 +306,39 @@ def build_parser() -> argparse.ArgumentParser:
     _add_inner(d, "ideal")
     d.add_argument("--out", required=True, help="output folder (created if missing)")
     d.set_defaults(func=cmd_demo)
+
+    sc = sub.add_parser("scenarios", help="list the registered scenarios",
+                        description="List the scenarios shipped with the package.")
+    sc.set_defaults(func=cmd_scenarios)
+
+    r = sub.add_parser("run", help="run a scenario (name or TOML file)",
+                       description="Run one RCID scenario; writes its CSV, an overview plot "
+                       "and its metrics.")
+    r.add_argument("scenario", help="registered name (see 'fic scenarios') or a TOML file")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a scenario value, e.g. surface.stiffness=2e5 (repeatable)")
+    r.add_argument("--out", required=True, help="output folder (created if missing)")
+    r.add_argument("--every", type=int, default=1,
+                   help="write every N-th sample to the CSV (default %(default)s)")
+    r.set_defaults(func=cmd_run)
+
+    rp = sub.add_parser("reproduce", help="the paper's two cases: Fig. 6 panels and metrics",
+                        description="Run case 1 and case 2; write fig6a.png ... fig6f.png, "
+                        "metrics.json and metrics.md (and the runs' CSV files).")
+    rp.add_argument("--out", required=True, help="output folder (created if missing)")
+    rp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="override a value in both scenarios (repeatable)")
+    rp.set_defaults(func=cmd_reproduce)
+
+    il = sub.add_parser("inner-loop", help="measure the RCID inner loop's bandwidth",
+                        description="Multisine measurement of the inner acceleration loop on "
+                        "the full nonlinear RCID model: per-axis bandwidth and cross-coupling.")
+    il.add_argument("--scenario", default="case1",
+                    help="scenario supplying the device (default %(default)s)")
+    il.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="override a scenario value (repeatable)")
+    il.add_argument("--json", action="store_true", help="print one JSON object")
+    il.set_defaults(func=cmd_inner_loop)
 
     b = sub.add_parser(
         "bench",

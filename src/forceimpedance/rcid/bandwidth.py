@@ -57,7 +57,7 @@ def measure_inner_loop(run: RCIDRun, amplitude=(3.0, 3.0, 3.0, 30.0, 30.0, 30.0)
     far = Surface(run.surface.stiffness, z0=1.0)  # no contact
     task = RCIDTask(
         x=Waypoints((0.0,), (0.0,)), z=Waypoints((0.0,), (-2e-3,)), fd=Waypoints((0.0,), (0.0,)),
-        z_tip_home=-2e-3, duration=2.0 * period,
+        duration=2.0 * period,
     )  # fmt: skip
     free_run = replace(run, task=task, surface=far)
     lines = np.array(LINES_HZ, dtype=float)

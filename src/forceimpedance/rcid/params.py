@@ -111,7 +111,7 @@ class MassProperties:
 class Actuators:
     """Voice-coil force actuators behind current amplifiers, commanded through a DAC."""
 
-    bandwidth: float = 420.0  # rad/s, force response of each leg actuator (first order)
+    bandwidth: float = 2500.0  # rad/s, force response of amplifier + voice coil (first order)
     force_max: float = 250.0  # N, saturation of each leg force
     dac_bits: int = 16  # over [-force_max, force_max]
 
@@ -148,10 +148,11 @@ class InnerLoopDesign:
     period: float = 1e-3  # s
     integral_gain: float = 0.0  # 1/s, integral action on the acceleration error (off: see docs)
     feedforward: float = 1.0  # share of the reference acceleration fed forward
+    reference_filter: float = 410.0  # rad/s, first-order shaping of the reference (0: none)
 
     def __post_init__(self):
         _check_positive(self, ["period"])
-        _check_nonneg(self, ["integral_gain", "feedforward"])
+        _check_nonneg(self, ["integral_gain", "feedforward", "reference_filter"])
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import numpy as np
 from .._jit import kernel
 from .._linalg import cross, quat_apply_rotvec, quat_rotvec, quat_to_rot, solve_inplace
 from ..controllers._kernel import ACC, UL, UP, XD, controller_step
-from ..simulation._profile import minjerk
+from ..simulation._profile import hermite5
 from .model import dynamics_terms, forward_kinematics, leg_vectors
 from .observer import observer_update
 from .sensors import quantize
@@ -55,8 +55,9 @@ STATUS_STROKE = 4
 
 @kernel
 def base_motion(bt, bv, bn, t, pos, vel, acc):
+    """Robot-carried base position, velocity, acceleration at t; bv = (values, rates)."""
     for a in range(3):
-        p, v, ac = minjerk(bt[a], bv[a], bn[a], t)
+        p, v, ac = hermite5(bt[a], bv[0, a], bv[1, a], bn[a], t)
         pos[a] = p
         vel[a] = v
         acc[a] = ac
@@ -157,6 +158,8 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
     inner = (integral gain, feedforward share); obs = (l1, l2)."""
     act_bw, fmax, dac = act[0], act[1], act[2]
     ki, ff = inner[0], inner[1]
+    rf = 1.0 - math.exp(-inner[2] * ti) if inner[2] > 0.0 else 0.0
+    afilt = np.zeros(6)
     l1, l2 = obs[0], obs[1]
     rot = np.empty((3, 3))
     cest = y[0:3].copy()
@@ -270,6 +273,10 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
         for a in range(3):
             adesp[a] = acc_ref[a] - bacc[a] - tmp3[a] - from_fk[a]
             adesp[3 + a] = acc_ref[3 + a]
+        if rf > 0.0:
+            for a in range(6):
+                afilt[a] += rf * (adesp[a] - afilt[a])
+                adesp[a] = afilt[a]
         # measured platform acceleration in B: a_c = am - b''
         for a in range(6):
             meas = am[a] - bacc[a] if a < 3 else am[a]

@@ -43,7 +43,8 @@ class RCIDTask:
 
     ``x`` and ``z``: tool-tip reference along the surface and along the inward normal
     (Waypoints, [m]); the industrial robot carries the RCID base along ``x`` so that the tip
-    would be at ``z_tip_home`` with the RCID at home; the RCID does the fine motion.
+    would be at ``z_tip_home`` with the RCID at home (default: the reference at t = 0, so
+    the run starts on its reference); the RCID does the fine motion.
     ``fd``: force limit along the normal (Waypoints, [N]); ``fd_tangential`` [N] and
     ``fd_torque`` [N m] limit the other axes.
     """
@@ -51,7 +52,7 @@ class RCIDTask:
     x: Waypoints
     z: Waypoints
     fd: Waypoints
-    z_tip_home: float = -2e-3
+    z_tip_home: float | None = None
     fd_tangential: float = 100.0
     fd_torque: float = 5.0
     duration: float = 10.0
@@ -74,16 +75,18 @@ class RCIDRun:
 
 
 def _waypoint_arrays(profiles):
+    """Pack three Waypoints: times (3, k), (values, rates) (2, 3, k), counts (3,)."""
     k = max(len(p.times) for p in profiles)
     bt = np.zeros((3, k))
-    bv = np.zeros((3, k))
+    bv = np.zeros((2, 3, k))
     bn = np.zeros(3, dtype=np.int64)
     for a, p in enumerate(profiles):
         n = len(p.times)
         bt[a, :n] = p.times
-        bv[a, :n] = p.values
+        bv[0, a, :n] = p.values
+        bv[1, a, :n] = p.rates
         bt[a, n:] = p.times[-1] + np.arange(1, k - n + 1)
-        bv[a, n:] = p.values[-1]
+        bv[0, a, n:] = p.values[-1]
         bn[a] = n
     return bt, bv, bn
 
@@ -112,9 +115,10 @@ def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationR
     geo = run.device.geometry
     tip_home = geo.home_position() + geo.tool_offset()
     # robot base: follows x, holds the home tip at z_tip_home
-    base_x = Waypoints(task.x.times, tuple(np.array(task.x.values) - tip_home[0]))
+    base_x = Waypoints(task.x.times, tuple(np.array(task.x.values) - tip_home[0]), task.x.rates)
     base_y = Waypoints((0.0,), (-tip_home[1],))
-    base_z = Waypoints((0.0,), (task.z_tip_home - tip_home[2],))
+    z_home = task.z.values[0] if task.z_tip_home is None else task.z_tip_home
+    base_z = Waypoints((0.0,), (z_home - tip_home[2],))
     bt, bv, bn = _waypoint_arrays((base_x, base_y, base_z))
 
     xd = np.zeros((n_ctrl, 6))
@@ -154,7 +158,7 @@ def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationR
     status, rows = sk.run_loop(
         y, n_inner, m_plant, m_ctrl, rates.plant_dt, rates.inner_dt, dev.base, dev.plat,
         geo.tool_offset(), dev.mp, dev.gravity, np.array([act.bandwidth, act.force_max, dac]),
-        sens, noise, np.array([il.integral_gain, il.feedforward]), np.array([l1, l2]),
+        sens, noise, np.array([il.integral_gain, il.feedforward, il.reference_filter]), np.array([l1, l2]),
         ctrl.params, cs, xd, vd, ad, fd, bt, bv, bn, run.surface.pack(),
         run.penetration_limit, dev.home_lengths, geo.stroke, rec, make_work(),
         np.zeros((1, 6)) if inject is None else np.ascontiguousarray(inject, dtype=float),

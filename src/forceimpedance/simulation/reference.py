@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import _validate as v
 from ..errors import ParameterError
-from ._profile import minjerk_many
+from ._profile import hermite5_many
 
 
 class Profile:
@@ -35,10 +35,7 @@ class Constant(Profile):
 
 @dataclass(frozen=True)
 class Waypoints(Profile):
-    """Minimum-jerk (quintic) segments between waypoints, at rest at each waypoint.
-
-    Before the first time the value holds the first waypoint, after the last the last.
-    A segment whose two values are equal is a dwell.
+    """Quintic segments through waypoints (:mod:`._profile`), held outside them.
 
     Parameters
     ----------
@@ -46,10 +43,15 @@ class Waypoints(Profile):
         Strictly increasing times [s].
     values : sequence of float
         Values at those times (position [m] or force [N]).
+    rates : sequence of float, optional
+        Rates at those times (default 0: rest at every waypoint, minimum-jerk moves); the
+        first and last must be 0. Equal rates with a consistent distance give a segment
+        at constant speed.
     """
 
     times: tuple
     values: tuple
+    rates: tuple | None = None
 
     def __post_init__(self):
         ts = tuple(v.finite(f"times[{i}]", t) for i, t in enumerate(self.times))
@@ -58,6 +60,15 @@ class Waypoints(Profile):
             raise ParameterError(
                 f"times and values must have the same length >= 1, got {len(ts)} and {len(vs)}"
             )
+        rs = (0.0,) * len(ts) if self.rates is None else tuple(
+            v.finite(f"rates[{i}]", r) for i, r in enumerate(self.rates)
+        )
+        if len(rs) != len(ts):
+            raise ParameterError(f"rates must have {len(ts)} values, got {len(rs)}")
+        if rs[0] != 0.0 or rs[-1] != 0.0:
+            raise ParameterError(
+                f"rates must start and end at 0, got {rs[0]!r} and {rs[-1]!r}"
+            )
         for i in range(1, len(ts)):
             if ts[i] <= ts[i - 1]:
                 raise ParameterError(
@@ -65,18 +76,19 @@ class Waypoints(Profile):
                 )
         object.__setattr__(self, "times", ts)
         object.__setattr__(self, "values", vs)
+        object.__setattr__(self, "rates", rs)
 
     def sample(self, t):
         t = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)))
         p = np.empty_like(t)
         vel = np.empty_like(t)
         acc = np.empty_like(t)
-        minjerk_many(np.array(self.times), np.array(self.values), t, p, vel, acc)
+        hermite5_many(*self.arrays(), t, p, vel, acc)
         return p, vel, acc
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """(times, values) as float arrays, for the compiled simulators."""
-        return np.array(self.times), np.array(self.values)
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(times, values, rates) as float arrays, for the compiled simulators."""
+        return np.array(self.times), np.array(self.values), np.array(self.rates)
 
 
 @dataclass(frozen=True)
