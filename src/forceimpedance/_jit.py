@@ -24,5 +24,5 @@ except ImportError:  # pragma: no cover
 def kernel(func):
     """Compile ``func`` in nopython mode when numba is available, else return it."""
     if HAVE_NUMBA:
-        return _numba.njit(cache=True, nogil=True)(func)
+        return _numba.njit(cache=True, nogil=True, error_model="numpy")(func)
     return func

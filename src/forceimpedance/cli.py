@@ -220,7 +220,7 @@ def cmd_run(args) -> int:
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
-    metrics = reproduce(Path(args.out), args.set or ())
+    reproduce(Path(args.out), args.set or ())
     print((Path(args.out) / "metrics.md").read_text())
     return 0
 
@@ -307,36 +307,61 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", required=True, help="output folder (created if missing)")
     d.set_defaults(func=cmd_demo)
 
-    sc = sub.add_parser("scenarios", help="list the registered scenarios",
-                        description="List the scenarios shipped with the package.")
+    sc = sub.add_parser(
+        "scenarios",
+        help="list the registered scenarios",
+        description="List the scenarios shipped with the package.",
+    )
     sc.set_defaults(func=cmd_scenarios)
 
-    r = sub.add_parser("run", help="run a scenario (name or TOML file)",
-                       description="Run one RCID scenario; writes its CSV, an overview plot "
-                       "and its metrics.")
+    r = sub.add_parser(
+        "run",
+        help="run a scenario (name or TOML file)",
+        description="Run one RCID scenario; writes its CSV, an overview plot and its metrics.",
+    )
     r.add_argument("scenario", help="registered name (see 'fic scenarios') or a TOML file")
-    r.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="override a scenario value, e.g. surface.stiffness=2e5 (repeatable)")
+    r.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. surface.stiffness=2e5 (repeatable)",
+    )
     r.add_argument("--out", required=True, help="output folder (created if missing)")
-    r.add_argument("--every", type=int, default=1,
-                   help="write every N-th sample to the CSV (default %(default)s)")
+    r.add_argument(
+        "--every",
+        type=int,
+        default=1,
+        help="write every N-th sample to the CSV (default %(default)s)",
+    )
     r.set_defaults(func=cmd_run)
 
-    rp = sub.add_parser("reproduce", help="the paper's two cases: Fig. 6 panels and metrics",
-                        description="Run case 1 and case 2; write fig6a.png ... fig6f.png, "
-                        "metrics.json and metrics.md (and the runs' CSV files).")
+    rp = sub.add_parser(
+        "reproduce",
+        help="the paper's two cases: Fig. 6 panels and metrics",
+        description="Run case 1 and case 2; write fig6a.png ... fig6f.png, "
+        "metrics.json and metrics.md (and the runs' CSV files).",
+    )
     rp.add_argument("--out", required=True, help="output folder (created if missing)")
-    rp.add_argument("--set", action="append", metavar="KEY=VALUE",
-                    help="override a value in both scenarios (repeatable)")
+    rp.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a value in both scenarios (repeatable)",
+    )
     rp.set_defaults(func=cmd_reproduce)
 
-    il = sub.add_parser("inner-loop", help="measure the RCID inner loop's bandwidth",
-                        description="Multisine measurement of the inner acceleration loop on "
-                        "the full nonlinear RCID model: per-axis bandwidth and cross-coupling.")
-    il.add_argument("--scenario", default="case1",
-                    help="scenario supplying the device (default %(default)s)")
-    il.add_argument("--set", action="append", metavar="KEY=VALUE",
-                    help="override a scenario value (repeatable)")
+    il = sub.add_parser(
+        "inner-loop",
+        help="measure the RCID inner loop's bandwidth",
+        description="Multisine measurement of the inner acceleration loop on "
+        "the full nonlinear RCID model: per-axis bandwidth and cross-coupling.",
+    )
+    il.add_argument(
+        "--scenario", default="case1", help="scenario supplying the device (default %(default)s)"
+    )
+    il.add_argument(
+        "--set", action="append", metavar="KEY=VALUE", help="override a scenario value (repeatable)"
+    )
     il.add_argument("--json", action="store_true", help="print one JSON object")
     il.set_defaults(func=cmd_inner_loop)
 

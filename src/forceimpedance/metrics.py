@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .record import SimulationResult
+from .errors import ParameterError
 from .rcid.simulate import RCIDRun
+from .record import SimulationResult
 
 CONTACT_N = 0.5  # N, a force above this counts as contact (5x the force sensor noise)
 
@@ -38,7 +39,9 @@ def free_space_error_after(r: SimulationResult, delay: float = 1.0) -> float:
         return float(tracking_error(r).max())
     m = r.t >= t1 + delay
     if not m.any():
-        return float("nan")
+        raise ParameterError(
+            f"the run ends less than {delay:g} s after the last contact: no free-space error"
+        )
     return float(tracking_error(r)[m].max())
 
 
@@ -54,20 +57,35 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
     half = 0.5 * s.hump_width
     depth = max(run.task.z.values)
     on_depth = np.abs(r.xd_z - depth) < 1e-9
-    before = on_depth & (r.tip_x > s.hump_center - half - 0.030) & (r.tip_x < s.hump_center - half - 0.005)
-    after = on_depth & (r.tip_x > s.hump_center + half + 0.005) & (r.tip_x < s.hump_center + half + 0.030)
+    before = (
+        on_depth
+        & (r.tip_x > s.hump_center - half - 0.030)
+        & (r.tip_x < s.hump_center - half - 0.005)
+    )
+    after = (
+        on_depth
+        & (r.tip_x > s.hump_center + half + 0.005)
+        & (r.tip_x < s.hump_center + half + 0.030)
+    )
     hump = on_depth & (np.abs(r.tip_x - s.hump_center) < half)
     pen_ref = depth - s.z0
     prediction = kd * ke / (kd + ke) * pen_ref
-    f_before = float(r.fe_z[before].mean()) if before.any() else float("nan")
-    f_after = float(r.fe_z[after].mean()) if after.any() else float("nan")
+    if not (before.any() and after.any() and hump.any()):
+        raise ParameterError(
+            "case1 metrics need the tool to slide over the flat parts and the hump at the "
+            "contact depth; this run does not"
+        )
+    f_before = float(r.fe_z[before].mean())
+    f_after = float(r.fe_z[after].mean())
     return {
         "flat_force_N": 0.5 * (f_before + f_after),
         "flat_force_before_N": f_before,
         "flat_force_after_N": f_after,
         "impedance_prediction_N": prediction,
-        "flat_force_error_pct": 100.0 * max(abs(f_before - prediction), abs(f_after - prediction)) / prediction,
-        "hump_force_max_N": float(r.fe_z[hump].max()) if hump.any() else float("nan"),
+        "flat_force_error_pct": 100.0
+        * max(abs(f_before - prediction), abs(f_after - prediction))
+        / prediction,
+        "hump_force_max_N": float(r.fe_z[hump].max()),
         "force_limit_N": float(r.fd.max()),
         "impact_force_peak_N": impact_peak(r),
         "free_space_error_after_mm": 1e3 * free_space_error_after(r),
@@ -82,6 +100,10 @@ def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase) -> dict:
     transient after the tool leaves the surface."""
     t0, t1 = (float(x) for x in force_phase)
     m = (r.t >= t0) & (r.t <= t1)
+    if not m.any():
+        raise ParameterError(
+            f"metrics.force_phase [{t0:g}, {t1:g}] s lies outside the run (0 to {r.t[-1]:g} s)"
+        )
     err = r.fe_z[m] - r.fd[m]
     rms = float(np.sqrt(np.mean(err**2)))
     mean_fd = float(r.fd[m].mean())

@@ -15,12 +15,24 @@ from .scenario import load
 CHECKS = {
     "case1": [
         ("hump force <= 1.15 fd", lambda m: m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]),
-        ("flat force within 5 % of the impedance prediction", lambda m: m["flat_force_error_pct"] <= 5.0),
-        ("tracking error < 0.05 mm from 1 s after leaving contact", lambda m: m["free_space_error_after_mm"] < 0.05),
+        (
+            "flat force within 5 % of the impedance prediction",
+            lambda m: m["flat_force_error_pct"] <= 5.0,
+        ),
+        (
+            "tracking error < 0.05 mm from 1 s after leaving contact",
+            lambda m: m["free_space_error_after_mm"] < 0.05,
+        ),
     ],
     "case2": [
-        ("force RMS error <= 5 % of the mean desired force", lambda m: m["force_rms_error_pct"] <= 5.0),
-        ("position never beyond xd by more than 0.1 mm in contact", lambda m: m["position_excess_max_mm"] <= 0.1),
+        (
+            "force RMS error <= 5 % of the mean desired force",
+            lambda m: m["force_rms_error_pct"] <= 5.0,
+        ),
+        (
+            "position never beyond xd by more than 0.1 mm in contact",
+            lambda m: m["position_excess_max_mm"] <= 0.1,
+        ),
     ],
 }
 

@@ -15,7 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 from .errors import ParameterError
-from .gains import PAPER_BD, PAPER_KD, PAPER_KF, PAPER_MD, DEFAULT_ALPHA, Impedance
+from .gains import DEFAULT_ALPHA, PAPER_BD, PAPER_KD, PAPER_KF, PAPER_MD, ForceLoop, Impedance
 from .rcid.params import (
     Actuators,
     Geometry,
@@ -170,10 +170,15 @@ def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
 
 def _build_rcid(d: dict) -> RCIDRun:
     g = d.get("gains", {})
-    md, bd, kd = g.get("Md", list(PAPER_MD)), g.get("Bd", list(PAPER_BD)), g.get("Kd", list(PAPER_KD))
+    md, bd, kd = (
+        g.get("Md", list(PAPER_MD)),
+        g.get("Bd", list(PAPER_BD)),
+        g.get("Kd", list(PAPER_KD)),
+    )
     Impedance(md, bd, kd, "d")
     free = Impedance(g.get("Mx", md), g.get("Bx", bd), g.get("Kx", kd), "x")
     contact = Impedance(g.get("Mf", md), g.get("Bf", bd), g.get("Kf", kd), "f")
+    force_loop = ForceLoop(g.get("KF", PAPER_KF), g.get("alpha", DEFAULT_ALPHA))
     task_d = d.get("task", {})
     duration = _num("duration", d.get("duration", 10.0))
     task = RCIDTask(
@@ -197,8 +202,8 @@ def _build_rcid(d: dict) -> RCIDRun:
         surface=Surface(**d.get("surface", {})),
         free=free,
         contact=contact,
-        KF=g.get("KF", PAPER_KF),
-        alpha=g.get("alpha", DEFAULT_ALPHA),
+        KF=tuple(force_loop.KF),
+        alpha=tuple(force_loop.alpha),
         rates=rates,
         device=device,
         seed=seed,

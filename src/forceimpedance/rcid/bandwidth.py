@@ -4,7 +4,8 @@ In free space a multisine (lines at whole hertz, random phases from a seeded gen
 added to the task acceleration reference of one axis at a time, while the impedance
 controller keeps the platform near its home pose. After one period of settling, the DFT at
 the excited lines of the true tool-tip acceleration over the next period, divided by that of
-the total acceleration reference the inner loop received, gives ``G(jw)`` on every axis. The bandwidth of an
+the total acceleration reference the inner loop received, gives ``G(jw)`` on every axis.
+The bandwidth of an
 axis is where ``|G|`` first falls below ``1/sqrt(2)`` (log-interpolated between lines); the
 cross-coupling is the largest off-axis response relative to the excited one.
 """
@@ -31,7 +32,9 @@ class InnerLoopResponse:
 
     def as_dict(self) -> dict:
         return {
-            "bandwidth_rad_s": {ax: float(b) for ax, b in zip(AXES, self.bandwidth_rad_s, strict=True)},
+            "bandwidth_rad_s": {
+                ax: float(b) for ax, b in zip(AXES, self.bandwidth_rad_s, strict=True)
+            },
             "cross_coupling": {ax: float(c) for ax, c in zip(AXES, self.coupling, strict=True)},
         }
 

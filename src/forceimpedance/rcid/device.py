@@ -10,6 +10,7 @@ from .._linalg import quat_to_rot
 from ..errors import ParameterError, SimulationError
 from . import model as k
 from .params import RCIDParams, pack_mass
+from .workspace import make_work
 
 
 @dataclass(frozen=True)
@@ -42,16 +43,16 @@ class RCID:
         self.plat = g.platform_points()
         self.mp = pack_mass(self.params.mass)
         self.gravity = np.array([0.0, 0.0, self.params.gravity])
+        self._ws = make_work()
         self.home = Pose(g.home_position(), np.array([1.0, 0.0, 0.0, 0.0]))
         self.home_lengths = self.inverse_kinematics(self.home)
-        self._work = np.zeros(64)
 
     # -- kinematics -------------------------------------------------------------------
     def inverse_kinematics(self, pose: Pose) -> np.ndarray:
         """Leg lengths [m]."""
         out = np.empty(6)
         k.inverse_kinematics(
-            np.asarray(pose.position, float), pose.rotation(), self.base, self.plat, out
+            np.asarray(pose.position, float), pose.rotation(), self.base, self.plat, out, self._ws
         )
         return out
 
@@ -74,7 +75,8 @@ class RCID:
             i = int(bad[0])
             raise SimulationError(
                 f"leg {i} length {lengths[i] * 1e3:.3f} mm is outside the stroke "
-                f"{self.home_lengths[i] * 1e3:.3f} +- {stroke * 1e3:g} mm: pose outside the workspace"
+                f"{self.home_lengths[i] * 1e3:.3f} +- {stroke * 1e3:g} mm: "
+                "pose outside the workspace"
             )
 
     def forward_kinematics(
@@ -88,7 +90,7 @@ class RCID:
         guess = guess or self.home
         c = np.array(guess.position, dtype=float)
         q = np.array(guess.quaternion, dtype=float)
-        it = k.forward_kinematics(lengths, c, q, self.base, self.plat, tol, max_iter)
+        it = k.forward_kinematics(lengths, c, q, self.base, self.plat, tol, max_iter, self._ws)
         if it == -1:
             raise SimulationError("forward kinematics: singular Jacobian (pose at a singularity)")
         if it == -2:
@@ -108,7 +110,7 @@ class RCID:
         g = self.gravity if gravity is None else np.asarray(gravity, float)
         k.dynamics_terms(np.asarray(pose.position, float), pose.rotation(),
                          np.asarray(v, float), np.asarray(w, float), self.base, self.plat,
-                         self.mp, g, mass, bias, grav, jac, ldot, self._work)  # fmt: skip
+                         self.mp, g, mass, bias, grav, jac, ldot, self._ws)  # fmt: skip
         return mass, bias, grav, jac, ldot
 
     def acceleration(self, pose: Pose, v, w, leg_force=None, wrench=None, gravity=None):
@@ -120,7 +122,7 @@ class RCID:
         wr = np.zeros(6) if wrench is None else np.asarray(wrench, float)
         ok = k.forward_dynamics(np.asarray(pose.position, float), pose.rotation(),
                                 np.asarray(v, float), np.asarray(w, float), self.base,
-                                self.plat, self.mp, g, f, wr, acc, mass, self._work)  # fmt: skip
+                                self.plat, self.mp, g, f, wr, acc, mass, self._ws)  # fmt: skip
         if not ok:
             raise SimulationError("mass matrix is singular")
         return acc

@@ -21,7 +21,8 @@ With ``P = (I - u u^T)/l`` the leg kinematics are ``u' = P a'`` and ``u'' = P a'
     N1 = (m1 e1^2 + I1 + I2) P - m2 e2 (I - e2 P)
     N  = m2 (I - e2 P)^2 + (m1 e1^2 + I1 + I2) P^2       (symmetric)
 
-so ``M(X) xi' + h(X, xi) = Q``: ``M = M_P + sum A^T N A``, ``h = h_P + sum A^T (N gamma + N1 beta)``;
+so ``M(X) xi' + h(X, xi) = Q`` with ``M = M_P + sum A^T N A`` and
+``h = h_P + sum A^T (N gamma + N1 beta)``;
 gravity gives ``Q_g = (m g, 0) + sum A^T (m1 e1 P + m2 (I - e2 P)) g``; the leg forces f give
 ``J^T f``. ``tests/test_rcid_model.py`` checks M against the bodies' kinetic energy by finite
 differences and the whole model against Euler-Lagrange equations formed numerically.
@@ -31,10 +32,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .._jit import kernel
-from .._linalg import cross, quat_apply_rotvec, quat_to_rot, solve_inplace
+from .._linalg import quat_apply_rotvec, quat_to_rot, solve_inplace
 from .params import MP_E1, MP_E2, MP_I1, MP_I2, MP_IXX, MP_IYY, MP_IZZ, MP_M, MP_M1, MP_M2
 
 
@@ -67,14 +66,18 @@ def jacobian_from_legs(r, u, jac):
 
 
 @kernel
-def dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot, work):
+def dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot, ws):
     """Mass matrix ``mass`` (6x6), bias ``bias`` (6), gravity force ``grav`` (6), Jacobian
     ``jac`` (6x6) and leg rates ``ldot`` (6) at the state (c, R, v, w) for gravity g (3).
 
-    ``work`` is a scratch array of at least 64 floats."""
-    r = np.empty((6, 3))
-    u = np.empty((6, 3))
-    lengths = np.empty(6)
+    Every 3x3 leg matrix is of the form ``alpha I + beta P`` with ``P = (I - u u^T)/l``
+    (``P^2 = P/l``), so ``N = nA I - nB u u^T`` with ``nB = (m2 e2^2 + kr)/l^2 - 2 m2 e2/l``,
+    ``nA = m2 + nB`` and ``A^T N A`` has the closed-form blocks
+    ``[[N, -nA S - nB u q^T], [nA S - nB q u^T, nA (|r|^2 I - r r^T) - nB q q^T]]``
+    with ``S = [r]x`` and ``q = r x u``. ``ws`` supplies scratch arrays."""
+    r = ws.r6
+    u = ws.u6
+    lengths = ws.l6
     leg_vectors(c, rot, base, plat, r, u, lengths)
     jacobian_from_legs(r, u, jac)
     m = mp[MP_M]
@@ -83,139 +86,132 @@ def dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot,
         grav[i] = 0.0
         for k in range(6):
             mass[i, k] = 0.0
-    # platform
-    ib = (mp[MP_IXX], mp[MP_IYY], mp[MP_IZZ])
+    # platform: m v' ; I_W w' + w x I_W w
+    ixx, iyy, izz = mp[MP_IXX], mp[MP_IYY], mp[MP_IZZ]
     for a in range(3):
         mass[a, a] = m
         grav[a] = m * g[a]
         for b in range(3):
-            s = 0.0
-            for k in range(3):
-                s += rot[a, k] * ib[k] * rot[b, k]
-            mass[3 + a, 3 + b] = s
-    iw = work[0:3]
-    for a in range(3):
-        iw[a] = mass[3 + a, 3] * w[0] + mass[3 + a, 4] * w[1] + mass[3 + a, 5] * w[2]
-    gyro = work[3:6]
-    cross(w, iw, gyro)
-    bias[3] = gyro[0]
-    bias[4] = gyro[1]
-    bias[5] = gyro[2]
+            mass[3 + a, 3 + b] = (
+                rot[a, 0] * ixx * rot[b, 0]
+                + rot[a, 1] * iyy * rot[b, 1]
+                + (rot[a, 2] * izz * rot[b, 2])
+            )
+    iw0 = mass[3, 3] * w[0] + mass[3, 4] * w[1] + mass[3, 5] * w[2]
+    iw1 = mass[4, 3] * w[0] + mass[4, 4] * w[1] + mass[4, 5] * w[2]
+    iw2 = mass[5, 3] * w[0] + mass[5, 4] * w[1] + mass[5, 5] * w[2]
+    bias[3] = w[1] * iw2 - w[2] * iw1
+    bias[4] = w[2] * iw0 - w[0] * iw2
+    bias[5] = w[0] * iw1 - w[1] * iw0
     # legs
     m1, e1, m2, e2 = mp[MP_M1], mp[MP_E1], mp[MP_M2], mp[MP_E2]
-    it = mp[MP_I1] + mp[MP_I2]
-    kr = m1 * e1 * e1 + it
-    adot = work[6:9]
-    wr = work[9:12]
-    gam = work[12:15]
-    udot = work[15:18]
-    beta = work[18:21]
-    y = work[21:24]
-    yg = work[24:27]
-    ry = work[27:30]
-    pm = np.empty((3, 3))
-    nm = np.empty((3, 3))
-    n1 = np.empty((3, 3))
-    sn = np.empty((3, 3))
+    kr = m1 * e1 * e1 + mp[MP_I1] + mp[MP_I2]
+    c1 = kr + m2 * e2 * e2
+    y = ws.dt_y
+    yg = ws.dt_yg
     for i in range(6):
-        ri = r[i]
-        ui = u[i]
-        ln = lengths[i]
-        cross(w, ri, wr)
-        for k in range(3):
-            adot[k] = v[k] + wr[k]
-        ld = ui[0] * adot[0] + ui[1] * adot[1] + ui[2] * adot[2]
+        rx, ry, rz = r[i, 0], r[i, 1], r[i, 2]
+        ux, uy, uz = u[i, 0], u[i, 1], u[i, 2]
+        il = 1.0 / lengths[i]
+        # a' = v + w x r ; l' = u . a' ; u' = (a' - l' u)/l ; gamma = w x (w x r)
+        wrx = w[1] * rz - w[2] * ry
+        wry = w[2] * rx - w[0] * rz
+        wrz = w[0] * ry - w[1] * rx
+        ax, ay, az = v[0] + wrx, v[1] + wry, v[2] + wrz
+        ld = ux * ax + uy * ay + uz * az
         ldot[i] = ld
-        cross(w, wr, gam)
-        ud2 = 0.0
-        for k in range(3):
-            udot[k] = (adot[k] - ld * ui[k]) / ln
-            ud2 += udot[k] * udot[k]
-        for k in range(3):
-            beta[k] = -(ud2 * ui[k] + 2.0 * ld * udot[k] / ln)
-        for a in range(3):
-            for b in range(3):
-                ident = 1.0 if a == b else 0.0
-                pm[a, b] = (ident - ui[a] * ui[b]) / ln
-        for a in range(3):
-            for b in range(3):
-                ident = 1.0 if a == b else 0.0
-                p2 = 0.0
-                q2 = 0.0
-                for k in range(3):
-                    ik = 1.0 if a == k else 0.0
-                    kb = 1.0 if k == b else 0.0
-                    p2 += pm[a, k] * pm[k, b]
-                    q2 += (ik - e2 * pm[a, k]) * (kb - e2 * pm[k, b])
-                nm[a, b] = m2 * q2 + kr * p2
-                n1[a, b] = kr * pm[a, b] - m2 * e2 * (ident - e2 * pm[a, b])
-        for a in range(3):
-            s = 0.0
-            sg = 0.0
-            for b in range(3):
-                s += nm[a, b] * gam[b] + n1[a, b] * beta[b]
-                ident = 1.0 if a == b else 0.0
-                sg += (m1 * e1 * pm[a, b] + m2 * (ident - e2 * pm[a, b])) * g[b]
-            y[a] = s
-            yg[a] = sg
+        gx = w[1] * wrz - w[2] * wry
+        gy = w[2] * wrx - w[0] * wrz
+        gz = w[0] * wry - w[1] * wrx
+        udx, udy, udz = (ax - ld * ux) * il, (ay - ld * uy) * il, (az - ld * uz) * il
+        ud2 = udx * udx + udy * udy + udz * udz
+        # beta = -(|u'|^2 u + 2 l' u'/l); P beta = -2 l' u'/l^2 (u' is normal to u)
+        bx = -(ud2 * ux + 2.0 * ld * udx * il)
+        by = -(ud2 * uy + 2.0 * ld * udy * il)
+        bz = -(ud2 * uz + 2.0 * ld * udz * il)
+        k = -2.0 * ld * il * il
+        pbx, pby, pbz = k * udx, k * udy, k * udz
+        # P gamma
+        ug = ux * gx + uy * gy + uz * gz
+        pgx, pgy, pgz = (gx - ug * ux) * il, (gy - ug * uy) * il, (gz - ug * uz) * il
+        # N = m2 I + cN P, N1 = -m2 e2 I + c1 P
+        cn = (m2 * e2 * e2 + kr) * il - 2.0 * m2 * e2
+        y[0] = m2 * gx + cn * pgx - m2 * e2 * bx + c1 * pbx
+        y[1] = m2 * gy + cn * pgy - m2 * e2 * by + c1 * pby
+        y[2] = m2 * gz + cn * pgz - m2 * e2 * bz + c1 * pbz
+        # gravity on the leg bodies: (m2 I + (m1 e1 - m2 e2) P) g
+        cg = m1 * e1 - m2 * e2
+        ugr = ux * g[0] + uy * g[1] + uz * g[2]
+        yg[0] = m2 * g[0] + cg * (g[0] - ugr * ux) * il
+        yg[1] = m2 * g[1] + cg * (g[1] - ugr * uy) * il
+        yg[2] = m2 * g[2] + cg * (g[2] - ugr * uz) * il
         # A^T y = (y, r x y)
-        cross(ri, y, ry)
-        for a in range(3):
-            bias[a] += y[a]
-            bias[3 + a] += ry[a]
-        cross(ri, yg, ry)
-        for a in range(3):
-            grav[a] += yg[a]
-            grav[3 + a] += ry[a]
-        # A^T N A = [[N, -N S], [S N, -S N S]] with S = [r]x
-        for b in range(3):
-            col = nm[:, b]
-            cross(ri, col, ry)  # column b of S N
-            for a in range(3):
-                sn[a, b] = ry[a]
+        bias[0] += y[0]
+        bias[1] += y[1]
+        bias[2] += y[2]
+        bias[3] += ry * y[2] - rz * y[1]
+        bias[4] += rz * y[0] - rx * y[2]
+        bias[5] += rx * y[1] - ry * y[0]
+        grav[0] += yg[0]
+        grav[1] += yg[1]
+        grav[2] += yg[2]
+        grav[3] += ry * yg[2] - rz * yg[1]
+        grav[4] += rz * yg[0] - rx * yg[2]
+        grav[5] += rx * yg[1] - ry * yg[0]
+        # A^T N A with N = nA I - nB u u^T
+        nb = cn * il
+        na = m2 + nb
+        qx, qy, qz = ry * uz - rz * uy, rz * ux - rx * uz, rx * uy - ry * ux
+        rr = rx * rx + ry * ry + rz * rz
+        uv = ws.dt_u
+        qv = ws.dt_q
+        rv = ws.dt_r
+        uv[0], uv[1], uv[2] = ux, uy, uz
+        qv[0], qv[1], qv[2] = qx, qy, qz
+        rv[0], rv[1], rv[2] = rx, ry, rz
         for a in range(3):
             for b in range(3):
-                mass[a, b] += nm[a, b]
-                mass[3 + a, b] += sn[a, b]
-                mass[b, 3 + a] += sn[a, b]  # -N S = (S N)^T
-        for a in range(3):
-            row = sn[a, :]
-            # (-S N S)[a, :] = -(S N) S: row of (S N) times S, negated; x S = -(r x .) ^T
-            # (x^T S)_b = (x x r)_b ... computed as -(row . S[:, b])
-            for b in range(3):
-                sb0 = 0.0
-                sb1 = 0.0
-                sb2 = 0.0
-                if b == 0:
-                    sb0, sb1, sb2 = 0.0, ri[2], -ri[1]
-                elif b == 1:
-                    sb0, sb1, sb2 = -ri[2], 0.0, ri[0]
-                else:
-                    sb0, sb1, sb2 = ri[1], -ri[0], 0.0
-                mass[3 + a, 3 + b] -= row[0] * sb0 + row[1] * sb1 + row[2] * sb2
+                mass[a, b] -= nb * uv[a] * uv[b]
+                mass[3 + a, 3 + b] -= na * rv[a] * rv[b] + nb * qv[a] * qv[b]
+                low = nb * qv[a] * uv[b]
+                mass[3 + a, b] -= low
+                mass[b, 3 + a] -= low
+            mass[a, a] += na
+            mass[3 + a, 3 + a] += na * rr
+        # the na [r]x part of the lower block (and its transpose above)
+        mass[3, 1] -= na * rz
+        mass[3, 2] += na * ry
+        mass[4, 0] += na * rz
+        mass[4, 2] -= na * rx
+        mass[5, 0] -= na * ry
+        mass[5, 1] += na * rx
+        mass[1, 3] -= na * rz
+        mass[2, 3] += na * ry
+        mass[0, 4] += na * rz
+        mass[2, 4] -= na * rx
+        mass[0, 5] -= na * ry
+        mass[1, 5] += na * rx
 
 
 @kernel
-def inverse_kinematics(c, rot, base, plat, lengths):
+def inverse_kinematics(c, rot, base, plat, lengths, ws):
     """Leg lengths [m] of the pose (c, R)."""
-    r = np.empty((6, 3))
-    u = np.empty((6, 3))
-    leg_vectors(c, rot, base, plat, r, u, lengths)
+    leg_vectors(c, rot, base, plat, ws.r6, ws.u6, lengths)
 
 
 @kernel
-def forward_kinematics(lengths, c, q, base, plat, tol, max_iter):
+def forward_kinematics(lengths, c, q, base, plat, tol, max_iter, ws):
     """Newton-Raphson on the pose (c, q) from the initial guess in place.
 
     Returns the iteration count, or -1 when the Jacobian is singular, or -2 when it did not
     converge to ``tol`` [m] in ``max_iter`` iterations."""
-    rot = np.empty((3, 3))
-    r = np.empty((6, 3))
-    u = np.empty((6, 3))
-    ln = np.empty(6)
-    jac = np.empty((6, 6))
-    res = np.empty(6)
-    qn = np.empty(4)
+    rot = ws.fk_rot
+    r = ws.r6
+    u = ws.u6
+    ln = ws.l6
+    jac = ws.fk_jac
+    res = ws.fk_res
+    qn = ws.fk_q
     for it in range(max_iter + 1):
         quat_to_rot(q, rot)
         leg_vectors(c, rot, base, plat, r, u, ln)
@@ -239,14 +235,14 @@ def forward_kinematics(lengths, c, q, base, plat, tol, max_iter):
 
 
 @kernel
-def forward_dynamics(c, rot, v, w, base, plat, mp, g, leg_force, wrench, acc, mass, work):
+def forward_dynamics(c, rot, v, w, base, plat, mp, g, leg_force, wrench, acc, mass, ws):
     """Platform acceleration ``acc = (v', w')`` under leg forces and an external wrench
     (force, torque about the platform centre of mass) [N, N m]. Returns False if singular."""
-    bias = np.empty(6)
-    grav = np.empty(6)
-    jac = np.empty((6, 6))
-    ldot = np.empty(6)
-    dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot, work)
+    bias = ws.bias
+    grav = ws.grav
+    jac = ws.jac
+    ldot = ws.ldot
+    dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot, ws)
     cl = mp[10]
     for a in range(6):
         s = grav[a] + wrench[a] - bias[a]

@@ -4,8 +4,9 @@ Per inner-loop tick (period Ti): sensors are sampled, the pose is found by forwa
 from the measured leg lengths, the velocity observer is updated; every ``m_ctrl`` ticks the
 force-impedance controller (the same kernel as :class:`ForceImpedanceController`) computes the
 task acceleration reference; the inner loop turns it into leg force commands (DAC), held
-while the plant (rigid bodies + actuators + contact) is integrated by RK4 over ``m_plant``
-steps of h. State ``y``: platform CoM position c (3), quaternion (4), linear and angular
+while the plant is integrated over ``m_plant`` steps of h: rigid bodies and contact by RK4,
+the first-order actuators exactly. State ``y``: platform CoM position c (3), quaternion (4),
+linear and angular
 velocity (6), actual leg forces (6), all in the base frame B.
 """
 
@@ -16,7 +17,7 @@ import math
 import numpy as np
 
 from .._jit import kernel
-from .._linalg import cross, quat_apply_rotvec, quat_rotvec, quat_to_rot, solve_inplace
+from .._linalg import cross, quat_rotvec, quat_to_rot, solve_inplace
 from ..controllers._kernel import ACC, UL, UP, XD, controller_step
 from ..simulation._profile import hermite5
 from .model import dynamics_terms, forward_kinematics, leg_vectors
@@ -64,15 +65,13 @@ def base_motion(bt, bv, bn, t, pos, vel, acc):
 
 
 @kernel
-def plant_derivative(y, fcmd, t, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn,
-                     dy, force_tip, ws):  # fmt: skip
-    """dy/dt; force_tip receives the contact force on the tool (W). Returns penetration."""
+def plant_derivative(y, legf, bp, bvel, bacc, base, plat, rtool, mp, g, sp, dy, force_tip, ws):
+    """dy/dt of the rigid bodies under the leg forces ``legf`` (the actuator states are
+    advanced exactly, see :func:`rk4_step`), with the robot-carried base at position ``bp``,
+    velocity ``bvel``, acceleration ``bacc``; force_tip receives the contact force on the tool
+    (W). Returns the penetration."""
     rot = ws.rot
     quat_to_rot(y[3:7], rot)
-    bp = ws.v3a
-    bvel = ws.v3b
-    bacc = ws.v3c
-    base_motion(bt, bv, bn, t, bp, bvel, bacc)
     geff = ws.v3d
     for a in range(3):
         geff[a] = g[a] - bacc[a]
@@ -95,13 +94,13 @@ def plant_derivative(y, fcmd, t, base, plat, rtool, mp, g, act_bw, sp, bt, bv, b
         wrench[a] = force_tip[a]
         wrench[3 + a] = tq[a]
     dynamics_terms(y[0:3], rot, y[7:10], y[10:13], base, plat, mp, geff,
-                   ws.mass, ws.bias, ws.grav, ws.jac, ws.ldot, ws.work)  # fmt: skip
+                   ws.mass, ws.bias, ws.grav, ws.jac, ws.ldot, ws)  # fmt: skip
     acc = ws.acc
     cl = mp[10]
     for a in range(6):
         s = ws.grav[a] + wrench[a] - ws.bias[a]
         for i in range(6):
-            s += ws.jac[i, a] * (y[13 + i] - cl * ws.ldot[i])
+            s += ws.jac[i, a] * (legf[i] - cl * ws.ldot[i])
         acc[a] = s
     solve_inplace(ws.mass, acc, 6)
     # kinematics
@@ -115,34 +114,42 @@ def plant_derivative(y, fcmd, t, base, plat, rtool, mp, g, act_bw, sp, bt, bv, b
     dy[6] = 0.5 * (w0 * q2 - w1 * q1 + w2 * q0)
     for a in range(6):
         dy[7 + a] = acc[a]
-        dy[13 + a] = act_bw * (fcmd[a] - y[13 + a])
+        dy[13 + a] = 0.0
     return pen
 
 
 @kernel
-def rk4_step(y, fcmd, t, h, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn, ws):
-    """One RK4 step of the plant in place. Returns the penetration at the start."""
-    k1, k2, k3, k4, ytmp, ftip = ws.k1, ws.k2, ws.k3, ws.k4, ws.ytmp, ws.ftip
-    pen = plant_derivative(y, fcmd, t, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn,
-                           k1, ftip, ws)  # fmt: skip
+def rk4_step(y, k1, fcmd, t, h, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn, ws):
+    """One RK4 step of the rigid bodies in place, from the derivative ``k1`` already
+    evaluated at (y, t). The leg forces follow their first-order actuators exactly for the
+    held command: ``f(t + s) = fcmd + (f(t) - fcmd) exp(-act_bw s)`` (the stiffest part of
+    the plant is thus not left to the explicit integrator)."""
+    k2, k3, k4, ytmp, ftip, legf = ws.k2, ws.k3, ws.k4, ws.ytmp, ws.ftip, ws.legf
+    bp, bvel, bacc = ws.v3a, ws.v3b, ws.v3c
+    eh2 = math.exp(-0.5 * act_bw * h)
+    eh = eh2 * eh2
+    for i in range(6):
+        legf[i] = fcmd[i] + (y[13 + i] - fcmd[i]) * eh2
+    base_motion(bt, bv, bn, t + 0.5 * h, bp, bvel, bacc)
     for i in range(N_Y):
         ytmp[i] = y[i] + 0.5 * h * k1[i]
-    plant_derivative(ytmp, fcmd, t + 0.5 * h, base, plat, rtool, mp, g, act_bw, sp, bt, bv,
-                     bn, k2, ftip, ws)  # fmt: skip
+    plant_derivative(ytmp, legf, bp, bvel, bacc, base, plat, rtool, mp, g, sp, k2, ftip, ws)
     for i in range(N_Y):
         ytmp[i] = y[i] + 0.5 * h * k2[i]
-    plant_derivative(ytmp, fcmd, t + 0.5 * h, base, plat, rtool, mp, g, act_bw, sp, bt, bv,
-                     bn, k3, ftip, ws)  # fmt: skip
+    plant_derivative(ytmp, legf, bp, bvel, bacc, base, plat, rtool, mp, g, sp, k3, ftip, ws)
+    for i in range(6):
+        legf[i] = fcmd[i] + (y[13 + i] - fcmd[i]) * eh
+    base_motion(bt, bv, bn, t + h, bp, bvel, bacc)
     for i in range(N_Y):
         ytmp[i] = y[i] + h * k3[i]
-    plant_derivative(ytmp, fcmd, t + h, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn,
-                     k4, ftip, ws)  # fmt: skip
+    plant_derivative(ytmp, legf, bp, bvel, bacc, base, plat, rtool, mp, g, sp, k4, ftip, ws)
     for i in range(N_Y):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    for i in range(6):
+        y[13 + i] = legf[i]
     qn = math.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2 + y[6] ** 2)
     for i in range(3, 7):
         y[i] /= qn
-    return pen
 
 
 @kernel
@@ -207,14 +214,14 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
     for k in range(n_inner):
         t = k * ti
         # --- true state and its derivative (accelerometers read the true acceleration)
-        pen = plant_derivative(y, fcmd, t, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn,
-                               dy0, ftrue, ws)  # fmt: skip
+        base_motion(bt, bv, bn, t, bp, bvel, bacc)
+        pen = plant_derivative(y, y[13:19], bp, bvel, bacc, base, plat, rtool, mp, g, sp, dy0,
+                               ftrue, ws)  # fmt: skip
         for i in range(N_Y):
             if not math.isfinite(y[i]):
                 return STATUS_NONFINITE, k
         if pen > pen_limit:
             return STATUS_PENETRATION, k
-        base_motion(bt, bv, bn, t, bp, bvel, bacc)
         quat_to_rot(y[3:7], rot)
         # --- sensors
         leg_vectors(y[0:3], rot, base, plat, rr, uu, lt)
@@ -230,7 +237,8 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
             fem[a] = quantize(-ftrue[a] + sens[3, 0] * noise[k, 12 + a], sens[3, 1])
             fem[3 + a] = quantize(sens[4, 0] * noise[k, 15 + a], sens[4, 1])
         # --- pose from the measured legs (warm start)
-        it = forward_kinematics(lmeas, cest, qest, base, plat, 1e-12, 4)
+        # 1e-10 m: far below the leg sensors' 0.5 um resolution
+        it = forward_kinematics(lmeas, cest, qest, base, plat, 1e-10, 4, ws)
         if it == -1:
             return STATUS_FK, k
         quat_to_rot(qest, rot)
@@ -289,7 +297,7 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
             xi[3 + a] = vh[3 + a]
             geff[a] = g[a] - bacc[a]
         dynamics_terms(cest, rot, xi[0:3], xi[3:6], base, plat, mp, geff, mass, bias, grav,
-                       jac, ldot, ws.work)  # fmt: skip
+                       jac, ldot, ws)  # fmt: skip
         # measured contact wrench on the platform at its CoM (force on the tool = -fe)
         cross(rt, fem[0:3], tmp3)
         for a in range(3):
@@ -345,6 +353,12 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
         row[R_PEN] = pen
         row[R_FD] = fdk[2]
         # --- plant over one inner period
+        # the derivative at the tick (dy0) is the first RK4 stage of the first step
         for j in range(m_plant):
-            rk4_step(y, fcmd, t + j * h, h, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn, ws)
+            if j > 0:
+                base_motion(bt, bv, bn, t + j * h, bp, bvel, bacc)
+                plant_derivative(y, y[13:19], bp, bvel, bacc, base, plat, rtool, mp, g, sp, dy0,
+                                 ftrue, ws)  # fmt: skip
+            rk4_step(y, dy0, fcmd, t + j * h, h, base, plat, rtool, mp, g, act_bw, sp, bt, bv,
+                     bn, ws)  # fmt: skip
     return STATUS_OK, n_inner

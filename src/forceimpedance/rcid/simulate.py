@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,21 +19,7 @@ from .observer import gains as observer_gains
 from .params import RCIDParams
 from .sensors import draw_noise, sensor_table
 from .surface import Surface
-
-Work = namedtuple(
-    "Work",
-    "rot v3a v3b v3c v3d v3e v3f v3g v3h v3i w6 mass bias grav jac ldot work acc "
-    "k1 k2 k3 k4 ytmp ftip",
-)
-
-
-def make_work() -> Work:
-    v3 = [np.zeros(3) for _ in range(9)]
-    return Work(
-        np.zeros((3, 3)), *v3, np.zeros(6), np.zeros((6, 6)), np.zeros(6), np.zeros(6),
-        np.zeros((6, 6)), np.zeros(6), np.zeros(64), np.zeros(6),
-        *(np.zeros(sk.N_Y) for _ in range(5)), np.zeros(3),
-    )  # fmt: skip
+from .workspace import make_work
 
 
 @dataclass(frozen=True)
@@ -106,7 +91,9 @@ def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationR
     task = run.task
     n_inner = int(round(task.duration / rates.inner_dt))
     if n_inner < 2:
-        raise ParameterError(f"duration must cover at least two inner periods, got {task.duration!r}")
+        raise ParameterError(
+            f"duration must cover at least two inner periods, got {task.duration!r}"
+        )
     m_plant = rates.plant_per_inner
     m_ctrl = rates.inner_per_controller
     n_ctrl = (n_inner + m_ctrl - 1) // m_ctrl
@@ -158,7 +145,8 @@ def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationR
     status, rows = sk.run_loop(
         y, n_inner, m_plant, m_ctrl, rates.plant_dt, rates.inner_dt, dev.base, dev.plat,
         geo.tool_offset(), dev.mp, dev.gravity, np.array([act.bandwidth, act.force_max, dac]),
-        sens, noise, np.array([il.integral_gain, il.feedforward, il.reference_filter]), np.array([l1, l2]),
+        sens, noise, np.array([il.integral_gain, il.feedforward, il.reference_filter]),
+        np.array([l1, l2]),
         ctrl.params, cs, xd, vd, ad, fd, bt, bv, bn, run.surface.pack(),
         run.penetration_limit, dev.home_lengths, geo.stroke, rec, make_work(),
         np.zeros((1, 6)) if inject is None else np.ascontiguousarray(inject, dtype=float),

@@ -60,15 +60,15 @@ class Waypoints(Profile):
             raise ParameterError(
                 f"times and values must have the same length >= 1, got {len(ts)} and {len(vs)}"
             )
-        rs = (0.0,) * len(ts) if self.rates is None else tuple(
-            v.finite(f"rates[{i}]", r) for i, r in enumerate(self.rates)
+        rs = (
+            (0.0,) * len(ts)
+            if self.rates is None
+            else tuple(v.finite(f"rates[{i}]", r) for i, r in enumerate(self.rates))
         )
         if len(rs) != len(ts):
             raise ParameterError(f"rates must have {len(ts)} values, got {len(rs)}")
         if rs[0] != 0.0 or rs[-1] != 0.0:
-            raise ParameterError(
-                f"rates must start and end at 0, got {rs[0]!r} and {rs[-1]!r}"
-            )
+            raise ParameterError(f"rates must start and end at 0, got {rs[0]!r} and {rs[-1]!r}")
         for i in range(1, len(ts)):
             if ts[i] <= ts[i - 1]:
                 raise ParameterError(

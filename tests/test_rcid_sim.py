@@ -1,0 +1,175 @@
+"""The RCID simulation: the paper's cases against the acceptance figures, robustness to Ke,
+plant-step convergence, inner-loop bandwidth, determinism, and one controller code path."""
+
+import numpy as np
+import pytest
+
+import forceimpedance as fi
+from forceimpedance import scenario
+from forceimpedance.metrics import scenario_metrics
+from forceimpedance.rcid.bandwidth import measure_inner_loop
+from forceimpedance.rcid.simulate import AXES, simulate_rcid
+
+
+def run_only(name, *overrides):
+    sc = scenario.load(name)
+    if overrides:
+        sc = sc.with_overrides(list(overrides))
+    run = sc.build()
+    return simulate_rcid(run), run, sc
+
+
+def run_metrics(name, *overrides):
+    res, run, sc = run_only(name, *overrides)
+    return res, run, scenario_metrics(res, run, sc.data["metrics"])
+
+
+@pytest.fixture(scope="module")
+def case1():
+    return run_metrics("case1")
+
+
+@pytest.fixture(scope="module")
+def case2():
+    return run_metrics("case2")
+
+
+def test_case1_acceptance(case1):
+    res, run, m = case1
+    fd = m["force_limit_N"]
+    assert fd == 100.0
+    assert m["hump_force_max_N"] <= 1.15 * fd  # force capped on the unexpected hump
+    assert m["hump_force_max_N"] > 0.9 * fd  # ... and the hump did push to the limit
+    # flat parts: the impedance prediction Kd Ke/(Kd+Ke) * 0.3 mm = 49.54 N within 5 %
+    assert m["impedance_prediction_N"] == pytest.approx(49.541, rel=1e-4)
+    assert abs(m["flat_force_before_N"] / m["impedance_prediction_N"] - 1) < 0.05
+    assert abs(m["flat_force_after_N"] / m["impedance_prediction_N"] - 1) < 0.05
+    assert m["free_space_error_after_mm"] < 0.05
+    assert np.all(res.u_push_z <= 0.0) and res.u_push_z.min() < -1e-4  # the limit acted
+
+
+def test_case2_acceptance(case2):
+    res, run, m = case2
+    assert m["force_rms_error_pct"] <= 5.0
+    assert m["position_excess_max_mm"] <= 0.1
+    assert m["mean_desired_force_N"] > 50.0
+
+
+@pytest.mark.parametrize("Ke", [2e5, 1e7])
+def test_force_cap_holds_for_other_stiffnesses(Ke):
+    _, _, m = run_metrics("case1", f"surface.stiffness={Ke}")
+    assert m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]
+    assert m["flat_force_error_pct"] < 5.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="at 2e7 N/m the paper's impedance has a contact mode "
+    "of ~316 rad/s with damping ratio 0.09, which 500 Hz sampling destabilises "
+    "(also on the 1-dof model); the cap is lost into a limit cycle",
+)
+def test_force_cap_at_2e7():
+    _, _, m = run_metrics("case1", "surface.stiffness=2e7")
+    assert m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]
+
+
+# Two steps agree when a metric changes by < 1 % or by less than the transducers resolve
+# twice over (1 um for positions: leg sensors 0.5 um; 0.1 N for forces: F/T 0.05 N). The
+# floors matter for maxima of small noisy signals (tracking errors of ~30 um).
+FLOOR = {"mm": 1e-3, "N": 0.1, "pct": 0.1}
+
+
+def _floor(key):
+    for suffix, value in FLOOR.items():
+        if key.endswith(suffix):
+            return value
+    return 0.0
+
+
+@pytest.mark.parametrize("name", ["case1", "case2"])
+def test_halving_the_plant_step_changes_metrics_by_under_1pct(name):
+    sc = scenario.load(name)
+    h = sc.data["rates"]["plant_dt"]
+    _, _, full = run_metrics(name)
+    _, _, half = run_metrics(name, f"rates.plant_dt={h / 2}")
+    for key, value in full.items():
+        tol = max(0.01 * abs(value), _floor(key))
+        assert abs(half[key] - value) <= tol, (key, value, half[key])
+
+
+def test_inner_loop_bandwidth_is_400_rad_s():
+    resp = measure_inner_loop(scenario.load("case1").build(), axes=range(3))
+    for ax in range(3):
+        assert 340.0 <= resp.bandwidth_rad_s[ax] <= 460.0, (AXES[ax], resp.bandwidth_rad_s[ax])
+        assert resp.coupling[ax] < 0.1
+
+
+def test_same_seed_same_bits_other_seed_other_noise():
+    a, _, _ = run_only("case2", "duration=6.0")
+    b, _, _ = run_only("case2", "duration=6.0")
+    c, _, _ = run_only("case2", "duration=6.0", "seed=99")
+    for name in a.names:
+        np.testing.assert_array_equal(a.signals[name], b.signals[name])
+    assert not np.array_equal(a.fe_meas_z, c.fe_meas_z)
+
+
+def test_rcid_runs_the_controller_kernel_itself():
+    """Replaying the recorded measurements through ForceImpedanceController.step gives the
+    recorded acceleration references bit for bit: one control law, two callers."""
+    res, run, _ = run_only("case2", "duration=5.0")
+    ctrl = fi.ForceImpedanceController(run.rates.controller_dt, run.free, run.contact,
+                                       KF=run.KF, alpha=run.alpha)  # fmt: skip
+    every = run.rates.inner_per_controller
+    tc = res.t[::every]
+    xd = np.zeros((tc.size, 6))
+    vd = np.zeros((tc.size, 6))
+    ad = np.zeros((tc.size, 6))
+    xd[:, 0], vd[:, 0], ad[:, 0] = run.task.x.sample(tc)
+    xd[:, 2], vd[:, 2], ad[:, 2] = run.task.z.sample(tc)
+    fd = np.array([run.task.fd_tangential] * 2 + [0.0] + [run.task.fd_torque] * 3)
+    for k, i in enumerate(range(0, res.t.size, every)):
+        # the controller at tick i saw the observer output and the force of that tick
+        xh = np.array([res.signals[f"xhat_{a}"][i] for a in AXES])
+        vh = np.array([res.signals[f"vhat_{a}"][i] for a in AXES])
+        fe = np.array([res.signals[f"fe_meas_{a}"][i] for a in AXES])
+        fd[2] = run.task.fd.sample(tc[k])[0][0]
+        out = ctrl.step(xh, vh, fe, xd[k], vd[k], ad[k], fd)
+        got = np.array([res.signals[f"acc_ref_{a}"][i] for a in AXES])
+        np.testing.assert_array_equal(out.acc_ref, got)
+
+
+def test_run_stops_with_a_clear_error_when_a_leg_leaves_its_stroke():
+    with pytest.raises(fi.SimulationError, match=r"t=\d+\.\d+ s: a leg left its stroke"):
+        run_only("case1", "duration=4.0", "surface.z0=1.0", "task.z=[-0.005, 0.03, 0.03, -0.005]")
+
+
+def test_scenario_registry_and_overrides():
+    assert {"case1", "case2"} <= set(scenario.registry())
+    sc = scenario.load("case1").with_overrides(["surface.stiffness=2e5", "seed=3"])
+    run = sc.build()
+    assert run.surface.stiffness == 2e5 and run.seed == 3
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("surface.stifness=1", "unknown key 'stifness' in --set surface.stifness; allowed in"),
+        ("surfac.stiffness=1", "unknown section 'surfac'"),
+        ("surface.stiffness=-1", "Ke must be > 0, got -1.0"),
+        ("rates.plant_dt=3e-4", "inner_dt (0.001 s) must be a whole multiple of plant_dt"),
+        ("gains.KF=0", "KF must be > 0, got 0.0"),
+        ("seed=-1", "seed must be an integer >= 0, got -1"),
+        ("noequals", "--set expects key=value"),
+    ],
+)
+def test_bad_overrides(override, message):
+    with pytest.raises(fi.ParameterError) as info:
+        scenario.load("case1").with_overrides([override])
+    assert message in str(info.value)
+
+
+def test_unknown_key_in_a_file(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text('name = "bad"\n[surface]\nstiffness = 2e6\nhardness = 3\n')
+    with pytest.raises(fi.ParameterError, match=r"unknown key 'hardness' in \[surface\]"):
+        scenario.load(str(path))
