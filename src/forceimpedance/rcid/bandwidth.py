@@ -5,9 +5,9 @@ added to the task acceleration reference of one axis at a time, while the impeda
 controller keeps the platform near its home pose. After one period of settling, the DFT at
 the excited lines of the true tool-tip acceleration over the next period, divided by that of
 the total acceleration reference the inner loop received, gives ``G(jw)`` on every axis.
-The bandwidth of an
-axis is where ``|G|`` first falls below ``1/sqrt(2)`` (log-interpolated between lines); the
-cross-coupling is the largest off-axis response relative to the excited one.
+The bandwidth of an axis is where ``|G|`` first falls below ``1/sqrt(2)`` (log-interpolated
+between lines); the cross-coupling is the largest off-axis response relative to the excited
+one.
 """
 
 from __future__ import annotations

@@ -6,8 +6,7 @@ force-impedance controller (the same kernel as :class:`ForceImpedanceController`
 task acceleration reference; the inner loop turns it into leg force commands (DAC), held
 while the plant is integrated over ``m_plant`` steps of h: rigid bodies and contact by RK4,
 the first-order actuators exactly. State ``y``: platform CoM position c (3), quaternion (4),
-linear and angular
-velocity (6), actual leg forces (6), all in the base frame B.
+linear and angular velocity (6), actual leg forces (6), all in the base frame B.
 """
 
 from __future__ import annotations
