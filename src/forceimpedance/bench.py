@@ -44,14 +44,44 @@ def controller_step_us(n_axes: int, steps: int = 20000, repeats: int = 7) -> dic
     }
 
 
+def rcid_realtime(name: str = "case1", repeats: int = 3) -> dict:
+    """Real-time factor (simulated s per wall s) of a registered RCID scenario, everything on
+    (full dynamics, sensors with noise and quantisation, observer, inner loop, controller).
+    The first call of the process (compilation, or loading numba's cache) is timed apart on
+    a 0.1 s run."""
+    from .rcid.simulate import simulate_rcid
+    from .scenario import load
+
+    sc = load(name)
+    t0 = time.perf_counter()
+    simulate_rcid(sc.with_overrides(["duration=0.1"]).build())
+    first = time.perf_counter() - t0
+    run = sc.build()
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        simulate_rcid(run)
+        walls.append(time.perf_counter() - t0)
+    wall = statistics.median(walls)
+    return {
+        f"{name}_simulated_s": run.task.duration,
+        f"{name}_wall_s_median": wall,
+        f"{name}_realtime_factor": run.task.duration / wall,
+        "rcid_first_call_s": first,
+    }
+
+
 def run(quick: bool = False) -> dict:
     steps = 2000 if quick else 20000
     one = controller_step_us(1, steps)
     six = controller_step_us(6, steps)
-    return {
+    out = {
         "controller_step_us_1axis": one["median_us"],
         "controller_step_us_6axis": six["median_us"],
-        "first_call_s": max(one["first_call_s"], six["first_call_s"]),
+        "controller_first_call_s": max(one["first_call_s"], six["first_call_s"]),
         "compiled": HAVE_NUMBA,
         "period_budget_pct_6axis": six["median_us"] / 2000.0 * 100.0,
     }
+    out.update(rcid_realtime("case1", 1 if quick else 3))
+    out["realtime_goal_ratio"] = out["case1_realtime_factor"] / 100.0
+    return out

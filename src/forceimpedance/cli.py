@@ -367,8 +367,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser(
         "bench",
-        help="performance figures (controller step cost)",
-        description="Median microseconds per controller step for 1 and 6 axes, from a Python loop.",
+        help="performance figures (controller step, RCID real-time factor)",
+        description="Median microseconds per controller step for 1 and 6 axes from a Python "
+        "loop, and the real-time factor of case 1 on the RCID (first call timed apart).",
     )
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.add_argument("--quick", action="store_true", help="fewer steps (rougher figures)")
