@@ -71,3 +71,56 @@ def test_demo_warns_when_beyond_the_inner_loop_bound(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path), "--inner-loop", "second_order"]) == 0
     err = capsys.readouterr().err
     assert "fic: warning: KF=40 1/s on axis 0 exceeds the stability bound" in err
+
+
+def test_scenarios_lists_the_paper_cases(capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("case1") and "\ncase2" in out
+
+
+def test_reproduce_writes_fig6_and_metrics(tmp_path, capsys):
+    assert main(["reproduce", "--out", str(tmp_path)]) == 0
+    for letter in "abcdef":
+        assert (tmp_path / f"fig6{letter}.png").stat().st_size > 10_000
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    for key in (
+        "flat_force_N",
+        "hump_force_max_N",
+        "impact_force_peak_N",
+        "free_space_error_after_mm",
+    ):
+        assert np.isfinite(m["case1"][key])
+    for key in (
+        "force_rms_error_N",
+        "force_rms_error_pct",
+        "position_excess_max_mm",
+        "impact_force_peak_N",
+    ):
+        assert np.isfinite(m["case2"][key])
+    text = (tmp_path / "metrics.md").read_text()
+    assert "| hump force <= 1.15 fd | pass |" in text
+
+
+def test_run_with_override_and_bad_override(tmp_path, capsys):
+    assert (
+        main(
+            [
+                "run",
+                "case2",
+                "--set",
+                "duration=6.0",
+                "--set",
+                "metrics.force_phase=[5.0, 6.0]",
+                "--out",
+                str(tmp_path),
+                "--every",
+                "10",
+            ]
+        )
+        == 0
+    )
+    data = np.genfromtxt(tmp_path / "case2.csv", delimiter=",", names=True)
+    assert len(data) == 600
+    assert main(["run", "case2", "--set", "surface.hardness=1", "--out", str(tmp_path)]) == 2
+    assert "unknown key 'hardness'" in capsys.readouterr().err

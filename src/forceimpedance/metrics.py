@@ -33,7 +33,9 @@ def impact_peak(r: SimulationResult, window: float = 0.5) -> float:
 
 
 def free_space_error_after(r: SimulationResult, delay: float = 1.0) -> float:
-    """Largest tracking error from ``delay`` s after the last contact to the end [m]."""
+    """Largest tracking error from ``delay`` s after the last contact to the end [m].
+
+    Raises ParameterError when the run ends sooner (the metric is then undefined)."""
     _, t1 = _contact_span(r)
     if t1 is None:
         return float(tracking_error(r).max())
@@ -43,6 +45,14 @@ def free_space_error_after(r: SimulationResult, delay: float = 1.0) -> float:
             f"the run ends less than {delay:g} s after the last contact: no free-space error"
         )
     return float(tracking_error(r)[m].max())
+
+
+def _optional(name: str, func, out: dict, scale: float = 1.0) -> None:
+    """Add ``name`` to ``out`` when the metric is defined for this run."""
+    try:
+        out[name] = scale * func()
+    except ParameterError:
+        pass
 
 
 def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
@@ -77,7 +87,7 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
         )
     f_before = float(r.fe_z[before].mean())
     f_after = float(r.fe_z[after].mean())
-    return {
+    out = {
         "flat_force_N": 0.5 * (f_before + f_after),
         "flat_force_before_N": f_before,
         "flat_force_after_N": f_after,
@@ -88,9 +98,10 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
         "hump_force_max_N": float(r.fe_z[hump].max()),
         "force_limit_N": float(r.fd.max()),
         "impact_force_peak_N": impact_peak(r),
-        "free_space_error_after_mm": 1e3 * free_space_error_after(r),
         "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
     }
+    _optional("free_space_error_after_mm", lambda: free_space_error_after(r), out, 1e3)
+    return out
 
 
 def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase) -> dict:
@@ -110,7 +121,7 @@ def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase) -> dict:
     contact = r.fe_z > CONTACT_N
     if not contact.any():
         contact = np.ones_like(contact)
-    return {
+    out = {
         "force_rms_error_N": rms,
         "force_rms_error_pct": 100.0 * rms / mean_fd,
         "force_error_max_N": float(np.abs(err).max()),
@@ -118,8 +129,9 @@ def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase) -> dict:
         "position_excess_max_mm": 1e3 * float(np.max((r.tip_z - r.xd_z)[contact])),
         "position_excess_any_max_mm": 1e3 * float(np.max(r.tip_z - r.xd_z)),
         "impact_force_peak_N": impact_peak(r),
-        "free_space_error_after_mm": 1e3 * free_space_error_after(r),
     }
+    _optional("free_space_error_after_mm", lambda: free_space_error_after(r), out, 1e3)
+    return out
 
 
 def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> dict:
