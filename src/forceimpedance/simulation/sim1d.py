@@ -183,7 +183,6 @@ def simulate_1dof(
         "a": acc.copy(),
         "xd": xd_p.sample(t)[0],
         "vd": xd_p.sample(t)[1],
-        "fd": hold(np.where(np.isinf(fd_s), np.nan, fd_s), per),
         "fe": fe_all,
         "xe": np.full(n_rec, xe),
         "acc_ref": hold(ctrl_out[:, 0], per),
@@ -192,8 +191,8 @@ def simulate_1dof(
         "u_push": hold(ctrl_state[:, 2], per),
         "u_pull": hold(ctrl_state[:, 3], per),
     }
-    if fd_p is None:
-        del signals["fd"]
+    if fd_p is not None:
+        signals["fd"] = hold(fd_s, per)
     meta = {
         "controller": controller.kind,
         "plant_dt": rates.plant_dt,
