@@ -1,0 +1,174 @@
+"""The force-controlled loop of one axis in discrete time, as the simulator runs it.
+
+The controller (period Tc, :mod:`forceimpedance.controllers._kernel`, push integrator
+active, structured form of Fig. 4) samples the position, velocity and contact force
+``fe = Ke (x - xe)``; its acceleration reference is held (zero-order hold) and sampled by the
+inner loop (period Ti, ``Tc = m Ti``), optionally one inner period late (computation delay);
+the inner loop ``Gaa(s)`` and the double integrator are discretised exactly at Ti. The
+closed loop is a linear map of ``[plant state, x_delta, v_delta, u_push (, held reference)]``
+per controller period; it is stable when every eigenvalue lies inside the unit circle.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+from scipy.linalg import expm
+
+from .. import _validate as v
+from ..controllers import _kernel as k
+from ..gains import Impedance
+from ..plant.inner_loop import InnerLoop
+
+
+@dataclass(frozen=True)
+class DiscreteLoop:
+    """Closed-loop matrix and the open force loop of one axis (period ``period``)."""
+
+    closed: np.ndarray  # closed-loop state matrix
+    open_ss: ct.StateSpace  # from the integrator output u to fe (integrator removed)
+    integrator_gain: float  # Tc KF / Kf
+    period: float
+
+    def poles(self) -> np.ndarray:
+        z = np.linalg.eigvals(self.closed)
+        return z[np.argsort(-np.abs(z), kind="stable")]
+
+    def spectral_radius(self) -> float:
+        return float(np.max(np.abs(np.linalg.eigvals(self.closed))))
+
+    def is_stable(self) -> bool:
+        return self.spectral_radius() < 1.0
+
+    def loop_transfer(self) -> ct.TransferFunction:
+        """Force loop broken at the integrator: ``L(z) = g/(z - 1) G_fe,u(z)`` (negative
+        feedback), for margins."""
+        integ = ct.tf([self.integrator_gain], [1.0, -1.0], self.period)
+        return integ * ct.ss2tf(self.open_ss)
+
+    def margins(self) -> dict:
+        """Gain margin (factor), phase margin [deg] and their frequencies [rad/s]."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # python-control's method fallback
+            gm, pm, _, wpc, wgc, _ = ct.stability_margins(self.loop_transfer(), returnall=False)
+        return {"gain_margin": float(gm), "phase_margin_deg": float(pm),
+                "phase_crossover_rad_s": float(wpc), "gain_crossover_rad_s": float(wgc)}  # fmt: skip
+
+
+def _plant_blocks(inner: InnerLoop, ti: float, m: int, delay: bool):
+    a, b = inner.state_space()
+    n = a.shape[0]
+    aug = np.zeros((n + 1, n + 1))
+    aug[:n, :n] = a
+    aug[:n, n] = b
+    e = expm(aug * ti)
+    phi, gam = e[:n, :n], e[:n, n]
+    phi_m = np.linalg.matrix_power(phi, m)
+    # input held over the m inner periods: sum phi^j gam; with the delay, the first inner
+    # period still applies the previous reference
+    g_all = sum(np.linalg.matrix_power(phi, j) @ gam for j in range(m))
+    if not delay:
+        return phi_m, g_all, None, n
+    g_old = np.linalg.matrix_power(phi, m - 1) @ gam
+    g_new = g_all - g_old
+    return phi_m, g_new, g_old, n
+
+
+def discrete_loop(
+    free: Impedance,
+    contact: Impedance,
+    KF: float,
+    Ke: float,
+    controller_dt: float = 2e-3,
+    inner_dt: float = 1e-3,
+    inner_loop: InnerLoop | None = None,
+    delay: bool = False,
+    axis: int = 0,
+) -> DiscreteLoop:
+    """Build the discrete closed loop (see the module docstring)."""
+    KF = v.positive("KF", KF)
+    Ke = v.positive("Ke", Ke)
+    tc = v.positive("controller_dt", controller_dt)
+    ti = v.positive("inner_dt", inner_dt)
+    m = v.whole_multiple("controller_dt", tc, "inner_dt", ti)
+    inner = inner_loop or InnerLoop("ideal")
+    mx, bx, kx = (float(free.M[axis]), float(free.B[axis]), float(free.K[axis]))
+    mf, bf, kf = (float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis]))
+    p = k.pack(tc, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)[0]
+    g = p[k.GI]
+    phi, g_new, g_old, n = _plant_blocks(inner, ti, m, delay)
+    # acceleration reference as a row acting on [plant state (x, v first), x_delta, v_delta, u]
+    # (eq. 5 and eq. 7 with fe = Ke x and every reference constant)
+    row_p = np.zeros(n)
+    row_p[0] = -Ke / mf - kx / mx
+    row_p[1] = -bx / mx
+    row_c = np.array([-kf / mf + kx / mx, -bf / mf + bx / mx, kx / mx])
+    nc = 3
+    nd = 1 if delay else 0
+    size = n + nc + nd
+    a = np.zeros((size, size))
+    # plant: z+ = phi z + g_new acc_k (+ g_old acc_{k-1})
+    a[:n, :n] = phi + np.outer(g_new, row_p)
+    a[:n, n : n + nc] = np.outer(g_new, row_c)
+    if delay:
+        a[:n, n + nc] = g_old
+        a[n + nc, :n] = row_p
+        a[n + nc, n : n + nc] = row_c
+    # controller: exact ZOH admittance driven by fe = Ke x, integrator on -fe
+    a[n, 0] = p[k.G0] * Ke
+    a[n, n] = p[k.P00]
+    a[n, n + 1] = p[k.P01]
+    a[n + 1, 0] = p[k.G1] * Ke
+    a[n + 1, n] = p[k.P10]
+    a[n + 1, n + 1] = p[k.P11]
+    a[n + 2, 0] = -g * Ke
+    a[n + 2, n + 2] = 1.0
+    # open loop: remove the integrator state, feed u in, read fe
+    keep = [i for i in range(size) if i != n + 2]
+    a_open = a[np.ix_(keep, keep)]
+    b_open = a[keep, n + 2].reshape(-1, 1)
+    c_open = np.zeros((1, len(keep)))
+    c_open[0, 0] = Ke
+    open_ss = ct.ss(a_open, b_open, c_open, np.zeros((1, 1)), tc)
+    return DiscreteLoop(a, open_ss, g, tc)
+
+
+def kf_max_discrete(
+    free: Impedance,
+    contact: Impedance,
+    Ke: float,
+    controller_dt: float = 2e-3,
+    inner_dt: float = 1e-3,
+    inner_loop: InnerLoop | None = None,
+    delay: bool = False,
+    axis: int = 0,
+    rtol: float = 1e-6,
+) -> float:
+    """Largest KF [1/s] for which the discrete loop is stable (0 if the impedance alone is
+    unstable in contact). Scans KF geometrically from a small value, then bisects the first
+    stable-to-unstable transition."""
+
+    def stable(kf):
+        return discrete_loop(free, contact, kf, Ke, controller_dt, inner_dt, inner_loop, delay,
+                             axis).is_stable()  # fmt: skip
+
+    lo = 1e-6
+    if not stable(lo):
+        return 0.0
+    hi = lo
+    while stable(hi):
+        lo = hi
+        hi *= 1.5
+        if hi > 1e9:
+            return math.inf
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        if stable(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
