@@ -124,3 +124,48 @@ def test_run_with_override_and_bad_override(tmp_path, capsys):
     assert len(data) == 600
     assert main(["run", "case2", "--set", "surface.hardness=1", "--out", str(tmp_path)]) == 2
     assert "unknown key 'hardness'" in capsys.readouterr().err
+
+
+def test_design_json_and_maps(tmp_path, capsys):
+    assert (
+        main(
+            [
+                "design",
+                "--json",
+                "--ke-min",
+                "1e5",
+                "--ke-max",
+                "2e6",
+                "--points",
+                "4",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
+    out = json.loads(capsys.readouterr().out)
+    # worst case at the stiffest surface, KF = bound / 2, the bound from the z-domain model
+    from forceimpedance.analysis.discrete import kf_max_discrete
+    from forceimpedance.gains import paper_impedance
+
+    imp = paper_impedance(1)
+    assert out["ke_worst"] == pytest.approx(2e6)
+    assert out["kf_max_worst"] == pytest.approx(kf_max_discrete(imp, imp, 2e6), rel=1e-6)
+    assert out["KF"] == pytest.approx(out["kf_max_worst"] / 2.0)
+    assert len(out["range"]) == 4 and all(0 < r["damping"] < 1 for r in out["range"])
+    assert (tmp_path / "map_ke_kf.png").stat().st_size > 10_000
+    assert (tmp_path / "map_ratio_kf.png").stat().st_size > 10_000
+
+
+def test_design_rejects_an_inverted_range(capsys):
+    assert main(["design", "--ke-min", "1e7", "--ke-max", "1e5"]) == 2
+    assert "Ke_max (100000) must be >= Ke_min (1e+07)" in capsys.readouterr().err
+
+
+def test_stability_report_regenerates_the_page(tmp_path, capsys):
+    assert main(["stability-report", "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "stability.md").read_text()
+    assert "KF < Bf Kf Mx / (Kx Mf^2)" in text and "| ideal | 65.4 |" in text
+    for name in ("kf_bound_vs_ke.png", "map_ke_kf.png", "map_ratio_kf.png"):
+        assert (tmp_path / "figures" / name).exists()

@@ -243,6 +243,67 @@ def cmd_inner_loop(args) -> int:
     return 0
 
 
+def cmd_design(args) -> int:
+    from .analysis.design import design_kf
+    from .plots_stability import map_ke_kf, map_ratio_kf
+    from .simulation.rates import Rates
+
+    free, contact = _dynamics(args)
+    rates = Rates(args.inner_dt, args.inner_dt, args.controller_dt)
+    inner = _inner(args)
+    d = design_kf(free, contact, args.ke_min, args.ke_max, rates.controller_dt, rates.inner_dt,
+                  inner, args.delay, args.gain_margin, args.points)  # fmt: skip
+    out = d.as_dict()
+    if args.out:
+        folder = Path(args.out)
+        folder.mkdir(parents=True, exist_ok=True)
+        rr = (rates.controller_dt, rates.inner_dt)
+        out["maps"] = [
+            str(map_ke_kf(free, contact, (args.ke_min, args.ke_max), rr, inner, args.delay,
+                          d.KF, folder / "map_ke_kf.png")),
+            str(map_ratio_kf(free, contact, d.ke_worst, rr, inner, args.delay,
+                             folder / "map_ratio_kf.png")),
+        ]  # fmt: skip
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    if d.KF == 0.0:
+        print(
+            f"no positive KF is stable at Ke = {d.ke_worst:.3g} N/m with these dynamics and "
+            "rates: the impedance alone is unstable in contact there"
+        )
+    else:
+        print(
+            f"designed KF: {d.KF:.4g} 1/s (worst-case bound {d.kf_worst:.4g} 1/s at "
+            f"Ke = {d.ke_worst:.3g} N/m, gain margin {d.gain_margin:g})"
+        )
+    print(
+        f"continuous bound at Ke_max: {d.kf_continuous_worst:.4g} 1/s; "
+        f"Ke-independent continuous bound Bf Kf Mx/(Kx Mf^2): {d.kf_ke_infinity:.4g} 1/s"
+    )
+    print("      Ke (N/m)   KF bound (1/s)   least damped pole (rad/s)   damping")
+
+    def cell(x, fmt):
+        width = int(fmt.split(".")[0])
+        return f"{'-':>{width}}" if x is None else format(x, fmt)
+
+    for row in out["range"]:
+        print(
+            f"  {row['Ke']:12.4g}   {cell(row['kf_max'], '14.4g')}   "
+            f"{cell(row['pole_rad_s'], '25.4g')}   {cell(row['damping'], '7.3f')}"
+        )
+    for m in out.get("maps", []):
+        print(f"wrote {m}")
+    return 0
+
+
+def cmd_stability_report(args) -> int:
+    from .stability_report import write_report
+
+    print(f"wrote {write_report(Path(args.out))}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from . import bench
 
@@ -364,6 +425,56 @@ def build_parser() -> argparse.ArgumentParser:
     )
     il.add_argument("--json", action="store_true", help="print one JSON object")
     il.set_defaults(func=cmd_inner_loop)
+
+    dz = sub.add_parser(
+        "design",
+        help="largest KF with a margin over a stiffness range, at the real rates",
+        description="Design the force-loop gain against an uncertain surface stiffness: the "
+        "discrete-time bound over [Ke_min, Ke_max] (controller period, inner-loop model and "
+        "period, optional computation delay) divided by a gain margin; the least damped "
+        "closed-loop pole across the range; stability maps over (Ke, KF) and (Kx/Kf, KF).",
+    )
+    _add_gains(dz)
+    _add_inner(dz, "ideal")
+    dz.add_argument(
+        "--ke-min", type=float, default=1e4, help="smallest stiffness [N/m] (default %(default)g)"
+    )
+    dz.add_argument(
+        "--ke-max", type=float, default=1e7, help="largest stiffness [N/m] (default %(default)g)"
+    )
+    dz.add_argument(
+        "--controller-dt",
+        type=float,
+        default=2e-3,
+        help="controller period [s] (default %(default)g)",
+    )
+    dz.add_argument(
+        "--inner-dt", type=float, default=1e-3, help="inner-loop period [s] (default %(default)g)"
+    )
+    dz.add_argument("--delay", action="store_true", help="one inner period of computation delay")
+    dz.add_argument(
+        "--gain-margin",
+        type=float,
+        default=2.0,
+        help="KF = worst-case bound / this (default %(default)g)",
+    )
+    dz.add_argument(
+        "--points", type=int, default=13, help="stiffness grid points (default %(default)s)"
+    )
+    dz.add_argument(
+        "--out", default=None, help="folder for the stability maps (PNG); none: no maps"
+    )
+    dz.add_argument("--json", action="store_true", help="print one JSON object")
+    dz.set_defaults(func=cmd_design)
+
+    sr = sub.add_parser(
+        "stability-report",
+        help="write docs/stability.md and its figures",
+        description="Regenerate the stability page (general case, inner loop, "
+        "sampling, design, limit cycles) from the analysis and the simulator.",
+    )
+    sr.add_argument("--out", default="docs", help="folder (default %(default)s)")
+    sr.set_defaults(func=cmd_stability_report)
 
     b = sub.add_parser(
         "bench",

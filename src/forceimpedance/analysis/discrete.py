@@ -55,8 +55,12 @@ class DiscreteLoop:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # python-control's method fallback
             gm, pm, _, wpc, wgc, _ = ct.stability_margins(self.loop_transfer(), returnall=False)
-        return {"gain_margin": float(gm), "phase_margin_deg": float(pm),
-                "phase_crossover_rad_s": float(wpc), "gain_crossover_rad_s": float(wgc)}  # fmt: skip
+        return {
+            "gain_margin": float(gm),
+            "phase_margin_deg": float(pm),
+            "phase_crossover_rad_s": float(wpc),
+            "gain_crossover_rad_s": float(wgc),
+        }
 
 
 def _plant_blocks(inner: InnerLoop, ti: float, m: int, delay: bool):
@@ -153,8 +157,9 @@ def kf_max_discrete(
     stable-to-unstable transition."""
 
     def stable(kf):
-        return discrete_loop(free, contact, kf, Ke, controller_dt, inner_dt, inner_loop, delay,
-                             axis).is_stable()  # fmt: skip
+        return discrete_loop(
+            free, contact, kf, Ke, controller_dt, inner_dt, inner_loop, delay, axis
+        ).is_stable()
 
     lo = 1e-6
     if not stable(lo):

@@ -1,0 +1,124 @@
+"""Gain design against an uncertain surface stiffness: the largest force-loop gain with a
+margin over a stiffness range, at the real rates, with stability maps."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate as v
+from ..gains import Impedance
+from ..plant.inner_loop import InnerLoop
+from .discrete import discrete_loop, kf_max_discrete
+from .stability import kf_max
+from .symbolic import kf_bound_ke_infinity
+
+
+@dataclass(frozen=True)
+class Design:
+    KF: float  # designed gain [1/s]
+    gain_margin: float  # requested factor between the worst-case bound and KF
+    kf_worst: float  # smallest discrete-time bound over the range [1/s]
+    ke_worst: float  # where it occurs [N/m]
+    kf_continuous_worst: float  # continuous-time bound at Ke_max [1/s]
+    kf_ke_infinity: float  # continuous-time Ke-independent bound (ideal inner loop) [1/s]
+    ke: np.ndarray  # the stiffness grid [N/m]
+    kf_bound: np.ndarray  # discrete bound on the grid [1/s]
+    pole_freq: np.ndarray  # least damped closed-loop pole at the designed KF [rad/s]
+    pole_damping: np.ndarray  # its damping ratio
+
+    def as_dict(self) -> dict:
+        def num(x):
+            return None if not math.isfinite(x) else float(x)
+
+        return {
+            "KF": num(self.KF),
+            "gain_margin": self.gain_margin,
+            "kf_max_worst": num(self.kf_worst),
+            "ke_worst": self.ke_worst,
+            "kf_max_continuous_at_ke_max": num(self.kf_continuous_worst),
+            "kf_max_ke_infinity_continuous": num(self.kf_ke_infinity),
+            "range": [
+                {"Ke": float(k), "kf_max": num(b), "pole_rad_s": num(w), "damping": num(z)}
+                for k, b, w, z in zip(
+                    self.ke, self.kf_bound, self.pole_freq, self.pole_damping, strict=True
+                )
+            ],
+        }
+
+
+def least_damped(poles_z: np.ndarray, period: float) -> tuple[float, float]:
+    """Natural frequency [rad/s] and damping ratio of the least damped pole (z -> s)."""
+    s = np.log(poles_z.astype(complex)) / period
+    wn = np.abs(s)
+    zeta = np.where(wn > 0, -s.real / np.maximum(wn, 1e-300), 1.0)
+    i = int(np.argmin(zeta))
+    return float(wn[i]), float(zeta[i])
+
+
+def design_kf(
+    free: Impedance,
+    contact: Impedance,
+    ke_min: float,
+    ke_max: float,
+    controller_dt: float = 2e-3,
+    inner_dt: float = 1e-3,
+    inner_loop: InnerLoop | None = None,
+    delay: bool = False,
+    gain_margin: float = 2.0,
+    n: int = 13,
+) -> Design:
+    """Largest KF = (worst-case discrete bound over [ke_min, ke_max]) / gain_margin."""
+    ke_min = v.positive("Ke_min", ke_min)
+    ke_max = v.positive("Ke_max", ke_max)
+    if ke_max < ke_min:
+        raise v.ParameterError(f"Ke_max ({ke_max:g}) must be >= Ke_min ({ke_min:g})")
+    gain_margin = v.in_range("gain_margin", gain_margin, 1.0, 1e6)
+    if not 2 <= int(n) <= 400:
+        raise v.ParameterError(f"n must be in 2..400, got {n!r}")
+    inner = inner_loop or InnerLoop("ideal")
+    ke = np.geomspace(ke_min, ke_max, int(n))
+    bounds = np.array(
+        [kf_max_discrete(free, contact, k, controller_dt, inner_dt, inner, delay) for k in ke]
+    )
+    i = int(np.argmin(bounds))
+    kf = bounds[i] / gain_margin
+    freq = np.full(ke.size, np.nan)  # undefined when no positive KF is stable
+    damp = np.full(ke.size, np.nan)
+    for j, k in enumerate(ke):
+        if kf > 0:
+            dl = discrete_loop(free, contact, kf, k, controller_dt, inner_dt, inner, delay)
+            freq[j], damp[j] = least_damped(dl.poles(), controller_dt)
+    return Design(
+        KF=float(kf),
+        gain_margin=gain_margin,
+        kf_worst=float(bounds[i]),
+        ke_worst=float(ke[i]),
+        kf_continuous_worst=kf_max(free, contact, ke_max, 0, inner),
+        kf_ke_infinity=kf_bound_ke_infinity(free, contact),
+        ke=ke,
+        kf_bound=bounds,
+        pole_freq=freq,
+        pole_damping=damp,
+    )
+
+
+def spectral_radius_map(free, contact, ke, kf, controller_dt, inner_dt, inner_loop, delay):
+    """Spectral radius of the discrete closed loop on the grid (len(kf), len(ke))."""
+    out = np.empty((len(kf), len(ke)))
+    for i, g in enumerate(kf):
+        for j, k in enumerate(ke):
+            out[i, j] = discrete_loop(
+                free, contact, g, k, controller_dt, inner_dt, inner_loop, delay
+            ).spectral_radius()
+    return out
+
+
+def free_space_variant(free: Impedance, contact: Impedance, ratio: float) -> Impedance:
+    """Free-space dynamics with Kx = ratio * Kf, the same Mx and the same damping ratio."""
+    mx = float(free.M[0])
+    zeta = float(free.damping_ratio()[0])
+    kx = ratio * float(contact.K[0])
+    return Impedance(mx, 2.0 * zeta * math.sqrt(kx * mx), kx, "x")
