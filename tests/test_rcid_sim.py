@@ -55,9 +55,9 @@ def test_case2_acceptance(case2):
     assert m["mean_desired_force_N"] > 50.0
 
 
-@pytest.mark.parametrize("Ke", [2e5, 1e7])
-def test_force_cap_holds_for_other_stiffnesses(Ke):
-    _, _, m = run_metrics("case1", f"surface.stiffness={Ke}")
+@pytest.mark.parametrize("Ke, step", [(2e5, 1e-3), (1e7, 2.5e-4)])
+def test_force_cap_holds_for_other_stiffnesses(Ke, step):
+    _, _, m = run_metrics("case1", f"surface.stiffness={Ke}", f"rates.plant_dt={step}")
     assert m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]
     assert m["flat_force_error_pct"] < 5.0
 
@@ -69,7 +69,7 @@ def test_force_cap_holds_for_other_stiffnesses(Ke):
     "(also on the 1-dof model); the cap is lost into a limit cycle",
 )
 def test_force_cap_at_2e7():
-    _, _, m = run_metrics("case1", "surface.stiffness=2e7")
+    _, _, m = run_metrics("case1", "surface.stiffness=2e7", "rates.plant_dt=2.5e-4")
     assert m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]
 
 
@@ -141,6 +141,12 @@ def test_rcid_runs_the_controller_kernel_itself():
 def test_run_stops_with_a_clear_error_when_a_leg_leaves_its_stroke():
     with pytest.raises(fi.SimulationError, match=r"t=\d+\.\d+ s: a leg left its stroke"):
         run_only("case1", "duration=4.0", "surface.z0=1.0", "task.z=[-0.005, 0.03, 0.03, -0.005]")
+
+
+def test_too_coarse_a_plant_step_for_a_stiff_surface_is_refused():
+    with pytest.raises(fi.ParameterError, match=r"rates.plant_dt \(0.001 s\) is too coarse for "
+                       r"surface.stiffness \(2e\+07 N/m\)"):  # fmt: skip
+        run_only("case1", "surface.stiffness=2e7")
 
 
 def test_scenario_registry_and_overrides():

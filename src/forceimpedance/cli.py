@@ -252,7 +252,7 @@ def cmd_design(args) -> int:
     rates = Rates(args.inner_dt, args.inner_dt, args.controller_dt)
     inner = _inner(args)
     d = design_kf(free, contact, args.ke_min, args.ke_max, rates.controller_dt, rates.inner_dt,
-                  inner, args.delay, args.gain_margin, args.points)  # fmt: skip
+                  inner, args.delay, args.gain_margin, args.points, args.model)  # fmt: skip
     out = d.as_dict()
     if args.out:
         folder = Path(args.out)
@@ -452,6 +452,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--inner-dt", type=float, default=1e-3, help="inner-loop period [s] (default %(default)g)"
     )
     dz.add_argument("--delay", action="store_true", help="one inner period of computation delay")
+    dz.add_argument(
+        "--model",
+        choices=("gaa", "rcid"),
+        default="gaa",
+        help="loop model: inner loop as Gaa(s) (gaa) or the RCID axis with its "
+        "actuators, force feedforward and observer (rcid) (default %(default)s)",
+    )
     dz.add_argument(
         "--gain-margin",
         type=float,

@@ -12,8 +12,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .analysis.design import design_kf  # noqa: E402
+from .analysis.design import design_kf, stable_dynamics_window  # noqa: E402
 from .analysis.discrete import discrete_loop, kf_max_discrete  # noqa: E402
+from .analysis.rcid_axis import kf_max_rcid  # noqa: E402
 from .analysis.stability import kf_max  # noqa: E402
 from .analysis.symbolic import kf_bound_ke_infinity  # noqa: E402
 from .controllers import ForceImpedanceController  # noqa: E402
@@ -192,6 +193,66 @@ def write_report(out: Path) -> Path:
         f"{_g(_ke_limit(imp))} N/m for the paper's impedance with an ideal inner loop, "
         "consistent with the RCID simulation, whose force cap holds at 1e7 N/m and is lost "
         "at 1.3e7 N/m (`docs/rcid.md`).",
+        "",
+    ]
+
+    # 2b. fastest dynamics
+    rows = []
+    for name, loop in LOOPS.items():
+        for kmax in (1e6, 1e7):
+            lo, hi = stable_dynamics_window(200.0, 1.0, 1e4, kmax, 2e-3, 1e-3, loop)
+            rows.append([name, f"[1e4, {kmax:g}]", _g(lo), _g(hi)])
+    lines += [
+        "### Which desired dynamics stay stable over a stiffness range",
+        "",
+        "Equal free-space and contact dynamics, M = 200 kg, critically damped, natural "
+        "frequency w; the window of w for which a positive stable KF exists at every Ke of "
+        "the range (500 Hz / 1 kHz; `analysis.design.stable_dynamics_window`). Too slow, "
+        "the contact mode is underdamped and sampling destabilises it on stiff surfaces; "
+        "too fast, the inner loop and the sampling do. `nan`: no stable w.",
+        "",
+    ]
+    lines += _table(
+        rows, ["inner loop", "Ke range (N/m)", "slowest w (rad/s)", "fastest w (rad/s)"]
+    )
+    lines += ["", "The paper's 30 rad/s is at the slow edge for surfaces up to 1e7 N/m.", ""]
+
+    # 2c. the RCID axis
+    one = imp
+    six = paper_impedance(6)
+    rows = []
+    for ke in (2e5, 2e6, 1e7, 2e7):
+        rows.append(
+            [
+                f"{ke:g}",
+                _g(kf_max_discrete(one, one, ke, 2e-3, 1e-3, LOOPS["ideal"])),
+                _g(kf_max_discrete(one, one, ke, 2e-3, 1e-3, LOOPS["first order 400 rad/s"])),
+                _g(kf_max_rcid(six, six, ke)),
+            ]
+        )
+    lines += [
+        "### The RCID is not a `Gaa(s)` loop",
+        "",
+        "`analysis/rcid_axis.py` models one RCID axis as it is simulated: a 2.18 kg "
+        "platform pushed by actuators lagging at 2500 rad/s and by the surface, the "
+        "measured contact force fed forward every 1 ms, the reference shaped at 410 rad/s, "
+        "the velocity observer, the controller every 2 ms. Its bound agrees with the RCID "
+        "simulation within 5 % for a general-case gain set (`tests/test_rcid_stability.py`: "
+        "Mx 100 kg, Kx 2.5e5 N/m against the paper's contact impedance; predicted 68.4 1/s "
+        "at 2e6 N/m) and is far above the `Gaa(s)` model's with the same measured bandwidth:",
+        "",
+    ]
+    lines += _table(
+        rows, ["Ke (N/m)", "Gaa = 1, 500 Hz", "Gaa first order 400 rad/s, 500 Hz", "RCID axis"]
+    )
+    lines += [
+        "",
+        "The reason is physical: the compensation of the measured contact force reaches "
+        "the light platform late (sampling, actuator lag), and on a 2 kg mass that lag acts "
+        "like a large damper across the contact, which the impedance law alone would not "
+        "have. The same effect makes the platform lag its compliant reference in contact "
+        "(`docs/rcid.md`). The paper's bound eq. 16 is therefore conservative for a device "
+        "like this one, and `fic design --model rcid` designs against the axis model.",
         "",
     ]
 

@@ -12,6 +12,7 @@ from .. import _validate as v
 from ..gains import Impedance
 from ..plant.inner_loop import InnerLoop
 from .discrete import discrete_loop, kf_max_discrete
+from .rcid_axis import kf_max_rcid, period_map
 from .stability import kf_max
 from .symbolic import kf_bound_ke_infinity
 
@@ -50,7 +51,9 @@ class Design:
 
 
 def least_damped(poles_z: np.ndarray, period: float) -> tuple[float, float]:
-    """Natural frequency [rad/s] and damping ratio of the least damped pole (z -> s)."""
+    """Natural frequency [rad/s] and damping ratio of the least damped pole (z -> s); poles
+    at the origin (pure delays) are left out."""
+    poles_z = poles_z[np.abs(poles_z) > 1e-12]
     s = np.log(poles_z.astype(complex)) / period
     wn = np.abs(s)
     zeta = np.where(wn > 0, -s.real / np.maximum(wn, 1e-300), 1.0)
@@ -69,8 +72,16 @@ def design_kf(
     delay: bool = False,
     gain_margin: float = 2.0,
     n: int = 13,
+    model: str = "gaa",
+    rcid_params=None,
 ) -> Design:
-    """Largest KF = (worst-case discrete bound over [ke_min, ke_max]) / gain_margin."""
+    """Largest KF = (worst-case discrete bound over [ke_min, ke_max]) / gain_margin.
+
+    ``model``: ``"gaa"`` (the inner loop as ``Gaa(s)``, :mod:`.discrete`) or ``"rcid"`` (the
+    RCID axis with its actuators, force feedforward and observer, :mod:`.rcid_axis`; the
+    inner-loop arguments are then taken from ``rcid_params``)."""
+    if model not in ("gaa", "rcid"):
+        raise v.ParameterError(f"model must be 'gaa' or 'rcid', got {model!r}")
     ke_min = v.positive("Ke_min", ke_min)
     ke_max = v.positive("Ke_max", ke_max)
     if ke_max < ke_min:
@@ -80,17 +91,31 @@ def design_kf(
         raise v.ParameterError(f"n must be in 2..400, got {n!r}")
     inner = inner_loop or InnerLoop("ideal")
     ke = np.geomspace(ke_min, ke_max, int(n))
-    bounds = np.array(
-        [kf_max_discrete(free, contact, k, controller_dt, inner_dt, inner, delay) for k in ke]
-    )
+    if model == "gaa":
+        bounds = np.array(
+            [kf_max_discrete(free, contact, k, controller_dt, inner_dt, inner, delay) for k in ke]
+        )
+    else:
+        bounds = np.array(
+            [kf_max_rcid(free, contact, k, rcid_params, controller_dt, inner_dt) for k in ke]
+        )
     i = int(np.argmin(bounds))
     kf = bounds[i] / gain_margin
     freq = np.full(ke.size, np.nan)  # undefined when no positive KF is stable
     damp = np.full(ke.size, np.nan)
     for j, k in enumerate(ke):
         if kf > 0:
-            dl = discrete_loop(free, contact, kf, k, controller_dt, inner_dt, inner, delay)
-            freq[j], damp[j] = least_damped(dl.poles(), controller_dt)
+            if model == "gaa":
+                z = discrete_loop(
+                    free, contact, kf, k, controller_dt, inner_dt, inner, delay
+                ).poles()
+            else:
+                from ..rcid.params import RCIDParams
+
+                mat = period_map(free, contact, kf, k, rcid_params or RCIDParams(), controller_dt,
+                                 inner_dt)  # fmt: skip
+                z = np.linalg.eigvals(mat)
+            freq[j], damp[j] = least_damped(z, controller_dt)
     return Design(
         KF=float(kf),
         gain_margin=gain_margin,
@@ -103,6 +128,43 @@ def design_kf(
         pole_freq=freq,
         pole_damping=damp,
     )
+
+
+def stable_dynamics_window(
+    mass: float,
+    zeta: float,
+    ke_min: float,
+    ke_max: float,
+    controller_dt: float = 2e-3,
+    inner_dt: float = 1e-3,
+    inner_loop: InnerLoop | None = None,
+    delay: bool = False,
+    n_ke: int = 9,
+    n_w: int = 61,
+) -> tuple[float, float]:
+    """Slowest and fastest natural frequency w [rad/s] of equal free-space and contact
+    dynamics (``M = mass``, ``B = 2 zeta M w``, ``K = M w^2``) for which a positive stable KF
+    exists at every Ke of the range (the sampled loop, :mod:`.discrete`), on a log grid of w
+    from 1 to 3000 rad/s. Too slow: the contact mode is underdamped and the sampling
+    destabilises it on stiff surfaces; too fast: the inner loop and the sampling do.
+    ``(nan, nan)`` when no w of the grid is stable."""
+    mass = v.positive("mass", mass)
+    zeta = v.positive("zeta", zeta)
+    grid = np.geomspace(v.positive("Ke_min", ke_min), v.positive("Ke_max", ke_max), int(n_ke))
+    ws = np.geomspace(1.0, 3000.0, int(n_w))
+    ok = []
+    for w in ws:
+        imp = Impedance(mass, 2.0 * zeta * mass * w, mass * w * w)
+        ok.append(
+            all(
+                kf_max_discrete(imp, imp, k, controller_dt, inner_dt, inner_loop, delay) > 0.0
+                for k in grid
+            )
+        )
+    good = ws[np.array(ok)]
+    if good.size == 0:
+        return math.nan, math.nan
+    return float(good.min()), float(good.max())
 
 
 def spectral_radius_map(free, contact, ke, kf, controller_dt, inner_dt, inner_loop, delay):

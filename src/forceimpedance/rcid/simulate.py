@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -88,6 +89,7 @@ def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationR
         raise ParameterError(
             f"inner_loop.period ({inner_dt!r} s) must equal rates.inner_dt ({rates.inner_dt!r} s)"
         )
+    check_plant_step(dev, rates.plant_dt, run.surface.stiffness)
     task = run.task
     n_inner = int(round(task.duration / rates.inner_dt))
     if n_inner < 2:
@@ -163,6 +165,26 @@ def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationR
         }[status]
         raise SimulationError(f"RCID run stopped at t={t_fail:.4f} s: {what}")
     return _result(rec, run, wall)
+
+
+# The explicit integrator must resolve the bare contact mode of the platform on the surface,
+# w = sqrt(Ke / m). At w h = 1 classical RK4 damps an oscillation by 0.6 % per step (a
+# numerical damping ratio of 0.006, small beside the contact modes' 0.01 to 0.3); at w h = 2.4
+# it halves it every step and would show stiff contacts as stable when they are not.
+MAX_CONTACT_W_H = 1.0
+
+
+def check_plant_step(dev: RCID, plant_dt: float, stiffness: float) -> None:
+    """Raise ParameterError when plant_dt cannot resolve the bare contact mode."""
+    mass, *_ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
+    m = min(1.0 / np.diag(np.linalg.inv(mass))[:3])
+    w = math.sqrt(stiffness / m)
+    if w * plant_dt > MAX_CONTACT_W_H:
+        raise ParameterError(
+            f"rates.plant_dt ({plant_dt:g} s) is too coarse for surface.stiffness "
+            f"({stiffness:g} N/m): the bare contact mode sqrt(Ke/m) = {w:.0f} rad/s needs "
+            f"plant_dt <= {MAX_CONTACT_W_H / w:.3g} s"
+        )
 
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
