@@ -72,9 +72,9 @@ def dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot,
 
     Every 3x3 leg matrix is of the form ``alpha I + beta P`` with ``P = (I - u u^T)/l``
     (``P^2 = P/l``), so ``N = nA I - nB u u^T`` with ``nB = (m2 e2^2 + kr)/l^2 - 2 m2 e2/l``,
-    ``nA = m2 + nB`` and ``A^T N A`` has the closed-form blocks
-    ``[[N, -nA S - nB u q^T], [nA S - nB q u^T, nA (|r|^2 I - r r^T) - nB q q^T]]``
-    with ``S = [r]x`` and ``q = r x u``. ``ws`` supplies scratch arrays."""
+    ``nA = m2 + nB``, and ``A^T N A = nA A^T A - nB J_i^T J_i`` with the Jacobian row
+    ``J_i = [u, r x u]`` and ``A^T A = [[I, -S], [S, |r|^2 I - r r^T]]`` (``S = [r]x``): the
+    legs add ``sum nA_i A_i^T A_i - J^T diag(nB) J``. ``ws`` supplies scratch arrays."""
     r = ws.r6
     u = ws.u6
     lengths = ws.l6
@@ -109,6 +109,9 @@ def dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot,
     c1 = kr + m2 * e2 * e2
     y = ws.dt_y
     yg = ws.dt_yg
+    nbs = ws.dt_nb
+    sna = snr0 = snr1 = snr2 = 0.0
+    sxx = syy = szz = sxy = sxz = syz = 0.0
     for i in range(6):
         rx, ry, rz = r[i, 0], r[i, 1], r[i, 2]
         ux, uy, uz = u[i, 0], u[i, 1], u[i, 2]
@@ -158,39 +161,55 @@ def dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot,
         grav[3] += ry * yg[2] - rz * yg[1]
         grav[4] += rz * yg[0] - rx * yg[2]
         grav[5] += rx * yg[1] - ry * yg[0]
-        # A^T N A with N = nA I - nB u u^T
+        # A^T N A with N = nA I - nB u u^T: the nA part summed in closed form below,
+        # the nB part is -nB J_i^T J_i (J_i = [u, r x u], the Jacobian row)
         nb = cn * il
         na = m2 + nb
-        qx, qy, qz = ry * uz - rz * uy, rz * ux - rx * uz, rx * uy - ry * ux
+        nbs[i] = nb
+        sna += na
+        snr0 += na * rx
+        snr1 += na * ry
+        snr2 += na * rz
         rr = rx * rx + ry * ry + rz * rz
-        uv = ws.dt_u
-        qv = ws.dt_q
-        rv = ws.dt_r
-        uv[0], uv[1], uv[2] = ux, uy, uz
-        qv[0], qv[1], qv[2] = qx, qy, qz
-        rv[0], rv[1], rv[2] = rx, ry, rz
-        for a in range(3):
-            for b in range(3):
-                mass[a, b] -= nb * uv[a] * uv[b]
-                mass[3 + a, 3 + b] -= na * rv[a] * rv[b] + nb * qv[a] * qv[b]
-                low = nb * qv[a] * uv[b]
-                mass[3 + a, b] -= low
-                mass[b, 3 + a] -= low
-            mass[a, a] += na
-            mass[3 + a, 3 + a] += na * rr
-        # the na [r]x part of the lower block (and its transpose above)
-        mass[3, 1] -= na * rz
-        mass[3, 2] += na * ry
-        mass[4, 0] += na * rz
-        mass[4, 2] -= na * rx
-        mass[5, 0] -= na * ry
-        mass[5, 1] += na * rx
-        mass[1, 3] -= na * rz
-        mass[2, 3] += na * ry
-        mass[0, 4] += na * rz
-        mass[2, 4] -= na * rx
-        mass[0, 5] -= na * ry
-        mass[1, 5] += na * rx
+        sxx += na * (rr - rx * rx)
+        syy += na * (rr - ry * ry)
+        szz += na * (rr - rz * rz)
+        sxy -= na * rx * ry
+        sxz -= na * rx * rz
+        syz -= na * ry * rz
+    # sum_i nA_i A_i^T A_i = [[sum nA I, -[sum nA r]x], [[sum nA r]x, sum nA (|r|^2 I - r r^T)]]
+    for a in range(3):
+        mass[a, a] += sna
+    mass[3, 3] += sxx
+    mass[4, 4] += syy
+    mass[5, 5] += szz
+    mass[3, 4] += sxy
+    mass[4, 3] += sxy
+    mass[3, 5] += sxz
+    mass[5, 3] += sxz
+    mass[4, 5] += syz
+    mass[5, 4] += syz
+    mass[3, 1] -= snr2
+    mass[3, 2] += snr1
+    mass[4, 0] += snr2
+    mass[4, 2] -= snr0
+    mass[5, 0] -= snr1
+    mass[5, 1] += snr0
+    mass[1, 3] -= snr2
+    mass[2, 3] += snr1
+    mass[0, 4] += snr2
+    mass[2, 4] -= snr0
+    mass[0, 5] -= snr1
+    mass[1, 5] += snr0
+    # - J^T diag(nB) J, lower triangle then mirrored
+    for a in range(6):
+        for b in range(a + 1):
+            acc = 0.0
+            for i in range(6):
+                acc += nbs[i] * jac[i, a] * jac[i, b]
+            mass[a, b] -= acc
+            if b != a:
+                mass[b, a] -= acc
 
 
 @kernel

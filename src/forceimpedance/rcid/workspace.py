@@ -18,7 +18,7 @@ _FIELDS = {
     "v3h": 3, "v3i": 3, "w6": 6, "mass": (6, 6), "bias": 6, "grav": 6, "jac": (6, 6),
     "ldot": 6, "acc": 6, "k1": N_Y, "k2": N_Y, "k3": N_Y, "k4": N_Y, "ytmp": N_Y, "ftip": 3,
     "r6": (6, 3), "u6": (6, 3), "l6": 6, "fk_rot": (3, 3), "fk_jac": (6, 6), "fk_res": 6,
-    "fk_q": 4, "legf": 6, "dt_y": 3, "dt_yg": 3, "dt_u": 3, "dt_q": 3, "dt_r": 3,
+    "fk_q": 4, "legf": 6, "dt_y": 3, "dt_yg": 3, "dt_u": 3, "dt_q": 3, "dt_r": 3, "dt_nb": 6,
 }  # fmt: skip
 
 Work = namedtuple("Work", list(_FIELDS))
