@@ -77,3 +77,27 @@ def test_stiff_surface_is_unstable_at_500hz_without_force_loop(paper_axis):
     # the impedance alone at 2e7 N/m: discrete bound 0 (cf. tests/test_simulation.py)
     assert kf_max_discrete(paper_axis, paper_axis, 2e7) == 0.0
     assert kf_max_discrete(paper_axis, paper_axis, 2e7, 2e-4, 2e-4) > 0.0
+
+
+def _impedance(w, zeta=1.0, mass=200.0):
+    return fi.Impedance(mass, 2.0 * zeta * mass * w, mass * w * w)
+
+
+def test_stable_dynamics_window_edges_in_simulation():
+    from forceimpedance.analysis.design import stable_dynamics_window
+
+    lo, hi = stable_dynamics_window(200.0, 1.0, 1e4, 1e7)
+    assert 1.0 < lo < 30.0 < hi  # the paper's 30 rad/s lies inside, near the slow edge
+    # a wider stiffness range can only narrow the window
+    lo6, hi6 = stable_dynamics_window(200.0, 1.0, 1e4, 1e6)
+    assert lo6 <= lo and hi6 >= hi
+    # the slow edge is set by the stiffest surface: check it on the 1-dof simulator at 1e7 N/m
+    # (impedance only, ideal inner loop, 500 Hz), 0.9x and 1.1x the edge
+    stds = []
+    for w in (0.9 * lo, 1.1 * lo):
+        imp = _impedance(w)
+        c = fi.NewImpedanceController(2e-3, imp, imp)
+        xd = fi.Waypoints((0.0, 1.0), (-2e-4, 2e-4))
+        r = fi.simulate_1dof(c, fi.ElasticSurface(1e7), xd, duration=4.0, inner_loop=IDEAL)
+        stds.append(r.window(3.0, 4.0).fe.std())
+    assert stds[0] > 1.0 > 1e3 * stds[1]  # sustained oscillation below the edge, none above
