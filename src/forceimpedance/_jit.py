@@ -26,3 +26,13 @@ def kernel(func):
     if HAVE_NUMBA:
         return _numba.njit(cache=True, nogil=True, error_model="numpy")(func)
     return func
+
+
+def parallel_kernel(func):
+    """Like :func:`kernel`, with ``prange`` loops run on all cores."""
+    if HAVE_NUMBA:
+        return _numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)(func)
+    return func
+
+
+prange = _numba.prange if HAVE_NUMBA else range

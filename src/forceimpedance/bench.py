@@ -85,3 +85,47 @@ def run(quick: bool = False) -> dict:
     out.update(rcid_realtime("case1", 1 if quick else 3))
     out["realtime_goal_ratio"] = out["case1_realtime_factor"] / 100.0
     return out
+
+
+def batch_1dof(sizes=(1, 10, 100, 1000, 10000), duration: float = 1.0, threads: int = 1) -> dict:
+    """Controller steps per second of the batched 1-dof simulator against the batch size N
+    (``threads`` numba threads; 1 = one core), preparation (reference sampling, in Python)
+    timed apart. Rates 0.1 ms / 1 ms / 2 ms, second-order inner loop, paper gains, a contact
+    task. The plant is advanced exactly once per inner period (it is linear between
+    samples), so ``plant_updates_per_s`` counts inner periods, each worth 10 plant steps of
+    0.1 ms."""
+    from .environment import ElasticSurface
+    from .simulation import Rates, Waypoints
+    from .simulation.batch1d import Member, prepare_batch, run_prepared, simulate_1dof_batch
+
+    if HAVE_NUMBA:
+        import numba
+
+        numba.set_num_threads(threads)
+    rates = Rates()
+    imp = paper_impedance(1)
+    xd = Waypoints((0.0, 0.5), (-1e-3, 1e-3))
+    per_ctrl = rates.inner_per_controller
+    out = {}
+    simulate_1dof_batch([Member(ForceImpedanceController(2e-3, imp, KF=10.0),
+                                ElasticSurface(2e5), xd, 100.0)], 0.01, rates)  # fmt: skip
+    for n in sizes:
+        members = [Member(ForceImpedanceController(2e-3, imp, KF=10.0),
+                          ElasticSurface(1e5 + 1e3 * k), xd, 100.0) for k in range(n)]  # fmt: skip
+        t0 = time.perf_counter()
+        prepared = prepare_batch(members, duration, rates)
+        prep = time.perf_counter() - t0
+        walls = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            run_prepared(prepared)
+            walls.append(time.perf_counter() - t0)
+        wall = statistics.median(walls)
+        steps = n * round(duration / rates.controller_dt)
+        out[str(n)] = {
+            "controller_steps_per_s": steps / wall,
+            "plant_updates_per_s": steps * per_ctrl / wall,
+            "step_wall_s": wall,
+            "prepare_wall_s": prep,
+        }
+    return out

@@ -20,6 +20,7 @@ from ..environment.surface import ElasticSurface
 from ..errors import ParameterError, SimulationError, StabilityWarning
 from ..plant.inner_loop import InnerLoop, discretize
 from ..record import SimulationResult
+from ._kernel1d import run_1dof
 from .rates import Rates
 from .reference import Profile, as_profile
 
@@ -135,39 +136,16 @@ def simulate_1dof(
     n_rec = n_ctrl * m_ctrl * m_inner
     states = np.empty((n_rec, nz))
     acc_cmd = np.empty(n_rec)
-    ctrl_out = np.empty((n_ctrl, 3))
+    ctrl_out = np.empty((n_ctrl, 4))
     ctrl_state = np.empty((n_ctrl, 4))
-
-    x = np.zeros(1)
-    vel = np.zeros(1)
-    fe = np.zeros(1)
-    sd = np.zeros(1)
-    svd = np.zeros(1)
-    sad = np.zeros(1)
-    sfd = np.zeros(1)
-    Ke, xe, Ce = surface.stiffness, surface.position, surface.damping
-    row = 0
-    for kc in range(n_ctrl):
-        x[0] = z[0]
-        vel[0] = z[1]
-        pen = z[0] - xe
-        fe[0] = max(Ke * pen + Ce * z[1], 0.0) if pen > 0.0 else 0.0
-        sd[0], svd[0], sad[0], sfd[0] = xd_s[kc], vd_s[kc], ad_s[kc], fd_s[kc]
-        ctrl_state[kc] = controller.state_array[0]
-        out = controller.step(x, vel, fe, sd, svd, sad, sfd)
-        a_ref = float(out.acc_ref[0])
-        ctrl_out[kc] = out.acc_ref[0], out.x_ref[0], out.v_ref[0]
-        for _ in range(m_ctrl):
-            # Inner loop: sample the held reference, advance the plant over one inner period.
-            blk = phi @ z + gam * a_ref
-            states[row : row + m_inner] = np.vstack((z, blk[:-1]))
-            acc_cmd[row : row + m_inner] = a_ref
-            row += m_inner
-            z = blk[-1]
-        if not np.all(np.isfinite(z)):
-            raise SimulationError(
-                f"plant state became non-finite at t={(kc + 1) * rates.controller_dt:g} s"
-            )
+    surf = np.array([surface.stiffness, surface.position, surface.damping])
+    status = run_1dof(controller.params, controller.state_array, phi, gam, z, xd_s, vd_s, ad_s,
+                      fd_s, surf, m_ctrl, True, states, acc_cmd, ctrl_out, ctrl_state)  # fmt: skip
+    if status:
+        raise SimulationError(
+            f"plant state became non-finite at t={status * rates.controller_dt:g} s"
+        )
+    Ke, xe = surface.stiffness, surface.position
 
     t = np.arange(n_rec) * rates.plant_dt
     per = m_ctrl * m_inner
@@ -185,8 +163,8 @@ def simulate_1dof(
         "vd": xd_p.sample(t)[1],
         "fe": fe_all,
         "xe": np.full(n_rec, xe),
-        "acc_ref": hold(ctrl_out[:, 0], per),
-        "x_ref": hold(ctrl_out[:, 1], per),
+        "acc_ref": hold(ctrl_out[:, 2], per),
+        "x_ref": hold(ctrl_out[:, 3], per),
         "x_delta": hold(ctrl_state[:, 0], per),
         "u_push": hold(ctrl_state[:, 2], per),
         "u_pull": hold(ctrl_state[:, 3], per),

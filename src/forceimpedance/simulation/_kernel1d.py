@@ -1,0 +1,103 @@
+"""The compiled loop of the 1-dof simulation, shared by the single run and the batch.
+
+One member: per controller period the controller kernel samples (x, v, fe), its output is
+held; per inner period the plant advances exactly, ``z <- phi[m-1] z + gam[m-1] a``. The
+state update never depends on what is recorded, so a batch member and a single run with the
+same inputs give the same bits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import kernel, parallel_kernel, prange
+from ..controllers._kernel import ACC, XC, controller_step
+
+
+@kernel
+def contact_force_1d(surf, x, v):
+    """Elastic (optionally damped) surface at surf = (Ke, xe, Ce): force pushing back [N]."""
+    pen = x - surf[1]
+    if pen <= 0.0:
+        return 0.0
+    f = surf[0] * pen + surf[2] * v
+    return f if f > 0.0 else 0.0
+
+
+@kernel
+def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl, record_plant, states, acc_cmd,
+             ctrl_out, ctrl_state):  # fmt: skip
+    """Run one member in place (z, s advance). Returns 0, or 1 + the controller step at which
+    the plant state became non-finite.
+
+    ctrl_out (n_ctrl, 4): x, fe, acc_ref, x_ref at each controller instant; ctrl_state
+    (n_ctrl, 4): controller state before the step; with ``record_plant``, states
+    (n_ctrl m_ctrl m_inner, nz) and acc_cmd (same rows) at every plant step."""
+    n_ctrl = xd.shape[0]
+    m_inner = phi.shape[0]
+    nz = z.shape[0]
+    x = np.zeros(1)
+    vel = np.zeros(1)
+    fe = np.zeros(1)
+    sd = np.zeros(1)
+    svd = np.zeros(1)
+    sad = np.zeros(1)
+    sfd = np.zeros(1)
+    out = np.zeros((1, 3))
+    znew = np.zeros(nz)
+    last = m_inner - 1
+    row = 0
+    for kc in range(n_ctrl):
+        x[0] = z[0]
+        vel[0] = z[1]
+        fe[0] = contact_force_1d(surf, z[0], z[1])
+        sd[0] = xd[kc]
+        svd[0] = vd[kc]
+        sad[0] = ad[kc]
+        sfd[0] = fd[kc]
+        for j in range(4):
+            ctrl_state[kc, j] = s[0, j]
+        controller_step(p, s, x, vel, fe, sd, svd, sad, sfd, out)
+        a = out[0, ACC]
+        ctrl_out[kc, 0] = z[0]
+        ctrl_out[kc, 1] = fe[0]
+        ctrl_out[kc, 2] = a
+        ctrl_out[kc, 3] = out[0, XC]
+        for _ in range(m_ctrl):
+            if record_plant:
+                for i in range(nz):
+                    states[row, i] = z[i]
+                acc_cmd[row] = a
+                for j in range(1, m_inner):
+                    for i in range(nz):
+                        acc = gam[j - 1, i] * a
+                        for c in range(nz):
+                            acc += phi[j - 1, i, c] * z[c]
+                        states[row + j, i] = acc
+                    acc_cmd[row + j] = a
+                row += m_inner
+            for i in range(nz):
+                acc = gam[last, i] * a
+                for c in range(nz):
+                    acc += phi[last, i, c] * z[c]
+                znew[i] = acc
+            for i in range(nz):
+                z[i] = znew[i]
+        for i in range(nz):
+            if not math.isfinite(z[i]):
+                return kc + 1
+    return 0
+
+
+@parallel_kernel
+def run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl, ctrl_out, ctrl_state,
+                   status):  # fmt: skip
+    """Members 0..N-1 (first axis of every array) in parallel; plant steps not recorded."""
+    dummy_states = np.zeros((1, 1))
+    dummy_acc = np.zeros(1)
+    for k in prange(p.shape[0]):
+        status[k] = run_1dof(p[k], s[k], phi[k], gam[k], z[k], xd[k], vd[k], ad[k], fd[k],
+                             surf[k], m_ctrl, False, dummy_states, dummy_acc, ctrl_out[k],
+                             ctrl_state[k])  # fmt: skip

@@ -1,0 +1,151 @@
+"""Batched 1-dof simulation: N independent runs in one compiled call (members in parallel).
+
+Every member runs :func:`._kernel1d.run_1dof`, the kernel :func:`simulate_1dof` runs, so a
+member gives the same bits as the single run with the same inputs. The batch records at the
+controller rate only (position, contact force, acceleration reference, compliant reference
+and the controller state), which is what sweeps need.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate as v
+from ..controllers.base import Controller
+from ..environment.surface import ElasticSurface
+from ..errors import ParameterError, SimulationError
+from ..plant.inner_loop import InnerLoop, discretize
+from ._kernel1d import run_1dof_batch
+from .rates import Rates
+from .reference import Profile, as_profile
+
+
+@dataclass(frozen=True)
+class Member:
+    """One run of a batch (the arguments of :func:`simulate_1dof`)."""
+
+    controller: Controller
+    surface: ElasticSurface
+    xd: Profile | float
+    fd: Profile | float = np.inf
+    x0: float | None = None
+    v0: float = 0.0
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Controller-rate signals, shape (N, n_controller_steps) each; t shape (n,)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    fe: np.ndarray
+    acc_ref: np.ndarray
+    x_ref: np.ndarray
+    x_delta: np.ndarray
+    u_push: np.ndarray
+    u_pull: np.ndarray
+    xd: np.ndarray
+    fd: np.ndarray
+
+
+def simulate_1dof_batch(
+    members: list[Member],
+    duration: float,
+    rates: Rates | None = None,
+    inner_loop: InnerLoop | None = None,
+) -> BatchResult:
+    """Run every member for ``duration`` [s] at the same rates and inner-loop model."""
+    return run_prepared(prepare_batch(members, duration, rates, inner_loop))
+
+
+@dataclass(frozen=True)
+class PreparedBatch:
+    """The arrays of a batch, ready for the compiled loop (see :func:`prepare_batch`)."""
+
+    arrays: tuple
+    tc: np.ndarray
+    controller_dt: float
+
+
+def run_prepared(batch: PreparedBatch) -> BatchResult:
+    """Step a prepared batch (copies of the initial states are used: it can run again)."""
+    p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl = batch.arrays
+    s = s.copy()
+    z = z.copy()
+    n, n_ctrl = xd.shape
+    ctrl_out = np.empty((n, n_ctrl, 4))
+    ctrl_state = np.empty((n, n_ctrl, 4))
+    status = np.zeros(n, dtype=np.int64)
+    run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl, ctrl_out, ctrl_state, status)
+    bad = np.flatnonzero(status)
+    if bad.size:
+        k = int(bad[0])
+        raise SimulationError(
+            f"member {k}: plant state became non-finite at t={status[k] * batch.controller_dt:g} s"
+        )
+    return BatchResult(
+        t=batch.tc, x=ctrl_out[:, :, 0], fe=ctrl_out[:, :, 1], acc_ref=ctrl_out[:, :, 2],
+        x_ref=ctrl_out[:, :, 3], x_delta=ctrl_state[:, :, 0], u_push=ctrl_state[:, :, 2],
+        u_pull=ctrl_state[:, :, 3], xd=xd, fd=fd,
+    )  # fmt: skip
+
+
+def prepare_batch(
+    members: list[Member],
+    duration: float,
+    rates: Rates | None = None,
+    inner_loop: InnerLoop | None = None,
+) -> PreparedBatch:
+    """Validate the members and sample their references into the batch arrays."""
+    rates = rates or Rates()
+    inner_loop = inner_loop or InnerLoop()
+    duration = v.positive("duration", duration)
+    if not members:
+        raise ParameterError("members must hold at least one run, got none")
+    n = len(members)
+    m_inner = rates.plant_per_inner
+    m_ctrl = rates.inner_per_controller
+    n_ctrl = int(round(duration / rates.controller_dt))
+    if n_ctrl < 1:
+        raise ParameterError(
+            f"duration ({duration!r} s) must be at least controller_dt ({rates.controller_dt!r} s)"
+        )
+    tc = np.arange(n_ctrl) * rates.controller_dt
+    a_mat, b_vec = inner_loop.state_space()
+    phi1, gam1 = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
+    nz = a_mat.shape[0]
+    from ..controllers._kernel import N_PARAMS
+
+    p = np.empty((n, 1, N_PARAMS))
+    s = np.empty((n, 1, 4))
+    z = np.zeros((n, nz))
+    xd = np.empty((n, n_ctrl))
+    vd = np.empty((n, n_ctrl))
+    ad = np.empty((n, n_ctrl))
+    fd = np.empty((n, n_ctrl))
+    surf = np.empty((n, 3))
+    for k, m in enumerate(members):
+        c = m.controller
+        if c.n_axes != 1:
+            raise ParameterError(f"members[{k}].controller must have 1 axis, got {c.n_axes}")
+        if abs(c.period - rates.controller_dt) > 1e-12 * rates.controller_dt:
+            raise ParameterError(
+                f"members[{k}].controller period ({c.period!r} s) must equal "
+                f"controller_dt ({rates.controller_dt!r} s)"
+            )
+        p[k] = c.params
+        s[k] = c.state_array
+        xd[k], vd[k], ad[k] = as_profile("xd", m.xd).sample(tc)
+        no_limit = not isinstance(m.fd, Profile) and float(m.fd) == np.inf
+        fd[k] = np.inf if no_limit else as_profile("fd", m.fd).sample(tc)[0]
+        if np.any(fd[k] < 0.0):
+            raise ParameterError(f"members[{k}].fd must be >= 0, got {float(fd[k].min())!r} N")
+        z[k, 0] = xd[k, 0] if m.x0 is None else v.finite("x0", m.x0)
+        z[k, 1] = v.finite("v0", m.v0)
+        surf[k] = (m.surface.stiffness, m.surface.position, m.surface.damping)
+    phi = np.ascontiguousarray(np.broadcast_to(phi1, (n, *phi1.shape)))
+    gam = np.ascontiguousarray(np.broadcast_to(gam1, (n, *gam1.shape)))
+    return PreparedBatch((p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl), tc,
+                         rates.controller_dt)  # fmt: skip

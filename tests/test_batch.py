@@ -1,0 +1,44 @@
+"""Batched 1-dof simulation: every member equals the single run, bit for bit."""
+
+import numpy as np
+import pytest
+
+import forceimpedance as fi
+from forceimpedance.simulation.batch1d import Member, simulate_1dof_batch
+
+
+def make_members(rng, n):
+    out = []
+    for _ in range(n):
+        imp = fi.Impedance(200.0, rng.uniform(8e3, 1.6e4), rng.uniform(1e5, 3e5))
+        c = fi.ForceImpedanceController(2e-3, imp, KF=rng.uniform(5.0, 40.0))
+        ke = 10 ** rng.uniform(4, 6.5)
+        depth = rng.uniform(0.1e-3, 3e-3)
+        xd = fi.Waypoints((0.0, 0.5, 1.0, 1.4), (-1e-3, depth, depth, -1e-3))
+        out.append(Member(c, fi.ElasticSurface(ke, damping=rng.uniform(0, 100)), xd,
+                          fd=rng.uniform(20.0, 150.0)))  # fmt: skip
+    return out
+
+
+@pytest.mark.parametrize("inner", [fi.InnerLoop("ideal"), fi.InnerLoop("second_order", 400.0)])
+def test_each_member_is_bit_identical_to_the_single_run(rng, inner):
+    members = make_members(rng, 12)
+    rates = fi.Rates()
+    batch = simulate_1dof_batch(members, 1.6, rates, inner)
+    per = rates.plant_per_inner * rates.inner_per_controller
+    for k, m in enumerate(members):
+        m.controller.reset()
+        single = fi.simulate_1dof(m.controller, m.surface, m.xd, m.fd, 1.6, rates, inner)
+        np.testing.assert_array_equal(batch.x[k], single.x[::per])
+        np.testing.assert_array_equal(batch.fe[k], single.fe[::per])
+        np.testing.assert_array_equal(batch.acc_ref[k], single.acc_ref[::per])
+        np.testing.assert_array_equal(batch.u_push[k], single.u_push[::per])
+    assert np.ptp(batch.fe.max(axis=1)) > 10.0  # the members really differ
+
+
+def test_batch_validates_its_members():
+    c = fi.ForceImpedanceController(1e-3, fi.paper_impedance(1))
+    with pytest.raises(fi.ParameterError, match=r"members\[0\].controller period"):
+        simulate_1dof_batch([Member(c, fi.ElasticSurface(2e6), 0.0)], 0.1)
+    with pytest.raises(fi.ParameterError, match="at least one run"):
+        simulate_1dof_batch([], 0.1)
