@@ -304,6 +304,18 @@ def cmd_stability_report(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import load_spec, run_sweep
+
+    spec = load_spec(args.spec)
+    counts = run_sweep(spec, Path(args.out), args.workers, args.scheduler, not args.quiet)
+    print(
+        f"{counts['points']} points: {counts['computed']} computed, {counts['reused']} reused, "
+        f"{counts['failed']} failed; wrote {Path(args.out) / 'results.csv'}"
+    )
+    return 0
+
+
 def cmd_bench(args) -> int:
     from . import bench
 
@@ -482,6 +494,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sr.add_argument("--out", default="docs", help="folder (default %(default)s)")
     sr.set_defaults(func=cmd_stability_report)
+
+    sw = sub.add_parser(
+        "sweep",
+        help="grid or Monte Carlo sweep over scenario parameters",
+        description="Run a sweep spec (TOML): a grid or Monte Carlo draws over "
+        "scenario parameters, on all local cores or a Dask cluster; one CSV row "
+        "per run; an interrupted sweep resumes where it stopped.",
+    )
+    sw.add_argument("spec", help="sweep spec (TOML), see forceimpedance.sweep")
+    sw.add_argument("--out", required=True, help="output folder (created if missing)")
+    sw.add_argument(
+        "--workers", type=int, default=None, help="local processes (default: all cores)"
+    )
+    sw.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on the Dask distributed scheduler at ADDRESS instead",
+    )
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=cmd_sweep)
 
     b = sub.add_parser(
         "bench",

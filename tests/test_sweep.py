@@ -1,0 +1,95 @@
+"""Sweeps: grid and Monte Carlo points, resumable runs, atomic files, local == Dask."""
+
+import csv
+from pathlib import Path
+
+import pytest
+
+import forceimpedance as fi
+from forceimpedance.scenario import scenario_dir
+from forceimpedance.sweep import load_spec, run_sweep
+
+
+@pytest.fixture
+def short_case2(tmp_path):
+    """case2 cut to 6 s (force phase 5-6 s) so that each point runs in a fraction of a second."""
+    text = (scenario_dir() / "case2.toml").read_text()
+    text = text.replace("duration = 20.0", "duration = 6.0")
+    text = text.replace("force_phase = [5.0, 13.0]", "force_phase = [5.0, 6.0]")
+    path = tmp_path / "short.toml"
+    path.write_text(text)
+    return path
+
+
+def write_spec(tmp_path, scenario, body):
+    path = tmp_path / "spec.toml"
+    path.write_text(f'scenario = "{scenario}"\n' + body)
+    return path
+
+
+GRID = '[parameters]\n"surface.stiffness" = [2e5, 2e6]\n"gains.KF" = [20.0, 40.0]\n'
+
+
+def read(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_grid_sweep_table_and_resume(tmp_path, short_case2):
+    spec = load_spec(write_spec(tmp_path, short_case2, GRID))
+    assert len(spec.points) == 4
+    out = tmp_path / "out"
+    counts = run_sweep(spec, out, workers=1, progress=False)
+    assert counts == {"points": 4, "computed": 4, "reused": 0, "failed": 0}
+    rows = read(out / "results.csv")
+    assert [r["point"] for r in rows] == ["0", "1", "2", "3"]
+    assert {r["gains.KF"] for r in rows} == {"20.0", "40.0"}
+    assert all(r["status"] == "ok" and float(r["force_rms_error_pct"]) > 0 for r in rows)
+    # the stiffer surface or the lower gain: a different run, a different figure
+    assert len({r["force_rms_error_N"] for r in rows}) == 4
+    assert not list(out.rglob("*.tmp"))  # atomic writes leave nothing half-written
+    # interrupt simulation: lose one point's file, rerun: only that point is computed again
+    first = read(out / "results.csv")
+    victim = sorted((out / "points").glob("00002_*.json"))[0]
+    victim.unlink()
+    counts = run_sweep(spec, out, workers=1, progress=False)
+    assert counts["computed"] == 1 and counts["reused"] == 3
+    assert read(out / "results.csv") == first  # deterministic: the same row again
+
+
+def test_monte_carlo_points_are_seeded(tmp_path, short_case2):
+    body = ('mode = "monte_carlo"\nsamples = 5\nseed = 3\n[parameters]\n'
+            '"surface.stiffness" = {log_uniform = [1e5, 2e6]}\n"seed" = {integers = [0, 99]}\n')  # fmt: skip
+    a = load_spec(write_spec(tmp_path, short_case2, body)).points
+    b = load_spec(write_spec(tmp_path, short_case2, body)).points
+    assert a == b and len(a) == 5
+    assert all(1e5 <= p["surface.stiffness"] <= 2e6 and 0 <= p["seed"] <= 99 for p in a)
+
+
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        ('[parameters]\n"surface.hardness" = [1.0]\n', "unknown key 'hardness'"),
+        ('[parameters]\n"surface.stiffness" = [-1.0]\n', "Ke must be > 0, got -1.0"),
+        ('mode = "random"\n[parameters]\n"seed" = [1]\n', "mode must be 'grid' or 'monte_carlo'"),
+        (
+            'mode = "monte_carlo"\nsamples = 2\n[parameters]\n"seed" = [1, 2]\n',
+            "monte_carlo parameter 'seed' must be one of",
+        ),
+        ("colour = 1\n[parameters]\n", "unknown key 'colour'"),
+    ],
+)
+def test_bad_specs(tmp_path, short_case2, body, message):
+    with pytest.raises(fi.ParameterError, match=message):
+        load_spec(write_spec(tmp_path, short_case2, body))
+
+
+def test_local_and_dask_tables_are_identical(tmp_path, short_case2):
+    distributed = pytest.importorskip("distributed")
+    spec = load_spec(write_spec(tmp_path, short_case2, GRID))
+    run_sweep(spec, tmp_path / "local", workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:  # fmt: skip
+        run_sweep(spec, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+    local = Path(tmp_path / "local" / "results.csv").read_bytes()
+    assert local == Path(tmp_path / "dask" / "results.csv").read_bytes()
