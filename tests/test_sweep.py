@@ -58,8 +58,11 @@ def test_grid_sweep_table_and_resume(tmp_path, short_case2):
 
 
 def test_monte_carlo_points_are_seeded(tmp_path, short_case2):
-    body = ('mode = "monte_carlo"\nsamples = 5\nseed = 3\n[parameters]\n'
-            '"surface.stiffness" = {log_uniform = [1e5, 2e6]}\n"seed" = {integers = [0, 99]}\n')  # fmt: skip
+    body = (
+        'mode = "monte_carlo"\nsamples = 5\nseed = 3\n[parameters]\n'
+        '"surface.stiffness" = {log_uniform = [1e5, 2e6]}\n'
+        '"seed" = {integers = [0, 99]}\n'
+    )
     a = load_spec(write_spec(tmp_path, short_case2, body)).points
     b = load_spec(write_spec(tmp_path, short_case2, body)).points
     assert a == b and len(a) == 5
