@@ -203,7 +203,7 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
     ftrue = np.empty(3)
     rr = np.empty((6, 3))
     uu = np.empty((6, 3))
-    from_fk = np.empty(6)
+    centr = np.empty(6)  # scratch: centripetal acceleration w x (w x r)
     amt = np.empty(6)
     xdk = np.zeros(6)
     vdk = np.zeros(6)
@@ -250,9 +250,9 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
         # tip acceleration from the platform's: a_tip = a_c + alpha x r + w x (w x r)
         cross(am[3:6], rt, tmp3)
         cross(vh[3:6], rt, tmp3b)
-        cross(vh[3:6], tmp3b, from_fk[0:3])
+        cross(vh[3:6], tmp3b, centr[0:3])
         for a in range(3):
-            amt[a] = am[a] + tmp3[a] + from_fk[a]
+            amt[a] = am[a] + tmp3[a] + centr[a]
             amt[3 + a] = am[3 + a]
         if k == 0:
             for i in range(6):
@@ -276,9 +276,9 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
         # --- inner loop: platform acceleration wanted in B
         cross(acc_ref[3:6], rt, tmp3)
         cross(vh[3:6], rt, tmp3b)
-        cross(vh[3:6], tmp3b, from_fk[0:3])
+        cross(vh[3:6], tmp3b, centr[0:3])
         for a in range(3):
-            adesp[a] = acc_ref[a] - bacc[a] - tmp3[a] - from_fk[a]
+            adesp[a] = acc_ref[a] - bacc[a] - tmp3[a] - centr[a]
             adesp[3 + a] = acc_ref[3 + a]
         if rf > 0.0:
             for a in range(6):
@@ -336,9 +336,9 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
         for a in range(3):
             row[R_TIPV + a] = bvel[a] + y[7 + a] + tmp3[a]
         cross(dy0[10:13], rt, tmp3b)
-        cross(y[10:13], tmp3, from_fk[0:3])
+        cross(y[10:13], tmp3, centr[0:3])
         for a in range(3):
-            row[R_TIPA + a] = bacc[a] + dy0[7 + a] + tmp3b[a] + from_fk[a]
+            row[R_TIPA + a] = bacc[a] + dy0[7 + a] + tmp3b[a] + centr[a]
             row[R_TIPA + 3 + a] = dy0[10 + a]
         for i in range(6):
             row[R_FEM + i] = fem[i]

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
+from ..controllers._kernel import N_PARAMS
 from ..controllers.base import Controller
 from ..environment.surface import ElasticSurface
 from ..errors import ParameterError, SimulationError
@@ -116,8 +117,6 @@ def prepare_batch(
     a_mat, b_vec = inner_loop.state_space()
     phi1, gam1 = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
     nz = a_mat.shape[0]
-    from ..controllers._kernel import N_PARAMS
-
     p = np.empty((n, 1, N_PARAMS))
     s = np.empty((n, 1, 4))
     z = np.zeros((n, nz))
