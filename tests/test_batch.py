@@ -42,3 +42,31 @@ def test_batch_validates_its_members():
         simulate_1dof_batch([Member(c, fi.ElasticSurface(2e6), 0.0)], 0.1)
     with pytest.raises(fi.ParameterError, match="at least one run"):
         simulate_1dof_batch([], 0.1)
+
+
+def test_rcid_batch_members_equal_single_runs():
+    from forceimpedance import scenario
+    from forceimpedance.rcid.simulate import simulate_rcid, simulate_rcid_batch
+
+    base = scenario.load("case2")
+    runs = [
+        base.with_overrides(["duration=3.0"] + extra).build()
+        for extra in (["seed=1"], ["seed=2", "surface.stiffness=5e5"], ["gains.KF=20.0"])
+    ]
+    batch = simulate_rcid_batch(runs, rec_every=10)
+    for run, got in zip(runs, batch, strict=True):
+        single = simulate_rcid(run, rec_every=10)
+        assert len(single) == 300
+        for name in single.names:
+            np.testing.assert_array_equal(got.signals[name], single.signals[name])
+    assert not np.array_equal(batch[0].fe_meas_z, batch[1].fe_meas_z)  # other seed, other noise
+
+
+def test_rcid_batch_needs_shared_rates():
+    from forceimpedance import scenario
+    from forceimpedance.rcid.simulate import simulate_rcid_batch
+
+    a = scenario.load("case2").with_overrides(["duration=1.0"]).build()
+    b = scenario.load("case2").with_overrides(["duration=2.0"]).build()
+    with pytest.raises(fi.ParameterError, match=r"runs\[1\] differs from runs\[0\] in n_inner"):
+        simulate_rcid_batch([a, b])

@@ -129,3 +129,30 @@ def batch_1dof(sizes=(1, 10, 100, 1000, 10000), duration: float = 1.0, threads: 
             "prepare_wall_s": prep,
         }
     return out
+
+
+def batch_rcid(sizes=(1, 10, 100), duration: float = 2.0, threads: int = 1) -> dict:
+    """Plant steps per second of the batched RCID (case 2 cut to ``duration``, everything
+    on, one record row every 10 ticks) against the batch size N, on ``threads`` cores."""
+    from .rcid.simulate import simulate_rcid_batch
+    from .scenario import load
+
+    if HAVE_NUMBA:
+        import numba
+
+        numba.set_num_threads(threads)
+    base = load("case2")
+    out = {}
+    simulate_rcid_batch([base.with_overrides(["duration=0.01"]).build()])  # compile / load
+    for n in sizes:
+        runs = [base.with_overrides([f"duration={duration}", f"seed={k}"]).build()
+                for k in range(n)]  # fmt: skip
+        walls = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            simulate_rcid_batch(runs, rec_every=10)
+            walls.append(time.perf_counter() - t0)
+        wall = statistics.median(walls)
+        plant_steps = n * duration / runs[0].rates.plant_dt
+        out[str(n)] = {"plant_steps_per_s": plant_steps / wall, "wall_s": wall}
+    return out

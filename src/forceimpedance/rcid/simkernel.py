@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .._jit import kernel
+from .._jit import kernel, parallel_kernel, prange
 from .._linalg import cross, quat_rotvec, quat_to_rot, solve_inplace
 from ..controllers._kernel import ACC, UL, UP, XD, controller_step
 from ..simulation._profile import hermite5
@@ -23,6 +23,7 @@ from .model import dynamics_terms, forward_kinematics, leg_vectors
 from .observer import observer_update
 from .sensors import quantize
 from .surface import contact_force
+from .workspace import member_work
 
 N_Y = 19
 # Record columns (one row per inner-loop tick).
@@ -154,8 +155,9 @@ def rk4_step(y, k1, fcmd, t, h, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn
 @kernel
 def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, sens, noise,
              inner, obs, cp, cs, xd, vd, ad, fd, bt, bv, bn, sp, pen_limit, lhome, stroke, rec,
-             ws, inject, use_inject):  # fmt: skip
-    """Run the whole simulation; fills ``rec`` row by row. Returns (status, rows written).
+             ws, inject, use_inject, rec_every):  # fmt: skip
+    """Run the whole simulation; fills ``rec`` with one row every ``rec_every`` ticks.
+    Returns (status, tick reached).
 
     With ``use_inject``, ``inject[kc]`` (n_ctrl, 6) is added to the controller's task
     acceleration reference (to measure the inner loop with the outer loop holding the pose).
@@ -317,40 +319,41 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
         for i in range(6):
             f = min(max(qcmd[i], -fmax), fmax)
             fcmd[i] = quantize(f, dac)
-        # --- record
-        row = rec[k]
-        row[R_T] = t
-        for a in range(3):
-            row[R_TIP + a] = bp[a] + y[a] + (rot[a, 0] * rtool[0] + rot[a, 1] * rtool[1]
-                                              + rot[a, 2] * rtool[2])  # fmt: skip
-            row[R_FE + a] = -ftrue[a]
-            row[R_BASE + a] = bp[a]
-            row[R_XD + a] = xdk[a]
-        quat_rotvec(y[3:7], tmp3)
-        for a in range(3):
-            row[R_ORI + a] = tmp3[a]
-        quat_to_rot(y[3:7], rot)
-        for a in range(3):
-            rt[a] = rot[a, 0] * rtool[0] + rot[a, 1] * rtool[1] + rot[a, 2] * rtool[2]
-        cross(y[10:13], rt, tmp3)
-        for a in range(3):
-            row[R_TIPV + a] = bvel[a] + y[7 + a] + tmp3[a]
-        cross(dy0[10:13], rt, tmp3b)
-        cross(y[10:13], tmp3, centr[0:3])
-        for a in range(3):
-            row[R_TIPA + a] = bacc[a] + dy0[7 + a] + tmp3b[a] + centr[a]
-            row[R_TIPA + 3 + a] = dy0[10 + a]
-        for i in range(6):
-            row[R_FEM + i] = fem[i]
-            row[R_XH + i] = xh[i]
-            row[R_VH + i] = vh[i]
-            row[R_ACC + i] = acc_ref[i]
-            row[R_UP + i] = cs[i, UP]
-            row[R_UL + i] = cs[i, UL]
-            row[R_XDL + i] = cs[i, XD]
-            row[R_LEGF + i] = y[13 + i]
-        row[R_PEN] = pen
-        row[R_FD] = fdk[2]
+        # --- record (every rec_every-th tick)
+        if k % rec_every == 0:
+            row = rec[k // rec_every]
+            row[R_T] = t
+            for a in range(3):
+                row[R_TIP + a] = bp[a] + y[a] + (rot[a, 0] * rtool[0] + rot[a, 1] * rtool[1]
+                                                  + rot[a, 2] * rtool[2])  # fmt: skip
+                row[R_FE + a] = -ftrue[a]
+                row[R_BASE + a] = bp[a]
+                row[R_XD + a] = xdk[a]
+            quat_rotvec(y[3:7], tmp3)
+            for a in range(3):
+                row[R_ORI + a] = tmp3[a]
+            quat_to_rot(y[3:7], rot)
+            for a in range(3):
+                rt[a] = rot[a, 0] * rtool[0] + rot[a, 1] * rtool[1] + rot[a, 2] * rtool[2]
+            cross(y[10:13], rt, tmp3)
+            for a in range(3):
+                row[R_TIPV + a] = bvel[a] + y[7 + a] + tmp3[a]
+            cross(dy0[10:13], rt, tmp3b)
+            cross(y[10:13], tmp3, centr[0:3])
+            for a in range(3):
+                row[R_TIPA + a] = bacc[a] + dy0[7 + a] + tmp3b[a] + centr[a]
+                row[R_TIPA + 3 + a] = dy0[10 + a]
+            for i in range(6):
+                row[R_FEM + i] = fem[i]
+                row[R_XH + i] = xh[i]
+                row[R_VH + i] = vh[i]
+                row[R_ACC + i] = acc_ref[i]
+                row[R_UP + i] = cs[i, UP]
+                row[R_UL + i] = cs[i, UL]
+                row[R_XDL + i] = cs[i, XD]
+                row[R_LEGF + i] = y[13 + i]
+            row[R_PEN] = pen
+            row[R_FD] = fdk[2]
         # --- plant over one inner period
         # the derivative at the tick (dy0) is the first RK4 stage of the first step
         for j in range(m_plant):
@@ -361,3 +364,20 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
             rk4_step(y, dy0, fcmd, t + j * h, h, base, plat, rtool, mp, g, act_bw, sp, bt, bv,
                      bn, ws)  # fmt: skip
     return STATUS_OK, n_inner
+
+
+@parallel_kernel
+def run_loop_batch(y, base, plat, rtool, mp, g, act, sens, noise, inner, obs, cp, cs, xd, vd,
+                   ad, fd, bt, bv, bn, sp, pen_limit, lhome, stroke, n_inner, m_plant, m_ctrl,
+                   h, ti, rec, ws_stack, rec_every, status, ticks):  # fmt: skip
+    """:func:`run_loop` for members 0..N-1 (the first axis of every stacked array), in
+    parallel; no injection."""
+    no_inject = np.zeros((1, 6))
+    for k in prange(y.shape[0]):
+        ws = member_work(ws_stack, k)
+        st, tk = run_loop(y[k], n_inner, m_plant, m_ctrl, h, ti, base[k], plat[k], rtool[k],
+                          mp[k], g[k], act[k], sens[k], noise[k], inner[k], obs[k], cp[k], cs[k],
+                          xd[k], vd[k], ad[k], fd[k], bt[k], bv[k], bn[k], sp[k], pen_limit[k],
+                          lhome[k], stroke[k], rec[k], ws, no_inject, False, rec_every)  # fmt: skip
+        status[k] = st
+        ticks[k] = tk

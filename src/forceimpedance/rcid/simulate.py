@@ -20,7 +20,7 @@ from .observer import gains as observer_gains
 from .params import RCIDParams
 from .sensors import draw_noise, sensor_table
 from .surface import Surface
-from .workspace import make_work
+from .workspace import make_work, make_work_stack
 
 
 @dataclass(frozen=True)
@@ -77,11 +77,8 @@ def _waypoint_arrays(profiles):
     return bt, bv, bn
 
 
-def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationResult:
-    """Simulate the RCID task; returns named signals at the inner-loop rate.
-
-    ``inject`` (n_controller_steps, 6): added to the controller's task acceleration
-    reference (used to measure the inner loop)."""
+def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> dict:
+    """Validate a run and build the arguments of :func:`simkernel.run_loop` (by name)."""
     rates = run.rates
     dev = RCID(run.device)
     inner_dt = run.device.inner_loop.period
@@ -96,7 +93,6 @@ def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationR
         raise ParameterError(
             f"duration must cover at least two inner periods, got {task.duration!r}"
         )
-    m_plant = rates.plant_per_inner
     m_ctrl = rates.inner_per_controller
     n_ctrl = (n_inner + m_ctrl - 1) // m_ctrl
     tc = np.arange(n_ctrl) * rates.controller_dt
@@ -127,7 +123,6 @@ def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationR
                                     alpha=run.alpha)  # fmt: skip
     if ctrl.n_axes != 6:
         raise ParameterError(f"the RCID needs 6-axis gains, got {ctrl.n_axes}")
-    cs = ctrl.state_array
 
     # initial state: home pose, at rest, legs holding the platform against gravity
     y = np.zeros(sk.N_Y)
@@ -137,34 +132,112 @@ def simulate_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> SimulationR
     y[13:19] = np.linalg.solve(jac.T, -grav)
 
     act = run.device.actuators
-    dac = 2.0 * act.force_max / 2**act.dac_bits
-    sens = sensor_table(run.device.sensors)
-    noise = draw_noise(run.seed, n_inner)
     il = run.device.inner_loop
     l1, l2 = observer_gains(run.device.observer.bandwidth, rates.inner_dt)
-    rec = np.zeros((n_inner, sk.N_REC))
+    return {
+        "y": y, "n_inner": n_inner, "m_plant": rates.plant_per_inner, "m_ctrl": m_ctrl,
+        "h": rates.plant_dt, "ti": rates.inner_dt, "base": dev.base, "plat": dev.plat,
+        "rtool": geo.tool_offset(), "mp": dev.mp, "g": dev.gravity,
+        "act": np.array([act.bandwidth, act.force_max, 2.0 * act.force_max / 2**act.dac_bits]),
+        "sens": sensor_table(run.device.sensors), "noise": draw_noise(run.seed, n_inner),
+        "inner": np.array([il.integral_gain, il.feedforward, il.reference_filter]),
+        "obs": np.array([l1, l2]), "cp": ctrl.params, "cs": ctrl.state_array.copy(),
+        "xd": xd, "vd": vd, "ad": ad, "fd": fd, "bt": bt, "bv": bv, "bn": bn,
+        "sp": run.surface.pack(), "pen_limit": run.penetration_limit,
+        "lhome": dev.home_lengths, "stroke": geo.stroke,
+        "inject": np.zeros((1, 6)) if inject is None else np.ascontiguousarray(inject, float),
+        "use_inject": inject is not None,
+    }  # fmt: skip
+
+
+# The order of run_loop's arguments (after y .. stroke comes rec, ws, inject, use_inject).
+LOOP_ARGS = (
+    "y", "n_inner", "m_plant", "m_ctrl", "h", "ti", "base", "plat", "rtool", "mp", "g", "act",
+    "sens", "noise", "inner", "obs", "cp", "cs", "xd", "vd", "ad", "fd", "bt", "bv", "bn", "sp",
+    "pen_limit", "lhome", "stroke",
+)  # fmt: skip
+
+
+def _raise_for(status: int, tick: int, run: RCIDRun, label: str = "RCID run") -> None:
+    if status == sk.STATUS_OK:
+        return
+    what = {
+        sk.STATUS_NONFINITE: "the plant state became non-finite",
+        sk.STATUS_PENETRATION: f"the penetration exceeded {run.penetration_limit * 1e3:g} mm",
+        sk.STATUS_FK: "forward kinematics or the force distribution became singular",
+        sk.STATUS_STROKE: f"a leg left its stroke of +-{run.device.geometry.stroke * 1e3:g} mm",
+    }[status]
+    raise SimulationError(f"{label} stopped at t={tick * run.rates.inner_dt:.4f} s: {what}")
+
+
+def simulate_rcid(
+    run: RCIDRun, inject: np.ndarray | None = None, rec_every: int = 1
+) -> SimulationResult:
+    """Simulate the RCID task; returns named signals at the inner-loop rate (every
+    ``rec_every``-th tick).
+
+    ``inject`` (n_controller_steps, 6): added to the controller's task acceleration
+    reference (used to measure the inner loop)."""
+    a = prepare_rcid(run, inject)
+    rec = np.zeros(((a["n_inner"] + rec_every - 1) // rec_every, sk.N_REC))
     t0 = time.perf_counter()
-    status, rows = sk.run_loop(
-        y, n_inner, m_plant, m_ctrl, rates.plant_dt, rates.inner_dt, dev.base, dev.plat,
-        geo.tool_offset(), dev.mp, dev.gravity, np.array([act.bandwidth, act.force_max, dac]),
-        sens, noise, np.array([il.integral_gain, il.feedforward, il.reference_filter]),
-        np.array([l1, l2]),
-        ctrl.params, cs, xd, vd, ad, fd, bt, bv, bn, run.surface.pack(),
-        run.penetration_limit, dev.home_lengths, geo.stroke, rec, make_work(),
-        np.zeros((1, 6)) if inject is None else np.ascontiguousarray(inject, dtype=float),
-        inject is not None,
+    status, tick = sk.run_loop(*(a[k] for k in LOOP_ARGS), rec, make_work(), a["inject"],
+                               a["use_inject"], rec_every)  # fmt: skip
+    wall = time.perf_counter() - t0
+    _raise_for(status, tick, run)
+    return _result(rec, run, wall)
+
+
+def simulate_rcid_batch(runs: list[RCIDRun], rec_every: int = 10) -> list[SimulationResult]:
+    """Simulate N runs in one compiled call (members in parallel); each member gives the
+    bits of :func:`simulate_rcid` with the same run and ``rec_every``. The runs must share
+    their duration and rates."""
+    if not runs:
+        raise ParameterError("runs must hold at least one run, got none")
+    if int(rec_every) < 1:
+        raise ParameterError(f"rec_every must be >= 1, got {rec_every!r}")
+    prepared = [prepare_rcid(r) for r in runs]
+    first = prepared[0]
+    for i, a in enumerate(prepared[1:], start=1):
+        for key in ("n_inner", "m_plant", "m_ctrl", "h", "ti"):
+            if a[key] != first[key]:
+                raise ParameterError(
+                    f"runs[{i}] differs from runs[0] in {key} ({a[key]!r} vs {first[key]!r}): "
+                    "a batch shares its duration and rates"
+                )
+    k = max(a["bt"].shape[1] for a in prepared)
+    for a in prepared:  # pad the robot waypoints to a common length (held end values)
+        n = a["bt"].shape[1]
+        if n < k:
+            last_t = a["bt"][:, -1:]
+            a["bt"] = np.concatenate([a["bt"], last_t + np.arange(1, k - n + 1)], axis=1)
+            a["bv"] = np.concatenate(
+                [a["bv"], np.repeat(a["bv"][:, :, -1:], k - n, axis=2)], axis=2
+            )
+            a["bv"][1, :, n:] = 0.0
+
+    def stack(key):
+        return np.ascontiguousarray(np.stack([np.asarray(a[key]) for a in prepared]))
+
+    n_rec = (first["n_inner"] + rec_every - 1) // rec_every
+    rec = np.zeros((len(runs), n_rec, sk.N_REC))
+    status = np.zeros(len(runs), dtype=np.int64)
+    ticks = np.zeros(len(runs), dtype=np.int64)
+    per_member = ("y", "base", "plat", "rtool", "mp", "g", "act", "sens", "noise", "inner",
+                  "obs", "cp", "cs", "xd", "vd", "ad", "fd", "bt", "bv", "bn", "sp",
+                  "pen_limit", "lhome", "stroke")  # fmt: skip
+    t0 = time.perf_counter()
+    sk.run_loop_batch(
+        *(stack(key) for key in per_member), first["n_inner"], first["m_plant"],
+        first["m_ctrl"], first["h"], first["ti"], rec, make_work_stack(len(runs)), rec_every,
+        status, ticks,
     )  # fmt: skip
     wall = time.perf_counter() - t0
-    if status != sk.STATUS_OK:
-        t_fail = rows * rates.inner_dt
-        what = {
-            sk.STATUS_NONFINITE: "the plant state became non-finite",
-            sk.STATUS_PENETRATION: f"the penetration exceeded {run.penetration_limit * 1e3:g} mm",
-            sk.STATUS_FK: "forward kinematics or the force distribution became singular",
-            sk.STATUS_STROKE: f"a leg left its stroke of +-{geo.stroke * 1e3:g} mm",
-        }[status]
-        raise SimulationError(f"RCID run stopped at t={t_fail:.4f} s: {what}")
-    return _result(rec, run, wall)
+    out = []
+    for i, r in enumerate(runs):
+        _raise_for(int(status[i]), int(ticks[i]), r, f"batch member {i}")
+        out.append(_result(rec[i], r, wall / len(runs)))
+    return out
 
 
 # The explicit integrator must resolve the bare contact mode of the platform on the surface,

@@ -1,0 +1,13 @@
+"""Batched RCID throughput against the batch size (a benchmark, not a test).
+
+Run: ``python benchmarks/bench_batch_rcid.py [threads]``.
+"""
+
+import json
+import sys
+
+from forceimpedance import bench
+
+if __name__ == "__main__":
+    threads = int(sys.argv[1]) if len(sys.argv) > 1 else 1
+    print(json.dumps(bench.batch_rcid(threads=threads), indent=2))
