@@ -268,7 +268,7 @@ def _result(rec: np.ndarray, run: RCIDRun, wall: float) -> SimulationResult:
     units = {"t": "s"}
 
     def put(name, col, unit):
-        sig[name] = rec[:, col].copy()
+        sig[name] = rec[:, col]  # a view: rec lives as long as the result
         units[name] = unit
 
     for a, ax in enumerate("xyz"):

@@ -60,11 +60,10 @@ class Surface:
         )  # fmt: skip
 
     def height(self, x):
-        x = np.atleast_1d(np.asarray(x, dtype=float))
+        """Surface height z_s [m] at positions x [m] along the surface."""
+        x = np.ascontiguousarray(np.atleast_1d(np.asarray(x, dtype=float)))
         out = np.empty_like(x)
-        sp = self.pack()
-        for i, xi in enumerate(x):
-            out[i] = surface_height(sp, xi)[0]
+        surface_height_many(self.pack(), x, out)
         return out
 
 
@@ -115,3 +114,10 @@ def contact_force(sp, pos, vel, force):
         force[1] -= mu * fn * ty / s
         force[2] -= mu * fn * tz / s
     return delta
+
+
+@kernel
+def surface_height_many(sp, x, out):
+    """:func:`surface_height` at every entry of x (heights only)."""
+    for i in range(x.shape[0]):
+        out[i] = surface_height(sp, x[i])[0]
