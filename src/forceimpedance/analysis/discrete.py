@@ -153,27 +153,30 @@ def kf_max_discrete(
     rtol: float = 1e-6,
 ) -> float:
     """Largest KF [1/s] for which the discrete loop is stable (0 if the impedance alone is
-    unstable in contact). Scans KF geometrically from a small value, then bisects the first
-    stable-to-unstable transition."""
+    unstable in contact), by :func:`largest_stable_gain`."""
 
     def stable(kf):
         return discrete_loop(
             free, contact, kf, Ke, controller_dt, inner_dt, inner_loop, delay, axis
         ).is_stable()
 
-    lo = 1e-6
+    return largest_stable_gain(stable, rtol)
+
+
+def largest_stable_gain(stable, rtol: float = 1e-6, start: float = 1e-6, cap: float = 1e9):
+    """Largest KF with ``stable(KF)`` true, for a loop stable at small KF: a geometric scan
+    from ``start`` to the first unstable KF, then bisection to ``rtol``. Returns 0 when
+    ``stable(start)`` is false and ``inf`` when nothing below ``cap`` is unstable."""
+    lo = start
     if not stable(lo):
         return 0.0
     hi = lo
     while stable(hi):
         lo = hi
         hi *= 1.5
-        if hi > 1e9:
+        if hi > cap:
             return math.inf
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
-        if stable(mid):
-            lo = mid
-        else:
-            hi = mid
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
     return lo

@@ -24,6 +24,7 @@ from ..controllers import _kernel as k
 from ..gains import Impedance
 from ..rcid.observer import gains as observer_gains
 from ..rcid.params import RCIDParams
+from .discrete import largest_stable_gain
 
 # state: x, v, f_act | xh, vh | af | xD, vD, u | r (held reference)
 X, V, FA, XH, VH, AF, XDL, VDL, U, R = range(10)
@@ -136,16 +137,4 @@ def kf_max_rcid(free: Impedance, contact: Impedance, Ke: float, params: RCIDPara
                                          axis))  # fmt: skip
         return bool(np.max(np.abs(z)) < 1.0)
 
-    lo = 1e-6
-    if not stable(lo):
-        return 0.0
-    hi = lo
-    while stable(hi):
-        lo = hi
-        hi *= 1.5
-        if hi > 1e9:
-            return math.inf
-    while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
-    return lo
+    return largest_stable_gain(stable, rtol)

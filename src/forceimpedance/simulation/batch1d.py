@@ -20,7 +20,8 @@ from ..errors import ParameterError, SimulationError
 from ..plant.inner_loop import InnerLoop, discretize
 from ._kernel1d import run_1dof_batch
 from .rates import Rates
-from .reference import Profile, as_profile
+from .reference import Profile
+from .sim1d import check_controller, controller_times, sample_references
 
 
 @dataclass(frozen=True)
@@ -108,12 +109,8 @@ def prepare_batch(
     n = len(members)
     m_inner = rates.plant_per_inner
     m_ctrl = rates.inner_per_controller
-    n_ctrl = int(round(duration / rates.controller_dt))
-    if n_ctrl < 1:
-        raise ParameterError(
-            f"duration ({duration!r} s) must be at least controller_dt ({rates.controller_dt!r} s)"
-        )
-    tc = np.arange(n_ctrl) * rates.controller_dt
+    tc = controller_times(duration, rates)
+    n_ctrl = tc.size
     a_mat, b_vec = inner_loop.state_space()
     phi1, gam1 = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
     nz = a_mat.shape[0]
@@ -127,20 +124,10 @@ def prepare_batch(
     surf = np.empty((n, 3))
     for k, m in enumerate(members):
         c = m.controller
-        if c.n_axes != 1:
-            raise ParameterError(f"members[{k}].controller must have 1 axis, got {c.n_axes}")
-        if abs(c.period - rates.controller_dt) > 1e-12 * rates.controller_dt:
-            raise ParameterError(
-                f"members[{k}].controller period ({c.period!r} s) must equal "
-                f"controller_dt ({rates.controller_dt!r} s)"
-            )
+        check_controller(c, rates, f"members[{k}].controller")
         p[k] = c.params
         s[k] = c.state_array
-        xd[k], vd[k], ad[k] = as_profile("xd", m.xd).sample(tc)
-        no_limit = not isinstance(m.fd, Profile) and float(m.fd) == np.inf
-        fd[k] = np.inf if no_limit else as_profile("fd", m.fd).sample(tc)[0]
-        if np.any(fd[k] < 0.0):
-            raise ParameterError(f"members[{k}].fd must be >= 0, got {float(fd[k].min())!r} N")
+        xd[k], vd[k], ad[k], fd[k], _ = sample_references(m.xd, m.fd, tc, f"members[{k}].fd")
         z[k, 0] = xd[k, 0] if m.x0 is None else v.finite("x0", m.x0)
         z[k, 1] = v.finite("v0", m.v0)
         surf[k] = (m.surface.stiffness, m.surface.position, m.surface.damping)

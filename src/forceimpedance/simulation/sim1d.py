@@ -64,6 +64,38 @@ def check_stability(controller: Controller, Ke: float, inner_loop: InnerLoop | N
             )
 
 
+def check_controller(controller: Controller, rates: Rates, label: str = "controller") -> None:
+    """A 1-axis controller whose period is the rates' controller period."""
+    if controller.n_axes != 1:
+        raise ParameterError(f"{label} must have 1 axis, got {controller.n_axes}")
+    if abs(controller.period - rates.controller_dt) > 1e-12 * rates.controller_dt:
+        raise ParameterError(
+            f"{label} period ({controller.period!r} s) must equal "
+            f"controller_dt ({rates.controller_dt!r} s)"
+        )
+
+
+def controller_times(duration: float, rates: Rates) -> np.ndarray:
+    """The controller instants of a run of ``duration`` [s]."""
+    n_ctrl = int(round(duration / rates.controller_dt))
+    if n_ctrl < 1:
+        raise ParameterError(
+            f"duration ({duration!r} s) must be at least controller_dt ({rates.controller_dt!r} s)"
+        )
+    return np.arange(n_ctrl) * rates.controller_dt
+
+
+def sample_references(xd, fd, t: np.ndarray, label: str = "fd"):
+    """(xd, vd, ad, fd, fd_given) sampled at t; fd = inf (no limit) unless given, >= 0."""
+    xd_s, vd_s, ad_s = as_profile("xd", xd).sample(t)
+    fd_given = isinstance(fd, Profile) or float(fd) != np.inf
+    fd_s = as_profile("fd", fd).sample(t)[0] if fd_given else np.full(t.size, np.inf)
+    if np.any(fd_s < 0.0):
+        i = int(np.argmax(fd_s < 0.0))
+        raise ParameterError(f"{label} must be >= 0, got {float(fd_s[i])!r} N at t={t[i]:g} s")
+    return xd_s, vd_s, ad_s, fd_s, fd_given
+
+
 def simulate_1dof(
     controller: Controller,
     surface: ElasticSurface,
@@ -100,31 +132,14 @@ def simulate_1dof(
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop()
     duration = v.positive("duration", duration)
-    if controller.n_axes != 1:
-        raise ParameterError(f"simulate_1dof needs a 1-axis controller, got {controller.n_axes}")
-    if abs(controller.period - rates.controller_dt) > 1e-12 * rates.controller_dt:
-        raise ParameterError(
-            f"controller period ({controller.period!r} s) must equal "
-            f"controller_dt ({rates.controller_dt!r} s)"
-        )
-    xd_p = as_profile("xd", xd)
-    fd_is_inf = not isinstance(fd, Profile) and float(fd) == np.inf
-    fd_p = None if fd_is_inf else as_profile("fd", fd)
+    check_controller(controller, rates)
     check_stability(controller, surface.stiffness, inner_loop)
-
     m_inner = rates.plant_per_inner
     m_ctrl = rates.inner_per_controller
-    n_ctrl = int(round(duration / rates.controller_dt))
-    if n_ctrl < 1:
-        raise ParameterError(
-            f"duration ({duration!r} s) must be at least controller_dt ({rates.controller_dt!r} s)"
-        )
-    t_ctrl = np.arange(n_ctrl) * rates.controller_dt
-    xd_s, vd_s, ad_s = xd_p.sample(t_ctrl)
-    fd_s = np.full(n_ctrl, np.inf) if fd_p is None else fd_p.sample(t_ctrl)[0]
-    if np.any(fd_s < 0.0):
-        i = int(np.argmax(fd_s < 0.0))
-        raise ParameterError(f"fd must be >= 0, got {float(fd_s[i])!r} N at t={t_ctrl[i]:g} s")
+    t_ctrl = controller_times(duration, rates)
+    n_ctrl = t_ctrl.size
+    xd_p = as_profile("xd", xd)
+    xd_s, vd_s, ad_s, fd_s, fd_given = sample_references(xd, fd, t_ctrl)
 
     a_mat, b_vec = inner_loop.state_space()
     phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
@@ -169,7 +184,7 @@ def simulate_1dof(
         "u_push": hold(ctrl_state[:, 2], per),
         "u_pull": hold(ctrl_state[:, 3], per),
     }
-    if fd_p is not None:
+    if fd_given:
         signals["fd"] = hold(fd_s, per)
     meta = {
         "controller": controller.kind,
