@@ -128,3 +128,21 @@ def test_admittance_discretisation_is_exact():
     t = np.arange(n + 1) * T
     _, y = step(lti([-50.0], [200.0, 1.2e4, 1.8e5]), T=t)
     np.testing.assert_allclose(xs, y[1:], rtol=1e-9, atol=1e-15)
+
+
+def test_linear_maps_read_off_the_kernel_match_the_equations():
+    from forceimpedance.controllers.linear import linear_maps
+
+    free = fi.Impedance(100.0, 8e3, 2.5e5)
+    contact = fi.Impedance(200.0, 1.2e4, 1.8e5)
+    c = fi.ForceImpedanceController(T, free, contact, KF=30.0)
+    a, b, cm, d = linear_maps(c.params)
+    mx, bx, kx, mf, bf, kf = 100.0, 8e3, 2.5e5, 200.0, 1.2e4, 1.8e5
+    acc_s = cm[0]  # d acc / d [x_delta, v_delta, u]
+    acc_w = d[0]  # d acc / d [x, v, fe, xd, vd, ad, fd]
+    np.testing.assert_allclose(acc_s, [kx / mx - kf / mf, bx / mx - bf / mf, kx / mx], rtol=1e-9)
+    np.testing.assert_allclose(acc_w, [-kx / mx, -bx / mx, -1 / mf, kx / mx, bx / mx, 1.0, 0.0],
+                               rtol=1e-9, atol=1e-12)  # fmt: skip
+    g = T * 30.0 / kf  # eq. 8: u+ = u + T KF/Kf (fd - fe)
+    np.testing.assert_allclose(b[2], [0, 0, -g, 0, 0, 0, g], rtol=1e-6, atol=1e-15)
+    assert a[2, 2] == 1.0

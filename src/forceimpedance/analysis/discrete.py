@@ -21,6 +21,7 @@ from scipy.linalg import expm
 
 from .. import _validate as v
 from ..controllers import _kernel as k
+from ..controllers.linear import linear_maps
 from ..gains import Impedance
 from ..plant.inner_loop import InnerLoop
 
@@ -102,15 +103,18 @@ def discrete_loop(
     inner = inner_loop or InnerLoop("ideal")
     mx, bx, kx = (float(free.M[axis]), float(free.B[axis]), float(free.K[axis]))
     mf, bf, kf = (float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis]))
-    p = k.pack(tc, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)[0]
-    g = p[k.GI]
+    p = k.pack(tc, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)
+    g = p[0, k.GI]
+    ca, cb, cc, cd = linear_maps(p)  # the controller's law, read off its kernel
     phi, g_new, g_old, n = _plant_blocks(inner, ti, m, delay)
-    # acceleration reference as a row acting on [plant state (x, v first), x_delta, v_delta, u]
-    # (eq. 5 and eq. 7 with fe = Ke x and every reference constant)
-    row_p = np.zeros(n)
-    row_p[0] = -Ke / mf - kx / mx
-    row_p[1] = -bx / mx
-    row_c = np.array([-kf / mf + kx / mx, -bf / mf + bx / mx, kx / mx])
+    # the controller sees x, v (the plant's first two states) and fe = Ke x, every
+    # reference constant (a perturbation of the equilibrium)
+    sense = np.zeros((7, n))
+    sense[0, 0] = 1.0
+    sense[1, 1] = 1.0
+    sense[2, 0] = Ke
+    row_p = cd[0] @ sense  # acceleration reference from the plant state
+    row_c = cc[0]  # ... and from the controller state
     nc = 3
     nd = 1 if delay else 0
     size = n + nc + nd
@@ -122,15 +126,9 @@ def discrete_loop(
         a[:n, n + nc] = g_old
         a[n + nc, :n] = row_p
         a[n + nc, n : n + nc] = row_c
-    # controller: exact ZOH admittance driven by fe = Ke x, integrator on -fe
-    a[n, 0] = p[k.G0] * Ke
-    a[n, n] = p[k.P00]
-    a[n, n + 1] = p[k.P01]
-    a[n + 1, 0] = p[k.G1] * Ke
-    a[n + 1, n] = p[k.P10]
-    a[n + 1, n + 1] = p[k.P11]
-    a[n + 2, 0] = -g * Ke
-    a[n + 2, n + 2] = 1.0
+    # controller: s+ = A s + B w
+    a[n : n + nc, :n] = cb @ sense
+    a[n : n + nc, n : n + nc] = ca
     # open loop: remove the integrator state, feed u in, read fe
     keep = [i for i in range(size) if i != n + 2]
     a_open = a[np.ix_(keep, keep)]

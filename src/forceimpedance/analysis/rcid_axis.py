@@ -21,6 +21,7 @@ from scipy.linalg import expm
 
 from .. import _validate as v
 from ..controllers import _kernel as k
+from ..controllers.linear import linear_maps
 from ..gains import Impedance
 from ..rcid.observer import gains as observer_gains
 from ..rcid.params import RCIDParams
@@ -54,7 +55,8 @@ def period_map(free, contact, KF, Ke, params: RCIDParams, controller_dt, inner_d
     g = 0 if free.n_axes == 1 else axis  # one-axis gains apply to the chosen axis
     mx, bx, kx = float(free.M[g]), float(free.B[g]), float(free.K[g])
     mf, bf, kf = float(contact.M[g]), float(contact.B[g]), float(contact.K[g])
-    p = k.pack(controller_dt, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)[0]
+    p = k.pack(controller_dt, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)
+    ca, cb, cc, cd = linear_maps(p)  # the controller's law, read off its kernel
 
     # continuous plant x' = v, m v' = f_act - Ke x, f_act' = wa (f_cmd - f_act); f_cmd held
     a = np.array([[0.0, 1.0, 0.0], [-Ke / m, 0.0, 1.0 / m], [0.0, 0.0, -wa]])
@@ -91,11 +93,11 @@ def period_map(free, contact, KF, Ke, params: RCIDParams, controller_dt, inner_d
         u_row = np.zeros(N)
         u_row[U] = 1.0
         if with_controller:
-            a_d = (-fe - bf * vd_row - kf * xd_row) / mf
-            r_new = a_d + (bx * (vd_row - vh_new) + kx * (xd_row + u_row - xh_new)) / mx
-            xdl_new = p[k.P00] * xd_row + p[k.P01] * vd_row + p[k.G0] * fe
-            vdl_new = p[k.P10] * xd_row + p[k.P11] * vd_row + p[k.G1] * fe
-            u_new = u_row - p[k.GI] * fe
+            s_rows = np.array([xd_row, vd_row, u_row])
+            w_rows = np.zeros((7, N))
+            w_rows[0], w_rows[1], w_rows[2] = xh_new, vh_new, fe
+            xdl_new, vdl_new, u_new = ca @ s_rows + cb @ w_rows
+            r_new = cc[0] @ s_rows + cd[0] @ w_rows
         else:
             r_new = np.zeros(N)
             r_new[R] = 1.0

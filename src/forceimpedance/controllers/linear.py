@@ -1,0 +1,57 @@
+"""The controller's law as linear maps, read off the kernel itself (no second copy of it).
+
+With the push integrator active (below its clamp) and the pull integrator at rest, one step
+of :func:`._kernel.controller_step` is affine in the state ``s = [x_delta, v_delta, u_push]``
+and the inputs ``w = [x, v, fe, xd, vd, ad, fd]``:
+
+    s+ = A s + B w,        [acc_ref, x_ref, v_ref] = C s + D w
+
+The columns are obtained by stepping the kernel from a baseline and from the baseline plus
+one unit of each variable; since the map is affine, the differences are its coefficients
+(to rounding). The analysis modules build their loops from these maps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernel as k
+
+STATE = (k.XD, k.VD, k.UP)
+INPUTS = ("x", "v", "fe", "xd", "vd", "ad", "fd")
+
+
+def _step(p, state3, w):
+    s = np.zeros((1, k.N_STATE))
+    s[0, k.XD], s[0, k.VD], s[0, k.UP] = state3
+    out = np.zeros((1, k.N_OUT))
+    args = [np.array([float(x)]) for x in w]
+    k.controller_step(p, s, *args, out)
+    return s[0, list(STATE)].copy(), out[0].copy()
+
+
+def linear_maps(params: np.ndarray):
+    """(A, B, C, D) of a one-axis parameter row ``params`` (shape (1, N_PARAMS))."""
+    p = np.ascontiguousarray(params[:1])
+    # baseline: the push integrator deep inside its active region, the pull one clamped at
+    # rest by a large pushing force (a unit change of any variable keeps both regimes)
+    s0 = np.array([0.0, 0.0, -1.0])
+    w0 = np.array([0.0, 0.0, 1e3, 0.0, 0.0, 0.0, 0.0])
+    n0, y0 = _step(p, s0, w0)
+    a = np.zeros((3, 3))
+    c = np.zeros((3, 3))
+    for j in range(3):
+        sj = s0.copy()
+        sj[j] += 1.0
+        n1, y1 = _step(p, sj, w0)
+        a[:, j] = n1 - n0
+        c[:, j] = y1 - y0
+    b = np.zeros((3, 7))
+    d = np.zeros((3, 7))
+    for j in range(7):
+        wj = w0.copy()
+        wj[j] += 1.0
+        n1, y1 = _step(p, s0, wj)
+        b[:, j] = n1 - n0
+        d[:, j] = y1 - y0
+    return a, b, c, d
