@@ -39,8 +39,17 @@ class DiscreteLoop:
         z = np.linalg.eigvals(self.closed)
         return z[np.argsort(-np.abs(z), kind="stable")]
 
+    integrator: int = -1  # index of the push integrator's state in ``closed``
+
     def spectral_radius(self) -> float:
         return float(np.max(np.abs(np.linalg.eigvals(self.closed))))
+
+    def impedance_only_stable(self) -> bool:
+        """Stability without the force loop (the integrator's state removed): then a small
+        positive KF is stable too, its integrator pole moving in from z = 1."""
+        keep = [i for i in range(self.closed.shape[0]) if i != self.integrator]
+        sub = self.closed[np.ix_(keep, keep)]
+        return bool(np.max(np.abs(np.linalg.eigvals(sub))) < 1.0)
 
     def is_stable(self) -> bool:
         return self.spectral_radius() < 1.0
@@ -136,7 +145,7 @@ def discrete_loop(
     c_open = np.zeros((1, len(keep)))
     c_open[0, 0] = Ke
     open_ss = ct.ss(a_open, b_open, c_open, np.zeros((1, 1)), tc)
-    return DiscreteLoop(a, open_ss, g, tc)
+    return DiscreteLoop(a, open_ss, g, tc, n + 2)
 
 
 def kf_max_discrete(
@@ -153,27 +162,33 @@ def kf_max_discrete(
     """Largest KF [1/s] for which the discrete loop is stable (0 if the impedance alone is
     unstable in contact), by :func:`largest_stable_gain`."""
 
-    def stable(kf):
+    def loop(kf):
         return discrete_loop(
             free, contact, kf, Ke, controller_dt, inner_dt, inner_loop, delay, axis
-        ).is_stable()
+        )
 
-    return largest_stable_gain(stable, rtol)
+    return largest_stable_gain(
+        lambda kf: loop(kf).is_stable(), loop(1.0).impedance_only_stable(), rtol
+    )
 
 
-def largest_stable_gain(stable, rtol: float = 1e-6, start: float = 1e-6, cap: float = 1e9):
-    """Largest KF with ``stable(KF)`` true, for a loop stable at small KF: a geometric scan
-    from ``start`` to the first unstable KF, then bisection to ``rtol``. Returns 0 when
-    ``stable(start)`` is false and ``inf`` when nothing below ``cap`` is unstable."""
-    lo = start
-    if not stable(lo):
+def largest_stable_gain(stable, stable_without_force_loop: bool, rtol: float = 1e-6,
+                        start: float = 1e-2, cap: float = 1e9) -> float:  # fmt: skip
+    """Largest KF with ``stable(KF)`` true. 0 when the loop is unstable without the force
+    loop; otherwise a geometric scan from ``start`` to the first unstable KF (bisecting
+    between 0 and ``start`` if that is already unstable), then bisection to ``rtol``.
+    ``inf`` when nothing below ``cap`` is unstable. (Starting at a small but not tiny KF
+    keeps the integrator's pole, which sits at z = 1 - O(KF T), clear of rounding.)"""
+    if not stable_without_force_loop:
         return 0.0
-    hi = lo
-    while stable(hi):
+    lo, hi = 0.0, start
+    if stable(hi):
         lo = hi
-        hi *= 1.5
-        if hi > cap:
-            return math.inf
+        while stable(hi):
+            lo = hi
+            hi *= 1.5
+            if hi > cap:
+                return math.inf
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)

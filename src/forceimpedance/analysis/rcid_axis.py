@@ -134,9 +134,12 @@ def kf_max_rcid(free: Impedance, contact: Impedance, Ke: float, params: RCIDPara
     params = params or RCIDParams()
     Ke = v.positive("Ke", Ke)
 
-    def stable(kf):
-        z = np.linalg.eigvals(period_map(free, contact, kf, Ke, params, controller_dt, inner_dt,
-                                         axis))  # fmt: skip
-        return bool(np.max(np.abs(z)) < 1.0)
+    def radius(mat):
+        return float(np.max(np.abs(np.linalg.eigvals(mat))))
 
-    return largest_stable_gain(stable, rtol)
+    def stable(kf):
+        return radius(period_map(free, contact, kf, Ke, params, controller_dt, inner_dt, axis)) < 1
+
+    full = period_map(free, contact, 1.0, Ke, params, controller_dt, inner_dt, axis)
+    keep = [i for i in range(N) if i != U]  # without the force loop's integrator
+    return largest_stable_gain(stable, radius(full[np.ix_(keep, keep)]) < 1.0, rtol)
