@@ -24,9 +24,15 @@ def hermite5(times, values, rates, n, t):
         return values[0], 0.0, 0.0
     if t >= times[n - 1]:
         return values[n - 1], 0.0, 0.0
-    i = 0
-    while t > times[i + 1]:
-        i += 1
+    # binary search for the segment with times[i] < t <= times[i + 1]
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if t > times[mid]:
+            lo = mid
+        else:
+            hi = mid
+    i = lo
     d = times[i + 1] - times[i]
     s = (t - times[i]) / d
     s2 = s * s
