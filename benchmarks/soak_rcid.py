@@ -21,24 +21,27 @@ from forceimpedance.rcid.surface import Surface
 def soak(hours: float = 1.0) -> dict:
     duration = 3600.0 * hours
     leg = 28.0  # s per 140 mm pass at 5 mm/s (plus 2 s of acceleration and braking)
-    times, xs, rates = [4.0], [0.0], [0.0]
+    times, xs, speeds = [4.0], [0.0], [0.0]
     t, x, direction = 4.0, 0.0, 1.0
     while t + leg + 2.0 < duration - 10.0:
         times += [t + 1.0, t + leg - 1.0, t + leg]
         xs += [x + direction * 0.0025, x + direction * 0.1375, x + direction * 0.14]
-        rates += [direction * 0.005, direction * 0.005, 0.0]
+        speeds += [direction * 0.005, direction * 0.005, 0.0]
         t += leg
         x += direction * 0.14
         direction = -direction
     task = RCIDTask(
-        x=fi.Waypoints(tuple(times), tuple(xs), tuple(rates)),
+        x=fi.Waypoints(tuple(times), tuple(xs), tuple(speeds)),
         z=fi.Waypoints((1.0, 3.0, duration - 6.0, duration - 4.0), (-5e-3, 3e-3, 3e-3, -5e-3)),
         fd=fi.Waypoints((0.0,), (100.0,)),
         duration=duration,
     )
     imp = fi.paper_impedance(6)
-    run = RCIDRun(task, Surface(2e6), imp, imp, KF=40.0, seed=11)
-    warm = RCIDRun(RCIDTask(task.x, task.z, task.fd, duration=0.1), Surface(2e6), imp, imp)
+    rates = fi.Rates(1e-3, 1e-3, 2e-3)  # the scenarios' rates
+    run = RCIDRun(task, Surface(2e6), imp, imp, KF=40.0, rates=rates, seed=11)
+    warm = RCIDRun(
+        RCIDTask(task.x, task.z, task.fd, duration=0.1), Surface(2e6), imp, imp, rates=rates
+    )
     simulate_rcid(warm, rec_every=100)  # compilation (or numba's cache) timed apart
     t0 = time.perf_counter()
     r = simulate_rcid(run, rec_every=100)
