@@ -96,3 +96,12 @@ def test_local_and_dask_tables_are_identical(tmp_path, short_case2):
         run_sweep(spec, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
     local = Path(tmp_path / "local" / "results.csv").read_bytes()
     assert local == Path(tmp_path / "dask" / "results.csv").read_bytes()
+
+
+def test_editing_the_scenario_invalidates_stored_points(tmp_path, short_case2):
+    spec = load_spec(write_spec(tmp_path, short_case2, GRID))
+    out = tmp_path / "out"
+    run_sweep(spec, out, workers=1, progress=False)
+    short_case2.write_text(short_case2.read_text().replace("seed = 2", "seed = 5"))
+    counts = run_sweep(spec, out, workers=1, progress=False)
+    assert counts["computed"] == 4 and counts["reused"] == 0

@@ -127,8 +127,11 @@ def load_spec(path) -> SweepSpec:
     return spec
 
 
-def point_key(point: dict) -> str:
-    return hashlib.sha256(json.dumps(point, sort_keys=True).encode()).hexdigest()[:10]
+def point_key(point: dict, scenario_data: dict | None = None) -> str:
+    """Hash of a point and of the scenario it modifies: editing the scenario invalidates the
+    stored results instead of reusing them silently."""
+    text = json.dumps([point, scenario_data], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:10]
 
 
 def run_point(scenario: str, index: int, point: dict) -> dict:
@@ -167,13 +170,14 @@ def _progress(done: int, total: int, stream=sys.stderr) -> None:
 def run_sweep(spec: SweepSpec, out: Path, workers: int | None = None, scheduler: str | None = None,
               progress: bool = True) -> dict:  # fmt: skip
     """Run the missing points, write ``results.csv``; returns counts."""
+    from .scenario import load
+
     out = Path(out)
     pts_dir = out / "points"
     pts_dir.mkdir(parents=True, exist_ok=True)
-    todo = []
-    for i, point in enumerate(spec.points):
-        if not (pts_dir / f"{i:05d}_{point_key(point)}.json").exists():
-            todo.append((i, point))
+    base = load(spec.scenario).data
+    files = [pts_dir / f"{i:05d}_{point_key(p, base)}.json" for i, p in enumerate(spec.points)]
+    todo = [(i, p) for i, p in enumerate(spec.points) if not files[i].exists()]
     reused = len(spec.points) - len(todo)
     done = reused
     if progress:
@@ -181,8 +185,7 @@ def run_sweep(spec: SweepSpec, out: Path, workers: int | None = None, scheduler:
 
     def store(row):
         nonlocal done
-        i = row["point"]
-        _atomic_write(pts_dir / f"{i:05d}_{point_key(spec.points[i])}.json", json.dumps(row))
+        _atomic_write(files[row["point"]], json.dumps(row))
         done += 1
         if progress:
             _progress(done, len(spec.points))
@@ -207,9 +210,7 @@ def run_sweep(spec: SweepSpec, out: Path, workers: int | None = None, scheduler:
                 futures = [pool.submit(run_point, spec.scenario, i, p) for i, p in todo]
                 for fut in as_completed(futures):
                     store(fut.result())
-    rows = []
-    for i, point in enumerate(spec.points):
-        rows.append(json.loads((pts_dir / f"{i:05d}_{point_key(point)}.json").read_text()))
+    rows = [json.loads(f.read_text()) for f in files]
     write_table(rows, spec.names, out / "results.csv")
     summary_plots(rows, spec.names, out)
     return {"points": len(spec.points), "computed": len(todo), "reused": reused,

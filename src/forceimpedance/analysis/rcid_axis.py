@@ -14,6 +14,7 @@ period; the loop is stable when the product's eigenvalues are inside the unit ci
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -32,6 +33,7 @@ X, V, FA, XH, VH, AF, XDL, VDL, U, R = range(10)
 N = 10
 
 
+@functools.lru_cache(maxsize=32)
 def effective_mass(params: RCIDParams, axis: int = 2) -> float:
     """1 / (M^-1)[axis, axis] at the home pose [kg]: the platform's inertia to a force along
     the axis with the other axes free."""
