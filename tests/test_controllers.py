@@ -146,3 +146,42 @@ def test_linear_maps_read_off_the_kernel_match_the_equations():
     g = T * 30.0 / kf  # eq. 8: u+ = u + T KF/Kf (fd - fe)
     np.testing.assert_allclose(b[2], [0, 0, -g, 0, 0, 0, g], rtol=1e-6, atol=1e-15)
     assert a[2, 2] == 1.0
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("field", ["x", "v", "fe", "xd", "vd", "ad"])
+def test_invalid_input_holds_the_last_command_and_recovers(rng, field, bad):
+    imp = fi.paper_impedance(3)
+    seq = random_inputs(rng, 40, 3)
+    names = ("x", "v", "fe", "xd", "vd", "ad", "fd")
+    hit = fi.ForceImpedanceController(T, imp, KF=40.0)
+    twin = fi.ForceImpedanceController(T, imp, KF=40.0)  # never sees the bad sample
+    for i in range(40):
+        args = [seq[n][i].copy() for n in names]
+        if i == 20:
+            before = np.stack([hit.output.acc_ref, hit.output.x_ref, hit.output.v_ref]).copy()
+            state = hit.state_array.copy()
+            args[names.index(field)][1] = bad  # axis 1 only
+            o = hit.step(*args)
+            assert o.fault.tolist() == [0.0, 1.0, 0.0]
+            assert np.all(np.isfinite(o.acc_ref))
+            np.testing.assert_array_equal(o.acc_ref[1], before[0, 1])  # held
+            np.testing.assert_array_equal(hit.state_array[1], state[1])  # not advanced
+            continue
+        o = hit.step(*args)
+        if i > 20:
+            assert not o.fault.any()
+        if i < 20:
+            twin.step(*args)
+        elif i > 20:
+            t = twin.step(*args)
+            # the faulty sample is skipped on axis 1: it goes on as the twin that never saw it
+            np.testing.assert_array_equal(o.acc_ref[1], t.acc_ref[1])
+
+
+def test_negative_or_nan_force_limit_is_a_fault():
+    c = fi.ForceImpedanceController(T, fi.paper_impedance(2), KF=40.0)
+    o = c.step([0, 0], [0, 0], [10.0, 10.0], [0, 0], fd=[-1.0, np.nan])
+    assert o.fault.tolist() == [1.0, 1.0] and np.all(o.acc_ref == 0.0)
+    o = c.step([0, 0], [0, 0], [10.0, 10.0], [0, 0], fd=[np.inf, 50.0])  # inf: no limit
+    assert o.fault.tolist() == [0.0, 0.0]

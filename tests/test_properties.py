@@ -62,3 +62,19 @@ def test_every_registered_scenario_is_deterministic(name):
     b = simulate_rcid(run)
     for sig in a.names:
         np.testing.assert_array_equal(a.signals[sig], b.signals[sig])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(*[st.floats(allow_nan=True, allow_infinity=True, width=64)] * 7),
+        min_size=1,
+        max_size=30,
+    )
+)
+def test_the_controller_never_emits_a_non_finite_command(samples):
+    c = fi.ForceImpedanceController(2e-3, fi.paper_impedance(1), KF=40.0)
+    for x, v, fe, xd, vd, ad, fd in samples:
+        o = c.step(x, v, fe, xd, vd, ad, fd)
+        assert math.isfinite(o.acc_ref[0]) and math.isfinite(o.x_ref[0])
+        assert math.isfinite(o.v_ref[0])

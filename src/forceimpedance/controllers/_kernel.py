@@ -19,6 +19,8 @@ the continuous one (``tests/test_controllers.py::test_discrete_converges_to_cont
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import expm
 
@@ -30,9 +32,10 @@ N_PARAMS = 15
 # State columns.
 XD, VD, UP, UL = range(4)
 N_STATE = 4
-# Output columns: acceleration reference, compliant position and velocity references.
-ACC, XC, VC = range(3)
-N_OUT = 3
+# Output columns: acceleration reference, compliant position and velocity references, and
+# the fault flag (1: this step's inputs were not valid, the outputs are the last valid ones).
+ACC, XC, VC, FAULT = range(4)
+N_OUT = 4
 
 # Forms of the acceleration law.
 FORM_STRUCTURED = 0.0  # Figs. 2 and 4: free-space dynamics track xd + xD (+ u via Kx)
@@ -71,10 +74,23 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, out):
     fe : (n,) array, measured contact force, positive pushing back [N].
     xd, vd, ad : (n,) arrays, desired position, velocity, acceleration.
     fd : (n,) array, force limit >= 0 [N].
-    out : (n, 3) array, written: acceleration reference [m/s^2], compliant position
-        reference [m], compliant velocity reference [m/s].
+    out : (n, 4) array, written: acceleration reference [m/s^2], compliant position
+        reference [m], compliant velocity reference [m/s], fault flag.
+
+    Invalid inputs on an axis (a non-finite measurement or reference, fd NaN or < 0, or
+    finite values so large that the law overflows): that axis keeps its outputs of the last
+    valid step (zero before any), its state is not advanced, and its fault flag is 1; the
+    next valid step goes on as if the invalid one had not happened. So the controller never
+    emits a non-finite command.
     """
     for i in range(p.shape[0]):
+        if not (
+            math.isfinite(x[i]) and math.isfinite(v[i]) and math.isfinite(fe[i])
+            and math.isfinite(xd[i]) and math.isfinite(vd[i]) and math.isfinite(ad[i])
+            and fd[i] >= 0.0
+        ):  # fmt: skip
+            out[i, FAULT] = 1.0
+            continue
         x_d = s[i, XD]
         v_d = s[i, VD]
         u = s[i, UP] + s[i, UL]
@@ -94,12 +110,25 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, out):
                 + a_d
                 + (p[i, BX] * (vd[i] + v_d - v[i]) + p[i, KX] * (xd[i] + x_d + u - x[i])) / p[i, MX]
             )
-        out[i, ACC] = acc
-        out[i, XC] = xd[i] + x_d + u
-        out[i, VC] = vd[i] + v_d
+        xc = xd[i] + x_d + u
+        vc = vd[i] + v_d
         # Exact ZOH update of the admittance (eq. 5).
-        s[i, XD] = p[i, P00] * x_d + p[i, P01] * v_d + p[i, G0] * f
-        s[i, VD] = p[i, P10] * x_d + p[i, P11] * v_d + p[i, G1] * f
+        xn = p[i, P00] * x_d + p[i, P01] * v_d + p[i, G0] * f
+        vn = p[i, P10] * x_d + p[i, P11] * v_d + p[i, G1] * f
         # eq. 8: one-sided limited integrators of the force error divided by Kf.
-        s[i, UP] = min(0.0, s[i, UP] + p[i, GI] * (fd[i] - f))
-        s[i, UL] = max(0.0, s[i, UL] + p[i, GI] * (-p[i, ALPHA] * fd[i] - f))
+        up = min(0.0, s[i, UP] + p[i, GI] * (fd[i] - f))
+        ul = max(0.0, s[i, UL] + p[i, GI] * (-p[i, ALPHA] * fd[i] - f))
+        if not (
+            math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc) and math.isfinite(xn)
+            and math.isfinite(vn) and math.isfinite(up) and math.isfinite(ul)
+        ):  # fmt: skip
+            out[i, FAULT] = 1.0  # finite inputs so large that the law overflows: hold too
+            continue
+        out[i, ACC] = acc
+        out[i, XC] = xc
+        out[i, VC] = vc
+        out[i, FAULT] = 0.0
+        s[i, XD] = xn
+        s[i, VD] = vn
+        s[i, UP] = up
+        s[i, UL] = ul

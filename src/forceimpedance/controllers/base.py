@@ -32,11 +32,15 @@ class ControllerOutput:
     acc_ref : acceleration reference for the inner acceleration loop [m/s^2].
     x_ref, v_ref : compliant position and velocity references [m], [m/s], for robots
         that only accept position commands: ``xd + x_delta + u`` and ``vd + v_delta``.
+    fault : 1.0 on an axis whose inputs were invalid this step (non-finite measurement or
+        reference, fd NaN or negative): its outputs are then those of its last valid step
+        and its state was not advanced; 0.0 otherwise.
     """
 
     acc_ref: np.ndarray
     x_ref: np.ndarray
     v_ref: np.ndarray
+    fault: np.ndarray
 
 
 class Controller:
@@ -75,7 +79,9 @@ class Controller:
         self._out = np.zeros((n, k.N_OUT))
         self._zeros = np.zeros(n)
         self._inf = np.full(n, np.inf)
-        self.output = ControllerOutput(self._out[:, k.ACC], self._out[:, k.XC], self._out[:, k.VC])
+        self.output = ControllerOutput(
+            self._out[:, k.ACC], self._out[:, k.XC], self._out[:, k.VC], self._out[:, k.FAULT]
+        )
 
     # -- state ---------------------------------------------------------------------
     @property

@@ -27,7 +27,7 @@ def _step(p, state3, w):
     out = np.zeros((1, k.N_OUT))
     args = [np.array([float(x)]) for x in w]
     k.controller_step(p, s, *args, out)
-    return s[0, list(STATE)].copy(), out[0].copy()
+    return s[0, list(STATE)].copy(), out[0, : k.FAULT].copy()
 
 
 def linear_maps(params: np.ndarray):

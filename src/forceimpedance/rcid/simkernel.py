@@ -17,7 +17,7 @@ import numpy as np
 
 from .._jit import kernel, parallel_kernel, prange
 from .._linalg import cross, quat_rotvec, quat_to_rot, solve_inplace
-from ..controllers._kernel import ACC, UL, UP, XD, controller_step
+from ..controllers._kernel import ACC, N_OUT, UL, UP, XD, controller_step
 from ..simulation._profile import hermite5
 from .model import dynamics_terms, forward_kinematics, leg_vectors
 from .observer import observer_update
@@ -182,7 +182,7 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
     fcmd = y[13:19].copy()
     zint = np.zeros(6)
     acc_ref = np.zeros(6)
-    cout = np.zeros((6, 3))
+    cout = np.zeros((6, N_OUT))
     bp = np.empty(3)
     bvel = np.empty(3)
     bacc = np.empty(3)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .._jit import kernel, parallel_kernel, prange
-from ..controllers._kernel import ACC, XC, controller_step
+from ..controllers._kernel import ACC, N_OUT, XC, controller_step
 
 
 @kernel
@@ -45,7 +45,7 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl, record_plant, stat
     svd = np.zeros(1)
     sad = np.zeros(1)
     sfd = np.zeros(1)
-    out = np.zeros((1, 3))
+    out = np.zeros((1, N_OUT))
     znew = np.zeros(nz)
     last = m_inner - 1
     row = 0
