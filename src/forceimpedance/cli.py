@@ -16,7 +16,8 @@ from .gains import DEFAULT_ALPHA, PAPER_BD, PAPER_KD, PAPER_KE, PAPER_KF, PAPER_
 INNER_CHOICES = ("ideal", "first_order", "second_order")
 
 
-def _add_gains(p: argparse.ArgumentParser) -> None:
+def _add_gains(p: argparse.ArgumentParser, loop_options: bool = True) -> None:
+    """The impedance options; with ``loop_options`` also --KF and --Ke."""
     g = p.add_argument_group("gains (one axis, SI units; default: the paper's translational axis)")
     g.add_argument(
         "--Md",
@@ -49,6 +50,8 @@ def _add_gains(p: argparse.ArgumentParser) -> None:
             default=None,
             help=f"contact {letter}f [{unit}] (default: {letter}d)",
         )
+    if not loop_options:
+        return
     g.add_argument(
         "--KF",
         type=float,
@@ -446,7 +449,7 @@ def build_parser() -> argparse.ArgumentParser:
         "period, optional computation delay) divided by a gain margin; the least damped "
         "closed-loop pole across the range; stability maps over (Ke, KF) and (Kx/Kf, KF).",
     )
-    _add_gains(dz)
+    _add_gains(dz, loop_options=False)  # KF is the result, Ke a range
     _add_inner(dz, "ideal")
     dz.add_argument(
         "--ke-min", type=float, default=1e4, help="smallest stiffness [N/m] (default %(default)g)"
@@ -481,7 +484,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--points", type=int, default=13, help="stiffness grid points (default %(default)s)"
     )
     dz.add_argument(
-        "--out", default=None, help="folder for the stability maps (PNG); none: no maps"
+        "--out", default=None, help="folder for the stability maps (PNG, Gaa model); none: no maps"
     )
     dz.add_argument("--json", action="store_true", help="print one JSON object")
     dz.set_defaults(func=cmd_design)
