@@ -108,6 +108,7 @@ def cmd_stability(args) -> int:
     from . import _validate as v
     from .analysis import (
         characteristic_split,
+        closed_loop_equal,
         closed_loop_poles,
         kf_bound_eq16,
         kf_bound_ke_independent,
@@ -125,7 +126,7 @@ def cmd_stability(args) -> int:
     p0, p1 = characteristic_split(free, contact, Ke, 0, inner)
     char = np.polyadd(p0, KF * p1)
     if equal and inner.kind == "ideal":
-        char = np.array([free.M[0], free.B[0], free.K[0] + Ke, KF * Ke])  # eq. 15 cubic
+        char = closed_loop_equal(free, KF, Ke).QX  # eq. 15's cubic
     table = routh_table(char)
     stable = bool(np.all(poles.real < 0.0))
     out = {

@@ -14,8 +14,6 @@ import numpy as np
 from .. import _validate as v
 from ..gains import Impedance
 
-P = np.polynomial.polynomial  # (only used for evaluation helpers, lowest power first)
-
 
 def _axis(imp: Impedance, axis: int) -> tuple[float, float, float]:
     if not 0 <= axis < imp.n_axes:

@@ -17,13 +17,12 @@ from dataclasses import dataclass
 
 import control as ct
 import numpy as np
-from scipy.linalg import expm
 
 from .. import _validate as v
 from ..controllers import _kernel as k
 from ..controllers.linear import linear_maps
 from ..gains import Impedance
-from ..plant.inner_loop import InnerLoop
+from ..plant.inner_loop import InnerLoop, discretize
 
 
 @dataclass(frozen=True)
@@ -74,22 +73,16 @@ class DiscreteLoop:
 
 
 def _plant_blocks(inner: InnerLoop, ti: float, m: int, delay: bool):
+    """Plant transition over one controller period (m inner periods, input held) and the
+    input gains: all new, or, with the delay, the previous reference over the first inner
+    period (``g_old``) and the new one over the rest (``g_new``)."""
     a, b = inner.state_space()
-    n = a.shape[0]
-    aug = np.zeros((n + 1, n + 1))
-    aug[:n, :n] = a
-    aug[:n, n] = b
-    e = expm(aug * ti)
-    phi, gam = e[:n, :n], e[:n, n]
-    phi_m = np.linalg.matrix_power(phi, m)
-    # input held over the m inner periods: sum phi^j gam; with the delay, the first inner
-    # period still applies the previous reference
-    g_all = sum(np.linalg.matrix_power(phi, j) @ gam for j in range(m))
+    phi, gam = discretize(a, b, ti, m)  # after j+1 inner periods
+    g_all = gam[m - 1]
     if not delay:
-        return phi_m, g_all, None, n
-    g_old = np.linalg.matrix_power(phi, m - 1) @ gam
-    g_new = g_all - g_old
-    return phi_m, g_new, g_old, n
+        return phi[m - 1], g_all, None, a.shape[0]
+    g_old = phi[m - 2] @ gam[0] if m > 1 else gam[0]
+    return phi[m - 1], g_all - g_old, g_old, a.shape[0]
 
 
 def discrete_loop(

@@ -18,12 +18,12 @@ import functools
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 from .. import _validate as v
 from ..controllers import _kernel as k
 from ..controllers.linear import linear_maps
 from ..gains import Impedance
+from ..plant.inner_loop import discretize
 from ..rcid.observer import gains as observer_gains
 from ..rcid.params import RCIDParams
 from .discrete import largest_stable_gain
@@ -62,11 +62,8 @@ def period_map(free, contact, KF, Ke, params: RCIDParams, controller_dt, inner_d
 
     # continuous plant x' = v, m v' = f_act - Ke x, f_act' = wa (f_cmd - f_act); f_cmd held
     a = np.array([[0.0, 1.0, 0.0], [-Ke / m, 0.0, 1.0 / m], [0.0, 0.0, -wa]])
-    aug = np.zeros((4, 4))
-    aug[:3, :3] = a
-    aug[2, 3] = wa
-    e = expm(aug * ti)
-    phi, gam = e[:3, :3], e[:3, 3]
+    phis, gams = discretize(a, np.array([0.0, 0.0, wa]), ti, 1)
+    phi, gam = phis[0], gams[0]
 
     def tick(with_controller: bool) -> np.ndarray:
         # 1. measurements at the tick: x, a = (f_act - Ke x)/m, fe = Ke x
