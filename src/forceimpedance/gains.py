@@ -133,3 +133,60 @@ class ForceLoop:
             if size not in (1, n):
                 raise v.ParameterError(f"{name} has {size} axis values, expected 1 or {n}")
         return ForceLoop(np.broadcast_to(self.KF, n).copy(), np.broadcast_to(self.alpha, n).copy())
+
+
+@dataclass(frozen=True)
+class ForcePI:
+    """The PI force loop of the baselines: ``kp (fd - fe) + ki integral(fd - fe)`` [N].
+
+    Parameters
+    ----------
+    kp : float or sequence
+        Proportional gain [-], >= 0 (force error to commanded force).
+    ki : float or sequence
+        Integral gain [1/s], >= 0.
+    """
+
+    kp: np.ndarray = 0.0
+    ki: np.ndarray = 40.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "kp", v.axis_vector("kp", self.kp, v.nonnegative))
+        object.__setattr__(self, "ki", v.axis_vector("ki", self.ki, v.nonnegative))
+
+    def broadcast(self, n: int) -> ForcePI:
+        for name in ("kp", "ki"):
+            size = getattr(self, name).size
+            if size not in (1, n):
+                raise v.ParameterError(f"{name} has {size} axis values, expected 1 or {n}")
+        return ForcePI(np.broadcast_to(self.kp, n).copy(), np.broadcast_to(self.ki, n).copy())
+
+
+@dataclass(frozen=True)
+class ContactSwitch:
+    """Contact detection of the baselines, with hysteresis.
+
+    Parameters
+    ----------
+    f_on : float
+        |fe| at or above which contact is declared [N], > 0.
+    f_off : float
+        |fe| below which contact is declared lost [N], 0 < f_off < f_on.
+    release : float
+        On an axis with fd > 0, the force loop is also released when the reference has
+        withdrawn more than this behind the measured position [m], > 0 (the plan leaves the
+        surface).
+    """
+
+    f_on: float = 5.0
+    f_off: float = 1.0
+    release: float = 1e-3
+
+    def __post_init__(self):
+        object.__setattr__(self, "f_on", v.positive("f_on", self.f_on))
+        object.__setattr__(self, "f_off", v.positive("f_off", self.f_off))
+        object.__setattr__(self, "release", v.positive("release", self.release))
+        if not self.f_off < self.f_on:
+            raise v.ParameterError(
+                f"f_off must be < f_on (hysteresis), got f_off={self.f_off!r}, f_on={self.f_on!r}"
+            )

@@ -1,6 +1,7 @@
 """Discrete-time interaction controllers (one kernel, :mod:`._kernel`)."""
 
 from .base import Controller, ControllerOutput, ControllerState
+from .baselines import ForceTrackingImpedanceController, HybridController, ParallelController
 from .laws import ForceImpedanceController, ImpedanceController, NewImpedanceController
 
 __all__ = [
@@ -8,6 +9,9 @@ __all__ = [
     "ControllerOutput",
     "ControllerState",
     "ForceImpedanceController",
+    "ForceTrackingImpedanceController",
+    "HybridController",
     "ImpedanceController",
     "NewImpedanceController",
+    "ParallelController",
 ]

@@ -15,6 +15,13 @@ under a zero-order hold of the measured force over the period:
 The acceleration reference at sample k uses the state at k and the measurement at k, as the
 continuous law does; the state is then advanced to k+1. As T -> 0 the sampled law tends to
 the continuous one (``tests/test_controllers.py::test_discrete_converges_to_continuous``).
+
+The baselines of :mod:`.baselines` (hybrid, parallel, force-tracking impedance) step through
+the same function, with their own forms: a PI force loop ``kp ef + I``, ``I' = ki ef``,
+``ef = fd - fe`` (fd is then a desired force, not a limit), engaged on the selected axes by a
+contact switch with hysteresis (state ``MODE``): engaged when ``|fe| >= f_on``, released when
+``|fe| < f_off`` or, where fd > 0, when the reference has withdrawn more than ``release``
+behind the measured position. The integral ``I`` is zero while released.
 """
 
 from __future__ import annotations
@@ -26,12 +33,14 @@ from scipy.linalg import expm
 
 from .._jit import kernel
 
-# Columns of the parameter array.
+# Columns of the parameter array (the last six are the baselines' force loop and switch).
 MX, BX, KX, MF, BF, KF, GI, ALPHA, P00, P01, P10, P11, G0, G1, FORM = range(15)
-N_PARAMS = 15
-# State columns.
-XD, VD, UP, UL = range(4)
-N_STATE = 4
+KPF, KIF, SEL, FON, FOFF, REL = range(15, 21)
+N_PARAMS = 21
+# State columns: the paper's controllers use the first four, the baselines the last two
+# (force-error integral [N], contact switch: 1 engaged).
+XD, VD, UP, UL, IF, MODE = range(6)
+N_STATE = 6
 # Output columns: acceleration reference, compliant position and velocity references, and
 # the fault flag (1: this step's inputs were not valid, the outputs are the last valid ones).
 ACC, XC, VC, FAULT = range(4)
@@ -40,10 +49,16 @@ N_OUT = 4
 # Forms of the acceleration law.
 FORM_STRUCTURED = 0.0  # Figs. 2 and 4: free-space dynamics track xd + xD (+ u via Kx)
 FORM_DIRECT = 1.0  # Fig. 1 / eq. 2, with the force loop entering through Kd (Fig. 5)
+FORM_HYBRID = 2.0  # Raibert-Craig: selected axes switch from position to force control
+FORM_PARALLEL = 3.0  # Chiaverini-Sciavicco: PD position loop plus PI force loop
+FORM_TRACKING = 4.0  # force-tracking impedance: impedance about an adapted reference
 
 
-def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form):
-    """Parameter array (n_axes, N_PARAMS) with the ZOH admittance coefficients."""
+def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=None):
+    """Parameter array (n_axes, N_PARAMS) with the ZOH admittance coefficients.
+
+    ``force_pi``: (kp, ki, selection) per-axis arrays of the baselines' force loop;
+    ``switch``: (f_on, f_off, release) of their contact switch."""
     n = len(Mx)
     p = np.zeros((n, N_PARAMS))
     for i in range(n):
@@ -57,8 +72,14 @@ def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form):
             Mx[i], Bx[i], Kx[i], Mf[i], Bf[i], Kf[i],
             period * KF[i] / Kf[i], alpha[i],
             e[0, 0], e[0, 1], e[1, 0], e[1, 1], e[0, 2], e[1, 2],
-            form,
+            form, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         )  # fmt: skip
+    if force_pi is not None:
+        kp, ki, sel = force_pi
+        p[:, KPF] = kp
+        p[:, KIF] = period * np.asarray(ki)
+        p[:, SEL] = sel
+        p[:, FON], p[:, FOFF], p[:, REL] = switch
     return p
 
 
@@ -91,11 +112,15 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, out):
         ):  # fmt: skip
             out[i, FAULT] = 1.0
             continue
+        form = p[i, FORM]
+        if form >= FORM_HYBRID:
+            _baseline_axis(p, s, i, x[i], v[i], fe[i], xd[i], vd[i], ad[i], fd[i], out)
+            continue
         x_d = s[i, XD]
         v_d = s[i, VD]
         u = s[i, UP] + s[i, UL]
         f = fe[i]
-        if p[i, FORM] == FORM_DIRECT:
+        if form == FORM_DIRECT:
             # eq. 2, plus the force-loop output through Kd (Fig. 5):
             # Md e'' + Bd e' + Kd e = -fe + Kd u
             acc = (
@@ -132,3 +157,56 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, out):
         s[i, VD] = vn
         s[i, UP] = up
         s[i, UL] = ul
+
+
+@kernel
+def _baseline_axis(p, s, i, x, v, f, xd, vd, ad, fd, out):
+    """One axis of a baseline (hybrid, parallel, force-tracking impedance); inputs valid."""
+    mx, bx, kx = p[i, MX], p[i, BX], p[i, KX]
+    engaged = s[i, MODE]
+    integral = s[i, IF]
+    if p[i, SEL] != 0.0:
+        if engaged == 0.0:
+            if abs(f) >= p[i, FON]:
+                engaged = 1.0
+                integral = 0.0
+        elif abs(f) < p[i, FOFF] or (fd > 0.0 and xd < x - p[i, REL]):
+            engaged = 0.0
+            integral = 0.0
+    ef = fd - f
+    pi = p[i, KPF] * ef + integral if engaged != 0.0 else 0.0
+    form = p[i, FORM]
+    if form == FORM_HYBRID:
+        if engaged != 0.0:
+            # force control on the selected axis: Mx a = kp ef + I - Bx v
+            acc = (pi - bx * v) / mx
+            xc = x + pi / kx
+            vc = 0.0
+        else:
+            # position control: Mx (a - ad) = Bx (vd - v) + Kx (xd - x)
+            acc = ad + (bx * (vd - v) + kx * (xd - x)) / mx
+            xc = xd
+            vc = vd
+    elif form == FORM_PARALLEL:
+        # Mx (a - ad) = Bx (vd - v) + Kx (xd - x) + kp ef + I
+        acc = ad + (bx * (vd - v) + kx * (xd - x) + pi) / mx
+        xc = xd + pi / kx
+        vc = vd
+    else:
+        # Md (a - ad) = -fe + Bd (vd - v) + Kd (xd + rho - x), Kd rho = kp ef + I
+        acc = ad + (-f + bx * (vd - v) + kx * (xd - x) + pi) / mx
+        xc = xd + pi / kx
+        vc = vd
+    integral_next = integral + p[i, KIF] * ef if engaged != 0.0 else 0.0
+    if not (
+        math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc)
+        and math.isfinite(integral_next)
+    ):  # fmt: skip
+        out[i, FAULT] = 1.0
+        return
+    out[i, ACC] = acc
+    out[i, XC] = xc
+    out[i, VC] = vc
+    out[i, FAULT] = 0.0
+    s[i, IF] = integral_next
+    s[i, MODE] = engaged

@@ -17,12 +17,16 @@ class ControllerState:
 
     x_delta, v_delta : contact displacement [m] and its rate [m/s] (Fig. 2).
     u_push, u_pull : outputs of the push (<= 0) and pull (>= 0) limited integrators [m].
+    force_integral, engaged : the baselines' force-error integral [N] and contact switch
+        (1: force loop engaged); zero for the paper's controllers.
     """
 
     x_delta: np.ndarray
     v_delta: np.ndarray
     u_push: np.ndarray
     u_pull: np.ndarray
+    force_integral: np.ndarray
+    engaged: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -51,6 +55,8 @@ class Controller:
     """
 
     kind = "controller"
+    #: True when fd is a desired force to track (the baselines), False when it is a limit.
+    setpoint = False
 
     def __init__(
         self,
@@ -59,6 +65,8 @@ class Controller:
         contact: Impedance,
         force_loop: ForceLoop | None,
         form: float,
+        force_pi: tuple | None = None,
+        switch: tuple | None = None,
     ):
         self.period = v.positive("period", period)
         n = max(free.n_axes, contact.n_axes)
@@ -72,7 +80,7 @@ class Controller:
             self.period,
             self.free.M, self.free.B, self.free.K,
             self.contact.M, self.contact.B, self.contact.K,
-            kf, alpha, form,
+            kf, alpha, form, force_pi, switch,
         )  # fmt: skip
         self.params.setflags(write=False)
         self._s = np.zeros((n, k.N_STATE))
@@ -87,15 +95,19 @@ class Controller:
     @property
     def state(self) -> ControllerState:
         s = self._s.copy()
-        return ControllerState(s[:, k.XD], s[:, k.VD], s[:, k.UP], s[:, k.UL])
+        return ControllerState(
+            s[:, k.XD], s[:, k.VD], s[:, k.UP], s[:, k.UL], s[:, k.IF], s[:, k.MODE]
+        )
 
     @property
     def state_array(self) -> np.ndarray:
-        """The raw (n, 4) state array (live): x_delta, v_delta, u_push, u_pull."""
+        """The raw (n, 6) state array (live): x_delta, v_delta, u_push, u_pull,
+        force_integral, engaged."""
         return self._s
 
     def reset(self, x_delta=0.0, v_delta=0.0, u_push=0.0, u_pull=0.0) -> None:
-        """Set the internal state (default: all zero, as before any contact)."""
+        """Set the internal state (default: all zero, as before any contact; the baselines'
+        force integral and contact switch are reset too)."""
         n = self.n_axes
         xs = v.axis_vector("x_delta", x_delta, v.finite, n)
         vs = v.axis_vector("v_delta", v_delta, v.finite, n)
@@ -109,6 +121,8 @@ class Controller:
         self._s[:, k.VD] = vs
         self._s[:, k.UP] = up
         self._s[:, k.UL] = ul
+        self._s[:, k.IF] = 0.0
+        self._s[:, k.MODE] = 0.0
 
     # -- stepping ------------------------------------------------------------------
     def _vec(self, a, default):
@@ -125,7 +139,8 @@ class Controller:
         measured position ``x`` [m], velocity ``v`` [m/s], contact force ``fe`` [N]
         (positive when the environment pushes back); desired position, velocity and
         acceleration ``xd``, ``vd``, ``ad`` (default 0); force limit ``fd`` >= 0 [N]
-        (default: none, i.e. +inf; ignored by the impedance controllers).
+        (default: none, i.e. +inf; ignored by the impedance controllers). For the baselines
+        (``setpoint``) fd is the desired force (default 0).
 
         Returns the :class:`ControllerOutput` views of this step.
         """
@@ -133,7 +148,7 @@ class Controller:
         k.controller_step(
             self.params, self._s,
             self._vec(x, z), self._vec(v, z), self._vec(fe, z),
-            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, self._inf),
+            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, self._zeros if self.setpoint else self._inf),
             self._out,
         )  # fmt: skip
         return self.output

@@ -7,16 +7,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
+from ..errors import ParameterError
 
 
 @dataclass(frozen=True)
 class ElasticSurface:
-    """Spring (optionally with damper) acting only while penetrated.
+    """Spring (optionally with damper) acting while penetrated.
 
-    The surface lies at ``position`` and is approached from below (x < xe). With the
-    penetration ``p = x - xe``, the force exerted on the end effector, positive pushing back,
-    is ``fe = max(0, Ke p + Ce p')`` while ``p > 0`` and 0 otherwise: the damper cannot pull,
-    so the tool separates freely.
+    The surface lies at ``position`` (plus ``offset(t)`` when given) and is approached from
+    below (x < xe). With the penetration ``p = x - xe``, the force exerted on the end
+    effector, positive pushing back, is ``fe = max(0, Ke p + Ce p')`` while ``p > 0`` and 0
+    otherwise: the damper cannot pull, so the tool separates freely. A ``bilateral`` surface
+    is bonded to the tool (glued part, suction): ``fe = Ke p + Ce p'`` on both sides, so it
+    pulls back when the tool withdraws.
 
     Parameters
     ----------
@@ -26,19 +29,48 @@ class ElasticSurface:
         xe [m].
     damping : float
         Ce [N s/m], >= 0.
+    bilateral : bool
+        Bonded contact (pulls as well as pushes).
+    offset : Profile, optional
+        Motion of the surface along the axis over time [m] (added to ``position``): a hump
+        the tool slides over appears as a bump in time, an edge as a step away.
     """
 
     stiffness: float
     position: float = 0.0
     damping: float = 0.0
+    bilateral: bool = False
+    offset: object = None
 
     def __post_init__(self):
         object.__setattr__(self, "stiffness", v.positive("Ke", self.stiffness))
         object.__setattr__(self, "position", v.finite("xe", self.position))
         object.__setattr__(self, "damping", v.nonnegative("Ce", self.damping))
+        if not isinstance(self.bilateral, bool):
+            raise ParameterError(f"bilateral must be true or false, got {self.bilateral!r}")
+        if self.offset is not None and not callable(getattr(self.offset, "sample", None)):
+            raise ParameterError(
+                f"offset must be a Profile (position over time), got {self.offset!r}"
+            )
 
-    def force(self, x, vel):
-        """Contact force [N] at position(s) ``x`` [m] and velocity(ies) ``vel`` [m/s]."""
-        p = np.asarray(x, dtype=float) - self.position
+    def position_at(self, t) -> np.ndarray:
+        """Surface position xe(t) [m] at time(s) t [s]."""
+        t = np.asarray(t, dtype=float)
+        if self.offset is None:
+            return np.full(t.shape, self.position)
+        return self.position + self.offset.sample(t)[0]
+
+    def force(self, x, vel, t=None):
+        """Contact force [N] at position(s) ``x`` [m], velocity(ies) ``vel`` [m/s] and
+        time(s) ``t`` [s] (needed only with an offset)."""
+        x = np.asarray(x, dtype=float)
+        xe = self.position if t is None else self.position_at(t)
+        p = x - xe
         f = self.stiffness * p + self.damping * np.asarray(vel, dtype=float)
+        if self.bilateral:
+            return f
         return np.where(p > 0.0, np.maximum(f, 0.0), 0.0)
+
+    def pack(self) -> np.ndarray:
+        """(Ke, Ce, bilateral) for the compiled loops."""
+        return np.array([self.stiffness, self.damping, 1.0 if self.bilateral else 0.0])

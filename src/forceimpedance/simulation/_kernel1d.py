@@ -13,27 +13,44 @@ import math
 import numpy as np
 
 from .._jit import kernel, parallel_kernel, prange
-from ..controllers._kernel import ACC, N_OUT, XC, controller_step
+from ..controllers._kernel import ACC, FAULT, N_OUT, XC, controller_step
+
+N_REC1 = 6  # columns of ctrl_out
 
 
 @kernel
-def contact_force_1d(surf, x, v):
-    """Elastic (optionally damped) surface at surf = (Ke, xe, Ce): force pushing back [N]."""
-    pen = x - surf[1]
+def contact_force_1d(surf, xe, x, v):
+    """Elastic (optionally damped) surface surf = (Ke, Ce, bilateral) at xe: force pushing
+    back [N] (see :class:`~forceimpedance.environment.surface.ElasticSurface`)."""
+    pen = x - xe
+    f = surf[0] * pen + surf[1] * v
+    if surf[2] != 0.0:
+        return f
     if pen <= 0.0:
         return 0.0
-    f = surf[0] * pen + surf[2] * v
     return f if f > 0.0 else 0.0
 
 
 @kernel
-def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl, record_plant, states, acc_cmd,
-             ctrl_out, ctrl_state):  # fmt: skip
+def measure_force(f, noise, sens):
+    """Force sensor: noise added, quantised to sens[0] (0: none), clipped to +-sens[1]."""
+    m = f + noise
+    if sens[0] > 0.0:
+        m = math.floor(m / sens[0] + 0.5) * sens[0]
+    return min(max(m, -sens[1]), sens[1])
+
+
+@kernel
+def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl, record_plant,
+             states, acc_cmd, ctrl_out, ctrl_state):  # fmt: skip
     """Run one member in place (z, s advance). Returns 0, or 1 + the controller step at which
     the plant state became non-finite.
 
-    ctrl_out (n_ctrl, 4): x, fe, acc_ref, x_ref at each controller instant; ctrl_state
-    (n_ctrl, 4): controller state before the step; with ``record_plant``, states
+    xe (n_ctrl,): surface position at each controller instant; fnoise (n_ctrl,) and fsens
+    (resolution, range): the force sensor (:func:`measure_force`).
+    ctrl_out (n_ctrl, N_REC1): x, fe, acc_ref, x_ref, measured fe, fault at each controller
+    instant; ctrl_state
+    (n_ctrl, N_STATE): controller state before the step; with ``record_plant``, states
     (n_ctrl m_ctrl m_inner, nz) and acc_cmd (same rows) at every plant step."""
     n_ctrl = xd.shape[0]
     m_inner = phi.shape[0]
@@ -52,19 +69,22 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl, record_plant, stat
     for kc in range(n_ctrl):
         x[0] = z[0]
         vel[0] = z[1]
-        fe[0] = contact_force_1d(surf, z[0], z[1])
+        f_true = contact_force_1d(surf, xe[kc], z[0], z[1])
+        fe[0] = measure_force(f_true, fnoise[kc], fsens)
         sd[0] = xd[kc]
         svd[0] = vd[kc]
         sad[0] = ad[kc]
         sfd[0] = fd[kc]
-        for j in range(4):
+        for j in range(s.shape[1]):
             ctrl_state[kc, j] = s[0, j]
         controller_step(p, s, x, vel, fe, sd, svd, sad, sfd, out)
         a = out[0, ACC]
         ctrl_out[kc, 0] = z[0]
-        ctrl_out[kc, 1] = fe[0]
+        ctrl_out[kc, 1] = f_true
         ctrl_out[kc, 2] = a
         ctrl_out[kc, 3] = out[0, XC]
+        ctrl_out[kc, 4] = fe[0]
+        ctrl_out[kc, 5] = out[0, FAULT]
         for _ in range(m_ctrl):
             if record_plant:
                 for i in range(nz):
@@ -92,12 +112,12 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl, record_plant, stat
 
 
 @parallel_kernel
-def run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl, ctrl_out, ctrl_state,
-                   status):  # fmt: skip
+def run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl,
+                   ctrl_out, ctrl_state, status):  # fmt: skip
     """Members 0..N-1 (first axis of every array) in parallel; plant steps not recorded."""
     dummy_states = np.zeros((1, 1))
     dummy_acc = np.zeros(1)
     for k in prange(p.shape[0]):
         status[k] = run_1dof(p[k], s[k], phi[k], gam[k], z[k], xd[k], vd[k], ad[k], fd[k],
-                             surf[k], m_ctrl, False, dummy_states, dummy_acc, ctrl_out[k],
-                             ctrl_state[k])  # fmt: skip
+                             surf[k], xe[k], fnoise[k], fsens[k], m_ctrl, False, dummy_states,
+                             dummy_acc, ctrl_out[k], ctrl_state[k])  # fmt: skip

@@ -13,12 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
-from ..controllers._kernel import N_PARAMS
+from ..controllers._kernel import N_PARAMS, N_STATE
 from ..controllers.base import Controller
 from ..environment.surface import ElasticSurface
 from ..errors import ParameterError, SimulationError
 from ..plant.inner_loop import InnerLoop, discretize
-from ._kernel1d import run_1dof_batch
+from ..sensors import ForceSensor
+from ._kernel1d import N_REC1, run_1dof_batch
 from .rates import Rates
 from .reference import Profile
 from .sim1d import check_controller, controller_times, sample_references
@@ -34,6 +35,7 @@ class Member:
     fd: Profile | float = np.inf
     x0: float | None = None
     v0: float = 0.0
+    force_sensor: ForceSensor | None = None
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,7 @@ class BatchResult:
     t: np.ndarray
     x: np.ndarray
     fe: np.ndarray
+    fe_meas: np.ndarray
     acc_ref: np.ndarray
     x_ref: np.ndarray
     x_delta: np.ndarray
@@ -73,14 +76,15 @@ class PreparedBatch:
 
 def run_prepared(batch: PreparedBatch) -> BatchResult:
     """Step a prepared batch (copies of the initial states are used: it can run again)."""
-    p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl = batch.arrays
+    p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl = batch.arrays
     s = s.copy()
     z = z.copy()
     n, n_ctrl = xd.shape
-    ctrl_out = np.empty((n, n_ctrl, 4))
-    ctrl_state = np.empty((n, n_ctrl, 4))
+    ctrl_out = np.empty((n, n_ctrl, N_REC1))
+    ctrl_state = np.empty((n, n_ctrl, N_STATE))
     status = np.zeros(n, dtype=np.int64)
-    run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl, ctrl_out, ctrl_state, status)
+    run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl, ctrl_out,
+                   ctrl_state, status)  # fmt: skip
     bad = np.flatnonzero(status)
     if bad.size:
         k = int(bad[0])
@@ -88,7 +92,8 @@ def run_prepared(batch: PreparedBatch) -> BatchResult:
             f"member {k}: plant state became non-finite at t={status[k] * batch.controller_dt:g} s"
         )
     return BatchResult(
-        t=batch.tc, x=ctrl_out[:, :, 0], fe=ctrl_out[:, :, 1], acc_ref=ctrl_out[:, :, 2],
+        t=batch.tc, x=ctrl_out[:, :, 0], fe=ctrl_out[:, :, 1], fe_meas=ctrl_out[:, :, 4],
+        acc_ref=ctrl_out[:, :, 2],
         x_ref=ctrl_out[:, :, 3], x_delta=ctrl_state[:, :, 0], u_push=ctrl_state[:, :, 2],
         u_pull=ctrl_state[:, :, 3], xd=xd, fd=fd,
     )  # fmt: skip
@@ -115,23 +120,28 @@ def prepare_batch(
     phi1, gam1 = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
     nz = a_mat.shape[0]
     p = np.empty((n, 1, N_PARAMS))
-    s = np.empty((n, 1, 4))
+    s = np.empty((n, 1, N_STATE))
     z = np.zeros((n, nz))
     xd = np.empty((n, n_ctrl))
     vd = np.empty((n, n_ctrl))
     ad = np.empty((n, n_ctrl))
     fd = np.empty((n, n_ctrl))
     surf = np.empty((n, 3))
+    xe = np.empty((n, n_ctrl))
+    fnoise = np.empty((n, n_ctrl))
+    fsens = np.empty((n, 2))
     for k, m in enumerate(members):
         c = m.controller
         check_controller(c, rates, f"members[{k}].controller")
         p[k] = c.params
         s[k] = c.state_array
-        xd[k], vd[k], ad[k], fd[k], _ = sample_references(m.xd, m.fd, tc, f"members[{k}].fd")
+        xd[k], vd[k], ad[k], fd[k], _ = sample_references(m.xd, m.fd, tc, f"members[{k}].fd", c)
         z[k, 0] = xd[k, 0] if m.x0 is None else v.finite("x0", m.x0)
         z[k, 1] = v.finite("v0", m.v0)
-        surf[k] = (m.surface.stiffness, m.surface.position, m.surface.damping)
+        surf[k] = m.surface.pack()
+        xe[k] = m.surface.position_at(tc)
+        fnoise[k], fsens[k] = (m.force_sensor or ForceSensor()).pack(n_ctrl)
     phi = np.ascontiguousarray(np.broadcast_to(phi1, (n, *phi1.shape)))
     gam = np.ascontiguousarray(np.broadcast_to(gam1, (n, *gam1.shape)))
-    return PreparedBatch((p, s, phi, gam, z, xd, vd, ad, fd, surf, m_ctrl), tc,
+    return PreparedBatch((p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl), tc,
                          rates.controller_dt)  # fmt: skip

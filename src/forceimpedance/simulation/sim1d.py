@@ -15,12 +15,14 @@ import numpy as np
 
 from .. import _validate as v
 from ..analysis.stability import kf_max
+from ..controllers._kernel import N_STATE
 from ..controllers.base import Controller
 from ..environment.surface import ElasticSurface
 from ..errors import ParameterError, SimulationError, StabilityWarning
 from ..plant.inner_loop import InnerLoop, discretize
 from ..record import SimulationResult
-from ._kernel1d import run_1dof
+from ..sensors import ForceSensor
+from ._kernel1d import N_REC1, run_1dof
 from .rates import Rates
 from .reference import Profile, as_profile
 
@@ -39,6 +41,10 @@ UNITS = {
     "x_delta": "m",
     "u_push": "m",
     "u_pull": "m",
+    "fe_meas": "N",
+    "fault": "1",
+    "force_integral": "N",
+    "engaged": "1",
 }
 
 
@@ -85,10 +91,18 @@ def controller_times(duration: float, rates: Rates) -> np.ndarray:
     return np.arange(n_ctrl) * rates.controller_dt
 
 
-def sample_references(xd, fd, t: np.ndarray, label: str = "fd"):
-    """(xd, vd, ad, fd, fd_given) sampled at t; fd = inf (no limit) unless given, >= 0."""
+def sample_references(xd, fd, t: np.ndarray, label: str = "fd", controller=None):
+    """(xd, vd, ad, fd, fd_given) sampled at t; fd = inf (no limit) unless given, >= 0.
+
+    A controller that tracks fd as a desired force (``controller.setpoint``) needs it
+    finite."""
     xd_s, vd_s, ad_s = as_profile("xd", xd).sample(t)
     fd_given = isinstance(fd, Profile) or float(fd) != np.inf
+    if getattr(controller, "setpoint", False) and not fd_given:
+        raise ParameterError(
+            f"{label} must be given (a finite desired force) for the {controller.kind} "
+            "controller, got inf"
+        )
     fd_s = as_profile("fd", fd).sample(t)[0] if fd_given else np.full(t.size, np.inf)
     if np.any(fd_s < 0.0):
         i = int(np.argmax(fd_s < 0.0))
@@ -106,6 +120,7 @@ def simulate_1dof(
     inner_loop: InnerLoop | None = None,
     x0: float | None = None,
     v0: float = 0.0,
+    force_sensor: ForceSensor | None = None,
 ) -> SimulationResult:
     """Simulate one axis of ``controller`` against ``surface``.
 
@@ -128,6 +143,8 @@ def simulate_1dof(
     x0, v0 : float
         Initial position [m] (default: the desired position at t = 0) and velocity [m/s].
         The plant starts with zero acceleration.
+    force_sensor : ForceSensor
+        The measured force the controller sees (default: exact).
     """
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop()
@@ -139,7 +156,8 @@ def simulate_1dof(
     t_ctrl = controller_times(duration, rates)
     n_ctrl = t_ctrl.size
     xd_p = as_profile("xd", xd)
-    xd_s, vd_s, ad_s, fd_s, fd_given = sample_references(xd, fd, t_ctrl)
+    xd_s, vd_s, ad_s, fd_s, fd_given = sample_references(xd, fd, t_ctrl, controller=controller)
+    fnoise, fsens = (force_sensor or ForceSensor()).pack(n_ctrl)
 
     a_mat, b_vec = inner_loop.state_space()
     phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
@@ -151,23 +169,25 @@ def simulate_1dof(
     n_rec = n_ctrl * m_ctrl * m_inner
     states = np.empty((n_rec, nz))
     acc_cmd = np.empty(n_rec)
-    ctrl_out = np.empty((n_ctrl, 4))
-    ctrl_state = np.empty((n_ctrl, 4))
-    surf = np.array([surface.stiffness, surface.position, surface.damping])
+    ctrl_out = np.empty((n_ctrl, N_REC1))
+    ctrl_state = np.empty((n_ctrl, N_STATE))
+    xe_s = surface.position_at(t_ctrl)
     status = run_1dof(controller.params, controller.state_array, phi, gam, z, xd_s, vd_s, ad_s,
-                      fd_s, surf, m_ctrl, True, states, acc_cmd, ctrl_out, ctrl_state)  # fmt: skip
+                      fd_s, surface.pack(), xe_s, fnoise, fsens, m_ctrl, True, states, acc_cmd,
+                      ctrl_out, ctrl_state)  # fmt: skip
     if status:
         raise SimulationError(
             f"plant state became non-finite at t={status * rates.controller_dt:g} s"
         )
-    Ke, xe = surface.stiffness, surface.position
+    Ke = surface.stiffness
 
     t = np.arange(n_rec) * rates.plant_dt
     per = m_ctrl * m_inner
     xs = states[:, 0]
     vs = states[:, 1]
     acc = states[:, 2] if nz > 2 else acc_cmd
-    fe_all = surface.force(xs, vs)
+    xe_all = surface.position_at(t)
+    fe_all = surface.force(xs, vs, t)
     hold = np.repeat
     signals = {
         "t": t,
@@ -177,12 +197,16 @@ def simulate_1dof(
         "xd": xd_p.sample(t)[0],
         "vd": xd_p.sample(t)[1],
         "fe": fe_all,
-        "xe": np.full(n_rec, xe),
+        "xe": xe_all,
         "acc_ref": hold(ctrl_out[:, 2], per),
         "x_ref": hold(ctrl_out[:, 3], per),
         "x_delta": hold(ctrl_state[:, 0], per),
         "u_push": hold(ctrl_state[:, 2], per),
         "u_pull": hold(ctrl_state[:, 3], per),
+        "fe_meas": hold(ctrl_out[:, 4], per),
+        "fault": hold(ctrl_out[:, 5], per),
+        "force_integral": hold(ctrl_state[:, 4], per),
+        "engaged": hold(ctrl_state[:, 5], per),
     }
     if fd_given:
         signals["fd"] = hold(fd_s, per)
@@ -193,6 +217,6 @@ def simulate_1dof(
         "controller_dt": rates.controller_dt,
         "inner_loop": inner_loop.kind,
         "Ke": Ke,
-        "xe": xe,
+        "xe": surface.position,
     }
     return SimulationResult(signals, {k: UNITS[k] for k in signals}, meta)

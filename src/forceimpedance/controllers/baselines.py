@@ -1,0 +1,133 @@
+"""Baseline interaction controllers, to compare the force-impedance controller against.
+
+All three step through the same kernel as the paper's controllers
+(:func:`._kernel.controller_step`, forms ``FORM_HYBRID``, ``FORM_PARALLEL``,
+``FORM_TRACKING``), output an acceleration reference for the inner loop, and treat ``fd`` as
+a *desired* force (``setpoint = True``), not as a limit. Their force loop is the PI law
+``kp ef + I``, ``I' = ki ef``, ``ef = fd - fe`` (:class:`~forceimpedance.gains.ForcePI`),
+engaged on the force-controlled axes by a contact switch with hysteresis
+(:class:`~forceimpedance.gains.ContactSwitch`): such controllers need one, since a force
+loop left running in free space winds up (it drives the tool at the surface at whatever
+speed the integral reaches). The equations, per axis, with ``M, B, K`` the position gains:
+
+* :class:`HybridController` (Raibert & Craig 1981): a selection per axis; a selected axis is
+  position controlled, ``M (a - ad) = B (vd - v) + K (xd - x)``, until contact is detected,
+  then force controlled, ``M a = kp ef + I - B v``; unselected axes stay position
+  controlled.
+* :class:`ParallelController` (Chiaverini & Sciavicco 1993): the PD position loop and the PI
+  force loop act together, ``M (a - ad) = B (vd - v) + K (xd - x) + kp ef + I``; the integral
+  makes the force loop dominate (fe -> fd, the position error along the force absorbs the
+  difference), and a desired force not aligned with the surface normal makes the tool drift
+  along the surface.
+* :class:`ForceTrackingImpedanceController` (after Seraji & Colbaugh 1997): the impedance of
+  eq. 2 about a reference adapted from the force error, ``M (a - ad) = -fe + B (vd - v)
+  + K (xd + rho - x)``, ``K rho = kp ef + I``: the environment's position and stiffness need
+  not be known. (Seraji and Colbaugh also adapt proportional and derivative terms; this
+  baseline keeps the integral adaptation, with kp available.) With kp = 0 and ki = KF it is
+  the force-impedance controller with equal dynamics (Fig. 5) without its limits: the
+  comparison isolates what the one-sided limited integrators buy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _validate as v
+from ..errors import ParameterError
+from ..gains import ContactSwitch, ForcePI, Impedance
+from . import _kernel as k
+from .base import Controller
+
+
+def _selection(name: str, value, n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=object).reshape(-1)
+    if arr.size not in (1, n):
+        raise ParameterError(f"{name} must have 1 or {n} axis values, got {arr.size}")
+    out = []
+    for i, x in enumerate(np.broadcast_to(arr, n)):
+        if isinstance(x, (bool, np.bool_)) or x in (0, 1):
+            out.append(1.0 if x else 0.0)
+        else:
+            raise ParameterError(f"{name}[{i}] must be true/false (or 1/0), got {x!r}")
+    return np.array(out)
+
+
+class _Baseline(Controller):
+    setpoint = True
+    form_code = 0.0
+
+    def __init__(
+        self,
+        period: float,
+        position: Impedance,
+        force: ForcePI | None,
+        force_axes,
+        switch: ContactSwitch | None,
+    ):
+        if not isinstance(position, Impedance):
+            raise ParameterError(f"position must be an Impedance, got {position!r}")
+        force = ForcePI() if force is None else force
+        switch = ContactSwitch() if switch is None else switch
+        if not isinstance(force, ForcePI):
+            raise ParameterError(f"force must be a ForcePI, got {force!r}")
+        if not isinstance(switch, ContactSwitch):
+            raise ParameterError(f"switch must be a ContactSwitch, got {switch!r}")
+        n = position.n_axes
+        self.force = force.broadcast(n)
+        self.switch = switch
+        self.force_axes = _selection("force_axes", force_axes, n)
+        super().__init__(
+            v.positive("period", period), position, position, None, self.form_code,
+            (self.force.kp, self.force.ki, self.force_axes),
+            (switch.f_on, switch.f_off, switch.release),
+        )  # fmt: skip
+        self.position = self.free
+
+
+class HybridController(_Baseline):
+    """Hybrid force/position control with a selection matrix and a contact switch
+    (Raibert & Craig 1981).
+
+    Parameters
+    ----------
+    period : float
+        Sample period [s].
+    position : Impedance
+        Position loop ``M, B, K`` (virtual inertia, damping, stiffness) on every axis; the
+        force-controlled axes keep ``B`` as active damping.
+    force : ForcePI
+        Force loop (default kp = 0, ki = 40 1/s).
+    force_axes : bool or sequence
+        Selection: True on the force-controlled axes (default: every axis).
+    switch : ContactSwitch
+        Contact detection (default 5 N on, 1 N off, release 1 mm).
+    """
+
+    kind = "hybrid"
+    form_code = k.FORM_HYBRID
+
+    def __init__(self, period, position, force=None, force_axes=True, switch=None):
+        super().__init__(period, position, force, force_axes, switch)
+
+
+class ParallelController(_Baseline):
+    """Parallel force/position control: PD position loop plus PI force loop
+    (Chiaverini & Sciavicco 1993). Parameters as :class:`HybridController`."""
+
+    kind = "parallel"
+    form_code = k.FORM_PARALLEL
+
+    def __init__(self, period, position, force=None, force_axes=True, switch=None):
+        super().__init__(period, position, force, force_axes, switch)
+
+
+class ForceTrackingImpedanceController(_Baseline):
+    """Force-tracking impedance control with an adapted reference (after Seraji & Colbaugh
+    1997). Parameters as :class:`HybridController` (``position`` is the impedance Md, Bd,
+    Kd of eq. 2)."""
+
+    kind = "force_tracking"
+    form_code = k.FORM_TRACKING
+
+    def __init__(self, period, position, force=None, force_axes=True, switch=None):
+        super().__init__(period, position, force, force_axes, switch)
