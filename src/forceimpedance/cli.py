@@ -320,6 +320,33 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    from . import compare
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    controllers = args.controllers.split(",") if args.controllers else None
+
+    def progress(i, n, label):
+        print(f"\r[{i}/{n}] {label:<40}", end="", file=sys.stderr, flush=True)
+
+    rows = compare.run_suite(args.suite, args.quick, controllers, progress)
+    print(file=sys.stderr)
+    cases = compare.load_suite(args.suite)
+    compare.write_csv(rows, out / "compare.csv")
+    cmd = "fic compare" + (" --quick" if args.quick else "") + f" --out {args.out}"
+    cmd += f" --doc {args.doc}" if args.doc else ""
+    md = compare.markdown(rows, cases, cmd)
+    (out / "compare.md").write_text(md + "\n")
+    compare.plot(rows, out)
+    if args.doc:
+        Path(args.doc).write_text(md + "\n")
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"{len(rows)} runs ({failed} stopped early, see status); wrote {out}/compare.csv, "
+          f"compare.md and plots")  # fmt: skip
+    return 0
+
+
 def cmd_bench(args) -> int:
     from . import bench
 
@@ -519,6 +546,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=cmd_sweep)
+
+    cp = sub.add_parser(
+        "compare",
+        help="run the contact benchmark suite with every controller",
+        description="Every controller (force-impedance and the baselines) on every case of "
+        "a suite; writes compare.csv, compare.md and plots.",
+    )
+    cp.add_argument("--out", required=True, help="output directory")
+    cp.add_argument("--suite", default="contact", help="shipped suite name or TOML file")
+    cp.add_argument("--quick", action="store_true", help="only the cases marked quick")
+    cp.add_argument("--controllers", help="comma-separated subset of the controllers")
+    cp.add_argument("--doc", help="also write the Markdown table to this path")
+    cp.set_defaults(func=cmd_compare)
 
     b = sub.add_parser(
         "bench",

@@ -2,9 +2,12 @@
 
 from .base import Controller, ControllerOutput, ControllerState
 from .baselines import ForceTrackingImpedanceController, HybridController, ParallelController
+from .factory import CONTROLLERS, build_controller
 from .laws import ForceImpedanceController, ImpedanceController, NewImpedanceController
 
 __all__ = [
+    "CONTROLLERS",
+    "build_controller",
     "Controller",
     "ControllerOutput",
     "ControllerState",

@@ -145,10 +145,11 @@ class Controller:
         Returns the :class:`ControllerOutput` views of this step.
         """
         z = self._zeros
+        fd_default = self._zeros if self.setpoint else self._inf
         k.controller_step(
             self.params, self._s,
             self._vec(x, z), self._vec(v, z), self._vec(fe, z),
-            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, self._zeros if self.setpoint else self._inf),
+            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, fd_default),
             self._out,
         )  # fmt: skip
         return self.output

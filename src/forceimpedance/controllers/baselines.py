@@ -55,6 +55,7 @@ def _selection(name: str, value, n: int) -> np.ndarray:
 class _Baseline(Controller):
     setpoint = True
     form_code = 0.0
+    default_force = ForcePI(kp=1.0, ki=40.0)
 
     def __init__(
         self,
@@ -66,7 +67,7 @@ class _Baseline(Controller):
     ):
         if not isinstance(position, Impedance):
             raise ParameterError(f"position must be an Impedance, got {position!r}")
-        force = ForcePI() if force is None else force
+        force = self.default_force if force is None else force
         switch = ContactSwitch() if switch is None else switch
         if not isinstance(force, ForcePI):
             raise ParameterError(f"force must be a ForcePI, got {force!r}")
@@ -96,7 +97,11 @@ class HybridController(_Baseline):
         Position loop ``M, B, K`` (virtual inertia, damping, stiffness) on every axis; the
         force-controlled axes keep ``B`` as active damping.
     force : ForcePI
-        Force loop (default kp = 0, ki = 40 1/s).
+        Force loop (default kp = 1, ki = 40 1/s). On a contact of stiffness Ke with an
+        ideal inner loop the engaged axis obeys ``M s^3 + B s^2 + kp Ke s + ki Ke = 0``:
+        stable (Routh) iff ``ki < kp B / M`` (60 1/s with the paper's gains, any Ke), so
+        kp > 0 is required; kp = 1 puts the contact mode at sqrt(Ke/M), as the paper's
+        impedance does.
     force_axes : bool or sequence
         Selection: True on the force-controlled axes (default: every axis).
     switch : ContactSwitch
@@ -112,7 +117,9 @@ class HybridController(_Baseline):
 
 class ParallelController(_Baseline):
     """Parallel force/position control: PD position loop plus PI force loop
-    (Chiaverini & Sciavicco 1993). Parameters as :class:`HybridController`."""
+    (Chiaverini & Sciavicco 1993). Parameters as :class:`HybridController`; in contact
+    ``M s^3 + B s^2 + (K + kp Ke) s + ki Ke = 0``, stable iff ``ki Ke M < B (K + kp Ke)``
+    (kp = 1, ki = 40: every Ke)."""
 
     kind = "parallel"
     form_code = k.FORM_PARALLEL
@@ -124,10 +131,12 @@ class ParallelController(_Baseline):
 class ForceTrackingImpedanceController(_Baseline):
     """Force-tracking impedance control with an adapted reference (after Seraji & Colbaugh
     1997). Parameters as :class:`HybridController` (``position`` is the impedance Md, Bd,
-    Kd of eq. 2)."""
+    Kd of eq. 2); default force loop kp = 0, ki = 40 1/s, for which the contact obeys
+    ``M s^3 + B s^2 + (K + Ke) s + ki Ke = 0``: eq. 16 with KF = ki (65.4 1/s at 2e6 N/m)."""
 
     kind = "force_tracking"
     form_code = k.FORM_TRACKING
+    default_force = ForcePI(kp=0.0, ki=40.0)
 
     def __init__(self, period, position, force=None, force_axes=True, switch=None):
         super().__init__(period, position, force, force_axes, switch)

@@ -18,8 +18,8 @@ class ElasticSurface:
     below (x < xe). With the penetration ``p = x - xe``, the force exerted on the end
     effector, positive pushing back, is ``fe = max(0, Ke p + Ce p')`` while ``p > 0`` and 0
     otherwise: the damper cannot pull, so the tool separates freely. A ``bilateral`` surface
-    is bonded to the tool (glued part, suction): ``fe = Ke p + Ce p'`` on both sides, so it
-    pulls back when the tool withdraws.
+    bonds to the tool at the first sampled contact (glued part, suction cup) and from then
+    on gives ``fe = Ke p + Ce p'`` on both sides: it pulls back when the tool withdraws.
 
     Parameters
     ----------
@@ -30,7 +30,7 @@ class ElasticSurface:
     damping : float
         Ce [N s/m], >= 0.
     bilateral : bool
-        Bonded contact (pulls as well as pushes).
+        Bonds at first contact, then pulls as well as pushes.
     offset : Profile, optional
         Motion of the surface along the axis over time [m] (added to ``position``): a hump
         the tool slides over appears as a bump in time, an edge as a step away.
@@ -60,16 +60,18 @@ class ElasticSurface:
             return np.full(t.shape, self.position)
         return self.position + self.offset.sample(t)[0]
 
-    def force(self, x, vel, t=None):
+    def force(self, x, vel, t=None, bonded=None):
         """Contact force [N] at position(s) ``x`` [m], velocity(ies) ``vel`` [m/s] and
-        time(s) ``t`` [s] (needed only with an offset)."""
+        time(s) ``t`` [s] (needed only with an offset); ``bonded`` (bool array) marks the
+        samples where a bilateral surface is bonded (default: none)."""
         x = np.asarray(x, dtype=float)
         xe = self.position if t is None else self.position_at(t)
         p = x - xe
         f = self.stiffness * p + self.damping * np.asarray(vel, dtype=float)
-        if self.bilateral:
-            return f
-        return np.where(p > 0.0, np.maximum(f, 0.0), 0.0)
+        push = np.where(p > 0.0, np.maximum(f, 0.0), 0.0)
+        if self.bilateral and bonded is not None:
+            return np.where(bonded, f, push)
+        return push
 
     def pack(self) -> np.ndarray:
         """(Ke, Ce, bilateral) for the compiled loops."""

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..controllers import ForceImpedanceController
+from ..controllers import build_controller
 from ..errors import ParameterError, SimulationError
-from ..gains import Impedance
+from ..gains import ContactSwitch, ForcePI, Impedance
 from ..record import SimulationResult
 from ..simulation.rates import Rates
 from ..simulation.reference import Waypoints
@@ -58,6 +58,22 @@ class RCIDRun:
     device: RCIDParams = RCIDParams()
     seed: int = 0
     penetration_limit: float = 5e-3  # m, beyond this the run stops as diverged
+    controller: str = "force_impedance"  # or a baseline, see controllers.CONTROLLERS
+    force_pi: ForcePI | None = None  # the baselines' force loop (default: theirs)
+    switch: ContactSwitch | None = None  # the baselines' contact switch (default: theirs)
+
+
+# The baselines' force-controlled axes on the RCID. The hybrid and force-tracking controllers
+# control the normal force only (the tangential axes and the orientation keep position
+# control: a force-controlled x would let the robot's sliding carry the platform off its
+# stroke); the parallel controller acts on the whole force vector, desired (0, 0, fd), as
+# Chiaverini and Sciavicco formulate it, which is what makes it drift along an inclined
+# surface.
+FORCE_AXES = {
+    "hybrid": (False, False, True, False, False, False),
+    "force_tracking": (False, False, True, False, False, False),
+    "parallel": (True, True, True, False, False, False),
+}
 
 
 def _waypoint_arrays(profiles):
@@ -116,11 +132,16 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> dict:
     if np.any(fd[:, 2] < 0.0):
         i = int(np.argmax(fd[:, 2] < 0.0))
         raise ParameterError(f"fd must be >= 0, got {float(fd[i, 2])!r} N at t={tc[i]:g} s")
-    fd[:, 0] = fd[:, 1] = task.fd_tangential
-    fd[:, 3:] = task.fd_torque
-
-    ctrl = ForceImpedanceController(rates.controller_dt, run.free, run.contact, KF=run.KF,
-                                    alpha=run.alpha)  # fmt: skip
+    ctrl = build_controller(
+        run.controller, rates.controller_dt, run.free, run.contact, KF=run.KF, alpha=run.alpha,
+        force_pi=run.force_pi, switch=run.switch,
+        force_axes=FORCE_AXES.get(run.controller, False),
+    )  # fmt: skip
+    if ctrl.setpoint:  # fd is the desired force: along the normal only
+        fd[:, 0] = fd[:, 1] = 0.0
+    else:  # fd limits every axis
+        fd[:, 0] = fd[:, 1] = task.fd_tangential
+        fd[:, 3:] = task.fd_torque
     if ctrl.n_axes != 6:
         raise ParameterError(f"the RCID needs 6-axis gains, got {ctrl.n_axes}")
 

@@ -19,12 +19,13 @@ N_REC1 = 6  # columns of ctrl_out
 
 
 @kernel
-def contact_force_1d(surf, xe, x, v):
+def contact_force_1d(surf, xe, x, v, bonded):
     """Elastic (optionally damped) surface surf = (Ke, Ce, bilateral) at xe: force pushing
-    back [N] (see :class:`~forceimpedance.environment.surface.ElasticSurface`)."""
+    back [N] (see :class:`~forceimpedance.environment.surface.ElasticSurface`); a bilateral
+    surface pulls too once ``bonded``."""
     pen = x - xe
     f = surf[0] * pen + surf[1] * v
-    if surf[2] != 0.0:
+    if bonded:
         return f
     if pen <= 0.0:
         return 0.0
@@ -66,10 +67,13 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl,
     znew = np.zeros(nz)
     last = m_inner - 1
     row = 0
+    bonded = False
     for kc in range(n_ctrl):
+        if surf[2] != 0.0 and z[0] > xe[kc]:
+            bonded = True  # a bilateral surface bonds at the first sampled contact
         x[0] = z[0]
         vel[0] = z[1]
-        f_true = contact_force_1d(surf, xe[kc], z[0], z[1])
+        f_true = contact_force_1d(surf, xe[kc], z[0], z[1], bonded)
         fe[0] = measure_force(f_true, fnoise[kc], fsens)
         sd[0] = xd[kc]
         svd[0] = vd[kc]

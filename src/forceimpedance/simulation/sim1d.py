@@ -187,7 +187,13 @@ def simulate_1dof(
     vs = states[:, 1]
     acc = states[:, 2] if nz > 2 else acc_cmd
     xe_all = surface.position_at(t)
-    fe_all = surface.force(xs, vs, t)
+    bonded = None
+    if surface.bilateral:  # bonded from the first controller instant in contact on
+        touch = np.flatnonzero(ctrl_out[:, 0] > xe_s)
+        bonded = np.zeros(n_rec, dtype=bool)
+        if touch.size:
+            bonded[int(touch[0]) * per :] = True
+    fe_all = surface.force(xs, vs, t, bonded)
     hold = np.repeat
     signals = {
         "t": t,
