@@ -166,7 +166,10 @@ def test_invalid_input_holds_the_last_command_and_recovers(rng, field, bad):
             assert o.fault.tolist() == [0.0, 1.0, 0.0]
             assert np.all(np.isfinite(o.acc_ref))
             np.testing.assert_array_equal(o.acc_ref[1], before[0, 1])  # held
-            np.testing.assert_array_equal(hit.state_array[1], state[1])  # not advanced
+            # the law's state is not advanced; the age of the last valid data counts up
+            age = fi.controllers._kernel.AGE
+            np.testing.assert_array_equal(hit.state_array[1, :age], state[1, :age])
+            assert hit.state_array[1, age] == 1.0
             continue
         o = hit.step(*args)
         if i > 20:

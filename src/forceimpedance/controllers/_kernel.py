@@ -36,15 +36,24 @@ from .._jit import kernel
 # Columns of the parameter array (the last six are the baselines' force loop and switch).
 MX, BX, KX, MF, BF, KF, GI, ALPHA, P00, P01, P10, P11, G0, G1, FORM = range(15)
 KPF, KIF, SEL, FON, FOFF, REL = range(15, 21)
-N_PARAMS = 21
+MAXAGE = 21  # controller periods of stale or invalid data tolerated before the safe stop
+N_PARAMS = 22
 # State columns: the paper's controllers use the first four, the baselines the last two
 # (force-error integral [N], contact switch: 1 engaged).
-XD, VD, UP, UL, IF, MODE = range(6)
-N_STATE = 6
+XD, VD, UP, UL, IF, MODE, AGE = range(7)
+N_STATE = 7
 # Output columns: acceleration reference, compliant position and velocity references, and
 # the fault flag (1: this step's inputs were not valid, the outputs are the last valid ones).
 ACC, XC, VC, FAULT = range(4)
 N_OUT = 4
+# Bits of the health input (set by the sensor and actuator drivers) and of the fault output.
+F_INVALID = 1  # output: a non-finite or out-of-range input this step (outputs held)
+F_STALE = 2  # health: the force sensor delivered no new sample (its last one is used)
+F_FORCE_SAT = 4  # health: the force reading is at the sensor's range (a lower bound)
+F_ACT_SAT = 8  # health: an actuator was at its limit (the integrators are frozen)
+F_DROPOUT = 16  # output: stale or invalid for more than MAXAGE periods: safe stop
+HEALTH_BITS = F_STALE | F_FORCE_SAT | F_ACT_SAT
+DEFAULT_MAX_AGE = 5  # periods (10 ms at 500 Hz)
 
 # Forms of the acceleration law.
 FORM_STRUCTURED = 0.0  # Figs. 2 and 4: free-space dynamics track xd + xD (+ u via Kx)
@@ -54,7 +63,8 @@ FORM_PARALLEL = 3.0  # Chiaverini-Sciavicco: PD position loop plus PI force loop
 FORM_TRACKING = 4.0  # force-tracking impedance: impedance about an adapted reference
 
 
-def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=None):
+def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=None,
+         max_age=DEFAULT_MAX_AGE):  # fmt: skip
     """Parameter array (n_axes, N_PARAMS) with the ZOH admittance coefficients.
 
     ``force_pi``: (kp, ki, selection) per-axis arrays of the baselines' force loop;
@@ -72,7 +82,7 @@ def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=
             Mx[i], Bx[i], Kx[i], Mf[i], Bf[i], Kf[i],
             period * KF[i] / Kf[i], alpha[i],
             e[0, 0], e[0, 1], e[1, 0], e[1, 1], e[0, 2], e[1, 2],
-            form, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            form, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, max_age,
         )  # fmt: skip
     if force_pi is not None:
         kp, ki, sel = force_pi
@@ -84,7 +94,7 @@ def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=
 
 
 @kernel
-def controller_step(p, s, x, v, fe, xd, vd, ad, fd, out):
+def controller_step(p, s, x, v, fe, xd, vd, ad, fd, health, out):
     """Advance every axis by one period.
 
     Parameters
@@ -95,26 +105,57 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, out):
     fe : (n,) array, measured contact force, positive pushing back [N].
     xd, vd, ad : (n,) arrays, desired position, velocity, acceleration.
     fd : (n,) array, force limit >= 0 [N].
+    health : (n,) array, bits from the drivers: ``F_STALE``, ``F_FORCE_SAT``, ``F_ACT_SAT``.
     out : (n, 4) array, written: acceleration reference [m/s^2], compliant position
-        reference [m], compliant velocity reference [m/s], fault flag.
+        reference [m], compliant velocity reference [m/s], fault bits.
 
-    Invalid inputs on an axis (a non-finite measurement or reference, fd NaN or < 0, or
-    finite values so large that the law overflows): that axis keeps its outputs of the last
-    valid step (zero before any), its state is not advanced, and its fault flag is 1; the
-    next valid step goes on as if the invalid one had not happened. So the controller never
-    emits a non-finite command.
+    Faults, per axis (the fault output is the sum of the bits):
+
+    * invalid inputs (a non-finite measurement or reference, fd NaN or < 0, or finite
+      values so large that the law overflows), ``F_INVALID``: the axis keeps its outputs
+      of the last valid step (zero before any) and its state is not advanced; the next
+      valid step goes on as if the invalid one had not happened;
+    * a stale force sample, ``F_STALE``: the law runs on the last sample (a dropout of up
+      to ``MAXAGE`` periods is ridden through);
+    * stale or invalid for more than ``MAXAGE`` periods in a row, ``F_DROPOUT``: safe
+      stop, ``acc_ref = -(Bx/Mx) v`` (the axis brakes to rest where it is; ``v`` taken as 0
+      if not finite), ``v_ref = 0``, ``x_ref`` held, state frozen, until valid fresh data
+      returns;
+    * force reading saturated, ``F_FORCE_SAT``: reported; the law runs on the clipped
+      reading, a lower bound of the true force: with a sensor range above fd the force
+      loop keeps withdrawing;
+    * actuator saturated, ``F_ACT_SAT``: reported; the integrators (eq. 8, and the
+      baselines' force integral) are frozen while it lasts (no windup).
+
+    So the controller never emits a non-finite command.
     """
     for i in range(p.shape[0]):
-        if not (
+        h = health[i]
+        bits = int(h) if 0.0 <= h < 64.0 else 0
+        flags = float(bits & HEALTH_BITS)
+        valid = (
             math.isfinite(x[i]) and math.isfinite(v[i]) and math.isfinite(fe[i])
             and math.isfinite(xd[i]) and math.isfinite(vd[i]) and math.isfinite(ad[i])
             and fd[i] >= 0.0
-        ):  # fmt: skip
-            out[i, FAULT] = 1.0
+        )  # fmt: skip
+        if valid and (bits & F_STALE) == 0:
+            s[i, AGE] = 0.0
+        else:
+            s[i, AGE] += 1.0
+        if s[i, AGE] > p[i, MAXAGE]:
+            vi = v[i] if math.isfinite(v[i]) else 0.0
+            out[i, ACC] = -p[i, BX] / p[i, MX] * vi
+            out[i, VC] = 0.0
+            out[i, FAULT] = flags + F_DROPOUT + (0.0 if valid else F_INVALID)
             continue
+        if not valid:
+            out[i, FAULT] = flags + F_INVALID
+            continue
+        freeze = (bits & F_ACT_SAT) != 0
         form = p[i, FORM]
         if form >= FORM_HYBRID:
-            _baseline_axis(p, s, i, x[i], v[i], fe[i], xd[i], vd[i], ad[i], fd[i], out)
+            _baseline_axis(p, s, i, x[i], v[i], fe[i], xd[i], vd[i], ad[i], fd[i], freeze, out)
+            out[i, FAULT] += flags
             continue
         x_d = s[i, XD]
         v_d = s[i, VD]
@@ -141,18 +182,22 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, out):
         xn = p[i, P00] * x_d + p[i, P01] * v_d + p[i, G0] * f
         vn = p[i, P10] * x_d + p[i, P11] * v_d + p[i, G1] * f
         # eq. 8: one-sided limited integrators of the force error divided by Kf.
-        up = min(0.0, s[i, UP] + p[i, GI] * (fd[i] - f))
-        ul = max(0.0, s[i, UL] + p[i, GI] * (-p[i, ALPHA] * fd[i] - f))
+        if freeze:
+            up = s[i, UP]
+            ul = s[i, UL]
+        else:
+            up = min(0.0, s[i, UP] + p[i, GI] * (fd[i] - f))
+            ul = max(0.0, s[i, UL] + p[i, GI] * (-p[i, ALPHA] * fd[i] - f))
         if not (
             math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc) and math.isfinite(xn)
             and math.isfinite(vn) and math.isfinite(up) and math.isfinite(ul)
         ):  # fmt: skip
-            out[i, FAULT] = 1.0  # finite inputs so large that the law overflows: hold too
+            out[i, FAULT] = flags + F_INVALID  # finite inputs so large the law overflows: hold
             continue
         out[i, ACC] = acc
         out[i, XC] = xc
         out[i, VC] = vc
-        out[i, FAULT] = 0.0
+        out[i, FAULT] = flags
         s[i, XD] = xn
         s[i, VD] = vn
         s[i, UP] = up
@@ -160,8 +205,9 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, out):
 
 
 @kernel
-def _baseline_axis(p, s, i, x, v, f, xd, vd, ad, fd, out):
-    """One axis of a baseline (hybrid, parallel, force-tracking impedance); inputs valid."""
+def _baseline_axis(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
+    """One axis of a baseline (hybrid, parallel, force-tracking impedance); inputs valid.
+    Writes FAULT = 0 (or F_INVALID on overflow); ``freeze`` holds the force integral."""
     mx, bx, kx = p[i, MX], p[i, BX], p[i, KX]
     engaged = s[i, MODE]
     integral = s[i, IF]
@@ -197,12 +243,17 @@ def _baseline_axis(p, s, i, x, v, f, xd, vd, ad, fd, out):
         acc = ad + (-f + bx * (vd - v) + kx * (xd - x) + pi) / mx
         xc = xd + pi / kx
         vc = vd
-    integral_next = integral + p[i, KIF] * ef if engaged != 0.0 else 0.0
+    if engaged == 0.0:
+        integral_next = 0.0
+    elif freeze:
+        integral_next = integral
+    else:
+        integral_next = integral + p[i, KIF] * ef
     if not (
         math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc)
         and math.isfinite(integral_next)
     ):  # fmt: skip
-        out[i, FAULT] = 1.0
+        out[i, FAULT] = F_INVALID
         return
     out[i, ACC] = acc
     out[i, XC] = xc

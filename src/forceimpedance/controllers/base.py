@@ -36,9 +36,10 @@ class ControllerOutput:
     acc_ref : acceleration reference for the inner acceleration loop [m/s^2].
     x_ref, v_ref : compliant position and velocity references [m], [m/s], for robots
         that only accept position commands: ``xd + x_delta + u`` and ``vd + v_delta``.
-    fault : 1.0 on an axis whose inputs were invalid this step (non-finite measurement or
-        reference, fd NaN or negative): its outputs are then those of its last valid step
-        and its state was not advanced; 0.0 otherwise.
+    fault : fault bits per axis (0: none), see :func:`._kernel.controller_step`:
+        1 invalid inputs (outputs of the last valid step, state not advanced), 2 stale
+        force sample, 4 force sensor saturated, 8 actuator saturated (integrators frozen),
+        16 dropout beyond ``max_age`` periods (safe stop: braking to rest).
     """
 
     acc_ref: np.ndarray
@@ -67,8 +68,12 @@ class Controller:
         form: float,
         force_pi: tuple | None = None,
         switch: tuple | None = None,
+        max_age: int = k.DEFAULT_MAX_AGE,
     ):
         self.period = v.positive("period", period)
+        if isinstance(max_age, bool) or not isinstance(max_age, int) or max_age < 0:
+            raise v.ParameterError(f"max_age must be an integer >= 0 (periods), got {max_age!r}")
+        self.max_age = max_age
         n = max(free.n_axes, contact.n_axes)
         self.free = free.broadcast(n)
         self.contact = contact.broadcast(n)
@@ -80,7 +85,7 @@ class Controller:
             self.period,
             self.free.M, self.free.B, self.free.K,
             self.contact.M, self.contact.B, self.contact.K,
-            kf, alpha, form, force_pi, switch,
+            kf, alpha, form, force_pi, switch, max_age,
         )  # fmt: skip
         self.params.setflags(write=False)
         self._s = np.zeros((n, k.N_STATE))
@@ -132,7 +137,7 @@ class Controller:
             return a
         return np.broadcast_to(np.asarray(a, dtype=float), (self.n_axes,)).copy()
 
-    def step(self, x, v, fe, xd, vd=None, ad=None, fd=None) -> ControllerOutput:
+    def step(self, x, v, fe, xd, vd=None, ad=None, fd=None, health=None) -> ControllerOutput:
         """Advance one period.
 
         Parameters are per-axis arrays of length ``n_axes`` (scalars are broadcast):
@@ -140,7 +145,9 @@ class Controller:
         (positive when the environment pushes back); desired position, velocity and
         acceleration ``xd``, ``vd``, ``ad`` (default 0); force limit ``fd`` >= 0 [N]
         (default: none, i.e. +inf; ignored by the impedance controllers). For the baselines
-        (``setpoint``) fd is the desired force (default 0).
+        (``setpoint``) fd is the desired force (default 0). ``health``: per-axis bits from
+        the drivers (``F_STALE`` 2: no new force sample; ``F_FORCE_SAT`` 4: force reading
+        at the sensor's range; ``F_ACT_SAT`` 8: an actuator at its limit), default 0.
 
         Returns the :class:`ControllerOutput` views of this step.
         """
@@ -149,7 +156,7 @@ class Controller:
         k.controller_step(
             self.params, self._s,
             self._vec(x, z), self._vec(v, z), self._vec(fe, z),
-            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, fd_default),
+            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, fd_default), self._vec(health, z),
             self._out,
         )  # fmt: skip
         return self.output

@@ -58,6 +58,8 @@ class ForceImpedanceController(Controller):
     form : "fig4" or "fig5"
         ``"fig5"`` implements the equal-dynamics form of Fig. 5 (force-loop output entering
         as a force ``Kd u``); it requires ``free == contact`` and gives the same output.
+    max_age : int
+        Periods of stale or invalid measurements ridden through before the safe stop.
     """
 
     kind = "force_impedance"
@@ -70,6 +72,7 @@ class ForceImpedanceController(Controller):
         KF=40.0,
         alpha=DEFAULT_ALPHA,
         form: Literal["fig4", "fig5"] = "fig4",
+        max_age: int = 5,
     ):
         contact = free if contact is None else contact
         if form == "fig5":
@@ -85,4 +88,4 @@ class ForceImpedanceController(Controller):
         else:
             raise ParameterError(f"form must be 'fig4' or 'fig5', got {form!r}")
         self.form = form
-        super().__init__(period, free, contact, ForceLoop(KF, alpha), code)
+        super().__init__(period, free, contact, ForceLoop(KF, alpha), code, max_age=max_age)

@@ -26,7 +26,7 @@ def _step(p, state3, w):
     s[0, k.XD], s[0, k.VD], s[0, k.UP] = state3
     out = np.zeros((1, k.N_OUT))
     args = [np.array([float(x)]) for x in w]
-    k.controller_step(p, s, *args, out)
+    k.controller_step(p, s, *args, np.zeros(1), out)
     return s[0, list(STATE)].copy(), out[0, : k.FAULT].copy()
 
 

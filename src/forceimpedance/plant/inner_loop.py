@@ -38,11 +38,15 @@ class InnerLoop:
         Natural frequency w [rad/s] of the second-order model, > 0.
     damping : float
         Damping ratio z [-] of the second-order model, > 0.
+    acc_limit : float
+        What the actuators can deliver [m/s^2], > 0 (inf: no limit): the acceleration
+        reference is clipped to +-acc_limit and the controller told (``F_ACT_SAT``).
     """
 
     kind: str = "second_order"
     bandwidth: float = 400.0
     damping: float = 2.0**-0.5
+    acc_limit: float = float("inf")
 
     def __post_init__(self):
         if self.kind not in INNER_LOOP_KINDS:
@@ -51,6 +55,10 @@ class InnerLoop:
             )
         object.__setattr__(self, "bandwidth", v.positive("inner_bandwidth", self.bandwidth))
         object.__setattr__(self, "damping", v.positive("inner_damping", self.damping))
+        a = self.acc_limit
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not a > 0:
+            raise ParameterError(f"acc_limit must be > 0 [m/s^2] (inf: none), got {a!r}")
+        object.__setattr__(self, "acc_limit", float(a))
 
     def state_space(self):
         """Continuous (A, B) of the plant state and the row giving the acceleration.

@@ -135,10 +135,15 @@ class Sensors:
     force_resolution: float = 0.05  # N
     torque_noise: float = 3e-3  # N m
     torque_resolution: float = 2e-3  # N m
-    enabled: bool = True  # False: ideal sensors (no noise, no quantisation)
+    # N, measuring range of the force channels (a mini 6-axis F/T cell's normal range);
+    # readings are clipped to it and flagged to the controller as saturated
+    force_range: float = 1000.0
+    enabled: bool = True  # False: ideal sensors (no noise, no quantisation, no range)
 
     def __post_init__(self):
         _check_nonneg(self, [f.name for f in fields(self) if f.name != "enabled"])
+        if not self.force_range > 0:
+            raise v.ParameterError(f"force_range must be > 0 [N], got {self.force_range!r}")
 
 
 @dataclass(frozen=True)

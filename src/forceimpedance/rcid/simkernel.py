@@ -17,7 +17,18 @@ import numpy as np
 
 from .._jit import kernel, parallel_kernel, prange
 from .._linalg import cross, quat_rotvec, quat_to_rot, solve_inplace
-from ..controllers._kernel import ACC, N_OUT, UL, UP, XD, controller_step
+from ..controllers._kernel import (
+    ACC,
+    F_ACT_SAT,
+    F_FORCE_SAT,
+    F_STALE,
+    FAULT,
+    N_OUT,
+    UL,
+    UP,
+    XD,
+    controller_step,
+)
 from ..simulation._profile import hermite5
 from .model import dynamics_terms, forward_kinematics, leg_vectors
 from .observer import observer_update
@@ -45,7 +56,9 @@ R_BASE = 62  # base position in W (3)
 R_XD = 65  # desired tip position (3)
 R_FD = 68  # force limit on z
 R_TIPA = 69  # true tool-tip acceleration in W (3 linear, 3 angular)
-N_REC = 75
+R_FAULT = 75  # controller fault bits, z axis (see controllers._kernel)
+R_FAULT_ANY = 76  # controller fault bits, or-ed over the six axes
+N_REC = 77
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
@@ -155,7 +168,7 @@ def rk4_step(y, k1, fcmd, t, h, base, plat, rtool, mp, g, act_bw, sp, bt, bv, bn
 @kernel
 def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, sens, noise,
              inner, obs, cp, cs, xd, vd, ad, fd, bt, bv, bn, sp, pen_limit, lhome, stroke, rec,
-             ws, inject, use_inject, rec_every):  # fmt: skip
+             ws, inject, use_inject, rec_every, inj, ft_range):  # fmt: skip
     """Run the whole simulation; fills ``rec`` with one row every ``rec_every`` ticks.
     Returns (status, tick reached).
 
@@ -183,6 +196,11 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
     zint = np.zeros(6)
     acc_ref = np.zeros(6)
     cout = np.zeros((6, N_OUT))
+    health = np.zeros(6)
+    fsafe = np.zeros(6)  # the last finite F/T reading (the inner loop's compensation)
+    stale = False  # the force sample the controller will read is not new
+    act_sat = False  # an actuator hit its limit since the last controller step
+    fault_any = 0
     bp = np.empty(3)
     bvel = np.empty(3)
     bacc = np.empty(3)
@@ -234,9 +252,25 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
         for a in range(3):
             am[a] = quantize(dy0[7 + a] + bacc[a] + sens[1, 0] * noise[k, 6 + a], sens[1, 1])
             am[3 + a] = quantize(dy0[10 + a] + sens[2, 0] * noise[k, 9 + a], sens[2, 1])
-            # fe = -(force on the tool); torque about the tip is zero for a point contact
-            fem[a] = quantize(-ftrue[a] + sens[3, 0] * noise[k, 12 + a], sens[3, 1])
-            fem[3 + a] = quantize(sens[4, 0] * noise[k, 15 + a], sens[4, 1])
+        # force/torque sensor: a new sample unless a dropout is injected (the driver then
+        # hands on the last one and says so); readings clipped to the sensor's range
+        code = int(inj[k])
+        stale = (code & 2) != 0
+        if not stale:
+            for a in range(3):
+                # fe = -(force on the tool); torque about the tip is zero for a point contact
+                f = quantize(-ftrue[a] + sens[3, 0] * noise[k, 12 + a], sens[3, 1])
+                fem[a] = min(max(f, -ft_range), ft_range)
+                fem[3 + a] = quantize(sens[4, 0] * noise[k, 15 + a], sens[4, 1])
+        for a in range(6):
+            if math.isfinite(fem[a]):
+                fsafe[a] = fem[a]
+        if code & 1:
+            for a in range(3):
+                fem[a] = math.nan
+        if code & 8:
+            for a in range(3):
+                fem[a] = math.inf
         # --- pose from the measured legs (warm start)
         # 1e-10 m: far below the leg sensors' 0.5 um resolution
         it = forward_kinematics(lmeas, cest, qest, base, plat, 1e-10, 4, ws)
@@ -270,7 +304,20 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
                 vdk[i] = vd[kc, i]
                 adk[i] = ad[kc, i]
                 fdk[i] = fd[kc, i]
-            controller_step(cp, cs, xh, vh, fem, xdk, vdk, adk, fdk, cout)
+            for i in range(6):
+                hb = 0.0
+                if stale:
+                    hb += F_STALE
+                if i < 3 and abs(fem[i]) >= ft_range:
+                    hb += F_FORCE_SAT
+                if act_sat:
+                    hb += F_ACT_SAT
+                health[i] = hb
+            act_sat = False
+            controller_step(cp, cs, xh, vh, fem, xdk, vdk, adk, fdk, health, cout)
+            fault_any = 0
+            for i in range(6):
+                fault_any |= int(cout[i, FAULT])
             for i in range(6):
                 acc_ref[i] = cout[i, ACC]
                 if use_inject:
@@ -300,10 +347,10 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
         dynamics_terms(cest, rot, xi[0:3], xi[3:6], base, plat, mp, geff, mass, bias, grav,
                        jac, ldot, ws)  # fmt: skip
         # measured contact wrench on the platform at its CoM (force on the tool = -fe)
-        cross(rt, fem[0:3], tmp3)
+        cross(rt, fsafe[0:3], tmp3)
         for a in range(3):
-            wrench[a] = -fem[a]
-            wrench[3 + a] = -tmp3[a] - fem[3 + a]
+            wrench[a] = -fsafe[a]
+            wrench[3 + a] = -tmp3[a] - fsafe[3 + a]
         for a in range(6):
             s = bias[a] - grav[a] - wrench[a]
             for b in range(6):
@@ -317,6 +364,8 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
         if not solve_inplace(jt, qcmd, 6):
             return STATUS_FK, k
         for i in range(6):
+            if abs(qcmd[i]) > fmax:
+                act_sat = True
             f = min(max(qcmd[i], -fmax), fmax)
             fcmd[i] = quantize(f, dac)
         # --- record (every rec_every-th tick)
@@ -344,7 +393,7 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
                 row[R_TIPA + a] = bacc[a] + dy0[7 + a] + tmp3b[a] + centr[a]
                 row[R_TIPA + 3 + a] = dy0[10 + a]
             for i in range(6):
-                row[R_FEM + i] = fem[i]
+                row[R_FEM + i] = fsafe[i]
                 row[R_XH + i] = xh[i]
                 row[R_VH + i] = vh[i]
                 row[R_ACC + i] = acc_ref[i]
@@ -354,6 +403,8 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
                 row[R_LEGF + i] = y[13 + i]
             row[R_PEN] = pen
             row[R_FD] = fdk[2]
+            row[R_FAULT] = cout[2, FAULT]
+            row[R_FAULT_ANY] = fault_any
         # --- plant over one inner period
         # the derivative at the tick (dy0) is the first RK4 stage of the first step
         for j in range(m_plant):
@@ -369,7 +420,7 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
 @parallel_kernel
 def run_loop_batch(y, base, plat, rtool, mp, g, act, sens, noise, inner, obs, cp, cs, xd, vd,
                    ad, fd, bt, bv, bn, sp, pen_limit, lhome, stroke, n_inner, m_plant, m_ctrl,
-                   h, ti, rec, ws_stack, rec_every, status, ticks):  # fmt: skip
+                   h, ti, rec, ws_stack, rec_every, status, ticks, inj, ft_range):  # fmt: skip
     """:func:`run_loop` for members 0..N-1 (the first axis of every stacked array), in
     parallel; no injection."""
     no_inject = np.zeros((1, 6))
@@ -378,6 +429,7 @@ def run_loop_batch(y, base, plat, rtool, mp, g, act, sens, noise, inner, obs, cp
         st, tk = run_loop(y[k], n_inner, m_plant, m_ctrl, h, ti, base[k], plat[k], rtool[k],
                           mp[k], g[k], act[k], sens[k], noise[k], inner[k], obs[k], cp[k], cs[k],
                           xd[k], vd[k], ad[k], fd[k], bt[k], bv[k], bn[k], sp[k], pen_limit[k],
-                          lhome[k], stroke[k], rec[k], ws, no_inject, False, rec_every)  # fmt: skip
+                          lhome[k], stroke[k], rec[k], ws, no_inject, False, rec_every,
+                          inj[k], ft_range[k])  # fmt: skip
         status[k] = st
         ticks[k] = tk

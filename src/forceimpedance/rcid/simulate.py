@@ -13,7 +13,9 @@ from ..errors import ParameterError, SimulationError
 from ..gains import ContactSwitch, ForcePI, Impedance
 from ..record import SimulationResult
 from ..simulation.rates import Rates
+from ..sensors.faults import INJ_POSITION_NAN, injection
 from ..simulation.reference import Waypoints
+from ..simulation.sim1d import check_sensor_range
 from . import simkernel as sk
 from .device import RCID
 from .observer import gains as observer_gains
@@ -61,6 +63,7 @@ class RCIDRun:
     controller: str = "force_impedance"  # or a baseline, see controllers.CONTROLLERS
     force_pi: ForcePI | None = None  # the baselines' force loop (default: theirs)
     switch: ContactSwitch | None = None  # the baselines' contact switch (default: theirs)
+    faults: tuple = ()  # injected sensor faults (forceimpedance.sensors.Fault)
 
 
 # The baselines' force-controlled axes on the RCID. The hybrid and force-tracking controllers
@@ -152,6 +155,14 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> dict:
     mass, bias, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
     y[13:19] = np.linalg.solve(jac.T, -grav)
 
+    if run.device.sensors.enabled:
+        check_sensor_range(run.device.sensors.force_range, fd[:, 2], "sensors.force_range")
+    inj = injection(run.faults, np.arange(n_inner) * rates.inner_dt)
+    if np.any(inj.astype(np.int64) & INJ_POSITION_NAN):
+        raise ParameterError(
+            "fault kind position_nan is not available on the RCID (the pose comes from the "
+            "leg sensors through forward kinematics); use force_nan, force_inf or force_dropout"
+        )
     act = run.device.actuators
     il = run.device.inner_loop
     l1, l2 = observer_gains(run.device.observer.bandwidth, rates.inner_dt)
@@ -167,7 +178,8 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> dict:
         "sp": run.surface.pack(), "pen_limit": run.penetration_limit,
         "lhome": dev.home_lengths, "stroke": geo.stroke,
         "inject": np.zeros((1, 6)) if inject is None else np.ascontiguousarray(inject, float),
-        "use_inject": inject is not None,
+        "use_inject": inject is not None, "inj": inj,
+        "ft_range": run.device.sensors.force_range if run.device.sensors.enabled else math.inf,
     }  # fmt: skip
 
 
@@ -203,7 +215,7 @@ def simulate_rcid(
     rec = np.zeros(((a["n_inner"] + rec_every - 1) // rec_every, sk.N_REC))
     t0 = time.perf_counter()
     status, tick = sk.run_loop(*(a[k] for k in LOOP_ARGS), rec, make_work(), a["inject"],
-                               a["use_inject"], rec_every)  # fmt: skip
+                               a["use_inject"], rec_every, a["inj"], a["ft_range"])  # fmt: skip
     wall = time.perf_counter() - t0
     _raise_for(status, tick, run)
     return _result(rec, run, wall)
@@ -251,7 +263,7 @@ def simulate_rcid_batch(runs: list[RCIDRun], rec_every: int = 10) -> list[Simula
     sk.run_loop_batch(
         *(stack(key) for key in per_member), first["n_inner"], first["m_plant"],
         first["m_ctrl"], first["h"], first["ti"], rec, make_work_stack(len(runs)), rec_every,
-        status, ticks,
+        status, ticks, stack("inj"), stack("ft_range"),
     )  # fmt: skip
     wall = time.perf_counter() - t0
     out = []
@@ -313,6 +325,8 @@ def _result(rec: np.ndarray, run: RCIDRun, wall: float) -> SimulationResult:
         put(f"leg_force_{i}", sk.R_LEGF + i, "N")
     put("penetration", sk.R_PEN, "m")
     put("fd", sk.R_FD, "N")
+    put("fault_z", sk.R_FAULT, "1")
+    put("fault_any", sk.R_FAULT_ANY, "1")
     sig["surface_z"] = run.surface.height(sig["tip_x"])
     units["surface_z"] = "m"
     meta = {

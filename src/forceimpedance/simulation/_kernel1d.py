@@ -13,7 +13,16 @@ import math
 import numpy as np
 
 from .._jit import kernel, parallel_kernel, prange
-from ..controllers._kernel import ACC, FAULT, N_OUT, XC, controller_step
+from ..controllers._kernel import (
+    ACC,
+    F_ACT_SAT,
+    F_FORCE_SAT,
+    F_STALE,
+    FAULT,
+    N_OUT,
+    XC,
+    controller_step,
+)
 
 N_REC1 = 6  # columns of ctrl_out
 
@@ -42,13 +51,15 @@ def measure_force(f, noise, sens):
 
 
 @kernel
-def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl, record_plant,
-             states, acc_cmd, ctrl_out, ctrl_state):  # fmt: skip
+def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim, m_ctrl,
+             record_plant, states, acc_cmd, ctrl_out, ctrl_state):  # fmt: skip
     """Run one member in place (z, s advance). Returns 0, or 1 + the controller step at which
     the plant state became non-finite.
 
     xe (n_ctrl,): surface position at each controller instant; fnoise (n_ctrl,) and fsens
-    (resolution, range): the force sensor (:func:`measure_force`).
+    (resolution, range): the force sensor (:func:`measure_force`); inj (n_ctrl,): injected
+    faults (:mod:`forceimpedance.sensors.faults` bits); acc_lim: the acceleration the
+    actuators can deliver (the reference is clipped, and the controller told next step).
     ctrl_out (n_ctrl, N_REC1): x, fe, acc_ref, x_ref, measured fe, fault at each controller
     instant; ctrl_state
     (n_ctrl, N_STATE): controller state before the step; with ``record_plant``, states
@@ -64,6 +75,10 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl,
     sad = np.zeros(1)
     sfd = np.zeros(1)
     out = np.zeros((1, N_OUT))
+    health = np.zeros(1)
+    held = 0.0  # the force driver's last sample
+    last_rec = 0.0  # the last finite reading, for the record
+    act_sat = False
     znew = np.zeros(nz)
     last = m_inner - 1
     row = 0
@@ -74,20 +89,45 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl,
         x[0] = z[0]
         vel[0] = z[1]
         f_true = contact_force_1d(surf, xe[kc], z[0], z[1], bonded)
-        fe[0] = measure_force(f_true, fnoise[kc], fsens)
+        code = int(inj[kc])
+        h = 0.0
+        if code & 2:  # dropout: no new sample, the driver hands on the last one
+            reading = held
+            h += F_STALE
+        else:
+            reading = measure_force(f_true, fnoise[kc], fsens)
+            held = reading
+        if abs(reading) >= fsens[1]:
+            h += F_FORCE_SAT
+        if code & 1:
+            reading = math.nan
+        if code & 8:
+            reading = math.inf
+        if act_sat:
+            h += F_ACT_SAT
+        health[0] = h
+        fe[0] = reading
+        if math.isfinite(reading):
+            last_rec = reading
+        if code & 4:
+            x[0] = math.nan
+            vel[0] = math.nan
         sd[0] = xd[kc]
         svd[0] = vd[kc]
         sad[0] = ad[kc]
         sfd[0] = fd[kc]
         for j in range(s.shape[1]):
             ctrl_state[kc, j] = s[0, j]
-        controller_step(p, s, x, vel, fe, sd, svd, sad, sfd, out)
+        controller_step(p, s, x, vel, fe, sd, svd, sad, sfd, health, out)
         a = out[0, ACC]
+        act_sat = abs(a) > acc_lim
+        if act_sat:
+            a = acc_lim if a > 0.0 else -acc_lim
         ctrl_out[kc, 0] = z[0]
         ctrl_out[kc, 1] = f_true
         ctrl_out[kc, 2] = a
         ctrl_out[kc, 3] = out[0, XC]
-        ctrl_out[kc, 4] = fe[0]
+        ctrl_out[kc, 4] = last_rec
         ctrl_out[kc, 5] = out[0, FAULT]
         for _ in range(m_ctrl):
             if record_plant:
@@ -116,12 +156,13 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl,
 
 
 @parallel_kernel
-def run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl,
-                   ctrl_out, ctrl_state, status):  # fmt: skip
+def run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim,
+                   m_ctrl, ctrl_out, ctrl_state, status):  # fmt: skip
     """Members 0..N-1 (first axis of every array) in parallel; plant steps not recorded."""
     dummy_states = np.zeros((1, 1))
     dummy_acc = np.zeros(1)
     for k in prange(p.shape[0]):
         status[k] = run_1dof(p[k], s[k], phi[k], gam[k], z[k], xd[k], vd[k], ad[k], fd[k],
-                             surf[k], xe[k], fnoise[k], fsens[k], m_ctrl, False, dummy_states,
-                             dummy_acc, ctrl_out[k], ctrl_state[k])  # fmt: skip
+                             surf[k], xe[k], fnoise[k], fsens[k], inj[k], acc_lim, m_ctrl,
+                             False, dummy_states, dummy_acc, ctrl_out[k],
+                             ctrl_state[k])  # fmt: skip

@@ -22,7 +22,7 @@ from ..sensors import ForceSensor
 from ._kernel1d import N_REC1, run_1dof_batch
 from .rates import Rates
 from .reference import Profile
-from .sim1d import check_controller, controller_times, sample_references
+from .sim1d import check_controller, check_sensor_range, controller_times, sample_references
 
 
 @dataclass(frozen=True)
@@ -76,15 +76,15 @@ class PreparedBatch:
 
 def run_prepared(batch: PreparedBatch) -> BatchResult:
     """Step a prepared batch (copies of the initial states are used: it can run again)."""
-    p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl = batch.arrays
+    p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim, m_ctrl = batch.arrays
     s = s.copy()
     z = z.copy()
     n, n_ctrl = xd.shape
     ctrl_out = np.empty((n, n_ctrl, N_REC1))
     ctrl_state = np.empty((n, n_ctrl, N_STATE))
     status = np.zeros(n, dtype=np.int64)
-    run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl, ctrl_out,
-                   ctrl_state, status)  # fmt: skip
+    run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim,
+                   m_ctrl, ctrl_out, ctrl_state, status)  # fmt: skip
     bad = np.flatnonzero(status)
     if bad.size:
         k = int(bad[0])
@@ -140,8 +140,13 @@ def prepare_batch(
         z[k, 1] = v.finite("v0", m.v0)
         surf[k] = m.surface.pack()
         xe[k] = m.surface.position_at(tc)
-        fnoise[k], fsens[k] = (m.force_sensor or ForceSensor()).pack(n_ctrl)
+        sensor = m.force_sensor or ForceSensor()
+        check_sensor_range(sensor.range, fd[k], f"members[{k}].force_sensor.range")
+        fnoise[k], fsens[k] = sensor.pack(n_ctrl)
     phi = np.ascontiguousarray(np.broadcast_to(phi1, (n, *phi1.shape)))
     gam = np.ascontiguousarray(np.broadcast_to(gam1, (n, *gam1.shape)))
-    return PreparedBatch((p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, m_ctrl), tc,
+    inj = np.zeros((n, n_ctrl))
+    arrays = (p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj,
+              inner_loop.acc_limit, m_ctrl)  # fmt: skip
+    return PreparedBatch(arrays, tc,
                          rates.controller_dt)  # fmt: skip

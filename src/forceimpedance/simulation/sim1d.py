@@ -21,7 +21,7 @@ from ..environment.surface import ElasticSurface
 from ..errors import ParameterError, SimulationError, StabilityWarning
 from ..plant.inner_loop import InnerLoop, discretize
 from ..record import SimulationResult
-from ..sensors import ForceSensor
+from ..sensors import ForceSensor, injection
 from ._kernel1d import N_REC1, run_1dof
 from .rates import Rates
 from .reference import Profile, as_profile
@@ -81,6 +81,17 @@ def check_controller(controller: Controller, rates: Rates, label: str = "control
         )
 
 
+def check_sensor_range(force_range: float, fd: np.ndarray, label: str) -> None:
+    """A force sensor whose range does not exceed the largest finite fd could not show the
+    limit being passed (a saturated reading is only a lower bound)."""
+    finite = fd[np.isfinite(fd)]
+    if finite.size and not force_range > finite.max():
+        raise ParameterError(
+            f"{label} ({force_range:g} N) must exceed the largest fd ({finite.max():g} N): "
+            "a saturated reading could not show the limit being passed"
+        )
+
+
 def controller_times(duration: float, rates: Rates) -> np.ndarray:
     """The controller instants of a run of ``duration`` [s]."""
     n_ctrl = int(round(duration / rates.controller_dt))
@@ -121,6 +132,7 @@ def simulate_1dof(
     x0: float | None = None,
     v0: float = 0.0,
     force_sensor: ForceSensor | None = None,
+    faults=None,
 ) -> SimulationResult:
     """Simulate one axis of ``controller`` against ``surface``.
 
@@ -145,6 +157,9 @@ def simulate_1dof(
         The plant starts with zero acceleration.
     force_sensor : ForceSensor
         The measured force the controller sees (default: exact).
+    faults : sequence of Fault
+        Injected sensor faults (:class:`forceimpedance.sensors.Fault`); the controller's
+        fault bits are recorded as ``fault``.
     """
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop()
@@ -157,7 +172,10 @@ def simulate_1dof(
     n_ctrl = t_ctrl.size
     xd_p = as_profile("xd", xd)
     xd_s, vd_s, ad_s, fd_s, fd_given = sample_references(xd, fd, t_ctrl, controller=controller)
-    fnoise, fsens = (force_sensor or ForceSensor()).pack(n_ctrl)
+    sensor = force_sensor or ForceSensor()
+    check_sensor_range(sensor.range, fd_s, "force_sensor.range")
+    fnoise, fsens = sensor.pack(n_ctrl)
+    inj = injection(faults, t_ctrl)
 
     a_mat, b_vec = inner_loop.state_space()
     phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
@@ -173,8 +191,8 @@ def simulate_1dof(
     ctrl_state = np.empty((n_ctrl, N_STATE))
     xe_s = surface.position_at(t_ctrl)
     status = run_1dof(controller.params, controller.state_array, phi, gam, z, xd_s, vd_s, ad_s,
-                      fd_s, surface.pack(), xe_s, fnoise, fsens, m_ctrl, True, states, acc_cmd,
-                      ctrl_out, ctrl_state)  # fmt: skip
+                      fd_s, surface.pack(), xe_s, fnoise, fsens, inj, inner_loop.acc_limit,
+                      m_ctrl, True, states, acc_cmd, ctrl_out, ctrl_state)  # fmt: skip
     if status:
         raise SimulationError(
             f"plant state became non-finite at t={status * rates.controller_dt:g} s"

@@ -1,0 +1,52 @@
+"""Fault injection: scheduled sensor faults for the simulators (what the tests break)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate as v
+from ..errors import ParameterError
+
+# Bits of the per-sample injection code the compiled loops read.
+INJ_FORCE_NAN = 1  # the force reading is NaN
+INJ_FORCE_DROPOUT = 2  # the force sensor delivers no new sample (the driver holds the last)
+INJ_POSITION_NAN = 4  # the position and velocity readings are NaN (1-dof only)
+INJ_FORCE_INF = 8  # the force reading is +inf
+KINDS = {
+    "force_nan": INJ_FORCE_NAN,
+    "force_inf": INJ_FORCE_INF,
+    "force_dropout": INJ_FORCE_DROPOUT,
+    "position_nan": INJ_POSITION_NAN,
+}
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A sensor fault active for ``start <= t < stop`` [s]: ``kind`` one of force_nan,
+    force_inf, force_dropout, position_nan."""
+
+    kind: str
+    start: float
+    stop: float
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ParameterError(f"fault kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        start = v.nonnegative("fault.start", self.start)
+        stop = v.finite("fault.stop", self.stop)
+        if not stop > start:
+            raise ParameterError(f"fault.stop must be > fault.start ({start!r} s), got {stop!r}")
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "stop", stop)
+
+
+def injection(faults, t: np.ndarray) -> np.ndarray:
+    """Per-sample injection codes (float array, bits above) at the instants ``t``."""
+    codes = np.zeros(t.shape, dtype=np.int64)
+    for f in faults or ():
+        if not isinstance(f, Fault):
+            raise ParameterError(f"faults must hold Fault objects, got {f!r}")
+        codes[(t >= f.start) & (t < f.stop)] |= KINDS[f.kind]
+    return codes.astype(float)
