@@ -156,7 +156,8 @@ class Controller:
         k.controller_step(
             self.params, self._s,
             self._vec(x, z), self._vec(v, z), self._vec(fe, z),
-            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, fd_default), self._vec(health, z),
+            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, fd_default),
+            self._vec(health, z),
             self._out,
         )  # fmt: skip
         return self.output

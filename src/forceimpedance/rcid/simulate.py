@@ -12,8 +12,8 @@ from ..controllers import build_controller
 from ..errors import ParameterError, SimulationError
 from ..gains import ContactSwitch, ForcePI, Impedance
 from ..record import SimulationResult
-from ..simulation.rates import Rates
 from ..sensors.faults import INJ_POSITION_NAN, injection
+from ..simulation.rates import Rates
 from ..simulation.reference import Waypoints
 from ..simulation.sim1d import check_sensor_range
 from . import simkernel as sk
