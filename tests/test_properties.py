@@ -78,3 +78,136 @@ def test_the_controller_never_emits_a_non_finite_command(samples):
         o = c.step(x, v, fe, xd, vd, ad, fd)
         assert math.isfinite(o.acc_ref[0]) and math.isfinite(o.x_ref[0])
         assert math.isfinite(o.v_ref[0])
+
+
+def _stable_case(md, wn, zeta, log_ke, frac):
+    """A gain set, stiffness and controller period the sampled-loop analysis calls stable,
+    with the slowest decay time of its linear loop (or None)."""
+    ke = 10.0**log_ke
+    imp = fi.Impedance(md, 2.0 * zeta * md * wn, md * wn * wn)
+    for period in (2e-3, 5e-4, 1e-4):
+        kmax = kf_max_discrete(imp, imp, ke, period, period)
+        if kmax > 0.0:
+            break
+    if kmax <= 0.0:
+        return None
+    kf = frac * min(kmax, 1e4)
+    radius = discrete_loop(imp, imp, kf, ke, period, period).spectral_radius()
+    tau = -period / math.log(radius)
+    if tau >= 3.0:
+        return None
+    return imp, ke, kf, period, tau
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(
+    md=st.floats(20.0, 500.0),
+    wn=st.floats(10.0, 80.0),
+    zeta=st.floats(0.6, 2.0),
+    log_ke=st.floats(3.0, 8.0),
+    fd=st.floats(10.0, 200.0),
+    frac=st.floats(0.1, 0.8),
+)
+def test_pulling_force_settles_at_minus_alpha_fd(md, wn, zeta, log_ke, fd, frac):
+    """A part bonded to the tool (the run starts at rest in contact, below the push limit),
+    the reference withdrawn far enough to pull four times the pulling limit: the force
+    settles at -alpha fd, never beyond it by 1 %, and the tool stays ahead of the
+    withdrawing reference. (An impact is left out: see the divergence test below.)"""
+    case = _stable_case(md, wn, zeta, log_ke, frac)
+    assume(case is not None)
+    imp, ke, kf, period, tau = case
+    alpha = 0.25
+    ks = imp.K[0] * ke / (imp.K[0] + ke)
+    touch = 0.5 * fd / ks  # pressing at half the limit
+    pull = -4.0 * alpha * fd / ks  # planned pull: four times the pulling limit
+    t_pull = 0.1
+    duration = t_pull + 0.5 + 12.0 * tau
+    c = fi.ForceImpedanceController(period, imp, KF=kf, alpha=alpha)
+    xd = fi.Waypoints((0.0, t_pull, t_pull + 0.5), (touch, touch, pull))
+    surf = fi.ElasticSurface(ke, bilateral=True)
+    rates = fi.Rates(period, period, period)
+    r = fi.simulate_1dof(c, surf, xd, fd=fd, duration=duration, rates=rates, inner_loop=IDEAL,
+                         x0=ks * touch / ke)  # fmt: skip
+    tail = r.t > duration - 2.0 * tau - 0.05
+    final = r.fe[tail]
+    assert final.min() >= -alpha * fd * 1.01
+    assert final.mean() <= -alpha * fd * 0.99
+    assert np.all(r.u_push <= 0.0) and np.all(r.u_pull >= 0.0)
+    assert np.all(r.x[tail] > r.xd[tail])  # position limited on the pulling side
+
+
+def test_bonded_impact_divergence_is_stopped():
+    """Found by the property test above, when it started with an impact: on a bonded part
+    the impact rings the lightly damped contact mode (damping ratio 0.045) past both limits,
+    and the oscillation, switching between the push and the pull integrators, grows without
+    bound, although each integrator's linear loop is stable (KF = 0.75 of the sampled
+    bound). The simulator stops the run at the penetration limit with the time."""
+    md, wn, zeta, ke, fd = 20.0, 10.0, 1.0, 1e6, 10.0
+    imp = fi.Impedance(md, 2.0 * zeta * md * wn, md * wn * wn)
+    period = 5e-4
+    kmax = kf_max_discrete(imp, imp, ke, period, period)
+    kf = 0.75 * kmax
+    assert discrete_loop(imp, imp, kf, ke, period, period).spectral_radius() < 1.0
+    touch = 0.5 * fd / (imp.K[0] * ke / (imp.K[0] + ke))
+    c = fi.ForceImpedanceController(period, imp, KF=kf)
+    xd = fi.Waypoints((0.0, 0.5), (-1e-3, touch))
+    with pytest.raises(fi.SimulationError, match=r"stopped at t=[0-9.]+ s: the penetration "
+                       r"exceeded 1000 mm"):  # fmt: skip
+        fi.simulate_1dof(c, fi.ElasticSurface(ke, bilateral=True), xd, fd=fd, duration=20.0,
+                         rates=fi.Rates(period, period, period), inner_loop=IDEAL)  # fmt: skip
+    # the same impact on an ordinary (unilateral) surface settles
+    c.reset()
+    r = fi.simulate_1dof(c, fi.ElasticSurface(ke), xd, fd=fd, duration=20.0,
+                         rates=fi.Rates(period, period, period), inner_loop=IDEAL)  # fmt: skip
+    assert abs(r.fe[-1] - 0.5 * fd) < 0.01 * fd
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(
+    md=st.floats(20.0, 500.0),
+    wn=st.floats(10.0, 80.0),
+    zeta=st.floats(0.6, 2.0),
+    log_ke=st.floats(3.0, 8.0),
+    frac=st.floats(0.1, 0.8),
+    levels=st.lists(st.sampled_from([0.0, 10.0, 50.0, 120.0]), min_size=2, max_size=4),
+    ramp=st.booleans(),
+    gap=st.booleans(),
+)
+def test_transients_keep_the_integrators_on_their_side(md, wn, zeta, log_ke, frac, levels,
+                                                       ramp, gap):  # fmt: skip
+    """fd stepping or ramping between levels (zero included), the surface dropping away and
+    coming back: the integrators never leave their sides, there is no windup (every level
+    is reached again within its hold), and at the end of each hold the force is within
+    fd (1 +- 1 %) +- 1 % of the largest level (1.2 N; what matters when fd = 0, which the
+    force approaches only asymptotically)."""
+    case = _stable_case(md, wn, zeta, log_ke, frac)
+    assume(case is not None)
+    imp, ke, kf, period, tau = case
+    hold = 1.0 + 12.0 * tau
+    ks = imp.K[0] * ke / (imp.K[0] + ke)
+    depth = 4.0 * 120.0 / ks  # every level is force limited
+    t0 = 0.5
+    times, values = [0.0], [levels[0]]
+    for i, f in enumerate(levels[1:], start=1):
+        t = t0 + i * hold
+        times += [t, t + (0.2 * hold if ramp else period)]
+        values += [values[-1], f]
+    fd = fi.Waypoints(tuple(times), tuple(values))
+    duration = t0 + len(levels) * hold + 0.2 * hold
+    offset = None
+    if gap:  # the surface drops 5 mm away early in the first hold, then comes back slowly
+        offset = fi.Waypoints((t0 + 0.1 * hold, t0 + 0.1 * hold + period, t0 + 0.15 * hold,
+                               t0 + 0.2 * hold), (0.0, 5e-3, 5e-3, 0.0))  # fmt: skip
+    c = fi.ForceImpedanceController(period, imp, KF=kf)
+    xd = fi.Waypoints((0.0, t0), (-1e-3, depth))
+    rates = fi.Rates(period, period, period)
+    r = fi.simulate_1dof(c, fi.ElasticSurface(ke, offset=offset), xd, fd=fd, duration=duration,
+                         rates=rates, inner_loop=IDEAL)  # fmt: skip
+    assert np.all(r.u_push <= 0.0) and np.all(r.u_pull >= 0.0)
+    for i, f in enumerate(levels):
+        end = t0 + (i + 1) * hold  # the end of level i's hold, before the next change
+        m = (r.t > end - 2.0 * tau - 0.05) & (r.t <= end)
+        seg = r.fe[m]
+        tol = 0.01 * 120.0
+        assert seg.max() <= f * 1.01 + tol
+        assert seg.mean() >= f * 0.99 - tol  # reached: no windup held it back

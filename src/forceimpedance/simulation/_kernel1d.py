@@ -51,10 +51,11 @@ def measure_force(f, noise, sens):
 
 
 @kernel
-def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim, m_ctrl,
-             record_plant, states, acc_cmd, ctrl_out, ctrl_state):  # fmt: skip
+def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim, pen_lim,
+             m_ctrl, record_plant, states, acc_cmd, ctrl_out, ctrl_state):  # fmt: skip
     """Run one member in place (z, s advance). Returns 0, or 1 + the controller step at which
-    the plant state became non-finite.
+    the plant state became non-finite, or -(1 + the step) at which the penetration (its
+    magnitude, for a bonded surface) exceeded ``pen_lim``.
 
     xe (n_ctrl,): surface position at each controller instant; fnoise (n_ctrl,) and fsens
     (resolution, range): the force sensor (:func:`measure_force`); inj (n_ctrl,): injected
@@ -89,6 +90,9 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, ac
         x[0] = z[0]
         vel[0] = z[1]
         f_true = contact_force_1d(surf, xe[kc], z[0], z[1], bonded)
+        pen = z[0] - xe[kc]
+        if pen > pen_lim or (bonded and -pen > pen_lim):
+            return -(kc + 1)
         code = int(inj[kc])
         h = 0.0
         if code & 2:  # dropout: no new sample, the driver hands on the last one
@@ -157,12 +161,12 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, ac
 
 @parallel_kernel
 def run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim,
-                   m_ctrl, ctrl_out, ctrl_state, status):  # fmt: skip
+                   pen_lim, m_ctrl, ctrl_out, ctrl_state, status):  # fmt: skip
     """Members 0..N-1 (first axis of every array) in parallel; plant steps not recorded."""
     dummy_states = np.zeros((1, 1))
     dummy_acc = np.zeros(1)
     for k in prange(p.shape[0]):
         status[k] = run_1dof(p[k], s[k], phi[k], gam[k], z[k], xd[k], vd[k], ad[k], fd[k],
-                             surf[k], xe[k], fnoise[k], fsens[k], inj[k], acc_lim, m_ctrl,
-                             False, dummy_states, dummy_acc, ctrl_out[k],
+                             surf[k], xe[k], fnoise[k], fsens[k], inj[k], acc_lim,
+                             pen_lim[k], m_ctrl, False, dummy_states, dummy_acc, ctrl_out[k],
                              ctrl_state[k])  # fmt: skip

@@ -16,13 +16,19 @@ from .. import _validate as v
 from ..controllers._kernel import N_PARAMS, N_STATE
 from ..controllers.base import Controller
 from ..environment.surface import ElasticSurface
-from ..errors import ParameterError, SimulationError
+from ..errors import ParameterError
 from ..plant.inner_loop import InnerLoop, discretize
 from ..sensors import ForceSensor
 from ._kernel1d import N_REC1, run_1dof_batch
 from .rates import Rates
 from .reference import Profile
-from .sim1d import check_controller, check_sensor_range, controller_times, sample_references
+from .sim1d import (
+    check_controller,
+    check_sensor_range,
+    controller_times,
+    raise_for_status,
+    sample_references,
+)
 
 
 @dataclass(frozen=True)
@@ -36,6 +42,7 @@ class Member:
     x0: float | None = None
     v0: float = 0.0
     force_sensor: ForceSensor | None = None
+    penetration_limit: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -76,7 +83,9 @@ class PreparedBatch:
 
 def run_prepared(batch: PreparedBatch) -> BatchResult:
     """Step a prepared batch (copies of the initial states are used: it can run again)."""
-    p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim, m_ctrl = batch.arrays
+    p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim, pen, m_ctrl = (
+        batch.arrays
+    )
     s = s.copy()
     z = z.copy()
     n, n_ctrl = xd.shape
@@ -84,13 +93,11 @@ def run_prepared(batch: PreparedBatch) -> BatchResult:
     ctrl_state = np.empty((n, n_ctrl, N_STATE))
     status = np.zeros(n, dtype=np.int64)
     run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim,
-                   m_ctrl, ctrl_out, ctrl_state, status)  # fmt: skip
+                   pen, m_ctrl, ctrl_out, ctrl_state, status)  # fmt: skip
     bad = np.flatnonzero(status)
     if bad.size:
         k = int(bad[0])
-        raise SimulationError(
-            f"member {k}: plant state became non-finite at t={status[k] * batch.controller_dt:g} s"
-        )
+        raise_for_status(int(status[k]), batch.controller_dt, float(pen[k]), f"member {k}")
     return BatchResult(
         t=batch.tc, x=ctrl_out[:, :, 0], fe=ctrl_out[:, :, 1], fe_meas=ctrl_out[:, :, 4],
         acc_ref=ctrl_out[:, :, 2],
@@ -146,7 +153,9 @@ def prepare_batch(
     phi = np.ascontiguousarray(np.broadcast_to(phi1, (n, *phi1.shape)))
     gam = np.ascontiguousarray(np.broadcast_to(gam1, (n, *gam1.shape)))
     inj = np.zeros((n, n_ctrl))
+    pen = np.array([v.positive(f"members[{k}].penetration_limit", m.penetration_limit)
+                    for k, m in enumerate(members)])  # fmt: skip
     arrays = (p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj,
-              inner_loop.acc_limit, m_ctrl)  # fmt: skip
+              inner_loop.acc_limit, pen, m_ctrl)  # fmt: skip
     return PreparedBatch(arrays, tc,
                          rates.controller_dt)  # fmt: skip

@@ -81,6 +81,19 @@ def check_controller(controller: Controller, rates: Rates, label: str = "control
         )
 
 
+def raise_for_status(status: int, controller_dt: float, pen_lim: float, label="run") -> None:
+    """SimulationError naming the time and the quantity for a non-zero kernel status."""
+    if status > 0:  # after step status - 1, i.e. at the next sample
+        t = status * controller_dt
+        raise SimulationError(f"{label} stopped at t={t:g} s: the plant state became non-finite")
+    if status < 0:
+        t = (-status - 1) * controller_dt
+        raise SimulationError(
+            f"{label} stopped at t={t:g} s: the penetration exceeded {pen_lim * 1e3:g} mm "
+            "(penetration_limit): the run diverged"
+        )
+
+
 def check_sensor_range(force_range: float, fd: np.ndarray, label: str) -> None:
     """A force sensor whose range does not exceed the largest finite fd could not show the
     limit being passed (a saturated reading is only a lower bound)."""
@@ -133,6 +146,7 @@ def simulate_1dof(
     v0: float = 0.0,
     force_sensor: ForceSensor | None = None,
     faults=None,
+    penetration_limit: float = 1.0,
 ) -> SimulationResult:
     """Simulate one axis of ``controller`` against ``surface``.
 
@@ -160,6 +174,9 @@ def simulate_1dof(
     faults : sequence of Fault
         Injected sensor faults (:class:`forceimpedance.sensors.Fault`); the controller's
         fault bits are recorded as ``fault``.
+    penetration_limit : float
+        [m], > 0: a run whose penetration (or, bonded, its magnitude) passes it stops with
+        a SimulationError (default 1 m: beyond any physical contact, soft foam included).
     """
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop()
@@ -172,6 +189,7 @@ def simulate_1dof(
     n_ctrl = t_ctrl.size
     xd_p = as_profile("xd", xd)
     xd_s, vd_s, ad_s, fd_s, fd_given = sample_references(xd, fd, t_ctrl, controller=controller)
+    pen_lim = v.positive("penetration_limit", penetration_limit)
     sensor = force_sensor or ForceSensor()
     check_sensor_range(sensor.range, fd_s, "force_sensor.range")
     fnoise, fsens = sensor.pack(n_ctrl)
@@ -192,11 +210,8 @@ def simulate_1dof(
     xe_s = surface.position_at(t_ctrl)
     status = run_1dof(controller.params, controller.state_array, phi, gam, z, xd_s, vd_s, ad_s,
                       fd_s, surface.pack(), xe_s, fnoise, fsens, inj, inner_loop.acc_limit,
-                      m_ctrl, True, states, acc_cmd, ctrl_out, ctrl_state)  # fmt: skip
-    if status:
-        raise SimulationError(
-            f"plant state became non-finite at t={status * rates.controller_dt:g} s"
-        )
+                      pen_lim, m_ctrl, True, states, acc_cmd, ctrl_out, ctrl_state)  # fmt: skip
+    raise_for_status(status, rates.controller_dt, pen_lim)
     Ke = surface.stiffness
 
     t = np.arange(n_rec) * rates.plant_dt
