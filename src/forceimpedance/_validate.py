@@ -86,3 +86,32 @@ def whole_multiple(name: str, value: float, base_name: str, base: float) -> int:
             f"{name} ({value!r} s) must be a whole multiple of {base_name} ({base!r} s)"
         )
     return int(k)
+
+
+def strict_kwargs(obj):
+    """Decorate a class (its ``__init__``) or a function so that an unknown keyword
+    argument raises ParameterError listing the allowed names (instead of a TypeError that
+    names none)."""
+    import functools
+    import inspect
+
+    target = obj.__init__ if isinstance(obj, type) else obj
+    params = inspect.signature(target).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return obj
+    allowed = [n for n, p in params.items() if n != "self" and p.kind is not p.VAR_POSITIONAL]
+    label = obj.__name__
+
+    @functools.wraps(target)
+    def wrapper(*args, **kwargs):
+        for key in kwargs:
+            if key not in allowed:
+                raise ParameterError(
+                    f"unknown argument {key!r} for {label}; allowed: {', '.join(allowed)}"
+                )
+        return target(*args, **kwargs)
+
+    if isinstance(obj, type):
+        obj.__init__ = wrapper
+        return obj
+    return wrapper

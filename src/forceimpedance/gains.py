@@ -11,8 +11,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validate as v
+from ._validate import strict_kwargs
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Impedance:
     """Second-order dynamics ``M s^2 + B s + K`` per axis.
@@ -108,6 +110,7 @@ def paper_impedance(n_axes: int = 6, name: str = "d") -> Impedance:
     return Impedance(PAPER_MD[:n], PAPER_BD[:n], PAPER_KD[:n], name)
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class ForceLoop:
     """The limited-integrator force loop of Fig. 4 (eq. 8).
@@ -135,6 +138,7 @@ class ForceLoop:
         return ForceLoop(np.broadcast_to(self.KF, n).copy(), np.broadcast_to(self.alpha, n).copy())
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class ForcePI:
     """The PI force loop of the baselines: ``kp (fd - fe) + ki integral(fd - fe)`` [N].
@@ -162,6 +166,7 @@ class ForcePI:
         return ForcePI(np.broadcast_to(self.kp, n).copy(), np.broadcast_to(self.ki, n).copy())
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class ContactSwitch:
     """Contact detection of the baselines, with hysteresis.

@@ -118,8 +118,8 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, health, out):
     * a stale force sample, ``F_STALE``: the law runs on the last sample (a dropout of up
       to ``MAXAGE`` periods is ridden through);
     * stale or invalid for more than ``MAXAGE`` periods in a row, ``F_DROPOUT``: safe
-      stop, ``acc_ref = -(Bx/Mx) v`` (the axis brakes to rest where it is; ``v`` taken as 0
-      if not finite), ``v_ref = 0``, ``x_ref`` held, state frozen, until valid fresh data
+      stop, ``acc_ref = -(Bx/Mx) v`` (the axis brakes to rest where it is; 0 if that is
+      not finite), ``v_ref = 0``, ``x_ref`` held, state frozen, until valid fresh data
       returns;
     * force reading saturated, ``F_FORCE_SAT``: reported; the law runs on the clipped
       reading, a lower bound of the true force: with a sensor range above fd the force
@@ -143,8 +143,8 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, health, out):
         else:
             s[i, AGE] += 1.0
         if s[i, AGE] > p[i, MAXAGE]:
-            vi = v[i] if math.isfinite(v[i]) else 0.0
-            out[i, ACC] = -p[i, BX] / p[i, MX] * vi
+            brake = -p[i, BX] / p[i, MX] * v[i]
+            out[i, ACC] = brake if math.isfinite(brake) else 0.0
             out[i, VC] = 0.0
             out[i, FAULT] = flags + F_DROPOUT + (0.0 if valid else F_INVALID)
             continue

@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 from ..errors import ParameterError
 from ..gains import ContactSwitch, ForcePI, Impedance
 from . import _kernel as k
@@ -85,6 +86,7 @@ class _Baseline(Controller):
         self.position = self.free
 
 
+@strict_kwargs
 class HybridController(_Baseline):
     """Hybrid force/position control with a selection matrix and a contact switch
     (Raibert & Craig 1981).
@@ -115,6 +117,7 @@ class HybridController(_Baseline):
         super().__init__(period, position, force, force_axes, switch)
 
 
+@strict_kwargs
 class ParallelController(_Baseline):
     """Parallel force/position control: PD position loop plus PI force loop
     (Chiaverini & Sciavicco 1993). Parameters as :class:`HybridController`; in contact
@@ -128,6 +131,7 @@ class ParallelController(_Baseline):
         super().__init__(period, position, force, force_axes, switch)
 
 
+@strict_kwargs
 class ForceTrackingImpedanceController(_Baseline):
     """Force-tracking impedance control with an adapted reference (after Seraji & Colbaugh
     1997). Parameters as :class:`HybridController` (``position`` is the impedance Md, Bd,

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from typing import Literal
 
+from .._validate import strict_kwargs
 from ..errors import ParameterError
 from ..gains import DEFAULT_ALPHA, ForceLoop, Impedance
 from . import _kernel as k
 from .base import Controller
 
 
+@strict_kwargs
 class ImpedanceController(Controller):
     """Conventional impedance control (Fig. 1, eq. 2).
 
@@ -23,6 +25,7 @@ class ImpedanceController(Controller):
         super().__init__(period, impedance, impedance, None, k.FORM_DIRECT)
 
 
+@strict_kwargs
 class NewImpedanceController(Controller):
     """The new impedance structure (Fig. 2, eqs. 5-6).
 
@@ -36,6 +39,7 @@ class NewImpedanceController(Controller):
         super().__init__(period, free, contact, None, k.FORM_STRUCTURED)
 
 
+@strict_kwargs
 class ForceImpedanceController(Controller):
     """The force-impedance controller (Fig. 4, eqs. 7-9).
 

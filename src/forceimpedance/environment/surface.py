@@ -7,9 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 from ..errors import ParameterError
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class ElasticSurface:
     """Spring (optionally with damper) acting while penetrated.

@@ -22,11 +22,13 @@ import numpy as np
 from scipy.linalg import expm
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 from ..errors import ParameterError
 
 INNER_LOOP_KINDS = ("ideal", "first_order", "second_order")
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class InnerLoop:
     """Model of the closed inner acceleration loop.

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 
 
 def _check_positive(obj, names):
@@ -27,6 +28,7 @@ def _check_nonneg(obj, names):
         object.__setattr__(obj, name, v.nonnegative(name, getattr(obj, name)))
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Geometry:
     """6-UPS Gough-Stewart geometry (semi-regular hexagons)."""
@@ -80,6 +82,7 @@ class Geometry:
         return np.array([0.0, 0.0, self.tool_length])
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class MassProperties:
     """Moving platform (with force sensor and tool) and two-body legs."""
@@ -107,6 +110,7 @@ class MassProperties:
         )  # fmt: skip
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Actuators:
     """Voice-coil force actuators behind current amplifiers, commanded through a DAC."""
@@ -121,6 +125,7 @@ class Actuators:
             raise v.ParameterError(f"dac_bits must be in 4..32, got {self.dac_bits!r}")
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Sensors:
     """Noise (standard deviation) and quantisation step of each transducer."""
@@ -146,6 +151,7 @@ class Sensors:
             raise v.ParameterError(f"force_range must be > 0 [N], got {self.force_range!r}")
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class InnerLoopDesign:
     """The 1 kHz task-space acceleration loop (model-based linearisation and decoupling)."""
@@ -160,6 +166,7 @@ class InnerLoopDesign:
         _check_nonneg(self, ["integral_gain", "feedforward", "reference_filter"])
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Observer:
     """Velocity observer (position + measured acceleration), run at the inner-loop rate."""
@@ -170,6 +177,7 @@ class Observer:
         _check_positive(self, ["bandwidth"])
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class RCIDParams:
     """The whole simulated device."""

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validate import strict_kwargs
 from ..controllers import build_controller
 from ..errors import ParameterError, SimulationError
 from ..gains import ContactSwitch, ForcePI, Impedance
@@ -25,6 +26,7 @@ from .surface import Surface
 from .workspace import make_work, make_work_stack
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class RCIDTask:
     """What the RCID is asked to do, in the surface frame W.
@@ -46,6 +48,7 @@ class RCIDTask:
     duration: float = 10.0
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class RCIDRun:
     """Everything a run needs (the scenario, built)."""
@@ -203,6 +206,7 @@ def _raise_for(status: int, tick: int, run: RCIDRun, label: str = "RCID run") ->
     raise SimulationError(f"{label} stopped at t={tick * run.rates.inner_dt:.4f} s: {what}")
 
 
+@strict_kwargs
 def simulate_rcid(
     run: RCIDRun, inject: np.ndarray | None = None, rec_every: int = 1
 ) -> SimulationResult:

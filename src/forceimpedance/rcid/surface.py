@@ -23,10 +23,12 @@ import numpy as np
 
 from .. import _validate as v
 from .._jit import kernel
+from .._validate import strict_kwargs
 
 SP_KE, SP_CE, SP_MU, SP_Z0, SP_INC, SP_HH, SP_HC, SP_HW, SP_EX, SP_ED, SP_VEPS = range(11)
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Surface:
     stiffness: float = 2e6  # N/m

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 from ..errors import ParameterError
 
 # Bits of the per-sample injection code the compiled loops read.
@@ -22,6 +23,7 @@ KINDS = {
 }
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Fault:
     """A sensor fault active for ``start <= t < stop`` [s]: ``kind`` one of force_nan,

@@ -8,9 +8,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 from ..errors import ParameterError
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class ForceSensor:
     """Measured force ``clip(q(fe + noise * n_k), -range, range)``.

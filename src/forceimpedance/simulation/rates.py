@@ -5,8 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Rates:
     """Three nested periods [s], each a whole multiple of the one below.

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 from ..errors import ParameterError
 from ._profile import hermite5_many
 
@@ -18,6 +19,7 @@ class Profile:
         raise NotImplementedError
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Constant(Profile):
     """A constant value."""
@@ -33,6 +35,7 @@ class Constant(Profile):
         return np.full_like(t, self.value), z, z.copy()
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Waypoints(Profile):
     """Quintic segments through waypoints (:mod:`._profile`), held outside them.

@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 from ..analysis.stability import kf_max
 from ..controllers._kernel import N_STATE
 from ..controllers.base import Controller
@@ -66,7 +67,7 @@ def check_stability(controller: Controller, Ke: float, inner_loop: InnerLoop | N
                 f"KF={KF:g} 1/s on axis {i} exceeds the stability bound {bound:.4g} 1/s "
                 f"for Ke={Ke:g} N/m ({loop})",
                 StabilityWarning,
-                stacklevel=3,
+                stacklevel=4,  # past simulate_1dof and its keyword check
             )
 
 
@@ -134,6 +135,7 @@ def sample_references(xd, fd, t: np.ndarray, label: str = "fd", controller=None)
     return xd_s, vd_s, ad_s, fd_s, fd_given
 
 
+@strict_kwargs
 def simulate_1dof(
     controller: Controller,
     surface: ElasticSurface,

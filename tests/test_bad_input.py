@@ -1,0 +1,144 @@
+"""One table of bad inputs, library and command line: each raises ParameterError (the
+command line: one line ``fic: error: ...``, exit 2, no traceback) whose message names the
+field and the offending value."""
+
+import math
+
+import pytest
+
+import forceimpedance as fi
+from forceimpedance import compare, scenario
+from forceimpedance.cli import main
+from forceimpedance.gains import ContactSwitch, ForcePI
+from forceimpedance.rcid.params import Actuators, Geometry, Sensors
+from forceimpedance.rcid.surface import Surface
+from forceimpedance.sensors import Fault, ForceSensor
+
+IMP = fi.paper_impedance(1)
+NAN = math.nan
+
+# (where, what, field named in the message, value named in the message)
+TABLE = [
+    ("lib", lambda: fi.Impedance(-200.0, 1.2e4, 1.8e5), "Md", "-200.0"),
+    ("lib", lambda: fi.Impedance(200.0, NAN, 1.8e5), "Bd", "nan"),
+    ("lib", lambda: fi.Impedance(200.0, 1.2e4, 1.8e5, K2=1.0), "'K2'", "allowed: M, B, K"),
+    ("lib", lambda: fi.ForceLoop(0.0), "KF", "0.0"),
+    ("lib", lambda: fi.ForceLoop(40.0, -0.25), "alpha", "-0.25"),
+    ("lib", lambda: ForcePI(kp=-1.0), "kp", "-1.0"),
+    ("lib", lambda: ContactSwitch(f_on=2.0, f_off=3.0), "f_off", "3.0"),
+    ("lib", lambda: fi.ElasticSurface(-1.0), "Ke", "-1.0"),
+    ("lib", lambda: fi.ElasticSurface(2e6, bilateral="yes"), "bilateral", "'yes'"),
+    ("lib", lambda: fi.ElasticSurface(2e6, offset=3.0), "offset", "3.0"),
+    ("lib", lambda: ForceSensor(noise=-0.1), "force_sensor.noise", "-0.1"),
+    ("lib", lambda: ForceSensor(range=0.0), "force_sensor.range", "0.0"),
+    ("lib", lambda: ForceSensor(seed=-1), "force_sensor.seed", "-1"),
+    ("lib", lambda: Fault("force_glitch", 0.0, 1.0), "fault kind", "'force_glitch'"),
+    ("lib", lambda: Fault("force_nan", 2.0, 1.0), "fault.stop", "1.0"),
+    ("lib", lambda: fi.InnerLoop("ideal", acc_limit=-1.0), "acc_limit", "-1.0"),
+    ("lib", lambda: fi.InnerLoop(kind="fourth"), "inner_loop", "'fourth'"),
+    ("lib", lambda: fi.Rates(plant_dt=-1e-4), "plant_dt", "-0.0001"),
+    ("lib", lambda: fi.ForceImpedanceController(2e-3, IMP, Kf=40.0), "'Kf'", "allowed: period"),
+    ("lib", lambda: fi.ForceImpedanceController(2e-3, IMP, max_age=-1), "max_age", "-1"),
+    ("lib", lambda: fi.ForceImpedanceController(2e-3, IMP, form="fig3"), "form", "'fig3'"),
+    ("lib", lambda: fi.HybridController(2e-3, IMP, force_axes=[3]), "force_axes[0]", "3"),
+    ("lib", lambda: fi.ParallelController(2e-3, IMP, force="pi"), "force", "'pi'"),
+    (
+        "lib",
+        lambda: fi.simulate_1dof(
+            fi.HybridController(2e-3, IMP), fi.ElasticSurface(2e6), 0.0, duration=0.1
+        ),
+        "fd",
+        "inf",
+    ),  # fmt: skip
+    (
+        "lib",
+        lambda: fi.simulate_1dof(
+            fi.ForceImpedanceController(2e-3, IMP),
+            fi.ElasticSurface(2e6),
+            0.0,
+            fd=50.0,
+            duration=0.1,
+            force_sensor=ForceSensor(range=40.0),
+        ),
+        "force_sensor.range",
+        "40",
+    ),  # fmt: skip
+    (
+        "lib",
+        lambda: fi.simulate_1dof(
+            fi.ForceImpedanceController(2e-3, IMP),
+            fi.ElasticSurface(2e6),
+            0.0,
+            duration=0.1,
+            penetration_limit=0.0,
+        ),
+        "penetration_limit",
+        "0.0",
+    ),  # fmt: skip
+    (
+        "lib",
+        lambda: fi.simulate_1dof(
+            fi.ForceImpedanceController(2e-3, IMP), fi.ElasticSurface(2e6), 0.0, durations=1.0
+        ),
+        "'durations'",
+        "allowed: controller",
+    ),  # fmt: skip
+    ("lib", lambda: Surface(stiffness=0.0), "Ke", "0.0"),
+    ("lib", lambda: Surface(hump_height=-1e-3), "hump_height", "-0.001"),
+    ("lib", lambda: Sensors(force_range=-5.0), "force_range", "-5.0"),
+    ("lib", lambda: Actuators(dac_bits=40), "dac_bits", "40"),
+    ("lib", lambda: Geometry(stroke=-0.01), "stroke", "-0.01"),
+    (
+        "lib",
+        lambda: scenario.load("case1").with_overrides(["surface.stifness=1e6"]),
+        "'stifness'",
+        "allowed in [surface]",
+    ),  # fmt: skip
+    ("lib", lambda: scenario.load("case1").with_overrides(["seed=-3"]), "seed", "-3"),
+    ("lib", lambda: scenario.load("no_such_case"), "scenario", "'no_such_case'"),
+    ("lib", lambda: compare.run_suite(controllers=["pid"]), "controller", "'pid'"),
+    ("cli", ["stability", "--Kd", "-3"], "Kd", "-3.0"),
+    ("cli", ["stability", "--KF", "nan"], "KF", "nan"),
+    ("cli", ["demo", "--out", "OUT", "--fd", "-10"], "fd", "-10.0"),
+    (
+        "cli",
+        ["run", "case1", "--set", "surface.stiffness=-2e6", "--out", "OUT"],
+        "Ke",
+        "-2000000.0",
+    ),
+    ("cli", ["run", "case1", "--set", "rates.plant_dt=0.01", "--out", "OUT"], "plant_dt", "0.01"),
+    (
+        "cli",
+        ["run", "case1", "--set", "gains.Kdd=1", "--out", "OUT"],
+        "'Kdd'",
+        "allowed in [gains]",
+    ),
+    ("cli", ["run", "missing.toml", "--out", "OUT"], "scenario file", "'missing.toml'"),
+    ("cli", ["compare", "--out", "OUT", "--controllers", "pid"], "controller", "'pid'"),
+    ("cli", ["compare", "--out", "OUT", "--suite", "nosuch"], "suite", "'nosuch'"),
+    ("cli", ["design", "--ke-min", "1e7", "--ke-max", "1e4"], "Ke_max", "10000"),
+]
+
+
+@pytest.mark.parametrize("where, what, field, value", TABLE)
+def test_bad_input(where, what, field, value, tmp_path, capsys):
+    if where == "lib":
+        with pytest.raises(fi.ParameterError) as info:
+            what()
+        message = str(info.value)
+    else:
+        args = [str(tmp_path / "out") if a == "OUT" else a for a in what]
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert "Traceback" not in err
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert len(lines) == 1 and lines[0].startswith("fic: error: ")
+        message = lines[0]
+    assert "\n" not in message
+    assert field in message, message
+    assert value in message, message
+
+
+def test_the_table_is_large_enough():
+    assert len(TABLE) >= 30
+    assert sum(1 for row in TABLE if row[0] == "cli") >= 10
