@@ -114,6 +114,7 @@ TABLE = [
         "allowed in [gains]",
     ),
     ("cli", ["run", "missing.toml", "--out", "OUT"], "scenario file", "'missing.toml'"),
+    ("cli", ["run", "case2", "--set", "controller=pid", "--out", "OUT"], "controller", "'pid'"),
     ("cli", ["compare", "--out", "OUT", "--controllers", "pid"], "controller", "'pid'"),
     ("cli", ["compare", "--out", "OUT", "--suite", "nosuch"], "suite", "'nosuch'"),
     ("cli", ["design", "--ke-min", "1e7", "--ke-max", "1e4"], "Ke_max", "10000"),

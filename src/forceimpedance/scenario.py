@@ -1,9 +1,10 @@
 """Scenarios as data: TOML files, a registry, validation and ``--set`` overrides.
 
 A scenario file has top-level keys (``name``, ``description``, ``plant``, ``duration``,
-``seed``, ``penetration_limit``) and sections; every key is checked, an unknown one is an
-error listing the allowed names. Dotted overrides (``surface.stiffness=2e5``) are parsed as
-TOML values and go through the same checks.
+``seed``, ``penetration_limit``, ``controller``: the force-impedance controller by default,
+or a baseline of :data:`forceimpedance.controllers.CONTROLLERS`) and sections; every key
+is checked, an unknown one is an error listing the allowed names. Dotted overrides
+(``surface.stiffness=2e5``) are parsed as TOML values and go through the same checks.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from .rcid.surface import Surface
 from .simulation.rates import Rates
 from .simulation.reference import Waypoints
 
-TOP_KEYS = {"name", "description", "plant", "duration", "seed", "penetration_limit"}
+TOP_KEYS = {"name", "description", "plant", "duration", "seed", "penetration_limit", "controller"}
 GAIN_KEYS = {"Md", "Bd", "Kd", "Mx", "Bx", "Kx", "Mf", "Bf", "Kf", "KF", "alpha"}
 TASK_KEYS = {
     "x_times", "x", "x_rates", "z_times", "z", "z_rates", "fd_times", "fd",
@@ -208,7 +209,16 @@ def _build_rcid(d: dict) -> RCIDRun:
         device=device,
         seed=seed,
         penetration_limit=_num("penetration_limit", d.get("penetration_limit", 5e-3)),
+        controller=_controller(d.get("controller", "force_impedance")),
     )
+
+
+def _controller(name) -> str:
+    from .controllers import CONTROLLERS
+
+    if name not in CONTROLLERS:
+        raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    return name
 
 
 def load(name_or_path: str) -> Scenario:
