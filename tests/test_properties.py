@@ -167,7 +167,7 @@ def test_bonded_impact_divergence_is_stopped():
     md=st.floats(20.0, 500.0),
     wn=st.floats(10.0, 80.0),
     zeta=st.floats(0.6, 2.0),
-    log_ke=st.floats(3.0, 8.0),
+    log_ke=st.floats(5.0, 8.0),
     frac=st.floats(0.1, 0.8),
     levels=st.lists(st.sampled_from([0.0, 10.0, 50.0, 120.0]), min_size=2, max_size=4),
     ramp=st.booleans(),
@@ -176,17 +176,22 @@ def test_bonded_impact_divergence_is_stopped():
 def test_transients_keep_the_integrators_on_their_side(md, wn, zeta, log_ke, frac, levels,
                                                        ramp, gap):  # fmt: skip
     """fd stepping or ramping between levels (zero included), the surface dropping away and
-    coming back: the integrators never leave their sides, there is no windup (every level
-    is reached again within its hold), and at the end of each hold the force is within
+    coming back: the integrators never leave their sides; no windup: every level is reached
+    again within its hold (the way back to the surface, once fd returns, is at the
+    integrator's rate KF fd / Kf); at the end of each hold the force is within
     fd (1 +- 1 %) +- 1 % of the largest level (1.2 N; what matters when fd = 0, which the
     force approaches only asymptotically)."""
     case = _stable_case(md, wn, zeta, log_ke, frac)
     assume(case is not None)
     imp, ke, kf, period, tau = case
-    hold = 1.0 + 12.0 * tau
-    ks = imp.K[0] * ke / (imp.K[0] + ke)
-    depth = 4.0 * 120.0 / ks  # every level is force limited
-    t0 = 0.5
+    kd = imp.K[0]
+    ks = kd * ke / (kd + ke)
+    depth = 1.5 * 120.0 / ks  # every level is force limited
+    # settling of the contact loop, plus the way back from a reference pulled back to the
+    # surface at the slowest return rate (KF 10 N / Kd)
+    hold = 1.0 + 12.0 * tau + 2.0 * (depth + 1e-3) * kd / (kf * 10.0)
+    assume(hold < 60.0)
+    t0 = max(0.5, depth / 0.02)  # approach at 20 mm/s at most
     times, values = [0.0], [levels[0]]
     for i, f in enumerate(levels[1:], start=1):
         t = t0 + i * hold

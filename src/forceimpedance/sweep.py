@@ -25,6 +25,7 @@ import io
 import itertools
 import json
 import math
+import multiprocessing
 import os
 import sys
 import tomllib
@@ -206,7 +207,10 @@ def run_sweep(spec: SweepSpec, out: Path, workers: int | None = None, scheduler:
             for i, p in todo:
                 store(run_point(spec.scenario, i, p))
         else:
-            with ProcessPoolExecutor(max_workers=n) as pool:
+            # spawned, not forked: a fork after numba's OpenMP threads have started (the RCID
+            # runs in a parallel kernel) can leave the child's thread pool unusable
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
                 futures = [pool.submit(run_point, spec.scenario, i, p) for i, p in todo]
                 for fut in as_completed(futures):
                     store(fut.result())

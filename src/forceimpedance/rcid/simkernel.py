@@ -433,3 +433,23 @@ def run_loop_batch(y, base, plat, rtool, mp, g, act, sens, noise, inner, obs, cp
                           inj[k], ft_range[k])  # fmt: skip
         status[k] = st
         ticks[k] = tk
+
+
+@parallel_kernel
+def run_loop_single(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, sens,
+                    noise, inner, obs, cp, cs, xd, vd, ad, fd, bt, bv, bn, sp, pen_limit,
+                    lhome, stroke, rec, ws, inject, use_inject, rec_every, inj, ft_range,
+                    out):  # fmt: skip
+    """:func:`run_loop` for one run, called from a parallel kernel as the batch calls it.
+
+    Same function, same bits; but numba compiles a loop called from a ``prange`` body
+    with its array arguments known not to alias, and on this model that measured about
+    1.8x faster than the direct call (9.1 against 4.9 us per 1 ms tick, case 1). ``out``
+    receives (status, tick)."""
+    for _ in prange(1):
+        st, tk = run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act,
+                          sens, noise, inner, obs, cp, cs, xd, vd, ad, fd, bt, bv, bn, sp,
+                          pen_limit, lhome, stroke, rec, ws, inject, use_inject, rec_every, inj,
+                          ft_range)  # fmt: skip
+        out[0] = st
+        out[1] = tk

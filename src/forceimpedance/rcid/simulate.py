@@ -176,7 +176,7 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> dict:
         "act": np.array([act.bandwidth, act.force_max, 2.0 * act.force_max / 2**act.dac_bits]),
         "sens": sensor_table(run.device.sensors), "noise": draw_noise(run.seed, n_inner),
         "inner": np.array([il.integral_gain, il.feedforward, il.reference_filter]),
-        "obs": np.array([l1, l2]), "cp": ctrl.params, "cs": ctrl.state_array.copy(),
+        "obs": np.array([l1, l2]), "cp": ctrl.params.copy(), "cs": ctrl.state_array.copy(),
         "xd": xd, "vd": vd, "ad": ad, "fd": fd, "bt": bt, "bv": bv, "bn": bn,
         "sp": run.surface.pack(), "pen_limit": run.penetration_limit,
         "lhome": dev.home_lengths, "stroke": geo.stroke,
@@ -218,8 +218,10 @@ def simulate_rcid(
     a = prepare_rcid(run, inject)
     rec = np.zeros(((a["n_inner"] + rec_every - 1) // rec_every, sk.N_REC))
     t0 = time.perf_counter()
-    status, tick = sk.run_loop(*(a[k] for k in LOOP_ARGS), rec, make_work(), a["inject"],
-                               a["use_inject"], rec_every, a["inj"], a["ft_range"])  # fmt: skip
+    out = np.zeros(2, dtype=np.int64)
+    sk.run_loop_single(*(a[k] for k in LOOP_ARGS), rec, make_work(), a["inject"],
+                       a["use_inject"], rec_every, a["inj"], a["ft_range"], out)  # fmt: skip
+    status, tick = int(out[0]), int(out[1])
     wall = time.perf_counter() - t0
     _raise_for(status, tick, run)
     return _result(rec, run, wall)
