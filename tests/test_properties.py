@@ -176,9 +176,10 @@ def test_bonded_impact_divergence_is_stopped():
 def test_transients_keep_the_integrators_on_their_side(md, wn, zeta, log_ke, frac, levels,
                                                        ramp, gap):  # fmt: skip
     """fd stepping or ramping between levels (zero included), the surface dropping away and
-    coming back: the integrators never leave their sides; no windup: every level is reached
-    again within its hold (the way back to the surface, once fd returns, is at the
-    integrator's rate KF fd / Kf); at the end of each hold the force is within
+    coming back: the integrators never leave their sides;
+    no windup: every level is reached again within its hold (the way back to the surface,
+    once fd returns, is at the integrator's rate KF fd / Kf); at the end of each hold the
+    force is within
     fd (1 +- 1 %) +- 1 % of the largest level (1.2 N; what matters when fd = 0, which the
     force approaches only asymptotically)."""
     case = _stable_case(md, wn, zeta, log_ke, frac)
