@@ -100,7 +100,7 @@ def strict_kwargs(obj):
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
         return obj
     allowed = [n for n, p in params.items() if n != "self" and p.kind is not p.VAR_POSITIONAL]
-    label = obj.__name__
+    label = obj.__qualname__
 
     @functools.wraps(target)
     def wrapper(*args, **kwargs):

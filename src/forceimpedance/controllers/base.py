@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 from ..gains import ForceLoop, Impedance
 from . import _kernel as k
 
@@ -110,6 +111,7 @@ class Controller:
         force_integral, engaged."""
         return self._s
 
+    @strict_kwargs
     def reset(self, x_delta=0.0, v_delta=0.0, u_push=0.0, u_pull=0.0) -> None:
         """Set the internal state (default: all zero, as before any contact; the baselines'
         force integral and contact switch are reset too)."""
@@ -137,6 +139,7 @@ class Controller:
             return a
         return np.broadcast_to(np.asarray(a, dtype=float), (self.n_axes,)).copy()
 
+    @strict_kwargs
     def step(self, x, v, fe, xd, vd=None, ad=None, fd=None, health=None) -> ControllerOutput:
         """Advance one period.
 

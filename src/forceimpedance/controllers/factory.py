@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .._validate import strict_kwargs
 from ..errors import ParameterError
 from ..gains import DEFAULT_ALPHA, PAPER_KF, ContactSwitch, ForcePI, Impedance
 from .baselines import ForceTrackingImpedanceController, HybridController, ParallelController
@@ -20,6 +21,7 @@ CONTROLLERS = {
 }
 
 
+@strict_kwargs
 def build_controller(
     name: str,
     period: float,

@@ -227,6 +227,7 @@ def simulate_rcid(
     return _result(rec, run, wall)
 
 
+@strict_kwargs
 def simulate_rcid_batch(runs: list[RCIDRun], rec_every: int = 10) -> list[SimulationResult]:
     """Simulate N runs in one compiled call (members in parallel); each member gives the
     bits of :func:`simulate_rcid` with the same run and ``rec_every``. The runs must share

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
+from .._validate import strict_kwargs
 from ..controllers._kernel import N_PARAMS, N_STATE
 from ..controllers.base import Controller
 from ..environment.surface import ElasticSurface
@@ -31,6 +32,7 @@ from .sim1d import (
 )
 
 
+@strict_kwargs
 @dataclass(frozen=True)
 class Member:
     """One run of a batch (the arguments of :func:`simulate_1dof`)."""
@@ -62,6 +64,7 @@ class BatchResult:
     fd: np.ndarray
 
 
+@strict_kwargs
 def simulate_1dof_batch(
     members: list[Member],
     duration: float,
