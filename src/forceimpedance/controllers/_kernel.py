@@ -154,8 +154,42 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, health, out):
         freeze = (bits & F_ACT_SAT) != 0
         form = p[i, FORM]
         if form >= FORM_HYBRID:
-            _baseline_axis(p, s, i, x[i], v[i], fe[i], xd[i], vd[i], ad[i], fd[i], freeze, out)
-            out[i, FAULT] += flags
+            acc, xc, vc, integral, engaged = _baseline_law(
+                form,
+                p[i, MX],
+                p[i, BX],
+                p[i, KX],
+                p[i, KPF],
+                p[i, KIF],
+                p[i, SEL],
+                p[i, FON],
+                p[i, FOFF],
+                p[i, REL],
+                s[i, MODE],
+                s[i, IF],
+                x[i],
+                v[i],
+                fe[i],
+                xd[i],
+                vd[i],
+                ad[i],
+                fd[i],
+                freeze,
+            )
+            if not (
+                math.isfinite(acc)
+                and math.isfinite(xc)
+                and math.isfinite(vc)
+                and math.isfinite(integral)
+            ):
+                out[i, FAULT] = flags + F_INVALID
+                continue
+            out[i, ACC] = acc
+            out[i, XC] = xc
+            out[i, VC] = vc
+            out[i, FAULT] = flags
+            s[i, IF] = integral
+            s[i, MODE] = engaged
             continue
         x_d = s[i, XD]
         v_d = s[i, VD]
@@ -205,23 +239,40 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, health, out):
 
 
 @kernel
-def _baseline_axis(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
-    """One axis of a baseline (hybrid, parallel, force-tracking impedance); inputs valid.
-    Writes FAULT = 0 (or F_INVALID on overflow); ``freeze`` holds the force integral."""
-    mx, bx, kx = p[i, MX], p[i, BX], p[i, KX]
-    engaged = s[i, MODE]
-    integral = s[i, IF]
-    if p[i, SEL] != 0.0:
+def _baseline_law(
+    form,
+    mx,
+    bx,
+    kx,
+    kpf,
+    kif,
+    sel,
+    fon,
+    foff,
+    rel,
+    engaged,
+    integral,
+    x,
+    v,
+    f,
+    xd,
+    vd,
+    ad,
+    fd,
+    freeze,
+):
+    """One axis of a baseline (hybrid, parallel, force-tracking impedance), inputs valid:
+    returns (acc, x_ref, v_ref, next integral, next switch state)."""
+    if sel != 0.0:
         if engaged == 0.0:
-            if abs(f) >= p[i, FON]:
+            if abs(f) >= fon:
                 engaged = 1.0
                 integral = 0.0
-        elif abs(f) < p[i, FOFF] or (fd > 0.0 and xd < x - p[i, REL]):
+        elif abs(f) < foff or (fd > 0.0 and xd < x - rel):
             engaged = 0.0
             integral = 0.0
     ef = fd - f
-    pi = p[i, KPF] * ef + integral if engaged != 0.0 else 0.0
-    form = p[i, FORM]
+    pi = kpf * ef + integral if engaged != 0.0 else 0.0
     if form == FORM_HYBRID:
         if engaged != 0.0:
             # force control on the selected axis: Mx a = kp ef + I - Bx v
@@ -248,16 +299,5 @@ def _baseline_axis(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
     elif freeze:
         integral_next = integral
     else:
-        integral_next = integral + p[i, KIF] * ef
-    if not (
-        math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc)
-        and math.isfinite(integral_next)
-    ):  # fmt: skip
-        out[i, FAULT] = F_INVALID
-        return
-    out[i, ACC] = acc
-    out[i, XC] = xc
-    out[i, VC] = vc
-    out[i, FAULT] = 0.0
-    s[i, IF] = integral_next
-    s[i, MODE] = engaged
+        integral_next = integral + kif * ef
+    return acc, xc, vc, integral_next, engaged

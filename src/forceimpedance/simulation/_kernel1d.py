@@ -28,12 +28,12 @@ N_REC1 = 6  # columns of ctrl_out
 
 
 @kernel
-def contact_force_1d(surf, xe, x, v, bonded):
-    """Elastic (optionally damped) surface surf = (Ke, Ce, bilateral) at xe: force pushing
+def contact_force_1d(ke, ce, xe, x, v, bonded):
+    """Elastic (optionally damped) surface of stiffness ke, damping ce at xe: force pushing
     back [N] (see :class:`~forceimpedance.environment.surface.ElasticSurface`); a bilateral
     surface pulls too once ``bonded``."""
     pen = x - xe
-    f = surf[0] * pen + surf[1] * v
+    f = ke * pen + ce * v
     if bonded:
         return f
     if pen <= 0.0:
@@ -42,12 +42,13 @@ def contact_force_1d(surf, xe, x, v, bonded):
 
 
 @kernel
-def measure_force(f, noise, sens):
-    """Force sensor: noise added, quantised to sens[0] (0: none), clipped to +-sens[1]."""
+def measure_force(f, noise, resolution, force_range):
+    """Force sensor: noise added, quantised to ``resolution`` (0: none), clipped to
+    +-``force_range``. (Scalars only: arrays passed to a call cost reference counting.)"""
     m = f + noise
-    if sens[0] > 0.0:
-        m = math.floor(m / sens[0] + 0.5) * sens[0]
-    return min(max(m, -sens[1]), sens[1])
+    if resolution > 0.0:
+        m = math.floor(m / resolution + 0.5) * resolution
+    return min(max(m, -force_range), force_range)
 
 
 @kernel
@@ -89,7 +90,7 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, ac
             bonded = True  # a bilateral surface bonds at the first sampled contact
         x[0] = z[0]
         vel[0] = z[1]
-        f_true = contact_force_1d(surf, xe[kc], z[0], z[1], bonded)
+        f_true = contact_force_1d(surf[0], surf[1], xe[kc], z[0], z[1], bonded)
         pen = z[0] - xe[kc]
         if pen > pen_lim or (bonded and -pen > pen_lim):
             return -(kc + 1)
@@ -99,7 +100,7 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, ac
             reading = held
             h += F_STALE
         else:
-            reading = measure_force(f_true, fnoise[kc], fsens)
+            reading = measure_force(f_true, fnoise[kc], fsens[0], fsens[1])
             held = reading
         if abs(reading) >= fsens[1]:
             h += F_FORCE_SAT
