@@ -9,6 +9,7 @@ from .closed_loop import (
     impedance_poly,
     static_force,
 )
+from .impact import approach_peak, contact_model, contact_response
 from .stability import (
     characteristic_split,
     closed_loop_poles,
@@ -23,6 +24,9 @@ from .stability import (
 __all__ = [
     "ClosedLoop",
     "admittance",
+    "approach_peak",
+    "contact_model",
+    "contact_response",
     "closed_loop",
     "closed_loop_equal",
     "characteristic_split",

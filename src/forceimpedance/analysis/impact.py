@@ -1,0 +1,77 @@
+"""Contact transients in the impedance regime: the force the force loop cannot prevent.
+
+The force loop (eq. 8) acts only after the force passes fd, through an integrator: during
+an impact (an approach, a re-contact after an edge, a step of the reference into the
+surface) the first force peak is the impedance's. In sustained contact with an elastic
+surface, an ideal inner loop and the force loop inactive, one axis of the structured
+controller (Figs. 2 and 4; with equal dynamics also Fig. 1) is linear:
+
+    states  z = [p, v, xD, vD]   (p = x - xe, the penetration; xD, vD the contact admittance)
+    inputs  w = [xd - xe, vd, ad]
+    p' = v,  xD' = vD
+    vD' = (-Ke p - Bf vD - Kf xD) / Mf                                  (eq. 5, fe = Ke p)
+    v'  = ad + vD' + (Bx (vd + vD - v) + Kx (xd + xD - x)) / Mx        (eq. 6)
+
+:func:`contact_response` integrates it (python-control) for a given reference;
+:func:`approach_peak` gives the force peak of an approach at constant speed that stops at a
+depth inside the surface: the documented bound of the impact force (tested against the
+simulator in ``tests/test_impact.py``; the force loop only lowers it).
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from .. import _validate as v
+from ..gains import Impedance
+from .closed_loop import _axis
+
+
+def contact_model(free: Impedance, contact: Impedance, Ke: float, axis: int = 0):
+    """State space (A, B, C) of one axis in contact (module docstring); output fe [N]."""
+    mx, bx, kx = _axis(free, axis)
+    mf, bf, kf = _axis(contact, axis)
+    ke = v.positive("Ke", Ke)
+    a = np.array([
+        [0.0, 1.0, 0.0, 0.0],
+        [-kx / mx - ke / mf, -bx / mx, kx / mx - kf / mf, bx / mx - bf / mf],
+        [0.0, 0.0, 0.0, 1.0],
+        [-ke / mf, 0.0, -kf / mf, -bf / mf],
+    ])  # fmt: skip
+    b = np.array([[0.0, 0.0, 0.0], [kx / mx, bx / mx, 1.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    c = np.array([[ke, 0.0, 0.0, 0.0]])
+    return a, b, c
+
+
+def contact_response(free, contact, Ke, t, xd, vd, ad, z0, axis: int = 0):
+    """Force fe(t) [N] of the linear contact model for the reference (xd - xe, vd, ad)
+    sampled at t, from the state z0 = [p, v, xD, vD]; and the first time the predicted force
+    goes negative (the tool would leave the surface: the model holds only before it; inf
+    if never)."""
+    a, b, c = contact_model(free, contact, Ke, axis)
+    sys = ct.ss(a, b, c, np.zeros((1, 3)))
+    u = np.vstack([np.asarray(xd, float), np.asarray(vd, float), np.asarray(ad, float)])
+    res = ct.forced_response(sys, T=np.asarray(t, float), U=u, X0=np.asarray(z0, float))
+    fe = np.asarray(res.outputs).reshape(-1)
+    neg = np.flatnonzero(fe < 0.0)
+    return fe, (float(t[neg[0]]) if neg.size else float("inf"))
+
+
+def approach_peak(free: Impedance, contact: Impedance, Ke: float, speed: float,
+                  depth: float, horizon: float = 1.0, axis: int = 0) -> float:  # fmt: skip
+    """Largest contact force [N] after touching the surface at ``speed`` [m/s] > 0 with the
+    tool on its reference, the reference going on at that speed to ``depth`` [m] > 0 inside
+    the surface and stopping there; over ``horizon`` [s] or until the tool would bounce off
+    (then the peak before it)."""
+    speed = v.positive("speed", speed)
+    depth = v.positive("depth", depth)
+    horizon = v.positive("horizon", horizon)
+    t_stop = depth / speed
+    n = int(np.ceil(max(horizon, t_stop) / 1e-5)) + 1
+    t = np.linspace(0.0, max(horizon, t_stop), n)
+    xd = np.minimum(speed * t, depth)
+    vd = np.where(t < t_stop, speed, 0.0)
+    ad = np.zeros_like(t)
+    fe, t_off = contact_response(free, contact, Ke, t, xd, vd, ad, [0.0, speed, 0.0, 0.0], axis)
+    return float(fe[t <= t_off].max())
