@@ -127,3 +127,31 @@ def test_reference_step_in_contact(fd):
     else:
         assert fe.max() > fd  # the step would pass the limit
         assert r.fe.max() <= 1.05 * fe.max() + 0.5
+
+
+@pytest.mark.parametrize("fd", [math.inf, 50.0])
+def test_recontact_after_an_edge(fd):
+    """The surface dropped away and comes back (10 mm in 1 s, a quintic) onto the tool
+    resting on its reference 0.5 mm inside the surface's place: the re-contact follows the
+    linear model with the surface's velocity as input (2 %), and with fd = 50 N stays under
+    its peak (5 % + 0.5 N)."""
+    ke = 2e6
+    depth = 5e-4
+    back = fi.Waypoints((0.0, 1.0), (0.010, 0.0))  # surface offset: 10 mm away, returning
+    c = fi.ForceImpedanceController(1e-4, IMP, KF=40.0)
+    r = fi.simulate_1dof(c, fi.ElasticSurface(ke, offset=back), depth, fd=fd, duration=2.0,
+                         rates=fi.Rates(1e-5, 1e-4, 1e-4), inner_loop=IDEAL)  # fmt: skip
+    # contact when the surface reaches the tool (at depth): offset(t) = depth
+    tt = np.linspace(0.0, 1.0, 1_000_001)
+    off = back.sample(tt)[0]
+    tc = tt[np.argmax(off <= depth)]
+    t = np.linspace(0.0, 2.0 - tc, 200001)
+    xe, ve, _ = back.sample(tc + t)
+    fe, t_off = contact_response(IMP, IMP, ke, t, depth - xe, np.zeros_like(t), np.zeros_like(t),
+                                 [depth - xe[0], 0.0, 0.0, 0.0], ve=ve)  # fmt: skip
+    assert t_off == math.inf
+    if math.isinf(fd):
+        assert r.fe.max() == pytest.approx(fe.max(), rel=0.02)
+    else:
+        assert fe.max() > fd
+        assert r.fe.max() <= 1.05 * fe.max() + 0.5

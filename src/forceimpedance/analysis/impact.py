@@ -7,8 +7,8 @@ surface, an ideal inner loop and the force loop inactive, one axis of the struct
 controller (Figs. 2 and 4; with equal dynamics also Fig. 1) is linear:
 
     states  z = [p, v, xD, vD]   (p = x - xe, the penetration; xD, vD the contact admittance)
-    inputs  w = [xd - xe, vd, ad]
-    p' = v,  xD' = vD
+    inputs  w = [xd - xe, vd, ad, ve]   (ve: the surface's velocity, for a re-contact)
+    p' = v - ve,  xD' = vD
     vD' = (-Ke p - Bf vD - Kf xD) / Mf                                  (eq. 5, fe = Ke p)
     v'  = ad + vD' + (Bx (vd + vD - v) + Kx (xd + xD - x)) / Mx        (eq. 6)
 
@@ -39,20 +39,27 @@ def contact_model(free: Impedance, contact: Impedance, Ke: float, axis: int = 0)
         [0.0, 0.0, 0.0, 1.0],
         [-ke / mf, 0.0, -kf / mf, -bf / mf],
     ])  # fmt: skip
-    b = np.array([[0.0, 0.0, 0.0], [kx / mx, bx / mx, 1.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    b = np.array([
+        [0.0, 0.0, 0.0, -1.0],
+        [kx / mx, bx / mx, 1.0, 0.0],
+        [0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 0.0],
+    ])  # fmt: skip
     c = np.array([[ke, 0.0, 0.0, 0.0]])
     return a, b, c
 
 
-def contact_response(free, contact, Ke, t, xd, vd, ad, z0, axis: int = 0):
-    """Force fe(t) [N] of the linear contact model for the reference (xd - xe, vd, ad)
-    sampled at t, from the state z0 = [p, v, xD, vD]; and the first time the predicted force
-    goes negative (the tool would leave the surface: the model holds only before it; inf
-    if never)."""
+def contact_response(free, contact, Ke, t, xd, vd, ad, z0, ve=None, axis: int = 0):
+    """Force fe(t) [N] of the linear contact model for the reference (xd - xe, vd, ad) and
+    the surface velocity ve (default 0) sampled at t, from the state z0 = [p, v, xD, vD];
+    and the first time the predicted force goes negative (the tool would leave the surface:
+    the model holds only before it; inf if never)."""
     a, b, c = contact_model(free, contact, Ke, axis)
-    sys = ct.ss(a, b, c, np.zeros((1, 3)))
-    u = np.vstack([np.asarray(xd, float), np.asarray(vd, float), np.asarray(ad, float)])
-    res = ct.forced_response(sys, T=np.asarray(t, float), U=u, X0=np.asarray(z0, float))
+    sys = ct.ss(a, b, c, np.zeros((1, 4)))
+    t = np.asarray(t, float)
+    ve = np.zeros_like(t) if ve is None else np.asarray(ve, float)
+    u = np.vstack([np.asarray(xd, float), np.asarray(vd, float), np.asarray(ad, float), ve])
+    res = ct.forced_response(sys, T=t, U=u, X0=np.asarray(z0, float))
     fe = np.asarray(res.outputs).reshape(-1)
     neg = np.flatnonzero(fe < 0.0)
     return fe, (float(t[neg[0]]) if neg.size else float("inf"))
@@ -73,5 +80,7 @@ def approach_peak(free: Impedance, contact: Impedance, Ke: float, speed: float,
     xd = np.minimum(speed * t, depth)
     vd = np.where(t < t_stop, speed, 0.0)
     ad = np.zeros_like(t)
-    fe, t_off = contact_response(free, contact, Ke, t, xd, vd, ad, [0.0, speed, 0.0, 0.0], axis)
+    fe, t_off = contact_response(
+        free, contact, Ke, t, xd, vd, ad, [0.0, speed, 0.0, 0.0], axis=axis
+    )
     return float(fe[t <= t_off].max())
