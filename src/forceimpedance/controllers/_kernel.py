@@ -38,12 +38,13 @@ MX, BX, KX, MF, BF, KF, GI, ALPHA, P00, P01, P10, P11, G0, G1, FORM = range(15)
 KPF, KIF, SEL, FON, FOFF, REL = range(15, 21)
 MAXAGE = 21  # controller periods of stale or invalid data tolerated before the safe stop
 N_PARAMS = 22
-# State columns: the paper's controllers use the first four, the baselines the last two
-# (force-error integral [N], contact switch: 1 engaged).
+# State columns: the paper's controllers use the first four, the baselines IF and MODE
+# (force-error integral [N], contact switch: 1 engaged); AGE counts the periods since the
+# last valid fresh measurement (every controller).
 XD, VD, UP, UL, IF, MODE, AGE = range(7)
 N_STATE = 7
 # Output columns: acceleration reference, compliant position and velocity references, and
-# the fault flag (1: this step's inputs were not valid, the outputs are the last valid ones).
+# the fault bits below (0: none).
 ACC, XC, VC, FAULT = range(4)
 N_OUT = 4
 # Bits of the health input (set by the sensor and actuator drivers) and of the fault output.
@@ -100,7 +101,7 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, health, out):
     Parameters
     ----------
     p : (n, N_PARAMS) array, from :func:`pack`.
-    s : (n, 4) array, state, updated in place.
+    s : (n, N_STATE) array, state, updated in place.
     x, v : (n,) arrays, measured position [m] and velocity [m/s].
     fe : (n,) array, measured contact force, positive pushing back [N].
     xd, vd, ad : (n,) arrays, desired position, velocity, acceleration.

@@ -107,8 +107,8 @@ class Controller:
 
     @property
     def state_array(self) -> np.ndarray:
-        """The raw (n, 6) state array (live): x_delta, v_delta, u_push, u_pull,
-        force_integral, engaged."""
+        """The raw (n, 7) state array (live): x_delta, v_delta, u_push, u_pull,
+        force_integral, engaged, age of the last valid measurement [periods]."""
         return self._s
 
     @strict_kwargs
@@ -130,6 +130,7 @@ class Controller:
         self._s[:, k.UL] = ul
         self._s[:, k.IF] = 0.0
         self._s[:, k.MODE] = 0.0
+        self._s[:, k.AGE] = 0.0
 
     # -- stepping ------------------------------------------------------------------
     def _vec(self, a, default):
