@@ -17,6 +17,26 @@ from forceimpedance.rcid.simulate import simulate_rcid
 IDEAL = fi.InnerLoop("ideal")
 
 
+def _stable_case(md, wn, zeta, log_ke, frac):
+    """A gain set, stiffness and the slowest controller period (of three) at which the
+    sampled-loop analysis finds a stable KF, with the slowest decay time of its linear loop
+    (or None when none, or slower than 3 s)."""
+    ke = 10.0**log_ke
+    imp = fi.Impedance(md, 2.0 * zeta * md * wn, md * wn * wn)
+    for period in (2e-3, 5e-4, 1e-4):
+        kmax = kf_max_discrete(imp, imp, ke, period, period)
+        if kmax > 0.0:
+            break
+    if kmax <= 0.0:
+        return None
+    kf = frac * min(kmax, 1e4)
+    radius = discrete_loop(imp, imp, kf, ke, period, period).spectral_radius()
+    tau = -period / math.log(radius)
+    if tau >= 3.0:
+        return None
+    return imp, ke, kf, period, tau
+
+
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(
     md=st.floats(20.0, 500.0),
@@ -27,18 +47,9 @@ IDEAL = fi.InnerLoop("ideal")
     frac=st.floats(0.1, 0.8),
 )
 def test_force_settles_at_the_limit_and_never_beyond(md, wn, zeta, log_ke, fd, frac):
-    ke = 10.0**log_ke
-    imp = fi.Impedance(md, 2.0 * zeta * md * wn, md * wn * wn)
-    # the slowest controller rate (of three) at which the analysis finds a stable KF
-    for period in (2e-3, 5e-4, 1e-4):
-        kmax = kf_max_discrete(imp, imp, ke, period, period)
-        if kmax > 0.0:
-            break
-    assume(kmax > 0.0)
-    kf = frac * min(kmax, 1e4)
-    radius = discrete_loop(imp, imp, kf, ke, period, period).spectral_radius()
-    tau = -period / math.log(radius)  # slowest decay of the linear loop [s]
-    assume(tau < 3.0)
+    case = _stable_case(md, wn, zeta, log_ke, frac)
+    assume(case is not None)
+    imp, ke, kf, period, tau = case
     duration = 1.0 + 12.0 * tau
     ks = imp.K[0] * ke / (imp.K[0] + ke)
     depth = 4.0 * fd / ks  # the planned force is four times the limit
@@ -78,25 +89,6 @@ def test_the_controller_never_emits_a_non_finite_command(samples):
         o = c.step(x, v, fe, xd, vd, ad, fd)
         assert math.isfinite(o.acc_ref[0]) and math.isfinite(o.x_ref[0])
         assert math.isfinite(o.v_ref[0])
-
-
-def _stable_case(md, wn, zeta, log_ke, frac):
-    """A gain set, stiffness and controller period the sampled-loop analysis calls stable,
-    with the slowest decay time of its linear loop (or None)."""
-    ke = 10.0**log_ke
-    imp = fi.Impedance(md, 2.0 * zeta * md * wn, md * wn * wn)
-    for period in (2e-3, 5e-4, 1e-4):
-        kmax = kf_max_discrete(imp, imp, ke, period, period)
-        if kmax > 0.0:
-            break
-    if kmax <= 0.0:
-        return None
-    kf = frac * min(kmax, 1e4)
-    radius = discrete_loop(imp, imp, kf, ke, period, period).spectral_radius()
-    tau = -period / math.log(radius)
-    if tau >= 3.0:
-        return None
-    return imp, ke, kf, period, tau
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
