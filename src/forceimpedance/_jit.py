@@ -9,6 +9,7 @@ copy of every control law and model. ``FORCEIMPEDANCE_NO_JIT=1`` forces the inte
 from __future__ import annotations
 
 import os
+import threading
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("FORCEIMPEDANCE_NO_JIT", "") not in ("", "0"):
@@ -36,3 +37,22 @@ def parallel_kernel(func):
 
 
 prange = _numba.prange if HAVE_NUMBA else range
+
+
+_LAUNCH_LOCK = threading.Lock()
+
+
+def launch(kernel, *args):
+    """Call a parallel kernel. numba's fallback threading layer (workqueue, used when
+    neither OpenMP nor TBB is available) must not be entered from two threads at once (a
+    Dask worker runs tasks in threads), so launches are then serialised."""
+    layer = "none"
+    if HAVE_NUMBA:
+        try:
+            layer = _numba.threading_layer()
+        except ValueError:  # no parallel launch yet
+            layer = "unknown"
+    if layer in ("omp", "tbb", "none"):
+        return kernel(*args)
+    with _LAUNCH_LOCK:
+        return kernel(*args)

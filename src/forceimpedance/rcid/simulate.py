@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._jit import launch
 from .._validate import strict_kwargs
 from ..controllers import build_controller
 from ..errors import ParameterError, SimulationError
@@ -219,8 +220,8 @@ def simulate_rcid(
     rec = np.zeros(((a["n_inner"] + rec_every - 1) // rec_every, sk.N_REC))
     t0 = time.perf_counter()
     out = np.zeros(2, dtype=np.int64)
-    sk.run_loop_single(*(a[k] for k in LOOP_ARGS), rec, make_work(), a["inject"],
-                       a["use_inject"], rec_every, a["inj"], a["ft_range"], out)  # fmt: skip
+    launch(sk.run_loop_single, *(a[k] for k in LOOP_ARGS), rec, make_work(), a["inject"],
+            a["use_inject"], rec_every, a["inj"], a["ft_range"], out)  # fmt: skip
     status, tick = int(out[0]), int(out[1])
     wall = time.perf_counter() - t0
     _raise_for(status, tick, run)
@@ -267,7 +268,8 @@ def simulate_rcid_batch(runs: list[RCIDRun], rec_every: int = 10) -> list[Simula
                   "obs", "cp", "cs", "xd", "vd", "ad", "fd", "bt", "bv", "bn", "sp",
                   "pen_limit", "lhome", "stroke")  # fmt: skip
     t0 = time.perf_counter()
-    sk.run_loop_batch(
+    launch(
+        sk.run_loop_batch,
         *(stack(key) for key in per_member), first["n_inner"], first["m_plant"],
         first["m_ctrl"], first["h"], first["ti"], rec, make_work_stack(len(runs)), rec_every,
         status, ticks, stack("inj"), stack("ft_range"),

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as v
+from .._jit import launch
 from .._validate import strict_kwargs
 from ..controllers._kernel import N_PARAMS, N_STATE
 from ..controllers.base import Controller
@@ -95,8 +96,8 @@ def run_prepared(batch: PreparedBatch) -> BatchResult:
     ctrl_out = np.empty((n, n_ctrl, N_REC1))
     ctrl_state = np.empty((n, n_ctrl, N_STATE))
     status = np.zeros(n, dtype=np.int64)
-    run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim,
-                   pen, m_ctrl, ctrl_out, ctrl_state, status)  # fmt: skip
+    launch(run_1dof_batch, p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj,
+           acc_lim, pen, m_ctrl, ctrl_out, ctrl_state, status)  # fmt: skip
     bad = np.flatnonzero(status)
     if bad.size:
         k = int(bad[0])
