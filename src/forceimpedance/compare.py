@@ -156,7 +156,7 @@ def run_1dof_case(case: Case, controller: str):
         offset = Waypoints(tuple(d.get("offset_times", ())), tuple(d["offset"]))
     surface = ElasticSurface(
         _num(case, "stiffness"), _num(case, "surface_position"),
-        bilateral=bool(d.get("bilateral", False)), offset=offset,
+        bilateral=d.get("bilateral", False), offset=offset,
     )  # fmt: skip
     sensor = ForceSensor(noise=_num(case, "noise"), seed=1)
     with warnings.catch_warnings():
