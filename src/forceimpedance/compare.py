@@ -20,10 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
+from . import scenario
 from .controllers import CONTROLLERS, build_controller
 from .environment.surface import ElasticSurface
 from .errors import ParameterError, SimulationError, StabilityWarning
 from .gains import paper_impedance
+from .metrics import CONTACT_N
 from .plant.inner_loop import InnerLoop
 from .sensors import ForceSensor
 from .simulation.rates import Rates
@@ -38,7 +40,6 @@ CASE_KEYS_COMMON = {"name", "description", "plant", "quick", "steady", "free"}
 CASE_KEYS_RCID = {"scenario", "set"}
 T_START = 0.2  # s, when the approach starts
 RETRACT_SPEED = 0.01  # m/s
-CONTACT_N = 0.5  # N, contact when the true force exceeds this
 CAP_MARGIN = (0.05, 1.0)  # a cap violation: fe > fd (1 + 5 %) + 1 N (noise, quantisation)
 SETTLE_BAND = 0.05  # settled: within 5 % of the steady force (at least +-1 N)
 CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
@@ -110,10 +111,7 @@ def load_suite(name: str = "contact") -> list[Case]:
 
 # -- 1-dof cases ---------------------------------------------------------------------------
 def _num(case: Case, key: str) -> float:
-    value = case.data.get(key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"case {case.name}: {key} must be a number, got {value!r}")
-    return float(value)
+    return scenario._num(f"case {case.name}: {key}", case.data.get(key))
 
 
 def reference_1dof(case: Case) -> Waypoints:
@@ -170,8 +168,6 @@ def run_1dof_case(case: Case, controller: str):
 
 
 def run_rcid_case(case: Case, controller: str):
-    from . import scenario
-
     sc = scenario.load(case.data.get("scenario", ""))
     sets = case.data.get("set", [])
     if not isinstance(sets, list):

@@ -10,7 +10,8 @@ controller (Figs. 2 and 4; with equal dynamics also Fig. 1) is linear:
     inputs  w = [xd - xe, vd, ad, ve]   (ve: the surface's velocity, for a re-contact)
     p' = v - ve,  xD' = vD
     vD' = (-Ke p - Bf vD - Kf xD) / Mf                                  (eq. 5, fe = Ke p)
-    v'  = ad + vD' + (Bx (vd + vD - v) + Kx (xd + xD - x)) / Mx        (eq. 6)
+    v'  = the controller's acceleration reference (eq. 6), read off its kernel
+          (:func:`forceimpedance.controllers.linear.linear_maps`)
 
 :func:`contact_response` integrates it (python-control) for a given reference;
 :func:`approach_peak` gives the force peak of an approach at constant speed that stops at a
@@ -24,6 +25,8 @@ import control as ct
 import numpy as np
 
 from .. import _validate as v
+from ..controllers import _kernel as k
+from ..controllers.linear import linear_maps
 from ..gains import Impedance
 from .closed_loop import _axis
 
@@ -33,15 +36,21 @@ def contact_model(free: Impedance, contact: Impedance, Ke: float, axis: int = 0)
     mx, bx, kx = _axis(free, axis)
     mf, bf, kf = _axis(contact, axis)
     ke = v.positive("Ke", Ke)
+    # the acceleration reference is affine in the controller state [xD, vD, u] and the
+    # inputs [x, v, fe, xd, vd, ad, fd], and independent of the period (1 ms here)
+    p = k.pack(1e-3, [mx], [bx], [kx], [mf], [bf], [kf], [1.0], [0.0], k.FORM_STRUCTURED)
+    _, _, cc, cd = linear_maps(p)
+    acc_s, acc_w = cc[0], cd[0]
+    # x = p + xe, xd = (xd - xe) + xe: xe cancels (d acc/dx = -d acc/dxd); fe = Ke p
     a = np.array([
         [0.0, 1.0, 0.0, 0.0],
-        [-kx / mx - ke / mf, -bx / mx, kx / mx - kf / mf, bx / mx - bf / mf],
+        [acc_w[0] + acc_w[2] * ke, acc_w[1], acc_s[0], acc_s[1]],
         [0.0, 0.0, 0.0, 1.0],
         [-ke / mf, 0.0, -kf / mf, -bf / mf],
     ])  # fmt: skip
     b = np.array([
         [0.0, 0.0, 0.0, -1.0],
-        [kx / mx, bx / mx, 1.0, 0.0],
+        [acc_w[3], acc_w[4], acc_w[5], 0.0],
         [0.0, 0.0, 0.0, 0.0],
         [0.0, 0.0, 0.0, 0.0],
     ])  # fmt: skip

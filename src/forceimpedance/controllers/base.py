@@ -140,7 +140,6 @@ class Controller:
             return a
         return np.broadcast_to(np.asarray(a, dtype=float), (self.n_axes,)).copy()
 
-    @strict_kwargs
     def step(self, x, v, fe, xd, vd=None, ad=None, fd=None, health=None) -> ControllerOutput:
         """Advance one period.
 

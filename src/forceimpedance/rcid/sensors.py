@@ -5,16 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import kernel
+from ..sensors.quantize import quantize  # noqa: F401  (re-exported for simkernel)
 from .params import Sensors
-
-
-@kernel
-def quantize(x, step):
-    """Round x to a multiple of step (step 0: unchanged)."""
-    if step <= 0.0:
-        return x
-    return np.floor(x / step + 0.5) * step
 
 
 def sensor_table(s: Sensors) -> np.ndarray:

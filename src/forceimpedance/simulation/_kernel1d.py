@@ -23,6 +23,7 @@ from ..controllers._kernel import (
     XC,
     controller_step,
 )
+from ..sensors.quantize import quantize
 
 N_REC1 = 6  # columns of ctrl_out
 
@@ -45,9 +46,7 @@ def contact_force_1d(ke, ce, xe, x, v, bonded):
 def measure_force(f, noise, resolution, force_range):
     """Force sensor: noise added, quantised to ``resolution`` (0: none), clipped to
     +-``force_range``. (Scalars only: arrays passed to a call cost reference counting.)"""
-    m = f + noise
-    if resolution > 0.0:
-        m = math.floor(m / resolution + 0.5) * resolution
+    m = quantize(f + noise, resolution)
     return min(max(m, -force_range), force_range)
 
 
