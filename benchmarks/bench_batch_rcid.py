@@ -6,7 +6,7 @@ Run: ``python benchmarks/bench_batch_rcid.py [threads]``.
 import json
 import sys
 
-from forceimpedance import bench
+from forceimpedance.studies import bench
 
 if __name__ == "__main__":
     threads = int(sys.argv[1]) if len(sys.argv) > 1 else 1

@@ -5,7 +5,7 @@ Run: ``python benchmarks/bench_controller.py`` (the same figures as ``fic bench`
 
 import json
 
-from forceimpedance import bench
+from forceimpedance.studies import bench
 
 if __name__ == "__main__":
     print(json.dumps(bench.run(), indent=2))

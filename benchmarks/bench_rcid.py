@@ -5,7 +5,7 @@ Run: ``python benchmarks/bench_rcid.py``.
 
 import json
 
-from forceimpedance import bench
+from forceimpedance.studies import bench
 
 if __name__ == "__main__":
     print(json.dumps(bench.rcid_realtime("case1", repeats=5), indent=2))

@@ -14,8 +14,8 @@ import time
 import numpy as np
 
 import forceimpedance as fi
-from forceimpedance.rcid.simulate import RCIDRun, RCIDTask, simulate_rcid
-from forceimpedance.rcid.surface import Surface
+from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.rcid import RCIDRun, RCIDTask, simulate_rcid
 
 
 def soak(hours: float = 1.0) -> dict:

@@ -7,12 +7,13 @@ import math
 import pytest
 
 import forceimpedance as fi
-from forceimpedance import compare, scenario
 from forceimpedance.cli import main
-from forceimpedance.gains import ContactSwitch, ForcePI
-from forceimpedance.rcid.params import Actuators, Geometry, Sensors
-from forceimpedance.rcid.surface import Surface
-from forceimpedance.sensors import Fault, ForceSensor
+from forceimpedance.controllers.gains import ContactSwitch, ForcePI
+from forceimpedance.plants.onedof.sensor import ForceSensor
+from forceimpedance.plants.rcid.params import Actuators, Geometry, Sensors
+from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.faults import Fault
+from forceimpedance.studies import compare, scenario
 
 IMP = fi.paper_impedance(1)
 NAN = math.nan

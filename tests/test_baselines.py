@@ -6,7 +6,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from forceimpedance import compare, scenario
 from forceimpedance.cli import main
 from forceimpedance.controllers import (
     ForceImpedanceController,
@@ -14,14 +13,15 @@ from forceimpedance.controllers import (
     HybridController,
     ParallelController,
 )
-from forceimpedance.environment.surface import ElasticSurface
+from forceimpedance.controllers.gains import ContactSwitch, ForcePI, paper_impedance
 from forceimpedance.errors import ParameterError
-from forceimpedance.gains import ContactSwitch, ForcePI, paper_impedance
-from forceimpedance.plant.inner_loop import InnerLoop
-from forceimpedance.rcid.simulate import simulate_rcid
-from forceimpedance.simulation.rates import Rates
-from forceimpedance.simulation.reference import Waypoints
-from forceimpedance.simulation.sim1d import simulate_1dof
+from forceimpedance.plants.onedof.inner_loop import InnerLoop
+from forceimpedance.plants.onedof.surface import ElasticSurface
+from forceimpedance.sim.onedof import simulate_1dof
+from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.rcid import simulate_rcid
+from forceimpedance.sim.reference import Waypoints
+from forceimpedance.studies import compare, scenario
 
 T = 2e-3
 IMP = paper_impedance(1)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import forceimpedance as fi
-from forceimpedance.simulation.batch1d import Member, simulate_1dof_batch
+from forceimpedance.sim.batch import Member, simulate_1dof_batch
 
 
 def make_members(rng, n):
@@ -45,8 +45,8 @@ def test_batch_validates_its_members():
 
 
 def test_rcid_batch_members_equal_single_runs():
-    from forceimpedance import scenario
-    from forceimpedance.rcid.simulate import simulate_rcid, simulate_rcid_batch
+    from forceimpedance.sim.rcid import simulate_rcid, simulate_rcid_batch
+    from forceimpedance.studies import scenario
 
     base = scenario.load("case2")
     runs = [
@@ -63,8 +63,8 @@ def test_rcid_batch_members_equal_single_runs():
 
 
 def test_rcid_batch_needs_shared_rates():
-    from forceimpedance import scenario
-    from forceimpedance.rcid.simulate import simulate_rcid_batch
+    from forceimpedance.sim.rcid import simulate_rcid_batch
+    from forceimpedance.studies import scenario
 
     a = scenario.load("case2").with_overrides(["duration=1.0"]).build()
     b = scenario.load("case2").with_overrides(["duration=2.0"]).build()

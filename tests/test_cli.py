@@ -147,7 +147,7 @@ def test_design_json_and_maps(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     # worst case at the stiffest surface, KF = bound / 2, the bound from the z-domain model
     from forceimpedance.analysis.discrete import kf_max_discrete
-    from forceimpedance.gains import paper_impedance
+    from forceimpedance.controllers.gains import paper_impedance
 
     imp = paper_impedance(1)
     assert out["ke_worst"] == pytest.approx(2e6)

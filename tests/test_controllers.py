@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import forceimpedance as fi
-from forceimpedance.controllers import _kernel as k
+from forceimpedance.kernels import controller as k
 
 T = 2e-3
 
@@ -167,7 +167,7 @@ def test_invalid_input_holds_the_last_command_and_recovers(rng, field, bad):
             assert np.all(np.isfinite(o.acc_ref))
             np.testing.assert_array_equal(o.acc_ref[1], before[0, 1])  # held
             # the law's state is not advanced; the age of the last valid data counts up
-            age = fi.controllers._kernel.AGE
+            age = __import__("forceimpedance.kernels.controller", fromlist=["AGE"]).AGE
             np.testing.assert_array_equal(hit.state_array[1, :age], state[1, :age])
             assert hit.state_array[1, age] == 1.0
             continue

@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 import forceimpedance as fi
-from forceimpedance import scenario
-from forceimpedance.controllers import _kernel as k
 from forceimpedance.errors import ParameterError
-from forceimpedance.rcid.simulate import simulate_rcid
-from forceimpedance.sensors import Fault, ForceSensor
+from forceimpedance.kernels import controller as k
+from forceimpedance.plants.onedof.sensor import ForceSensor
+from forceimpedance.sim.faults import Fault
+from forceimpedance.sim.rcid import simulate_rcid
+from forceimpedance.studies import scenario
 
 T = 2e-3
 PER = 20  # plant steps per controller period (0.1 ms plant, 2 ms controller)

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import forceimpedance as fi
 from forceimpedance.analysis.discrete import kf_max_discrete
 from forceimpedance.analysis.impact import approach_peak, contact_response
-from forceimpedance.compare import Case, reference_1dof
+from forceimpedance.studies.compare import Case, reference_1dof
 
 IDEAL = fi.InnerLoop("ideal")
 IMP = fi.paper_impedance(1)

@@ -10,9 +10,9 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import forceimpedance as fi
-from forceimpedance import scenario
 from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
-from forceimpedance.rcid.simulate import simulate_rcid
+from forceimpedance.sim.rcid import simulate_rcid
+from forceimpedance.studies import scenario
 
 IDEAL = fi.InnerLoop("ideal")
 

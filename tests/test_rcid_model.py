@@ -5,8 +5,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import forceimpedance as fi
-from forceimpedance.rcid.device import RCID, Pose
-from forceimpedance.rcid.params import MassProperties, RCIDParams
+from forceimpedance.plants.rcid.device import RCID, Pose
+from forceimpedance.plants.rcid.params import MassProperties, RCIDParams
 
 
 @pytest.fixture(scope="module")

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import forceimpedance as fi
-from forceimpedance import scenario
-from forceimpedance.metrics import scenario_metrics
-from forceimpedance.rcid.bandwidth import measure_inner_loop
-from forceimpedance.rcid.simulate import AXES, simulate_rcid
+from forceimpedance.sim.rcid import AXES, simulate_rcid
+from forceimpedance.studies import scenario
+from forceimpedance.studies.bandwidth import measure_inner_loop
+from forceimpedance.studies.metrics import scenario_metrics
 
 
 def run_only(name, *overrides):

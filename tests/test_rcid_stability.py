@@ -5,9 +5,9 @@ import pytest
 
 import forceimpedance as fi
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
-from forceimpedance.rcid.params import RCIDParams, Sensors
-from forceimpedance.rcid.simulate import RCIDRun, RCIDTask, simulate_rcid
-from forceimpedance.rcid.surface import Surface
+from forceimpedance.plants.rcid.params import RCIDParams, Sensors
+from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.rcid import RCIDRun, RCIDTask, simulate_rcid
 
 PAPER = fi.paper_impedance(6)
 GENERAL_FREE = fi.Impedance([100.0] * 3 + [1.0] * 3, [8e3] * 3 + [40.0] * 3,

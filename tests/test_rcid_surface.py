@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import forceimpedance as fi
-from forceimpedance.rcid.surface import Surface, contact_force, surface_height
+from forceimpedance.kernels.rcid_surface import contact_force, surface_height
+from forceimpedance.plants.rcid.surface import Surface
 
 
 def force(surface, pos, vel=(0.0, 0.0, 0.0)):

@@ -131,7 +131,11 @@ def test_inner_loop_bound_in_simulation(paper_axis):
 def test_stability_warning_names_the_bound(paper_axis):
     c = fi.ForceImpedanceController(2e-3, paper_axis, KF=70.0)
     with pytest.warns(fi.StabilityWarning, match=r"bound 65\.4 1/s"):
-        fi.simulate_1dof(c, fi.ElasticSurface(KE), -1e-3, fd=100.0, duration=0.01, inner_loop=IDEAL)
+        assert not an.check_controller_stability(c, KE, IDEAL)
+    ok = fi.ForceImpedanceController(2e-3, paper_axis, KF=60.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fi.StabilityWarning)
+        assert an.check_controller_stability(ok, KE, IDEAL)
 
 
 def test_separation_and_recontact(paper_axis):

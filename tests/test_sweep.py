@@ -6,8 +6,8 @@ from pathlib import Path
 import pytest
 
 import forceimpedance as fi
-from forceimpedance.scenario import scenario_dir
-from forceimpedance.sweep import load_spec, run_sweep
+from forceimpedance.studies.scenario import scenario_dir
+from forceimpedance.studies.sweep import load_spec, run_sweep
 
 
 @pytest.fixture
@@ -40,6 +40,7 @@ def test_grid_sweep_table_and_resume(tmp_path, short_case2):
     assert len(spec.points) == 4
     out = tmp_path / "out"
     counts = run_sweep(spec, out, workers=1, progress=False)
+    assert len(counts.pop("rows")) == 4
     assert counts == {"points": 4, "computed": 4, "reused": 0, "failed": 0}
     rows = read(out / "results.csv")
     assert [r["point"] for r in rows] == ["0", "1", "2", "3"]

@@ -1,10 +1,19 @@
 """forceimpedance: force-impedance control of robot manipulators.
 
-Controllers (:mod:`.controllers`), plants and environments, simulators, closed-loop
-analysis (:mod:`.analysis`) and the ``fic`` command line.
+The package is layered, and imports run one way (``docs/architecture.md``):
+
+- :mod:`.kernels`: compiled control laws, contact laws and plant models;
+- :mod:`.controllers`: the controllers over the kernel laws, their gains, the registry;
+- :mod:`.plants`: the 1-dof plant and the RCID (surface, sensors, inner loop);
+- :mod:`.sim`: rates, references, faults, results and the simulators;
+- :mod:`.analysis`: transfer functions, stability bounds, the sampled loop, gain design;
+- :mod:`.studies`: scenarios, suites and sweeps, metrics, comparison, reproduction;
+- :mod:`.plotting`: the figures; :mod:`.cli`: the ``fic`` command line.
+
+The names below are the everyday API.
 """
 
-from .controllers import (
+from forceimpedance.controllers import (
     ForceImpedanceController,
     ForceTrackingImpedanceController,
     HybridController,
@@ -12,15 +21,31 @@ from .controllers import (
     NewImpedanceController,
     ParallelController,
 )
-from .environment import ElasticSurface
-from .errors import ForceImpedanceError, ParameterError, SimulationError, StabilityWarning
-from .gains import ContactSwitch, ForceLoop, ForcePI, Impedance, paper_impedance
-from .plant import InnerLoop
-from .record import SimulationResult
-from .sensors import Fault, ForceSensor
-from .simulation import Constant, Rates, Step, Waypoints, simulate_1dof
+from forceimpedance.controllers.gains import (
+    ContactSwitch,
+    ForceLoop,
+    ForcePI,
+    Impedance,
+    paper_impedance,
+)
+from forceimpedance.errors import (
+    ForceImpedanceError,
+    ParameterError,
+    SimulationError,
+    StabilityWarning,
+)
+from forceimpedance.plants.onedof import ElasticSurface, ForceSensor, InnerLoop, Surface
+from forceimpedance.sim import (
+    Constant,
+    Fault,
+    Rates,
+    SimulationResult,
+    Step,
+    Waypoints,
+    simulate_1dof,
+)
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "Constant",
@@ -45,6 +70,7 @@ __all__ = [
     "SimulationResult",
     "StabilityWarning",
     "Step",
+    "Surface",
     "Waypoints",
     "paper_impedance",
     "simulate_1dof",

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import ParameterError
+from forceimpedance.errors import ParameterError
 
 MAX_AXES = 6
 

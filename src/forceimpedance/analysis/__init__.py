@@ -1,6 +1,6 @@
 """Closed-loop analysis of the force-impedance controller (python-control)."""
 
-from .closed_loop import (
+from forceimpedance.analysis.closed_loop import (
     ClosedLoop,
     admittance,
     closed_loop,
@@ -9,9 +9,10 @@ from .closed_loop import (
     impedance_poly,
     static_force,
 )
-from .impact import approach_peak, contact_model, contact_response
-from .stability import (
+from forceimpedance.analysis.impact import approach_peak, contact_model, contact_response
+from forceimpedance.analysis.stability import (
     characteristic_split,
+    check_controller_stability,
     closed_loop_poles,
     kf_bound_eq16,
     kf_bound_ke_independent,
@@ -22,6 +23,7 @@ from .stability import (
 )
 
 __all__ = [
+    "check_controller_stability",
     "ClosedLoop",
     "admittance",
     "approach_peak",

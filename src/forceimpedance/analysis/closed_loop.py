@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .. import _validate as v
-from ..gains import Impedance
+from forceimpedance import _validate as v
+from forceimpedance.controllers.gains import Impedance
 
 
 def _axis(imp: Impedance, axis: int) -> tuple[float, float, float]:

@@ -8,13 +8,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _validate as v
-from ..gains import Impedance
-from ..plant.inner_loop import InnerLoop
-from .discrete import discrete_loop, kf_max_discrete
-from .rcid_axis import kf_max_rcid, period_map
-from .stability import kf_max
-from .symbolic import kf_bound_ke_infinity
+from forceimpedance import _validate as v
+from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
+from forceimpedance.analysis.rcid_axis import kf_max_rcid, period_map
+from forceimpedance.analysis.stability import kf_max
+from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
+from forceimpedance.controllers.gains import Impedance
+from forceimpedance.plants.onedof.inner_loop import InnerLoop
 
 
 @dataclass(frozen=True)
@@ -110,7 +110,7 @@ def design_kf(
                     free, contact, kf, k, controller_dt, inner_dt, inner, delay
                 ).poles()
             else:
-                from ..rcid.params import RCIDParams
+                from forceimpedance.plants.rcid.params import RCIDParams
 
                 mat = period_map(free, contact, kf, k, rcid_params or RCIDParams(), controller_dt,
                                  inner_dt)  # fmt: skip

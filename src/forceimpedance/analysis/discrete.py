@@ -1,6 +1,6 @@
 """The force-controlled loop of one axis in discrete time, as the simulator runs it.
 
-The controller (period Tc, :mod:`forceimpedance.controllers._kernel`, push integrator
+The controller (period Tc, :mod:`forceimpedance.kernels.controller`, push integrator
 active, structured form of Fig. 4) samples the position, velocity and contact force
 ``fe = Ke (x - xe)``; its acceleration reference is held (zero-order hold) and sampled by the
 inner loop (period Ti, ``Tc = m Ti``), optionally one inner period late (computation delay);
@@ -18,11 +18,12 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .. import _validate as v
-from ..controllers import _kernel as k
-from ..controllers.linear import linear_maps
-from ..gains import Impedance
-from ..plant.inner_loop import InnerLoop, discretize
+from forceimpedance import _validate as v
+from forceimpedance.controllers.gains import Impedance
+from forceimpedance.controllers.linear import linear_maps
+from forceimpedance.controllers.packing import pack
+from forceimpedance.kernels import controller as k
+from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 
 
 @dataclass(frozen=True)
@@ -105,7 +106,7 @@ def discrete_loop(
     inner = inner_loop or InnerLoop("ideal")
     mx, bx, kx = (float(free.M[axis]), float(free.B[axis]), float(free.K[axis]))
     mf, bf, kf = (float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis]))
-    p = k.pack(tc, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)
+    p = pack(tc, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)
     g = p[0, k.GI]
     ca, cb, cc, cd = linear_maps(p)  # the controller's law, read off its kernel
     phi, g_new, g_old, n = _plant_blocks(inner, ti, m, delay)

@@ -24,11 +24,12 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
-from .. import _validate as v
-from ..controllers import _kernel as k
-from ..controllers.linear import linear_maps
-from ..gains import Impedance
-from .closed_loop import _axis
+from forceimpedance import _validate as v
+from forceimpedance.analysis.closed_loop import _axis
+from forceimpedance.controllers.gains import Impedance
+from forceimpedance.controllers.linear import linear_maps
+from forceimpedance.controllers.packing import pack
+from forceimpedance.kernels import controller as k
 
 
 def contact_model(free: Impedance, contact: Impedance, Ke: float, axis: int = 0):
@@ -38,7 +39,7 @@ def contact_model(free: Impedance, contact: Impedance, Ke: float, axis: int = 0)
     ke = v.positive("Ke", Ke)
     # the acceleration reference is affine in the controller state [xD, vD, u] and the
     # inputs [x, v, fe, xd, vd, ad, fd], and independent of the period (1 ms here)
-    p = k.pack(1e-3, [mx], [bx], [kx], [mf], [bf], [kf], [1.0], [0.0], k.FORM_STRUCTURED)
+    p = pack(1e-3, [mx], [bx], [kx], [mf], [bf], [kf], [1.0], [0.0], k.FORM_STRUCTURED)
     _, _, cc, cd = linear_maps(p)
     acc_s, acc_w = cc[0], cd[0]
     # x = p + xe, xd = (xd - xe) + xe: xe cancels (d acc/dx = -d acc/dxd); fe = Ke p

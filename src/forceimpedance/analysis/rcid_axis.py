@@ -2,7 +2,7 @@
 
 Unlike :mod:`.discrete`, which takes the inner loop as a transfer function ``Gaa(s)`` with the
 contact force perfectly compensated, this follows what the RCID's inner loop does
-(:mod:`forceimpedance.rcid.simkernel`): the platform (effective mass ``m`` along the axis) is
+(:mod:`forceimpedance.kernels.rcid_loop`): the platform (effective mass ``m`` along the axis) is
 pushed by the actuators, whose force lags the command at ``w_a``, and by the surface
 ``-Ke x``; every inner tick Ti the command is ``f = m a_f + fe_measured`` with ``a_f`` the
 reference shaped by the first-order filter, and the velocity observer runs on the sampled
@@ -19,14 +19,15 @@ import math
 
 import numpy as np
 
-from .. import _validate as v
-from ..controllers import _kernel as k
-from ..controllers.linear import linear_maps
-from ..gains import Impedance
-from ..plant.inner_loop import discretize
-from ..rcid.observer import gains as observer_gains
-from ..rcid.params import RCIDParams
-from .discrete import largest_stable_gain
+from forceimpedance import _validate as v
+from forceimpedance.analysis.discrete import largest_stable_gain
+from forceimpedance.controllers.gains import Impedance
+from forceimpedance.controllers.linear import linear_maps
+from forceimpedance.controllers.packing import pack
+from forceimpedance.kernels import controller as k
+from forceimpedance.plants.onedof.inner_loop import discretize
+from forceimpedance.plants.rcid.observer import gains as observer_gains
+from forceimpedance.plants.rcid.params import RCIDParams
 
 # state: x, v, f_act | xh, vh | af | xD, vD, u | r (held reference)
 X, V, FA, XH, VH, AF, XDL, VDL, U, R = range(10)
@@ -37,7 +38,7 @@ N = 10
 def effective_mass(params: RCIDParams, axis: int = 2) -> float:
     """1 / (M^-1)[axis, axis] at the home pose [kg]: the platform's inertia to a force along
     the axis with the other axes free."""
-    from ..rcid.device import RCID
+    from forceimpedance.plants.rcid.device import RCID
 
     dev = RCID(params)
     mass, *_ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
@@ -57,7 +58,7 @@ def period_map(free, contact, KF, Ke, params: RCIDParams, controller_dt, inner_d
     g = 0 if free.n_axes == 1 else axis  # one-axis gains apply to the chosen axis
     mx, bx, kx = float(free.M[g]), float(free.B[g]), float(free.K[g])
     mf, bf, kf = float(contact.M[g]), float(contact.B[g]), float(contact.K[g])
-    p = k.pack(controller_dt, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)
+    p = pack(controller_dt, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)
     ca, cb, cc, cd = linear_maps(p)  # the controller's law, read off its kernel
 
     # continuous plant x' = v, m v' = f_act - Ke x, f_act' = wa (f_cmd - f_act); f_cmd held

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
-from .. import _validate as v
-from ..gains import Impedance
-from .closed_loop import closed_loop, closed_loop_equal, impedance_poly
+from forceimpedance import _validate as v
+from forceimpedance.analysis.closed_loop import closed_loop, closed_loop_equal, impedance_poly
+from forceimpedance.controllers.gains import Impedance
+from forceimpedance.errors import StabilityWarning
 
 
 def routh_table(coeffs) -> np.ndarray:
@@ -171,3 +173,44 @@ def closed_loop_poles(
     if free.same_as(contact):
         return closed_loop_equal(free, KF, Ke, axis).poles()
     return closed_loop(free, contact, KF, Ke, axis).poles()
+
+
+def check_controller_stability(controller, Ke: float, inner_loop=None, stacklevel: int = 2) -> bool:
+    """Warn (:class:`~forceimpedance.StabilityWarning`) for each axis whose force-loop gain is
+    at or beyond the continuous-time bound :func:`kf_max` for this stiffness and inner loop
+    (sampling not included).
+
+    Parameters
+    ----------
+    controller : Controller
+        Any controller; one without a force loop is not checked.
+    Ke : float
+        Environment stiffness [N/m].
+    inner_loop : InnerLoop, optional
+        The 1-dof inner-loop model (default: ideal).
+
+    Returns
+    -------
+    bool
+        True when every axis is inside its bound.
+    """
+    if controller.force_loop is None:
+        return True
+    loop = (
+        "ideal inner loop"
+        if inner_loop is None or inner_loop.kind == "ideal"
+        else f"{inner_loop.kind} inner loop at {inner_loop.bandwidth:g} rad/s"
+    )
+    ok = True
+    for i in range(controller.n_axes):
+        bound = kf_max(controller.free, controller.contact, Ke, i, inner_loop)
+        KF = float(controller.force_loop.KF[i])
+        if KF >= bound:
+            ok = False
+            warnings.warn(
+                f"KF={KF:g} 1/s on axis {i} exceeds the stability bound {bound:.4g} 1/s "
+                f"for Ke={Ke:g} N/m ({loop})",
+                StabilityWarning,
+                stacklevel=stacklevel + 1,
+            )
+    return ok

@@ -1,9 +1,17 @@
 """Discrete-time interaction controllers (one kernel, :mod:`._kernel`)."""
 
-from .base import Controller, ControllerOutput, ControllerState
-from .baselines import ForceTrackingImpedanceController, HybridController, ParallelController
-from .factory import CONTROLLERS, build_controller
-from .laws import ForceImpedanceController, ImpedanceController, NewImpedanceController
+from forceimpedance.controllers.base import Controller, ControllerOutput, ControllerState
+from forceimpedance.controllers.baselines import (
+    ForceTrackingImpedanceController,
+    HybridController,
+    ParallelController,
+)
+from forceimpedance.controllers.factory import CONTROLLERS, build_controller
+from forceimpedance.controllers.laws import (
+    ForceImpedanceController,
+    ImpedanceController,
+    NewImpedanceController,
+)
 
 __all__ = [
     "CONTROLLERS",

@@ -6,10 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _validate as v
-from .._validate import strict_kwargs
-from ..gains import ForceLoop, Impedance
-from . import _kernel as k
+from forceimpedance import _validate as v
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.controllers.gains import ForceLoop, Impedance
+from forceimpedance.controllers.packing import pack
+from forceimpedance.kernels import controller as k
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,7 @@ class Controller:
         kf = self.force_loop.KF if self.force_loop else np.zeros(n)
         alpha = self.force_loop.alpha if self.force_loop else np.zeros(n)
         self.n_axes = n
-        self.params = k.pack(
+        self.params = pack(
             self.period,
             self.free.M, self.free.B, self.free.K,
             self.contact.M, self.contact.B, self.contact.K,

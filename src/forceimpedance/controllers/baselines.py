@@ -4,9 +4,9 @@ All three step through the same kernel as the paper's controllers
 (:func:`._kernel.controller_step`, forms ``FORM_HYBRID``, ``FORM_PARALLEL``,
 ``FORM_TRACKING``), output an acceleration reference for the inner loop, and treat ``fd`` as
 a *desired* force (``setpoint = True``), not as a limit. Their force loop is the PI law
-``kp ef + I``, ``I' = ki ef``, ``ef = fd - fe`` (:class:`~forceimpedance.gains.ForcePI`),
+``kp ef + I``, ``I' = ki ef``, ``ef = fd - fe`` (:class:`~forceimpedance.controllers.gains.ForcePI`),
 engaged on the force-controlled axes by a contact switch with hysteresis
-(:class:`~forceimpedance.gains.ContactSwitch`): such controllers need one, since a force
+(:class:`~forceimpedance.controllers.gains.ContactSwitch`): such controllers need one, since a force
 loop left running in free space winds up (it drives the tool at the surface at whatever
 speed the integral reaches). The equations, per axis, with ``M, B, K`` the position gains:
 
@@ -32,12 +32,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _validate as v
-from .._validate import strict_kwargs
-from ..errors import ParameterError
-from ..gains import ContactSwitch, ForcePI, Impedance
-from . import _kernel as k
-from .base import Controller
+from forceimpedance import _validate as v
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.controllers.base import Controller
+from forceimpedance.controllers.gains import ContactSwitch, ForcePI, Impedance
+from forceimpedance.errors import ParameterError
+from forceimpedance.kernels import controller as k
 
 
 def _selection(name: str, value, n: int) -> np.ndarray:

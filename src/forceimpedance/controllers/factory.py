@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
-from .._validate import strict_kwargs
-from ..errors import ParameterError
-from ..gains import DEFAULT_ALPHA, PAPER_KF, ContactSwitch, ForcePI, Impedance
-from .baselines import ForceTrackingImpedanceController, HybridController, ParallelController
-from .laws import ForceImpedanceController, ImpedanceController
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.controllers.baselines import (
+    ForceTrackingImpedanceController,
+    HybridController,
+    ParallelController,
+)
+from forceimpedance.controllers.gains import (
+    DEFAULT_ALPHA,
+    PAPER_KF,
+    ContactSwitch,
+    ForcePI,
+    Impedance,
+)
+from forceimpedance.controllers.laws import ForceImpedanceController, ImpedanceController
+from forceimpedance.errors import ParameterError
 
 #: name -> (class, one-line description)
 CONTROLLERS = {

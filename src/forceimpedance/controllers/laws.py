@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Literal
 
-from .._validate import strict_kwargs
-from ..errors import ParameterError
-from ..gains import DEFAULT_ALPHA, ForceLoop, Impedance
-from . import _kernel as k
-from .base import Controller
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.controllers.base import Controller
+from forceimpedance.controllers.gains import DEFAULT_ALPHA, ForceLoop, Impedance
+from forceimpedance.errors import ParameterError
+from forceimpedance.kernels import controller as k
 
 
 @strict_kwargs

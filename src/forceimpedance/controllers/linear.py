@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernel as k
+from forceimpedance.kernels import controller as k
 
 STATE = (k.XD, k.VD, k.UP)
 INPUTS = ("x", "v", "fe", "xd", "vd", "ad", "fd")

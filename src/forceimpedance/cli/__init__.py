@@ -1,0 +1,50 @@
+"""The ``fic`` command line: one module per command group (:mod:`.analysis`,
+:mod:`.simulate`, :mod:`.studies`). Errors of the library and of the file system are printed
+as one line, ``fic: error: ...``, with exit status 2; warnings as ``fic: warning: ...``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+
+import matplotlib
+
+from forceimpedance.cli import analysis, simulate, studies
+from forceimpedance.errors import ForceImpedanceError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``fic`` argument parser with every command."""
+    p = argparse.ArgumentParser(
+        prog="fic", description="Force-impedance control: analysis and simulation."
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    analysis.add_parsers(sub)
+    simulate.add_parsers(sub)
+    studies.add_parsers(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``fic`` with ``argv`` (default: the process arguments); returns the exit status."""
+    matplotlib.use("Agg")  # figures go to files; no window
+    parser = build_parser()
+    args = parser.parse_args(argv)
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"fic: warning: {message}", file=sys.stderr)
+
+    previous = warnings.showwarning
+    warnings.showwarning = show
+    try:
+        return int(args.func(args) or 0)
+    except (ForceImpedanceError, OSError) as exc:
+        print(f"fic: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        warnings.showwarning = previous
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,103 @@
+"""Options and helpers shared by the command groups."""
+
+from __future__ import annotations
+
+import argparse
+
+from forceimpedance.controllers.gains import (
+    PAPER_BD,
+    PAPER_KD,
+    PAPER_KE,
+    PAPER_KF,
+    PAPER_MD,
+    Impedance,
+)
+from forceimpedance.plants.onedof import InnerLoop
+
+INNER_CHOICES = ("ideal", "first_order", "second_order")
+
+
+def add_gains(p: argparse.ArgumentParser, loop_options: bool = True) -> None:
+    """The impedance options; with ``loop_options`` also --KF and --Ke."""
+    g = p.add_argument_group("gains (one axis, SI units; default: the paper's translational axis)")
+    g.add_argument(
+        "--Md",
+        type=float,
+        default=PAPER_MD[0],
+        help="desired inertia Md [kg] (default %(default)g)",
+    )
+    g.add_argument(
+        "--Bd",
+        type=float,
+        default=PAPER_BD[0],
+        help="desired damping Bd [N s/m] (default %(default)g)",
+    )
+    g.add_argument(
+        "--Kd",
+        type=float,
+        default=PAPER_KD[0],
+        help="desired stiffness Kd [N/m] (default %(default)g)",
+    )
+    for letter, unit in (("M", "kg"), ("B", "N s/m"), ("K", "N/m")):
+        g.add_argument(
+            f"--{letter}x",
+            type=float,
+            default=None,
+            help=f"free-space {letter}x [{unit}] (default: {letter}d)",
+        )
+        g.add_argument(
+            f"--{letter}f",
+            type=float,
+            default=None,
+            help=f"contact {letter}f [{unit}] (default: {letter}d)",
+        )
+    if not loop_options:
+        return
+    g.add_argument(
+        "--KF",
+        type=float,
+        default=PAPER_KF,
+        help="force-loop integral gain KF [1/s] (default %(default)g)",
+    )
+    g.add_argument(
+        "--Ke",
+        type=float,
+        default=PAPER_KE,
+        help="environment stiffness Ke [N/m] (default %(default)g)",
+    )
+
+
+def add_inner(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--inner-loop",
+        choices=INNER_CHOICES,
+        default=default,
+        help="inner acceleration loop model Gaa(s) (default %(default)s)",
+    )
+    p.add_argument(
+        "--inner-bandwidth",
+        type=float,
+        default=400.0,
+        help="inner-loop bandwidth [rad/s] (default %(default)g)",
+    )
+    p.add_argument(
+        "--inner-damping",
+        type=float,
+        default=2.0**-0.5,
+        help="second-order inner-loop damping ratio (default %(default).4g)",
+    )
+
+
+def inner_loop(args):
+    return InnerLoop(args.inner_loop, args.inner_bandwidth, args.inner_damping)
+
+
+def dynamics(args) -> tuple[Impedance, Impedance]:
+    def pick(name, fallback):
+        val = getattr(args, name)
+        return fallback if val is None else val
+
+    Impedance(args.Md, args.Bd, args.Kd, "d")  # validate the desired impedance first
+    free = Impedance(pick("Mx", args.Md), pick("Bx", args.Bd), pick("Kx", args.Kd), "x")
+    contact = Impedance(pick("Mf", args.Md), pick("Bf", args.Bd), pick("Kf", args.Kd), "f")
+    return free, contact

@@ -1,5 +1,0 @@
-"""Contact environments."""
-
-from .surface import ElasticSurface
-
-__all__ = ["ElasticSurface"]

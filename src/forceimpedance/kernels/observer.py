@@ -1,0 +1,17 @@
+"""Compiled velocity observer update (the design is in
+:mod:`forceimpedance.plants.rcid.observer`)."""
+
+from __future__ import annotations
+
+from forceimpedance.kernels.jit import kernel
+
+
+@kernel
+def observer_update(xh, vh, xm, am, l1, l2, period):
+    """Advance the estimates xh, vh (arrays, in place) with measurements xm, am."""
+    for i in range(xh.shape[0]):
+        xp = xh[i] + vh[i] * period + 0.5 * am[i] * period * period
+        vp = vh[i] + am[i] * period
+        r = xm[i] - xp
+        xh[i] = xp + l1 * r
+        vh[i] = vp + l2 / period * r

@@ -1,0 +1,120 @@
+"""The 1-dof plant: a mass driven through an inner acceleration loop.
+
+The inner loop linearises the mass and compensates the measured contact force, so the
+mass's acceleration follows the acceleration reference through ``Gaa(s)`` (Fig. 1):
+
+* ``ideal``: ``Gaa = 1``, the acceleration equals the held reference;
+* ``first_order``: ``Gaa = w / (s + w)``, bandwidth ``w``;
+* ``second_order``: ``Gaa = w^2 / (s^2 + 2 z w s + w^2)``, by default ``w = 400 rad/s`` and
+  ``z = 1/sqrt(2)`` (so ``w`` is also the -3 dB bandwidth), its input sampled and held at
+  the inner-loop period.
+
+The plant is linear between samples, so it is discretised exactly (matrix exponential)
+at the plant step: the step sets where the state is observed, not the accuracy.
+The 6-dof RCID (issue 3) replaces this by a nonlinear multibody model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from forceimpedance import _validate as v
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.errors import ParameterError
+
+INNER_LOOP_KINDS = ("ideal", "first_order", "second_order")
+
+
+@strict_kwargs
+@dataclass(frozen=True)
+class InnerLoop:
+    """Model of the closed inner acceleration loop.
+
+    Parameters
+    ----------
+    kind : "ideal" or "second_order"
+    bandwidth : float
+        Natural frequency w [rad/s] of the second-order model, > 0.
+    damping : float
+        Damping ratio z [-] of the second-order model, > 0.
+    acc_limit : float
+        What the actuators can deliver [m/s^2], > 0 (inf: no limit): the acceleration
+        reference is clipped to +-acc_limit and the controller told (``F_ACT_SAT``).
+    """
+
+    kind: str = "second_order"
+    bandwidth: float = 400.0
+    damping: float = 2.0**-0.5
+    acc_limit: float = float("inf")
+
+    def __post_init__(self):
+        if self.kind not in INNER_LOOP_KINDS:
+            raise ParameterError(
+                f"inner_loop must be one of {', '.join(INNER_LOOP_KINDS)}, got {self.kind!r}"
+            )
+        object.__setattr__(self, "bandwidth", v.positive("inner_bandwidth", self.bandwidth))
+        object.__setattr__(self, "damping", v.positive("inner_damping", self.damping))
+        a = self.acc_limit
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not a > 0:
+            raise ParameterError(f"acc_limit must be > 0 [m/s^2] (inf: none), got {a!r}")
+        object.__setattr__(self, "acc_limit", float(a))
+
+    def state_space(self):
+        """Continuous (A, B) of the plant state and the row giving the acceleration.
+
+        State ``[x, v]`` (ideal), ``[x, v, a]`` (first order) or ``[x, v, a, a']`` (second
+        order); input: the held acceleration reference.
+        """
+        if self.kind == "ideal":
+            a = np.array([[0.0, 1.0], [0.0, 0.0]])
+            b = np.array([0.0, 1.0])
+            return a, b
+        w, z = self.bandwidth, self.damping
+        if self.kind == "first_order":
+            a = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -w]])
+            return a, np.array([0.0, 0.0, w])
+        a = np.array(
+            [
+                [0.0, 1.0, 0.0, 0.0],
+                [0.0, 0.0, 1.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+                [0.0, 0.0, -(w**2), -2.0 * z * w],
+            ]
+        )
+        b = np.array([0.0, 0.0, 0.0, w**2])
+        return a, b
+
+    def transfer_function(self):
+        """Gaa(s) as a python-control TransferFunction."""
+        import control as ct
+
+        if self.kind == "ideal":
+            return ct.tf([1.0], [1.0])
+        w, z = self.bandwidth, self.damping
+        if self.kind == "first_order":
+            return ct.tf([w], [1.0, w])
+        return ct.tf([w**2], [1.0, 2.0 * z * w, w**2])
+
+
+def discretize(a: np.ndarray, b: np.ndarray, dt: float, steps: int):
+    """Exact ZOH transition of ``x' = A x + B u`` after 1..steps steps of ``dt``.
+
+    Returns ``(phi, gamma)`` of shapes (steps, n, n) and (steps, n): the state after j+1
+    steps is ``phi[j] @ x0 + gamma[j] * u``.
+    """
+    n = a.shape[0]
+    aug = np.zeros((n + 1, n + 1))
+    aug[:n, :n] = a
+    aug[:n, n] = b
+    one = expm(aug * dt)
+    phi = np.empty((steps, n, n))
+    gamma = np.empty((steps, n))
+    cur = np.eye(n + 1)
+    for j in range(steps):
+        cur = one @ cur
+        phi[j] = cur[:n, :n]
+        gamma[j] = cur[:n, n]
+    return phi, gamma

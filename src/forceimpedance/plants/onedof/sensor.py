@@ -1,0 +1,53 @@
+"""A force sensor along one axis: seeded white noise, quantisation, measuring range."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from forceimpedance import _validate as v
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.errors import ParameterError
+
+
+@strict_kwargs
+@dataclass(frozen=True)
+class ForceSensor:
+    """Measured force ``clip(q(fe + noise * n_k), -range, range)``.
+
+    Parameters
+    ----------
+    noise : float
+        Standard deviation of the white noise [N], >= 0 (``n_k`` standard normal, one draw
+        per controller sample from ``numpy.random.default_rng(seed)``).
+    resolution : float
+        Quantisation step [N], >= 0 (0: none).
+    range : float
+        Measuring range [N], > 0 (inf: none); a saturated reading equals +-range.
+    seed : int
+        Seed of the noise, >= 0.
+    """
+
+    noise: float = 0.0
+    resolution: float = 0.0
+    range: float = math.inf
+    seed: int = 0
+
+    def __post_init__(self):
+        object.__setattr__(self, "noise", v.nonnegative("force_sensor.noise", self.noise))
+        object.__setattr__(
+            self, "resolution", v.nonnegative("force_sensor.resolution", self.resolution)
+        )
+        r = self.range
+        if isinstance(r, bool) or not isinstance(r, (int, float)) or not r > 0:
+            raise ParameterError(f"force_sensor.range must be > 0 (inf: none), got {r!r}")
+        object.__setattr__(self, "range", float(r))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError(f"force_sensor.seed must be an integer >= 0, got {self.seed!r}")
+
+    def pack(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(noise samples (n,) [N], (resolution, range)) for the compiled loops."""
+        draws = np.random.default_rng(self.seed).standard_normal(n) * self.noise
+        return draws, np.array([self.resolution, self.range])

@@ -1,0 +1,83 @@
+"""Elastic contact surface along one axis (eq. 7's environment)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from forceimpedance import _validate as v
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.errors import ParameterError
+
+
+@strict_kwargs
+@dataclass(frozen=True)
+class Surface:
+    """Spring (optionally with damper) acting while penetrated.
+
+    The surface lies at ``position`` (plus ``offset(t)`` when given) and is approached from
+    below (x < xe). With the penetration ``p = x - xe``, the force exerted on the end
+    effector, positive pushing back, is ``fe = max(0, Ke p + Ce p')`` while ``p > 0`` and 0
+    otherwise: the damper cannot pull, so the tool separates freely. A ``bilateral`` surface
+    bonds to the tool at the first sampled contact (glued part, suction cup) and from then
+    on gives ``fe = Ke p + Ce p'`` on both sides: it pulls back when the tool withdraws.
+
+    Parameters
+    ----------
+    stiffness : float
+        Ke [N/m], > 0.
+    position : float
+        xe [m].
+    damping : float
+        Ce [N s/m], >= 0.
+    bilateral : bool
+        Bonds at first contact, then pulls as well as pushes.
+    offset : Profile, optional
+        Motion of the surface along the axis over time [m] (added to ``position``): a hump
+        the tool slides over appears as a bump in time, an edge as a step away.
+    """
+
+    stiffness: float
+    position: float = 0.0
+    damping: float = 0.0
+    bilateral: bool = False
+    offset: object = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "stiffness", v.positive("Ke", self.stiffness))
+        object.__setattr__(self, "position", v.finite("xe", self.position))
+        object.__setattr__(self, "damping", v.nonnegative("Ce", self.damping))
+        if not isinstance(self.bilateral, bool):
+            raise ParameterError(f"bilateral must be true or false, got {self.bilateral!r}")
+        if self.offset is not None and not callable(getattr(self.offset, "sample", None)):
+            raise ParameterError(
+                f"offset must be a Profile (position over time), got {self.offset!r}"
+            )
+
+    def position_at(self, t) -> np.ndarray:
+        """Surface position xe(t) [m] at time(s) t [s]."""
+        t = np.asarray(t, dtype=float)
+        if self.offset is None:
+            return np.full(t.shape, self.position)
+        return self.position + self.offset.sample(t)[0]
+
+    def force(self, x, vel, t=None, bonded=None):
+        """Contact force [N] at position(s) ``x`` [m], velocity(ies) ``vel`` [m/s] and
+        time(s) ``t`` [s] (needed only with an offset); ``bonded`` (bool array) marks the
+        samples where a bilateral surface is bonded (default: none)."""
+        x = np.asarray(x, dtype=float)
+        xe = self.position if t is None else self.position_at(t)
+        p = x - xe
+        f = self.stiffness * p + self.damping * np.asarray(vel, dtype=float)
+        push = np.where(p > 0.0, np.maximum(f, 0.0), 0.0)
+        if self.bilateral and bonded is not None:
+            return np.where(bonded, f, push)
+        return push
+
+    def pack(self) -> np.ndarray:
+        """(Ke, Ce, bilateral) for the compiled loops."""
+        return np.array([self.stiffness, self.damping, 1.0 if self.bilateral else 0.0])
+
+
+ElasticSurface = Surface  # the name of the paper's environment (eq. 7), kept for users

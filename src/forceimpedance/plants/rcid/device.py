@@ -1,0 +1,147 @@
+"""The RCID model as a Python object: kinematics, dynamics, energy (wrappers of the kernels)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from forceimpedance.errors import ParameterError, SimulationError
+from forceimpedance.kernels import rcid_model as k
+from forceimpedance.kernels.linalg import quat_to_rot
+from forceimpedance.kernels.rcid_workspace import make_work
+from forceimpedance.plants.rcid.params import RCIDParams, pack_mass
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Platform pose in the base frame: centre-of-mass position [m], unit quaternion (w,x,y,z)."""
+
+    position: np.ndarray
+    quaternion: np.ndarray
+
+    @staticmethod
+    def from_rotvec(position, rotvec=(0.0, 0.0, 0.0)) -> Pose:
+        from scipy.spatial.transform import Rotation
+
+        xyzw = Rotation.from_rotvec(np.asarray(rotvec, dtype=float)).as_quat()
+        return Pose(np.asarray(position, dtype=float).copy(), np.roll(xyzw, 1))
+
+    def rotation(self) -> np.ndarray:
+        rot = np.empty((3, 3))
+        quat_to_rot(np.asarray(self.quaternion, dtype=float), rot)
+        return rot
+
+
+class RCID:
+    """Constant model of the device (geometry, masses) with its algorithms."""
+
+    def __init__(self, params: RCIDParams | None = None):
+        self.params = params or RCIDParams()
+        g = self.params.geometry
+        self.base = g.base_points()
+        self.plat = g.platform_points()
+        self.mp = pack_mass(self.params.mass)
+        self.gravity = np.array([0.0, 0.0, self.params.gravity])
+        self._ws = make_work()
+        self.home = Pose(g.home_position(), np.array([1.0, 0.0, 0.0, 0.0]))
+        self.home_lengths = self.inverse_kinematics(self.home)
+
+    # -- kinematics -------------------------------------------------------------------
+    def inverse_kinematics(self, pose: Pose) -> np.ndarray:
+        """Leg lengths [m]."""
+        out = np.empty(6)
+        k.inverse_kinematics(
+            np.asarray(pose.position, float), pose.rotation(), self.base, self.plat, out, self._ws
+        )
+        return out
+
+    def jacobian(self, pose: Pose) -> np.ndarray:
+        """6x6 J with leg rates = J (v, w)."""
+        r = np.empty((6, 3))
+        u = np.empty((6, 3))
+        ln = np.empty(6)
+        k.leg_vectors(np.asarray(pose.position, float), pose.rotation(), self.base, self.plat,
+                      r, u, ln)  # fmt: skip
+        jac = np.empty((6, 6))
+        k.jacobian_from_legs(r, u, jac)
+        return jac
+
+    def check_stroke(self, lengths: np.ndarray) -> None:
+        stroke = self.params.geometry.stroke
+        dev = np.asarray(lengths) - self.home_lengths
+        bad = np.flatnonzero(np.abs(dev) > stroke)
+        if bad.size:
+            i = int(bad[0])
+            raise SimulationError(
+                f"leg {i} length {lengths[i] * 1e3:.3f} mm is outside the stroke "
+                f"{self.home_lengths[i] * 1e3:.3f} +- {stroke * 1e3:g} mm: "
+                "pose outside the workspace"
+            )
+
+    def forward_kinematics(
+        self, lengths, guess: Pose | None = None, tol: float = 1e-13, max_iter: int = 30
+    ) -> Pose:
+        """Pose from leg lengths by Newton-Raphson from ``guess`` (default: home)."""
+        lengths = np.asarray(lengths, dtype=float)
+        if lengths.shape != (6,) or not np.all(np.isfinite(lengths)):
+            raise ParameterError(f"lengths must be 6 finite values, got {lengths!r}")
+        self.check_stroke(lengths)
+        guess = guess or self.home
+        c = np.array(guess.position, dtype=float)
+        q = np.array(guess.quaternion, dtype=float)
+        it = k.forward_kinematics(lengths, c, q, self.base, self.plat, tol, max_iter, self._ws)
+        if it == -1:
+            raise SimulationError("forward kinematics: singular Jacobian (pose at a singularity)")
+        if it == -2:
+            raise SimulationError(
+                f"forward kinematics did not converge to {tol:g} m in {max_iter} iterations"
+            )
+        return Pose(c, q)
+
+    # -- dynamics ---------------------------------------------------------------------
+    def terms(self, pose: Pose, v, w, gravity=None):
+        """(M, h, Q_gravity, J, leg rates) at a state."""
+        mass = np.empty((6, 6))
+        bias = np.empty(6)
+        grav = np.empty(6)
+        jac = np.empty((6, 6))
+        ldot = np.empty(6)
+        g = self.gravity if gravity is None else np.asarray(gravity, float)
+        k.dynamics_terms(np.asarray(pose.position, float), pose.rotation(),
+                         np.asarray(v, float), np.asarray(w, float), self.base, self.plat,
+                         self.mp, g, mass, bias, grav, jac, ldot, self._ws)  # fmt: skip
+        return mass, bias, grav, jac, ldot
+
+    def acceleration(self, pose: Pose, v, w, leg_force=None, wrench=None, gravity=None):
+        """Twist rate (v', w') under leg forces [N] and an external wrench at the CoM."""
+        acc = np.empty(6)
+        mass = np.empty((6, 6))
+        g = self.gravity if gravity is None else np.asarray(gravity, float)
+        f = np.zeros(6) if leg_force is None else np.asarray(leg_force, float)
+        wr = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+        ok = k.forward_dynamics(np.asarray(pose.position, float), pose.rotation(),
+                                np.asarray(v, float), np.asarray(w, float), self.base,
+                                self.plat, self.mp, g, f, wr, acc, mass, self._ws)  # fmt: skip
+        if not ok:
+            raise SimulationError("mass matrix is singular")
+        return acc
+
+    def energy(self, pose: Pose, v, w, gravity=None) -> float:
+        """Kinetic + potential energy [J] (potential of gravity g, zero at the base plane)."""
+        g = self.gravity if gravity is None else np.asarray(gravity, float)
+        mass, *_ = self.terms(pose, v, w, g)
+        xi = np.concatenate([v, w])
+        kinetic = 0.5 * xi @ mass @ xi
+        mpar = self.params.mass
+        rot = pose.rotation()
+        c = np.asarray(pose.position, float)
+        pot = -mpar.platform_mass * g @ c
+        for i in range(6):
+            a = c + rot @ self.plat[i]
+            d = a - self.base[i]
+            u = d / np.linalg.norm(d)
+            c1 = self.base[i] + mpar.lower_leg_com * u
+            c2 = a - mpar.upper_leg_com * u
+            pot -= mpar.lower_leg_mass * g @ c1 + mpar.upper_leg_mass * g @ c2
+        return float(kinetic + pot)

@@ -1,0 +1,67 @@
+"""The contact surface of the RCID scenarios: an elastic half-space with a profile.
+
+In the task frame W (z along the inward normal, x the sliding direction) the surface height
+is ``z_s(x) = z0 - incline x - hump(x) + edge(x)``:
+
+* ``hump``: raised cosine of height ``hump_height`` and base width ``hump_width`` centred at
+  ``hump_center``, protruding toward the tool: ``H (1 + cos(2 pi (x - xc)/w))/2`` inside;
+* ``edge``: the surface drops away by ``edge_drop`` for ``x > edge_x`` (contact loss);
+* ``incline``: a planar slope (a surface model error for the planned trajectory).
+
+Penetration is measured along the local normal ``n = (-z_s', 0, 1)/|.|`` (inward), as
+``delta = (z - z_s(x)) / |(-z_s', 0, 1)|``. The force on the tool is
+``F = -(Ke delta + Ce delta') n`` (never pulling), plus optional Coulomb friction
+``-mu |F_n| v_t / sqrt(|v_t|^2 + v_eps^2)`` against the tangential velocity.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from forceimpedance import _validate as v
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.kernels.rcid_surface import surface_height_many
+
+
+@strict_kwargs
+@dataclass(frozen=True)
+class Surface:
+    stiffness: float = 2e6  # N/m
+    damping: float = 0.0  # N s/m
+    friction: float = 0.0  # Coulomb coefficient
+    z0: float = 0.0  # m, height of the flat surface along W's z
+    incline: float = 0.0  # dz/dx of a planar slope (positive: rises toward the tool with x)
+    hump_height: float = 0.0  # m
+    hump_center: float = 0.0  # m along x
+    hump_width: float = 0.03  # m, base width
+    edge_x: float = math.inf  # m; surface drops for x > edge_x
+    edge_drop: float = 0.0  # m
+
+    def __post_init__(self):
+        object.__setattr__(self, "stiffness", v.positive("Ke", self.stiffness))
+        for name in ("damping", "friction", "hump_height", "edge_drop"):
+            object.__setattr__(self, name, v.nonnegative(name, getattr(self, name)))
+        for name in ("z0", "incline", "hump_center"):
+            object.__setattr__(self, name, v.finite(name, getattr(self, name)))
+        object.__setattr__(self, "hump_width", v.positive("hump_width", self.hump_width))
+        ex = float(self.edge_x)
+        if math.isnan(ex):
+            raise v.ParameterError("edge_x must be a number or inf, got nan")
+        object.__setattr__(self, "edge_x", ex)
+
+    def pack(self) -> np.ndarray:
+        return np.array(
+            [self.stiffness, self.damping, self.friction, self.z0, self.incline,
+             self.hump_height, self.hump_center, self.hump_width,
+             self.edge_x if math.isfinite(self.edge_x) else 1e300, self.edge_drop, 1e-4]
+        )  # fmt: skip
+
+    def height(self, x):
+        """Surface height z_s [m] at positions x [m] along the surface."""
+        x = np.ascontiguousarray(np.atleast_1d(np.asarray(x, dtype=float)))
+        out = np.empty_like(x)
+        surface_height_many(self.pack(), x, out)
+        return out

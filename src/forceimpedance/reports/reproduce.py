@@ -1,0 +1,80 @@
+"""The paper's two simulation cases (Fig. 6): run, plot, measure, report."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from forceimpedance.plotting.rcid import fig6_panels, time_panels
+from forceimpedance.sim.rcid import simulate_rcid
+from forceimpedance.studies.metrics import scenario_metrics
+from forceimpedance.studies.scenario import load
+
+# Acceptance thresholds (issue 3), checked and reported in metrics.md.
+CHECKS = {
+    "case1": [
+        ("hump force <= 1.15 fd", lambda m: m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]),
+        (
+            "flat force within 5 % of the impedance prediction",
+            lambda m: m["flat_force_error_pct"] <= 5.0,
+        ),
+        (
+            "tracking error < 0.05 mm from 1 s after leaving contact",
+            lambda m: m["free_space_error_after_mm"] < 0.05,
+        ),
+    ],
+    "case2": [
+        (
+            "force RMS error <= 5 % of the mean desired force",
+            lambda m: m["force_rms_error_pct"] <= 5.0,
+        ),
+        (
+            "position never beyond xd by more than 0.1 mm in contact",
+            lambda m: m["position_excess_max_mm"] <= 0.1,
+        ),
+    ],
+}
+
+
+def run_case(name: str, overrides=()):
+    sc = load(name)
+    if overrides:
+        sc = sc.with_overrides(list(overrides))
+    run = sc.build()
+    result = simulate_rcid(run)
+    return sc, run, result, scenario_metrics(result, run, sc.data.get("metrics", {}))
+
+
+def _fmt(v):
+    return f"{v:.4g}" if isinstance(v, float) and math.isfinite(v) else str(v)
+
+
+def reproduce(out: Path, overrides=()) -> dict:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = {}
+    lines = ["# Reproduction of the paper's Fig. 6", ""]
+    for name, letters, title in (
+        ("case1", "abc", "force limited impedance control"),
+        ("case2", "def", "position limited force control"),
+    ):
+        sc, run, res, m = run_case(name, overrides)
+        fig6_panels(res, out, letters, title)
+        time_panels(res, out / f"{name}_time.png", f"{name}: {title}")
+        res.to_csv(out / f"{name}.csv", every=2)
+        m["wall_time_s"] = res.meta["wall_time_s"]
+        m["simulated_s"] = float(res.t[-1] + run.rates.inner_dt)
+        metrics[name] = m
+        lines += [f"## {name}: {title}", "", sc.data.get("description", ""), "",
+                  "| metric | value |", "| --- | --- |"]  # fmt: skip
+        lines += [f"| {k} | {_fmt(v)} |" for k, v in m.items()]
+        lines += ["", "| acceptance check | result |", "| --- | --- |"]
+        for label, check in CHECKS[name]:
+            lines.append(f"| {label} | {'pass' if check(m) else 'FAIL'} |")
+        lines.append("")
+    tmp = out / "metrics.json.tmp"
+    tmp.write_text(json.dumps(metrics, indent=2, allow_nan=False))
+    tmp.replace(out / "metrics.json")
+    (out / "metrics.md").write_text("\n".join(lines))
+    return metrics

@@ -1,0 +1,238 @@
+"""Multi-rate simulation of one axis: controller -> inner loop -> plant -> surface.
+
+Timing per controller period ``Tc``: the controller samples position, velocity and contact
+force, computes the acceleration reference and holds it; the inner loop samples it every
+``Ti`` and drives the plant, whose state is advanced (exactly, see
+:mod:`forceimpedance.plants.onedof.inner_loop`) every plant step ``h``. The contact force is
+evaluated from the plant state at every plant step for the record.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from forceimpedance import _validate as v
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.controllers.base import Controller
+from forceimpedance.errors import ParameterError, SimulationError
+from forceimpedance.kernels.controller import N_STATE
+from forceimpedance.kernels.onedof import N_REC1, run_1dof
+from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
+from forceimpedance.plants.onedof.sensor import ForceSensor
+from forceimpedance.plants.onedof.surface import ElasticSurface
+from forceimpedance.sim.faults import injection
+from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.reference import Profile, as_profile
+from forceimpedance.sim.result import SimulationResult
+
+UNITS = {
+    "t": "s",
+    "x": "m",
+    "v": "m/s",
+    "a": "m/s^2",
+    "xd": "m",
+    "vd": "m/s",
+    "fd": "N",
+    "fe": "N",
+    "xe": "m",
+    "acc_ref": "m/s^2",
+    "x_ref": "m",
+    "x_delta": "m",
+    "u_push": "m",
+    "u_pull": "m",
+    "fe_meas": "N",
+    "fault": "1",
+    "force_integral": "N",
+    "engaged": "1",
+}
+
+
+def check_controller(controller: Controller, rates: Rates, label: str = "controller") -> None:
+    """A 1-axis controller whose period is the rates' controller period."""
+    if controller.n_axes != 1:
+        raise ParameterError(f"{label} must have 1 axis, got {controller.n_axes}")
+    if abs(controller.period - rates.controller_dt) > 1e-12 * rates.controller_dt:
+        raise ParameterError(
+            f"{label} period ({controller.period!r} s) must equal "
+            f"controller_dt ({rates.controller_dt!r} s)"
+        )
+
+
+def raise_for_status(status: int, controller_dt: float, pen_lim: float, label="run") -> None:
+    """SimulationError naming the time and the quantity for a non-zero kernel status."""
+    if status > 0:  # after step status - 1, i.e. at the next sample
+        t = status * controller_dt
+        raise SimulationError(f"{label} stopped at t={t:g} s: the plant state became non-finite")
+    if status < 0:
+        t = (-status - 1) * controller_dt
+        raise SimulationError(
+            f"{label} stopped at t={t:g} s: the penetration exceeded {pen_lim * 1e3:g} mm "
+            "(penetration_limit): the run diverged"
+        )
+
+
+def check_sensor_range(force_range: float, fd: np.ndarray, label: str) -> None:
+    """A force sensor whose range does not exceed the largest finite fd could not show the
+    limit being passed (a saturated reading is only a lower bound)."""
+    finite = fd[np.isfinite(fd)]
+    if finite.size and not force_range > finite.max():
+        raise ParameterError(
+            f"{label} ({force_range:g} N) must exceed the largest fd ({finite.max():g} N): "
+            "a saturated reading could not show the limit being passed"
+        )
+
+
+def controller_times(duration: float, rates: Rates) -> np.ndarray:
+    """The controller instants of a run of ``duration`` [s]."""
+    n_ctrl = int(round(duration / rates.controller_dt))
+    if n_ctrl < 1:
+        raise ParameterError(
+            f"duration ({duration!r} s) must be at least controller_dt ({rates.controller_dt!r} s)"
+        )
+    return np.arange(n_ctrl) * rates.controller_dt
+
+
+def sample_references(xd, fd, t: np.ndarray, label: str = "fd", controller=None):
+    """(xd, vd, ad, fd, fd_given) sampled at t; fd = inf (no limit) unless given, >= 0.
+
+    A controller that tracks fd as a desired force (``controller.setpoint``) needs it
+    finite."""
+    xd_s, vd_s, ad_s = as_profile("xd", xd).sample(t)
+    fd_given = isinstance(fd, Profile) or float(fd) != np.inf
+    if getattr(controller, "setpoint", False) and not fd_given:
+        raise ParameterError(
+            f"{label} must be given (a finite desired force) for the {controller.kind} "
+            "controller, got inf"
+        )
+    fd_s = as_profile("fd", fd).sample(t)[0] if fd_given else np.full(t.size, np.inf)
+    if np.any(fd_s < 0.0):
+        i = int(np.argmax(fd_s < 0.0))
+        raise ParameterError(f"{label} must be >= 0, got {float(fd_s[i])!r} N at t={t[i]:g} s")
+    return xd_s, vd_s, ad_s, fd_s, fd_given
+
+
+@strict_kwargs
+def simulate_1dof(
+    controller: Controller,
+    surface: ElasticSurface,
+    xd: Profile | float,
+    fd: Profile | float = np.inf,
+    duration: float = 1.0,
+    rates: Rates | None = None,
+    inner_loop: InnerLoop | None = None,
+    x0: float | None = None,
+    v0: float = 0.0,
+    force_sensor: ForceSensor | None = None,
+    faults=None,
+    penetration_limit: float = 1.0,
+) -> SimulationResult:
+    """Simulate one axis of ``controller`` against ``surface``.
+
+    Parameters
+    ----------
+    controller : Controller
+        A 1-axis controller whose period equals ``rates.controller_dt``; it is stepped from
+        its current state (call ``reset`` first for a fresh run).
+    surface : ElasticSurface
+    xd : Profile or float
+        Desired position [m] (with its derivatives).
+    fd : Profile or float
+        Force limit [N], >= 0 at every sample (``inf``: no limit).
+    duration : float
+        Simulated time [s], > 0.
+    rates : Rates
+        Plant step, inner-loop and controller periods (default 0.1 / 1 / 2 ms).
+    inner_loop : InnerLoop
+        Default: second order at 400 rad/s.
+    x0, v0 : float
+        Initial position [m] (default: the desired position at t = 0) and velocity [m/s].
+        The plant starts with zero acceleration.
+    force_sensor : ForceSensor
+        The measured force the controller sees (default: exact).
+    faults : sequence of Fault
+        Injected sensor faults (:class:`forceimpedance.sim.faults.Fault`); the controller's
+        fault bits are recorded as ``fault``.
+    penetration_limit : float
+        [m], > 0: a run whose penetration (or, bonded, its magnitude) passes it stops with
+        a SimulationError (default 1 m: beyond any physical contact, soft foam included).
+    """
+    rates = rates or Rates()
+    inner_loop = inner_loop or InnerLoop()
+    duration = v.positive("duration", duration)
+    check_controller(controller, rates)
+    m_inner = rates.plant_per_inner
+    m_ctrl = rates.inner_per_controller
+    t_ctrl = controller_times(duration, rates)
+    n_ctrl = t_ctrl.size
+    xd_p = as_profile("xd", xd)
+    xd_s, vd_s, ad_s, fd_s, fd_given = sample_references(xd, fd, t_ctrl, controller=controller)
+    pen_lim = v.positive("penetration_limit", penetration_limit)
+    sensor = force_sensor or ForceSensor()
+    check_sensor_range(sensor.range, fd_s, "force_sensor.range")
+    fnoise, fsens = sensor.pack(n_ctrl)
+    inj = injection(faults, t_ctrl)
+
+    a_mat, b_vec = inner_loop.state_space()
+    phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
+    nz = a_mat.shape[0]
+    z = np.zeros(nz)
+    z[0] = xd_s[0] if x0 is None else v.finite("x0", x0)
+    z[1] = v.finite("v0", v0)
+
+    n_rec = n_ctrl * m_ctrl * m_inner
+    states = np.empty((n_rec, nz))
+    acc_cmd = np.empty(n_rec)
+    ctrl_out = np.empty((n_ctrl, N_REC1))
+    ctrl_state = np.empty((n_ctrl, N_STATE))
+    xe_s = surface.position_at(t_ctrl)
+    status = run_1dof(controller.params, controller.state_array, phi, gam, z, xd_s, vd_s, ad_s,
+                      fd_s, surface.pack(), xe_s, fnoise, fsens, inj, inner_loop.acc_limit,
+                      pen_lim, m_ctrl, True, states, acc_cmd, ctrl_out, ctrl_state)  # fmt: skip
+    raise_for_status(status, rates.controller_dt, pen_lim)
+    Ke = surface.stiffness
+
+    t = np.arange(n_rec) * rates.plant_dt
+    per = m_ctrl * m_inner
+    xs = states[:, 0]
+    vs = states[:, 1]
+    acc = states[:, 2] if nz > 2 else acc_cmd
+    xe_all = surface.position_at(t)
+    bonded = None
+    if surface.bilateral:  # bonded from the first controller instant in contact on
+        touch = np.flatnonzero(ctrl_out[:, 0] > xe_s)
+        bonded = np.zeros(n_rec, dtype=bool)
+        if touch.size:
+            bonded[int(touch[0]) * per :] = True
+    fe_all = surface.force(xs, vs, t, bonded)
+    hold = np.repeat
+    signals = {
+        "t": t,
+        "x": xs.copy(),
+        "v": vs.copy(),
+        "a": acc.copy(),
+        "xd": xd_p.sample(t)[0],
+        "vd": xd_p.sample(t)[1],
+        "fe": fe_all,
+        "xe": xe_all,
+        "acc_ref": hold(ctrl_out[:, 2], per),
+        "x_ref": hold(ctrl_out[:, 3], per),
+        "x_delta": hold(ctrl_state[:, 0], per),
+        "u_push": hold(ctrl_state[:, 2], per),
+        "u_pull": hold(ctrl_state[:, 3], per),
+        "fe_meas": hold(ctrl_out[:, 4], per),
+        "fault": hold(ctrl_out[:, 5], per),
+        "force_integral": hold(ctrl_state[:, 4], per),
+        "engaged": hold(ctrl_state[:, 5], per),
+    }
+    if fd_given:
+        signals["fd"] = hold(fd_s, per)
+    meta = {
+        "controller": controller.kind,
+        "plant_dt": rates.plant_dt,
+        "inner_dt": rates.inner_dt,
+        "controller_dt": rates.controller_dt,
+        "inner_loop": inner_loop.kind,
+        "Ke": Ke,
+        "xe": surface.position,
+    }
+    return SimulationResult(signals, {k: UNITS[k] for k in signals}, meta)

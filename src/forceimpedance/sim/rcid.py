@@ -1,0 +1,349 @@
+"""Run the RCID: set up arrays for :func:`simkernel.run_loop` and wrap its record."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.controllers import build_controller
+from forceimpedance.controllers.gains import ContactSwitch, ForcePI, Impedance
+from forceimpedance.errors import ParameterError, SimulationError
+from forceimpedance.kernels import rcid_loop as sk
+from forceimpedance.kernels.jit import launch
+from forceimpedance.kernels.rcid_workspace import make_work, make_work_stack
+from forceimpedance.plants.rcid.device import RCID
+from forceimpedance.plants.rcid.observer import gains as observer_gains
+from forceimpedance.plants.rcid.params import RCIDParams
+from forceimpedance.plants.rcid.sensors import draw_noise, sensor_table
+from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
+from forceimpedance.sim.onedof import check_sensor_range
+from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.reference import Waypoints
+from forceimpedance.sim.result import SimulationResult
+
+
+@strict_kwargs
+@dataclass(frozen=True)
+class RCIDTask:
+    """What the RCID is asked to do, in the surface frame W.
+
+    ``x`` and ``z``: tool-tip reference along the surface and along the inward normal
+    (Waypoints, [m]); the industrial robot carries the RCID base along ``x`` so that the tip
+    would be at ``z_tip_home`` with the RCID at home (default: the reference at t = 0, so
+    the run starts on its reference); the RCID does the fine motion.
+    ``fd``: force limit along the normal (Waypoints, [N]); ``fd_tangential`` [N] and
+    ``fd_torque`` [N m] limit the other axes.
+    """
+
+    x: Waypoints
+    z: Waypoints
+    fd: Waypoints
+    z_tip_home: float | None = None
+    fd_tangential: float = 100.0
+    fd_torque: float = 5.0
+    duration: float = 10.0
+
+
+@strict_kwargs
+@dataclass(frozen=True)
+class RCIDRun:
+    """Everything a run needs (the scenario, built)."""
+
+    task: RCIDTask
+    surface: Surface
+    free: Impedance
+    contact: Impedance
+    KF: tuple | float = 40.0
+    alpha: float = 0.25
+    rates: Rates = Rates()
+    device: RCIDParams = RCIDParams()
+    seed: int = 0
+    penetration_limit: float = 5e-3  # m, beyond this the run stops as diverged
+    controller: str = "force_impedance"  # or a baseline, see controllers.CONTROLLERS
+    force_pi: ForcePI | None = None  # the baselines' force loop (default: theirs)
+    switch: ContactSwitch | None = None  # the baselines' contact switch (default: theirs)
+    faults: tuple = ()  # injected sensor faults (forceimpedance.sim.faults.Fault)
+
+
+# The baselines' force-controlled axes on the RCID. The hybrid and force-tracking controllers
+# control the normal force only (the tangential axes and the orientation keep position
+# control: a force-controlled x would let the robot's sliding carry the platform off its
+# stroke); the parallel controller acts on the whole force vector, desired (0, 0, fd), as
+# Chiaverini and Sciavicco formulate it, which is what makes it drift along an inclined
+# surface.
+FORCE_AXES = {
+    "hybrid": (False, False, True, False, False, False),
+    "force_tracking": (False, False, True, False, False, False),
+    "parallel": (True, True, True, False, False, False),
+}
+
+
+def _waypoint_arrays(profiles):
+    """Pack three Waypoints: times (3, k), (values, rates) (2, 3, k), counts (3,)."""
+    k = max(len(p.times) for p in profiles)
+    bt = np.zeros((3, k))
+    bv = np.zeros((2, 3, k))
+    bn = np.zeros(3, dtype=np.int64)
+    for a, p in enumerate(profiles):
+        n = len(p.times)
+        bt[a, :n] = p.times
+        bv[0, a, :n] = p.values
+        bv[1, a, :n] = p.rates
+        bt[a, n:] = p.times[-1] + np.arange(1, k - n + 1)
+        bv[0, a, n:] = p.values[-1]
+        bn[a] = n
+    return bt, bv, bn
+
+
+def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> dict:
+    """Validate a run and build the arguments of :func:`simkernel.run_loop` (by name)."""
+    rates = run.rates
+    dev = RCID(run.device)
+    inner_dt = run.device.inner_loop.period
+    if abs(inner_dt - rates.inner_dt) > 1e-12:
+        raise ParameterError(
+            f"inner_loop.period ({inner_dt!r} s) must equal rates.inner_dt ({rates.inner_dt!r} s)"
+        )
+    check_plant_step(dev, rates.plant_dt, run.surface.stiffness)
+    task = run.task
+    n_inner = int(round(task.duration / rates.inner_dt))
+    if n_inner < 2:
+        raise ParameterError(
+            f"duration must cover at least two inner periods, got {task.duration!r}"
+        )
+    m_ctrl = rates.inner_per_controller
+    n_ctrl = (n_inner + m_ctrl - 1) // m_ctrl
+    tc = np.arange(n_ctrl) * rates.controller_dt
+
+    geo = run.device.geometry
+    tip_home = geo.home_position() + geo.tool_offset()
+    # robot base: follows x, holds the home tip at z_tip_home
+    base_x = Waypoints(task.x.times, tuple(np.array(task.x.values) - tip_home[0]), task.x.rates)
+    base_y = Waypoints((0.0,), (-tip_home[1],))
+    z_home = task.z.values[0] if task.z_tip_home is None else task.z_tip_home
+    base_z = Waypoints((0.0,), (z_home - tip_home[2],))
+    bt, bv, bn = _waypoint_arrays((base_x, base_y, base_z))
+
+    xd = np.zeros((n_ctrl, 6))
+    vd = np.zeros((n_ctrl, 6))
+    ad = np.zeros((n_ctrl, 6))
+    xd[:, 0], vd[:, 0], ad[:, 0] = task.x.sample(tc)
+    xd[:, 2], vd[:, 2], ad[:, 2] = task.z.sample(tc)
+    fd = np.zeros((n_ctrl, 6))
+    fd[:, 2] = task.fd.sample(tc)[0]
+    if np.any(fd[:, 2] < 0.0):
+        i = int(np.argmax(fd[:, 2] < 0.0))
+        raise ParameterError(f"fd must be >= 0, got {float(fd[i, 2])!r} N at t={tc[i]:g} s")
+    ctrl = build_controller(
+        run.controller, rates.controller_dt, run.free, run.contact, KF=run.KF, alpha=run.alpha,
+        force_pi=run.force_pi, switch=run.switch,
+        force_axes=FORCE_AXES.get(run.controller, False),
+    )  # fmt: skip
+    if ctrl.setpoint:  # fd is the desired force: along the normal only
+        fd[:, 0] = fd[:, 1] = 0.0
+    else:  # fd limits every axis
+        fd[:, 0] = fd[:, 1] = task.fd_tangential
+        fd[:, 3:] = task.fd_torque
+    if ctrl.n_axes != 6:
+        raise ParameterError(f"the RCID needs 6-axis gains, got {ctrl.n_axes}")
+
+    # initial state: home pose, at rest, legs holding the platform against gravity
+    y = np.zeros(sk.N_Y)
+    y[0:3] = dev.home.position
+    y[3:7] = dev.home.quaternion
+    mass, bias, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
+    y[13:19] = np.linalg.solve(jac.T, -grav)
+
+    if run.device.sensors.enabled:
+        check_sensor_range(run.device.sensors.force_range, fd[:, 2], "sensors.force_range")
+    inj = injection(run.faults, np.arange(n_inner) * rates.inner_dt)
+    if np.any(inj.astype(np.int64) & INJ_POSITION_NAN):
+        raise ParameterError(
+            "fault kind position_nan is not available on the RCID (the pose comes from the "
+            "leg sensors through forward kinematics); use force_nan, force_inf or force_dropout"
+        )
+    act = run.device.actuators
+    il = run.device.inner_loop
+    l1, l2 = observer_gains(run.device.observer.bandwidth, rates.inner_dt)
+    return {
+        "y": y, "n_inner": n_inner, "m_plant": rates.plant_per_inner, "m_ctrl": m_ctrl,
+        "h": rates.plant_dt, "ti": rates.inner_dt, "base": dev.base, "plat": dev.plat,
+        "rtool": geo.tool_offset(), "mp": dev.mp, "g": dev.gravity,
+        "act": np.array([act.bandwidth, act.force_max, 2.0 * act.force_max / 2**act.dac_bits]),
+        "sens": sensor_table(run.device.sensors), "noise": draw_noise(run.seed, n_inner),
+        "inner": np.array([il.integral_gain, il.feedforward, il.reference_filter]),
+        "obs": np.array([l1, l2]), "cp": ctrl.params.copy(), "cs": ctrl.state_array.copy(),
+        "xd": xd, "vd": vd, "ad": ad, "fd": fd, "bt": bt, "bv": bv, "bn": bn,
+        "sp": run.surface.pack(), "pen_limit": run.penetration_limit,
+        "lhome": dev.home_lengths, "stroke": geo.stroke,
+        "inject": np.zeros((1, 6)) if inject is None else np.ascontiguousarray(inject, float),
+        "use_inject": inject is not None, "inj": inj,
+        "ft_range": run.device.sensors.force_range if run.device.sensors.enabled else math.inf,
+    }  # fmt: skip
+
+
+# The order of run_loop's arguments (after y .. stroke comes rec, ws, inject, use_inject).
+LOOP_ARGS = (
+    "y", "n_inner", "m_plant", "m_ctrl", "h", "ti", "base", "plat", "rtool", "mp", "g", "act",
+    "sens", "noise", "inner", "obs", "cp", "cs", "xd", "vd", "ad", "fd", "bt", "bv", "bn", "sp",
+    "pen_limit", "lhome", "stroke",
+)  # fmt: skip
+
+
+def _raise_for(status: int, tick: int, run: RCIDRun, label: str = "RCID run") -> None:
+    if status == sk.STATUS_OK:
+        return
+    what = {
+        sk.STATUS_NONFINITE: "the plant state became non-finite",
+        sk.STATUS_PENETRATION: f"the penetration exceeded {run.penetration_limit * 1e3:g} mm",
+        sk.STATUS_FK: "forward kinematics or the force distribution became singular",
+        sk.STATUS_STROKE: f"a leg left its stroke of +-{run.device.geometry.stroke * 1e3:g} mm",
+    }[status]
+    raise SimulationError(f"{label} stopped at t={tick * run.rates.inner_dt:.4f} s: {what}")
+
+
+@strict_kwargs
+def simulate_rcid(
+    run: RCIDRun, inject: np.ndarray | None = None, rec_every: int = 1
+) -> SimulationResult:
+    """Simulate the RCID task; returns named signals at the inner-loop rate (every
+    ``rec_every``-th tick).
+
+    ``inject`` (n_controller_steps, 6): added to the controller's task acceleration
+    reference (used to measure the inner loop)."""
+    a = prepare_rcid(run, inject)
+    rec = np.zeros(((a["n_inner"] + rec_every - 1) // rec_every, sk.N_REC))
+    t0 = time.perf_counter()
+    out = np.zeros(2, dtype=np.int64)
+    launch(sk.run_loop_single, *(a[k] for k in LOOP_ARGS), rec, make_work(), a["inject"],
+            a["use_inject"], rec_every, a["inj"], a["ft_range"], out)  # fmt: skip
+    status, tick = int(out[0]), int(out[1])
+    wall = time.perf_counter() - t0
+    _raise_for(status, tick, run)
+    return _result(rec, run, wall)
+
+
+@strict_kwargs
+def simulate_rcid_batch(runs: list[RCIDRun], rec_every: int = 10) -> list[SimulationResult]:
+    """Simulate N runs in one compiled call (members in parallel); each member gives the
+    bits of :func:`simulate_rcid` with the same run and ``rec_every``. The runs must share
+    their duration and rates."""
+    if not runs:
+        raise ParameterError("runs must hold at least one run, got none")
+    if int(rec_every) < 1:
+        raise ParameterError(f"rec_every must be >= 1, got {rec_every!r}")
+    prepared = [prepare_rcid(r) for r in runs]
+    first = prepared[0]
+    for i, a in enumerate(prepared[1:], start=1):
+        for key in ("n_inner", "m_plant", "m_ctrl", "h", "ti"):
+            if a[key] != first[key]:
+                raise ParameterError(
+                    f"runs[{i}] differs from runs[0] in {key} ({a[key]!r} vs {first[key]!r}): "
+                    "a batch shares its duration and rates"
+                )
+    k = max(a["bt"].shape[1] for a in prepared)
+    for a in prepared:  # pad the robot waypoints to a common length (held end values)
+        n = a["bt"].shape[1]
+        if n < k:
+            last_t = a["bt"][:, -1:]
+            a["bt"] = np.concatenate([a["bt"], last_t + np.arange(1, k - n + 1)], axis=1)
+            a["bv"] = np.concatenate(
+                [a["bv"], np.repeat(a["bv"][:, :, -1:], k - n, axis=2)], axis=2
+            )
+            a["bv"][1, :, n:] = 0.0
+
+    def stack(key):
+        return np.ascontiguousarray(np.stack([np.asarray(a[key]) for a in prepared]))
+
+    n_rec = (first["n_inner"] + rec_every - 1) // rec_every
+    rec = np.zeros((len(runs), n_rec, sk.N_REC))
+    status = np.zeros(len(runs), dtype=np.int64)
+    ticks = np.zeros(len(runs), dtype=np.int64)
+    per_member = ("y", "base", "plat", "rtool", "mp", "g", "act", "sens", "noise", "inner",
+                  "obs", "cp", "cs", "xd", "vd", "ad", "fd", "bt", "bv", "bn", "sp",
+                  "pen_limit", "lhome", "stroke")  # fmt: skip
+    t0 = time.perf_counter()
+    launch(
+        sk.run_loop_batch,
+        *(stack(key) for key in per_member), first["n_inner"], first["m_plant"],
+        first["m_ctrl"], first["h"], first["ti"], rec, make_work_stack(len(runs)), rec_every,
+        status, ticks, stack("inj"), stack("ft_range"),
+    )  # fmt: skip
+    wall = time.perf_counter() - t0
+    out = []
+    for i, r in enumerate(runs):
+        _raise_for(int(status[i]), int(ticks[i]), r, f"batch member {i}")
+        out.append(_result(rec[i], r, wall / len(runs)))
+    return out
+
+
+# The explicit integrator must resolve the bare contact mode of the platform on the surface,
+# w = sqrt(Ke / m). At w h = 1 classical RK4 damps an oscillation by 0.6 % per step (a
+# numerical damping ratio of 0.006, small beside the contact modes' 0.01 to 0.3); at w h = 2.4
+# it halves it every step and would show stiff contacts as stable when they are not.
+MAX_CONTACT_W_H = 1.0
+
+
+def check_plant_step(dev: RCID, plant_dt: float, stiffness: float) -> None:
+    """Raise ParameterError when plant_dt cannot resolve the bare contact mode."""
+    mass, *_ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
+    m = min(1.0 / np.diag(np.linalg.inv(mass))[:3])
+    w = math.sqrt(stiffness / m)
+    if w * plant_dt > MAX_CONTACT_W_H:
+        raise ParameterError(
+            f"rates.plant_dt ({plant_dt:g} s) is too coarse for surface.stiffness "
+            f"({stiffness:g} N/m): the bare contact mode sqrt(Ke/m) = {w:.0f} rad/s needs "
+            f"plant_dt <= {MAX_CONTACT_W_H / w:.3g} s"
+        )
+
+
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+
+
+def _result(rec: np.ndarray, run: RCIDRun, wall: float) -> SimulationResult:
+    sig = {"t": rec[:, sk.R_T]}
+    units = {"t": "s"}
+
+    def put(name, col, unit):
+        sig[name] = rec[:, col]  # a view: rec lives as long as the result
+        units[name] = unit
+
+    for a, ax in enumerate("xyz"):
+        put(f"tip_{ax}", sk.R_TIP + a, "m")
+        put(f"tip_v{ax}", sk.R_TIPV + a, "m/s")
+        put(f"fe_{ax}", sk.R_FE + a, "N")
+        put(f"base_{ax}", sk.R_BASE + a, "m")
+        put(f"xd_{ax}", sk.R_XD + a, "m")
+        put(f"rot_{ax}", sk.R_ORI + a, "rad")
+        put(f"tip_a{ax}", sk.R_TIPA + a, "m/s^2")
+        put(f"tip_alpha{ax}", sk.R_TIPA + 3 + a, "rad/s^2")
+    for i, ax in enumerate(AXES):
+        unit = "m" if i < 3 else "rad"
+        put(f"fe_meas_{ax}", sk.R_FEM + i, "N" if i < 3 else "N m")
+        put(f"xhat_{ax}", sk.R_XH + i, unit)
+        put(f"vhat_{ax}", sk.R_VH + i, unit + "/s")
+        put(f"acc_ref_{ax}", sk.R_ACC + i, unit + "/s^2")
+        put(f"u_push_{ax}", sk.R_UP + i, unit)
+        put(f"u_pull_{ax}", sk.R_UL + i, unit)
+        put(f"x_delta_{ax}", sk.R_XDL + i, unit)
+        put(f"leg_force_{i}", sk.R_LEGF + i, "N")
+    put("penetration", sk.R_PEN, "m")
+    put("fd", sk.R_FD, "N")
+    put("fault_z", sk.R_FAULT, "1")
+    put("fault_any", sk.R_FAULT_ANY, "1")
+    sig["surface_z"] = run.surface.height(sig["tip_x"])
+    units["surface_z"] = "m"
+    meta = {
+        "plant_dt": run.rates.plant_dt,
+        "inner_dt": run.rates.inner_dt,
+        "controller_dt": run.rates.controller_dt,
+        "Ke": run.surface.stiffness,
+        "seed": run.seed,
+        "wall_time_s": wall,
+    }
+    return SimulationResult(sig, units, meta)

@@ -1,0 +1,360 @@
+"""`fic compare`: every controller on every case of a contact benchmark suite.
+
+A suite (TOML, :mod:`forceimpedance.suites`) lists cases on the 1-dof plant (built here from
+a few keys) and on the RCID (a registered scenario with overrides). Each case runs with each
+controller of :data:`~forceimpedance.controllers.CONTROLLERS`; the metrics come from the
+result objects (:func:`contact_metrics`). A run that stops (a leg off its stroke, a
+penetration beyond the limit) is a result too: its status says why, its metrics are empty.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import math
+import tomllib
+import warnings
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from forceimpedance.controllers import CONTROLLERS, build_controller
+from forceimpedance.controllers.gains import paper_impedance
+from forceimpedance.errors import ParameterError, SimulationError, StabilityWarning
+from forceimpedance.plants.onedof.inner_loop import InnerLoop
+from forceimpedance.plants.onedof.sensor import ForceSensor
+from forceimpedance.plants.onedof.surface import ElasticSurface
+from forceimpedance.sim.onedof import simulate_1dof
+from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.reference import Waypoints
+from forceimpedance.studies import scenario
+from forceimpedance.studies.metrics import CONTACT_N
+
+CASE_KEYS_1DOF = {
+    "stiffness", "surface_position", "approach_speed", "depth", "fd", "noise", "retract_at",
+    "duration", "steady", "free", "offset_times", "offset", "bilateral", "start",
+}  # fmt: skip
+CASE_KEYS_COMMON = {"name", "description", "plant", "quick", "steady", "free"}
+CASE_KEYS_RCID = {"scenario", "set"}
+T_START = 0.2  # s, when the approach starts
+RETRACT_SPEED = 0.01  # m/s
+CAP_MARGIN = (0.05, 1.0)  # a cap violation: fe > fd (1 + 5 %) + 1 N (noise, quantisation)
+SETTLE_BAND = 0.05  # settled: within 5 % of the steady force (at least +-1 N)
+CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    plant: str
+    data: dict
+    description: str = ""
+    quick: bool = False
+
+
+def suite_path(name: str) -> Path:
+    p = Path(name)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ParameterError(f"suite file {name!r} does not exist")
+        return p
+    path = resources.files("forceimpedance.studies") / "suites" / f"{name}.toml"
+    if not path.is_file():
+        raise ParameterError(f"unknown suite {name!r}; shipped: contact")
+    return Path(str(path))
+
+
+def load_suite(name: str = "contact") -> list[Case]:
+    """The cases of a suite, defaults merged and keys checked."""
+    path = suite_path(name)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path} is not valid TOML: {exc}") from None
+    for key in data:
+        if key not in {"name", "description", "defaults", "case"}:
+            raise ParameterError(
+                f"unknown key '{key}' in {path.name}; allowed: case, defaults, description, name"
+            )
+    defaults = data.get("defaults", {})
+    for key in defaults:
+        if key not in CASE_KEYS_1DOF:
+            raise ParameterError(
+                f"unknown key '{key}' in [defaults] of {path.name}; allowed: "
+                f"{', '.join(sorted(CASE_KEYS_1DOF))}"
+            )
+    cases = []
+    seen = set()
+    for i, raw in enumerate(data.get("case", [])):
+        plant = raw.get("plant", "1dof")
+        if plant not in ("1dof", "rcid"):
+            raise ParameterError(f"case[{i}].plant must be '1dof' or 'rcid', got {plant!r}")
+        allowed = CASE_KEYS_COMMON | (CASE_KEYS_1DOF if plant == "1dof" else CASE_KEYS_RCID)
+        for key in raw:
+            if key not in allowed:
+                raise ParameterError(
+                    f"unknown key '{key}' in case[{i}] of {path.name} ({plant}); allowed: "
+                    f"{', '.join(sorted(allowed))}"
+                )
+        name = raw.get("name")
+        if not isinstance(name, str) or not name or name in seen:
+            raise ParameterError(f"case[{i}].name must be a new non-empty string, got {name!r}")
+        seen.add(name)
+        merged = {**defaults, **raw} if plant == "1dof" else dict(raw)
+        cases.append(Case(name, plant, merged, raw.get("description", ""), bool(raw.get("quick"))))
+    if not cases:
+        raise ParameterError(f"{path.name} defines no [[case]]")
+    return cases
+
+
+# -- 1-dof cases ---------------------------------------------------------------------------
+def _num(case: Case, key: str) -> float:
+    return scenario._num(f"case {case.name}: {key}", case.data.get(key))
+
+
+def reference_1dof(case: Case) -> Waypoints:
+    """Approach at constant speed to the depth, hold, withdraw to the start."""
+    speed = _num(case, "approach_speed")
+    depth = _num(case, "depth")
+    t_retract = _num(case, "retract_at")
+    start = _num(case, "start")
+    if not start < depth:
+        raise ParameterError(f"case {case.name}: start ({start!r} m) must be < depth ({depth!r})")
+    if speed <= 0:
+        raise ParameterError(f"case {case.name}: approach_speed must be > 0, got {speed!r}")
+    # constant-speed segment with 20 ms quintic blends at both ends
+    blend = 0.02
+    t1 = T_START + blend
+    t2 = T_START + (depth - start) / speed
+    t3 = t2 + blend
+    t_back = (depth - start) / RETRACT_SPEED
+    if not t3 < t_retract:
+        raise ParameterError(
+            f"case {case.name}: retract_at ({t_retract:g} s) must come after the approach "
+            f"ends at {t3:g} s"
+        )
+    x1 = start + 0.5 * speed * blend
+    x2 = depth - 0.5 * speed * blend
+    return Waypoints(
+        (T_START, t1, t2, t3, t_retract, t_retract + t_back),
+        (start, x1, x2, depth, depth, start),
+        (0.0, speed, speed, 0.0, 0.0, 0.0),
+    )
+
+
+def run_1dof_case(case: Case, controller: str):
+    d = case.data
+    rates = Rates(1e-4, 1e-3, 2e-3)
+    imp = paper_impedance(1)
+    ctrl = build_controller(controller, rates.controller_dt, imp, imp)
+    offset = None
+    if "offset" in d:
+        offset = Waypoints(tuple(d.get("offset_times", ())), tuple(d["offset"]))
+    surface = ElasticSurface(
+        _num(case, "stiffness"), _num(case, "surface_position"),
+        bilateral=d.get("bilateral", False), offset=offset,
+    )  # fmt: skip
+    sensor = ForceSensor(noise=_num(case, "noise"), seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StabilityWarning)
+        r = simulate_1dof(
+            ctrl, surface, reference_1dof(case), fd=_num(case, "fd"),
+            duration=_num(case, "duration"), rates=rates, inner_loop=InnerLoop("ideal"),
+            force_sensor=sensor,
+        )  # fmt: skip
+    return r.t, r.fe, r.signals["fd"], r.x, r.xd, None
+
+
+def run_rcid_case(case: Case, controller: str):
+    sc = scenario.load(case.data.get("scenario", ""))
+    sets = case.data.get("set", [])
+    if not isinstance(sets, list):
+        raise ParameterError(f"case {case.name}: set must be a list of key=value, got {sets!r}")
+    if sets:
+        sc = sc.with_overrides(list(sets))
+    run = dataclasses.replace(sc.build(), controller=controller)
+    from forceimpedance.sim.rcid import simulate_rcid
+
+    r = simulate_rcid(run, rec_every=2)
+    drift = np.abs(r.tip_x - r.xd_x)
+    return r.t, r.fe_z, r.fd, r.tip_z, r.xd_z, drift
+
+
+# -- metrics -------------------------------------------------------------------------------
+def _window(t, w, name):
+    if w is None:
+        return None
+    if not (isinstance(w, list) and len(w) == 2):
+        raise ParameterError(f"{name} must be [t0, t1] in s, got {w!r}")
+    m = (t >= float(w[0])) & (t <= float(w[1]))
+    if not m.any():
+        raise ParameterError(f"{name} [{w[0]}, {w[1]}] s holds no sample of the run")
+    return m
+
+
+def contact_metrics(t, fe, fd, x, xd, steady, free=None, drift=None) -> dict:
+    """Metrics of one run (arrays at a common rate; ``x`` along the force axis, inward).
+
+    impact_peak_N: largest force in the 0.3 s after first contact; overshoot_N: largest
+    excess of the force over fd; cap_violations / cap_violation_s: episodes and total time
+    with fe > fd (1 + 5 %) + 1 N; settling_s: from first contact to the last exit from the
+    +-5 % (>= 1 N) band about the steady force, taken up to the end of the steady window;
+    steady_force_error_N: mean (fe - fd) over the steady window; chatter_N: RMS of the
+    force minus its 20 ms moving mean over the steady window; beyond_xd_mm: largest
+    (x - xd) in contact; drift_mm: largest tangential error over the steady window (RCID);
+    free_error_mm: largest |x - xd| over the free window. Undefined metrics are None."""
+    dt = float(t[1] - t[0])
+    ms = _window(t, steady, "steady")
+    mf = _window(t, free, "free")
+    contact = fe > CONTACT_N
+    out: dict = {}
+    if contact.any():
+        i0 = int(np.argmax(contact))
+        t0 = t[i0]
+        out["impact_peak_N"] = float(fe[(t >= t0) & (t <= t0 + 0.3)].max())
+        out["beyond_xd_mm"] = 1e3 * float(np.max((x - xd)[contact]))
+    else:
+        out["impact_peak_N"] = 0.0
+        out["beyond_xd_mm"] = None
+    out["force_max_N"] = float(fe.max())
+    out["force_min_N"] = float(fe.min())
+    out["overshoot_N"] = max(0.0, float(np.max(fe - fd)))
+    over = fe > fd * (1.0 + CAP_MARGIN[0]) + CAP_MARGIN[1]
+    out["cap_violations"] = int(np.count_nonzero(over[1:] & ~over[:-1]) + int(over[0]))
+    out["cap_violation_s"] = float(np.count_nonzero(over) * dt)
+    f_ss = float(fe[ms].mean())
+    out["steady_force_N"] = f_ss
+    out["steady_force_error_N"] = float(np.mean(fe[ms] - fd[ms]))
+    if contact.any():
+        end = int(np.flatnonzero(ms)[-1])
+        band = SETTLE_BAND * max(abs(f_ss), 20.0)
+        outside = np.flatnonzero(np.abs(fe[i0 : end + 1] - f_ss) > band)
+        out["settling_s"] = float(outside[-1] + 1) * dt if outside.size else 0.0
+    else:
+        out["settling_s"] = None
+    n = max(1, int(round(CHATTER_WINDOW / dt)))
+    seg = fe[ms]
+    if seg.size > n:
+        smooth = np.convolve(seg, np.ones(n) / n, mode="valid")
+        lo = (n - 1) // 2
+        out["chatter_N"] = float(np.sqrt(np.mean((seg[lo : lo + smooth.size] - smooth) ** 2)))
+    else:
+        out["chatter_N"] = None
+    out["drift_mm"] = None if drift is None else 1e3 * float(drift[ms].max())
+    out["free_error_mm"] = None if mf is None else 1e3 * float(np.abs(x - xd)[mf].max())
+    return out
+
+
+METRICS = (
+    "impact_peak_N", "overshoot_N", "cap_violations", "cap_violation_s", "settling_s",
+    "steady_force_N", "steady_force_error_N", "chatter_N", "beyond_xd_mm", "drift_mm",
+    "free_error_mm", "force_max_N", "force_min_N",
+)  # fmt: skip
+
+
+def run_case(case: Case, controller: str) -> dict:
+    """One row of the table: case, controller, status and metrics."""
+    row = {"case": case.name, "plant": case.plant, "controller": controller}
+    try:
+        run = run_1dof_case if case.plant == "1dof" else run_rcid_case
+        t, fe, fd, x, xd, drift = run(case, controller)
+    except SimulationError as exc:
+        row["status"] = str(exc).split(": ", 1)[-1]
+        row.update(dict.fromkeys(METRICS))
+        row["_trace"] = None
+        return row
+    row["status"] = "ok"
+    row.update(contact_metrics(t, fe, fd, x, xd, case.data.get("steady"), case.data.get("free"),
+                               drift))  # fmt: skip
+    row["_trace"] = (t, fe, fd)
+    return row
+
+
+def run_suite(suite: str = "contact", quick: bool = False, controllers=None,
+              progress=None) -> list[dict]:  # fmt: skip
+    cases = load_suite(suite)
+    if quick:
+        cases = [c for c in cases if c.quick]
+    names = list(CONTROLLERS) if controllers is None else list(controllers)
+    for n in names:
+        if n not in CONTROLLERS:
+            raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {n!r}")
+    rows = []
+    for c in cases:
+        for n in names:
+            rows.append(run_case(c, n))
+            if progress:
+                progress(len(rows), len(cases) * len(names), f"{c.name} / {n}")
+    return rows
+
+
+# -- output --------------------------------------------------------------------------------
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            raise ParameterError(f"non-finite metric {v!r}")
+        return f"{v:.4g}"
+    return str(v)
+
+
+def write_csv(rows: list[dict], path: Path) -> None:
+    cols = ["case", "plant", "controller", "status", *METRICS]
+    tmp = path.with_suffix(".csv.part")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([_fmt(r.get(c)) for c in cols])
+    tmp.replace(path)
+
+
+MD_COLUMNS = (
+    ("impact_peak_N", "impact [N]"), ("overshoot_N", "over fd [N]"),
+    ("cap_violation_s", "cap viol. [s]"), ("settling_s", "settle [s]"),
+    ("steady_force_N", "steady f [N]"), ("chatter_N", "chatter [N]"),
+    ("beyond_xd_mm", "beyond xd [mm]"), ("drift_mm", "drift [mm]"),
+    ("free_error_mm", "free err [mm]"),
+)  # fmt: skip
+
+
+def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
+    lines = [
+        "# Contact benchmarks",
+        "",
+        f"Generated by `{command}`; do not edit by hand.",
+        "",
+        "Every case runs with every controller on the same plant, sensors and references. "
+        "fd is the force limit of the force-impedance controller and the desired force of "
+        "the baselines (hybrid, parallel, force-tracking). Metrics (definitions in "
+        "`forceimpedance.studies.compare.contact_metrics`): impact = largest force in the 0.3 s after "
+        "first contact; over fd = largest excess over fd; cap viol. = time with "
+        "fe > 1.05 fd + 1 N; settle = first contact to the last exit from the +-5 % band; "
+        "steady f = mean force in the steady window; chatter = RMS of the force about its "
+        "20 ms mean there; beyond xd = largest overshoot of the position reference while in "
+        "contact; drift = largest tangential error (RCID); free err = tracking error in the "
+        "free-space window after contact. Empty: undefined (no contact, no window).",
+        "",
+        "Controllers: " + "; ".join(f"`{k}`: {v[1]}" for k, v in CONTROLLERS.items()) + ".",
+        "",
+    ]
+    by_case: dict = {}
+    for r in rows:
+        by_case.setdefault(r["case"], []).append(r)
+    for c in cases:
+        if c.name not in by_case:
+            continue
+        lines.append(f"## {c.name} ({c.plant})")
+        lines.append("")
+        if c.description:
+            lines += [c.description, ""]
+        lines.append("| controller | status | " + " | ".join(h for _, h in MD_COLUMNS) + " |")
+        lines.append("|---|---|" + "---|" * len(MD_COLUMNS))
+        for r in by_case[c.name]:
+            cells = [_fmt(r.get(k)) or "-" for k, _ in MD_COLUMNS]
+            lines.append(f"| {r['controller']} | {r['status']} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)

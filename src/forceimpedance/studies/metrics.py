@@ -1,0 +1,147 @@
+"""Metrics computed from result objects (never inside the simulator loop)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from forceimpedance.errors import ParameterError
+from forceimpedance.sim.rcid import RCIDRun
+from forceimpedance.sim.result import SimulationResult
+
+CONTACT_N = 0.5  # N, a force above this counts as contact (5x the force sensor noise)
+
+
+def tracking_error(r: SimulationResult) -> np.ndarray:
+    """Norm of the tool-tip position error |x - xd| [m] (Fig. 6b/e)."""
+    return np.sqrt((r.tip_x - r.xd_x) ** 2 + (r.tip_y - r.xd_y) ** 2 + (r.tip_z - r.xd_z) ** 2)
+
+
+def _contact_span(r: SimulationResult):
+    idx = np.flatnonzero(r.fe_z > CONTACT_N)
+    if idx.size == 0:
+        return None, None
+    return r.t[idx[0]], r.t[idx[-1]]
+
+
+def impact_peak(r: SimulationResult, window: float = 0.5) -> float:
+    """Largest normal force in the first ``window`` s after first contact [N]."""
+    t0, _ = _contact_span(r)
+    if t0 is None:
+        return 0.0
+    m = (r.t >= t0) & (r.t <= t0 + window)
+    return float(r.fe_z[m].max())
+
+
+def free_space_error_after(r: SimulationResult, delay: float = 1.0) -> float:
+    """Largest tracking error from ``delay`` s after the last contact to the end [m].
+
+    Raises ParameterError when the run ends sooner (the metric is then undefined)."""
+    _, t1 = _contact_span(r)
+    if t1 is None:
+        return float(tracking_error(r).max())
+    m = r.t >= t1 + delay
+    if not m.any():
+        raise ParameterError(
+            f"the run ends less than {delay:g} s after the last contact: no free-space error"
+        )
+    return float(tracking_error(r)[m].max())
+
+
+def _optional(name: str, func, out: dict, scale: float = 1.0) -> None:
+    """Add ``name`` to ``out`` when the metric is defined for this run."""
+    try:
+        out[name] = scale * func()
+    except ParameterError:
+        pass
+
+
+def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
+    """Force limited impedance control over a hump.
+
+    Flat parts: tool tip 30 to 5 mm before the hump's base and 5 to 30 mm after it, while
+    the normal reference is at its contact depth. The impedance prediction is
+    ``Kd Ke / (Kd + Ke)`` times the reference penetration below the flat surface."""
+    s = run.surface
+    kd = float(run.contact.K[2])
+    ke = s.stiffness
+    half = 0.5 * s.hump_width
+    depth = max(run.task.z.values)
+    on_depth = np.abs(r.xd_z - depth) < 1e-9
+    before = (
+        on_depth
+        & (r.tip_x > s.hump_center - half - 0.030)
+        & (r.tip_x < s.hump_center - half - 0.005)
+    )
+    after = (
+        on_depth
+        & (r.tip_x > s.hump_center + half + 0.005)
+        & (r.tip_x < s.hump_center + half + 0.030)
+    )
+    hump = on_depth & (np.abs(r.tip_x - s.hump_center) < half)
+    pen_ref = depth - s.z0
+    prediction = kd * ke / (kd + ke) * pen_ref
+    if not (before.any() and after.any() and hump.any()):
+        raise ParameterError(
+            "case1 metrics need the tool to slide over the flat parts and the hump at the "
+            "contact depth; this run does not"
+        )
+    f_before = float(r.fe_z[before].mean())
+    f_after = float(r.fe_z[after].mean())
+    out = {
+        "flat_force_N": 0.5 * (f_before + f_after),
+        "flat_force_before_N": f_before,
+        "flat_force_after_N": f_after,
+        "impedance_prediction_N": prediction,
+        "flat_force_error_pct": 100.0
+        * max(abs(f_before - prediction), abs(f_after - prediction))
+        / prediction,
+        "hump_force_max_N": float(r.fe_z[hump].max()),
+        "force_limit_N": float(r.fd.max()),
+        "impact_force_peak_N": impact_peak(r),
+        "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
+    }
+    _optional("free_space_error_after_mm", lambda: free_space_error_after(r), out, 1e3)
+    return out
+
+
+def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase) -> dict:
+    """Position limited force control: force tracking over the force-controlled phase and
+    the largest excursion beyond xd along the normal while in contact (the position limit
+    the force loop guarantees); ``position_excess_any_max_mm`` also counts the free-space
+    transient after the tool leaves the surface."""
+    t0, t1 = (float(x) for x in force_phase)
+    m = (r.t >= t0) & (r.t <= t1)
+    if not m.any():
+        raise ParameterError(
+            f"metrics.force_phase [{t0:g}, {t1:g}] s lies outside the run (0 to {r.t[-1]:g} s)"
+        )
+    err = r.fe_z[m] - r.fd[m]
+    rms = float(np.sqrt(np.mean(err**2)))
+    mean_fd = float(r.fd[m].mean())
+    contact = r.fe_z > CONTACT_N
+    if not contact.any():
+        contact = np.ones_like(contact)
+    out = {
+        "force_rms_error_N": rms,
+        "force_rms_error_pct": 100.0 * rms / mean_fd,
+        "force_error_max_N": float(np.abs(err).max()),
+        "mean_desired_force_N": mean_fd,
+        "position_excess_max_mm": 1e3 * float(np.max((r.tip_z - r.xd_z)[contact])),
+        "position_excess_any_max_mm": 1e3 * float(np.max(r.tip_z - r.xd_z)),
+        "impact_force_peak_N": impact_peak(r),
+    }
+    _optional("free_space_error_after_mm", lambda: free_space_error_after(r), out, 1e3)
+    return out
+
+
+def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> dict:
+    kind = metrics_spec.get("kind", "")
+    if kind == "case1":
+        return case1_metrics(r, run)
+    if kind == "case2":
+        return case2_metrics(r, run, metrics_spec.get("force_phase", (0.0, r.t[-1])))
+    return {
+        "impact_force_peak_N": impact_peak(r),
+        "force_max_N": float(r.fe_z.max()),
+        "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
+    }

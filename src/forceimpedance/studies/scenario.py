@@ -1,0 +1,255 @@
+"""Scenarios as data: TOML files, a registry, validation and ``--set`` overrides.
+
+A scenario file has top-level keys (``name``, ``description``, ``plant``, ``duration``,
+``seed``, ``penetration_limit``, ``controller``: the force-impedance controller by default,
+or a baseline of :data:`forceimpedance.controllers.CONTROLLERS`) and sections; every key
+is checked, an unknown one is an error listing the allowed names. Dotted overrides
+(``surface.stiffness=2e5``) are parsed as TOML values and go through the same checks.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+
+from forceimpedance.controllers.gains import (
+    DEFAULT_ALPHA,
+    PAPER_BD,
+    PAPER_KD,
+    PAPER_KF,
+    PAPER_MD,
+    ForceLoop,
+    Impedance,
+)
+from forceimpedance.errors import ParameterError
+from forceimpedance.plants.rcid.params import (
+    Actuators,
+    Geometry,
+    MassProperties,
+    Observer,
+    RCIDParams,
+    Sensors,
+)
+from forceimpedance.plants.rcid.params import InnerLoop as RCIDInnerLoop
+from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.rcid import RCIDRun, RCIDTask
+from forceimpedance.sim.reference import Waypoints
+
+TOP_KEYS = {"name", "description", "plant", "duration", "seed", "penetration_limit", "controller"}
+GAIN_KEYS = {"Md", "Bd", "Kd", "Mx", "Bx", "Kx", "Mf", "Bf", "Kf", "KF", "alpha"}
+TASK_KEYS = {
+    "x_times", "x", "x_rates", "z_times", "z", "z_rates", "fd_times", "fd",
+    "z_tip_home", "fd_tangential", "fd_torque",
+}  # fmt: skip
+METRIC_KEYS = {"kind", "force_phase"}
+DEVICE_SECTIONS = {
+    "geometry": Geometry,
+    "mass": MassProperties,
+    "actuators": Actuators,
+    "sensors": Sensors,
+    "inner_loop": RCIDInnerLoop,
+    "observer": Observer,
+}
+SECTIONS = {
+    "rates": {f.name for f in fields(Rates)},
+    "gains": GAIN_KEYS,
+    "surface": {f.name for f in fields(Surface)},
+    "task": TASK_KEYS,
+    "metrics": METRIC_KEYS,
+    **{k: {f.name for f in fields(c)} for k, c in DEVICE_SECTIONS.items()},
+}
+PLANTS = ("rcid",)
+
+
+def scenario_dir():
+    return resources.files("forceimpedance.studies") / "scenarios"
+
+
+def registry() -> dict[str, str]:
+    """Registered scenario names and their one-line descriptions."""
+    out = {}
+    for entry in sorted(scenario_dir().iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            data = tomllib.loads(entry.read_text())
+            out[entry.name[:-5]] = data.get("description", "")
+    return out
+
+
+def _check_keys(data: dict, source: str) -> None:
+    for key, value in data.items():
+        if isinstance(value, dict):
+            if key not in SECTIONS:
+                raise ParameterError(
+                    f"unknown section [{key}] in {source}; allowed: {', '.join(sorted(SECTIONS))}"
+                )
+            for sub in value:
+                if sub not in SECTIONS[key]:
+                    raise ParameterError(
+                        f"unknown key '{sub}' in [{key}] of {source}; allowed: "
+                        f"{', '.join(sorted(SECTIONS[key]))}"
+                    )
+        elif key not in TOP_KEYS:
+            raise ParameterError(
+                f"unknown key '{key}' in {source}; allowed top-level keys: "
+                f"{', '.join(sorted(TOP_KEYS))} and sections {', '.join(sorted(SECTIONS))}"
+            )
+
+
+def _parse_value(text: str):
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text  # a bare string
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: the TOML data (nested dict) and where it came from."""
+
+    data: dict
+    source: str
+
+    @property
+    def name(self) -> str:
+        return str(self.data.get("name", Path(self.source).stem))
+
+    def with_overrides(self, assignments: list[str]) -> Scenario:
+        data = copy.deepcopy(self.data)
+        for item in assignments:
+            if "=" not in item:
+                raise ParameterError(f"--set expects key=value, got {item!r}")
+            key, text = item.split("=", 1)
+            key = key.strip()
+            value = _parse_value(text.strip())
+            if "." in key:
+                section, sub = key.split(".", 1)
+                if section not in SECTIONS:
+                    raise ParameterError(
+                        f"unknown section '{section}' in --set {key}; allowed: "
+                        f"{', '.join(sorted(SECTIONS))}"
+                    )
+                if sub not in SECTIONS[section]:
+                    raise ParameterError(
+                        f"unknown key '{sub}' in --set {key}; allowed in [{section}]: "
+                        f"{', '.join(sorted(SECTIONS[section]))}"
+                    )
+                data.setdefault(section, {})[sub] = value
+            else:
+                if key not in TOP_KEYS:
+                    raise ParameterError(
+                        f"unknown key '{key}' in --set; allowed top-level keys: "
+                        f"{', '.join(sorted(TOP_KEYS))}"
+                    )
+                data[key] = value
+        out = Scenario(data, self.source + " (with --set)")
+        out.build()  # validate now
+        return out
+
+    def build(self) -> RCIDRun:
+        """The run this scenario describes (all values validated)."""
+        d = self.data
+        plant = d.get("plant", "rcid")
+        if plant not in PLANTS:
+            raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+        try:
+            return _build_rcid(d)
+        except TypeError as exc:  # wrong value type reaching a constructor
+            raise ParameterError(f"{self.source}: {exc}") from None
+
+
+def _num(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{name} must be a number, got {value!r}")
+    return float(value)
+
+
+def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
+    times = task.get(f"{key}_times", [0.0])
+    values = task.get(key, [default_value])
+    rates = task.get(f"{key}_rates")
+    for name, seq in ((f"task.{key}_times", times), (f"task.{key}", values)):
+        if not isinstance(seq, list):
+            raise ParameterError(f"{name} must be a list of numbers, got {seq!r}")
+    return Waypoints(tuple(times), tuple(values), None if rates is None else tuple(rates))
+
+
+def _build_rcid(d: dict) -> RCIDRun:
+    g = d.get("gains", {})
+    md, bd, kd = (
+        g.get("Md", list(PAPER_MD)),
+        g.get("Bd", list(PAPER_BD)),
+        g.get("Kd", list(PAPER_KD)),
+    )
+    Impedance(md, bd, kd, "d")
+    free = Impedance(g.get("Mx", md), g.get("Bx", bd), g.get("Kx", kd), "x")
+    contact = Impedance(g.get("Mf", md), g.get("Bf", bd), g.get("Kf", kd), "f")
+    force_loop = ForceLoop(g.get("KF", PAPER_KF), g.get("alpha", DEFAULT_ALPHA))
+    task_d = d.get("task", {})
+    duration = _num("duration", d.get("duration", 10.0))
+    task = RCIDTask(
+        x=_waypoints(task_d, "x", 0.0),
+        z=_waypoints(task_d, "z", 0.0),
+        fd=_waypoints(task_d, "fd", 100.0),
+        z_tip_home=(
+            None if "z_tip_home" not in task_d else _num("task.z_tip_home", task_d["z_tip_home"])
+        ),
+        fd_tangential=_num("task.fd_tangential", task_d.get("fd_tangential", 100.0)),
+        fd_torque=_num("task.fd_torque", task_d.get("fd_torque", 5.0)),
+        duration=duration,
+    )
+    device = RCIDParams(**{k: c(**d.get(k, {})) for k, c in DEVICE_SECTIONS.items()})
+    rates = Rates(**d.get("rates", {}))
+    seed = d.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
+    return RCIDRun(
+        task=task,
+        surface=Surface(**d.get("surface", {})),
+        free=free,
+        contact=contact,
+        KF=tuple(force_loop.KF),
+        alpha=tuple(force_loop.alpha),
+        rates=rates,
+        device=device,
+        seed=seed,
+        penetration_limit=_num("penetration_limit", d.get("penetration_limit", 5e-3)),
+        controller=_controller(d.get("controller", "force_impedance")),
+    )
+
+
+def _controller(name) -> str:
+    from forceimpedance.controllers import CONTROLLERS
+
+    if name not in CONTROLLERS:
+        raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    return name
+
+
+def load(name_or_path: str) -> Scenario:
+    """A registered scenario by name, or a TOML file by path."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ParameterError(f"scenario file {str(path)!r} does not exist")
+        text = path.read_text()
+        source = str(path)
+    else:
+        names = registry()
+        if name_or_path not in names:
+            raise ParameterError(
+                f"unknown scenario {name_or_path!r}; registered: {', '.join(names)}"
+            )
+        text = (scenario_dir() / f"{name_or_path}.toml").read_text()
+        source = f"{name_or_path}.toml"
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{source} is not valid TOML: {exc}") from None
+    _check_keys(data, source)
+    sc = Scenario(data, source)
+    sc.build()
+    return sc

@@ -1,0 +1,238 @@
+"""Parameter sweeps over scenarios: a grid or Monte Carlo draws, run on all local cores or on
+a Dask cluster, one tidy CSV row per run, resumable, every file written atomically.
+
+Spec (TOML)::
+
+    scenario = "case2"           # registered name or a scenario file
+    mode = "grid"                # or "monte_carlo"
+    samples = 50                 # monte_carlo: number of draws
+    seed = 7                     # monte_carlo: seed of the draws
+    [parameters]                 # dotted scenario keys
+    "surface.stiffness" = [2e5, 2e6, 2e7]               # grid: the values
+    "gains.KF" = {log_uniform = [5.0, 60.0]}            # monte_carlo: a distribution
+    "seed" = {integers = [0, 1000]}                     # (uniform, log_uniform, integers)
+
+Each point's row is written to ``points/NNNNN_<hash>.json`` as soon as it is done (write to a
+temporary file, then rename), so an interrupted sweep loses nothing and a rerun computes
+only the missing points; ``results.csv`` is assembled (also atomically) at the end.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import itertools
+import json
+import math
+import multiprocessing
+import os
+import sys
+import tomllib
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from forceimpedance.errors import ForceImpedanceError, ParameterError
+
+SPEC_KEYS = {"scenario", "mode", "samples", "seed", "parameters"}
+DISTRIBUTIONS = ("uniform", "log_uniform", "integers")
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    scenario: str
+    points: list[dict]
+    names: list[str]
+
+
+def _literal(value) -> str:
+    """A value as a TOML literal for ``--set``."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_literal(v) for v in value) + "]"
+    raise ParameterError(f"unsupported parameter value {value!r}")
+
+
+def load_spec(path) -> SweepSpec:
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"sweep spec {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path} is not valid TOML: {exc}") from None
+    for key in data:
+        if key not in SPEC_KEYS:
+            raise ParameterError(
+                f"unknown key '{key}' in {path}; allowed: {', '.join(sorted(SPEC_KEYS))}"
+            )
+    if "scenario" not in data:
+        raise ParameterError(f"{path} must name a scenario")
+    params = data.get("parameters", {})
+    if not params:
+        raise ParameterError(f"{path} has no [parameters] to sweep")
+    names = list(params)
+    mode = data.get("mode", "grid")
+    if mode == "grid":
+        for name, values in params.items():
+            if not isinstance(values, list) or not values:
+                raise ParameterError(f"grid parameter {name!r} must be a non-empty list of values")
+        points = [
+            dict(zip(names, combo, strict=True)) for combo in itertools.product(*params.values())
+        ]
+    elif mode == "monte_carlo":
+        samples = data.get("samples", 0)
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+            raise ParameterError(f"samples must be an integer >= 1, got {samples!r}")
+        rng = np.random.default_rng(data.get("seed", 0))
+        columns = {}
+        for name, dist in params.items():
+            if (
+                not isinstance(dist, dict)
+                or len(dist) != 1
+                or next(iter(dist)) not in DISTRIBUTIONS
+            ):
+                raise ParameterError(
+                    f"monte_carlo parameter {name!r} must be one of "
+                    f"{{{', '.join(f'{d} = [low, high]' for d in DISTRIBUTIONS)}}}, got {dist!r}"
+                )
+            kind, (low, high) = next(iter(dist.items()))
+            if kind == "uniform":
+                columns[name] = [float(x) for x in rng.uniform(low, high, samples)]
+            elif kind == "log_uniform":
+                if low <= 0 or high <= 0:
+                    raise ParameterError(f"log_uniform bounds of {name!r} must be > 0")
+                columns[name] = [
+                    float(x) for x in np.exp(rng.uniform(math.log(low), math.log(high), samples))
+                ]
+            else:
+                columns[name] = [int(x) for x in rng.integers(low, high, samples, endpoint=True)]
+        points = [{n: columns[n][i] for n in names} for i in range(samples)]
+    else:
+        raise ParameterError(f"mode must be 'grid' or 'monte_carlo', got {mode!r}")
+    spec = SweepSpec(str(data["scenario"]), points, names)
+    # validate every override once, before anything runs
+    from forceimpedance.studies.scenario import load
+
+    base = load(spec.scenario)
+    for point in spec.points:
+        base.with_overrides([f"{k}={_literal(v)}" for k, v in point.items()])
+    return spec
+
+
+def point_key(point: dict, scenario_data: dict | None = None) -> str:
+    """Hash of a point and of the scenario it modifies: editing the scenario invalidates the
+    stored results instead of reusing them silently."""
+    text = json.dumps([point, scenario_data], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:10]
+
+
+def run_point(scenario: str, index: int, point: dict) -> dict:
+    """Run one point; a failing run (divergence, bad value) is a row with its error."""
+    from forceimpedance.sim.rcid import simulate_rcid
+    from forceimpedance.studies.metrics import scenario_metrics
+    from forceimpedance.studies.scenario import load
+
+    row = {"point": index, **point}
+    try:
+        sc = load(scenario).with_overrides([f"{k}={_literal(v)}" for k, v in point.items()])
+        run = sc.build()
+        res = simulate_rcid(run)
+        row.update(scenario_metrics(res, run, sc.data.get("metrics", {})))
+        row["status"] = "ok"
+    except ForceImpedanceError as exc:
+        row["status"] = f"error: {exc}"
+    return row
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _progress(done: int, total: int, stream=sys.stderr) -> None:
+    width = 30
+    filled = int(width * done / max(total, 1))
+    stream.write(f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+    if done == total:
+        stream.write("\n")
+    stream.flush()
+
+
+def run_sweep(spec: SweepSpec, out: Path, workers: int | None = None, scheduler: str | None = None,
+              progress: bool = True) -> dict:  # fmt: skip
+    """Run the missing points, write ``results.csv``; returns counts."""
+    from forceimpedance.studies.scenario import load
+
+    out = Path(out)
+    pts_dir = out / "points"
+    pts_dir.mkdir(parents=True, exist_ok=True)
+    base = load(spec.scenario).data
+    files = [pts_dir / f"{i:05d}_{point_key(p, base)}.json" for i, p in enumerate(spec.points)]
+    todo = [(i, p) for i, p in enumerate(spec.points) if not files[i].exists()]
+    reused = len(spec.points) - len(todo)
+    done = reused
+    if progress:
+        _progress(done, len(spec.points))
+
+    def store(row):
+        nonlocal done
+        _atomic_write(files[row["point"]], json.dumps(row))
+        done += 1
+        if progress:
+            _progress(done, len(spec.points))
+
+    if todo and scheduler:
+        try:
+            from distributed import Client
+            from distributed import as_completed as dask_completed
+        except ImportError:
+            raise ParameterError("--scheduler needs the 'distributed' extra (dask)") from None
+        with Client(scheduler) as client:
+            futures = [client.submit(run_point, spec.scenario, i, p, pure=False) for i, p in todo]
+            for fut in dask_completed(futures):
+                store(fut.result())
+    elif todo:
+        n = workers or os.cpu_count() or 1
+        if n == 1:
+            for i, p in todo:
+                store(run_point(spec.scenario, i, p))
+        else:
+            # spawned, not forked: a fork after numba's OpenMP threads have started (the RCID
+            # runs in a parallel kernel) can leave the child's thread pool unusable
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
+                futures = [pool.submit(run_point, spec.scenario, i, p) for i, p in todo]
+                for fut in as_completed(futures):
+                    store(fut.result())
+    rows = [json.loads(f.read_text()) for f in files]
+    write_table(rows, spec.names, out / "results.csv")
+    return {"points": len(spec.points), "computed": len(todo), "reused": reused,
+            "failed": sum(1 for r in rows if r["status"] != "ok"), "rows": rows}  # fmt: skip
+
+
+def write_table(rows: list[dict], names: list[str], path: Path) -> None:
+    """One row per point: the point index, its parameters, the metrics, the status."""
+    metric_names = sorted({k for r in rows for k in r} - set(names) - {"point", "status"})
+    header = ["point", *names, *metric_names, "status"]
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(header)
+    for r in rows:
+        w.writerow([_cell(r.get(h, "")) for h in header])
+    _atomic_write(path, buf.getvalue())
+
+
+def _cell(v):
+    if isinstance(v, float):
+        return repr(v)
+    return v

@@ -1,0 +1,46 @@
+"""Ready-made 1-dof tasks (the demo of the command line)."""
+
+from __future__ import annotations
+
+from forceimpedance.analysis.stability import check_controller_stability
+from forceimpedance.controllers import ForceImpedanceController
+from forceimpedance.controllers.gains import (
+    DEFAULT_ALPHA,
+    PAPER_KE,
+    PAPER_KF,
+    Impedance,
+    paper_impedance,
+)
+from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
+from forceimpedance.sim import Rates, Waypoints, simulate_1dof
+from forceimpedance.sim.result import SimulationResult
+
+
+def approach_contact_retract(
+    Ke: float = PAPER_KE,
+    fd: float = 100.0,
+    KF: float = PAPER_KF,
+    alpha: float = DEFAULT_ALPHA,
+    shallow: float = 0.3e-3,
+    deep: float = 3e-3,
+    start: float = -5e-3,
+    impedance: Impedance | None = None,
+    rates: Rates | None = None,
+    inner_loop: InnerLoop | None = None,
+) -> SimulationResult:
+    """Approach a surface at xe = 0, press ``shallow`` then ``deep`` into it, retract.
+
+    Times: approach 0-1 s, dwell to 2 s, press deeper 2-3 s, dwell to 4 s, retract 4-5 s,
+    dwell to 6 s. With the paper's gains and fd = 100 N the shallow reference penetration
+    (0.3 mm, about 50 N through the series stiffness) stays below the limit (impedance
+    control) and the deep one (3 mm, about 500 N planned) is capped at fd (force control).
+    """
+    rates = rates or Rates()
+    inner_loop = inner_loop or InnerLoop("ideal")
+    imp = impedance or paper_impedance(1)
+    ctrl = ForceImpedanceController(rates.controller_dt, imp, imp, KF=KF, alpha=alpha)
+    xd = Waypoints((0.0, 1.0, 2.0, 3.0, 4.0, 5.0), (start, shallow, shallow, deep, deep, start))
+    check_controller_stability(ctrl, Ke, inner_loop)
+    return simulate_1dof(
+        ctrl, ElasticSurface(Ke, 0.0), xd, fd=fd, duration=6.0, rates=rates, inner_loop=inner_loop
+    )
