@@ -120,7 +120,8 @@ def test_no_backend_switch_anywhere():
     code = (
         "import importlib, pkgutil, forceimpedance\n"
         "for m in pkgutil.walk_packages(forceimpedance.__path__, 'forceimpedance.'):\n"
-        "    importlib.import_module(m.name)\n"
+        "    if not m.name.endswith('__main__'):\n"
+        "        importlib.import_module(m.name)\n"
         "import matplotlib; print(matplotlib.get_backend())"
     )
     env = {**os.environ, "MPLBACKEND": "svg"}

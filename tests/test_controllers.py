@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import forceimpedance as fi
-from forceimpedance.kernels import controller as k
 
 T = 2e-3
 
@@ -52,8 +51,8 @@ def test_fig5_requires_equal_dynamics():
 def test_integrators_stay_on_their_side(rng):
     imp = fi.paper_impedance(3)
     _, s = run(fi.ForceImpedanceController(T, imp, KF=40.0), random_inputs(rng, 2000, 3))
-    assert np.all(s[:, :, k.UP] <= 0.0) and np.all(s[:, :, k.UL] >= 0.0)
-    assert np.any(s[:, :, k.UP] < 0.0) and np.any(s[:, :, k.UL] > 0.0)  # both were active
+    assert np.all(s["u_push"] <= 0.0) and np.all(s["u_pull"] >= 0.0)
+    assert np.any(s["u_push"] < 0.0) and np.any(s["u_pull"] > 0.0)  # both were active
 
 
 def test_below_the_limit_it_is_the_new_impedance_controller(rng):
@@ -65,7 +64,7 @@ def test_below_the_limit_it_is_the_new_impedance_controller(rng):
     fic = fi.ForceImpedanceController(T, free, contact, KF=40.0)
     a, s = run(fic, seq)
     b, _ = run(fi.NewImpedanceController(T, free, contact), seq)
-    assert np.all(s[:, :, k.UP] == 0.0) and np.all(s[:, :, k.UL] == 0.0)
+    assert np.all(s["u_push"] == 0.0) and np.all(s["u_pull"] == 0.0)
     np.testing.assert_array_equal(a, b)
 
 
@@ -96,7 +95,7 @@ def test_state_inspect_and_reset():
     assert st.u_push[0] < 0.0 and st.u_push[1] == 0.0
     assert st.x_delta[0] < 0.0  # pushed back by the force
     c.reset()
-    assert np.all(c.state_array == 0.0)
+    assert all(np.all(c.state_array[f] == 0.0) for f in c.state_array.dtype.names)
     c.reset(u_push=-1e-3, x_delta=[1e-4, 2e-4])
     assert c.state.u_push.tolist() == [-1e-3, -1e-3]
     with pytest.raises(fi.ParameterError, match="u_push"):
@@ -167,9 +166,10 @@ def test_invalid_input_holds_the_last_command_and_recovers(rng, field, bad):
             assert np.all(np.isfinite(o.acc_ref))
             np.testing.assert_array_equal(o.acc_ref[1], before[0, 1])  # held
             # the law's state is not advanced; the age of the last valid data counts up
-            age = __import__("forceimpedance.kernels.controller", fromlist=["AGE"]).AGE
-            np.testing.assert_array_equal(hit.state_array[1, :age], state[1, :age])
-            assert hit.state_array[1, age] == 1.0
+            for name in hit.state_array.dtype.names:
+                if name != "age":
+                    assert hit.state_array[1][name] == state[1][name]
+            assert hit.state_array[1]["age"] == 1.0
             continue
         o = hit.step(*args)
         if i > 20:

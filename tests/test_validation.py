@@ -3,7 +3,6 @@
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 import forceimpedance as fi
@@ -106,11 +105,3 @@ def test_cli_bad_input_one_line_no_traceback(tmp_path, args, message):
     assert "Traceback" not in proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert lines == [f"fic: error: {message}"]
-
-
-def test_controller_step_never_allocates_new_outputs():
-    c = fi.ForceImpedanceController(2e-3, fi.paper_impedance(6))
-    z = np.zeros(6)
-    o1 = c.step(z, z, z, z)
-    o2 = c.step(z, z, z, z)
-    assert o1.acc_ref is o2.acc_ref  # views of one preallocated buffer

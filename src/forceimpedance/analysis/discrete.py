@@ -107,7 +107,7 @@ def discrete_loop(
     mx, bx, kx = (float(free.M[axis]), float(free.B[axis]), float(free.K[axis]))
     mf, bf, kf = (float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis]))
     p = pack(tc, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)
-    g = p[0, k.GI]
+    g = p[0]["gi"]
     ca, cb, cc, cd = linear_maps(p)  # the controller's law, read off its kernel
     phi, g_new, g_old, n = _plant_blocks(inner, ti, m, delay)
     # the controller sees x, v (the plant's first two states) and fe = Ke x, every

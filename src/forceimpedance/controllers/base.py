@@ -9,8 +9,10 @@ import numpy as np
 from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.gains import ForceLoop, Impedance
-from forceimpedance.controllers.packing import pack
+from forceimpedance.controllers.packing import new_output, new_state, pack
 from forceimpedance.kernels import controller as k
+
+_F8 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -38,7 +40,8 @@ class ControllerOutput:
     acc_ref : acceleration reference for the inner acceleration loop [m/s^2].
     x_ref, v_ref : compliant position and velocity references [m], [m/s], for robots
         that only accept position commands: ``xd + x_delta + u`` and ``vd + v_delta``.
-    fault : fault bits per axis (0: none), see :func:`._kernel.controller_step`:
+    fault : fault bits per axis (0: none), see
+        :func:`forceimpedance.kernels.controller.controller_step`:
         1 invalid inputs (outputs of the last valid step, state not advanced), 2 stale
         force sample, 4 force sensor saturated, 8 actuator saturated (integrators frozen),
         16 dropout beyond ``max_age`` periods (safe stop: braking to rest).
@@ -67,7 +70,7 @@ class Controller:
         free: Impedance,
         contact: Impedance,
         force_loop: ForceLoop | None,
-        form: float,
+        form: int,
         force_pi: tuple | None = None,
         switch: tuple | None = None,
         max_age: int = k.DEFAULT_MAX_AGE,
@@ -90,26 +93,29 @@ class Controller:
             kf, alpha, form, force_pi, switch, max_age,
         )  # fmt: skip
         self.params.setflags(write=False)
-        self._s = np.zeros((n, k.N_STATE))
-        self._out = np.zeros((n, k.N_OUT))
+        self._s = new_state(n)
+        self._out = new_output(n)
+        self._shape = (n,)
         self._zeros = np.zeros(n)
         self._inf = np.full(n, np.inf)
         self.output = ControllerOutput(
-            self._out[:, k.ACC], self._out[:, k.XC], self._out[:, k.VC], self._out[:, k.FAULT]
+            self._out["acc_ref"], self._out["x_ref"], self._out["v_ref"], self._out["fault"]
         )
 
     # -- state ---------------------------------------------------------------------
     @property
     def state(self) -> ControllerState:
-        s = self._s.copy()
+        s = self._s
         return ControllerState(
-            s[:, k.XD], s[:, k.VD], s[:, k.UP], s[:, k.UL], s[:, k.IF], s[:, k.MODE]
-        )
+            s["x_delta"].copy(), s["v_delta"].copy(), s["u_push"].copy(), s["u_pull"].copy(),
+            s["force_integral"].copy(), s["engaged"].copy(),
+        )  # fmt: skip
 
     @property
     def state_array(self) -> np.ndarray:
-        """The raw (n, 7) state array (live): x_delta, v_delta, u_push, u_pull,
-        force_integral, engaged, age of the last valid measurement [periods]."""
+        """The kernel's state (live): one ``STATE`` record per axis, fields x_delta [m],
+        v_delta [m/s], u_push [m], u_pull [m], force_integral [N], engaged, age [periods]
+        (see :mod:`forceimpedance.kernels.controller`)."""
         return self._s
 
     @strict_kwargs
@@ -125,21 +131,22 @@ class Controller:
             raise v.ParameterError(f"u_push must be <= 0 (push integrator limit), got {up}")
         if np.any(ul < 0.0):
             raise v.ParameterError(f"u_pull must be >= 0 (pull integrator limit), got {ul}")
-        self._s[:, k.XD] = xs
-        self._s[:, k.VD] = vs
-        self._s[:, k.UP] = up
-        self._s[:, k.UL] = ul
-        self._s[:, k.IF] = 0.0
-        self._s[:, k.MODE] = 0.0
-        self._s[:, k.AGE] = 0.0
+        s = self._s
+        s["x_delta"] = xs
+        s["v_delta"] = vs
+        s["u_push"] = up
+        s["u_pull"] = ul
+        s["force_integral"] = 0.0
+        s["engaged"] = 0.0
+        s["age"] = 0.0
 
     # -- stepping ------------------------------------------------------------------
     def _vec(self, a, default):
         if a is None:
             return default
-        if type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (self.n_axes,):
-            return a
-        return np.broadcast_to(np.asarray(a, dtype=float), (self.n_axes,)).copy()
+        if type(a) is np.ndarray and a.dtype is _F8 and a.shape == self._shape:
+            return a  # the real-time path: the caller's own float64 arrays, used as they are
+        return np.broadcast_to(np.asarray(a, dtype=float), self._shape).copy()
 
     def step(self, x, v, fe, xd, vd=None, ad=None, fd=None, health=None) -> ControllerOutput:
         """Advance one period.

@@ -1,7 +1,7 @@
 """Baseline interaction controllers, to compare the force-impedance controller against.
 
 All three step through the same kernel as the paper's controllers
-(:func:`._kernel.controller_step`, forms ``FORM_HYBRID``, ``FORM_PARALLEL``,
+(:func:`forceimpedance.kernels.controller.controller_step`, forms ``FORM_HYBRID``, ``FORM_PARALLEL``,
 ``FORM_TRACKING``), output an acceleration reference for the inner loop, and treat ``fd`` as
 a *desired* force (``setpoint = True``), not as a limit. Their force loop is the PI law
 ``kp ef + I``, ``I' = ki ef``, ``ef = fd - fe`` (:class:`~forceimpedance.controllers.gains.ForcePI`),
@@ -55,7 +55,7 @@ def _selection(name: str, value, n: int) -> np.ndarray:
 
 class _Baseline(Controller):
     setpoint = True
-    form_code = 0.0
+    form_code = 0
     default_force = ForcePI(kp=1.0, ki=40.0)
 
     def __init__(

@@ -1,7 +1,7 @@
 """The controller's law as linear maps, read off the kernel itself (no second copy of it).
 
 With the push integrator active (below its clamp) and the pull integrator at rest, one step
-of :func:`._kernel.controller_step` is affine in the state ``s = [x_delta, v_delta, u_push]``
+of :func:`forceimpedance.kernels.controller.controller_step` is affine in the state ``s = [x_delta, v_delta, u_push]``
 and the inputs ``w = [x, v, fe, xd, vd, ad, fd]``:
 
     s+ = A s + B w,        [acc_ref, x_ref, v_ref] = C s + D w
@@ -15,23 +15,38 @@ from __future__ import annotations
 
 import numpy as np
 
-from forceimpedance.kernels import controller as k
+from forceimpedance.controllers.packing import new_output, new_state
+from forceimpedance.kernels.controller import controller_step
 
-STATE = (k.XD, k.VD, k.UP)
+STATE = ("x_delta", "v_delta", "u_push")
 INPUTS = ("x", "v", "fe", "xd", "vd", "ad", "fd")
+OUTPUTS = ("acc_ref", "x_ref", "v_ref")
 
 
 def _step(p, state3, w):
-    s = np.zeros((1, k.N_STATE))
-    s[0, k.XD], s[0, k.VD], s[0, k.UP] = state3
-    out = np.zeros((1, k.N_OUT))
+    s = new_state(1)
+    for name, value in zip(STATE, state3, strict=True):
+        s[name] = value
+    out = new_output(1)
     args = [np.array([float(x)]) for x in w]
-    k.controller_step(p, s, *args, np.zeros(1), out)
-    return s[0, list(STATE)].copy(), out[0, : k.FAULT].copy()
+    controller_step(p, s, *args, np.zeros(1), out)
+    return np.array([s[0][n] for n in STATE]), np.array([out[0][n] for n in OUTPUTS])
 
 
 def linear_maps(params: np.ndarray):
-    """(A, B, C, D) of a one-axis parameter row ``params`` (shape (1, N_PARAMS))."""
+    """(A, B, C, D) of the first axis of ``params`` (``PARAMS`` records).
+
+    Returns
+    -------
+    a : (3, 3) array
+        State to next state, state ``[x_delta, v_delta, u_push]``.
+    b : (3, 7) array
+        Inputs ``[x, v, fe, xd, vd, ad, fd]`` to next state.
+    c : (3, 3) array
+        State to outputs ``[acc_ref, x_ref, v_ref]``.
+    d : (3, 7) array
+        Inputs to outputs.
+    """
     p = np.ascontiguousarray(params[:1])
     # baseline: the push integrator deep inside its active region, the pull one clamped at
     # rest by a large pushing force (a unit change of any variable keeps both regimes)

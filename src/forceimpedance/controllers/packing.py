@@ -1,4 +1,4 @@
-"""The controllers' parameter rows for the kernel (:mod:`forceimpedance.kernels.controller`),
+"""The controllers' parameter records for the kernel (:mod:`forceimpedance.kernels.controller`),
 with the exact zero-order-hold coefficients of the contact admittance (eq. 5)."""
 
 from __future__ import annotations
@@ -6,26 +6,32 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from forceimpedance.kernels.controller import (
-    DEFAULT_MAX_AGE,
-    FOFF,
-    FON,
-    KIF,
-    KPF,
-    N_PARAMS,
-    REL,
-    SEL,
-)
+from forceimpedance.kernels.controller import DEFAULT_MAX_AGE, OUTPUT, PARAMS, STATE
 
 
 def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=None,
-         max_age=DEFAULT_MAX_AGE):  # fmt: skip
-    """Parameter array (n_axes, N_PARAMS) with the ZOH admittance coefficients.
+         max_age=DEFAULT_MAX_AGE) -> np.ndarray:  # fmt: skip
+    """Per-axis parameter records (``PARAMS``, shape (n_axes,)).
 
-    ``force_pi``: (kp, ki, selection) per-axis arrays of the baselines' force loop;
-    ``switch``: (f_on, f_off, release) of their contact switch."""
+    Parameters
+    ----------
+    period : float
+        Controller period T [s].
+    Mx, Bx, Kx, Mf, Bf, Kf : sequences of float
+        Free-space and contact impedance per axis [kg, N s/m, N/m].
+    KF, alpha : sequences of float
+        Force-loop integral gain [1/s] and pull limit factor per axis.
+    form : int
+        ``FORM_*`` of :mod:`forceimpedance.kernels.controller`.
+    force_pi : tuple, optional
+        The baselines' force loop: per-axis (kp, ki [1/s], selection).
+    switch : tuple, optional
+        The baselines' contact switch: (f_on [N], f_off [N], release [m]).
+    max_age : int
+        Periods of stale or invalid data ridden through before the safe stop.
+    """
     n = len(Mx)
-    p = np.zeros((n, N_PARAMS))
+    p = np.zeros(n, dtype=PARAMS)
     for i in range(n):
         a = np.array([[0.0, 1.0], [-Kf[i] / Mf[i], -Bf[i] / Mf[i]]])
         # Augmented exponential gives the state transition and the held-input gain at once.
@@ -33,16 +39,29 @@ def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=
         aug[:2, :2] = a
         aug[1, 2] = -1.0 / Mf[i]
         e = expm(aug * period)
-        p[i] = (
-            Mx[i], Bx[i], Kx[i], Mf[i], Bf[i], Kf[i],
-            period * KF[i] / Kf[i], alpha[i],
-            e[0, 0], e[0, 1], e[1, 0], e[1, 1], e[0, 2], e[1, 2],
-            form, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, max_age,
-        )  # fmt: skip
+        r = p[i]
+        r["Mx"], r["Bx"], r["Kx"] = Mx[i], Bx[i], Kx[i]
+        r["Mf"], r["Bf"], r["Kf"] = Mf[i], Bf[i], Kf[i]
+        r["gi"] = period * KF[i] / Kf[i]
+        r["alpha"] = alpha[i]
+        r["p00"], r["p01"], r["p10"], r["p11"] = e[0, 0], e[0, 1], e[1, 0], e[1, 1]
+        r["g0"], r["g1"] = e[0, 2], e[1, 2]
+    p["form"] = form
+    p["max_age"] = max_age
     if force_pi is not None:
         kp, ki, sel = force_pi
-        p[:, KPF] = kp
-        p[:, KIF] = period * np.asarray(ki)
-        p[:, SEL] = sel
-        p[:, FON], p[:, FOFF], p[:, REL] = switch
+        p["kp"] = kp
+        p["ki_T"] = period * np.asarray(ki)
+        p["force_axis"] = sel
+        p["f_on"], p["f_off"], p["release"] = switch
     return p
+
+
+def new_state(n_axes: int) -> np.ndarray:
+    """Zero controller state (``STATE`` records, shape (n_axes,))."""
+    return np.zeros(n_axes, dtype=STATE)
+
+
+def new_output(n_axes: int) -> np.ndarray:
+    """Zero output buffer (``OUTPUT`` records, shape (n_axes,))."""
+    return np.zeros(n_axes, dtype=OUTPUT)

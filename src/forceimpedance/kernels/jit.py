@@ -29,6 +29,15 @@ def kernel(func):
     return func
 
 
+def inline_kernel(func):
+    """Like :func:`kernel`, inlined into its callers at numba's IR level (a helper of a hot
+    loop that takes records or arrays: an out-of-line call would cost a reference count
+    per argument)."""
+    if HAVE_NUMBA:
+        return _numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(func)
+    return func
+
+
 def parallel_kernel(func):
     """Like :func:`kernel`, with ``prange`` loops run on all cores."""
     if HAVE_NUMBA:

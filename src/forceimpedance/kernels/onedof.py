@@ -1,26 +1,36 @@
 """The compiled loop of the 1-dof simulation, shared by the single run and the batch.
 
-One member: per controller period the controller kernel samples (x, v, fe), its output is
-held; per inner period the plant advances exactly, ``z <- phi[m-1] z + gam[m-1] a``. The
-state update never depends on what is recorded, so a batch member and a single run with the
-same inputs give the same bits.
+One member: per controller period the sensor reads the contact force (:func:`contact_force`,
+the one copy of the 1-dof contact law) and the controller kernel samples (x, v, fe); its
+output is held; per inner period the plant advances exactly, ``z <- phi[m-1] z + gam[m-1] a``.
+The state update never depends on what is recorded, so a batch member and a single run with
+the same inputs give the same bits.
+
+Arguments are grouped (the pinocchio way) in named tuples:
+
+* :class:`Plant` (shared by a batch's members): the exact discretisation of the inner loop
+  and double integrator, the actuators' acceleration limit, the rate ratio;
+* :class:`Inputs` (one per run): the surface and sensor rows, the penetration limit, and the
+  references and sensor inputs at every controller instant;
+* :class:`Record`: what the run writes: per controller instant a ``CTRL_RECORD`` row and the
+  controller state before the step; per plant step (single runs only) the plant state, the
+  commanded acceleration, the surface position and the contact force.
 """
 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 
 from forceimpedance.kernels.controller import (
-    ACC,
     F_ACT_SAT,
     F_FORCE_SAT,
     F_STALE,
-    FAULT,
-    N_OUT,
-    XC,
+    OUTPUT,
     controller_step,
+    copy_state,
 )
 from forceimpedance.kernels.faults import (
     INJ_FORCE_DROPOUT,
@@ -28,17 +38,68 @@ from forceimpedance.kernels.faults import (
     INJ_FORCE_NAN,
     INJ_POSITION_NAN,
 )
-from forceimpedance.kernels.jit import kernel, parallel_kernel, prange
+from forceimpedance.kernels.jit import inline_kernel, kernel, parallel_kernel, prange
 from forceimpedance.kernels.quantize import quantize
 
-N_REC1 = 6  # columns of ctrl_out
+# Columns of the packed surface row (plants.onedof.Surface.pack) and sensor row
+# (plants.onedof.ForceSensor.pack).
+SURF_KE, SURF_CE, SURF_BILATERAL = range(3)  # [N/m], [N s/m], 1: bonds at first contact
+SENS_RESOLUTION, SENS_RANGE = range(2)  # [N], [N]
+
+#: One row per controller instant.
+CTRL_RECORD = np.dtype(
+    [
+        ("x", "f8"),  # plant position [m]
+        ("fe", "f8"),  # true contact force [N]
+        ("acc_ref", "f8"),  # acceleration reference applied (after the actuator limit) [m/s^2]
+        ("x_ref", "f8"),  # compliant position reference [m]
+        ("fe_meas", "f8"),  # the last finite force reading [N]
+        ("fault", "f8"),  # controller fault bits
+    ]
+)
+
+Plant = namedtuple("Plant", ["phi", "gam", "acc_limit", "m_ctrl"])
+Plant.__doc__ = """The plant of a 1-dof run (shared by the members of a batch).
+
+phi, gam : (m_inner, nz, nz), (m_inner, nz) arrays
+    State transition and input gain after 1..m_inner plant steps of an inner period.
+acc_limit : float
+    The acceleration the actuators deliver [m/s^2]; the reference is clipped to it.
+m_ctrl : int
+    Inner periods per controller period.
+"""
+
+Inputs = namedtuple(
+    "Inputs", ["surface", "sensor", "pen_limit", "xd", "vd", "ad", "fd", "xe", "fnoise", "inj",
+               "xe_plant"]
+)  # fmt: skip
+Inputs.__doc__ = """One run's inputs (arrays per controller instant unless said).
+
+surface : (3,) array, ``SURF_*`` columns; sensor : (2,) array, ``SENS_*`` columns.
+pen_limit : float, [m]: a run whose penetration (bonded: its magnitude) passes it stops.
+xd, vd, ad : desired position [m], velocity [m/s], acceleration [m/s^2].
+fd : force limit (baselines: desired force) [N].
+xe : surface position [m].
+fnoise : force sensor noise samples [N].
+inj : fault-injection codes (``INJ_*`` bits of :mod:`forceimpedance.kernels.faults`).
+xe_plant : surface position at every plant step [m] (recorded runs; else empty).
+"""
+
+Record = namedtuple("Record", ["ctrl", "ctrl_state", "z", "acc", "fe"])
+Record.__doc__ = """What a run writes.
+
+ctrl : (n_ctrl,) ``CTRL_RECORD`` rows; ctrl_state : (n_ctrl,) ``STATE`` records (before
+each step). With a plant record (``z`` has rows): z (n_plant, nz) plant state, acc (n_plant,)
+commanded acceleration [m/s^2], fe (n_plant,) contact force [N], at every plant step.
+"""
 
 
-@kernel
-def contact_force_1d(ke, ce, xe, x, v, bonded):
-    """Elastic (optionally damped) surface of stiffness ke, damping ce at xe: force pushing
-    back [N] (see :class:`~forceimpedance.plants.onedof.surface.ElasticSurface`); a bilateral
-    surface pulls too once ``bonded``."""
+@inline_kernel
+def contact_force(ke, ce, xe, x, v, bonded):
+    """Elastic (optionally damped) surface of stiffness ``ke`` [N/m], damping ``ce``
+    [N s/m] at ``xe`` [m]: force pushing back on a tool at ``x`` [m] moving at ``v`` [m/s]
+    [N] (see :class:`forceimpedance.plants.onedof.Surface`). It acts only while penetrated
+    and never pulls, unless the surface is bilateral and ``bonded``: then it pulls too."""
     pen = x - xe
     f = ke * pen + ce * v
     if bonded:
@@ -49,31 +110,48 @@ def contact_force_1d(ke, ce, xe, x, v, bonded):
 
 
 @kernel
+def contact_force_many(surface, xe, x, v, bonded, out):
+    """:func:`contact_force` at every sample (arrays of equal length; ``bonded`` bool)."""
+    for i in range(x.shape[0]):
+        out[i] = contact_force(surface[SURF_KE], surface[SURF_CE], xe[i], x[i], v[i], bonded[i])
+
+
+@inline_kernel
 def measure_force(f, noise, resolution, force_range):
     """Force sensor: noise added, quantised to ``resolution`` (0: none), clipped to
-    +-``force_range``. (Scalars only: arrays passed to a call cost reference counting.)"""
+    +-``force_range`` [N]."""
     m = quantize(f + noise, resolution)
     return min(max(m, -force_range), force_range)
 
 
-@kernel
-def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim, pen_lim,
-             m_ctrl, record_plant, states, acc_cmd, ctrl_out, ctrl_state):  # fmt: skip
-    """Run one member in place (z, s advance). Returns 0, or 1 + the controller step at which
-    the plant state became non-finite, or -(1 + the step) at which the penetration (its
-    magnitude, for a bonded surface) exceeded ``pen_lim``.
-
-    xe (n_ctrl,): surface position at each controller instant; fnoise (n_ctrl,) and fsens
-    (resolution, range): the force sensor (:func:`measure_force`); inj (n_ctrl,): injected
-    faults (:mod:`forceimpedance.sim.faults` bits); acc_lim: the acceleration the
-    actuators can deliver (the reference is clipped, and the controller told next step).
-    ctrl_out (n_ctrl, N_REC1): x, fe, acc_ref, x_ref, measured fe, fault at each controller
-    instant; ctrl_state
-    (n_ctrl, N_STATE): controller state before the step; with ``record_plant``, states
-    (n_ctrl m_ctrl m_inner, nz) and acc_cmd (same rows) at every plant step."""
-    n_ctrl = xd.shape[0]
-    m_inner = phi.shape[0]
+@inline_kernel
+def _advance(phi, gam, j, z, a, out):
+    """out = phi[j] z + gam[j] a."""
     nz = z.shape[0]
+    for i in range(nz):
+        acc = gam[j, i] * a
+        for c in range(nz):
+            acc += phi[j, i, c] * z[c]
+        out[i] = acc
+
+
+@kernel
+def run_1dof(plant, m, p, s, z, rec):
+    """Run one member in place (``z``, the plant state, and ``s``, the controller state,
+    advance; ``p``: the controller's ``PARAMS`` records, one axis).
+
+    Returns 0, or 1 + the controller step at which the plant state became non-finite, or
+    -(1 + the step) at which the penetration (its magnitude, for a bonded surface)
+    exceeded ``m.pen_limit``."""
+    n_ctrl = m.xd.shape[0]
+    m_inner = plant.phi.shape[0]
+    nz = z.shape[0]
+    record_plant = rec.z.shape[0] > 0
+    ke = m.surface[SURF_KE]
+    ce = m.surface[SURF_CE]
+    bilateral = m.surface[SURF_BILATERAL] != 0.0
+    resolution = m.sensor[SENS_RESOLUTION]
+    force_range = m.sensor[SENS_RANGE]
     x = np.zeros(1)
     vel = np.zeros(1)
     fe = np.zeros(1)
@@ -81,7 +159,7 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, ac
     svd = np.zeros(1)
     sad = np.zeros(1)
     sfd = np.zeros(1)
-    out = np.zeros((1, N_OUT))
+    out = np.zeros(1, dtype=OUTPUT)
     health = np.zeros(1)
     held = 0.0  # the force driver's last sample
     last_rec = 0.0  # the last finite reading, for the record
@@ -91,23 +169,23 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, ac
     row = 0
     bonded = False
     for kc in range(n_ctrl):
-        if surf[2] != 0.0 and z[0] > xe[kc]:
+        if bilateral and z[0] > m.xe[kc]:
             bonded = True  # a bilateral surface bonds at the first sampled contact
         x[0] = z[0]
         vel[0] = z[1]
-        f_true = contact_force_1d(surf[0], surf[1], xe[kc], z[0], z[1], bonded)
-        pen = z[0] - xe[kc]
-        if pen > pen_lim or (bonded and -pen > pen_lim):
+        f_true = contact_force(ke, ce, m.xe[kc], z[0], z[1], bonded)
+        pen = z[0] - m.xe[kc]
+        if pen > m.pen_limit or (bonded and -pen > m.pen_limit):
             return -(kc + 1)
-        code = int(inj[kc])
+        code = int(m.inj[kc])
         h = 0.0
-        if code & INJ_FORCE_DROPOUT:  # dropout: no new sample, the driver hands on the last one
+        if code & INJ_FORCE_DROPOUT:  # no new sample: the driver hands on the last one
             reading = held
             h += F_STALE
         else:
-            reading = measure_force(f_true, fnoise[kc], fsens[0], fsens[1])
+            reading = measure_force(f_true, m.fnoise[kc], resolution, force_range)
             held = reading
-        if abs(reading) >= fsens[1]:
+        if abs(reading) >= force_range:
             h += F_FORCE_SAT
         if code & INJ_FORCE_NAN:
             reading = math.nan
@@ -122,41 +200,36 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, ac
         if code & INJ_POSITION_NAN:
             x[0] = math.nan
             vel[0] = math.nan
-        sd[0] = xd[kc]
-        svd[0] = vd[kc]
-        sad[0] = ad[kc]
-        sfd[0] = fd[kc]
-        for j in range(s.shape[1]):
-            ctrl_state[kc, j] = s[0, j]
+        sd[0] = m.xd[kc]
+        svd[0] = m.vd[kc]
+        sad[0] = m.ad[kc]
+        sfd[0] = m.fd[kc]
+        copy_state(s[0], rec.ctrl_state[kc])
         controller_step(p, s, x, vel, fe, sd, svd, sad, sfd, health, out)
-        a = out[0, ACC]
-        act_sat = abs(a) > acc_lim
+        a = out[0]["acc_ref"]
+        act_sat = abs(a) > plant.acc_limit
         if act_sat:
-            a = acc_lim if a > 0.0 else -acc_lim
-        ctrl_out[kc, 0] = z[0]
-        ctrl_out[kc, 1] = f_true
-        ctrl_out[kc, 2] = a
-        ctrl_out[kc, 3] = out[0, XC]
-        ctrl_out[kc, 4] = last_rec
-        ctrl_out[kc, 5] = out[0, FAULT]
-        for _ in range(m_ctrl):
+            a = plant.acc_limit if a > 0.0 else -plant.acc_limit
+        r = rec.ctrl[kc]
+        r["x"] = z[0]
+        r["fe"] = f_true
+        r["acc_ref"] = a
+        r["x_ref"] = out[0]["x_ref"]
+        r["fe_meas"] = last_rec
+        r["fault"] = out[0]["fault"]
+        for _ in range(plant.m_ctrl):
             if record_plant:
                 for i in range(nz):
-                    states[row, i] = z[i]
-                acc_cmd[row] = a
+                    rec.z[row, i] = z[i]
                 for j in range(1, m_inner):
-                    for i in range(nz):
-                        acc = gam[j - 1, i] * a
-                        for c in range(nz):
-                            acc += phi[j - 1, i, c] * z[c]
-                        states[row + j, i] = acc
-                    acc_cmd[row + j] = a
+                    _advance(plant.phi, plant.gam, j - 1, z, a, rec.z[row + j])
+                for j in range(m_inner):
+                    rec.acc[row + j] = a
+                    zj = rec.z[row + j]
+                    rec.fe[row + j] = contact_force(ke, ce, m.xe_plant[row + j], zj[0], zj[1],
+                                                    bonded)  # fmt: skip
                 row += m_inner
-            for i in range(nz):
-                acc = gam[last, i] * a
-                for c in range(nz):
-                    acc += phi[last, i, c] * z[c]
-                znew[i] = acc
+            _advance(plant.phi, plant.gam, last, z, a, znew)
             for i in range(nz):
                 z[i] = znew[i]
         for i in range(nz):
@@ -165,14 +238,21 @@ def run_1dof(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, ac
     return 0
 
 
+@kernel
+def inputs_of(stack, k):
+    """Inputs k of a stacked :class:`Inputs` (every field with a leading batch axis)."""
+    return Inputs(stack.surface[k], stack.sensor[k], stack.pen_limit[k], stack.xd[k],
+                  stack.vd[k], stack.ad[k], stack.fd[k], stack.xe[k], stack.fnoise[k],
+                  stack.inj[k], stack.xe_plant[k])  # fmt: skip
+
+
 @parallel_kernel
-def run_1dof_batch(p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim,
-                   pen_lim, m_ctrl, ctrl_out, ctrl_state, status):  # fmt: skip
-    """Members 0..N-1 (first axis of every array) in parallel; plant steps not recorded."""
-    dummy_states = np.zeros((1, 1))
-    dummy_acc = np.zeros(1)
+def run_1dof_batch(plant, members, p, s, z, ctrl, ctrl_state, status):
+    """Members 0..N-1 (the leading axis of ``members``' fields, ``p``, ``s``, ``z``,
+    ``ctrl``, ``ctrl_state``) in parallel; plant steps not recorded; ``status[k]``: the
+    return value of :func:`run_1dof`."""
+    no_z = np.zeros((0, z.shape[1]))
+    no_acc = np.zeros(0)
     for k in prange(p.shape[0]):
-        status[k] = run_1dof(p[k], s[k], phi[k], gam[k], z[k], xd[k], vd[k], ad[k], fd[k],
-                             surf[k], xe[k], fnoise[k], fsens[k], inj[k], acc_lim,
-                             pen_lim[k], m_ctrl, False, dummy_states, dummy_acc, ctrl_out[k],
-                             ctrl_state[k])  # fmt: skip
+        rec = Record(ctrl[k], ctrl_state[k], no_z, no_acc, no_acc)
+        status[k] = run_1dof(plant, inputs_of(members, k), p[k], s[k], z[k], rec)

@@ -16,15 +16,10 @@ import math
 import numpy as np
 
 from forceimpedance.kernels.controller import (
-    ACC,
     F_ACT_SAT,
     F_FORCE_SAT,
     F_STALE,
-    FAULT,
-    N_OUT,
-    UL,
-    UP,
-    XD,
+    OUTPUT,
     controller_step,
 )
 from forceimpedance.kernels.faults import (
@@ -205,7 +200,7 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
     fcmd = y[13:19].copy()
     zint = np.zeros(6)
     acc_ref = np.zeros(6)
-    cout = np.zeros((6, N_OUT))
+    cout = np.zeros(6, dtype=OUTPUT)
     health = np.zeros(6)
     fsafe = np.zeros(6)  # the last finite F/T reading (the inner loop's compensation)
     stale = False  # the force sample the controller will read is not new
@@ -327,9 +322,9 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
             controller_step(cp, cs, xh, vh, fem, xdk, vdk, adk, fdk, health, cout)
             fault_any = 0
             for i in range(6):
-                fault_any |= int(cout[i, FAULT])
+                fault_any |= int(cout[i]["fault"])
             for i in range(6):
-                acc_ref[i] = cout[i, ACC]
+                acc_ref[i] = cout[i]["acc_ref"]
                 if use_inject:
                     acc_ref[i] += inject[kc, i]
         # --- inner loop: platform acceleration wanted in B
@@ -407,13 +402,13 @@ def run_loop(y, n_inner, m_plant, m_ctrl, h, ti, base, plat, rtool, mp, g, act, 
                 row[R_XH + i] = xh[i]
                 row[R_VH + i] = vh[i]
                 row[R_ACC + i] = acc_ref[i]
-                row[R_UP + i] = cs[i, UP]
-                row[R_UL + i] = cs[i, UL]
-                row[R_XDL + i] = cs[i, XD]
+                row[R_UP + i] = cs[i]["u_push"]
+                row[R_UL + i] = cs[i]["u_pull"]
+                row[R_XDL + i] = cs[i]["x_delta"]
                 row[R_LEGF + i] = y[13 + i]
             row[R_PEN] = pen
             row[R_FD] = fdk[2]
-            row[R_FAULT] = cout[2, FAULT]
+            row[R_FAULT] = cout[2]["fault"]
             row[R_FAULT_ANY] = fault_any
         # --- plant over one inner period
         # the derivative at the tick (dy0) is the first RK4 stage of the first step

@@ -16,9 +16,9 @@ from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.base import Controller
 from forceimpedance.errors import ParameterError
-from forceimpedance.kernels.controller import N_PARAMS, N_STATE
+from forceimpedance.kernels.controller import STATE
 from forceimpedance.kernels.jit import launch
-from forceimpedance.kernels.onedof import N_REC1, run_1dof_batch
+from forceimpedance.kernels.onedof import CTRL_RECORD, Inputs, Plant, run_1dof_batch
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.onedof.surface import ElasticSurface
@@ -27,10 +27,9 @@ from forceimpedance.sim.onedof import (
     check_sensor_range,
     controller_times,
     raise_for_status,
-    sample_references,
 )
 from forceimpedance.sim.rates import Rates
-from forceimpedance.sim.reference import Profile
+from forceimpedance.sim.reference import Profile, as_profile
 
 
 @strict_kwargs
@@ -78,36 +77,80 @@ def simulate_1dof_batch(
 
 @dataclass(frozen=True)
 class PreparedBatch:
-    """The arrays of a batch, ready for the compiled loop (see :func:`prepare_batch`)."""
+    """The arrays of a batch, ready for the compiled loop (see :func:`prepare_batch`).
 
-    arrays: tuple
+    ``plant``: the shared :class:`forceimpedance.kernels.onedof.Plant`; ``inputs``: the
+    members' :class:`forceimpedance.kernels.onedof.Inputs`, stacked (leading axis N);
+    ``params``, ``state``, ``z0``: the controllers' records and the initial plant states."""
+
+    plant: Plant
+    inputs: Inputs
+    params: np.ndarray
+    state: np.ndarray
+    z0: np.ndarray
     tc: np.ndarray
     controller_dt: float
 
 
 def run_prepared(batch: PreparedBatch) -> BatchResult:
     """Step a prepared batch (copies of the initial states are used: it can run again)."""
-    p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj, acc_lim, pen, m_ctrl = (
-        batch.arrays
-    )
-    s = s.copy()
-    z = z.copy()
-    n, n_ctrl = xd.shape
-    ctrl_out = np.empty((n, n_ctrl, N_REC1))
-    ctrl_state = np.empty((n, n_ctrl, N_STATE))
+    s = batch.state.copy()
+    z = batch.z0.copy()
+    n, n_ctrl = batch.inputs.xd.shape
+    ctrl = np.empty((n, n_ctrl), dtype=CTRL_RECORD)
+    ctrl_state = np.empty((n, n_ctrl), dtype=STATE)
     status = np.zeros(n, dtype=np.int64)
-    launch(run_1dof_batch, p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj,
-           acc_lim, pen, m_ctrl, ctrl_out, ctrl_state, status)  # fmt: skip
+    launch(run_1dof_batch, batch.plant, batch.inputs, batch.params, s, z, ctrl, ctrl_state,
+           status)  # fmt: skip
     bad = np.flatnonzero(status)
     if bad.size:
         k = int(bad[0])
-        raise_for_status(int(status[k]), batch.controller_dt, float(pen[k]), f"member {k}")
+        raise_for_status(int(status[k]), batch.controller_dt, float(batch.inputs.pen_limit[k]),
+                         f"member {k}")  # fmt: skip
     return BatchResult(
-        t=batch.tc, x=ctrl_out[:, :, 0], fe=ctrl_out[:, :, 1], fe_meas=ctrl_out[:, :, 4],
-        acc_ref=ctrl_out[:, :, 2],
-        x_ref=ctrl_out[:, :, 3], x_delta=ctrl_state[:, :, 0], u_push=ctrl_state[:, :, 2],
-        u_pull=ctrl_state[:, :, 3], xd=xd, fd=fd,
+        t=batch.tc, x=ctrl["x"], fe=ctrl["fe"], fe_meas=ctrl["fe_meas"], acc_ref=ctrl["acc_ref"],
+        x_ref=ctrl["x_ref"], x_delta=ctrl_state["x_delta"], u_push=ctrl_state["u_push"],
+        u_pull=ctrl_state["u_pull"], xd=batch.inputs.xd, fd=batch.inputs.fd,
     )  # fmt: skip
+
+
+_EXACT_SENSOR = ForceSensor()
+
+
+def _sampled(cache: dict, ref, name: str, tc: np.ndarray):
+    """(value, rate, second derivative) of a reference at the controller instants; a profile
+    object or a number met before in the same batch is not sampled again."""
+    key = id(ref) if isinstance(ref, Profile) else (name, float(ref))
+    hit = cache.get(key)
+    if hit is None or hit[0] is not ref and isinstance(ref, Profile):
+        hit = (ref, as_profile(name, ref).sample(tc))
+        cache[key] = hit
+    return hit[1]
+
+
+def _stack_records(arrays: list) -> np.ndarray:
+    """Stack equal record arrays along a new first axis (by their bytes: numpy's stack of
+    structured arrays compares the fields of every pair)."""
+    first = arrays[0]
+    raw = np.stack([np.ascontiguousarray(a).view(np.uint8) for a in arrays])
+    return raw.view(first.dtype).reshape(len(arrays), *first.shape)
+
+
+def _check_force_limits(fd: np.ndarray, ranges: np.ndarray, tc: np.ndarray) -> None:
+    """fd >= 0 everywhere, and each member's sensor range above its largest finite fd (the
+    checks of a single run, on the whole batch at once; the first offending member named)."""
+    neg = fd < 0.0
+    if neg.any():
+        k, i = np.argwhere(neg)[0]
+        raise ParameterError(
+            f"members[{k}].fd must be >= 0, got {float(fd[k, i])!r} N at t={tc[i]:g} s"
+        )
+    with np.errstate(invalid="ignore"):
+        top = np.where(np.isfinite(fd), fd, -np.inf).max(axis=1)
+    bad = np.flatnonzero(np.isfinite(top) & ~(ranges > top))
+    if bad.size:
+        k = int(bad[0])
+        check_sensor_range(float(ranges[k]), fd[k], f"members[{k}].force_sensor.range")
 
 
 def prepare_batch(
@@ -128,38 +171,47 @@ def prepare_batch(
     tc = controller_times(duration, rates)
     n_ctrl = tc.size
     a_mat, b_vec = inner_loop.state_space()
-    phi1, gam1 = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
+    phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
     nz = a_mat.shape[0]
-    p = np.empty((n, 1, N_PARAMS))
-    s = np.empty((n, 1, N_STATE))
-    z = np.zeros((n, nz))
     xd = np.empty((n, n_ctrl))
     vd = np.empty((n, n_ctrl))
     ad = np.empty((n, n_ctrl))
     fd = np.empty((n, n_ctrl))
-    surf = np.empty((n, 3))
+    fnoise = np.zeros((n, n_ctrl))
     xe = np.empty((n, n_ctrl))
-    fnoise = np.empty((n, n_ctrl))
-    fsens = np.empty((n, 2))
+    flat = np.zeros(n, dtype=bool)  # surfaces without an offset profile
+    cache: dict = {}  # a reference shared by several members is sampled once
     for k, m in enumerate(members):
         c = m.controller
         check_controller(c, rates, f"members[{k}].controller")
-        p[k] = c.params
-        s[k] = c.state_array
-        xd[k], vd[k], ad[k], fd[k], _ = sample_references(m.xd, m.fd, tc, f"members[{k}].fd", c)
-        z[k, 0] = xd[k, 0] if m.x0 is None else v.finite("x0", m.x0)
-        z[k, 1] = v.finite("v0", m.v0)
-        surf[k] = m.surface.pack()
-        xe[k] = m.surface.position_at(tc)
-        sensor = m.force_sensor or ForceSensor()
-        check_sensor_range(sensor.range, fd[k], f"members[{k}].force_sensor.range")
-        fnoise[k], fsens[k] = sensor.pack(n_ctrl)
-    phi = np.ascontiguousarray(np.broadcast_to(phi1, (n, *phi1.shape)))
-    gam = np.ascontiguousarray(np.broadcast_to(gam1, (n, *gam1.shape)))
+        xd[k], vd[k], ad[k] = _sampled(cache, m.xd, "xd", tc)
+        fd_given = isinstance(m.fd, Profile) or float(m.fd) != np.inf
+        if c.setpoint and not fd_given:
+            raise ParameterError(
+                f"members[{k}].fd must be given (a finite desired force) for the {c.kind} "
+                "controller, got inf"
+            )
+        fd[k] = _sampled(cache, m.fd, "fd", tc)[0] if fd_given else np.inf
+        if m.surface.offset is None:
+            flat[k] = True
+        else:
+            xe[k] = m.surface.position_at(tc)
+        sensor = m.force_sensor
+        if sensor is not None and sensor.noise != 0.0:
+            fnoise[k] = sensor.noise_samples(n_ctrl)
+    sensors = [m.force_sensor or _EXACT_SENSOR for m in members]
+    fsens = np.array([(ss.resolution, ss.range) for ss in sensors]).reshape(n, 2)
+    _check_force_limits(fd, fsens[:, 1], tc)
+    p = _stack_records([m.controller.params for m in members])
+    s = _stack_records([m.controller.state_array for m in members])
+    surf = np.array([m.surface.pack() for m in members])
+    xe[flat] = np.array([m.surface.position for m in members])[flat, None]
+    z = np.zeros((n, nz))
+    z[:, 0] = [xd[k, 0] if m.x0 is None else v.finite("x0", m.x0) for k, m in enumerate(members)]
+    z[:, 1] = [v.finite("v0", m.v0) for m in members]
     inj = np.zeros((n, n_ctrl))
     pen = np.array([v.positive(f"members[{k}].penetration_limit", m.penetration_limit)
                     for k, m in enumerate(members)])  # fmt: skip
-    arrays = (p, s, phi, gam, z, xd, vd, ad, fd, surf, xe, fnoise, fsens, inj,
-              inner_loop.acc_limit, pen, m_ctrl)  # fmt: skip
-    return PreparedBatch(arrays, tc,
-                         rates.controller_dt)  # fmt: skip
+    inputs = Inputs(surf, fsens, pen, xd, vd, ad, fd, xe, fnoise, inj, np.zeros((n, 0)))
+    plant = Plant(phi, gam, inner_loop.acc_limit, m_ctrl)
+    return PreparedBatch(plant, inputs, p, s, z, tc, rates.controller_dt)

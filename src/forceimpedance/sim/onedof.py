@@ -15,8 +15,8 @@ from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.base import Controller
 from forceimpedance.errors import ParameterError, SimulationError
-from forceimpedance.kernels.controller import N_STATE
-from forceimpedance.kernels.onedof import N_REC1, run_1dof
+from forceimpedance.kernels.controller import STATE
+from forceimpedance.kernels.onedof import CTRL_RECORD, Inputs, Plant, Record, run_1dof
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.onedof.surface import ElasticSurface
@@ -169,7 +169,7 @@ def simulate_1dof(
     pen_lim = v.positive("penetration_limit", penetration_limit)
     sensor = force_sensor or ForceSensor()
     check_sensor_range(sensor.range, fd_s, "force_sensor.range")
-    fnoise, fsens = sensor.pack(n_ctrl)
+    fnoise, sensor_row = sensor.pack(n_ctrl)
     inj = injection(faults, t_ctrl)
 
     a_mat, b_vec = inner_loop.state_space()
@@ -180,30 +180,25 @@ def simulate_1dof(
     z[1] = v.finite("v0", v0)
 
     n_rec = n_ctrl * m_ctrl * m_inner
-    states = np.empty((n_rec, nz))
-    acc_cmd = np.empty(n_rec)
-    ctrl_out = np.empty((n_ctrl, N_REC1))
-    ctrl_state = np.empty((n_ctrl, N_STATE))
-    xe_s = surface.position_at(t_ctrl)
-    status = run_1dof(controller.params, controller.state_array, phi, gam, z, xd_s, vd_s, ad_s,
-                      fd_s, surface.pack(), xe_s, fnoise, fsens, inj, inner_loop.acc_limit,
-                      pen_lim, m_ctrl, True, states, acc_cmd, ctrl_out, ctrl_state)  # fmt: skip
+    t = np.arange(n_rec) * rates.plant_dt
+    xe_all = surface.position_at(t)
+    rec = Record(
+        np.empty(n_ctrl, dtype=CTRL_RECORD), np.empty(n_ctrl, dtype=STATE),
+        np.empty((n_rec, nz)), np.empty(n_rec), np.empty(n_rec),
+    )  # fmt: skip
+    member = Inputs(surface.pack(), sensor_row, pen_lim, xd_s, vd_s, ad_s, fd_s,
+                    surface.position_at(t_ctrl), fnoise, inj, xe_all)  # fmt: skip
+    plant = Plant(phi, gam, inner_loop.acc_limit, m_ctrl)
+    status = run_1dof(plant, member, controller.params, controller.state_array, z, rec)
     raise_for_status(status, rates.controller_dt, pen_lim)
     Ke = surface.stiffness
 
-    t = np.arange(n_rec) * rates.plant_dt
     per = m_ctrl * m_inner
-    xs = states[:, 0]
-    vs = states[:, 1]
-    acc = states[:, 2] if nz > 2 else acc_cmd
-    xe_all = surface.position_at(t)
-    bonded = None
-    if surface.bilateral:  # bonded from the first controller instant in contact on
-        touch = np.flatnonzero(ctrl_out[:, 0] > xe_s)
-        bonded = np.zeros(n_rec, dtype=bool)
-        if touch.size:
-            bonded[int(touch[0]) * per :] = True
-    fe_all = surface.force(xs, vs, t, bonded)
+    ctrl_out = rec.ctrl
+    ctrl_state = rec.ctrl_state
+    xs = rec.z[:, 0]
+    vs = rec.z[:, 1]
+    acc = rec.z[:, 2] if nz > 2 else rec.acc
     hold = np.repeat
     signals = {
         "t": t,
@@ -212,17 +207,17 @@ def simulate_1dof(
         "a": acc.copy(),
         "xd": xd_p.sample(t)[0],
         "vd": xd_p.sample(t)[1],
-        "fe": fe_all,
+        "fe": rec.fe,
         "xe": xe_all,
-        "acc_ref": hold(ctrl_out[:, 2], per),
-        "x_ref": hold(ctrl_out[:, 3], per),
-        "x_delta": hold(ctrl_state[:, 0], per),
-        "u_push": hold(ctrl_state[:, 2], per),
-        "u_pull": hold(ctrl_state[:, 3], per),
-        "fe_meas": hold(ctrl_out[:, 4], per),
-        "fault": hold(ctrl_out[:, 5], per),
-        "force_integral": hold(ctrl_state[:, 4], per),
-        "engaged": hold(ctrl_state[:, 5], per),
+        "acc_ref": hold(ctrl_out["acc_ref"], per),
+        "x_ref": hold(ctrl_out["x_ref"], per),
+        "x_delta": hold(ctrl_state["x_delta"], per),
+        "u_push": hold(ctrl_state["u_push"], per),
+        "u_pull": hold(ctrl_state["u_pull"], per),
+        "fe_meas": hold(ctrl_out["fe_meas"], per),
+        "fault": hold(ctrl_out["fault"], per),
+        "force_integral": hold(ctrl_state["force_integral"], per),
+        "engaged": hold(ctrl_state["engaged"], per),
     }
     if fd_given:
         signals["fd"] = hold(fd_s, per)

@@ -47,7 +47,17 @@ class ForceSensor:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError(f"force_sensor.seed must be an integer >= 0, got {self.seed!r}")
 
+    def noise_samples(self, n: int) -> np.ndarray:
+        """The noise of ``n`` successive samples [N] (zeros without noise: no draws)."""
+        if self.noise == 0.0:
+            return np.zeros(n)
+        return np.random.default_rng(self.seed).standard_normal(n) * self.noise
+
+    def row(self) -> np.ndarray:
+        """The row the compiled loops read (``SENS_*`` columns of
+        :mod:`forceimpedance.kernels.onedof`): resolution [N], range [N]."""
+        return np.array([self.resolution, self.range])
+
     def pack(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """(noise samples (n,) [N], (resolution, range)) for the compiled loops."""
-        draws = np.random.default_rng(self.seed).standard_normal(n) * self.noise
-        return draws, np.array([self.resolution, self.range])
+        """(:meth:`noise_samples` of n samples [N], :meth:`row`) for the compiled loops."""
+        return self.noise_samples(n), self.row()

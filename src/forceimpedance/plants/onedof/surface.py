@@ -9,6 +9,7 @@ import numpy as np
 from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.errors import ParameterError
+from forceimpedance.kernels.onedof import contact_force_many
 
 
 @strict_kwargs
@@ -62,21 +63,25 @@ class Surface:
             return np.full(t.shape, self.position)
         return self.position + self.offset.sample(t)[0]
 
-    def force(self, x, vel, t=None, bonded=None):
+    def force(self, x, vel, t=None, bonded=None) -> np.ndarray:
         """Contact force [N] at position(s) ``x`` [m], velocity(ies) ``vel`` [m/s] and
         time(s) ``t`` [s] (needed only with an offset); ``bonded`` (bool array) marks the
-        samples where a bilateral surface is bonded (default: none)."""
-        x = np.asarray(x, dtype=float)
-        xe = self.position if t is None else self.position_at(t)
-        p = x - xe
-        f = self.stiffness * p + self.damping * np.asarray(vel, dtype=float)
-        push = np.where(p > 0.0, np.maximum(f, 0.0), 0.0)
-        if self.bilateral and bonded is not None:
-            return np.where(bonded, f, push)
-        return push
+        samples where a bilateral surface is bonded (default: none). Evaluated by the
+        simulators' kernel (:func:`forceimpedance.kernels.onedof.contact_force`)."""
+        x = np.ascontiguousarray(np.atleast_1d(np.asarray(x, dtype=float)))
+        vel = np.ascontiguousarray(np.broadcast_to(np.asarray(vel, dtype=float), x.shape))
+        xe = np.full(x.shape, self.position) if t is None else self.position_at(t)
+        xe = np.ascontiguousarray(np.broadcast_to(xe, x.shape), dtype=float)
+        if bonded is None or not self.bilateral:
+            bonded = np.zeros(x.shape, dtype=bool)
+        bonded = np.ascontiguousarray(np.broadcast_to(np.asarray(bonded, dtype=bool), x.shape))
+        out = np.empty(x.shape)
+        contact_force_many(self.pack(), xe, x, vel, bonded, out)
+        return out
 
     def pack(self) -> np.ndarray:
-        """(Ke, Ce, bilateral) for the compiled loops."""
+        """The row the compiled loops read (``SURF_*`` columns of
+        :mod:`forceimpedance.kernels.onedof`): Ke [N/m], Ce [N s/m], bilateral (1/0)."""
         return np.array([self.stiffness, self.damping, 1.0 if self.bilateral else 0.0])
 
 
