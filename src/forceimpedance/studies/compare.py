@@ -12,10 +12,8 @@ from __future__ import annotations
 import csv
 import dataclasses
 import math
-import tomllib
 import warnings
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +27,7 @@ from forceimpedance.plants.onedof.surface import ElasticSurface
 from forceimpedance.sim.onedof import simulate_1dof
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.reference import Waypoints
-from forceimpedance.studies import scenario
+from forceimpedance.studies import loader, scenario
 from forceimpedance.studies.metrics import CONTACT_N
 
 CASE_KEYS_1DOF = {
@@ -54,64 +52,38 @@ class Case:
     quick: bool = False
 
 
-def suite_path(name: str) -> Path:
-    p = Path(name)
-    if p.suffix == ".toml" or p.exists():
-        if not p.is_file():
-            raise ParameterError(f"suite file {name!r} does not exist")
-        return p
-    path = resources.files("forceimpedance.studies") / "suites" / f"{name}.toml"
-    if not path.is_file():
-        raise ParameterError(f"unknown suite {name!r}; shipped: contact")
-    return Path(str(path))
-
-
 def load_suite(name: str = "contact") -> list[Case]:
-    """The cases of a suite, defaults merged and keys checked."""
-    path = suite_path(name)
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path} is not valid TOML: {exc}") from None
-    for key in data:
-        if key not in {"name", "description", "defaults", "case"}:
-            raise ParameterError(
-                f"unknown key '{key}' in {path.name}; allowed: case, defaults, description, name"
-            )
+    """The cases of a suite (a shipped name or a TOML file), defaults merged, keys checked."""
+    data, label = loader.read(name, "suite")
+    loader.check_keys(data, {"name", "description", "defaults", "case"}, label)
     defaults = data.get("defaults", {})
-    for key in defaults:
-        if key not in CASE_KEYS_1DOF:
-            raise ParameterError(
-                f"unknown key '{key}' in [defaults] of {path.name}; allowed: "
-                f"{', '.join(sorted(CASE_KEYS_1DOF))}"
-            )
+    if not isinstance(defaults, dict):
+        raise ParameterError(f"defaults in {label} must be a table, got {defaults!r}")
+    loader.check_keys(defaults, CASE_KEYS_1DOF, f"[defaults] of {label}")
+    raw_cases = data.get("case", [])
+    if not isinstance(raw_cases, list) or not all(isinstance(c, dict) for c in raw_cases):
+        raise ParameterError(f"case in {label} must be an array of tables ([[case]])")
     cases = []
     seen = set()
-    for i, raw in enumerate(data.get("case", [])):
-        plant = raw.get("plant", "1dof")
-        if plant not in ("1dof", "rcid"):
-            raise ParameterError(f"case[{i}].plant must be '1dof' or 'rcid', got {plant!r}")
+    for i, raw in enumerate(raw_cases):
+        plant = loader.string(f"case[{i}].plant", raw.get("plant", "1dof"), ("1dof", "rcid"))
         allowed = CASE_KEYS_COMMON | (CASE_KEYS_1DOF if plant == "1dof" else CASE_KEYS_RCID)
-        for key in raw:
-            if key not in allowed:
-                raise ParameterError(
-                    f"unknown key '{key}' in case[{i}] of {path.name} ({plant}); allowed: "
-                    f"{', '.join(sorted(allowed))}"
-                )
+        loader.check_keys(raw, allowed, f"case[{i}] of {label} ({plant})")
         name = raw.get("name")
         if not isinstance(name, str) or not name or name in seen:
             raise ParameterError(f"case[{i}].name must be a new non-empty string, got {name!r}")
         seen.add(name)
+        quick = loader.boolean(f"case {name}: quick", raw.get("quick", False))
         merged = {**defaults, **raw} if plant == "1dof" else dict(raw)
-        cases.append(Case(name, plant, merged, raw.get("description", ""), bool(raw.get("quick"))))
+        cases.append(Case(name, plant, merged, str(raw.get("description", "")), quick))
     if not cases:
-        raise ParameterError(f"{path.name} defines no [[case]]")
+        raise ParameterError(f"{label} defines no [[case]]")
     return cases
 
 
 # -- 1-dof cases ---------------------------------------------------------------------------
 def _num(case: Case, key: str) -> float:
-    return scenario._num(f"case {case.name}: {key}", case.data.get(key))
+    return loader.number(f"case {case.name}: {key}", case.data.get(key))
 
 
 def reference_1dof(case: Case) -> Waypoints:

@@ -10,11 +10,10 @@ is checked, an unknown one is an error listing the allowed names. Dotted overrid
 from __future__ import annotations
 
 import copy
-import tomllib
 from dataclasses import dataclass, fields
-from importlib import resources
 from pathlib import Path
 
+from forceimpedance.controllers import CONTROLLERS
 from forceimpedance.controllers.gains import (
     DEFAULT_ALPHA,
     PAPER_BD,
@@ -38,6 +37,7 @@ from forceimpedance.plants.rcid.surface import Surface
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.rcid import RCIDRun, RCIDTask
 from forceimpedance.sim.reference import Waypoints
+from forceimpedance.studies import loader
 
 TOP_KEYS = {"name", "description", "plant", "duration", "seed", "penetration_limit", "controller"}
 GAIN_KEYS = {"Md", "Bd", "Kd", "Mx", "Bx", "Kx", "Mf", "Bf", "Kf", "KF", "alpha"}
@@ -65,18 +65,17 @@ SECTIONS = {
 PLANTS = ("rcid",)
 
 
-def scenario_dir():
-    return resources.files("forceimpedance.studies") / "scenarios"
+def scenario_dir() -> Path:
+    """The folder of the registered scenarios (shipped with the package)."""
+    return loader.shipped_dir("scenario")
 
 
 def registry() -> dict[str, str]:
     """Registered scenario names and their one-line descriptions."""
-    out = {}
-    for entry in sorted(scenario_dir().iterdir(), key=lambda p: p.name):
-        if entry.name.endswith(".toml"):
-            data = tomllib.loads(entry.read_text())
-            out[entry.name[:-5]] = data.get("description", "")
-    return out
+    return {
+        name: str(loader.parse(path.read_bytes(), path.name).get("description", ""))
+        for name, path in loader.shipped("scenario").items()
+    }
 
 
 def _check_keys(data: dict, source: str) -> None:
@@ -86,24 +85,9 @@ def _check_keys(data: dict, source: str) -> None:
                 raise ParameterError(
                     f"unknown section [{key}] in {source}; allowed: {', '.join(sorted(SECTIONS))}"
                 )
-            for sub in value:
-                if sub not in SECTIONS[key]:
-                    raise ParameterError(
-                        f"unknown key '{sub}' in [{key}] of {source}; allowed: "
-                        f"{', '.join(sorted(SECTIONS[key]))}"
-                    )
-        elif key not in TOP_KEYS:
-            raise ParameterError(
-                f"unknown key '{key}' in {source}; allowed top-level keys: "
-                f"{', '.join(sorted(TOP_KEYS))} and sections {', '.join(sorted(SECTIONS))}"
-            )
-
-
-def _parse_value(text: str):
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text  # a bare string
+            loader.check_keys(value, SECTIONS[key], f"[{key}] of {source}")
+        else:
+            loader.check_keys({key: value}, TOP_KEYS, source)
 
 
 @dataclass(frozen=True)
@@ -124,7 +108,7 @@ class Scenario:
                 raise ParameterError(f"--set expects key=value, got {item!r}")
             key, text = item.split("=", 1)
             key = key.strip()
-            value = _parse_value(text.strip())
+            value = loader.toml_value(text.strip())
             if "." in key:
                 section, sub = key.split(".", 1)
                 if section not in SECTIONS:
@@ -161,19 +145,13 @@ class Scenario:
             raise ParameterError(f"{self.source}: {exc}") from None
 
 
-def _num(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{name} must be a number, got {value!r}")
-    return float(value)
-
-
 def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
     times = task.get(f"{key}_times", [0.0])
     values = task.get(key, [default_value])
     rates = task.get(f"{key}_rates")
-    for name, seq in ((f"task.{key}_times", times), (f"task.{key}", values)):
-        if not isinstance(seq, list):
-            raise ParameterError(f"{name} must be a list of numbers, got {seq!r}")
+    times = loader.number_list(f"task.{key}_times", times)
+    values = loader.number_list(f"task.{key}", values)
+    rates = None if rates is None else loader.number_list(f"task.{key}_rates", rates)
     return Waypoints(tuple(times), tuple(values), None if rates is None else tuple(rates))
 
 
@@ -189,23 +167,21 @@ def _build_rcid(d: dict) -> RCIDRun:
     contact = Impedance(g.get("Mf", md), g.get("Bf", bd), g.get("Kf", kd), "f")
     force_loop = ForceLoop(g.get("KF", PAPER_KF), g.get("alpha", DEFAULT_ALPHA))
     task_d = d.get("task", {})
-    duration = _num("duration", d.get("duration", 10.0))
+    duration = loader.number("duration", d.get("duration", 10.0))
     task = RCIDTask(
         x=_waypoints(task_d, "x", 0.0),
         z=_waypoints(task_d, "z", 0.0),
         fd=_waypoints(task_d, "fd", 100.0),
         z_tip_home=(
-            None if "z_tip_home" not in task_d else _num("task.z_tip_home", task_d["z_tip_home"])
+            None if "z_tip_home" not in task_d else loader.number("task.z_tip_home", task_d["z_tip_home"])
         ),
-        fd_tangential=_num("task.fd_tangential", task_d.get("fd_tangential", 100.0)),
-        fd_torque=_num("task.fd_torque", task_d.get("fd_torque", 5.0)),
+        fd_tangential=loader.number("task.fd_tangential", task_d.get("fd_tangential", 100.0)),
+        fd_torque=loader.number("task.fd_torque", task_d.get("fd_torque", 5.0)),
         duration=duration,
     )
     device = RCIDParams(**{k: c(**d.get(k, {})) for k, c in DEVICE_SECTIONS.items()})
     rates = Rates(**d.get("rates", {}))
-    seed = d.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
+    seed = loader.integer("seed", d.get("seed", 0), minimum=0)
     return RCIDRun(
         task=task,
         surface=Surface(**d.get("surface", {})),
@@ -216,39 +192,20 @@ def _build_rcid(d: dict) -> RCIDRun:
         rates=rates,
         device=device,
         seed=seed,
-        penetration_limit=_num("penetration_limit", d.get("penetration_limit", 5e-3)),
+        penetration_limit=loader.number("penetration_limit", d.get("penetration_limit", 5e-3)),
         controller=_controller(d.get("controller", "force_impedance")),
     )
 
 
 def _controller(name) -> str:
-    from forceimpedance.controllers import CONTROLLERS
-
     if name not in CONTROLLERS:
         raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
     return name
 
 
 def load(name_or_path: str) -> Scenario:
-    """A registered scenario by name, or a TOML file by path."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise ParameterError(f"scenario file {str(path)!r} does not exist")
-        text = path.read_text()
-        source = str(path)
-    else:
-        names = registry()
-        if name_or_path not in names:
-            raise ParameterError(
-                f"unknown scenario {name_or_path!r}; registered: {', '.join(names)}"
-            )
-        text = (scenario_dir() / f"{name_or_path}.toml").read_text()
-        source = f"{name_or_path}.toml"
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{source} is not valid TOML: {exc}") from None
+    """A registered scenario by name, or a TOML file by path (keys and values checked)."""
+    data, source = loader.read(name_or_path, "scenario")
     _check_keys(data, source)
     sc = Scenario(data, source)
     sc.build()

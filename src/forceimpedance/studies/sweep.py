@@ -28,7 +28,6 @@ import math
 import multiprocessing
 import os
 import sys
-import tomllib
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,6 +35,10 @@ from pathlib import Path
 import numpy as np
 
 from forceimpedance.errors import ForceImpedanceError, ParameterError
+from forceimpedance.sim.rcid import simulate_rcid
+from forceimpedance.studies import loader
+from forceimpedance.studies.metrics import scenario_metrics
+from forceimpedance.studies.scenario import load
 
 SPEC_KEYS = {"scenario", "mode", "samples", "seed", "parameters"}
 DISTRIBUTIONS = ("uniform", "log_uniform", "integers")
@@ -62,21 +65,15 @@ def _literal(value) -> str:
 
 
 def load_spec(path) -> SweepSpec:
-    path = Path(path)
-    if not path.is_file():
-        raise ParameterError(f"sweep spec {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path} is not valid TOML: {exc}") from None
-    for key in data:
-        if key not in SPEC_KEYS:
-            raise ParameterError(
-                f"unknown key '{key}' in {path}; allowed: {', '.join(sorted(SPEC_KEYS))}"
-            )
+    """A sweep spec (TOML file, format in the module docstring), every point validated
+    against its scenario before anything runs."""
+    data, path = loader.read(Path(path), "sweep spec")
+    loader.check_keys(data, SPEC_KEYS, path)
     if "scenario" not in data:
         raise ParameterError(f"{path} must name a scenario")
     params = data.get("parameters", {})
+    if not isinstance(params, dict):
+        raise ParameterError(f"parameters in {path} must be a table, got {params!r}")
     if not params:
         raise ParameterError(f"{path} has no [parameters] to sweep")
     names = list(params)
@@ -89,10 +86,8 @@ def load_spec(path) -> SweepSpec:
             dict(zip(names, combo, strict=True)) for combo in itertools.product(*params.values())
         ]
     elif mode == "monte_carlo":
-        samples = data.get("samples", 0)
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise ParameterError(f"samples must be an integer >= 1, got {samples!r}")
-        rng = np.random.default_rng(data.get("seed", 0))
+        samples = loader.integer("samples", data.get("samples", 0), minimum=1)
+        rng = np.random.default_rng(loader.integer("seed", data.get("seed", 0), minimum=0))
         columns = {}
         for name, dist in params.items():
             if (
@@ -104,7 +99,9 @@ def load_spec(path) -> SweepSpec:
                     f"monte_carlo parameter {name!r} must be one of "
                     f"{{{', '.join(f'{d} = [low, high]' for d in DISTRIBUTIONS)}}}, got {dist!r}"
                 )
-            kind, (low, high) = next(iter(dist.items()))
+            kind, bounds = next(iter(dist.items()))
+            where = f"parameters.{name}.{kind}"
+            low, high = _bounds(where, bounds, integers=kind == "integers")
             if kind == "uniform":
                 columns[name] = [float(x) for x in rng.uniform(low, high, samples)]
             elif kind == "log_uniform":
@@ -118,14 +115,23 @@ def load_spec(path) -> SweepSpec:
         points = [{n: columns[n][i] for n in names} for i in range(samples)]
     else:
         raise ParameterError(f"mode must be 'grid' or 'monte_carlo', got {mode!r}")
-    spec = SweepSpec(str(data["scenario"]), points, names)
+    spec = SweepSpec(loader.string("scenario", data["scenario"]), points, names)
     # validate every override once, before anything runs
-    from forceimpedance.studies.scenario import load
-
     base = load(spec.scenario)
     for point in spec.points:
         base.with_overrides([f"{k}={_literal(v)}" for k, v in point.items()])
     return spec
+
+
+def _bounds(where: str, bounds, integers: bool) -> tuple:
+    """(low, high) of a Monte Carlo distribution, low <= high."""
+    if not isinstance(bounds, list) or len(bounds) != 2:
+        raise ParameterError(f"{where} must be [low, high], got {bounds!r}")
+    read = loader.integer if integers else loader.number
+    low, high = read(f"{where}[0]", bounds[0]), read(f"{where}[1]", bounds[1])
+    if low > high:
+        raise ParameterError(f"{where} must have low <= high, got [{low!r}, {high!r}]")
+    return low, high
 
 
 def point_key(point: dict, scenario_data: dict | None = None) -> str:
@@ -137,10 +143,6 @@ def point_key(point: dict, scenario_data: dict | None = None) -> str:
 
 def run_point(scenario: str, index: int, point: dict) -> dict:
     """Run one point; a failing run (divergence, bad value) is a row with its error."""
-    from forceimpedance.sim.rcid import simulate_rcid
-    from forceimpedance.studies.metrics import scenario_metrics
-    from forceimpedance.studies.scenario import load
-
     row = {"point": index, **point}
     try:
         sc = load(scenario).with_overrides([f"{k}={_literal(v)}" for k, v in point.items()])
@@ -170,9 +172,8 @@ def _progress(done: int, total: int, stream=sys.stderr) -> None:
 
 def run_sweep(spec: SweepSpec, out: Path, workers: int | None = None, scheduler: str | None = None,
               progress: bool = True) -> dict:  # fmt: skip
-    """Run the missing points, write ``results.csv``; returns counts."""
-    from forceimpedance.studies.scenario import load
-
+    """Run the missing points, write ``results.csv``; returns the counts (points,
+    computed, reused, failed) and the rows."""
     out = Path(out)
     pts_dir = out / "points"
     pts_dir.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,89 @@
+"""The one loader of scenarios, suites and sweep specs: the same checks, the same errors."""
+
+import pytest
+
+from forceimpedance.errors import ParameterError
+from forceimpedance.studies import loader
+from forceimpedance.studies.compare import load_suite
+from forceimpedance.studies.scenario import load
+from forceimpedance.studies.sweep import load_spec
+
+READERS = {"scenario": load, "suite": load_suite, "sweep spec": load_spec}
+
+
+@pytest.mark.parametrize("kind", list(READERS))
+def test_not_utf8_is_one_clear_error(tmp_path, kind):
+    f = tmp_path / "bad.toml"
+    f.write_bytes(b'name = "caf\xe9"\n')
+    with pytest.raises(ParameterError, match=r"bad\.toml is not UTF-8 text"):
+        READERS[kind](f)
+
+
+@pytest.mark.parametrize("kind", list(READERS))
+def test_not_toml_is_one_clear_error(tmp_path, kind):
+    f = tmp_path / "bad.toml"
+    f.write_text("this is = = not toml\n")
+    with pytest.raises(ParameterError, match=r"bad\.toml is not valid TOML"):
+        READERS[kind](f)
+
+
+@pytest.mark.parametrize("kind", list(READERS))
+def test_missing_file_names_the_kind(tmp_path, kind):
+    with pytest.raises(ParameterError, match=f"{kind} file .* does not exist"):
+        READERS[kind](tmp_path / "nowhere.toml")
+
+
+@pytest.mark.parametrize(
+    "kind, text",
+    [
+        ("scenario", "colour = 1\n"),
+        ("suite", "colour = 1\n[[case]]\nname = 'a'\n"),
+        ("sweep spec", "colour = 1\nscenario = 'case1'\n[parameters]\nseed = [1]\n"),
+    ],
+)
+def test_unknown_key_has_one_format(tmp_path, kind, text):
+    f = tmp_path / "x.toml"
+    f.write_text(text)
+    with pytest.raises(ParameterError, match=r"^unknown key 'colour' in .*x\.toml; allowed: "):
+        READERS[kind](f)
+
+
+def test_typed_readers():
+    assert loader.number("a", 3) == 3.0 and isinstance(loader.number("a", 3), float)
+    for bad in (True, "3", None, [3]):
+        with pytest.raises(ParameterError, match="a must be a number"):
+            loader.number("a", bad)
+    with pytest.raises(ParameterError, match="a must be finite, got inf"):
+        loader.number("a", float("inf"))
+    assert loader.number("a", float("inf"), finite=False) == float("inf")
+    with pytest.raises(ParameterError, match="n must be an integer >= 1, got 0"):
+        loader.integer("n", 0, minimum=1)
+    with pytest.raises(ParameterError, match="n must be an integer, got 2.0"):
+        loader.integer("n", 2.0)
+    with pytest.raises(ParameterError, match="q must be true or false, got 1"):
+        loader.boolean("q", 1)
+    with pytest.raises(ParameterError, match=r"p must be one of a, b, got 'c'"):
+        loader.string("p", "c", ("a", "b"))
+    assert loader.number_list("v", [1, 2.5]) == [1.0, 2.5]
+    with pytest.raises(ParameterError, match=r"v\[1\] must be a number"):
+        loader.number_list("v", [1, "x"])
+    assert loader.toml_value("[1, 2]") == [1, 2] and loader.toml_value("abc") == "abc"
+
+
+def test_registered_names_resolve_to_shipped_files():
+    assert {"case1", "case2"} <= set(loader.shipped("scenario"))
+    assert "contact" in loader.shipped("suite")
+    with pytest.raises(ParameterError, match="unknown scenario 'case9'; registered: case1"):
+        load("case9")
+
+
+def test_monte_carlo_bounds_are_checked(tmp_path):
+    f = tmp_path / "mc.toml"
+    f.write_text("scenario = 'case2'\nmode = 'monte_carlo'\nsamples = 2\n"
+                 "[parameters]\n'gains.KF' = {uniform = [60.0, 5.0]}\n")  # fmt: skip
+    with pytest.raises(ParameterError, match=r"uniform must have low <= high, got \[60.0, 5.0\]"):
+        load_spec(f)
+    f.write_text("scenario = 'case2'\nmode = 'monte_carlo'\nsamples = 2\n"
+                 "[parameters]\n'gains.KF' = {uniform = ['a', 5.0]}\n")  # fmt: skip
+    with pytest.raises(ParameterError, match=r"uniform\[0\] must be a number, got 'a'"):
+        load_spec(f)
