@@ -83,14 +83,14 @@ class Controller:
         self.free = free.broadcast(n)
         self.contact = contact.broadcast(n)
         self.force_loop = force_loop.broadcast(n) if force_loop is not None else None
-        kf = self.force_loop.KF if self.force_loop else np.zeros(n)
+        force_gain = self.force_loop.KF if self.force_loop else np.zeros(n)
         alpha = self.force_loop.alpha if self.force_loop else np.zeros(n)
         self.n_axes = n
         self.params = pack(
             self.period,
             self.free.M, self.free.B, self.free.K,
             self.contact.M, self.contact.B, self.contact.K,
-            kf, alpha, form, force_pi, switch, max_age,
+            force_gain, alpha, form, force_pi, switch, max_age,
         )  # fmt: skip
         self.params.setflags(write=False)
         self._s = new_state(n)

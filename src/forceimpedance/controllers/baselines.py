@@ -35,7 +35,7 @@ import numpy as np
 from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.base import Controller
-from forceimpedance.controllers.gains import ContactSwitch, ForcePI, Impedance
+from forceimpedance.controllers.gains import PAPER_KF, ContactSwitch, ForcePI, Impedance
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import controller as k
 
@@ -56,7 +56,7 @@ def _selection(name: str, value, n: int) -> np.ndarray:
 class _Baseline(Controller):
     setpoint = True
     form_code = 0
-    default_force = ForcePI(kp=1.0, ki=40.0)
+    default_force = ForcePI(kp=1.0, ki=PAPER_KF)
 
     def __init__(
         self,
@@ -140,7 +140,7 @@ class ForceTrackingImpedanceController(_Baseline):
 
     kind = "force_tracking"
     form_code = k.FORM_TRACKING
-    default_force = ForcePI(kp=0.0, ki=40.0)
+    default_force = ForcePI(kp=0.0, ki=PAPER_KF)
 
     def __init__(self, period, position, force=None, force_axes=True, switch=None):
         super().__init__(period, position, force, force_axes, switch)

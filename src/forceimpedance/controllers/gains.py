@@ -152,7 +152,7 @@ class ForcePI:
     """
 
     kp: np.ndarray = 0.0
-    ki: np.ndarray = 40.0
+    ki: np.ndarray = PAPER_KF
 
     def __post_init__(self):
         object.__setattr__(self, "kp", v.axis_vector("kp", self.kp, v.nonnegative))

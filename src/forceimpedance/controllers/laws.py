@@ -6,7 +6,7 @@ from typing import Literal
 
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.base import Controller
-from forceimpedance.controllers.gains import DEFAULT_ALPHA, ForceLoop, Impedance
+from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF, ForceLoop, Impedance
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import controller as k
 
@@ -73,10 +73,10 @@ class ForceImpedanceController(Controller):
         period: float,
         free: Impedance,
         contact: Impedance | None = None,
-        KF=40.0,
+        KF=PAPER_KF,
         alpha=DEFAULT_ALPHA,
         form: Literal["fig4", "fig5"] = "fig4",
-        max_age: int = 5,
+        max_age: int = k.DEFAULT_MAX_AGE,
     ):
         contact = free if contact is None else contact
         if form == "fig5":

@@ -10,7 +10,13 @@ import numpy as np
 
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers import build_controller
-from forceimpedance.controllers.gains import ContactSwitch, ForcePI, Impedance
+from forceimpedance.controllers.gains import (
+    DEFAULT_ALPHA,
+    PAPER_KF,
+    ContactSwitch,
+    ForcePI,
+    Impedance,
+)
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels import rcid_loop as sk
 from forceimpedance.kernels.jit import launch
@@ -58,8 +64,8 @@ class RCIDRun:
     surface: Surface
     free: Impedance
     contact: Impedance
-    KF: tuple | float = 40.0
-    alpha: float = 0.25
+    KF: tuple | float = PAPER_KF
+    alpha: float = DEFAULT_ALPHA
     rates: Rates = Rates()
     device: RCIDParams = RCIDParams()
     seed: int = 0
