@@ -9,6 +9,9 @@ from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.sim.result import SimulationResult
 
 CONTACT_N = 0.5  # N, a force above this counts as contact (5x the force sensor noise)
+CAP_MARGIN = (0.05, 1.0)  # a cap violation: fe > fd (1 + 5 %) + 1 N (noise, quantisation)
+SETTLE_BAND = 0.05  # settled: within 5 % of the steady force (at least +-1 N)
+CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
 
 
 def tracking_error(r: SimulationResult) -> np.ndarray:
@@ -145,3 +148,68 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
         "force_max_N": float(r.fe_z.max()),
         "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
     }
+
+
+# -- contact metrics of any run (the comparison's) --------------------------------------
+def _window(t, w, name):
+    if w is None:
+        return None
+    if not (isinstance(w, list) and len(w) == 2):
+        raise ParameterError(f"{name} must be [t0, t1] in s, got {w!r}")
+    m = (t >= float(w[0])) & (t <= float(w[1]))
+    if not m.any():
+        raise ParameterError(f"{name} [{w[0]}, {w[1]}] s holds no sample of the run")
+    return m
+
+
+def contact_metrics(t, fe, fd, x, xd, steady, free=None, drift=None) -> dict:
+    """Metrics of one run (arrays at a common rate; ``x`` along the force axis, inward).
+
+    impact_peak_N: largest force in the 0.3 s after first contact; overshoot_N: largest
+    excess of the force over fd; cap_violations / cap_violation_s: episodes and total time
+    with fe > fd (1 + 5 %) + 1 N; settling_s: from first contact to the last exit from the
+    +-5 % (>= 1 N) band about the steady force, taken up to the end of the steady window;
+    steady_force_error_N: mean (fe - fd) over the steady window; chatter_N: RMS of the
+    force minus its 20 ms moving mean over the steady window; beyond_xd_mm: largest
+    (x - xd) in contact; drift_mm: largest tangential error over the steady window (RCID);
+    free_error_mm: largest |x - xd| over the free window. Undefined metrics are None."""
+    dt = float(t[1] - t[0])
+    ms = _window(t, steady, "steady")
+    mf = _window(t, free, "free")
+    contact = fe > CONTACT_N
+    out: dict = {}
+    if contact.any():
+        i0 = int(np.argmax(contact))
+        t0 = t[i0]
+        out["impact_peak_N"] = float(fe[(t >= t0) & (t <= t0 + 0.3)].max())
+        out["beyond_xd_mm"] = 1e3 * float(np.max((x - xd)[contact]))
+    else:
+        out["impact_peak_N"] = 0.0
+        out["beyond_xd_mm"] = None
+    out["force_max_N"] = float(fe.max())
+    out["force_min_N"] = float(fe.min())
+    out["overshoot_N"] = max(0.0, float(np.max(fe - fd)))
+    over = fe > fd * (1.0 + CAP_MARGIN[0]) + CAP_MARGIN[1]
+    out["cap_violations"] = int(np.count_nonzero(over[1:] & ~over[:-1]) + int(over[0]))
+    out["cap_violation_s"] = float(np.count_nonzero(over) * dt)
+    f_ss = float(fe[ms].mean())
+    out["steady_force_N"] = f_ss
+    out["steady_force_error_N"] = float(np.mean(fe[ms] - fd[ms]))
+    if contact.any():
+        end = int(np.flatnonzero(ms)[-1])
+        band = SETTLE_BAND * max(abs(f_ss), 20.0)
+        outside = np.flatnonzero(np.abs(fe[i0 : end + 1] - f_ss) > band)
+        out["settling_s"] = float(outside[-1] + 1) * dt if outside.size else 0.0
+    else:
+        out["settling_s"] = None
+    n = max(1, int(round(CHATTER_WINDOW / dt)))
+    seg = fe[ms]
+    if seg.size > n:
+        smooth = np.convolve(seg, np.ones(n) / n, mode="valid")
+        lo = (n - 1) // 2
+        out["chatter_N"] = float(np.sqrt(np.mean((seg[lo : lo + smooth.size] - smooth) ** 2)))
+    else:
+        out["chatter_N"] = None
+    out["drift_mm"] = None if drift is None else 1e3 * float(drift[ms].max())
+    out["free_error_mm"] = None if mf is None else 1e3 * float(np.abs(x - xd)[mf].max())
+    return out
