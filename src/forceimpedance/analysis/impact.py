@@ -21,6 +21,8 @@ simulator in ``tests/test_impact.py``; the force loop only lowers it).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import control as ct
 import numpy as np
 
@@ -32,8 +34,36 @@ from forceimpedance.controllers.packing import pack
 from forceimpedance.kernels import controller as k
 
 
-def contact_model(free: Impedance, contact: Impedance, Ke: float, axis: int = 0):
-    """State space (A, B, C) of one axis in contact (module docstring); output fe [N]."""
+def contact_model(
+    free: Impedance, contact: Impedance, Ke: float, axis: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """State space (A, B, C) of one axis in contact (module docstring); output fe [N].
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    Ke : float
+        Surface stiffness [N/m], > 0.
+    axis : int
+        Axis of the gain sets, 0 .. n_axes - 1.
+
+    Returns
+    -------
+    a : np.ndarray
+        Shape (4, 4), state ``z = [p, v, xD, vD]`` [m, m/s, m, m/s].
+    b : np.ndarray
+        Shape (4, 4), inputs ``w = [xd - xe, vd, ad, ve]`` [m, m/s, m/s^2, m/s].
+    c : np.ndarray
+        Shape (1, 4): ``fe = Ke p`` [N].
+
+    Raises
+    ------
+    ParameterError
+        If ``Ke`` is not > 0 or ``axis`` is out of range.
+    """
     mx, bx, kx = _axis(free, axis)
     mf, bf, kf = _axis(contact, axis)
     ke = v.positive("Ke", Ke)
@@ -59,11 +89,56 @@ def contact_model(free: Impedance, contact: Impedance, Ke: float, axis: int = 0)
     return a, b, c
 
 
-def contact_response(free, contact, Ke, t, xd, vd, ad, z0, ve=None, axis: int = 0):
-    """Force fe(t) [N] of the linear contact model for the reference (xd - xe, vd, ad) and
-    the surface velocity ve (default 0) sampled at t, from the state z0 = [p, v, xD, vD];
-    and the first time the predicted force goes negative (the tool would leave the surface:
-    the model holds only before it; inf if never)."""
+def contact_response(
+    free: Impedance,
+    contact: Impedance,
+    Ke: float,
+    t: np.ndarray,
+    xd: np.ndarray,
+    vd: np.ndarray,
+    ad: np.ndarray,
+    z0: Sequence[float],
+    ve: np.ndarray | None = None,
+    axis: int = 0,
+) -> tuple[np.ndarray, float]:
+    """Force fe(t) [N] of the linear contact model (:func:`contact_model`) for a reference.
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    Ke : float
+        Surface stiffness [N/m], > 0.
+    t : np.ndarray
+        Sample instants [s], increasing.
+    xd : np.ndarray
+        Desired position relative to the surface, ``xd - xe`` [m], at ``t``.
+    vd : np.ndarray
+        Desired velocity [m/s] at ``t``.
+    ad : np.ndarray
+        Desired acceleration [m/s^2] at ``t``.
+    z0 : sequence of 4 float
+        Initial state ``[p, v, xD, vD]`` [m, m/s, m, m/s].
+    ve : np.ndarray, optional
+        Surface velocity [m/s] at ``t`` (default 0).
+    axis : int
+        Axis of the gain sets, 0 .. n_axes - 1.
+
+    Returns
+    -------
+    fe : np.ndarray
+        Predicted contact force [N] at ``t``.
+    t_off : float
+        The first time the predicted force goes negative [s] (the tool would leave the
+        surface: the model holds only before it; inf if never).
+
+    Raises
+    ------
+    ParameterError
+        If ``Ke`` is not > 0 or ``axis`` is out of range.
+    """
     a, b, c = contact_model(free, contact, Ke, axis)
     sys = ct.ss(a, b, c, np.zeros((1, 4)))
     t = np.asarray(t, float)
@@ -77,10 +152,49 @@ def contact_response(free, contact, Ke, t, xd, vd, ad, z0, ve=None, axis: int = 
 
 def approach_peak(free: Impedance, contact: Impedance, Ke: float, speed: float,
                   depth: float, horizon: float = 1.0, axis: int = 0) -> float:  # fmt: skip
-    """Largest contact force [N] after touching the surface at ``speed`` [m/s] > 0 with the
-    tool on its reference, the reference going on at that speed to ``depth`` [m] > 0 inside
-    the surface and stopping there; over ``horizon`` [s] or until the tool would bounce off
-    (then the peak before it)."""
+    """Largest contact force [N] of an approach at constant speed that stops inside the
+    surface.
+
+    The tool touches the surface at ``speed`` on its reference; the reference goes on at
+    that speed to ``depth`` inside the surface and stops there. The peak is taken over
+    ``horizon`` or until the tool would bounce off (then the peak before it). The force
+    loop is inactive in the model: it only lowers the peak.
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    Ke : float
+        Surface stiffness [N/m], > 0.
+    speed : float
+        Approach speed [m/s], > 0.
+    depth : float
+        Final depth of the reference inside the surface [m], > 0.
+    horizon : float
+        Time after the touch over which the peak is taken [s], > 0.
+    axis : int
+        Axis of the gain sets, 0 .. n_axes - 1.
+
+    Returns
+    -------
+    float
+        The peak force [N].
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range.
+
+    Examples
+    --------
+    >>> from forceimpedance import paper_impedance
+    >>> from forceimpedance.analysis import approach_peak
+    >>> imp = paper_impedance(1)
+    >>> round(approach_peak(imp, imp, Ke=2e6, speed=0.01, depth=1e-3), 1)  # [N]
+    266.4
+    """
     speed = v.positive("speed", speed)
     depth = v.positive("depth", depth)
     horizon = v.positive("horizon", horizon)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -12,12 +14,37 @@ from forceimpedance.analysis.closed_loop import closed_loop, closed_loop_equal, 
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.errors import StabilityWarning
 
+if TYPE_CHECKING:
+    from forceimpedance.controllers.base import Controller
+    from forceimpedance.plants.onedof.inner_loop import InnerLoop
 
-def routh_table(coeffs) -> np.ndarray:
+
+def routh_table(coeffs: Sequence[float] | np.ndarray) -> np.ndarray:
     """Routh array of a polynomial (coefficients highest power first).
 
     A zero pivot is replaced by a small epsilon (relative to the coefficients), the usual
-    device; rows beyond the degree are not produced. Shape (degree+1, ceil((degree+1)/2)).
+    device; rows beyond the degree are not produced.
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        Polynomial coefficients, highest power first (leading zeros are dropped).
+
+    Returns
+    -------
+    np.ndarray
+        Shape (degree + 1, ceil((degree + 1) / 2)).
+
+    Raises
+    ------
+    ParameterError
+        If the polynomial has degree < 1.
+
+    Examples
+    --------
+    >>> from forceimpedance.analysis import routh_table
+    >>> routh_table([1.0, 2.0, 3.0, 4.0])[:, 0]  # s^3 + 2 s^2 + 3 s + 4: stable
+    array([1., 2., 1., 4.])
     """
     c = np.trim_zeros(np.asarray(coeffs, dtype=float), "f")
     n = c.size
@@ -39,14 +66,62 @@ def routh_table(coeffs) -> np.ndarray:
     return table
 
 
-def routh_stable(coeffs) -> bool:
-    """True when the Routh first column has no sign change and no zero."""
+def routh_stable(coeffs: Sequence[float] | np.ndarray) -> bool:
+    """True when the Routh first column has no sign change and no zero.
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        Polynomial coefficients, highest power first.
+
+    Returns
+    -------
+    bool
+        True when every root has a negative real part.
+    """
     col = routh_table(coeffs)[:, 0]
     return bool(np.all(col > 0.0) or np.all(col < 0.0))
 
 
 def kf_bound_eq16(Md: float, Bd: float, Kd: float, Ke: float) -> float:
-    """Eq. 16: ``KF < Bd (Kd + Ke) / (Md Ke)`` [1/s] (equal dynamics, ideal inner loop)."""
+    """Eq. 16: ``KF < Bd (Kd + Ke) / (Md Ke)`` [1/s] (equal dynamics, ideal inner loop).
+
+    Routh-Hurwitz on the cubic of eq. 15, ``Md s^3 + Bd s^2 + (Kd + Ke) s + KF Ke``.
+
+    Parameters
+    ----------
+    Md : float
+        Desired inertia [kg], > 0.
+    Bd : float
+        Desired damping [N s/m], > 0.
+    Kd : float
+        Desired stiffness [N/m], > 0.
+    Ke : float
+        Environment stiffness [N/m], > 0.
+
+    Returns
+    -------
+    float
+        The bound on KF [1/s] (the loop is stable strictly below it).
+
+    Raises
+    ------
+    ParameterError
+        If a value is not finite and > 0.
+
+    See Also
+    --------
+    kf_bound_ke_independent : the bound for every Ke, ``Bd / Md``.
+    kf_max : the bound for any dynamics and inner loop.
+
+    Examples
+    --------
+    The paper's gains against its 2e6 N/m environment:
+
+    >>> from forceimpedance.analysis import kf_bound_eq16
+    >>> kf_bound_eq16(Md=200.0, Bd=1.2e4, Kd=1.8e5, Ke=2e6)
+    65.4
+    """
     Md, Bd, Kd, Ke = (
         v.positive(n, x) for n, x in zip(("Md", "Bd", "Kd", "Ke"), (Md, Bd, Kd, Ke), strict=True)
     )
@@ -54,7 +129,25 @@ def kf_bound_eq16(Md: float, Bd: float, Kd: float, Ke: float) -> float:
 
 
 def kf_bound_ke_independent(Md: float, Bd: float) -> float:
-    """Eq. 16's bound for every Ke > 0: ``KF < Bd / Md`` [1/s]."""
+    """Eq. 16's bound for every Ke > 0: ``KF < Bd / Md`` [1/s].
+
+    Parameters
+    ----------
+    Md : float
+        Desired inertia [kg], > 0.
+    Bd : float
+        Desired damping [N s/m], > 0.
+
+    Returns
+    -------
+    float
+        ``Bd / Md`` [1/s].
+
+    Raises
+    ------
+    ParameterError
+        If a value is not finite and > 0.
+    """
     return v.positive("Bd", Bd) / v.positive("Md", Md)
 
 
@@ -79,7 +172,11 @@ def _re_im(coeffs_high_first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def characteristic_split(
-    free: Impedance, contact: Impedance, Ke: float, axis: int = 0, inner_loop=None
+    free: Impedance,
+    contact: Impedance,
+    Ke: float,
+    axis: int = 0,
+    inner_loop: InnerLoop | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(P0, P1)`` with the closed-loop characteristic polynomial ``QX = P0 + KF P1``.
 
@@ -88,6 +185,30 @@ def characteristic_split(
     ``(Mx s^2 D + (Bx s + Kx) N) / N`` and
 
     ``QX = Kf s B (Mx s^2 D + (Bx s + Kx) N) + N Kf Ke s A + KF N Kx Ke B``.
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    Ke : float
+        Environment stiffness [N/m], > 0.
+    axis : int
+        Axis of the gain sets, 0 .. n_axes - 1.
+    inner_loop : InnerLoop, optional
+        The 1-dof inner-loop model ``Gaa(s)``
+        (:class:`forceimpedance.plants.onedof.InnerLoop`; default: ideal).
+
+    Returns
+    -------
+    p0, p1 : np.ndarray
+        Polynomial coefficients in s, highest power first.
+
+    Raises
+    ------
+    ParameterError
+        If ``Ke`` is not > 0 or ``axis`` is out of range.
     """
     Ke = v.positive("Ke", Ke)
     a = impedance_poly(free, axis)
@@ -110,7 +231,11 @@ def characteristic_split(
 
 
 def kf_max_general(
-    free: Impedance, contact: Impedance, Ke: float, axis: int = 0, inner_loop=None
+    free: Impedance,
+    contact: Impedance,
+    Ke: float,
+    axis: int = 0,
+    inner_loop: InnerLoop | None = None,
 ) -> float:
     """Largest KF [1/s] keeping the closed loop stable, for any free/contact dynamics.
 
@@ -118,8 +243,32 @@ def kf_max_general(
     is affine in KF, so the stability boundary is where a root crosses the imaginary axis:
     ``P0(jw) + KF P1(jw) = 0`` with KF real and positive. The candidate crossings come from
     ``Im(P0(jw) conj(P1(jw))) = 0``; the bound is the smallest candidate past which QX has a
-    root with non-negative real part. Returns ``inf`` when no positive KF destabilises the
-    loop and 0 when it is unstable already without the force loop.
+    root with non-negative real part.
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    Ke : float
+        Environment stiffness [N/m], > 0.
+    axis : int
+        Axis of the gain sets, 0 .. n_axes - 1.
+    inner_loop : InnerLoop, optional
+        The 1-dof inner-loop model ``Gaa(s)``
+        (:class:`forceimpedance.plants.onedof.InnerLoop`; default: ideal).
+
+    Returns
+    -------
+    float
+        The largest stable KF [1/s]: ``inf`` when no positive KF destabilises the loop, 0
+        when it is unstable already without the force loop.
+
+    Raises
+    ------
+    ParameterError
+        If ``Ke`` is not > 0 or ``axis`` is out of range.
     """
     p0, p1 = characteristic_split(free, contact, Ke, axis, inner_loop)
     r0, i0 = _re_im(p0)
@@ -148,9 +297,54 @@ def kf_max_general(
     return math.inf if stable(2.0 * lo + 1.0) else lo
 
 
-def kf_max(free: Impedance, contact: Impedance, Ke: float, axis: int = 0, inner_loop=None) -> float:
+def kf_max(
+    free: Impedance,
+    contact: Impedance,
+    Ke: float,
+    axis: int = 0,
+    inner_loop: InnerLoop | None = None,
+) -> float:
     """Largest stable KF [1/s]: eq. 16 for equal dynamics and an ideal inner loop, else the
-    general numeric test (:func:`kf_max_general`)."""
+    general numeric test (:func:`kf_max_general`).
+
+    Continuous time: the controller's sampling is not included
+    (:mod:`forceimpedance.analysis.discrete` does it).
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    Ke : float
+        Environment stiffness [N/m], > 0.
+    axis : int
+        Axis of the gain sets, 0 .. n_axes - 1.
+    inner_loop : InnerLoop, optional
+        The 1-dof inner-loop model ``Gaa(s)``
+        (:class:`forceimpedance.plants.onedof.InnerLoop`; default: ideal).
+
+    Returns
+    -------
+    float
+        The bound [1/s] (``inf``: every KF > 0 is stable; 0: none is).
+
+    Raises
+    ------
+    ParameterError
+        If ``Ke`` is not > 0 or ``axis`` is out of range.
+
+    Examples
+    --------
+    >>> from forceimpedance import InnerLoop, paper_impedance
+    >>> from forceimpedance.analysis import kf_max
+    >>> imp = paper_impedance(1)
+    >>> kf_max(imp, imp, Ke=2e6)  # eq. 16
+    65.4
+    >>> bound = kf_max(imp, imp, Ke=2e6, inner_loop=InnerLoop())  # 400 rad/s inner loop
+    >>> round(float(bound), 2)
+    21.65
+    """
     ideal = inner_loop is None or inner_loop.kind == "ideal"
     if ideal and free.same_as(contact):
         return kf_bound_eq16(free.M[axis], free.B[axis], free.K[axis], Ke)
@@ -158,12 +352,43 @@ def kf_max(free: Impedance, contact: Impedance, Ke: float, axis: int = 0, inner_
 
 
 def closed_loop_poles(
-    free: Impedance, contact: Impedance, KF: float, Ke: float, axis: int = 0, inner_loop=None
+    free: Impedance,
+    contact: Impedance,
+    KF: float,
+    Ke: float,
+    axis: int = 0,
+    inner_loop: InnerLoop | None = None,
 ) -> np.ndarray:
     """Poles of the force-controlled closed loop, most unstable first.
 
     Ideal inner loop: roots of eq. 15's cubic (equal dynamics) or eq. 14's quintic; with an
     ``inner_loop`` model, roots of :func:`characteristic_split`'s polynomial.
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    KF : float
+        Force-loop integral gain [1/s], > 0.
+    Ke : float
+        Environment stiffness [N/m], > 0.
+    axis : int
+        Axis of the gain sets, 0 .. n_axes - 1.
+    inner_loop : InnerLoop, optional
+        The 1-dof inner-loop model ``Gaa(s)``
+        (:class:`forceimpedance.plants.onedof.InnerLoop`; default: ideal).
+
+    Returns
+    -------
+    np.ndarray
+        Complex poles [rad/s], sorted by decreasing real part.
+
+    Raises
+    ------
+    ParameterError
+        If a gain is out of range or ``axis`` is out of range.
     """
     KF = v.positive("KF", KF)
     if inner_loop is not None and inner_loop.kind != "ideal":
@@ -175,7 +400,12 @@ def closed_loop_poles(
     return closed_loop(free, contact, KF, Ke, axis).poles()
 
 
-def check_controller_stability(controller, Ke: float, inner_loop=None, stacklevel: int = 2) -> bool:
+def check_controller_stability(
+    controller: Controller,
+    Ke: float,
+    inner_loop: InnerLoop | None = None,
+    stacklevel: int = 2,
+) -> bool:
     """Warn (:class:`~forceimpedance.StabilityWarning`) for each axis whose force-loop gain is
     at or beyond the continuous-time bound :func:`kf_max` for this stiffness and inner loop
     (sampling not included).
@@ -185,14 +415,41 @@ def check_controller_stability(controller, Ke: float, inner_loop=None, stackleve
     controller : Controller
         Any controller; one without a force loop is not checked.
     Ke : float
-        Environment stiffness [N/m].
+        Environment stiffness [N/m], > 0.
     inner_loop : InnerLoop, optional
         The 1-dof inner-loop model (default: ideal).
+    stacklevel : int
+        Where the warning points, as in :func:`warnings.warn` but counted from the caller:
+        1 is the line calling this function, 2 (default) the line calling that caller.
 
     Returns
     -------
     bool
         True when every axis is inside its bound.
+
+    Raises
+    ------
+    ParameterError
+        If ``Ke`` is not > 0 (a controller with a force loop).
+
+    Warns
+    -----
+    StabilityWarning
+        For each axis whose ``KF`` is at or beyond :func:`kf_max`.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> import forceimpedance as fi
+    >>> from forceimpedance.analysis import check_controller_stability
+    >>> ctrl = fi.ForceImpedanceController(2e-3, fi.paper_impedance(1), KF=40.0)
+    >>> check_controller_stability(ctrl, Ke=2e6)  # 40 < 65.4 1/s (eq. 16)
+    True
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     ok = check_controller_stability(ctrl, Ke=2e6, inner_loop=fi.InnerLoop())
+    >>> ok, caught[0].category.__name__  # 40 > 21.65 1/s with a 400 rad/s inner loop
+    (False, 'StabilityWarning')
     """
     if controller.force_loop is None:
         return True

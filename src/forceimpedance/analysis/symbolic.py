@@ -21,14 +21,27 @@ contain the stability boundary (the numeric test in :mod:`.stability` picks the 
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import sympy as sp
+
+    from forceimpedance.controllers.gains import Impedance
 
 SYMBOLS = "M_x B_x K_x M_f B_f K_f K_F K_e"
 
 
 @functools.cache
-def boundary_resultant():
-    """(R, symbols): the resultant above as a sympy expression and the symbol tuple
-    ``(Mx, Bx, Kx, Mf, Bf, Kf, KF, Ke)``."""
+def boundary_resultant() -> tuple[sp.Expr, tuple[sp.Symbol, ...]]:
+    """The resultant R of the module docstring, built from eq. 14 (cached).
+
+    Returns
+    -------
+    r : sympy.Expr
+        The resultant, expanded.
+    symbols : tuple of sympy.Symbol
+        ``(Mx, Bx, Kx, Mf, Bf, Kf, KF, Ke)``, all positive.
+    """
     import sympy as sp
 
     mx, bx, kx, mf, bf, kf, kF, ke = syms = sp.symbols(SYMBOLS, positive=True)
@@ -41,8 +54,16 @@ def boundary_resultant():
     return sp.expand(r), syms
 
 
-def equal_dynamics_factor():
-    """The factored resultant with Mx=Mf=Md, Bx=Bf=Bd, Kx=Kf=Kd (contains eq. 16)."""
+def equal_dynamics_factor() -> tuple[sp.Expr, tuple[sp.Symbol, ...]]:
+    """The factored resultant with Mx=Mf=Md, Bx=Bf=Bd, Kx=Kf=Kd (contains eq. 16).
+
+    Returns
+    -------
+    r : sympy.Expr
+        The factored resultant; one factor is ``Bd (Kd + Ke) - KF Md Ke``.
+    symbols : tuple of sympy.Symbol
+        ``(Md, Bd, Kd, KF, Ke)``.
+    """
     import sympy as sp
 
     r, (mx, bx, kx, mf, bf, kf, kF, ke) = boundary_resultant()
@@ -50,9 +71,17 @@ def equal_dynamics_factor():
     return sp.factor(r.subs({mx: md, mf: md, bx: bd, bf: bd, kx: kd, kf: kd})), (md, bd, kd, kF, ke)
 
 
-def ke_infinity_factor():
+def ke_infinity_factor() -> tuple[sp.Expr, tuple[sp.Symbol, ...]]:
     """The factored leading coefficient of the resultant in Ke (its KF roots bound KF for
-    Ke -> infinity)."""
+    Ke -> infinity).
+
+    Returns
+    -------
+    c : sympy.Expr
+        The factored coefficient; one factor is ``Bf Kf Mx - KF Kx Mf^2``.
+    symbols : tuple of sympy.Symbol
+        ``(Mx, Bx, Kx, Mf, Bf, Kf, KF, Ke)``.
+    """
     import sympy as sp
 
     r, syms = boundary_resultant()
@@ -60,8 +89,31 @@ def ke_infinity_factor():
     return sp.factor(sp.Poly(r, ke).LC()), syms
 
 
-def kf_bound_ke_infinity(free, contact, axis: int = 0) -> float:
-    """``Bf Kf Mx / (Kx Mf^2)`` [1/s]: the general case's Ke-independent bound (numeric)."""
+def kf_bound_ke_infinity(free: Impedance, contact: Impedance, axis: int = 0) -> float:
+    """``Bf Kf Mx / (Kx Mf^2)`` [1/s]: the general case's Ke-independent bound (numeric).
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    axis : int
+        Axis of the gain sets.
+
+    Returns
+    -------
+    float
+        The bound [1/s]; ``Bd / Md`` with equal dynamics (eq. 16).
+
+    Examples
+    --------
+    >>> from forceimpedance import paper_impedance
+    >>> from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
+    >>> imp = paper_impedance(1)
+    >>> kf_bound_ke_infinity(imp, imp)  # Bd / Md
+    60.0
+    """
     mx, kx = float(free.M[axis]), float(free.K[axis])
     mf, bf, kf = float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis])
     return bf * kf * mx / (kx * mf * mf)

@@ -1,4 +1,5 @@
-"""Discrete-time interaction controllers (one kernel, :mod:`._kernel`)."""
+"""Discrete-time interaction controllers over the one kernel of the laws
+(:mod:`forceimpedance.kernels.controller`), their gains and the registry."""
 
 from forceimpedance.controllers.base import Controller, ControllerOutput, ControllerState
 from forceimpedance.controllers.baselines import (

@@ -1,7 +1,9 @@
-"""The discrete-time controller object around :func:`controller_step`."""
+"""The discrete-time controller object around
+:func:`forceimpedance.kernels.controller.controller_step`."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,12 +19,23 @@ _F8 = np.dtype(np.float64)
 
 @dataclass(frozen=True)
 class ControllerState:
-    """Internal state of a controller, per axis (copies).
+    """Internal state of a controller, per axis (copies, see :attr:`Controller.state`).
 
-    x_delta, v_delta : contact displacement [m] and its rate [m/s] (Fig. 2).
-    u_push, u_pull : outputs of the push (<= 0) and pull (>= 0) limited integrators [m].
-    force_integral, engaged : the baselines' force-error integral [N] and contact switch
-        (1: force loop engaged); zero for the paper's controllers.
+    Parameters
+    ----------
+    x_delta : np.ndarray
+        Contact displacement [m] of the contact admittance (Fig. 2, eq. 5), one entry
+        per axis.
+    v_delta : np.ndarray
+        Its rate [m/s].
+    u_push, u_pull : np.ndarray
+        Outputs of the push (<= 0) and pull (>= 0) limited integrators of the force loop
+        [m] (Fig. 4, eq. 8).
+    force_integral : np.ndarray
+        The baselines' force-error integral ``I`` [N]; zero for the paper's controllers.
+    engaged : np.ndarray
+        The baselines' contact switch (1: force loop engaged, 0: released); zero for the
+        paper's controllers.
     """
 
     x_delta: np.ndarray
@@ -37,14 +50,21 @@ class ControllerState:
 class ControllerOutput:
     """One step's output (views into the controller's buffer, overwritten each step).
 
-    acc_ref : acceleration reference for the inner acceleration loop [m/s^2].
-    x_ref, v_ref : compliant position and velocity references [m], [m/s], for robots
-        that only accept position commands: ``xd + x_delta + u`` and ``vd + v_delta``.
-    fault : fault bits per axis (0: none), see
-        :func:`forceimpedance.kernels.controller.controller_step`:
-        1 invalid inputs (outputs of the last valid step, state not advanced), 2 stale
-        force sample, 4 force sensor saturated, 8 actuator saturated (integrators frozen),
-        16 dropout beyond ``max_age`` periods (safe stop: braking to rest).
+    Parameters
+    ----------
+    acc_ref : np.ndarray
+        Acceleration reference for the inner acceleration loop [m/s^2]: eq. 2 for the
+        conventional impedance, the law of Fig. 2 (eqs. 5-6) for the others, with the force
+        loop's ``u`` added through ``Kx`` (Fig. 4).
+    x_ref, v_ref : np.ndarray
+        Compliant position and velocity references [m], [m/s], for robots that only accept
+        position commands: ``xd + x_delta + u`` and ``vd + v_delta``.
+    fault : np.ndarray
+        Fault bits per axis (0: none), see
+        :func:`forceimpedance.kernels.controller.controller_step`: 1 invalid inputs
+        (outputs of the last valid step, state not advanced), 2 stale force sample, 4 force
+        sensor saturated, 8 actuator saturated (integrators frozen), 16 dropout beyond
+        ``max_age`` periods (safe stop: braking to rest).
     """
 
     acc_ref: np.ndarray
@@ -56,8 +76,38 @@ class ControllerOutput:
 class Controller:
     """Base of the interaction controllers: n axes (1..6), fixed sample period.
 
-    Not built directly: use :class:`ImpedanceController`, :class:`NewImpedanceController`
-    or :class:`ForceImpedanceController`.
+    Not built directly: use :class:`~forceimpedance.controllers.laws.ImpedanceController`,
+    :class:`~forceimpedance.controllers.laws.NewImpedanceController`,
+    :class:`~forceimpedance.controllers.laws.ForceImpedanceController` or a baseline of
+    :mod:`forceimpedance.controllers.baselines`.
+
+    Parameters
+    ----------
+    period : float
+        Sample period T [s], > 0.
+    free : Impedance
+        Free-space error dynamics ``Mx, Bx, Kx`` (eq. 6) [kg, N s/m, N/m].
+    contact : Impedance
+        Contact admittance ``Mf, Bf, Kf`` (eq. 5) [kg, N s/m, N/m]; a one-axis set is
+        broadcast to the axes of ``free`` (and the other way round).
+    force_loop : ForceLoop or None
+        The limited-integrator force loop (eq. 8); None: no force loop.
+    form : int
+        Which law the kernel runs, a ``FORM_*`` code of
+        :mod:`forceimpedance.kernels.controller`.
+    force_pi : tuple, optional
+        The baselines' force loop: per-axis (kp [-], ki [1/s], selection 1/0).
+    switch : tuple, optional
+        The baselines' contact switch: (f_on [N], f_off [N], release [m]).
+    max_age : int
+        Periods [-] of stale or invalid measurements ridden through before the safe stop,
+        >= 0.
+
+    Raises
+    ------
+    ParameterError
+        If ``period`` is not > 0, ``max_age`` is not an integer >= 0, or the gain sets have
+        incompatible numbers of axes.
     """
 
     kind = "controller"
@@ -105,6 +155,7 @@ class Controller:
     # -- state ---------------------------------------------------------------------
     @property
     def state(self) -> ControllerState:
+        """Copy of the internal state, per axis (:class:`ControllerState`)."""
         s = self._s
         return ControllerState(
             s["x_delta"].copy(), s["v_delta"].copy(), s["u_push"].copy(), s["u_pull"].copy(),
@@ -119,9 +170,35 @@ class Controller:
         return self._s
 
     @strict_kwargs
-    def reset(self, x_delta=0.0, v_delta=0.0, u_push=0.0, u_pull=0.0) -> None:
-        """Set the internal state (default: all zero, as before any contact; the baselines'
-        force integral and contact switch are reset too)."""
+    def reset(
+        self,
+        x_delta: float | Sequence[float] = 0.0,
+        v_delta: float | Sequence[float] = 0.0,
+        u_push: float | Sequence[float] = 0.0,
+        u_pull: float | Sequence[float] = 0.0,
+    ) -> None:
+        """Set the internal state (default: all zero, as before any contact).
+
+        The baselines' force integral and contact switch, and the age of the last valid
+        sample, are reset to zero too. A scalar is broadcast over the axes.
+
+        Parameters
+        ----------
+        x_delta : float or sequence of float
+            Contact displacement [m], finite.
+        v_delta : float or sequence of float
+            Its rate [m/s], finite.
+        u_push : float or sequence of float
+            Push integrator output [m], <= 0.
+        u_pull : float or sequence of float
+            Pull integrator output [m], >= 0.
+
+        Raises
+        ------
+        ParameterError
+            If a value is not finite, has the wrong number of axes, or an integrator is
+            set beyond its clamp.
+        """
         n = self.n_axes
         xs = v.axis_vector("x_delta", x_delta, v.finite, n)
         vs = v.axis_vector("v_delta", v_delta, v.finite, n)
@@ -148,19 +225,48 @@ class Controller:
             return a  # the real-time path: the caller's own float64 arrays, used as they are
         return np.broadcast_to(np.asarray(a, dtype=float), self._shape).copy()
 
-    def step(self, x, v, fe, xd, vd=None, ad=None, fd=None, health=None) -> ControllerOutput:
+    def step(
+        self,
+        x: float | np.ndarray,
+        v: float | np.ndarray,
+        fe: float | np.ndarray,
+        xd: float | np.ndarray,
+        vd: float | np.ndarray | None = None,
+        ad: float | np.ndarray | None = None,
+        fd: float | np.ndarray | None = None,
+        health: float | np.ndarray | None = None,
+    ) -> ControllerOutput:
         """Advance one period.
 
-        Parameters are per-axis arrays of length ``n_axes`` (scalars are broadcast):
-        measured position ``x`` [m], velocity ``v`` [m/s], contact force ``fe`` [N]
-        (positive when the environment pushes back); desired position, velocity and
-        acceleration ``xd``, ``vd``, ``ad`` (default 0); force limit ``fd`` >= 0 [N]
-        (default: none, i.e. +inf; ignored by the impedance controllers). For the baselines
-        (``setpoint``) fd is the desired force (default 0). ``health``: per-axis bits from
-        the drivers (``F_STALE`` 2: no new force sample; ``F_FORCE_SAT`` 4: force reading
-        at the sensor's range; ``F_ACT_SAT`` 8: an actuator at its limit), default 0.
+        Every input is a per-axis array of length ``n_axes`` or a scalar (broadcast).
+        float64 arrays of the right shape are used as they are (the real-time path: no
+        copy, no allocation). Invalid (non-finite) measurements do not raise: they are
+        reported in ``fault`` and the state is not advanced.
 
-        Returns the :class:`ControllerOutput` views of this step.
+        Parameters
+        ----------
+        x : float or np.ndarray
+            Measured position [m].
+        v : float or np.ndarray
+            Measured velocity [m/s].
+        fe : float or np.ndarray
+            Measured contact force [N], positive when the environment pushes back.
+        xd : float or np.ndarray
+            Desired position [m].
+        vd, ad : float or np.ndarray, optional
+            Desired velocity [m/s] and acceleration [m/s^2] (default 0).
+        fd : float or np.ndarray, optional
+            Force limit [N], >= 0 (default: none, i.e. +inf; ignored by the impedance
+            controllers). For the baselines (``setpoint``) the desired force (default 0).
+        health : float or np.ndarray, optional
+            Per-axis bits from the drivers (default 0): ``F_STALE`` 2, no new force sample;
+            ``F_FORCE_SAT`` 4, force reading at the sensor's range; ``F_ACT_SAT`` 8, an
+            actuator at its limit.
+
+        Returns
+        -------
+        ControllerOutput
+            Views of this step's outputs (overwritten by the next step: copy to keep).
         """
         z = self._zeros
         fd_default = self._zeros if self.setpoint else self._inf

@@ -1,14 +1,15 @@
 """Baseline interaction controllers, to compare the force-impedance controller against.
 
 All three step through the same kernel as the paper's controllers
-(:func:`forceimpedance.kernels.controller.controller_step`, forms ``FORM_HYBRID``, ``FORM_PARALLEL``,
-``FORM_TRACKING``), output an acceleration reference for the inner loop, and treat ``fd`` as
-a *desired* force (``setpoint = True``), not as a limit. Their force loop is the PI law
-``kp ef + I``, ``I' = ki ef``, ``ef = fd - fe`` (:class:`~forceimpedance.controllers.gains.ForcePI`),
-engaged on the force-controlled axes by a contact switch with hysteresis
-(:class:`~forceimpedance.controllers.gains.ContactSwitch`): such controllers need one, since a force
-loop left running in free space winds up (it drives the tool at the surface at whatever
-speed the integral reaches). The equations, per axis, with ``M, B, K`` the position gains:
+(:func:`forceimpedance.kernels.controller.controller_step`, forms ``FORM_HYBRID``,
+``FORM_PARALLEL``, ``FORM_TRACKING``), output an acceleration reference for the inner loop,
+and treat ``fd`` as a *desired* force (``setpoint = True``), not as a limit. Their force loop
+is the PI law ``kp ef + I``, ``I' = ki ef``, ``ef = fd - fe``
+(:class:`~forceimpedance.controllers.gains.ForcePI`), engaged on the force-controlled axes by
+a contact switch with hysteresis (:class:`~forceimpedance.controllers.gains.ContactSwitch`):
+such controllers need one, since a force loop left running in free space winds up (it drives
+the tool at the surface at whatever speed the integral reaches). The equations, per axis,
+with ``M, B, K`` the position gains:
 
 * :class:`HybridController` (Raibert & Craig 1981): a selection per axis; a selected axis is
   position controlled, ``M (a - ad) = B (vd - v) + K (xd - x)``, until contact is detected,
@@ -29,6 +30,8 @@ speed the integral reaches). The equations, per axis, with ``M, B, K`` the posit
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -63,9 +66,9 @@ class _Baseline(Controller):
         period: float,
         position: Impedance,
         force: ForcePI | None,
-        force_axes,
+        force_axes: bool | Sequence[bool],
         switch: ContactSwitch | None,
-    ):
+    ) -> None:
         if not isinstance(position, Impedance):
             raise ParameterError(f"position must be an Impedance, got {position!r}")
         force = self.default_force if force is None else force
@@ -94,53 +97,156 @@ class HybridController(_Baseline):
     Parameters
     ----------
     period : float
-        Sample period [s].
+        Sample period [s], > 0.
     position : Impedance
-        Position loop ``M, B, K`` (virtual inertia, damping, stiffness) on every axis; the
+        Position loop ``M, B, K`` (virtual inertia [kg], damping [N s/m], stiffness [N/m])
+        on every axis; the
         force-controlled axes keep ``B`` as active damping.
-    force : ForcePI
+    force : ForcePI, optional
         Force loop (default kp = 1, ki = 40 1/s). On a contact of stiffness Ke with an
         ideal inner loop the engaged axis obeys ``M s^3 + B s^2 + kp Ke s + ki Ke = 0``:
         stable (Routh) iff ``ki < kp B / M`` (60 1/s with the paper's gains, any Ke), so
         kp > 0 is required; kp = 1 puts the contact mode at sqrt(Ke/M), as the paper's
         impedance does.
-    force_axes : bool or sequence
-        Selection: True on the force-controlled axes (default: every axis).
-    switch : ContactSwitch
+    force_axes : bool or sequence of bool
+        Selection: True (or 1) on the force-controlled axes (default: every axis).
+    switch : ContactSwitch, optional
         Contact detection (default 5 N on, 1 N off, release 1 mm).
+
+    Raises
+    ------
+    ParameterError
+        If ``period`` is not > 0, an argument has the wrong type, or ``force_axes`` is not
+        one or ``n_axes`` true/false values.
+
+    Notes
+    -----
+    ``fd`` is the desired force (``setpoint = True``): :meth:`step` needs it on the
+    force-controlled axes (default 0).
+
+    Examples
+    --------
+    >>> import forceimpedance as fi
+    >>> ctrl = fi.HybridController(2e-3, fi.paper_impedance(1))
+    >>> out = ctrl.step(x=0.0, v=0.0, fe=0.0, xd=1e-3, fd=50.0)  # free space
+    >>> round(float(out.acc_ref[0]), 9)  # position control: K (xd - x) / M [m/s^2]
+    0.9
+    >>> out = ctrl.step(x=0.0, v=0.0, fe=10.0, xd=1e-3, fd=50.0)  # 10 N >= f_on: contact
+    >>> round(float(out.acc_ref[0]), 9)  # force control: kp (fd - fe) / M [m/s^2]
+    0.2
     """
 
     kind = "hybrid"
     form_code = k.FORM_HYBRID
 
-    def __init__(self, period, position, force=None, force_axes=True, switch=None):
+    def __init__(
+        self,
+        period: float,
+        position: Impedance,
+        force: ForcePI | None = None,
+        force_axes: bool | Sequence[bool] = True,
+        switch: ContactSwitch | None = None,
+    ) -> None:
         super().__init__(period, position, force, force_axes, switch)
 
 
 @strict_kwargs
 class ParallelController(_Baseline):
     """Parallel force/position control: PD position loop plus PI force loop
-    (Chiaverini & Sciavicco 1993). Parameters as :class:`HybridController`; in contact
-    ``M s^3 + B s^2 + (K + kp Ke) s + ki Ke = 0``, stable iff ``ki Ke M < B (K + kp Ke)``
-    (kp = 1, ki = 40: every Ke)."""
+    (Chiaverini & Sciavicco 1993).
+
+    In contact ``M s^3 + B s^2 + (K + kp Ke) s + ki Ke = 0``, stable iff
+    ``ki Ke M < B (K + kp Ke)`` (kp = 1, ki = 40 1/s: every Ke).
+
+    Parameters
+    ----------
+    period : float
+        Sample period [s], > 0.
+    position : Impedance
+        PD position loop ``M, B, K`` [kg, N s/m, N/m] on every axis.
+    force : ForcePI, optional
+        PI force loop (default kp = 1, ki = 40 1/s), acting with the position loop on the
+        force-controlled axes once contact is detected.
+    force_axes : bool or sequence of bool
+        Selection: True (or 1) on the force-controlled axes (default: every axis).
+    switch : ContactSwitch, optional
+        Contact detection (default 5 N on, 1 N off, release 1 mm).
+
+    Raises
+    ------
+    ParameterError
+        As :class:`HybridController`.
+
+    Examples
+    --------
+    >>> import forceimpedance as fi
+    >>> ctrl = fi.ParallelController(2e-3, fi.paper_impedance(1))
+    >>> out = ctrl.step(x=0.0, v=0.0, fe=10.0, xd=1e-3, fd=50.0)
+    >>> round(float(out.acc_ref[0]), 9)  # [K (xd - x) + kp (fd - fe)] / M [m/s^2]
+    1.1
+    """
 
     kind = "parallel"
     form_code = k.FORM_PARALLEL
 
-    def __init__(self, period, position, force=None, force_axes=True, switch=None):
+    def __init__(
+        self,
+        period: float,
+        position: Impedance,
+        force: ForcePI | None = None,
+        force_axes: bool | Sequence[bool] = True,
+        switch: ContactSwitch | None = None,
+    ) -> None:
         super().__init__(period, position, force, force_axes, switch)
 
 
 @strict_kwargs
 class ForceTrackingImpedanceController(_Baseline):
     """Force-tracking impedance control with an adapted reference (after Seraji & Colbaugh
-    1997). Parameters as :class:`HybridController` (``position`` is the impedance Md, Bd,
-    Kd of eq. 2); default force loop kp = 0, ki = 40 1/s, for which the contact obeys
-    ``M s^3 + B s^2 + (K + Ke) s + ki Ke = 0``: eq. 16 with KF = ki (65.4 1/s at 2e6 N/m)."""
+    1997).
+
+    With the default force loop (kp = 0, ki = 40 1/s) the contact obeys
+    ``M s^3 + B s^2 + (K + Ke) s + ki Ke = 0``: the cubic of eq. 15, stable for
+    ``ki < B (K + Ke) / (M Ke)`` (eq. 16 with KF = ki: 65.4 1/s at 2e6 N/m).
+
+    Parameters
+    ----------
+    period : float
+        Sample period [s], > 0.
+    position : Impedance
+        The impedance ``Md, Bd, Kd`` of eq. 2 [kg, N s/m, N/m] on every axis.
+    force : ForcePI, optional
+        PI adaptation of the reference, ``K rho = kp ef + I`` (default kp = 0,
+        ki = 40 1/s).
+    force_axes : bool or sequence of bool
+        Selection: True (or 1) on the force-controlled axes (default: every axis).
+    switch : ContactSwitch, optional
+        Contact detection (default 5 N on, 1 N off, release 1 mm).
+
+    Raises
+    ------
+    ParameterError
+        As :class:`HybridController`.
+
+    Examples
+    --------
+    >>> import forceimpedance as fi
+    >>> ctrl = fi.ForceTrackingImpedanceController(2e-3, fi.paper_impedance(1))
+    >>> out = ctrl.step(x=0.0, v=0.0, fe=10.0, xd=1e-3, fd=50.0)
+    >>> round(float(out.acc_ref[0]), 9)  # [-fe + K (xd - x)] / M, rho still 0 [m/s^2]
+    0.85
+    """
 
     kind = "force_tracking"
     form_code = k.FORM_TRACKING
     default_force = ForcePI(kp=0.0, ki=PAPER_KF)
 
-    def __init__(self, period, position, force=None, force_axes=True, switch=None):
+    def __init__(
+        self,
+        period: float,
+        position: Impedance,
+        force: ForcePI | None = None,
+        force_axes: bool | Sequence[bool] = True,
+        switch: ContactSwitch | None = None,
+    ) -> None:
         super().__init__(period, position, force, force_axes, switch)

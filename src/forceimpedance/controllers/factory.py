@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from forceimpedance._validate import strict_kwargs
+from forceimpedance.controllers.base import Controller
 from forceimpedance.controllers.baselines import (
     ForceTrackingImpedanceController,
     HybridController,
@@ -37,17 +40,61 @@ def build_controller(
     period: float,
     free: Impedance,
     contact: Impedance | None = None,
-    KF=PAPER_KF,
-    alpha=DEFAULT_ALPHA,
+    KF: float | Sequence[float] = PAPER_KF,
+    alpha: float | Sequence[float] = DEFAULT_ALPHA,
     force_pi: ForcePI | None = None,
     switch: ContactSwitch | None = None,
-    force_axes=True,
-):
+    force_axes: bool | Sequence[bool] = True,
+) -> Controller:
     """The controller ``name`` (a key of :data:`CONTROLLERS`).
 
     The paper's controllers use ``free``, ``contact``, ``KF``, ``alpha``; the conventional
     impedance controller and the baselines use ``free`` as their impedance / position gains,
-    and the baselines ``force_pi`` (default: the class's), ``switch`` and ``force_axes``."""
+    and the baselines ``force_pi`` (default: the class's), ``switch`` and ``force_axes``;
+    the other arguments are ignored.
+
+    Parameters
+    ----------
+    name : str
+        ``"force_impedance"``, ``"impedance"``, ``"hybrid"``, ``"parallel"`` or
+        ``"force_tracking"``.
+    period : float
+        Sample period [s], > 0.
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` (the impedance ``Md, Bd, Kd`` of the
+        conventional controller, the position gains ``M, B, K`` of the baselines)
+        [kg, N s/m, N/m].
+    contact : Impedance, optional
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m] of the force-impedance controller
+        (default: ``free``).
+    KF : float or sequence of float
+        Force-loop integral gain [1/s], > 0 (force-impedance controller).
+    alpha : float or sequence of float
+        Pulling limit factor [-], >= 0 (force-impedance controller).
+    force_pi : ForcePI, optional
+        The baselines' PI force loop (default: the class's).
+    switch : ContactSwitch, optional
+        The baselines' contact detection (default: :class:`ContactSwitch`'s).
+    force_axes : bool or sequence of bool
+        The baselines' force-controlled axes (default: every axis).
+
+    Returns
+    -------
+    Controller
+        A new controller, at rest.
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is not a registered controller or a gain is out of range.
+
+    Examples
+    --------
+    >>> from forceimpedance.controllers import build_controller
+    >>> from forceimpedance.controllers.gains import paper_impedance
+    >>> build_controller("hybrid", 2e-3, paper_impedance(1))
+    HybridController(period=0.002, n_axes=1)
+    """
     if name not in CONTROLLERS:
         raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
     cls = CONTROLLERS[name][0]

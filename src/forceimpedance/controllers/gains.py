@@ -31,7 +31,22 @@ class Impedance:
     K : float or sequence
         Stiffness [N/m] or [N m/rad], > 0.
     name : str
-        Prefix used in error messages (``"d"`` gives ``Md``, ``Bd``, ``Kd``).
+        Suffix used in error messages (``"d"`` gives ``Md``, ``Bd``, ``Kd``); not compared.
+
+    Raises
+    ------
+    ParameterError
+        If a value is not finite and > 0, or ``M``, ``B``, ``K`` have different numbers of
+        axes (other than 1, which is broadcast).
+
+    Examples
+    --------
+    >>> import forceimpedance as fi
+    >>> imp = fi.Impedance(M=200.0, B=1.2e4, K=1.8e5)
+    >>> imp.n_axes, imp.natural_frequency(), imp.damping_ratio()
+    (1, array([30.]), array([1.]))
+    >>> fi.Impedance(M=[200.0, 1.0], B=[1.2e4, 40.0], K=[1.8e5, 400.0]).n_axes
+    2
     """
 
     M: np.ndarray
@@ -59,10 +74,27 @@ class Impedance:
 
     @property
     def n_axes(self) -> int:
+        """Number of axes [-] (1..6)."""
         return int(self.M.size)
 
     def broadcast(self, n: int) -> Impedance:
-        """The same dynamics on ``n`` axes (only from a one-axis set)."""
+        """The same dynamics on ``n`` axes (only from a one-axis set).
+
+        Parameters
+        ----------
+        n : int
+            Number of axes, 1..6.
+
+        Returns
+        -------
+        Impedance
+            ``self`` when it has ``n`` axes already, else a new set.
+
+        Raises
+        ------
+        ParameterError
+            If this set has several axes, but not ``n``.
+        """
         if n == self.n_axes:
             return self
         if self.n_axes != 1:
@@ -74,14 +106,25 @@ class Impedance:
         )
 
     def natural_frequency(self) -> np.ndarray:
-        """sqrt(K/M) [rad/s]."""
+        """Undamped natural frequency ``sqrt(K/M)`` [rad/s], per axis."""
         return np.sqrt(self.K / self.M)
 
     def damping_ratio(self) -> np.ndarray:
-        """B / (2 sqrt(K M)) [-]."""
+        """Damping ratio ``B / (2 sqrt(K M))`` [-], per axis."""
         return self.B / (2.0 * np.sqrt(self.K * self.M))
 
     def same_as(self, other: Impedance) -> bool:
+        """True when ``other`` has the same axes and values (the name is not compared).
+
+        Parameters
+        ----------
+        other : Impedance
+            The set to compare with.
+
+        Returns
+        -------
+        bool
+        """
         return (
             self.n_axes == other.n_axes
             and np.array_equal(self.M, other.M)
@@ -103,7 +146,37 @@ DEFAULT_ALPHA = 0.25
 
 
 def paper_impedance(n_axes: int = 6, name: str = "d") -> Impedance:
-    """The paper's desired impedance on the first ``n_axes`` axes (1..6)."""
+    """The paper's desired impedance on the first ``n_axes`` axes (section 4).
+
+    ``Md = diag(200, 200, 200, 1, 1, 1)`` [kg; kg m^2], ``Bd = diag(1.2e4 x3, 40 x3)``
+    [N s/m; N m s/rad], ``Kd = diag(1.8e5 x3, 400 x3)`` [N/m; N m/rad]: critically damped,
+    30 rad/s in translation and 20 rad/s in rotation.
+
+    Parameters
+    ----------
+    n_axes : int
+        Number of axes, 1..6: three translational, then three rotational.
+    name : str
+        Suffix of the gains in error messages (default ``"d"``).
+
+    Returns
+    -------
+    Impedance
+
+    Raises
+    ------
+    ParameterError
+        If ``n_axes`` is not in 1..6.
+
+    Examples
+    --------
+    >>> from forceimpedance import paper_impedance
+    >>> imp = paper_impedance(1)
+    >>> imp.M, imp.B, imp.K
+    (array([200.]), array([12000.]), array([180000.]))
+    >>> paper_impedance(6).natural_frequency()
+    array([30., 30., 30., 20., 20., 20.])
+    """
     n = int(n_axes)
     if not 1 <= n <= 6:
         raise v.ParameterError(f"n_axes must be in 1..6, got {n_axes!r}")
@@ -115,12 +188,31 @@ def paper_impedance(n_axes: int = 6, name: str = "d") -> Impedance:
 class ForceLoop:
     """The limited-integrator force loop of Fig. 4 (eq. 8).
 
+    ``u_push' = (KF/Kf) (fd - fe)`` clamped to ``u_push <= 0`` and
+    ``u_pull' = (KF/Kf) (-alpha fd - fe)`` clamped to ``u_pull >= 0``; ``u = u_push + u_pull``
+    moves the position reference through ``Kx``.
+
     Parameters
     ----------
-    KF : float or sequence
+    KF : float or sequence of float
         Integral gain [1/s], > 0, applied to the force error divided by Kf.
-    alpha : float or sequence
-        Pulling limit factor [-], >= 0: the pull integrator limits the force at -alpha*fd.
+    alpha : float or sequence of float
+        Pulling limit factor [-], >= 0: the pull integrator limits the force at -alpha*fd
+        (default 0.25; the paper gives no value).
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range.
+
+    Examples
+    --------
+    >>> from forceimpedance import ForceLoop
+    >>> loop = ForceLoop(KF=40.0)
+    >>> loop.KF, loop.alpha
+    (array([40.]), array([0.25]))
+    >>> loop.broadcast(3).KF
+    array([40., 40., 40.])
     """
 
     KF: np.ndarray
@@ -131,6 +223,22 @@ class ForceLoop:
         object.__setattr__(self, "alpha", v.axis_vector("alpha", self.alpha, v.nonnegative))
 
     def broadcast(self, n: int) -> ForceLoop:
+        """The same loop on ``n`` axes.
+
+        Parameters
+        ----------
+        n : int
+            Number of axes, 1..6.
+
+        Returns
+        -------
+        ForceLoop
+
+        Raises
+        ------
+        ParameterError
+            If a gain has neither 1 nor ``n`` axis values.
+        """
         for name in ("KF", "alpha"):
             size = getattr(self, name).size
             if size not in (1, n):
@@ -145,10 +253,22 @@ class ForcePI:
 
     Parameters
     ----------
-    kp : float or sequence
-        Proportional gain [-], >= 0 (force error to commanded force).
-    ki : float or sequence
-        Integral gain [1/s], >= 0.
+    kp : float or sequence of float
+        Proportional gain [-], >= 0 (force error to commanded force; default 0).
+    ki : float or sequence of float
+        Integral gain [1/s], >= 0 (default 40 1/s).
+
+    Raises
+    ------
+    ParameterError
+        If a gain is negative or not finite.
+
+    Examples
+    --------
+    >>> from forceimpedance import ForcePI
+    >>> pi = ForcePI(kp=1.0, ki=40.0)
+    >>> pi.kp, pi.ki
+    (array([1.]), array([40.]))
     """
 
     kp: np.ndarray = 0.0
@@ -159,6 +279,22 @@ class ForcePI:
         object.__setattr__(self, "ki", v.axis_vector("ki", self.ki, v.nonnegative))
 
     def broadcast(self, n: int) -> ForcePI:
+        """The same loop on ``n`` axes.
+
+        Parameters
+        ----------
+        n : int
+            Number of axes, 1..6.
+
+        Returns
+        -------
+        ForcePI
+
+        Raises
+        ------
+        ParameterError
+            If a gain has neither 1 nor ``n`` axis values.
+        """
         for name in ("kp", "ki"):
             size = getattr(self, name).size
             if size not in (1, n):
@@ -181,6 +317,17 @@ class ContactSwitch:
         On an axis with fd > 0, the force loop is also released when the reference has
         withdrawn more than this behind the measured position [m], > 0 (the plan leaves the
         surface).
+
+    Raises
+    ------
+    ParameterError
+        If a value is not > 0 or ``f_off >= f_on``.
+
+    Examples
+    --------
+    >>> from forceimpedance import ContactSwitch
+    >>> ContactSwitch(f_on=10.0, f_off=2.0)
+    ContactSwitch(f_on=10.0, f_off=2.0, release=0.001)
     """
 
     f_on: float = 5.0

@@ -1,8 +1,8 @@
 """The controller's law as linear maps, read off the kernel itself (no second copy of it).
 
 With the push integrator active (below its clamp) and the pull integrator at rest, one step
-of :func:`forceimpedance.kernels.controller.controller_step` is affine in the state ``s = [x_delta, v_delta, u_push]``
-and the inputs ``w = [x, v, fe, xd, vd, ad, fd]``:
+of :func:`forceimpedance.kernels.controller.controller_step` is affine in the state
+``s = [x_delta, v_delta, u_push]`` and the inputs ``w = [x, v, fe, xd, vd, ad, fd]``:
 
     s+ = A s + B w,        [acc_ref, x_ref, v_ref] = C s + D w
 
@@ -33,8 +33,15 @@ def _step(p, state3, w):
     return np.array([s[0][n] for n in STATE]), np.array([out[0][n] for n in OUTPUTS])
 
 
-def linear_maps(params: np.ndarray):
+def linear_maps(params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(A, B, C, D) of the first axis of ``params`` (``PARAMS`` records).
+
+    Parameters
+    ----------
+    params : np.ndarray
+        ``PARAMS`` records of :mod:`forceimpedance.kernels.controller` (a controller's
+        ``params``, or :func:`forceimpedance.controllers.packing.pack`'s result); only the
+        first axis is read.
 
     Returns
     -------
@@ -46,6 +53,15 @@ def linear_maps(params: np.ndarray):
         State to outputs ``[acc_ref, x_ref, v_ref]``.
     d : (3, 7) array
         Inputs to outputs.
+
+    Examples
+    --------
+    >>> import forceimpedance as fi
+    >>> from forceimpedance.controllers.linear import linear_maps
+    >>> ctrl = fi.ForceImpedanceController(2e-3, fi.paper_impedance(1))
+    >>> a, b, c, d = linear_maps(ctrl.params)
+    >>> round(float(d[0, 0]), 6)  # d acc_ref / d x = -Kx / Mx [1/s^2]
+    -900.0
     """
     p = np.ascontiguousarray(params[:1])
     # baseline: the push integrator deep inside its active region, the pull one clamped at

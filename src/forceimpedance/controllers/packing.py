@@ -3,24 +3,31 @@ with the exact zero-order-hold coefficients of the contact admittance (eq. 5).""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from scipy.linalg import expm
 
 from forceimpedance.kernels.controller import DEFAULT_MAX_AGE, OUTPUT, PARAMS, STATE
 
 
-def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=None,
-         max_age=DEFAULT_MAX_AGE) -> np.ndarray:  # fmt: skip
+def pack(period: float, Mx: Sequence[float], Bx: Sequence[float], Kx: Sequence[float],
+         Mf: Sequence[float], Bf: Sequence[float], Kf: Sequence[float], KF: Sequence[float],
+         alpha: Sequence[float], form: int, force_pi: tuple | None = None,
+         switch: tuple | None = None, max_age: int = DEFAULT_MAX_AGE) -> np.ndarray:  # fmt: skip
     """Per-axis parameter records (``PARAMS``, shape (n_axes,)).
+
+    The values are not validated here (the gain sets and
+    :class:`~forceimpedance.controllers.base.Controller` do it).
 
     Parameters
     ----------
     period : float
         Controller period T [s].
-    Mx, Bx, Kx, Mf, Bf, Kf : sequences of float
+    Mx, Bx, Kx, Mf, Bf, Kf : sequence of float
         Free-space and contact impedance per axis [kg, N s/m, N/m].
-    KF, alpha : sequences of float
-        Force-loop integral gain [1/s] and pull limit factor per axis.
+    KF, alpha : sequence of float
+        Force-loop integral gain [1/s] and pull limit factor [-] per axis.
     form : int
         ``FORM_*`` of :mod:`forceimpedance.kernels.controller`.
     force_pi : tuple, optional
@@ -28,7 +35,14 @@ def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=
     switch : tuple, optional
         The baselines' contact switch: (f_on [N], f_off [N], release [m]).
     max_age : int
-        Periods of stale or invalid data ridden through before the safe stop.
+        Periods [-] of stale or invalid data ridden through before the safe stop.
+
+    Returns
+    -------
+    np.ndarray
+        ``PARAMS`` records, shape (n_axes,), with the exact zero-order-hold coefficients of
+        the contact admittance ``Mf xD'' + Bf xD' + Kf xD = -fe`` (eq. 5) and the limited
+        integrators' gain per period ``T KF / Kf`` (eq. 8).
     """
     n = len(Mx)
     p = np.zeros(n, dtype=PARAMS)
@@ -58,10 +72,30 @@ def pack(period, Mx, Bx, Kx, Mf, Bf, Kf, KF, alpha, form, force_pi=None, switch=
 
 
 def new_state(n_axes: int) -> np.ndarray:
-    """Zero controller state (``STATE`` records, shape (n_axes,))."""
+    """Zero controller state (``STATE`` records, shape (n_axes,)).
+
+    Parameters
+    ----------
+    n_axes : int
+        Number of axes.
+
+    Returns
+    -------
+    np.ndarray
+    """
     return np.zeros(n_axes, dtype=STATE)
 
 
 def new_output(n_axes: int) -> np.ndarray:
-    """Zero output buffer (``OUTPUT`` records, shape (n_axes,))."""
+    """Zero output buffer (``OUTPUT`` records, shape (n_axes,)).
+
+    Parameters
+    ----------
+    n_axes : int
+        Number of axes.
+
+    Returns
+    -------
+    np.ndarray
+    """
     return np.zeros(n_axes, dtype=OUTPUT)

@@ -9,8 +9,21 @@ import matplotlib.pyplot as plt
 
 def plot_compare(rows: list[dict], out: Path) -> list[Path]:
     """Bar charts of the impact peak and the largest force per case and controller, and a
-    force trace per case (rows of :func:`forceimpedance.studies.compare.run_suite`); PNG
-    files written into ``out``, returned."""
+    force trace per case.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`forceimpedance.studies.compare.run_suite` (metrics in N, traces
+        ``(t [s], fe [N], fd [N])``).
+    out : Path
+        Existing folder the PNG files are written into.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     made = []
     cases = list(dict.fromkeys(r["case"] for r in rows))
     ctrls = list(dict.fromkeys(r["controller"] for r in rows))

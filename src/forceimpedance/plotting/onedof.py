@@ -1,4 +1,4 @@
-"""Figures (matplotlib, Agg backend); mm and N at the edge, SI inside."""
+"""Figures of a 1-dof run (matplotlib); mm and N at the edge, SI inside."""
 
 from __future__ import annotations
 
@@ -9,8 +9,25 @@ import matplotlib.pyplot as plt
 from forceimpedance.sim.result import SimulationResult
 
 
-def plot_1dof(result: SimulationResult, path, title: str = "") -> Path:
-    """Positions, contact force and controller states of a 1-dof run; references dashed."""
+def plot_1dof(result: SimulationResult, path: str | Path, title: str = "") -> Path:
+    """Positions, contact force and controller states of a 1-dof run; references dashed.
+
+    Positions and states are drawn in mm, forces in N.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`forceimpedance.sim.onedof.simulate_1dof`.
+    path : str or Path
+        The image file (format from its suffix).
+    title : str
+        Figure title (default: none).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     r = result
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     ax[0].plot(r.t, r.xd * 1e3, "k--", lw=1, label="desired $x_d$")

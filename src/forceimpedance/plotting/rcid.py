@@ -22,7 +22,24 @@ def fig6_panels(r: SimulationResult, out: Path, letters: str, case_title: str) -
     height, (2) position error norm, (3) contact force and reference (limit) force.
 
     Heights are plotted upward, away from the surface (``-z`` of the surface frame), so the
-    hump rises as in the paper; references are dashed."""
+    hump rises as in the paper; references are dashed. Positions in mm, forces in N.
+
+    Parameters
+    ----------
+    r : SimulationResult
+        An RCID run (:func:`forceimpedance.sim.rcid.simulate_rcid`).
+    out : Path
+        Existing folder; the files are ``fig6<letter>.png``.
+    letters : str
+        The three panel letters (``"abc"`` for case 1, ``"def"`` for case 2).
+    case_title : str
+        Title of the panels.
+
+    Returns
+    -------
+    list of Path
+        The three files written.
+    """
     out = Path(out)
     x = r.tip_x * 1e3
     paths = []
@@ -58,7 +75,22 @@ def fig6_panels(r: SimulationResult, out: Path, letters: str, case_title: str) -
 
 
 def time_panels(r: SimulationResult, path: Path, title: str) -> Path:
-    """Normal position, force and integrator against time (a run's overview)."""
+    """Normal position, force and integrator against time (a run's overview).
+
+    Parameters
+    ----------
+    r : SimulationResult
+        An RCID run.
+    path : Path
+        The image file.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     ax[0].plot(r.t, -r.surface_z * 1e3, color="tab:brown", lw=2, label="surface")
     ax[0].plot(r.t, -r.xd_z * 1e3, "k--", lw=1, label="reference")

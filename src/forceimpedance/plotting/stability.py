@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -10,6 +12,10 @@ import numpy as np
 from forceimpedance.analysis.design import free_space_variant, spectral_radius_map
 from forceimpedance.analysis.discrete import kf_max_discrete
 from forceimpedance.analysis.stability import kf_max
+
+if TYPE_CHECKING:
+    from forceimpedance.controllers.gains import Impedance
+    from forceimpedance.plants.onedof.inner_loop import InnerLoop
 
 
 def _shade(ax, x, y, rho, xlabel):
@@ -29,7 +35,47 @@ def _shade(ax, x, y, rho, xlabel):
     return cs
 
 
-def map_ke_kf(free, contact, ke_range, rates, inner_loop, delay, design_kf, path) -> Path:
+def map_ke_kf(
+    free: Impedance,
+    contact: Impedance,
+    ke_range: tuple[float, float],
+    rates: tuple[float, float],
+    inner_loop: InnerLoop | None,
+    delay: bool,
+    design_kf: float | None,
+    path: str | Path,
+) -> Path:
+    """Stability map of the sampled loop over (Ke, KF), with the continuous bound.
+
+    Shades the spectral radius of the sampled closed loop
+    (:func:`forceimpedance.analysis.design.spectral_radius_map`) on 40 x 40 log-spaced
+    points, KF from 0.5 to 500 1/s, and draws the continuous-time bound of the ideal inner
+    loop (:func:`forceimpedance.analysis.stability.kf_max`).
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    ke_range : tuple of 2 float
+        Smallest and largest Ke [N/m].
+    rates : tuple of 2 float
+        Controller and inner-loop periods [s].
+    inner_loop : InnerLoop or None
+        The inner-loop model (None: ideal).
+    delay : bool
+        True: one controller period of computation delay.
+    design_kf : float or None
+        A designed KF [1/s] to mark (None: no mark).
+    path : str or Path
+        The PNG file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     ke = np.geomspace(*ke_range, 40)
     kf = np.geomspace(0.5, 500.0, 40)
     rho = spectral_radius_map(free, contact, ke, kf, rates[0], rates[1], inner_loop, delay)
@@ -49,7 +95,43 @@ def map_ke_kf(free, contact, ke_range, rates, inner_loop, delay, design_kf, path
     return Path(path)
 
 
-def map_ratio_kf(free, contact, ke, rates, inner_loop, delay, path) -> Path:
+def map_ratio_kf(
+    free: Impedance,
+    contact: Impedance,
+    ke: float,
+    rates: tuple[float, float],
+    inner_loop: InnerLoop | None,
+    delay: bool,
+    path: str | Path,
+) -> Path:
+    """Stability map of the sampled loop over (Kx/Kf, KF) at one stiffness.
+
+    The free-space stiffness is scaled from 0.1 to 10 times the contact's, Mx and the
+    damping ratio kept (:func:`forceimpedance.analysis.design.free_space_variant`); dots
+    mark the sampled bound (:func:`forceimpedance.analysis.discrete.kf_max_discrete`).
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
+    contact : Impedance
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m].
+    ke : float
+        Surface stiffness [N/m].
+    rates : tuple of 2 float
+        Controller and inner-loop periods [s].
+    inner_loop : InnerLoop or None
+        The inner-loop model (None: ideal).
+    delay : bool
+        True: one controller period of computation delay.
+    path : str or Path
+        The PNG file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     ratios = np.geomspace(0.1, 10.0, 30)
     kf = np.geomspace(0.5, 500.0, 40)
     rho = np.empty((kf.size, ratios.size))
@@ -72,10 +154,29 @@ def map_ratio_kf(free, contact, ke, rates, inner_loop, delay, path) -> Path:
     return Path(path)
 
 
-def plot_kf_bound_vs_ke(ke, curves: dict, kf_mark: float, path) -> Path:
+def plot_kf_bound_vs_ke(
+    ke: Sequence[float], curves: dict, kf_mark: float, path: str | Path
+) -> Path:
     """Largest stable KF [1/s] against Ke [N/m]: per inner-loop model (``curves[name] =
     (continuous, sampled)``, one value per ``ke``), the continuous bound dashed and the
-    sampled one solid (a bound of 0, no stable KF, drawn at 1e-2); a line at ``kf_mark``."""
+    sampled one solid (a bound of 0, no stable KF, drawn at 1e-2); a line at ``kf_mark``.
+
+    Parameters
+    ----------
+    ke : sequence of float
+        Stiffnesses [N/m].
+    curves : dict of str to (sequence of float, sequence of float)
+        Inner-loop model name to (continuous, sampled) bounds [1/s], one per ``ke``.
+    kf_mark : float
+        A gain to mark [1/s] (the paper's KF).
+    path : str or Path
+        The image file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for name, (cont, samp) in curves.items():
         ax.plot(ke, cont, "--", label=f"{name}, continuous")

@@ -10,7 +10,24 @@ import matplotlib.pyplot as plt
 
 def summary_plots(rows: list[dict], names: list[str], out: Path, limit: int = 4) -> list[Path]:
     """For each metric (up to ``limit``): its worst (largest) value over the other
-    parameters against the first parameter."""
+    parameters against the first parameter.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`forceimpedance.studies.sweep.run_sweep` (failed rows are skipped).
+    names : list of str
+        The swept parameters; the first is the abscissa.
+    out : Path
+        Existing folder; the files are ``sweep_<metric>.png``.
+    limit : int
+        Largest number of metrics plotted (in name order).
+
+    Returns
+    -------
+    list of Path
+        The files written (none when no run succeeded).
+    """
     ok = [r for r in rows if r["status"] == "ok"]
     if not ok:
         return []

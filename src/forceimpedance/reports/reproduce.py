@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 from forceimpedance.plotting.rcid import fig6_panels, time_panels
-from forceimpedance.sim.rcid import simulate_rcid
+from forceimpedance.sim.rcid import RCIDRun, simulate_rcid
+from forceimpedance.sim.result import SimulationResult
 from forceimpedance.studies.metrics import scenario_metrics
-from forceimpedance.studies.scenario import load
+from forceimpedance.studies.scenario import Scenario, load
 
 # Acceptance thresholds (issue 3), checked and reported in metrics.md.
 CHECKS = {
@@ -37,7 +39,33 @@ CHECKS = {
 }
 
 
-def run_case(name: str, overrides=()):
+def run_case(
+    name: str, overrides: Sequence[str] = ()
+) -> tuple[Scenario, RCIDRun, SimulationResult, dict]:
+    """Run one of the paper's cases and measure it.
+
+    Parameters
+    ----------
+    name : str
+        A registered scenario (``"case1"``, ``"case2"``).
+    overrides : sequence of str
+        ``--set`` assignments applied to the scenario.
+
+    Returns
+    -------
+    scenario : Scenario
+    run : RCIDRun
+    result : SimulationResult
+    metrics : dict
+        :func:`~forceimpedance.studies.metrics.scenario_metrics` of the run.
+
+    Raises
+    ------
+    ParameterError
+        If the scenario or an override is invalid.
+    SimulationError
+        If the run stops.
+    """
     sc = load(name)
     if overrides:
         sc = sc.with_overrides(list(overrides))
@@ -50,7 +78,32 @@ def _fmt(v):
     return f"{v:.4g}" if isinstance(v, float) and math.isfinite(v) else str(v)
 
 
-def reproduce(out: Path, overrides=()) -> dict:
+def reproduce(out: str | Path, overrides: Sequence[str] = ()) -> dict:
+    """Run both cases of Fig. 6, write its panels, CSVs and the metrics report.
+
+    Writes ``fig6a.png`` .. ``fig6f.png``, ``case<n>_time.png``, ``case<n>.csv``,
+    ``metrics.json`` and ``metrics.md`` (the metrics and the acceptance checks of
+    :data:`CHECKS`) into ``out``.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output folder (created when missing).
+    overrides : sequence of str
+        ``--set`` assignments applied to both scenarios.
+
+    Returns
+    -------
+    dict
+        Case name to its metrics (with ``wall_time_s`` and ``simulated_s`` [s]).
+
+    Raises
+    ------
+    ParameterError
+        If a scenario or an override is invalid.
+    SimulationError
+        If a run stops.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     metrics = {}

@@ -1,7 +1,8 @@
 """Batched 1-dof simulation: N independent runs in one compiled call (members in parallel).
 
-Every member runs :func:`._kernel1d.run_1dof`, the kernel :func:`simulate_1dof` runs, so a
-member gives the same bits as the single run with the same inputs. The batch records at the
+Every member runs :func:`forceimpedance.kernels.onedof.run_1dof`, the kernel
+:func:`~forceimpedance.sim.onedof.simulate_1dof` runs, so a member gives the same bits as the
+single run with the same inputs. The batch records at the
 controller rate only (position, contact force, acceleration reference, compliant reference
 and the controller state), which is what sweeps need.
 """
@@ -35,7 +36,30 @@ from forceimpedance.sim.reference import Profile, as_profile
 @strict_kwargs
 @dataclass(frozen=True)
 class Member:
-    """One run of a batch (the arguments of :func:`simulate_1dof`)."""
+    """One run of a batch (the arguments of :func:`~forceimpedance.sim.onedof.simulate_1dof`).
+
+    Parameters
+    ----------
+    controller : Controller
+        A 1-axis controller whose period is the batch's controller period; its parameters
+        and current state are copied (it is not advanced).
+    surface : ElasticSurface
+        The environment of this run.
+    xd : Profile or float
+        Desired position [m].
+    fd : Profile or float
+        Force limit [N], >= 0 (``inf``: none); for the baselines the desired force,
+        required.
+    x0 : float, optional
+        Initial position [m] (default: the desired position at t = 0).
+    v0 : float
+        Initial velocity [m/s].
+    force_sensor : ForceSensor, optional
+        The measured force the controller sees (default: exact).
+    penetration_limit : float
+        [m], > 0: the batch stops with a SimulationError when this member's penetration
+        passes it.
+    """
 
     controller: Controller
     surface: ElasticSurface
@@ -49,7 +73,31 @@ class Member:
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Controller-rate signals, shape (N, n_controller_steps) each; t shape (n,)."""
+    """Controller-rate signals of a batch, shape (N, n) each, n the controller steps.
+
+    Parameters
+    ----------
+    t : np.ndarray
+        Controller instants [s], shape (n,).
+    x : np.ndarray
+        Position [m] at the controller samples.
+    fe : np.ndarray
+        Contact force [N].
+    fe_meas : np.ndarray
+        Measured contact force the controller saw [N].
+    acc_ref : np.ndarray
+        Acceleration reference [m/s^2].
+    x_ref : np.ndarray
+        Compliant position reference [m].
+    x_delta : np.ndarray
+        Contact displacement [m] (the controller state at the sample, before its step).
+    u_push, u_pull : np.ndarray
+        Limited integrators [m] (state at the sample, before the step).
+    xd : np.ndarray
+        Desired position [m].
+    fd : np.ndarray
+        Force limit [N] (inf: none).
+    """
 
     t: np.ndarray
     x: np.ndarray
@@ -71,7 +119,53 @@ def simulate_1dof_batch(
     rates: Rates | None = None,
     inner_loop: InnerLoop | None = None,
 ) -> BatchResult:
-    """Run every member for ``duration`` [s] at the same rates and inner-loop model."""
+    """Run every member for ``duration`` at the same rates and inner-loop model.
+
+    The members run in parallel in one compiled call; each gives the same numbers as
+    :func:`~forceimpedance.sim.onedof.simulate_1dof` with the same inputs, recorded at the
+    controller rate only.
+
+    Parameters
+    ----------
+    members : list of Member
+        The runs, at least one.
+    duration : float
+        Simulated time [s], > 0.
+    rates : Rates, optional
+        Plant step, inner-loop and controller periods (default 0.1 / 1 / 2 ms).
+    inner_loop : InnerLoop, optional
+        Model of the inner acceleration loop (default: second order at 400 rad/s).
+
+    Returns
+    -------
+    BatchResult
+
+    Raises
+    ------
+    ParameterError
+        If there is no member or a member's argument is out of range (the error names the
+        first offending member).
+    SimulationError
+        If a member's plant state becomes non-finite or its penetration passes its limit.
+
+    Examples
+    --------
+    The same task against two surfaces:
+
+    >>> import forceimpedance as fi
+    >>> from forceimpedance.sim import Member, simulate_1dof_batch
+    >>> xd = fi.Waypoints((0.0, 0.5), (-1e-3, 2e-3))
+    >>> members = [
+    ...     Member(fi.ForceImpedanceController(2e-3, fi.paper_impedance(1)),
+    ...            fi.ElasticSurface(stiffness), xd, fd=100.0)
+    ...     for stiffness in (2e5, 2e6)
+    ... ]
+    >>> out = simulate_1dof_batch(members, 2.0, inner_loop=fi.InnerLoop("ideal"))
+    >>> out.fe.shape
+    (2, 1000)
+    >>> out.fe[:, -1].round(1)  # [N]
+    array([100., 100.])
+    """
     return run_prepared(prepare_batch(members, duration, rates, inner_loop))
 
 
@@ -79,9 +173,24 @@ def simulate_1dof_batch(
 class PreparedBatch:
     """The arrays of a batch, ready for the compiled loop (see :func:`prepare_batch`).
 
-    ``plant``: the shared :class:`forceimpedance.kernels.onedof.Plant`; ``inputs``: the
-    members' :class:`forceimpedance.kernels.onedof.Inputs`, stacked (leading axis N);
-    ``params``, ``state``, ``z0``: the controllers' records and the initial plant states."""
+    Parameters
+    ----------
+    plant : Plant
+        The shared :class:`forceimpedance.kernels.onedof.Plant`.
+    inputs : Inputs
+        The members' :class:`forceimpedance.kernels.onedof.Inputs`, stacked (leading
+        axis N).
+    params : np.ndarray
+        The controllers' ``PARAMS`` records, shape (N, 1).
+    state : np.ndarray
+        The controllers' initial ``STATE`` records, shape (N, 1).
+    z0 : np.ndarray
+        The initial plant states, shape (N, nz).
+    tc : np.ndarray
+        Controller instants [s].
+    controller_dt : float
+        Controller period [s].
+    """
 
     plant: Plant
     inputs: Inputs
@@ -93,7 +202,22 @@ class PreparedBatch:
 
 
 def run_prepared(batch: PreparedBatch) -> BatchResult:
-    """Step a prepared batch (copies of the initial states are used: it can run again)."""
+    """Step a prepared batch (copies of the initial states are used: it can run again).
+
+    Parameters
+    ----------
+    batch : PreparedBatch
+        From :func:`prepare_batch`.
+
+    Returns
+    -------
+    BatchResult
+
+    Raises
+    ------
+    SimulationError
+        If a member's plant state becomes non-finite or its penetration passes its limit.
+    """
     s = batch.state.copy()
     z = batch.z0.copy()
     n, n_ctrl = batch.inputs.xd.shape
@@ -159,7 +283,28 @@ def prepare_batch(
     rates: Rates | None = None,
     inner_loop: InnerLoop | None = None,
 ) -> PreparedBatch:
-    """Validate the members and sample their references into the batch arrays."""
+    """Validate the members and sample their references into the batch arrays.
+
+    Parameters
+    ----------
+    members : list of Member
+        The runs, at least one.
+    duration : float
+        Simulated time [s], > 0.
+    rates : Rates, optional
+        The periods (default 0.1 / 1 / 2 ms).
+    inner_loop : InnerLoop, optional
+        The inner-loop model (default: second order at 400 rad/s).
+
+    Returns
+    -------
+    PreparedBatch
+
+    Raises
+    ------
+    ParameterError
+        As :func:`simulate_1dof_batch`.
+    """
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop()
     duration = v.positive("duration", duration)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,8 +30,30 @@ KINDS = {
 @strict_kwargs
 @dataclass(frozen=True)
 class Fault:
-    """A sensor fault active for ``start <= t < stop`` [s]: ``kind`` one of force_nan,
-    force_inf, force_dropout, position_nan."""
+    """A sensor fault active for ``start <= t < stop``.
+
+    Parameters
+    ----------
+    kind : {"force_nan", "force_inf", "force_dropout", "position_nan"}
+        What the controller receives: a NaN or infinite force reading, no new force sample
+        (the driver holds the last one, flagged stale), or NaN position and velocity
+        readings (1-dof only).
+    start : float
+        First instant of the fault [s], >= 0.
+    stop : float
+        End of the fault [s] (excluded), > ``start``.
+
+    Raises
+    ------
+    ParameterError
+        If ``kind`` is unknown or the times are out of range.
+
+    Examples
+    --------
+    >>> from forceimpedance import Fault
+    >>> Fault("force_dropout", start=0.5, stop=0.6)
+    Fault(kind='force_dropout', start=0.5, stop=0.6)
+    """
 
     kind: str
     start: float
@@ -47,8 +70,27 @@ class Fault:
         object.__setattr__(self, "stop", stop)
 
 
-def injection(faults, t: np.ndarray) -> np.ndarray:
-    """Per-sample injection codes (float array, bits above) at the instants ``t``."""
+def injection(faults: Sequence[Fault] | None, t: np.ndarray) -> np.ndarray:
+    """Per-sample injection codes at the instants ``t``.
+
+    Parameters
+    ----------
+    faults : sequence of Fault, optional
+        The injected faults (None or empty: none).
+    t : np.ndarray
+        Sample instants [s].
+
+    Returns
+    -------
+    np.ndarray
+        The ``INJ_*`` bits of :mod:`forceimpedance.kernels.faults` active at each instant,
+        as floats, shaped as ``t``.
+
+    Raises
+    ------
+    ParameterError
+        If an entry of ``faults`` is not a :class:`Fault`.
+    """
     codes = np.zeros(t.shape, dtype=np.int64)
     for f in faults or ():
         if not isinstance(f, Fault):

@@ -9,6 +9,8 @@ evaluated from the plant state at every plant step for the record.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from forceimpedance import _validate as v
@@ -20,7 +22,7 @@ from forceimpedance.kernels.onedof import CTRL_RECORD, Inputs, Plant, Record, ru
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.onedof.surface import ElasticSurface
-from forceimpedance.sim.faults import injection
+from forceimpedance.sim.faults import Fault, injection
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.reference import Profile, as_profile
 from forceimpedance.sim.result import SimulationResult
@@ -48,7 +50,23 @@ UNITS = {
 
 
 def check_controller(controller: Controller, rates: Rates, label: str = "controller") -> None:
-    """A 1-axis controller whose period is the rates' controller period."""
+    """Require a 1-axis controller whose period is the rates' controller period.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller to run.
+    rates : Rates
+        The simulation's periods.
+    label : str
+        Name of the controller in the error message.
+
+    Raises
+    ------
+    ParameterError
+        If the controller has more than one axis or its period differs from
+        ``rates.controller_dt``.
+    """
     if controller.n_axes != 1:
         raise ParameterError(f"{label} must have 1 axis, got {controller.n_axes}")
     if abs(controller.period - rates.controller_dt) > 1e-12 * rates.controller_dt:
@@ -58,8 +76,29 @@ def check_controller(controller: Controller, rates: Rates, label: str = "control
         )
 
 
-def raise_for_status(status: int, controller_dt: float, pen_lim: float, label="run") -> None:
-    """SimulationError naming the time and the quantity for a non-zero kernel status."""
+def raise_for_status(
+    status: int, controller_dt: float, pen_lim: float, label: str = "run"
+) -> None:
+    """SimulationError naming the time and the quantity for a non-zero kernel status.
+
+    Parameters
+    ----------
+    status : int
+        Status of the compiled loop: 0 ok; k > 0, the plant state became non-finite
+        after controller step k - 1; -k - 1 < 0, the penetration passed ``pen_lim`` at
+        controller step k.
+    controller_dt : float
+        Controller period [s], to name the time.
+    pen_lim : float
+        The run's penetration limit [m].
+    label : str
+        Name of the run in the message.
+
+    Raises
+    ------
+    SimulationError
+        If ``status`` is not 0.
+    """
     if status > 0:  # after step status - 1, i.e. at the next sample
         t = status * controller_dt
         raise SimulationError(f"{label} stopped at t={t:g} s: the plant state became non-finite")
@@ -72,8 +111,25 @@ def raise_for_status(status: int, controller_dt: float, pen_lim: float, label="r
 
 
 def check_sensor_range(force_range: float, fd: np.ndarray, label: str) -> None:
-    """A force sensor whose range does not exceed the largest finite fd could not show the
-    limit being passed (a saturated reading is only a lower bound)."""
+    """Require the force sensor's range to exceed the largest finite fd.
+
+    A sensor whose range does not exceed it could not show the limit being passed (a
+    saturated reading is only a lower bound).
+
+    Parameters
+    ----------
+    force_range : float
+        Measuring range of the sensor [N].
+    fd : np.ndarray
+        Force limit (or desired force) samples [N]; infinite samples are ignored.
+    label : str
+        Name of the range in the error message.
+
+    Raises
+    ------
+    ParameterError
+        If ``force_range`` does not exceed the largest finite ``fd``.
+    """
     finite = fd[np.isfinite(fd)]
     if finite.size and not force_range > finite.max():
         raise ParameterError(
@@ -83,7 +139,25 @@ def check_sensor_range(force_range: float, fd: np.ndarray, label: str) -> None:
 
 
 def controller_times(duration: float, rates: Rates) -> np.ndarray:
-    """The controller instants of a run of ``duration`` [s]."""
+    """The controller instants of a run of ``duration``.
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time [s], at least ``rates.controller_dt``.
+    rates : Rates
+        The simulation's periods.
+
+    Returns
+    -------
+    np.ndarray
+        ``k Tc`` for k = 0 .. round(duration / Tc) - 1 [s].
+
+    Raises
+    ------
+    ParameterError
+        If ``duration`` is shorter than one controller period.
+    """
     n_ctrl = int(round(duration / rates.controller_dt))
     if n_ctrl < 1:
         raise ParameterError(
@@ -92,11 +166,45 @@ def controller_times(duration: float, rates: Rates) -> np.ndarray:
     return np.arange(n_ctrl) * rates.controller_dt
 
 
-def sample_references(xd, fd, t: np.ndarray, label: str = "fd", controller=None):
-    """(xd, vd, ad, fd, fd_given) sampled at t; fd = inf (no limit) unless given, >= 0.
+def sample_references(
+    xd: Profile | float,
+    fd: Profile | float,
+    t: np.ndarray,
+    label: str = "fd",
+    controller: Controller | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """The references sampled at the controller instants.
 
     A controller that tracks fd as a desired force (``controller.setpoint``) needs it
-    finite."""
+    finite.
+
+    Parameters
+    ----------
+    xd : Profile or float
+        Desired position [m].
+    fd : Profile or float
+        Force limit or desired force [N] (``inf``: not given).
+    t : np.ndarray
+        Controller instants [s].
+    label : str
+        Name of ``fd`` in the error messages.
+    controller : Controller, optional
+        The controller the references are for (checked for ``setpoint``).
+
+    Returns
+    -------
+    xd, vd, ad : np.ndarray
+        Desired position [m], velocity [m/s] and acceleration [m/s^2].
+    fd : np.ndarray
+        Force limit [N] (inf: no limit).
+    fd_given : bool
+        False when ``fd`` was the constant ``inf``.
+
+    Raises
+    ------
+    ParameterError
+        If ``fd`` is negative at a sample, or not given for a setpoint controller.
+    """
     xd_s, vd_s, ad_s = as_profile("xd", xd).sample(t)
     fd_given = isinstance(fd, Profile) or float(fd) != np.inf
     if getattr(controller, "setpoint", False) and not fd_given:
@@ -123,7 +231,7 @@ def simulate_1dof(
     x0: float | None = None,
     v0: float = 0.0,
     force_sensor: ForceSensor | None = None,
-    faults=None,
+    faults: Sequence[Fault] | None = None,
     penetration_limit: float = 1.0,
 ) -> SimulationResult:
     """Simulate one axis of ``controller`` against ``surface``.
@@ -132,29 +240,71 @@ def simulate_1dof(
     ----------
     controller : Controller
         A 1-axis controller whose period equals ``rates.controller_dt``; it is stepped from
-        its current state (call ``reset`` first for a fresh run).
+        its current state (call ``reset`` first for a fresh run) and left in its final
+        state.
     surface : ElasticSurface
+        The environment: Ke [N/m], xe [m] (eq. 7), optionally damping, bonding, motion.
     xd : Profile or float
         Desired position [m] (with its derivatives).
     fd : Profile or float
-        Force limit [N], >= 0 at every sample (``inf``: no limit).
+        Force limit [N], >= 0 at every sample (``inf``: no limit); for the baselines the
+        desired force, required.
     duration : float
         Simulated time [s], > 0.
-    rates : Rates
+    rates : Rates, optional
         Plant step, inner-loop and controller periods (default 0.1 / 1 / 2 ms).
-    inner_loop : InnerLoop
-        Default: second order at 400 rad/s.
+    inner_loop : InnerLoop, optional
+        Model of the inner acceleration loop ``Gaa(s)`` (default: second order at
+        400 rad/s).
     x0, v0 : float
         Initial position [m] (default: the desired position at t = 0) and velocity [m/s].
         The plant starts with zero acceleration.
-    force_sensor : ForceSensor
-        The measured force the controller sees (default: exact).
-    faults : sequence of Fault
+    force_sensor : ForceSensor, optional
+        The measured force the controller sees (default: exact); its range must exceed the
+        largest finite fd.
+    faults : sequence of Fault, optional
         Injected sensor faults (:class:`forceimpedance.sim.faults.Fault`); the controller's
         fault bits are recorded as ``fault``.
     penetration_limit : float
         [m], > 0: a run whose penetration (or, bonded, its magnitude) passes it stops with
         a SimulationError (default 1 m: beyond any physical contact, soft foam included).
+
+    Returns
+    -------
+    SimulationResult
+        The signals at every plant step (the controller's held between its samples), their
+        units and the run's settings in ``meta``.
+
+    Raises
+    ------
+    ParameterError
+        If an argument is out of range (the controller's axes or period, ``duration``,
+        a negative ``fd``, the sensor range).
+    SimulationError
+        If the plant state becomes non-finite or the penetration passes
+        ``penetration_limit``.
+
+    See Also
+    --------
+    forceimpedance.sim.batch.simulate_1dof_batch : many runs in one compiled call.
+
+    Examples
+    --------
+    Approach a surface 1 mm away and plan 2 mm into it, with a force limit of 100 N: the
+    force settles at the limit, the position at ``xe + fd / Ke`` (position limited force
+    control).
+
+    >>> import forceimpedance as fi
+    >>> ctrl = fi.ForceImpedanceController(2e-3, fi.paper_impedance(1), KF=40.0)
+    >>> res = fi.simulate_1dof(
+    ...     ctrl, fi.ElasticSurface(stiffness=2e6, position=0.0),
+    ...     xd=fi.Waypoints((0.0, 0.5), (-1e-3, 2e-3)), fd=100.0, duration=2.0,
+    ...     inner_loop=fi.InnerLoop("ideal"),
+    ... )
+    >>> round(float(res.fe[-1]), 1), res.units["fe"]
+    (100.0, 'N')
+    >>> round(float(res.x[-1]) * 1e3, 3)  # [mm]
+    0.05
     """
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop()

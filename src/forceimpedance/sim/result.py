@@ -15,8 +15,43 @@ from forceimpedance.errors import ParameterError, SimulationError
 class SimulationResult:
     """Named signals of one run, all sampled at ``t``.
 
-    Attribute access returns a signal: ``result.fe``. ``units`` maps each name to its unit,
-    ``meta`` holds the run's settings (rates, gains) as plain values.
+    Attribute access returns a signal: ``result.fe``. The signals are made read-only.
+    :func:`~forceimpedance.sim.onedof.simulate_1dof` records ``t`` [s], ``x``, ``v``, ``a``
+    (plant position [m], velocity [m/s], acceleration [m/s^2]), ``xd``, ``vd`` (desired
+    position and velocity), ``fe`` (contact force [N]), ``xe`` (surface position [m]),
+    ``fd`` (force limit [N], when given), and the controller's ``acc_ref`` [m/s^2],
+    ``x_ref``, ``x_delta``, ``u_push``, ``u_pull`` [m], ``fe_meas`` (measured force [N]),
+    ``fault`` (fault bits), ``force_integral`` [N] and ``engaged`` (the baselines' switch).
+
+    Parameters
+    ----------
+    signals : dict of str to np.ndarray
+        Signal name to samples; every array has the same first dimension, and ``"t"``
+        (time [s]) is one of them. Values must be finite.
+    units : dict of str to str
+        Signal name to unit (``"m"``, ``"N"``, ``"m/s^2"``, ``"1"`` for a pure number).
+    meta : dict
+        The run's settings (rates, gains, plant) as plain values.
+
+    Raises
+    ------
+    SimulationError
+        If the signals have different lengths or hold non-finite values (a diverged run).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from forceimpedance import SimulationResult
+    >>> r = SimulationResult(
+    ...     {"t": np.array([0.0, 0.1, 0.2]), "fe": np.array([0.0, 5.0, 10.0])},
+    ...     {"t": "s", "fe": "N"},
+    ... )
+    >>> r.fe, r.units["fe"]
+    (array([ 0.,  5., 10.]), 'N')
+    >>> r.names, len(r)
+    (['t', 'fe'], 3)
+    >>> r.window(0.05, 0.2).t
+    array([0.1, 0.2])
     """
 
     signals: dict[str, np.ndarray]
@@ -42,18 +77,50 @@ class SimulationResult:
 
     @property
     def names(self) -> list[str]:
+        """The signal names, in recording order."""
         return list(self.signals)
 
     def __len__(self) -> int:
         return len(self.signals["t"])
 
     def window(self, t0: float, t1: float) -> SimulationResult:
-        """The samples with t0 <= t <= t1."""
+        """The samples with t0 <= t <= t1.
+
+        Parameters
+        ----------
+        t0, t1 : float
+            Start and end of the window [s] (both included).
+
+        Returns
+        -------
+        SimulationResult
+            The same signals, units and meta, cut to the window.
+        """
         m = (self.t >= t0) & (self.t <= t1)
         return SimulationResult({k: s[m] for k, s in self.signals.items()}, self.units, self.meta)
 
-    def to_csv(self, path, every: int = 1) -> Path:
-        """Write one column per signal (header ``name [unit]``), every ``every``-th sample."""
+    def to_csv(self, path: str | Path, every: int = 1) -> Path:
+        """Write one column per signal (header ``name [unit]``), every ``every``-th sample.
+
+        The file is written to a temporary name and then renamed (never left half written).
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file.
+        every : int
+            Keep every ``every``-th sample, >= 1.
+
+        Returns
+        -------
+        Path
+            ``path``.
+
+        Raises
+        ------
+        ParameterError
+            If ``every`` < 1.
+        """
         if int(every) < 1:
             raise ParameterError(f"every must be >= 1, got {every!r}")
         path = Path(path)

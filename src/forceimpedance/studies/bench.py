@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -14,7 +15,23 @@ from forceimpedance.kernels.jit import HAVE_NUMBA
 
 def controller_step_us(n_axes: int, steps: int = 20000, repeats: int = 7) -> dict:
     """Median wall time of one ``ForceImpedanceController.step`` [us], as a user's real-time
-    loop would call it: fresh per-axis measurements each step, arrays preallocated."""
+    loop would call it: fresh per-axis measurements each step, arrays preallocated.
+
+    Parameters
+    ----------
+    n_axes : int
+        Number of axes, 1..6 (the paper's gains).
+    steps : int
+        Steps per timed repeat.
+    repeats : int
+        Timed repeats (the median is reported).
+
+    Returns
+    -------
+    dict
+        ``n_axes``, ``median_us``, ``min_us`` [us], ``first_call_s`` (compilation or
+        warm-up) [s], ``compiled`` (numba present).
+    """
     imp = paper_impedance(n_axes)
     c = ForceImpedanceController(2e-3, imp, KF=40.0)
     rng = np.random.default_rng(0)
@@ -48,7 +65,21 @@ def rcid_realtime(name: str = "case1", repeats: int = 3) -> dict:
     """Real-time factor (simulated s per wall s) of a registered RCID scenario, everything on
     (full dynamics, sensors with noise and quantisation, observer, inner loop, controller).
     The first call of the process (compilation, or loading numba's cache) is timed apart on
-    a 0.1 s run."""
+    a 0.1 s run.
+
+    Parameters
+    ----------
+    name : str
+        A registered scenario.
+    repeats : int
+        Timed runs (the median is reported).
+
+    Returns
+    -------
+    dict
+        ``<name>_simulated_s``, ``<name>_wall_s_median`` [s], ``<name>_realtime_factor``
+        [-] and ``rcid_first_call_s`` [s].
+    """
     from forceimpedance.sim.rcid import simulate_rcid
     from forceimpedance.studies.scenario import load
 
@@ -72,6 +103,21 @@ def rcid_realtime(name: str = "case1", repeats: int = 3) -> dict:
 
 
 def run(quick: bool = False) -> dict:
+    """The benchmark figures: controller step cost (1 and 6 axes) and RCID real-time factor.
+
+    Parameters
+    ----------
+    quick : bool
+        Fewer steps and repeats.
+
+    Returns
+    -------
+    dict
+        ``controller_step_us_1axis``, ``controller_step_us_6axis`` [us],
+        ``controller_first_call_s`` [s], ``compiled``, ``period_budget_pct_6axis`` (share of
+        the 2 ms period) [%], the :func:`rcid_realtime` figures of case 1 and
+        ``realtime_goal_ratio`` (the real-time factor over the goal of 100).
+    """
     steps = 2000 if quick else 20000
     one = controller_step_us(1, steps)
     six = controller_step_us(6, steps)
@@ -87,13 +133,31 @@ def run(quick: bool = False) -> dict:
     return out
 
 
-def batch_1dof(sizes=(1, 10, 100, 1000, 10000), duration: float = 1.0, threads: int = 1) -> dict:
+def batch_1dof(
+    sizes: Sequence[int] = (1, 10, 100, 1000, 10000), duration: float = 1.0, threads: int = 1
+) -> dict:
     """Controller steps per second of the batched 1-dof simulator against the batch size N
     (``threads`` numba threads; 1 = one core), preparation (reference sampling, in Python)
     timed apart. Rates 0.1 ms / 1 ms / 2 ms, second-order inner loop, paper gains, a contact
     task. The plant is advanced exactly once per inner period (it is linear between
     samples), so ``plant_updates_per_s`` counts inner periods, each worth 10 plant steps of
-    0.1 ms."""
+    0.1 ms.
+
+    Parameters
+    ----------
+    sizes : sequence of int
+        Batch sizes N.
+    duration : float
+        Simulated time per member [s].
+    threads : int
+        numba threads.
+
+    Returns
+    -------
+    dict
+        Per size (as a string): ``controller_steps_per_s``, ``plant_updates_per_s``
+        [1/s], ``step_wall_s``, ``prepare_wall_s`` [s].
+    """
     from forceimpedance.plants.onedof import ElasticSurface
     from forceimpedance.sim import Rates, Waypoints
     from forceimpedance.sim.batch import Member, prepare_batch, run_prepared, simulate_1dof_batch
@@ -131,9 +195,25 @@ def batch_1dof(sizes=(1, 10, 100, 1000, 10000), duration: float = 1.0, threads: 
     return out
 
 
-def batch_rcid(sizes=(1, 10, 100), duration: float = 2.0, threads: int = 1) -> dict:
+def batch_rcid(sizes: Sequence[int] = (1, 10, 100), duration: float = 2.0,
+               threads: int = 1) -> dict:
     """Plant steps per second of the batched RCID (case 2 cut to ``duration``, everything
-    on, one record row every 10 ticks) against the batch size N, on ``threads`` cores."""
+    on, one record row every 10 ticks) against the batch size N, on ``threads`` cores.
+
+    Parameters
+    ----------
+    sizes : sequence of int
+        Batch sizes N.
+    duration : float
+        Simulated time per member [s].
+    threads : int
+        numba threads.
+
+    Returns
+    -------
+    dict
+        Per size (as a string): ``plant_steps_per_s`` [1/s], ``wall_s`` [s].
+    """
     from forceimpedance.sim.rcid import simulate_rcid_batch
     from forceimpedance.studies.scenario import load
 

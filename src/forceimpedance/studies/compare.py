@@ -1,10 +1,11 @@
 """`fic compare`: every controller on every case of a contact benchmark suite.
 
-A suite (TOML, :mod:`forceimpedance.suites`) lists cases on the 1-dof plant (built here from
-a few keys) and on the RCID (a registered scenario with overrides). Each case runs with each
-controller of :data:`~forceimpedance.controllers.CONTROLLERS`; the metrics come from the
-result objects (:func:`contact_metrics`). A run that stops (a leg off its stroke, a
-penetration beyond the limit) is a result too: its status says why, its metrics are empty.
+A suite (TOML, shipped in ``forceimpedance/studies/suites/``) lists cases on the 1-dof plant
+(built here from a few keys) and on the RCID (a registered scenario with overrides). Each case
+runs with each controller of :data:`~forceimpedance.controllers.CONTROLLERS`; the metrics come
+from the result objects (:func:`forceimpedance.studies.metrics.contact_metrics`). A run that
+stops (a leg off its stroke, a penetration beyond the limit) is a result too: its status says
+why, its metrics are empty.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import csv
 import dataclasses
 import math
 import warnings
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,6 +44,26 @@ RETRACT_SPEED = 0.01  # m/s
 
 @dataclass(frozen=True)
 class Case:
+    """One case of a suite (see :func:`load_suite`).
+
+    Parameters
+    ----------
+    name : str
+        Unique name within the suite.
+    plant : {"1dof", "rcid"}
+        The plant the case runs on.
+    data : dict
+        The case's keys (for the 1-dof plant merged over the suite's ``[defaults]``):
+        ``stiffness`` [N/m], ``surface_position`` [m], ``approach_speed`` [m/s], ``depth``
+        [m], ``fd`` [N], ``noise`` [N], ``retract_at`` [s], ``duration`` [s], ``start``
+        [m], windows ``steady`` and ``free`` ([t0, t1] in s), ...; for the RCID
+        ``scenario`` and ``set`` (overrides).
+    description : str
+        One line for the report.
+    quick : bool
+        True: part of the quick subset (``fic compare --quick``).
+    """
+
     name: str
     plant: str
     data: dict
@@ -49,8 +71,24 @@ class Case:
     quick: bool = False
 
 
-def load_suite(name: str = "contact") -> list[Case]:
-    """The cases of a suite (a shipped name or a TOML file), defaults merged, keys checked."""
+def load_suite(name: str | Path = "contact") -> list[Case]:
+    """The cases of a suite (a shipped name or a TOML file), defaults merged, keys checked.
+
+    Parameters
+    ----------
+    name : str or Path
+        A shipped suite's name (default ``"contact"``) or the path of a TOML file.
+
+    Returns
+    -------
+    list of Case
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing or invalid, a key is unknown, a case name repeats, or there
+        is no case.
+    """
     data, label = loader.read(name, "suite")
     loader.check_keys(data, {"name", "description", "defaults", "case"}, label)
     defaults = data.get("defaults", {})
@@ -84,7 +122,28 @@ def _num(case: Case, key: str) -> float:
 
 
 def reference_1dof(case: Case) -> Waypoints:
-    """Approach at constant speed to the depth, hold, withdraw to the start."""
+    """Approach at constant speed to the depth, hold, withdraw to the start.
+
+    The approach starts at 0.2 s from ``start`` at ``approach_speed`` (20 ms quintic
+    blends at both ends), holds at ``depth`` until ``retract_at`` and withdraws at 10 mm/s.
+
+    Parameters
+    ----------
+    case : Case
+        A 1-dof case (keys ``approach_speed`` [m/s], ``depth`` [m], ``retract_at`` [s],
+        ``start`` [m]).
+
+    Returns
+    -------
+    Waypoints
+        The desired position [m].
+
+    Raises
+    ------
+    ParameterError
+        If a key is missing, ``start >= depth``, the speed is not > 0, or the retraction
+        comes before the approach ends.
+    """
     speed = _num(case, "approach_speed")
     depth = _num(case, "depth")
     t_retract = _num(case, "retract_at")
@@ -113,7 +172,33 @@ def reference_1dof(case: Case) -> Waypoints:
     )
 
 
-def run_1dof_case(case: Case, controller: str):
+def run_1dof_case(
+    case: Case, controller: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, None]:
+    """Run a 1-dof case with one controller (paper gains, ideal inner loop, 500 Hz).
+
+    Parameters
+    ----------
+    case : Case
+        A 1-dof case.
+    controller : str
+        A key of :data:`~forceimpedance.controllers.CONTROLLERS`.
+
+    Returns
+    -------
+    t, fe, fd, x, xd : np.ndarray
+        Time [s], contact force [N], force limit [N], position and desired position [m]
+        at every plant step.
+    drift : None
+        No tangential axis on the 1-dof plant.
+
+    Raises
+    ------
+    ParameterError
+        If a key of the case is missing or out of range.
+    SimulationError
+        If the run stops (divergence, penetration limit).
+    """
     d = case.data
     rates = Rates(1e-4, 1e-3, 2e-3)
     imp = paper_impedance(1)
@@ -136,7 +221,33 @@ def run_1dof_case(case: Case, controller: str):
     return r.t, r.fe, r.signals["fd"], r.x, r.xd, None
 
 
-def run_rcid_case(case: Case, controller: str):
+def run_rcid_case(
+    case: Case, controller: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Run an RCID case (its scenario with its overrides) with one controller.
+
+    Parameters
+    ----------
+    case : Case
+        An RCID case (keys ``scenario``, ``set``).
+    controller : str
+        A key of :data:`~forceimpedance.controllers.CONTROLLERS`.
+
+    Returns
+    -------
+    t, fe, fd, x, xd : np.ndarray
+        Time [s], normal contact force [N], force limit [N], normal tool-tip position and
+        its reference [m], every other controller sample.
+    drift : np.ndarray
+        Tangential tracking error ``|tip_x - xd_x|`` [m].
+
+    Raises
+    ------
+    ParameterError
+        If the scenario or an override is invalid.
+    SimulationError
+        If the run stops (a leg off its stroke, divergence, penetration limit).
+    """
     sc = scenario.load(case.data.get("scenario", ""))
     sets = case.data.get("set", [])
     if not isinstance(sets, list):
@@ -159,7 +270,29 @@ METRICS = (
 
 
 def run_case(case: Case, controller: str) -> dict:
-    """One row of the table: case, controller, status and metrics."""
+    """One row of the table: case, controller, status and metrics.
+
+    A run that stops is a row too: its status says why, its metrics are None.
+
+    Parameters
+    ----------
+    case : Case
+        The case.
+    controller : str
+        A key of :data:`~forceimpedance.controllers.CONTROLLERS`.
+
+    Returns
+    -------
+    dict
+        ``case``, ``plant``, ``controller``, ``status`` (``"ok"`` or the reason), the
+        :data:`METRICS` (:func:`~forceimpedance.studies.metrics.contact_metrics`) and
+        ``_trace`` (``(t, fe, fd)`` for the plots, None when the run stopped).
+
+    Raises
+    ------
+    ParameterError
+        If the case is invalid.
+    """
     row = {"case": case.name, "plant": case.plant, "controller": controller}
     try:
         run = run_1dof_case if case.plant == "1dof" else run_rcid_case
@@ -176,8 +309,32 @@ def run_case(case: Case, controller: str) -> dict:
     return row
 
 
-def run_suite(suite: str = "contact", quick: bool = False, controllers=None,
-              progress=None) -> list[dict]:  # fmt: skip
+def run_suite(suite: str | Path = "contact", quick: bool = False,
+              controllers: Iterable[str] | None = None,
+              progress: Callable[[int, int, str], object] | None = None) -> list[dict]:  # fmt: skip
+    """Every case of a suite with every controller (:func:`run_case` rows).
+
+    Parameters
+    ----------
+    suite : str or Path
+        A shipped suite's name (default ``"contact"``) or a TOML file.
+    quick : bool
+        Only the cases marked ``quick``.
+    controllers : iterable of str, optional
+        Keys of :data:`~forceimpedance.controllers.CONTROLLERS` (default: all).
+    progress : callable, optional
+        Called as ``progress(done, total, label)`` after each run.
+
+    Returns
+    -------
+    list of dict
+        One row per case and controller.
+
+    Raises
+    ------
+    ParameterError
+        If the suite is invalid or a controller unknown.
+    """
     cases = load_suite(suite)
     if quick:
         cases = [c for c in cases if c.quick]
@@ -206,6 +363,23 @@ def _fmt(v) -> str:
 
 
 def write_csv(rows: list[dict], path: Path) -> None:
+    """Write the rows' case, plant, controller, status and :data:`METRICS` as CSV.
+
+    Numbers with 4 significant digits, undefined metrics empty; written to a temporary file
+    and renamed.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`run_suite`.
+    path : Path
+        The CSV file.
+
+    Raises
+    ------
+    ParameterError
+        If a metric is not finite.
+    """
     cols = ["case", "plant", "controller", "status", *METRICS]
     tmp = path.with_suffix(".csv.part")
     with open(tmp, "w", newline="") as fh:
@@ -226,6 +400,26 @@ MD_COLUMNS = (
 
 
 def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
+    """The comparison as a Markdown report: the metrics' definitions, one table per case.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`run_suite`.
+    cases : list of Case
+        The cases, in report order.
+    command : str
+        The command that generated the report (named in its header).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ParameterError
+        If a metric is not finite.
+    """
     lines = [
         "# Contact benchmarks",
         "",

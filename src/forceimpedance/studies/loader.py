@@ -21,12 +21,33 @@ PACKAGE_DIRS = {"scenario": "scenarios", "suite": "suites"}
 
 
 def shipped_dir(kind: str) -> Path:
-    """The folder of the files shipped with the package for ``kind`` ("scenario", "suite")."""
+    """The folder of the files shipped with the package for ``kind``.
+
+    Parameters
+    ----------
+    kind : {"scenario", "suite"}
+        The kind of data file.
+
+    Returns
+    -------
+    Path
+    """
     return Path(str(resources.files("forceimpedance.studies") / PACKAGE_DIRS[kind]))
 
 
 def shipped(kind: str) -> dict[str, Path]:
-    """The files shipped with the package for ``kind`` ("scenario" or "suite"), by name."""
+    """The files shipped with the package for ``kind``, by name.
+
+    Parameters
+    ----------
+    kind : {"scenario", "suite"}
+        The kind of data file.
+
+    Returns
+    -------
+    dict of str to Path
+        File name without ``.toml`` to path, sorted by name.
+    """
     folder = shipped_dir(kind)
     return {
         p.name[:-5]: p
@@ -36,7 +57,27 @@ def shipped(kind: str) -> dict[str, Path]:
 
 
 def locate(name_or_path: str | Path, kind: str) -> tuple[Path, str]:
-    """(path, label) of a data file given by path, or by name among the shipped ones."""
+    """(path, label) of a data file given by path, or by name among the shipped ones.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A path (anything ending in ``.toml`` or existing) or a shipped name.
+    kind : str
+        ``"scenario"``, ``"suite"`` (both shipped) or another kind (path only, named in
+        the errors: ``"sweep spec"``).
+
+    Returns
+    -------
+    path : Path
+    label : str
+        How the errors name the file.
+
+    Raises
+    ------
+    ParameterError
+        If the file does not exist or the name is not registered.
+    """
     text = str(name_or_path)
     path = Path(text)
     if path.suffix == ".toml" or path.exists():
@@ -52,7 +93,24 @@ def locate(name_or_path: str | Path, kind: str) -> tuple[Path, str]:
 
 
 def parse(text: bytes | str, label: str) -> dict:
-    """The TOML document in ``text`` (bytes must be UTF-8)."""
+    """The TOML document in ``text`` (bytes must be UTF-8).
+
+    Parameters
+    ----------
+    text : bytes or str
+        The document.
+    label : str
+        How the errors name it.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ParameterError
+        If the bytes are not UTF-8 or the text is not valid TOML.
+    """
     if isinstance(text, bytes):
         try:
             text = text.decode("utf-8")
@@ -66,7 +124,27 @@ def parse(text: bytes | str, label: str) -> dict:
 
 
 def read(name_or_path: str | Path, kind: str) -> tuple[dict, str]:
-    """(data, label) of a scenario, suite or sweep spec by path or registered name."""
+    """(data, label) of a scenario, suite or sweep spec by path or registered name.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        As :func:`locate`.
+    kind : str
+        As :func:`locate`.
+
+    Returns
+    -------
+    data : dict
+        The parsed TOML document.
+    label : str
+        How the errors name the file.
+
+    Raises
+    ------
+    ParameterError
+        If the file cannot be found or read, or is not UTF-8 TOML.
+    """
     path, label = locate(name_or_path, kind)
     try:
         raw = path.read_bytes()
@@ -77,7 +155,22 @@ def read(name_or_path: str | Path, kind: str) -> tuple[dict, str]:
 
 def check_keys(table: dict, allowed: Iterable[str], where: str) -> None:
     """Every key of ``table`` is one of ``allowed``; else the error names the first unknown
-    key, ``where`` it is and the allowed names."""
+    key, ``where`` it is and the allowed names.
+
+    Parameters
+    ----------
+    table : dict
+        A TOML table.
+    allowed : iterable of str
+        The allowed keys.
+    where : str
+        Where the table is (``"[surface] of case1.toml"``).
+
+    Raises
+    ------
+    ParameterError
+        If a key is not allowed.
+    """
     allowed = set(allowed)
     for key in table:
         if key not in allowed:
@@ -87,8 +180,26 @@ def check_keys(table: dict, allowed: Iterable[str], where: str) -> None:
 
 
 def number(name: str, value: object, finite: bool = True) -> float:
-    """A TOML integer or float as a float (a boolean or a string is an error); ``finite``
-    rejects inf and nan."""
+    """A TOML integer or float as a float (a boolean or a string is an error).
+
+    Parameters
+    ----------
+    name : str
+        The value's name in the errors.
+    value : object
+        The TOML value.
+    finite : bool
+        Reject inf and nan.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ParameterError
+        If ``value`` is not a number (or not finite when required).
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"{name} must be a number, got {value!r}")
     out = float(value)
@@ -98,7 +209,26 @@ def number(name: str, value: object, finite: bool = True) -> float:
 
 
 def integer(name: str, value: object, minimum: int | None = None) -> int:
-    """A TOML integer (>= ``minimum`` when given)."""
+    """A TOML integer (>= ``minimum`` when given).
+
+    Parameters
+    ----------
+    name : str
+        The value's name in the errors.
+    value : object
+        The TOML value.
+    minimum : int, optional
+        Smallest allowed value.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ParameterError
+        If ``value`` is not an integer (a boolean is not) or is below ``minimum``.
+    """
     if isinstance(value, bool) or not isinstance(value, int):
         raise ParameterError(f"{name} must be an integer, got {value!r}")
     if minimum is not None and value < minimum:
@@ -107,14 +237,50 @@ def integer(name: str, value: object, minimum: int | None = None) -> int:
 
 
 def boolean(name: str, value: object) -> bool:
-    """A TOML boolean."""
+    """A TOML boolean.
+
+    Parameters
+    ----------
+    name : str
+        The value's name in the errors.
+    value : object
+        The TOML value.
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    ParameterError
+        If ``value`` is not a boolean.
+    """
     if not isinstance(value, bool):
         raise ParameterError(f"{name} must be true or false, got {value!r}")
     return value
 
 
 def string(name: str, value: object, choices: Iterable[str] | None = None) -> str:
-    """A TOML string (one of ``choices`` when given)."""
+    """A TOML string (one of ``choices`` when given).
+
+    Parameters
+    ----------
+    name : str
+        The value's name in the errors.
+    value : object
+        The TOML value.
+    choices : iterable of str, optional
+        The allowed strings.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ParameterError
+        If ``value`` is not a string or not one of ``choices``.
+    """
     if not isinstance(value, str):
         raise ParameterError(f"{name} must be a string, got {value!r}")
     if choices is not None:
@@ -125,14 +291,48 @@ def string(name: str, value: object, choices: Iterable[str] | None = None) -> st
 
 
 def number_list(name: str, value: object) -> list[float]:
-    """A TOML array of numbers as floats."""
+    """A TOML array of numbers as floats.
+
+    Parameters
+    ----------
+    name : str
+        The value's name in the errors (entries are named ``name[i]``).
+    value : object
+        The TOML value.
+
+    Returns
+    -------
+    list of float
+
+    Raises
+    ------
+    ParameterError
+        If ``value`` is not a list of finite numbers.
+    """
     if not isinstance(value, list):
         raise ParameterError(f"{name} must be a list of numbers, got {value!r}")
     return [number(f"{name}[{i}]", x) for i, x in enumerate(value)]
 
 
-def toml_value(text: str):
-    """A ``--set`` value: parsed as a TOML value, else taken as a bare string."""
+def toml_value(text: str) -> object:
+    """A ``--set`` value: parsed as a TOML value, else taken as a bare string.
+
+    Parameters
+    ----------
+    text : str
+        The text after ``=``.
+
+    Returns
+    -------
+    object
+        The TOML value (number, string, boolean, array, table), or ``text`` itself.
+
+    Examples
+    --------
+    >>> from forceimpedance.studies.loader import toml_value
+    >>> toml_value("2e5"), toml_value("[1, 2]"), toml_value("case1")
+    (200000.0, [1, 2], 'case1')
+    """
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from forceimpedance.errors import ParameterError
@@ -15,7 +17,19 @@ CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
 
 
 def tracking_error(r: SimulationResult) -> np.ndarray:
-    """Norm of the tool-tip position error |x - xd| [m] (Fig. 6b/e)."""
+    """Norm of the tool-tip position error |x - xd| [m] (Fig. 6b/e).
+
+    Parameters
+    ----------
+    r : SimulationResult
+        An RCID run (:func:`forceimpedance.sim.rcid.simulate_rcid`): signals ``t`` [s],
+        ``fe_z`` [N], ``tip_*``, ``xd_*`` [m].
+
+    Returns
+    -------
+    np.ndarray
+        The error norm at every sample [m].
+    """
     return np.sqrt((r.tip_x - r.xd_x) ** 2 + (r.tip_y - r.xd_y) ** 2 + (r.tip_z - r.xd_z) ** 2)
 
 
@@ -27,7 +41,21 @@ def _contact_span(r: SimulationResult):
 
 
 def impact_peak(r: SimulationResult, window: float = 0.5) -> float:
-    """Largest normal force in the first ``window`` s after first contact [N]."""
+    """Largest normal force in the first ``window`` s after first contact [N].
+
+    Parameters
+    ----------
+    r : SimulationResult
+        An RCID run (:func:`forceimpedance.sim.rcid.simulate_rcid`): signals ``t`` [s],
+        ``fe_z`` [N], ``tip_*``, ``xd_*`` [m].
+    window : float
+        Length of the window after the first contact (force above ``CONTACT_N``) [s].
+
+    Returns
+    -------
+    float
+        The peak [N]; 0 without contact.
+    """
     t0, _ = _contact_span(r)
     if t0 is None:
         return 0.0
@@ -38,7 +66,25 @@ def impact_peak(r: SimulationResult, window: float = 0.5) -> float:
 def free_space_error_after(r: SimulationResult, delay: float = 1.0) -> float:
     """Largest tracking error from ``delay`` s after the last contact to the end [m].
 
-    Raises ParameterError when the run ends sooner (the metric is then undefined)."""
+    Parameters
+    ----------
+    r : SimulationResult
+        An RCID run (:func:`forceimpedance.sim.rcid.simulate_rcid`): signals ``t`` [s],
+        ``fe_z`` [N], ``tip_*``, ``xd_*`` [m].
+    delay : float
+        Time after the last contact when the free-space window starts [s].
+
+    Returns
+    -------
+    float
+        The largest error norm [m] (over the whole run without contact).
+
+    Raises
+    ------
+    ParameterError
+        When the run ends less than ``delay`` after the last contact (the metric is then
+        undefined).
+    """
     _, t1 = _contact_span(r)
     if t1 is None:
         return float(tracking_error(r).max())
@@ -63,7 +109,29 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
 
     Flat parts: tool tip 30 to 5 mm before the hump's base and 5 to 30 mm after it, while
     the normal reference is at its contact depth. The impedance prediction is
-    ``Kd Ke / (Kd + Ke)`` times the reference penetration below the flat surface."""
+    ``Kd Ke / (Kd + Ke)`` times the reference penetration below the flat surface.
+
+    Parameters
+    ----------
+    r : SimulationResult
+        An RCID run (:func:`forceimpedance.sim.rcid.simulate_rcid`): signals ``t`` [s],
+        ``fe_z`` [N], ``tip_*``, ``xd_*`` [m].
+    run : RCIDRun
+        The run's description (surface, gains, task).
+
+    Returns
+    -------
+    dict
+        ``flat_force_N`` (and ``_before_N``, ``_after_N``), ``impedance_prediction_N``,
+        ``flat_force_error_pct``, ``hump_force_max_N``, ``force_limit_N``,
+        ``impact_force_peak_N``, ``position_error_max_mm`` and, when defined,
+        ``free_space_error_after_mm``.
+
+    Raises
+    ------
+    ParameterError
+        If the tool does not slide over the flat parts and the hump at the contact depth.
+    """
     s = run.surface
     kd = float(run.contact.K[2])
     ke = s.stiffness
@@ -107,11 +175,35 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
     return out
 
 
-def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase) -> dict:
+def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase: Sequence[float]) -> dict:
     """Position limited force control: force tracking over the force-controlled phase and
     the largest excursion beyond xd along the normal while in contact (the position limit
     the force loop guarantees); ``position_excess_any_max_mm`` also counts the free-space
-    transient after the tool leaves the surface."""
+    transient after the tool leaves the surface.
+
+    Parameters
+    ----------
+    r : SimulationResult
+        An RCID run (:func:`forceimpedance.sim.rcid.simulate_rcid`): signals ``t`` [s],
+        ``fe_z`` [N], ``tip_*``, ``xd_*`` [m].
+    run : RCIDRun
+        The run's description (unused; the signature of every scenario metric).
+    force_phase : sequence of 2 float
+        ``[t0, t1]``, the force-controlled phase [s].
+
+    Returns
+    -------
+    dict
+        ``force_rms_error_N``, ``force_rms_error_pct``, ``force_error_max_N``,
+        ``mean_desired_force_N``, ``position_excess_max_mm``,
+        ``position_excess_any_max_mm``, ``impact_force_peak_N`` and, when defined,
+        ``free_space_error_after_mm``.
+
+    Raises
+    ------
+    ParameterError
+        If the phase holds no sample of the run.
+    """
     t0, t1 = (float(x) for x in force_phase)
     m = (r.t >= t0) & (r.t <= t1)
     if not m.any():
@@ -138,6 +230,30 @@ def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase) -> dict:
 
 
 def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> dict:
+    """The metrics a scenario's ``[metrics]`` section asks for.
+
+    Parameters
+    ----------
+    r : SimulationResult
+        An RCID run (:func:`forceimpedance.sim.rcid.simulate_rcid`): signals ``t`` [s],
+        ``fe_z`` [N], ``tip_*``, ``xd_*`` [m].
+    run : RCIDRun
+        The run's description.
+    metrics_spec : dict
+        The ``[metrics]`` section: ``kind`` ``"case1"`` (:func:`case1_metrics`),
+        ``"case2"`` (:func:`case2_metrics`, with ``force_phase`` [s]) or none (impact peak,
+        largest force, largest tracking error).
+
+    Returns
+    -------
+    dict
+        Metric name (with its unit as suffix: ``_N``, ``_mm``, ``_pct``) to value.
+
+    Raises
+    ------
+    ParameterError
+        If the metric is undefined for this run.
+    """
     kind = metrics_spec.get("kind", "")
     if kind == "case1":
         return case1_metrics(r, run)
@@ -162,17 +278,55 @@ def _window(t, w, name):
     return m
 
 
-def contact_metrics(t, fe, fd, x, xd, steady, free=None, drift=None) -> dict:
+def contact_metrics(
+    t: np.ndarray,
+    fe: np.ndarray,
+    fd: np.ndarray,
+    x: np.ndarray,
+    xd: np.ndarray,
+    steady: list[float],
+    free: list[float] | None = None,
+    drift: np.ndarray | None = None,
+) -> dict:
     """Metrics of one run (arrays at a common rate; ``x`` along the force axis, inward).
 
     impact_peak_N: largest force in the 0.3 s after first contact; overshoot_N: largest
     excess of the force over fd; cap_violations / cap_violation_s: episodes and total time
     with fe > fd (1 + 5 %) + 1 N; settling_s: from first contact to the last exit from the
     +-5 % (>= 1 N) band about the steady force, taken up to the end of the steady window;
-    steady_force_error_N: mean (fe - fd) over the steady window; chatter_N: RMS of the
-    force minus its 20 ms moving mean over the steady window; beyond_xd_mm: largest
-    (x - xd) in contact; drift_mm: largest tangential error over the steady window (RCID);
-    free_error_mm: largest |x - xd| over the free window. Undefined metrics are None."""
+    steady_force_N, steady_force_error_N: mean fe and mean (fe - fd) over the steady
+    window; chatter_N: RMS of the force minus its 20 ms moving mean over the steady window;
+    beyond_xd_mm: largest (x - xd) in contact; drift_mm: largest tangential error over the
+    steady window (RCID); free_error_mm: largest |x - xd| over the free window;
+    force_max_N, force_min_N: extremes of fe. Undefined metrics are None.
+
+    Parameters
+    ----------
+    t : np.ndarray
+        Sample instants [s], evenly spaced.
+    fe : np.ndarray
+        Contact force [N].
+    fd : np.ndarray
+        Force limit (or desired force) [N].
+    x, xd : np.ndarray
+        Position along the force axis and its reference [m].
+    steady : list of 2 float
+        Steady window ``[t0, t1]`` [s].
+    free : list of 2 float, optional
+        Free-space window ``[t0, t1]`` [s] (default: none, ``free_error_mm`` is None).
+    drift : np.ndarray, optional
+        Tangential tracking error [m] (RCID; default: none).
+
+    Returns
+    -------
+    dict
+        Metric name to value.
+
+    Raises
+    ------
+    ParameterError
+        If a window is not ``[t0, t1]`` or holds no sample.
+    """
     dt = float(t[1] - t[0])
     ms = _window(t, steady, "steady")
     mf = _window(t, free, "free")

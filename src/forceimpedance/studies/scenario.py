@@ -92,16 +92,53 @@ def _check_keys(data: dict, source: str) -> None:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario: the TOML data (nested dict) and where it came from."""
+    """A validated scenario: the TOML data (nested dict) and where it came from.
+
+    Made by :func:`load`; :meth:`build` turns it into the run it describes.
+
+    Parameters
+    ----------
+    data : dict
+        The TOML document: top-level keys and sections (module docstring).
+    source : str
+        Where it came from (a file name, with " (with --set)" after overrides).
+    """
 
     data: dict
     source: str
 
     @property
     def name(self) -> str:
+        """The ``name`` key, else the stem of the source file."""
         return str(self.data.get("name", Path(self.source).stem))
 
     def with_overrides(self, assignments: list[str]) -> Scenario:
+        """A copy with dotted ``key=value`` assignments applied (``--set``), validated.
+
+        Parameters
+        ----------
+        assignments : list of str
+            ``"section.key=value"`` or ``"key=value"`` (top-level key); the value is parsed
+            as a TOML value (a bare word is taken as a string).
+
+        Returns
+        -------
+        Scenario
+            The modified scenario (this one is left as it is).
+
+        Raises
+        ------
+        ParameterError
+            If an assignment has no ``=``, names an unknown section or key, or gives a value
+            the scenario's checks reject.
+
+        Examples
+        --------
+        >>> from forceimpedance.studies.scenario import load
+        >>> sc = load("case1").with_overrides(["surface.stiffness=2e5", "duration=1.0"])
+        >>> sc.data["surface"]["stiffness"], sc.data["duration"]
+        (200000.0, 1.0)
+        """
         data = copy.deepcopy(self.data)
         for item in assignments:
             if "=" not in item:
@@ -134,7 +171,17 @@ class Scenario:
         return out
 
     def build(self) -> RCIDRun:
-        """The run this scenario describes (all values validated)."""
+        """The run this scenario describes (all values validated).
+
+        Returns
+        -------
+        RCIDRun
+
+        Raises
+        ------
+        ParameterError
+            If the plant is unknown or a value is out of range or of the wrong type.
+        """
         d = self.data
         plant = d.get("plant", "rcid")
         if plant not in PLANTS:
@@ -203,8 +250,24 @@ def _controller(name) -> str:
     return name
 
 
-def load(name_or_path: str) -> Scenario:
-    """A registered scenario by name, or a TOML file by path (keys and values checked)."""
+def load(name_or_path: str | Path) -> Scenario:
+    """A registered scenario by name, or a TOML file by path (keys and values checked).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A name of :func:`registry` (``"case1"``) or the path of a TOML file.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ParameterError
+        If the file does not exist or is not valid TOML, a key is unknown, or a value is
+        rejected.
+    """
     data, source = loader.read(name_or_path, "scenario")
     _check_keys(data, source)
     sc = Scenario(data, source)

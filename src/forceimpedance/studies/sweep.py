@@ -46,6 +46,18 @@ DISTRIBUTIONS = ("uniform", "log_uniform", "integers")
 
 @dataclass(frozen=True)
 class SweepSpec:
+    """A validated sweep (:func:`load_spec`).
+
+    Parameters
+    ----------
+    scenario : str
+        The scenario every point modifies (registered name or file).
+    points : list of dict
+        One dict per run: dotted scenario key (``"surface.stiffness"``) to value.
+    names : list of str
+        The swept keys, in spec order (the columns of ``results.csv``).
+    """
+
     scenario: str
     points: list[dict]
     names: list[str]
@@ -64,9 +76,26 @@ def _literal(value) -> str:
     raise ParameterError(f"unsupported parameter value {value!r}")
 
 
-def load_spec(path) -> SweepSpec:
+def load_spec(path: str | Path) -> SweepSpec:
     """A sweep spec (TOML file, format in the module docstring), every point validated
-    against its scenario before anything runs."""
+    against its scenario before anything runs.
+
+    Parameters
+    ----------
+    path : str or Path
+        The spec's TOML file.
+
+    Returns
+    -------
+    SweepSpec
+        The points of the grid (every combination) or the Monte Carlo draws (seeded).
+
+    Raises
+    ------
+    ParameterError
+        If the file is invalid, a key or distribution unknown, bounds out of order, or a
+        point gives a value its scenario rejects.
+    """
     data, path = loader.read(Path(path), "sweep spec")
     loader.check_keys(data, SPEC_KEYS, path)
     if "scenario" not in data:
@@ -136,13 +165,43 @@ def _bounds(where: str, bounds, integers: bool) -> tuple:
 
 def point_key(point: dict, scenario_data: dict | None = None) -> str:
     """Hash of a point and of the scenario it modifies: editing the scenario invalidates the
-    stored results instead of reusing them silently."""
+    stored results instead of reusing them silently.
+
+    Parameters
+    ----------
+    point : dict
+        Dotted key to value.
+    scenario_data : dict, optional
+        The scenario's TOML data.
+
+    Returns
+    -------
+    str
+        10 hexadecimal digits (SHA-256 of both, as sorted JSON).
+    """
     text = json.dumps([point, scenario_data], sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:10]
 
 
 def run_point(scenario: str, index: int, point: dict) -> dict:
-    """Run one point; a failing run (divergence, bad value) is a row with its error."""
+    """Run one point; a failing run (divergence, bad value) is a row with its error.
+
+    Parameters
+    ----------
+    scenario : str
+        The scenario (registered name or file).
+    index : int
+        The point's index (the row's ``point``).
+    point : dict
+        Dotted key to value, applied as ``--set`` overrides.
+
+    Returns
+    -------
+    dict
+        ``point``, the parameters, the scenario's metrics
+        (:func:`~forceimpedance.studies.metrics.scenario_metrics`) and ``status``
+        (``"ok"`` or ``"error: ..."``).
+    """
     row = {"point": index, **point}
     try:
         sc = load(scenario).with_overrides([f"{k}={_literal(v)}" for k, v in point.items()])
@@ -170,10 +229,35 @@ def _progress(done: int, total: int, stream=sys.stderr) -> None:
     stream.flush()
 
 
-def run_sweep(spec: SweepSpec, out: Path, workers: int | None = None, scheduler: str | None = None,
-              progress: bool = True) -> dict:  # fmt: skip
-    """Run the missing points, write ``results.csv``; returns the counts (points,
-    computed, reused, failed) and the rows."""
+def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
+              scheduler: str | None = None, progress: bool = True) -> dict:  # fmt: skip
+    """Run the missing points, write ``results.csv``.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    out : str or Path
+        Output folder: ``points/`` (one JSON file per finished point) and
+        ``results.csv``; points already there are reused, not run again.
+    workers : int, optional
+        Local worker processes (default: one per core; 1: in this process).
+    scheduler : str, optional
+        Address of a Dask scheduler to run the points on instead (needs the
+        ``distributed`` extra).
+    progress : bool
+        Draw a progress bar on stderr.
+
+    Returns
+    -------
+    dict
+        Counts ``points``, ``computed``, ``reused``, ``failed`` and the ``rows``.
+
+    Raises
+    ------
+    ParameterError
+        If ``scheduler`` is given without dask installed.
+    """
     out = Path(out)
     pts_dir = out / "points"
     pts_dir.mkdir(parents=True, exist_ok=True)
@@ -222,7 +306,17 @@ def run_sweep(spec: SweepSpec, out: Path, workers: int | None = None, scheduler:
 
 
 def write_table(rows: list[dict], names: list[str], path: Path) -> None:
-    """One row per point: the point index, its parameters, the metrics, the status."""
+    """One row per point: the point index, its parameters, the metrics, the status.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`run_point`.
+    names : list of str
+        The swept keys.
+    path : Path
+        The CSV file (written atomically).
+    """
     metric_names = sorted({k for r in rows for k in r} - set(names) - {"point", "status"})
     header = ["point", *names, *metric_names, "status"]
     buf = io.StringIO()

@@ -34,6 +34,41 @@ def approach_contact_retract(
     dwell to 6 s. With the paper's gains and fd = 100 N the shallow reference penetration
     (0.3 mm, about 50 N through the series stiffness) stays below the limit (impedance
     control) and the deep one (3 mm, about 500 N planned) is capped at fd (force control).
+    Warns (:class:`~forceimpedance.errors.StabilityWarning`) when ``KF`` is beyond the
+    continuous-time bound for ``Ke``.
+
+    Parameters
+    ----------
+    Ke : float
+        Surface stiffness [N/m], > 0 (default 2e6, the paper's).
+    fd : float
+        Force limit [N], >= 0.
+    KF : float
+        Force-loop integral gain [1/s], > 0.
+    alpha : float
+        Pulling limit factor [-], >= 0.
+    shallow, deep : float
+        Reference penetrations of the two presses [m].
+    start : float
+        Start (and end) of the reference, off the surface [m].
+    impedance : Impedance, optional
+        Equal free-space and contact dynamics (default: the paper's, one axis).
+    rates : Rates, optional
+        Simulation periods (default 0.1 / 1 / 2 ms).
+    inner_loop : InnerLoop, optional
+        Inner-loop model (default: ideal).
+
+    Returns
+    -------
+    SimulationResult
+        6 s of the run (:func:`~forceimpedance.sim.onedof.simulate_1dof`).
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range.
+    SimulationError
+        If the run diverges.
     """
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop("ideal")

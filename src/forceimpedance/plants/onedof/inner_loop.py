@@ -11,12 +11,14 @@ mass's acceleration follows the acceleration reference through ``Gaa(s)`` (Fig. 
 
 The plant is linear between samples, so it is discretised exactly (matrix exponential)
 at the plant step: the step sets where the state is observed, not the accuracy.
-The 6-dof RCID (issue 3) replaces this by a nonlinear multibody model.
+The 6-dof RCID (:mod:`forceimpedance.plants.rcid`) replaces this by a nonlinear multibody
+model.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.linalg import expm
@@ -24,6 +26,9 @@ from scipy.linalg import expm
 from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.errors import ParameterError
+
+if TYPE_CHECKING:
+    import control as ct
 
 INNER_LOOP_KINDS = ("ideal", "first_order", "second_order")
 
@@ -35,14 +40,34 @@ class InnerLoop:
 
     Parameters
     ----------
-    kind : "ideal" or "second_order"
+    kind : {"second_order", "first_order", "ideal"}
+        ``Gaa(s)``: ``w^2 / (s^2 + 2 z w s + w^2)``, ``w / (s + w)`` or 1 (module
+        docstring); default ``"second_order"``.
     bandwidth : float
-        Natural frequency w [rad/s] of the second-order model, > 0.
+        Bandwidth w [rad/s] of the first- and second-order models, > 0 (default 400, the
+        paper's inner loop).
     damping : float
-        Damping ratio z [-] of the second-order model, > 0.
+        Damping ratio z [-] of the second-order model, > 0 (default 1/sqrt(2)).
     acc_limit : float
         What the actuators can deliver [m/s^2], > 0 (inf: no limit): the acceleration
         reference is clipped to +-acc_limit and the controller told (``F_ACT_SAT``).
+
+    Raises
+    ------
+    ParameterError
+        If ``kind`` is unknown or a value is not > 0.
+
+    Examples
+    --------
+    >>> from forceimpedance import InnerLoop
+    >>> loop = InnerLoop()
+    >>> loop.kind, loop.bandwidth
+    ('second_order', 400.0)
+    >>> a, b = loop.state_space()  # state [x, v, a, a']
+    >>> a.shape, b
+    ((4, 4), array([     0.,      0.,      0., 160000.]))
+    >>> float(loop.transfer_function().dcgain())
+    1.0
     """
 
     kind: str = "second_order"
@@ -62,11 +87,19 @@ class InnerLoop:
             raise ParameterError(f"acc_limit must be > 0 [m/s^2] (inf: none), got {a!r}")
         object.__setattr__(self, "acc_limit", float(a))
 
-    def state_space(self):
-        """Continuous (A, B) of the plant state and the row giving the acceleration.
+    def state_space(self) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous (A, B) of the plant driven by the inner loop.
 
         State ``[x, v]`` (ideal), ``[x, v, a]`` (first order) or ``[x, v, a, a']`` (second
-        order); input: the held acceleration reference.
+        order) in [m], [m/s], [m/s^2], [m/s^3]; input: the held acceleration reference
+        [m/s^2].
+
+        Returns
+        -------
+        a : np.ndarray
+            Shape (n, n), ``x' = A x + B u``.
+        b : np.ndarray
+            Shape (n,).
         """
         if self.kind == "ideal":
             a = np.array([[0.0, 1.0], [0.0, 0.0]])
@@ -87,8 +120,13 @@ class InnerLoop:
         b = np.array([0.0, 0.0, 0.0, w**2])
         return a, b
 
-    def transfer_function(self):
-        """Gaa(s) as a python-control TransferFunction."""
+    def transfer_function(self) -> ct.TransferFunction:
+        """Gaa(s), acceleration over acceleration reference.
+
+        Returns
+        -------
+        control.TransferFunction
+        """
         import control as ct
 
         if self.kind == "ideal":
@@ -99,11 +137,37 @@ class InnerLoop:
         return ct.tf([w**2], [1.0, 2.0 * z * w, w**2])
 
 
-def discretize(a: np.ndarray, b: np.ndarray, dt: float, steps: int):
+def discretize(
+    a: np.ndarray, b: np.ndarray, dt: float, steps: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Exact ZOH transition of ``x' = A x + B u`` after 1..steps steps of ``dt``.
 
-    Returns ``(phi, gamma)`` of shapes (steps, n, n) and (steps, n): the state after j+1
-    steps is ``phi[j] @ x0 + gamma[j] * u``.
+    Parameters
+    ----------
+    a : np.ndarray
+        State matrix, shape (n, n) (:meth:`InnerLoop.state_space`).
+    b : np.ndarray
+        Input vector, shape (n,).
+    dt : float
+        Step [s].
+    steps : int
+        Number of steps, >= 1 (the plant steps of one inner-loop period).
+
+    Returns
+    -------
+    phi : np.ndarray
+        Shape (steps, n, n).
+    gamma : np.ndarray
+        Shape (steps, n): the state after j+1 steps of a held input u is
+        ``phi[j] @ x0 + gamma[j] * u``.
+
+    Examples
+    --------
+    >>> from forceimpedance.plants.onedof import InnerLoop, discretize
+    >>> phi, gamma = discretize(*InnerLoop("ideal").state_space(), dt=1e-3, steps=2)
+    >>> phi[1], gamma[1]  # a double integrator after 2 ms
+    (array([[1.   , 0.002],
+           [0.   , 1.   ]]), array([2.e-06, 2.e-03]))
     """
     n = a.shape[0]
     aug = np.zeros((n + 1, n + 1))

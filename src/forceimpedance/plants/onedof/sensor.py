@@ -28,6 +28,20 @@ class ForceSensor:
         Measuring range [N], > 0 (inf: none); a saturated reading equals +-range.
     seed : int
         Seed of the noise, >= 0.
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of its range.
+
+    Examples
+    --------
+    >>> from forceimpedance import ForceSensor
+    >>> sensor = ForceSensor(noise=0.1, resolution=0.05, range=500.0, seed=3)
+    >>> sensor.row()  # resolution, range [N]
+    array([5.e-02, 5.e+02])
+    >>> sensor.noise_samples(3).round(3)  # the same seed gives the same draws
+    array([ 0.204, -0.256,  0.042])
     """
 
     noise: float = 0.0
@@ -48,16 +62,46 @@ class ForceSensor:
             raise ParameterError(f"force_sensor.seed must be an integer >= 0, got {self.seed!r}")
 
     def noise_samples(self, n: int) -> np.ndarray:
-        """The noise of ``n`` successive samples [N] (zeros without noise: no draws)."""
+        """The noise of ``n`` successive samples [N] (zeros without noise: no draws).
+
+        Parameters
+        ----------
+        n : int
+            Number of controller samples.
+
+        Returns
+        -------
+        np.ndarray
+            Shape (n,), ``noise`` times standard normal draws of ``default_rng(seed)``.
+        """
         if self.noise == 0.0:
             return np.zeros(n)
         return np.random.default_rng(self.seed).standard_normal(n) * self.noise
 
     def row(self) -> np.ndarray:
         """The row the compiled loops read (``SENS_*`` columns of
-        :mod:`forceimpedance.kernels.onedof`): resolution [N], range [N]."""
+        :mod:`forceimpedance.kernels.onedof`): resolution [N], range [N].
+
+        Returns
+        -------
+        np.ndarray
+            Shape (2,).
+        """
         return np.array([self.resolution, self.range])
 
     def pack(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """(:meth:`noise_samples` of n samples [N], :meth:`row`) for the compiled loops."""
+        """(:meth:`noise_samples` of n samples [N], :meth:`row`) for the compiled loops.
+
+        Parameters
+        ----------
+        n : int
+            Number of controller samples.
+
+        Returns
+        -------
+        noise : np.ndarray
+            Shape (n,) [N].
+        row : np.ndarray
+            Shape (2,): resolution [N], range [N].
+        """
         return self.noise_samples(n), self.row()

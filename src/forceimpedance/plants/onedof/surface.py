@@ -36,7 +36,21 @@ class Surface:
         Bonds at first contact, then pulls as well as pushes.
     offset : Profile, optional
         Motion of the surface along the axis over time [m] (added to ``position``): a hump
-        the tool slides over appears as a bump in time, an edge as a step away.
+        the tool slides over appears as a bump in time, an edge as a step away. Any object
+        with a ``sample(t)`` method, as :class:`forceimpedance.sim.reference.Profile`.
+
+    Raises
+    ------
+    ParameterError
+        If ``stiffness`` is not > 0, ``damping`` < 0, ``position`` not finite,
+        ``bilateral`` not a bool, or ``offset`` not a profile.
+
+    Examples
+    --------
+    >>> from forceimpedance import ElasticSurface
+    >>> surface = ElasticSurface(stiffness=2e6, position=0.0)
+    >>> surface.force([-1e-3, 0.0, 1e-4], vel=0.0)  # fe = Ke (x - xe) while x > xe [N]
+    array([  0.,   0., 200.])
     """
 
     stiffness: float
@@ -56,18 +70,53 @@ class Surface:
                 f"offset must be a Profile (position over time), got {self.offset!r}"
             )
 
-    def position_at(self, t) -> np.ndarray:
-        """Surface position xe(t) [m] at time(s) t [s]."""
+    def position_at(self, t: float | np.ndarray) -> np.ndarray:
+        """Surface position xe(t) [m] at time(s) t.
+
+        Parameters
+        ----------
+        t : float or np.ndarray
+            Time(s) [s].
+
+        Returns
+        -------
+        np.ndarray
+            ``position`` plus the offset's value, shaped as ``t``.
+        """
         t = np.asarray(t, dtype=float)
         if self.offset is None:
             return np.full(t.shape, self.position)
         return self.position + self.offset.sample(t)[0]
 
-    def force(self, x, vel, t=None, bonded=None) -> np.ndarray:
-        """Contact force [N] at position(s) ``x`` [m], velocity(ies) ``vel`` [m/s] and
-        time(s) ``t`` [s] (needed only with an offset); ``bonded`` (bool array) marks the
-        samples where a bilateral surface is bonded (default: none). Evaluated by the
-        simulators' kernel (:func:`forceimpedance.kernels.onedof.contact_force`)."""
+    def force(
+        self,
+        x: float | np.ndarray,
+        vel: float | np.ndarray,
+        t: float | np.ndarray | None = None,
+        bonded: bool | np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Contact force on the end effector, positive pushing back (eq. 7's environment).
+
+        Evaluated by the simulators' kernel
+        (:func:`forceimpedance.kernels.onedof.contact_force`).
+
+        Parameters
+        ----------
+        x : float or np.ndarray
+            Position(s) of the end effector [m].
+        vel : float or np.ndarray
+            Velocity(ies) [m/s], broadcast to ``x``.
+        t : float or np.ndarray, optional
+            Time(s) [s], needed only with an ``offset`` (default: the surface at
+            ``position``).
+        bonded : bool or np.ndarray, optional
+            Marks the samples where a bilateral surface is bonded (default: none).
+
+        Returns
+        -------
+        np.ndarray
+            Contact force(s) [N], one per entry of ``x``.
+        """
         x = np.ascontiguousarray(np.atleast_1d(np.asarray(x, dtype=float)))
         vel = np.ascontiguousarray(np.broadcast_to(np.asarray(vel, dtype=float), x.shape))
         xe = np.full(x.shape, self.position) if t is None else self.position_at(t)
@@ -81,7 +130,13 @@ class Surface:
 
     def pack(self) -> np.ndarray:
         """The row the compiled loops read (``SURF_*`` columns of
-        :mod:`forceimpedance.kernels.onedof`): Ke [N/m], Ce [N s/m], bilateral (1/0)."""
+        :mod:`forceimpedance.kernels.onedof`): Ke [N/m], Ce [N s/m], bilateral (1/0).
+
+        Returns
+        -------
+        np.ndarray
+            Shape (3,).
+        """
         return np.array([self.stiffness, self.damping, 1.0 if self.bilateral else 0.0])
 
 

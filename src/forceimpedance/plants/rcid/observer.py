@@ -14,5 +14,25 @@ import math
 
 
 def gains(bandwidth: float, period: float) -> tuple[float, float]:
+    """Observer gains ``(l1, l2)`` placing both error poles at ``exp(-bandwidth period)``.
+
+    Parameters
+    ----------
+    bandwidth : float
+        Observer bandwidth w_o [rad/s].
+    period : float
+        Sample period T [s].
+
+    Returns
+    -------
+    l1, l2 : float
+        ``1 - p^2`` and ``(1 - p)^2`` [-] (module docstring).
+
+    Examples
+    --------
+    >>> from forceimpedance.plants.rcid.observer import gains
+    >>> [round(g, 4) for g in gains(250.0, 1e-3)]
+    [0.3935, 0.0489]
+    """
     p = math.exp(-bandwidth * period)
     return 1.0 - p * p, (1.0 - p) ** 2

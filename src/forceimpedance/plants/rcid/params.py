@@ -31,7 +31,32 @@ def _check_nonneg(obj, names):
 @strict_kwargs
 @dataclass(frozen=True)
 class Geometry:
-    """6-UPS Gough-Stewart geometry (semi-regular hexagons)."""
+    """6-UPS Gough-Stewart geometry (semi-regular hexagons).
+
+    Parameters
+    ----------
+    base_radius : float
+        Radius of the circle of the base universal joints [m], > 0.
+    base_half_angle_deg : float
+        Half the angle between the two joints of a base pair [deg], in (0, 60).
+    platform_radius : float
+        Radius of the circle of the platform spherical joints [m], > 0.
+    platform_half_angle_deg : float
+        Half the angle between the two joints of a platform pair [deg], in (0, 60).
+    home_height : float
+        Base joint plane to platform joint plane at the home pose [m], > 0.
+    joint_plane_offset : float
+        Platform joint plane behind the platform's centre of mass [m], >= 0.
+    tool_length : float
+        Centre of mass to tool tip along the platform z axis [m], > 0.
+    stroke : float
+        Leg travel each side of its home length [m], > 0.
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of its range.
+    """
 
     base_radius: float = 0.100  # m, circle of the base universal joints
     base_half_angle_deg: float = 12.0  # deg, half the angle between the two joints of a pair
@@ -85,7 +110,34 @@ class Geometry:
 @strict_kwargs
 @dataclass(frozen=True)
 class MassProperties:
-    """Moving platform (with force sensor and tool) and two-body legs."""
+    """Moving platform (with force sensor and tool) and two-body legs.
+
+    Parameters
+    ----------
+    platform_mass : float
+        Platform with force sensor and tool [kg], > 0.
+    platform_inertia : sequence of 3 float
+        Principal inertias about P's axes at the centre of mass [kg m^2], > 0.
+    lower_leg_mass : float
+        Actuator stator, pivoting about the base joint [kg], > 0.
+    lower_leg_com : float
+        Its centre of mass from the base joint along the leg [m], > 0.
+    lower_leg_inertia : float
+        Its transverse inertia about its centre of mass [kg m^2], > 0.
+    upper_leg_mass : float
+        Actuator rod, sliding in the stator [kg], > 0.
+    upper_leg_com : float
+        Its centre of mass from the platform joint back along the leg [m], > 0.
+    upper_leg_inertia : float
+        Its transverse inertia about its centre of mass [kg m^2], > 0.
+    leg_damping : float
+        Viscous friction of each prismatic joint [N s/m], >= 0.
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of its range.
+    """
 
     platform_mass: float = 1.5  # kg
     platform_inertia: tuple = (4.0e-3, 4.0e-3, 6.0e-3)  # kg m^2 about P's axes at the CoM
@@ -113,7 +165,22 @@ class MassProperties:
 @strict_kwargs
 @dataclass(frozen=True)
 class Actuators:
-    """Voice-coil force actuators behind current amplifiers, commanded through a DAC."""
+    """Voice-coil force actuators behind current amplifiers, commanded through a DAC.
+
+    Parameters
+    ----------
+    bandwidth : float
+        Force response of amplifier and voice coil, first order [rad/s], > 0.
+    force_max : float
+        Saturation of each leg force [N], > 0.
+    dac_bits : int
+        Resolution of the DAC over [-force_max, force_max] [bit], 4..32.
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of its range.
+    """
 
     bandwidth: float = 2500.0  # rad/s, force response of amplifier + voice coil (first order)
     force_max: float = 250.0  # N, saturation of each leg force
@@ -128,7 +195,33 @@ class Actuators:
 @strict_kwargs
 @dataclass(frozen=True)
 class Sensors:
-    """Noise (standard deviation) and quantisation step of each transducer."""
+    """Noise (standard deviation) and quantisation step of each transducer.
+
+    Every noise and resolution is >= 0 (0: none).
+
+    Parameters
+    ----------
+    leg_noise, leg_resolution : float
+        Leg length sensors (optical linear encoders) [m].
+    acc_noise, acc_resolution : float
+        Linear accelerometers [m/s^2].
+    angacc_noise, angacc_resolution : float
+        Angular acceleration from accelerometer pairs [rad/s^2].
+    force_noise, force_resolution : float
+        Force channels of the 6-axis force/torque sensor [N].
+    torque_noise, torque_resolution : float
+        Its torque channels [N m].
+    force_range : float
+        Measuring range of the force channels [N], > 0; readings are clipped to it and
+        flagged to the controller as saturated.
+    enabled : bool
+        False: ideal sensors (no noise, no quantisation, no range).
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of its range.
+    """
 
     leg_noise: float = 0.2e-6  # m, leg length sensors (optical linear encoders)
     leg_resolution: float = 0.5e-6  # m
@@ -154,7 +247,25 @@ class Sensors:
 @strict_kwargs
 @dataclass(frozen=True)
 class InnerLoop:
-    """The 1 kHz task-space acceleration loop (model-based linearisation and decoupling)."""
+    """The 1 kHz task-space acceleration loop (model-based linearisation and decoupling).
+
+    Parameters
+    ----------
+    period : float
+        Sample period of the inner loop [s], > 0 (default 1 ms, the paper's 1 kHz).
+    integral_gain : float
+        Integral action on the acceleration error [1/s], >= 0 (default 0: off, see
+        docs/rcid.md).
+    feedforward : float
+        Share of the reference acceleration fed forward [-], >= 0.
+    reference_filter : float
+        Bandwidth of the first-order shaping of the reference [rad/s], >= 0 (0: none).
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of its range.
+    """
 
     period: float = 1e-3  # s
     integral_gain: float = 0.0  # 1/s, integral action on the acceleration error (off: see docs)
@@ -169,7 +280,19 @@ class InnerLoop:
 @strict_kwargs
 @dataclass(frozen=True)
 class Observer:
-    """Velocity observer (position + measured acceleration), run at the inner-loop rate."""
+    """Velocity observer (position + measured acceleration), run at the inner-loop rate.
+
+    Parameters
+    ----------
+    bandwidth : float
+        Both poles of the estimation error [rad/s], > 0
+        (:func:`forceimpedance.plants.rcid.observer.gains`).
+
+    Raises
+    ------
+    ParameterError
+        If ``bandwidth`` is not > 0.
+    """
 
     bandwidth: float = 250.0  # rad/s, both poles of the estimation error
 
@@ -180,7 +303,31 @@ class Observer:
 @strict_kwargs
 @dataclass(frozen=True)
 class RCIDParams:
-    """The whole simulated device."""
+    """The whole simulated device.
+
+    Parameters
+    ----------
+    geometry : Geometry
+        Joint positions, tool and leg stroke.
+    mass : MassProperties
+        Platform and legs.
+    actuators : Actuators
+        Leg force actuators.
+    sensors : Sensors
+        Transducer noise and resolution.
+    inner_loop : InnerLoop
+        The task-space acceleration loop.
+    observer : Observer
+        The velocity observer.
+    gravity : float
+        Gravitational acceleration along +z of W [m/s^2], >= 0 (the tool points down at
+        the surface).
+
+    Raises
+    ------
+    ParameterError
+        If ``gravity`` is negative or not finite.
+    """
 
     geometry: Geometry = field(default_factory=Geometry)
     mass: MassProperties = field(default_factory=MassProperties)
@@ -195,6 +342,19 @@ class RCIDParams:
 
 
 def pack_mass(m: MassProperties) -> np.ndarray:
+    """The mass properties as the row the compiled model reads.
+
+    Parameters
+    ----------
+    m : MassProperties
+
+    Returns
+    -------
+    np.ndarray
+        Shape (11,): platform mass [kg], its inertias Ixx, Iyy, Izz [kg m^2], lower leg
+        mass [kg], centre of mass [m] and inertia [kg m^2], the same for the upper leg, leg
+        damping [N s/m].
+    """
     ixx, iyy, izz = m.platform_inertia
     return np.array(
         [m.platform_mass, ixx, iyy, izz, m.lower_leg_mass, m.lower_leg_com, m.lower_leg_inertia,

@@ -9,7 +9,18 @@ from forceimpedance.plants.rcid.params import Sensors
 
 
 def sensor_table(s: Sensors) -> np.ndarray:
-    """(noise, resolution) rows for legs, linear acc., angular acc., force, torque."""
+    """(noise, resolution) rows for legs, linear acc., angular acc., force, torque.
+
+    Parameters
+    ----------
+    s : Sensors
+
+    Returns
+    -------
+    np.ndarray
+        Shape (5, 2), in [m], [m/s^2], [rad/s^2], [N], [N m]; zeros when the sensors are
+        disabled.
+    """
     if not s.enabled:
         return np.zeros((5, 2))
     return np.array(
@@ -24,7 +35,21 @@ def sensor_table(s: Sensors) -> np.ndarray:
 
 
 def draw_noise(seed: int, n_samples: int) -> np.ndarray:
-    """Standard normal draws, shape (n_samples, 18): legs 0-5, accelerations 6-11,
-    force/torque 12-17. Scaled by each sensor's noise level inside the simulator."""
+    """Standard normal draws for every transducer channel.
+
+    Scaled by each sensor's noise level inside the simulator.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    n_samples : int
+        Number of samples.
+
+    Returns
+    -------
+    np.ndarray
+        Shape (n_samples, 18): legs 0-5, accelerations 6-11, force/torque 12-17.
+    """
     rng = np.random.default_rng(seed)
     return rng.standard_normal((n_samples, 18))

@@ -29,6 +29,44 @@ from forceimpedance.kernels.rcid_surface import surface_height_many
 @strict_kwargs
 @dataclass(frozen=True)
 class Surface:
+    """Elastic half-space with a profile (hump, edge, incline), in the task frame W.
+
+    Parameters
+    ----------
+    stiffness : float
+        Normal stiffness Ke [N/m], > 0 (default 2e6, the paper's).
+    damping : float
+        Normal damping Ce [N s/m], >= 0.
+    friction : float
+        Coulomb friction coefficient mu [-], >= 0.
+    z0 : float
+        Height of the flat surface along W's z [m], finite.
+    incline : float
+        Slope dz/dx of a planar incline [-] (positive: rises toward the tool with x), finite.
+    hump_height : float
+        Height H of the raised-cosine hump [m], >= 0 (0: no hump).
+    hump_center : float
+        Its centre xc along x [m], finite.
+    hump_width : float
+        Its base width w [m], > 0.
+    edge_x : float
+        Position along x beyond which the surface drops [m] (inf: no edge).
+    edge_drop : float
+        Depth of the drop [m], >= 0.
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of its range.
+
+    Examples
+    --------
+    >>> from forceimpedance.plants.rcid import Surface
+    >>> surface = Surface(hump_height=2e-3, hump_center=0.05, hump_width=0.03)
+    >>> surface.height([0.0, 0.05])  # the hump protrudes toward the tool (-z) [m]
+    array([ 0.   , -0.002])
+    """
+
     stiffness: float = 2e6  # N/m
     damping: float = 0.0  # N s/m
     friction: float = 0.0  # Coulomb coefficient
@@ -53,14 +91,34 @@ class Surface:
         object.__setattr__(self, "edge_x", ex)
 
     def pack(self) -> np.ndarray:
+        """The row the compiled surface model reads
+        (:mod:`forceimpedance.kernels.rcid_surface`).
+
+        Returns
+        -------
+        np.ndarray
+            Shape (11,): the fields in order (an infinite ``edge_x`` as 1e300), then the
+            friction's velocity regularisation v_eps = 1e-4 m/s.
+        """
         return np.array(
             [self.stiffness, self.damping, self.friction, self.z0, self.incline,
              self.hump_height, self.hump_center, self.hump_width,
              self.edge_x if math.isfinite(self.edge_x) else 1e300, self.edge_drop, 1e-4]
         )  # fmt: skip
 
-    def height(self, x):
-        """Surface height z_s [m] at positions x [m] along the surface."""
+    def height(self, x: float | np.ndarray) -> np.ndarray:
+        """Surface height z_s [m] at positions x along the surface (module docstring).
+
+        Parameters
+        ----------
+        x : float or np.ndarray
+            Position(s) along the surface [m].
+
+        Returns
+        -------
+        np.ndarray
+            Height(s) along W's z [m], one per entry of ``x`` (at least 1-d).
+        """
         x = np.ascontiguousarray(np.atleast_1d(np.asarray(x, dtype=float)))
         out = np.empty_like(x)
         surface_height_many(self.pack(), x, out)

@@ -1,0 +1,275 @@
+"""Every public function, class and method of the package has a numpydoc docstring that names
+its parameters (the python-control model of docs/STYLE): a summary, and a ``Parameters``
+section in which each parameter appears (``x, y : float`` groups count for both names).
+
+Checked: every module of ``forceimpedance`` except the compiled kernels (``kernels.*``, plain
+functions on records, documented by their layouts), the command line (``cli.*``, documented by
+its ``--help``), ``__main__`` modules and private modules (``_validate``); in each, the
+functions and classes defined there whose names do not start with ``_``, and the methods and
+properties those classes define themselves (not inherited, not dunder). A class's
+``__init__`` parameters (or its dataclass fields) are listed in the class docstring.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import inspect
+from pathlib import Path
+
+import forceimpedance
+
+PKG = Path(forceimpedance.__file__).parent
+EXCLUDED_PACKAGES = ("forceimpedance.kernels", "forceimpedance.cli")
+
+# PENDING: offenders in modules this change could not edit (other engineers were editing them:
+# analysis/discrete.py, analysis/design.py, analysis/rcid_axis.py, reports/stability_report.py,
+# sim/rcid.py, plants/rcid/device.py, studies/bandwidth.py). Exact qualified names; the lead
+# documents them and removes them from here. A name listed here that passes fails the test,
+# so the set cannot go stale.
+PENDING: set[str] = {
+    # analysis/design.py
+    "forceimpedance.analysis.design.Design",
+    "forceimpedance.analysis.design.Design.as_dict",
+    "forceimpedance.analysis.design.design_kf",
+    "forceimpedance.analysis.design.free_space_variant",
+    "forceimpedance.analysis.design.least_damped",
+    "forceimpedance.analysis.design.spectral_radius_map",
+    "forceimpedance.analysis.design.stable_dynamics_window",
+    # analysis/discrete.py
+    "forceimpedance.analysis.discrete.DiscreteLoop",
+    "forceimpedance.analysis.discrete.DiscreteLoop.is_stable",
+    "forceimpedance.analysis.discrete.DiscreteLoop.poles",
+    "forceimpedance.analysis.discrete.DiscreteLoop.spectral_radius",
+    "forceimpedance.analysis.discrete.discrete_loop",
+    "forceimpedance.analysis.discrete.kf_max_discrete",
+    "forceimpedance.analysis.discrete.largest_stable_gain",
+    # analysis/rcid_axis.py
+    "forceimpedance.analysis.rcid_axis.effective_mass",
+    "forceimpedance.analysis.rcid_axis.kf_max_rcid",
+    "forceimpedance.analysis.rcid_axis.period_map",
+    # plants/rcid/device.py
+    "forceimpedance.plants.rcid.device.Pose",
+    "forceimpedance.plants.rcid.device.Pose.from_rotvec",
+    "forceimpedance.plants.rcid.device.Pose.rotation",
+    "forceimpedance.plants.rcid.device.RCID",
+    "forceimpedance.plants.rcid.device.RCID.acceleration",
+    "forceimpedance.plants.rcid.device.RCID.check_stroke",
+    "forceimpedance.plants.rcid.device.RCID.energy",
+    "forceimpedance.plants.rcid.device.RCID.forward_kinematics",
+    "forceimpedance.plants.rcid.device.RCID.inverse_kinematics",
+    "forceimpedance.plants.rcid.device.RCID.jacobian",
+    "forceimpedance.plants.rcid.device.RCID.terms",
+    # reports/stability_report.py
+    "forceimpedance.reports.stability_report.corner_limit_cycles",
+    "forceimpedance.reports.stability_report.write_report",
+    # sim/rcid.py
+    "forceimpedance.sim.rcid.RCIDRun",
+    "forceimpedance.sim.rcid.RCIDTask",
+    "forceimpedance.sim.rcid.check_plant_step",
+    "forceimpedance.sim.rcid.prepare_rcid",
+    "forceimpedance.sim.rcid.simulate_rcid",
+    "forceimpedance.sim.rcid.simulate_rcid_batch",
+    # studies/bandwidth.py
+    "forceimpedance.studies.bandwidth.InnerLoopResponse",
+    "forceimpedance.studies.bandwidth.InnerLoopResponse.as_dict",
+    "forceimpedance.studies.bandwidth.measure_inner_loop",
+}
+
+SECTION_NAMES = ("Parameters", "Other Parameters")
+
+
+def module_names() -> list[str]:
+    """Dotted names of the checked modules."""
+    out = []
+    for path in sorted(PKG.rglob("*.py")):
+        parts = list(path.relative_to(PKG.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        name = ".".join(parts)
+        if parts[-1] == "__main__" or any(p.startswith("_") for p in parts):
+            continue
+        if any(name == p or name.startswith(p + ".") for p in EXCLUDED_PACKAGES):
+            continue
+        out.append(name)
+    return out
+
+
+def own_doc(obj) -> str | None:
+    """The docstring written for ``obj`` itself (not inherited, not dataclass-generated)."""
+    doc = obj.__dict__.get("__doc__") if inspect.isclass(obj) else getattr(obj, "__doc__", None)
+    if not doc or not doc.strip():
+        return None
+    generated = inspect.isclass(obj) and dataclasses.is_dataclass(obj)
+    if generated and doc.startswith(obj.__name__ + "("):
+        return None  # the signature dataclasses writes when there is no docstring
+    return inspect.cleandoc(doc)
+
+
+def documented_names(doc: str) -> set[str]:
+    """Names listed in the ``Parameters`` (and ``Other Parameters``) sections of ``doc``."""
+    lines = doc.splitlines()
+    names: set[str] = set()
+    i = 0
+    while i < len(lines) - 1:
+        head, rule = lines[i].strip(), lines[i + 1].strip()
+        if head in SECTION_NAMES and rule and set(rule) == {"-"}:
+            i += 2
+            body = []
+            while i < len(lines):
+                nxt = lines[i + 1].strip() if i + 1 < len(lines) else ""
+                if lines[i].strip() and nxt and set(nxt) == {"-"}:
+                    break  # the next section's header
+                body.append(lines[i])
+                i += 1
+            indents = [len(x) - len(x.lstrip()) for x in body if x.strip()]
+            base = min(indents, default=0)
+            for line in body:
+                if line.strip() and len(line) - len(line.lstrip()) == base:
+                    head = line.split(" :", 1)[0]
+                    names.update(n.strip().lstrip("*") for n in head.split(","))
+        else:
+            i += 1
+    return names
+
+
+def parameters(func, skip_first: bool) -> list[str]:
+    """Names of ``func``'s parameters (not self/cls, not *args/**kwargs)."""
+    try:
+        sig = inspect.signature(func)
+    except (TypeError, ValueError):
+        return []
+    params = list(sig.parameters.values())
+    if skip_first and params:
+        params = params[1:]
+    varargs = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
+    return [p.name for p in params if p.kind not in varargs]
+
+
+def check(qualname: str, doc: str | None, params: list[str]) -> list[str]:
+    """Problems of one definition, one line each."""
+    if doc is None:
+        return [f"{qualname}: no docstring"]
+    missing = [p for p in params if p not in documented_names(doc)]
+    if missing:
+        return [f"{qualname}: Parameters section lacks {', '.join(missing)}"]
+    return []
+
+
+def class_parameters(cls) -> list[str]:
+    if dataclasses.is_dataclass(cls):
+        return [f.name for f in dataclasses.fields(cls) if f.init]
+    if "__init__" in cls.__dict__:
+        return parameters(cls.__init__, skip_first=True)
+    return []
+
+
+def methods(cls):
+    """(name, function, skip_first) of the public methods and properties ``cls`` defines."""
+    for name, attr in cls.__dict__.items():
+        if name.startswith("_"):
+            continue
+        if isinstance(attr, property):
+            yield name, attr.fget, True
+        elif isinstance(attr, staticmethod):
+            yield name, attr.__func__, False
+        elif isinstance(attr, classmethod):
+            yield name, attr.__func__, True
+        elif inspect.isfunction(attr):
+            yield name, attr, True
+
+
+def offenders() -> dict[str, str]:
+    """Qualified name -> problem, over every checked module."""
+    out: dict[str, str] = {}
+    seen: set[int] = set()
+    for modname in module_names():
+        mod = importlib.import_module(modname)
+        for name, obj in vars(mod).items():
+            if name.startswith("_") or id(obj) in seen:
+                continue
+            if getattr(obj, "__module__", None) != modname:
+                continue
+            if not (inspect.isclass(obj) or callable(obj)):
+                continue
+            seen.add(id(obj))
+            qual = f"{modname}.{getattr(obj, '__qualname__', name)}"
+            if inspect.isclass(obj):
+                for p in check(qual, own_doc(obj), class_parameters(obj)):
+                    out[qual] = p
+                for mname, func, skip in methods(obj):
+                    mqual = f"{qual}.{mname}"
+                    for p in check(mqual, own_doc(func), parameters(func, skip)):
+                        out[mqual] = p
+            else:
+                for p in check(qual, own_doc(obj), parameters(obj, False)):
+                    out[qual] = p
+    return out
+
+
+def test_checked_modules_are_found():
+    names = module_names()
+    assert "forceimpedance.controllers.gains" in names
+    assert "forceimpedance.reports.reproduce" in names
+    assert not any(n.startswith(("forceimpedance.kernels", "forceimpedance.cli")) for n in names)
+
+
+def test_section_parser():
+    doc = inspect.cleandoc(
+        """Summary.
+
+        Parameters
+        ----------
+        x, y : float
+            Two values [m].
+        z
+            Untyped.
+        *args : float
+            Extra.
+
+        Returns
+        -------
+        w : float
+            Not a parameter.
+        """
+    )
+    assert documented_names(doc) == {"x", "y", "z", "args"}
+
+
+def test_checker_flags_what_it_should():
+    def undocumented(a, b):
+        pass
+
+    def partial(a, *args, b=1, **kwargs):
+        """Summary.
+
+        Parameters
+        ----------
+        a : float
+            A value [m].
+        """
+
+    @dataclasses.dataclass
+    class Record:
+        x: float
+
+    assert check("undocumented", own_doc(undocumented), parameters(undocumented, False))
+    assert check("partial", own_doc(partial), parameters(partial, False)) == [
+        "partial: Parameters section lacks b"
+    ]
+    assert own_doc(Record) is None  # the generated signature is not a docstring
+    assert class_parameters(Record) == ["x"]
+
+
+def test_public_api_has_numpydoc_docstrings():
+    found = offenders()
+    bad = sorted(p for q, p in found.items() if q not in PENDING)
+    stale = sorted(PENDING - set(found))
+    report = []
+    if bad:
+        report.append(f"{len(bad)} public definitions without a complete numpydoc docstring:")
+        report += [f"  {p}" for p in bad]
+    if stale:
+        report.append("listed in PENDING but now documented (remove them from PENDING):")
+        report += [f"  {q}" for q in stale]
+    assert not report, "\n".join(report)
