@@ -9,7 +9,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
+from forceimpedance.analysis.discrete import (
+    _parts,
+    discrete_loop,
+    has_stable_gain,
+    kf_max_discrete,
+)
 from forceimpedance.analysis.rcid_axis import kf_max_rcid, period_map
 from forceimpedance.analysis.stability import kf_max
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
@@ -51,8 +56,20 @@ class Design:
 
 
 def least_damped(poles_z: np.ndarray, period: float) -> tuple[float, float]:
-    """Natural frequency [rad/s] and damping ratio of the least damped pole (z -> s); poles
-    at the origin (pure delays) are left out."""
+    """Natural frequency and damping ratio of the least damped pole (z -> s).
+
+    Parameters
+    ----------
+    poles_z : array of complex
+        Discrete-time poles [-]; those at the origin (pure delays) are left out.
+    period : float
+        Sampling period [s].
+
+    Returns
+    -------
+    (float, float)
+        Natural frequency [rad/s] and damping ratio [-].
+    """
     poles_z = poles_z[np.abs(poles_z) > 1e-12]
     s = np.log(poles_z.astype(complex)) / period
     wn = np.abs(s)
@@ -77,9 +94,35 @@ def design_kf(
 ) -> Design:
     """Largest KF = (worst-case discrete bound over [ke_min, ke_max]) / gain_margin.
 
-    ``model``: ``"gaa"`` (the inner loop as ``Gaa(s)``, :mod:`.discrete`) or ``"rcid"`` (the
-    RCID axis with its actuators, force feedforward and observer, :mod:`.rcid_axis`; the
-    inner-loop arguments are then taken from ``rcid_params``)."""
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    ke_min, ke_max : float
+        Stiffness range [N/m], ``0 < ke_min <= ke_max``.
+    controller_dt, inner_dt : float
+        Controller and inner-loop periods [s] (``controller_dt`` a whole multiple).
+    inner_loop : InnerLoop, optional
+        Model of ``Gaa(s)`` (default: ideal; ``model="gaa"`` only).
+    delay : bool
+        One inner period of computation delay (``model="gaa"`` only).
+    gain_margin : float
+        Factor [-] between the worst-case bound and the designed KF, in [1, 1e6].
+    n : int
+        Log-spaced stiffness points, 2..400.
+    model : {"gaa", "rcid"}
+        ``"gaa"``: the inner loop as ``Gaa(s)`` (:mod:`.discrete`); ``"rcid"``: the RCID
+        axis with its actuators, force feedforward and observer (:mod:`.rcid_axis`; the
+        inner-loop arguments are then taken from ``rcid_params``).
+    rcid_params : RCIDParams, optional
+        The RCID's parameters (default ones).
+
+    Returns
+    -------
+    Design
+        The designed KF [1/s], the bounds on the grid [1/s] and the least damped pole
+        [rad/s] and its damping ratio [-] at the designed KF.
+    """
     if model not in ("gaa", "rcid"):
         raise v.ParameterError(f"model must be 'gaa' or 'rcid', got {model!r}")
     ke_min = v.positive("Ke_min", ke_min)
@@ -142,12 +185,37 @@ def stable_dynamics_window(
     n_ke: int = 9,
     n_w: int = 61,
 ) -> tuple[float, float]:
-    """Slowest and fastest natural frequency w [rad/s] of equal free-space and contact
-    dynamics (``M = mass``, ``B = 2 zeta M w``, ``K = M w^2``) for which a positive stable KF
-    exists at every Ke of the range (the sampled loop, :mod:`.discrete`), on a log grid of w
-    from 1 to 3000 rad/s. Too slow: the contact mode is underdamped and the sampling
-    destabilises it on stiff surfaces; too fast: the inner loop and the sampling do.
-    ``(nan, nan)`` when no w of the grid is stable."""
+    """Slowest and fastest natural frequency of equal free-space and contact dynamics for
+    which a positive stable KF exists at every Ke of the range.
+
+    The dynamics are ``M = mass``, ``B = 2 zeta M w``, ``K = M w^2`` (the sampled loop,
+    :mod:`.discrete`), on a log grid of w from 1 to 3000 rad/s. Too slow: the contact mode
+    is underdamped and the sampling destabilises it on stiff surfaces; too fast: the inner
+    loop and the sampling do.
+
+    Parameters
+    ----------
+    mass : float
+        Inertia M [kg], > 0.
+    zeta : float
+        Damping ratio [-], > 0.
+    ke_min, ke_max : float
+        Stiffness range [N/m] (``n_ke`` log-spaced points).
+    controller_dt, inner_dt : float
+        Controller and inner-loop periods [s].
+    inner_loop : InnerLoop, optional
+        Model of ``Gaa(s)`` (default: ideal).
+    delay : bool
+        One inner period of computation delay.
+    n_ke, n_w : int
+        Points of the stiffness and frequency grids.
+
+    Returns
+    -------
+    (float, float)
+        Slowest and fastest stable w [rad/s]; ``(nan, nan)`` when no w of the grid is
+        stable.
+    """
     mass = v.positive("mass", mass)
     zeta = v.positive("zeta", zeta)
     grid = np.geomspace(v.positive("Ke_min", ke_min), v.positive("Ke_max", ke_max), int(n_ke))
@@ -155,9 +223,10 @@ def stable_dynamics_window(
     ok = []
     for w in ws:
         imp = Impedance(mass, 2.0 * zeta * mass * w, mass * w * w)
+        # kf_max_discrete(...) > 0 at every Ke, without searching each bound
         ok.append(
             all(
-                kf_max_discrete(imp, imp, k, controller_dt, inner_dt, inner_loop, delay) > 0.0
+                has_stable_gain(imp, imp, k, controller_dt, inner_dt, inner_loop, delay)
                 for k in grid
             )
         )
@@ -168,18 +237,51 @@ def stable_dynamics_window(
 
 
 def spectral_radius_map(free, contact, ke, kf, controller_dt, inner_dt, inner_loop, delay):
-    """Spectral radius of the discrete closed loop on the grid (len(kf), len(ke))."""
-    out = np.empty((len(kf), len(ke)))
-    for i, g in enumerate(kf):
-        for j, k in enumerate(ke):
-            out[i, j] = discrete_loop(
-                free, contact, g, k, controller_dt, inner_dt, inner_loop, delay
-            ).spectral_radius()
+    """Spectral radius of the discrete closed loop on a grid of stiffness and gain.
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    ke : sequence of float
+        Surface stiffnesses [N/m].
+    kf : sequence of float
+        Force-loop gains [1/s], > 0.
+    controller_dt, inner_dt : float
+        Controller and inner-loop periods [s].
+    inner_loop : InnerLoop or None
+        Model of ``Gaa(s)`` (None: ideal).
+    delay : bool
+        One inner period of computation delay.
+
+    Returns
+    -------
+    (len(kf), len(ke)) array
+        Largest closed-loop eigenvalue modulus [-] (stable: < 1).
+    """
+    gains = np.array([v.positive("KF", g) for g in kf], dtype=float)
+    out = np.empty((len(gains), len(ke)))
+    for j, k in enumerate(ke):
+        parts = _parts(free, contact, k, controller_dt, inner_dt, inner_loop, delay, 0)
+        out[:, j] = parts.radii(gains)
     return out
 
 
 def free_space_variant(free: Impedance, contact: Impedance, ratio: float) -> Impedance:
-    """Free-space dynamics with Kx = ratio * Kf, the same Mx and the same damping ratio."""
+    """Free-space dynamics with Kx = ratio * Kf, the same Mx and the same damping ratio.
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m] (axis 0 used).
+    ratio : float
+        Kx / Kf [-].
+
+    Returns
+    -------
+    Impedance
+        One axis: Mx [kg], Bx [N s/m], Kx [N/m].
+    """
     mx = float(free.M[0])
     zeta = float(free.damping_ratio()[0])
     kx = ratio * float(contact.K[0])

@@ -7,13 +7,21 @@ inner loop (period Ti, ``Tc = m Ti``), optionally one inner period late (computa
 the inner loop ``Gaa(s)`` and the double integrator are discretised exactly at Ti. The
 closed loop is a linear map of ``[plant state, x_delta, v_delta, u_push (, held reference)]``
 per controller period; it is stable when every eigenvalue lies inside the unit circle.
+
+The force-loop gain enters the kernel only through the push integrator's gain
+``g = Tc KF / Kf`` (column ``GI`` of the parameter row), and only in the update of
+``u_push``, linearly. So the closed-loop matrix is ``A(KF) = A0 + g(KF) A1``: ``A0`` and
+``A1`` are read off the kernel (:func:`~forceimpedance.controllers.linear.linear_maps` at
+``GI = 0`` and ``GI = 1``, the linearity checked at ``GI = 2``) once per gain set,
+stiffness, rates and inner loop, and a gain search costs one small eigenvalue problem per
+step. The plant's and the controller's matrix exponentials are cached.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
-from dataclasses import dataclass
 
 import control as ct
 import numpy as np
@@ -26,38 +34,89 @@ from forceimpedance.kernels import controller as k
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 
 
-@dataclass(frozen=True)
 class DiscreteLoop:
-    """Closed-loop matrix and the open force loop of one axis (period ``period``)."""
+    """Closed-loop matrix and the open force loop of one axis (period ``period``).
 
-    closed: np.ndarray  # closed-loop state matrix
-    open_ss: ct.StateSpace  # from the integrator output u to fe (integrator removed)
-    integrator_gain: float  # Tc KF / Kf
-    period: float
+    Parameters
+    ----------
+    closed : (n, n) array
+        Closed-loop state matrix over one controller period.
+    open_ss : control.StateSpace or None
+        Force loop broken at the push integrator, from its output ``u`` [m] to ``fe`` [N]
+        (the integrator removed); ``None``: built from ``closed`` on first use (needs
+        ``force_output``).
+    integrator_gain : float
+        ``g = Tc KF / Kf`` [m/N].
+    period : float
+        Controller period Tc [s].
+    integrator : int
+        Index of the push integrator's state in ``closed``.
+    force_output : (n,) array, optional
+        Row giving the measured contact force [N] from the closed-loop state.
+    """
+
+    def __init__(self, closed, open_ss=None, integrator_gain=0.0, period=2e-3, integrator=-1,
+                 force_output=None):  # fmt: skip
+        self._closed = closed
+        self._open_ss = open_ss
+        self._integrator_gain = float(integrator_gain)
+        self._period = float(period)
+        self._integrator = int(integrator)
+        self._force_output = force_output
+
+    closed = property(lambda self: self._closed, doc="closed-loop state matrix")
+    integrator_gain = property(lambda self: self._integrator_gain, doc="Tc KF / Kf [m/N]")
+    period = property(lambda self: self._period, doc="controller period [s]")
+    integrator = property(lambda self: self._integrator, doc="push integrator's state index")
+
+    def __repr__(self) -> str:
+        return (
+            f"DiscreteLoop(states={self._closed.shape[0]}, "
+            f"integrator_gain={self._integrator_gain:g}, period={self._period:g})"
+        )
+
+    def _keep(self) -> list[int]:
+        i = self._integrator % self._closed.shape[0]
+        return [j for j in range(self._closed.shape[0]) if j != i]
+
+    @property
+    def open_ss(self) -> ct.StateSpace:
+        """The force loop broken at the integrator: from its output u [m] to fe [N]
+        (python-control, built on first use)."""
+        if self._open_ss is None:
+            if self._force_output is None:
+                raise ValueError("DiscreteLoop without open_ss needs force_output")
+            keep = self._keep()
+            a_open = self._closed[np.ix_(keep, keep)]
+            b_open = self._closed[keep, self._integrator].reshape(-1, 1)
+            c_open = np.asarray(self._force_output, dtype=float)[keep].reshape(1, -1)
+            self._open_ss = ct.ss(a_open, b_open, c_open, np.zeros((1, 1)), self._period)
+        return self._open_ss
 
     def poles(self) -> np.ndarray:
-        z = np.linalg.eigvals(self.closed)
+        """Closed-loop eigenvalues (z-domain, dimensionless), largest modulus first."""
+        z = np.linalg.eigvals(self._closed)
         return z[np.argsort(-np.abs(z), kind="stable")]
 
-    integrator: int = -1  # index of the push integrator's state in ``closed``
-
     def spectral_radius(self) -> float:
-        return float(np.max(np.abs(np.linalg.eigvals(self.closed))))
+        """Largest eigenvalue modulus of the closed loop (stable: < 1)."""
+        return float(np.max(np.abs(np.linalg.eigvals(self._closed))))
 
     def impedance_only_stable(self) -> bool:
         """Stability without the force loop (the integrator's state removed): then a small
         positive KF is stable too, its integrator pole moving in from z = 1."""
-        keep = [i for i in range(self.closed.shape[0]) if i != self.integrator]
-        sub = self.closed[np.ix_(keep, keep)]
+        keep = self._keep()
+        sub = self._closed[np.ix_(keep, keep)]
         return bool(np.max(np.abs(np.linalg.eigvals(sub))) < 1.0)
 
     def is_stable(self) -> bool:
+        """Whether every closed-loop eigenvalue lies inside the unit circle."""
         return self.spectral_radius() < 1.0
 
     def loop_transfer(self) -> ct.TransferFunction:
         """Force loop broken at the integrator: ``L(z) = g/(z - 1) G_fe,u(z)`` (negative
         feedback), for margins."""
-        integ = ct.tf([self.integrator_gain], [1.0, -1.0], self.period)
+        integ = ct.tf([self._integrator_gain], [1.0, -1.0], self._period)
         return integ * ct.ss2tf(self.open_ss)
 
     def margins(self) -> dict:
@@ -73,43 +132,56 @@ class DiscreteLoop:
         }
 
 
+def _frozen(*arrays):
+    for a in arrays:
+        if a is not None:
+            a.setflags(write=False)
+    return arrays
+
+
+@functools.lru_cache(maxsize=64)
 def _plant_blocks(inner: InnerLoop, ti: float, m: int, delay: bool):
     """Plant transition over one controller period (m inner periods, input held) and the
     input gains: all new, or, with the delay, the previous reference over the first inner
-    period (``g_old``) and the new one over the rest (``g_new``)."""
+    period (``g_old``) and the new one over the rest (``g_new``). Cached (read-only)."""
     a, b = inner.state_space()
     phi, gam = discretize(a, b, ti, m)  # after j+1 inner periods
     g_all = gam[m - 1]
     if not delay:
-        return phi[m - 1], g_all, None, a.shape[0]
+        return (*_frozen(phi[m - 1].copy(), g_all.copy()), None, a.shape[0])
     g_old = phi[m - 2] @ gam[0] if m > 1 else gam[0]
-    return phi[m - 1], g_all - g_old, g_old, a.shape[0]
+    return (*_frozen(phi[m - 1].copy(), g_all - g_old, g_old.copy()), a.shape[0])
 
 
-def discrete_loop(
-    free: Impedance,
-    contact: Impedance,
-    KF: float,
-    Ke: float,
-    controller_dt: float = 2e-3,
-    inner_dt: float = 1e-3,
-    inner_loop: InnerLoop | None = None,
-    delay: bool = False,
-    axis: int = 0,
-) -> DiscreteLoop:
-    """Build the discrete closed loop (see the module docstring)."""
-    KF = v.positive("KF", KF)
-    Ke = v.positive("Ke", Ke)
-    tc = v.positive("controller_dt", controller_dt)
-    ti = v.positive("inner_dt", inner_dt)
-    m = v.whole_multiple("controller_dt", tc, "inner_dt", ti)
-    inner = inner_loop or InnerLoop("ideal")
-    mx, bx, kx = (float(free.M[axis]), float(free.B[axis]), float(free.K[axis]))
-    mf, bf, kf = (float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis]))
-    p = pack(tc, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)
-    g = p[0, k.GI]
-    ca, cb, cc, cd = linear_maps(p)  # the controller's law, read off its kernel
-    phi, g_new, g_old, n = _plant_blocks(inner, ti, m, delay)
+def _check_affine(m0, m1, m2) -> None:
+    for x0, x1, x2 in zip(m0, m1, m2, strict=True):
+        scale = max(1.0, float(np.max(np.abs(x2))))
+        if not np.allclose(x2 - x1, x1 - x0, rtol=0.0, atol=1e-9 * scale):
+            raise RuntimeError(
+                "the controller kernel's law is no longer affine in the integrator gain GI; "
+                "analysis.discrete's cheap gain update does not apply"
+            )
+
+
+@functools.lru_cache(maxsize=256)
+def _controller_maps(tc: float, mx: float, bx: float, kx: float, mf: float, bf: float,
+                     kf: float):  # fmt: skip
+    """The controller's linear maps read off the kernel at ``GI = 0`` and ``GI = 1``, and
+    ``GI`` per unit KF (from :func:`pack`). Cached (read-only)."""
+    p = pack(tc, [mx], [bx], [kx], [mf], [bf], [kf], [1.0], [0.0], k.FORM_STRUCTURED)
+    g_unit = float(p[0, k.GI])
+    rows = []
+    for gi in (0.0, 1.0, 2.0):
+        q = p.copy()
+        q[0, k.GI] = gi
+        rows.append(linear_maps(q))
+    _check_affine(*rows)
+    return _frozen(*rows[0]), _frozen(*rows[1]), g_unit
+
+
+def _assemble(maps, phi, g_new, g_old, n, Ke, delay):
+    """The closed-loop matrix from the controller's maps and the plant blocks."""
+    ca, cb, cc, cd = maps
     # the controller sees x, v (the plant's first two states) and fe = Ke x, every
     # reference constant (a perturbation of the equilibrium)
     sense = np.zeros((7, n))
@@ -132,14 +204,114 @@ def discrete_loop(
     # controller: s+ = A s + B w
     a[n : n + nc, :n] = cb @ sense
     a[n : n + nc, n : n + nc] = ca
-    # open loop: remove the integrator state, feed u in, read fe
-    keep = [i for i in range(size) if i != n + 2]
-    a_open = a[np.ix_(keep, keep)]
-    b_open = a[keep, n + 2].reshape(-1, 1)
-    c_open = np.zeros((1, len(keep)))
-    c_open[0, 0] = Ke
-    open_ss = ct.ss(a_open, b_open, c_open, np.zeros((1, 1)), tc)
-    return DiscreteLoop(a, open_ss, g, tc, n + 2)
+    return a
+
+
+class _LoopParts:
+    """The KF-independent parts of one discrete loop: ``A(KF) = base + g(KF) slope``."""
+
+    def __init__(self, base, slope, g_unit, period, integrator, force_output):
+        self.base, self.slope = base, slope
+        self.g_unit, self.period = g_unit, period
+        self.integrator, self.force_output = integrator, force_output
+        self.impedance_only = self.loop(1.0).impedance_only_stable()
+
+    def gain(self, KF: float) -> float:
+        return KF * self.g_unit
+
+    def closed(self, KF: float) -> np.ndarray:
+        return self.base + self.gain(KF) * self.slope
+
+    def radius(self, KF: float) -> float:
+        return float(np.max(np.abs(np.linalg.eigvals(self.closed(KF)))))
+
+    def radii(self, KF) -> np.ndarray:
+        """Spectral radii for an array of gains (one batched eigenvalue call)."""
+        g = np.asarray(KF, dtype=float) * self.g_unit
+        mats = self.base[None, :, :] + g[:, None, None] * self.slope[None, :, :]
+        return np.max(np.abs(np.linalg.eigvals(mats)), axis=-1)
+
+    def stable(self, KF: float) -> bool:
+        return self.radius(KF) < 1.0
+
+    def loop(self, KF: float) -> DiscreteLoop:
+        return DiscreteLoop(self.closed(KF), None, self.gain(KF), self.period, self.integrator,
+                            self.force_output)  # fmt: skip
+
+
+@functools.lru_cache(maxsize=1024)
+def _parts_cached(imp: tuple, Ke: float, tc: float, ti: float, m: int, inner: InnerLoop,
+                  delay: bool) -> _LoopParts:  # fmt: skip
+    maps0, maps1, g_unit = _controller_maps(tc, *imp)
+    phi, g_new, g_old, n = _plant_blocks(inner, ti, m, delay)
+    base = _assemble(maps0, phi, g_new, g_old, n, Ke, delay)
+    # only the u_push row differs: bitwise-equal elsewhere, so the slope is exact there
+    slope = _assemble(maps1, phi, g_new, g_old, n, Ke, delay) - base
+    force = np.zeros(base.shape[0])
+    force[0] = Ke
+    _frozen(base, slope, force)
+    return _LoopParts(base, slope, g_unit, tc, n + 2, force)
+
+
+def _parts(free, contact, Ke, controller_dt, inner_dt, inner_loop, delay, axis) -> _LoopParts:
+    Ke = v.positive("Ke", Ke)
+    tc = v.positive("controller_dt", controller_dt)
+    ti = v.positive("inner_dt", inner_dt)
+    m = v.whole_multiple("controller_dt", tc, "inner_dt", ti)
+    inner = inner_loop or InnerLoop("ideal")
+    imp = (float(free.M[axis]), float(free.B[axis]), float(free.K[axis]),
+           float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis]))  # fmt: skip
+    return _parts_cached(imp, Ke, tc, ti, m, inner, bool(delay))
+
+
+def clear_caches() -> None:
+    """Forget the cached plant blocks, controller maps and loop parts (they are pure
+    functions of their arguments; this only frees memory or times a cold start)."""
+    for f in (_parts_cached, _controller_maps, _plant_blocks):
+        f.cache_clear()
+
+
+def discrete_loop(
+    free: Impedance,
+    contact: Impedance,
+    KF: float,
+    Ke: float,
+    controller_dt: float = 2e-3,
+    inner_dt: float = 1e-3,
+    inner_loop: InnerLoop | None = None,
+    delay: bool = False,
+    axis: int = 0,
+) -> DiscreteLoop:
+    """Build the discrete closed loop (see the module docstring).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space (Mx, Bx, Kx) and contact (Mf, Bf, Kf) dynamics [kg, N s/m, N/m].
+    KF : float
+        Force-loop integral gain [1/s], > 0.
+    Ke : float
+        Surface stiffness [N/m], > 0.
+    controller_dt : float
+        Controller period Tc [s], a whole multiple of ``inner_dt``.
+    inner_dt : float
+        Inner-loop period Ti [s].
+    inner_loop : InnerLoop, optional
+        Model of ``Gaa(s)`` (default: ideal).
+    delay : bool
+        One inner period of computation delay.
+    axis : int
+        Which axis of the impedances to use.
+
+    Returns
+    -------
+    DiscreteLoop
+        The closed-loop matrix over one controller period; the open loop (python-control)
+        and the margins are computed on demand.
+    """
+    KF = v.positive("KF", KF)
+    parts = _parts(free, contact, Ke, controller_dt, inner_dt, inner_loop, delay, axis)
+    return parts.loop(KF)
 
 
 def kf_max_discrete(
@@ -153,26 +325,103 @@ def kf_max_discrete(
     axis: int = 0,
     rtol: float = 1e-6,
 ) -> float:
-    """Largest KF [1/s] for which the discrete loop is stable (0 if the impedance alone is
-    unstable in contact), by :func:`largest_stable_gain`."""
+    """Largest KF for which the discrete loop is stable, by :func:`largest_stable_gain`.
 
-    def loop(kf):
-        return discrete_loop(
-            free, contact, kf, Ke, controller_dt, inner_dt, inner_loop, delay, axis
-        )
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    Ke : float
+        Surface stiffness [N/m], > 0.
+    controller_dt, inner_dt : float
+        Controller and inner-loop periods [s] (``controller_dt`` a whole multiple).
+    inner_loop : InnerLoop, optional
+        Model of ``Gaa(s)`` (default: ideal).
+    delay : bool
+        One inner period of computation delay.
+    axis : int
+        Which axis of the impedances to use.
+    rtol : float
+        Relative tolerance of the bisection [-].
 
-    return largest_stable_gain(
-        lambda kf: loop(kf).is_stable(), loop(1.0).impedance_only_stable(), rtol
-    )
+    Returns
+    -------
+    float
+        The bound [1/s]; 0 if the impedance alone is unstable in contact, ``inf`` if no
+        KF up to 1e9 1/s is unstable.
+    """
+    parts = _parts(free, contact, Ke, controller_dt, inner_dt, inner_loop, delay, axis)
+    return largest_stable_gain(parts.stable, parts.impedance_only, rtol)
+
+
+class _Found(Exception):
+    pass
+
+
+def has_stable_gain(
+    free: Impedance,
+    contact: Impedance,
+    Ke: float,
+    controller_dt: float = 2e-3,
+    inner_dt: float = 1e-3,
+    inner_loop: InnerLoop | None = None,
+    delay: bool = False,
+    axis: int = 0,
+) -> bool:
+    """Whether ``kf_max_discrete(...) > 0``, without the search to the bound: the same
+    sequence of tests as :func:`largest_stable_gain`, stopped at the first stable one.
+
+    Parameters
+    ----------
+    free, contact, Ke, controller_dt, inner_dt, inner_loop, delay, axis
+        As for :func:`kf_max_discrete` (Ke [N/m], periods [s]).
+
+    Returns
+    -------
+    bool
+        True when some positive KF [1/s] is stable.
+    """
+    parts = _parts(free, contact, Ke, controller_dt, inner_dt, inner_loop, delay, axis)
+
+    def probe(kf):
+        if parts.stable(kf):
+            raise _Found
+        return False
+
+    try:
+        return largest_stable_gain(probe, parts.impedance_only) > 0.0
+    except _Found:
+        return True
 
 
 def largest_stable_gain(stable, stable_without_force_loop: bool, rtol: float = 1e-6,
                         start: float = 1e-2, cap: float = 1e9) -> float:  # fmt: skip
-    """Largest KF with ``stable(KF)`` true. 0 when the loop is unstable without the force
-    loop; otherwise a geometric scan from ``start`` to the first unstable KF (bisecting
-    between 0 and ``start`` if that is already unstable), then bisection to ``rtol``.
-    ``inf`` when nothing below ``cap`` is unstable. (Starting at a small but not tiny KF
-    keeps the integrator's pole, which sits at z = 1 - O(KF T), clear of rounding.)"""
+    """Largest KF with ``stable(KF)`` true.
+
+    0 when the loop is unstable without the force loop; otherwise a geometric scan from
+    ``start`` to the first unstable KF (bisecting between 0 and ``start`` if that is
+    already unstable), then bisection to ``rtol``. (Starting at a small but not tiny KF
+    keeps the integrator's pole, which sits at z = 1 - O(KF T), clear of rounding.)
+
+    Parameters
+    ----------
+    stable : callable
+        ``stable(KF) -> bool`` for a gain KF [1/s].
+    stable_without_force_loop : bool
+        Stability with the force loop removed.
+    rtol : float
+        Relative width of the final bracket [-].
+    start : float
+        First gain tried [1/s].
+    cap : float
+        Largest gain tried [1/s].
+
+    Returns
+    -------
+    float
+        The bound [1/s] (lower end of the final bracket), 0, or ``inf`` when nothing
+        below ``cap`` is unstable.
+    """
     if not stable_without_force_loop:
         return 0.0
     lo, hi = 0.0, start

@@ -20,11 +20,8 @@ import math
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance.analysis.discrete import largest_stable_gain
+from forceimpedance.analysis.discrete import _controller_maps, largest_stable_gain
 from forceimpedance.controllers.gains import Impedance
-from forceimpedance.controllers.linear import linear_maps
-from forceimpedance.controllers.packing import pack
-from forceimpedance.kernels import controller as k
 from forceimpedance.plants.onedof.inner_loop import discretize
 from forceimpedance.plants.rcid.observer import gains as observer_gains
 from forceimpedance.plants.rcid.params import RCIDParams
@@ -36,8 +33,20 @@ N = 10
 
 @functools.lru_cache(maxsize=32)
 def effective_mass(params: RCIDParams, axis: int = 2) -> float:
-    """1 / (M^-1)[axis, axis] at the home pose [kg]: the platform's inertia to a force along
-    the axis with the other axes free."""
+    """The platform's inertia to a force along the axis with the other axes free.
+
+    Parameters
+    ----------
+    params : RCIDParams
+        The device.
+    axis : int
+        Task axis (2: z).
+
+    Returns
+    -------
+    float
+        ``1 / (M^-1)[axis, axis]`` at the home pose [kg].
+    """
     from forceimpedance.plants.rcid.device import RCID
 
     dev = RCID(params)
@@ -46,25 +55,69 @@ def effective_mass(params: RCIDParams, axis: int = 2) -> float:
 
 
 def period_map(free, contact, KF, Ke, params: RCIDParams, controller_dt, inner_dt, axis=2):
-    """The linear map of the state over one controller period."""
+    """The linear map of the state over one controller period.
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m] (one axis, or one per task axis).
+    KF : float
+        Force-loop integral gain [1/s].
+    Ke : float
+        Surface stiffness [N/m].
+    params : RCIDParams
+        The device (mass, actuator bandwidth, observer, inner-loop filter).
+    controller_dt, inner_dt : float
+        Controller and inner-loop periods [s] (``controller_dt`` a whole multiple).
+    axis : int
+        Task axis (2: z).
+
+    Returns
+    -------
+    (10, 10) array
+        State ``[x, v, f_act, xh, vh, af, xD, vD, u, r]`` at the next controller period
+        from the present one.
+    """
+    base, slope, g_unit = _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis)
+    return base + (KF * g_unit) * slope
+
+
+def _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis):
+    g = 0 if free.n_axes == 1 else axis  # one-axis gains apply to the chosen axis
+    imp = (float(free.M[g]), float(free.B[g]), float(free.K[g]),
+           float(contact.M[g]), float(contact.B[g]), float(contact.K[g]))  # fmt: skip
+    n_ticks = v.whole_multiple("controller_dt", controller_dt, "inner_dt", inner_dt)
+    return _map_parts_cached(imp, float(Ke), params, float(controller_dt), float(inner_dt),
+                             n_ticks, axis)  # fmt: skip
+
+
+@functools.lru_cache(maxsize=256)
+def _map_parts_cached(imp, Ke, params, controller_dt, inner_dt, n_ticks, axis):
+    """``period_map = base + g slope`` with ``g = Tc KF / Kf`` (``g_unit`` per unit KF):
+    the integrator gain enters the kernel's law only in the u_push update, linearly (the
+    maps at GI = 0, 1 and 2, :func:`.discrete._controller_maps`)."""
+    maps0, maps1, g_unit = _controller_maps(controller_dt, *imp)
+    t0, fwd = _period_parts(maps0, Ke, params, inner_dt, n_ticks, axis)
+    t1, _ = _period_parts(maps1, Ke, params, inner_dt, n_ticks, axis)
+    base, slope = t0, t1 - t0  # the u row only: the other rows are bitwise equal
+    for _ in range(n_ticks - 1):
+        base = fwd @ base
+        slope = fwd @ slope
+    base.setflags(write=False)
+    slope.setflags(write=False)
+    return base, slope, g_unit
+
+
+def _period_parts(maps, Ke, params, ti, n_ticks, axis):
+    """The tick with the controller (its maps ``maps``) and the tick without."""
     m = effective_mass(params, axis)
     wa = params.actuators.bandwidth
-    ti = inner_dt
-    n_ticks = v.whole_multiple("controller_dt", controller_dt, "inner_dt", inner_dt)
     l1, l2 = observer_gains(params.observer.bandwidth, ti)
     rf_w = params.inner_loop.reference_filter
     rf = 1.0 - math.exp(-rf_w * ti) if rf_w > 0 else 1.0
     ff = params.inner_loop.feedforward
-    g = 0 if free.n_axes == 1 else axis  # one-axis gains apply to the chosen axis
-    mx, bx, kx = float(free.M[g]), float(free.B[g]), float(free.K[g])
-    mf, bf, kf = float(contact.M[g]), float(contact.B[g]), float(contact.K[g])
-    p = pack(controller_dt, [mx], [bx], [kx], [mf], [bf], [kf], [KF], [0.0], k.FORM_STRUCTURED)
-    ca, cb, cc, cd = linear_maps(p)  # the controller's law, read off its kernel
-
-    # continuous plant x' = v, m v' = f_act - Ke x, f_act' = wa (f_cmd - f_act); f_cmd held
-    a = np.array([[0.0, 1.0, 0.0], [-Ke / m, 0.0, 1.0 / m], [0.0, 0.0, -wa]])
-    phis, gams = discretize(a, np.array([0.0, 0.0, wa]), ti, 1)
-    phi, gam = phis[0], gams[0]
+    ca, cb, cc, cd = maps  # the controller's law, read off its kernel
+    phi, gam = _rcid_plant(m, wa, Ke, ti)
 
     def tick(with_controller: bool) -> np.ndarray:
         # 1. measurements at the tick: x, a = (f_act - Ke x)/m, fe = Ke x
@@ -121,25 +174,62 @@ def period_map(free, contact, KF, Ke, params: RCIDParams, controller_dt, inner_d
         out[R] = r_new
         return out
 
-    total = tick(True)
-    for _ in range(n_ticks - 1):
-        total = tick(False) @ total
-    return total
+    return tick(True), (tick(False) if n_ticks > 1 else None)
+
+
+@functools.lru_cache(maxsize=256)
+def _rcid_plant(m, wa, Ke, ti):
+    # continuous plant x' = v, m v' = f_act - Ke x, f_act' = wa (f_cmd - f_act); f_cmd held
+    a = np.array([[0.0, 1.0, 0.0], [-Ke / m, 0.0, 1.0 / m], [0.0, 0.0, -wa]])
+    phis, gams = discretize(a, np.array([0.0, 0.0, wa]), ti, 1)
+    phi, gam = phis[0], gams[0]
+    phi.setflags(write=False)
+    gam.setflags(write=False)
+    return phi, gam
+
+
+def clear_caches() -> None:
+    """Forget the cached period-map parts and plant transitions (pure functions of their
+    arguments); :func:`.discrete.clear_caches` clears the controller maps."""
+    for f in (_map_parts_cached, _rcid_plant):
+        f.cache_clear()
 
 
 def kf_max_rcid(free: Impedance, contact: Impedance, Ke: float, params: RCIDParams | None = None,
                 controller_dt: float = 2e-3, inner_dt: float = 1e-3, axis: int = 2,
                 rtol: float = 1e-5) -> float:  # fmt: skip
-    """Largest stable KF [1/s] of the RCID axis model (0 if unstable without the force loop)."""
+    """Largest stable KF of the RCID axis model, by :func:`.discrete.largest_stable_gain`.
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    Ke : float
+        Surface stiffness [N/m], > 0.
+    params : RCIDParams, optional
+        The device (default parameters).
+    controller_dt, inner_dt : float
+        Controller and inner-loop periods [s].
+    axis : int
+        Task axis (2: z).
+    rtol : float
+        Relative tolerance of the bisection [-].
+
+    Returns
+    -------
+    float
+        The bound [1/s]; 0 if the loop is unstable without the force loop.
+    """
     params = params or RCIDParams()
     Ke = v.positive("Ke", Ke)
+    base, slope, g_unit = _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis)
 
     def radius(mat):
         return float(np.max(np.abs(np.linalg.eigvals(mat))))
 
     def stable(kf):
-        return radius(period_map(free, contact, kf, Ke, params, controller_dt, inner_dt, axis)) < 1
+        return radius(base + (kf * g_unit) * slope) < 1
 
-    full = period_map(free, contact, 1.0, Ke, params, controller_dt, inner_dt, axis)
+    full = base + g_unit * slope  # KF = 1
     keep = [i for i in range(N) if i != U]  # without the force loop's integrator
     return largest_stable_gain(stable, radius(full[np.ix_(keep, keep)]) < 1.0, rtol)

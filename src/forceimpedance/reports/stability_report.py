@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from forceimpedance.analysis.design import design_kf, stable_dynamics_window
-from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
+from forceimpedance.analysis.discrete import discrete_loop, has_stable_gain, kf_max_discrete
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
 from forceimpedance.analysis.stability import kf_max
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
@@ -40,10 +40,30 @@ def _g(x):
 
 
 def corner_limit_cycles(imp: Impedance, rates: Rates, fractions=(0.3, 0.6, 0.9), kes=(2e5, 2e6)):
-    """Simulate the saturation corner: the reference penetration sweeps slowly across the
-    depth where the push integrator starts acting (fd / Ks), back and forth; after the
-    transients, the force's oscillation (standard deviation over the last second with the
-    reference at rest on the corner) is reported."""
+    """Simulate the saturation corner.
+
+    The reference penetration sweeps slowly across the depth where the push integrator
+    starts acting (fd / Ks), back and forth; after the transients, the force's oscillation
+    (standard deviation over the last second with the reference at rest on the corner) is
+    reported.
+
+    Parameters
+    ----------
+    imp : Impedance
+        Equal free-space and contact dynamics [kg, N s/m, N/m].
+    rates : Rates
+        Simulation rates (controller and inner-loop periods [s]).
+    fractions : sequence of float
+        KF as fractions [-] of the discrete bound :func:`kf_max_discrete`.
+    kes : sequence of float
+        Surface stiffnesses [N/m].
+
+    Returns
+    -------
+    list of tuple of str
+        Per (Ke, fraction): Ke [N/m], KF [1/s], force std [N], force mean [N] and the
+        smallest u_push [um], formatted for the table.
+    """
     rows = []
     for ke in kes:
         ks = float(imp.K[0]) * ke / (float(imp.K[0]) + ke)
@@ -80,6 +100,18 @@ def corner_limit_cycles(imp: Impedance, rates: Rates, fractions=(0.3, 0.6, 0.9),
 
 
 def write_report(out: Path) -> Path:
+    """Write ``stability.md`` and its figures (``figures/*.png``) into a folder.
+
+    Parameters
+    ----------
+    out : path
+        The folder (created if missing).
+
+    Returns
+    -------
+    Path
+        The page written.
+    """
     out = Path(out)
     fig_dir = out / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -306,11 +338,12 @@ def write_report(out: Path) -> Path:
 
 
 def _ke_limit(imp: Impedance) -> float:
-    """Smallest Ke (bisection on a log scale) at which no positive KF is stable at 500 Hz."""
+    """Smallest Ke [N/m] (bisection on a log scale) at which no positive KF is stable at
+    500 Hz (:func:`has_stable_gain`, i.e. ``kf_max_discrete(...) == 0``)."""
     lo, hi = 1e5, 1e9
     for _ in range(40):
         mid = (lo * hi) ** 0.5
-        if kf_max_discrete(imp, imp, mid, 2e-3, 1e-3) > 0.0:
+        if has_stable_gain(imp, imp, mid, 2e-3, 1e-3):  # kf_max_discrete(...) > 0
             lo = mid
         else:
             hi = mid
