@@ -31,23 +31,8 @@ PENDING: set[str] = {
     # analysis/design.py
     "forceimpedance.analysis.design.Design",
     "forceimpedance.analysis.design.Design.as_dict",
-    "forceimpedance.analysis.design.design_kf",
-    "forceimpedance.analysis.design.free_space_variant",
-    "forceimpedance.analysis.design.least_damped",
-    "forceimpedance.analysis.design.spectral_radius_map",
-    "forceimpedance.analysis.design.stable_dynamics_window",
     # analysis/discrete.py
-    "forceimpedance.analysis.discrete.DiscreteLoop",
-    "forceimpedance.analysis.discrete.DiscreteLoop.is_stable",
-    "forceimpedance.analysis.discrete.DiscreteLoop.poles",
-    "forceimpedance.analysis.discrete.DiscreteLoop.spectral_radius",
-    "forceimpedance.analysis.discrete.discrete_loop",
-    "forceimpedance.analysis.discrete.kf_max_discrete",
-    "forceimpedance.analysis.discrete.largest_stable_gain",
     # analysis/rcid_axis.py
-    "forceimpedance.analysis.rcid_axis.effective_mass",
-    "forceimpedance.analysis.rcid_axis.kf_max_rcid",
-    "forceimpedance.analysis.rcid_axis.period_map",
     # plants/rcid/device.py
     "forceimpedance.plants.rcid.device.Pose",
     "forceimpedance.plants.rcid.device.Pose.from_rotvec",
@@ -61,8 +46,6 @@ PENDING: set[str] = {
     "forceimpedance.plants.rcid.device.RCID.jacobian",
     "forceimpedance.plants.rcid.device.RCID.terms",
     # reports/stability_report.py
-    "forceimpedance.reports.stability_report.corner_limit_cycles",
-    "forceimpedance.reports.stability_report.write_report",
     # sim/rcid.py
     "forceimpedance.sim.rcid.RCIDRun",
     "forceimpedance.sim.rcid.RCIDTask",
