@@ -28,11 +28,6 @@ EXCLUDED_PACKAGES = ("forceimpedance.kernels", "forceimpedance.cli")
 # documents them and removes them from here. A name listed here that passes fails the test,
 # so the set cannot go stale.
 PENDING: set[str] = {
-    # analysis/design.py
-    "forceimpedance.analysis.design.Design",
-    "forceimpedance.analysis.design.Design.as_dict",
-    # analysis/discrete.py
-    # analysis/rcid_axis.py
     # plants/rcid/device.py
     "forceimpedance.plants.rcid.device.Pose",
     "forceimpedance.plants.rcid.device.Pose.from_rotvec",
@@ -45,7 +40,6 @@ PENDING: set[str] = {
     "forceimpedance.plants.rcid.device.RCID.inverse_kinematics",
     "forceimpedance.plants.rcid.device.RCID.jacobian",
     "forceimpedance.plants.rcid.device.RCID.terms",
-    # reports/stability_report.py
     # sim/rcid.py
     "forceimpedance.sim.rcid.RCIDRun",
     "forceimpedance.sim.rcid.RCIDTask",

@@ -24,6 +24,27 @@ from forceimpedance.plants.onedof.inner_loop import InnerLoop
 
 @dataclass(frozen=True)
 class Design:
+    """A force-loop gain designed against a stiffness range (:func:`design_kf`).
+
+    Parameters
+    ----------
+    KF : float
+        The designed gain, the worst-case bound divided by the margin [1/s] (0: none).
+    gain_margin : float
+        The requested factor between the worst-case bound and KF.
+    kf_worst, ke_worst : float
+        The smallest sampled-loop bound over the range [1/s] and where it occurs [N/m].
+    kf_continuous_worst : float
+        The continuous-time bound at the largest stiffness [1/s].
+    kf_ke_infinity : float
+        The continuous-time Ke-independent bound, ideal inner loop [1/s].
+    ke, kf_bound : arrays
+        The stiffness grid [N/m] and the sampled-loop bound on it [1/s].
+    pole_freq, pole_damping : arrays
+        The least damped closed-loop pole at the designed KF on the grid: natural
+        frequency [rad/s] and damping ratio.
+    """
+
     KF: float  # designed gain [1/s]
     gain_margin: float  # requested factor between the worst-case bound and KF
     kf_worst: float  # smallest discrete-time bound over the range [1/s]
@@ -36,6 +57,10 @@ class Design:
     pole_damping: np.ndarray  # its damping ratio
 
     def as_dict(self) -> dict:
+        """The design as JSON-ready data (undefined numbers as None); keys ``KF``,
+        ``gain_margin``, ``kf_max_worst``, ``ke_worst``, ``kf_max_continuous_at_ke_max``,
+        ``kf_max_ke_infinity_continuous`` and ``range`` (one entry per grid stiffness)."""
+
         def num(x):
             return None if not math.isfinite(x) else float(x)
 
