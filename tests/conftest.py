@@ -1,7 +1,21 @@
+import functools
+import os
+
 import numpy as np
 import pytest
+from hypothesis import settings
 
 import forceimpedance as fi
+
+# Hypothesis profiles. ``ci`` (the default): 30 examples a test (no more than any test had
+# before the profiles), a fixed set (derandomized, no example database: every run tests the
+# same cases, and a failure found elsewhere is not replayed), no deadline (the first example
+# of a test may compile a kernel). ``thorough``: random, 500 examples a test, the example
+# database on, for a long local run: HYPOTHESIS_PROFILE=thorough pytest ... A test whose
+# examples are far cheaper than the others' scales the profile's count (test_properties.py).
+settings.register_profile("ci", max_examples=30, derandomize=True, database=None, deadline=None)
+settings.register_profile("thorough", max_examples=500, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 # The paper's translational gains (section 4) and environment.
 MD, BD, KD, KE = 200.0, 1.2e4, 1.8e5, 2e6
@@ -15,3 +29,38 @@ def paper_axis():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@functools.cache
+def _rcid(name, overrides):
+    from forceimpedance.sim.rcid import simulate_rcid
+    from forceimpedance.studies import scenario
+
+    sc = scenario.load(name)
+    if overrides:
+        sc = sc.with_overrides(list(overrides))
+    run = sc.build()
+    return simulate_rcid(run), run, sc
+
+
+@functools.cache
+def _rcid_metrics(name, overrides):
+    from forceimpedance.studies.metrics import scenario_metrics
+
+    res, run, sc = _rcid(name, overrides)
+    return scenario_metrics(res, run, sc.data["metrics"])
+
+
+@pytest.fixture(scope="session")
+def rcid_run():
+    """``rcid_run(name, *overrides, metrics=True) -> (result, run, metrics)``: a registered
+    RCID scenario (``--set``-style overrides), simulated once per session for each distinct
+    (name, overrides) and shared by every test that asks for it (a run is deterministic:
+    same seed, same bits). ``metrics=False`` (e.g. a run cut shorter than the scenario's
+    metric windows) gives None for the metrics. Treat the results as read-only."""
+
+    def get(name, *overrides, metrics=True):
+        res, run, _ = _rcid(name, tuple(overrides))
+        return res, run, (_rcid_metrics(name, tuple(overrides)) if metrics else None)
+
+    return get

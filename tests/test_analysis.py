@@ -1,7 +1,5 @@
 """Analysis against closed forms: eq. 16, eq. 15 vs eq. 14, Routh, inner-loop bounds."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -45,11 +43,33 @@ def test_static_gains_of_eq10():
     assert np.polyval(cl.PE, 0.0) / q0 == pytest.approx(1.0, rel=1e-12)
 
 
+def largest_stable_kf(p0, p1, hi=1e6):
+    """Largest KF with every root of p0(s) + KF p1(s) in the open left half-plane, by
+    bisection on numpy's roots (the loop is stable at small KF and unstable at ``hi``)."""
+
+    def stable(kf):
+        return bool(np.all(np.roots(np.polyadd(p0, kf * np.asarray(p1))).real < 0.0))
+
+    lo = 1e-6
+    assert stable(lo) and not stable(hi)
+    while hi - lo > 1e-10 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo
+
+
 def test_general_bound_matches_pole_crossing():
-    free = fi.Impedance(100.0, 2e4, 4e5)
-    contact = fi.Impedance(300.0, 9e3, 1e5)
+    mx, bx, kx, mf, bf, kf = 100.0, 2e4, 4e5, 300.0, 9e3, 1e5
+    free = fi.Impedance(mx, bx, kx)
+    contact = fi.Impedance(mf, bf, kf)
     kmax = an.kf_max_general(free, contact, KE)
-    assert math.isfinite(kmax) and kmax > 0
+    # eq. 14 written out here: QX = Kf s A B + Kf Ke s A + KF (Kx Ke B), A = Mx s^2 + Bx s
+    # + Kx, B = Mf s^2 + Bf s + Kf; the bound where a root of the quintic crosses the axis
+    a, b = [mx, bx, kx], [mf, bf, kf]
+    p0 = np.polyadd(kf * np.polymul([1.0, 0.0], np.polymul(a, b)),
+                    kf * KE * np.polymul([1.0, 0.0], a))  # fmt: skip
+    p1 = kx * KE * np.asarray(b)
+    assert kmax == pytest.approx(largest_stable_kf(p0, p1), rel=1e-6)  # the bisections' rtol
     assert an.closed_loop(free, contact, 0.99 * kmax, KE).is_stable()
     assert not an.closed_loop(free, contact, 1.01 * kmax, KE).is_stable()
 

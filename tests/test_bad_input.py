@@ -141,8 +141,3 @@ def test_bad_input(where, what, field, value, tmp_path, capsys):
     assert "\n" not in message
     assert field in message, message
     assert value in message, message
-
-
-def test_the_table_is_large_enough():
-    assert len(TABLE) >= 30
-    assert sum(1 for row in TABLE if row[0] == "cli") >= 10

@@ -2,6 +2,7 @@
 
 import csv
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -188,4 +189,22 @@ def test_compare_quick_end_to_end(tmp_path):
     pull = by[("pull_off", "force_impedance")]
     assert abs(float(pull["steady_force_N"]) + 0.25 * 50.0) < 0.5  # the -alpha fd limit
     assert "| force_impedance | ok |" in doc.read_text()
-    assert (tmp_path / "force_hump_2mm.png").stat().st_size > 0
+    assert (tmp_path / "force_hump_2mm.png").stat().st_size > 10_000  # a figure, not an empty file
+
+
+@pytest.mark.slow
+def test_full_compare_reproduces_the_benchmark_tables(tmp_path):
+    """A study (90 runs, ~17 s): `fic compare` on the whole suite gives the tables of the
+    committed docs/benchmarks.md row for row (every metric of every case and controller;
+    the runs are deterministic). The prose is left out: it names code paths, which move."""
+    doc = tmp_path / "bench.md"
+    assert main(["compare", "--out", str(tmp_path), "--doc", str(doc)]) == 0
+
+    def table_rows(text):
+        return [ln for ln in text.splitlines() if ln.startswith("|") or ln.startswith("## ")]
+
+    committed = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
+    got, want = table_rows(doc.read_text()), table_rows(committed.read_text())
+    assert len(got) == len(want) > 90
+    for a, b in zip(got, want, strict=True):
+        assert a == b

@@ -1,11 +1,18 @@
-"""The command line: stability figures and the demo's files."""
+"""The command line: stability figures, the demo's files, the reproduction, design, runs,
+the stability report, the benchmark figures and the inner-loop measurement."""
 
 import json
+import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from forceimpedance.cli import main
+
+from .test_analysis import largest_stable_kf
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
 def test_stability_json_paper_values(capsys):
@@ -41,8 +48,23 @@ def test_stability_general_case_and_inner_loop(capsys):
     )
     out = json.loads(capsys.readouterr().out)
     assert out["equal_dynamics"] is False and out["kf_bound_eq16"] is None
-    assert 5.0 < out["kf_max"] < 65.4
-    assert out["stable"] is True
+    # Written out here: with s^2 X = Gaa(s) Ar, Gaa = N/D = w^2/(s^2 + 2 z w s + w^2) (400
+    # rad/s, z = 1/sqrt(2), the CLI's defaults) and the law of eq. 7 (u through Kx only),
+    # the characteristic polynomial times Mx B(s) Kf s is
+    #   Mx Kf s^3 D B + N [Mx Kf Ke s^3 + Kf s (Bx s + Kx)(Ke + B)] + KF N Kx Ke B
+    # (with N = D = 1 it is eq. 14's QX); its largest stable KF by numpy's roots: 15.07 1/s
+    mx, bx, kx, mf, bf, kf, ke = 200.0, 2e4, 4e5, 200.0, 1.2e4, 1.8e5, 2e6
+    w, z = 400.0, 2.0**-0.5
+    n, d, b, s3 = [w * w], [1.0, 2.0 * z * w, w * w], [mf, bf, kf], [1.0, 0.0, 0.0, 0.0]
+    p0 = np.polyadd(
+        mx * kf * np.polymul(s3, np.polymul(d, b)),
+        np.polymul(n, np.polyadd(mx * kf * ke * np.asarray(s3),
+                                 kf * np.polymul([1.0, 0.0], np.polymul([bx, kx],
+                                                                      np.polyadd([ke], b))))),
+    )  # fmt: skip
+    p1 = np.polymul(n, kx * ke * np.asarray(b))
+    assert out["kf_max"] == pytest.approx(largest_stable_kf(p0, p1), rel=1e-6)
+    assert out["stable"] is True  # KF = 5 < 15.07
 
 
 def test_stability_text_reports_instability(capsys):
@@ -79,25 +101,19 @@ def test_scenarios_lists_the_paper_cases(capsys):
     assert out.startswith("case1") and "\ncase2" in out
 
 
-def test_reproduce_writes_fig6_and_metrics(tmp_path, capsys):
+def test_reproduce_writes_fig6_and_metrics(tmp_path, capsys, rcid_run):
+    """The main job end to end: the six panels, and metrics.json holding exactly the metrics
+    of the registered cases (same seeds, same bits: the runs test_rcid_sim.py checks against
+    the acceptance figures), with the acceptance table."""
     assert main(["reproduce", "--out", str(tmp_path)]) == 0
     for letter in "abcdef":
         assert (tmp_path / f"fig6{letter}.png").stat().st_size > 10_000
     m = json.loads((tmp_path / "metrics.json").read_text())
-    for key in (
-        "flat_force_N",
-        "hump_force_max_N",
-        "impact_force_peak_N",
-        "free_space_error_after_mm",
-    ):
-        assert np.isfinite(m["case1"][key])
-    for key in (
-        "force_rms_error_N",
-        "force_rms_error_pct",
-        "position_excess_max_mm",
-        "impact_force_peak_N",
-    ):
-        assert np.isfinite(m["case2"][key])
+    for name in ("case1", "case2"):
+        res, run, expected = rcid_run(name)
+        assert m[name]["simulated_s"] == pytest.approx(run.task.duration)
+        for key, value in expected.items():
+            assert m[name][key] == value, (name, key)
     text = (tmp_path / "metrics.md").read_text()
     assert "| hump force <= 1.15 fd | pass |" in text
 
@@ -153,7 +169,17 @@ def test_design_json_and_maps(tmp_path, capsys):
     assert out["ke_worst"] == pytest.approx(2e6)
     assert out["kf_max_worst"] == pytest.approx(kf_max_discrete(imp, imp, 2e6), rel=1e-6)
     assert out["KF"] == pytest.approx(out["kf_max_worst"] / 2.0)
-    assert len(out["range"]) == 4 and all(0 < r["damping"] < 1 for r in out["range"])
+    # the least damped pole at KF against the continuous eq. 15 cubic
+    # Md s^3 + Bd s^2 + (Kd + Ke) s + KF Ke, by numpy's roots: the sampled loop departs from
+    # it by O(w T) (cf. the bound's -1.1 w T in test_discrete.py). Measured: frequencies
+    # within 2.5 %, damping ratios within 0.22 w T (0.126 against 0.170 at 2e6 N/m, w T = 0.2)
+    assert len(out["range"]) == 4
+    for r in out["range"]:
+        roots = np.roots([200.0, 1.2e4, 1.8e5 + r["Ke"], out["KF"] * r["Ke"]])
+        i = int(np.argmin(-roots.real / np.abs(roots)))
+        w, zeta = abs(roots[i]), -roots[i].real / abs(roots[i])
+        assert r["pole_rad_s"] == pytest.approx(w, rel=0.05)
+        assert r["damping"] == pytest.approx(zeta, abs=0.3 * w * 2e-3)
     assert (tmp_path / "map_ke_kf.png").stat().st_size > 10_000
     assert (tmp_path / "map_ratio_kf.png").stat().st_size > 10_000
 
@@ -164,8 +190,65 @@ def test_design_rejects_an_inverted_range(capsys):
 
 
 def test_stability_report_regenerates_the_page(tmp_path, capsys):
+    """`fic stability-report` writes the page and its figures, and the page is the committed
+    docs/stability.md (a generated page: when the analysis changes, regenerate it)."""
     assert main(["stability-report", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "stability.md").read_text()
     assert "KF < Bf Kf Mx / (Kx Mf^2)" in text and "| ideal | 65.4 |" in text
     for name in ("kf_bound_vs_ke.png", "map_ke_kf.png", "map_ratio_kf.png"):
-        assert (tmp_path / "figures" / name).exists()
+        assert (tmp_path / "figures" / name).stat().st_size > 10_000
+    assert text == (DOCS / "stability.md").read_text()
+
+
+def test_bench_quick_json(capsys):
+    """`fic bench --quick --json`: one JSON object with every figure, finite and positive
+    where it is a time or a rate, and consistent with each other (no thresholds on speed:
+    the machine decides those)."""
+    assert main(["bench", "--quick", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    numbers = (
+        "controller_step_us_1axis",
+        "controller_step_us_6axis",
+        "controller_first_call_s",
+        "period_budget_pct_6axis",
+        "case1_simulated_s",
+        "case1_wall_s_median",
+        "case1_realtime_factor",
+        "rcid_first_call_s",
+        "realtime_goal_ratio",
+    )
+    assert set(out) == {*numbers, "compiled"}
+    for key in numbers:
+        assert isinstance(out[key], float) and math.isfinite(out[key]) and out[key] > 0.0, key
+    from forceimpedance.kernels.jit import HAVE_NUMBA
+
+    assert out["compiled"] is HAVE_NUMBA
+    assert out["case1_simulated_s"] == 41.0  # case1.toml's duration
+    rel = 1e-12
+    assert out["case1_realtime_factor"] == pytest.approx(
+        out["case1_simulated_s"] / out["case1_wall_s_median"], rel=rel
+    )
+    ratio = out["case1_realtime_factor"] / 100.0  # against the 100x real-time goal
+    assert out["realtime_goal_ratio"] == pytest.approx(ratio, rel=rel)
+    assert out["period_budget_pct_6axis"] == pytest.approx(
+        out["controller_step_us_6axis"] / 2000.0 * 100.0, rel=rel
+    )  # the step's share of the 2 ms period
+
+
+# docs/rcid.md, "Inner acceleration loop": the measured table (rad/s; cross-coupling)
+DOC_BANDWIDTH = {"x": 406, "y": 410, "z": 400, "rx": 401, "ry": 411, "rz": 406}
+DOC_COUPLING = {"x": 0.046, "y": 0.031, "z": 0.046, "rx": 0.039, "ry": 0.051, "rz": 0.049}
+
+
+def test_inner_loop_json_matches_the_documented_table(capsys):
+    """`fic inner-loop --json` on case 1's device, all six axes. The measurement is seeded
+    (multisine phases, sensor noise), so it reproduces the table in docs/rcid.md to its
+    rounding: 1 rad/s (tolerance 1 rad/s) and 0.001 (tolerance 0.001); and every axis is the
+    paper's 400 rad/s within 5 % (measured 400 to 411)."""
+    assert main(["inner-loop", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["bandwidth_rad_s"]) == set(DOC_BANDWIDTH)
+    for ax, bw in out["bandwidth_rad_s"].items():
+        assert bw == pytest.approx(DOC_BANDWIDTH[ax], abs=1.0), ax
+        assert bw == pytest.approx(400.0, rel=0.05), ax
+        assert out["cross_coupling"][ax] == pytest.approx(DOC_COUPLING[ax], abs=1e-3), ax

@@ -37,7 +37,7 @@ def _stable_case(md, wn, zeta, log_ke, frac):
     return imp, ke, kf, period, tau
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@settings(suppress_health_check=[HealthCheck.filter_too_much])
 @given(
     md=st.floats(20.0, 500.0),
     wn=st.floats(10.0, 80.0),
@@ -67,15 +67,16 @@ def test_force_settles_at_the_limit_and_never_beyond(md, wn, zeta, log_ke, fd, f
 
 
 @pytest.mark.parametrize("name", sorted(scenario.registry()))
-def test_every_registered_scenario_is_deterministic(name):
-    run = scenario.load(name).with_overrides(["duration=4.0"]).build()
-    a = simulate_rcid(run)
+def test_every_registered_scenario_is_deterministic(name, rcid_run):
+    # 6 s: the same run as test_rcid_sim.py's case2 checks, simulated once per session
+    a, run, _ = rcid_run(name, "duration=6.0", metrics=False)
     b = simulate_rcid(run)
     for sig in a.names:
         np.testing.assert_array_equal(a.signals[sig], b.signals[sig])
 
 
-@settings(max_examples=200, deadline=None)
+# each example costs ~10 us of stepping: five times the profile's count (150 under ``ci``)
+@settings(max_examples=5 * settings.default.max_examples)
 @given(
     st.lists(
         st.tuples(*[st.floats(allow_nan=True, allow_infinity=True, width=64)] * 7),
@@ -91,7 +92,7 @@ def test_the_controller_never_emits_a_non_finite_command(samples):
         assert math.isfinite(o.v_ref[0])
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@settings(suppress_health_check=[HealthCheck.filter_too_much])
 @given(
     md=st.floats(20.0, 500.0),
     wn=st.floats(10.0, 80.0),
@@ -154,7 +155,7 @@ def test_bonded_impact_divergence_is_stopped():
     assert abs(r.fe[-1] - 0.5 * fd) < 0.01 * fd
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@settings(suppress_health_check=[HealthCheck.filter_too_much])
 @given(
     md=st.floats(20.0, 500.0),
     wn=st.floats(10.0, 80.0),

@@ -24,14 +24,14 @@ def run_metrics(name, *overrides):
     return res, run, scenario_metrics(res, run, sc.data["metrics"])
 
 
-@pytest.fixture(scope="module")
-def case1():
-    return run_metrics("case1")
+@pytest.fixture
+def case1(rcid_run):
+    return rcid_run("case1")
 
 
-@pytest.fixture(scope="module")
-def case2():
-    return run_metrics("case2")
+@pytest.fixture
+def case2(rcid_run):
+    return rcid_run("case2")
 
 
 def test_case1_acceptance(case1):
@@ -87,10 +87,10 @@ def _floor(key):
 
 
 @pytest.mark.parametrize("name", ["case1", "case2"])
-def test_halving_the_plant_step_changes_metrics_by_under_1pct(name):
+def test_halving_the_plant_step_changes_metrics_by_under_1pct(name, rcid_run):
     sc = scenario.load(name)
     h = sc.data["rates"]["plant_dt"]
-    _, _, full = run_metrics(name)
+    _, _, full = rcid_run(name)
     _, _, half = run_metrics(name, f"rates.plant_dt={h / 2}")
     for key, value in full.items():
         tol = max(0.01 * abs(value), _floor(key))
@@ -98,25 +98,29 @@ def test_halving_the_plant_step_changes_metrics_by_under_1pct(name):
 
 
 def test_inner_loop_bandwidth_is_400_rad_s():
+    """The paper's 400 rad/s within 5 % on the translations (measured 406, 410, 400), the
+    cross-coupling below 0.06 (measured at most 0.046, sensor noise; the six axes against
+    docs/rcid.md's table: test_cli.py)."""
     resp = measure_inner_loop(scenario.load("case1").build(), axes=range(3))
     for ax in range(3):
-        assert 340.0 <= resp.bandwidth_rad_s[ax] <= 460.0, (AXES[ax], resp.bandwidth_rad_s[ax])
-        assert resp.coupling[ax] < 0.1
+        assert resp.bandwidth_rad_s[ax] == pytest.approx(400.0, rel=0.05), AXES[ax]
+        assert resp.coupling[ax] < 0.06
+    assert np.all(np.isnan(resp.bandwidth_rad_s[3:]))  # the axes not asked for
 
 
-def test_same_seed_same_bits_other_seed_other_noise():
-    a, _, _ = run_only("case2", "duration=6.0")
-    b, _, _ = run_only("case2", "duration=6.0")
+def test_same_seed_same_bits_other_seed_other_noise(rcid_run):
+    a, _, _ = rcid_run("case2", "duration=6.0", metrics=False)  # shared with other tests
+    b, _, _ = run_only("case2", "duration=6.0")  # a fresh run
     c, _, _ = run_only("case2", "duration=6.0", "seed=99")
     for name in a.names:
         np.testing.assert_array_equal(a.signals[name], b.signals[name])
     assert not np.array_equal(a.fe_meas_z, c.fe_meas_z)
 
 
-def test_rcid_runs_the_controller_kernel_itself():
+def test_rcid_runs_the_controller_kernel_itself(rcid_run):
     """Replaying the recorded measurements through ForceImpedanceController.step gives the
     recorded acceleration references bit for bit: one control law, two callers."""
-    res, run, _ = run_only("case2", "duration=5.0")
+    res, run, _ = rcid_run("case2", "duration=6.0", metrics=False)
     ctrl = fi.ForceImpedanceController(run.rates.controller_dt, run.free, run.contact,
                                        KF=run.KF, alpha=run.alpha)  # fmt: skip
     every = run.rates.inner_per_controller

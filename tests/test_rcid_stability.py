@@ -15,9 +15,9 @@ GENERAL_FREE = fi.Impedance([100.0] * 3 + [1.0] * 3, [8e3] * 3 + [40.0] * 3,
 QUIET = RCIDParams(sensors=Sensors(enabled=False))  # noise does not move the boundary
 
 
-def envelope(free, KF, Ke, duration=10.0):
+def envelope(free, KF, Ke, duration=14.0):
     """Force-error envelope after a 10 N step in fd at 3 s, flat surface, force-limited:
-    (max over 5 to 4 s before the end, max over the last second) [N]."""
+    (max over 4 to 5 s, max over the last second) [N]."""
     task = RCIDTask(
         x=fi.Waypoints((0.0,), (0.0,)),
         z=fi.Waypoints((0.5, 1.5), (-1e-3, 3e-3)),
@@ -27,17 +27,25 @@ def envelope(free, KF, Ke, duration=10.0):
     res = simulate_rcid(RCIDRun(task, Surface(Ke), free, PAPER, KF=KF, device=QUIET))
     err = np.abs(res.fe_z - 110.0)
     t = res.t
-    return err[(t > duration - 5) & (t < duration - 4)].max(), err[t > duration - 1].max()
+    return err[(t >= 4.0) & (t < 5.0)].max(), err[t > duration - 1].max()
 
 
 @pytest.mark.parametrize("free", [GENERAL_FREE], ids=["general: Mx 100, Kx 2.5e5"])
 def test_rcid_boundary_matches_the_axis_model_within_5pct(free):
+    """The axis model's bound (68.4 1/s) checked by the simulated growth or decay of the
+    force error between 4-5 s and 13-14 s. Measured: 8.39 -> 0.92 N at 0.95 kmax (the
+    model's radius gives 0.70 per s; the decay floors near 0.9 N from 8 s on: with the
+    sensors off, what is left is quantisation, the 16-bit DAC's); 33.8 -> 48.6 N (x1.44) at
+    1.05 kmax. The simulated boundary lies a little above the model's, at ~1.04 kmax
+    (1.02 kmax still decays, x0.85 per s), so the growth at 1.05 is slow, ~4 % per s
+    instead of the model's 41 %.
+    Thresholds: x0.5 (decaying) and x1.15 (growing): a simulated boundary above ~1.045
+    kmax, or below 0.95, fails."""
     kmax = kf_max_rcid(free, PAPER, 2e6, QUIET)
-    assert 20.0 < kmax < 500.0
     early, late = envelope(free, 0.95 * kmax, 2e6)
-    assert late < early
+    assert late < 0.5 * early  # decaying
     early, late = envelope(free, 1.05 * kmax, 2e6)
-    assert late > early or late > 20.0
+    assert late > 1.15 * early  # growing
 
 
 def test_rcid_axis_model_is_far_more_tolerant_than_the_gaa_model():

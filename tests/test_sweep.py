@@ -6,6 +6,10 @@ from pathlib import Path
 import pytest
 
 import forceimpedance as fi
+from forceimpedance.cli import main
+from forceimpedance.sim.rcid import simulate_rcid
+from forceimpedance.studies import scenario
+from forceimpedance.studies.metrics import scenario_metrics
 from forceimpedance.studies.scenario import scenario_dir
 from forceimpedance.studies.sweep import load_spec, run_sweep
 
@@ -45,7 +49,15 @@ def test_grid_sweep_table_and_resume(tmp_path, short_case2):
     rows = read(out / "results.csv")
     assert [r["point"] for r in rows] == ["0", "1", "2", "3"]
     assert {r["gains.KF"] for r in rows} == {"20.0", "40.0"}
-    assert all(r["status"] == "ok" and float(r["force_rms_error_pct"]) > 0 for r in rows)
+    assert all(r["status"] == "ok" for r in rows)
+    # each row holds the metrics of the scenario run directly with its overrides (floats
+    # written with repr: exact)
+    for r, point in zip(rows, spec.points, strict=True):
+        sc = scenario.load(str(short_case2)).with_overrides([f"{k}={v}" for k, v in point.items()])
+        run = sc.build()
+        direct = scenario_metrics(simulate_rcid(run), run, sc.data["metrics"])
+        for key, value in direct.items():
+            assert float(r[key]) == value, (r["point"], key)
     # the stiffer surface or the lower gain: a different run, a different figure
     assert len({r["force_rms_error_N"] for r in rows}) == 4
     assert not list(out.rglob("*.tmp"))  # atomic writes leave nothing half-written
@@ -106,3 +118,23 @@ def test_editing_the_scenario_invalidates_stored_points(tmp_path, short_case2):
     short_case2.write_text(short_case2.read_text().replace("seed = 2", "seed = 5"))
     counts = run_sweep(spec, out, workers=1, progress=False)
     assert counts["computed"] == 4 and counts["reused"] == 0
+
+
+def test_sweep_command_end_to_end(tmp_path, short_case2, capsys):
+    """`fic sweep SPEC --out DIR`: a 2-point grid on the shortened case 2, one local worker
+    (no process spawning): exit 0, results.csv with both points, one summary figure per
+    metric for the first four metrics (sorted: plotting.sweep.summary_plots)."""
+    spec = write_spec(tmp_path, short_case2, '[parameters]\n"gains.KF" = [20.0, 40.0]\n')
+    out = tmp_path / "out"
+    args = ["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"]
+    assert main(args) == 0
+    assert "2 points: 2 computed, 0 reused, 0 failed" in capsys.readouterr().out
+    rows = read(out / "results.csv")
+    assert [(r["point"], r["gains.KF"], r["status"]) for r in rows] == [
+        ("0", "20.0", "ok"),
+        ("1", "40.0", "ok"),
+    ]
+    metrics = sorted(k for k in rows[0] if k not in ("point", "gains.KF", "status"))
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == sorted(f"sweep_{m}.png" for m in metrics[:4])
+    assert all((out / p).stat().st_size > 5_000 for p in pngs)
