@@ -22,7 +22,7 @@ under a zero-order hold of the measured force over the period:
 
 The acceleration reference at sample k uses the state at k and the measurement at k, as the
 continuous law does; the state is then advanced to k+1. As T -> 0 the sampled law tends to
-the continuous one (``tests/test_controllers.py::test_discrete_converges_to_continuous``).
+the continuous one (``tests/test_simulation.py::test_discrete_converges_to_continuous``).
 
 The baselines of :mod:`forceimpedance.controllers.baselines` (hybrid, parallel,
 force-tracking impedance) step through the same function, with their own forms: a PI force
