@@ -6,7 +6,7 @@ import pytest
 
 import forceimpedance as fi
 from forceimpedance.sim.rcid import AXES, simulate_rcid
-from forceimpedance.studies import scenario
+from forceimpedance.studies import acceptance, scenario
 from forceimpedance.studies.bandwidth import measure_inner_loop
 from forceimpedance.studies.metrics import scenario_metrics
 
@@ -38,28 +38,33 @@ def test_case1_acceptance(case1):
     res, run, m = case1
     fd = m["force_limit_N"]
     assert fd == 100.0
-    assert m["hump_force_max_N"] <= 1.15 * fd  # force capped on the unexpected hump
+    assert not acceptance.failed("case1", m)  # the paper's lines (studies/acceptance.py)
     assert m["hump_force_max_N"] > 0.9 * fd  # ... and the hump did push to the limit
     # flat parts: the impedance prediction Kd Ke/(Kd+Ke) * 0.3 mm = 49.54 N within 5 %
     assert m["impedance_prediction_N"] == pytest.approx(49.541, rel=1e-4)
-    assert abs(m["flat_force_before_N"] / m["impedance_prediction_N"] - 1) < 0.05
-    assert abs(m["flat_force_after_N"] / m["impedance_prediction_N"] - 1) < 0.05
-    assert m["free_space_error_after_mm"] < 0.05
     assert np.all(res.u_push_z <= 0.0) and res.u_push_z.min() < -1e-4  # the limit acted
+
+
+def test_acceptance_lines_fail_where_they_should():
+    good = {"hump_force_max_N": 114.9, "force_limit_N": 100.0, "flat_force_error_pct": 4.9,
+            "free_space_error_after_mm": 0.049}  # fmt: skip
+    assert acceptance.failed("case1", good) == []
+    bad = {**good, "hump_force_max_N": 115.1, "free_space_error_after_mm": 0.05}
+    lines = acceptance.failed("case1", bad)
+    assert len(lines) == 2 and lines[0].startswith("hump force <= 1.15 fd")
+    assert "bound 0.05" in lines[1]  # strict: the bound itself fails
 
 
 def test_case2_acceptance(case2):
     res, run, m = case2
-    assert m["force_rms_error_pct"] <= 5.0
-    assert m["position_excess_max_mm"] <= 0.1
+    assert not acceptance.failed("case2", m)
     assert m["mean_desired_force_N"] > 50.0
 
 
 @pytest.mark.parametrize("Ke, step", [(2e5, 1e-3), (1e7, 2.5e-4)])
 def test_force_cap_holds_for_other_stiffnesses(Ke, step):
     _, _, m = run_metrics("case1", f"surface.stiffness={Ke}", f"rates.plant_dt={step}")
-    assert m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]
-    assert m["flat_force_error_pct"] < 5.0
+    assert not acceptance.failed("case1", m, only=("hump_force_max_N", "flat_force_error_pct"))
 
 
 @pytest.mark.xfail(
@@ -70,7 +75,7 @@ def test_force_cap_holds_for_other_stiffnesses(Ke, step):
 )
 def test_force_cap_at_2e7():
     _, _, m = run_metrics("case1", "surface.stiffness=2e7", "rates.plant_dt=2.5e-4")
-    assert m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]
+    assert not acceptance.failed("case1", m, only=("hump_force_max_N",))
 
 
 # Two steps agree when a metric changes by < 1 % or by less than the transducers resolve

@@ -10,33 +10,10 @@ from pathlib import Path
 from forceimpedance.plotting.rcid import fig6_panels, time_panels
 from forceimpedance.sim.rcid import RCIDRun, simulate_rcid
 from forceimpedance.sim.result import SimulationResult
+from forceimpedance.studies.acceptance import ACCEPTANCE
 from forceimpedance.studies.metrics import scenario_metrics
 from forceimpedance.studies.scenario import Scenario, load
 
-# Acceptance thresholds (issue 3), checked and reported in metrics.md.
-CHECKS = {
-    "case1": [
-        ("hump force <= 1.15 fd", lambda m: m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]),
-        (
-            "flat force within 5 % of the impedance prediction",
-            lambda m: m["flat_force_error_pct"] <= 5.0,
-        ),
-        (
-            "tracking error < 0.05 mm from 1 s after leaving contact",
-            lambda m: m["free_space_error_after_mm"] < 0.05,
-        ),
-    ],
-    "case2": [
-        (
-            "force RMS error <= 5 % of the mean desired force",
-            lambda m: m["force_rms_error_pct"] <= 5.0,
-        ),
-        (
-            "position never beyond xd by more than 0.1 mm in contact",
-            lambda m: m["position_excess_max_mm"] <= 0.1,
-        ),
-    ],
-}
 
 
 def run_case(
@@ -123,8 +100,8 @@ def reproduce(out: str | Path, overrides: Sequence[str] = ()) -> dict:
                   "| metric | value |", "| --- | --- |"]  # fmt: skip
         lines += [f"| {k} | {_fmt(v)} |" for k, v in m.items()]
         lines += ["", "| acceptance check | result |", "| --- | --- |"]
-        for label, check in CHECKS[name]:
-            lines.append(f"| {label} | {'pass' if check(m) else 'FAIL'} |")
+        for check in ACCEPTANCE[name]:
+            lines.append(f"| {check.label} | {'pass' if check.passes(m) else 'FAIL'} |")
         lines.append("")
     tmp = out / "metrics.json.tmp"
     tmp.write_text(json.dumps(metrics, indent=2, allow_nan=False))
