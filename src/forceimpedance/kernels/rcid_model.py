@@ -43,7 +43,9 @@ MP_M, MP_IXX, MP_IYY, MP_IZZ, MP_M1, MP_E1, MP_I1, MP_M2, MP_E2, MP_I2, MP_CLEG 
 
 @kernel
 def leg_vectors(c, rot, base, plat, r, u, lengths):
-    """Per leg: r_i = R p_i, unit vector u_i and length l_i (arrays (6,3), (6,3), (6,))."""
+    """Per leg, for the pose (c [m], R) and joints ``base`` b_i (6, 3) in B, ``plat`` p_i
+    (6, 3) in P [m]: writes r_i = R p_i [m] into ``r`` (6, 3), the unit vector u_i along
+    b_i -> a_i into ``u`` (6, 3) and the length l_i [m] into ``lengths`` (6,)."""
     for i in range(6):
         for k in range(3):
             r[i, k] = rot[k, 0] * plat[i, 0] + rot[k, 1] * plat[i, 1] + rot[k, 2] * plat[i, 2]
@@ -59,7 +61,8 @@ def leg_vectors(c, rot, base, plat, r, u, lengths):
 
 @kernel
 def jacobian_from_legs(r, u, jac):
-    """Rows [u_i, r_i x u_i]: leg rates from the twist (6x6)."""
+    """Writes into ``jac`` (6, 6) the rows [u_i, r_i x u_i] of r, u (6, 3) from
+    :func:`leg_vectors`: leg rates [m/s] = jac (v [m/s], w [rad/s])."""
     for i in range(6):
         jac[i, 0] = u[i, 0]
         jac[i, 1] = u[i, 1]
@@ -71,17 +74,21 @@ def jacobian_from_legs(r, u, jac):
 
 @kernel
 def dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot, ws):
-    """Mass matrix ``mass`` (6x6), bias ``bias`` (6), gravity force ``grav`` (6), Jacobian
-    ``jac`` (6x6) and leg rates ``ldot`` (6) at the state (c, R, v, w) for gravity g (3).
+    """Writes the terms of ``M xi' + h = Q_g + J^T (f - c_leg ldot) + wrench`` at the state
+    (CoM position c [m], rotation R (3, 3), CoM velocity v [m/s], angular velocity w [rad/s],
+    all in B), for the joints ``base``, ``plat`` (6, 3) [m], the packed masses ``mp`` (MP_*
+    columns) and gravity g (3) [m/s^2]: mass matrix ``mass`` (6, 6) [kg, kg m, kg m^2], bias
+    ``bias`` (6) and gravity force ``grav`` (6) [N, N m], Jacobian ``jac`` (6, 6) and leg
+    rates ``ldot`` (6) [m/s]. Scratch: ``ws.leg_*`` (:class:`rcid_workspace.Work`).
 
     Every 3x3 leg matrix is of the form ``alpha I + beta P`` with ``P = (I - u u^T)/l``
     (``P^2 = P/l``), so ``N = nA I - nB u u^T`` with ``nB = (m2 e2^2 + kr)/l^2 - 2 m2 e2/l``,
     ``nA = m2 + nB``, and ``A^T N A = nA A^T A - nB J_i^T J_i`` with the Jacobian row
     ``J_i = [u, r x u]`` and ``A^T A = [[I, -S], [S, |r|^2 I - r r^T]]`` (``S = [r]x``): the
-    legs add ``sum nA_i A_i^T A_i - J^T diag(nB) J``. ``ws`` supplies scratch arrays."""
-    r = ws.r6
-    u = ws.u6
-    lengths = ws.l6
+    legs add ``sum nA_i A_i^T A_i - J^T diag(nB) J``."""
+    r = ws.leg_r
+    u = ws.leg_u
+    lengths = ws.leg_len
     leg_vectors(c, rot, base, plat, r, u, lengths)
     jacobian_from_legs(r, u, jac)
     m = mp[MP_M]
@@ -111,9 +118,9 @@ def dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot,
     m1, e1, m2, e2 = mp[MP_M1], mp[MP_E1], mp[MP_M2], mp[MP_E2]
     kr = m1 * e1 * e1 + mp[MP_I1] + mp[MP_I2]
     c1 = kr + m2 * e2 * e2
-    y = ws.dt_y
-    yg = ws.dt_yg
-    nbs = ws.dt_nb
+    y = ws.leg_inertia
+    yg = ws.leg_gravity
+    nbs = ws.leg_nb
     sna = snr0 = snr1 = snr2 = 0.0
     sxx = syy = szz = sxy = sxz = syz = 0.0
     for i in range(6):
@@ -218,23 +225,26 @@ def dynamics_terms(c, rot, v, w, base, plat, mp, g, mass, bias, grav, jac, ldot,
 
 @kernel
 def inverse_kinematics(c, rot, base, plat, lengths, ws):
-    """Leg lengths [m] of the pose (c, R)."""
-    leg_vectors(c, rot, base, plat, ws.r6, ws.u6, lengths)
+    """Writes into ``lengths`` (6,) the leg lengths [m] of the pose (c [m], R) for the joints
+    ``base``, ``plat`` (6, 3) [m]. Scratch: ``ws.leg_r``, ``ws.leg_u``."""
+    leg_vectors(c, rot, base, plat, ws.leg_r, ws.leg_u, lengths)
 
 
 @kernel
 def forward_kinematics(lengths, c, q, base, plat, tol, max_iter, ws):
-    """Newton-Raphson on the pose (c, q) from the initial guess in place.
+    """Newton-Raphson on the pose (CoM position c [m], unit quaternion q, both updated in
+    place from the initial guess) with the leg ``lengths`` (6,) [m], for the joints ``base``,
+    ``plat`` (6, 3) [m]. Scratch: ``ws.leg_r``, ``ws.leg_u``, ``ws.leg_len``, ``ws.fk_*``.
 
     Returns the iteration count, or -1 when the Jacobian is singular, or -2 when it did not
     converge to ``tol`` [m] in ``max_iter`` iterations."""
     rot = ws.fk_rot
-    r = ws.r6
-    u = ws.u6
-    ln = ws.l6
+    r = ws.leg_r
+    u = ws.leg_u
+    ln = ws.leg_len
     jac = ws.fk_jac
-    res = ws.fk_res
-    qn = ws.fk_q
+    res = ws.fk_residual
+    qn = ws.fk_quat
     for it in range(max_iter + 1):
         quat_to_rot(q, rot)
         leg_vectors(c, rot, base, plat, r, u, ln)
@@ -259,8 +269,11 @@ def forward_kinematics(lengths, c, q, base, plat, tol, max_iter, ws):
 
 @kernel
 def forward_dynamics(c, rot, v, w, base, plat, mp, g, leg_force, wrench, acc, mass, ws):
-    """Platform acceleration ``acc = (v', w')`` under leg forces and an external wrench
-    (force, torque about the platform centre of mass) [N, N m]. Returns False if singular."""
+    """Writes the twist rate ``acc = (v' [m/s^2], w' [rad/s^2])`` at the state (c, R, v, w)
+    of :func:`dynamics_terms`, under the leg forces ``leg_force`` (6) [N] and an external
+    ``wrench`` (6: force, torque about the platform centre of mass) [N, N m]; ``mass`` (6, 6)
+    receives M, factorised. Scratch: ``ws.bias`` .. ``ws.ldot`` and those of
+    :func:`dynamics_terms`. Returns False if M is singular."""
     bias = ws.bias
     grav = ws.grav
     jac = ws.jac

@@ -14,7 +14,8 @@ SP_KE, SP_CE, SP_MU, SP_Z0, SP_INC, SP_HH, SP_HC, SP_HW, SP_EX, SP_ED, SP_VEPS =
 
 @kernel
 def surface_height(sp, x):
-    """(z_s, dz_s/dx) at x."""
+    """Surface height z_s [m] and slope dz_s/dx [1] at x [m] along the surface, for the packed
+    surface row ``sp`` (columns SP_*)."""
     z = sp[SP_Z0] - sp[SP_INC] * x
     dz = -sp[SP_INC]
     hw = sp[SP_HW]
@@ -30,7 +31,8 @@ def surface_height(sp, x):
 
 @kernel
 def contact_force(sp, pos, vel, force):
-    """Force of the surface on the tool tip [N] in W at tip position/velocity (3-vectors).
+    """Writes into ``force`` (3) the force of the surface ``sp`` (columns SP_*) on the tool
+    tip [N] in W, at tip position ``pos`` [m] and velocity ``vel`` [m/s] (3-vectors in W).
 
     Returns the normal penetration [m] (<= 0 when not in contact)."""
     z, dz = surface_height(sp, pos[0])
@@ -63,6 +65,7 @@ def contact_force(sp, pos, vel, force):
 
 @kernel
 def surface_height_many(sp, x, out):
-    """:func:`surface_height` at every entry of x (heights only)."""
+    """Writes into ``out`` the height z_s [m] of :func:`surface_height` at every entry of
+    x [m]."""
     for i in range(x.shape[0]):
         out[i] = surface_height(sp, x[i])[0]

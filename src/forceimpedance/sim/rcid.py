@@ -1,10 +1,12 @@
-"""Run the RCID: set up arrays for :func:`simkernel.run_loop` and wrap its record."""
+"""Run the RCID: build the arguments of :func:`forceimpedance.kernels.rcid_loop.run_loop`
+(model, inputs, controller, initial state) and wrap its record."""
 
 from __future__ import annotations
 
 import math
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -14,7 +16,15 @@ from forceimpedance.controllers.gains import ContactSwitch, ForcePI, Impedance
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels import rcid_loop as sk
 from forceimpedance.kernels.jit import launch
-from forceimpedance.kernels.rcid_workspace import make_work, make_work_stack
+from forceimpedance.kernels.rcid_workspace import (
+    N_Y,
+    Y_LEGF,
+    Y_POS,
+    Y_QUAT,
+    make_work,
+    make_work_stack,
+    stack_members,
+)
 from forceimpedance.plants.rcid.device import RCID
 from forceimpedance.plants.rcid.observer import gains as observer_gains
 from forceimpedance.plants.rcid.params import RCIDParams
@@ -92,16 +102,27 @@ def _waypoint_arrays(profiles):
     for a, p in enumerate(profiles):
         n = len(p.times)
         bt[a, :n] = p.times
-        bv[0, a, :n] = p.values
-        bv[1, a, :n] = p.rates
+        bv[sk.BV_VALUE, a, :n] = p.values
+        bv[sk.BV_RATE, a, :n] = p.rates
         bt[a, n:] = p.times[-1] + np.arange(1, k - n + 1)
-        bv[0, a, n:] = p.values[-1]
+        bv[sk.BV_VALUE, a, n:] = p.values[-1]
         bn[a] = n
     return bt, bv, bn
 
 
-def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> dict:
-    """Validate a run and build the arguments of :func:`simkernel.run_loop` (by name)."""
+class PreparedRCID(NamedTuple):
+    """The arguments of :func:`~forceimpedance.kernels.rcid_loop.run_loop` for one run,
+    before the record and the scratch."""
+
+    model: sk.RCIDModel
+    inputs: sk.RCIDInputs
+    cp: np.ndarray  # controller parameters (kernels.controller; opaque here)
+    cs: np.ndarray  # controller state (advanced in place by the run)
+    y: np.ndarray  # initial plant state (N_Y,), layout Y_* of kernels.rcid_workspace
+
+
+def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID:
+    """Validate a run and build the arguments of the compiled loop."""
     rates = run.rates
     dev = RCID(run.device)
     inner_dt = run.device.inner_loop.period
@@ -132,35 +153,36 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> dict:
     xd = np.zeros((n_ctrl, 6))
     vd = np.zeros((n_ctrl, 6))
     ad = np.zeros((n_ctrl, 6))
-    xd[:, 0], vd[:, 0], ad[:, 0] = task.x.sample(tc)
-    xd[:, 2], vd[:, 2], ad[:, 2] = task.z.sample(tc)
+    xd[:, sk.AX_X], vd[:, sk.AX_X], ad[:, sk.AX_X] = task.x.sample(tc)
+    xd[:, sk.AX_Z], vd[:, sk.AX_Z], ad[:, sk.AX_Z] = task.z.sample(tc)
     fd = np.zeros((n_ctrl, 6))
-    fd[:, 2] = task.fd.sample(tc)[0]
-    if np.any(fd[:, 2] < 0.0):
-        i = int(np.argmax(fd[:, 2] < 0.0))
-        raise ParameterError(f"fd must be >= 0, got {float(fd[i, 2])!r} N at t={tc[i]:g} s")
+    fd[:, sk.AX_Z] = task.fd.sample(tc)[0]
+    if np.any(fd[:, sk.AX_Z] < 0.0):
+        i = int(np.argmax(fd[:, sk.AX_Z] < 0.0))
+        raise ParameterError(f"fd must be >= 0, got {float(fd[i, sk.AX_Z])!r} N at t={tc[i]:g} s")
     ctrl = build_controller(
         run.controller, rates.controller_dt, run.free, run.contact, KF=run.KF, alpha=run.alpha,
         force_pi=run.force_pi, switch=run.switch,
         force_axes=FORCE_AXES.get(run.controller, False),
     )  # fmt: skip
     if ctrl.setpoint:  # fd is the desired force: along the normal only
-        fd[:, 0] = fd[:, 1] = 0.0
+        fd[:, sk.AX_X] = fd[:, sk.AX_Y] = 0.0
     else:  # fd limits every axis
-        fd[:, 0] = fd[:, 1] = task.fd_tangential
-        fd[:, 3:] = task.fd_torque
+        fd[:, sk.AX_X] = fd[:, sk.AX_Y] = task.fd_tangential
+        fd[:, sk.AX_RX :] = task.fd_torque
     if ctrl.n_axes != 6:
         raise ParameterError(f"the RCID needs 6-axis gains, got {ctrl.n_axes}")
 
     # initial state: home pose, at rest, legs holding the platform against gravity
-    y = np.zeros(sk.N_Y)
-    y[0:3] = dev.home.position
-    y[3:7] = dev.home.quaternion
+    y = np.zeros(N_Y)
+    y[Y_POS : Y_POS + 3] = dev.home.position
+    y[Y_QUAT : Y_QUAT + 4] = dev.home.quaternion
     mass, bias, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
-    y[13:19] = np.linalg.solve(jac.T, -grav)
+    y[Y_LEGF : Y_LEGF + 6] = np.linalg.solve(jac.T, -grav)
 
-    if run.device.sensors.enabled:
-        check_sensor_range(run.device.sensors.force_range, fd[:, 2], "sensors.force_range")
+    sensors = run.device.sensors
+    if sensors.enabled:
+        check_sensor_range(sensors.force_range, fd[:, sk.AX_Z], "sensors.force_range")
     inj = injection(run.faults, np.arange(n_inner) * rates.inner_dt)
     if np.any(inj.astype(np.int64) & INJ_POSITION_NAN):
         raise ParameterError(
@@ -170,29 +192,25 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> dict:
     act = run.device.actuators
     il = run.device.inner_loop
     l1, l2 = observer_gains(run.device.observer.bandwidth, rates.inner_dt)
-    return {
-        "y": y, "n_inner": n_inner, "m_plant": rates.plant_per_inner, "m_ctrl": m_ctrl,
-        "h": rates.plant_dt, "ti": rates.inner_dt, "base": dev.base, "plat": dev.plat,
-        "rtool": geo.tool_offset(), "mp": dev.mp, "g": dev.gravity,
-        "act": np.array([act.bandwidth, act.force_max, 2.0 * act.force_max / 2**act.dac_bits]),
-        "sens": sensor_table(run.device.sensors), "noise": draw_noise(run.seed, n_inner),
-        "inner": np.array([il.integral_gain, il.feedforward, il.reference_filter]),
-        "obs": np.array([l1, l2]), "cp": ctrl.params.copy(), "cs": ctrl.state_array.copy(),
-        "xd": xd, "vd": vd, "ad": ad, "fd": fd, "bt": bt, "bv": bv, "bn": bn,
-        "sp": run.surface.pack(), "pen_limit": run.penetration_limit,
-        "lhome": dev.home_lengths, "stroke": geo.stroke,
-        "inject": np.zeros((1, 6)) if inject is None else np.ascontiguousarray(inject, float),
-        "use_inject": inject is not None, "inj": inj,
-        "ft_range": run.device.sensors.force_range if run.device.sensors.enabled else math.inf,
-    }  # fmt: skip
-
-
-# The order of run_loop's arguments (after y .. stroke comes rec, ws, inject, use_inject).
-LOOP_ARGS = (
-    "y", "n_inner", "m_plant", "m_ctrl", "h", "ti", "base", "plat", "rtool", "mp", "g", "act",
-    "sens", "noise", "inner", "obs", "cp", "cs", "xd", "vd", "ad", "fd", "bt", "bv", "bn", "sp",
-    "pen_limit", "lhome", "stroke",
-)  # fmt: skip
+    model = sk.RCIDModel(
+        base=dev.base, plat=dev.plat, rtool=geo.tool_offset(), mp=dev.mp, g=dev.gravity,
+        lhome=dev.home_lengths, stroke=float(geo.stroke),
+        act_bw=float(act.bandwidth), f_max=float(act.force_max),
+        dac_step=float(2.0 * act.force_max / 2**act.dac_bits),
+        sens=sensor_table(sensors),
+        ft_range=float(sensors.force_range) if sensors.enabled else math.inf,
+        ki=float(il.integral_gain), ff=float(il.feedforward), ref_bw=float(il.reference_filter),
+        l1=float(l1), l2=float(l2), sp=run.surface.pack(),
+        pen_limit=float(run.penetration_limit), h=float(rates.plant_dt),
+        ti=float(rates.inner_dt), m_plant=int(rates.plant_per_inner), m_ctrl=int(m_ctrl),
+    )  # fmt: skip
+    inputs = sk.RCIDInputs(
+        n_inner=n_inner, noise=draw_noise(run.seed, n_inner), inj=inj,
+        xd=xd, vd=vd, ad=ad, fd=fd, bt=bt, bv=bv, bn=bn,
+        inject=np.zeros((1, 6)) if inject is None else np.ascontiguousarray(inject, float),
+        use_inject=inject is not None,
+    )  # fmt: skip
+    return PreparedRCID(model, inputs, ctrl.params.copy(), ctrl.state_array.copy(), y)
 
 
 def _raise_for(status: int, tick: int, run: RCIDRun, label: str = "RCID run") -> None:
@@ -216,12 +234,12 @@ def simulate_rcid(
 
     ``inject`` (n_controller_steps, 6): added to the controller's task acceleration
     reference (used to measure the inner loop)."""
-    a = prepare_rcid(run, inject)
-    rec = np.zeros(((a["n_inner"] + rec_every - 1) // rec_every, sk.N_REC))
+    p = prepare_rcid(run, inject)
+    rec = np.zeros(((p.inputs.n_inner + rec_every - 1) // rec_every, sk.N_REC))
     t0 = time.perf_counter()
-    out = np.zeros(2, dtype=np.int64)
-    launch(sk.run_loop_single, *(a[k] for k in LOOP_ARGS), rec, make_work(), a["inject"],
-            a["use_inject"], rec_every, a["inj"], a["ft_range"], out)  # fmt: skip
+    out = np.zeros(2, dtype=np.int64)  # (status, tick reached)
+    launch(sk.run_loop_single, p.model, p.inputs, p.cp, p.cs, p.y, make_work(), rec,
+           rec_every, out)  # fmt: skip
     status, tick = int(out[0]), int(out[1])
     wall = time.perf_counter() - t0
     _raise_for(status, tick, run)
@@ -238,41 +256,44 @@ def simulate_rcid_batch(runs: list[RCIDRun], rec_every: int = 10) -> list[Simula
     if int(rec_every) < 1:
         raise ParameterError(f"rec_every must be >= 1, got {rec_every!r}")
     prepared = [prepare_rcid(r) for r in runs]
-    first = prepared[0]
-    for i, a in enumerate(prepared[1:], start=1):
-        for key in ("n_inner", "m_plant", "m_ctrl", "h", "ti"):
-            if a[key] != first[key]:
+
+    def shared(p):
+        m = p.model
+        return {"n_inner": p.inputs.n_inner, "m_plant": m.m_plant, "m_ctrl": m.m_ctrl,
+                "h": m.h, "ti": m.ti}  # fmt: skip
+
+    first = shared(prepared[0])
+    for i, p in enumerate(prepared[1:], start=1):
+        for key, value in shared(p).items():
+            if value != first[key]:
                 raise ParameterError(
-                    f"runs[{i}] differs from runs[0] in {key} ({a[key]!r} vs {first[key]!r}): "
+                    f"runs[{i}] differs from runs[0] in {key} ({value!r} vs {first[key]!r}): "
                     "a batch shares its duration and rates"
                 )
-    k = max(a["bt"].shape[1] for a in prepared)
-    for a in prepared:  # pad the robot waypoints to a common length (held end values)
-        n = a["bt"].shape[1]
+    k = max(p.inputs.bt.shape[1] for p in prepared)
+    for i, p in enumerate(prepared):  # pad the robot waypoints to a common length (held)
+        bt, bv = p.inputs.bt, p.inputs.bv
+        n = bt.shape[1]
         if n < k:
-            last_t = a["bt"][:, -1:]
-            a["bt"] = np.concatenate([a["bt"], last_t + np.arange(1, k - n + 1)], axis=1)
-            a["bv"] = np.concatenate(
-                [a["bv"], np.repeat(a["bv"][:, :, -1:], k - n, axis=2)], axis=2
-            )
-            a["bv"][1, :, n:] = 0.0
+            bt = np.concatenate([bt, bt[:, -1:] + np.arange(1, k - n + 1)], axis=1)
+            bv = np.concatenate([bv, np.repeat(bv[:, :, -1:], k - n, axis=2)], axis=2)
+            bv[sk.BV_RATE, :, n:] = 0.0
+            prepared[i] = p._replace(inputs=p.inputs._replace(bt=bt, bv=bv))
 
-    def stack(key):
-        return np.ascontiguousarray(np.stack([np.asarray(a[key]) for a in prepared]))
+    def stack(arrays):
+        return np.ascontiguousarray(np.stack(arrays))
 
+    n = len(runs)
     n_rec = (first["n_inner"] + rec_every - 1) // rec_every
-    rec = np.zeros((len(runs), n_rec, sk.N_REC))
-    status = np.zeros(len(runs), dtype=np.int64)
-    ticks = np.zeros(len(runs), dtype=np.int64)
-    per_member = ("y", "base", "plat", "rtool", "mp", "g", "act", "sens", "noise", "inner",
-                  "obs", "cp", "cs", "xd", "vd", "ad", "fd", "bt", "bv", "bn", "sp",
-                  "pen_limit", "lhome", "stroke")  # fmt: skip
+    rec = np.zeros((n, n_rec, sk.N_REC))
+    status = np.zeros(n, dtype=np.int64)
+    ticks = np.zeros(n, dtype=np.int64)
     t0 = time.perf_counter()
     launch(
         sk.run_loop_batch,
-        *(stack(key) for key in per_member), first["n_inner"], first["m_plant"],
-        first["m_ctrl"], first["h"], first["ti"], rec, make_work_stack(len(runs)), rec_every,
-        status, ticks, stack("inj"), stack("ft_range"),
+        stack_members([p.model for p in prepared]), stack_members([p.inputs for p in prepared]),
+        stack([p.cp for p in prepared]), stack([p.cs for p in prepared]),
+        stack([p.y for p in prepared]), make_work_stack(n), rec, rec_every, status, ticks,
     )  # fmt: skip
     wall = time.perf_counter() - t0
     out = []
@@ -321,10 +342,11 @@ def _result(rec: np.ndarray, run: RCIDRun, wall: float) -> SimulationResult:
         put(f"xd_{ax}", sk.R_XD + a, "m")
         put(f"rot_{ax}", sk.R_ORI + a, "rad")
         put(f"tip_a{ax}", sk.R_TIPA + a, "m/s^2")
-        put(f"tip_alpha{ax}", sk.R_TIPA + 3 + a, "rad/s^2")
+        put(f"tip_alpha{ax}", sk.R_TIP_ALPHA + a, "rad/s^2")
     for i, ax in enumerate(AXES):
-        unit = "m" if i < 3 else "rad"
-        put(f"fe_meas_{ax}", sk.R_FEM + i, "N" if i < 3 else "N m")
+        linear = i < sk.AX_RX
+        unit = "m" if linear else "rad"
+        put(f"fe_meas_{ax}", sk.R_FEM + i, "N" if linear else "N m")
         put(f"xhat_{ax}", sk.R_XH + i, unit)
         put(f"vhat_{ax}", sk.R_VH + i, unit + "/s")
         put(f"acc_ref_{ax}", sk.R_ACC + i, unit + "/s^2")
