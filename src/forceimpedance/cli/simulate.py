@@ -1,4 +1,5 @@
-"""Commands that simulate: ``demo`` (1-dof), ``scenarios``, ``run``, ``reproduce``, ``inner-loop`` (RCID)."""
+"""Commands that simulate: ``demo`` (1-dof), ``scenarios``, ``run``, ``reproduce``,
+``inner-loop`` (RCID)."""
 
 from __future__ import annotations
 

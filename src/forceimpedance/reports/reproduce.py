@@ -15,7 +15,6 @@ from forceimpedance.studies.metrics import scenario_metrics
 from forceimpedance.studies.scenario import Scenario, load
 
 
-
 def run_case(
     name: str, overrides: Sequence[str] = ()
 ) -> tuple[Scenario, RCIDRun, SimulationResult, dict]:

@@ -76,9 +76,7 @@ def check_controller(controller: Controller, rates: Rates, label: str = "control
         )
 
 
-def raise_for_status(
-    status: int, controller_dt: float, pen_lim: float, label: str = "run"
-) -> None:
+def raise_for_status(status: int, controller_dt: float, pen_lim: float, label: str = "run") -> None:
     """SimulationError naming the time and the quantity for a non-zero kernel status.
 
     Parameters

@@ -59,13 +59,18 @@ ACCEPTANCE: dict[str, tuple[Check, ...]] = {
     "case1": (
         Check("hump force <= 1.15 fd", "hump_force_max_N", 1.15, "force_limit_N"),
         Check("flat force within 5 % of the impedance prediction", "flat_force_error_pct", 5.0),
-        Check("tracking error < 0.05 mm from 1 s after leaving contact",
-              "free_space_error_after_mm", 0.05, strict=True),  # fmt: skip
+        Check(
+            "tracking error < 0.05 mm from 1 s after leaving contact",
+            "free_space_error_after_mm",
+            0.05,
+            strict=True,
+        ),  # fmt: skip
     ),
     "case2": (
         Check("force RMS error <= 5 % of the mean desired force", "force_rms_error_pct", 5.0),
-        Check("position never beyond xd by more than 0.1 mm in contact",
-              "position_excess_max_mm", 0.1),  # fmt: skip
+        Check(
+            "position never beyond xd by more than 0.1 mm in contact", "position_excess_max_mm", 0.1
+        ),  # fmt: skip
     ),
 }
 

@@ -195,8 +195,9 @@ def batch_1dof(
     return out
 
 
-def batch_rcid(sizes: Sequence[int] = (1, 10, 100), duration: float = 2.0,
-               threads: int = 1) -> dict:
+def batch_rcid(
+    sizes: Sequence[int] = (1, 10, 100), duration: float = 2.0, threads: int = 1
+) -> dict:
     """Plant steps per second of the batched RCID (case 2 cut to ``duration``, everything
     on, one record row every 10 ticks) against the batch size N, on ``threads`` cores.
 

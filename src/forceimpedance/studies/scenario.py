@@ -220,7 +220,9 @@ def _build_rcid(d: dict) -> RCIDRun:
         z=_waypoints(task_d, "z", 0.0),
         fd=_waypoints(task_d, "fd", 100.0),
         z_tip_home=(
-            None if "z_tip_home" not in task_d else loader.number("task.z_tip_home", task_d["z_tip_home"])
+            None
+            if "z_tip_home" not in task_d
+            else loader.number("task.z_tip_home", task_d["z_tip_home"])
         ),
         fd_tangential=loader.number("task.fd_tangential", task_d.get("fd_tangential", 100.0)),
         fd_torque=loader.number("task.fd_torque", task_d.get("fd_torque", 5.0)),
