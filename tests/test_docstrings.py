@@ -22,36 +22,9 @@ import forceimpedance
 PKG = Path(forceimpedance.__file__).parent
 EXCLUDED_PACKAGES = ("forceimpedance.kernels", "forceimpedance.cli")
 
-# PENDING: offenders in modules this change could not edit (other engineers were editing them:
-# analysis/discrete.py, analysis/design.py, analysis/rcid_axis.py, reports/stability_report.py,
-# sim/rcid.py, plants/rcid/device.py, studies/bandwidth.py). Exact qualified names; the lead
-# documents them and removes them from here. A name listed here that passes fails the test,
-# so the set cannot go stale.
-PENDING: set[str] = {
-    # plants/rcid/device.py
-    "forceimpedance.plants.rcid.device.Pose",
-    "forceimpedance.plants.rcid.device.Pose.from_rotvec",
-    "forceimpedance.plants.rcid.device.Pose.rotation",
-    "forceimpedance.plants.rcid.device.RCID",
-    "forceimpedance.plants.rcid.device.RCID.acceleration",
-    "forceimpedance.plants.rcid.device.RCID.check_stroke",
-    "forceimpedance.plants.rcid.device.RCID.energy",
-    "forceimpedance.plants.rcid.device.RCID.forward_kinematics",
-    "forceimpedance.plants.rcid.device.RCID.inverse_kinematics",
-    "forceimpedance.plants.rcid.device.RCID.jacobian",
-    "forceimpedance.plants.rcid.device.RCID.terms",
-    # sim/rcid.py
-    "forceimpedance.sim.rcid.RCIDRun",
-    "forceimpedance.sim.rcid.RCIDTask",
-    "forceimpedance.sim.rcid.check_plant_step",
-    "forceimpedance.sim.rcid.prepare_rcid",
-    "forceimpedance.sim.rcid.simulate_rcid",
-    "forceimpedance.sim.rcid.simulate_rcid_batch",
-    # studies/bandwidth.py
-    "forceimpedance.studies.bandwidth.InnerLoopResponse",
-    "forceimpedance.studies.bandwidth.InnerLoopResponse.as_dict",
-    "forceimpedance.studies.bandwidth.measure_inner_loop",
-}
+# PENDING: known offenders, by exact qualified name (none today). A name listed here that
+# passes fails the test, so the set can only shrink.
+PENDING: set[str] = set()
 
 SECTION_NAMES = ("Parameters", "Other Parameters")
 

@@ -48,12 +48,24 @@ from forceimpedance.sim.result import SimulationResult
 class RCIDTask:
     """What the RCID is asked to do, in the surface frame W.
 
-    ``x`` and ``z``: tool-tip reference along the surface and along the inward normal
-    (Waypoints, [m]); the industrial robot carries the RCID base along ``x`` so that the tip
-    would be at ``z_tip_home`` with the RCID at home (default: the reference at t = 0, so
-    the run starts on its reference); the RCID does the fine motion.
-    ``fd``: force limit along the normal (Waypoints, [N]); ``fd_tangential`` [N] and
-    ``fd_torque`` [N m] limit the other axes.
+    The industrial robot carries the RCID base along ``x`` so that the tip would be at
+    ``z_tip_home`` with the RCID at home; the RCID does the fine motion.
+
+    Parameters
+    ----------
+    x, z : Waypoints
+        Tool-tip reference along the surface and along the inward normal [m].
+    fd : Waypoints
+        Force limit along the normal [N] (the baselines: desired force).
+    z_tip_home : float, optional
+        Height of the tip with the RCID at home [m] (default: the z reference at t = 0, so
+        the run starts on its reference).
+    fd_tangential : float
+        Force limit of the tangential axes [N].
+    fd_torque : float
+        Torque limit of the rotational axes [N m].
+    duration : float
+        Simulated time [s].
     """
 
     x: Waypoints
@@ -68,7 +80,37 @@ class RCIDTask:
 @strict_kwargs
 @dataclass(frozen=True)
 class RCIDRun:
-    """Everything a run needs (the scenario, built)."""
+    """Everything a run needs (a scenario, built: :meth:`Scenario.build
+    <forceimpedance.studies.scenario.Scenario.build>`).
+
+    Parameters
+    ----------
+    task : RCIDTask
+        References and limits.
+    surface : Surface
+        The contact surface (:class:`forceimpedance.plants.rcid.Surface`).
+    free, contact : Impedance
+        Free-space and contact dynamics, 6 axes [kg, N s/m, N/m; rotational: kg m^2,
+        N m s/rad, N m/rad].
+    KF : float or tuple
+        Force-loop integral gain per axis [1/s].
+    alpha : float or tuple
+        Pull limit factor per axis.
+    rates : Rates
+        Plant step, inner-loop and controller periods [s].
+    device : RCIDParams
+        The device.
+    seed : int
+        Seed of the sensor noise.
+    penetration_limit : float
+        Penetration beyond which the run stops as diverged [m].
+    controller : str
+        A name of :data:`forceimpedance.controllers.CONTROLLERS`.
+    force_pi, switch : ForcePI, ContactSwitch, optional
+        The baselines' force loop and contact switch (default: theirs).
+    faults : tuple of Fault
+        Injected sensor faults.
+    """
 
     task: RCIDTask
     surface: Surface
@@ -128,7 +170,22 @@ class PreparedRCID(NamedTuple):
 
 
 def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID:
-    """Validate a run and build the arguments of the compiled loop."""
+    """Validate a run and build the arguments of the compiled loop.
+
+    Parameters
+    ----------
+    run : RCIDRun
+        The run.
+    inject : (n_controller_steps, 6) array, optional
+        Added to the controller's task acceleration reference [m/s^2, rad/s^2].
+
+    Raises
+    ------
+    ParameterError
+        Inconsistent rates, a plant step too coarse for the stiffness, a duration shorter
+        than two inner periods, a negative fd, a sensor range below fd, a fault kind the
+        RCID has no sensor for.
+    """
     rates = run.rates
     dev = RCID(run.device)
     inner_dt = run.device.inner_loop.period
@@ -235,11 +292,30 @@ def _raise_for(status: int, tick: int, run: RCIDRun, label: str = "RCID run") ->
 def simulate_rcid(
     run: RCIDRun, inject: np.ndarray | None = None, rec_every: int = 1
 ) -> SimulationResult:
-    """Simulate the RCID task; returns named signals at the inner-loop rate (every
-    ``rec_every``-th tick).
+    """Simulate an RCID run.
 
-    ``inject`` (n_controller_steps, 6): added to the controller's task acceleration
-    reference (used to measure the inner loop)."""
+    Parameters
+    ----------
+    run : RCIDRun
+        The run (see :func:`forceimpedance.studies.scenario.load` to build one).
+    inject : (n_controller_steps, 6) array, optional
+        Added to the controller's task acceleration reference [m/s^2, rad/s^2] (used to
+        measure the inner loop).
+    rec_every : int
+        Record every ``rec_every``-th inner-loop tick.
+
+    Returns
+    -------
+    SimulationResult
+        Named signals at the recorded ticks (tool tip, forces, estimates, controller state,
+        leg forces, fault bits; units in ``result.units``).
+
+    Raises
+    ------
+    SimulationError
+        The run stopped: non-finite state, penetration beyond the limit, a leg off its
+        stroke, forward kinematics failing.
+    """
     p = prepare_rcid(run, inject)
     rec = np.zeros(((p.inputs.n_inner + rec_every - 1) // rec_every, sk.N_REC))
     t0 = time.perf_counter()
@@ -255,8 +331,20 @@ def simulate_rcid(
 @strict_kwargs
 def simulate_rcid_batch(runs: list[RCIDRun], rec_every: int = 10) -> list[SimulationResult]:
     """Simulate N runs in one compiled call (members in parallel); each member gives the
-    bits of :func:`simulate_rcid` with the same run and ``rec_every``. The runs must share
-    their duration and rates."""
+    bits of :func:`simulate_rcid` with the same run and ``rec_every``.
+
+    Parameters
+    ----------
+    runs : list of RCIDRun
+        The runs; they must share their duration and rates.
+    rec_every : int
+        Record every ``rec_every``-th inner-loop tick.
+
+    Returns
+    -------
+    list of SimulationResult
+        One per run, in order.
+    """
     if not runs:
         raise ParameterError("runs must hold at least one run, got none")
     if int(rec_every) < 1:
@@ -317,7 +405,22 @@ MAX_CONTACT_W_H = 1.0
 
 
 def check_plant_step(dev: RCID, plant_dt: float, stiffness: float) -> None:
-    """Raise ParameterError when plant_dt cannot resolve the bare contact mode."""
+    """Check that the plant step resolves the bare contact mode ``sqrt(Ke/m)``.
+
+    Parameters
+    ----------
+    dev : RCID
+        The device (its smallest translational effective mass is used).
+    plant_dt : float
+        Plant integration step [s].
+    stiffness : float
+        Surface stiffness [N/m].
+
+    Raises
+    ------
+    ParameterError
+        When ``sqrt(Ke/m) plant_dt > MAX_CONTACT_W_H``, naming the largest step allowed.
+    """
     mass, *_ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
     m = min(1.0 / np.diag(np.linalg.inv(mass))[:3])
     w = math.sqrt(stiffness / m)

@@ -25,12 +25,28 @@ LINES_HZ = (4, 7, 11, 16, 22, 30, 38, 46, 54, 60, 66, 72, 80, 90, 105, 125, 150)
 
 @dataclass(frozen=True)
 class InnerLoopResponse:
+    """The measured inner loop (:func:`measure_inner_loop`).
+
+    Parameters
+    ----------
+    freqs_rad_s : array
+        The excited lines [rad/s].
+    gain : (6, 6, n) complex array
+        Frequency response from each excited axis's acceleration reference to each axis's
+        tool-tip acceleration at the lines.
+    bandwidth_rad_s : (6,) array
+        -3 dB bandwidth per axis [rad/s].
+    coupling : (6,) array
+        Per excited axis, the largest off-axis over on-axis gain over the lines.
+    """
+
     freqs_rad_s: np.ndarray  # excited lines [rad/s]
     gain: np.ndarray  # (6 excited, 6 response, n lines) complex G
     bandwidth_rad_s: np.ndarray  # per axis
     coupling: np.ndarray  # per excited axis, max off-axis |G| / on-axis |G| over the lines
 
     def as_dict(self) -> dict:
+        """JSON-ready: ``bandwidth_rad_s`` and ``cross_coupling`` by axis name."""
         return {
             "bandwidth_rad_s": {
                 ax: float(b) for ax, b in zip(AXES, self.bandwidth_rad_s, strict=True)
@@ -54,7 +70,24 @@ def _bandwidth(w, mag):
 
 def measure_inner_loop(run: RCIDRun, amplitude=(3.0, 3.0, 3.0, 30.0, 30.0, 30.0),
                        seed: int = 7, axes=range(6)) -> InnerLoopResponse:  # fmt: skip
-    """Measure G(jw) from the task acceleration reference to the tool-tip acceleration."""
+    """Measure the RCID inner loop G(jw) from the task acceleration reference to the
+    tool-tip acceleration with a multisine per axis, out of contact.
+
+    Parameters
+    ----------
+    run : RCIDRun
+        Supplies the device, rates and controller; its task and surface are replaced.
+    amplitude : sequence of 6 float
+        Multisine amplitude per axis [m/s^2 for x, y, z; rad/s^2 for rx, ry, rz].
+    seed : int
+        Seed of the multisine phases.
+    axes : iterable of int
+        The axes to excite (0..5).
+
+    Returns
+    -------
+    InnerLoopResponse
+    """
     period = 1.0  # s, lines at whole hertz
     tc = run.rates.controller_dt
     far = Surface(run.surface.stiffness, z0=1.0)  # no contact

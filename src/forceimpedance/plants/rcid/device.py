@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels import rcid_model as k
@@ -15,26 +16,50 @@ from forceimpedance.plants.rcid.params import RCIDParams, pack_mass
 
 @dataclass(frozen=True)
 class Pose:
-    """Platform pose in the base frame: centre-of-mass position [m], unit quaternion (w,x,y,z)."""
+    """Platform pose in the base frame B.
+
+    Parameters
+    ----------
+    position : (3,) array
+        Centre-of-mass position [m].
+    quaternion : (4,) array
+        Unit quaternion (w, x, y, z) of the platform's orientation.
+    """
 
     position: np.ndarray
     quaternion: np.ndarray
 
     @staticmethod
     def from_rotvec(position, rotvec=(0.0, 0.0, 0.0)) -> Pose:
-        from scipy.spatial.transform import Rotation
+        """A pose from a position and a rotation vector.
 
+        Parameters
+        ----------
+        position : (3,) array_like
+            Centre-of-mass position [m].
+        rotvec : (3,) array_like
+            Rotation vector (axis times angle) [rad].
+        """
         xyzw = Rotation.from_rotvec(np.asarray(rotvec, dtype=float)).as_quat()
         return Pose(np.asarray(position, dtype=float).copy(), np.roll(xyzw, 1))
 
     def rotation(self) -> np.ndarray:
+        """The rotation matrix (3, 3) of the orientation (platform to base)."""
         rot = np.empty((3, 3))
         quat_to_rot(np.asarray(self.quaternion, dtype=float), rot)
         return rot
 
 
 class RCID:
-    """Constant model of the device (geometry, masses) with its algorithms."""
+    """Constant model of the device (geometry, masses) with its algorithms: inverse and
+    forward kinematics, the leg Jacobian, the dynamics terms, forward dynamics, energy (the
+    compiled kernels of :mod:`forceimpedance.kernels.rcid_model`).
+
+    Parameters
+    ----------
+    params : RCIDParams, optional
+        The device (default: the paper's RCID, ``RCIDParams()``).
+    """
 
     def __init__(self, params: RCIDParams | None = None):
         self.params = params or RCIDParams()
@@ -49,7 +74,13 @@ class RCID:
 
     # -- kinematics -------------------------------------------------------------------
     def inverse_kinematics(self, pose: Pose) -> np.ndarray:
-        """Leg lengths [m]."""
+        """Leg lengths [m] (6,) at a pose.
+
+        Parameters
+        ----------
+        pose : Pose
+            Platform pose in the base frame.
+        """
         out = np.empty(6)
         k.inverse_kinematics(
             np.asarray(pose.position, float), pose.rotation(), self.base, self.plat, out, self._ws
@@ -57,7 +88,13 @@ class RCID:
         return out
 
     def jacobian(self, pose: Pose) -> np.ndarray:
-        """6x6 J with leg rates = J (v, w)."""
+        """The leg Jacobian J (6, 6): leg rates [m/s] = J (v [m/s], w [rad/s]).
+
+        Parameters
+        ----------
+        pose : Pose
+            Platform pose in the base frame.
+        """
         r = np.empty((6, 3))
         u = np.empty((6, 3))
         ln = np.empty(6)
@@ -68,6 +105,18 @@ class RCID:
         return jac
 
     def check_stroke(self, lengths: np.ndarray) -> None:
+        """Every leg within its stroke about the home length.
+
+        Parameters
+        ----------
+        lengths : (6,) array
+            Leg lengths [m].
+
+        Raises
+        ------
+        SimulationError
+            Naming the first leg outside its stroke.
+        """
         stroke = self.params.geometry.stroke
         dev = np.asarray(lengths) - self.home_lengths
         bad = np.flatnonzero(np.abs(dev) > stroke)
@@ -82,7 +131,26 @@ class RCID:
     def forward_kinematics(
         self, lengths, guess: Pose | None = None, tol: float = 1e-13, max_iter: int = 30
     ) -> Pose:
-        """Pose from leg lengths by Newton-Raphson from ``guess`` (default: home)."""
+        """Pose from leg lengths by Newton-Raphson.
+
+        Parameters
+        ----------
+        lengths : (6,) array_like
+            Leg lengths [m], within the stroke.
+        guess : Pose, optional
+            Starting pose (default: home).
+        tol : float
+            Convergence tolerance on the leg lengths [m].
+        max_iter : int
+            Largest number of iterations.
+
+        Raises
+        ------
+        ParameterError
+            Lengths not 6 finite values.
+        SimulationError
+            A leg outside its stroke, a singular Jacobian, or no convergence.
+        """
         lengths = np.asarray(lengths, dtype=float)
         if lengths.shape != (6,) or not np.all(np.isfinite(lengths)):
             raise ParameterError(f"lengths must be 6 finite values, got {lengths!r}")
@@ -101,7 +169,18 @@ class RCID:
 
     # -- dynamics ---------------------------------------------------------------------
     def terms(self, pose: Pose, v, w, gravity=None):
-        """(M, h, Q_gravity, J, leg rates) at a state."""
+        """The dynamics terms at a state: mass matrix M (6, 6), bias forces h (6,), gravity
+        forces (6,), leg Jacobian J (6, 6) and leg rates (6,) [m/s], in the base frame.
+
+        Parameters
+        ----------
+        pose : Pose
+            Platform pose.
+        v, w : (3,) array_like
+            Platform linear [m/s] and angular [rad/s] velocity.
+        gravity : (3,) array_like, optional
+            Gravity [m/s^2] (default: the device's).
+        """
         mass = np.empty((6, 6))
         bias = np.empty(6)
         grav = np.empty(6)
@@ -114,7 +193,26 @@ class RCID:
         return mass, bias, grav, jac, ldot
 
     def acceleration(self, pose: Pose, v, w, leg_force=None, wrench=None, gravity=None):
-        """Twist rate (v', w') under leg forces [N] and an external wrench at the CoM."""
+        """Twist rate (v' [m/s^2], w' [rad/s^2]) under leg forces and an external wrench.
+
+        Parameters
+        ----------
+        pose : Pose
+            Platform pose.
+        v, w : (3,) array_like
+            Platform linear [m/s] and angular [rad/s] velocity.
+        leg_force : (6,) array_like, optional
+            Actuator forces along the legs [N] (default 0).
+        wrench : (6,) array_like, optional
+            External force [N] and torque [N m] at the centre of mass (default 0).
+        gravity : (3,) array_like, optional
+            Gravity [m/s^2] (default: the device's).
+
+        Raises
+        ------
+        SimulationError
+            A singular mass matrix.
+        """
         acc = np.empty(6)
         mass = np.empty((6, 6))
         g = self.gravity if gravity is None else np.asarray(gravity, float)
@@ -128,7 +226,17 @@ class RCID:
         return acc
 
     def energy(self, pose: Pose, v, w, gravity=None) -> float:
-        """Kinetic + potential energy [J] (potential of gravity g, zero at the base plane)."""
+        """Kinetic plus potential energy [J] (potential of gravity, zero at the base plane).
+
+        Parameters
+        ----------
+        pose : Pose
+            Platform pose.
+        v, w : (3,) array_like
+            Platform linear [m/s] and angular [rad/s] velocity.
+        gravity : (3,) array_like, optional
+            Gravity [m/s^2] (default: the device's).
+        """
         g = self.gravity if gravity is None else np.asarray(gravity, float)
         mass, *_ = self.terms(pose, v, w, g)
         xi = np.concatenate([v, w])
