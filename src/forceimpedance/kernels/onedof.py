@@ -85,6 +85,16 @@ inj : fault-injection codes (``INJ_*`` bits of :mod:`forceimpedance.kernels.faul
 xe_plant : surface position at every plant step [m] (recorded runs; else empty).
 """
 
+BatchInputs = namedtuple(
+    "BatchInputs", ["surface", "sensor", "pen_limit", "xd", "vd", "ad", "fd", "xe", "fnoise",
+                    "inj", "ref_row", "fd_row", "xe_row", "noise_row", "inj_row"]
+)  # fmt: skip
+BatchInputs.__doc__ = """The inputs of a batch: ``surface``, ``sensor``, ``pen_limit`` per member
+(leading axis N); the signals per controller instant as tables of distinct rows, which the
+members share (one reference profile, one surface position, no noise, no injected fault):
+member k reads ``xd[ref_row[k]]`` (with ``vd``, ``ad``), ``fd[fd_row[k]]``,
+``xe[xe_row[k]]``, ``fnoise[noise_row[k]]`` and ``inj[inj_row[k]]``."""
+
 Record = namedtuple("Record", ["ctrl", "ctrl_state", "z", "acc", "fe"])
 Record.__doc__ = """What a run writes.
 
@@ -239,20 +249,23 @@ def run_1dof(plant, m, p, s, z, rec):
 
 
 @kernel
-def inputs_of(stack, k):
-    """Inputs k of a stacked :class:`Inputs` (every field with a leading batch axis)."""
-    return Inputs(stack.surface[k], stack.sensor[k], stack.pen_limit[k], stack.xd[k],
-                  stack.vd[k], stack.ad[k], stack.fd[k], stack.xe[k], stack.fnoise[k],
-                  stack.inj[k], stack.xe_plant[k])  # fmt: skip
+def inputs_of(batch, k, no_plant_record):
+    """The :class:`Inputs` of member k of a :class:`BatchInputs` (its rows of the tables;
+    ``no_plant_record``: an empty array for ``xe_plant``)."""
+    r = batch.ref_row[k]
+    return Inputs(batch.surface[k], batch.sensor[k], batch.pen_limit[k], batch.xd[r],
+                  batch.vd[r], batch.ad[r], batch.fd[batch.fd_row[k]],
+                  batch.xe[batch.xe_row[k]], batch.fnoise[batch.noise_row[k]],
+                  batch.inj[batch.inj_row[k]], no_plant_record)  # fmt: skip
 
 
 @parallel_kernel
 def run_1dof_batch(plant, members, p, s, z, ctrl, ctrl_state, status):
-    """Members 0..N-1 (the leading axis of ``members``' fields, ``p``, ``s``, ``z``,
-    ``ctrl``, ``ctrl_state``) in parallel; plant steps not recorded; ``status[k]``: the
-    return value of :func:`run_1dof`."""
+    """Members 0..N-1 of a :class:`BatchInputs` (and the leading axis of ``p``, ``s``,
+    ``z``, ``ctrl``, ``ctrl_state``) in parallel; plant steps not recorded; ``status[k]``:
+    the return value of :func:`run_1dof`."""
     no_z = np.zeros((0, z.shape[1]))
     no_acc = np.zeros(0)
     for k in prange(p.shape[0]):
         rec = Record(ctrl[k], ctrl_state[k], no_z, no_acc, no_acc)
-        status[k] = run_1dof(plant, inputs_of(members, k), p[k], s[k], z[k], rec)
+        status[k] = run_1dof(plant, inputs_of(members, k, no_acc), p[k], s[k], z[k], rec)

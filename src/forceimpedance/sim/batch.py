@@ -9,7 +9,8 @@ and the controller state), which is what sweeps need.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from forceimpedance.controllers.base import Controller
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels.controller import STATE
 from forceimpedance.kernels.jit import launch
-from forceimpedance.kernels.onedof import CTRL_RECORD, Inputs, Plant, run_1dof_batch
+from forceimpedance.kernels.onedof import CTRL_RECORD, BatchInputs, Plant, run_1dof_batch
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.onedof.surface import ElasticSurface
@@ -93,10 +94,10 @@ class BatchResult:
         Contact displacement [m] (the controller state at the sample, before its step).
     u_push, u_pull : np.ndarray
         Limited integrators [m] (state at the sample, before the step).
-    xd : np.ndarray
-        Desired position [m].
-    fd : np.ndarray
-        Force limit [N] (inf: none).
+    inputs : BatchInputs
+        The batch's inputs (:class:`forceimpedance.kernels.onedof.BatchInputs`); the
+        properties ``xd`` (desired position [m]) and ``fd`` (force limit [N], inf: none)
+        expand them per member.
     """
 
     t: np.ndarray
@@ -108,8 +109,17 @@ class BatchResult:
     x_delta: np.ndarray
     u_push: np.ndarray
     u_pull: np.ndarray
-    xd: np.ndarray
-    fd: np.ndarray
+    inputs: BatchInputs = field(repr=False)
+
+    @functools.cached_property
+    def xd(self) -> np.ndarray:
+        """Desired position [m] (expanded on first use from the rows the members share)."""
+        return self.inputs.xd[self.inputs.ref_row]
+
+    @functools.cached_property
+    def fd(self) -> np.ndarray:
+        """Force limit [N] (inf: none; expanded on first use)."""
+        return self.inputs.fd[self.inputs.fd_row]
 
 
 @strict_kwargs
@@ -177,9 +187,9 @@ class PreparedBatch:
     ----------
     plant : Plant
         The shared :class:`forceimpedance.kernels.onedof.Plant`.
-    inputs : Inputs
-        The members' :class:`forceimpedance.kernels.onedof.Inputs`, stacked (leading
-        axis N).
+    inputs : BatchInputs
+        The members' inputs (:class:`forceimpedance.kernels.onedof.BatchInputs`: per-member
+        rows and the signal tables they share).
     params : np.ndarray
         The controllers' ``PARAMS`` records, shape (N, 1).
     state : np.ndarray
@@ -193,7 +203,7 @@ class PreparedBatch:
     """
 
     plant: Plant
-    inputs: Inputs
+    inputs: BatchInputs
     params: np.ndarray
     state: np.ndarray
     z0: np.ndarray
@@ -220,7 +230,8 @@ def run_prepared(batch: PreparedBatch) -> BatchResult:
     """
     s = batch.state.copy()
     z = batch.z0.copy()
-    n, n_ctrl = batch.inputs.xd.shape
+    n = batch.inputs.ref_row.shape[0]
+    n_ctrl = batch.tc.size
     ctrl = np.empty((n, n_ctrl), dtype=CTRL_RECORD)
     ctrl_state = np.empty((n, n_ctrl), dtype=STATE)
     status = np.zeros(n, dtype=np.int64)
@@ -234,22 +245,22 @@ def run_prepared(batch: PreparedBatch) -> BatchResult:
     return BatchResult(
         t=batch.tc, x=ctrl["x"], fe=ctrl["fe"], fe_meas=ctrl["fe_meas"], acc_ref=ctrl["acc_ref"],
         x_ref=ctrl["x_ref"], x_delta=ctrl_state["x_delta"], u_push=ctrl_state["u_push"],
-        u_pull=ctrl_state["u_pull"], xd=batch.inputs.xd, fd=batch.inputs.fd,
+        u_pull=ctrl_state["u_pull"], inputs=batch.inputs,
     )  # fmt: skip
 
 
 _EXACT_SENSOR = ForceSensor()
 
 
-def _sampled(cache: dict, ref, name: str, tc: np.ndarray):
-    """(value, rate, second derivative) of a reference at the controller instants; a profile
-    object or a number met before in the same batch is not sampled again."""
+def _group(groups: dict, ref, name: str, k: int) -> int:
+    """Add member k to the group of its reference (one profile object, or one number);
+    returns the group's row."""
     key = id(ref) if isinstance(ref, Profile) else (name, float(ref))
-    hit = cache.get(key)
-    if hit is None or hit[0] is not ref and isinstance(ref, Profile):
-        hit = (ref, as_profile(name, ref).sample(tc))
-        cache[key] = hit
-    return hit[1]
+    entry = groups.get(key)
+    if entry is None:
+        entry = groups[key] = (len(groups), ref, [])
+    entry[2].append(k)
+    return entry[0]
 
 
 def _stack_records(arrays: list) -> np.ndarray:
@@ -258,23 +269,6 @@ def _stack_records(arrays: list) -> np.ndarray:
     first = arrays[0]
     raw = np.stack([np.ascontiguousarray(a).view(np.uint8) for a in arrays])
     return raw.view(first.dtype).reshape(len(arrays), *first.shape)
-
-
-def _check_force_limits(fd: np.ndarray, ranges: np.ndarray, tc: np.ndarray) -> None:
-    """fd >= 0 everywhere, and each member's sensor range above its largest finite fd (the
-    checks of a single run, on the whole batch at once; the first offending member named)."""
-    neg = fd < 0.0
-    if neg.any():
-        k, i = np.argwhere(neg)[0]
-        raise ParameterError(
-            f"members[{k}].fd must be >= 0, got {float(fd[k, i])!r} N at t={tc[i]:g} s"
-        )
-    with np.errstate(invalid="ignore"):
-        top = np.where(np.isfinite(fd), fd, -np.inf).max(axis=1)
-    bad = np.flatnonzero(np.isfinite(top) & ~(ranges > top))
-    if bad.size:
-        k = int(bad[0])
-        check_sensor_range(float(ranges[k]), fd[k], f"members[{k}].force_sensor.range")
 
 
 def prepare_batch(
@@ -318,45 +312,85 @@ def prepare_batch(
     a_mat, b_vec = inner_loop.state_space()
     phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
     nz = a_mat.shape[0]
-    xd = np.empty((n, n_ctrl))
-    vd = np.empty((n, n_ctrl))
-    ad = np.empty((n, n_ctrl))
-    fd = np.empty((n, n_ctrl))
-    fnoise = np.zeros((n, n_ctrl))
-    xe = np.empty((n, n_ctrl))
-    flat = np.zeros(n, dtype=bool)  # surfaces without an offset profile
-    cache: dict = {}  # a reference shared by several members is sampled once
+    # members sharing a reference (one profile object, or one number), a flat surface at one
+    # position, no noise, share one row of the signal tables
+    x_groups: dict = {}
+    f_groups: dict = {}
+    xe_groups: dict = {}
+    ref_row = np.empty(n, dtype=np.int64)
+    fd_row = np.empty(n, dtype=np.int64)
+    xe_row = np.empty(n, dtype=np.int64)
+    noise_row = np.zeros(n, dtype=np.int64)  # row 0: no noise
+    noise_rows = [np.zeros(n_ctrl)]
+    xe_rows = []
     for k, m in enumerate(members):
         c = m.controller
         check_controller(c, rates, f"members[{k}].controller")
-        xd[k], vd[k], ad[k] = _sampled(cache, m.xd, "xd", tc)
-        fd_given = isinstance(m.fd, Profile) or float(m.fd) != np.inf
-        if c.setpoint and not fd_given:
+        ref_row[k] = _group(x_groups, m.xd, "xd", k)
+        if isinstance(m.fd, Profile) or float(m.fd) != np.inf:
+            fd_row[k] = _group(f_groups, m.fd, "fd", k)
+        elif c.setpoint:
             raise ParameterError(
                 f"members[{k}].fd must be given (a finite desired force) for the {c.kind} "
                 "controller, got inf"
             )
-        fd[k] = _sampled(cache, m.fd, "fd", tc)[0] if fd_given else np.inf
-        if m.surface.offset is None:
-            flat[k] = True
         else:
-            xe[k] = m.surface.position_at(tc)
+            fd_row[k] = _group(f_groups, np.inf, "fd", k)
+        surface = m.surface
+        if surface.offset is None:
+            row = _group(xe_groups, surface.position, "xe", k)
+            if row == len(xe_rows):
+                xe_rows.append(np.full(n_ctrl, surface.position))
+        else:
+            row = len(xe_rows)
+            xe_rows.append(surface.position_at(tc))
+            xe_groups[("profile", k)] = (row, None, [k])
+        xe_row[k] = row
         sensor = m.force_sensor
         if sensor is not None and sensor.noise != 0.0:
-            fnoise[k] = sensor.noise_samples(n_ctrl)
+            noise_row[k] = len(noise_rows)
+            noise_rows.append(sensor.noise_samples(n_ctrl))
+    xd = np.empty((len(x_groups), n_ctrl))
+    vd = np.empty_like(xd)
+    ad = np.empty_like(xd)
+    for row, ref, _ in x_groups.values():
+        xd[row], vd[row], ad[row] = as_profile("xd", ref).sample(tc)
     sensors = [m.force_sensor or _EXACT_SENSOR for m in members]
     fsens = np.array([(ss.resolution, ss.range) for ss in sensors]).reshape(n, 2)
-    _check_force_limits(fd, fsens[:, 1], tc)
+    fd = np.empty((len(f_groups), n_ctrl))
+    top = np.full(len(f_groups), -np.inf)  # the largest finite fd of each row
+    negative = []
+    for row, ref, idx in f_groups.values():
+        f = np.full(n_ctrl, np.inf) if ref is np.inf else as_profile("fd", ref).sample(tc)[0]
+        if np.any(f < 0.0):
+            negative.append((idx[0], f))
+        finite = f[np.isfinite(f)]
+        if finite.size:
+            top[row] = finite.max()
+        fd[row] = f
+    if negative:  # the checks of a single run, the first offending member named
+        k, f = min(negative, key=lambda item: item[0])
+        i = int(np.argmax(f < 0.0))
+        raise ParameterError(
+            f"members[{k}].fd must be >= 0, got {float(f[i])!r} N at t={tc[i]:g} s"
+        )
+    top_k = top[fd_row]
+    bad = np.flatnonzero(np.isfinite(top_k) & ~(fsens[:, 1] > top_k))
+    if bad.size:
+        k = int(bad[0])
+        check_sensor_range(float(fsens[k, 1]), fd[fd_row[k]], f"members[{k}].force_sensor.range")
     p = _stack_records([m.controller.params for m in members])
     s = _stack_records([m.controller.state_array for m in members])
     surf = np.array([m.surface.pack() for m in members])
-    xe[flat] = np.array([m.surface.position for m in members])[flat, None]
     z = np.zeros((n, nz))
-    z[:, 0] = [xd[k, 0] if m.x0 is None else v.finite("x0", m.x0) for k, m in enumerate(members)]
+    z[:, 0] = [xd[ref_row[k], 0] if m.x0 is None else v.finite("x0", m.x0)
+               for k, m in enumerate(members)]  # fmt: skip
     z[:, 1] = [v.finite("v0", m.v0) for m in members]
-    inj = np.zeros((n, n_ctrl))
     pen = np.array([v.positive(f"members[{k}].penetration_limit", m.penetration_limit)
                     for k, m in enumerate(members)])  # fmt: skip
-    inputs = Inputs(surf, fsens, pen, xd, vd, ad, fd, xe, fnoise, inj, np.zeros((n, 0)))
+    inputs = BatchInputs(
+        surf, fsens, pen, xd, vd, ad, fd, np.array(xe_rows), np.array(noise_rows),
+        np.zeros((1, n_ctrl)), ref_row, fd_row, xe_row, noise_row, np.zeros(n, dtype=np.int64),
+    )  # fmt: skip
     plant = Plant(phi, gam, inner_loop.acc_limit, m_ctrl)
     return PreparedBatch(plant, inputs, p, s, z, tc, rates.controller_dt)

@@ -138,8 +138,8 @@ def batch_1dof(
 ) -> dict:
     """Controller steps per second of the batched 1-dof simulator against the batch size N
     (``threads`` numba threads; 1 = one core), preparation (reference sampling, in Python)
-    timed apart. Rates 0.1 ms / 1 ms / 2 ms, second-order inner loop, paper gains, a contact
-    task. The plant is advanced exactly once per inner period (it is linear between
+    timed apart and together. Rates 0.1 ms / 1 ms / 2 ms, second-order inner loop, paper
+    gains, a contact task. The plant is advanced exactly once per inner period (it is linear between
     samples), so ``plant_updates_per_s`` counts inner periods, each worth 10 plant steps of
     0.1 ms.
 
@@ -156,7 +156,8 @@ def batch_1dof(
     -------
     dict
         Per size (as a string): ``controller_steps_per_s``, ``plant_updates_per_s``
-        [1/s], ``step_wall_s``, ``prepare_wall_s`` [s].
+        [1/s], ``step_wall_s``, ``prepare_wall_s`` [s] (medians of 5), and
+        ``end_to_end_steps_per_s`` [1/s], preparation included.
     """
     from forceimpedance.plants.onedof import ElasticSurface
     from forceimpedance.sim import Rates, Waypoints
@@ -176,9 +177,12 @@ def batch_1dof(
     for n in sizes:
         members = [Member(ForceImpedanceController(2e-3, imp, KF=10.0),
                           ElasticSurface(1e5 + 1e3 * k), xd, 100.0) for k in range(n)]  # fmt: skip
-        t0 = time.perf_counter()
-        prepared = prepare_batch(members, duration, rates)
-        prep = time.perf_counter() - t0
+        preps = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            prepared = prepare_batch(members, duration, rates)
+            preps.append(time.perf_counter() - t0)
+        prep = statistics.median(preps)
         walls = []
         for _ in range(5):
             t0 = time.perf_counter()
@@ -191,6 +195,7 @@ def batch_1dof(
             "plant_updates_per_s": steps * per_ctrl / wall,
             "step_wall_s": wall,
             "prepare_wall_s": prep,
+            "end_to_end_steps_per_s": steps / (prep + wall),
         }
     return out
 
