@@ -20,6 +20,7 @@ from forceimpedance.analysis.stability import kf_max
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
+from forceimpedance.plants.rcid.params import RCIDParams
 
 
 @dataclass(frozen=True)
@@ -168,24 +169,22 @@ def design_kf(
             [kf_max_rcid(free, contact, k, rcid_params, controller_dt, inner_dt) for k in ke]
         )
     i = int(np.argmin(bounds))
-    kf = bounds[i] / gain_margin
+    gain = bounds[i] / gain_margin
     freq = np.full(ke.size, np.nan)  # undefined when no positive KF is stable
     damp = np.full(ke.size, np.nan)
     for j, k in enumerate(ke):
-        if kf > 0:
+        if gain > 0:
             if model == "gaa":
                 z = discrete_loop(
-                    free, contact, kf, k, controller_dt, inner_dt, inner, delay
+                    free, contact, gain, k, controller_dt, inner_dt, inner, delay
                 ).poles()
             else:
-                from forceimpedance.plants.rcid.params import RCIDParams
-
-                mat = period_map(free, contact, kf, k, rcid_params or RCIDParams(), controller_dt,
+                mat = period_map(free, contact, gain, k, rcid_params or RCIDParams(), controller_dt,
                                  inner_dt)  # fmt: skip
                 z = np.linalg.eigvals(mat)
             freq[j], damp[j] = least_damped(z, controller_dt)
     return Design(
-        KF=float(kf),
+        KF=float(gain),
         gain_margin=gain_margin,
         kf_worst=float(bounds[i]),
         ke_worst=float(ke[i]),
@@ -261,7 +260,7 @@ def stable_dynamics_window(
     return float(good.min()), float(good.max())
 
 
-def spectral_radius_map(free, contact, ke, kf, controller_dt, inner_dt, inner_loop, delay):
+def spectral_radius_map(free, contact, ke, gains, controller_dt, inner_dt, inner_loop, delay):
     """Spectral radius of the discrete closed loop on a grid of stiffness and gain.
 
     Parameters
@@ -270,8 +269,8 @@ def spectral_radius_map(free, contact, ke, kf, controller_dt, inner_dt, inner_lo
         Free-space and contact dynamics [kg, N s/m, N/m].
     ke : sequence of float
         Surface stiffnesses [N/m].
-    kf : sequence of float
-        Force-loop gains [1/s], > 0.
+    gains : sequence of float
+        Force-loop gains KF [1/s], > 0.
     controller_dt, inner_dt : float
         Controller and inner-loop periods [s].
     inner_loop : InnerLoop or None
@@ -281,10 +280,10 @@ def spectral_radius_map(free, contact, ke, kf, controller_dt, inner_dt, inner_lo
 
     Returns
     -------
-    (len(kf), len(ke)) array
+    (len(gains), len(ke)) array
         Largest closed-loop eigenvalue modulus [-] (stable: < 1).
     """
-    gains = np.array([v.positive("KF", g) for g in kf], dtype=float)
+    gains = np.array([v.positive("KF", g) for g in gains], dtype=float)
     out = np.empty((len(gains), len(ke)))
     for j, k in enumerate(ke):
         parts = _parts(free, contact, k, controller_dt, inner_dt, inner_loop, delay, 0)

@@ -398,8 +398,8 @@ def has_stable_gain(
     """
     parts = _parts(free, contact, Ke, controller_dt, inner_dt, inner_loop, delay, axis)
 
-    def probe(kf):
-        if parts.stable(kf):
+    def probe(gain):
+        if parts.stable(gain):
             raise _Found
         return False
 

@@ -227,8 +227,8 @@ def kf_max_rcid(free: Impedance, contact: Impedance, Ke: float, params: RCIDPara
     def radius(mat):
         return float(np.max(np.abs(np.linalg.eigvals(mat))))
 
-    def stable(kf):
-        return radius(base + (kf * g_unit) * slope) < 1
+    def stable(gain):
+        return radius(base + (gain * g_unit) * slope) < 1
 
     full = base + g_unit * slope  # KF = 1
     keep = [i for i in range(N) if i != U]  # without the force loop's integrator

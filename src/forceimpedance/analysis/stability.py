@@ -279,21 +279,21 @@ def kf_max_general(
         if abs(w.imag) > 1e-9 * max(1.0, abs(w)) or w.real <= 0.0:
             continue
         wj = 1j * w.real
-        kf = -np.polyval(p0, wj) / np.polyval(p1, wj)
-        if kf.real > 0.0 and abs(kf.imag) <= 1e-6 * abs(kf):
-            candidates.append(kf.real)
+        gain = -np.polyval(p0, wj) / np.polyval(p1, wj)
+        if gain.real > 0.0 and abs(gain.imag) <= 1e-6 * abs(gain):
+            candidates.append(gain.real)
     candidates.sort()
 
-    def stable(kf: float) -> bool:
-        return bool(np.all(np.roots(np.polyadd(p0, kf * p1)).real < 0.0))
+    def stable(gain: float) -> bool:
+        return bool(np.all(np.roots(np.polyadd(p0, gain * p1)).real < 0.0))
 
     lo = 0.0
-    for kf in candidates:
-        if not stable(0.5 * (lo + kf)):
+    for gain in candidates:
+        if not stable(0.5 * (lo + gain)):
             return lo
-        lo = kf
-        if not stable(kf * (1.0 + 1e-6)):
-            return kf
+        lo = gain
+        if not stable(gain * (1.0 + 1e-6)):
+            return gain
     return math.inf if stable(2.0 * lo + 1.0) else lo
 
 
