@@ -23,6 +23,7 @@ from forceimpedance import _validate as v
 from forceimpedance.analysis.discrete import _controller_maps, largest_stable_gain
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.plants.onedof.inner_loop import discretize
+from forceimpedance.plants.rcid.device import RCID
 from forceimpedance.plants.rcid.observer import gains as observer_gains
 from forceimpedance.plants.rcid.params import RCIDParams
 
@@ -47,8 +48,6 @@ def effective_mass(params: RCIDParams, axis: int = 2) -> float:
     float
         ``1 / (M^-1)[axis, axis]`` at the home pose [kg].
     """
-    from forceimpedance.plants.rcid.device import RCID
-
     dev = RCID(params)
     mass, *_ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
     return 1.0 / float(np.linalg.inv(mass)[axis, axis])

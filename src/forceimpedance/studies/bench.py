@@ -11,6 +11,11 @@ import numpy as np
 from forceimpedance.controllers import ForceImpedanceController
 from forceimpedance.controllers.gains import paper_impedance
 from forceimpedance.kernels.jit import HAVE_NUMBA
+from forceimpedance.plants.onedof import ElasticSurface
+from forceimpedance.sim import Rates, Waypoints
+from forceimpedance.sim.batch import Member, prepare_batch, run_prepared, simulate_1dof_batch
+from forceimpedance.sim.rcid import simulate_rcid, simulate_rcid_batch
+from forceimpedance.studies.scenario import load
 
 
 def controller_step_us(n_axes: int, steps: int = 20000, repeats: int = 7) -> dict:
@@ -80,9 +85,6 @@ def rcid_realtime(name: str = "case1", repeats: int = 3) -> dict:
         ``<name>_simulated_s``, ``<name>_wall_s_median`` [s], ``<name>_realtime_factor``
         [-] and ``rcid_first_call_s`` [s].
     """
-    from forceimpedance.sim.rcid import simulate_rcid
-    from forceimpedance.studies.scenario import load
-
     sc = load(name)
     t0 = time.perf_counter()
     simulate_rcid(sc.with_overrides(["duration=0.1"]).build())
@@ -159,9 +161,6 @@ def batch_1dof(
         [1/s], ``step_wall_s``, ``prepare_wall_s`` [s] (medians of 5), and
         ``end_to_end_steps_per_s`` [1/s], preparation included.
     """
-    from forceimpedance.plants.onedof import ElasticSurface
-    from forceimpedance.sim import Rates, Waypoints
-    from forceimpedance.sim.batch import Member, prepare_batch, run_prepared, simulate_1dof_batch
 
     if HAVE_NUMBA:
         import numba
@@ -220,8 +219,6 @@ def batch_rcid(
     dict
         Per size (as a string): ``plant_steps_per_s`` [1/s], ``wall_s`` [s].
     """
-    from forceimpedance.sim.rcid import simulate_rcid_batch
-    from forceimpedance.studies.scenario import load
 
     if HAVE_NUMBA:
         import numba

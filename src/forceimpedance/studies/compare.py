@@ -28,6 +28,7 @@ from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.onedof.surface import ElasticSurface
 from forceimpedance.sim.onedof import simulate_1dof
 from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.rcid import simulate_rcid
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.studies import loader, scenario
 from forceimpedance.studies.metrics import contact_metrics
@@ -255,7 +256,6 @@ def run_rcid_case(
     if sets:
         sc = sc.with_overrides(list(sets))
     run = dataclasses.replace(sc.build(), controller=controller)
-    from forceimpedance.sim.rcid import simulate_rcid
 
     r = simulate_rcid(run, rec_every=2)
     drift = np.abs(r.tip_x - r.xd_x)
