@@ -188,3 +188,13 @@ def test_unknown_key_in_a_file(tmp_path):
     path.write_text('name = "bad"\n[surface]\nstiffness = 2e6\nhardness = 3\n')
     with pytest.raises(fi.ParameterError, match=r"unknown key 'hardness' in \[surface\]"):
         scenario.load(str(path))
+
+
+def test_inject_must_cover_every_controller_step():
+    # the compiled loop reads one row per controller step: a short array would be read past
+    # its end
+    run = scenario.load("case1").with_overrides(["duration=0.1"]).build()
+    with pytest.raises(fi.ParameterError, match=r"inject must be 50 x 6 finite values"):
+        simulate_rcid(run, inject=np.zeros((3, 6)))
+    with pytest.raises(fi.ParameterError, match=r"inject must be 50 x 6"):
+        simulate_rcid(run, inject=np.full((50, 6), np.nan))

@@ -246,6 +246,13 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     sensors = run.device.sensors
     if sensors.enabled:
         check_sensor_range(sensors.force_range, fd[:, sk.AX_Z], "sensors.force_range")
+    if inject is not None:
+        inject = np.ascontiguousarray(inject, dtype=float)
+        if inject.shape != (n_ctrl, 6) or not np.all(np.isfinite(inject)):
+            raise ParameterError(
+                f"inject must be {n_ctrl} x 6 finite values (one row per controller step), "
+                f"got shape {inject.shape}"
+            )
     inj = injection(run.faults, np.arange(n_inner) * rates.inner_dt)
     if np.any(inj.astype(np.int64) & INJ_POSITION_NAN):
         raise ParameterError(
@@ -270,7 +277,7 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     inputs = sk.RCIDInputs(
         n_inner=n_inner, noise=draw_noise(run.seed, n_inner), inj=inj,
         xd=xd, vd=vd, ad=ad, fd=fd, bt=bt, bv=bv, bn=bn,
-        inject=np.zeros((1, 6)) if inject is None else np.ascontiguousarray(inject, float),
+        inject=np.zeros((1, 6)) if inject is None else inject,
         use_inject=inject is not None,
     )  # fmt: skip
     return PreparedRCID(model, inputs, ctrl.params.copy(), ctrl.state_array.copy(), y)
