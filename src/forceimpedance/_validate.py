@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
 from collections.abc import Sequence
 
@@ -92,9 +94,6 @@ def strict_kwargs(obj):
     """Decorate a class (its ``__init__``) or a function so that an unknown keyword
     argument raises ParameterError listing the allowed names (instead of a TypeError that
     names none)."""
-    import functools
-    import inspect
-
     target = obj.__init__ if isinstance(obj, type) else obj
     params = inspect.signature(target).parameters
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
