@@ -138,3 +138,41 @@ def test_sweep_command_end_to_end(tmp_path, short_case2, capsys):
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert pngs == sorted(f"sweep_{m}.png" for m in metrics[:4])
     assert all((out / p).stat().st_size > 5_000 for p in pngs)
+
+
+def test_a_failing_point_is_an_error_row_and_the_sweep_finishes(tmp_path, short_case2,
+                                                                 monkeypatch):  # fmt: skip
+    # any exception of one point (here a ZeroDivisionError from a metric at Ke = 2e6), not
+    # only the package's own, becomes that point's error row; the other points are stored
+    from forceimpedance.studies import sweep
+
+    real = sweep.scenario_metrics
+
+    def metrics(res, run, spec):
+        if run.surface.stiffness == 2e6:
+            raise ZeroDivisionError("float division by zero")
+        return real(res, run, spec)
+
+    monkeypatch.setattr(sweep, "scenario_metrics", metrics)
+    spec = load_spec(write_spec(tmp_path, short_case2, GRID))
+    counts = run_sweep(spec, tmp_path / "out", workers=1, progress=False)
+    assert counts["points"] == 4 and counts["failed"] == 2
+    rows = read(tmp_path / "out" / "results.csv")
+    bad = [r for r in rows if r["surface.stiffness"] == "2000000.0"]
+    assert [r["status"] for r in bad] == ["error: ZeroDivisionError: float division by zero"] * 2
+    assert all(r["status"] == "ok" for r in rows if r not in bad)
+
+
+@pytest.mark.parametrize("content", ["", '{"point": 1, "sta', "{}", "[1, 2]", "\xff\xfe"])
+def test_a_corrupted_point_file_is_computed_again(tmp_path, short_case2, content):
+    spec = load_spec(write_spec(tmp_path, short_case2, GRID))
+    out = tmp_path / "out"
+    run_sweep(spec, out, workers=1, progress=False)
+    good = read(out / "results.csv")
+    victim = sorted((out / "points").glob("00001_*.json"))[0]
+    victim.write_bytes(content.encode("latin-1"))
+    with pytest.warns(UserWarning, match=r"00001_.*is not a stored point row; computing point 1"):
+        counts = run_sweep(spec, out, workers=1, progress=False)
+    assert counts["computed"] == 1 and counts["reused"] == 3
+    assert read(out / "results.csv") == good
+    assert not list(out.rglob("*.tmp"))

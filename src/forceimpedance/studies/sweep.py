@@ -28,6 +28,8 @@ import math
 import multiprocessing
 import os
 import sys
+import uuid
+import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -211,13 +213,35 @@ def run_point(scenario: str, index: int, point: dict) -> dict:
         row["status"] = "ok"
     except ForceImpedanceError as exc:
         row["status"] = f"error: {exc}"
+    except Exception as exc:  # noqa: BLE001 - one failing point must not end the sweep
+        row["status"] = f"error: {type(exc).__name__}: {exc}"
     return row
 
 
 def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    # a temporary name of this process's own: two sweeps on one folder never share one
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _stored_row(path: Path, index: int) -> dict | None:
+    """The row stored for point ``index``, or None when the file is missing or unreadable
+    (truncated, empty, not a row of this point): then the point is computed again."""
+    if not path.exists():
+        return None
+    try:
+        row = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        row = None
+    if not isinstance(row, dict) or row.get("point") != index or "status" not in row:
+        warnings.warn(f"{path.name} is not a stored point row; computing point {index} again",
+                      stacklevel=3)  # fmt: skip
+        return None
+    return row
 
 
 def _progress(done: int, total: int, stream=sys.stderr) -> None:
@@ -263,7 +287,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
     pts_dir.mkdir(parents=True, exist_ok=True)
     base = load(spec.scenario).data
     files = [pts_dir / f"{i:05d}_{point_key(p, base)}.json" for i, p in enumerate(spec.points)]
-    todo = [(i, p) for i, p in enumerate(spec.points) if not files[i].exists()]
+    stored = {i: _stored_row(f, i) for i, f in enumerate(files)}
+    todo = [(i, p) for i, p in enumerate(spec.points) if stored[i] is None]
     reused = len(spec.points) - len(todo)
     done = reused
     if progress:
@@ -271,6 +296,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
 
     def store(row):
         nonlocal done
+        stored[row["point"]] = row
         _atomic_write(files[row["point"]], json.dumps(row))
         done += 1
         if progress:
@@ -299,7 +325,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
                 futures = [pool.submit(run_point, spec.scenario, i, p) for i, p in todo]
                 for fut in as_completed(futures):
                     store(fut.result())
-    rows = [json.loads(f.read_text()) for f in files]
+    rows = [stored[i] for i in range(len(files))]
     write_table(rows, spec.names, out / "results.csv")
     return {"points": len(spec.points), "computed": len(todo), "reused": reused,
             "failed": sum(1 for r in rows if r["status"] != "ok"), "rows": rows}  # fmt: skip
