@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import forceimpedance as fi
 from forceimpedance.cli import main
 
 from .test_analysis import largest_stable_kf
@@ -252,3 +253,46 @@ def test_inner_loop_json_matches_the_documented_table(capsys):
         assert bw == pytest.approx(DOC_BANDWIDTH[ax], abs=1.0), ax
         assert bw == pytest.approx(400.0, rel=0.05), ax
         assert out["cross_coupling"][ax] == pytest.approx(DOC_COUPLING[ax], abs=1e-3), ax
+
+
+@pytest.mark.parametrize(
+    "name", ["../escape", "/tmp/fic_abs_escape", "", ".hidden", "a/b", "x" * 101]
+)
+def test_a_scenario_name_never_writes_outside_out(tmp_path, monkeypatch, capsys, name):
+    # the scenario's name names the run's files: a hostile one is refused before anything
+    # is written (nothing appears in the working folder, in --out or at an absolute path)
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "deep" / "out"
+    rc = main(["run", "case1", "--set", f"name={json.dumps(name)}", "--set", "duration=0.1",
+               "--out", str(out)])  # fmt: skip
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fic: error: name must be 1-100 letters")
+    assert list(tmp_path.iterdir()) == []
+    assert not Path("/tmp/fic_abs_escape.csv").exists()
+
+
+def test_a_suite_case_name_is_a_safe_file_name(tmp_path):
+    from forceimpedance.studies.compare import load_suite
+
+    f = tmp_path / "s.toml"
+    f.write_text('[[case]]\nname = "../../x"\nstiffness = 1e5\n')
+    with pytest.raises(fi.ParameterError, match=r"case\[0\]\.name must be 1-100 letters"):
+        load_suite(f)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["run", "case1", "--out", ""], "argument --out: --out must name a folder"),
+        (["stability-report"], "the following arguments are required: --out"),
+        (["stability", "--Kd", "abc"], "argument --Kd: invalid float value: 'abc'"),
+        (["bogus"], "argument COMMAND: invalid choice: 'bogus'"),
+    ],
+)
+def test_usage_errors_are_one_line(capsys, args, message):
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"fic: error: {message}"), err

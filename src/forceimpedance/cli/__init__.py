@@ -14,11 +14,21 @@ from forceimpedance.cli import analysis, simulate, studies
 from forceimpedance.errors import ForceImpedanceError
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, ``fic: error: ...``, exit status 2."""
+
+    def error(self, message: str):
+        print(f"fic: error: {message} (see fic {self._command()}--help)", file=sys.stderr)
+        sys.exit(2)
+
+    def _command(self) -> str:
+        words = self.prog.split()[1:]
+        return " ".join(words) + " " if words else ""
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``fic`` argument parser with every command."""
-    p = argparse.ArgumentParser(
-        prog="fic", description="Force-impedance control: analysis and simulation."
-    )
+    p = _Parser(prog="fic", description="Force-impedance control: analysis and simulation.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     analysis.add_parsers(sub)
     simulate.add_parsers(sub)

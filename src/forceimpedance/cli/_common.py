@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from forceimpedance.controllers.gains import (
     PAPER_BD,
@@ -101,3 +102,11 @@ def dynamics(args) -> tuple[Impedance, Impedance]:
     free = Impedance(pick("Mx", args.Md), pick("Bx", args.Bd), pick("Kx", args.Kd), "x")
     contact = Impedance(pick("Mf", args.Md), pick("Bf", args.Bd), pick("Kf", args.Kd), "f")
     return free, contact
+
+
+def out_folder(text: str) -> Path:
+    """An ``--out`` value: a non-empty folder path (an empty one would mean the current
+    folder without saying so)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("--out must name a folder, got an empty string")
+    return Path(text)

@@ -18,7 +18,7 @@ from forceimpedance.analysis import (
     routh_table,
 )
 from forceimpedance.analysis.design import design_kf
-from forceimpedance.cli._common import add_gains, add_inner, dynamics, inner_loop
+from forceimpedance.cli._common import add_gains, add_inner, dynamics, inner_loop, out_folder
 from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf
 from forceimpedance.reports.stability_report import write_report
 from forceimpedance.sim.rates import Rates
@@ -187,7 +187,10 @@ def add_parsers(sub) -> None:
         "--points", type=int, default=13, help="stiffness grid points (default %(default)s)"
     )
     dz.add_argument(
-        "--out", default=None, help="folder for the stability maps (PNG, Gaa model); none: no maps"
+        "--out",
+        default=None,
+        type=out_folder,
+        help="folder for the stability maps (PNG, Gaa model); none: no maps",
     )
     dz.add_argument("--json", action="store_true", help="print one JSON object")
     dz.set_defaults(func=cmd_design)
@@ -197,5 +200,10 @@ def add_parsers(sub) -> None:
         description="Regenerate the stability page (general case, inner loop, "
         "sampling, design, limit cycles) from the analysis and the simulator.",
     )
-    sr.add_argument("--out", default="docs", help="folder (default %(default)s)")
+    sr.add_argument(
+        "--out",
+        required=True,
+        type=out_folder,
+        help="folder for stability.md and figures/ (the repository's page: --out docs)",
+    )
     sr.set_defaults(func=cmd_stability_report)

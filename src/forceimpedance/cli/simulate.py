@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from forceimpedance.cli._common import add_gains, add_inner, dynamics, inner_loop
+from forceimpedance.cli._common import add_gains, add_inner, dynamics, inner_loop, out_folder
 from forceimpedance.controllers.gains import DEFAULT_ALPHA
 from forceimpedance.plotting.onedof import plot_1dof
 from forceimpedance.plotting.rcid import time_panels
@@ -116,7 +116,9 @@ def add_parsers(sub) -> None:
         help="controller period [s] (default %(default)g)",
     )
     add_inner(d, "ideal")
-    d.add_argument("--out", required=True, help="output folder (created if missing)")
+    d.add_argument(
+        "--out", required=True, type=out_folder, help="output folder (created if missing)"
+    )
     d.set_defaults(func=cmd_demo)
     sc = sub.add_parser(
         "scenarios",
@@ -136,7 +138,9 @@ def add_parsers(sub) -> None:
         metavar="KEY=VALUE",
         help="override a scenario value, e.g. surface.stiffness=2e5 (repeatable)",
     )
-    r.add_argument("--out", required=True, help="output folder (created if missing)")
+    r.add_argument(
+        "--out", required=True, type=out_folder, help="output folder (created if missing)"
+    )
     r.add_argument(
         "--every",
         type=int,
@@ -150,7 +154,9 @@ def add_parsers(sub) -> None:
         description="Run case 1 and case 2; write fig6a.png ... fig6f.png, "
         "metrics.json and metrics.md (and the runs' CSV files).",
     )
-    rp.add_argument("--out", required=True, help="output folder (created if missing)")
+    rp.add_argument(
+        "--out", required=True, type=out_folder, help="output folder (created if missing)"
+    )
     rp.add_argument(
         "--set",
         action="append",

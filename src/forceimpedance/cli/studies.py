@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from forceimpedance.cli._common import out_folder
 from forceimpedance.plotting.compare import plot_compare
 from forceimpedance.plotting.sweep import summary_plots
 from forceimpedance.studies import bench, compare
@@ -68,7 +69,9 @@ def add_parsers(sub) -> None:
         "per run; an interrupted sweep resumes where it stopped.",
     )
     sw.add_argument("spec", help="sweep spec (TOML), see forceimpedance.studies.sweep")
-    sw.add_argument("--out", required=True, help="output folder (created if missing)")
+    sw.add_argument(
+        "--out", required=True, type=out_folder, help="output folder (created if missing)"
+    )
     sw.add_argument(
         "--workers", type=int, default=None, help="local processes (default: all cores)"
     )
@@ -86,7 +89,7 @@ def add_parsers(sub) -> None:
         description="Every controller (force-impedance and the baselines) on every case of "
         "a suite; writes compare.csv, compare.md and plots.",
     )
-    cp.add_argument("--out", required=True, help="output directory")
+    cp.add_argument("--out", required=True, type=out_folder, help="output directory")
     cp.add_argument("--suite", default="contact", help="shipped suite name or TOML file")
     cp.add_argument("--quick", action="store_true", help="only the cases marked quick")
     cp.add_argument("--controllers", help="comma-separated subset of the controllers")

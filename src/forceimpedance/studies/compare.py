@@ -105,9 +105,9 @@ def load_suite(name: str | Path = "contact") -> list[Case]:
         plant = loader.string(f"case[{i}].plant", raw.get("plant", "1dof"), ("1dof", "rcid"))
         allowed = CASE_KEYS_COMMON | (CASE_KEYS_1DOF if plant == "1dof" else CASE_KEYS_RCID)
         loader.check_keys(raw, allowed, f"case[{i}] of {label} ({plant})")
-        name = raw.get("name")
-        if not isinstance(name, str) or not name or name in seen:
-            raise ParameterError(f"case[{i}].name must be a new non-empty string, got {name!r}")
+        name = loader.file_stem(f"case[{i}].name", raw.get("name"))
+        if name in seen:
+            raise ParameterError(f"case[{i}].name must be new, got {name!r} again")
         seen.add(name)
         quick = loader.boolean(f"case {name}: quick", raw.get("quick", False))
         merged = {**defaults, **raw} if plant == "1dof" else dict(raw)

@@ -10,6 +10,7 @@ by the typed readers (:func:`number`, :func:`integer`, :func:`number_list`, ...)
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Iterable
 from importlib import resources
@@ -312,6 +313,33 @@ def number_list(name: str, value: object) -> list[float]:
     if not isinstance(value, list):
         raise ParameterError(f"{name} must be a list of numbers, got {value!r}")
     return [number(f"{name}[{i}]", x) for i, x in enumerate(value)]
+
+
+_STEM = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+
+
+def file_stem(name: str, value: object) -> str:
+    """A name that output files are named after.
+
+    Parameters
+    ----------
+    name : str
+        The value's name, for the error.
+    value : object
+        1-100 letters, digits, '.', '_' or '-', starting with a letter or digit, without
+        '..' (no path separator, nothing hidden, never empty).
+
+    Raises
+    ------
+    ParameterError
+        Naming the value and what is allowed.
+    """
+    if not isinstance(value, str) or not _STEM.fullmatch(value) or ".." in value:
+        raise ParameterError(
+            f"{name} must be 1-100 letters, digits, '.', '_' or '-' starting with a letter or "
+            f"digit (it names output files), got {value!r}"
+        )
+    return value
 
 
 def toml_value(text: str) -> object:

@@ -109,8 +109,9 @@ class Scenario:
 
     @property
     def name(self) -> str:
-        """The ``name`` key, else the stem of the source file."""
-        return str(self.data.get("name", Path(self.source).stem))
+        """The ``name`` key, else the stem of the source file (a safe file name: it names
+        the run's output files)."""
+        return loader.file_stem("name", self.data.get("name", Path(self.source).stem))
 
     def with_overrides(self, assignments: list[str]) -> Scenario:
         """A copy with dotted ``key=value`` assignments applied (``--set``), validated.
@@ -168,6 +169,7 @@ class Scenario:
                 data[key] = value
         out = Scenario(data, self.source + " (with --set)")
         out.build()  # validate now
+        _ = out.name
         return out
 
     def build(self) -> RCIDRun:
@@ -274,4 +276,5 @@ def load(name_or_path: str | Path) -> Scenario:
     _check_keys(data, source)
     sc = Scenario(data, source)
     sc.build()
+    _ = sc.name
     return sc
