@@ -296,3 +296,29 @@ def test_usage_errors_are_one_line(capsys, args, message):
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"fic: error: {message}"), err
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"fic {fi.__version__}"
+
+
+def test_a_closed_pipe_stops_quietly():
+    # fic scenarios | (a reader that has gone): no "Broken pipe" error, no traceback
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    for buffering in ({}, {"PYTHONUNBUFFERED": "1"}):
+        read_end, write_end = os.pipe()
+        os.close(read_end)
+        try:
+            proc = subprocess.run([sys.executable, "-m", "forceimpedance.cli", "scenarios"],
+                                  stdout=write_end, stderr=subprocess.PIPE, text=True,
+                                  env={**env, **buffering})  # fmt: skip
+        finally:
+            os.close(write_end)
+        assert (proc.returncode, proc.stderr) == (1, ""), buffering

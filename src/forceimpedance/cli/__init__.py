@@ -5,11 +5,13 @@ as one line, ``fic: error: ...``, with exit status 2; warnings as ``fic: warning
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 
 import matplotlib
 
+from forceimpedance import __version__
 from forceimpedance.cli import analysis, simulate, studies
 from forceimpedance.errors import ForceImpedanceError
 
@@ -29,6 +31,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The ``fic`` argument parser with every command."""
     p = _Parser(prog="fic", description="Force-impedance control: analysis and simulation.")
+    p.add_argument("--version", action="version", version=f"fic {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     analysis.add_parsers(sub)
     simulate.add_parsers(sub)
@@ -48,7 +51,15 @@ def main(argv: list[str] | None = None) -> int:
     previous = warnings.showwarning
     warnings.showwarning = show
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handler, not at exit
+        return status
+    except BrokenPipeError:
+        # the reader went away (fic scenarios | head -1): stop quietly; stdout is pointed
+        # at /dev/null so that the interpreter's final flush does not fail again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
     except (ForceImpedanceError, OSError) as exc:
         print(f"fic: error: {exc}", file=sys.stderr)
         return 2
