@@ -53,8 +53,9 @@ def _imports(path: Path, module: str):
             else:
                 target = node.module or ""
             yield node.lineno, target
-            for a in node.names:  # from forceimpedance import studies
-                if target == "forceimpedance":
+            for a in node.names:  # from forceimpedance import studies (a module, not a name)
+                is_module = (PKG / a.name).is_dir() or (PKG / f"{a.name}.py").is_file()
+                if target == "forceimpedance" and is_module:
                     yield node.lineno, f"forceimpedance.{a.name}"
 
 

@@ -322,3 +322,54 @@ def test_a_closed_pipe_stops_quietly():
         finally:
             os.close(write_end)
         assert (proc.returncode, proc.stderr) == (1, ""), buffering
+
+
+SWEEP_SPEC = 'scenario = "case2"\n[parameters]\n"seed" = [1]\n'
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["run", "case1", "--set", "duration=1e12", "--out", "OUT"],
+         "the RCID run would store 1e+15 samples (about"),
+        (["demo", "--plant-dt", "1e-9", "--out", "OUT"], "the run would store 6e+09 samples"),
+        (["sweep", "SPEC", "--out", "OUT", "--workers", "0"],
+         "argument --workers: must be an integer >= 1, got 0"),
+        (["sweep", "SPEC", "--out", "OUT", "--workers", "-2"],
+         "argument --workers: must be an integer >= 1, got -2"),
+        (["sweep", "SPEC", "--out", "OUT", "--scheduler", "notanaddress", "--quiet"],
+         "--scheduler 'notanaddress': "),
+        (["run", "case1", "--set", "penetration_limit=0", "--out", "OUT"],
+         "penetration_limit must be > 0, got 0.0"),
+        (["run", "case1", "--set", "penetration_limit=nan", "--out", "OUT"],
+         "penetration_limit must be finite, got nan"),
+        (["run", "case1", "--set", "task.fd_tangential=-1", "--out", "OUT"],
+         "task.fd_tangential must be >= 0, got -1.0"),
+        (["run", "case1", "--set", "task.fd_torque=-1", "--out", "OUT"],
+         "task.fd_torque must be >= 0, got -1.0"),
+        (["run", "case1", "--set", 'metrics.kind="bogus"', "--out", "OUT"],
+         "metrics.kind must be one of case1, case2, got 'bogus'"),
+        (["run", "case2", "--set", "metrics.force_phase=[6.0, 5.0]", "--out", "OUT"],
+         "metrics.force_phase must be [t0, t1] in s with t0 < t1"),
+    ],
+)  # fmt: skip
+def test_hostile_inputs_are_one_line_errors(tmp_path, capsys, args, message):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SWEEP_SPEC)
+    args = [str(tmp_path / "out") if a == "OUT" else str(spec) if a == "SPEC" else a
+            for a in args]  # fmt: skip
+    try:
+        rc = main(args)
+    except SystemExit as exc:  # argparse's errors
+        rc = exc.code
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"fic: error: {message}"), err
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").rglob("*.csv"))
+
+
+def test_stability_json_is_valid_for_extreme_values(capsys):
+    # numbers beyond float range come out as null: valid JSON, never Infinity or NaN
+    assert main(["stability", "--Md", "1e300", "--KF", "1e300", "--json"]) == 0
+    text = capsys.readouterr().out
+    json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))

@@ -18,7 +18,14 @@ from forceimpedance.analysis import (
     routh_table,
 )
 from forceimpedance.analysis.design import design_kf
-from forceimpedance.cli._common import add_gains, add_inner, dynamics, inner_loop, out_folder
+from forceimpedance.cli._common import (
+    add_gains,
+    add_inner,
+    dynamics,
+    inner_loop,
+    json_safe,
+    out_folder,
+)
 from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf
 from forceimpedance.reports.stability_report import write_report
 from forceimpedance.sim.rates import Rates
@@ -52,11 +59,10 @@ def cmd_stability(args) -> int:
         "routh_first_column": [float(c) for c in table[:, 0]],
     }
     if args.json:
-        print(
-            json.dumps(out, allow_nan=False, default=str)
-            if np.isfinite(bound)
-            else json.dumps({**out, "kf_max": None, "kf_max_note": "no finite bound"})
-        )
+        if not np.isfinite(bound):
+            out = {**out, "kf_max_note": "no finite bound"}
+        # numbers beyond float range (extreme gains) are null, never inf/NaN in JSON
+        print(json.dumps(json_safe(out), allow_nan=False, default=str))
         return 0
     print(
         f"inner loop: {inner.kind}"

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from forceimpedance.cli._common import out_folder
+from forceimpedance.cli._common import out_folder, positive_int
 from forceimpedance.plotting.compare import plot_compare
 from forceimpedance.plotting.sweep import summary_plots
 from forceimpedance.studies import bench, compare
@@ -73,7 +73,10 @@ def add_parsers(sub) -> None:
         "--out", required=True, type=out_folder, help="output folder (created if missing)"
     )
     sw.add_argument(
-        "--workers", type=int, default=None, help="local processes (default: all cores)"
+        "--workers",
+        type=positive_int,
+        default=None,
+        help="local processes, >= 1 (default: all cores)",
     )
     sw.add_argument(
         "--scheduler",

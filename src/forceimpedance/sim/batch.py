@@ -26,6 +26,7 @@ from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.onedof.surface import ElasticSurface
 from forceimpedance.sim.onedof import (
     check_controller,
+    check_run_size,
     check_sensor_range,
     controller_times,
     raise_for_status,
@@ -307,6 +308,8 @@ def prepare_batch(
     n = len(members)
     m_inner = rates.plant_per_inner
     m_ctrl = rates.inner_per_controller
+    check_run_size("the batch", n * round(duration / rates.controller_dt), 200.0,
+                   "shorten duration or split the batch")  # fmt: skip
     tc = controller_times(duration, rates)
     n_ctrl = tc.size
     a_mat, b_vec = inner_loop.state_space()

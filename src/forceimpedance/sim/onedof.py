@@ -136,6 +136,36 @@ def check_sensor_range(force_range: float, fd: np.ndarray, label: str) -> None:
         )
 
 
+MAX_RUN_BYTES = 4 * 2**30  # what one run (or batch) may allocate for its arrays and record
+
+
+def check_run_size(label: str, n_samples: int, bytes_per_sample: float, hint: str) -> None:
+    """Refuse a run whose arrays would pass ``MAX_RUN_BYTES``, before allocating them.
+
+    Parameters
+    ----------
+    label : str
+        What is run, for the message.
+    n_samples : int
+        Samples the run stores (plant steps, ticks, ...).
+    bytes_per_sample : float
+        Its memory per sample [B].
+    hint : str
+        What to change.
+
+    Raises
+    ------
+    ParameterError
+        With the estimate and the limit.
+    """
+    need = float(n_samples) * bytes_per_sample
+    if need > MAX_RUN_BYTES:
+        raise ParameterError(
+            f"{label} would store {float(n_samples):.3g} samples (about {need / 2**30:.3g} GiB, "
+            f"more than the {MAX_RUN_BYTES / 2**30:g} GiB a run may take): {hint}"
+        )
+
+
 def controller_times(duration: float, rates: Rates) -> np.ndarray:
     """The controller instants of a run of ``duration``.
 
@@ -310,6 +340,9 @@ def simulate_1dof(
     check_controller(controller, rates)
     m_inner = rates.plant_per_inner
     m_ctrl = rates.inner_per_controller
+    n_plant = round(duration / rates.controller_dt) * m_ctrl * m_inner
+    check_run_size("the run", n_plant, 8.0 * (inner_loop.state_space()[0].shape[0] + 20),
+                   "shorten duration or use a longer plant_dt")  # fmt: skip
     t_ctrl = controller_times(duration, rates)
     n_ctrl = t_ctrl.size
     xd_p = as_profile("xd", xd)

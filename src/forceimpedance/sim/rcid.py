@@ -37,7 +37,7 @@ from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.sensors import draw_noise, sensor_table
 from forceimpedance.plants.rcid.surface import Surface
 from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
-from forceimpedance.sim.onedof import check_sensor_range
+from forceimpedance.sim.onedof import check_run_size, check_sensor_range
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.sim.result import SimulationResult
@@ -200,6 +200,9 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
         raise ParameterError(
             f"duration must cover at least two inner periods, got {task.duration!r}"
         )
+    # the noise, injection and references per tick and a record row per tick at most
+    check_run_size("the RCID run", n_inner, 8.0 * (sk.N_REC + 40),
+                   "shorten duration (or record fewer ticks with rec_every)")  # fmt: skip
     m_ctrl = rates.inner_per_controller
     n_ctrl = (n_inner + m_ctrl - 1) // m_ctrl
     tc = np.arange(n_ctrl) * rates.controller_dt

@@ -205,6 +205,7 @@ def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
 
 
 def _build_rcid(d: dict) -> RCIDRun:
+    _check_metrics(d.get("metrics", {}))
     g = d.get("gains", {})
     md, bd, kd = (
         g.get("Md", list(PAPER_MD)),
@@ -226,8 +227,8 @@ def _build_rcid(d: dict) -> RCIDRun:
             if "z_tip_home" not in task_d
             else loader.number("task.z_tip_home", task_d["z_tip_home"])
         ),
-        fd_tangential=loader.number("task.fd_tangential", task_d.get("fd_tangential", 100.0)),
-        fd_torque=loader.number("task.fd_torque", task_d.get("fd_torque", 5.0)),
+        fd_tangential=_nonnegative("task.fd_tangential", task_d.get("fd_tangential", 100.0)),
+        fd_torque=_nonnegative("task.fd_torque", task_d.get("fd_torque", 5.0)),
         duration=duration,
     )
     device = RCIDParams(**{k: c(**d.get(k, {})) for k, c in DEVICE_SECTIONS.items()})
@@ -243,9 +244,37 @@ def _build_rcid(d: dict) -> RCIDRun:
         rates=rates,
         device=device,
         seed=seed,
-        penetration_limit=loader.number("penetration_limit", d.get("penetration_limit", 5e-3)),
+        penetration_limit=_positive("penetration_limit", d.get("penetration_limit", 5e-3)),
         controller=_controller(d.get("controller", "force_impedance")),
     )
+
+
+def _positive(name: str, value) -> float:
+    out = loader.number(name, value)
+    if not out > 0.0:
+        raise ParameterError(f"{name} must be > 0, got {out!r}")
+    return out
+
+
+def _nonnegative(name: str, value) -> float:
+    out = loader.number(name, value)
+    if out < 0.0:
+        raise ParameterError(f"{name} must be >= 0, got {out!r}")
+    return out
+
+
+METRIC_KINDS = ("case1", "case2")  # no kind: the generic metrics
+
+
+def _check_metrics(spec: dict) -> None:
+    if "kind" in spec:
+        loader.string("metrics.kind", spec["kind"], METRIC_KINDS)
+    if "force_phase" in spec:
+        phase = loader.number_list("metrics.force_phase", spec["force_phase"])
+        if len(phase) != 2 or not phase[0] < phase[1]:
+            raise ParameterError(
+                f"metrics.force_phase must be [t0, t1] in s with t0 < t1, got {phase!r}"
+            )
 
 
 def _controller(name) -> str:

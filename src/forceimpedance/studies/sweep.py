@@ -308,7 +308,11 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
             from distributed import as_completed as dask_completed
         except ImportError:
             raise ParameterError("--scheduler needs the 'distributed' extra (dask)") from None
-        with Client(scheduler) as client:
+        try:
+            client = Client(scheduler)
+        except (ValueError, TypeError, OSError) as exc:
+            raise ParameterError(f"--scheduler {scheduler!r}: {exc}") from None
+        with client:
             futures = [client.submit(run_point, spec.scenario, i, p, pure=False) for i, p in todo]
             for fut in dask_completed(futures):
                 store(fut.result())
