@@ -87,3 +87,13 @@ def test_monte_carlo_bounds_are_checked(tmp_path):
                  "[parameters]\n'gains.KF' = {uniform = ['a', 5.0]}\n")  # fmt: skip
     with pytest.raises(ParameterError, match=r"uniform\[0\] must be a number, got 'a'"):
         load_spec(f)
+
+
+@pytest.mark.parametrize(
+    "text", ["case = 1\n", "case = [1, 2]\n", "defaults = 3\n[[case]]\nname = 'a'\n"]
+)
+def test_a_suite_of_the_wrong_shape_is_one_error(tmp_path, text):
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    with pytest.raises(ParameterError, match=r"(case|defaults) in .*s\.toml must be"):
+        load_suite(f)
