@@ -373,3 +373,32 @@ def test_stability_json_is_valid_for_extreme_values(capsys):
     assert main(["stability", "--Md", "1e300", "--KF", "1e300", "--json"]) == 0
     text = capsys.readouterr().out
     json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))
+
+
+def test_scenarios_show_prints_a_start_for_a_file(tmp_path, capsys):
+    assert main(["scenarios", "--show", "case2"]) == 0
+    text = capsys.readouterr().out
+    f = tmp_path / "mine.toml"
+    f.write_text(text.replace('name = "case2"', 'name = "mine"'))
+    from forceimpedance.studies.scenario import load
+
+    assert load(str(f)).name == "mine"  # what it printed is a valid scenario file
+    assert main(["scenarios", "--show", "nope"]) == 2
+
+
+def test_a_number_is_a_one_waypoint_list():
+    from forceimpedance.studies.scenario import load
+
+    run = load("case1").with_overrides(["task.fd_times=0.0", "task.fd=60"]).build()
+    assert run.task.fd.values == (60.0,) and run.task.fd.times == (0.0,)
+
+
+def test_ctrl_c_is_one_line(monkeypatch, capsys):
+    from forceimpedance.cli import simulate
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(simulate, "registry", lambda: interrupted(None))
+    assert main(["scenarios"]) == 130
+    assert capsys.readouterr().err.strip().splitlines() == ["fic: interrupted"]

@@ -176,3 +176,54 @@ def test_a_corrupted_point_file_is_computed_again(tmp_path, short_case2, content
     assert counts["computed"] == 1 and counts["reused"] == 3
     assert read(out / "results.csv") == good
     assert not list(out.rglob("*.tmp"))
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_workers_exit_when_the_sweep_is_killed(tmp_path, short_case2):
+    # SIGKILL leaves no chance to clean up: the workers notice their parent is gone
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    def children(pid):
+        out = []
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                out.append(int(stat.parent.name))
+        return out
+
+    spec = write_spec(tmp_path, short_case2, "[parameters]\nseed = " + str(list(range(60))) + "\n")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "forceimpedance.cli", "sweep", str(spec),
+                             "--out", str(out), "--workers", "2", "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while not list((out / "points").glob("*.json")) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        workers = children(proc.pid)
+        assert len(workers) >= 2, "the sweep's workers did not start"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    deadline = time.monotonic() + 10
+    alive = workers
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.2)
+        alive = [w for w in alive if _running(w)]
+    for w in alive:
+        os.kill(w, signal.SIGKILL)
+    assert not alive, f"workers {alive} outlived the killed sweep by 10 s"

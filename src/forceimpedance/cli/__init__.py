@@ -60,6 +60,9 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
+    except KeyboardInterrupt:
+        print("fic: interrupted", file=sys.stderr)
+        return 130
     except (ForceImpedanceError, OSError) as exc:
         print(f"fic: error: {exc}", file=sys.stderr)
         return 2

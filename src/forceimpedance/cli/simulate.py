@@ -12,6 +12,7 @@ from forceimpedance.plotting.onedof import plot_1dof
 from forceimpedance.plotting.rcid import time_panels
 from forceimpedance.reports.reproduce import reproduce, run_case
 from forceimpedance.sim import Rates
+from forceimpedance.studies import loader
 from forceimpedance.studies.bandwidth import measure_inner_loop
 from forceimpedance.studies.scenario import load, registry
 from forceimpedance.studies.tasks import approach_contact_retract
@@ -42,6 +43,11 @@ def cmd_demo(args) -> int:
 
 
 def cmd_scenarios(args) -> int:
+    if args.show:
+        load(args.show)  # validated; printed as written
+        path, _ = loader.locate(args.show, "scenario")
+        print(path.read_text(encoding="utf-8"), end="")
+        return 0
     for name, desc in registry().items():
         print(f"{name:10s} {desc}")
     return 0
@@ -123,7 +129,10 @@ def add_parsers(sub) -> None:
     sc = sub.add_parser(
         "scenarios",
         help="list the registered scenarios",
-        description="List the scenarios shipped with the package.",
+        description="List the scenarios shipped with the package, or print one to start from.",
+    )
+    sc.add_argument(
+        "--show", metavar="NAME", help="print this scenario's TOML (a start for your own file)"
     )
     sc.set_defaults(func=cmd_scenarios)
     r = sub.add_parser(

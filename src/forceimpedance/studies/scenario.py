@@ -198,10 +198,16 @@ def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
     times = task.get(f"{key}_times", [0.0])
     values = task.get(key, [default_value])
     rates = task.get(f"{key}_rates")
+    # a single number is the one-waypoint list (task.fd=60: a constant 60 N)
+    times, values = ([x] if _is_number(x) else x for x in (times, values))
     times = loader.number_list(f"task.{key}_times", times)
     values = loader.number_list(f"task.{key}", values)
     rates = None if rates is None else loader.number_list(f"task.{key}_rates", rates)
     return Waypoints(tuple(times), tuple(values), None if rates is None else tuple(rates))
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
 def _build_rcid(d: dict) -> RCIDRun:

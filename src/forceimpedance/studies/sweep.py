@@ -28,6 +28,8 @@ import math
 import multiprocessing
 import os
 import sys
+import threading
+import time
 import uuid
 import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -218,6 +220,18 @@ def run_point(scenario: str, index: int, point: dict) -> dict:
     return row
 
 
+def _follow_parent(parent: int) -> None:
+    """In a worker process: exit when the sweep's main process is gone (killed, even by
+    SIGKILL), instead of running on with the pipes held."""
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
 def _atomic_write(path: Path, text: str) -> None:
     # a temporary name of this process's own: two sweeps on one folder never share one
     tmp = path.with_name(f"{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
@@ -325,7 +339,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
             # spawned, not forked: a fork after numba's OpenMP threads have started (the RCID
             # runs in a parallel kernel) can leave the child's thread pool unusable
             ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
+            with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_follow_parent,
+                                     initargs=(os.getpid(),)) as pool:  # fmt: skip
                 futures = [pool.submit(run_point, spec.scenario, i, p) for i, p in todo]
                 for fut in as_completed(futures):
                     store(fut.result())
