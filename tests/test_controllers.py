@@ -188,3 +188,25 @@ def test_negative_or_nan_force_limit_is_a_fault():
     assert o.fault.tolist() == [1.0, 1.0] and np.all(o.acc_ref == 0.0)
     o = c.step([0, 0], [0, 0], [10.0, 10.0], [0, 0], fd=[np.inf, 50.0])  # inf: no limit
     assert o.fault.tolist() == [0.0, 0.0]
+
+
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        ({"fe": None}, "fe must be given"),
+        ({"x": None}, "x must be given"),
+        ({"x": [0.0, 0.0]}, r"x must be a number or 3 numbers \(one per axis\), got \(2,\)"),
+        ({"xd": "abc"}, "xd must be a number or 3 numbers"),
+        ({"health": [np.nan, 0.0, 0.0]}, "health must hold integer bit words 0..63"),
+        ({"health": -1}, "health must hold integer bit words"),
+        ({"health": 64}, "health must hold integer bit words"),
+        ({"health": 2.5}, "health must hold integer bit words"),
+    ],
+)
+def test_step_rejects_missing_or_misshapen_inputs_by_name(kw, message):
+    # a missing force is not 0 N, a wrong health word is not "healthy"
+    c = fi.ForceImpedanceController(T, fi.paper_impedance(3), KF=40.0)
+    args = {"x": 0.0, "v": 0.0, "fe": 10.0, "xd": 0.0, **kw}
+    with pytest.raises(fi.ParameterError, match=message):
+        c.step(**args)
+    assert np.all(c.state_array["age"] == 0.0)  # nothing stepped

@@ -12,6 +12,7 @@ from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.gains import ForceLoop, Impedance
 from forceimpedance.controllers.packing import new_output, new_state, pack
+from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import controller as k
 
 _F8 = np.dtype(np.float64)
@@ -218,12 +219,20 @@ class Controller:
         s["age"] = 0.0
 
     # -- stepping ------------------------------------------------------------------
-    def _vec(self, a, default):
-        if a is None:
-            return default
+    def _vec(self, a, default, name):
         if type(a) is np.ndarray and a.dtype is _F8 and a.shape == self._shape:
             return a  # the real-time path: the caller's own float64 arrays, used as they are
-        return np.broadcast_to(np.asarray(a, dtype=float), self._shape).copy()
+        if a is None:
+            if default is None:
+                raise ParameterError(f"{name} must be given (one value per axis), got None")
+            return default
+        try:
+            return np.broadcast_to(np.asarray(a, dtype=float), self._shape).copy()
+        except (TypeError, ValueError):
+            shape = np.shape(a) if not isinstance(a, str) else "a string"
+            raise ParameterError(
+                f"{name} must be a number or {self.n_axes} numbers (one per axis), got {shape}"
+            ) from None
 
     def step(
         self,
@@ -270,11 +279,19 @@ class Controller:
         """
         z = self._zeros
         fd_default = self._zeros if self.setpoint else self._inf
+        vec = self._vec
+        if health is not None:
+            health = vec(health, z, "health")
+            if not np.all((health >= 0) & (health < 64) & (health == np.floor(health))):
+                raise ParameterError(
+                    f"health must hold integer bit words 0..63 (F_STALE, F_FORCE_SAT, "
+                    f"F_ACT_SAT), got {health.tolist()}"
+                )
         k.controller_step(
             self.params, self._s,
-            self._vec(x, z), self._vec(v, z), self._vec(fe, z),
-            self._vec(xd, z), self._vec(vd, z), self._vec(ad, z), self._vec(fd, fd_default),
-            self._vec(health, z),
+            vec(x, None, "x"), vec(v, None, "v"), vec(fe, None, "fe"), vec(xd, None, "xd"),
+            vec(vd, z, "vd"), vec(ad, z, "ad"), vec(fd, fd_default, "fd"),
+            z if health is None else health,
             self._out,
         )  # fmt: skip
         return self.output
