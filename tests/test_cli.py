@@ -117,6 +117,9 @@ def test_reproduce_writes_fig6_and_metrics(tmp_path, capsys, rcid_run):
             assert m[name][key] == value, (name, key)
     text = (tmp_path / "metrics.md").read_text()
     assert "| hump force <= 1.15 fd | pass |" in text
+    prov = json.loads((tmp_path / "provenance.json").read_text())
+    assert set(prov["scenarios"]) == {"case1", "case2"}
+    assert prov["scenarios"]["case1"]["data"]["seed"] == rcid_run("case1")[1].seed
 
 
 def test_run_with_override_and_bad_override(tmp_path, capsys):
@@ -139,6 +142,19 @@ def test_run_with_override_and_bad_override(tmp_path, capsys):
     )
     data = np.genfromtxt(tmp_path / "case2.csv", delimiter=",", names=True)
     assert len(data) == 600
+    # provenance: the resolved scenario (with the overrides) rebuilds the run that was made
+    prov = json.loads((tmp_path / "case2_provenance.json").read_text())
+    assert prov["forceimpedance"] == fi.__version__ and prov["numpy"]
+    resolved = prov["scenarios"]["case2"]
+    assert resolved["data"]["duration"] == 6.0
+    assert resolved["data"]["metrics"]["force_phase"] == [5.0, 6.0]
+    from forceimpedance.studies.scenario import Scenario, load
+
+    rebuilt = Scenario(resolved["data"], "provenance").build()
+    direct = load("case2").with_overrides(["duration=6.0", "metrics.force_phase=[5.0, 6.0]"])
+    expect = direct.build()
+    same = ("task", "surface", "seed", "KF", "alpha", "device", "rates", "controller")
+    assert all(getattr(rebuilt, f) == getattr(expect, f) for f in same)
     assert main(["run", "case2", "--set", "surface.hardness=1", "--out", str(tmp_path)]) == 2
     assert "unknown key 'hardness'" in capsys.readouterr().err
 

@@ -14,6 +14,7 @@ from forceimpedance.reports.reproduce import reproduce, run_case
 from forceimpedance.sim import Rates
 from forceimpedance.studies import loader
 from forceimpedance.studies.bandwidth import measure_inner_loop
+from forceimpedance.studies.provenance import provenance
 from forceimpedance.studies.scenario import load, registry
 from forceimpedance.studies.tasks import approach_contact_retract
 
@@ -61,6 +62,7 @@ def cmd_run(args) -> int:
     time_panels(res, out / f"{sc.name}.png", sc.name)
     metrics["wall_time_s"] = res.meta["wall_time_s"]
     (out / f"{sc.name}_metrics.json").write_text(json.dumps(metrics, indent=2))
+    (out / f"{sc.name}_provenance.json").write_text(json.dumps(provenance([sc]), indent=2))
     for k, val in metrics.items():
         print(f"{k}: {val:.6g}" if isinstance(val, float) else f"{k}: {val}")
     print(f"wrote {out / (sc.name + '.csv')}, {out / (sc.name + '.png')} and the metrics")

@@ -12,6 +12,7 @@ from forceimpedance.sim.rcid import RCIDRun, simulate_rcid
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.studies.acceptance import ACCEPTANCE
 from forceimpedance.studies.metrics import scenario_metrics
+from forceimpedance.studies.provenance import provenance
 from forceimpedance.studies.scenario import Scenario, load
 
 
@@ -58,8 +59,9 @@ def reproduce(out: str | Path, overrides: Sequence[str] = ()) -> dict:
     """Run both cases of Fig. 6, write its panels, CSVs and the metrics report.
 
     Writes ``fig6a.png`` .. ``fig6f.png``, ``case<n>_time.png``, ``case<n>.csv``,
-    ``metrics.json`` and ``metrics.md`` (the metrics and the acceptance checks of
-    :data:`CHECKS`) into ``out``.
+    ``metrics.json``, ``metrics.md`` (the metrics and the acceptance lines of
+    :data:`forceimpedance.studies.acceptance.ACCEPTANCE`) and ``provenance.json`` (what made
+    them: versions, command, the resolved scenarios) into ``out``.
 
     Parameters
     ----------
@@ -83,12 +85,14 @@ def reproduce(out: str | Path, overrides: Sequence[str] = ()) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     metrics = {}
+    resolved = []
     lines = ["# Reproduction of the paper's Fig. 6", ""]
     for name, letters, title in (
         ("case1", "abc", "force limited impedance control"),
         ("case2", "def", "position limited force control"),
     ):
         sc, run, res, m = run_case(name, overrides)
+        resolved.append(sc)
         fig6_panels(res, out, letters, title)
         time_panels(res, out / f"{name}_time.png", f"{name}: {title}")
         res.to_csv(out / f"{name}.csv", every=2)
@@ -106,4 +110,5 @@ def reproduce(out: str | Path, overrides: Sequence[str] = ()) -> dict:
     tmp.write_text(json.dumps(metrics, indent=2, allow_nan=False))
     tmp.replace(out / "metrics.json")
     (out / "metrics.md").write_text("\n".join(lines))
+    (out / "provenance.json").write_text(json.dumps(provenance(resolved), indent=2))
     return metrics
