@@ -282,7 +282,7 @@ class Controller:
         vec = self._vec
         if health is not None:
             health = vec(health, z, "health")
-            if not np.all((health >= 0) & (health < 64) & (health == np.floor(health))):
+            if not k.health_words_valid(health):
                 raise ParameterError(
                     f"health must hold integer bit words 0..63 (F_STALE, F_FORCE_SAT, "
                     f"F_ACT_SAT), got {health.tolist()}"

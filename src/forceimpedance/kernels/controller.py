@@ -95,6 +95,16 @@ FORM_PARALLEL = 3  # Chiaverini-Sciavicco: PD position loop plus PI force loop
 FORM_TRACKING = 4  # force-tracking impedance: impedance about an adapted reference
 
 
+@kernel
+def health_words_valid(health):
+    """Whether every entry of ``health`` is an integer bit word 0..63 (NaN is not)."""
+    for i in range(health.shape[0]):
+        h = health[i]
+        if not (0.0 <= h < 64.0 and h == math.floor(h)):
+            return False
+    return True
+
+
 @inline_kernel
 def copy_state(src, dst):
     """Copy one ``STATE`` record into another."""

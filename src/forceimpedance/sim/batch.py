@@ -319,7 +319,7 @@ def prepare_batch(
     # position, no noise, share one row of the signal tables
     x_groups: dict = {}
     f_groups: dict = {}
-    xe_groups: dict = {}
+    flat_rows: dict = {}  # surface position -> its row of xe (surfaces without offset)
     ref_row = np.empty(n, dtype=np.int64)
     fd_row = np.empty(n, dtype=np.int64)
     xe_row = np.empty(n, dtype=np.int64)
@@ -341,13 +341,13 @@ def prepare_batch(
             fd_row[k] = _group(f_groups, np.inf, "fd", k)
         surface = m.surface
         if surface.offset is None:
-            row = _group(xe_groups, surface.position, "xe", k)
-            if row == len(xe_rows):
+            row = flat_rows.get(surface.position)
+            if row is None:
+                row = flat_rows[surface.position] = len(xe_rows)
                 xe_rows.append(np.full(n_ctrl, surface.position))
         else:
             row = len(xe_rows)
             xe_rows.append(surface.position_at(tc))
-            xe_groups[("profile", k)] = (row, None, [k])
         xe_row[k] = row
         sensor = m.force_sensor
         if sensor is not None and sensor.noise != 0.0:

@@ -201,11 +201,54 @@ def number(name: str, value: object, finite: bool = True) -> float:
     ParameterError
         If ``value`` is not a number (or not finite when required).
     """
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_number(value):
         raise ParameterError(f"{name} must be a number, got {value!r}")
     out = float(value)
     if finite and not math.isfinite(out):
         raise ParameterError(f"{name} must be finite, got {out!r}")
+    return out
+
+
+def is_number(value: object) -> bool:
+    """Whether ``value`` is a TOML integer or float (a boolean is not).
+
+    Parameters
+    ----------
+    value : object
+        The TOML value.
+    """
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def positive(name: str, value: object) -> float:
+    """:func:`number`, finite and > 0.
+
+    Parameters
+    ----------
+    name : str
+        The value's name, for the error.
+    value : object
+        The TOML value.
+    """
+    out = number(name, value)
+    if not out > 0.0:
+        raise ParameterError(f"{name} must be > 0, got {out!r}")
+    return out
+
+
+def nonnegative(name: str, value: object) -> float:
+    """:func:`number`, finite and >= 0.
+
+    Parameters
+    ----------
+    name : str
+        The value's name, for the error.
+    value : object
+        The TOML value.
+    """
+    out = number(name, value)
+    if out < 0.0:
+        raise ParameterError(f"{name} must be >= 0, got {out!r}")
     return out
 
 

@@ -199,15 +199,11 @@ def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
     values = task.get(key, [default_value])
     rates = task.get(f"{key}_rates")
     # a single number is the one-waypoint list (task.fd=60: a constant 60 N)
-    times, values = ([x] if _is_number(x) else x for x in (times, values))
+    times, values = ([x] if loader.is_number(x) else x for x in (times, values))
     times = loader.number_list(f"task.{key}_times", times)
     values = loader.number_list(f"task.{key}", values)
     rates = None if rates is None else loader.number_list(f"task.{key}_rates", rates)
     return Waypoints(tuple(times), tuple(values), None if rates is None else tuple(rates))
-
-
-def _is_number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
 def _build_rcid(d: dict) -> RCIDRun:
@@ -233,8 +229,8 @@ def _build_rcid(d: dict) -> RCIDRun:
             if "z_tip_home" not in task_d
             else loader.number("task.z_tip_home", task_d["z_tip_home"])
         ),
-        fd_tangential=_nonnegative("task.fd_tangential", task_d.get("fd_tangential", 100.0)),
-        fd_torque=_nonnegative("task.fd_torque", task_d.get("fd_torque", 5.0)),
+        fd_tangential=loader.nonnegative("task.fd_tangential", task_d.get("fd_tangential", 100.0)),
+        fd_torque=loader.nonnegative("task.fd_torque", task_d.get("fd_torque", 5.0)),
         duration=duration,
     )
     device = RCIDParams(**{k: c(**d.get(k, {})) for k, c in DEVICE_SECTIONS.items()})
@@ -250,23 +246,9 @@ def _build_rcid(d: dict) -> RCIDRun:
         rates=rates,
         device=device,
         seed=seed,
-        penetration_limit=_positive("penetration_limit", d.get("penetration_limit", 5e-3)),
+        penetration_limit=loader.positive("penetration_limit", d.get("penetration_limit", 5e-3)),
         controller=_controller(d.get("controller", "force_impedance")),
     )
-
-
-def _positive(name: str, value) -> float:
-    out = loader.number(name, value)
-    if not out > 0.0:
-        raise ParameterError(f"{name} must be > 0, got {out!r}")
-    return out
-
-
-def _nonnegative(name: str, value) -> float:
-    out = loader.number(name, value)
-    if out < 0.0:
-        raise ParameterError(f"{name} must be >= 0, got {out!r}")
-    return out
 
 
 METRIC_KINDS = ("case1", "case2")  # no kind: the generic metrics
