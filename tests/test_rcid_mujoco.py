@@ -1,0 +1,275 @@
+"""The RCID against MuJoCo: the same multibody system written as MJCF
+(:mod:`forceimpedance.plants.rcid.mjcf`), its accelerations and its steady contact force.
+
+Needs the optional ``mujoco`` package (skipped without it). What the figures are and what
+limits them: docs/rcid.md, "Cross-check against MuJoCo".
+"""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import forceimpedance as fi
+from forceimpedance.plants.rcid import mjcf
+from forceimpedance.plants.rcid.device import RCID, Pose
+from forceimpedance.plants.rcid.params import MassProperties, RCIDParams
+
+mujoco = pytest.importorskip("mujoco")
+
+
+def test_import_leaves_mujoco_unloaded():
+    code = ("import sys, forceimpedance, forceimpedance.plants.rcid.mjcf; "
+            "print('mujoco' in sys.modules)")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)  # fmt: skip
+    assert out.stdout.strip() == "False"
+
+
+def test_options_reject_bad_values():
+    with pytest.raises(fi.ParameterError, match="integrator must be one of"):
+        mjcf.MujocoOptions(integrator="leapfrog")
+    with pytest.raises(fi.ParameterError, match="solimp must be 5 values"):
+        mjcf.MujocoOptions(solimp=(0.9, 1.0, 1e-3, 0.5, 2.0))
+    with pytest.raises(fi.ParameterError, match="solref must be 2 positive values"):
+        mjcf.MujocoOptions(solref=(-1.0, 1.0))
+    with pytest.raises(fi.ParameterError, match="timestep"):
+        mjcf.MujocoOptions(timestep=0.0)
+
+
+@pytest.fixture(scope="module")
+def device():
+    return RCID()
+
+
+def random_state(dev, rng, speed=1.0):
+    """A pose within the legs' stroke, a twist of up to 0.1 m/s and 1 rad/s per axis times
+    ``speed``, and leg forces of up to 50 N."""
+    pose = Pose.from_rotvec(dev.home.position + rng.uniform(-1, 1, 3) * 8e-3,
+                            rng.uniform(-1, 1, 3) * 0.05)  # fmt: skip
+    v = speed * rng.uniform(-1, 1, 3) * 0.1
+    w = speed * rng.uniform(-1, 1, 3) * 1.0
+    return pose, v, w, rng.uniform(-1, 1, 6) * 50.0
+
+
+def worst_relative_error(dev, params, options, rng, n, speed):
+    model = mjcf.build_model(params, options)
+    data = mujoco.MjData(model)
+    worst = 0.0
+    for _ in range(n):
+        pose, v, w, f = random_state(dev, rng, speed)
+        closure = mjcf.set_state(model, data, params, pose.position, pose.quaternion, v, w)
+        assert closure < 1e-12  # the legs' joints close every loop at the pose
+        mjcf.set_leg_force(model, data, f)
+        mujoco.mj_forward(model, data)
+        ours = dev.acceleration(pose, v, w, leg_force=f)
+        theirs = mjcf.platform_acceleration(data)
+        worst = max(worst, np.linalg.norm(theirs - ours) / np.linalg.norm(ours))
+    return worst
+
+
+@pytest.mark.parametrize("speed", [0.0, 1.0, 10.0])
+def test_platform_acceleration_matches_mujoco(device, rng, speed):
+    # MuJoCo's loop closures are soft: at a state that satisfies them, its solution keeps
+    # (1 - dmax) of the closures' unconstrained acceleration, 1e-4 at the largest impedance
+    # MuJoCo allows (0.9999). Measured: 5.6e-5 at every speed (docs/rcid.md), so 1e-4 is
+    # the bound of that softness, well inside the issue's 1e-3. Speeds up to 1 m/s and
+    # 10 rad/s check the velocity terms (Coriolis, centripetal, the legs' swing).
+    worst = worst_relative_error(device, device.params, mjcf.MujocoOptions(), rng, 10, speed)
+    assert worst < 1e-4
+
+
+def test_error_scales_with_constraint_softness(device):
+    # The same states at dmax = 0.99 and 0.9999: the error is (1 - dmax) times a factor of
+    # the device, so it falls 100-fold (within 2 %: the factor is the same to round-off).
+    errs = [
+        worst_relative_error(
+            device,
+            device.params,
+            mjcf.MujocoOptions(solimp=(d, d, 1e-3, 0.5, 2.0)),
+            np.random.default_rng(7),
+            5,
+            1.0,
+        )  # fmt: skip
+        for d in (0.99, 0.9999)
+    ]
+    assert errs[0] / errs[1] == pytest.approx(100.0, rel=0.02)
+
+
+def test_exact_constrained_solve_of_mujoco_terms_matches_to_round_off(device, rng):
+    # An independent rigid solution from MuJoCo's own multibody terms: its mass matrix and
+    # bias forces of the open tree, the closures' Jacobian G and G' qdot by central
+    # differences along the motion, solved as one KKT system (hard constraints). What is
+    # left is the legs' axial inertia, which the project's model does not have (1e-9 kg m^2
+    # gives 9e-10 relative, linear in it): 1e-8 bounds it and the differencing error.
+    params = device.params
+    model = mjcf.build_model(params)
+    data = mujoco.MjData(model)
+    eq = mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    for _ in range(5):
+        pose, v, w, f = random_state(device, rng, 1.0)
+        mjcf.set_state(model, data, params, pose.position, pose.quaternion, v, w)
+        mjcf.set_leg_force(model, data, f)
+        mujoco.mj_forward(model, data)
+        mass = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, mass)
+        tau = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
+        rows = data.efc_type[: data.nefc] == eq
+        qpos, qvel = data.qpos.copy(), data.qvel.copy()
+        jacs = []
+        for s in (1e-6, -1e-6):
+            q = qpos.copy()
+            mujoco.mj_integratePos(model, q, qvel, s)
+            data.qpos[:] = q
+            mujoco.mj_forward(model, data)
+            jacs.append(data.efc_J.reshape(data.nefc, model.nv)[rows].copy())
+        data.qpos[:] = qpos
+        mujoco.mj_forward(model, data)
+        g = data.efc_J.reshape(data.nefc, model.nv)[rows]
+        gdot_qdot = (jacs[0] - jacs[1]) / 2e-6 @ qvel
+        nc = g.shape[0]
+        kkt = np.block([[mass, g.T], [g, np.zeros((nc, nc))]])
+        sol = np.linalg.solve(kkt, np.concatenate([tau, -gdot_qdot]))
+        rot = data.xmat[1].reshape(3, 3)
+        rigid = np.concatenate([sol[0:3], rot @ sol[3:6]])
+        ours = device.acceleration(pose, v, w, leg_force=f)
+        assert np.linalg.norm(rigid - ours) / np.linalg.norm(ours) < 1e-8
+
+
+def test_mass_distribution_of_the_legs_matters(rng):
+    # The comparison can fail: MuJoCo with the upper leg's centre of mass moved by 5 mm
+    # (40 -> 45 mm behind the platform joint) against the project's model with 40 mm.
+    dev = RCID()
+    moved = RCIDParams(mass=MassProperties(upper_leg_com=0.045))
+    worst = worst_relative_error(dev, moved, mjcf.MujocoOptions(), rng, 5, 1.0)
+    assert worst > 1e-3
+
+
+# -- the steady contact force of case 1's flat part, in closed loop -------------------------
+
+
+def closed_loop_on_mujoco(run, options, duration):
+    """Case 1's start (approach, then at rest in contact on the flat surface) with MuJoCo's
+    RCID as the plant: the project's force-impedance controller (500 Hz) and its 1 kHz
+    model-based inner loop (the project's M, h, gravity and J, the reference filter, the
+    16-bit DAC and the force limit), ideal sensors (the true pose, twist and contact force),
+    the surface as the same elastic half-space (Ke delta along +z) applied to the tool tip
+    as an external force at every MuJoCo step. Returns the times [s] and the contact
+    force along the normal [N] at every inner tick."""
+    params, dev = run.device, RCID(run.device)
+    geo = params.geometry
+    rtool = geo.tool_offset()
+    model = mjcf.build_model(params, options)
+    data = mujoco.MjData(model)
+    ctrl = fi.ForceImpedanceController(run.rates.controller_dt, run.free, run.contact,
+                                       KF=run.KF, alpha=run.alpha)  # fmt: skip
+    tip_home = geo.home_position() + rtool
+    base_z = run.task.z.values[0] - tip_home[2]  # B in W: the tip at home on the reference
+    ke = run.surface.stiffness
+    surface_b = run.surface.z0 - base_z  # the flat surface's height in B [m]
+    il, act = params.inner_loop, params.actuators
+    rf = 1.0 - math.exp(-il.reference_filter * run.rates.inner_dt)
+    dac = 2.0 * act.force_max / 2**act.dac_bits
+    # start at home, at rest, the legs holding the platform against gravity (as simulate_rcid)
+    _, _, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
+    mjcf.set_state(model, data, params, dev.home.position, dev.home.quaternion,
+                   np.zeros(3), np.zeros(3))  # fmt: skip
+    mjcf.set_leg_force(model, data, np.linalg.solve(jac.T, -grav))
+    n_tick = int(round(duration / run.rates.inner_dt))
+    m_sub = int(round(run.rates.inner_dt / options.timestep))
+    m_ctrl = run.rates.inner_per_controller
+    fd = np.array([run.task.fd_tangential] * 2 + [run.task.fd.values[0]]
+                  + [run.task.fd_torque] * 3)  # fmt: skip
+    xd, vd, ad = np.zeros(6), np.zeros(6), np.zeros(6)
+    afilt = np.zeros(6)
+    acc_ref = np.zeros(6)
+    body = 1  # the platform
+    times, force = np.empty(n_tick), np.empty(n_tick)
+
+    def contact():
+        rot = data.xmat[body].reshape(3, 3)
+        tip = data.qpos[0:3] + rot @ rtool
+        f_tool = np.array([0.0, 0.0, -ke * max(tip[2] - surface_b, 0.0)])
+        data.xfrc_applied[body, 0:3] = f_tool
+        data.xfrc_applied[body, 3:6] = np.cross(rot @ rtool, f_tool)
+        return f_tool
+
+    for k in range(n_tick):
+        t = k * run.rates.inner_dt
+        mujoco.mj_forward(model, data)
+        f_tool = contact()
+        rot = data.xmat[body].reshape(3, 3).copy()
+        pose = Pose(data.qpos[0:3].copy(), data.qpos[3:7].copy())
+        v = data.qvel[0:3].copy()
+        w = rot @ data.qvel[3:6]
+        rt = rot @ rtool
+        fe = np.concatenate([-f_tool, np.zeros(3)])  # the F/T reading: -(force on the tool)
+        times[k], force[k] = t, fe[2]
+        if k % m_ctrl == 0:
+            tc = t
+            for a, ref in ((0, run.task.x), (2, run.task.z)):
+                xd[a], vd[a], ad[a] = (float(np.asarray(s).ravel()[0]) for s in ref.sample(tc))
+            x = np.concatenate([np.array([0.0, 0.0, base_z]) + pose.position + rt,
+                                _rotvec(pose.quaternion)])  # fmt: skip
+            vt = np.concatenate([v + np.cross(w, rt), w])
+            acc_ref = ctrl.step(x, vt, fe, xd, vd, ad, fd).acc_ref.copy()
+        # inner loop: the platform acceleration wanted, then J^T f = M a + h - Q_g - W + J^T c l'
+        ades = np.concatenate([acc_ref[0:3] - np.cross(acc_ref[3:6], rt)
+                               - np.cross(w, np.cross(w, rt)), acc_ref[3:6]])  # fmt: skip
+        afilt += rf * (ades - afilt)
+        mass, bias, grav, jac, ldot = dev.terms(pose, v, w)
+        wrench = np.concatenate([-fe[0:3], -np.cross(rt, fe[0:3])])
+        q = mass @ afilt + bias - grav - wrench + jac.T @ (params.mass.leg_damping * ldot)
+        f = np.clip(np.linalg.solve(jac.T, q), -act.force_max, act.force_max)
+        data.ctrl[:] = np.round(f / dac) * dac
+        for _ in range(m_sub):  # the contact force at each step's own state
+            mujoco.mj_step1(model, data)
+            contact()
+            mujoco.mj_step2(model, data)
+    return times, force
+
+
+def _rotvec(q):
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_quat(np.roll(q, -1)).as_rotvec()
+
+
+# MuJoCo's step for the closed loop: implicitfast (MuJoCo's recommended integrator, the
+# legs' damping implicit), 0.25 ms (the bare contact mode 976 rad/s at w h = 0.24), the
+# closures' time constant twice the step (MuJoCo's floor).
+LOOP_OPTIONS = mjcf.MujocoOptions(integrator="implicitfast", timestep=2.5e-4, solref=(5e-4, 1.0))
+# Case 1 up to the flat part, shortened: the approach from 5 mm above to 0.3 mm into the
+# surface in 0.5 s instead of 2 s, at rest in contact (no sliding: frictionless, the slide
+# does not change the normal force on the flat part), ideal sensors. The loop's slowest
+# mode (the contact displacement x_delta, Kd/Bd = 15 1/s) has settled to 1e-5
+# 0.9 s after the approach.
+SHORT_CASE1 = ["task.z_times=[0.2,0.7,37,39]", "duration=1.7", "sensors.enabled=false"]
+
+
+@pytest.mark.parametrize(("dac_bits", "tol"), [(32, 1e-4), (16, 5e-3)])
+def test_case1_flat_force_on_mujoco_matches_the_project(dac_bits, tol):
+    from forceimpedance.sim.rcid import simulate_rcid
+    from forceimpedance.studies import scenario
+
+    run = scenario.load("case1").with_overrides(
+        SHORT_CASE1 + [f"actuators.dac_bits={dac_bits}"]).build()  # fmt: skip
+    res = simulate_rcid(run)
+    t = res.signals["t"]
+    ours = res.signals["fe_z"][t >= 1.6].mean()
+    times, force = closed_loop_on_mujoco(run, LOOP_OPTIONS, 1.7)
+    theirs = force[times >= 1.6].mean()
+    kd, ke = run.contact.K[2], run.surface.stiffness
+    prediction = kd * ke / (kd + ke) * run.task.z.values[1]  # 49.54 N
+    # 32-bit DAC: the steady state is a static equilibrium, where MuJoCo's soft closures
+    # cost nothing but a 1e-9 m stretch; measured 4e-6 relative (the inner loop's residual
+    # acceleration 1e-6 m/s^2 times Md). 1e-4 leaves room for the solver's tolerance.
+    # 16-bit DAC (the paper's device): the leg commands move in 7.6 mN steps, a dead band
+    # of a few mm/s^2 in the platform's acceleration that Md = 200 kg turns into a few
+    # tenths of a newton, so the two plants come to rest at different points of the band
+    # (measured 0.16 % here, -0.24 % to +0.24 % over MuJoCo steps of 0.1 to 0.5 ms; the
+    # project itself sits 0.35 % below the prediction). 0.5 % is the issue's bound.
+    assert theirs == pytest.approx(ours, rel=tol)
+    assert ours == pytest.approx(prediction, rel=tol if dac_bits == 32 else 1e-2)
