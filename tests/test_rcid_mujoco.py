@@ -5,9 +5,9 @@ Needs the optional ``mujoco`` package (skipped without it). What the figures are
 limits them: docs/rcid.md, "Cross-check against MuJoCo".
 """
 
+import ast
 import math
-import subprocess
-import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,12 +20,20 @@ from forceimpedance.plants.rcid.params import MassProperties, RCIDParams
 mujoco = pytest.importorskip("mujoco")
 
 
-def test_import_leaves_mujoco_unloaded():
-    code = ("import sys, forceimpedance, forceimpedance.plants.rcid.mjcf; "
-            "print('mujoco' in sys.modules)")  # fmt: skip
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)  # fmt: skip
-    assert out.stdout.strip() == "False"
+def test_generator_imports_mujoco_only_when_compiling():
+    # MuJoCo is an optional extra: the module's top level (what ``import`` runs) must not
+    # import it, only the functions that compile or drive a model (parsed, not imported:
+    # this process has MuJoCo loaded already).
+    tree = ast.parse(Path(mjcf.__file__).read_text())
+    top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
+    names = [a.name for n in top for a in n.names] + [
+        n.module for n in top if isinstance(n, ast.ImportFrom)
+    ]
+    assert not [n for n in names if n and n.split(".")[0] == "mujoco"]
+    inside = {f.name for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)
+              and any(isinstance(n, ast.Import) and n.names[0].name == "mujoco"
+                      for n in ast.walk(f))}  # fmt: skip
+    assert inside == {"build_model", "set_state"}
 
 
 def test_options_reject_bad_values():
@@ -37,6 +45,26 @@ def test_options_reject_bad_values():
         mjcf.MujocoOptions(solref=(-1.0, 1.0))
     with pytest.raises(fi.ParameterError, match="timestep"):
         mjcf.MujocoOptions(timestep=0.0)
+
+
+def test_compiled_model_has_the_devices_bodies():
+    params = RCIDParams(mass=MassProperties(platform_mass=1.7, upper_leg_com=0.035))
+    model = mjcf.build_model(params)
+    m = params.mass
+    assert (model.nq, model.nv, model.nu, model.neq) == (7 + 18, 6 + 18, 6, 6)
+    platform = model.body("platform")
+    assert platform.mass[0] == m.platform_mass
+    np.testing.assert_allclose(platform.inertia, m.platform_inertia, rtol=1e-12)
+    np.testing.assert_allclose(platform.ipos, 0.0, atol=1e-15)  # P's origin is the CoM
+    lengths = RCID(params).home_lengths
+    for i in range(6):
+        lower, upper = model.body(f"leg{i}_lower"), model.body(f"leg{i}_upper")
+        assert (lower.mass[0], upper.mass[0]) == (m.lower_leg_mass, m.upper_leg_mass)
+        assert lower.ipos[2] == pytest.approx(m.lower_leg_com, abs=1e-15)
+        assert upper.ipos[2] == pytest.approx(lengths[i] - m.upper_leg_com, abs=1e-15)
+        assert model.joint(f"leg{i}_slide").id == model.actuator(f"leg{i}").trnid[0]
+        assert model.dof_damping[model.joint(f"leg{i}_slide").dofadr[0]] == m.leg_damping
+    assert model.opt.gravity[2] == params.gravity
 
 
 @pytest.fixture(scope="module")
@@ -154,7 +182,7 @@ def closed_loop_on_mujoco(run, options, duration):
     """Case 1's start (approach, then at rest in contact on the flat surface) with MuJoCo's
     RCID as the plant: the project's force-impedance controller (500 Hz) and its 1 kHz
     model-based inner loop (the project's M, h, gravity and J, the reference filter, the
-    16-bit DAC and the force limit), ideal sensors (the true pose, twist and contact force),
+    device's DAC and force limit), ideal sensors (the true pose, twist and contact force),
     the surface as the same elastic half-space (Ke delta along +z) applied to the tool tip
     as an external force at every MuJoCo step. Returns the times [s] and the contact
     force along the normal [N] at every inner tick."""
@@ -193,7 +221,7 @@ def closed_loop_on_mujoco(run, options, duration):
         tip = data.qpos[0:3] + rot @ rtool
         f_tool = np.array([0.0, 0.0, -ke * max(tip[2] - surface_b, 0.0)])
         data.xfrc_applied[body, 0:3] = f_tool
-        data.xfrc_applied[body, 3:6] = np.cross(rot @ rtool, f_tool)
+        data.xfrc_applied[body, 3:6] = _cross(rot @ rtool, f_tool)
         return f_tool
 
     for k in range(n_tick):
@@ -208,19 +236,18 @@ def closed_loop_on_mujoco(run, options, duration):
         fe = np.concatenate([-f_tool, np.zeros(3)])  # the F/T reading: -(force on the tool)
         times[k], force[k] = t, fe[2]
         if k % m_ctrl == 0:
-            tc = t
             for a, ref in ((0, run.task.x), (2, run.task.z)):
-                xd[a], vd[a], ad[a] = (float(np.asarray(s).ravel()[0]) for s in ref.sample(tc))
+                xd[a], vd[a], ad[a] = (float(np.asarray(s).ravel()[0]) for s in ref.sample(t))
             x = np.concatenate([np.array([0.0, 0.0, base_z]) + pose.position + rt,
                                 _rotvec(pose.quaternion)])  # fmt: skip
-            vt = np.concatenate([v + np.cross(w, rt), w])
+            vt = np.concatenate([v + _cross(w, rt), w])
             acc_ref = ctrl.step(x, vt, fe, xd, vd, ad, fd).acc_ref.copy()
         # inner loop: the platform acceleration wanted, then J^T f = M a + h - Q_g - W + J^T c l'
-        ades = np.concatenate([acc_ref[0:3] - np.cross(acc_ref[3:6], rt)
-                               - np.cross(w, np.cross(w, rt)), acc_ref[3:6]])  # fmt: skip
+        ades = np.concatenate([acc_ref[0:3] - _cross(acc_ref[3:6], rt)
+                               - _cross(w, _cross(w, rt)), acc_ref[3:6]])  # fmt: skip
         afilt += rf * (ades - afilt)
         mass, bias, grav, jac, ldot = dev.terms(pose, v, w)
-        wrench = np.concatenate([-fe[0:3], -np.cross(rt, fe[0:3])])
+        wrench = np.concatenate([-fe[0:3], -_cross(rt, fe[0:3])])
         q = mass @ afilt + bias - grav - wrench + jac.T @ (params.mass.leg_damping * ldot)
         f = np.clip(np.linalg.solve(jac.T, q), -act.force_max, act.force_max)
         data.ctrl[:] = np.round(f / dac) * dac
@@ -229,6 +256,12 @@ def closed_loop_on_mujoco(run, options, duration):
             contact()
             mujoco.mj_step2(model, data)
     return times, force
+
+
+def _cross(a, b):
+    """a x b of two 3-vectors (numpy's cross costs 70 us a call, most of the loop)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])  # fmt: skip
 
 
 def _rotvec(q):
