@@ -165,11 +165,11 @@ def flat_force(option_sets):
             .build()
         )
         res = simulate_rcid(run)
-        ours = float(res.signals["fe_z"][res.signals["t"] >= 1.6].mean())
+        ours = float(res.signals["fe_z"][res.signals["t"] >= 1.2].mean())
         row = {"project_N": ours}
         for name, o in option_sets.items():
-            times, force = closed_loop_on_mujoco(run, o, 1.7)
-            row[name] = float(force[times >= 1.6].mean() / ours - 1.0)
+            times, force = closed_loop_on_mujoco(run, o, 1.3)
+            row[name] = float(force[times >= 1.2].mean() / ours - 1.0)
         out[f"dac_{bits}bit"] = row
     return out
 
