@@ -30,15 +30,14 @@ from forceimpedance.sim.onedof import simulate_1dof
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.rcid import simulate_rcid
 from forceimpedance.sim.reference import Waypoints
-from forceimpedance.studies import loader, scenario
+from forceimpedance.studies import loader, scenario, schema
 from forceimpedance.studies.metrics import contact_metrics
 
-CASE_KEYS_1DOF = {
-    "stiffness", "surface_position", "approach_speed", "depth", "fd", "noise", "retract_at",
-    "duration", "steady", "free", "offset_times", "offset", "bilateral", "start",
-}  # fmt: skip
-CASE_KEYS_COMMON = {"name", "description", "plant", "quick", "steady", "free"}
-CASE_KEYS_RCID = {"scenario", "set"}
+# the allowed keys, from the one table of keys (which the format reference is made of)
+CASE_KEYS_1DOF = schema.SUITE_CASE_1DOF.names() | {"steady", "free"}
+CASE_KEYS_COMMON = schema.SUITE_CASE.names()
+CASE_KEYS_RCID = schema.SUITE_CASE_RCID.names()
+SUITE_KEYS = schema.SUITE_TOP.names()
 T_START = 0.2  # s, when the approach starts
 RETRACT_SPEED = 0.01  # m/s
 
@@ -91,7 +90,7 @@ def load_suite(name: str | Path = "contact") -> list[Case]:
         is no case.
     """
     data, label = loader.read(name, "suite")
-    loader.check_keys(data, {"name", "description", "defaults", "case"}, label)
+    loader.check_keys(data, SUITE_KEYS, label)
     defaults = data.get("defaults", {})
     if not isinstance(defaults, dict):
         raise ParameterError(f"defaults in {label} must be a table, got {defaults!r}")

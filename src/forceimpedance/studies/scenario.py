@@ -10,7 +10,7 @@ is checked, an unknown one is an error listing the allowed names. Dotted overrid
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 from forceimpedance.controllers import CONTROLLERS
@@ -24,44 +24,20 @@ from forceimpedance.controllers.gains import (
     Impedance,
 )
 from forceimpedance.errors import ParameterError
-from forceimpedance.plants.rcid.params import (
-    Actuators,
-    Geometry,
-    MassProperties,
-    Observer,
-    RCIDParams,
-    Sensors,
-)
-from forceimpedance.plants.rcid.params import InnerLoop as RCIDInnerLoop
+from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.surface import Surface
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.rcid import RCIDRun, RCIDTask
 from forceimpedance.sim.reference import Waypoints
-from forceimpedance.studies import loader
+from forceimpedance.studies import loader, schema
 
-TOP_KEYS = {"name", "description", "plant", "duration", "seed", "penetration_limit", "controller"}
-GAIN_KEYS = {"Md", "Bd", "Kd", "Mx", "Bx", "Kx", "Mf", "Bf", "Kf", "KF", "alpha"}
-TASK_KEYS = {
-    "x_times", "x", "x_rates", "z_times", "z", "z_rates", "fd_times", "fd",
-    "z_tip_home", "fd_tangential", "fd_torque",
-}  # fmt: skip
-METRIC_KEYS = {"kind", "force_phase"}
-DEVICE_SECTIONS = {
-    "geometry": Geometry,
-    "mass": MassProperties,
-    "actuators": Actuators,
-    "sensors": Sensors,
-    "inner_loop": RCIDInnerLoop,
-    "observer": Observer,
-}
-SECTIONS = {
-    "rates": {f.name for f in fields(Rates)},
-    "gains": GAIN_KEYS,
-    "surface": {f.name for f in fields(Surface)},
-    "task": TASK_KEYS,
-    "metrics": METRIC_KEYS,
-    **{k: {f.name for f in fields(c)} for k, c in DEVICE_SECTIONS.items()},
-}
+# the allowed keys, from the one table of keys (which the format reference is made of)
+TOP_KEYS = schema.SCENARIO_TOP.names()
+GAIN_KEYS = schema.SCENARIO_GAINS.names()
+TASK_KEYS = schema.SCENARIO_TASK.names()
+METRIC_KEYS = schema.SCENARIO_METRICS.names()
+DEVICE_SECTIONS = schema.DEVICE_SECTIONS
+SECTIONS = {name: table.names() for name, table in schema.SCENARIO_SECTIONS.items()}
 PLANTS = ("rcid",)
 
 

@@ -1,0 +1,487 @@
+"""The keys of the data files, in one table: scenario, compare suite and sweep spec.
+
+Every table of a data file is a :class:`Table` of :class:`Key` entries (name, type, unit,
+default, meaning). The readers take their allowed keys from here
+(:mod:`forceimpedance.studies.scenario`, :mod:`forceimpedance.studies.compare`), and the file
+format reference of the documentation is generated from it (:func:`markdown`), so the two
+cannot drift. The sections that build a parameter object (``[rates]``, ``[surface]`` and the
+RCID's device sections) are read off that object's dataclass: its fields are the keys, its
+defaults the defaults, and its numpydoc ``Parameters`` section gives each key's type, unit (the
+``[...]`` of the description) and meaning.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import math
+import re
+from dataclasses import dataclass
+
+from forceimpedance.controllers.factory import CONTROLLERS
+from forceimpedance.controllers.gains import (
+    DEFAULT_ALPHA,
+    PAPER_BD,
+    PAPER_KD,
+    PAPER_KF,
+    PAPER_MD,
+)
+from forceimpedance.plants.rcid.params import (
+    Actuators,
+    Geometry,
+    InnerLoop,
+    MassProperties,
+    Observer,
+    Sensors,
+)
+from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.rates import Rates
+
+
+class Required:
+    """The default of a key that must be given (there is none).
+
+    Parameters
+    ----------
+    where : str
+        Where it may be given instead, for the reference (``"or in [defaults]"``).
+    """
+
+    def __init__(self, where: str = "") -> None:
+        self.where = where
+
+    def __repr__(self) -> str:
+        return "required" + (f" ({self.where})" if self.where else "")
+
+
+class Derived:
+    """A default that is not a constant: another key's value, or one computed by the reader.
+
+    Parameters
+    ----------
+    text : str
+        What the default is, for the reference (``"the value of Md"``).
+    """
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def __repr__(self) -> str:
+        return self.text
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of a table of a data file.
+
+    Parameters
+    ----------
+    name : str
+        The key as written in the file.
+    type : str
+        Its TOML type (``"float"``, ``"list of float"``, ``"string"``, ...).
+    unit : str
+        Its SI unit (``"N/m"``; ``"-"``: dimensionless or not a quantity).
+    default : object
+        The value used when the key is absent: a constant, :class:`Required` or
+        :class:`Derived`.
+    doc : str
+        What it means and the values allowed.
+    """
+
+    name: str
+    type: str
+    unit: str
+    default: object
+    doc: str
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table of a data file and its keys.
+
+    Parameters
+    ----------
+    name : str
+        The table as written in the file (``"[surface]"``; ``"top level"``).
+    doc : str
+        What the table describes.
+    keys : tuple of Key
+        Its keys, in the reference's order.
+    """
+
+    name: str
+    doc: str
+    keys: tuple[Key, ...]
+
+    def names(self) -> set[str]:
+        """The allowed keys of the table.
+
+        Returns
+        -------
+        set of str
+        """
+        return {k.name for k in self.keys}
+
+    def key(self, name: str) -> Key:
+        """The entry of one key.
+
+        Parameters
+        ----------
+        name : str
+            The key.
+
+        Returns
+        -------
+        Key
+
+        Raises
+        ------
+        KeyError
+            If the table has no such key.
+        """
+        for k in self.keys:
+            if k.name == name:
+                return k
+        raise KeyError(name)
+
+
+_UNIT = re.compile(r"\[([^\]]+)\]")
+
+
+def parameter_docs(cls: type) -> dict[str, tuple[str, str]]:
+    """name -> (type, description) of the numpydoc ``Parameters`` section of ``cls``.
+
+    Parameters
+    ----------
+    cls : type
+        A class with a numpydoc docstring (``a, b : float`` entries count for both names).
+
+    Returns
+    -------
+    dict of str to (str, str)
+        The declared type and the description (lines joined by spaces).
+    """
+    lines = inspect.cleandoc(cls.__doc__ or "").splitlines()
+    out: dict[str, tuple[str, str]] = {}
+    inside = False
+    current: list[str] = []
+    for i, line in enumerate(lines):
+        nxt = lines[i + 1].strip() if i + 1 < len(lines) else ""
+        if line.strip() and nxt and set(nxt) == {"-"}:  # a section header
+            inside = line.strip() == "Parameters"
+            current = []
+            continue
+        if not inside or not line.strip() or set(line.strip()) == {"-"}:
+            continue
+        if not line.startswith(" "):
+            names, _, typ = line.partition(" : ")
+            current = [n.strip() for n in names.split(",")]
+            for n in current:
+                out[n] = (typ.strip(), "")
+        else:
+            for n in current:
+                typ, text = out[n]
+                out[n] = (typ, (text + " " + line.strip()).strip())
+    return out
+
+
+def from_dataclass(cls: type, name: str, doc: str) -> Table:
+    """The table of a section read into the dataclass ``cls`` (keys = its fields).
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass whose docstring documents every field (numpydoc, unit in ``[...]``).
+    name : str
+        The section as written in the file (``"[surface]"``).
+    doc : str
+        What the section describes.
+
+    Returns
+    -------
+    Table
+        One key per init field: the declared type, the unit found in the description
+        (``"-"`` when there is none), the field's default.
+    """
+    docs = parameter_docs(cls)
+    keys = []
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        typ, text = docs.get(f.name, ("", ""))
+        m = _UNIT.search(text)
+        unit = m.group(1) if m else "-"
+        text = _UNIT.sub("", text, count=1).replace(" ,", ",").replace(" .", ".").strip()
+        default = f.default if f.default is not dataclasses.MISSING else Required()
+        keys.append(Key(f.name, typ, unit, default, text))
+    return Table(name, doc, tuple(keys))
+
+
+# -- scenario ------------------------------------------------------------------------------
+_SIX = "list of 6 float, or float"
+_AXES = " (6 axes: x, y, z, then the rotations about them; a number applies to all)"
+SCENARIO_TOP = Table(
+    "top level",
+    "Keys outside any section.",
+    (
+        Key("name", "string", "-", Derived("the file's name without .toml"),
+            "Names the run's output files: 1-100 letters, digits, '.', '_' or '-'."),
+        Key("description", "string", "-", "", "One line shown by `fic scenarios`."),
+        Key("plant", "string", "-", "rcid", "The simulated plant: `rcid`."),
+        Key("duration", "float", "s", 10.0, "Simulated time."),
+        Key("seed", "integer", "-", 0, "Seed of the sensor noise, >= 0."),
+        Key("penetration_limit", "float", "m", 5e-3,
+            "Penetration beyond which the run stops as diverged, > 0."),
+        Key("controller", "string", "-", "force_impedance",
+            "The controller: " + ", ".join(f"`{k}`" for k in CONTROLLERS) + "."),
+    ),
+)  # fmt: skip
+SCENARIO_GAINS = Table(
+    "[gains]",
+    "The controller's gains (paper values by default)" + _AXES + ".",
+    (
+        Key("Md", _SIX, "kg; kg m^2", list(PAPER_MD), "Desired inertia of eq. 2, > 0."),
+        Key("Bd", _SIX, "N s/m; N m s/rad", list(PAPER_BD), "Desired damping, > 0."),
+        Key("Kd", _SIX, "N/m; N m/rad", list(PAPER_KD), "Desired stiffness, > 0."),
+        Key("Mx", _SIX, "kg; kg m^2", Derived("the value of Md"),
+            "Free-space inertia (eq. 6)."),
+        Key("Bx", _SIX, "N s/m; N m s/rad", Derived("the value of Bd"), "Free-space damping."),
+        Key("Kx", _SIX, "N/m; N m/rad", Derived("the value of Kd"), "Free-space stiffness."),
+        Key("Mf", _SIX, "kg; kg m^2", Derived("the value of Md"),
+            "Contact inertia (eq. 5)."),
+        Key("Bf", _SIX, "N s/m; N m s/rad", Derived("the value of Bd"), "Contact damping."),
+        Key("Kf", _SIX, "N/m; N m/rad", Derived("the value of Kd"), "Contact stiffness."),
+        Key("KF", _SIX, "1/s", PAPER_KF, "Force-loop integral gain (eq. 8), > 0."),
+        Key("alpha", _SIX, "-", DEFAULT_ALPHA,
+            "Pulling limit factor: the pulling force is limited to -alpha fd, >= 0."),
+    ),
+)  # fmt: skip
+_PROFILE = "a list of numbers, or one number (a one-waypoint list)"
+SCENARIO_TASK = Table(
+    "[task]",
+    "The references, as waypoint profiles (`forceimpedance.Waypoints`): the value is held "
+    "before the first time and after the last, and moves between waypoints along quintic "
+    "blends that reach the listed rates (default: rest). x runs along the surface, z along "
+    "its inward normal (a pushing force is positive).",
+    (
+        Key("x_times", _PROFILE, "s", [0.0], "Waypoint times of the tangential reference."),
+        Key("x", _PROFILE, "m", [0.0], "Tangential tool-tip reference at those times."),
+        Key("x_rates", _PROFILE, "m/s", Derived("rest at every waypoint"),
+            "Its rates at the waypoints."),
+        Key("z_times", _PROFILE, "s", [0.0], "Waypoint times of the normal reference."),
+        Key("z", _PROFILE, "m", [0.0], "Normal tool-tip reference (into the surface: +)."),
+        Key("z_rates", _PROFILE, "m/s", Derived("rest at every waypoint"),
+            "Its rates at the waypoints."),
+        Key("fd_times", _PROFILE, "s", [0.0], "Waypoint times of the force limit."),
+        Key("fd", _PROFILE, "N", [100.0],
+            "Normal force limit (the baselines: the desired force), >= 0."),
+        Key("z_tip_home", "float", "m", Derived("the z reference at t = 0"),
+            "Height of the tip with the RCID at home (the robot carries the base there)."),
+        Key("fd_tangential", "float", "N", 100.0, "Force limit of the tangential axes, >= 0."),
+        Key("fd_torque", "float", "N m", 5.0, "Torque limit of the rotational axes, >= 0."),
+    ),
+)  # fmt: skip
+SCENARIO_METRICS = Table(
+    "[metrics]",
+    "Which metrics `fic run`, `fic reproduce` and `fic sweep` compute.",
+    (
+        Key("kind", "string", "-", Derived("the generic metrics"),
+            "`case1` or `case2`: the metrics of the paper's case (and its acceptance "
+            "checks)."),
+        Key("force_phase", "list of 2 float", "s", Derived("none"),
+            "[t0, t1], t0 < t1: the force-controlled phase of the RMS force error."),
+    ),
+)  # fmt: skip
+DEVICE_SECTIONS = {
+    "geometry": Geometry,
+    "mass": MassProperties,
+    "actuators": Actuators,
+    "sensors": Sensors,
+    "inner_loop": InnerLoop,
+    "observer": Observer,
+}
+_SECTION_DOCS = {
+    "rates": "The three nested periods of the run (each a whole multiple of the one below).",
+    "surface": "The elastic contact surface and its profile, in the task frame.",
+    "geometry": "The RCID's Gough-Stewart geometry.",
+    "mass": "The RCID's masses and inertias.",
+    "actuators": "The voice-coil leg actuators.",
+    "sensors": "Noise (standard deviation) and resolution of the RCID's transducers.",
+    "inner_loop": "The 1 kHz model-based acceleration loop.",
+    "observer": "The velocity observer.",
+}
+SCENARIO_SECTIONS: dict[str, Table] = {
+    "rates": from_dataclass(Rates, "[rates]", _SECTION_DOCS["rates"]),
+    "gains": SCENARIO_GAINS,
+    "surface": from_dataclass(Surface, "[surface]", _SECTION_DOCS["surface"]),
+    "task": SCENARIO_TASK,
+    "metrics": SCENARIO_METRICS,
+    **{k: from_dataclass(c, f"[{k}]", _SECTION_DOCS[k]) for k, c in DEVICE_SECTIONS.items()},
+}
+
+# -- compare suite -------------------------------------------------------------------------
+_WINDOW = "list of 2 float"
+SUITE_TOP = Table(
+    "top level",
+    "Keys outside any case.",
+    (
+        Key("name", "string", "-", Derived("none"), "The suite's name (for the report)."),
+        Key("description", "string", "-", Derived("none"), "One line for the report."),
+        Key("defaults", "table", "-", {}, "Values of the 1-dof case keys for every 1-dof case "
+            "that does not set them (any key of a 1-dof [[case]] except the common ones)."),
+        Key("case", "array of tables", "-", Required(), "The cases, `[[case]]`, at least one."),
+    ),
+)  # fmt: skip
+SUITE_CASE = Table(
+    "[[case]], every plant",
+    "Keys of every case.",
+    (
+        Key("name", "string", "-", Required(),
+            "Unique in the suite; names the case's files (letters, digits, '.', '_', '-')."),
+        Key("description", "string", "-", "", "One line for the report."),
+        Key("plant", "string", "-", "1dof", "`1dof` or `rcid`."),
+        Key("quick", "boolean", "-", False, "Part of the quick subset (`fic compare --quick`)."),
+        Key("steady", _WINDOW, "s", Derived("no steady window"),
+            "[t0, t1]: the window of the steady-force and chatter metrics."),
+        Key("free", _WINDOW, "s", Derived("no free-space window"),
+            "[t0, t1]: the window of the free-space tracking error."),
+    ),
+)  # fmt: skip
+_IN_DEFAULTS = "here or in [defaults]"
+SUITE_CASE_1DOF = Table(
+    "[[case]], plant = \"1dof\"",
+    "The 1-dof plant with an ideal inner loop, the paper's gains, a 500 Hz controller and a "
+    "force sensor with white noise. The reference starts at `start`, approaches from 0.2 s "
+    "at `approach_speed` to `depth`, holds, and withdraws to `start` at 10 mm/s from "
+    "`retract_at`.",
+    (
+        Key("stiffness", "float", "N/m", Required(_IN_DEFAULTS), "Surface stiffness Ke, > 0."),
+        Key("surface_position", "float", "m", Required(_IN_DEFAULTS),
+            "Where the surface is (contact for x beyond it)."),
+        Key("start", "float", "m", Required(_IN_DEFAULTS),
+            "Start of the reference, < depth."),
+        Key("approach_speed", "float", "m/s", Required(_IN_DEFAULTS),
+            "Speed of the approach, > 0."),
+        Key("depth", "float", "m", Required(_IN_DEFAULTS), "Where the reference holds."),
+        Key("fd", "float", "N", Required(_IN_DEFAULTS),
+            "Force limit (the baselines: desired force), >= 0."),
+        Key("noise", "float", "N", Required(_IN_DEFAULTS),
+            "Standard deviation of the force sensor noise, >= 0."),
+        Key("retract_at", "float", "s", Required(_IN_DEFAULTS),
+            "When the withdrawal starts (after the approach)."),
+        Key("duration", "float", "s", Required(_IN_DEFAULTS), "Simulated time."),
+        Key("offset_times", "list of float", "s", [], "Waypoint times of the surface offset."),
+        Key("offset", "list of float", "m", Derived("no offset"),
+            "The surface position's displacement at those times (a moving surface, an edge)."),
+        Key("bilateral", "boolean", "-", False,
+            "The surface bonds to the tool at first contact (pulls as well as pushes)."),
+    ),
+)  # fmt: skip
+SUITE_CASE_RCID = Table(
+    "[[case]], plant = \"rcid\"",
+    "A scenario on the full RCID simulator.",
+    (
+        Key("scenario", "string", "-", Required(), "A registered scenario or a scenario file."),
+        Key("set", "list of string", "-", [],
+            "Overrides `section.key=value`, as `fic run --set`."),
+    ),
+)  # fmt: skip
+
+# -- sweep spec ----------------------------------------------------------------------------
+SWEEP_DISTRIBUTIONS = {
+    "uniform": "uniform on [low, high]",
+    "log_uniform": "log-uniform on [low, high], both > 0",
+    "integers": "integers low..high, both included",
+}
+SWEEP_SPEC = Table(
+    "top level",
+    "A parameter sweep of `fic sweep` over one scenario.",
+    (
+        Key("scenario", "string", "-", Required(), "A registered scenario or a scenario file."),
+        Key("mode", "string", "-", "grid", "`grid` (every combination of the listed values) "
+            "or `monte_carlo` (seeded random draws)."),
+        Key("samples", "integer", "-", Required("monte_carlo"),
+            "Number of draws (`monte_carlo`), >= 1."),
+        Key("seed", "integer", "-", 0, "Seed of the draws (`monte_carlo`), >= 0."),
+        Key("parameters", "table", "-", Required(),
+            "Dotted scenario keys (`\"surface.stiffness\"`, `\"seed\"`) to a non-empty list of "
+            "values (`grid`) or to one distribution `{kind = [low, high]}` (`monte_carlo`): "
+            + "; ".join(f"`{k}`: {v}" for k, v in SWEEP_DISTRIBUTIONS.items()) + "."),
+    ),
+)  # fmt: skip
+
+FORMATS: dict[str, tuple[str, list[Table]]] = {
+    "scenario": (
+        "A run on the RCID (`fic run`, `fic scenarios --show case1`). Sections are optional; "
+        "every key is checked and an unknown one is an error naming the allowed keys. "
+        "`fic run NAME --set section.key=value` overrides any key.",
+        [SCENARIO_TOP, *SCENARIO_SECTIONS.values()],
+    ),
+    "suite": (
+        "The contact benchmark suite of `fic compare` (shipped: `contact`): every case runs "
+        "with every controller.",
+        [SUITE_TOP, SUITE_CASE, SUITE_CASE_1DOF, SUITE_CASE_RCID],
+    ),
+    "sweep spec": (
+        "`fic sweep SPEC --out DIR`: one row of `results.csv` per point (example: "
+        "`examples/sweep_case2.toml`).",
+        [SWEEP_SPEC],
+    ),
+}
+
+
+def _default_text(value: object) -> str:
+    if isinstance(value, (Required, Derived)):
+        return repr(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and math.isinf(value):
+        return "inf"
+    if isinstance(value, str):
+        return f'"{value}"' if value else '""'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_default_text(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{}"
+    return repr(value)
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def markdown(title: str = "File formats") -> str:
+    """The file format reference: one table of keys per table of every data file.
+
+    Parameters
+    ----------
+    title : str
+        The page's title.
+
+    Returns
+    -------
+    str
+        Markdown (MyST) text: per format a heading, and per table its keys with type,
+        unit, default and meaning.
+    """
+    lines = [
+        f"# {title}",
+        "",
+        "Generated from `forceimpedance.studies.schema`, the tables the readers check every "
+        "key against; do not edit by hand. Units are SI; `-` marks a dimensionless value "
+        "or one that is not a quantity. Six-axis values list x, y, z and then the "
+        "rotations (units after the `;`).",
+        "",
+    ]
+    for fmt, (doc, tables) in FORMATS.items():
+        lines += [f"## {fmt[0].upper() + fmt[1:]}", "", doc, ""]
+        for table in tables:
+            lines += [f"### {fmt}: {table.name}", "", table.doc, ""]
+            lines.append("| key | type | unit | default | meaning |")
+            lines.append("| --- | --- | --- | --- | --- |")
+            for k in table.keys:
+                cells = (f"`{k.name}`", k.type, k.unit, _default_text(k.default), k.doc)
+                lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
+            lines.append("")
+    return "\n".join(lines)
