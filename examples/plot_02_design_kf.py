@@ -21,7 +21,6 @@ design in simulation at both ends of the range.
 import os
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 import forceimpedance as fi
 from forceimpedance import analysis

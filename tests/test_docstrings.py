@@ -8,6 +8,12 @@ its ``--help``), ``__main__`` modules and private modules (``_validate``); in ea
 functions and classes defined there whose names do not start with ``_``, and the methods and
 properties those classes define themselves (not inherited, not dunder). A class's
 ``__init__`` parameters (or its dataclass fields) are listed in the class docstring.
+
+Units: every parameter whose declared type is a float (``float``, ``sequence of float``,
+``float or np.ndarray``, ...) states its unit in brackets, in its type or its description
+(``[N/m]``; ``[-]`` when dimensionless). Counts, indices, flags and record arrays are not
+quantities and are not checked. The API reference (docs/api) shows exactly the checked
+modules: ``tests/test_docs.py`` checks that.
 """
 
 from __future__ import annotations
@@ -96,6 +102,41 @@ def parameters(func, skip_first: bool) -> list[str]:
     return [p.name for p in params if p.kind not in varargs]
 
 
+def parameter_entries(doc: str) -> dict[str, tuple[str, str]]:
+    """name -> (declared type, description) of the ``Parameters`` sections of ``doc``."""
+    lines = doc.splitlines()
+    out: dict[str, tuple[str, str]] = {}
+    inside = False
+    current: list[str] = []
+    for i, line in enumerate(lines):
+        nxt = lines[i + 1].strip() if i + 1 < len(lines) else ""
+        if line.strip() and nxt and set(nxt) == {"-"}:
+            inside = line.strip() in SECTION_NAMES
+            current = []
+            continue
+        if not inside or not line.strip() or set(line.strip()) == {"-"}:
+            continue
+        if not line.startswith(" "):
+            names, _, typ = line.partition(" :")
+            current = [n.strip().lstrip("*") for n in names.split(",")]
+            for n in current:
+                out[n] = (typ.strip(), "")
+        else:
+            for n in current:
+                typ, text = out[n]
+                out[n] = (typ, (text + " " + line.strip()).strip())
+    return out
+
+
+def missing_units(doc: str) -> list[str]:
+    """Float-typed parameters of ``doc`` whose type and description name no [unit]."""
+    return [
+        name
+        for name, (typ, text) in parameter_entries(doc).items()
+        if "float" in typ and "[" not in typ and "[" not in text
+    ]
+
+
 def check(qualname: str, doc: str | None, params: list[str]) -> list[str]:
     """Problems of one definition, one line each."""
     if doc is None:
@@ -103,6 +144,9 @@ def check(qualname: str, doc: str | None, params: list[str]) -> list[str]:
     missing = [p for p in params if p not in documented_names(doc)]
     if missing:
         return [f"{qualname}: Parameters section lacks {', '.join(missing)}"]
+    unitless = missing_units(doc)
+    if unitless:
+        return [f"{qualname}: no [unit] for {', '.join(unitless)}"]
     return []
 
 
@@ -206,6 +250,21 @@ def test_checker_flags_what_it_should():
     assert check("undocumented", own_doc(undocumented), parameters(undocumented, False))
     assert check("partial", own_doc(partial), parameters(partial, False)) == [
         "partial: Parameters section lacks b"
+    ]
+
+    def unitless(a, n):
+        """Summary.
+
+        Parameters
+        ----------
+        a : float
+            A stiffness.
+        n : int
+            A count (not a quantity).
+        """
+
+    assert check("unitless", own_doc(unitless), parameters(unitless, False)) == [
+        "unitless: no [unit] for a"
     ]
     assert own_doc(Record) is None  # the generated signature is not a docstring
     assert class_parameters(Record) == ["x"]

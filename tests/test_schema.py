@@ -69,7 +69,8 @@ def test_suite_keys_are_the_schema(tmp_path):
 def test_sweep_spec_keys_are_the_schema(tmp_path):
     got = accepted(sweep.load_spec, write(tmp_path, 'scenario = "case2"\ncolour = 1\n'))
     assert got == schema.SWEEP_SPEC.names()
-    text = 'scenario = "case2"\nmode = "monte_carlo"\nsamples = 2\n[parameters]\n"seed" = {x = [0, 1]}\n'
+    text = 'scenario = "case2"\nmode = "monte_carlo"\nsamples = 2\n'
+    text += '[parameters]\n"seed" = {x = [0, 1]}\n'
     with pytest.raises(ParameterError) as info:
         sweep.load_spec(write(tmp_path, text))
     found = set(re.findall(r"(\w+) = \[low, high\]", str(info.value)))

@@ -32,7 +32,7 @@ class Design:
     KF : float
         The designed gain, the worst-case bound divided by the margin [1/s] (0: none).
     gain_margin : float
-        The requested factor between the worst-case bound and KF.
+        The requested factor [-] between the worst-case bound and KF.
     kf_worst, ke_worst : float
         The smallest sampled-loop bound over the range [1/s] and where it occurs [N/m].
     kf_continuous_worst : float

@@ -4,7 +4,7 @@ The force loop (eq. 8) acts only after the force passes fd, through an integrato
 an impact (an approach, a re-contact after an edge, a step of the reference into the
 surface) the first force peak is the impedance's. In sustained contact with an elastic
 surface, an ideal inner loop and the force loop inactive, one axis of the structured
-controller (Figs. 2 and 4; with equal dynamics also Fig. 1) is linear:
+controller (Figs. 2 and 4; with equal dynamics also Fig. 1) is linear::
 
     states  z = [p, v, xD, vD]   (p = x - xe, the penetration; xD, vD the contact admittance)
     inputs  w = [xd - xe, vd, ad, ve]   (ve: the surface's velocity, for a re-contact)

@@ -28,7 +28,8 @@ def routh_table(coeffs: Sequence[float] | np.ndarray) -> np.ndarray:
     Parameters
     ----------
     coeffs : sequence of float
-        Polynomial coefficients, highest power first (leading zeros are dropped).
+        Polynomial coefficients [any consistent units], highest power first (leading
+        zeros are dropped).
 
     Returns
     -------
@@ -72,7 +73,7 @@ def routh_stable(coeffs: Sequence[float] | np.ndarray) -> bool:
     Parameters
     ----------
     coeffs : sequence of float
-        Polynomial coefficients, highest power first.
+        Polynomial coefficients [any consistent units], highest power first.
 
     Returns
     -------

@@ -8,7 +8,8 @@ where both quadratics in W share a root, i.e. where their resultant
     R = (q4 q1 - q0 q5)^2 - (q4 q3 - q2 q5)(q2 q1 - q0 q3)
 
 vanishes. Every q_i is affine in KF, so ``R`` is a polynomial in KF whose positive roots
-contain the stability boundary (the numeric test in :mod:`.stability` picks the right one).
+contain the stability boundary (the numeric test in
+:mod:`forceimpedance.analysis.stability` picks the right one).
 
 * Equal dynamics: ``R`` has the factor ``Bd (Kd + Ke) - KF Md Ke``, which is eq. 16.
 * Ke -> infinity: the leading coefficient of ``R`` in Ke has the factor

@@ -268,7 +268,7 @@ class Controller:
             Force limit [N], >= 0 (default: none, i.e. +inf; ignored by the impedance
             controllers). For the baselines (``setpoint``) the desired force (default 0).
         health : float or np.ndarray, optional
-            Per-axis bits from the drivers (default 0): ``F_STALE`` 2, no new force sample;
+            Per-axis bits [-] from the drivers (default 0): ``F_STALE`` 2, no new force sample;
             ``F_FORCE_SAT`` 4, force reading at the sensor's range; ``F_ACT_SAT`` 8, an
             actuator at its limit.
 

@@ -310,9 +310,9 @@ class ContactSwitch:
     Parameters
     ----------
     f_on : float
-        |fe| at or above which contact is declared [N], > 0.
+        ``|fe|`` at or above which contact is declared [N], > 0.
     f_off : float
-        |fe| below which contact is declared lost [N], 0 < f_off < f_on.
+        ``|fe|`` below which contact is declared lost [N], 0 < f_off < f_on.
     release : float
         On an axis with fd > 0, the force loop is also released when the reference has
         withdrawn more than this behind the measured position [m], > 0 (the plan leaves the

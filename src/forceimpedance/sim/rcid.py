@@ -95,7 +95,7 @@ class RCIDRun:
     KF : float or tuple
         Force-loop integral gain per axis [1/s].
     alpha : float or tuple
-        Pull limit factor per axis.
+        Pull limit factor per axis [-].
     rates : Rates
         Plant step, inner-loop and controller periods [s].
     device : RCIDParams

@@ -95,9 +95,9 @@ class Waypoints(Profile):
     values : sequence of float
         Values at those times (position [m] or force [N]).
     rates : sequence of float, optional
-        Rates at those times (default 0: rest at every waypoint, minimum-jerk moves); the
-        first and last must be 0. Equal rates with a consistent distance give a segment
-        at constant speed.
+        Rates at those times [the values' unit per s] (default 0: rest at every waypoint,
+        minimum-jerk moves); the first and last must be 0. Equal rates with a consistent
+        distance give a segment at constant speed.
 
     Raises
     ------
@@ -229,7 +229,8 @@ def as_profile(name: str, value: Profile | float) -> Profile:
     name : str
         Name of the argument, for the error message.
     value : Profile or float
-        A profile (returned as it is) or a finite number (made a :class:`Constant`).
+        A profile (returned as it is) or a finite number [the profile's unit] (made a
+        :class:`Constant`).
 
     Returns
     -------

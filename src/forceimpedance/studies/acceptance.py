@@ -18,7 +18,7 @@ class Check:
     metric : str
         Key of the metrics of :func:`forceimpedance.studies.metrics.scenario_metrics`.
     limit : float
-        The bound, in the metric's unit (or a factor of ``relative_to``).
+        The bound [the metric's unit] (or a factor [-] of ``relative_to``).
     relative_to : str, optional
         Key of the metric the limit is a multiple of.
     strict : bool

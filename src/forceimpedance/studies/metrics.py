@@ -17,7 +17,7 @@ CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
 
 
 def tracking_error(r: SimulationResult) -> np.ndarray:
-    """Norm of the tool-tip position error |x - xd| [m] (Fig. 6b/e).
+    """Norm of the tool-tip position error ``|x - xd|`` [m] (Fig. 6b/e).
 
     Parameters
     ----------
@@ -297,7 +297,7 @@ def contact_metrics(
     steady_force_N, steady_force_error_N: mean fe and mean (fe - fd) over the steady
     window; chatter_N: RMS of the force minus its 20 ms moving mean over the steady window;
     beyond_xd_mm: largest (x - xd) in contact; drift_mm: largest tangential error over the
-    steady window (RCID); free_error_mm: largest |x - xd| over the free window;
+    steady window (RCID); free_error_mm: largest ``|x - xd|`` over the free window;
     force_max_N, force_min_N: extremes of fe. Undefined metrics are None.
 
     Parameters
