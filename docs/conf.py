@@ -56,7 +56,6 @@ suppress_warnings = ["myst.header"]
 # -- API reference -------------------------------------------------------------------------
 autodoc_default_options = {"members": True, "member-order": "bysource"}
 autodoc_typehints = "none"  # the numpydoc sections give types (with units)
-autodoc_class_signature = "separated"
 numpydoc_show_class_members = False  # autodoc lists the members itself
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
@@ -72,7 +71,6 @@ sphinx_gallery_conf = {
     "within_subsection_order": "FileNameSortKey",
     "doc_module": ("forceimpedance",),
     "backreferences_dir": str(HERE / "api" / "_backrefs"),
-    "reference_url": {"forceimpedance": None},
     "remove_config_comments": True,
     "abort_on_example_error": True,
     "download_all_examples": False,

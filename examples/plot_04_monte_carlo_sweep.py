@@ -26,7 +26,7 @@ from forceimpedance.studies.sweep import load_spec, run_sweep
 
 # the test suite sets this to run a shortened version (fewer draws)
 QUICK = os.environ.get("FORCEIMPEDANCE_EXAMPLES_QUICK") == "1"
-SAMPLES = 5 if QUICK else 60
+SAMPLES = 5 if QUICK else 40
 
 SPEC = f"""
 scenario = "case2"
