@@ -69,7 +69,8 @@ fd = np.array([100.0, 100.0, 100.0, 5.0, 5.0, 5.0])  # force [N] and torque [N m
 # What the drivers do wrong
 # -------------------------
 # The loop passes the controller a ``health`` word per axis, the bits its drivers know
-# about; the controller adds what it finds itself and returns the sum in ``out.fault``:
+# about; the controller adds what it finds itself and returns the sum in ``out.fault``, per
+# axis (the constants are in :mod:`forceimpedance.kernels.controller`):
 #
 # ====  ===============  ==========================================================
 # bit   name             meaning
@@ -81,8 +82,9 @@ fd = np.array([100.0, 100.0, 100.0, 5.0, 5.0, 5.0])  # force [N] and torque [N m
 #                        bound of the true force
 # 8     ``F_ACT_SAT``    (from the driver) an actuator is at its limit: the force loop's
 #                        integrators are frozen (no windup)
-# 16    ``F_DROPOUT``    stale or invalid for more than ``max_age`` periods: safe stop,
-#                        every axis brakes to rest where it is until fresh data returns
+# 16    ``F_DROPOUT``    stale or invalid for more than ``max_age`` periods in a row:
+#                        safe stop, the axis brakes to rest where it is
+#                        (``acc_ref = -(Bx/Mx) v``) until valid fresh data returns
 # ====  ===============  ==========================================================
 #
 # Here the force sensor misses 3 samples at 1.5 s (ridden through), delivers one NaN at

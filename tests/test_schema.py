@@ -66,6 +66,13 @@ def test_suite_keys_are_the_schema(tmp_path):
     assert got == schema.SUITE_CASE_1DOF.names() | {"steady", "free"}
 
 
+def test_suite_case_defaults(tmp_path):
+    (case,) = compare.load_suite(write(tmp_path, '[[case]]\nname = "a"\n'))
+    for key, got in (("plant", case.plant), ("quick", case.quick),
+                     ("description", case.description)):  # fmt: skip
+        assert got == schema.SUITE_CASE.key(key).default, key
+
+
 def test_sweep_spec_keys_are_the_schema(tmp_path):
     got = accepted(sweep.load_spec, write(tmp_path, 'scenario = "case2"\ncolour = 1\n'))
     assert got == schema.SWEEP_SPEC.names()

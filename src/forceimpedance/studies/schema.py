@@ -329,7 +329,8 @@ SUITE_TOP = Table(
         Key("name", "string", "-", Derived("none"), "The suite's name (for the report)."),
         Key("description", "string", "-", Derived("none"), "One line for the report."),
         Key("defaults", "table", "-", {}, "Values of the 1-dof case keys for every 1-dof case "
-            "that does not set them (any key of a 1-dof [[case]] except the common ones)."),
+            "that does not set them (any key of a 1-dof [[case]] but name, description, plant "
+            "and quick)."),
         Key("case", "array of tables", "-", Required(), "The cases, `[[case]]`, at least one."),
     ),
 )  # fmt: skip
