@@ -163,3 +163,11 @@ def test_reference_lists_every_key():
             section = page.split(f"### {fmt}: {table.name}\n", 1)[1].split("\n### ", 1)[0]
             rows = re.findall(r"^\| `([^`]+)` \|", section, re.M)
             assert rows == [k.name for k in table.keys], table.name
+
+
+def test_force_profile_rates_are_read():
+    # task.fd_rates shapes the force limit's blend between waypoints (it used to be refused)
+    task = {"fd_times": [0.0, 1.0, 2.0], "fd": [0.0, 50.0, 100.0]}
+    rest = Scenario({"task": task}, "rest").build()
+    moving = Scenario({"task": {**task, "fd_rates": [0.0, 50.0, 0.0]}}, "moving").build()
+    assert canon(rest) != canon(moving)

@@ -276,6 +276,8 @@ SCENARIO_TASK = Table(
         Key("fd_times", _PROFILE, "s", [0.0], "Waypoint times of the force limit."),
         Key("fd", _PROFILE, "N", [100.0],
             "Normal force limit (the baselines: the desired force), >= 0."),
+        Key("fd_rates", _PROFILE, "N/s", Derived("rest at every waypoint"),
+            "Its rates at the waypoints."),
         Key("z_tip_home", "float", "m", Derived("the z reference at t = 0"),
             "Height of the tip with the RCID at home (the robot carries the base there)."),
         Key("fd_tangential", "float", "N", 100.0, "Force limit of the tangential axes, >= 0."),
