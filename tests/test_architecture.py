@@ -19,6 +19,7 @@ LAYERS = {
     "errors": 0,
     "_validate": 0.5,
     "kernels": 1,
+    "spatial": 1.5,
     "controllers": 2,
     "plants": 2,
     "sim": 3,

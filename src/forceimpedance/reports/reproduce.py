@@ -8,30 +8,31 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from forceimpedance.plotting.rcid import fig6_panels, time_panels
-from forceimpedance.sim.rcid import RCIDRun, simulate_rcid
+from forceimpedance.sim.arm import ArmRun
+from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.studies.acceptance import ACCEPTANCE
 from forceimpedance.studies.metrics import scenario_metrics
 from forceimpedance.studies.provenance import provenance
-from forceimpedance.studies.scenario import Scenario, load
+from forceimpedance.studies.scenario import Scenario, load, simulate
 
 
 def run_case(
     name: str, overrides: Sequence[str] = ()
-) -> tuple[Scenario, RCIDRun, SimulationResult, dict]:
+) -> tuple[Scenario, RCIDRun | ArmRun, SimulationResult, dict]:
     """Run one of the paper's cases and measure it.
 
     Parameters
     ----------
     name : str
-        A registered scenario (``"case1"``, ``"case2"``).
+        A registered scenario (``"case1"``, ``"case2"``, ``"arm_case1"``, ...) or a file.
     overrides : sequence of str
         ``--set`` assignments applied to the scenario.
 
     Returns
     -------
     scenario : Scenario
-    run : RCIDRun
+    run : RCIDRun or ArmRun
     result : SimulationResult
     metrics : dict
         :func:`~forceimpedance.studies.metrics.scenario_metrics` of the run.
@@ -47,7 +48,7 @@ def run_case(
     if overrides:
         sc = sc.with_overrides(list(overrides))
     run = sc.build()
-    result = simulate_rcid(run)
+    result = simulate(run)
     return sc, run, result, scenario_metrics(result, run, sc.data.get("metrics", {}))
 
 

@@ -28,7 +28,6 @@ from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.onedof.surface import ElasticSurface
 from forceimpedance.sim.onedof import simulate_1dof
 from forceimpedance.sim.rates import Rates
-from forceimpedance.sim.rcid import simulate_rcid
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.studies import loader, scenario
 from forceimpedance.studies.metrics import contact_metrics
@@ -102,7 +101,8 @@ def load_suite(name: str | Path = "contact") -> list[Case]:
     cases = []
     seen = set()
     for i, raw in enumerate(raw_cases):
-        plant = loader.string(f"case[{i}].plant", raw.get("plant", "1dof"), ("1dof", "rcid"))
+        plant = loader.string(f"case[{i}].plant", raw.get("plant", "1dof"),
+                              ("1dof", "rcid", "arm"))  # fmt: skip
         allowed = CASE_KEYS_COMMON | (CASE_KEYS_1DOF if plant == "1dof" else CASE_KEYS_RCID)
         loader.check_keys(raw, allowed, f"case[{i}] of {label} ({plant})")
         name = loader.file_stem(f"case[{i}].name", raw.get("name"))
@@ -257,7 +257,7 @@ def run_rcid_case(
         sc = sc.with_overrides(list(sets))
     run = dataclasses.replace(sc.build(), controller=controller)
 
-    r = simulate_rcid(run, rec_every=2)
+    r = scenario.simulate(run, rec_every=2)
     drift = np.abs(r.tip_x - r.xd_x)
     return r.t, r.fe_z, r.fd, r.tip_z, r.xd_z, drift
 

@@ -255,15 +255,60 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
         If the metric is undefined for this run.
     """
     kind = metrics_spec.get("kind", "")
+    extra = arm_metrics(r, run, kind) if r.meta.get("plant") == "arm" else {}
     if kind == "case1":
-        return case1_metrics(r, run)
+        return {**case1_metrics(r, run), **extra}
     if kind == "case2":
-        return case2_metrics(r, run, metrics_spec.get("force_phase", (0.0, r.t[-1])))
-    return {
+        return {**case2_metrics(r, run, metrics_spec.get("force_phase", (0.0, r.t[-1]))),
+                **extra}  # fmt: skip
+    return {**extra,
         "impact_force_peak_N": impact_peak(r),
         "force_max_N": float(r.fe_z.max()),
         "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
     }
+
+
+CAP_HALF_WIDTH = 1e-3  # m, the hump's top: where its slope is below 7 % of its largest
+
+
+def arm_metrics(r: SimulationResult, run, kind: str) -> dict:
+    """The arm's extra metrics: orientation error while in contact, the force on the
+    hump's top (case 1: the cap, where the surface under the sliding tool is momentarily
+    still, so the limited integrator's ramp lag vanishes), and the identified payload.
+
+    Parameters
+    ----------
+    r : SimulationResult
+        An arm run (:func:`forceimpedance.sim.arm.simulate_arm`).
+    run : ArmRun
+        Its description.
+    kind : str
+        The scenario's metrics kind (``"case1"`` adds the cap).
+
+    Returns
+    -------
+    dict
+        ``orientation_error_max_mrad`` (largest |rotation vector| in contact),
+        ``cap_force_N`` and ``cap_error_pct`` (case 1), ``payload_mass_kg``,
+        ``ft_bias_z_N`` (when compensated).
+    """
+    contact = r.fe_z > CONTACT_N
+    rot = np.sqrt(r.rot_x**2 + r.rot_y**2 + r.rot_z**2)
+    out = {"orientation_error_max_mrad": 1e3 * float(rot[contact].max()) if contact.any()
+           else 0.0}  # fmt: skip
+    if kind == "case1":
+        depth = max(run.task.z.values)
+        top = (np.abs(r.xd_z - depth) < 1e-9) & (
+            np.abs(r.tip_x - run.surface.hump_center) < CAP_HALF_WIDTH
+        )
+        if top.any():
+            cap = float(r.fe_z[top].mean())
+            out["cap_force_N"] = cap
+            out["cap_error_pct"] = 100.0 * (cap - float(r.fd.max())) / float(r.fd.max())
+    if "payload_mass_kg" in r.meta:
+        out["payload_mass_kg"] = float(r.meta["payload_mass_kg"])
+        out["ft_bias_z_N"] = float(r.meta["ft_bias"][2])
+    return out
 
 
 # -- contact metrics of any run (the comparison's) --------------------------------------

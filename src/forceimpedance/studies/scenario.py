@@ -24,6 +24,7 @@ from forceimpedance.controllers.gains import (
     Impedance,
 )
 from forceimpedance.errors import ParameterError
+from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import (
     Actuators,
     Geometry,
@@ -34,8 +35,9 @@ from forceimpedance.plants.rcid.params import (
 )
 from forceimpedance.plants.rcid.params import InnerLoop as RCIDInnerLoop
 from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.arm import ArmRun, simulate_arm
 from forceimpedance.sim.rates import Rates
-from forceimpedance.sim.rcid import RCIDRun, RCIDTask
+from forceimpedance.sim.rcid import RCIDRun, RCIDTask, simulate_rcid
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.studies import loader
 
@@ -61,8 +63,14 @@ SECTIONS = {
     "task": TASK_KEYS,
     "metrics": METRIC_KEYS,
     **{k: {f.name for f in fields(c)} for k, c in DEVICE_SECTIONS.items()},
+    "arm": {f.name for f in fields(ArmParams)},
 }
-PLANTS = ("rcid",)
+#: "arm" and its alias "mujoco": the Kinova Jaco in MuJoCo (optional extra mujoco)
+PLANTS = ("rcid", "arm", "mujoco")
+ARM_PLANTS = ("arm", "mujoco")
+# sections that belong to one plant only
+RCID_ONLY = set(DEVICE_SECTIONS)
+ARM_ONLY = {"arm"}
 
 
 def scenario_dir() -> Path:
@@ -172,12 +180,14 @@ class Scenario:
         _ = out.name
         return out
 
-    def build(self) -> RCIDRun:
+    def build(self) -> RCIDRun | ArmRun:
         """The run this scenario describes (all values validated).
 
         Returns
         -------
-        RCIDRun
+        RCIDRun or ArmRun
+            An :class:`~forceimpedance.sim.arm.ArmRun` when ``plant`` is ``"arm"`` (or
+            ``"mujoco"``).
 
         Raises
         ------
@@ -188,8 +198,13 @@ class Scenario:
         plant = d.get("plant", "rcid")
         if plant not in PLANTS:
             raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+        wrong = (RCID_ONLY if plant in ARM_PLANTS else ARM_ONLY) & set(d)
+        if wrong:
+            raise ParameterError(
+                f"{self.source}: section [{sorted(wrong)[0]}] does not apply to plant {plant!r}"
+            )
         try:
-            return _build_rcid(d)
+            return _build_arm(d) if plant in ARM_PLANTS else _build_rcid(d)
         except TypeError as exc:  # wrong value type reaching a constructor
             raise ParameterError(f"{self.source}: {exc}") from None
 
@@ -206,8 +221,7 @@ def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
     return Waypoints(tuple(times), tuple(values), None if rates is None else tuple(rates))
 
 
-def _build_rcid(d: dict) -> RCIDRun:
-    _check_metrics(d.get("metrics", {}))
+def _gains(d: dict):
     g = d.get("gains", {})
     md, bd, kd = (
         g.get("Md", list(PAPER_MD)),
@@ -218,6 +232,10 @@ def _build_rcid(d: dict) -> RCIDRun:
     free = Impedance(g.get("Mx", md), g.get("Bx", bd), g.get("Kx", kd), "x")
     contact = Impedance(g.get("Mf", md), g.get("Bf", bd), g.get("Kf", kd), "f")
     force_loop = ForceLoop(g.get("KF", PAPER_KF), g.get("alpha", DEFAULT_ALPHA))
+    return free, contact, force_loop
+
+
+def _task(d: dict) -> RCIDTask:
     task_d = d.get("task", {})
     duration = loader.number("duration", d.get("duration", 10.0))
     task = RCIDTask(
@@ -233,6 +251,33 @@ def _build_rcid(d: dict) -> RCIDRun:
         fd_torque=loader.nonnegative("task.fd_torque", task_d.get("fd_torque", 5.0)),
         duration=duration,
     )
+    return task
+
+
+def _build_arm(d: dict) -> ArmRun:
+    _check_metrics(d.get("metrics", {}))
+    free, contact, force_loop = _gains(d)
+    arm = ArmParams(**d.get("arm", {}))
+    rates = Rates(**{"plant_dt": 5e-4, **d.get("rates", {})})
+    return ArmRun(
+        task=_task(d),
+        surface=Surface(**d.get("surface", {})),
+        free=free,
+        contact=contact,
+        KF=tuple(force_loop.KF),
+        alpha=tuple(force_loop.alpha),
+        rates=rates,
+        arm=arm,
+        seed=loader.integer("seed", d.get("seed", 0), minimum=0),
+        penetration_limit=loader.positive("penetration_limit", d.get("penetration_limit", 5e-3)),
+        controller=_controller(d.get("controller", "force_impedance")),
+    )
+
+
+def _build_rcid(d: dict) -> RCIDRun:
+    _check_metrics(d.get("metrics", {}))
+    free, contact, force_loop = _gains(d)
+    task = _task(d)
     device = RCIDParams(**{k: c(**d.get(k, {})) for k, c in DEVICE_SECTIONS.items()})
     rates = Rates(**d.get("rates", {}))
     seed = loader.integer("seed", d.get("seed", 0), minimum=0)
@@ -269,6 +314,26 @@ def _controller(name) -> str:
     if name not in CONTROLLERS:
         raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
     return name
+
+
+def simulate(run: RCIDRun | ArmRun, rec_every: int = 1):
+    """Simulate a built scenario on its plant (:func:`~forceimpedance.sim.rcid.simulate_rcid`
+    or :func:`~forceimpedance.sim.arm.simulate_arm`).
+
+    Parameters
+    ----------
+    run : RCIDRun or ArmRun
+        What :meth:`Scenario.build` returned.
+    rec_every : int
+        Record every ``rec_every``-th inner-loop tick.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    if isinstance(run, ArmRun):
+        return simulate_arm(run, rec_every=rec_every)
+    return simulate_rcid(run, rec_every=rec_every)
 
 
 def load(name_or_path: str | Path) -> Scenario:

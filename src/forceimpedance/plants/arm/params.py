@@ -1,0 +1,125 @@
+"""Parameters of the simulated arm: the Kinova Jaco of dm_control with a tool on a wrist
+force/torque sensor, its two control interfaces and its F/T preprocessing."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from forceimpedance import _validate as v
+from forceimpedance._validate import strict_kwargs
+from forceimpedance.errors import ParameterError
+
+INTERFACES = ("torque", "position")
+
+
+@strict_kwargs
+@dataclass(frozen=True)
+class ArmParams:
+    """The arm, its tool, sensor and interfaces (scenario section ``[arm]``).
+
+    Parameters
+    ----------
+    interface : str
+        ``"torque"``: operational-space inner acceleration loop on joint torques;
+        ``"position"``: the controller's compliant reference through inverse kinematics
+        to a joint position servo.
+    origin_x, origin_z : float
+        Task-frame origin (the surface point at task x = 0) in the base frame [m].
+    tool_mass : float
+        Tool (payload) mass [kg], > 0.
+    tool_com : float
+        Tool centre of mass along the tool axis from the sensor [m], >= 0.
+    tool_com_lateral : float
+        Its lateral offset (tool x) [m].
+    tool_length : float
+        Sensor to tool tip [m], > 0.
+    tip_radius : float
+        Radius of the spherical tip [m], > 0.
+    ft_bias : float
+        Offset of the sensor's force channels (its z) [N].
+    ft_noise, ft_torque_noise : float
+        Noise standard deviation [N], [N m], >= 0.
+    ft_range : float
+        Measuring range of each force channel [N], > 0.
+    ft_filter_hz : float
+        Cut-off of the first-order low-pass on the compensated wrench [Hz], > 0 (inf: none).
+    compensate : bool
+        Tare the bias and subtract the identified tool gravity (False: raw readings).
+    ident_poses : int
+        Static poses for the bias/payload identification, >= 4.
+    ident_samples : int
+        Readings averaged per pose, >= 1.
+    surface_damping : float
+        MuJoCo contact damping of the surface (solref's second entry, [1/s]), >= 0.
+    surface_impedance : float
+        solimp d of the surface contact, in (0, 1).
+    servo_bandwidth : float
+        Position interface: natural frequency of the joint servo [rad/s], > 0.
+    servo_damping : float
+        Its damping ratio, > 0.
+    servo_integral : float
+        Its integral corner as a fraction of the bandwidth, >= 0.
+    torque_limit_scale : float
+        Joint torque limits as a multiple of the Jaco's peak torques (30.5 / 6.8 N m);
+        inf: unlimited.
+    posture_gain : float
+        Null-space posture stiffness [1/s^2] (acts only on redundant arms), >= 0.
+    """
+
+    interface: str = "torque"
+    origin_x: float = 0.35
+    origin_z: float = 0.15
+    tool_mass: float = 1.0
+    tool_com: float = 0.05
+    tool_com_lateral: float = 0.01
+    tool_length: float = 0.12
+    tip_radius: float = 0.003
+    ft_bias: float = 2.0
+    ft_noise: float = 0.1
+    ft_torque_noise: float = 3e-3
+    ft_range: float = 200.0
+    ft_filter_hz: float = 200.0
+    compensate: bool = True
+    ident_poses: int = 8
+    ident_samples: int = 50
+    surface_damping: float = 40.0
+    surface_impedance: float = 0.9
+    servo_bandwidth: float = 300.0
+    servo_damping: float = 0.8
+    servo_integral: float = 0.1
+    torque_limit_scale: float = math.inf
+    posture_gain: float = 25.0
+
+    def __post_init__(self):
+        if self.interface not in INTERFACES:
+            raise ParameterError(
+                f"arm.interface must be one of {', '.join(INTERFACES)}, got {self.interface!r}"
+            )
+        for name in ("origin_x", "origin_z", "tool_com_lateral", "ft_bias"):
+            v.finite(f"arm.{name}", getattr(self, name))
+        for name in ("tool_mass", "tool_length", "tip_radius", "ft_range",
+                     "servo_bandwidth", "servo_damping"):  # fmt: skip
+            v.positive(f"arm.{name}", getattr(self, name))
+        for name in ("ft_filter_hz", "torque_limit_scale"):  # inf: none
+            val = getattr(self, name)
+            if not (isinstance(val, (int, float)) and not isinstance(val, bool) and val > 0):
+                raise ParameterError(f"arm.{name} must be > 0 (inf: none), got {val!r}")
+        for name in ("tool_com", "ft_noise", "ft_torque_noise", "surface_damping",
+                     "servo_integral", "posture_gain"):  # fmt: skip
+            v.nonnegative(f"arm.{name}", getattr(self, name))
+        if not 0.0 < self.surface_impedance < 1.0:
+            raise ParameterError(
+                f"arm.surface_impedance must be in (0, 1), got {self.surface_impedance!r}"
+            )
+        if not isinstance(self.compensate, bool):
+            raise ParameterError(f"arm.compensate must be true or false, got {self.compensate!r}")
+        for name, low in (("ident_poses", 4), ("ident_samples", 1)):
+            val = getattr(self, name)
+            if isinstance(val, bool) or not isinstance(val, int) or val < low:
+                raise ParameterError(f"arm.{name} must be an integer >= {low}, got {val!r}")
+        if self.tip_radius >= self.tool_length:
+            raise ParameterError(
+                f"arm.tip_radius ({self.tip_radius!r} m) must be below arm.tool_length "
+                f"({self.tool_length!r} m)"
+            )
