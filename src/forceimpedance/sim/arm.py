@@ -223,12 +223,16 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
     rates, task, arm = run.rates, run.task, run.arm
     n_inner = int(round(task.duration / rates.inner_dt))
     if n_inner < 2:
-        raise ParameterError(f"duration must cover at least two inner periods, got {task.duration!r}")
+        raise ParameterError(
+            f"duration must cover at least two inner periods, got {task.duration!r}"
+        )
     m_plant, m_ctrl = rates.plant_per_inner, rates.inner_per_controller
     n_ctrl = (n_inner + m_ctrl - 1) // m_ctrl
     xd_all, vd_all, ad_all, fd_all = _references(task, np.arange(n_ctrl) * rates.controller_dt)
+    # the baselines control the normal force only (as on the RCID)
+    normal_only = (False, False, True, False, False, False)
     ctrl = build_controller(run.controller, rates.controller_dt, run.free, run.contact,
-                            KF=run.KF, alpha=run.alpha, force_axes=(False, False, True, False, False, False))  # fmt: skip
+                            KF=run.KF, alpha=run.alpha, force_axes=normal_only)  # fmt: skip
     if ctrl.n_axes != 6:
         raise ParameterError(f"the arm needs 6-axis gains, got {ctrl.n_axes}")
     if ctrl.setpoint:
@@ -265,6 +269,8 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
     mass = np.zeros((nv, nv))
     jac = np.zeros((6, nv))
     jdot = np.zeros((6, nv))
+    minv_jt_t = np.zeros((6, nv))
+    servo_tau = np.zeros(nv)
     lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
     limited = m.actuator_ctrllimited.astype(bool)
     origin = amod.origin
@@ -313,7 +319,7 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
                 reading = np.where(np.arange(6) == 2, np.inf, reading)
             last_reading = reading
         r_s = data.site_xmat[fts].reshape(3, 3)
-        if np.all(np.isfinite(reading)):
+        if math.isfinite(reading.sum()):
             w_s, fsat = ft.step(reading, r_s)
             # to the task frame, about the tcp
             ad_ = wrench_adjoint(R_BT.T @ r_s, R_BT.T @ (data.site_xpos[fts] - p))
@@ -337,21 +343,23 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
                 j_ik = am_.tcp_jacobian(amod, d_ik)
                 v_ref_b = np.r_[R_BT @ out.v_ref[:3], R_BT @ out.v_ref[3:]]
                 qd_cmd = np.linalg.solve(j_ik, v_ref_b)
-        mj.mj_fullM(m, data, mass)
         if position:
             e = q_cmd - data.qpos
             e_int += e * rates.inner_dt
-            tau = mass @ (kp * e + kd * (qd_cmd - qd) + ki * e_int) + data.qfrc_bias
+            mj.mj_mulM(m, data, servo_tau, kp * e + kd * (qd_cmd - qd) + ki * e_int)
+            tau = servo_tau + data.qfrc_bias
         else:
             a_b = np.r_[R_BT @ acc_t[:3], R_BT @ acc_t[3:]]
-            if np.all(np.isfinite(fe_t)):
+            if math.isfinite(fe_t.sum()):
                 fe_b[:3] = R_BT @ fe_t[:3]
                 fe_b[3:] = R_BT @ fe_t[3:]
             mj.mj_jacDot(m, data, jdot[:3], jdot[3:], p, tool_body)
-            minv_jt = np.linalg.solve(mass, jac.T)
+            mj.mj_solveM(m, data, minv_jt_t, jac)  # M^-1 J^T, from MuJoCo's factor of M
+            minv_jt = minv_jt_t.T
             lam = np.linalg.inv(jac @ minv_jt)
             tau = jac.T @ (lam @ (a_b - jdot @ qd) + fe_b) + data.qfrc_bias
             if nv > 6 and arm.posture_gain > 0.0:  # null space: only a redundant arm has one
+                mj.mj_fullM(m, data, mass)
                 jbar = minv_jt @ lam
                 posture = mass @ (arm.posture_gain * (q_post - data.qpos)
                                   - 2.0 * math.sqrt(arm.posture_gain) * qd)  # fmt: skip
@@ -364,19 +372,19 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
         for _ in range(m_plant - 1):
             mj.mj_step(m, data)
         t_mj += time.perf_counter() - t_a
-        if not np.all(np.isfinite(data.qpos)):
+        if not math.isfinite(data.qpos.sum()):
             raise SimulationError(f"arm run stopped at t={k * rates.inner_dt:.4f} s: the plant "
                                   "state became non-finite")  # fmt: skip
         if k % rec_every == 0:
             _record(rec[k // rec_every], k * rates.inner_dt, data, amod, run, x, v, fe_t, out,
                     ctrl.state_array,
                     xd_all[k // m_ctrl], fd_all[k // m_ctrl, 2], tau=clipped)  # fmt: skip
-            pen = rec[k // rec_every, COL["penetration"]]
-            if pen > run.penetration_limit:
-                raise SimulationError(
-                    f"arm run stopped at t={k * rates.inner_dt:.4f} s: the penetration exceeded "
-                    f"{run.penetration_limit * 1e3:g} mm"
-                )
+        # MuJoCo's deepest contact (negative distance), the divergence check
+        if data.nefc and -float(data.efc_pos.min()) > run.penetration_limit:
+            raise SimulationError(
+                f"arm run stopped at t={k * rates.inner_dt:.4f} s: the penetration exceeded "
+                f"{run.penetration_limit * 1e3:g} mm"
+            )
     wall = time.perf_counter() - t0
     if timer is not None:
         timer.mujoco += t_mj
@@ -402,11 +410,14 @@ def _record(row, t, data, amod, run, x, v, fe_t, out, state, xd, fd, tau) -> Non
     row[COL["fe_x"] : COL["fe_z"] + 1] = R_BT.T @ f
     row[COL["xd_x"] : COL["xd_z"] + 1] = xd[:3]
     row[COL["fd"]] = fd
-    row[COL["penetration"]] = tip[2] - float(am_.surface_height(run.surface, tip[0]))
+    row[COL["penetration"]] = -float(data.efc_pos.min()) if data.nefc else 0.0
     row[COL["fault_z"]] = out.fault[2]
-    row[COL["fault_any"]] = float(np.bitwise_or.reduce(out.fault.astype(np.int64)))
+    bits = 0
+    for f in out.fault:
+        bits |= int(f)
+    row[COL["fault_any"]] = bits
     base = COL["fe_meas_x"]
-    row[base : base + 6] = np.nan_to_num(fe_t)
+    row[base : base + 6] = fe_t if math.isfinite(fe_t.sum()) else 0.0
     for j, name in enumerate(("acc_ref", "x_ref")):
         b = COL[f"{name}_x"]
         row[b : b + 6] = (out.acc_ref, out.x_ref)[j]

@@ -119,7 +119,9 @@ class FTPreprocessor:
         if not period > 0.0:
             raise ParameterError(f"period must be > 0, got {period!r}")
         self.payload = payload
-        self.alpha = 1.0 if math.isinf(cutoff_hz) else 1.0 - math.exp(-2 * math.pi * cutoff_hz * period)
+        self.alpha = (
+            1.0 if math.isinf(cutoff_hz) else 1.0 - math.exp(-2 * math.pi * cutoff_hz * period)
+        )
         self.delay = 0.0 if math.isinf(cutoff_hz) else 1.0 / (2 * math.pi * cutoff_hz)
         self.force_range = float(force_range)
         self.y = None

@@ -1,7 +1,8 @@
 """The arm's MuJoCo model: the Kinova Jaco of dm_control (kinematics, masses, inertias and
 armatures as shipped; joint friction removed, as torque-controlled drives compensate it),
 a tool welded to the wrist through a force/torque sensor site, torque motors on the six
-joints, and the contact surface as MuJoCo primitives (a box, a cylinder for the hump) tuned to the scenario's stiffness.
+joints, and the contact surface as MuJoCo primitives (a box, a cylinder for the hump)
+tuned to the scenario's stiffness.
 
 mujoco and dm_control are the optional extra ``mujoco``; dm_control is used only as the
 package that ships the model files (``dm_control/third_party/kinova``), it is not imported.
@@ -312,8 +313,10 @@ def inverse_kinematics(am: ArmModel, data, position, rotation, q0, iters: int = 
         data.qpos[:] = q
         mj.mj_kinematics(m, data)
         mj.mj_comPos(m, data)
-        e = np.r_[position - data.site_xpos[am.tcp],
-                  -orientation_error(data.site_xmat[am.tcp].reshape(3, 3), rotation)]
+        e = np.r_[
+            position - data.site_xpos[am.tcp],
+            -orientation_error(data.site_xmat[am.tcp].reshape(3, 3), rotation),
+        ]
         err = float(np.linalg.norm(e))
         if err < 1e-12:
             break

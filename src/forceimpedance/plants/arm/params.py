@@ -85,8 +85,8 @@ class ArmParams:
     ident_samples: int = 50
     surface_damping: float = 40.0
     surface_impedance: float = 0.9
-    servo_bandwidth: float = 300.0
-    servo_damping: float = 0.8
+    servo_bandwidth: float = 150.0
+    servo_damping: float = 1.0
     servo_integral: float = 0.1
     torque_limit_scale: float = math.inf
     posture_gain: float = 25.0

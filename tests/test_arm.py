@@ -1,0 +1,156 @@
+"""The MuJoCo arm (Kinova Jaco of dm_control): the surface's realised stiffness, the
+impedance and the cap against analysis on both interfaces, the F/T identification, what
+compensation changes, determinism, and the command line. The full cases are `slow`."""
+
+import functools
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+pytest.importorskip("dm_control.third_party", reason="dm_control ships the Jaco model")
+
+from forceimpedance.cli import main  # noqa: E402
+from forceimpedance.errors import ParameterError  # noqa: E402
+from forceimpedance.plants.arm import model as am  # noqa: E402
+from forceimpedance.plants.arm.params import ArmParams  # noqa: E402
+from forceimpedance.plants.rcid.surface import Surface  # noqa: E402
+from forceimpedance.reports.reproduce import run_case  # noqa: E402
+from forceimpedance.studies.scenario import load, simulate  # noqa: E402
+
+KE, KD = 2e6, 1.8e5  # N/m, the scenarios' surface and the paper's translational Kd
+G = 9.81  # m/s^2, MuJoCo's gravity
+
+
+def _short(interface: str, fd: float, compensate: bool = True, depth: float = 3e-4,
+           duration: float = 1.8, extra: tuple = ()):  # fmt: skip
+    """arm_case1 reduced to a press at x = 0: down from 3 mm above by 0.9 s, hold."""
+    sc = load("arm_case1").with_overrides([
+        f"duration={duration}", "task.x_times=[0.0]", "task.x=[0.0]", "task.x_rates=[0.0]",
+        "task.z_times=[0.2, 0.9]", f"task.z=[-0.003, {depth}]", f"task.fd=[{fd}]",
+        f"arm.interface={interface}", f"arm.compensate={'true' if compensate else 'false'}",
+        *extra,
+    ])  # fmt: skip
+    return sc.build(), simulate(sc.build())
+
+
+@functools.cache
+def short(interface, fd, compensate=True):
+    return _short(interface, fd, compensate)
+
+
+def hold(r, t0=1.3):
+    return float(r.fe_z[r.t >= t0].mean())
+
+
+def test_surface_stiffness_is_tuned_to_2e6():
+    """MuJoCo's soft contact, calibrated once at 20 N, is 2e6 N/m at other forces and along
+    the path (a static press: mean constraint force over penetration)."""
+    a = am.build_arm(ArmParams(), Surface(stiffness=KE), 5e-4)
+    for force, dx in ((10.0, 0.0), (80.0, 0.15)):
+        k, f = am.press(a, force, dx=dx)
+        assert f == pytest.approx(force, rel=1e-3)  # at rest: the contact carries the push
+        assert k == pytest.approx(KE, rel=2e-3)  # measured spread 1e-4 over 10-40 N, 0-150 mm
+
+
+@pytest.mark.parametrize("interface", ["torque", "position"])
+def test_flat_force_is_the_impedance_prediction(interface):
+    """Below the limit (fd 100 N) the held force is Kd Ke / (Kd + Ke) times the reference
+    depth: 49.54 N at 0.3 mm. 1 %: the F/T noise (0.1 N) averaged, MuJoCo's contact
+    softness (measured 1e-4), the identified payload's error (< 0.02 N)."""
+    run, r = short(interface, 100.0)
+    prediction = KD * KE / (KD + KE) * 3e-4
+    assert hold(r) == pytest.approx(prediction, rel=0.01)
+    # the identification found the tool and the bias (1 kg; 2 N on the z channel)
+    assert r.meta["payload_mass_kg"] == pytest.approx(run.arm.tool_mass, rel=0.01)
+    assert r.meta["ft_bias"][2] == pytest.approx(run.arm.ft_bias, abs=0.05)
+
+
+@pytest.mark.parametrize("interface", ["torque", "position"])
+def test_cap_is_fd_after_taring_and_gravity_compensation(interface):
+    """Pressed deeper than fd allows (49.5 N planned, fd 20 N): the limited integrator
+    holds the measured force at fd, so after compensation the true force is fd within 1 %."""
+    _, r = short(interface, 20.0)
+    assert hold(r) == pytest.approx(20.0, rel=0.01)
+
+
+def test_without_compensation_the_bias_and_tool_weight_show():
+    """Raw readings: the sensor's z (along the tool, pointing down) reads the tool's weight
+    as -m g and the bias +2 N, so the limited integrator holds the *measured* force at fd
+    and the true force at fd + m g - bias (27.81 N with fd 20 N); compensated, at fd
+    (position interface: no force feedforward in the servo). 0.3 N: the noise averaged
+    and the integrator's residual over the window."""
+    run, raw = short("position", 20.0, compensate=False)
+    offset = run.arm.tool_mass * G - run.arm.ft_bias
+    assert hold(raw) == pytest.approx(20.0 + offset, abs=0.3)
+    assert "payload_mass_kg" not in raw.meta
+    _, comp = short("position", 20.0)
+    assert hold(raw) - hold(comp) > 7.0
+
+
+def test_same_seed_same_run():
+    a = _short("torque", 100.0, duration=0.5)[1]
+    b = _short("torque", 100.0, duration=0.5)[1]
+    assert np.array_equal(a.fe_z, b.fe_z) and np.array_equal(a.fe_meas_z, b.fe_meas_z)
+
+
+def test_position_loop_model():
+    """The position interface's loop (analysis.arm_position): its DC gain is Ke / Kf (the
+    servo's integral makes it exact at DC), and the contact damping of the scenarios (3e4)
+    has more phase margin than the paper's (1.2e4). Not a validated stability boundary:
+    docs/arm.md says where it and the simulation disagree."""
+    from forceimpedance.analysis.arm_position import position_loop, position_loop_margins
+    from forceimpedance.controllers.gains import Impedance
+
+    loop = position_loop(KE, 200.0, 3e4, KD, 150.0, 1.0, 0.1, 200.0, 2.5e-3)
+    assert float(np.real(loop(0.0))) == pytest.approx(KE / KD, rel=1e-9)
+    arm = ArmParams(interface="position")
+    paper = position_loop_margins(KE, Impedance(200.0, 1.2e4, KD), arm, 2e-3, 1e-3)
+    ours = position_loop_margins(KE, Impedance(200.0, 3e4, KD), arm, 2e-3, 1e-3)
+    assert ours.phase_margin_deg > paper.phase_margin_deg + 30.0
+    _, r = short("position", 100.0)
+    assert np.ptp(r.fe_z[r.t >= 1.3]) < 2.0  # held: noise only (0.1 N per sample, filtered)
+
+
+def test_arm_options_are_checked():
+    with pytest.raises(ParameterError, match="arm.interface"):
+        load("arm_case1").with_overrides(["arm.interface=velocity"])
+    with pytest.raises(ParameterError, match="does not apply to plant"):
+        load("case1").with_overrides(["arm.tool_mass=2.0"])
+    with pytest.raises(ParameterError, match="surface.edge_x"):
+        simulate(load("arm_case1").with_overrides(["surface.edge_x=0.1"]).build())
+
+
+def test_fic_run_on_the_arm(tmp_path, capsys):
+    """`fic run` on an arm scenario file (plant = "arm", generic metrics): CSV, plot,
+    metrics JSON."""
+    path = tmp_path / "press.toml"
+    path.write_text(
+        'plant = "arm"\nduration = 1.2\n[task]\nz_times = [0.2, 1.0]\nz = [-0.002, 3e-4]\n'
+        'fd = [100.0]\n[arm]\ninterface = "position"\n'
+    )
+    assert main(["run", str(path), "--out", str(tmp_path), "--every", "10"]) == 0
+    m = json.loads((tmp_path / "press_metrics.json").read_text())
+    assert m["force_max_N"] > 20.0  # in contact by the end
+    assert (tmp_path / "press.png").stat().st_size > 0
+
+
+# -- the full cases: the issue's acceptance -------------------------------------------------
+@pytest.mark.slow
+@pytest.mark.parametrize("interface", ["torque", "position"])
+def test_arm_case1_acceptance(interface):
+    _, run, _, m = run_case("arm_case1", [f"arm.interface={interface}"])
+    fd = run.task.fd.values[0]
+    assert m["hump_force_max_N"] <= 1.15 * fd
+    assert m["flat_force_error_pct"] <= 5.0
+    assert abs(m["cap_error_pct"]) <= 1.0
+    assert m["orientation_error_max_mrad"] <= 1.0  # the bound docs/arm.md states
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("interface", "excess_mm"), [("torque", 0.1), ("position", 0.1)])
+def test_arm_case2_acceptance(interface, excess_mm):
+    _, _, _, m = run_case("arm_case2", [f"arm.interface={interface}"])
+    assert m["force_rms_error_pct"] <= 5.0
+    assert m["position_excess_max_mm"] <= excess_mm
