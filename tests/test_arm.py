@@ -113,6 +113,42 @@ def test_position_loop_model():
     assert np.ptp(r.fe_z[r.t >= 1.3]) < 2.0  # held: noise only (0.1 N per sample, filtered)
 
 
+def test_fault_bits_from_the_sensor_chain():
+    """A 4 ms F/T dropout is reported as F_STALE (held sample, within max_age); a NaN
+    reading as F_INVALID; a reading beyond arm.ft_range as F_FORCE_SAT. Each bit is read
+    off the controller's output (fault_z), where the kernel put it."""
+    import dataclasses
+
+    from forceimpedance.kernels.controller import F_FORCE_SAT, F_INVALID, F_STALE
+    from forceimpedance.sim.faults import Fault
+
+    run, _ = short("torque", 100.0)
+    faulty = dataclasses.replace(run, task=dataclasses.replace(run.task, duration=1.6), faults=(
+        Fault("force_dropout", start=1.2, stop=1.204), Fault("force_nan", start=1.4, stop=1.402),
+    ))  # fmt: skip
+    r = simulate(faulty)
+    bits = r.fault_z.astype(int)
+    assert np.any(bits[(r.t >= 1.2) & (r.t < 1.21)] & F_STALE)
+    assert np.any(bits[(r.t >= 1.4) & (r.t < 1.41)] & F_INVALID)
+    assert not np.any(bits[r.t < 1.19])
+    small = dataclasses.replace(faulty, faults=(), arm=dataclasses.replace(run.arm, ft_range=30.0))
+    r = simulate(small)
+    assert np.any(r.fault_z.astype(int)[r.t > 1.2] & F_FORCE_SAT)
+
+
+def test_torque_inner_loop_bandwidth_like_the_rcid():
+    """The operational-space loop, measured as the RCID's (a multisine on the normal
+    axis's acceleration reference, out of contact): with MuJoCo's own mass matrix and
+    Jacobians the realised tip acceleration follows the reference within 6 % up to 150 Hz
+    (no -3 dB point among the lines) and the other axes respond with under 5 %."""
+    from forceimpedance.studies.bandwidth import measure_inner_loop
+
+    resp = measure_inner_loop(load("arm_case1").build(), axes=[2])
+    g = resp.gain[2, 2]
+    assert np.all(np.abs(g - 1.0) < 0.06)
+    assert resp.bandwidth_rad_s[2] == np.inf and resp.coupling[2] < 0.05
+
+
 def test_arm_options_are_checked():
     with pytest.raises(ParameterError, match="arm.interface"):
         load("arm_case1").with_overrides(["arm.interface=velocity"])

@@ -175,6 +175,7 @@ REC = (
     *(f"x_ref_{a}" for a in AXES), *(f"x_delta_{a}" for a in AXES),
     *(f"u_push_{a}" for a in AXES), *(f"u_pull_{a}" for a in AXES),
     *(f"q_{i}" for i in range(6)), *(f"tau_{i}" for i in range(6)),
+    "tip_ax", "tip_ay", "tip_az", "tip_alphax", "tip_alphay", "tip_alphaz",
 )  # fmt: skip
 COL = {name: i for i, name in enumerate(REC)}
 
@@ -187,13 +188,17 @@ class _Timer:
 
 
 @strict_kwargs
-def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -> SimulationResult:
+def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int = 1,
+                 timer: _Timer | None = None) -> SimulationResult:  # fmt: skip
     """Simulate an arm run.
 
     Parameters
     ----------
     run : ArmRun
         The run (see :func:`forceimpedance.studies.scenario.load`).
+    inject : (n_controller_steps, 6) array, optional
+        Added to the controller's task acceleration reference [m/s^2, rad/s^2] (torque
+        interface; used to measure the inner loop).
     rec_every : int
         Record every ``rec_every``-th inner-loop tick, >= 1.
     timer : optional
@@ -205,7 +210,9 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
         Named signals (task frame): ``tip_*`` [m], ``tip_v*`` [m/s], ``rot_*`` orientation
         error [rad], ``fe_*`` true contact force (tool on surface) [N], ``fe_meas_*`` the
         preprocessed F/T wrench the controller read [N, N m], ``xd_*``, ``fd``, the
-        controller's ``acc_ref_*``, ``x_ref_*``, ``x_delta_*``, ``u_push_*``, ``u_pull_*``,
+        controller's ``acc_ref_*`` (with ``inject``: what the inner loop received),
+        the tool tip's true acceleration ``tip_a*`` [m/s^2] and ``tip_alpha*`` [rad/s^2],
+        ``x_ref_*``, ``x_delta_*``, ``u_push_*``, ``u_pull_*``,
         joint angles ``q_*`` [rad] and torques ``tau_*`` [N m], fault bits,
         ``surface_z`` [m]; ``meta`` holds the identified payload and the realised contact
         stiffness setting.
@@ -240,6 +247,15 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
     else:
         fd_all[:, :2] = task.fd_tangential
         fd_all[:, 3:] = task.fd_torque
+    if inject is not None:
+        inject = np.asarray(inject, dtype=float)
+        if inject.shape != (n_ctrl, 6) or not np.all(np.isfinite(inject)):
+            raise ParameterError(
+                f"inject must be {n_ctrl} x 6 finite values (one row per controller step), "
+                f"got shape {inject.shape}"
+            )
+        if arm.interface != "torque":
+            raise ParameterError("inject needs arm.interface = torque (an acceleration input)")
     inj = injection(run.faults, np.arange(n_inner) * rates.inner_dt).astype(np.int64)
     if np.any(inj & INJ_POSITION_NAN):
         raise ParameterError("fault kind position_nan is not available on the arm (joint "
@@ -303,7 +319,7 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
         p = data.site_xpos[tcp]
         r_tool = data.site_xmat[tcp].reshape(3, 3)
         mj.mj_jacSite(m, data, jac[:3], jac[3:], tcp)
-        qd = data.qvel
+        qd = data.qvel.copy()
         tw = jac @ qd
         # F/T sample (the previous step's acceleration-stage reading), faults, preprocessing
         code = inj[k]
@@ -336,6 +352,8 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
             health[:] = stale | fsat | sat
             ctrl.step(x, v, fe_t, xd_all[i], vd_all[i], ad_all[i], fd_all[i], health)
             acc_t[:] = out.acc_ref
+            if inject is not None:
+                acc_t += inject[i]
             if position:
                 p_ref = origin + R_BT @ out.x_ref[:3]
                 r_ref = R_BT @ Rotation.from_rotvec(out.x_ref[3:]).as_matrix()
@@ -343,6 +361,7 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
                 j_ik = am_.tcp_jacobian(amod, d_ik)
                 v_ref_b = np.r_[R_BT @ out.v_ref[:3], R_BT @ out.v_ref[3:]]
                 qd_cmd = np.linalg.solve(j_ik, v_ref_b)
+        mj.mj_jacDot(m, data, jdot[:3], jdot[3:], p, tool_body)
         if position:
             e = q_cmd - data.qpos
             e_int += e * rates.inner_dt
@@ -353,7 +372,6 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
             if math.isfinite(fe_t.sum()):
                 fe_b[:3] = R_BT @ fe_t[:3]
                 fe_b[3:] = R_BT @ fe_t[3:]
-            mj.mj_jacDot(m, data, jdot[:3], jdot[3:], p, tool_body)
             mj.mj_solveM(m, data, minv_jt_t, jac)  # M^-1 J^T, from MuJoCo's factor of M
             minv_jt = minv_jt_t.T
             lam = np.linalg.inv(jac @ minv_jt)
@@ -369,6 +387,7 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
         data.ctrl[:] = clipped
         t_a = time.perf_counter()
         mj.mj_step2(m, data)
+        tip_acc = jac @ data.qacc + jdot @ qd  # at the tick's start state, base frame
         for _ in range(m_plant - 1):
             mj.mj_step(m, data)
         t_mj += time.perf_counter() - t_a
@@ -377,7 +396,7 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
                                   "state became non-finite")  # fmt: skip
         if k % rec_every == 0:
             _record(rec[k // rec_every], k * rates.inner_dt, data, amod, run, x, v, fe_t, out,
-                    ctrl.state_array,
+                    ctrl.state_array, acc_t, tip_acc,
                     xd_all[k // m_ctrl], fd_all[k // m_ctrl, 2], tau=clipped)  # fmt: skip
         # MuJoCo's deepest contact (negative distance), the divergence check
         if data.nefc and -float(data.efc_pos.min()) > run.penetration_limit:
@@ -391,7 +410,8 @@ def simulate_arm(run: ArmRun, rec_every: int = 1, timer: _Timer | None = None) -
     return _result(rec, run, wall, payload, amod)
 
 
-def _record(row, t, data, amod, run, x, v, fe_t, out, state, xd, fd, tau) -> None:
+def _record(row, t, data, amod, run, x, v, fe_t, out, state, acc, tip_acc, xd, fd,
+            tau) -> None:  # fmt: skip
     p = data.site_xpos[amod.tcp]
     tip = R_BT.T @ (p - amod.origin)
     row[COL["t"]] = t
@@ -418,9 +438,10 @@ def _record(row, t, data, amod, run, x, v, fe_t, out, state, xd, fd, tau) -> Non
     row[COL["fault_any"]] = bits
     base = COL["fe_meas_x"]
     row[base : base + 6] = fe_t if math.isfinite(fe_t.sum()) else 0.0
-    for j, name in enumerate(("acc_ref", "x_ref")):
-        b = COL[f"{name}_x"]
-        row[b : b + 6] = (out.acc_ref, out.x_ref)[j]
+    row[COL["acc_ref_x"] : COL["acc_ref_x"] + 6] = acc
+    row[COL["x_ref_x"] : COL["x_ref_x"] + 6] = out.x_ref
+    row[COL["tip_ax"] : COL["tip_ax"] + 3] = R_BT.T @ tip_acc[:3]
+    row[COL["tip_alphax"] : COL["tip_alphax"] + 3] = R_BT.T @ tip_acc[3:]
     for name in ("x_delta", "u_push", "u_pull"):
         b = COL[f"{name}_x"]
         row[b : b + 6] = state[name]
@@ -437,6 +458,10 @@ def _result(rec, run, wall, payload, amod) -> SimulationResult:
             u = "s"
         elif name.startswith(("tip_v",)):
             u = "m/s"
+        elif name.startswith("tip_alpha"):
+            u = "rad/s^2"
+        elif name.startswith("tip_a"):
+            u = "m/s^2"
         elif name.startswith(("rot_", "q_")):
             u = "rad"
         elif name.startswith(("fe", "fd")):

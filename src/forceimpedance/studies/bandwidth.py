@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.arm import ArmRun, simulate_arm
 from forceimpedance.sim.rcid import AXES, RCIDRun, RCIDTask, simulate_rcid
 from forceimpedance.sim.reference import Waypoints
 
@@ -68,15 +69,16 @@ def _bandwidth(w, mag):
     return float(np.exp(x0 + (np.log(2**-0.5) - y0) * (x1 - x0) / (y1 - y0)))
 
 
-def measure_inner_loop(run: RCIDRun, amplitude=(3.0, 3.0, 3.0, 30.0, 30.0, 30.0),
+def measure_inner_loop(run: RCIDRun | ArmRun, amplitude=(3.0, 3.0, 3.0, 30.0, 30.0, 30.0),
                        seed: int = 7, axes=range(6)) -> InnerLoopResponse:  # fmt: skip
     """Measure the RCID inner loop G(jw) from the task acceleration reference to the
     tool-tip acceleration with a multisine per axis, out of contact.
 
     Parameters
     ----------
-    run : RCIDRun
-        Supplies the device, rates and controller; its task and surface are replaced.
+    run : RCIDRun or ArmRun
+        Supplies the device (the RCID, or the arm with its torque interface's
+        operational-space loop), rates and controller; its task and surface are replaced.
     amplitude : sequence of 6 float
         Multisine amplitude per axis [m/s^2 for x, y, z; rad/s^2 for rx, ry, rz].
     seed : int
@@ -108,7 +110,10 @@ def measure_inner_loop(run: RCIDRun, amplitude=(3.0, 3.0, 3.0, 30.0, 30.0, 30.0)
         # equal acceleration amplitude per line, scaled so the multisine stays within amplitude
         per_line = amplitude[ax] / np.sqrt(lines.size)
         u[:, ax] = per_line * np.sin(np.outer(t, w) + phases).sum(axis=1)
-        res = simulate_rcid(free_run, inject=u)
+        if isinstance(free_run, ArmRun):
+            res = simulate_arm(free_run, inject=u)
+        else:
+            res = simulate_rcid(free_run, inject=u)
         m = res.t >= period - 1e-12
         ts = res.t[m]
         ref = res.signals[f"acc_ref_{AXES[ax]}"][m]  # held reference the inner loop used
