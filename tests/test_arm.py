@@ -89,10 +89,16 @@ def test_without_compensation_the_bias_and_tool_weight_show():
     assert hold(raw) - hold(comp) > 7.0
 
 
-def test_same_seed_same_run():
-    a = _short("torque", 100.0, duration=0.5)[1]
-    b = _short("torque", 100.0, duration=0.5)[1]
-    assert np.array_equal(a.fe_z, b.fe_z) and np.array_equal(a.fe_meas_z, b.fe_meas_z)
+@pytest.mark.parametrize(
+    ("name", "interface"), [("arm_case1", "torque"), ("arm_case2", "position")]
+)
+def test_every_arm_scenario_is_deterministic(name, interface):
+    """Same seed, same run, bit for bit (0.6 s: the identification, the approach, every
+    signal); each arm scenario, one interface each (both interfaces run in the others)."""
+    sc = load(name).with_overrides(["duration=0.6", f"arm.interface={interface}"])
+    a, b = simulate(sc.build()), simulate(sc.build())
+    for sig in a.names:
+        np.testing.assert_array_equal(a.signals[sig], b.signals[sig])
 
 
 def test_position_loop_model():

@@ -99,7 +99,8 @@ def test_demo_warns_when_beyond_the_inner_loop_bound(tmp_path, capsys):
 def test_scenarios_lists_the_paper_cases(capsys):
     assert main(["scenarios"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("case1") and "\ncase2" in out
+    names = [line.split()[0] for line in out.splitlines()]
+    assert {"case1", "case2"} <= set(names) and names == sorted(names)
 
 
 def test_reproduce_writes_fig6_and_metrics(tmp_path, capsys, rcid_run):

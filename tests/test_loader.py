@@ -73,7 +73,8 @@ def test_typed_readers():
 def test_registered_names_resolve_to_shipped_files():
     assert {"case1", "case2"} <= set(loader.shipped("scenario"))
     assert "contact" in loader.shipped("suite")
-    with pytest.raises(ParameterError, match="unknown scenario 'case9'; registered: case1"):
+    registered = "unknown scenario 'case9'; registered: .*case1, case2"
+    with pytest.raises(ParameterError, match=registered):
         load("case9")
 
 

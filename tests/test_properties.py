@@ -66,7 +66,10 @@ def test_force_settles_at_the_limit_and_never_beyond(md, wn, zeta, log_ke, fd, f
     assert np.all(r.x[tail] < r.xd[tail])  # position limited: behind xd
 
 
-@pytest.mark.parametrize("name", sorted(scenario.registry()))
+# the RCID's scenarios; the arm's (plant = "arm") are checked in tests/test_arm.py
+@pytest.mark.parametrize(
+    "name", sorted(n for n in scenario.registry() if scenario.load(n).data.get("plant") == "rcid")
+)
 def test_every_registered_scenario_is_deterministic(name, rcid_run):
     # 6 s: the same run as test_rcid_sim.py's case2 checks, simulated once per session
     a, run, _ = rcid_run(name, "duration=6.0", metrics=False)

@@ -96,3 +96,12 @@ def test_preprocessor_compensates_filters_and_flags_saturation():
     assert health == 0 and ft.delay == pytest.approx(1 / (2 * np.pi * 200))
     _, health = ft.step(reading + np.array([0, 0, 500.0, 0, 0, 0]), rot)
     assert health == F_FORCE_SAT
+
+
+def test_cross_matches_numpy():
+    from forceimpedance.spatial import cross
+
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        a, b = rng.standard_normal(3), rng.standard_normal(3)
+        np.testing.assert_allclose(cross(a, b), np.cross(a, b), atol=1e-15)

@@ -22,7 +22,7 @@ import numpy as np
 
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels.controller import F_FORCE_SAT
-from forceimpedance.spatial import skew
+from forceimpedance.spatial import cross, skew
 
 GRAVITY = 9.81  # m/s^2, MuJoCo's default |g|
 
@@ -148,7 +148,7 @@ class FTPreprocessor:
         g = p.weight * r_base_sensor[2, :]
         out = np.array(reading, dtype=float) - p.bias
         out[:3] -= g
-        out[3:] -= np.cross(p.com, g)
+        out[3:] -= cross(p.com, g)
         return out
 
     def step(self, reading: np.ndarray, r_base_sensor: np.ndarray) -> tuple[np.ndarray, int]:
