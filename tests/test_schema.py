@@ -107,14 +107,17 @@ def constant_defaults():
     ("section", "key"), list(constant_defaults()), ids=lambda x: getattr(x, "name", x)
 )
 def test_scenario_default_is_what_the_reader_uses(section, key):
-    base = canon(Scenario({}, "defaults").build())
+    # the [arm] section belongs to the arm plant; every other one to the RCID (the default)
+    top = {"plant": "arm"} if section == "arm" else {}
+    base = canon(Scenario(top, "defaults").build())
     data = {key.name: key.default} if not section else {section: {key.name: key.default}}
-    assert canon(Scenario(data, "given").build()) == base
+    assert canon(Scenario({**top, **data}, "given").build()) == base
     if section == "" and key.name == "description":
         return  # not part of the run
     # and the comparison can fail: a different value builds a different run
     other = _other(key.default)
     data = {key.name: other} if not section else {section: {key.name: other}}
+    data = {**top, **data}
     try:
         changed = canon(Scenario(data, "changed").build())
     except ParameterError:
@@ -149,7 +152,8 @@ def test_every_key_is_documented():
             for key in table.keys:
                 assert key.type and key.unit and key.doc, (table.name, key)
     # a dataclass-backed float key has a unit in its docstring unless it is dimensionless
-    dimensionless = {"friction", "incline", "feedforward", "enabled", "dac_bits"}
+    dimensionless = {"friction", "incline", "feedforward", "enabled", "dac_bits",
+                     "surface_impedance", "servo_damping", "servo_integral", "torque_limit_scale"}
     for table in schema.SCENARIO_SECTIONS.values():
         for key in table.keys:
             if key.name not in dimensionless and key.type == "float":

@@ -26,6 +26,7 @@ from forceimpedance.controllers.gains import (
     PAPER_KF,
     PAPER_MD,
 )
+from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import (
     Actuators,
     Geometry,
@@ -228,7 +229,9 @@ SCENARIO_TOP = Table(
         Key("name", "string", "-", Derived("the file's name without .toml"),
             "Names the run's output files: 1-100 letters, digits, '.', '_' or '-'."),
         Key("description", "string", "-", "", "One line shown by `fic scenarios`."),
-        Key("plant", "string", "-", "rcid", "The simulated plant: `rcid`."),
+        Key("plant", "string", "-", "rcid",
+            "The simulated plant: `rcid`, or `arm` (alias `mujoco`: the Kinova Jaco in "
+            "MuJoCo, optional extra `mujoco`)."),
         Key("duration", "float", "s", 10.0, "Simulated time."),
         Key("seed", "integer", "-", 0, "Seed of the sensor noise, >= 0."),
         Key("penetration_limit", "float", "m", 5e-3,
@@ -312,6 +315,7 @@ _SECTION_DOCS = {
     "sensors": "Noise (standard deviation) and resolution of the RCID's transducers.",
     "inner_loop": "The 1 kHz model-based acceleration loop.",
     "observer": "The velocity observer.",
+    "arm": "The Kinova Jaco arm in MuJoCo (plant `arm`): interface, tool, sensor, servo.",
 }
 SCENARIO_SECTIONS: dict[str, Table] = {
     "rates": from_dataclass(Rates, "[rates]", _SECTION_DOCS["rates"]),
@@ -320,6 +324,7 @@ SCENARIO_SECTIONS: dict[str, Table] = {
     "task": SCENARIO_TASK,
     "metrics": SCENARIO_METRICS,
     **{k: from_dataclass(c, f"[{k}]", _SECTION_DOCS[k]) for k, c in DEVICE_SECTIONS.items()},
+    "arm": from_dataclass(ArmParams, "[arm]", _SECTION_DOCS["arm"]),
 }
 
 # -- compare suite -------------------------------------------------------------------------
@@ -343,7 +348,8 @@ SUITE_CASE = Table(
         Key("name", "string", "-", Required(),
             "Unique in the suite; names the case's files (letters, digits, '.', '_', '-')."),
         Key("description", "string", "-", "", "One line for the report."),
-        Key("plant", "string", "-", "1dof", "`1dof` or `rcid`."),
+        Key("plant", "string", "-", "1dof",
+            "`1dof`, `rcid`, or `arm` (a scenario on the MuJoCo arm)."),
         Key("quick", "boolean", "-", False, "Part of the quick subset (`fic compare --quick`)."),
         Key("steady", _WINDOW, "s", Derived("no steady window"),
             "[t0, t1]: the window of the steady-force and chatter metrics."),
@@ -382,8 +388,8 @@ SUITE_CASE_1DOF = Table(
     ),
 )  # fmt: skip
 SUITE_CASE_RCID = Table(
-    "[[case]], plant = \"rcid\"",
-    "A scenario on the full RCID simulator.",
+    "[[case]], plant = \"rcid\" or \"arm\"",
+    "A scenario on the full RCID simulator or on the MuJoCo arm.",
     (
         Key("scenario", "string", "-", Required(), "A registered scenario or a scenario file."),
         Key("set", "list of string", "-", [],
