@@ -15,8 +15,8 @@ from forceimpedance.analysis.discrete import (
     has_stable_gain,
     kf_max_discrete,
 )
-from forceimpedance.analysis.rcid_axis import kf_max_rcid, period_map
-from forceimpedance.analysis.stability import kf_max
+from forceimpedance.analysis.rcid_axis import has_stable_gain_rcid, kf_max_rcid, period_map
+from forceimpedance.analysis.stability import LoopModel, kf_max, sampled_kf_max
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
@@ -208,6 +208,8 @@ def stable_dynamics_window(
     delay: bool = False,
     n_ke: int = 9,
     n_w: int = 61,
+    model: str = "gaa",
+    rcid_params: RCIDParams | None = None,
 ) -> tuple[float, float]:
     """Slowest and fastest natural frequency of equal free-space and contact dynamics for
     which a positive stable KF exists at every Ke of the range.
@@ -233,6 +235,11 @@ def stable_dynamics_window(
         One inner period of computation delay.
     n_ke, n_w : int
         Points of the stiffness and frequency grids.
+    model : {"gaa", "rcid"}
+        The 1-dof ``Gaa(s)`` loop (default) or the RCID axis model (:mod:`.rcid_axis`;
+        ``inner_loop`` and ``delay`` then unused).
+    rcid_params : RCIDParams, optional
+        The RCID's parameters (``model="rcid"``).
 
     Returns
     -------
@@ -240,6 +247,8 @@ def stable_dynamics_window(
         Slowest and fastest stable w [rad/s]; ``(nan, nan)`` when no w of the grid is
         stable.
     """
+    if model not in ("gaa", "rcid"):
+        raise v.ParameterError(f"model must be 'gaa' or 'rcid', got {model!r}")
     mass = v.positive("mass", mass)
     zeta = v.positive("zeta", zeta)
     grid = np.geomspace(v.positive("Ke_min", ke_min), v.positive("Ke_max", ke_max), int(n_ke))
@@ -248,12 +257,20 @@ def stable_dynamics_window(
     for w in ws:
         imp = Impedance(mass, 2.0 * zeta * mass * w, mass * w * w)
         # kf_max_discrete(...) > 0 at every Ke, without searching each bound
-        ok.append(
-            all(
-                has_stable_gain(imp, imp, k, controller_dt, inner_dt, inner_loop, delay)
-                for k in grid
+        if model == "gaa":
+            ok.append(
+                all(
+                    has_stable_gain(imp, imp, k, controller_dt, inner_dt, inner_loop, delay)
+                    for k in grid
+                )
             )
-        )
+        else:
+            ok.append(
+                all(
+                    has_stable_gain_rcid(imp, imp, k, rcid_params, controller_dt, inner_dt)
+                    for k in grid
+                )
+            )
     good = ws[np.array(ok)]
     if good.size == 0:
         return math.nan, math.nan
@@ -310,3 +327,262 @@ def free_space_variant(free: Impedance, contact: Impedance, ratio: float) -> Imp
     zeta = float(free.damping_ratio()[0])
     kx = ratio * float(contact.K[0])
     return Impedance(mx, 2.0 * zeta * math.sqrt(kx * mx), kx, "x")
+
+
+# Contact-dynamics candidates of design_contact: the contact inertia as a multiple of the
+# given one, and the damping ratio of the contact mode sqrt((Kf + Ke_max) / Mf) on the
+# stiffest surface; Kf is kept (the static force-displacement relation of Fig. 3 and the
+# force of the impedance regime stay those asked for).
+MASS_FACTORS = (1.0, 1.5, 2.0, 3.0, 4.0)
+DAMPING_RATIOS = (0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.7, 1.0)
+
+
+@dataclass(frozen=True)
+class ContactDesign:
+    """Contact dynamics and a force-loop gain proposed for a stiffness range
+    (:func:`design_contact`).
+
+    Parameters
+    ----------
+    contact : Impedance or None
+        The proposed contact dynamics Mf [kg], Bf [N s/m], Kf [N/m] (one axis); None when
+        no candidate has a stable KF over the whole range.
+    design : Design or None
+        The KF design with ``contact`` (:func:`design_kf` over the range widened by
+        ``ke_margin``): KF [1/s], the bounds and poles on the grid.
+    given : Design
+        The same KF design with the contact dynamics asked about (KF 0: none stable).
+    loop : LoopModel
+        The rates and model designed for.
+    ke_min, ke_max : float
+        The requested range [N/m].
+    ke_margin : float
+        The range was checked up to ``ke_max * ke_margin`` [-].
+    infeasible : tuple of (float, float)
+        Bands of stiffness [N/m] in which no candidate has a stable KF (edges bisected to
+        0.5 %; empty when a design exists).
+    candidates : int
+        How many contact dynamics were tried.
+    alternative : ContactDesign or None
+        When no design exists at these rates: the design at the first faster rates that
+        have one (inner loop x2, controller x2, both x2, inner loop x4), else None.
+    """
+
+    contact: Impedance | None
+    design: Design | None
+    given: Design
+    loop: LoopModel
+    ke_min: float
+    ke_max: float
+    ke_margin: float
+    infeasible: tuple
+    candidates: int
+    alternative: ContactDesign | None = None
+
+    @property
+    def feasible(self) -> bool:
+        """Whether contact dynamics with a stable KF over the range were found."""
+        return self.contact is not None
+
+    def as_dict(self) -> dict:
+        """JSON-ready: ``feasible``, ``contact`` (``Mf``, ``Bf``, ``Kf``, ``wn``,
+        ``zeta_at_ke_max``), ``KF``, ``design`` and ``given`` (:meth:`Design.as_dict`),
+        ``loop``, the range, ``infeasible_Ke`` and ``candidates``."""
+        out = {
+            "feasible": self.feasible,
+            "loop": self.loop.as_dict(),
+            "ke_min": self.ke_min,
+            "ke_max": self.ke_max,
+            "ke_margin": self.ke_margin,
+            "candidates": self.candidates,
+            "infeasible_Ke": [[float(a), float(b)] for a, b in self.infeasible],
+            "alternative": None if self.alternative is None else self.alternative.as_dict(),
+            "given": self.given.as_dict(),
+            "contact": None,
+            "KF": None,
+            "design": None,
+        }
+        if self.contact is not None:
+            c = self.contact
+            mf, bf, kf = float(c.M[0]), float(c.B[0]), float(c.K[0])
+            out["contact"] = {
+                "Mf": mf,
+                "Bf": bf,
+                "Kf": kf,
+                "zeta_at_ke_max": bf / (2.0 * math.sqrt(mf * (kf + self.ke_max))),
+            }
+            out["KF"] = self.design.KF
+            out["design"] = self.design.as_dict()
+        return out
+
+
+def _worst_bound(free, contact, grid, loop, floor):
+    """min over the grid of the sampled bound, or 0 as soon as it is <= ``floor`` (the
+    stiffest first: there the bound is usually lowest)."""
+    worst = math.inf
+    for ke in grid[::-1]:
+        b = sampled_kf_max(free, contact, float(ke), loop)
+        worst = min(worst, b)
+        if worst <= floor:
+            return 0.0 if worst <= 0.0 else worst
+    return worst
+
+
+def design_contact(
+    free: Impedance,
+    contact: Impedance,
+    ke_min: float,
+    ke_max: float,
+    loop: LoopModel | None = None,
+    gain_margin: float = 2.0,
+    ke_margin: float = 1.25,
+    n: int | None = None,
+    suggest: bool = True,
+) -> ContactDesign:
+    """Contact dynamics (Mf, Bf, Kf) and KF stable with a margin over a stiffness range.
+
+    The candidates are the given contact dynamics and ``Mf = f M0`` (``f`` in
+    :data:`MASS_FACTORS`), ``Bf = 2 zeta sqrt(Mf (Kf + ke_max))`` (``zeta`` in
+    :data:`DAMPING_RATIOS`: the damping ratio of the contact mode on the stiffest surface),
+    ``Kf`` kept. Each is scored by its worst sampled-loop bound over ``n`` log-spaced
+    stiffnesses of ``[ke_min, ke_max * ke_margin]``; the one with the largest worst bound is
+    proposed (ties: the given dynamics first), with ``KF = worst / gain_margin``
+    (:func:`design_kf`). The stiffness margin covers the models' errors (the RCID axis
+    model's bound lies ~4 % below the simulated one, its unstable bands move with the
+    platform's mass); the gain margin the rest.
+
+    Parameters
+    ----------
+    free : Impedance
+        Free-space dynamics Mx, Bx, Kx [kg, N s/m, N/m] (kept; axis 0).
+    contact : Impedance
+        The contact dynamics asked about, Mf, Bf, Kf [kg, N s/m, N/m] (axis 0).
+    ke_min, ke_max : float
+        Stiffness range [N/m], ``0 < ke_min <= ke_max``.
+    loop : LoopModel, optional
+        Rates and model (default: the 1-dof plant at 500 Hz / 1 kHz, ideal inner loop).
+    gain_margin : float
+        Factor [-] between the worst bound and KF, in [1, 1e6].
+    ke_margin : float
+        The range is checked up to ``ke_max * ke_margin`` [-], in [1, 100].
+    n : int, optional
+        Stiffness points, 2..400 (default: 8 per decade, at least 13).
+    suggest : bool
+        When nothing is stable at these rates, look for faster rates that have a design
+        (:attr:`ContactDesign.alternative`).
+
+    Returns
+    -------
+    ContactDesign
+        The proposal (or the stiffnesses where no candidate is stable).
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range.
+
+    Examples
+    --------
+    The paper's contact dynamics have no stable KF at 2e7 N/m on the 1-dof plant at
+    500 Hz; more contact damping has:
+
+    >>> import forceimpedance as fi
+    >>> from forceimpedance.analysis.design import design_contact
+    >>> imp = fi.paper_impedance(1)
+    >>> d = design_contact(imp, imp, 1e5, 2e7, n=7)
+    >>> d.given.KF, d.feasible, float(d.contact.B[0]) > 1.2e4
+    (0.0, True, True)
+    """
+    loop = loop or LoopModel()
+    ke_min = v.positive("Ke_min", ke_min)
+    ke_max = v.positive("Ke_max", ke_max)
+    if ke_max < ke_min:
+        raise v.ParameterError(f"Ke_max ({ke_max:g}) must be >= Ke_min ({ke_min:g})")
+    gain_margin = v.in_range("gain_margin", gain_margin, 1.0, 1e6)
+    ke_margin = v.in_range("ke_margin", ke_margin, 1.0, 100.0)
+    if n is None:
+        n = min(400, max(13, math.ceil(8 * math.log10(ke_max * ke_margin / ke_min)) + 1))
+    if not 2 <= int(n) <= 400:
+        raise v.ParameterError(f"n must be in 2..400, got {n!r}")
+    free1 = Impedance(free.M[0], free.B[0], free.K[0], "x")
+    given = Impedance(contact.M[0], contact.B[0], contact.K[0], "f")
+    top = ke_max * ke_margin
+    grid = np.geomspace(ke_min, top, int(n))
+    m0, kf = float(given.M[0]), float(given.K[0])
+    candidates = [given]
+    for f in MASS_FACTORS:
+        mf = f * m0
+        for zeta in DAMPING_RATIOS:
+            candidates.append(Impedance(mf, 2.0 * zeta * math.sqrt(mf * (kf + top)), kf, "f"))
+    best, best_bound = None, 0.0
+    for cand in candidates:
+        worst = _worst_bound(free1, cand, grid, loop, best_bound)
+        if worst > best_bound:
+            best, best_bound = cand, worst
+
+    def kf_design(c):
+        return design_kf(free1, c, ke_min, top, loop.controller_dt, loop.inner_dt,
+                         loop.inner_loop, loop.delay, gain_margin, n, loop.model,
+                         loop.rcid_params)  # fmt: skip
+
+    given_design = kf_design(given)
+    infeasible, alternative = (), None
+    if best is None:
+        infeasible = _infeasible_bands(free1, candidates, grid, loop)
+        if suggest:
+            alternative = _faster(free, contact, ke_min, ke_max, loop, gain_margin, ke_margin)
+    design = kf_design(best) if best is not None else None
+    if design is not None and best is given:
+        design = given_design
+    return ContactDesign(best, design, given_design, loop, ke_min, ke_max, ke_margin,
+                         infeasible, len(candidates), alternative)  # fmt: skip
+
+
+def _any_stable(free, candidates, ke, loop) -> bool:
+    return any(sampled_kf_max(free, c, float(ke), loop) > 0.0 for c in candidates)
+
+
+def _infeasible_bands(free, candidates, grid, loop) -> tuple:
+    """Runs of grid points where no candidate has a stable KF, their edges bisected (in
+    log Ke, to 0.5 %) toward the neighbouring feasible points."""
+    bad = [not _any_stable(free, candidates, k, loop) for k in grid]
+    bands = []
+    i = 0
+    while i < len(grid):
+        if not bad[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < len(grid) and bad[j + 1]:
+            j += 1
+        lo, hi = float(grid[i]), float(grid[j])
+        if i > 0:  # the lower edge lies in (grid[i-1], grid[i]]
+            a, b = float(grid[i - 1]), lo
+            while b / a > 1.005:
+                mid = math.sqrt(a * b)
+                a, b = (a, mid) if not _any_stable(free, candidates, mid, loop) else (mid, b)
+            lo = b
+        if j + 1 < len(grid):  # the upper edge lies in [grid[j], grid[j+1])
+            a, b = hi, float(grid[j + 1])
+            while b / a > 1.005:
+                mid = math.sqrt(a * b)
+                a, b = (mid, b) if not _any_stable(free, candidates, mid, loop) else (a, mid)
+            hi = a
+        bands.append((lo, hi))
+        i = j + 1
+    return tuple(bands)
+
+
+def _faster(free, contact, ke_min, ke_max, loop, gain_margin, ke_margin):
+    """The design at the first faster rates that have one, else None."""
+    tc, ti = loop.controller_dt, loop.inner_dt
+    for c, i in ((tc, ti / 2), (tc / 2, min(ti, tc / 2)), (tc / 2, ti / 2), (tc, ti / 4)):
+        try:
+            faster = loop.with_rates(c, i)
+        except v.ParameterError:
+            continue
+        d = design_contact(free, contact, ke_min, ke_max, faster, gain_margin, ke_margin,
+                           suggest=False)  # fmt: skip
+        if d.feasible:
+            return d
+    return None

@@ -219,6 +219,12 @@ def kf_max_rcid(free: Impedance, contact: Impedance, Ke: float, params: RCIDPara
     float
         The bound [1/s]; 0 if the loop is unstable without the force loop.
     """
+    stable, impedance_only = _stability(free, contact, Ke, params, controller_dt, inner_dt, axis)
+    return largest_stable_gain(stable, impedance_only, rtol)
+
+
+def _stability(free, contact, Ke, params, controller_dt, inner_dt, axis):
+    """``stable(KF) -> bool`` and the stability without the force loop."""
     params = params or RCIDParams()
     Ke = v.positive("Ke", Ke)
     base, slope, g_unit = _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis)
@@ -231,4 +237,37 @@ def kf_max_rcid(free: Impedance, contact: Impedance, Ke: float, params: RCIDPara
 
     full = base + g_unit * slope  # KF = 1
     keep = [i for i in range(N) if i != U]  # without the force loop's integrator
-    return largest_stable_gain(stable, radius(full[np.ix_(keep, keep)]) < 1.0, rtol)
+    return stable, radius(full[np.ix_(keep, keep)]) < 1.0
+
+
+def has_stable_gain_rcid(free: Impedance, contact: Impedance, Ke: float,
+                         params: RCIDParams | None = None, controller_dt: float = 2e-3,
+                         inner_dt: float = 1e-3, axis: int = 2) -> bool:  # fmt: skip
+    """Whether ``kf_max_rcid(...) > 0``, stopped at the first stable gain of the search.
+
+    Parameters
+    ----------
+    free, contact, Ke, params, controller_dt, inner_dt, axis
+        As for :func:`kf_max_rcid` (Ke [N/m], periods [s]).
+
+    Returns
+    -------
+    bool
+        True when some positive KF [1/s] is stable.
+    """
+    stable, impedance_only = _stability(free, contact, Ke, params, controller_dt, inner_dt, axis)
+    if not impedance_only:
+        return False
+    found = []
+
+    def probe(gain):
+        if stable(gain):
+            found.append(gain)
+            raise StopIteration
+        return False
+
+    try:
+        largest_stable_gain(probe, True)
+    except StopIteration:
+        return True
+    return False

@@ -5,18 +5,31 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from forceimpedance import _validate as v
 from forceimpedance.analysis.closed_loop import closed_loop, closed_loop_equal, impedance_poly
+from forceimpedance.analysis.discrete import kf_max_discrete
+from forceimpedance.analysis.rcid_axis import kf_max_rcid
+from forceimpedance.controllers import base as _controller_base
 from forceimpedance.controllers.gains import Impedance
-from forceimpedance.errors import StabilityWarning
+from forceimpedance.errors import ParameterError, StabilityWarning
+from forceimpedance.plants.onedof.inner_loop import InnerLoop
+from forceimpedance.plants.rcid.params import RCIDParams
 
 if TYPE_CHECKING:
     from forceimpedance.controllers.base import Controller
-    from forceimpedance.plants.onedof.inner_loop import InnerLoop
+
+#: Exit status of ``fic stability`` and ``fic design`` when the loop is unstable at the
+#: real rates or no stable choice exists (2 is bad input).
+EXIT_UNSTABLE = 3
+
+PLANTS = ("1dof", "rcid")
+MODELS = ("gaa", "rcid")
+ON_UNSTABLE = ("warn", "raise", "ignore")
 
 
 def routh_table(coeffs: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -400,42 +413,312 @@ def closed_loop_poles(
     return closed_loop(free, contact, KF, Ke, axis).poles()
 
 
+def _hz(period: float) -> str:
+    rate = 1.0 / period
+    return f"{rate / 1000:g} kHz" if rate >= 1000 else f"{rate:g} Hz"
+
+
+@dataclass(frozen=True)
+class LoopModel:
+    """Where the force loop runs: the rates and the model of what lies under the controller.
+
+    The sampled-loop verdicts (:func:`sampled_kf_max`, :func:`check_controller_stability`,
+    :mod:`.verdict`, :mod:`.design`) take one of these; :meth:`for_plant` gives the two
+    simulated plants' own.
+
+    Parameters
+    ----------
+    controller_dt : float
+        Controller period Tc [s], > 0, a whole multiple of ``inner_dt`` (default 2 ms, the
+        paper's 500 Hz).
+    inner_dt : float
+        Inner acceleration loop period Ti [s], > 0 (default 1 ms, the paper's 1 kHz).
+    inner_loop : InnerLoop
+        ``Gaa(s)`` of the 1-dof model (default ideal, the 1-dof suite's); not used by the
+        RCID model.
+    delay : bool
+        One inner period of computation delay (1-dof model only).
+    model : {"gaa", "rcid"}
+        ``"gaa"``: the inner loop as ``Gaa(s)`` under a double integrator
+        (:mod:`.discrete`, the 1-dof plant); ``"rcid"``: one RCID axis with its actuators,
+        force feedforward, reference filter and observer (:mod:`.rcid_axis`).
+    rcid_params : RCIDParams, optional
+        The RCID's parameters for ``model="rcid"`` (default ones).
+
+    Raises
+    ------
+    ParameterError
+        If a period is not > 0, ``controller_dt`` is not a whole multiple of ``inner_dt``,
+        ``model`` is unknown, or ``delay`` is asked of the RCID model.
+
+    Examples
+    --------
+    >>> from forceimpedance.analysis.stability import LoopModel
+    >>> LoopModel().describe()
+    '500 Hz controller, 1 kHz ideal inner loop (1-dof model)'
+    >>> LoopModel.for_plant("rcid", controller_dt=1e-3).describe()
+    '1 kHz controller, 1 kHz RCID inner loop (RCID axis model)'
+    """
+
+    controller_dt: float = 2e-3
+    inner_dt: float = 1e-3
+    inner_loop: InnerLoop = field(default_factory=lambda: InnerLoop("ideal"))
+    delay: bool = False
+    model: str = "gaa"
+    rcid_params: RCIDParams | None = None
+
+    def __post_init__(self):
+        if self.model not in MODELS:
+            raise ParameterError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}")
+        object.__setattr__(self, "controller_dt", v.positive("controller_dt", self.controller_dt))
+        object.__setattr__(self, "inner_dt", v.positive("inner_dt", self.inner_dt))
+        v.whole_multiple("controller_dt", self.controller_dt, "inner_dt", self.inner_dt)
+        if not isinstance(self.inner_loop, InnerLoop):
+            raise ParameterError(f"inner_loop must be an InnerLoop, got {self.inner_loop!r}")
+        if self.model == "rcid" and self.delay:
+            raise ParameterError(
+                "delay applies to the 1-dof model (model='gaa'); the RCID model has its own "
+                "timing (measurement at the tick, actuator lag)"
+            )
+
+    @classmethod
+    def for_plant(cls, plant: str, controller_dt: float = 2e-3, inner_dt: float = 1e-3,
+                  inner_loop: InnerLoop | None = None, delay: bool = False,
+                  rcid_params: RCIDParams | None = None) -> LoopModel:  # fmt: skip
+        """The model of a simulated plant: ``"1dof"`` (``Gaa(s)``, default ideal) or
+        ``"rcid"`` (the RCID axis model).
+
+        Parameters
+        ----------
+        plant : {"1dof", "rcid"}
+            Which plant.
+        controller_dt, inner_dt : float
+            Controller and inner-loop periods [s] (default 2 ms and 1 ms, both plants').
+        inner_loop : InnerLoop, optional
+            ``Gaa(s)`` for the 1-dof plant (default ideal).
+        delay : bool
+            One inner period of computation delay (1-dof only).
+        rcid_params : RCIDParams, optional
+            The RCID's parameters (default ones).
+
+        Returns
+        -------
+        LoopModel
+            The model.
+
+        Raises
+        ------
+        ParameterError
+            If ``plant`` is unknown or a value is out of range.
+        """
+        if plant not in PLANTS:
+            raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+        inner = inner_loop or InnerLoop("ideal")
+        model = "gaa" if plant == "1dof" else "rcid"
+        return cls(controller_dt, inner_dt, inner, delay, model, rcid_params)
+
+    def with_rates(self, controller_dt: float, inner_dt: float) -> LoopModel:
+        """The same model at other rates.
+
+        Parameters
+        ----------
+        controller_dt, inner_dt : float
+            Controller and inner-loop periods [s].
+
+        Returns
+        -------
+        LoopModel
+            A copy with the new periods.
+        """
+        return LoopModel(controller_dt, inner_dt, self.inner_loop, self.delay, self.model,
+                         self.rcid_params)  # fmt: skip
+
+    def describe(self) -> str:
+        """One line: the rates and the model."""
+        if self.model == "rcid":
+            inner, what = "RCID inner loop", "RCID axis model"
+        else:
+            il = self.inner_loop
+            inner = (
+                "ideal inner loop"
+                if il.kind == "ideal"
+                else f"{il.kind.replace('_', ' ')} inner loop at {il.bandwidth:g} rad/s"
+            )
+            what = "1-dof model" + (", one inner period of delay" if self.delay else "")
+        return f"{_hz(self.controller_dt)} controller, {_hz(self.inner_dt)} {inner} ({what})"
+
+    def as_dict(self) -> dict:
+        """JSON-ready: periods [s], rates [Hz], the model and the inner loop."""
+        return {
+            "model": self.model,
+            "controller_dt": self.controller_dt,
+            "inner_dt": self.inner_dt,
+            "controller_rate_hz": 1.0 / self.controller_dt,
+            "inner_rate_hz": 1.0 / self.inner_dt,
+            "inner_loop": self.inner_loop.kind if self.model == "gaa" else "rcid",
+            "inner_bandwidth": self.inner_loop.bandwidth if self.model == "gaa" else None,
+            "delay": self.delay,
+        }
+
+
+def sampled_kf_max(free: Impedance, contact: Impedance, Ke: float, loop: LoopModel | None = None,
+                   axis: int = 0) -> float:  # fmt: skip
+    """Largest stable KF [1/s] of the sampled loop at the real rates.
+
+    :func:`.discrete.kf_max_discrete` (``model="gaa"``) or :func:`.rcid_axis.kf_max_rcid`
+    (``model="rcid"``; ``axis`` is then the RCID's task axis, 0..2, of the gain sets).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    Ke : float
+        Surface stiffness [N/m], > 0.
+    loop : LoopModel, optional
+        Rates and model (default: :class:`LoopModel`'s, the 1-dof plant at 500 Hz / 1 kHz).
+    axis : int
+        Axis of the gain sets.
+
+    Returns
+    -------
+    float
+        The bound [1/s]; 0 when no positive KF is stable.
+
+    Raises
+    ------
+    ParameterError
+        If ``Ke`` is not > 0 or the rates are inconsistent.
+
+    Examples
+    --------
+    The issue's example: 5e6 N/m, paper gains, ideal inner loop, 1 kHz controller.
+
+    >>> import forceimpedance as fi
+    >>> from forceimpedance.analysis.stability import LoopModel, sampled_kf_max
+    >>> imp = fi.paper_impedance(1)
+    >>> round(sampled_kf_max(imp, imp, 5e6, LoopModel(controller_dt=1e-3)), 1)
+    48.2
+    """
+    loop = loop or LoopModel()
+    if loop.model == "rcid":
+        rcid_axis = axis if free.n_axes > 1 or contact.n_axes > 1 else 2
+        if rcid_axis > 2:
+            raise ParameterError(
+                f"the RCID axis model covers the translational axes 0..2, got axis {axis}"
+            )
+        free_1 = free if free.n_axes == 1 else Impedance(free.M[axis], free.B[axis], free.K[axis])
+        con_1 = (
+            contact
+            if contact.n_axes == 1
+            else Impedance(contact.M[axis], contact.B[axis], contact.K[axis])
+        )
+        return kf_max_rcid(free_1, con_1, Ke, loop.rcid_params, loop.controller_dt,
+                           loop.inner_dt, rcid_axis)  # fmt: skip
+    return kf_max_discrete(free, contact, Ke, loop.controller_dt, loop.inner_dt, loop.inner_loop,
+                           loop.delay, axis)  # fmt: skip
+
+
+def stiffness_grid(Ke, n: int = 9) -> np.ndarray:
+    """The stiffnesses a check covers: one value, or ``n`` log-spaced points of a range.
+
+    Parameters
+    ----------
+    Ke : float or (float, float)
+        A stiffness [N/m] or a range ``(ke_min, ke_max)`` [N/m], ``0 < ke_min <= ke_max``.
+    n : int
+        Points of a range, 2..400.
+
+    Returns
+    -------
+    np.ndarray
+        The stiffnesses [N/m].
+
+    Raises
+    ------
+    ParameterError
+        If a stiffness is not > 0 or the range is inverted.
+    """
+    if np.ndim(Ke) == 0:
+        return np.array([v.positive("Ke", Ke)])
+    if len(Ke) != 2:
+        raise ParameterError(f"Ke must be a number or a (min, max) pair [N/m], got {Ke!r}")
+    lo, hi = v.positive("Ke_min", Ke[0]), v.positive("Ke_max", Ke[1])
+    if hi < lo:
+        raise ParameterError(f"Ke_max ({hi:g}) must be >= Ke_min ({lo:g})")
+    if not 2 <= int(n) <= 400:
+        raise ParameterError(f"n must be in 2..400, got {n!r}")
+    return np.geomspace(lo, hi, int(n)) if hi > lo else np.array([lo])
+
+
 def check_controller_stability(
     controller: Controller,
-    Ke: float,
+    Ke: float | tuple[float, float],
     inner_loop: InnerLoop | None = None,
     stacklevel: int = 2,
+    *,
+    inner_dt: float = 1e-3,
+    delay: bool = False,
+    plant: str = "1dof",
+    rcid_params: RCIDParams | None = None,
+    sampled: bool = True,
+    on_unstable: str = "warn",
+    n: int = 9,
 ) -> bool:
-    """Warn (:class:`~forceimpedance.StabilityWarning`) for each axis whose force-loop gain is
-    at or beyond the continuous-time bound :func:`kf_max` for this stiffness and inner loop
-    (sampling not included).
+    """Check each axis's force-loop gain against the stability bound at the real rates.
+
+    By default the bound is that of the sampled loop (:func:`sampled_kf_max`): the
+    controller's own period, the inner loop (``Gaa(s)`` on the 1-dof plant, or the RCID
+    axis model) at ``inner_dt``, and the optional computation delay; ``sampled=False``
+    uses the continuous-time bound :func:`kf_max` instead (the paper's eq. 16 and its
+    general case, which the sampling can only lower). ``Ke`` may be one stiffness or a
+    range, checked on ``n`` log-spaced points.
 
     Parameters
     ----------
     controller : Controller
         Any controller; one without a force loop is not checked.
-    Ke : float
-        Environment stiffness [N/m], > 0.
+    Ke : float or (float, float)
+        Environment stiffness [N/m], > 0, or a range ``(ke_min, ke_max)``.
     inner_loop : InnerLoop, optional
         The 1-dof inner-loop model (default: ideal).
     stacklevel : int
         Where the warning points, as in :func:`warnings.warn` but counted from the caller:
         1 is the line calling this function, 2 (default) the line calling that caller.
+    inner_dt : float
+        Inner-loop period [s] (default 1 ms); the controller's period must be a whole
+        multiple of it.
+    delay : bool
+        One inner period of computation delay (1-dof plant).
+    plant : {"1dof", "rcid"}
+        Which model of the loop (:meth:`LoopModel.for_plant`); ``"rcid"`` checks the
+        translational axes only.
+    rcid_params : RCIDParams, optional
+        The RCID's parameters (``plant="rcid"``).
+    sampled : bool
+        True (default): the sampled loop; False: continuous time.
+    on_unstable : {"warn", "raise", "ignore"}
+        What an axis beyond its bound does: a :class:`~forceimpedance.StabilityWarning`
+        per axis (default), a :class:`~forceimpedance.ParameterError` naming the first, or
+        nothing (the return value only).
+    n : int
+        Points of a stiffness range, 2..400.
 
     Returns
     -------
     bool
-        True when every axis is inside its bound.
+        True when every axis is inside its bound at every stiffness checked.
 
     Raises
     ------
     ParameterError
-        If ``Ke`` is not > 0 (a controller with a force loop).
+        If ``Ke`` or an option is out of range, or (``on_unstable="raise"``) an axis is
+        beyond its bound.
 
     Warns
     -----
     StabilityWarning
-        For each axis whose ``KF`` is at or beyond :func:`kf_max`.
+        For each axis whose ``KF`` is at or beyond its bound (``on_unstable="warn"``),
+        naming the bound, the stiffness and the rates.
 
     Examples
     --------
@@ -443,31 +726,67 @@ def check_controller_stability(
     >>> import forceimpedance as fi
     >>> from forceimpedance.analysis import check_controller_stability
     >>> ctrl = fi.ForceImpedanceController(2e-3, fi.paper_impedance(1), KF=40.0)
-    >>> check_controller_stability(ctrl, Ke=2e6)  # 40 < 65.4 1/s (eq. 16)
+    >>> check_controller_stability(ctrl, Ke=2e6)  # 40 < 52.04 1/s at 500 Hz / 1 kHz
+    True
+    >>> check_controller_stability(ctrl, Ke=2e6, sampled=False)  # 40 < 65.4 1/s (eq. 16)
     True
     >>> with warnings.catch_warnings(record=True) as caught:
     ...     warnings.simplefilter("always")
     ...     ok = check_controller_stability(ctrl, Ke=2e6, inner_loop=fi.InnerLoop())
-    >>> ok, caught[0].category.__name__  # 40 > 21.65 1/s with a 400 rad/s inner loop
+    >>> ok, caught[0].category.__name__  # 40 > 6.16 1/s with a 400 rad/s inner loop
     (False, 'StabilityWarning')
+    >>> check_controller_stability(ctrl, Ke=(1e3, 1e7), on_unstable="ignore")  # 10.2 at 1e7
+    False
     """
+    if on_unstable not in ON_UNSTABLE:
+        raise ParameterError(
+            f"on_unstable must be one of {', '.join(ON_UNSTABLE)}, got {on_unstable!r}"
+        )
+    grid = stiffness_grid(Ke, n)
     if controller.force_loop is None:
         return True
-    loop = (
-        "ideal inner loop"
-        if inner_loop is None or inner_loop.kind == "ideal"
-        else f"{inner_loop.kind} inner loop at {inner_loop.bandwidth:g} rad/s"
+    loop = LoopModel.for_plant(plant, controller.period, inner_dt, inner_loop, delay, rcid_params)
+    if sampled:
+        where = loop.describe()
+    else:
+        inner = loop.inner_loop
+        where = "continuous time, " + (
+            "ideal inner loop"
+            if inner.kind == "ideal"
+            else f"{inner.kind} inner loop at {inner.bandwidth:g} rad/s"
+        )
+    axes = range(controller.n_axes) if not (sampled and loop.model == "rcid") else range(
+        min(3, controller.n_axes)
     )
     ok = True
-    for i in range(controller.n_axes):
-        bound = kf_max(controller.free, controller.contact, Ke, i, inner_loop)
+    for i in axes:
         KF = float(controller.force_loop.KF[i])
-        if KF >= bound:
-            ok = False
-            warnings.warn(
-                f"KF={KF:g} 1/s on axis {i} exceeds the stability bound {bound:.4g} 1/s "
-                f"for Ke={Ke:g} N/m ({loop})",
-                StabilityWarning,
-                stacklevel=stacklevel + 1,
-            )
+        worst, ke_worst = math.inf, float(grid[0])
+        for ke in grid:
+            if sampled:
+                bound = sampled_kf_max(controller.free, controller.contact, ke, loop, i)
+            else:
+                bound = kf_max(controller.free, controller.contact, ke, i, loop.inner_loop)
+            if bound < worst:
+                worst, ke_worst = bound, float(ke)
+        if KF < worst:
+            continue
+        ok = False
+        span = f"Ke={ke_worst:g} N/m" if grid.size == 1 else (
+            f"Ke={ke_worst:g} N/m (worst of {grid[0]:g}..{grid[-1]:g} N/m)"
+        )
+        what = (
+            f"the stability bound {worst:.4g} 1/s"
+            if worst > 0
+            else "the stability bound 0 1/s (no KF > 0 is stable: the loop is unstable in "
+            "contact even without the force loop)"
+        )
+        message = f"KF={KF:g} 1/s on axis {i} exceeds {what} for {span} ({where})"
+        if on_unstable == "raise":
+            raise ParameterError(message)
+        if on_unstable == "warn":
+            warnings.warn(message, StabilityWarning, stacklevel=stacklevel + 1)
     return ok
+
+
+_controller_base.install_stiffness_check(check_controller_stability)
