@@ -17,7 +17,9 @@ from forceimpedance.analysis import (
     kf_max,
     routh_table,
 )
-from forceimpedance.analysis.design import design_kf
+from forceimpedance.analysis.design import design_contact, design_kf
+from forceimpedance.analysis.stability import EXIT_UNSTABLE, PLANTS, LoopModel
+from forceimpedance.analysis.verdict import stability_verdict
 from forceimpedance.cli._common import (
     add_gains,
     add_inner,
@@ -26,16 +28,42 @@ from forceimpedance.cli._common import (
     json_safe,
     out_folder,
 )
+from forceimpedance.plants.onedof import InnerLoop
 from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf
 from forceimpedance.reports.stability_report import write_report
 from forceimpedance.sim.rates import Rates
 
 
-def cmd_stability(args) -> int:
-    free, contact = dynamics(args)
-    KF = v.positive("KF", args.KF)
-    Ke = v.positive("Ke", args.Ke)
+def _rate(args, rate_name: str, dt_name: str | None, default_dt: float) -> float:
+    """A period [s] from a ``--*-rate`` option [Hz] (or its ``--*-dt`` twin [s])."""
+    rate = getattr(args, rate_name, None)
+    dt = getattr(args, dt_name, None) if dt_name else None
+    if rate is not None and dt is not None:
+        flag = rate_name.replace("_", "-")
+        raise v.ParameterError(f"give --{flag} or --{dt_name.replace('_', '-')}, not both")
+    if rate is not None:
+        return 1.0 / v.positive(rate_name.replace("_", "-"), rate)
+    return default_dt if dt is None else dt
+
+
+def loop_model(args, dt_options: bool = False) -> LoopModel:
+    """The :class:`LoopModel` of the ``--plant``, rate, inner-loop and delay options."""
+    plant = getattr(args, "plant", None) or ("rcid" if getattr(args, "model", "gaa") == "rcid"
+                                             else "1dof")  # fmt: skip
+    if getattr(args, "model", None) == "gaa" and getattr(args, "plant", None) == "rcid":
+        raise v.ParameterError("--model gaa contradicts --plant rcid (give one of them)")
+    tc = _rate(args, "controller_rate", "controller_dt" if dt_options else None, 2e-3)
+    ti = _rate(args, "inner_rate", "inner_dt" if dt_options else None, 1e-3)
     inner = inner_loop(args)
+    if plant == "rcid" and inner.kind != "ideal":
+        raise v.ParameterError(
+            f"--inner-loop {inner.kind} applies to --plant 1dof; the RCID model has its own "
+            "inner loop (actuators, force feedforward, reference filter, observer)"
+        )
+    return LoopModel.for_plant(plant, tc, ti, inner, args.delay)
+
+
+def _continuous(free, contact, KF, Ke, inner, args) -> dict:
     equal = free.same_as(contact)
     bound = kf_max(free, contact, Ke, 0, inner)
     poles = closed_loop_poles(free, contact, KF, Ke, 0, inner)
@@ -44,13 +72,9 @@ def cmd_stability(args) -> int:
     if equal and inner.kind == "ideal":
         char = closed_loop_equal(free, KF, Ke).QX  # eq. 15's cubic
     table = routh_table(char)
-    stable = bool(np.all(poles.real < 0.0))
-    out = {
+    return {
         "kf_max": bound,
-        "KF": KF,
-        "Ke": Ke,
-        "stable": stable,
-        "equal_dynamics": equal,
+        "stable": bool(np.all(poles.real < 0.0)),
         "inner_loop": inner.kind,
         "kf_bound_eq16": kf_bound_eq16(args.Md, args.Bd, args.Kd, Ke) if equal else None,
         "kf_bound_ke_independent": kf_bound_ke_independent(args.Md, args.Bd) if equal else None,
@@ -58,79 +82,174 @@ def cmd_stability(args) -> int:
         "characteristic_polynomial": [float(c) for c in char],
         "routh_first_column": [float(c) for c in table[:, 0]],
     }
+
+
+def cmd_stability(args) -> int:
+    free, contact = dynamics(args)
+    KF = v.positive("KF", args.KF)
+    Ke = v.positive("Ke", args.Ke)
+    loop = loop_model(args)
+    # the continuous loop: the 1-dof inner-loop model, or (RCID) an ideal inner loop
+    inner = loop.inner_loop if loop.model == "gaa" else InnerLoop("ideal")
+    equal = free.same_as(contact)
+    cont = _continuous(free, contact, KF, Ke, inner, args)
+    verdict = stability_verdict(free, contact, KF, Ke, loop)
+    status = 0 if verdict.stable else EXIT_UNSTABLE
     if args.json:
-        if not np.isfinite(bound):
-            out = {**out, "kf_max_note": "no finite bound"}
+        d = verdict.as_dict()
+        out = {
+            "verdict": "stable" if verdict.stable else "unstable",
+            "stable": verdict.stable,
+            "kf_max": d["sampled"]["kf_max"],
+            "KF": KF,
+            "Ke": Ke,
+            "equal_dynamics": equal,
+            "loop": d["loop"],
+            "sampled": d["sampled"],
+            "continuous": cont,
+            "reason": d["reason"],
+            "remedies": d["remedies"],
+            "window_rad_s": d["window_rad_s"],
+            "proposal": d["proposal"],
+            "faster": d["faster"],
+            "exit_status": status,
+        }
+        if not np.isfinite(cont["kf_max"]):
+            out["continuous"] = {**cont, "kf_max_note": "no finite bound"}
         # numbers beyond float range (extreme gains) are null, never inf/NaN in JSON
         print(json.dumps(json_safe(out), allow_nan=False, default=str))
-        return 0
+        return status
+    word = "stable" if verdict.stable else "UNSTABLE"
+    print(f"sampled loop: {loop.describe()}; Ke = {Ke:g} N/m")
+    print(f"  KF bound (largest stable KF): {verdict.kf_max:.6g} 1/s")
     print(
-        f"inner loop: {inner.kind}"
-        + ("" if inner.kind == "ideal" else f" at {inner.bandwidth:g} rad/s")
+        f"  KF = {KF:g} 1/s: {word} (spectral radius {verdict.spectral_radius:.5g}; least "
+        f"damped pole {verdict.pole_rad_s:.4g} rad/s, damping ratio {verdict.pole_damping:.3f})"
     )
-    print(f"dynamics: {'equal (Fig. 5, eq. 15)' if equal else 'general (eq. 14)'}; Ke = {Ke:g} N/m")
-    print(f"KF bound (largest stable KF): {bound:.6g} 1/s")
+    print(
+        f"continuous time: inner loop {inner.kind}"
+        + ("" if inner.kind == "ideal" else f" at {inner.bandwidth:g} rad/s")
+        + f"; dynamics {'equal (Fig. 5, eq. 15)' if equal else 'general (eq. 14)'}"
+    )
+    print(f"  KF bound (largest stable KF): {cont['kf_max']:.6g} 1/s")
     if equal:
-        print(f"  eq. 16 bound Bd(Kd+Ke)/(Md Ke): {out['kf_bound_eq16']:.6g} 1/s")
-        print(f"  Ke-independent bound Bd/Md:     {out['kf_bound_ke_independent']:.6g} 1/s")
-    print(f"KF = {KF:g} 1/s: {'stable' if stable else 'UNSTABLE'}")
-    print("closed-loop poles [1/s]:")
-    for p in poles:
+        print(f"    eq. 16 bound Bd(Kd+Ke)/(Md Ke): {cont['kf_bound_eq16']:.6g} 1/s")
+        print(f"    Ke-independent bound Bd/Md:     {cont['kf_bound_ke_independent']:.6g} 1/s")
+    print(f"  KF = {KF:g} 1/s: {'stable' if cont['stable'] else 'UNSTABLE'}")
+    print("  closed-loop poles [1/s]:")
+    for p in cont["poles"]:
+        p = complex(p["re"], p["im"])
         wn = abs(p)
         zeta = -p.real / wn if wn > 0 else 1.0
-        print(f"  {p.real:12.5g} {p.imag:+12.5g}j   |p| = {wn:9.4g} rad/s, zeta = {zeta:6.3f}")
-    print("Routh first column:", " ".join(f"{c:.4g}" for c in table[:, 0]))
-    return 0
-
-
-def cmd_design(args) -> int:
-    free, contact = dynamics(args)
-    rates = Rates(args.inner_dt, args.inner_dt, args.controller_dt)
-    inner = inner_loop(args)
-    d = design_kf(free, contact, args.ke_min, args.ke_max, rates.controller_dt, rates.inner_dt,
-                  inner, args.delay, args.gain_margin, args.points, args.model)  # fmt: skip
-    out = d.as_dict()
-    if args.out:
-        folder = Path(args.out)
-        folder.mkdir(parents=True, exist_ok=True)
-        rr = (rates.controller_dt, rates.inner_dt)
-        out["maps"] = [
-            str(map_ke_kf(free, contact, (args.ke_min, args.ke_max), rr, inner, args.delay,
-                          d.KF, folder / "map_ke_kf.png")),
-            str(map_ratio_kf(free, contact, d.ke_worst, rr, inner, args.delay,
-                             folder / "map_ratio_kf.png")),
-        ]  # fmt: skip
-    if args.json:
-        print(json.dumps(out))
+        print(f"    {p.real:12.5g} {p.imag:+12.5g}j   |p| = {wn:9.4g} rad/s, zeta = {zeta:6.3f}")
+    print("  Routh first column:", " ".join(f"{c:.4g}" for c in cont["routh_first_column"]))
+    if verdict.stable:
+        print(f"verdict: stable at the real rates ({loop.describe()})")
         return 0
-    if d.KF == 0.0:
-        print(
-            f"no positive KF is stable at Ke = {d.ke_worst:.3g} N/m with these dynamics and "
-            "rates: the impedance alone is unstable in contact there"
-        )
-    else:
-        print(
-            f"designed KF: {d.KF:.4g} 1/s (worst-case bound {d.kf_worst:.4g} 1/s at "
-            f"Ke = {d.ke_worst:.3g} N/m, gain margin {d.gain_margin:g})"
-        )
-    print(
-        f"continuous bound at Ke_max: {d.kf_continuous_worst:.4g} 1/s; "
-        f"Ke-independent continuous bound Bf Kf Mx/(Kx Mf^2): {d.kf_ke_infinity:.4g} 1/s"
-    )
-    print("      Ke (N/m)   KF bound (1/s)   least damped pole (rad/s)   damping")
+    print(f"verdict: UNSTABLE at the real rates (exit status {EXIT_UNSTABLE}): {verdict.reason}")
+    print("what to change:")
+    for fix in verdict.remedies:
+        print(f"  - {fix}")
+    return status
+
+
+def _print_kf_design(d) -> None:
+    out = d.as_dict()
 
     def cell(x, fmt):
         width = int(fmt.split(".")[0])
         return f"{'-':>{width}}" if x is None else format(x, fmt)
 
+    print("      Ke (N/m)   KF bound (1/s)   least damped pole (rad/s)   damping")
     for row in out["range"]:
         print(
             f"  {row['Ke']:12.4g}   {cell(row['kf_max'], '14.4g')}   "
             f"{cell(row['pole_rad_s'], '25.4g')}   {cell(row['damping'], '7.3f')}"
         )
+
+
+def _print_proposal(p, label: str) -> None:
+    c, d = p.contact, p.design
+    mf, bf, kf = float(c.M[0]), float(c.B[0]), float(c.K[0])
+    zeta = bf / (2.0 * (mf * (kf + p.ke_max)) ** 0.5)
+    print(
+        f"{label}: Mf = {mf:.4g} kg, Bf = {bf:.4g} N s/m, Kf = {kf:.4g} N/m (contact-mode "
+        f"damping ratio {zeta:.3g} at {p.ke_max:.3g} N/m), KF = {d.KF:.4g} 1/s"
+    )
+    print(
+        f"  worst-case bound {d.kf_worst:.4g} 1/s at Ke = {d.ke_worst:.3g} N/m over "
+        f"[{p.ke_min:.3g}, {p.ke_max * p.ke_margin:.3g}] N/m (range x{p.ke_margin:g} at the "
+        f"stiff end), gain margin {d.gain_margin:g}; {p.loop.describe()}"
+    )
+    _print_kf_design(d)
+
+
+def cmd_design(args) -> int:
+    free, contact = dynamics(args)
+    loop = loop_model(args, dt_options=True)
+    Rates(loop.inner_dt, loop.inner_dt, loop.controller_dt)  # the periods' own checks
+    points = 13 if args.points is None else args.points
+    d = design_kf(free, contact, args.ke_min, args.ke_max, loop.controller_dt, loop.inner_dt,
+                  loop.inner_loop, loop.delay, args.gain_margin, points, loop.model)  # fmt: skip
+    out = d.as_dict()
+    out["loop"] = loop.as_dict()
+    prop = None
+    if not args.kf_only:
+        prop = design_contact(free, contact, args.ke_min, args.ke_max, loop, args.gain_margin,
+                              args.ke_margin, args.points)  # fmt: skip
+        out["proposal"] = prop.as_dict()
+    feasible = prop.feasible if prop is not None else d.KF > 0.0
+    status = 0 if feasible else EXIT_UNSTABLE
+    out["exit_status"] = status
+    if args.out:
+        folder = Path(args.out)
+        folder.mkdir(parents=True, exist_ok=True)
+        rr = (loop.controller_dt, loop.inner_dt)
+        out["maps"] = [
+            str(map_ke_kf(free, contact, (args.ke_min, args.ke_max), rr, loop.inner_loop,
+                          loop.delay, d.KF, folder / "map_ke_kf.png")),
+            str(map_ratio_kf(free, contact, d.ke_worst, rr, loop.inner_loop, loop.delay,
+                             folder / "map_ratio_kf.png")),
+        ]  # fmt: skip
+    if args.json:
+        print(json.dumps(json_safe(out), allow_nan=False))
+        return status
+    print(f"rates and model: {loop.describe()}")
+    if d.KF == 0.0:
+        print(
+            f"with the given contact dynamics no positive KF is stable at Ke = "
+            f"{d.ke_worst:.3g} N/m at these rates: the loop is unstable in contact there "
+            "even without the force loop"
+        )
+    else:
+        print(
+            f"with the given contact dynamics: KF = {d.KF:.4g} 1/s (worst-case bound "
+            f"{d.kf_worst:.4g} 1/s at Ke = {d.ke_worst:.3g} N/m, gain margin {d.gain_margin:g})"
+        )
+    print(
+        f"continuous bound at Ke_max: {d.kf_continuous_worst:.4g} 1/s; "
+        f"Ke-independent continuous bound Bf Kf Mx/(Kx Mf^2): {d.kf_ke_infinity:.4g} 1/s"
+    )
+    _print_kf_design(d)
+    if prop is not None:
+        if prop.feasible:
+            _print_proposal(prop, "proposed contact dynamics")
+        else:
+            bands = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in prop.infeasible)
+            print(
+                f"no choice exists at these rates: none of the {prop.candidates} contact "
+                f"dynamics tried has a stable KF for Ke in {bands} N/m (exit status "
+                f"{EXIT_UNSTABLE})"
+            )
+            if prop.alternative is not None:
+                _print_proposal(prop.alternative, "at faster rates")
+            else:
+                print("no design at up to 4x the inner-loop or 2x the controller rate either")
+    elif d.KF == 0.0:
+        print(f"no choice exists with these contact dynamics (exit status {EXIT_UNSTABLE})")
     for m in out.get("maps", []):
         print(f"wrote {m}")
-    return 0
+    return status
 
 
 def cmd_stability_report(args) -> int:
@@ -138,28 +257,74 @@ def cmd_stability_report(args) -> int:
     return 0
 
 
+def add_rates(p, dt_twins: bool = False) -> None:
+    """The options of the real rates: --plant, --controller-rate, --inner-rate, --delay."""
+    g = p.add_argument_group("rates (the sampled loop)")
+    g.add_argument(
+        "--plant",
+        choices=PLANTS,
+        default=None,
+        help="which plant's loop: 1dof (inner loop Gaa(s), --inner-loop) or rcid (the RCID "
+        "axis model) (default 1dof)",
+    )
+    g.add_argument(
+        "--controller-rate",
+        type=float,
+        default=None,
+        help="controller rate [Hz] (default 500, the paper's)",
+    )
+    g.add_argument(
+        "--inner-rate",
+        type=float,
+        default=None,
+        help="inner acceleration loop rate [Hz] (default 1000, the paper's); the controller "
+        "period must be a whole multiple of the inner one",
+    )
+    g.add_argument(
+        "--delay", action="store_true", help="one inner period of computation delay (1dof)"
+    )
+
+
 def add_parsers(sub) -> None:
     """Register this group's commands on the subparsers ``sub``."""
     s = sub.add_parser(
         "stability",
-        help="KF stability bound and closed-loop poles of one axis",
-        description="Largest stable force-loop gain KF (eq. 16, or the general "
-        "case of eq. 14, optionally with an inner-loop model) and the closed-loop poles.",
+        help="is the force loop of one axis stable at the real rates? (exit 3 if not)",
+        description="Judge the force loop of one axis at the real rates: the sampled loop "
+        "(controller period, inner-loop model and period, optional computation delay; or the "
+        "RCID axis model with --plant rcid) decides, the continuous-time analysis (eq. 16, or "
+        "the general case of eq. 14) is printed beside it with its poles and Routh column. "
+        "When the sampled loop is unstable: the reason and what to change (a lower KF, faster "
+        "rates, the stable window of contact dynamics, proposed contact dynamics).",
+        epilog=f"exit status: 0 stable at the real rates; {EXIT_UNSTABLE} unstable (also with "
+        "--json); 2 bad input.",
     )
     add_gains(s)
     add_inner(s, "ideal")
-    s.add_argument("--json", action="store_true", help="print one JSON object (key kf_max in 1/s)")
+    add_rates(s)
+    s.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object: verdict, kf_max [1/s] and stable of the sampled loop, "
+        "the sampled and continuous verdicts, reason, remedies",
+    )
     s.set_defaults(func=cmd_stability)
     dz = sub.add_parser(
         "design",
-        help="largest KF with a margin over a stiffness range, at the real rates",
-        description="Design the force-loop gain against an uncertain surface stiffness: the "
-        "discrete-time bound over [Ke_min, Ke_max] (controller period, inner-loop model and "
-        "period, optional computation delay) divided by a gain margin; the least damped "
-        "closed-loop pole across the range; stability maps over (Ke, KF) and (Kx/Kf, KF).",
+        help="contact dynamics and KF stable with a margin over a stiffness range (exit 3: none)",
+        description="Design against an uncertain surface stiffness at the real rates: the "
+        "largest KF with the given contact dynamics (the sampled bound over [Ke_min, Ke_max] "
+        "divided by a gain margin, with the least damped pole across the range), and proposed "
+        "contact dynamics (Mf, Bf; Kf kept) with the largest worst-case bound over the range "
+        "widened by --ke-margin at the stiff end, or the stiffness bands where no candidate "
+        "is stable and the first faster rates that have a design; stability maps over "
+        "(Ke, KF) and (Kx/Kf, KF) with --out.",
+        epilog=f"exit status: 0 a design exists; {EXIT_UNSTABLE} no choice exists at these "
+        "rates (also with --json); 2 bad input.",
     )
     add_gains(dz, loop_options=False)  # KF is the result, Ke a range
     add_inner(dz, "ideal")
+    add_rates(dz, dt_twins=True)
     dz.add_argument(
         "--ke-min", type=float, default=1e4, help="smallest stiffness [N/m] (default %(default)g)"
     )
@@ -169,19 +334,30 @@ def add_parsers(sub) -> None:
     dz.add_argument(
         "--controller-dt",
         type=float,
-        default=2e-3,
-        help="controller period [s] (default %(default)g)",
+        default=None,
+        help="controller period [s] (default 0.002; or --controller-rate)",
     )
     dz.add_argument(
-        "--inner-dt", type=float, default=1e-3, help="inner-loop period [s] (default %(default)g)"
+        "--inner-dt", type=float, default=None, help="inner-loop period [s] (default 0.001)"
     )
-    dz.add_argument("--delay", action="store_true", help="one inner period of computation delay")
     dz.add_argument(
         "--model",
         choices=("gaa", "rcid"),
-        default="gaa",
-        help="loop model: inner loop as Gaa(s) (gaa) or the RCID axis with its "
-        "actuators, force feedforward and observer (rcid) (default %(default)s)",
+        default=None,
+        help="loop model: inner loop as Gaa(s) (gaa, --plant 1dof) or the RCID axis with its "
+        "actuators, force feedforward and observer (rcid, --plant rcid) (default gaa)",
+    )
+    dz.add_argument(
+        "--ke-margin",
+        type=float,
+        default=1.25,
+        help="the proposal is checked up to Ke_max x this (default %(default)g: the models' "
+        "errors, e.g. the RCID axis model's ~4 %% low bound)",
+    )
+    dz.add_argument(
+        "--kf-only",
+        action="store_true",
+        help="design KF for the given contact dynamics only (no proposal)",
     )
     dz.add_argument(
         "--gain-margin",
@@ -190,7 +366,11 @@ def add_parsers(sub) -> None:
         help="KF = worst-case bound / this (default %(default)g)",
     )
     dz.add_argument(
-        "--points", type=int, default=13, help="stiffness grid points (default %(default)s)"
+        "--points",
+        type=int,
+        default=None,
+        help="stiffness grid points (default 13 for the KF design, 8 per decade and at least "
+        "13 for the proposal)",
     )
     dz.add_argument(
         "--out",
