@@ -19,10 +19,14 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 def test_stability_json_paper_values(capsys):
     assert main(["stability", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["kf_max"] == pytest.approx(65.4)
-    assert out["kf_bound_ke_independent"] == pytest.approx(60.0)
-    assert out["stable"] is True
-    poles = np.array([p["re"] + 1j * p["im"] for p in out["poles"]])
+    cont = out["continuous"]
+    assert cont["kf_max"] == pytest.approx(65.4)
+    assert cont["kf_bound_ke_independent"] == pytest.approx(60.0)
+    assert cont["stable"] is True
+    # the verdict is the sampled loop's (500 Hz / 1 kHz): lower than eq. 16, still above 40
+    assert out["stable"] is True and out["verdict"] == "stable"
+    assert 40.0 < out["kf_max"] == out["sampled"]["kf_max"] < cont["kf_max"]
+    poles = np.array([p["re"] + 1j * p["im"] for p in cont["poles"]])
     # the eq. 15 cubic 200 s^3 + 1.2e4 s^2 + 2.18e6 s + 8e7 has exactly these roots
     np.testing.assert_allclose(
         np.sort_complex(poles), np.sort_complex(np.roots([200, 1.2e4, 2.18e6, 8e7])), rtol=1e-9
@@ -48,7 +52,7 @@ def test_stability_general_case_and_inner_loop(capsys):
         == 0
     )
     out = json.loads(capsys.readouterr().out)
-    assert out["equal_dynamics"] is False and out["kf_bound_eq16"] is None
+    assert out["equal_dynamics"] is False and out["continuous"]["kf_bound_eq16"] is None
     # Written out here: with s^2 X = Gaa(s) Ar, Gaa = N/D = w^2/(s^2 + 2 z w s + w^2) (400
     # rad/s, z = 1/sqrt(2), the CLI's defaults) and the law of eq. 7 (u through Kx only),
     # the characteristic polynomial times Mx B(s) Kf s is
@@ -64,15 +68,17 @@ def test_stability_general_case_and_inner_loop(capsys):
                                                                       np.polyadd([ke], b))))),
     )  # fmt: skip
     p1 = np.polymul(n, kx * ke * np.asarray(b))
-    assert out["kf_max"] == pytest.approx(largest_stable_kf(p0, p1), rel=1e-6)
-    assert out["stable"] is True  # KF = 5 < 15.07
+    assert out["continuous"]["kf_max"] == pytest.approx(largest_stable_kf(p0, p1), rel=1e-6)
+    assert out["continuous"]["stable"] is True  # KF = 5 < 15.07
+    # sampled at 500 Hz with a 1 kHz inner loop the bound falls to ~6.2 1/s, still above 5
+    assert out["stable"] is True and 5.0 < out["kf_max"] < out["continuous"]["kf_max"]
 
 
 def test_stability_text_reports_instability(capsys):
-    assert main(["stability", "--KF", "70"]) == 0
+    assert main(["stability", "--KF", "70"]) == 3  # beyond both bounds: exit status 3
     text = capsys.readouterr().out
-    assert "KF bound (largest stable KF): 65.4 1/s" in text
-    assert "UNSTABLE" in text
+    assert "KF bound (largest stable KF): 65.4 1/s" in text  # the continuous one, beside
+    assert "verdict: UNSTABLE at the real rates" in text
 
 
 def test_demo_writes_plot_and_csv(tmp_path, capsys):
@@ -418,3 +424,71 @@ def test_ctrl_c_is_one_line(monkeypatch, capsys):
     monkeypatch.setattr(simulate, "registry", lambda: interrupted(None))
     assert main(["scenarios"]) == 130
     assert capsys.readouterr().err.strip().splitlines() == ["fic: interrupted"]
+
+
+def test_stability_judges_the_sampled_loop_and_exits_3(capsys):
+    """The issue's example: stable by eq. 16 (62.16 1/s), unstable at the real rates: 35.9
+    1/s at 500 Hz (the default), 48.2 1/s at 1 kHz (test_discrete.py simulates both sides of
+    the 1 kHz bound); exit status 3 with the reason and what to change."""
+    assert main(["stability", "--Ke", "5e6", "--KF", "50"]) == 3
+    text = capsys.readouterr().out
+    assert "sampled loop: 500 Hz controller, 1 kHz ideal inner loop" in text
+    assert "KF bound (largest stable KF): 35.8986 1/s" in text and "62.16 1/s" in text
+    assert "verdict: UNSTABLE at the real rates (exit status 3)" in text
+    assert "lower KF below 35.9 1/s" in text
+    assert "at 1 kHz controller, 1 kHz inner loop the bound is 48.22 1/s" in text
+    assert main(["stability", "--Ke", "5e6", "--KF", "50", "--controller-rate", "1000",
+                 "--json"]) == 3  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == "unstable" and out["exit_status"] == 3
+    assert out["kf_max"] == pytest.approx(48.2, abs=0.05) == out["sampled"]["kf_max"]
+    assert out["sampled"]["spectral_radius"] > 1.0 and out["sampled"]["stable"] is False
+    assert out["continuous"]["stable"] is True
+    assert out["continuous"]["kf_max"] == pytest.approx(62.16)
+    assert out["loop"]["controller_rate_hz"] == 1000.0 and out["remedies"]
+    assert main(["stability", "--Ke", "5e6", "--KF", "45", "--controller-rate", "1000"]) == 0
+
+
+def test_stability_rcid_plant_names_the_inner_loop_band(capsys):
+    """--plant rcid: at 2e7 N/m no KF is stable at the paper's rates (the inner loop's band,
+    test_rcid_sim.py's xfail), a 2 kHz inner loop has room for KF = 40; above the band, at
+    2.5e7 N/m, the paper's gains are stable again (the RCID simulation agrees:
+    test_rcid_stability.py)."""
+    assert main(["stability", "--plant", "rcid", "--Ke", "2e7", "--json"]) == 3
+    out = json.loads(capsys.readouterr().out)
+    assert out["kf_max"] == 0.0 and "even without the force loop" in out["reason"]
+    assert out["faster"]["500 Hz controller, 2 kHz inner loop"] > 100.0
+    assert out["proposal"]["alternative"]["loop"]["inner_rate_hz"] == 2000.0
+    assert main(["stability", "--plant", "rcid", "--Ke", "2.5e7"]) == 0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--plant", "rcid", "--inner-loop", "second_order"], "--inner-loop second_order applies"),
+    (["--plant", "rcid", "--delay"], "delay applies to the 1-dof model"),
+    (["--controller-rate", "300"], "controller_dt (0.0033"),
+    (["--inner-rate", "0"], "inner-rate must be"),
+])  # fmt: skip
+def test_stability_rate_options_reject_bad_input(argv, message, capsys):
+    assert main(["stability", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fic: error: ") and message in err[0], err
+
+
+def test_design_proposes_contact_dynamics_or_says_none_exists(capsys):
+    """1-dof, 1e5..2e7 N/m at 500 Hz: the paper's contact dynamics have no stable KF at the
+    stiff end; the proposal (more contact damping, simulated in test_discrete.py) has.
+    RCID at the paper's rates: no choice exists in the inner loop's band (exit 3); the
+    faster rates that have a design are named."""
+    assert main(["design", "--ke-min", "1e5", "--ke-max", "2e7", "--points", "13",
+                 "--json"]) == 0  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert out["KF"] == 0.0 and out["exit_status"] == 0  # the given dynamics
+    prop = out["proposal"]
+    assert prop["feasible"] and prop["contact"]["Mf"] == 200.0 and prop["contact"]["Kf"] == 1.8e5
+    assert prop["contact"]["Bf"] > 1.2e4 and prop["KF"] > 10.0
+    assert prop["design"]["ke_worst"] <= 2e7 * 1.25
+    assert all(r["kf_max"] >= 2.0 * prop["KF"] * (1 - 1e-9) for r in prop["design"]["range"])
+    assert main(["design", "--plant", "rcid", "--ke-min", "1e5", "--ke-max", "2e7",
+                 "--points", "13"]) == 3  # fmt: skip
+    text = capsys.readouterr().out
+    assert "no choice exists at these rates" in text and "2 kHz RCID inner loop" in text

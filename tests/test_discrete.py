@@ -9,7 +9,9 @@ import pytest
 
 import forceimpedance as fi
 from forceimpedance import analysis as an
+from forceimpedance.analysis.design import design_contact
 from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
+from forceimpedance.analysis.stability import LoopModel, sampled_kf_max
 
 from .conftest import KE
 from .test_simulation import equilibrium
@@ -145,3 +147,107 @@ def test_stable_dynamics_window_edges_in_simulation():
         errs.append((e[(r.t >= 0.1) & (r.t < 0.2)].max(), e[r.t >= 0.3].max()))
     assert errs[0][1] < 1e-9  # settled: the step fully tracked
     assert errs[1][1] > 10.0 * errs[1][0]  # growing
+
+
+# -- verdicts at the real rates, and designed contact dynamics (issue 12, items 1-2) -------
+
+
+def _fd_step_growth(contact, KF, Ke, period):
+    """Force-error envelope late/early after a 10 N step in fd from the force-controlled
+    equilibrium (fe = 100 N), paper free space, ideal inner loop, controller and inner loop
+    at ``period``; 4 s. Grows (> 1) when the sampled loop is unstable."""
+    xd = 10e-3
+    x0 = 100.0 / Ke
+    x_delta = -100.0 / float(contact.K[0])
+    c = fi.ForceImpedanceController(period, fi.paper_impedance(1), contact, KF=KF)
+    c.reset(x_delta=x_delta, u_push=x0 - xd - x_delta)
+    r = fi.simulate_1dof(c, fi.ElasticSurface(Ke), xd, fd=fi.Step(0.0, 100.0, 110.0),
+                         duration=4.0, rates=fi.Rates(period / 10, period, period),
+                         inner_loop=IDEAL, x0=x0)  # fmt: skip
+    err = np.abs(r.fe - 110.0)
+    return err[r.t > 3.5].max() / err[(r.t > 0.2) & (r.t < 0.5)].max()
+
+
+def test_issue_example_is_unstable_at_1khz_in_simulation():
+    """`fic stability --Ke 5e6 --KF 50`: stable by eq. 16 (62.16 1/s), not at the real rates
+    (48.2 1/s at 1 kHz, 35.9 at 500 Hz). The simulator agrees: at 1 kHz, KF = 45 decays and
+    KF = 50 grows (measured envelope ratios 0.006 and 19.7 over ~3.3 s; thresholds 0.1 and
+    1.5)."""
+    imp = fi.paper_impedance(1)
+    assert an.kf_max(imp, imp, 5e6) == pytest.approx(62.16)
+    one_k = LoopModel(controller_dt=1e-3)
+    assert sampled_kf_max(imp, imp, 5e6, one_k) == pytest.approx(48.2, abs=0.05)
+    assert sampled_kf_max(imp, imp, 5e6) == pytest.approx(35.9, abs=0.05)
+    assert _fd_step_growth(imp, 45.0, 5e6, 1e-3) < 0.1
+    assert _fd_step_growth(imp, 50.0, 5e6, 1e-3) > 1.5
+
+
+def test_range_check_warns_raises_or_stays_quiet():
+    """The paper's KF = 40 over 1e3..1e7 N/m at 500 Hz: the worst sampled bound, 10.2 1/s at
+    1e7 N/m, is exceeded; simulated there KF = 8 decays (envelope ratio 0.004 measured) and
+    KF = 12 grows (9.8); KF = 40 is in a limit cycle (test below: force std 88 N)."""
+    imp = fi.paper_impedance(1)
+    ctrl = fi.ForceImpedanceController(2e-3, imp, KF=40.0)
+    with pytest.warns(fi.StabilityWarning, match=r"bound 10\.2 1/s for Ke=1e\+07 N/m \(worst"):
+        assert not ctrl.check_stiffness((1e3, 1e7))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert not ctrl.check_stiffness((1e3, 1e7), on_unstable="ignore")
+        assert ctrl.check_stiffness((1e3, 1e6))  # 61.2 1/s at 1e6
+        assert fi.ForceImpedanceController.checked((1e3, 1e7), 2e-3, imp, KF=8.0,
+                                                   on_unstable="raise").check_stiffness(1e7)
+    with pytest.raises(fi.ParameterError, match="exceeds the stability bound 10.2"):
+        fi.ForceImpedanceController.checked((1e3, 1e7), 2e-3, imp, KF=40.0, on_unstable="raise")
+    with pytest.raises(fi.ParameterError, match="on_unstable must be one of"):
+        ctrl.check_stiffness(1e6, on_unstable="loud")
+    with pytest.raises(fi.ParameterError, match=r"Ke_max \(1000\) must be >= Ke_min"):
+        ctrl.check_stiffness((1e7, 1e3))
+    assert _fd_step_growth(imp, 8.0, 1e7, 2e-3) < 0.1
+    assert _fd_step_growth(imp, 12.0, 1e7, 2e-3) > 2.0
+
+
+def press(contact, KF, Ke, fd=50.0):
+    """Approach at 2 mm/s to a depth planning 3 fd through the series stiffness (slower,
+    50 mm/s, past 10 mm), hold; ideal inner loop, 500 Hz. (peak after the first 0.2 s of
+    contact, mean and std of the force over the last 0.5 s) [N]; the hold lasts eight time
+    constants Kf/(KF Ke) of the force loop, at least 3 s."""
+    kf = float(contact.K[0])
+    depth = 3.0 * fd * (kf + Ke) / (kf * Ke)
+    t_end = 1.0 + (depth / 0.002 if depth < 0.01 else depth / 0.05)
+    duration = t_end + max(3.0, 8.0 * kf / (KF * Ke))
+    xd = fi.Waypoints((0.0, 1.0, t_end), (-0.002, 0.0, depth))
+    c = fi.ForceImpedanceController(2e-3, fi.paper_impedance(1), contact, KF=KF)
+    r = fi.simulate_1dof(c, fi.ElasticSurface(Ke), xd, fd=fd, duration=duration,
+                         inner_loop=IDEAL)  # fmt: skip
+    t0 = r.t[np.argmax(r.fe > 0.0)]
+    last = r.fe[r.t > duration - 0.5]
+    return r.fe[r.t > t0 + 0.2].max(), last.mean(), last.std()
+
+
+@pytest.mark.parametrize("ke_max, check", [
+    pytest.param(1e7, (1e4, 1e5, 1e6, 1e7, 1.25e7), marks=pytest.mark.slow),
+    (2e7, (1e5, 1e6, 1e7, 2e7)),
+])  # fmt: skip
+def test_designed_contact_dynamics_hold_the_cap_in_simulation(ke_max, check):
+    """design_contact over [1e3 or 1e5, ke_max] on the 1-dof plant at 500 Hz: the paper's
+    contact dynamics have no stable KF at the stiff end (the contact mode at ~316 rad/s,
+    damping ratio 0.09, which the sampling destabilises), the design adds contact damping
+    (Bf 2.52e4 and 3.55e4 N s/m measured; Mf, Kf kept) with KF 24.4 and 18.6 1/s. Simulated
+    with the designed gains the force settles at fd = 50 N at every stiffness checked, up to
+    the top of the widened range, without oscillation (measured: mean within 0.07 %, std
+    below 0.007 N; the sensor is noise-free); with the paper's gains at 1e7 N/m it does not
+    (std 88 N, peak 266 N). Tolerances: mean within 0.5 %, std below 0.5 N. The peaks after
+    the first 0.2 s of contact (72-148 N, the approach's overshoot with one KF for the whole
+    range) are the business of the stiffness-adaptive controller, not tested here."""
+    imp = fi.paper_impedance(1)
+    # 13 stiffnesses (the command's default, 8 a decade, gives the same Bf and KF within 2 %)
+    d = design_contact(imp, imp, 1e3 if ke_max == 1e7 else 1e5, ke_max, n=13)
+    assert d.feasible and d.given.KF == 0.0  # the paper's: no stable KF up to 1.25 ke_max
+    c = d.contact
+    assert float(c.M[0]) == 200.0 and float(c.K[0]) == 1.8e5 and float(c.B[0]) > 1.2e4
+    for ke in check:
+        _, mean, std = press(c, d.design.KF, ke)
+        assert mean == pytest.approx(50.0, rel=5e-3), ke
+        assert std < 0.5, ke
+    _, _, std = press(imp, 40.0, 1e7)
+    assert std > 10.0

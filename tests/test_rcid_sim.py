@@ -69,9 +69,11 @@ def test_force_cap_holds_for_other_stiffnesses(Ke, step):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="at 2e7 N/m the paper's impedance has a contact mode "
-    "of ~316 rad/s with damping ratio 0.09, which 500 Hz sampling destabilises "
-    "(also on the 1-dof model); the cap is lost into a limit cycle",
+    reason="at the paper's rates the RCID's 1 kHz inner loop is unstable in contact for Ke in "
+    "1.33e7..2.15e7 N/m whatever the controller's gains (the platform's bare contact mode "
+    "sqrt(Ke/m), m = 2.18 kg, just below the inner loop's Nyquist frequency; RCID axis "
+    "model, docs/stability.md); the cap is lost into a limit cycle. A 2 kHz inner loop holds "
+    "it (test_rcid_stability.py::test_designed_rcid_keeps_the_cap_at_2e7)",
 )
 def test_force_cap_at_2e7():
     _, _, m = run_metrics("case1", "surface.stiffness=2e7", "rates.plant_dt=2.5e-4")

@@ -56,3 +56,33 @@ def test_rcid_axis_model_is_far_more_tolerant_than_the_gaa_model():
     one = fi.paper_impedance(1)
     gaa = kf_max_discrete(one, one, 2e6, 2e-3, 1e-3, fi.InnerLoop("first_order", 400.0))
     assert kf_max_rcid(PAPER, PAPER, 2e6) > 3 * gaa
+
+
+def test_designed_rcid_keeps_the_cap_at_2e7(rcid_run):
+    """`fic design --plant rcid --ke-min 1e5 --ke-max 2e7`: at the paper's rates no contact
+    dynamics keep a positive KF stable for Ke in ~1.33e7..2.15e7 N/m (the inner loop's band,
+    the same for every candidate), so the design says so and proposes the first faster rates
+    that have one: a 2 kHz inner loop, the paper's contact dynamics and KF = 78 1/s (worst
+    bound 156 1/s over 1e5..2.5e7 N/m, gain margin 2). Simulated, case 1 at 2e7 N/m with
+    that design keeps the cap: hump force 105.1 N measured (acceptance: <= 1.15 fd; the
+    paper's gains at the paper's rates: ~500 N, the strict xfail of test_rcid_sim.py)."""
+    from forceimpedance.analysis.design import design_contact
+    from forceimpedance.analysis.stability import LoopModel
+    from forceimpedance.studies import acceptance
+
+    d = design_contact(PAPER, PAPER, 1e5, 2e7, LoopModel.for_plant("rcid"), n=13)
+    assert not d.feasible and len(d.infeasible) == 1
+    lo, hi = d.infeasible[0]
+    assert 1.2e7 < lo < 1.45e7 and 2.0e7 < hi < 2.3e7  # the band holds 2e7
+    alt = d.alternative
+    assert alt is not None and alt.loop.inner_dt == 5e-4 and alt.loop.controller_dt == 2e-3
+    c, KF = alt.contact, alt.design.KF
+    lists = [
+        f"gains.{name}=[{', '.join([repr(float(x))] * 3 + [repr(r)] * 3)}]"
+        for name, x, r in (("Mf", c.M[0], 1.0), ("Bf", c.B[0], 40.0), ("Kf", c.K[0], 400.0))
+    ]
+    _, _, m = rcid_run("case1", "surface.stiffness=2e7", "rates.plant_dt=2.5e-4",
+                       "rates.inner_dt=5e-4", "inner_loop.period=5e-4", f"gains.KF={KF!r}",
+                       *lists)  # fmt: skip
+    assert not acceptance.failed("case1", m, only=("hump_force_max_N", "flat_force_error_pct"))
+    assert m["hump_force_max_N"] < 1.1 * m["force_limit_N"]  # measured 1.051 fd

@@ -129,13 +129,19 @@ def test_inner_loop_bound_in_simulation(paper_axis):
 
 
 def test_stability_warning_names_the_bound(paper_axis):
+    # continuous time (sampled=False): eq. 16's 65.4 1/s; the default, the sampled loop at
+    # the controller's 500 Hz and a 1 kHz ideal inner loop: 52.04 1/s (docs/stability.md)
     c = fi.ForceImpedanceController(2e-3, paper_axis, KF=70.0)
     with pytest.warns(fi.StabilityWarning, match=r"bound 65\.4 1/s"):
+        assert not an.check_controller_stability(c, KE, IDEAL, sampled=False)
+    with pytest.warns(fi.StabilityWarning, match=r"bound 52\.04 1/s .*500 Hz controller"):
         assert not an.check_controller_stability(c, KE, IDEAL)
     ok = fi.ForceImpedanceController(2e-3, paper_axis, KF=60.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error", fi.StabilityWarning)
-        assert an.check_controller_stability(ok, KE, IDEAL)
+        assert an.check_controller_stability(ok, KE, IDEAL, sampled=False)
+    with pytest.warns(fi.StabilityWarning, match=r"KF=60 1/s on axis 0 exceeds"):
+        assert not an.check_controller_stability(ok, KE, IDEAL)  # 60 > 52.04
 
 
 def test_separation_and_recontact(paper_axis):

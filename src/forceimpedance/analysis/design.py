@@ -16,7 +16,7 @@ from forceimpedance.analysis.discrete import (
     kf_max_discrete,
 )
 from forceimpedance.analysis.rcid_axis import has_stable_gain_rcid, kf_max_rcid, period_map
-from forceimpedance.analysis.stability import LoopModel, kf_max, sampled_kf_max
+from forceimpedance.analysis.stability import LoopModel, kf_max, sampled_kf_max, sampled_stable
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
@@ -417,14 +417,19 @@ class ContactDesign:
 
 
 def _worst_bound(free, contact, grid, loop, floor):
-    """min over the grid of the sampled bound, or 0 as soon as it is <= ``floor`` (the
-    stiffest first: there the bound is usually lowest)."""
+    """min over the grid of the sampled bound; 0 when it cannot beat ``floor`` (a candidate
+    unstable at KF = floor somewhere is rejected with one eigenvalue problem per stiffness,
+    the stiffest first: there the bound is usually lowest)."""
+    if floor > 0.0:
+        gain = floor * (1.0 + 1e-9)
+        for ke in grid[::-1]:
+            if not sampled_stable(free, contact, gain, float(ke), loop):
+                return 0.0
     worst = math.inf
     for ke in grid[::-1]:
-        b = sampled_kf_max(free, contact, float(ke), loop)
-        worst = min(worst, b)
+        worst = min(worst, sampled_kf_max(free, contact, float(ke), loop))
         if worst <= floor:
-            return 0.0 if worst <= 0.0 else worst
+            return 0.0
     return worst
 
 

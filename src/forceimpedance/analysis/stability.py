@@ -12,7 +12,8 @@ import numpy as np
 
 from forceimpedance import _validate as v
 from forceimpedance.analysis.closed_loop import closed_loop, closed_loop_equal, impedance_poly
-from forceimpedance.analysis.discrete import kf_max_discrete
+from forceimpedance.analysis.discrete import _parts, kf_max_discrete
+from forceimpedance.analysis.rcid_axis import _stability as _rcid_stability
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
 from forceimpedance.controllers import base as _controller_base
 from forceimpedance.controllers.gains import Impedance
@@ -606,16 +607,50 @@ def sampled_kf_max(free: Impedance, contact: Impedance, Ke: float, loop: LoopMod
             raise ParameterError(
                 f"the RCID axis model covers the translational axes 0..2, got axis {axis}"
             )
-        free_1 = free if free.n_axes == 1 else Impedance(free.M[axis], free.B[axis], free.K[axis])
-        con_1 = (
-            contact
-            if contact.n_axes == 1
-            else Impedance(contact.M[axis], contact.B[axis], contact.K[axis])
-        )
-        return kf_max_rcid(free_1, con_1, Ke, loop.rcid_params, loop.controller_dt,
+        return kf_max_rcid(_one_axis(free, axis), _one_axis(contact, axis), Ke, loop.rcid_params, loop.controller_dt,
                            loop.inner_dt, rcid_axis)  # fmt: skip
     return kf_max_discrete(free, contact, Ke, loop.controller_dt, loop.inner_dt, loop.inner_loop,
                            loop.delay, axis)  # fmt: skip
+
+
+def _one_axis(imp: Impedance, axis: int) -> Impedance:
+    return imp if imp.n_axes == 1 else Impedance(imp.M[axis], imp.B[axis], imp.K[axis])
+
+
+def sampled_stable(free: Impedance, contact: Impedance, KF: float, Ke: float,
+                   loop: LoopModel | None = None, axis: int = 0) -> bool:  # fmt: skip
+    """Whether the sampled loop is stable at this KF (one eigenvalue problem; cheaper than
+    the bound :func:`sampled_kf_max`).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    KF : float
+        Force-loop gain [1/s], > 0.
+    Ke : float
+        Surface stiffness [N/m], > 0.
+    loop : LoopModel, optional
+        Rates and model (default :class:`LoopModel`'s).
+    axis : int
+        Axis of the gain sets (RCID model: its task axis, 0..2).
+
+    Returns
+    -------
+    bool
+        Every closed-loop eigenvalue inside the unit circle.
+    """
+    loop = loop or LoopModel()
+    KF = v.positive("KF", KF)
+    if loop.model == "rcid":
+        rcid_axis = axis if free.n_axes > 1 or contact.n_axes > 1 else 2
+        stable, _ = _rcid_stability(_one_axis(free, axis), _one_axis(contact, axis), Ke,
+                                    loop.rcid_params, loop.controller_dt, loop.inner_dt,
+                                    rcid_axis)  # fmt: skip
+        return stable(KF)
+    parts = _parts(free, contact, Ke, loop.controller_dt, loop.inner_dt, loop.inner_loop,
+                   loop.delay, axis)  # fmt: skip
+    return parts.stable(KF)
 
 
 def stiffness_grid(Ke, n: int = 9) -> np.ndarray:
