@@ -86,3 +86,26 @@ def test_designed_rcid_keeps_the_cap_at_2e7(rcid_run):
                        *lists)  # fmt: skip
     assert not acceptance.failed("case1", m, only=("hump_force_max_N", "flat_force_error_pct"))
     assert m["hump_force_max_N"] < 1.1 * m["force_limit_N"]  # measured 1.051 fd
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("Ke, contact, holds", [
+    (1.5e7, PAPER, False),
+    (1.5e7, fi.Impedance([800.0] * 3 + [1.0] * 3, [1.27e5] * 3 + [40.0] * 3,
+                         [1.8e5] * 3 + [400.0] * 3), False),
+    (2.5e7, PAPER, True),
+], ids=["1.5e7 paper", "1.5e7 Mf 800 Bf 1.27e5", "2.5e7 paper"])  # fmt: skip
+def test_the_rcid_band_is_the_inner_loops(Ke, contact, holds, rcid_run):
+    """The axis model's band (1.33e7..2.15e7 N/m at 1 kHz) does not depend on the contact
+    dynamics, and above it the paper's gains hold the cap again. Measured (case 1, 0.25 ms
+    plant step): hump force 780 N (paper) and 677 N (Mf 800 kg, Bf 1.27e5 N s/m, KF 10) at
+    1.5e7 N/m; 107.6 N at 2.5e7 N/m with the paper's gains."""
+    from forceimpedance.studies import acceptance
+
+    extra = []
+    if contact is not PAPER:
+        extra = [f"gains.{n}=[{', '.join(repr(float(x)) for x in getattr(contact, n[0]))}]"
+                 for n in ("Mf", "Bf", "Kf")] + ["gains.KF=10.0"]  # fmt: skip
+    _, _, m = rcid_run("case1", f"surface.stiffness={Ke}", "rates.plant_dt=2.5e-4", *extra)
+    failed = acceptance.failed("case1", m, only=("hump_force_max_N",))
+    assert (not failed) == holds, m["hump_force_max_N"]

@@ -360,7 +360,7 @@ class ContactDesign:
         The range was checked up to ``ke_max * ke_margin`` [-].
     infeasible : tuple of (float, float)
         Bands of stiffness [N/m] in which no candidate has a stable KF (edges bisected to
-        0.5 %; empty when a design exists).
+        2 %; empty when a design exists).
     candidates : int
         How many contact dynamics were tried.
     alternative : ContactDesign or None
@@ -549,7 +549,7 @@ def _any_stable(free, candidates, ke, loop) -> bool:
 
 def _infeasible_bands(free, candidates, grid, loop) -> tuple:
     """Runs of grid points where no candidate has a stable KF, their edges bisected (in
-    log Ke, to 0.5 %) toward the neighbouring feasible points."""
+    log Ke, to 2 %) toward the neighbouring feasible points."""
     bad = [not _any_stable(free, candidates, k, loop) for k in grid]
     bands = []
     i = 0
@@ -563,13 +563,13 @@ def _infeasible_bands(free, candidates, grid, loop) -> tuple:
         lo, hi = float(grid[i]), float(grid[j])
         if i > 0:  # the lower edge lies in (grid[i-1], grid[i]]
             a, b = float(grid[i - 1]), lo
-            while b / a > 1.005:
+            while b / a > 1.02:
                 mid = math.sqrt(a * b)
                 a, b = (a, mid) if not _any_stable(free, candidates, mid, loop) else (mid, b)
             lo = b
         if j + 1 < len(grid):  # the upper edge lies in [grid[j], grid[j+1])
             a, b = hi, float(grid[j + 1])
-            while b / a > 1.005:
+            while b / a > 1.02:
                 mid = math.sqrt(a * b)
                 a, b = (mid, b) if not _any_stable(free, candidates, mid, loop) else (a, mid)
             hi = a

@@ -178,7 +178,7 @@ def _check_affine(m0, m1, m2) -> None:
             )
 
 
-@functools.lru_cache(maxsize=256)
+@functools.lru_cache(maxsize=1024)
 def _controller_maps(tc: float, mx: float, bx: float, kx: float, mf: float, bf: float,
                      kf: float):  # fmt: skip
     """The controller's linear maps read off the kernel at ``gi = 0`` and ``gi = 1``, and
@@ -254,7 +254,7 @@ class _LoopParts:
                             self.force_output)  # fmt: skip
 
 
-@functools.lru_cache(maxsize=1024)
+@functools.lru_cache(maxsize=8192)
 def _parts_cached(imp: tuple, Ke: float, tc: float, ti: float, m: int, inner: InnerLoop,
                   delay: bool) -> _LoopParts:  # fmt: skip
     maps0, maps1, g_unit = _controller_maps(tc, *imp)

@@ -90,7 +90,7 @@ def _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis):
                              n_ticks, axis)  # fmt: skip
 
 
-@functools.lru_cache(maxsize=256)
+@functools.lru_cache(maxsize=8192)
 def _map_parts_cached(imp, Ke, params, controller_dt, inner_dt, n_ticks, axis):
     """``period_map = base + g slope`` with ``g = Tc KF / Kf`` (``g_unit`` per unit KF):
     the integrator gain enters the kernel's law only in the u_push update, linearly (the
@@ -176,7 +176,7 @@ def _period_parts(maps, Ke, params, ti, n_ticks, axis):
     return tick(True), (tick(False) if n_ticks > 1 else None)
 
 
-@functools.lru_cache(maxsize=256)
+@functools.lru_cache(maxsize=1024)
 def _rcid_plant(m, wa, Ke, ti):
     # continuous plant x' = v, m v' = f_act - Ke x, f_act' = wa (f_cmd - f_act); f_cmd held
     a = np.array([[0.0, 1.0, 0.0], [-Ke / m, 0.0, 1.0 / m], [0.0, 0.0, -wa]])

@@ -8,15 +8,16 @@ from pathlib import Path
 
 import numpy as np
 
-from forceimpedance.analysis.design import design_kf, stable_dynamics_window
+from forceimpedance.analysis.design import design_contact, design_kf, stable_dynamics_window
 from forceimpedance.analysis.discrete import discrete_loop, has_stable_gain, kf_max_discrete
-from forceimpedance.analysis.rcid_axis import kf_max_rcid
-from forceimpedance.analysis.stability import kf_max
+from forceimpedance.analysis.rcid_axis import effective_mass, has_stable_gain_rcid, kf_max_rcid
+from forceimpedance.analysis.stability import LoopModel, kf_max, sampled_kf_max
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
 from forceimpedance.controllers import ForceImpedanceController
 from forceimpedance.controllers.gains import Impedance, paper_impedance
 from forceimpedance.errors import StabilityWarning
 from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
+from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf, plot_kf_bound_vs_ke
 from forceimpedance.sim import Rates, Waypoints, simulate_1dof
 
@@ -205,9 +206,8 @@ def write_report(out: Path) -> Path:
         "",
         "Sampling at 500 Hz sets a stiffness beyond which even the impedance alone is "
         "unstable in contact (the bound reaches 0): "
-        f"{_g(_ke_limit(imp))} N/m for the paper's impedance with an ideal inner loop, "
-        "consistent with the RCID simulation, whose force cap holds at 1e7 N/m and is lost "
-        "at 1.3e7 N/m (`docs/rcid.md`).",
+        f"{_g(_ke_limit(imp))} N/m for the paper's impedance with an ideal inner loop (the "
+        "1-dof plant; the RCID's own limit has another cause, section 5).",
         "",
     ]
 
@@ -267,7 +267,8 @@ def write_report(out: Path) -> Path:
         "like a large damper across the contact, which the impedance law alone would not "
         "have. The same effect makes the platform lag its compliant reference in contact "
         "(`docs/rcid.md`). The paper's bound eq. 16 is therefore conservative for a device "
-        "like this one, and `fic design --model rcid` designs against the axis model.",
+        "like this one, and `fic design --plant rcid` designs against the axis model. The 0 "
+        "at 2e7 N/m is not the contact impedance's: it is the inner loop's band (section 5).",
         "",
     ]
 
@@ -323,6 +324,7 @@ def write_report(out: Path) -> Path:
         "when KF exceeds the sampled-loop bound for the actual Ke.",
         "",
     ]
+    lines += _real_rates(imp, six)
     lines += [
         "## Not covered yet",
         "",
@@ -335,6 +337,161 @@ def write_report(out: Path) -> Path:
     path = out / "stability.md"
     path.write_text("\n".join(lines))
     return path
+
+
+def _press(contact: Impedance, KF: float, Ke: float, fd: float = 50.0):
+    """1-dof: approach at 2 mm/s to a depth planning 3 fd, hold eight force-loop time
+    constants (at least 3 s); (peak after 0.2 s of contact, mean, std over the last 0.5 s)
+    [N] (the test of tests/test_discrete.py)."""
+    kf = float(contact.K[0])
+    depth = 3.0 * fd * (kf + Ke) / (kf * Ke)
+    t_end = 1.0 + (depth / 0.002 if depth < 0.01 else depth / 0.05)
+    duration = t_end + max(3.0, 8.0 * kf / (KF * Ke))
+    c = ForceImpedanceController(2e-3, paper_impedance(1), contact, KF=KF)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StabilityWarning)
+        r = simulate_1dof(c, ElasticSurface(Ke), Waypoints((0.0, 1.0, t_end), (-0.002, 0.0, depth)),
+                          fd=fd, duration=duration, inner_loop=InnerLoop("ideal"))  # fmt: skip
+    t0 = r.t[np.argmax(r.fe > 0.0)]
+    last = r.fe[r.t > duration - 0.5]
+    return float(r.fe[r.t > t0 + 0.2].max()), float(last.mean()), float(last.std())
+
+
+def _rcid_band(six: Impedance, inner_dt: float) -> tuple[float, float]:
+    """Edges [N/m] of the band around 1.3e7..2.2e7 (1 kHz) where the RCID axis model has no
+    stable KF with the paper's gains, bisected in log Ke to 0.1 %."""
+    def ok(ke):
+        return has_stable_gain_rcid(six, six, ke, None, 2e-3, inner_dt)
+
+    centre = 1.7e7 * (1e-3 / inner_dt) ** 2
+    edges = []
+    for a, b, inside_high in ((centre / 2, centre, True), (centre, centre * 2, False)):
+        while b / a > 1.001:
+            mid = (a * b) ** 0.5
+            if ok(mid) == inside_high:
+                a = mid
+            else:
+                b = mid
+        edges.append(b if inside_high else a)
+    return edges[0], edges[1]
+
+
+def _real_rates(imp: Impedance, six: Impedance) -> list[str]:
+    """Section 5: the verdicts at the real rates and the designed contact dynamics."""
+    lines = [
+        "## 5. Verdicts at the real rates, and designed contact dynamics",
+        "",
+        "`fic stability` and `analysis.check_controller_stability` judge the **sampled** loop "
+        "by default (`analysis.stability.LoopModel`: controller period, inner loop and its "
+        "period, computation delay; `--plant rcid` the RCID axis model) and print the "
+        "continuous-time result beside it; an unstable verdict exits with status 3 (2 is bad "
+        "input), with the reason and what to change: a lower KF, faster rates, the stable "
+        "window of equal dynamics (`stable_dynamics_window`) and the contact dynamics "
+        "`design_contact` proposes. The same check runs over a stiffness range "
+        "(`Controller.check_stiffness((1e3, 1e7))`, `Controller.checked(...)` at "
+        "construction; a warning, an error or nothing). Paper gains, 1-dof plant, ideal "
+        "inner loop:",
+        "",
+    ]
+    rows = []
+    for ke, kf, tc in ((5e6, 50.0, 2e-3), (5e6, 50.0, 1e-3), (2e6, 40.0, 2e-3), (1e7, 40.0, 2e-3),
+                       (2e7, 40.0, 2e-3)):  # fmt: skip
+        cont = kf_max(imp, imp, ke)
+        samp = sampled_kf_max(imp, imp, ke, LoopModel(controller_dt=tc))
+        rows.append([f"{ke:g}", f"{kf:g}", f"{1 / tc:g} Hz", _g(cont),
+                     "stable" if kf < cont else "unstable", _g(samp),
+                     "stable" if kf < samp else "**unstable**"])  # fmt: skip
+    lines += _table(rows, ["Ke (N/m)", "KF (1/s)", "controller", "continuous bound",
+                           "continuous", "sampled bound", "sampled (the verdict)"])  # fmt: skip
+    lo1, hi1 = _rcid_band(six, 1e-3)
+    lo2, hi2 = _rcid_band(six, 5e-4)
+    m = effective_mass(RCIDParams())
+    lines += [
+        "",
+        "### The RCID's limit is its inner loop's",
+        "",
+        "On the RCID axis model at the paper's rates (500 Hz controller, 1 kHz inner loop) no "
+        f"KF is stable for Ke in **[{lo1:.4g}, {hi1:.4g}] N/m**, and above the band the paper's "
+        "gains are stable again. The band does not move with the controller's gains: none of "
+        "the contact dynamics `design_contact` tries, nor a grid of 2500 more (Mf 0.5..5000 kg, "
+        "natural frequency 3..3000 rad/s, damping ratio 0.2..5), has a stable KF at 1.6e7 or "
+        "2e7 N/m; the eigenvalue that leaves the unit circle is the same for all. It is the "
+        f"platform's bare contact mode sqrt(Ke/m) (m = {m:.3g} kg): the band's upper edge is "
+        f"where that mode reaches the inner loop's Nyquist frequency, m (pi/Ti)^2 = "
+        f"{m * (np.pi / 1e-3) ** 2:.4g} N/m, and in it the measured contact force, sampled "
+        "and fed forward one tick late through the actuators' lag, pushes the mode instead of "
+        "damping it. The RCID simulation agrees (case 1, `tests/test_rcid_stability.py`, "
+        "`tests/test_rcid_sim.py`): the cap is lost at 1.5e7 and 2e7 N/m with the paper's "
+        "gains and with heavier, more damped contact dynamics alike (hump force 496-780 N), "
+        "and holds at 2.5e7 N/m with the paper's gains (107.6 N). So the paper's gains keep "
+        "the cap up to 1e7 N/m at the paper's rates (docs/rcid.md), and a 2 kHz inner loop "
+        f"moves the band to [{lo2:.4g}, {hi2:.4g}] N/m: with it the paper's gains hold the "
+        "cap at 2e7 N/m (simulated hump force 106.9 N).",
+        "",
+        "### Designed contact dynamics (`fic design`)",
+        "",
+        "`analysis.design.design_contact` keeps the free-space dynamics and Kf (the static "
+        "relation of Fig. 3 and the impedance-regime force), tries the given contact "
+        "dynamics and Mf = 1..4 x M0 with the contact mode's damping ratio on the stiffest "
+        "surface 0.1..1, scores each by its worst sampled bound over the range widened to "
+        "1.25 Ke_max (the models' errors: the RCID axis model's bound lies ~4 % below the "
+        "simulated one), and proposes the best with KF = worst / 2; where no candidate is "
+        "stable it names the stiffness bands and the first faster rates that have a design "
+        "(exit status 3).",
+        "",
+    ]
+    rows, sims = [], []
+    cases = [
+        ("1-dof", (1e3, 1e7), LoopModel()),
+        ("1-dof", (1e5, 2e7), LoopModel()),
+        ("RCID", (1e5, 1e7), LoopModel.for_plant("rcid")),
+        ("RCID", (1e5, 2e7), LoopModel.for_plant("rcid")),
+    ]
+    for plant, (lo, hi), loop in cases:
+        d = design_contact(imp, imp, lo, hi, loop, n=13)
+        given = "none" if d.given.KF == 0.0 else _g(d.given.KF)
+        if d.feasible:
+            c, note = d, ""
+        else:
+            bands = ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in d.infeasible)
+            c, note = d.alternative, f"none in {bands} N/m; at {_hz_pair(d.alternative.loop)}: "
+        rows.append([plant, f"[{lo:g}, {hi:g}]", given,
+                     note + f"Mf {float(c.contact.M[0]):.4g}, Bf {float(c.contact.B[0]):.4g}, "
+                     f"Kf {float(c.contact.K[0]):.4g}",
+                     _g(c.design.KF), f"{_g(c.design.kf_worst)} at {c.design.ke_worst:.3g}"])  # fmt: skip
+        if plant == "1-dof":
+            for ke in (lo, hi):
+                peak, mean, std = _press(c.contact, c.design.KF, ke)
+                sims.append([f"[{lo:g}, {hi:g}]", f"{ke:g}", _g(peak), _g(mean), _g(std)])
+    lines += _table(rows, ["plant", "Ke range (N/m)", "KF with the paper's contact dynamics",
+                           "proposed contact dynamics (kg, N s/m, N/m)", "KF (1/s)",
+                           "worst bound (1/s) at Ke (N/m)"])  # fmt: skip
+    paper_peak, paper_mean, paper_std = _press(imp, 40.0, 1e7)
+    lines += [
+        "",
+        "Verified in simulation. 1-dof (ideal inner loop, 500 Hz, noise-free sensor): an "
+        "approach at 2 mm/s to a depth planning 3 fd (fd = 50 N), held eight force-loop time "
+        "constants; the force after the first 0.2 s of contact (peak) and over the last "
+        "0.5 s (mean, std):",
+        "",
+    ]
+    lines += _table(sims, ["design for (N/m)", "Ke (N/m)", "peak (N)", "mean (N)", "std (N)"])
+    lines += [
+        "",
+        f"The paper's gains at 1e7 N/m in the same run: peak {paper_peak:.4g} N, mean "
+        f"{paper_mean:.4g} N, std {paper_std:.3g} N (a limit cycle). The peaks are the "
+        "approach's overshoot with one KF for the whole range (slow at the soft end); "
+        "the cap itself settles exactly. RCID (case 1, `tests/test_rcid_stability.py`): the "
+        "design for [1e5, 2e7] N/m (2 kHz inner loop, the paper's contact dynamics, KF = 78 "
+        "1/s) gives a hump force of 105.1 N at 2e7 N/m; the design for [1e5, 1e7] N/m at the "
+        "paper's rates 104.9 N at 1e7 N/m (the paper's gains: 107.1 N).",
+        "",
+    ]
+    return lines
+
+
+def _hz_pair(loop: LoopModel) -> str:
+    return f"{1 / loop.controller_dt:g} Hz / {1 / loop.inner_dt:g} Hz"
 
 
 def _ke_limit(imp: Impedance) -> float:
