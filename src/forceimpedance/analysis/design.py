@@ -333,8 +333,8 @@ def free_space_variant(free: Impedance, contact: Impedance, ratio: float) -> Imp
 # given one, and the damping ratio of the contact mode sqrt((Kf + Ke_max) / Mf) on the
 # stiffest surface; Kf is kept (the static force-displacement relation of Fig. 3 and the
 # force of the impedance regime stay those asked for).
-MASS_FACTORS = (1.0, 1.5, 2.0, 3.0, 4.0)
-DAMPING_RATIOS = (0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.7, 1.0)
+MASS_FACTORS = (1.0, 2.0)
+DAMPING_RATIOS = (0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.6, 1.0)
 
 
 @dataclass(frozen=True)

@@ -212,7 +212,7 @@ def stability_verdict(free: Impedance, contact: Impedance, KF: float, Ke: float,
     zf = float(contact.damping_ratio()[axis if contact.n_axes > 1 else 0])
     wf = float(contact.natural_frequency()[axis if contact.n_axes > 1 else 0])
     window = stable_dynamics_window(mf, zf, Ke, Ke, loop.controller_dt, loop.inner_dt,
-                                    inner, loop.delay, n_ke=1, model=loop.model,
+                                    inner, loop.delay, n_ke=1, n_w=31, model=loop.model,
                                     rcid_params=loop.rcid_params)  # fmt: skip
     if math.isfinite(window[0]):
         fixes.append(

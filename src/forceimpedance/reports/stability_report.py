@@ -432,7 +432,7 @@ def _real_rates(imp: Impedance, six: Impedance) -> list[str]:
         "",
         "`analysis.design.design_contact` keeps the free-space dynamics and Kf (the static "
         "relation of Fig. 3 and the impedance-regime force), tries the given contact "
-        "dynamics and Mf = 1..4 x M0 with the contact mode's damping ratio on the stiffest "
+        "dynamics and Mf = 1 or 2 x M0 with the contact mode's damping ratio on the stiffest "
         "surface 0.1..1, scores each by its worst sampled bound over the range widened to "
         "1.25 Ke_max (the models' errors: the RCID axis model's bound lies ~4 % below the "
         "simulated one), and proposes the best with KF = worst / 2; where no candidate is "
