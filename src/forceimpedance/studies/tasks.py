@@ -35,7 +35,7 @@ def approach_contact_retract(
     (0.3 mm, about 50 N through the series stiffness) stays below the limit (impedance
     control) and the deep one (3 mm, about 500 N planned) is capped at fd (force control).
     Warns (:class:`~forceimpedance.errors.StabilityWarning`) when ``KF`` is beyond the
-    continuous-time bound for ``Ke``.
+    sampled loop's bound for ``Ke`` at these rates and this inner loop.
 
     Parameters
     ----------
@@ -75,7 +75,7 @@ def approach_contact_retract(
     imp = impedance or paper_impedance(1)
     ctrl = ForceImpedanceController(rates.controller_dt, imp, imp, KF=KF, alpha=alpha)
     xd = Waypoints((0.0, 1.0, 2.0, 3.0, 4.0, 5.0), (start, shallow, shallow, deep, deep, start))
-    check_controller_stability(ctrl, Ke, inner_loop)
+    check_controller_stability(ctrl, Ke, inner_loop, inner_dt=rates.inner_dt)
     return simulate_1dof(
         ctrl, ElasticSurface(Ke, 0.0), xd, fd=fd, duration=6.0, rates=rates, inner_loop=inner_loop
     )
