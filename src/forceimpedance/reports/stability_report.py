@@ -413,7 +413,8 @@ def _real_rates(imp: Impedance, six: Impedance) -> list[str]:
         "On the RCID axis model at the paper's rates (500 Hz controller, 1 kHz inner loop) no "
         f"KF is stable for Ke in **[{lo1:.4g}, {hi1:.4g}] N/m**, and above the band the paper's "
         "gains are stable again. The band does not move with the controller's gains: none of "
-        "the contact dynamics `design_contact` tries, nor a grid of 2500 more (Mf 0.5..5000 kg, "
+        "the contact dynamics `design_contact` tries, nor (an exploration outside the tests) a grid "
+        "of 2500 more (Mf 0.5..5000 kg, "
         "natural frequency 3..3000 rad/s, damping ratio 0.2..5), has a stable KF at 1.6e7 or "
         "2e7 N/m; the eigenvalue that leaves the unit circle is the same for all. It is the "
         f"platform's bare contact mode sqrt(Ke/m) (m = {m:.3g} kg): the band's upper edge is "
@@ -460,7 +461,7 @@ def _real_rates(imp: Impedance, six: Impedance) -> list[str]:
                      f"Kf {float(c.contact.K[0]):.4g}",
                      _g(c.design.KF), f"{_g(c.design.kf_worst)} at {c.design.ke_worst:.3g}"])  # fmt: skip
         if plant == "1-dof":
-            for ke in (lo, hi):
+            for ke in (max(lo, 1e4), hi):  # 1e3 N/m takes a 60 s run: test_discrete.py
                 peak, mean, std = _press(c.contact, c.design.KF, ke)
                 sims.append([f"[{lo:g}, {hi:g}]", f"{ke:g}", _g(peak), _g(mean), _g(std)])
     lines += _table(rows, ["plant", "Ke range (N/m)", "KF with the paper's contact dynamics",
