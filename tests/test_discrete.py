@@ -194,8 +194,9 @@ def test_range_check_warns_raises_or_stays_quiet():
         warnings.simplefilter("error")
         assert not ctrl.check_stiffness((1e3, 1e7), on_unstable="ignore")
         assert ctrl.check_stiffness((1e3, 1e6))  # 61.2 1/s at 1e6
-        assert fi.ForceImpedanceController.checked((1e3, 1e7), 2e-3, imp, KF=8.0,
-                                                   on_unstable="raise").check_stiffness(1e7)
+        assert fi.ForceImpedanceController.checked(
+            (1e3, 1e7), 2e-3, imp, KF=8.0, on_unstable="raise"
+        ).check_stiffness(1e7)
     with pytest.raises(fi.ParameterError, match="exceeds the stability bound 10.2"):
         fi.ForceImpedanceController.checked((1e3, 1e7), 2e-3, imp, KF=40.0, on_unstable="raise")
     with pytest.raises(fi.ParameterError, match="on_unstable must be one of"):

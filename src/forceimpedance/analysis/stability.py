@@ -607,8 +607,9 @@ def sampled_kf_max(free: Impedance, contact: Impedance, Ke: float, loop: LoopMod
             raise ParameterError(
                 f"the RCID axis model covers the translational axes 0..2, got axis {axis}"
             )
-        return kf_max_rcid(_one_axis(free, axis), _one_axis(contact, axis), Ke, loop.rcid_params, loop.controller_dt,
-                           loop.inner_dt, rcid_axis)  # fmt: skip
+        return kf_max_rcid(_one_axis(free, axis), _one_axis(contact, axis), Ke,
+                           loop.rcid_params, loop.controller_dt, loop.inner_dt,
+                           rcid_axis)  # fmt: skip
     return kf_max_discrete(free, contact, Ke, loop.controller_dt, loop.inner_dt, loop.inner_loop,
                            loop.delay, axis)  # fmt: skip
 
@@ -790,8 +791,10 @@ def check_controller_stability(
             if inner.kind == "ideal"
             else f"{inner.kind} inner loop at {inner.bandwidth:g} rad/s"
         )
-    axes = range(controller.n_axes) if not (sampled and loop.model == "rcid") else range(
-        min(3, controller.n_axes)
+    axes = (
+        range(controller.n_axes)
+        if not (sampled and loop.model == "rcid")
+        else range(min(3, controller.n_axes))
     )
     ok = True
     for i in axes:
@@ -807,8 +810,10 @@ def check_controller_stability(
         if KF < worst:
             continue
         ok = False
-        span = f"Ke={ke_worst:g} N/m" if grid.size == 1 else (
-            f"Ke={ke_worst:g} N/m (worst of {grid[0]:g}..{grid[-1]:g} N/m)"
+        span = (
+            f"Ke={ke_worst:g} N/m"
+            if grid.size == 1
+            else (f"Ke={ke_worst:g} N/m (worst of {grid[0]:g}..{grid[-1]:g} N/m)")
         )
         what = (
             f"the stability bound {worst:.4g} 1/s"

@@ -200,7 +200,9 @@ def stability_verdict(free: Impedance, contact: Impedance, KF: float, Ke: float,
         )
     fixes = []
     if bound > 0.0:
-        fixes.append(f"lower KF below {bound:.4g} 1/s ({bound / 2:.3g} 1/s with a gain margin of 2)")
+        fixes.append(
+            f"lower KF below {bound:.4g} 1/s ({bound / 2:.3g} 1/s with a gain margin of 2)"
+        )
     faster = {}
     for label, fl in _faster_rates(loop):
         faster[label] = sampled_kf_max(free, contact, Ke, fl, axis)

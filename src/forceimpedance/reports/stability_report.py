@@ -360,6 +360,7 @@ def _press(contact: Impedance, KF: float, Ke: float, fd: float = 50.0):
 def _rcid_band(six: Impedance, inner_dt: float) -> tuple[float, float]:
     """Edges [N/m] of the band around 1.3e7..2.2e7 (1 kHz) where the RCID axis model has no
     stable KF with the paper's gains, bisected in log Ke to 0.1 %."""
+
     def ok(ke):
         return has_stable_gain_rcid(six, six, ke, None, 2e-3, inner_dt)
 
@@ -413,8 +414,8 @@ def _real_rates(imp: Impedance, six: Impedance) -> list[str]:
         "On the RCID axis model at the paper's rates (500 Hz controller, 1 kHz inner loop) no "
         f"KF is stable for Ke in **[{lo1:.4g}, {hi1:.4g}] N/m**, and above the band the paper's "
         "gains are stable again. The band does not move with the controller's gains: none of "
-        "the contact dynamics `design_contact` tries, nor (an exploration outside the tests) a grid "
-        "of 2500 more (Mf 0.5..5000 kg, "
+        "the contact dynamics `design_contact` tries, nor (an exploration outside the "
+        "tests) a grid of 2500 more (Mf 0.5..5000 kg, "
         "natural frequency 3..3000 rad/s, damping ratio 0.2..5), has a stable KF at 1.6e7 or "
         "2e7 N/m; the eigenvalue that leaves the unit circle is the same for all. It is the "
         f"platform's bare contact mode sqrt(Ke/m) (m = {m:.3g} kg): the band's upper edge is "
@@ -456,10 +457,12 @@ def _real_rates(imp: Impedance, six: Impedance) -> list[str]:
         else:
             bands = ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in d.infeasible)
             c, note = d.alternative, f"none in {bands} N/m; at {_hz_pair(d.alternative.loop)}: "
-        rows.append([plant, f"[{lo:g}, {hi:g}]", given,
-                     note + f"Mf {float(c.contact.M[0]):.4g}, Bf {float(c.contact.B[0]):.4g}, "
-                     f"Kf {float(c.contact.K[0]):.4g}",
-                     _g(c.design.KF), f"{_g(c.design.kf_worst)} at {c.design.ke_worst:.3g}"])  # fmt: skip
+        dyn = (
+            f"Mf {float(c.contact.M[0]):.4g}, Bf {float(c.contact.B[0]):.4g}, "
+            f"Kf {float(c.contact.K[0]):.4g}"
+        )
+        worst = f"{_g(c.design.kf_worst)} at {c.design.ke_worst:.3g}"
+        rows.append([plant, f"[{lo:g}, {hi:g}]", given, note + dyn, _g(c.design.KF), worst])
         if plant == "1-dof":
             for ke in (max(lo, 1e4), hi):  # 1e3 N/m takes a 60 s run: test_discrete.py
                 peak, mean, std = _press(c.contact, c.design.KF, ke)
