@@ -9,8 +9,10 @@ from forceimpedance.analysis.closed_loop import (
     impedance_poly,
     static_force,
 )
+from forceimpedance.analysis.design import design_contact
 from forceimpedance.analysis.impact import approach_peak, contact_model, contact_response
 from forceimpedance.analysis.stability import (
+    LoopModel,
     characteristic_split,
     check_controller_stability,
     closed_loop_poles,
@@ -20,10 +22,16 @@ from forceimpedance.analysis.stability import (
     kf_max_general,
     routh_stable,
     routh_table,
+    sampled_kf_max,
 )
+from forceimpedance.analysis.verdict import stability_verdict
 
 __all__ = [
+    "LoopModel",
     "check_controller_stability",
+    "design_contact",
+    "sampled_kf_max",
+    "stability_verdict",
     "ClosedLoop",
     "admittance",
     "approach_peak",
