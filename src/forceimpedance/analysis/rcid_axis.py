@@ -90,7 +90,7 @@ def _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis):
                              n_ticks, axis)  # fmt: skip
 
 
-@functools.lru_cache(maxsize=256)
+@functools.lru_cache(maxsize=8192)
 def _map_parts_cached(imp, Ke, params, controller_dt, inner_dt, n_ticks, axis):
     """``period_map = base + g slope`` with ``g = Tc KF / Kf`` (``g_unit`` per unit KF):
     the integrator gain enters the kernel's law only in the u_push update, linearly (the
@@ -176,7 +176,7 @@ def _period_parts(maps, Ke, params, ti, n_ticks, axis):
     return tick(True), (tick(False) if n_ticks > 1 else None)
 
 
-@functools.lru_cache(maxsize=256)
+@functools.lru_cache(maxsize=1024)
 def _rcid_plant(m, wa, Ke, ti):
     # continuous plant x' = v, m v' = f_act - Ke x, f_act' = wa (f_cmd - f_act); f_cmd held
     a = np.array([[0.0, 1.0, 0.0], [-Ke / m, 0.0, 1.0 / m], [0.0, 0.0, -wa]])
@@ -219,6 +219,12 @@ def kf_max_rcid(free: Impedance, contact: Impedance, Ke: float, params: RCIDPara
     float
         The bound [1/s]; 0 if the loop is unstable without the force loop.
     """
+    stable, impedance_only = _stability(free, contact, Ke, params, controller_dt, inner_dt, axis)
+    return largest_stable_gain(stable, impedance_only, rtol)
+
+
+def _stability(free, contact, Ke, params, controller_dt, inner_dt, axis):
+    """``stable(KF) -> bool`` and the stability without the force loop."""
     params = params or RCIDParams()
     Ke = v.positive("Ke", Ke)
     base, slope, g_unit = _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis)
@@ -231,4 +237,37 @@ def kf_max_rcid(free: Impedance, contact: Impedance, Ke: float, params: RCIDPara
 
     full = base + g_unit * slope  # KF = 1
     keep = [i for i in range(N) if i != U]  # without the force loop's integrator
-    return largest_stable_gain(stable, radius(full[np.ix_(keep, keep)]) < 1.0, rtol)
+    return stable, radius(full[np.ix_(keep, keep)]) < 1.0
+
+
+def has_stable_gain_rcid(free: Impedance, contact: Impedance, Ke: float,
+                         params: RCIDParams | None = None, controller_dt: float = 2e-3,
+                         inner_dt: float = 1e-3, axis: int = 2) -> bool:  # fmt: skip
+    """Whether ``kf_max_rcid(...) > 0``, stopped at the first stable gain of the search.
+
+    Parameters
+    ----------
+    free, contact, Ke, params, controller_dt, inner_dt, axis
+        As for :func:`kf_max_rcid` (Ke [N/m], periods [s]).
+
+    Returns
+    -------
+    bool
+        True when some positive KF [1/s] is stable.
+    """
+    stable, impedance_only = _stability(free, contact, Ke, params, controller_dt, inner_dt, axis)
+    if not impedance_only:
+        return False
+    found = []
+
+    def probe(gain):
+        if stable(gain):
+            found.append(gain)
+            raise StopIteration
+        return False
+
+    try:
+        largest_stable_gain(probe, True)
+    except StopIteration:
+        return True
+    return False
