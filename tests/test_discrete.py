@@ -11,7 +11,12 @@ import forceimpedance as fi
 from forceimpedance import analysis as an
 from forceimpedance.analysis.design import design_contact
 from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
-from forceimpedance.analysis.stability import LoopModel, sampled_kf_max
+from forceimpedance.analysis.stability import (
+    LoopModel,
+    check_controller_stability,
+    checked_controller,
+    sampled_kf_max,
+)
 
 from .conftest import KE
 from .test_simulation import equilibrium
@@ -188,21 +193,25 @@ def test_range_check_warns_raises_or_stays_quiet():
     KF = 12 grows (9.8); KF = 40 is in a limit cycle (test below: force std 88 N)."""
     imp = fi.paper_impedance(1)
     ctrl = fi.ForceImpedanceController(2e-3, imp, KF=40.0)
+    check = check_controller_stability
     with pytest.warns(fi.StabilityWarning, match=r"bound 10\.2 1/s for Ke=1e\+07 N/m \(worst"):
-        assert not ctrl.check_stiffness((1e3, 1e7))
+        assert not check(ctrl, (1e3, 1e7))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert not ctrl.check_stiffness((1e3, 1e7), on_unstable="ignore")
-        assert ctrl.check_stiffness((1e3, 1e6))  # 61.2 1/s at 1e6
-        assert fi.ForceImpedanceController.checked(
-            (1e3, 1e7), 2e-3, imp, KF=8.0, on_unstable="raise"
-        ).check_stiffness(1e7)
+        assert not check(ctrl, (1e3, 1e7), on_unstable="ignore")
+        assert check(ctrl, (1e3, 1e6))  # 61.2 1/s at 1e6
+        slow = checked_controller(
+            fi.ForceImpedanceController, (1e3, 1e7), 2e-3, imp, KF=8.0, on_unstable="raise"
+        )
+        assert check(slow, 1e7)
     with pytest.raises(fi.ParameterError, match="exceeds the stability bound 10.2"):
-        fi.ForceImpedanceController.checked((1e3, 1e7), 2e-3, imp, KF=40.0, on_unstable="raise")
+        checked_controller(
+            fi.ForceImpedanceController, (1e3, 1e7), 2e-3, imp, KF=40.0, on_unstable="raise"
+        )
     with pytest.raises(fi.ParameterError, match="on_unstable must be one of"):
-        ctrl.check_stiffness(1e6, on_unstable="loud")
+        check(ctrl, 1e6, on_unstable="loud")
     with pytest.raises(fi.ParameterError, match=r"Ke_max \(1000\) must be >= Ke_min"):
-        ctrl.check_stiffness((1e7, 1e3))
+        check(ctrl, (1e7, 1e3))
     assert _fd_step_growth(imp, 8.0, 1e7, 2e-3) < 0.1
     assert _fd_step_growth(imp, 12.0, 1e7, 2e-3) > 2.0
 

@@ -15,6 +15,7 @@ from forceimpedance.analysis.stability import (
     LoopModel,
     characteristic_split,
     check_controller_stability,
+    checked_controller,
     closed_loop_poles,
     kf_bound_eq16,
     kf_bound_ke_independent,
@@ -29,6 +30,7 @@ from forceimpedance.analysis.verdict import stability_verdict
 __all__ = [
     "LoopModel",
     "check_controller_stability",
+    "checked_controller",
     "design_contact",
     "sampled_kf_max",
     "stability_verdict",

@@ -15,7 +15,6 @@ from forceimpedance.analysis.closed_loop import closed_loop, closed_loop_equal, 
 from forceimpedance.analysis.discrete import _parts, kf_max_discrete
 from forceimpedance.analysis.rcid_axis import _stability as _rcid_stability
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
-from forceimpedance.controllers import base as _controller_base
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.errors import ParameterError, StabilityWarning
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
@@ -830,4 +829,50 @@ def check_controller_stability(
     return ok
 
 
-_controller_base.install_stiffness_check(check_controller_stability)
+def checked_controller(cls, stiffness, *args, on_unstable: str = "warn",
+                       check: dict | None = None, **kwargs) -> Controller:  # fmt: skip
+    """Build a controller and check it against a stiffness range at once.
+
+    ``checked_controller(ForceImpedanceController, (1e3, 1e7), 2e-3, gains, KF=40.0)`` is
+    ``ForceImpedanceController(2e-3, gains, KF=40.0)`` followed by
+    :func:`check_controller_stability` over the range; with ``on_unstable="raise"`` a
+    controller unstable somewhere in the range is never returned.
+
+    Parameters
+    ----------
+    cls : type
+        A controller class (:data:`forceimpedance.controllers.CONTROLLERS`).
+    stiffness : float or (float, float)
+        Surface stiffness [N/m], or a range ``(ke_min, ke_max)`` [N/m].
+    *args, **kwargs
+        The class's own arguments.
+    on_unstable : {"warn", "raise", "ignore"}
+        As for :func:`check_controller_stability`.
+    check : dict, optional
+        Its other options (``inner_loop``, ``inner_dt`` [s], ``plant`` ...).
+
+    Returns
+    -------
+    Controller
+        The new controller.
+
+    Raises
+    ------
+    ParameterError
+        If an argument is out of range, or ``on_unstable="raise"`` and an axis is beyond
+        its bound somewhere in the range.
+
+    Examples
+    --------
+    >>> import forceimpedance as fi
+    >>> from forceimpedance.analysis import checked_controller
+    >>> checked_controller(fi.ForceImpedanceController, (1e3, 1e7), 2e-3,
+    ...                    fi.paper_impedance(1), KF=40.0, on_unstable="raise")
+    Traceback (most recent call last):
+    ...
+    forceimpedance.errors.ParameterError: KF=40 1/s on axis 0 exceeds the stability bound ...
+    """
+    ctrl = cls(*args, **kwargs)
+    check_controller_stability(ctrl, stiffness, stacklevel=2, on_unstable=on_unstable,
+                               **(check or {}))  # fmt: skip
+    return ctrl

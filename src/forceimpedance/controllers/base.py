@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -17,34 +16,6 @@ from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import controller as k
 
 _F8 = np.dtype(np.float64)
-
-# The stiffness-range check of :meth:`Controller.check_stiffness` is the analysis layer's
-# (forceimpedance.analysis.stability.check_controller_stability); controllers may not
-# import it (docs/architecture.md), so the analysis installs it here when it is imported.
-# If it has not been imported yet, the first check loads it by name: `import
-# forceimpedance` does not pay for python-control (~0.5 s) unless a check is asked for.
-_stiffness_check = None
-_ANALYSIS = "forceimpedance.analysis.stability"
-
-
-def _check():
-    if _stiffness_check is None:
-        importlib.import_module(_ANALYSIS)  # installs it (install_stiffness_check)
-    return _stiffness_check
-
-
-def install_stiffness_check(check) -> None:
-    """Install the function behind :meth:`Controller.check_stiffness` (called once by
-    :mod:`forceimpedance.analysis.stability` at import).
-
-    Parameters
-    ----------
-    check : callable
-        ``check(controller, Ke, inner_loop=None, stacklevel=2, **options) -> bool``.
-    """
-    global _stiffness_check
-    _stiffness_check = check
-
 
 @dataclass(frozen=True)
 class ControllerState:
@@ -180,89 +151,6 @@ class Controller:
         self.output = ControllerOutput(
             self._out["acc_ref"], self._out["x_ref"], self._out["v_ref"], self._out["fault"]
         )
-
-    # -- stability against a stiffness range ---------------------------------------
-    def check_stiffness(self, Ke, *, on_unstable: str = "warn", **options) -> bool:
-        """Check the force-loop gains against the stability bound at the real rates, for
-        one stiffness or a range (:func:`~forceimpedance.analysis.check_controller_stability`
-        with this controller's period).
-
-        Parameters
-        ----------
-        Ke : float or (float, float)
-            Surface stiffness [N/m], or a range ``(ke_min, ke_max)`` [N/m].
-        on_unstable : {"warn", "raise", "ignore"}
-            A :class:`~forceimpedance.StabilityWarning` per axis beyond its bound (default),
-            a :class:`~forceimpedance.ParameterError`, or only the return value.
-        **options
-            ``inner_loop``, ``inner_dt`` [s], ``delay``, ``plant`` ("1dof" or "rcid"),
-            ``rcid_params``, ``sampled``, ``n``: as for ``check_controller_stability``.
-
-        Returns
-        -------
-        bool
-            True when every axis is inside its bound over the stiffnesses checked.
-
-        Raises
-        ------
-        ParameterError
-            If an option is out of range, or ``on_unstable="raise"`` and an axis is beyond
-            its bound.
-
-        Examples
-        --------
-        >>> import forceimpedance as fi
-        >>> ctrl = fi.ForceImpedanceController(2e-3, fi.paper_impedance(1), KF=40.0)
-        >>> ctrl.check_stiffness((1e3, 1e6))  # the sampled bound is >= 61 1/s up to 1e6
-        True
-        """
-        return _check()(self, Ke, stacklevel=2, on_unstable=on_unstable, **options)
-
-    @classmethod
-    def checked(cls, stiffness, *args, on_unstable: str = "warn", check: dict | None = None,
-                **kwargs) -> Controller:  # fmt: skip
-        """Build a controller and check it against a stiffness range at once.
-
-        ``Cls.checked((1e3, 1e7), 2e-3, gains, KF=40.0)`` is ``Cls(2e-3, gains, KF=40.0)``
-        followed by :meth:`check_stiffness`; with ``on_unstable="raise"`` a controller
-        unstable somewhere in the range is never returned.
-
-        Parameters
-        ----------
-        stiffness : float or (float, float)
-            Surface stiffness [N/m], or a range ``(ke_min, ke_max)`` [N/m].
-        *args, **kwargs
-            The class's own arguments.
-        on_unstable : {"warn", "raise", "ignore"}
-            As for :meth:`check_stiffness`.
-        check : dict, optional
-            Options of :meth:`check_stiffness` (``inner_loop``, ``inner_dt`` [s], ``plant``
-            ...).
-
-        Returns
-        -------
-        Controller
-            The new controller.
-
-        Raises
-        ------
-        ParameterError
-            If an argument is out of range, or ``on_unstable="raise"`` and an axis is beyond
-            its bound somewhere in the range.
-
-        Examples
-        --------
-        >>> import forceimpedance as fi
-        >>> fi.ForceImpedanceController.checked(
-        ...     (1e3, 1e7), 2e-3, fi.paper_impedance(1), KF=40.0, on_unstable="raise"
-        ... )  # doctest: +ELLIPSIS
-        Traceback (most recent call last):
-        ...
-        forceimpedance.errors.ParameterError: KF=40 1/s on axis 0 exceeds the stability bound ...
-        """
-        ctrl = cls(*args, **kwargs)
-        _check()(ctrl, stiffness, stacklevel=2, on_unstable=on_unstable, **(check or {}))
-        return ctrl
 
     # -- state ---------------------------------------------------------------------
     @property

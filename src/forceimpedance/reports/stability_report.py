@@ -389,8 +389,9 @@ def _real_rates(imp: Impedance, six: Impedance) -> list[str]:
         "input), with the reason and what to change: a lower KF, faster rates, the stable "
         "window of equal dynamics (`stable_dynamics_window`) and the contact dynamics "
         "`design_contact` proposes. The same check runs over a stiffness range "
-        "(`Controller.check_stiffness((1e3, 1e7))`, `Controller.checked(...)` at "
-        "construction; a warning, an error or nothing). Paper gains, 1-dof plant, ideal "
+        "(`check_controller_stability(ctrl, (1e3, 1e7))`, or "
+        "`checked_controller(cls, (1e3, 1e7), ...)` at construction; a warning, an error or "
+        "nothing). Paper gains, 1-dof plant, ideal "
         "inner loop:",
         "",
     ]
