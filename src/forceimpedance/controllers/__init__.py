@@ -8,13 +8,17 @@ from forceimpedance.controllers.baselines import (
     ParallelController,
 )
 from forceimpedance.controllers.factory import CONTROLLERS, build_controller
+from forceimpedance.controllers.gains import StiffnessAdaptation
 from forceimpedance.controllers.laws import (
+    AdaptiveForceImpedanceController,
     ForceImpedanceController,
     ImpedanceController,
     NewImpedanceController,
 )
 
 __all__ = [
+    "AdaptiveForceImpedanceController",
+    "StiffnessAdaptation",
     "CONTROLLERS",
     "build_controller",
     "Controller",

@@ -103,6 +103,9 @@ class Controller:
     max_age : int
         Periods [-] of stale or invalid measurements ridden through before the safe stop,
         >= 0.
+    adaptation : dict, optional
+        The stiffness-adaptive loop's parameter fields (``FORM_ADAPTIVE``, see
+        :func:`~forceimpedance.controllers.packing.pack`).
 
     Raises
     ------
@@ -125,6 +128,7 @@ class Controller:
         force_pi: tuple | None = None,
         switch: tuple | None = None,
         max_age: int = k.DEFAULT_MAX_AGE,
+        adaptation: dict | None = None,
     ):
         self.period = v.positive("period", period)
         if isinstance(max_age, bool) or not isinstance(max_age, int) or max_age < 0:
@@ -141,7 +145,7 @@ class Controller:
             self.period,
             self.free.M, self.free.B, self.free.K,
             self.contact.M, self.contact.B, self.contact.K,
-            force_gain, alpha, form, force_pi, switch, max_age,
+            force_gain, alpha, form, force_pi, switch, max_age, adaptation,
         )  # fmt: skip
         self.params.setflags(write=False)
         self._s = new_state(n)
@@ -180,8 +184,9 @@ class Controller:
     ) -> None:
         """Set the internal state (default: all zero, as before any contact).
 
-        The baselines' force integral and contact switch, and the age of the last valid
-        sample, are reset to zero too. A scalar is broadcast over the axes.
+        The baselines' force integral and contact switch, the age of the last valid
+        sample and the adaptive loop's stiffness estimate (back to its prior) are reset
+        too. A scalar is broadcast over the axes.
 
         Parameters
         ----------
@@ -217,6 +222,10 @@ class Controller:
         s["force_integral"] = 0.0
         s["engaged"] = 0.0
         s["age"] = 0.0
+        s["ke_hat"] = 0.0  # the adaptive loop's estimate back to its prior
+        s["mx"] = 0.0
+        s["mf"] = 0.0
+        s["in_contact"] = 0.0
 
     # -- stepping ------------------------------------------------------------------
     def _vec(self, a, default, name):

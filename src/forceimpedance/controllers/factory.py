@@ -18,12 +18,20 @@ from forceimpedance.controllers.gains import (
     ForcePI,
     Impedance,
 )
-from forceimpedance.controllers.laws import ForceImpedanceController, ImpedanceController
+from forceimpedance.controllers.laws import (
+    AdaptiveForceImpedanceController,
+    ForceImpedanceController,
+    ImpedanceController,
+)
 from forceimpedance.errors import ParameterError
 
 #: name -> (class, one-line description)
 CONTROLLERS = {
     "force_impedance": (ForceImpedanceController, "force-impedance controller (Fig. 4)"),
+    "force_impedance_adaptive": (
+        AdaptiveForceImpedanceController,
+        "force-impedance, stiffness-adaptive force loop, reference feed-forward",
+    ),
     "impedance": (ImpedanceController, "conventional impedance control (Fig. 1)"),
     "hybrid": (HybridController, "hybrid force/position, contact switch (Raibert-Craig)"),
     "parallel": (ParallelController, "parallel force/position (Chiaverini-Sciavicco)"),
@@ -48,7 +56,8 @@ def build_controller(
 ) -> Controller:
     """The controller ``name`` (a key of :data:`CONTROLLERS`).
 
-    The paper's controllers use ``free``, ``contact``, ``KF``, ``alpha``; the conventional
+    The paper's controllers use ``free``, ``contact``, ``KF``, ``alpha`` (the adaptive one
+    ignores ``KF``: it schedules its own, :class:`StiffnessAdaptation`); the conventional
     impedance controller and the baselines use ``free`` as their impedance / position gains,
     and the baselines ``force_pi`` (default: the class's), ``switch`` and ``force_axes``;
     the other arguments are ignored.
@@ -56,8 +65,8 @@ def build_controller(
     Parameters
     ----------
     name : str
-        ``"force_impedance"``, ``"impedance"``, ``"hybrid"``, ``"parallel"`` or
-        ``"force_tracking"``.
+        ``"force_impedance"``, ``"force_impedance_adaptive"``, ``"impedance"``,
+        ``"hybrid"``, ``"parallel"`` or ``"force_tracking"``.
     period : float
         Sample period [s], > 0.
     free : Impedance
@@ -100,6 +109,8 @@ def build_controller(
     cls = CONTROLLERS[name][0]
     if name == "force_impedance":
         return cls(period, free, contact, KF=KF, alpha=alpha)
+    if name == "force_impedance_adaptive":
+        return cls(period, free, contact, alpha=alpha)  # KF: scheduled by the kernel
     if name == "impedance":
         return cls(period, free)
     return cls(period, free, force_pi, force_axes, switch)

@@ -342,3 +342,118 @@ class ContactSwitch:
             raise v.ParameterError(
                 f"f_off must be < f_on (hysteresis), got f_off={self.f_off!r}, f_on={self.f_on!r}"
             )
+
+
+@strict_kwargs
+@dataclass(frozen=True)
+class StiffnessAdaptation:
+    """The stiffness-adaptive force loop (controller ``force_impedance_adaptive``).
+
+    An online estimate ``Ke_hat`` of the contact stiffness (from the measured force and
+    position, see :func:`forceimpedance.kernels.controller._estimate`) schedules the force
+    loop so that its bandwidth is the same on every surface:
+    ``KF = bandwidth (1 + Kf / Ke_hat)`` (the force error then decays at ``bandwidth``
+    whatever the stiffness, the series stiffness ``Kf Ke / (Kf + Ke)`` being divided out),
+    and the contact damping ``Bf max(1, sqrt(Ke_hat / damping_from))`` (the contact mode
+    of a stiff surface stays damped at the sampling rate). The defaults are checked
+    against the sampled loop in ``docs/stability.md`` (paper's gains, 500 Hz).
+
+    Parameters
+    ----------
+    bandwidth : float
+        Force-loop bandwidth lambda [1/s] on soft surfaces, > 0 (default 10: 100 ms
+        time constant).
+    ke_min, ke_max : float
+        Range of the estimate [N/m], 0 < ke_min < ke_max; ``ke_max`` is also the prior
+        (out of contact, and at every new contact).
+    damping_from : float
+        Stiffness [N/m] above which the contact damping grows, > 0.
+    slow_from : float
+        Stiffness [N/m] at which the force-loop bandwidth is halved, > 0.
+    tau_hp : float
+        Time constant of the high-pass filter on position and force [s], > 0.
+    tau_up, tau_down : float
+        Time constants [s] (> 0) with which the estimate follows evidence of a stiffer and
+        of a softer surface (per accepted sample).
+    f_contact : float
+        Force magnitude above which an axis is in contact [N], > 0.
+    f_gate : float
+        Smallest high-passed force change the estimate uses [N], >= 0 (above the noise).
+    x_gate : float
+        Smallest high-passed position change the estimate uses [m], >= 0 (above the
+        position noise).
+    feedforward : bool
+        Feed the reference's velocity into the active limited integrators (exact cap
+        under a reference that keeps pressing in).
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range.
+
+    Examples
+    --------
+    >>> from forceimpedance.controllers.gains import StiffnessAdaptation
+    >>> a = StiffnessAdaptation()
+    >>> a.bandwidth, a.ke_max
+    (10.0, 50000000.0)
+    """
+
+    bandwidth: float = 10.0
+    ke_min: float = 1e2
+    ke_max: float = 5e7
+    damping_from: float = 1e6
+    slow_from: float = 1e7
+    tau_hp: float = 0.05
+    tau_up: float = 0.01
+    tau_down: float = 0.05
+    f_contact: float = 2.0
+    f_gate: float = 1.0
+    x_gate: float = 0.0
+    feedforward: bool = True
+
+    def __post_init__(self):
+        for name in ("bandwidth", "ke_min", "ke_max", "damping_from", "slow_from", "tau_hp",
+                     "tau_up", "tau_down", "f_contact"):  # fmt: skip
+            object.__setattr__(self, name, v.positive(name, getattr(self, name)))
+        for name in ("f_gate", "x_gate"):
+            object.__setattr__(self, name, v.nonnegative(name, getattr(self, name)))
+        if not self.ke_min < self.ke_max:
+            raise v.ParameterError(
+                f"ke_min must be < ke_max, got ke_min={self.ke_min!r}, ke_max={self.ke_max!r}"
+            )
+        if not isinstance(self.feedforward, bool):
+            raise v.ParameterError(f"feedforward must be True or False, got {self.feedforward!r}")
+
+    def kf(self, ke: float, Kf: float) -> float:
+        """The scheduled force-loop gain ``bandwidth (1 + Kf / ke) / (1 + ke / slow_from)``
+        [1/s].
+
+        Parameters
+        ----------
+        ke : float
+            Stiffness estimate [N/m], > 0.
+        Kf : float
+            Contact stiffness of the controller [N/m].
+
+        Returns
+        -------
+        float
+        """
+        return self.bandwidth * (1.0 + Kf / ke) / (1.0 + ke / self.slow_from)
+
+    def damping(self, ke: float, Bf: float) -> float:
+        """The scheduled contact damping ``Bf max(1, sqrt(ke / damping_from))`` [N s/m].
+
+        Parameters
+        ----------
+        ke : float
+            Stiffness estimate [N/m], > 0.
+        Bf : float
+            Contact damping of the controller's gains [N s/m].
+
+        Returns
+        -------
+        float
+        """
+        return Bf * max(1.0, (ke / self.damping_from) ** 0.5)

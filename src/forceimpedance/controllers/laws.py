@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Literal
 
+import numpy as np
+
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.base import Controller
-from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF, ForceLoop, Impedance
+from forceimpedance.controllers.gains import (
+    DEFAULT_ALPHA,
+    PAPER_KF,
+    ForceLoop,
+    Impedance,
+    StiffnessAdaptation,
+)
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import controller as k
 
@@ -174,3 +183,85 @@ class ForceImpedanceController(Controller):
             raise ParameterError(f"form must be 'fig4' or 'fig5', got {form!r}")
         self.form = form
         super().__init__(period, free, contact, ForceLoop(KF, alpha), code, max_age=max_age)
+
+
+@strict_kwargs
+class AdaptiveForceImpedanceController(Controller):
+    """The force-impedance controller with a stiffness-adaptive force loop.
+
+    The law of Fig. 4 (eqs. 5-8) with, at every step, an online estimate ``Ke_hat`` of the
+    contact stiffness from the measured force and position, and from it the force-loop
+    gain ``KF = bandwidth (1 + Kf / Ke_hat) / (1 + Ke_hat / slow_from)`` and the contact
+    damping
+    ``Bf max(1, sqrt(Ke_hat / damping_from))`` (:class:`StiffnessAdaptation`). With a
+    stiffness known exactly the force error decays at ``bandwidth`` on every surface; the
+    estimate is biased toward stiffer (slower gains) and returns to ``ke_max`` out of
+    contact. With ``feedforward`` an active integrator also follows the reference's
+    velocity, so a reference that keeps pressing in leaves no excess over ``fd``. Below
+    the limit, in free space and at rest the controller is the paper's (Fig. 3's static
+    relation; no mode switch). See ``docs/controllers.md`` and ``docs/stability.md``.
+
+    Parameters
+    ----------
+    period : float
+        Sample period [s], > 0.
+    free : Impedance
+        Free-space error dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m] (eq. 6).
+    contact : Impedance, optional
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m] (eq. 5; ``Bf`` is the damping
+        below ``damping_from``); default: ``free``.
+    adaptation : StiffnessAdaptation, optional
+        The estimate and the schedule (default: :class:`StiffnessAdaptation`'s).
+    alpha : float or sequence of float
+        Pulling limit factor [-], >= 0 (default 0.25).
+    max_age : int
+        Periods [-] of stale or invalid measurements ridden through before the safe stop,
+        >= 0.
+
+    Raises
+    ------
+    ParameterError
+        If a gain is out of range.
+
+    Examples
+    --------
+    >>> import forceimpedance as fi
+    >>> from forceimpedance.controllers import AdaptiveForceImpedanceController
+    >>> ctrl = AdaptiveForceImpedanceController(2e-3, fi.paper_impedance(1))
+    >>> out = ctrl.step(x=0.0, v=0.0, fe=0.0, xd=1e-3, fd=50.0)
+    >>> round(float(out.acc_ref[0]), 9)  # free space: Kx (xd - x) / Mx [m/s^2]
+    0.9
+    >>> float(ctrl.state_array["ke_hat"][0])  # out of contact: the prior [N/m]
+    50000000.0
+    """
+
+    kind = "force_impedance_adaptive"
+
+    def __init__(
+        self,
+        period: float,
+        free: Impedance,
+        contact: Impedance | None = None,
+        adaptation: StiffnessAdaptation | None = None,
+        alpha: float | Sequence[float] = DEFAULT_ALPHA,
+        max_age: int = k.DEFAULT_MAX_AGE,
+    ) -> None:
+        contact = free if contact is None else contact
+        a = StiffnessAdaptation() if adaptation is None else adaptation
+        if not isinstance(a, StiffnessAdaptation):
+            raise ParameterError(f"adaptation must be a StiffnessAdaptation, got {a!r}")
+        self.adaptation = a
+        t = float(period) if isinstance(period, (int, float)) and period > 0 else 1.0
+        fields = {
+            "lam": a.bandwidth, "ke_min": a.ke_min, "ke_max": a.ke_max,
+            "ke_damp": a.damping_from, "ke_slow": a.slow_from, "hp": -math.expm1(-t / a.tau_hp),
+            "rate_up": -math.expm1(-t / a.tau_up), "rate_down": -math.expm1(-t / a.tau_down),
+            "f_contact": a.f_contact, "f_gate": a.f_gate, "x_gate": a.x_gate,
+            "feedforward": 1.0 if a.feedforward else 0.0,
+        }  # fmt: skip
+        # KF in the record is the gain at the prior (ke_max); the kernel schedules its own
+        n = max(free.n_axes, contact.n_axes)
+        kf = np.asarray(contact.broadcast(n).K, dtype=float)
+        loop = ForceLoop(np.array([a.kf(a.ke_max, x) for x in kf]), alpha)
+        super().__init__(period, free, contact, loop, k.FORM_ADAPTIVE, max_age=max_age,
+                         adaptation=fields)  # fmt: skip

@@ -14,7 +14,8 @@ from forceimpedance.kernels.controller import DEFAULT_MAX_AGE, OUTPUT, PARAMS, S
 def pack(period: float, Mx: Sequence[float], Bx: Sequence[float], Kx: Sequence[float],
          Mf: Sequence[float], Bf: Sequence[float], Kf: Sequence[float], KF: Sequence[float],
          alpha: Sequence[float], form: int, force_pi: tuple | None = None,
-         switch: tuple | None = None, max_age: int = DEFAULT_MAX_AGE) -> np.ndarray:  # fmt: skip
+         switch: tuple | None = None, max_age: int = DEFAULT_MAX_AGE,
+         adaptation: dict | None = None) -> np.ndarray:  # fmt: skip
     """Per-axis parameter records (``PARAMS``, shape (n_axes,)).
 
     The values are not validated here (the gain sets and
@@ -36,6 +37,11 @@ def pack(period: float, Mx: Sequence[float], Bx: Sequence[float], Kx: Sequence[f
         The baselines' contact switch: (f_on [N], f_off [N], release [m]).
     max_age : int
         Periods [-] of stale or invalid data ridden through before the safe stop.
+    adaptation : dict, optional
+        The stiffness-adaptive loop's fields (``FORM_ADAPTIVE``): ``lam`` [1/s],
+        ``ke_min``, ``ke_max``, ``ke_damp`` [N/m], ``hp``, ``rate_up``, ``rate_down`` [-],
+        ``f_contact``, ``f_gate`` [N], ``x_gate`` [m], ``feedforward`` (1/0); ``period``
+        is set from ``period``.
 
     Returns
     -------
@@ -68,6 +74,10 @@ def pack(period: float, Mx: Sequence[float], Bx: Sequence[float], Kx: Sequence[f
         p["ki_T"] = period * np.asarray(ki)
         p["force_axis"] = sel
         p["f_on"], p["f_off"], p["release"] = switch
+    if adaptation is not None:
+        p["period"] = period
+        for name, value in adaptation.items():
+            p[name] = value
     return p
 
 

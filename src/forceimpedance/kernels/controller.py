@@ -57,6 +57,18 @@ PARAMS = np.dtype(
         ("release", "f8"),  # baselines: withdrawal behind the tool that releases [m]
         ("max_age", "f8"),  # periods of stale or invalid data tolerated before the safe stop
         ("form", "i8"),  # which law: FORM_*
+        # FORM_ADAPTIVE only (zero for the other forms): see _adapt below
+        ("period", "f8"),  # controller period T [s]
+        ("lam", "f8"),  # force-loop bandwidth lambda [1/s]: KF = lambda (1 + Kf / Ke_hat)
+        ("ke_min", "f8"), ("ke_max", "f8"),  # range of the stiffness estimate [N/m]
+        ("ke_damp", "f8"),  # Ke_hat above which Bf grows as sqrt(Ke_hat / ke_damp) [N/m]
+        ("ke_slow", "f8"),  # lambda falls as 1 / (1 + Ke_hat / ke_slow) [N/m]
+        ("hp", "f8"),  # high-pass coefficient per period, 1 - exp(-T / tau_hp) [-]
+        ("rate_up", "f8"), ("rate_down", "f8"),  # log-estimate gains per update [-]
+        ("f_contact", "f8"),  # |fe| above which the axis is in contact [N]
+        ("f_gate", "f8"),  # smallest high-passed force change used by the estimate [N]
+        ("x_gate", "f8"),  # smallest high-passed position change used by the estimate [m]
+        ("feedforward", "f8"),  # 1: the reference's velocity enters the active integrators
     ]
 )  # fmt: skip
 #: Per-axis state.
@@ -67,6 +79,10 @@ STATE = np.dtype(
         ("force_integral", "f8"),  # baselines: integral of the force error, I [N]
         ("engaged", "f8"),  # baselines: contact switch, 1 engaged
         ("age", "f8"),  # periods since the last valid, fresh measurement
+        # FORM_ADAPTIVE only
+        ("ke_hat", "f8"),  # stiffness estimate [N/m] (0: not yet set, read as ke_max)
+        ("mx", "f8"), ("mf", "f8"),  # low-passed position [m] and force [N] in contact
+        ("in_contact", "f8"),  # 1 while |fe| > f_contact
     ]
 )  # fmt: skip
 #: Per-axis output of one step.
@@ -93,6 +109,7 @@ FORM_DIRECT = 1  # Fig. 1 / eq. 2, with the force loop entering through Kd (Fig.
 FORM_HYBRID = 2  # Raibert-Craig: selected axes switch from position to force control
 FORM_PARALLEL = 3  # Chiaverini-Sciavicco: PD position loop plus PI force loop
 FORM_TRACKING = 4  # force-tracking impedance: impedance about an adapted reference
+FORM_ADAPTIVE = 5  # Fig. 4 with the stiffness-adaptive force loop (_adapt)
 
 
 @kernel
@@ -115,6 +132,10 @@ def copy_state(src, dst):
     dst["force_integral"] = src["force_integral"]
     dst["engaged"] = src["engaged"]
     dst["age"] = src["age"]
+    dst["ke_hat"] = src["ke_hat"]
+    dst["mx"] = src["mx"]
+    dst["mf"] = src["mf"]
+    dst["in_contact"] = src["in_contact"]
 
 
 @kernel
@@ -185,7 +206,10 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, health, out):
             oi["fault"] = flags + F_INVALID
             continue
         freeze = (bits & F_ACT_SAT) != 0
-        if pi["form"] >= FORM_HYBRID:
+        if pi["form"] == FORM_ADAPTIVE:
+            _adaptive_law(pi, si, oi, x[i], v[i], fe[i], xd[i], vd[i], ad[i], fd[i], freeze,
+                          flags)  # fmt: skip
+        elif pi["form"] >= FORM_HYBRID:
             _baseline_law(pi, si, oi, x[i], v[i], fe[i], xd[i], vd[i], ad[i], fd[i], freeze,
                           flags)  # fmt: skip
         else:
@@ -295,3 +319,159 @@ def _baseline_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     oi["fault"] = flags
     si["force_integral"] = integral_next
     si["engaged"] = engaged
+
+
+@inline_kernel
+def zoh_admittance(mf, bf, kf, t):
+    """Exact zero-order-hold coefficients of ``mf xD'' + bf xD' + kf xD = -fe`` over ``t``
+    [s]: ``(p00, p01, p10, p11, g0, g1)``, the matrix exponential of the augmented system
+    by scaling and squaring of a degree-12 Taylor series (relative error ~1e-15)."""
+    # M = [[0, 1, 0], [-kf/mf, -bf/mf, -1/mf], [0, 0, 0]] t = [[0, a01, 0], [a10, a11, b1],
+    # [0, 0, 0]], exp(M) = [[A, g], [0, 1]]
+    a01 = t
+    a10 = -kf / mf * t
+    a11 = -bf / mf * t
+    b1 = -t / mf
+    norm = max(a01, abs(a10) + abs(a11) + abs(b1))
+    sq = 0
+    while norm > 0.25:
+        norm *= 0.5
+        sq += 1
+    scale = 0.5**sq
+    a01 *= scale
+    a10 *= scale
+    a11 *= scale
+    b1 *= scale
+    # Horner: P <- I + M P / k, P = [[q00, q01, h0], [q10, q11, h1], [0, 0, 1]]
+    q00, q01, q10, q11, h0, h1 = 1.0, 0.0, 0.0, 1.0, 0.0, 0.0
+    for k in range(12, 0, -1):
+        r = 1.0 / k
+        # M P: row 0 = a01 row1(P); row 1 = a10 row0(P) + a11 row1(P) + b1 e3
+        m00, m01, m0g = a01 * q10, a01 * q11, a01 * h1
+        m10 = a10 * q00 + a11 * q10
+        m11 = a10 * q01 + a11 * q11
+        m1g = a10 * h0 + a11 * h1 + b1
+        q00, q01, h0 = 1.0 + r * m00, r * m01, r * m0g
+        q10, q11, h1 = r * m10, 1.0 + r * m11, r * m1g
+    for _ in range(sq):
+        # [[Q, h], [0, 1]]^2 = [[Q Q, Q h + h], [0, 1]]
+        n00 = q00 * q00 + q01 * q10
+        n01 = q00 * q01 + q01 * q11
+        n10 = q10 * q00 + q11 * q10
+        n11 = q10 * q01 + q11 * q11
+        g0 = q00 * h0 + q01 * h1 + h0
+        g1 = q10 * h0 + q11 * h1 + h1
+        q00, q01, q10, q11, h0, h1 = n00, n01, n10, n11, g0, g1
+    return q00, q01, q10, q11, h0, h1
+
+
+@inline_kernel
+def adaptive_schedule(pi, ke):
+    """The scheduled loop at the stiffness estimate ``ke`` [N/m]: ``(gi, bf)``, the
+    integrators' gain per period ``T lam_k (1/ke + 1/Kf)`` [m/N] (that is KF = lam_k
+    (1 + Kf/ke), ``lam_k = lambda / (1 + ke / ke_slow)``) and the contact damping
+    ``Bf max(1, sqrt(ke / ke_damp))`` [N s/m]."""
+    lam = pi["lam"] / (1.0 + ke / pi["ke_slow"])
+    gi = pi["period"] * lam * (1.0 / ke + 1.0 / pi["Kf"])
+    bf = pi["Bf"] * max(1.0, math.sqrt(ke / pi["ke_damp"]))
+    return gi, bf
+
+
+@inline_kernel
+def _estimate(pi, si, x, f):
+    """One update of the contact stiffness estimate (inputs valid); the new
+    ``(ke_hat, mx, mf, in_contact)``, not yet stored.
+
+    Out of contact (``|fe| <= f_contact``) the estimate returns to its prior ``ke_max``
+    (the stiffest surface expected: the slowest, safe force loop) and the filters follow
+    the measurements. In contact, ``x`` and ``fe`` are high-passed by the same first-order
+    filter (``hx = x - mx``, ``hf = fe - mf``, started at the first contact sample), so
+    for an elastic surface ``fe = Ke (x - xe)`` at rest, ``hf = Ke hx`` exactly whatever
+    ``xe``. A sample with ``|hf| > f_gate``, ``|hx| > x_gate`` and ``hf hx > 0`` (loading
+    or unloading; a surface that moves toward the tool gives opposite signs and is
+    ignored) moves ``log ke_hat`` toward ``log(hf / hx)`` (clipped to the range), fast
+    upward (``rate_up``) and more slowly downward (``rate_down``), ten times more slowly
+    still while an integrator is active (the tool then no longer simply follows the
+    reference into a surface that stands still: the force may come from a surface that
+    moves, which the pair cannot tell from a softer one): noise and moving surfaces bias
+    the estimate toward stiffer, i.e. slower, gains."""
+    ke = si["ke_hat"] if si["ke_hat"] > 0.0 else pi["ke_max"]
+    if abs(f) <= pi["f_contact"]:
+        return pi["ke_max"], x, f, 0.0
+    if si["in_contact"] == 0.0:
+        return ke, x, f, 1.0
+    hx = x - si["mx"]
+    hf = f - si["mf"]
+    mx = si["mx"] + pi["hp"] * hx
+    mf = si["mf"] + pi["hp"] * hf
+    if abs(hf) > pi["f_gate"] and abs(hx) > pi["x_gate"] and hf * hx > 0.0:
+        r = min(max(hf / hx, pi["ke_min"]), pi["ke_max"])
+        d = math.log(r) - math.log(ke)
+        if d > 0.0:
+            ke = ke * math.exp(pi["rate_up"] * d)
+        elif si["u_push"] == 0.0 and si["u_pull"] == 0.0:
+            ke = ke * math.exp(pi["rate_down"] * d)
+        else:
+            ke = ke * math.exp(0.3 * pi["rate_down"] * d)
+        ke = min(max(ke, pi["ke_min"]), pi["ke_max"])
+    return ke, mx, mf, 1.0
+
+
+@inline_kernel
+def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
+    """One axis of the stiffness-adaptive force-impedance controller (inputs valid).
+
+    The law of Fig. 4 (structured form) with, this step, the gain and contact damping of
+    :func:`adaptive_schedule` at the updated estimate (:func:`_estimate`) and the exact
+    zero-order hold of the admittance with that damping; with ``feedforward`` an active
+    integrator (``u_push < 0`` or ``u_pull > 0`` before the step) also moves by
+    ``-T vd``, so a reference pressing in at a constant rate leaves no force error."""
+    ke, mx, mf, contact = _estimate(pi, si, x, f)
+    gi, bf = adaptive_schedule(pi, ke)
+    x_d = si["x_delta"]
+    v_d = si["v_delta"]
+    u = si["u_push"] + si["u_pull"]
+    # an active integrator follows the reference (feed-forward): the compliant reference
+    # xd + xD + u then stands still, and so does its velocity
+    active = pi["feedforward"] != 0.0 and (si["u_push"] < 0.0 or si["u_pull"] > 0.0)
+    vr = 0.0 if active else vd
+    ar = 0.0 if active else ad
+    a_d = (-f - bf * v_d - pi["Kf"] * x_d) / pi["Mf"]
+    acc = ar + a_d + (pi["Bx"] * (vr + v_d - v) + pi["Kx"] * (xd + x_d + u - x)) / pi["Mx"]
+    xc = xd + x_d + u
+    vc = vr + v_d
+    p00, p01, p10, p11, g0, g1 = zoh_admittance(pi["Mf"], bf, pi["Kf"], pi["period"])
+    xn = p00 * x_d + p01 * v_d + g0 * f
+    vn = p10 * x_d + p11 * v_d + g1 * f
+    if freeze:
+        up = si["u_push"]
+        ul = si["u_pull"]
+    else:
+        ff = pi["feedforward"] * pi["period"] * vd
+        up = si["u_push"] + gi * (fd - f)
+        if si["u_push"] < 0.0:
+            up -= ff
+        up = min(0.0, up)
+        ul = si["u_pull"] + gi * (-pi["alpha"] * fd - f)
+        if si["u_pull"] > 0.0:
+            ul -= ff
+        ul = max(0.0, ul)
+    if not (
+        math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc) and math.isfinite(xn)
+        and math.isfinite(vn) and math.isfinite(up) and math.isfinite(ul)
+        and math.isfinite(mx) and math.isfinite(mf)
+    ):  # fmt: skip
+        oi["fault"] = flags + F_INVALID
+        return
+    oi["acc_ref"] = acc
+    oi["x_ref"] = xc
+    oi["v_ref"] = vc
+    oi["fault"] = flags
+    si["x_delta"] = xn
+    si["v_delta"] = vn
+    si["u_push"] = up
+    si["u_pull"] = ul
+    si["ke_hat"] = ke
+    si["mx"] = mx
+    si["mf"] = mf
+    si["in_contact"] = contact

@@ -17,7 +17,7 @@ from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.base import Controller
 from forceimpedance.errors import ParameterError, SimulationError
-from forceimpedance.kernels.controller import STATE
+from forceimpedance.kernels.controller import FORM_ADAPTIVE, STATE
 from forceimpedance.kernels.onedof import CTRL_RECORD, Inputs, Plant, Record, run_1dof
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 from forceimpedance.plants.onedof.sensor import ForceSensor
@@ -46,6 +46,7 @@ UNITS = {
     "fault": "1",
     "force_integral": "N",
     "engaged": "1",
+    "ke_hat": "N/m",
 }
 
 
@@ -402,6 +403,11 @@ def simulate_1dof(
     }
     if fd_given:
         signals["fd"] = hold(fd_s, per)
+    if np.any(controller.params["form"] == FORM_ADAPTIVE):
+        # the adaptive loop's stiffness estimate (0 before the first step: its prior)
+        ke_hat = np.where(ctrl_state["ke_hat"] > 0.0, ctrl_state["ke_hat"],
+                          controller.params["ke_max"][0])  # fmt: skip
+        signals["ke_hat"] = hold(ke_hat, per)
     meta = {
         "controller": controller.kind,
         "plant_dt": rates.plant_dt,

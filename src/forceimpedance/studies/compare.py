@@ -265,7 +265,8 @@ def run_rcid_case(
 METRICS = (
     "impact_peak_N", "overshoot_N", "cap_violations", "cap_violation_s", "settling_s",
     "steady_force_N", "steady_force_error_N", "chatter_N", "beyond_xd_mm", "drift_mm",
-    "free_error_mm", "force_max_N", "force_min_N",
+    "free_error_mm", "force_max_N", "force_min_N", "cap_violation_after_s",
+    "settling_2pct_s",
 )  # fmt: skip
 
 
@@ -392,7 +393,8 @@ def write_csv(rows: list[dict], path: Path) -> None:
 
 MD_COLUMNS = (
     ("impact_peak_N", "impact [N]"), ("overshoot_N", "over fd [N]"),
-    ("cap_violation_s", "cap viol. [s]"), ("settling_s", "settle [s]"),
+    ("cap_violation_s", "cap viol. [s]"), ("cap_violation_after_s", "viol. >0.2 s [s]"),
+    ("settling_s", "settle [s]"), ("settling_2pct_s", "settle 2 % [s]"),
     ("steady_force_N", "steady f [N]"), ("chatter_N", "chatter [N]"),
     ("beyond_xd_mm", "beyond xd [mm]"), ("drift_mm", "drift [mm]"),
     ("free_error_mm", "free err [mm]"),
@@ -431,7 +433,8 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         "`forceimpedance.studies.metrics.contact_metrics`): impact = largest force in the "
         "0.3 s after "
         "first contact; over fd = largest excess over fd; cap viol. = time with "
-        "fe > 1.05 fd + 1 N; settle = first contact to the last exit from the +-5 % band; "
+        "fe > 1.05 fd + 1 N; viol. >0.2 s = the same from 0.2 s after first contact on; "
+        "settle = first contact to the last exit from the +-5 % band (settle 2 %: +-2 %); "
         "steady f = mean force in the steady window; chatter = RMS of the force about its "
         "20 ms mean there; beyond xd = largest overshoot of the position reference while in "
         "contact; drift = largest tangential error (RCID); free err = tracking error in the "

@@ -13,6 +13,8 @@ from forceimpedance.sim.result import SimulationResult
 CONTACT_N = 0.5  # N, a force above this counts as contact (5x the force sensor noise)
 CAP_MARGIN = (0.05, 1.0)  # a cap violation: fe > fd (1 + 5 %) + 1 N (noise, quantisation)
 SETTLE_BAND = 0.05  # settled: within 5 % of the steady force (at least +-1 N)
+SETTLE_BAND_FINE = 0.02  # settling_2pct_s: within 2 % of the steady force (at least 0.4 N)
+CAP_GRACE = 0.2  # s after the first contact not counted by cap_violation_after_s
 CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
 
 
@@ -292,8 +294,10 @@ def contact_metrics(
 
     impact_peak_N: largest force in the 0.3 s after first contact; overshoot_N: largest
     excess of the force over fd; cap_violations / cap_violation_s: episodes and total time
-    with fe > fd (1 + 5 %) + 1 N; settling_s: from first contact to the last exit from the
+    with fe > fd (1 + 5 %) + 1 N; cap_violation_after_s: that time counted only from 0.2 s
+    after the first contact on; settling_s: from first contact to the last exit from the
     +-5 % (>= 1 N) band about the steady force, taken up to the end of the steady window;
+    settling_2pct_s: the same with a +-2 % (>= 0.4 N) band;
     steady_force_N, steady_force_error_N: mean fe and mean (fe - fd) over the steady
     window; chatter_N: RMS of the force minus its 20 ms moving mean over the steady window;
     beyond_xd_mm: largest (x - xd) in contact; drift_mm: largest tangential error over the
@@ -346,6 +350,11 @@ def contact_metrics(
     over = fe > fd * (1.0 + CAP_MARGIN[0]) + CAP_MARGIN[1]
     out["cap_violations"] = int(np.count_nonzero(over[1:] & ~over[:-1]) + int(over[0]))
     out["cap_violation_s"] = float(np.count_nonzero(over) * dt)
+    if contact.any():
+        late = t >= t[int(np.argmax(contact))] + CAP_GRACE
+        out["cap_violation_after_s"] = float(np.count_nonzero(over & late) * dt)
+    else:
+        out["cap_violation_after_s"] = 0.0
     f_ss = float(fe[ms].mean())
     out["steady_force_N"] = f_ss
     out["steady_force_error_N"] = float(np.mean(fe[ms] - fd[ms]))
@@ -354,8 +363,12 @@ def contact_metrics(
         band = SETTLE_BAND * max(abs(f_ss), 20.0)
         outside = np.flatnonzero(np.abs(fe[i0 : end + 1] - f_ss) > band)
         out["settling_s"] = float(outside[-1] + 1) * dt if outside.size else 0.0
+        fine = SETTLE_BAND_FINE * max(abs(f_ss), 20.0)
+        outside = np.flatnonzero(np.abs(fe[i0 : end + 1] - f_ss) > fine)
+        out["settling_2pct_s"] = float(outside[-1] + 1) * dt if outside.size else 0.0
     else:
         out["settling_s"] = None
+        out["settling_2pct_s"] = None
     n = max(1, int(round(CHATTER_WINDOW / dt)))
     seg = fe[ms]
     if seg.size > n:

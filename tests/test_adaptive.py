@@ -1,0 +1,343 @@
+"""The stiffness-adaptive force-impedance controller (``force_impedance_adaptive``): its
+kernel pieces against independent computations, the estimate's convergence and its
+behaviour at contact loss, the exact cap under a reference that keeps pressing in, the
+paper's free-space and static behaviour kept, and property tests of the cap and of finite
+commands over random stiffness, stiffness steps and ramps, contact loss and re-contact."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.linalg import expm
+
+import forceimpedance as fi
+from forceimpedance.analysis.discrete import discrete_loop
+from forceimpedance.controllers import (
+    CONTROLLERS,
+    AdaptiveForceImpedanceController,
+    StiffnessAdaptation,
+    build_controller,
+)
+from forceimpedance.errors import ParameterError
+from forceimpedance.kernels import controller as k
+from forceimpedance.studies.compare import load_suite, run_case
+
+T = 2e-3  # s, the controller period of the suite (500 Hz)
+FD = 50.0  # N
+
+
+def _imp():
+    return fi.paper_impedance(1)
+
+
+def test_registered_and_bad_adaptation_rejected():
+    assert "force_impedance_adaptive" in CONTROLLERS
+    ctrl = build_controller("force_impedance_adaptive", T, _imp())
+    assert isinstance(ctrl, AdaptiveForceImpedanceController)
+    assert ctrl.params["form"][0] == k.FORM_ADAPTIVE
+    with pytest.raises(ParameterError, match="ke_min must be < ke_max"):
+        StiffnessAdaptation(ke_min=1e6, ke_max=1e5)
+    with pytest.raises(ParameterError, match="bandwidth must be > 0"):
+        StiffnessAdaptation(bandwidth=-1.0)
+    with pytest.raises(ParameterError, match="adaptation must be a StiffnessAdaptation"):
+        AdaptiveForceImpedanceController(T, _imp(), adaptation={"bandwidth": 5.0})
+
+
+@pytest.mark.parametrize(
+    "m, b, kk, t",
+    [
+        (200.0, 1.2e4, 1.8e5, 2e-3),
+        (200.0, 8.5e4, 1.8e5, 2e-3),
+        (1.0, 40.0, 400.0, 1e-3),
+        (5.0, 1.0, 1e6, 1e-2),
+    ],
+)
+def test_kernel_zoh_equals_scipy_expm(m, b, kk, t):
+    """The kernel's scaling-and-squaring Taylor exponential against scipy's Pade one
+    (independent algorithm): agreement to 1e-12 of the largest coefficient (both are
+    accurate to ~1e-15 relative; the squarings add a few ulps)."""
+    aug = np.zeros((3, 3))
+    aug[:2, :2] = [[0.0, 1.0], [-kk / m, -b / m]]
+    aug[1, 2] = -1.0 / m
+    e = expm(aug * t)
+    ref = np.array([e[0, 0], e[0, 1], e[1, 0], e[1, 1], e[0, 2], e[1, 2]])
+    got = np.array(k.zoh_admittance(m, b, kk, t))
+    scale = np.abs(ref).max()
+    assert np.allclose(got, ref, rtol=1e-12, atol=1e-12 * scale)
+
+
+def test_frozen_estimate_is_the_structured_law_with_the_scheduled_gains(rng):
+    """With the estimate pinned (ke_min ~ ke_max = Ke) and no feed-forward, a step of the
+    adaptive law is the paper's Fig. 4 law with KF = lam (1 + Kf/Ke), lam = bandwidth /
+    (1 + Ke/slow_from), and Bf scaled by sqrt(Ke/damping_from): what docs/stability.md's
+    frozen-loop analysis (analysis.discrete) assumes. Agreement 1e-9 relative (the two
+    exponentials differ by rounding only)."""
+    imp = _imp()
+    for ke in (3e3, 2e6, 2e7):
+        a = StiffnessAdaptation(ke_min=ke, ke_max=ke * (1 + 1e-12), feedforward=False)
+        ad = AdaptiveForceImpedanceController(T, imp, adaptation=a)
+        contact = fi.Impedance(200.0, a.damping(ke, 1.2e4), 1.8e5)
+        ref = fi.ForceImpedanceController(T, imp, contact, KF=a.kf(ke, 1.8e5))
+        for _ in range(200):
+            w = dict(
+                x=rng.normal(0, 1e-4),
+                v=rng.normal(0, 1e-3),
+                fe=rng.uniform(5, 150),
+                xd=rng.normal(0, 1e-4),
+                vd=rng.normal(0, 1e-3),
+                ad=0.0,
+                fd=FD,
+            )
+            o1 = ad.step(**w)
+            o2 = ref.step(**w)
+            for name in ("acc_ref", "x_ref", "v_ref"):
+                v1, v2 = getattr(o1, name)[0], getattr(o2, name)[0]
+                assert v1 == pytest.approx(v2, rel=1e-9, abs=1e-12), (ke, name)
+        s1, s2 = ad.state, ref.state
+        assert s1.u_push[0] == pytest.approx(s2.u_push[0], rel=1e-9, abs=1e-15)
+        assert s1.x_delta[0] == pytest.approx(s2.x_delta[0], rel=1e-9, abs=1e-15)
+
+
+@pytest.mark.parametrize("ke", [1e3, 1e5, 1e6, 1e7, 2e7])
+def test_frozen_scheduled_loop_is_stable_with_margin(ke):
+    """The sampled loop (analysis.discrete: 500 Hz controller, 1 kHz ideal inner loop) at
+    the scheduled gains is stable for an exact estimate, and stays stable with the gains
+    the loop would get from an estimate 2x too stiff (the estimate's bias) and doubled
+    (gain margin 2)."""
+    imp = _imp()
+    a = StiffnessAdaptation()
+    for ke_hat in (ke, 2.0 * ke):
+        contact = fi.Impedance(200.0, a.damping(ke_hat, 1.2e4), 1.8e5)
+        kf = a.kf(ke_hat, 1.8e5)
+        assert discrete_loop(imp, contact, 2.0 * kf, ke, 2e-3, 1e-3).is_stable(), (ke, ke_hat)
+
+
+def _run_1dof(case_name, controller="force_impedance_adaptive"):
+    case = {c.name: c for c in load_suite()}[case_name]
+    return run_case(case, controller)
+
+
+@pytest.mark.parametrize(
+    "name, ke", [("stiffness_1e3", 1e3), ("stiffness_1e5", 1e5), ("stiffness_1e7", 1e7)]
+)
+def test_estimate_converges_from_above_and_the_cap_holds(name, ke):
+    """On the suite's 1-dof cases: the stiffness estimate ends within +25 % / -2 % of the
+    true stiffness (biased stiffer by design: upward 5x faster than downward; measured
+    +1 % at 1e3, +2 % at 1e5, +17 % at 1e7, where it descends while the integrator is
+    active, at 0.3 times the rate), and after 0.2 s of contact the force never
+    exceeds 1.05 fd + 1 N."""
+    from forceimpedance.controllers.gains import paper_impedance
+    from forceimpedance.plants.onedof.inner_loop import InnerLoop
+    from forceimpedance.plants.onedof.sensor import ForceSensor
+    from forceimpedance.plants.onedof.surface import ElasticSurface
+    from forceimpedance.sim.onedof import simulate_1dof
+    from forceimpedance.sim.rates import Rates
+    from forceimpedance.studies.compare import reference_1dof
+
+    case = {c.name: c for c in load_suite()}[name]
+    d = case.data
+    ctrl = build_controller("force_impedance_adaptive", T, paper_impedance(1))
+    r = simulate_1dof(
+        ctrl,
+        ElasticSurface(ke, 0.0),
+        reference_1dof(case),
+        fd=FD,
+        duration=float(d["retract_at"]),
+        rates=Rates(1e-4, 1e-3, 2e-3),
+        inner_loop=InnerLoop("ideal"),
+        force_sensor=ForceSensor(noise=0.1, seed=1),
+    )
+    ke_end = r.signals["ke_hat"][-1]
+    assert 0.98 * ke <= ke_end <= 1.25 * ke
+    contact = r.fe > 0.5
+    late = r.t >= r.t[np.argmax(contact)] + 0.2
+    assert r.fe[late].max() <= 1.05 * FD + 1.0
+
+
+def test_estimate_returns_to_its_prior_at_contact_loss():
+    ctrl = AdaptiveForceImpedanceController(T, _imp())
+    ke_max = ctrl.adaptation.ke_max
+    # contact at 1e4 N/m with the tool moving in: the estimate falls toward 1e4
+    x = 0.0
+    for _ in range(300):
+        x += 1e-5
+        ctrl.step(x=x, v=5e-3, fe=1e4 * x, xd=x, fd=1e3)
+    assert ctrl.state_array["ke_hat"][0] == pytest.approx(1e4, rel=0.05)
+    ctrl.step(x=-1e-3, v=0.0, fe=0.0, xd=-1e-3, fd=1e3)  # contact lost
+    assert ctrl.state_array["ke_hat"][0] == ke_max
+    assert ctrl.state_array["in_contact"][0] == 0.0
+
+
+def test_exact_cap_while_the_reference_keeps_pressing_in():
+    """press_10mm_s: the paper's law settles at fd + Kf v / KF (the limited integrator's
+    ramp error: 1.8e5 * 0.01 / 40 = 45 N over 50 N; measured within 0.5 %), the adaptive
+    law's feed-forward at fd within 1 % (measured 50.0005 N)."""
+    paper = _run_1dof("press_10mm_s", "force_impedance")
+    assert paper["steady_force_N"] == pytest.approx(FD + 1.8e5 * 0.01 / 40.0, rel=5e-3)
+    adaptive = _run_1dof("press_10mm_s")
+    assert adaptive["steady_force_N"] == pytest.approx(FD, rel=0.01)
+    assert adaptive["cap_violation_after_s"] == 0.0
+
+
+def test_free_space_is_the_paper_law_bit_for_bit():
+    """Out of contact (fe = 0) the adaptive law computes the paper's expressions on the same
+    numbers (the contact displacement stays 0, the integrators at their clamps)."""
+    ad = AdaptiveForceImpedanceController(T, _imp())
+    pa = fi.ForceImpedanceController(T, _imp())
+    for i in range(500):
+        w = dict(
+            x=1e-4 * math.sin(0.01 * i),
+            v=1e-3 * math.cos(0.01 * i),
+            fe=0.0,
+            xd=2e-4 * math.sin(0.013 * i),
+            vd=1e-3,
+            ad=0.1,
+            fd=FD,
+        )
+        o1, o2 = ad.step(**w), pa.step(**w)
+        assert o1.acc_ref[0] == o2.acc_ref[0] and o1.x_ref[0] == o2.x_ref[0]
+
+
+def test_static_relation_below_the_limit_is_the_impedance():
+    """Fig. 3: below fd the force is Kd Ke / (Kd + Ke) times the reference's depth (the
+    integrators at rest): approach_2mm_s with fd = 500 N gives 1.65e5 * 0.5 mm = 82.57 N
+    (within 0.5 %: sensor noise and the finite steady window)."""
+    case = {c.name: c for c in load_suite()}["approach_2mm_s"]
+    case = type(case)(case.name, case.plant, {**case.data, "fd": 500.0})
+    row = run_case(case, "force_impedance_adaptive")
+    assert row["steady_force_N"] == pytest.approx(1.8e5 * 2e6 / 2.18e6 * 5e-4, rel=5e-3)
+
+
+# -- property tests: an independent plant in the test ---------------------------------------
+def _approach(t):
+    """Reference: from 2 mm before the nominal surface at 10 mm/s to 2 mm inside it [m],
+    and its velocity [m/s]."""
+    xd = min(-2e-3 + 0.01 * t, 2e-3)
+    return xd, (0.01 if xd < 2e-3 else 0.0)
+
+
+def _press(ke_of_t, gap_of_t, duration, seed, ref=_approach):
+    """The 1-dof plant with an ideal inner loop, stepped here (exact double integrator under
+    the held acceleration), a surface at ``gap_of_t(t)`` [m] of stiffness ``ke_of_t(t)``
+    [N/m], the reference ``ref(t)``, 0.1 N force noise. Returns t, the true force and
+    whether every command was finite."""
+    ctrl = build_controller("force_impedance_adaptive", T, _imp())
+    noise = np.random.default_rng(seed).normal(0.0, 0.1, int(duration / T) + 1)
+    x, v = -2e-3, 0.0
+    n = int(duration / T)
+    ts, fs = np.zeros(n), np.zeros(n)
+    finite = True
+    for i in range(n):
+        t = i * T
+        xd, vd = ref(t)
+        pen = x - gap_of_t(t)
+        f = ke_of_t(t) * pen if pen > 0.0 else 0.0
+        out = ctrl.step(x=x, v=v, fe=f + noise[i], xd=xd, vd=vd, fd=FD)
+        a = float(out.acc_ref[0])
+        finite &= math.isfinite(a)
+        x, v = x + v * T + 0.5 * a * T * T, v + a * T
+        ts[i], fs[i] = t, f
+    return ts, fs, finite
+
+
+def _late(t, f, events):
+    """Samples in contact more than 0.2 s after the last contact onset and after the last
+    of ``events`` [s]."""
+    contact = f > 0.5
+    start = np.full(t.size, -np.inf)
+    last = -np.inf
+    for i in range(t.size):
+        if contact[i] and (i == 0 or not contact[i - 1]):
+            last = t[i]
+        start[i] = max([last, *[e for e in events if e <= t[i]]])
+    return contact & (t >= start + 0.2)
+
+
+_log_ke = st.floats(math.log10(1e3), math.log10(1e7))
+# a few examples in the default profile (each is ~1000 controller steps in Python)
+_FEW = max(3, settings.default.max_examples // 10)
+
+
+@settings(max_examples=_FEW)
+@given(lk=_log_ke, seed=st.integers(0, 2**16))
+def test_cap_and_finite_commands_over_random_stiffness(lk, seed):
+    ke = 10.0**lk
+    t, f, finite = _press(lambda _t: ke, lambda _t: 0.0, 2.0, seed)
+    assert finite
+    assert f[_late(t, f, [])].max(initial=0.0) <= 1.05 * FD + 1.0
+
+
+STEP_GRACE = 0.6  # s: a tenfold step of stiffness under a held penetration multiplies the
+# force by ~10 at once (450 N over the cap at fd = 50 N); the force loop needs
+# ln(450 / 3.5) / lambda = 0.49 s (lambda = 10 1/s) to bring it back under 1.05 fd + 1 N
+RAMP_RATE = math.log(2.0)  # 1/s: the fastest ramp of ln Ke tested. With Ke << Kf the
+# force grows at fd d(ln Ke)/dt under a held penetration, and the loop's lag leaves
+# fd (d ln Ke/dt) / lambda over fd: 3.5 N at 0.7 1/s; faster ramps exceed the cap
+# (a tenfold ramp in 1 s from 1e4 N/m: 56.8 N)
+
+
+@settings(max_examples=_FEW)
+@given(
+    lk=_log_ke,
+    factor=st.floats(-1.0, 1.0),
+    ramp=st.floats(0.0, 3.5),
+    t_change=st.floats(0.8, 1.2),
+    seed=st.integers(0, 2**16),
+)
+def test_cap_under_stiffness_steps_and_ramps(lk, factor, ramp, t_change, seed):
+    """The part gets up to 10x stiffer or softer (within 1e3..1e7 N/m) while pressed, as a
+    step (ramp 0 s) or a geometric ramp no faster than RAMP_RATE: after a step the force is
+    back under the cap within STEP_GRACE, a ramp gets no grace."""
+    ke0 = 10.0**lk
+    ke1 = min(max(ke0 * 10.0**factor, 1e3), 1e7)
+    if ramp > 0.0:
+        ramp = max(ramp, abs(math.log(ke1 / ke0)) / RAMP_RATE)
+
+    def ke_of_t(t):
+        if t <= t_change:
+            return ke0
+        if ramp == 0.0 or t >= t_change + ramp:
+            return ke1
+        return ke0 * (ke1 / ke0) ** ((t - t_change) / ramp)
+
+    t, f, finite = _press(ke_of_t, lambda _t: 0.0, t_change + ramp + 1.0, seed)
+    assert finite
+    events = [t_change + STEP_GRACE - 0.2] if ramp == 0.0 else []
+    assert f[_late(t, f, events)].max(initial=0.0) <= 1.05 * FD + 1.0
+
+
+@settings(max_examples=_FEW)
+@given(
+    lk=_log_ke,
+    lk2=_log_ke,
+    t_loss=st.floats(0.8, 1.2),
+    gap=st.floats(0.0, 0.5),
+    seed=st.integers(0, 2**16),
+)
+def test_cap_through_contact_loss_and_recontact(lk, lk2, t_loss, gap, seed):
+    """The surface drops 10 mm away at t_loss (an edge: contact lost while pressing); the
+    reference withdraws at 20 mm/s to 2 mm before the surface, where a part of another
+    stiffness has come back, waits ``gap`` s and approaches again at 10 mm/s: after
+    0.2 s of each contact the force stays under the cap."""
+    ke0, ke1 = 10.0**lk, 10.0**lk2
+    t_back = t_loss + 0.3  # the new part in place, the tool 2 mm before it
+    t_again = t_back + gap
+
+    def ref(t):
+        if t < t_loss + 0.05:
+            return _approach(t)
+        if t < t_again:
+            return max(2e-3 - 0.02 * (t - t_loss - 0.05), -2e-3), (
+                -0.02 if t < t_loss + 0.25 else 0.0
+            )
+        return _approach(t - t_again)
+
+    def gap_of_t(t):
+        return 0.01 if t_loss <= t < t_back else 0.0
+
+    t, f, finite = _press(lambda s: ke1 if s >= t_back else ke0, gap_of_t, t_again + 1.5, seed,
+                          ref)  # fmt: skip
+    assert finite
+    assert f[_late(t, f, [])].max(initial=0.0) <= 1.05 * FD + 1.0
