@@ -269,13 +269,12 @@ def test_cap_and_finite_commands_over_random_stiffness(lk, seed):
     assert f[_late(t, f, [])].max(initial=0.0) <= 1.05 * FD + 1.0
 
 
-STEP_GRACE = 0.6  # s: a tenfold step of stiffness under a held penetration multiplies the
+STEP_GRACE = 0.4  # s: a tenfold step of stiffness under a held penetration multiplies the
 # force by ~10 at once (450 N over the cap at fd = 50 N); the force loop needs
-# ln(450 / 3.5) / lambda = 0.49 s (lambda = 10 1/s) to bring it back under 1.05 fd + 1 N
-RAMP_RATE = math.log(2.0)  # 1/s: the fastest ramp of ln Ke tested. With Ke << Kf the
-# force grows at fd d(ln Ke)/dt under a held penetration, and the loop's lag leaves
-# fd (d ln Ke/dt) / lambda over fd: 3.5 N at 0.7 1/s; faster ramps exceed the cap
-# (a tenfold ramp in 1 s from 1e4 N/m: 56.8 N)
+# ln(450 / 3.5) / lambda = 0.19 s (lambda = 25 1/s), after its estimate has risen
+RAMP_RATE = math.log(4.0)  # 1/s: the fastest ramp of ln Ke tested. With Ke << Kf the
+# force grows at fd d(ln Ke)/dt under a held penetration and the loop's lag leaves
+# fd (d ln Ke/dt) / lambda over fd: 3.5 N at 1.75 1/s; faster ramps exceed the cap
 
 
 @settings(max_examples=_FEW)
@@ -341,3 +340,42 @@ def test_cap_through_contact_loss_and_recontact(lk, lk2, t_loss, gap, seed):
                           ref)  # fmt: skip
     assert finite
     assert f[_late(t, f, [])].max(initial=0.0) <= 1.05 * FD + 1.0
+
+
+# -- the simulators run the law: single and batch, 1-dof and RCID -----------------------------
+def test_batch_members_are_the_single_runs_bit_for_bit():
+    from forceimpedance.sim.batch import Member, simulate_1dof_batch
+
+    members = []
+    for ke in (1e3, 1e5, 1e7):
+        c = build_controller("force_impedance_adaptive", T, _imp())
+        xd = fi.Waypoints((0.0, 0.5, 1.0, 1.4), (-1e-3, 2e-3, 2e-3, -1e-3))
+        members.append(Member(c, fi.ElasticSurface(ke), xd, fd=FD))
+    rates = fi.Rates()
+    inner = fi.InnerLoop("ideal")
+    batch = simulate_1dof_batch(members, 1.6, rates, inner)
+    per = rates.plant_per_inner * rates.inner_per_controller
+    for i, m in enumerate(members):
+        m.controller.reset()
+        single = fi.simulate_1dof(m.controller, m.surface, m.xd, m.fd, 1.6, rates, inner)
+        np.testing.assert_array_equal(batch.fe[i], single.fe[::per])
+        np.testing.assert_array_equal(batch.acc_ref[i], single.acc_ref[::per])
+    assert np.ptp(batch.u_push.min(axis=1)) > 1e-4  # the members really differ
+
+
+def test_rcid_batch_runs_the_adaptive_law_as_the_single_run():
+    """The RCID simulator builds the controller by name (``controller`` of the run) and
+    its batch gives the single run's bits; the adaptive law is not the paper's there."""
+    import dataclasses
+
+    from forceimpedance.sim.rcid import simulate_rcid, simulate_rcid_batch
+    from forceimpedance.studies import scenario
+
+    run = scenario.load("case1").with_overrides(["duration=4.0"]).build()
+    ada = dataclasses.replace(run, controller="force_impedance_adaptive")
+    single = simulate_rcid(ada, rec_every=10)
+    (batch,) = simulate_rcid_batch([ada], rec_every=10)
+    np.testing.assert_array_equal(single.fe_z, batch.fe_z)
+    paper = simulate_rcid(run, rec_every=10)
+    assert not np.array_equal(single.fe_z, paper.fe_z)
+    assert single.fe_z.max() > 20.0  # in contact by 4 s

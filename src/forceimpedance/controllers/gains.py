@@ -361,8 +361,8 @@ class StiffnessAdaptation:
     Parameters
     ----------
     bandwidth : float
-        Force-loop bandwidth lambda [1/s] on soft surfaces, > 0 (default 10: 100 ms
-        time constant).
+        Force-loop bandwidth lambda [1/s] on soft surfaces, > 0 (default 25: 40 ms time
+        constant, half the sampled loop's bound of about 55 1/s at 500 Hz).
     ke_min, ke_max : float
         Range of the estimate [N/m], 0 < ke_min < ke_max; ``ke_max`` is also the prior
         (out of contact, and at every new contact).
@@ -396,14 +396,14 @@ class StiffnessAdaptation:
     >>> from forceimpedance.controllers.gains import StiffnessAdaptation
     >>> a = StiffnessAdaptation()
     >>> a.bandwidth, a.ke_max
-    (10.0, 50000000.0)
+    (25.0, 50000000.0)
     """
 
-    bandwidth: float = 10.0
+    bandwidth: float = 25.0
     ke_min: float = 1e2
     ke_max: float = 5e7
     damping_from: float = 1e6
-    slow_from: float = 1e7
+    slow_from: float = 5e6
     tau_hp: float = 0.05
     tau_up: float = 0.01
     tau_down: float = 0.05

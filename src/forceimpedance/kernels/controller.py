@@ -24,6 +24,13 @@ The acceleration reference at sample k uses the state at k and the measurement a
 continuous law does; the state is then advanced to k+1. As T -> 0 the sampled law tends to
 the continuous one (``tests/test_simulation.py::test_discrete_converges_to_continuous``).
 
+The stiffness-adaptive form (``FORM_ADAPTIVE``, controller ``force_impedance_adaptive``)
+runs the structured law with, at each step, a contact-stiffness estimate
+(:func:`_estimate`), the integrator gain and contact damping scheduled from it
+(:func:`adaptive_schedule`), the exact ZOH of the admittance with that damping
+(:func:`zoh_admittance`) and the reference's motion fed into the active integrators; its
+fields are zero in the records of the other forms, which compute exactly what they did.
+
 The baselines of :mod:`forceimpedance.controllers.baselines` (hybrid, parallel,
 force-tracking impedance) step through the same function, with their own forms: a PI force
 loop ``kp ef + I``, ``I' = ki ef``, ``ef = fd - fe`` (fd is then a desired force, not a
