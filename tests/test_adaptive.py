@@ -303,8 +303,10 @@ def test_cap_under_stiffness_steps_and_ramps(lk, factor, ramp, t_change, seed):
 
     t, f, finite = _press(ke_of_t, lambda _t: 0.0, t_change + ramp + 1.0, seed)
     assert finite
-    events = [t_change + STEP_GRACE - 0.2] if ramp == 0.0 else []
-    assert f[_late(t, f, events)].max(initial=0.0) <= 1.05 * FD + 1.0
+    late = _late(t, f, [])
+    if ramp == 0.0:
+        late &= ~((t >= t_change) & (t < t_change + STEP_GRACE))
+    assert f[late].max(initial=0.0) <= 1.05 * FD + 1.0
 
 
 @settings(max_examples=_FEW)
@@ -379,3 +381,21 @@ def test_rcid_batch_runs_the_adaptive_law_as_the_single_run():
     paper = simulate_rcid(run, rec_every=10)
     assert not np.array_equal(single.fe_z, paper.fe_z)
     assert single.fe_z.max() > 20.0  # in contact by 4 s
+
+
+@settings(max_examples=_FEW)
+@given(lk=_log_ke, speed=st.floats(2e-3, 1e-2), seed=st.integers(0, 2**16))
+def test_steady_force_within_1pct_while_the_reference_presses_in(lk, speed, seed):
+    """A reference that keeps pressing in at 2..10 mm/s from 1 mm before the surface: the
+    mean force over the last 0.3 s, 2.5 s after the plan has pressed fd's depth
+    fd (1/Ke + 1/Kd), is within 1 % of fd (the feed-forward removes the paper's Kf v / KF;
+    the 1 % covers the noise's mean over 150 samples and the loop's residual transient)."""
+    ke = 10.0**lk
+    duration = (1e-3 + FD * (1.0 / ke + 1.0 / 1.8e5)) / speed + 2.5
+
+    def ref(t):
+        return -1e-3 + speed * t, speed
+
+    t, f, finite = _press(lambda _t: ke, lambda _t: 0.0, duration, seed, ref)
+    assert finite
+    assert f[t >= duration - 0.3].mean() == pytest.approx(FD, rel=0.01)

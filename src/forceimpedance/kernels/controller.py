@@ -430,11 +430,15 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
 
     The law of Fig. 4 (structured form) with, this step, the gain and contact damping of
     :func:`adaptive_schedule` at the updated estimate (:func:`_estimate`) and the exact
-    zero-order hold of the admittance with that damping; with ``feedforward`` an active
+    zero-order hold of the admittance with that damping (out of contact the damping of
+    the gains: no contact mode to damp, and the admittance relaxes as the paper's); with
+    ``feedforward`` an active
     integrator (``u_push < 0`` or ``u_pull > 0`` before the step) also moves by
     ``-T vd``, so a reference pressing in at a constant rate leaves no force error."""
     ke, mx, mf, contact = _estimate(pi, si, x, f)
     gi, bf = adaptive_schedule(pi, ke)
+    if contact == 0.0:
+        bf = pi["Bf"]  # no contact mode to damp: the admittance returns at the paper's rate
     x_d = si["x_delta"]
     v_d = si["v_delta"]
     u = si["u_push"] + si["u_pull"]
