@@ -9,6 +9,7 @@ import pytest
 
 from forceimpedance.cli import main
 from forceimpedance.controllers import (
+    CONTROLLERS,
     ForceImpedanceController,
     ForceTrackingImpedanceController,
     HybridController,
@@ -180,7 +181,7 @@ def test_compare_quick_end_to_end(tmp_path):
     assert main(["compare", "--quick", "--out", str(tmp_path), "--doc", str(doc)]) == 0
     rows = list(csv.DictReader(open(tmp_path / "compare.csv")))
     quick = [c for c in compare.load_suite() if c.quick]
-    assert len(rows) == 5 * len(quick)
+    assert len(rows) == len(CONTROLLERS) * len(quick)  # every registered controller
     by = {(r["case"], r["controller"]): r for r in rows}
     hump_fi = by[("hump_2mm", "force_impedance")]
     hump_imp = by[("hump_2mm", "impedance")]
@@ -194,7 +195,7 @@ def test_compare_quick_end_to_end(tmp_path):
 
 @pytest.mark.slow
 def test_full_compare_reproduces_the_benchmark_tables(tmp_path):
-    """A study (90 runs, ~17 s): `fic compare` on the whole suite gives the tables of the
+    """A study (132 runs): `fic compare` on the whole suite gives the tables of the
     committed docs/benchmarks.md row for row (every metric of every case and controller;
     the runs are deterministic). The prose is left out: it names code paths, which move."""
     doc = tmp_path / "bench.md"

@@ -18,6 +18,7 @@ from forceimpedance.controllers.gains import Impedance, paper_impedance
 from forceimpedance.errors import StabilityWarning
 from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
 from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf, plot_kf_bound_vs_ke
+from forceimpedance.reports.adaptive_section import adaptive_section
 from forceimpedance.sim import Rates, Waypoints, simulate_1dof
 
 KE = 2e6
@@ -332,6 +333,7 @@ def write_report(out: Path) -> Path:
         "2e6 N/m where the second-order model predicts otherwise).",
         "",
     ]
+    lines += adaptive_section()  # section 5, its own module
     path = out / "stability.md"
     path.write_text("\n".join(lines))
     return path
