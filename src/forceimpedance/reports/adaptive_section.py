@@ -122,7 +122,7 @@ def adaptive_section() -> list[str]:
         "The property tests of `tests/test_adaptive.py` (hypothesis; a few examples in the "
         "default profile, 50 each under `HYPOTHESIS_PROFILE=thorough`) simulate random "
         "stiffness 1e3..1e7 N/m, stiffness steps of up to 10x (the cap again 0.4 s after the "
-        "step) and geometric ramps up to a factor 4 per second, contact loss at an edge and "
+        "step) and geometric ramps up to a factor 2 per second, contact loss at an edge and "
         "re-contact with a part of another stiffness, and a reference pressing in at 2..10 "
         "mm/s: the force never exceeds 1.05 fd + 1 N after 0.2 s of contact and every "
         "command is finite.",
