@@ -1,4 +1,4 @@
-"""Section 5 of ``docs/stability.md``: the stiffness-adaptive force loop's frozen-loop gain
+"""Section 6 of ``docs/stability.md``: the stiffness-adaptive force loop's frozen-loop gain
 margins (from :func:`forceimpedance.analysis.discrete.kf_max_discrete`) and the argument for
 the loop while its estimate moves."""
 
@@ -60,7 +60,7 @@ def adaptive_section() -> list[str]:
     """
     a = StiffnessAdaptation()
     lines = [
-        "## 5. The stiffness-adaptive force loop (`force_impedance_adaptive`)",
+        "## 6. The stiffness-adaptive force loop (`force_impedance_adaptive`)",
         "",
         "The controller is described in `docs/controllers.md`; the tables below come from "
         "`forceimpedance.reports.adaptive_section` (`forceimpedance.analysis.discrete`).",

@@ -326,6 +326,7 @@ def write_report(out: Path) -> Path:
         "",
     ]
     lines += _real_rates(imp, six)
+    lines += adaptive_section()  # section 6, its own module
     lines += [
         "## Not covered yet",
         "",
@@ -335,7 +336,6 @@ def write_report(out: Path) -> Path:
         "2e6 N/m where the second-order model predicts otherwise).",
         "",
     ]
-    lines += adaptive_section()  # section 5, its own module
     path = out / "stability.md"
     path.write_text("\n".join(lines))
     return path
