@@ -13,14 +13,15 @@ INF = float("inf")
 BAD = [
     (lambda: fi.Impedance(-200.0, 1.2e4, 1.8e5), r"Md must be > 0, got -200\.0"),
     (lambda: fi.Impedance(200.0, 0.0, 1.8e5), r"Bd must be > 0, got 0\.0"),
-    (lambda: fi.Impedance(200.0, 1.2e4, -3.0), r"Kd must be > 0, got -3\.0"),
+    (lambda: fi.Impedance(200.0, 1.2e4, -3.0), r"Kd must be >= 0 \(0: no stiffness\), got -3\.0"),
     (lambda: fi.Impedance(200.0, 1.2e4, NAN), r"Kd must be finite, got nan"),
     (lambda: fi.Impedance(200.0, INF, 1.0), r"Bd must be finite, got inf"),
     (lambda: fi.Impedance([1, 2, -1], 1.0, 1.0), r"Md\[2\] must be > 0, got -1\.0"),
     (lambda: fi.Impedance([1] * 7, 1.0, 1.0), r"Md must have 1 to 6 axis values, got 7"),
     (lambda: fi.Impedance([1, 1], [1, 1, 1], 1.0), r"Md has 2 axis values, expected 1 or 3"),
     (lambda: fi.Impedance("a", 1.0, 1.0), r"Md must be a real number, got 'a'"),
-    (lambda: fi.ForceLoop(0.0), r"KF must be > 0, got 0\.0"),
+    (lambda: fi.ForceLoop(0.0), r"KF must be > 0 \(on at least one axis; 0 on an axis: no "
+     r"force loop there\), got 0\.0"),
     (lambda: fi.ForceLoop(-1.0), r"KF must be > 0, got -1\.0"),
     (lambda: fi.ForceLoop(40.0, -0.5), r"alpha must be >= 0, got -0\.5"),
     (lambda: fi.ElasticSurface(0.0), r"Ke must be > 0, got 0\.0"),
@@ -82,7 +83,7 @@ def run_cli(*args):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["stability", "--Kd", "-3"], "Kd must be > 0, got -3.0"),
+        (["stability", "--Kd", "-3"], "Kd must be >= 0 (0: no stiffness), got -3.0"),
         (["stability", "--Ke", "0"], "Ke must be > 0, got 0.0"),
         (["stability", "--KF", "nan"], "KF must be finite, got nan"),
         (["stability", "--Mf", "-1"], "Mf must be > 0, got -1.0"),

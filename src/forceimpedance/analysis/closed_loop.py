@@ -177,6 +177,8 @@ def closed_loop(
     """
     KF = v.positive("KF", KF)
     Ke = v.positive("Ke", Ke)
+    free.require_stiffness("the force-loop analysis", [axis])
+    contact.require_stiffness("the force-loop analysis", [axis])
     a = impedance_poly(free, axis)
     b = impedance_poly(contact, axis)
     kx = a[2]

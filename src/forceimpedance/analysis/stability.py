@@ -225,6 +225,8 @@ def characteristic_split(
         If ``Ke`` is not > 0 or ``axis`` is out of range.
     """
     Ke = v.positive("Ke", Ke)
+    free.require_stiffness("the force-loop analysis", [axis])
+    contact.require_stiffness("the force-loop analysis", [axis])
     a = impedance_poly(free, axis)
     b = impedance_poly(contact, axis)
     mx, bx, kx = a
@@ -799,6 +801,8 @@ def check_controller_stability(
     ok = True
     for i in axes:
         KF = float(controller.force_loop.KF[i])
+        if KF == 0.0:
+            continue  # no force loop on this axis: nothing to bound
         worst, ke_worst = math.inf, float(grid[0])
         for ke in grid:
             if sampled:

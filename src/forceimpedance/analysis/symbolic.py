@@ -115,6 +115,8 @@ def kf_bound_ke_infinity(free: Impedance, contact: Impedance, axis: int = 0) -> 
     >>> kf_bound_ke_infinity(imp, imp)  # Bd / Md
     60.0
     """
+    free.require_stiffness("the force-loop analysis", [axis])
+    contact.require_stiffness("the force-loop analysis", [axis])
     mx, kx = float(free.M[axis]), float(free.K[axis])
     mf, bf, kf = float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis])
     return bf * kf * mx / (kx * mf * mf)

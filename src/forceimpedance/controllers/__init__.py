@@ -15,8 +15,20 @@ from forceimpedance.controllers.laws import (
     ImpedanceController,
     NewImpedanceController,
 )
+from forceimpedance.kernels.controller import (
+    F_ACT_SAT,
+    F_DROPOUT,
+    F_FORCE_SAT,
+    F_INVALID,
+    F_STALE,
+)
 
 __all__ = [
+    "F_ACT_SAT",
+    "F_DROPOUT",
+    "F_FORCE_SAT",
+    "F_INVALID",
+    "F_STALE",
     "AdaptiveForceImpedanceController",
     "StiffnessAdaptation",
     "CONTROLLERS",

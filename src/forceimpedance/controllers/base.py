@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -16,6 +17,7 @@ from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import controller as k
 
 _F8 = np.dtype(np.float64)
+
 
 @dataclass(frozen=True)
 class ControllerState:
@@ -46,9 +48,9 @@ class ControllerState:
     engaged: np.ndarray
 
 
-@dataclass(frozen=True)
 class ControllerOutput:
-    """One step's output (views into the controller's buffer, overwritten each step).
+    """One step's output: views into the controller's buffer, overwritten by the next step
+    (:meth:`copy` keeps one).
 
     Parameters
     ----------
@@ -60,17 +62,47 @@ class ControllerOutput:
         Compliant position and velocity references [m], [m/s], for robots that only accept
         position commands: ``xd + x_delta + u`` and ``vd + v_delta``.
     fault : np.ndarray
-        Fault bits per axis (0: none), see
-        :func:`forceimpedance.kernels.controller.controller_step`: 1 invalid inputs
-        (outputs of the last valid step, state not advanced), 2 stale force sample, 4 force
-        sensor saturated, 8 actuator saturated (integrators frozen), 16 dropout beyond
-        ``max_age`` periods (safe stop: braking to rest).
+        The kernel's fault words per axis (float view of its record); read back through
+        :attr:`fault` as integer bits (0: none), see
+        :func:`forceimpedance.kernels.controller.controller_step`: ``F_INVALID`` 1 invalid
+        inputs (outputs of the last valid step, state not advanced), ``F_STALE`` 2 stale
+        force sample, ``F_FORCE_SAT`` 4 force sensor saturated, ``F_ACT_SAT`` 8 actuator
+        saturated (integrators frozen), ``F_DROPOUT`` 16 dropout beyond ``max_age``
+        periods (safe stop: braking to rest). The constants are exported by
+        :mod:`forceimpedance.controllers`.
     """
 
-    acc_ref: np.ndarray
-    x_ref: np.ndarray
-    v_ref: np.ndarray
-    fault: np.ndarray
+    __slots__ = ("acc_ref", "x_ref", "v_ref", "_fault")
+
+    def __init__(self, acc_ref: np.ndarray, x_ref: np.ndarray, v_ref: np.ndarray,
+                 fault: np.ndarray):  # fmt: skip
+        self.acc_ref = acc_ref
+        self.x_ref = x_ref
+        self.v_ref = v_ref
+        self._fault = fault
+
+    @property
+    def fault(self) -> np.ndarray:
+        """Fault bits per axis as integers [-] (a new array: ``out.fault & F_STALE`` works)."""
+        return self._fault.astype(np.int64)
+
+    def copy(self) -> ControllerOutput:
+        """A snapshot that later steps do not overwrite.
+
+        Returns
+        -------
+        ControllerOutput
+            Its own copies of the four arrays.
+        """
+        return ControllerOutput(
+            self.acc_ref.copy(), self.x_ref.copy(), self.v_ref.copy(), self._fault.copy()
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"ControllerOutput(acc_ref={self.acc_ref!r}, x_ref={self.x_ref!r}, "
+            f"v_ref={self.v_ref!r}, fault={self.fault!r})"
+        )
 
 
 class Controller:
@@ -138,6 +170,10 @@ class Controller:
         self.contact = contact.broadcast(n)
         self.force_loop = force_loop.broadcast(n) if force_loop is not None else None
         force_gain = self.force_loop.KF if self.force_loop else np.zeros(n)
+        # a force limit acts through Kx (Fig. 4) and integrates fe / Kf (eq. 8)
+        limited = [i for i in range(n) if force_gain[i] > 0.0]
+        self.free.require_stiffness(f"the force loop (KF > 0 on axis {limited})", limited)
+        self.contact.require_stiffness(f"the force loop (KF > 0 on axis {limited})", limited)
         alpha = self.force_loop.alpha if self.force_loop else np.zeros(n)
         self.n_axes = n
         self.params = pack(
@@ -283,7 +319,8 @@ class Controller:
         Returns
         -------
         ControllerOutput
-            Views of this step's outputs (overwritten by the next step: copy to keep).
+            Views of this step's outputs (overwritten by the next step: ``.copy()`` to
+            keep); ``fault`` as integer bits.
         """
         z = self._zeros
         fd_default = self._zeros if self.setpoint else self._inf
@@ -303,6 +340,38 @@ class Controller:
             self._out,
         )  # fmt: skip
         return self.output
+
+    def warmup(self) -> float:
+        """Compile and run the law once so that the first real step is as fast as the rest.
+
+        The kernels compile on first use (a few hundred ms, or a cache load); call this
+        before a real-time loop starts. The controller's state and outputs are left as
+        they were.
+
+        Returns
+        -------
+        float
+            Seconds the warm-up took [s] (mostly compilation or cache loading).
+
+        Examples
+        --------
+        >>> import forceimpedance as fi
+        >>> ctrl = fi.ForceImpedanceController(2e-3, fi.paper_impedance(6), KF=40.0)
+        >>> ctrl.warmup() >= 0.0
+        True
+        """
+        t0 = time.perf_counter()
+        state, out = self._s.copy(), self._out.copy()
+        z = self._zeros
+        health = np.zeros(self.n_axes)
+        k.health_words_valid(health)
+        try:
+            k.controller_step(self.params, self._s, z, z, z, z, z, z, self._inf, health,
+                              self._out)  # fmt: skip
+        finally:
+            self._s[...] = state
+            self._out[...] = out
+        return time.perf_counter() - t0
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(period={self.period}, n_axes={self.n_axes})"

@@ -14,6 +14,22 @@ from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 
 
+def _gain(name: str, value: object) -> float:
+    """A force-loop gain: finite and >= 0 (0: no force loop on that axis)."""
+    out = v.finite(name, value)
+    if out < 0.0:
+        raise v.ParameterError(f"{name} must be > 0, got {out!r}")
+    return out
+
+
+def _stiffness(name: str, value: object) -> float:
+    """A stiffness: finite and >= 0 (0: no stiffness)."""
+    out = v.finite(name, value)
+    if out < 0.0:
+        raise v.ParameterError(f"{name} must be >= 0 (0: no stiffness), got {out!r}")
+    return out
+
+
 @strict_kwargs
 @dataclass(frozen=True)
 class Impedance:
@@ -29,15 +45,17 @@ class Impedance:
     B : float or sequence
         Damping [N s/m] or [N m s/rad], > 0.
     K : float or sequence
-        Stiffness [N/m] or [N m/rad], > 0.
+        Stiffness [N/m] or [N m/rad], > 0, or 0: no stiffness (free-space dynamics of pure
+        damping, an admittance axis; a force-limited axis needs ``Kx > 0`` and ``Kf > 0``,
+        checked by the controllers).
     name : str
         Suffix used in error messages (``"d"`` gives ``Md``, ``Bd``, ``Kd``); not compared.
 
     Raises
     ------
     ParameterError
-        If a value is not finite and > 0, or ``M``, ``B``, ``K`` have different numbers of
-        axes (other than 1, which is broadcast).
+        If a value is not finite and > 0 (``K``: >= 0), or ``M``, ``B``, ``K`` have different
+        numbers of axes (other than 1, which is broadcast).
 
     Examples
     --------
@@ -58,7 +76,8 @@ class Impedance:
         sizes = []
         for letter in "MBK":
             raw = getattr(self, letter)
-            arr = v.axis_vector(f"{letter}{self.name}", raw)
+            check = _stiffness if letter == "K" else v.positive
+            arr = v.axis_vector(f"{letter}{self.name}", raw, check)
             object.__setattr__(self, letter, arr)
             sizes.append(arr.size)
         n = max(sizes)
@@ -106,12 +125,36 @@ class Impedance:
         )
 
     def natural_frequency(self) -> np.ndarray:
-        """Undamped natural frequency ``sqrt(K/M)`` [rad/s], per axis."""
+        """Undamped natural frequency ``sqrt(K/M)`` [rad/s], per axis (0 where K = 0)."""
         return np.sqrt(self.K / self.M)
 
     def damping_ratio(self) -> np.ndarray:
-        """Damping ratio ``B / (2 sqrt(K M))`` [-], per axis."""
-        return self.B / (2.0 * np.sqrt(self.K * self.M))
+        """Damping ratio ``B / (2 sqrt(K M))`` [-], per axis (inf where K = 0)."""
+        with np.errstate(divide="ignore"):
+            return self.B / (2.0 * np.sqrt(self.K * self.M))
+
+    def require_stiffness(self, what: str, axes=None) -> None:
+        """Raise unless ``K > 0`` on the given axes (the force loop acts through it).
+
+        Parameters
+        ----------
+        what : str
+            What needs it (for the message), e.g. ``"the force loop"``.
+        axes : sequence of int, optional
+            The axes to check (default: all).
+
+        Raises
+        ------
+        ParameterError
+            If an axis has zero stiffness.
+        """
+        idx = range(self.n_axes) if axes is None else axes
+        for i in idx:
+            if self.K[i] == 0.0:
+                raise v.ParameterError(
+                    f"K{self.name}[{i}] = 0 (no stiffness) but {what} needs K{self.name} > 0 "
+                    "there: a zero-stiffness axis is an admittance axis without force limit"
+                )
 
     def same_as(self, other: Impedance) -> bool:
         """True when ``other`` has the same axes and values (the name is not compared).
@@ -195,7 +238,8 @@ class ForceLoop:
     Parameters
     ----------
     KF : float or sequence of float
-        Integral gain [1/s], > 0, applied to the force error divided by Kf.
+        Integral gain [1/s], > 0, applied to the force error divided by Kf; 0 on an axis:
+        no force loop there (no force limit, e.g. a zero-stiffness admittance axis).
     alpha : float or sequence of float
         Pulling limit factor [-], >= 0: the pull integrator limits the force at -alpha*fd
         (default 0.25; the paper gives no value).
@@ -219,7 +263,13 @@ class ForceLoop:
     alpha: np.ndarray = DEFAULT_ALPHA
 
     def __post_init__(self):
-        object.__setattr__(self, "KF", v.axis_vector("KF", self.KF))
+        KF = v.axis_vector("KF", self.KF, _gain)
+        if not np.any(KF > 0.0):
+            raise v.ParameterError(
+                f"KF must be > 0 (on at least one axis; 0 on an axis: no force loop there), "
+                f"got {KF.tolist() if KF.size > 1 else float(KF[0])!r}"
+            )
+        object.__setattr__(self, "KF", KF)
         object.__setattr__(self, "alpha", v.axis_vector("alpha", self.alpha, v.nonnegative))
 
     def broadcast(self, n: int) -> ForceLoop:

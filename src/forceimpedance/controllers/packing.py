@@ -62,7 +62,7 @@ def pack(period: float, Mx: Sequence[float], Bx: Sequence[float], Kx: Sequence[f
         r = p[i]
         r["Mx"], r["Bx"], r["Kx"] = Mx[i], Bx[i], Kx[i]
         r["Mf"], r["Bf"], r["Kf"] = Mf[i], Bf[i], Kf[i]
-        r["gi"] = period * KF[i] / Kf[i]
+        r["gi"] = period * KF[i] / Kf[i] if KF[i] > 0.0 else 0.0  # KF = 0: no force loop
         r["alpha"] = alpha[i]
         r["p00"], r["p01"], r["p10"], r["p11"] = e[0, 0], e[0, 1], e[1, 0], e[1, 1]
         r["g0"], r["g1"] = e[0, 2], e[1, 2]

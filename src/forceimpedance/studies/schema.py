@@ -420,6 +420,59 @@ SWEEP_SPEC = Table(
     ),
 )  # fmt: skip
 
+# -- controller parameter file ------------------------------------------------------------
+_AXES = "float or list of 1..6 float"
+CONTROLLER_TOP = Table(
+    "top level",
+    "The controller and its period.",
+    (
+        Key("controller", "string", "-", "force_impedance",
+            "`force_impedance` or `impedance` (the conventional impedance, eq. 2: reads "
+            "only [admittance])."),
+        Key("period", "float", "s", 2e-3, "Sample period of the controller, > 0."),
+    ),
+)  # fmt: skip
+CONTROLLER_FREE = Table(
+    "[admittance]",
+    "Free-space dynamics Mx, Bx, Kx (eq. 6; the conventional controller's Md, Bd, Kd), per "
+    "axis, under the names of ros2_control's admittance_controller (`admittance.mass`, "
+    "`admittance.damping_ratio`, `admittance.stiffness`). Give `damping_ratio` or `damping`.",
+    (
+        Key("mass", _AXES, "kg", Required(), "Mx (kg m^2 on rotational axes), > 0."),
+        Key("stiffness", _AXES, "N/m", Required(),
+            "Kx (N m/rad on rotational axes), >= 0; 0: no stiffness (an admittance axis, "
+            "which has no force limit: KF = 0 there)."),
+        Key("damping_ratio", _AXES, "-", Derived("from damping"),
+            "zeta: Bx = 2 zeta sqrt(Mx Kx) (as ros2_control; no damping where Kx = 0, give "
+            "`damping` there)."),
+        Key("damping", _AXES, "N s/m", Derived("from damping_ratio"),
+            "Bx (N m s/rad on rotational axes), > 0."),
+    ),
+)  # fmt: skip
+CONTROLLER_CONTACT = Table(
+    "[contact]",
+    "Contact dynamics Mf, Bf, Kf (eq. 5), the same keys as [admittance]; not read by "
+    "`impedance`.",
+    (
+        Key("mass", _AXES, "kg", Derived("[admittance] mass"), "Mf, > 0."),
+        Key("stiffness", _AXES, "N/m", Derived("[admittance] stiffness"), "Kf, >= 0."),
+        Key("damping_ratio", _AXES, "-", Derived("[admittance] damping"),
+            "Bf = 2 zeta sqrt(Mf Kf)."),
+        Key("damping", _AXES, "N s/m", Derived("[admittance] damping"), "Bf, > 0."),
+    ),
+)  # fmt: skip
+CONTROLLER_FORCE_LIMIT = Table(
+    "[force_limit]",
+    "The limited-integrator force loop (eq. 8) of `force_impedance`; no ros2_control "
+    "counterpart.",
+    (
+        Key("KF", _AXES, "1/s", PAPER_KF,
+            "Force-loop gain, >= 0 per axis (0: no force limit on that axis), > 0 on one."),
+        Key("alpha", _AXES, "-", DEFAULT_ALPHA, "Pull limit factor: the pull limit is "
+            "-alpha fd, >= 0."),
+    ),
+)  # fmt: skip
+
 FORMATS: dict[str, tuple[str, list[Table]]] = {
     "scenario": (
         "A run on the RCID (`fic run`, `fic scenarios --show case1`). Sections are optional; "
@@ -436,6 +489,12 @@ FORMATS: dict[str, tuple[str, list[Table]]] = {
         "`fic sweep SPEC --out DIR`: one row of `results.csv` per point (example: "
         "`examples/sweep_case2.toml`).",
         [SWEEP_SPEC],
+    ),
+    "controller file": (
+        "A controller for your own loop "
+        "(`forceimpedance.studies.controller_file.load_controller`); the free-space keys "
+        "use the names of ros2_control's admittance_controller (docs/controllers.md).",
+        [CONTROLLER_TOP, CONTROLLER_FREE, CONTROLLER_CONTACT, CONTROLLER_FORCE_LIMIT],
     ),
 }
 
