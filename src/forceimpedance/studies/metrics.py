@@ -290,7 +290,7 @@ def arm_metrics(r: SimulationResult, run, kind: str) -> dict:
     Returns
     -------
     dict
-        ``orientation_error_max_mrad`` (largest |rotation vector| in contact),
+        ``orientation_error_max_mrad`` (largest norm of the rotation vector in contact),
         ``cap_force_N`` and ``cap_error_pct`` (case 1), ``payload_mass_kg``,
         ``ft_bias_z_N`` (when compensated).
     """
