@@ -107,6 +107,18 @@ def check_05_compare_controllers(g):
     assert rows["rcid_incline", "force_impedance"]["drift_mm"] < 1.0
 
 
+def check_06_arm_mujoco(g):
+    # flat contact on the arm, both interfaces: the desired stiffness in series with the
+    # MuJoCo surface (calibrated to 2e6 N/m) times the depth; 1 %: as tests/test_arm.py
+    # (the F/T noise averaged, the contact's softness, the identified payload's error)
+    for interface, (res, flat, metrics) in g["results"].items():
+        held = flat.mean() if flat is not None else metrics["flat_force_N"]
+        assert held == pytest.approx(g["prediction"], rel=0.01), interface
+        assert res.meta["payload_mass_kg"] == pytest.approx(1.0, rel=0.01)
+        if metrics is not None:
+            assert metrics["hump_force_max_N"] < 115.0  # issue 13's acceptance: 1.15 fd
+
+
 CHECKS = {name[6:]: f for name, f in globals().items() if name.startswith("check_")}
 
 
