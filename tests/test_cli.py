@@ -91,9 +91,19 @@ def test_demo_writes_plot_and_csv(tmp_path, capsys):
 
 
 def test_demo_warns_when_beyond_the_inner_loop_bound(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path), "--inner-loop", "second_order"]) == 0
+    # a 400 rad/s second-order inner loop sampled at 1 ms: the sampled loop's bound is far
+    # below the paper's KF = 40 1/s; the warning names it before the run, and the run's force
+    # is then found bouncing (exit 3)
+    from forceimpedance.analysis.discrete import kf_max_discrete
+
+    bound = kf_max_discrete(fi.paper_impedance(1), fi.paper_impedance(1), 2e6, 2e-3, 1e-3,
+                            fi.InnerLoop("second_order", 400.0))  # fmt: skip
+    assert bound < 40.0
+    assert main(["demo", "--out", str(tmp_path), "--inner-loop", "second_order"]) == 3
     err = capsys.readouterr().err
-    assert "fic: warning: KF=40 1/s on axis 0 exceeds the stability bound" in err
+    assert (f"fic: warning: KF=40 1/s on axis 0 is at or beyond the sampled-loop bound "
+            f"{bound:.4g} 1/s") in err  # fmt: skip
+    assert "fic: warning: the run: contact chatter" in err
 
 
 def test_scenarios_lists_the_paper_cases(capsys):

@@ -45,7 +45,8 @@ def test_grid_sweep_table_and_resume(tmp_path, short_case2):
     out = tmp_path / "out"
     counts = run_sweep(spec, out, workers=1, progress=False)
     assert len(counts.pop("rows")) == 4
-    assert counts == {"points": 4, "computed": 4, "reused": 0, "failed": 0}
+    assert counts == {"points": 4, "computed": 4, "reused": 0, "elsewhere": 0, "failed": 0,
+                      "unstable": 0}  # fmt: skip
     rows = read(out / "results.csv")
     assert [r["point"] for r in rows] == ["0", "1", "2", "3"]
     assert {r["gains.KF"] for r in rows} == {"20.0", "40.0"}
@@ -57,7 +58,10 @@ def test_grid_sweep_table_and_resume(tmp_path, short_case2):
         run = sc.build()
         direct = scenario_metrics(simulate_rcid(run), run, sc.data["metrics"])
         for key, value in direct.items():
-            assert float(r[key]) == value, (r["point"], key)
+            if isinstance(value, str):  # contact_status
+                assert r[key] == value, (r["point"], key)
+            else:
+                assert float(r[key]) == value, (r["point"], key)
     # the stiffer surface or the lower gain: a different run, a different figure
     assert len({r["force_rms_error_N"] for r in rows}) == 4
     assert not list(out.rglob("*.tmp"))  # atomic writes leave nothing half-written
@@ -126,15 +130,17 @@ def test_sweep_command_end_to_end(tmp_path, short_case2, capsys):
     metric for the first four metrics (sorted: plotting.sweep.summary_plots)."""
     spec = write_spec(tmp_path, short_case2, '[parameters]\n"gains.KF" = [20.0, 40.0]\n')
     out = tmp_path / "out"
-    args = ["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"]
+    args = ["sweep", str(spec), "--out", str(out), "--workers", "1"]
     assert main(args) == 0
-    assert "2 points: 2 computed, 0 reused, 0 failed" in capsys.readouterr().out
+    assert "2 points: 2 computed, 0 reused, 0 by another sweep, 0 failed, 0 with unstable" in (
+        capsys.readouterr().out
+    )
     rows = read(out / "results.csv")
     assert [(r["point"], r["gains.KF"], r["status"]) for r in rows] == [
         ("0", "20.0", "ok"),
         ("1", "40.0", "ok"),
     ]
-    metrics = sorted(k for k in rows[0] if k not in ("point", "gains.KF", "status"))
+    metrics = sorted(k for k in rows[0] if k not in ("point", "gains.KF", "status", "contact_status"))
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert pngs == sorted(f"sweep_{m}.png" for m in metrics[:4])
     assert all((out / p).stat().st_size > 5_000 for p in pngs)

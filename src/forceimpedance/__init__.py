@@ -32,7 +32,9 @@ from forceimpedance.errors import (
     ForceImpedanceError,
     ParameterError,
     SimulationError,
+    StabilityError,
     StabilityWarning,
+    UnstableContactWarning,
 )
 from forceimpedance.plants.onedof import ElasticSurface, ForceSensor, InnerLoop, Surface
 from forceimpedance.sim import (
@@ -68,7 +70,9 @@ __all__ = [
     "Rates",
     "SimulationError",
     "SimulationResult",
+    "StabilityError",
     "StabilityWarning",
+    "UnstableContactWarning",
     "Step",
     "Surface",
     "Waypoints",

@@ -19,3 +19,13 @@ class SimulationError(ForceImpedanceError, RuntimeError):
 
 class StabilityWarning(UserWarning):
     """A gain lies beyond a stability bound predicted by the analysis."""
+
+
+class UnstableContactWarning(StabilityWarning):
+    """A run's recorded contact force shows a sustained oscillation or growth (its
+    ``result.contact_status`` is not ``"ok"``)."""
+
+
+class StabilityError(ForceImpedanceError, RuntimeError):
+    """A configuration the analysis predicts unstable, refused (strict checking) instead of
+    warned about; the command line exits with status 3."""

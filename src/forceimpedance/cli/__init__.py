@@ -1,6 +1,10 @@
 """The ``fic`` command line: one module per command group (:mod:`.analysis`,
 :mod:`.simulate`, :mod:`.studies`). Errors of the library and of the file system are printed
-as one line, ``fic: error: ...``, with exit status 2; warnings as ``fic: warning: ...``."""
+as one line, ``fic: error: ...``; warnings as ``fic: warning: ...``. Exit statuses: 0 done;
+1 the reader of the output went away (a closed pipe); 2 bad input (nothing was run); 3
+unstable contact (a gain beyond the sampled-loop bound with ``--strict``, a sustained force
+oscillation or growth found in the run, or a run stopped as diverged or out of the device's
+limits); 130 interrupted (Ctrl-C)."""
 
 from __future__ import annotations
 
@@ -13,7 +17,28 @@ import matplotlib
 
 from forceimpedance import __version__
 from forceimpedance.cli import analysis, simulate, studies
-from forceimpedance.errors import ForceImpedanceError
+from forceimpedance.cli._common import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_PIPE,
+    EXIT_UNSTABLE,
+    add_verbosity,
+)
+from forceimpedance.errors import ForceImpedanceError, SimulationError, StabilityError
+
+# Each line runs as it stands (tests/test_cli.py runs them), from a checkout's root.
+EXAMPLES = """\
+examples:
+  fic stability --KF 40 --Ke 2e6           # KF bound and closed-loop poles of one axis
+  fic demo --out out/demo                  # 1-dof approach, contact, retract: PNG + CSV
+  fic scenarios --show case2               # a scenario's TOML, a start for your own
+  fic run case2 --set duration=3 --out out/case2    # any scenario value overridden
+  fic reproduce --case 2 --out out/paper   # the paper's case 2 (Fig. 6d-f) and metrics
+  fic -q sweep examples/sweep_case2.toml --out out/sweep --workers 2
+
+exit status: 0 done; 1 output pipe closed; 2 bad input; 3 unstable contact (predicted with
+--strict, detected in the run's force, or the run stopped as diverged); 130 interrupted.
+"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -30,12 +55,20 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``fic`` argument parser with every command."""
-    p = _Parser(prog="fic", description="Force-impedance control: analysis and simulation.")
+    p = _Parser(
+        prog="fic",
+        description="Force-impedance control: analysis and simulation.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--version", action="version", version=f"fic {__version__}")
+    add_verbosity(p)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     analysis.add_parsers(sub)
     simulate.add_parsers(sub)
     studies.add_parsers(sub)
+    for command in sub.choices.values():  # fic -v run ... and fic run -v ... alike
+        add_verbosity(command, default=argparse.SUPPRESS)
     return p
 
 
@@ -59,13 +92,16 @@ def main(argv: list[str] | None = None) -> int:
         # at /dev/null so that the interpreter's final flush does not fail again
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
-        return 1
+        return EXIT_PIPE
     except KeyboardInterrupt:
         print("fic: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    except (StabilityError, SimulationError) as exc:
+        print(f"fic: error: {exc}", file=sys.stderr)
+        return EXIT_UNSTABLE
     except (ForceImpedanceError, OSError) as exc:
         print(f"fic: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     finally:
         warnings.showwarning = previous
 

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
+
+from tqdm import tqdm
 
 from forceimpedance.controllers.gains import (
     PAPER_BD,
@@ -133,3 +136,79 @@ def json_safe(obj):
     if isinstance(obj, (list, tuple)):
         return [json_safe(v) for v in obj]
     return obj
+
+
+# -- exit statuses, verbosity and progress ------------------------------------------------
+EXIT_OK = 0
+EXIT_PIPE = 1  # the reader of stdout went away
+EXIT_BAD_INPUT = 2  # a bad value, file or option: nothing was (or could be) run
+EXIT_UNSTABLE = 3  # the contact is unstable: predicted (--strict), detected, or the run stopped
+EXIT_INTERRUPTED = 130
+
+
+def add_verbosity(p: argparse.ArgumentParser, default=0) -> None:
+    """``-q``/``--quiet`` and ``-v``/``--verbose`` (counted) on a parser; a command's
+    parser gets them with ``default=argparse.SUPPRESS`` so that ``fic -v run`` and
+    ``fic run -v`` mean the same."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("-q", "--quiet", action="count", default=default,
+                   help="no progress and no informational lines (errors, warnings and "
+                   "requested data still print)")  # fmt: skip
+    g.add_argument("-v", "--verbose", action="count", default=default,
+                   help="more detail: the stability check's bounds, timings, progress "
+                   "lines also when stderr is not a terminal")  # fmt: skip
+
+
+def verbosity(args) -> int:
+    """-1 quiet, 0 normal, 1 or more verbose."""
+    return -1 if getattr(args, "quiet", 0) else int(getattr(args, "verbose", 0) or 0)
+
+
+def say(args, text: str, level: int = 0) -> None:
+    """Print an informational line on stdout when the verbosity is at least ``level``."""
+    if verbosity(args) >= level:
+        print(text)
+
+
+class _Bar:
+    """A progress bar on a terminal (tqdm), fed ``(done, total, label)``."""
+
+    def __init__(self, stream):
+        self.stream = stream
+        self.bar = None
+
+    def __call__(self, done: int, total: int, label: str) -> None:
+        if self.bar is None:
+            fmt = "{desc} {bar} {n_fmt}/{total_fmt} [{elapsed}<{remaining}]"
+            self.bar = tqdm(total=total, file=self.stream, leave=False, dynamic_ncols=True,
+                            bar_format=fmt)  # fmt: skip
+        self.bar.set_description_str(label[:40], refresh=False)
+        self.bar.update(done - self.bar.n)
+        if done >= total:
+            self.bar.close()
+
+
+class _Lines:
+    """Progress as plain lines (for a log file), fed ``(done, total, label)``."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def __call__(self, done: int, total: int, label: str) -> None:
+        print(f"fic: [{done}/{total}] {label}", file=self.stream, flush=True)
+
+
+def progress(args, stream=None):
+    """The progress reporter a command uses, or None.
+
+    On a terminal a bar (tqdm) unless ``-q``; not on a terminal (a pipe, a log file, CI)
+    nothing by default, one line per step with ``-v``.
+    """
+    stream = stream or sys.stderr
+    level = verbosity(args)
+    if level < 0:
+        return None
+    tty = hasattr(stream, "isatty") and stream.isatty()
+    if tty:
+        return _Bar(stream)
+    return _Lines(stream) if level > 0 else None

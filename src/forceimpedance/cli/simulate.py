@@ -6,7 +6,18 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from forceimpedance.cli._common import add_gains, add_inner, dynamics, inner_loop, out_folder
+from forceimpedance.cli._common import (
+    EXIT_OK,
+    EXIT_UNSTABLE,
+    add_gains,
+    add_inner,
+    dynamics,
+    inner_loop,
+    out_folder,
+    progress,
+    say,
+    verbosity,
+)
 from forceimpedance.controllers.gains import DEFAULT_ALPHA
 from forceimpedance.plotting.onedof import plot_1dof
 from forceimpedance.plotting.rcid import time_panels
@@ -16,6 +27,7 @@ from forceimpedance.studies import loader
 from forceimpedance.studies.bandwidth import measure_inner_loop
 from forceimpedance.studies.provenance import provenance
 from forceimpedance.studies.scenario import load, registry
+from forceimpedance.studies.stability_check import rcid_bound
 from forceimpedance.studies.tasks import approach_contact_retract
 
 
@@ -24,7 +36,7 @@ def cmd_demo(args) -> int:
     rates = Rates(args.plant_dt, args.inner_dt, args.controller_dt)
     res = approach_contact_retract(
         Ke=args.Ke, fd=args.fd, KF=args.KF, alpha=args.alpha, impedance=free,
-        rates=rates, inner_loop=inner_loop(args),
+        rates=rates, inner_loop=inner_loop(args), strict=args.strict,
     )  # fmt: skip
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -35,12 +47,19 @@ def cmd_demo(args) -> int:
     )
     shallow = res.window(1.7, 2.0).fe.mean()
     deep = res.window(3.7, 4.0).fe.mean()
-    print(f"force on the shallow dwell: {shallow:.2f} N (impedance regime)")
-    print(f"force on the deep dwell:    {deep:.2f} N (limit fd = {args.fd:g} N)")
-    print(f"peak contact force:         {res.fe.max():.2f} N")
-    print(f"largest x - xd:             {(res.x - res.xd).max() * 1e3:.4f} mm")
-    print(f"wrote {csv_path} and {png_path}")
-    return 0
+    say(args, f"force on the shallow dwell: {shallow:.2f} N (impedance regime)")
+    say(args, f"force on the deep dwell:    {deep:.2f} N (limit fd = {args.fd:g} N)")
+    say(args, f"peak contact force:         {res.fe.max():.2f} N")
+    say(args, f"largest x - xd:             {(res.x - res.xd).max() * 1e3:.4f} mm")
+    say(args, f"contact status:             {res.contact_status.status}")
+    say(args, f"  {res.contact_status.describe()}", 1)
+    say(args, f"wrote {csv_path} and {png_path}")
+    return status_code(res.contact_status)
+
+
+def status_code(*statuses) -> int:
+    """Exit status 3 when a run's contact status is not ok (the library has warned)."""
+    return EXIT_OK if all(s.ok for s in statuses) else EXIT_UNSTABLE
 
 
 def cmd_scenarios(args) -> int:
@@ -55,24 +74,31 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_run(args) -> int:
-    sc, run, res, metrics = run_case(args.scenario, args.set or ())
+    sc, run, res, metrics = run_case(args.scenario, args.set or (), args.strict)
+    if verbosity(args) > 0 and run.controller == "force_impedance":
+        say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
+                  f"Ke = {run.surface.stiffness:g} N/m, {run.rates.controller_dt * 1e3:g} ms "
+                  f"/ {run.rates.inner_dt * 1e3:g} ms")  # fmt: skip
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     res.to_csv(out / f"{sc.name}.csv", every=args.every)
     time_panels(res, out / f"{sc.name}.png", sc.name)
-    metrics["wall_time_s"] = res.meta["wall_time_s"]
     (out / f"{sc.name}_metrics.json").write_text(json.dumps(metrics, indent=2))
     (out / f"{sc.name}_provenance.json").write_text(json.dumps(provenance([sc]), indent=2))
     for k, val in metrics.items():
-        print(f"{k}: {val:.6g}" if isinstance(val, float) else f"{k}: {val}")
-    print(f"wrote {out / (sc.name + '.csv')}, {out / (sc.name + '.png')} and the metrics")
-    return 0
+        say(args, f"{k}: {val:.6g}" if isinstance(val, float) else f"{k}: {val}")
+    say(args, f"  {res.contact_status.describe()}", 1)
+    say(args, f"wrote {out / (sc.name + '.csv')}, {out / (sc.name + '.png')}, the metrics and "
+              "the provenance")  # fmt: skip
+    return status_code(res.contact_status)
 
 
 def cmd_reproduce(args) -> int:
-    reproduce(Path(args.out), args.set or ())
-    print((Path(args.out) / "metrics.md").read_text())
-    return 0
+    cases = tuple(f"case{c}" for c in args.case) if args.case else ("case1", "case2")
+    metrics = reproduce(Path(args.out), args.set or (), cases, args.strict, progress(args))
+    say(args, (Path(args.out) / "metrics.md").read_text())
+    bad = [c for c, m in metrics.items() if m["contact_status"] != "ok"]
+    return EXIT_UNSTABLE if bad else EXIT_OK
 
 
 def cmd_inner_loop(args) -> int:
@@ -90,13 +116,24 @@ def cmd_inner_loop(args) -> int:
     return 0
 
 
+def add_strict(p) -> None:
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse to run (exit 3) a force-loop gain at or beyond the sampled-loop bound "
+        "at the run's real rates (default: a warning)",
+    )
+
+
 def add_parsers(sub) -> None:
     """Register this group's commands on the subparsers ``sub``."""
     d = sub.add_parser(
         "demo",
         help="1-dof approach-contact-retract task: PNG plot and CSV",
         description="Simulate one axis approaching an elastic surface, pressing below "
-        "and above the force limit, and retracting; writes demo.png and demo.csv.",
+        "and above the force limit, and retracting; writes demo.png and demo.csv. Before "
+        "the run KF is checked against the sampled loop's bound at the real rates; after it "
+        "the force is checked for chatter, a limit cycle or growth (exit status 3).",
     )
     add_gains(d)
     d.add_argument(
@@ -127,6 +164,7 @@ def add_parsers(sub) -> None:
     d.add_argument(
         "--out", required=True, type=out_folder, help="output folder (created if missing)"
     )
+    add_strict(d)
     d.set_defaults(func=cmd_demo)
     sc = sub.add_parser(
         "scenarios",
@@ -140,7 +178,10 @@ def add_parsers(sub) -> None:
     r = sub.add_parser(
         "run",
         help="run a scenario (name or TOML file)",
-        description="Run one RCID scenario; writes its CSV, an overview plot and its metrics.",
+        description="Run one RCID scenario; writes its CSV, an overview plot, its metrics "
+        "(with contact_status, wall_time_s and compile_time_s) and its provenance. KF is "
+        "checked before against the RCID axis model's sampled bound; a run whose force "
+        "chatters, cycles or grows exits with status 3.",
     )
     r.add_argument("scenario", help="registered name (see 'fic scenarios') or a TOML file")
     r.add_argument(
@@ -158,12 +199,14 @@ def add_parsers(sub) -> None:
         default=1,
         help="write every N-th sample to the CSV (default %(default)s)",
     )
+    add_strict(r)
     r.set_defaults(func=cmd_run)
     rp = sub.add_parser(
         "reproduce",
         help="the paper's two cases: Fig. 6 panels and metrics",
-        description="Run case 1 and case 2; write fig6a.png ... fig6f.png, "
-        "metrics.json and metrics.md (and the runs' CSV files).",
+        description="Run case 1 and case 2 (or one, --case); write fig6a.png ... fig6f.png, "
+        "metrics.json, metrics.md, provenance.json and the runs' CSV files. Exit status 3 "
+        "when a case's contact is not stable.",
     )
     rp.add_argument(
         "--out", required=True, type=out_folder, help="output folder (created if missing)"
@@ -172,8 +215,16 @@ def add_parsers(sub) -> None:
         "--set",
         action="append",
         metavar="KEY=VALUE",
-        help="override a value in both scenarios (repeatable)",
+        help="override a value in every scenario run (repeatable)",
     )
+    rp.add_argument(
+        "--case",
+        type=int,
+        choices=(1, 2),
+        action="append",
+        help="run only this case (1: Fig. 6a-c, 2: Fig. 6d-f; repeatable; default both)",
+    )
+    add_strict(rp)
     rp.set_defaults(func=cmd_reproduce)
     il = sub.add_parser(
         "inner-loop",

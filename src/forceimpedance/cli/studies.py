@@ -3,24 +3,30 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
-from forceimpedance.cli._common import out_folder, positive_int
+from forceimpedance.cli._common import out_folder, positive_int, progress, say
 from forceimpedance.plotting.compare import plot_compare
 from forceimpedance.plotting.sweep import summary_plots
-from forceimpedance.studies import bench, compare
+from forceimpedance.studies import bench, compare, loader
+from forceimpedance.studies.provenance import provenance, suite_provenance
+from forceimpedance.studies.scenario import load
 from forceimpedance.studies.sweep import load_spec, run_sweep
 
 
 def cmd_sweep(args) -> int:
     spec = load_spec(args.spec)
-    counts = run_sweep(spec, Path(args.out), args.workers, args.scheduler, not args.quiet)
-    summary_plots(counts["rows"], spec.names, Path(args.out))
-    print(
-        f"{counts['points']} points: {counts['computed']} computed, {counts['reused']} reused, "
-        f"{counts['failed']} failed; wrote {Path(args.out) / 'results.csv'}"
-    )
+    out = Path(args.out)
+    counts = run_sweep(spec, out, args.workers, args.scheduler, progress(args) or False)
+    summary_plots(counts["rows"], spec.names, out)
+    data, _ = loader.read(Path(args.spec), "sweep spec")
+    record = provenance([load(spec.scenario)], extra={
+        "sweep_spec": {"source": str(args.spec), "data": data}, "points": spec.points})  # fmt: skip
+    (out / "provenance.json").write_text(json.dumps(record, indent=2, default=str))
+    say(args, f"{counts['points']} points: {counts['computed']} computed, {counts['reused']} "
+              f"reused, {counts['elsewhere']} by another sweep, {counts['failed']} failed, "
+              f"{counts['unstable']} with unstable contact (contact_status); wrote "
+              f"{out / 'results.csv'} and provenance.json")  # fmt: skip
     return 0
 
 
@@ -28,12 +34,7 @@ def cmd_compare(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     controllers = args.controllers.split(",") if args.controllers else None
-
-    def progress(i, n, label):
-        print(f"\r[{i}/{n}] {label:<40}", end="", file=sys.stderr, flush=True)
-
-    rows = compare.run_suite(args.suite, args.quick, controllers, progress)
-    print(file=sys.stderr)
+    rows = compare.run_suite(args.suite, args.quick, controllers, progress(args))
     cases = compare.load_suite(args.suite)
     compare.write_csv(rows, out / "compare.csv")
     cmd = "fic compare" + (" --quick" if args.quick else "") + f" --out {args.out}"
@@ -43,9 +44,16 @@ def cmd_compare(args) -> int:
     plot_compare(rows, out)
     if args.doc:
         Path(args.doc).write_text(md + "\n")
+    ran = [c for c in cases if c.quick] if args.quick else cases
+    made = suite_provenance(ran)
+    extra = {**made["extra"], "suite": str(args.suite), "quick": args.quick,
+             "controllers": sorted({r["controller"] for r in rows})}  # fmt: skip
+    (out / "provenance.json").write_text(
+        json.dumps(provenance(made["scenarios"], extra=extra), indent=2, default=str)
+    )
     failed = sum(r["status"] != "ok" for r in rows)
-    print(f"{len(rows)} runs ({failed} stopped early, see status); wrote {out}/compare.csv, "
-          f"compare.md and plots")  # fmt: skip
+    say(args, f"{len(rows)} runs ({failed} stopped early, see status); wrote {out}/compare.csv, "
+              "compare.md, plots and provenance.json")  # fmt: skip
     return 0
 
 
@@ -84,7 +92,6 @@ def add_parsers(sub) -> None:
         metavar="ADDRESS",
         help="run on the Dask distributed scheduler at ADDRESS instead",
     )
-    sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=cmd_sweep)
     cp = sub.add_parser(
         "compare",

@@ -7,10 +7,59 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
+# units of the scenario keys a sweep usually varies (SI, as the scenario files hold them)
+PARAM_UNITS = {
+    "surface.stiffness": "N/m", "surface.damping": "N s/m", "surface.z0": "m",
+    "surface.incline": "-", "surface.hump_height": "m", "surface.hump_width": "m",
+    "surface.hump_center": "m", "surface.friction": "-",
+    "gains.KF": "1/s", "gains.alpha": "-", "gains.Md": "kg", "gains.Bd": "N s/m",
+    "gains.Kd": "N/m", "rates.plant_dt": "s", "rates.inner_dt": "s",
+    "rates.controller_dt": "s", "duration": "s", "seed": "-",
+}  # fmt: skip
+# a metric's unit is its name's suffix (studies.metrics: _N, _mm, _pct, _s)
+SUFFIX_UNITS = {"_N": "N", "_mm": "mm", "_pct": "%", "_s": "s", "_rad_s": "rad/s"}
+LOG_DECADES = 1.0  # a positive axis spanning at least this many decades is logarithmic
+
+
+def unit_of(name: str) -> str | None:
+    """The unit of a swept key or a metric, from :data:`PARAM_UNITS` or the metric's suffix.
+
+    Parameters
+    ----------
+    name : str
+        A dotted scenario key or a metric name.
+
+    Returns
+    -------
+    str or None
+        The unit (``"-"``: a pure number), None when unknown.
+    """
+    if name in PARAM_UNITS:
+        return PARAM_UNITS[name]
+    for suffix in sorted(SUFFIX_UNITS, key=len, reverse=True):
+        if name.endswith(suffix):
+            return SUFFIX_UNITS[suffix]
+    return None
+
+
+def _label(name: str) -> str:
+    unit = unit_of(name)
+    return name if unit is None else f"{name} [{unit}]"
+
+
+def _log_scale(values) -> bool:
+    vals = [v for v in values if isinstance(v, (int, float)) and math.isfinite(v)]
+    return bool(vals) and min(vals) > 0 and math.log10(max(vals) / min(vals)) >= LOG_DECADES
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
 
 def summary_plots(rows: list[dict], names: list[str], out: Path, limit: int = 4) -> list[Path]:
-    """For each metric (up to ``limit``): its worst (largest) value over the other
-    parameters against the first parameter.
+    """For each numeric metric (up to ``limit``): its worst (largest) value over the other
+    parameters against the first parameter, axes labelled with units, logarithmic where
+    the values span a decade or more; runs whose ``contact_status`` is not ok are marked.
 
     Parameters
     ----------
@@ -28,26 +77,36 @@ def summary_plots(rows: list[dict], names: list[str], out: Path, limit: int = 4)
     list of Path
         The files written (none when no run succeeded).
     """
-    ok = [r for r in rows if r["status"] == "ok"]
+    ok = [r for r in rows if r["status"] == "ok" and _number(r.get(names[0]))]
     if not ok:
         return []
     first = names[0]
-    metric_names = sorted(k for k in ok[0] if k not in (*names, "point", "status"))[:limit]
+    skip = (*names, "point", "status")
+    metric_names = sorted(k for k in ok[0] if k not in skip and _number(ok[0][k]))[:limit]
     paths = []
     for m in metric_names:
+        have = [r for r in ok if _number(r.get(m))]
         worst = {}
-        for r in ok:
+        for r in have:
             worst[r[first]] = max(worst.get(r[first], -math.inf), r[m])
         xs = sorted(worst)
         fig, ax = plt.subplots(figsize=(6, 4))
-        ax.plot(xs, [worst[x] for x in xs], "o-")
-        ax.scatter([r[first] for r in ok], [r[m] for r in ok], s=8, alpha=0.4)
-        ax.set_xlabel(first)
-        ax.set_ylabel(m)
-        if all(x > 0 for x in xs) and max(xs) / min(xs) > 50:
+        ax.plot(xs, [worst[x] for x in xs], "o-", label="worst over the other parameters")
+        ax.scatter([r[first] for r in have], [r[m] for r in have], s=8, alpha=0.4,
+                   label="every run")  # fmt: skip
+        bad = [r for r in have if r.get("contact_status", "ok") != "ok"]
+        if bad:
+            ax.scatter([r[first] for r in bad], [r[m] for r in bad], marker="x", color="red",
+                       s=30, label="unstable contact (contact_status)")  # fmt: skip
+        ax.set_xlabel(_label(first))
+        ax.set_ylabel(_label(m))
+        if _log_scale(xs):
             ax.set_xscale("log")
+        if _log_scale([r[m] for r in have]):
+            ax.set_yscale("log")
         ax.set_title(f"worst {m} over the other parameters")
-        ax.grid(True, alpha=0.3)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
         fig.tight_layout()
         path = out / f"sweep_{m}.png"
         fig.savefig(path, dpi=100)

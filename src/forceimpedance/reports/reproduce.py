@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from forceimpedance.errors import ForceImpedanceError, ParameterError
 from forceimpedance.plotting.rcid import fig6_panels, time_panels
 from forceimpedance.sim.rcid import RCIDRun, simulate_rcid
 from forceimpedance.sim.result import SimulationResult
@@ -14,19 +16,62 @@ from forceimpedance.studies.acceptance import ACCEPTANCE
 from forceimpedance.studies.metrics import scenario_metrics
 from forceimpedance.studies.provenance import provenance
 from forceimpedance.studies.scenario import Scenario, load
+from forceimpedance.studies.stability_check import check_rcid
+
+CASES = {
+    "case1": ("abc", "force limited impedance control"),
+    "case2": ("def", "position limited force control"),
+}
+WARM_S = 0.01  # s, duration of the warm-up run that compiles (or loads) the kernels
+
+
+def warm_up(sc: Scenario) -> float | None:
+    """Run ``sc`` for ``WARM_S`` to compile the RCID kernels (numba), or load their cache.
+
+    The first call of a process pays the compilation (about 30 s cold, 1-2 s from numba's
+    cache); later ones milliseconds. Timing it apart keeps a run's ``wall_time_s`` the
+    simulation's own.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario about to run (its device and rates).
+
+    Returns
+    -------
+    float or None
+        The warm-up's wall time [s] (the compilation on a process's first call); None when
+        the short run could not be built (the real run reports its own error).
+    """
+    try:
+        warm = sc.with_overrides([f"duration={WARM_S!r}"]).build()
+    except ForceImpedanceError:
+        return None
+    t0 = time.perf_counter()
+    try:
+        simulate_rcid(warm)
+    except ForceImpedanceError:
+        return None
+    return time.perf_counter() - t0
 
 
 def run_case(
-    name: str, overrides: Sequence[str] = ()
+    name: str, overrides: Sequence[str] = (), strict: bool = False
 ) -> tuple[Scenario, RCIDRun, SimulationResult, dict]:
-    """Run one of the paper's cases and measure it.
+    """Run a scenario (one of the paper's cases, or any) and measure it.
+
+    Before the run its normal force loop is checked at the real rates
+    (:func:`~forceimpedance.studies.stability_check.check_rcid`) and the kernels are warmed
+    up (:func:`warm_up`).
 
     Parameters
     ----------
     name : str
-        A registered scenario (``"case1"``, ``"case2"``).
+        A registered scenario (``"case1"``, ``"case2"``) or a scenario file.
     overrides : sequence of str
         ``--set`` assignments applied to the scenario.
+    strict : bool
+        Refuse a gain beyond the sampled-loop bound (StabilityError) instead of warning.
 
     Returns
     -------
@@ -34,7 +79,9 @@ def run_case(
     run : RCIDRun
     result : SimulationResult
     metrics : dict
-        :func:`~forceimpedance.studies.metrics.scenario_metrics` of the run.
+        :func:`~forceimpedance.studies.metrics.scenario_metrics` of the run (with its
+        ``contact_status``), ``wall_time_s`` (the simulation alone) and ``compile_time_s``
+        (the warm-up: the kernels' compilation on a process's first run) [s].
 
     Raises
     ------
@@ -42,23 +89,33 @@ def run_case(
         If the scenario or an override is invalid.
     SimulationError
         If the run stops.
+    StabilityError
+        With ``strict``, if the gain is at or beyond the sampled-loop bound.
     """
     sc = load(name)
     if overrides:
         sc = sc.with_overrides(list(overrides))
     run = sc.build()
+    check_rcid(run, strict)
+    compile_time = warm_up(sc)
     result = simulate_rcid(run)
-    return sc, run, result, scenario_metrics(result, run, sc.data.get("metrics", {}))
+    metrics = scenario_metrics(result, run, sc.data.get("metrics", {}))
+    metrics["wall_time_s"] = result.meta["wall_time_s"]
+    metrics["compile_time_s"] = compile_time
+    return sc, run, result, metrics
 
 
 def _fmt(v):
     return f"{v:.4g}" if isinstance(v, float) and math.isfinite(v) else str(v)
 
 
-def reproduce(out: str | Path, overrides: Sequence[str] = ()) -> dict:
-    """Run both cases of Fig. 6, write its panels, CSVs and the metrics report.
+def reproduce(out: str | Path, overrides: Sequence[str] = (), cases: Sequence[str] = tuple(CASES),
+              strict: bool = False,
+              progress: Callable[[int, int, str], object] | None = None) -> dict:  # fmt: skip
+    """Run the cases of Fig. 6, write its panels, CSVs and the metrics report.
 
-    Writes ``fig6a.png`` .. ``fig6f.png``, ``case<n>_time.png``, ``case<n>.csv``,
+    Writes ``fig6a.png`` .. ``fig6f.png`` (of the cases run), ``case<n>_time.png``,
+    ``case<n>.csv``,
     ``metrics.json``, ``metrics.md`` (the metrics and the acceptance lines of
     :data:`forceimpedance.studies.acceptance.ACCEPTANCE`) and ``provenance.json`` (what made
     them: versions, command, the resolved scenarios) into ``out``.
@@ -68,40 +125,60 @@ def reproduce(out: str | Path, overrides: Sequence[str] = ()) -> dict:
     out : str or Path
         Output folder (created when missing).
     overrides : sequence of str
-        ``--set`` assignments applied to both scenarios.
+        ``--set`` assignments applied to every scenario.
+    cases : sequence of str
+        Which cases, of ``"case1"`` and ``"case2"`` (default both).
+    strict : bool
+        Refuse a gain beyond the sampled-loop bound instead of warning.
+    progress : callable, optional
+        Called as ``progress(done, total, label)`` before each step (run, figures) and
+        once at the end.
 
     Returns
     -------
     dict
-        Case name to its metrics (with ``wall_time_s`` and ``simulated_s`` [s]).
+        Case name to its metrics (with ``contact_status``, ``wall_time_s``,
+        ``compile_time_s`` and ``simulated_s`` [s]).
 
     Raises
     ------
     ParameterError
-        If a scenario or an override is invalid.
+        If a scenario, an override or a case name is invalid.
     SimulationError
         If a run stops.
+    StabilityError
+        With ``strict``, if a gain is at or beyond its sampled-loop bound.
     """
+    for c in cases:
+        if c not in CASES:
+            raise ParameterError(f"case must be one of {', '.join(CASES)}, got {c!r}")
+    if not cases:
+        raise ParameterError("cases must name at least one case, got none")
+    steps = 2 * len(cases)
+
+    def step(i, label):
+        if progress:
+            progress(i, steps, label)
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     metrics = {}
     resolved = []
     lines = ["# Reproduction of the paper's Fig. 6", ""]
-    for name, letters, title in (
-        ("case1", "abc", "force limited impedance control"),
-        ("case2", "def", "position limited force control"),
-    ):
-        sc, run, res, m = run_case(name, overrides)
+    for k, name in enumerate(cases):
+        letters, title = CASES[name]
+        step(2 * k, f"{name}: simulating")
+        sc, run, res, m = run_case(name, overrides, strict)
         resolved.append(sc)
+        step(2 * k + 1, f"{name}: figures and CSV")
         fig6_panels(res, out, letters, title)
         time_panels(res, out / f"{name}_time.png", f"{name}: {title}")
         res.to_csv(out / f"{name}.csv", every=2)
-        m["wall_time_s"] = res.meta["wall_time_s"]
         m["simulated_s"] = float(res.t[-1] + run.rates.inner_dt)
         metrics[name] = m
         lines += [f"## {name}: {title}", "", sc.data.get("description", ""), "",
                   "| metric | value |", "| --- | --- |"]  # fmt: skip
-        lines += [f"| {k} | {_fmt(v)} |" for k, v in m.items()]
+        lines += [f"| {key} | {_fmt(v)} |" for key, v in m.items()]
         lines += ["", "| acceptance check | result |", "| --- | --- |"]
         for check in ACCEPTANCE[name]:
             lines.append(f"| {check.label} | {'pass' if check.passes(m) else 'FAIL'} |")
@@ -111,4 +188,5 @@ def reproduce(out: str | Path, overrides: Sequence[str] = ()) -> dict:
     tmp.replace(out / "metrics.json")
     (out / "metrics.md").write_text("\n".join(lines))
     (out / "provenance.json").write_text(json.dumps(provenance(resolved), indent=2))
+    step(steps, "done")
     return metrics

@@ -22,6 +22,7 @@ from forceimpedance.kernels.onedof import CTRL_RECORD, Inputs, Plant, Record, ru
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.onedof.surface import ElasticSurface
+from forceimpedance.sim.contact_status import warn_if_unstable
 from forceimpedance.sim.faults import Fault, injection
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.reference import Profile, as_profile
@@ -312,6 +313,12 @@ def simulate_1dof(
         If the plant state becomes non-finite or the penetration passes
         ``penetration_limit``.
 
+    Warns
+    -----
+    UnstableContactWarning
+        When the recorded contact force oscillates or grows (``result.contact_status``,
+        :mod:`forceimpedance.sim.contact_status`).
+
     See Also
     --------
     forceimpedance.sim.batch.simulate_1dof_batch : many runs in one compiled call.
@@ -411,4 +418,6 @@ def simulate_1dof(
         "Ke": Ke,
         "xe": surface.position,
     }
-    return SimulationResult(signals, {k: UNITS[k] for k in signals}, meta)
+    result = SimulationResult(signals, {k: UNITS[k] for k in signals}, meta)
+    warn_if_unstable(result.contact_status)  # never silent (batch results: on demand)
+    return result

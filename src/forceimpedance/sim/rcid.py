@@ -36,6 +36,7 @@ from forceimpedance.plants.rcid.observer import gains as observer_gains
 from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.sensors import draw_noise, sensor_table
 from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.contact_status import warn_if_unstable
 from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
 from forceimpedance.sim.onedof import check_run_size, check_sensor_range
 from forceimpedance.sim.rates import Rates
@@ -325,6 +326,12 @@ def simulate_rcid(
     SimulationError
         The run stopped: non-finite state, penetration beyond the limit, a leg off its
         stroke, forward kinematics failing.
+
+    Warns
+    -----
+    UnstableContactWarning
+        When the recorded normal force oscillates or grows (``result.contact_status``,
+        :mod:`forceimpedance.sim.contact_status`).
     """
     p = prepare_rcid(run, inject)
     rec = np.zeros(((p.inputs.n_inner + rec_every - 1) // rec_every, sk.N_REC))
@@ -335,7 +342,9 @@ def simulate_rcid(
     status, tick = int(out[0]), int(out[1])
     wall = time.perf_counter() - t0
     _raise_for(status, tick, run)
-    return _result(rec, run, wall)
+    result = _result(rec, run, wall)
+    warn_if_unstable(result.contact_status, "RCID run")  # never silent (batch: on demand)
+    return result
 
 
 @strict_kwargs

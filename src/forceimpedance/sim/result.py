@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import csv
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
 from forceimpedance.errors import ParameterError, SimulationError
+from forceimpedance.sim.contact_status import ContactStatus, contact_status
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,18 @@ class SimulationResult:
         if name in signals:
             return signals[name]
         raise AttributeError(name)
+
+    @cached_property
+    def contact_status(self) -> ContactStatus:
+        """Whether the recorded contact force oscillates or grows (computed on first use):
+        :func:`forceimpedance.sim.contact_status.contact_status` of the force along the
+        force-controlled axis (``fe``, on the RCID ``fe_z``) against ``fd`` when recorded.
+        ``result.contact_status.status`` is ``"ok"``, ``"chatter"``, ``"limit_cycle"`` or
+        ``"diverging"``; a result without a force signal is ``"ok"``."""
+        force = self.signals.get("fe", self.signals.get("fe_z"))
+        if force is None or "t" not in self.signals:
+            return ContactStatus("ok")
+        return contact_status(self.signals["t"], force, self.signals.get("fd"))
 
     @property
     def names(self) -> list[str]:

@@ -247,7 +247,8 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
     Returns
     -------
     dict
-        Metric name (with its unit as suffix: ``_N``, ``_mm``, ``_pct``) to value.
+        Metric name (with its unit as suffix: ``_N``, ``_mm``, ``_pct``) to value, and
+        :func:`status_metrics`.
 
     Raises
     ------
@@ -256,14 +257,37 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
     """
     kind = metrics_spec.get("kind", "")
     if kind == "case1":
-        return case1_metrics(r, run)
-    if kind == "case2":
-        return case2_metrics(r, run, metrics_spec.get("force_phase", (0.0, r.t[-1])))
-    return {
-        "impact_force_peak_N": impact_peak(r),
-        "force_max_N": float(r.fe_z.max()),
-        "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
-    }
+        out = case1_metrics(r, run)
+    elif kind == "case2":
+        out = case2_metrics(r, run, metrics_spec.get("force_phase", (0.0, r.t[-1])))
+    else:
+        out = {
+            "impact_force_peak_N": impact_peak(r),
+            "force_max_N": float(r.fe_z.max()),
+            "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
+        }
+    out.update(status_metrics(r))
+    return out
+
+
+def status_metrics(r: SimulationResult) -> dict:
+    """The run's contact status (:attr:`SimulationResult.contact_status
+    <forceimpedance.sim.result.SimulationResult.contact_status>`) as metrics.
+
+    Parameters
+    ----------
+    r : SimulationResult
+        Any run with a force signal.
+
+    Returns
+    -------
+    dict
+        ``contact_status`` (``"ok"``, ``"chatter"``, ``"limit_cycle"`` or ``"diverging"``)
+        and ``force_oscillation_N`` (the largest block amplitude the detector measured
+        [N]).
+    """
+    s = r.contact_status
+    return {"contact_status": s.status, "force_oscillation_N": s.amplitude_N}
 
 
 # -- contact metrics of any run (the comparison's) --------------------------------------

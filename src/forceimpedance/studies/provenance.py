@@ -9,7 +9,7 @@ from importlib import metadata
 
 from forceimpedance import __version__
 from forceimpedance.kernels.jit import HAVE_NUMBA
-from forceimpedance.studies.scenario import Scenario
+from forceimpedance.studies.scenario import Scenario, load
 
 
 def _version(package: str) -> str | None:
@@ -19,7 +19,8 @@ def _version(package: str) -> str | None:
         return None
 
 
-def provenance(scenarios: list[Scenario], argv: list[str] | None = None) -> dict:
+def provenance(scenarios: list[Scenario], argv: list[str] | None = None,
+               extra: dict | None = None) -> dict:  # fmt: skip
     """The record of what produced a result.
 
     Parameters
@@ -29,15 +30,18 @@ def provenance(scenarios: list[Scenario], argv: list[str] | None = None) -> dict
         differs from the defaults, the seed included.
     argv : list of str, optional
         The command line (default: this process's).
+    extra : dict, optional
+        More of what made the result, JSON-ready (a sweep's spec and points, a suite's
+        cases), stored under its own keys.
 
     Returns
     -------
     dict
         ``forceimpedance`` (version), ``python``, ``numpy``, ``numba`` (None: interpreted
-        kernels), ``platform``, ``command``, ``created_utc`` and ``scenarios`` (per name: its
-        source and resolved data), JSON-ready.
+        kernels), ``platform``, ``command``, ``created_utc``, ``scenarios`` (per name: its
+        source and resolved data) and the keys of ``extra``, JSON-ready.
     """
-    return {
+    out = {
         "forceimpedance": __version__,
         "python": platform.python_version(),
         "numpy": _version("numpy"),
@@ -47,3 +51,30 @@ def provenance(scenarios: list[Scenario], argv: list[str] | None = None) -> dict
         "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "scenarios": {sc.name: {"source": sc.source, "data": sc.data} for sc in scenarios},
     }
+    out.update(extra or {})
+    return out
+
+
+def suite_provenance(cases: list) -> dict:
+    """What a comparison ran: each case's data (defaults merged) and, for the RCID cases,
+    the scenario with the case's overrides, resolved.
+
+    Parameters
+    ----------
+    cases : list of forceimpedance.studies.compare.Case
+        The cases run.
+
+    Returns
+    -------
+    dict
+        ``scenarios`` (list of Scenario, for :func:`provenance`) and ``extra`` (``cases``:
+        name to plant and data).
+    """
+    scenarios = []
+    for c in cases:
+        if c.plant == "rcid":
+            sc = load(c.data.get("scenario", ""))
+            sets = c.data.get("set", [])
+            scenarios.append(sc.with_overrides(list(sets)) if sets else sc)
+    data = {c.name: {"plant": c.plant, "data": c.data} for c in cases}
+    return {"scenarios": scenarios, "extra": {"cases": data}}

@@ -15,11 +15,21 @@ Spec (TOML)::
 Each point's row is written to ``points/NNNNN_<hash>.json`` as soon as it is done (write to a
 temporary file, then rename), so an interrupted sweep loses nothing and a rerun computes
 only the missing points; ``results.csv`` is assembled (also atomically) at the end.
+
+Several sweeps may share one output folder (two terminals, two machines on a shared disk):
+before computing a point a sweep claims it, ``points/NNNNN_<hash>.claim``, by an exclusive
+lock on that file (``flock``), and writes its process id and host into it. A point claimed by
+another live sweep is not computed again: this sweep waits for its row. The kernel releases a
+lock when its holder dies, however it dies (SIGKILL included), so the claim of a killed sweep
+is taken over at once, with no guessing from process ids (which the system reuses). A claim
+file is removed, under its lock, once the point's row is stored.
 """
 
 from __future__ import annotations
 
 import csv
+import errno
+import fcntl
 import hashlib
 import io
 import itertools
@@ -27,18 +37,20 @@ import json
 import math
 import multiprocessing
 import os
+import socket
 import sys
 import threading
 import time
 import uuid
 import warnings
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from forceimpedance.errors import ForceImpedanceError, ParameterError
+from forceimpedance.errors import ForceImpedanceError, ParameterError, UnstableContactWarning
 from forceimpedance.sim.rcid import simulate_rcid
 from forceimpedance.studies import loader
 from forceimpedance.studies.metrics import scenario_metrics
@@ -203,14 +215,17 @@ def run_point(scenario: str, index: int, point: dict) -> dict:
     -------
     dict
         ``point``, the parameters, the scenario's metrics
-        (:func:`~forceimpedance.studies.metrics.scenario_metrics`) and ``status``
-        (``"ok"`` or ``"error: ..."``).
+        (:func:`~forceimpedance.studies.metrics.scenario_metrics`, ``contact_status``
+        included: an unstable contact is a column, not a warning) and ``status`` (``"ok"``
+        or ``"error: ..."``).
     """
     row = {"point": index, **point}
     try:
         sc = load(scenario).with_overrides([f"{k}={_literal(v)}" for k, v in point.items()])
         run = sc.build()
-        res = simulate_rcid(run)
+        with warnings.catch_warnings():  # the row says it (contact_status), once per point
+            warnings.simplefilter("ignore", UnstableContactWarning)
+            res = simulate_rcid(run)
         row.update(scenario_metrics(res, run, sc.data.get("metrics", {})))
         row["status"] = "ok"
     except ForceImpedanceError as exc:
@@ -258,7 +273,7 @@ def _stored_row(path: Path, index: int) -> dict | None:
     return row
 
 
-def _progress(done: int, total: int, stream=sys.stderr) -> None:
+def _progress(done: int, total: int, label: str = "", stream=sys.stderr) -> None:
     width = 30
     filled = int(width * done / max(total, 1))
     stream.write(f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
@@ -267,8 +282,48 @@ def _progress(done: int, total: int, stream=sys.stderr) -> None:
     stream.flush()
 
 
+POLL_S = 0.2  # s, how often a sweep looks for the rows of points another sweep computes
+
+
+class _Claim:
+    """An exclusive claim on one point: an ``flock`` on its ``.claim`` file (see the module
+    docstring). ``take`` returns None when another live process holds it."""
+
+    def __init__(self, path: Path, fd: int):
+        self.path, self.fd = path, fd
+
+    @classmethod
+    def take(cls, path: Path) -> _Claim | None:
+        while True:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                os.close(fd)
+                if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                    return None
+                raise
+            try:  # the holder we waited on may have removed the file: lock the one there
+                same = os.fstat(fd).st_ino == os.stat(path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                os.ftruncate(fd, 0)
+                os.write(fd, f"{os.getpid()} {socket.gethostname()}\n".encode())
+                return cls(path, fd)
+            os.close(fd)
+
+    def release(self) -> None:
+        """Remove the claim file (under the lock) and unlock it."""
+        try:
+            self.path.unlink(missing_ok=True)
+        finally:
+            os.close(self.fd)
+
+
 def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
-              scheduler: str | None = None, progress: bool = True) -> dict:  # fmt: skip
+              scheduler: str | None = None,
+              progress: bool | Callable[[int, int, str], object] = True) -> dict:  # fmt: skip
     """Run the missing points, write ``results.csv``.
 
     Parameters
@@ -277,19 +332,23 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
         The sweep.
     out : str or Path
         Output folder: ``points/`` (one JSON file per finished point) and
-        ``results.csv``; points already there are reused, not run again.
+        ``results.csv``; points already there are reused, not run again; points another
+        sweep is computing into the same folder are waited for, not run again.
     workers : int, optional
         Local worker processes (default: one per core; 1: in this process).
     scheduler : str, optional
         Address of a Dask scheduler to run the points on instead (needs the
         ``distributed`` extra).
-    progress : bool
-        Draw a progress bar on stderr.
+    progress : bool or callable
+        True: draw a progress bar on stderr; a callable is called as
+        ``progress(done, total, label)``; False: nothing.
 
     Returns
     -------
     dict
-        Counts ``points``, ``computed``, ``reused``, ``failed`` and the ``rows``.
+        Counts ``points``, ``computed`` (by this sweep), ``reused`` (stored before it
+        started), ``elsewhere`` (computed meanwhile by another sweep on the same folder),
+        ``failed``, ``unstable`` (``contact_status`` not ok) and the ``rows``.
 
     Raises
     ------
@@ -305,17 +364,42 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
     todo = [(i, p) for i, p in enumerate(spec.points) if stored[i] is None]
     reused = len(spec.points) - len(todo)
     done = reused
-    if progress:
-        _progress(done, len(spec.points))
+    computed = 0
+    report = _progress if progress is True else (progress or None)
+    if report:
+        report(done, len(spec.points), "sweep")
 
-    def store(row):
-        nonlocal done
+    def store(row, claim):
+        nonlocal done, computed
         stored[row["point"]] = row
-        _atomic_write(files[row["point"]], json.dumps(row))
+        try:
+            _atomic_write(files[row["point"]], json.dumps(row))
+        finally:
+            claim.release()
         done += 1
-        if progress:
-            _progress(done, len(spec.points))
+        computed += 1
+        if report:
+            report(done, len(spec.points), f"point {row['point']}")
 
+    elsewhere = 0
+
+    def claim(i):
+        """This sweep's claim on point i, or None (another sweep holds it, or has just
+        stored its row: then the row is taken)."""
+        nonlocal done, elsewhere
+        c = _Claim.take(files[i].with_suffix(".claim"))
+        if c is None:
+            return None
+        row = _stored_row(files[i], i) if files[i].exists() else None
+        if row is None:
+            return c
+        c.release()  # finished by another sweep between the scan and the claim
+        stored[i] = row
+        elsewhere += 1
+        done += 1
+        return None
+
+    waiting = []  # points another sweep holds
     if todo and scheduler:
         try:
             from distributed import Client
@@ -327,27 +411,66 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
         except (ValueError, TypeError, OSError) as exc:
             raise ParameterError(f"--scheduler {scheduler!r}: {exc}") from None
         with client:
-            futures = [client.submit(run_point, spec.scenario, i, p, pure=False) for i, p in todo]
+            futures, claims = [], {}
+            for i, p in todo:
+                c = claim(i)
+                if c is None:
+                    waiting += [] if stored[i] else [(i, p)]
+                    continue
+                claims[i] = c
+                futures.append(client.submit(run_point, spec.scenario, i, p, pure=False))
             for fut in dask_completed(futures):
-                store(fut.result())
+                row = fut.result()
+                store(row, claims.pop(row["point"]))
     elif todo:
         n = workers or os.cpu_count() or 1
         if n == 1:
             for i, p in todo:
-                store(run_point(spec.scenario, i, p))
+                c = claim(i)
+                if c is None:
+                    waiting += [] if stored[i] else [(i, p)]
+                    continue
+                store(run_point(spec.scenario, i, p), c)
         else:
             # spawned, not forked: a fork after numba's OpenMP threads have started (the RCID
             # runs in a parallel kernel) can leave the child's thread pool unusable
             ctx = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_follow_parent,
                                      initargs=(os.getpid(),)) as pool:  # fmt: skip
-                futures = [pool.submit(run_point, spec.scenario, i, p) for i, p in todo]
-                for fut in as_completed(futures):
-                    store(fut.result())
+                pending = {}  # future -> claim; at most 2 n in flight (one open claim each)
+                queue = list(todo)
+                while queue or pending:
+                    while queue and len(pending) < 2 * n:
+                        i, p = queue.pop(0)
+                        c = claim(i)
+                        if c is None:
+                            waiting += [] if stored[i] else [(i, p)]
+                            continue
+                        pending[pool.submit(run_point, spec.scenario, i, p)] = c
+                    if pending:
+                        finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                        for fut in finished:
+                            store(fut.result(), pending.pop(fut))
+    while waiting:  # rows another sweep computes: wait, or take over when it died
+        still = []
+        for i, p in waiting:
+            c = claim(i)  # free once the other sweep stored the row (taken) or died
+            if c is not None:
+                store(run_point(spec.scenario, i, p), c)
+            elif stored[i] is None:
+                still.append((i, p))
+            elif report:
+                report(done, len(spec.points), f"point {i} (another sweep)")
+        waiting = still
+        if waiting:
+            time.sleep(POLL_S)
     rows = [stored[i] for i in range(len(files))]
     write_table(rows, spec.names, out / "results.csv")
-    return {"points": len(spec.points), "computed": len(todo), "reused": reused,
-            "failed": sum(1 for r in rows if r["status"] != "ok"), "rows": rows}  # fmt: skip
+    return {"points": len(spec.points), "computed": computed, "reused": reused,
+            "elsewhere": elsewhere,
+            "failed": sum(1 for r in rows if r["status"] != "ok"),
+            "unstable": sum(1 for r in rows if r.get("contact_status", "ok") != "ok"),
+            "rows": rows}  # fmt: skip
 
 
 def write_table(rows: list[dict], names: list[str], path: Path) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from forceimpedance.analysis.stability import check_controller_stability
 from forceimpedance.controllers import ForceImpedanceController
 from forceimpedance.controllers.gains import (
     DEFAULT_ALPHA,
@@ -14,6 +13,7 @@ from forceimpedance.controllers.gains import (
 from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
 from forceimpedance.sim import Rates, Waypoints, simulate_1dof
 from forceimpedance.sim.result import SimulationResult
+from forceimpedance.studies.stability_check import check_1dof
 
 
 def approach_contact_retract(
@@ -27,6 +27,7 @@ def approach_contact_retract(
     impedance: Impedance | None = None,
     rates: Rates | None = None,
     inner_loop: InnerLoop | None = None,
+    strict: bool = False,
 ) -> SimulationResult:
     """Approach a surface at xe = 0, press ``shallow`` then ``deep`` into it, retract.
 
@@ -34,8 +35,9 @@ def approach_contact_retract(
     dwell to 6 s. With the paper's gains and fd = 100 N the shallow reference penetration
     (0.3 mm, about 50 N through the series stiffness) stays below the limit (impedance
     control) and the deep one (3 mm, about 500 N planned) is capped at fd (force control).
-    Warns (:class:`~forceimpedance.errors.StabilityWarning`) when ``KF`` is beyond the
-    continuous-time bound for ``Ke``.
+    Before running, ``KF`` is checked against the sampled loop's bound for ``Ke`` at the
+    run's rates and inner loop (:func:`~forceimpedance.studies.stability_check.check_1dof`);
+    after it, the result's ``contact_status`` tells whether the force oscillated.
 
     Parameters
     ----------
@@ -57,6 +59,8 @@ def approach_contact_retract(
         Simulation periods (default 0.1 / 1 / 2 ms).
     inner_loop : InnerLoop, optional
         Inner-loop model (default: ideal).
+    strict : bool
+        Refuse (StabilityError) instead of warning when ``KF`` is beyond the bound.
 
     Returns
     -------
@@ -69,13 +73,22 @@ def approach_contact_retract(
         If a value is out of range.
     SimulationError
         If the run diverges.
+    StabilityError
+        With ``strict``, if ``KF`` is at or beyond the sampled-loop bound.
+
+    Warns
+    -----
+    StabilityWarning
+        If ``KF`` is at or beyond the sampled-loop bound (without ``strict``).
+    UnstableContactWarning
+        If the recorded force oscillates or grows.
     """
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop("ideal")
     imp = impedance or paper_impedance(1)
     ctrl = ForceImpedanceController(rates.controller_dt, imp, imp, KF=KF, alpha=alpha)
     xd = Waypoints((0.0, 1.0, 2.0, 3.0, 4.0, 5.0), (start, shallow, shallow, deep, deep, start))
-    check_controller_stability(ctrl, Ke, inner_loop)
+    check_1dof(ctrl, Ke, rates, inner_loop, strict=strict)
     return simulate_1dof(
         ctrl, ElasticSurface(Ke, 0.0), xd, fd=fd, duration=6.0, rates=rates, inner_loop=inner_loop
     )

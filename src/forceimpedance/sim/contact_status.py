@@ -1,0 +1,233 @@
+"""Is the recorded contact stable? A detector of sustained force oscillations and growth.
+
+Computed after a run from the recorded contact force alone (never inside the loop). The
+force is cut into blocks of ``BLOCK_S``; in each block its oscillation amplitude is the RMS
+about the block's own straight line (a least-squares fit, so a ramp of the force or of
+``fd`` is not an oscillation). A block *oscillates* when that amplitude exceeds
+``REL_THRESHOLD`` of the block's force scale (the force limit ``fd`` there when finite, else
+the mean force) plus ``ABS_THRESHOLD_N``. A stretch of consecutive oscillating blocks lasting
+at least ``SUSTAIN_S`` is then classified by how its amplitude evolves (median of its second
+half over the median of its first half, ``g``):
+
+- ``g < DECAY_RATIO``: a decaying transient (an impact ringing down, a step of ``fd``): ok;
+- the stretch reaches the end of the record and ``g >= GROWTH_RATIO``: ``"diverging"``
+  (the oscillation was still growing when the run ended);
+- otherwise a sustained oscillation: ``"chatter"`` when the contact is lost (force below
+  ``CONTACT_N``) in at least half of its blocks (the tool bounces on the surface), else
+  ``"limit_cycle"`` (it oscillates in contact).
+
+Why these numbers. ``REL_THRESHOLD`` and ``ABS_THRESHOLD_N`` are the force cap's own
+tolerance (5 % of fd plus 1 N, ten times the force sensor's 0.1 N noise): a stable paper
+case shows 0.1-0.5 N per block (measured, case 1 and case 2 of the RCID, noise and
+quantisation on) and the unstable runs named in issue 14 show 13-700 N. ``BLOCK_S`` holds
+three periods of the slowest unstable oscillation seen (the RCID bouncing at 13 Hz with KF
+5x its axis bound) and over a hundred of the fast sampled-loop ones (50-250 Hz). ``SUSTAIN_S``
+and ``DECAY_RATIO``: the least damped stable contact of the design table (``docs/
+stability.md``: damping 0.01 at 227 rad/s, KF at the designed gain) halves its amplitude every
+0.3 s, so over one second its second-half median is under a third of the first's; a limit
+cycle keeps its amplitude (g near 1). Oscillations slower than about 8 Hz (under two
+periods a block) and runs shorter than ``SUSTAIN_S`` are not judged (status ok).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from forceimpedance.errors import UnstableContactWarning
+
+STATUSES = ("ok", "chatter", "limit_cycle", "diverging")
+BLOCK_S = 0.25  # s, block over which the oscillation amplitude is measured
+SUSTAIN_S = 1.0  # s, shortest oscillating stretch that is judged
+REL_THRESHOLD = 0.05  # of fd (or of the mean force), as the cap's tolerance
+ABS_THRESHOLD_N = 1.0  # N, ten times the force sensor's noise
+DECAY_RATIO = 0.5  # second-half / first-half amplitude below this: decaying transient
+GROWTH_RATIO = 2.0  # ... at or above this at the end of the record: still growing
+MIN_SWINGS = 4  # swings of the force about its trend in a block: two periods
+CONTACT_N = 0.5  # N, a force below this is no contact (as studies.metrics.CONTACT_N)
+
+
+@dataclass(frozen=True)
+class ContactStatus:
+    """What the detector found in one run's contact force.
+
+    Parameters
+    ----------
+    status : str
+        One of :data:`STATUSES`: ``"ok"``, ``"chatter"`` (sustained oscillation with
+        repeated contact loss), ``"limit_cycle"`` (sustained oscillation in contact),
+        ``"diverging"`` (an oscillation still growing at the end of the run).
+    onset_s : float or None
+        Start of the worst oscillating stretch [s] (None when ok).
+    duration_s : float
+        Its length [s] (0 when ok).
+    amplitude_N : float
+        Largest block amplitude in it (RMS about the block's straight line) [N]; when ok,
+        the largest block amplitude of the whole run.
+    threshold_N : float
+        The threshold that amplitude was compared with, in the same block [N].
+    growth : float or None
+        Median amplitude of the stretch's second half over its first half [-].
+    """
+
+    status: str
+    onset_s: float | None = None
+    duration_s: float = 0.0
+    amplitude_N: float = 0.0
+    threshold_N: float = 0.0
+    growth: float | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True when no sustained oscillation or growth was found."""
+        return self.status == "ok"
+
+    def describe(self) -> str:
+        """One line for a warning or a log: the status, when, how large.
+
+        Returns
+        -------
+        str
+        """
+        if self.ok:
+            return f"contact ok (largest force oscillation {self.amplitude_N:.3g} N RMS)"
+        what = {
+            "chatter": "the tool bounces on the surface (contact lost and regained)",
+            "limit_cycle": "a sustained force oscillation in contact (limit cycle)",
+            "diverging": "a force oscillation still growing at the end of the run",
+        }[self.status]
+        return (
+            f"contact {self.status}: {what}, from t={self.onset_s:.3g} s for "
+            f"{self.duration_s:.3g} s, up to {self.amplitude_N:.3g} N RMS (threshold "
+            f"{self.threshold_N:.3g} N, growth x{self.growth:.2g})"
+        )
+
+
+def _block_residuals(f: np.ndarray, n: int) -> np.ndarray:
+    """Each block of ``n`` samples minus its least-squares straight line, (blocks, n)."""
+    k = f.size // n
+    y = f[: k * n].reshape(k, n)
+    x = np.arange(n) - 0.5 * (n - 1)
+    slope = (y @ x) / float(x @ x)
+    return y - y.mean(axis=1, keepdims=True) - slope[:, None] * x[None, :]
+
+
+def _swings(res: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Per block, the number of swings of the residual from beyond +h to beyond -h or back
+    (a hysteresis of h per block, so that noise about zero is not counted)."""
+    level = np.where(res > h[:, None], 1, np.where(res < -h[:, None], -1, 0))
+    out = np.zeros(res.shape[0], dtype=int)
+    for b in range(res.shape[0]):
+        row = level[b][level[b] != 0]
+        out[b] = int(np.count_nonzero(row[1:] != row[:-1])) if row.size else 0
+    return out
+
+
+def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) -> ContactStatus:
+    """Classify a run's contact force (see the module docstring for the rule).
+
+    Parameters
+    ----------
+    t : np.ndarray
+        Sample instants [s], evenly spaced.
+    fe : np.ndarray
+        Contact force along the force-controlled axis [N].
+    fd : np.ndarray, optional
+        Force limit (or desired force) at the same instants [N]; ``inf`` or missing: the
+        mean force sets the scale.
+
+    Returns
+    -------
+    ContactStatus
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from forceimpedance.sim.contact_status import contact_status
+    >>> t = np.arange(0.0, 3.0, 1e-3)
+    >>> contact_status(t, 50.0 + 0.1 * np.sin(2 * np.pi * 40 * t), np.full(t.size, 100.0)).status
+    'ok'
+    >>> bounce = np.maximum(0.0, 120.0 * np.sin(2 * np.pi * 13 * t))  # 0 to 120 N at 13 Hz
+    >>> contact_status(t, bounce, np.full(t.size, 100.0)).status
+    'chatter'
+    """
+    t = np.asarray(t, dtype=float)
+    fe = np.asarray(fe, dtype=float)
+    if t.size < 2:
+        return ContactStatus("ok")
+    dt = float(t[1] - t[0])
+    n = max(4, int(round(BLOCK_S / dt)))
+    k = fe.size // n
+    if k == 0:
+        return ContactStatus("ok")
+    res = _block_residuals(fe, n)
+    amp = np.sqrt(np.mean(res**2, axis=1))
+    fb = fe[: k * n].reshape(k, n)
+    scale = np.abs(fb.mean(axis=1))
+    if fd is not None:
+        fdb = np.asarray(fd, dtype=float)[: k * n].reshape(k, n)
+        finite = np.isfinite(fdb).all(axis=1)
+        scale = np.where(finite, np.median(np.where(np.isfinite(fdb), fdb, 0.0), axis=1), scale)
+    thr = REL_THRESHOLD * scale + ABS_THRESHOLD_N
+    # an oscillation swings both ways at least MIN_SWINGS times a block (two periods); a
+    # smooth transient (an exponential settling, a kink at contact) bows once or twice
+    osc = (amp > thr) & (_swings(res, 0.5 * thr) >= MIN_SWINGS)
+    lost = (np.abs(fb) < CONTACT_N).any(axis=1)
+    need = max(1, math.ceil(SUSTAIN_S / (n * dt) - 1e-9))
+    worst = None
+    i = 0
+    while i < k:
+        if not osc[i]:
+            i += 1
+            continue
+        j = i
+        while j < k and osc[j]:
+            j += 1
+        if j - i >= need:
+            seg = amp[i:j]
+            half = (j - i) // 2
+            growth = float(np.median(seg[-half:]) / np.median(seg[:half]))
+            if growth >= DECAY_RATIO:
+                if j == k and growth >= GROWTH_RATIO:
+                    status = "diverging"
+                elif np.count_nonzero(lost[i:j]) >= 0.5 * (j - i):
+                    status = "chatter"
+                else:
+                    status = "limit_cycle"
+                m = i + int(np.argmax(seg))
+                found = ContactStatus(status, float(t[i * n]), float((j - i) * n * dt),
+                                      float(amp[m]), float(thr[m]), growth)  # fmt: skip
+                if worst is None or found.amplitude_N > worst.amplitude_N:
+                    worst = found
+        i = j
+    if worst is not None:
+        return worst
+    m = int(np.argmax(amp))
+    return ContactStatus("ok", amplitude_N=float(amp[m]), threshold_N=float(thr[m]))
+
+
+def warn_if_unstable(status: ContactStatus, label: str = "the run", stacklevel: int = 2) -> bool:
+    """Warn (:class:`~forceimpedance.errors.UnstableContactWarning`) when ``status`` is not ok.
+
+    Parameters
+    ----------
+    status : ContactStatus
+        A run's status.
+    label : str
+        The run, for the message.
+    stacklevel : int
+        As in :func:`warnings.warn`, counted from the caller of this function.
+
+    Returns
+    -------
+    bool
+        True when the status is ok (nothing was warned).
+    """
+    if status.ok:
+        return True
+    warnings.warn(f"{label}: {status.describe()}", UnstableContactWarning,
+                  stacklevel=stacklevel + 1)  # fmt: skip
+    return False
