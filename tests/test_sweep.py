@@ -9,7 +9,7 @@ import forceimpedance as fi
 from forceimpedance.cli import main
 from forceimpedance.sim.rcid import simulate_rcid
 from forceimpedance.studies import scenario
-from forceimpedance.studies.metrics import scenario_metrics
+from forceimpedance.studies.metrics import scenario_metrics, status_metrics
 from forceimpedance.studies.scenario import scenario_dir
 from forceimpedance.studies.sweep import load_spec, run_sweep
 
@@ -56,7 +56,8 @@ def test_grid_sweep_table_and_resume(tmp_path, short_case2):
     for r, point in zip(rows, spec.points, strict=True):
         sc = scenario.load(str(short_case2)).with_overrides([f"{k}={v}" for k, v in point.items()])
         run = sc.build()
-        direct = scenario_metrics(simulate_rcid(run), run, sc.data["metrics"])
+        res = simulate_rcid(run)
+        direct = {**scenario_metrics(res, run, sc.data["metrics"]), **status_metrics(res)}
         for key, value in direct.items():
             if isinstance(value, str):  # contact_status
                 assert r[key] == value, (r["point"], key)
@@ -140,7 +141,8 @@ def test_sweep_command_end_to_end(tmp_path, short_case2, capsys):
         ("0", "20.0", "ok"),
         ("1", "40.0", "ok"),
     ]
-    metrics = sorted(k for k in rows[0] if k not in ("point", "gains.KF", "status", "contact_status"))
+    skip = ("point", "gains.KF", "status", "contact_status")  # contact_status: not a number
+    metrics = sorted(k for k in rows[0] if k not in skip)
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert pngs == sorted(f"sweep_{m}.png" for m in metrics[:4])
     assert all((out / p).stat().st_size > 5_000 for p in pngs)
@@ -233,3 +235,150 @@ def test_workers_exit_when_the_sweep_is_killed(tmp_path, short_case2):
     for w in alive:
         os.kill(w, signal.SIGKILL)
     assert not alive, f"workers {alive} outlived the killed sweep by 10 s"
+
+
+# -- two sweeps on one folder: each point computed once ------------------------------------
+SEEDS = "[parameters]\nseed = [0, 1, 2, 3, 4, 5]\n"
+
+
+@pytest.fixture
+def tiny_case2(tmp_path):
+    """case2 cut to its first 1.5 s (free space, a few ms a run): the locking tests need
+    points, not physics."""
+    text = (scenario_dir() / "case2.toml").read_text()
+    text = text.replace("duration = 20.0", "duration = 1.5")
+    text = text.replace("force_phase = [5.0, 13.0]", "force_phase = [1.0, 1.5]")
+    path = tmp_path / "tiny.toml"
+    path.write_text(text)
+    return path
+
+
+def test_two_concurrent_sweeps_compute_each_point_once(tmp_path, tiny_case2, monkeypatch):
+    # two sweeps of one spec into one folder, at the same time (threads of this process:
+    # their claims are separate open files, as those of two processes); every call of
+    # run_point is recorded
+    import threading
+
+    from forceimpedance.studies import sweep
+
+    calls = []
+    real = sweep.run_point
+
+    def counted(scenario, index, point):
+        calls.append(index)
+        return real(scenario, index, point)
+
+    monkeypatch.setattr(sweep, "run_point", counted)
+    spec = load_spec(write_spec(tmp_path, tiny_case2, SEEDS))
+    out = tmp_path / "out"
+    counts = [None, None]
+
+    def one(k):
+        counts[k] = run_sweep(spec, out, workers=1, progress=False)
+
+    threads = [threading.Thread(target=one, args=(k,)) for k in range(2)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join(60)
+    assert sorted(calls) == list(range(6)), calls  # each point once, by one of the two
+    a, b = counts
+    assert a["computed"] + b["computed"] == 6
+    assert (
+        a["computed"] + a["reused"] + a["elsewhere"]
+        == 6
+        == b["computed"] + b["reused"] + b["elsewhere"]
+    )
+    assert a["rows"] == b["rows"] and all(r["status"] == "ok" for r in a["rows"])
+    assert not list((out / "points").glob("*.claim")) and not list(out.rglob("*.tmp"))
+
+
+def test_a_point_held_by_a_live_sweep_is_waited_for(tmp_path, tiny_case2):
+    # another sweep holds point 3: this one computes the rest, waits, and takes the row the
+    # other stores instead of computing it again
+    import json
+    import threading
+
+    from forceimpedance.studies import sweep
+
+    spec = load_spec(write_spec(tmp_path, tiny_case2, SEEDS))
+    out = tmp_path / "out"
+    (out / "points").mkdir(parents=True)
+    base = scenario.load(str(tiny_case2)).data
+    target = out / "points" / f"00003_{sweep.point_key(spec.points[3], base)}.json"
+    claim = sweep._Claim.take(target.with_suffix(".claim"))
+    assert claim is not None
+    result = {}
+    th = threading.Thread(target=lambda: result.update(run_sweep(spec, out, workers=1,
+                                                                 progress=False)))  # fmt: skip
+    th.start()
+    row = sweep.run_point(str(tiny_case2), 3, spec.points[3])
+    while len(list((out / "points").glob("*.json"))) < 5:  # the other five are done
+        th.join(0.1)
+    assert th.is_alive()  # ... and it waits for point 3
+    sweep._atomic_write(target, json.dumps(row))
+    claim.release()
+    th.join(30)
+    assert result["computed"] == 5 and result["elsewhere"] == 1
+    assert result["rows"][3] == row
+
+
+def test_the_claim_of_a_killed_sweep_is_taken_over(tmp_path, tiny_case2):
+    # a process that claimed point 0 and was killed (SIGKILL: no clean-up) leaves its claim
+    # file with its pid; the kernel dropped its lock, so the next sweep computes the point
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from forceimpedance.studies import sweep
+
+    spec = load_spec(write_spec(tmp_path, tiny_case2, "[parameters]\nseed = [0, 1]\n"))
+    out = tmp_path / "out"
+    (out / "points").mkdir(parents=True)
+    base = scenario.load(str(tiny_case2)).data
+    path = out / "points" / f"00000_{sweep.point_key(spec.points[0], base)}.claim"
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import fcntl, os, sys, time\n"
+        f"fd = os.open({str(path)!r}, os.O_RDWR | os.O_CREAT)\n"
+        "fcntl.flock(fd, fcntl.LOCK_EX)\n"
+        "os.write(fd, str(os.getpid()).encode())\n"
+        "print('held', flush=True)\n"
+        "time.sleep(60)\n")], stdout=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        assert sweep._Claim.take(path) is None  # held while it lives
+        os.kill(holder.pid, signal.SIGKILL)
+        holder.wait(10)
+    finally:
+        holder.kill()
+    assert path.read_text() == str(holder.pid)  # the stale claim, left behind
+    counts = run_sweep(spec, out, workers=1, progress=False)
+    assert counts["computed"] == 2 and counts["elsewhere"] == 0
+    assert not path.exists()
+
+
+@pytest.mark.slow
+def test_two_sweep_processes_on_one_folder(tmp_path, short_case2):
+    # two fic sweep processes on one --out, the second started while the first runs: each
+    # point is computed by one of them, and the table is complete
+    import subprocess
+    import sys
+    import time
+
+    spec = write_spec(tmp_path, short_case2, "[parameters]\nseed = " + str(list(range(30))) + "\n")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "forceimpedance.cli", "sweep", str(spec), "--out", str(out),
+           "--workers", "1"]  # fmt: skip
+    first = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list((out / "points").glob("*.json")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    second = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+    texts = [p.communicate(timeout=300)[0] for p in (first, second)]
+    assert [p.returncode for p in (first, second)] == [0, 0]
+    computed = [int(t.split(" computed")[0].rsplit(" ", 1)[-1]) for t in texts]
+    assert sum(computed) == 30 and min(computed) > 0, texts
+    rows = read(out / "results.csv")
+    assert [r["point"] for r in rows] == [str(i) for i in range(30)]
+    assert all(r["status"] == "ok" for r in rows)

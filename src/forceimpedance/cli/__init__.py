@@ -32,9 +32,9 @@ examples:
   fic stability --KF 40 --Ke 2e6           # KF bound and closed-loop poles of one axis
   fic demo --out out/demo                  # 1-dof approach, contact, retract: PNG + CSV
   fic scenarios --show case2               # a scenario's TOML, a start for your own
-  fic run case2 --set duration=3 --out out/case2    # any scenario value overridden
+  fic run case2 --set surface.stiffness=5e5 --every 10 --out out/case2   # any value set
   fic reproduce --case 2 --out out/paper   # the paper's case 2 (Fig. 6d-f) and metrics
-  fic -q sweep examples/sweep_case2.toml --out out/sweep --workers 2
+  fic sweep examples/sweep_kf.toml --out out/sweep_kf --workers 1   # KF into chatter
 
 exit status: 0 done; 1 output pipe closed; 2 bad input; 3 unstable contact (predicted with
 --strict, detected in the run's force, or the run stopped as diverged); 130 interrupted.

@@ -184,6 +184,7 @@ class _Bar:
                             bar_format=fmt)  # fmt: skip
         self.bar.set_description_str(label[:40], refresh=False)
         self.bar.update(done - self.bar.n)
+        self.bar.refresh()  # a step is seconds long: show its label now
         if done >= total:
             self.bar.close()
 

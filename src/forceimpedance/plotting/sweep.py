@@ -56,10 +56,54 @@ def _number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
+def metric_figure(rows: list[dict], first: str, metric: str):
+    """One summary figure: ``metric``'s worst (largest) value over the other parameters
+    against ``first``, every run as a dot, runs with unstable contact as red crosses; axes
+    labelled with units (:func:`unit_of`), logarithmic where the values are positive and
+    span a decade or more.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Successful rows holding numbers for ``first`` and ``metric``.
+    first : str
+        The swept key on the abscissa.
+    metric : str
+        The metric on the ordinate.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (the caller saves and closes it).
+    """
+    worst = {}
+    for r in rows:
+        worst[r[first]] = max(worst.get(r[first], -math.inf), r[metric])
+    xs = sorted(worst)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(xs, [worst[x] for x in xs], "o-", label="worst over the other parameters")
+    ax.scatter([r[first] for r in rows], [r[metric] for r in rows], s=8, alpha=0.4,
+               label="every run")  # fmt: skip
+    bad = [r for r in rows if r.get("contact_status", "ok") != "ok"]
+    if bad:
+        ax.scatter([r[first] for r in bad], [r[metric] for r in bad], marker="x", color="red",
+                   s=40, zorder=3, label="unstable contact (contact_status)")  # fmt: skip
+    ax.set_xlabel(_label(first))
+    ax.set_ylabel(_label(metric))
+    if _log_scale(xs):
+        ax.set_xscale("log")
+    if _log_scale([r[metric] for r in rows]):
+        ax.set_yscale("log")
+    ax.set_title(f"worst {metric} over the other parameters")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
 def summary_plots(rows: list[dict], names: list[str], out: Path, limit: int = 4) -> list[Path]:
-    """For each numeric metric (up to ``limit``): its worst (largest) value over the other
-    parameters against the first parameter, axes labelled with units, logarithmic where
-    the values span a decade or more; runs whose ``contact_status`` is not ok are marked.
+    """For each numeric metric (up to ``limit``) a :func:`metric_figure` against the first
+    parameter.
 
     Parameters
     ----------
@@ -80,34 +124,11 @@ def summary_plots(rows: list[dict], names: list[str], out: Path, limit: int = 4)
     ok = [r for r in rows if r["status"] == "ok" and _number(r.get(names[0]))]
     if not ok:
         return []
-    first = names[0]
     skip = (*names, "point", "status")
     metric_names = sorted(k for k in ok[0] if k not in skip and _number(ok[0][k]))[:limit]
     paths = []
     for m in metric_names:
-        have = [r for r in ok if _number(r.get(m))]
-        worst = {}
-        for r in have:
-            worst[r[first]] = max(worst.get(r[first], -math.inf), r[m])
-        xs = sorted(worst)
-        fig, ax = plt.subplots(figsize=(6, 4))
-        ax.plot(xs, [worst[x] for x in xs], "o-", label="worst over the other parameters")
-        ax.scatter([r[first] for r in have], [r[m] for r in have], s=8, alpha=0.4,
-                   label="every run")  # fmt: skip
-        bad = [r for r in have if r.get("contact_status", "ok") != "ok"]
-        if bad:
-            ax.scatter([r[first] for r in bad], [r[m] for r in bad], marker="x", color="red",
-                       s=30, label="unstable contact (contact_status)")  # fmt: skip
-        ax.set_xlabel(_label(first))
-        ax.set_ylabel(_label(m))
-        if _log_scale(xs):
-            ax.set_xscale("log")
-        if _log_scale([r[m] for r in have]):
-            ax.set_yscale("log")
-        ax.set_title(f"worst {m} over the other parameters")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
+        fig = metric_figure([r for r in ok if _number(r.get(m))], names[0], m)
         path = out / f"sweep_{m}.png"
         fig.savefig(path, dpi=100)
         plt.close(fig)

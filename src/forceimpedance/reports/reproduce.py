@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -13,7 +12,7 @@ from forceimpedance.plotting.rcid import fig6_panels, time_panels
 from forceimpedance.sim.rcid import RCIDRun, simulate_rcid
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.studies.acceptance import ACCEPTANCE
-from forceimpedance.studies.metrics import scenario_metrics
+from forceimpedance.studies.metrics import scenario_metrics, status_metrics
 from forceimpedance.studies.provenance import provenance
 from forceimpedance.studies.scenario import Scenario, load
 from forceimpedance.studies.stability_check import check_rcid
@@ -40,19 +39,18 @@ def warm_up(sc: Scenario) -> float | None:
     Returns
     -------
     float or None
-        The warm-up's wall time [s] (the compilation on a process's first call); None when
-        the short run could not be built (the real run reports its own error).
+        The wall time of the warm-up's compiled call [s] (on a process's first call the
+        compilation or the cache's loading, then about a millisecond); None when the short
+        run could not be built (the real run reports its own error).
     """
     try:
         warm = sc.with_overrides([f"duration={WARM_S!r}"]).build()
     except ForceImpedanceError:
         return None
-    t0 = time.perf_counter()
     try:
-        simulate_rcid(warm)
+        return simulate_rcid(warm).meta["wall_time_s"]  # the compiled call alone
     except ForceImpedanceError:
         return None
-    return time.perf_counter() - t0
 
 
 def run_case(
@@ -100,6 +98,7 @@ def run_case(
     compile_time = warm_up(sc)
     result = simulate_rcid(run)
     metrics = scenario_metrics(result, run, sc.data.get("metrics", {}))
+    metrics.update(status_metrics(result))
     metrics["wall_time_s"] = result.meta["wall_time_s"]
     metrics["compile_time_s"] = compile_time
     return sc, run, result, metrics

@@ -10,8 +10,9 @@ at least ``SUSTAIN_S`` is then classified by how its amplitude evolves (median o
 half over the median of its first half, ``g``):
 
 - ``g < DECAY_RATIO``: a decaying transient (an impact ringing down, a step of ``fd``): ok;
-- the stretch reaches the end of the record and ``g >= GROWTH_RATIO``: ``"diverging"``
-  (the oscillation was still growing when the run ended);
+- the stretch reaches the end of the record, its amplitude rose from block to block at
+  least ``RISING_SHARE`` of the time and ended ``GROWTH_RATIO`` times where it started:
+  ``"diverging"`` (an exponential growth still on when the run ended);
 - otherwise a sustained oscillation: ``"chatter"`` when the contact is lost (force below
   ``CONTACT_N``) in at least half of its blocks (the tool bounces on the surface), else
   ``"limit_cycle"`` (it oscillates in contact).
@@ -45,7 +46,8 @@ SUSTAIN_S = 1.0  # s, shortest oscillating stretch that is judged
 REL_THRESHOLD = 0.05  # of fd (or of the mean force), as the cap's tolerance
 ABS_THRESHOLD_N = 1.0  # N, ten times the force sensor's noise
 DECAY_RATIO = 0.5  # second-half / first-half amplitude below this: decaying transient
-GROWTH_RATIO = 2.0  # ... at or above this at the end of the record: still growing
+GROWTH_RATIO = 1.5  # last / first amplitude of a stretch at the end of the record ...
+RISING_SHARE = 0.8  # ... rising from block to block this often: still growing
 MIN_SWINGS = 4  # swings of the force about its trend in a block: two periods
 CONTACT_N = 0.5  # N, a force below this is no contact (as studies.metrics.CONTACT_N)
 
@@ -126,6 +128,49 @@ def _swings(res: np.ndarray, h: np.ndarray) -> np.ndarray:
     return out
 
 
+def oscillation_amplitudes(
+    t: np.ndarray, fe: np.ndarray, block: float = BLOCK_S
+) -> tuple[np.ndarray, np.ndarray]:
+    """The force's oscillation amplitude block by block (the detector's measure).
+
+    Parameters
+    ----------
+    t : np.ndarray
+        Sample instants [s], evenly spaced (at least two).
+    fe : np.ndarray
+        Contact force [N].
+    block : float
+        Block length [s] (default :data:`BLOCK_S`); a trailing partial block is dropped.
+
+    Returns
+    -------
+    start : np.ndarray
+        Start of each block [s].
+    amplitude : np.ndarray
+        RMS of the force about the block's least-squares straight line [N].
+    """
+    t = np.asarray(t, dtype=float)
+    fe = np.asarray(fe, dtype=float)
+    n = max(4, int(round(block / float(t[1] - t[0]))))
+    res = _block_residuals(fe, n)
+    return t[: res.shape[0] * n : n], np.sqrt(np.mean(res**2, axis=1))
+
+
+def _classify(amp, lost, i, j, k) -> str | None:
+    """The status of the oscillating stretch of blocks i..j-1 (k blocks in all), or None
+    for a decaying transient."""
+    seg = amp[i:j]
+    half = (j - i) // 2
+    if np.median(seg[-half:]) < DECAY_RATIO * np.median(seg[:half]):
+        return None
+    rising = np.count_nonzero(seg[1:] > seg[:-1]) >= RISING_SHARE * (j - i - 1)
+    if j == k and rising and seg[-1] >= GROWTH_RATIO * seg[0]:
+        return "diverging"
+    if np.count_nonzero(lost[i:j]) >= 0.5 * (j - i):
+        return "chatter"
+    return "limit_cycle"
+
+
 def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) -> ContactStatus:
     """Classify a run's contact force (see the module docstring for the rule).
 
@@ -186,22 +231,16 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) 
         j = i
         while j < k and osc[j]:
             j += 1
-        if j - i >= need:
+        status = _classify(amp, lost, i, j, k) if j - i >= need else None
+        if status is not None:
             seg = amp[i:j]
             half = (j - i) // 2
+            m = i + int(np.argmax(seg))
             growth = float(np.median(seg[-half:]) / np.median(seg[:half]))
-            if growth >= DECAY_RATIO:
-                if j == k and growth >= GROWTH_RATIO:
-                    status = "diverging"
-                elif np.count_nonzero(lost[i:j]) >= 0.5 * (j - i):
-                    status = "chatter"
-                else:
-                    status = "limit_cycle"
-                m = i + int(np.argmax(seg))
-                found = ContactStatus(status, float(t[i * n]), float((j - i) * n * dt),
-                                      float(amp[m]), float(thr[m]), growth)  # fmt: skip
-                if worst is None or found.amplitude_N > worst.amplitude_N:
-                    worst = found
+            found = ContactStatus(status, float(t[i * n]), float((j - i) * n * dt),
+                                  float(amp[m]), float(thr[m]), growth)  # fmt: skip
+            if worst is None or found.amplitude_N > worst.amplitude_N:
+                worst = found
         i = j
     if worst is not None:
         return worst

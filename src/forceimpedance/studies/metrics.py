@@ -247,8 +247,8 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
     Returns
     -------
     dict
-        Metric name (with its unit as suffix: ``_N``, ``_mm``, ``_pct``) to value, and
-        :func:`status_metrics`.
+        Metric name (with its unit as suffix: ``_N``, ``_mm``, ``_pct``) to value (the
+        contact status apart: :func:`status_metrics`).
 
     Raises
     ------
@@ -266,7 +266,6 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
             "force_max_N": float(r.fe_z.max()),
             "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
         }
-    out.update(status_metrics(r))
     return out
 
 

@@ -53,7 +53,7 @@ import numpy as np
 from forceimpedance.errors import ForceImpedanceError, ParameterError, UnstableContactWarning
 from forceimpedance.sim.rcid import simulate_rcid
 from forceimpedance.studies import loader
-from forceimpedance.studies.metrics import scenario_metrics
+from forceimpedance.studies.metrics import scenario_metrics, status_metrics
 from forceimpedance.studies.scenario import load
 
 SPEC_KEYS = {"scenario", "mode", "samples", "seed", "parameters"}
@@ -227,6 +227,7 @@ def run_point(scenario: str, index: int, point: dict) -> dict:
             warnings.simplefilter("ignore", UnstableContactWarning)
             res = simulate_rcid(run)
         row.update(scenario_metrics(res, run, sc.data.get("metrics", {})))
+        row.update(status_metrics(res))
         row["status"] = "ok"
     except ForceImpedanceError as exc:
         row["status"] = f"error: {exc}"
