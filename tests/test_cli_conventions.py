@@ -206,7 +206,7 @@ VALUES = st.one_of(
     st.text(max_size=8),
 )  # fmt: skip
 # short runs only, so that an accepted input finishes fast (a hang is a failure)
-SHORT = ["--set", "duration=0.2", "--set", 'metrics.kind=""']
+SHORT = ["--set", "duration=0.2", "--set", "metrics.force_phase=[0.0, 0.2]", "--every", "20"]
 FILE_TEXT = st.one_of(
     st.sampled_from(["", "x", "[", 'name = "a"\n', "scenario = 1\n", "\xff\xfe", "[[case]]\n",
                      'scenario = "case2"\n[parameters]\nseed = [1]\n',
@@ -218,19 +218,23 @@ FILE_TEXT = st.one_of(
 )  # fmt: skip
 
 
+DEMO_OPTIONS = ["--Ke", "--KF", "--fd", "--alpha", "--plant-dt", "--inner-dt", "--controller-dt",
+                "--Md", "--Bd", "--Kd", "--Kx", "--Bf", "--inner-bandwidth", "--inner-damping"]  # fmt: skip
+
+
 def _command(draw_args, path):
-    kind, a, b, text_arg = draw_args
+    kind, a, b, text_arg, option = draw_args
     out = str(Path(path) / "out")
     return {
         "run": ["run", "case2", *SHORT, "--set", f"{a}={b}", "--out", out],
         "run_file": ["run", text_arg, "--set", "duration=0.2", "--out", out],
-        "demo": ["demo", f"--{a.split('.')[-1] or 'Ke'}", b, "--out", out],
+        "demo": ["demo", option, b, "--inner-loop", "first_order", "--out", out],
         "stability": ["stability", "--json", "--KF", b],
         "sweep": ["sweep", text_arg, "--out", out, "--workers", "1"],
         "compare": ["compare", "--suite", text_arg, "--controllers", "force_impedance",
                     "--out", out],
         "scenarios": ["scenarios", "--show", b],
-        "reproduce": ["reproduce", "--case", b, "--out", out, *SHORT],
+        "reproduce": ["reproduce", "--case", b, "--out", out, *SHORT[:4]],
         "options": [b, a] if b else [a],
     }[kind]  # fmt: skip
 
@@ -252,16 +256,17 @@ def _alarm(signum, frame):
         st.sampled_from(KEYS),
         VALUES,
         FILE_TEXT,
+        st.sampled_from(DEMO_OPTIONS),
     )
 )  # fmt: skip
 def test_fuzz_the_command_line(drawn):
     """Any of these inputs ends with exit 0, 2 (bad input) or 3 (unstable contact), a
     one-line error at most and never a traceback, within 60 s (a hang fails)."""
-    kind, key, value, text = drawn
+    kind, key, value, text, option = drawn
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "input.toml"
         path.write_bytes(text.encode("utf-8", "surrogatepass"))
-        args = _command((kind, key, value, str(path)), tmp)
+        args = _command((kind, key, value, str(path), option), tmp)
         err = io.StringIO()
         old = signal.signal(signal.SIGALRM, _alarm)
         signal.alarm(60)
