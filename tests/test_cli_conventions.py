@@ -218,8 +218,9 @@ FILE_TEXT = st.one_of(
 )  # fmt: skip
 
 
-DEMO_OPTIONS = ["--Ke", "--KF", "--fd", "--alpha", "--plant-dt", "--inner-dt", "--controller-dt",
-                "--Md", "--Bd", "--Kd", "--Kx", "--Bf", "--inner-bandwidth", "--inner-damping"]  # fmt: skip
+DEMO_OPTIONS = ["--Ke", "--KF", "--fd", "--alpha", "--plant-dt", "--inner-dt",
+                "--controller-dt", "--Md", "--Bd", "--Kd", "--Kx", "--Bf", "--inner-bandwidth",
+                "--inner-damping"]  # fmt: skip
 
 
 def _command(draw_args, path):
