@@ -314,6 +314,11 @@ def test_a_suite_case_name_is_a_safe_file_name(tmp_path):
         (["stability-report"], "the following arguments are required: --out"),
         (["stability", "--Kd", "abc"], "argument --Kd: invalid float value: 'abc'"),
         (["bogus"], "argument COMMAND: invalid choice: 'bogus'"),
+        (["reproduce", "--case", "3", "--out", "x"], "argument --case: invalid choice: 3"),
+        (["reproduce", "--case", "one", "--out", "x"], "argument --case: invalid int value"),
+        (["-q", "-v", "scenarios"], "argument -v/--verbose: not allowed with argument -q"),
+        (["scenarios", "-q", "-v"], "argument -v/--verbose: not allowed with argument -q"),
+        (["stability", "--strict"], "unrecognized arguments: --strict"),
     ],
 )
 def test_usage_errors_are_one_line(capsys, args, message):

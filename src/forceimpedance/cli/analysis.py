@@ -25,6 +25,8 @@ from forceimpedance.cli._common import (
     inner_loop,
     json_safe,
     out_folder,
+    progress,
+    say,
 )
 from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf
 from forceimpedance.reports.stability_report import write_report
@@ -134,7 +136,7 @@ def cmd_design(args) -> int:
 
 
 def cmd_stability_report(args) -> int:
-    print(f"wrote {write_report(Path(args.out))}")
+    say(args, f"wrote {write_report(Path(args.out), progress(args))}")
     return 0
 
 

@@ -99,13 +99,16 @@ def corner_limit_cycles(imp: Impedance, rates: Rates, fractions=(0.3, 0.6, 0.9),
     return rows
 
 
-def write_report(out: Path) -> Path:
+def write_report(out: Path, progress=None) -> Path:
     """Write ``stability.md`` and its figures (``figures/*.png``) into a folder.
 
     Parameters
     ----------
     out : path
         The folder (created if missing).
+    progress : callable, optional
+        Called as ``progress(done, total, label)`` as each of the page's sections starts
+        and once at the end.
 
     Returns
     -------
@@ -126,6 +129,8 @@ def write_report(out: Path) -> Path:
     ]
 
     # 1. general case
+    if progress:
+        progress(0, 4, "general case")
     lines += [
         "## 1. The general case (free-space and contact dynamics different)",
         "",
@@ -159,6 +164,8 @@ def write_report(out: Path) -> Path:
     lines += [""]
 
     # 2. inner loop and sampling
+    if progress:
+        progress(1, 4, "inner loop and sampling")
     lines += [
         "## 2. Finite inner-loop bandwidth and sampling",
         "",
@@ -272,6 +279,8 @@ def write_report(out: Path) -> Path:
     ]
 
     # 3. design
+    if progress:
+        progress(2, 4, "gain design")
     d = design_kf(imp, imp, 1e4, 1e7, 2e-3, 1e-3, None, False, 2.0, 13)
     map_ke_kf(imp, imp, (1e4, 1e7), (2e-3, 1e-3), None, False, d.KF, fig_dir / "map_ke_kf.png")
     map_ratio_kf(imp, imp, 2e6, (2e-3, 1e-3), None, False, fig_dir / "map_ratio_kf.png")
@@ -297,6 +306,8 @@ def write_report(out: Path) -> Path:
     ]
 
     # 4. limit cycles
+    if progress:
+        progress(3, 4, "limit cycles (simulated)")
     rows = corner_limit_cycles(imp, rates)
     lines += [
         "## 4. Limit cycles at the saturation corner",
@@ -334,6 +345,8 @@ def write_report(out: Path) -> Path:
     ]
     path = out / "stability.md"
     path.write_text("\n".join(lines))
+    if progress:
+        progress(4, 4, "done")
     return path
 
 
