@@ -18,9 +18,12 @@ half over the median of its first half, ``g``):
   ``"limit_cycle"`` (it oscillates in contact).
 
 Why these numbers. ``REL_THRESHOLD`` and ``ABS_THRESHOLD_N`` are the force cap's own
-tolerance (5 % of fd plus 1 N, ten times the force sensor's 0.1 N noise): a stable paper
-case shows 0.1-0.5 N per block (measured, case 1 and case 2 of the RCID, noise and
-quantisation on) and the unstable runs named in issue 14 show 13-700 N. ``BLOCK_S`` holds
+tolerance (5 % of fd plus 1 N, ten times the force sensor's 0.1 N noise). Measured: the
+paper's cases in steady contact oscillate by 0.1-0.5 N a block (RCID, noise and quantisation
+on); their transients (first contact, the hump, the steps of fd) reach 3.7 N (case 1) and
+8.4 N (case 2) for a block or two; the 1-dof suite's impacts up to 141 N for a block or two
+(they settle, and a settling bows rather than swings); the unstable runs named in issue 14
+oscillate by 45-700 N for seconds. ``BLOCK_S`` holds
 three periods of the slowest unstable oscillation seen (the RCID bouncing at 13 Hz with KF
 5x its axis bound) and over a hundred of the fast sampled-loop ones (50-250 Hz). ``SUSTAIN_S``
 and ``DECAY_RATIO``: the least damped stable contact of the design table (``docs/

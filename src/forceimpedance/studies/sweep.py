@@ -22,14 +22,14 @@ lock on that file (``flock``), and writes its process id and host into it. A poi
 another live sweep is not computed again: this sweep waits for its row. The kernel releases a
 lock when its holder dies, however it dies (SIGKILL included), so the claim of a killed sweep
 is taken over at once, with no guessing from process ids (which the system reuses). A claim
-file is removed, under its lock, once the point's row is stored.
+file is removed, under its lock, once the point's row is stored. (Without ``fcntl``, off
+POSIX systems, the claims are written but not exclusive.)
 """
 
 from __future__ import annotations
 
 import csv
 import errno
-import fcntl
 import hashlib
 import io
 import itertools
@@ -55,6 +55,11 @@ from forceimpedance.sim.rcid import simulate_rcid
 from forceimpedance.studies import loader
 from forceimpedance.studies.metrics import scenario_metrics, status_metrics
 from forceimpedance.studies.scenario import load
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: claims are not exclusive there
+    fcntl = None
 
 SPEC_KEYS = {"scenario", "mode", "samples", "seed", "parameters"}
 DISTRIBUTIONS = ("uniform", "log_uniform", "integers")
@@ -297,6 +302,8 @@ class _Claim:
     def take(cls, path: Path) -> _Claim | None:
         while True:
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            if fcntl is None:
+                return cls(path, fd)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError as exc:
