@@ -35,6 +35,9 @@ def test_synthetic_forces():
     w, z = 227.0, 0.01
     ring = 50.0 + 60.0 * np.exp(-z * w * T) * np.sin(w * T)
     assert cs.contact_status(T, ring, FD).status == "ok"
+    # a slow decay (x0.7 a second, a loop at 0.95 of its bound) falls block after block
+    slow = 80.0 + 20.0 * 0.7**T * np.sin(2 * np.pi * 60.0 * T)
+    assert cs.contact_status(T, slow, FD).status == "ok"
     cycle = 80.0 + 20.0 * np.sin(2 * np.pi * 60.0 * T)  # in contact, steady amplitude
     s = cs.contact_status(T, cycle, FD)
     assert s.status == "limit_cycle" and s.amplitude_N == pytest.approx(20.0 / 2**0.5, rel=1e-2)
@@ -43,6 +46,12 @@ def test_synthetic_forces():
     grow = 80.0 + 2.0 * np.exp(1.2 * T) * np.sin(2 * np.pi * 60.0 * T)  # e-fold in 0.8 s
     s = cs.contact_status(T, grow, FD)
     assert s.status == "diverging" and s.onset_s > 0.5
+    # a slow growth still far below the threshold (0.2 N to 0.66 N over 4 s): diverging;
+    # the same small oscillation at a steady amplitude is not
+    quiet = 80.0 + 0.2 * np.exp(0.3 * T) * np.sin(2 * np.pi * 60.0 * T)
+    assert cs.contact_status(T, quiet, FD).status == "diverging"
+    steady = 80.0 + 0.5 * np.sin(2 * np.pi * 60.0 * T) + 0.1 * rng.standard_normal(T.size)
+    assert cs.contact_status(T, steady, FD).ok
     # the same growth saturating into a steady cycle before the end is a limit cycle
     sat = 80.0 + np.minimum(2.0 * np.exp(1.2 * T), 15.0) * np.sin(2 * np.pi * 60.0 * T)
     assert cs.contact_status(T, sat, FD).status == "limit_cycle"

@@ -34,7 +34,7 @@ def envelope(free, contact, KF, inner, rates, duration=8.0):
     err = np.abs(r.fe - 110.0)
     late = err[r.t > duration - 1.0].max()
     early = err[(r.t >= 1.0) & (r.t < 2.0)].max()
-    return early, late
+    return early, late, r.contact_status.status
 
 
 CASES = [
@@ -55,10 +55,12 @@ def test_predicted_boundary_matches_simulation_within_5pct(label, free, contact,
     # limit cycle ~4-5x the early envelope. Thresholds 0.7 and 1.5 keep a margin for the
     # ripple of a maximum over a window; a true boundary more than ~3 % from the predicted
     # one in the slowest case, or 5 % in any, fails one of them.
-    early, late = envelope(free, contact, 0.95 * kmax, inner, rates)
+    early, late, status = envelope(free, contact, 0.95 * kmax, inner, rates)
     assert late < 0.7 * early  # decaying
-    early, late = envelope(free, contact, 1.05 * kmax, inner, rates)
+    assert status == "ok"  # the run-time detector agrees on both sides of the boundary
+    early, late, status = envelope(free, contact, 1.05 * kmax, inner, rates)
     assert late > 1.5 * early  # growing
+    assert status != "ok"
 
 
 def test_discrete_bound_tends_to_the_continuous_one(paper_axis):

@@ -1,5 +1,7 @@
 """The RCID-axis model's stability boundary against the RCID simulation (general case)."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -17,17 +19,19 @@ QUIET = RCIDParams(sensors=Sensors(enabled=False))  # noise does not move the bo
 
 def envelope(free, KF, Ke, duration=14.0):
     """Force-error envelope after a 10 N step in fd at 3 s, flat surface, force-limited:
-    (max over 4 to 5 s, max over the last second) [N]."""
+    (max over 4 to 5 s, max over the last second) [N], and the run's contact status."""
     task = RCIDTask(
         x=fi.Waypoints((0.0,), (0.0,)),
         z=fi.Waypoints((0.5, 1.5), (-1e-3, 3e-3)),
         fd=fi.Waypoints((0.0, 3.0, 3.001), (100.0, 100.0, 110.0)),
         duration=duration,
     )
-    res = simulate_rcid(RCIDRun(task, Surface(Ke), free, PAPER, KF=KF, device=QUIET))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fi.UnstableContactWarning)  # returned instead
+        res = simulate_rcid(RCIDRun(task, Surface(Ke), free, PAPER, KF=KF, device=QUIET))
     err = np.abs(res.fe_z - 110.0)
     t = res.t
-    return err[(t >= 4.0) & (t < 5.0)].max(), err[t > duration - 1].max()
+    return err[(t >= 4.0) & (t < 5.0)].max(), err[t > duration - 1].max(), res.contact_status
 
 
 @pytest.mark.parametrize("free", [GENERAL_FREE], ids=["general: Mx 100, Kx 2.5e5"])
@@ -42,10 +46,12 @@ def test_rcid_boundary_matches_the_axis_model_within_5pct(free):
     Thresholds: x0.5 (decaying) and x1.15 (growing): a simulated boundary above ~1.045
     kmax, or below 0.95, fails."""
     kmax = kf_max_rcid(free, PAPER, 2e6, QUIET)
-    early, late = envelope(free, 0.95 * kmax, 2e6)
+    early, late, status = envelope(free, 0.95 * kmax, 2e6)
     assert late < 0.5 * early  # decaying
-    early, late = envelope(free, 1.05 * kmax, 2e6)
+    assert status.ok, status.describe()  # the run-time detector agrees (x0.7 a second)
+    early, late, status = envelope(free, 1.05 * kmax, 2e6)
     assert late > 1.15 * early  # growing
+    assert status.status == "limit_cycle", status.describe()  # slowly: 4 % a second
 
 
 def test_rcid_axis_model_is_far_more_tolerant_than_the_gaa_model():

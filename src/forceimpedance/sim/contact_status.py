@@ -9,13 +9,20 @@ the mean force) plus ``ABS_THRESHOLD_N``. A stretch of consecutive oscillating b
 at least ``SUSTAIN_S`` is then classified by how its amplitude evolves (median of its second
 half over the median of its first half, ``g``):
 
-- ``g < DECAY_RATIO``: a decaying transient (an impact ringing down, a step of ``fd``): ok;
+- ``g < DECAY_RATIO``, or the amplitude fell from block to block at least
+  ``TREND_SHARE`` of the time (however slowly): a decaying transient (an impact ringing
+  down, a step of ``fd``, a lightly damped stable loop near its bound): ok;
 - the stretch reaches the end of the record, its amplitude rose from block to block at
-  least ``RISING_SHARE`` of the time and ended ``GROWTH_RATIO`` times where it started:
+  least ``TREND_SHARE`` of the time and ended ``GROWTH_RATIO`` times where it started:
   ``"diverging"`` (an exponential growth still on when the run ended);
 - otherwise a sustained oscillation: ``"chatter"`` when the contact is lost (force below
   ``CONTACT_N``) in at least half of its blocks (the tool bounces on the surface), else
   ``"limit_cycle"`` (it oscillates in contact).
+
+An oscillation still below the threshold is ``"diverging"`` too when, over at least the
+last ``QUIET_GROWTH_S`` of the record, it swings in every block, above ``QUIET_FLOOR_N``,
+and its amplitude rises block after block (``TREND_SHARE``) by ``GROWTH_RATIO`` or more (a
+loop just past its bound, growing slowly: caught before it is large).
 
 Why these numbers. ``REL_THRESHOLD`` and ``ABS_THRESHOLD_N`` are the force cap's own
 tolerance (5 % of fd plus 1 N, ten times the force sensor's 0.1 N noise). Measured: the
@@ -28,8 +35,10 @@ three periods of the slowest unstable oscillation seen (the RCID bouncing at 13 
 5x its axis bound) and over a hundred of the fast sampled-loop ones (50-250 Hz). ``SUSTAIN_S``
 and ``DECAY_RATIO``: the least damped stable contact of the design table (``docs/
 stability.md``: damping 0.01 at 227 rad/s, KF at the designed gain) halves its amplitude every
-0.3 s, so over one second its second-half median is under a third of the first's; a limit
-cycle keeps its amplitude (g near 1). Oscillations slower than about 8 Hz (under two
+0.3 s, so over one second its second-half median is under a third of the first's; a
+loop at 0.95 of its bound (``tests/test_rcid_stability.py``: x0.7 per second) decays
+block after block; a limit cycle keeps its amplitude (g near 1), its block amplitudes
+rising and falling about it. Oscillations slower than about 8 Hz (under two
 periods a block) and runs shorter than ``SUSTAIN_S`` are not judged (status ok).
 """
 
@@ -50,7 +59,9 @@ REL_THRESHOLD = 0.05  # of fd (or of the mean force), as the cap's tolerance
 ABS_THRESHOLD_N = 1.0  # N, ten times the force sensor's noise
 DECAY_RATIO = 0.5  # second-half / first-half amplitude below this: decaying transient
 GROWTH_RATIO = 1.5  # last / first amplitude of a stretch at the end of the record ...
-RISING_SHARE = 0.8  # ... rising from block to block this often: still growing
+TREND_SHARE = 0.8  # falling (or rising) from block to block this often: a monotone trend
+QUIET_GROWTH_S = 2.0  # s, shortest growth below the threshold that is judged ...
+QUIET_FLOOR_N = 0.1  # N, ... from at least the force sensor's noise
 MIN_SWINGS = 4  # swings of the force about its trend in a block: two periods
 CONTACT_N = 0.5  # N, a force below this is no contact (as studies.metrics.CONTACT_N)
 
@@ -164,9 +175,11 @@ def _classify(amp, lost, i, j, k) -> str | None:
     for a decaying transient."""
     seg = amp[i:j]
     half = (j - i) // 2
-    if np.median(seg[-half:]) < DECAY_RATIO * np.median(seg[:half]):
+    steps = j - i - 1
+    falling = np.count_nonzero(seg[1:] < seg[:-1]) >= TREND_SHARE * steps
+    if falling or np.median(seg[-half:]) < DECAY_RATIO * np.median(seg[:half]):
         return None
-    rising = np.count_nonzero(seg[1:] > seg[:-1]) >= RISING_SHARE * (j - i - 1)
+    rising = np.count_nonzero(seg[1:] > seg[:-1]) >= TREND_SHARE * steps
     if j == k and rising and seg[-1] >= GROWTH_RATIO * seg[0]:
         return "diverging"
     if np.count_nonzero(lost[i:j]) >= 0.5 * (j - i):
@@ -247,8 +260,30 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) 
         i = j
     if worst is not None:
         return worst
+    quiet = _quiet_growth(amp, res, k)
+    if quiet is not None:
+        i, g = quiet
+        return ContactStatus("diverging", float(t[i * n]), float((k - i) * n * dt),
+                             float(amp[-1]), float(thr[-1]), g)  # fmt: skip
     m = int(np.argmax(amp))
     return ContactStatus("ok", amplitude_N=float(amp[m]), threshold_N=float(thr[m]))
+
+
+def _quiet_growth(amp, res, k):
+    """(first block, growth) of an oscillation still below the threshold that grows to the
+    end of the record (see the module docstring), or None."""
+    swinging = (_swings(res, 0.5 * amp) >= MIN_SWINGS) & (amp > QUIET_FLOOR_N)
+    i = k
+    while i > 0 and swinging[i - 1]:
+        i -= 1
+    need = math.ceil(QUIET_GROWTH_S / BLOCK_S - 1e-9)
+    if k - i < need:
+        return None
+    seg = amp[i:]
+    rising = np.count_nonzero(seg[1:] > seg[:-1]) >= TREND_SHARE * (seg.size - 1)
+    if rising and seg[-1] >= GROWTH_RATIO * seg[0]:
+        return i, float(seg[-1] / seg[0])
+    return None
 
 
 def warn_if_unstable(status: ContactStatus, label: str = "the run", stacklevel: int = 2) -> bool:
