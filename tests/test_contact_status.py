@@ -80,6 +80,18 @@ def test_result_carries_the_status_and_the_runner_warns():
 
 
 # -- the runs issue 14 named ------------------------------------------------------------
+@pytest.mark.parametrize("kf", [120.0, 1000.0])
+def test_a_slow_bounce_is_flagged(kf):
+    # far past the bound (52 1/s) the demo bounces at 4-8 Hz, two or three swings in a 0.25 s
+    # block: the 0.5 s scale sees it (the 0.25 s scale alone had let it pass as ok)
+    from forceimpedance.studies.tasks import approach_contact_retract
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fi.StabilityWarning)
+        r = approach_contact_retract(KF=kf)
+    assert r.contact_status.status == "chatter"
+
+
 def test_the_1dof_demo_at_1e8_is_flagged(tmp_path, capsys):
     # issue 14: 4946 N peak against a 100 N limit, exit 0 and no warning
     rc = main(["demo", "--Ke", "1e8", "--out", str(tmp_path)])
@@ -125,9 +137,9 @@ def test_the_paper_cases_are_not_flagged(name, rcid_run):
     res, run, _ = rcid_run(name)
     s = res.contact_status
     assert s.ok, s.describe()
-    # measured 3.7 N (case 1: the hump's onset) and 8.4 N (case 2: the fd steps), both
-    # transients; the steady contact oscillates by 0.1-0.5 N
-    assert s.amplitude_N < 10.0
+    # measured 5.0 N (case 1: the hump's onset) and 13.1 N (case 2: a step of fd), both
+    # transients in one 0.5 s block; the steady contact oscillates by 0.1-0.5 N
+    assert s.amplitude_N < 15.0
     assert check_rcid(run)  # and the gain is inside the RCID axis model's bound
 
 

@@ -94,7 +94,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    cases = tuple(f"case{c}" for c in args.case) if args.case else ("case1", "case2")
+    cases = tuple(dict.fromkeys(f"case{c}" for c in args.case)) if args.case else ("case1", "case2")
     metrics = reproduce(Path(args.out), args.set or (), cases, args.strict, progress(args))
     say(args, (Path(args.out) / "metrics.md").read_text())
     bad = [c for c, m in metrics.items() if m["contact_status"] != "ok"]

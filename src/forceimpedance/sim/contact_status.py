@@ -28,18 +28,21 @@ Why these numbers. ``REL_THRESHOLD`` and ``ABS_THRESHOLD_N`` are the force cap's
 tolerance (5 % of fd plus 1 N, ten times the force sensor's 0.1 N noise). Measured: the
 paper's cases in steady contact oscillate by 0.1-0.5 N a block (RCID, noise and quantisation
 on); their transients (first contact, the hump, the steps of fd) reach 3.7 N (case 1) and
-8.4 N (case 2) for a block or two; the 1-dof suite's impacts up to 141 N for a block or two
-(they settle, and a settling bows rather than swings); the unstable runs named in issue 14
-oscillate by 45-700 N for seconds. ``BLOCK_S`` holds
-three periods of the slowest unstable oscillation seen (the RCID bouncing at 13 Hz with KF
-5x its axis bound) and over a hundred of the fast sampled-loop ones (50-250 Hz). ``SUSTAIN_S``
+8.4 N (case 2) in a 0.25 s block, 5.0 N and 13.1 N in a 0.5 s one, for a block or two; the
+1-dof suite's impacts up to 141 N for a block or two (they settle, and a settling bows
+rather than swings); the unstable runs named in issue 14 oscillate by 45-700 N for seconds.
+``BLOCK_S`` holds three periods of the RCID bouncing at 13 Hz (KF 5x its axis bound) and
+over ten of the fast sampled-loop oscillations (50-250 Hz). ``SUSTAIN_S``
 and ``DECAY_RATIO``: the least damped stable contact of the design table (``docs/
 stability.md``: damping 0.01 at 227 rad/s, KF at the designed gain) halves its amplitude every
 0.3 s, so over one second its second-half median is under a third of the first's; a
 loop at 0.95 of its bound (``tests/test_rcid_stability.py``: x0.7 per second) decays
 block after block; a limit cycle keeps its amplitude (g near 1), its block amplitudes
-rising and falling about it. Oscillations slower than about 8 Hz (under two
-periods a block) and runs shorter than ``SUSTAIN_S`` are not judged (status ok).
+rising and falling about it. The rule runs at two scales, ``SCALES``:
+0.25 s blocks over 1 s, and 0.5 s blocks over 1.5 s for a slow bouncing (4-8 Hz: the 1-dof
+demo with KF at 2.3-20 times its bound); the worse finding counts. Oscillations slower than
+about 4 Hz (under two periods in a 0.5 s block) and runs shorter than ``SUSTAIN_S`` are not
+judged (status ok).
 """
 
 from __future__ import annotations
@@ -55,11 +58,14 @@ from forceimpedance.errors import UnstableContactWarning
 STATUSES = ("ok", "chatter", "limit_cycle", "diverging")
 BLOCK_S = 0.25  # s, block over which the oscillation amplitude is measured
 SUSTAIN_S = 1.0  # s, shortest oscillating stretch that is judged
+# (block, sustain) [s]: the fast scale, and a slow one for bouncing at 4-8 Hz
+SCALES = ((BLOCK_S, SUSTAIN_S), (2.0 * BLOCK_S, 1.5 * SUSTAIN_S))
 REL_THRESHOLD = 0.05  # of fd (or of the mean force), as the cap's tolerance
 ABS_THRESHOLD_N = 1.0  # N, ten times the force sensor's noise
 DECAY_RATIO = 0.5  # second-half / first-half amplitude below this: decaying transient
 GROWTH_RATIO = 1.5  # last / first amplitude of a stretch at the end of the record ...
 TREND_SHARE = 0.8  # falling (or rising) from block to block this often: a monotone trend
+TREND_TOL = 0.01  # a block counts as rising (falling) when 1 % above (below) the one before
 QUIET_GROWTH_S = 2.0  # s, shortest growth below the threshold that is judged ...
 QUIET_FLOOR_N = 0.1  # N, ... from at least the force sensor's noise
 MIN_SWINGS = 4  # swings of the force about its trend in a block: two periods
@@ -176,10 +182,10 @@ def _classify(amp, lost, i, j, k) -> str | None:
     seg = amp[i:j]
     half = (j - i) // 2
     steps = j - i - 1
-    falling = np.count_nonzero(seg[1:] < seg[:-1]) >= TREND_SHARE * steps
+    falling = np.count_nonzero(seg[1:] < (1.0 - TREND_TOL) * seg[:-1]) >= TREND_SHARE * steps
     if falling or np.median(seg[-half:]) < DECAY_RATIO * np.median(seg[:half]):
         return None
-    rising = np.count_nonzero(seg[1:] > seg[:-1]) >= TREND_SHARE * steps
+    rising = np.count_nonzero(seg[1:] > (1.0 + TREND_TOL) * seg[:-1]) >= TREND_SHARE * steps
     if j == k and rising and seg[-1] >= GROWTH_RATIO * seg[0]:
         return "diverging"
     if np.count_nonzero(lost[i:j]) >= 0.5 * (j - i):
@@ -219,8 +225,18 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) 
     fe = np.asarray(fe, dtype=float)
     if t.size < 2:
         return ContactStatus("ok")
+    found = [_judge(t, fe, fd, block, sustain, quiet=block == BLOCK_S)
+             for block, sustain in SCALES]  # fmt: skip
+    bad = [f for f in found if not f.ok]
+    if bad:
+        return max(bad, key=lambda f: f.amplitude_N)
+    return max(found, key=lambda f: f.amplitude_N)
+
+
+def _judge(t, fe, fd, block, sustain, quiet) -> ContactStatus:
+    """The status at one block length ``block`` [s], stretches of ``sustain`` [s] or more."""
     dt = float(t[1] - t[0])
-    n = max(4, int(round(BLOCK_S / dt)))
+    n = max(4, int(round(block / dt)))
     k = fe.size // n
     if k == 0:
         return ContactStatus("ok")
@@ -237,7 +253,7 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) 
     # smooth transient (an exponential settling, a kink at contact) bows once or twice
     osc = (amp > thr) & (_swings(res, 0.5 * thr) >= MIN_SWINGS)
     lost = (np.abs(fb) < CONTACT_N).any(axis=1)
-    need = max(1, math.ceil(SUSTAIN_S / (n * dt) - 1e-9))
+    need = max(1, math.ceil(sustain / (n * dt) - 1e-9))
     worst = None
     i = 0
     while i < k:
@@ -260,27 +276,28 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) 
         i = j
     if worst is not None:
         return worst
-    quiet = _quiet_growth(amp, res, k)
-    if quiet is not None:
-        i, g = quiet
+    grows = _quiet_growth(amp, res, k, n * dt) if quiet else None
+    if grows is not None:
+        i, g = grows
         return ContactStatus("diverging", float(t[i * n]), float((k - i) * n * dt),
                              float(amp[-1]), float(thr[-1]), g)  # fmt: skip
     m = int(np.argmax(amp))
     return ContactStatus("ok", amplitude_N=float(amp[m]), threshold_N=float(thr[m]))
 
 
-def _quiet_growth(amp, res, k):
+def _quiet_growth(amp, res, k, block):
     """(first block, growth) of an oscillation still below the threshold that grows to the
     end of the record (see the module docstring), or None."""
     swinging = (_swings(res, 0.5 * amp) >= MIN_SWINGS) & (amp > QUIET_FLOOR_N)
     i = k
     while i > 0 and swinging[i - 1]:
         i -= 1
-    need = math.ceil(QUIET_GROWTH_S / BLOCK_S - 1e-9)
+    need = math.ceil(QUIET_GROWTH_S / block - 1e-9)
     if k - i < need:
         return None
     seg = amp[i:]
-    rising = np.count_nonzero(seg[1:] > seg[:-1]) >= TREND_SHARE * (seg.size - 1)
+    rises = np.count_nonzero(seg[1:] > (1.0 + TREND_TOL) * seg[:-1])
+    rising = rises >= TREND_SHARE * (seg.size - 1)
     if rising and seg[-1] >= GROWTH_RATIO * seg[0]:
         return i, float(seg[-1] / seg[0])
     return None
