@@ -124,6 +124,8 @@ def test_compare_and_sweep_write_provenance(tmp_path, capsys):
         '[[case]]\nname = "soft"\nstiffness = 2e5\n'
         '[[case]]\nname = "rcid_short"\nplant = "rcid"\nscenario = "case2"\n'
         'set = ["duration=1.0", "metrics.force_phase=[0.5, 1.0]"]\nsteady = [0.5, 1.0]\n'
+        '[[case]]\nname = "rcid_other"\nplant = "rcid"\nscenario = "case2"\n'
+        'set = ["duration=1.2", "metrics.force_phase=[0.5, 1.0]"]\nsteady = [0.5, 1.0]\n'
     )
     out = tmp_path / "cmp"
     assert main(["compare", "--suite", str(suite), "--controllers", "force_impedance",
@@ -132,7 +134,9 @@ def test_compare_and_sweep_write_provenance(tmp_path, capsys):
     assert prov["forceimpedance"] == fi.__version__ and prov["command"]
     assert prov["cases"]["soft"]["data"]["stiffness"] == 2e5  # defaults merged
     assert prov["cases"]["soft"]["data"]["fd"] == 50.0
-    assert prov["scenarios"]["case2"]["data"]["duration"] == 1.0  # the case's overrides
+    assert prov["cases"]["rcid_short"]["scenario"]["data"]["duration"] == 1.0  # overridden
+    assert prov["cases"]["rcid_short"]["scenario"]["data"]["seed"] == 2  # case 2's own
+    assert prov["cases"]["rcid_other"]["scenario"]["data"]["duration"] == 1.2  # both kept
     assert prov["controllers"] == ["force_impedance"] and prov["suite"] == str(suite)
     spec = tmp_path / "spec.toml"
     spec.write_text(

@@ -45,11 +45,10 @@ def cmd_compare(args) -> int:
     if args.doc:
         Path(args.doc).write_text(md + "\n")
     ran = [c for c in cases if c.quick] if args.quick else cases
-    made = suite_provenance(ran)
-    extra = {**made["extra"], "suite": str(args.suite), "quick": args.quick,
+    extra = {"suite": str(args.suite), "quick": args.quick, "cases": suite_provenance(ran),
              "controllers": sorted({r["controller"] for r in rows})}  # fmt: skip
     (out / "provenance.json").write_text(
-        json.dumps(provenance(made["scenarios"], extra=extra), indent=2, default=str)
+        json.dumps(provenance([], extra=extra), indent=2, default=str)
     )
     failed = sum(r["status"] != "ok" for r in rows)
     say(args, f"{len(rows)} runs ({failed} stopped early, see status); wrote {out}/compare.csv, "

@@ -56,8 +56,9 @@ def provenance(scenarios: list[Scenario], argv: list[str] | None = None,
 
 
 def suite_provenance(cases: list) -> dict:
-    """What a comparison ran: each case's data (defaults merged) and, for the RCID cases,
-    the scenario with the case's overrides, resolved.
+    """What a comparison ran: each case's data (defaults merged) and, for an RCID case, its
+    scenario with the case's overrides, resolved (per case: two cases may modify one
+    scenario differently).
 
     Parameters
     ----------
@@ -67,14 +68,15 @@ def suite_provenance(cases: list) -> dict:
     Returns
     -------
     dict
-        ``scenarios`` (list of Scenario, for :func:`provenance`) and ``extra`` (``cases``:
-        name to plant and data).
+        Case name to ``plant``, ``data`` and (RCID) ``scenario`` (its ``source`` and
+        resolved ``data``), JSON-ready: for :func:`provenance`'s ``extra`` as ``cases``.
     """
-    scenarios = []
+    out = {}
     for c in cases:
+        out[c.name] = {"plant": c.plant, "data": c.data}
         if c.plant == "rcid":
             sc = load(c.data.get("scenario", ""))
             sets = c.data.get("set", [])
-            scenarios.append(sc.with_overrides(list(sets)) if sets else sc)
-    data = {c.name: {"plant": c.plant, "data": c.data} for c in cases}
-    return {"scenarios": scenarios, "extra": {"cases": data}}
+            sc = sc.with_overrides(list(sets)) if sets else sc
+            out[c.name]["scenario"] = {"source": sc.source, "data": sc.data}
+    return out
