@@ -15,6 +15,9 @@ half over the median of its first half, ``g``):
 - the stretch reaches the end of the record, its amplitude rose from block to block at
   least ``TREND_SHARE`` of the time and ended ``GROWTH_RATIO`` times where it started:
   ``"diverging"`` (an exponential growth still on when the run ended);
+- a stretch whose amplitude falls below ``SPLIT_RATIO`` of its peak so far and then rises
+  again is cut there (two excitations, each judged on its own: an impact, then a
+  re-contact after a gap);
 - otherwise a sustained oscillation: ``"chatter"`` when the contact is lost (force below
   ``CONTACT_N``) in at least half of its blocks (the tool bounces on the surface), else
   ``"limit_cycle"`` (it oscillates in contact).
@@ -40,7 +43,13 @@ loop at 0.95 of its bound (``tests/test_rcid_stability.py``: x0.7 per second) de
 block after block; a limit cycle keeps its amplitude (g near 1), its block amplitudes
 rising and falling about it. The rule runs at two scales, ``SCALES``:
 0.25 s blocks over 1 s, and 0.5 s blocks over 1.5 s for a slow bouncing (4-8 Hz: the 1-dof
-demo with KF at 2.3-20 times its bound); the worse finding counts. Oscillations slower than
+demo with KF at 2.3-20 times its bound), which counts only where every 0.25 s block
+of it is above the threshold too and never below ``SLOW_KEEP`` of the 0.25 s peak before
+it (two impacts of a light tool that each ring down, close together, are not one
+oscillation: ``tests/test_properties.py``'s transients); the worse finding counts. Known
+limit: a light tool (20 kg) bouncing on a very stiff surface (7.5e7 N/m) at a small fd
+(2 N), decaying by only x0.6 over a second, is flagged chatter (found by the ``thorough``
+hypothesis profile of ``tests/test_impact.py``; not in the default run). Oscillations slower than
 about 4 Hz (under two periods in a 0.5 s block) and runs shorter than ``SUSTAIN_S`` are not
 judged (status ok).
 """
@@ -58,12 +67,15 @@ from forceimpedance.errors import UnstableContactWarning
 STATUSES = ("ok", "chatter", "limit_cycle", "diverging")
 BLOCK_S = 0.25  # s, block over which the oscillation amplitude is measured
 SUSTAIN_S = 1.0  # s, shortest oscillating stretch that is judged
-# (block, sustain) [s]: the fast scale, and a slow one for bouncing at 4-8 Hz
-SCALES = ((BLOCK_S, SUSTAIN_S), (2.0 * BLOCK_S, 1.5 * SUSTAIN_S))
+# (blocks of BLOCK_S, sustain [s]): the fast scale, and a slow one for bouncing at 4-8 Hz
+SCALES = ((1, SUSTAIN_S), (2, 1.5 * SUSTAIN_S))
+SLOW_KEEP = 0.35  # at the slow scale, the fine amplitude never below this share of its peak
 REL_THRESHOLD = 0.05  # of fd (or of the mean force), as the cap's tolerance
 ABS_THRESHOLD_N = 1.0  # N, ten times the force sensor's noise
 DECAY_RATIO = 0.5  # second-half / first-half amplitude below this: decaying transient
 GROWTH_RATIO = 1.5  # last / first amplitude of a stretch at the end of the record ...
+SPLIT_RATIO = 0.2  # an amplitude below this share of the stretch's peak that rises again
+# ends the stretch there (the force rang down, and something excited it anew)
 TREND_SHARE = 0.8  # falling (or rising) from block to block this often: a monotone trend
 TREND_TOL = 0.01  # a block counts as rising (falling) when 1 % above (below) the one before
 QUIET_GROWTH_S = 2.0  # s, shortest growth below the threshold that is judged ...
@@ -225,21 +237,33 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) 
     fe = np.asarray(fe, dtype=float)
     if t.size < 2:
         return ContactStatus("ok")
-    found = [_judge(t, fe, fd, block, sustain, quiet=block == BLOCK_S)
-             for block, sustain in SCALES]  # fmt: skip
+    dt = float(t[1] - t[0])
+    n = max(4, int(round(BLOCK_S / dt)))
+    fine, fine_amp, above = _judge(t, fe, fd, n, SUSTAIN_S, None)
+    found = [fine]
+    for factor, sustain in SCALES[1:]:
+        # a slow oscillation is sustained only if it never dies down in between: every
+        # fine block of it above its threshold and above SLOW_KEEP of the fine peak before
+        # it (two impacts of a light tool that each ring down are two transients)
+        k = above.size // factor
+        keep = (above[: k * factor].reshape(k, factor).all(axis=1), fine_amp, factor)
+        found.append(_judge(t, fe, fd, factor * n, sustain, keep)[0])
     bad = [f for f in found if not f.ok]
     if bad:
         return max(bad, key=lambda f: f.amplitude_N)
     return max(found, key=lambda f: f.amplitude_N)
 
 
-def _judge(t, fe, fd, block, sustain, quiet) -> ContactStatus:
-    """The status at one block length ``block`` [s], stretches of ``sustain`` [s] or more."""
+def _judge(t, fe, fd, n, sustain, continuous) -> tuple[ContactStatus, np.ndarray, np.ndarray]:
+    """The status with blocks of ``n`` samples, stretches of ``sustain`` [s] or more, and
+    the block amplitudes and whether each is above its threshold. ``continuous`` ((per
+    block mask, fine amplitudes, fine blocks per block) at the slow scale, or
+    None at the fine scale, which alone also looks for a quiet growth) must hold in every
+    block of a stretch."""
     dt = float(t[1] - t[0])
-    n = max(4, int(round(block / dt)))
     k = fe.size // n
     if k == 0:
-        return ContactStatus("ok")
+        return ContactStatus("ok"), np.zeros(0), np.zeros(0, dtype=bool)
     res = _block_residuals(fe, n)
     amp = np.sqrt(np.mean(res**2, axis=1))
     fb = fe[: k * n].reshape(k, n)
@@ -252,6 +276,8 @@ def _judge(t, fe, fd, block, sustain, quiet) -> ContactStatus:
     # an oscillation swings both ways at least MIN_SWINGS times a block (two periods); a
     # smooth transient (an exponential settling, a kink at contact) bows once or twice
     osc = (amp > thr) & (_swings(res, 0.5 * thr) >= MIN_SWINGS)
+    if continuous is not None:
+        osc &= continuous[0][:k]
     lost = (np.abs(fb) < CONTACT_N).any(axis=1)
     need = max(1, math.ceil(sustain / (n * dt) - 1e-9))
     worst = None
@@ -261,9 +287,19 @@ def _judge(t, fe, fd, block, sustain, quiet) -> ContactStatus:
             i += 1
             continue
         j = i
+        peak = 0.0
         while j < k and osc[j]:
+            if amp[j] < SPLIT_RATIO * peak and j + 1 < k and amp[j + 1] > amp[j]:
+                j += 1  # died down and rose again: a new excitation, judged apart
+                break
+            peak = max(peak, amp[j])
             j += 1
         status = _classify(amp, lost, i, j, k) if j - i >= need else None
+        if status is not None and continuous is not None:
+            _, fine_amp, f = continuous
+            seg = fine_amp[i * f : j * f]
+            if np.any(seg[1:] < SLOW_KEEP * np.maximum.accumulate(seg)[:-1]):
+                status = None
         if status is not None:
             seg = amp[i:j]
             half = (j - i) // 2
@@ -274,15 +310,17 @@ def _judge(t, fe, fd, block, sustain, quiet) -> ContactStatus:
             if worst is None or found.amplitude_N > worst.amplitude_N:
                 worst = found
         i = j
+    above = amp > thr
     if worst is not None:
-        return worst
-    grows = _quiet_growth(amp, res, k, n * dt) if quiet else None
+        return worst, amp, above
+    grows = _quiet_growth(amp, res, k, n * dt) if continuous is None else None
     if grows is not None:
         i, g = grows
         return ContactStatus("diverging", float(t[i * n]), float((k - i) * n * dt),
-                             float(amp[-1]), float(thr[-1]), g)  # fmt: skip
+                             float(amp[-1]), float(thr[-1]), g), amp, above  # fmt: skip
     m = int(np.argmax(amp))
-    return ContactStatus("ok", amplitude_N=float(amp[m]), threshold_N=float(thr[m]))
+    ok = ContactStatus("ok", amplitude_N=float(amp[m]), threshold_N=float(thr[m]))
+    return ok, amp, above
 
 
 def _quiet_growth(amp, res, k, block):
