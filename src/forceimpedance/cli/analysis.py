@@ -27,6 +27,8 @@ from forceimpedance.cli._common import (
     inner_loop,
     json_safe,
     out_folder,
+    progress,
+    say,
 )
 from forceimpedance.plants.onedof import InnerLoop
 from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf
@@ -253,7 +255,7 @@ def cmd_design(args) -> int:
 
 
 def cmd_stability_report(args) -> int:
-    print(f"wrote {write_report(Path(args.out))}")
+    say(args, f"wrote {write_report(Path(args.out), progress(args))}")
     return 0
 
 

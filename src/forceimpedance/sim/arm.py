@@ -40,6 +40,7 @@ from forceimpedance.plants.arm import model as am_
 from forceimpedance.plants.arm.ft import FTPreprocessor, identify_payload
 from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.sim.contact_status import warn_if_unstable
 from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.rcid import RCIDTask
@@ -223,6 +224,12 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
         Inconsistent rates, unreachable start, a fault kind the arm has no sensor for.
     SimulationError
         Non-finite state or penetration beyond ``penetration_limit``.
+
+    Warns
+    -----
+    UnstableContactWarning
+        When the recorded normal force oscillates or grows (``result.contact_status``,
+        :mod:`forceimpedance.sim.contact_status`).
     """
     mj = am_._mujoco()
     if isinstance(rec_every, bool) or not isinstance(rec_every, int) or rec_every < 1:
@@ -491,4 +498,6 @@ def _result(rec, run, wall, payload, amod) -> SimulationResult:
     if payload is not None:
         meta.update(payload_mass_kg=payload.mass, payload_com_m=payload.com.tolist(),
                     ft_bias=payload.bias.tolist())  # fmt: skip
-    return SimulationResult(sig, units, meta)
+    result = SimulationResult(sig, units, meta)
+    warn_if_unstable(result.contact_status, "arm run")  # never silent
+    return result
