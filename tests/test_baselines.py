@@ -209,3 +209,17 @@ def test_full_compare_reproduces_the_benchmark_tables(tmp_path):
     assert len(got) == len(want) > 90
     for a, b in zip(got, want, strict=True):
         assert a == b
+
+
+def test_compare_rows_carry_the_contact_status(tmp_path):
+    # stiffness_1e7 with the paper's KF = 40 1/s is past the sampled bound (10.2 1/s at
+    # 500 Hz): its row says so; stiffness_1e5 is well inside (a bound of hundreds of 1/s)
+    cases = {c.name: c for c in compare.load_suite("contact")}
+    stiff = compare.run_case(cases["stiffness_1e7"], "force_impedance")
+    soft = compare.run_case(cases["stiffness_1e5"], "force_impedance")
+    assert stiff["contact_status"] in ("chatter", "limit_cycle", "diverging")
+    assert soft["contact_status"] == "ok"
+    compare.write_csv([stiff, soft], tmp_path / "c.csv")
+    header, first, second = (tmp_path / "c.csv").read_text().splitlines()[:3]
+    col = header.split(",").index("contact_status")
+    assert first.split(",")[col] == stiff["contact_status"] and second.split(",")[col] == "ok"

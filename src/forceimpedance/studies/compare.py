@@ -26,6 +26,7 @@ from forceimpedance.errors import ParameterError, SimulationError, StabilityWarn
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
 from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.onedof.surface import ElasticSurface
+from forceimpedance.sim.contact_status import contact_status
 from forceimpedance.sim.onedof import simulate_1dof
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.reference import Waypoints
@@ -285,7 +286,8 @@ def run_case(case: Case, controller: str) -> dict:
     -------
     dict
         ``case``, ``plant``, ``controller``, ``status`` (``"ok"`` or the reason), the
-        :data:`METRICS` (:func:`~forceimpedance.studies.metrics.contact_metrics`) and
+        :data:`METRICS` (:func:`~forceimpedance.studies.metrics.contact_metrics`),
+        ``contact_status`` (:func:`~forceimpedance.sim.contact_status.contact_status`) and
         ``_trace`` (``(t, fe, fd)`` for the plots, None when the run stopped).
 
     Raises
@@ -300,11 +302,13 @@ def run_case(case: Case, controller: str) -> dict:
     except SimulationError as exc:
         row["status"] = str(exc).split(": ", 1)[-1]
         row.update(dict.fromkeys(METRICS))
+        row["contact_status"] = None
         row["_trace"] = None
         return row
     row["status"] = "ok"
     row.update(contact_metrics(t, fe, fd, x, xd, case.data.get("steady"), case.data.get("free"),
                                drift))  # fmt: skip
+    row["contact_status"] = contact_status(t, fe, fd).status
     row["_trace"] = (t, fe, fd)
     return row
 
@@ -380,7 +384,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
     ParameterError
         If a metric is not finite.
     """
-    cols = ["case", "plant", "controller", "status", *METRICS]
+    cols = ["case", "plant", "controller", "status", "contact_status", *METRICS]
     tmp = path.with_suffix(".csv.part")
     with open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
@@ -437,7 +441,9 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         "steady f = mean force in the steady window; chatter = RMS of the force about its "
         "20 ms mean there; beyond xd = largest overshoot of the position reference while in "
         "contact; drift = largest tangential error (RCID); free err = tracking error in the "
-        "free-space window after contact. Empty: undefined (no contact, no window).",
+        "free-space window after contact. Empty: undefined (no contact, no window). A status "
+        "in brackets is the run's contact status when it is not ok "
+        "(`forceimpedance.sim.contact_status`: chatter, limit_cycle, diverging).",
         "",
         "Controllers: " + "; ".join(f"`{k}`: {v[1]}" for k, v in CONTROLLERS.items()) + ".",
         "",
@@ -456,6 +462,9 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         lines.append("|---|---|" + "---|" * len(MD_COLUMNS))
         for r in by_case[c.name]:
             cells = [_fmt(r.get(k)) or "-" for k, _ in MD_COLUMNS]
-            lines.append(f"| {r['controller']} | {r['status']} | " + " | ".join(cells) + " |")
+            status = r["status"]
+            if r.get("contact_status") not in (None, "ok"):
+                status += f" ({r['contact_status']})"  # the run's contact status, if not ok
+            lines.append(f"| {r['controller']} | {status} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
