@@ -139,10 +139,11 @@ def test_kf_boundary_with_the_force_at_its_limit():
     """Force capped at 20 N (the limited integrator active; Bf 3e4, servo 150 rad/s): the
     model puts the KF boundary at 103 1/s, a mode at 80 Hz. KF = 80 (stable side): the
     simulated response to a 2 N step of the limit is the model's within 1 % rms
-    (measured 0.05 %), ringing at the model's 74 Hz. KF = 130 (unstable side): the
-    simulation's force oscillates until the contact opens, near the model's 84 Hz (the
-    limit cycle, with the contact opening, runs at 72.5 Hz: 15 % tolerance); the
-    shipped KF = 40 is on the stable side with a gain margin of 2.2."""
+    (measured 0.05 %), ringing at the model's 74 Hz. KF = 112 (unstable side, 9 % past
+    the boundary): the simulation's force oscillates until the contact opens, near the
+    model's 81.4 Hz (the limit cycle, with the contact opening each period, runs at
+    77.5 Hz: 10 % tolerance, the FFT's lines are 2.5 Hz apart); the shipped KF = 40 is on
+    the stable side with a gain margin of 2.2."""
     base = model(press((_bf(3e4),), True)[0], True)
     st = ap.position_stability(contact(20.0), base)
     ((kf_b, f_b),) = st.kf_boundaries
@@ -156,10 +157,10 @@ def test_kf_boundary_with_the_force_at_its_limit():
     spec = np.abs(np.fft.rfft(sim - sim.mean(), 4096))
     f_sim = np.fft.rfftfreq(4096, run.rates.controller_dt)[np.argmax(spec)]
     assert f_sim == pytest.approx(st80.mode_hz, rel=0.05)  # 74.4 Hz by a fit
-    run, r = press((_bf(3e4), "gains.KF=130.0"), True)
-    st130 = ap.position_stability(contact(20.0), model(run, True))
-    assert not st130.stable and contact_opens(r)
-    assert main_frequency(r) == pytest.approx(st130.mode_hz, rel=0.15)
+    run, r = press((_bf(3e4), "gains.KF=112.0"), True)
+    st112 = ap.position_stability(contact(20.0), model(run, True))
+    assert not st112.stable and contact_opens(r)
+    assert main_frequency(r) == pytest.approx(st112.mode_hz, rel=0.10)
     assert not contact_opens(press((_bf(3e4), "gains.KF=80.0"), True)[1])
 
 
@@ -188,15 +189,16 @@ def test_bf_boundary_with_a_fast_servo():
 @pytest.mark.slow
 @pytest.mark.parametrize(("extra", "capped", "stable"), [
     ((_bf(3e4), "gains.KF=95.0"), True, True),
-    ((_bf(3e4), "gains.KF=112.0"), True, False),
+    ((_bf(3e4), "gains.KF=130.0"), True, False),
     ((_bf(1.05e4), W600), False, True),
     ((_bf(9e3), W600), False, False),
 ])  # fmt: skip
 def test_boundaries_near(extra, capped, stable):
-    """Within 10 % of each boundary, on either side: the model's verdict is the
-    simulation's; on the stable side the step response is the model's within 2 % rms
-    (measured 0.25 and 0.41 %) and the fitted decay rate of the least-damped mode is the
-    model's (-17 and -2 1/s)."""
+    """Near each boundary (KF 95 and 130 about 103; Bf 1.05e4 and 9e3 about 9.8e3): the
+    model's verdict is the simulation's; on the stable side the step response is the
+    model's within 2 % rms (measured 0.25 and 0.41 %; the fitted modes are the model's,
+    -17 and -2 1/s, benchmarks/arm_position_validation.py); on the unstable side the
+    contact opens."""
     run, r = press(extra, capped)
     lin = contact(20.0 if capped else 49.5)
     st = ap.position_stability(lin, model(run, capped))

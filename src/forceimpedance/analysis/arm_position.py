@@ -1,20 +1,24 @@
 """Stability of the arm's position interface: the contact loop through the joint servo.
 
 With a position interface the controller's compliant reference ``x_ref = xd + x_delta + u``
-(Fig. 2) is what the robot tracks. Along the normal, in contact (the force loop's slow
-integrator left out, it acts below 1 rad/s), the loop is
+(Fig. 2) is what the robot tracks. Along the normal, in contact, ``fe -> x_delta = -fe /
+(Mf s^2 + Bf s + Kf)`` (and, with the force at its limit, ``u = (KF / Kf) (fd - fe) / s``)
+``-> servo -> tip depth x -> contact -> F/T filter -> fe``.
 
-``fe -> x_delta = -fe / (Mf s^2 + Bf s + Kf) -> servo G(s) -> x -> Ke x -> filter F(s),
-delay e^{-s tau} -> fe``
+Two models:
 
-with the servo of :mod:`forceimpedance.sim.arm`, computed-torque PID whose task-space
-transfer is ``G = (2 zeta wn s^2 + wn^2 s + ki) / (s^3 + 2 zeta wn s^2 + wn^2 s + ki)``,
-``ki = servo_integral wn^3``, the F/T low-pass ``1 / (1 + s / (2 pi fc))`` and a delay
-``tau`` for sampling: half the controller period (its zero-order hold), one inner period
-(the F/T reading of the previous step) and half an inner period (the servo's hold).
-The loop gain at DC is ``Ke / Kf`` (11 with the paper's gains on a 2e6 N/m surface), so
-the contact admittance's phase at the crossover (about 100 rad/s) decides: with the
-paper's ``Bf = 1.2e4 N s/m`` it is -147 deg and every servo lag eats the 33 deg left.
+* :func:`position_loop`, :func:`position_loop_margins`: the idealised continuous loop, a
+  rigid servo ``x = G(s) x_ref`` (computed-torque PID, ``G = (2 zeta wn s^2 + wn^2 s + ki)
+  / (s^3 + 2 zeta wn s^2 + wn^2 s + ki)``), a spring ``fe = Ke x``, the low-pass and a Pade
+  delay. Against the simulation it is wrong (docs/arm.md, "Position interface: the model
+  against the simulation"): it ignores that the contact force deflects the servoed arm and
+  that MuJoCo's soft contact has its own inertia, and it leaves out the force limit's loop.
+* :func:`sampled_position_loop`, :func:`position_stability`,
+  :func:`position_interface_stability`: the loop as :mod:`forceimpedance.sim.arm` runs it,
+  linear, with MuJoCo's contact linearised from the model (:func:`linearise_contact`), the
+  arm's effective mass, the servo's and the controller's holds, MuJoCo's time step and the
+  F/T sample's age; its step responses are the simulation's within 0.5 % rms and its
+  stability boundaries (Bf, KF) the simulation's (``tests/test_arm_position.py``).
 """
 
 from __future__ import annotations
@@ -58,8 +62,8 @@ class PositionLoopMargins:
 def position_loop(ke: float, mf: float, bf: float, kf: float, servo_bandwidth: float,
                   servo_damping: float, servo_integral: float, filter_hz: float,
                   delay: float):  # fmt: skip
-    """The open contact loop of the position interface (module docstring), a
-    python-control transfer function with a 3rd-order Pade delay.
+    """The idealised open contact loop of the position interface (module docstring: not
+    the simulation's loop), a python-control transfer function with a 3rd-order Pade delay.
 
     Parameters
     ----------
@@ -97,7 +101,9 @@ def position_loop(ke: float, mf: float, bf: float, kf: float, servo_bandwidth: f
 
 def position_loop_margins(ke: float, contact, arm, controller_dt: float,
                           inner_dt: float) -> PositionLoopMargins:  # fmt: skip
-    """Margins of the normal axis's position-interface loop for a run's settings.
+    """Margins of the idealised loop (:func:`position_loop`) for a run's settings, with a
+    delay of half a controller period and 1.5 inner periods. Superseded by
+    :func:`position_interface_stability`, which is checked against the simulation.
 
     Parameters
     ----------
@@ -654,11 +660,12 @@ def position_stability(lin: ContactLinearisation, st: LoopSettings) -> PositionS
     )
 
 
-def position_interface_stability(run, force: float | None = None,
-                                 capped: bool = False) -> PositionStability:  # fmt: skip
+def position_interface_stability(run, force: float | None = None, capped: bool = False,
+                                 dx: float = 0.0) -> PositionStability:  # fmt: skip
     """:func:`position_stability` for an arm run's settings, MuJoCo's contact linearised
-    at a press of ``force`` on the flat surface at task x = 0 (the guidance ``fic
-    stability`` gives for the other plants).
+    at a press of ``force`` on the flat surface at task x = ``dx`` (the guidance ``fic
+    stability`` gives for the other plants). The arm's effective mass along the normal
+    changes along the path (35 kg at x = 0, 16 kg at 150 mm): check the ends of a path.
 
     Parameters
     ----------
@@ -670,6 +677,8 @@ def position_interface_stability(run, force: float | None = None,
     capped : bool
         Analyse the force-limited regime (limited integrator active) instead of the
         impedance regime.
+    dx : float
+        Task-frame x of the operating point [m].
 
     Returns
     -------
@@ -685,6 +694,6 @@ def position_interface_stability(run, force: float | None = None,
         raise ParameterError(f"force must be finite and > 0, got {force!r}")
     flat = dataclasses.replace(run.surface, hump_height=0.0, incline=0.0, z0=0.0)
     amod = am_.build_arm(run.arm, flat, run.rates.plant_dt)
-    lin = linearise_contact(amod, force / run.surface.stiffness)
+    lin = linearise_contact(amod, force / run.surface.stiffness, dx)
     return position_stability(lin, loop_settings(run.contact, run.KF, run.arm, run.rates,
                                                  capped))  # fmt: skip
