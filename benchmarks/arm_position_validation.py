@@ -157,11 +157,35 @@ CASES = [
         True,
         FD_STEP,
     ),
+    (
+        "capped, KF 80, surface_damping 10",
+        (_bf(3e4), "gains.KF=80.0", "arm.surface_damping=10.0"),
+        True,
+        FD_STEP,
+    ),
+    (
+        "capped, KF 80, surface_damping 160",
+        (_bf(3e4), "gains.KF=80.0", "arm.surface_damping=160.0"),
+        True,
+        FD_STEP,
+    ),
+    (
+        "capped, KF 80, filter 100 Hz",
+        (_bf(3e4), "gains.KF=80.0", "arm.ft_filter_hz=100.0"),
+        True,
+        FD_STEP,
+    ),
     ("impedance, Bf 3e4, wn 600", (_bf(3e4), W600), False, 2e-6),
     ("impedance, Bf 1.2e4, wn 600", (_bf(1.2e4), W600), False, 2e-6),
     ("impedance, Bf 1.05e4, wn 600", (_bf(1.05e4), W600), False, 2e-6),
     ("impedance, Bf 9e3, wn 600", (_bf(9e3), W600), False, 2e-6),
     ("impedance, Bf 6e3, wn 600", (_bf(6e3), W600), False, 2e-6),
+    (
+        "impedance, Bf 1.2e4, wn 600, filter 100 Hz",
+        (_bf(1.2e4), W600, "arm.ft_filter_hz=100.0"),
+        False,
+        2e-6,
+    ),
 ]
 
 if __name__ == "__main__":
