@@ -137,9 +137,14 @@ def test_fault_bits_from_the_sensor_chain():
     assert np.any(bits[(r.t >= 1.2) & (r.t < 1.21)] & F_STALE)
     assert np.any(bits[(r.t >= 1.4) & (r.t < 1.41)] & F_INVALID)
     assert not np.any(bits[r.t < 1.19])
-    small = dataclasses.replace(faulty, faults=(), arm=dataclasses.replace(run.arm, ft_range=30.0))
+    # a 30 N range above fd = 25 N (a range below fd is refused: it could not show the
+    # limit being passed); the impact of the press overshoots it (about 60 N)
+    capped, _ = short("torque", 25.0)
+    small = dataclasses.replace(capped, arm=dataclasses.replace(capped.arm, ft_range=30.0))
     r = simulate(small)
-    assert np.any(r.fault_z.astype(int)[r.t > 1.2] & F_FORCE_SAT)
+    assert np.any(r.fault_z.astype(int) & F_FORCE_SAT)
+    with pytest.raises(ParameterError, match=r"arm.ft_range \(30 N\) must exceed the largest fd"):
+        simulate(dataclasses.replace(run, arm=dataclasses.replace(run.arm, ft_range=30.0)))
 
 
 def test_torque_inner_loop_bandwidth_like_the_rcid():
@@ -162,6 +167,13 @@ def test_arm_options_are_checked():
         load("case1").with_overrides(["arm.tool_mass=2.0"])
     with pytest.raises(ParameterError, match="surface.edge_x"):
         simulate(load("arm_case1").with_overrides(["surface.edge_x=0.1"]).build())
+    # values beyond the Jaco's reach and payload used to end in ZeroDivisionError,
+    # LinAlgError or a 45 GiB allocation; now one line naming the key
+    for assignment in ("arm.tool_length=10", "arm.origin_z=1e3", "arm.tool_com=1e9",
+                       "arm.tool_mass=1e30", "arm.ident_samples=1000000000"):  # fmt: skip
+        key = assignment.split("=")[0]
+        with pytest.raises(ParameterError, match=rf"{key} must be at most .* \(the Jaco's"):
+            load("arm_case2").with_overrides([assignment])
 
 
 def test_fic_run_on_the_arm(tmp_path, capsys):

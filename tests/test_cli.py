@@ -386,7 +386,7 @@ SWEEP_SPEC = 'scenario = "case2"\n[parameters]\n"seed" = [1]\n'
         (["run", "case1", "--set", "task.fd_torque=-1", "--out", "OUT"],
          "task.fd_torque must be >= 0, got -1.0"),
         (["run", "case1", "--set", 'metrics.kind="bogus"', "--out", "OUT"],
-         "metrics.kind must be one of case1, case2, got 'bogus'"),
+         "metrics.kind must be one of case1, case2, generic, got 'bogus'"),
         (["run", "case2", "--set", "metrics.force_phase=[6.0, 5.0]", "--out", "OUT"],
          "metrics.force_phase must be [t0, t1] in s with t0 < t1"),
     ],
@@ -508,3 +508,22 @@ def test_design_proposes_contact_dynamics_or_says_none_exists(capsys):
                  "--points", "13"]) == 3  # fmt: skip
     text = capsys.readouterr().out
     assert "no choice exists at these rates" in text and "2 kHz RCID inner loop" in text
+
+
+def test_an_internal_error_is_one_line_exit_70(monkeypatch, capsys):
+    # a bug in a command (here: one planted) is one line and exit 70, never a traceback;
+    # -v adds the traceback for the report
+    from forceimpedance.cli import simulate
+
+    def planted(args):
+        raise ZeroDivisionError("planted")
+
+    monkeypatch.setattr(simulate, "cmd_scenarios", planted)
+    assert main(["scenarios"]) == 70
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [
+        "fic: internal error: ZeroDivisionError: planted (a bug: please report the command; "
+        "-v shows the traceback)"
+    ]
+    assert main(["-v", "scenarios"]) == 70
+    assert "Traceback" in capsys.readouterr().err

@@ -227,6 +227,8 @@ def _stability(free, contact, Ke, params, controller_dt, inner_dt, axis):
     """``stable(KF) -> bool`` and the stability without the force loop."""
     params = params or RCIDParams()
     Ke = v.positive("Ke", Ke)
+    free.require_stiffness("the force-loop analysis", [axis])
+    contact.require_stiffness("the force-loop analysis", [axis])
     base, slope, g_unit = _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis)
 
     def radius(mat):

@@ -4,13 +4,15 @@ as one line, ``fic: error: ...``; warnings as ``fic: warning: ...``. Exit status
 1 the reader of the output went away (a closed pipe); 2 bad input (nothing was run); 3
 unstable contact (a gain beyond the sampled-loop bound with ``--strict``, a sustained force
 oscillation or growth found in the run, or a run stopped as diverged or out of the device's
-limits); 130 interrupted (Ctrl-C)."""
+limits); 70 an internal error (a bug: one line, the traceback with ``-v``); 130 interrupted
+(Ctrl-C)."""
 
 from __future__ import annotations
 
 import argparse
 import os
 import sys
+import traceback
 import warnings
 
 import matplotlib
@@ -19,10 +21,12 @@ from forceimpedance import __version__
 from forceimpedance.cli import analysis, simulate, studies
 from forceimpedance.cli._common import (
     EXIT_BAD_INPUT,
+    EXIT_INTERNAL,
     EXIT_INTERRUPTED,
     EXIT_PIPE,
     EXIT_UNSTABLE,
     add_verbosity,
+    verbosity,
 )
 from forceimpedance.errors import ForceImpedanceError, SimulationError, StabilityError
 
@@ -37,7 +41,8 @@ examples:
   fic sweep examples/sweep_kf.toml --out out/sweep_kf --workers 1   # KF into chatter
 
 exit status: 0 done; 1 output pipe closed; 2 bad input; 3 unstable contact (predicted with
---strict, detected in the run's force, or the run stopped as diverged); 130 interrupted.
+--strict, detected in the run's force, or the run stopped as diverged); 70 internal error
+(a bug; -v shows the traceback); 130 interrupted.
 """
 
 
@@ -102,6 +107,12 @@ def main(argv: list[str] | None = None) -> int:
     except (ForceImpedanceError, OSError) as exc:
         print(f"fic: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except Exception as exc:  # noqa: BLE001 - the last resort: never a bare traceback
+        if verbosity(args) > 0:
+            traceback.print_exc()
+        print(f"fic: internal error: {type(exc).__name__}: {exc} (a bug: please report the "
+              "command; -v shows the traceback)", file=sys.stderr)  # fmt: skip
+        return EXIT_INTERNAL
     finally:
         warnings.showwarning = previous
 

@@ -23,6 +23,7 @@ from forceimpedance.plotting.onedof import plot_1dof
 from forceimpedance.plotting.rcid import time_panels
 from forceimpedance.reports.reproduce import reproduce, run_case
 from forceimpedance.sim import Rates
+from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.studies import loader
 from forceimpedance.studies.bandwidth import measure_inner_loop
 from forceimpedance.studies.provenance import provenance
@@ -53,7 +54,12 @@ def cmd_demo(args) -> int:
     say(args, f"largest x - xd:             {(res.x - res.xd).max() * 1e3:.4f} mm")
     say(args, f"contact status:             {res.contact_status.status}")
     say(args, f"  {res.contact_status.describe()}", 1)
-    say(args, f"wrote {csv_path} and {png_path}")
+    demo = {k: getattr(args, k) for k in ("Ke", "fd", "KF", "alpha", "plant_dt", "inner_dt",
+                                          "controller_dt", "strict")}  # fmt: skip
+    prov = provenance([], extra={"demo": {**demo, "impedance": [free.M[0], free.B[0],
+                                                              free.K[0]]}})  # fmt: skip
+    (out / "demo_provenance.json").write_text(json.dumps(prov, indent=2, default=float))
+    say(args, f"wrote {csv_path}, {png_path} and demo_provenance.json")
     return status_code(res.contact_status)
 
 
@@ -75,7 +81,7 @@ def cmd_scenarios(args) -> int:
 
 def cmd_run(args) -> int:
     sc, run, res, metrics = run_case(args.scenario, args.set or (), args.strict)
-    if verbosity(args) > 0 and run.controller == "force_impedance":
+    if verbosity(args) > 0 and run.controller == "force_impedance" and isinstance(run, RCIDRun):
         say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
                   f"Ke = {run.surface.stiffness:g} N/m, {run.rates.controller_dt * 1e3:g} ms "
                   f"/ {run.rates.inner_dt * 1e3:g} ms")  # fmt: skip

@@ -165,6 +165,11 @@ class Controller:
         if isinstance(max_age, bool) or not isinstance(max_age, int) or max_age < 0:
             raise v.ParameterError(f"max_age must be an integer >= 0 (periods), got {max_age!r}")
         self.max_age = max_age
+        for name, imp in (("free", free), ("contact", contact)):
+            if not isinstance(imp, Impedance):
+                raise v.ParameterError(
+                    f"{name} must be an Impedance (M, B, K per axis), got {type(imp).__name__}"
+                )
         n = max(free.n_axes, contact.n_axes)
         self.free = free.broadcast(n)
         self.contact = contact.broadcast(n)

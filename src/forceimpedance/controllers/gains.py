@@ -150,7 +150,7 @@ class Impedance:
         """
         idx = range(self.n_axes) if axes is None else axes
         for i in idx:
-            if self.K[i] == 0.0:
+            if self.K[i if self.n_axes > 1 else 0] == 0.0:  # a one-axis set: every axis
                 raise v.ParameterError(
                     f"K{self.name}[{i}] = 0 (no stiffness) but {what} needs K{self.name} > 0 "
                     "there: a zero-stiffness axis is an admittance axis without force limit"

@@ -42,6 +42,7 @@ from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.surface import Surface
 from forceimpedance.sim.contact_status import warn_if_unstable
 from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
+from forceimpedance.sim.onedof import check_sensor_range
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.rcid import RCIDTask
 from forceimpedance.sim.result import SimulationResult
@@ -268,6 +269,7 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
         raise ParameterError("fault kind position_nan is not available on the arm (joint "
                              "encoders); use force_nan, force_inf or force_dropout")  # fmt: skip
 
+    check_sensor_range(arm.ft_range, fd_all[:, 2], "arm.ft_range")
     amod = am_.build_arm(arm, run.surface, rates.plant_dt)
     m = amod.model
     data = mj.MjData(m)

@@ -193,7 +193,10 @@ def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
     times = loader.number_list(f"task.{key}_times", times)
     values = loader.number_list(f"task.{key}", values)
     rates = None if rates is None else loader.number_list(f"task.{key}_rates", rates)
-    return Waypoints(tuple(times), tuple(values), None if rates is None else tuple(rates))
+    try:
+        return Waypoints(tuple(times), tuple(values), None if rates is None else tuple(rates))
+    except ParameterError as exc:  # name the keys: task.fd_times / task.fd / task.fd_rates
+        raise ParameterError(f"task.{key}_times, task.{key}, task.{key}_rates: {exc}") from None
 
 
 def _gains(d: dict):
@@ -271,7 +274,7 @@ def _build_rcid(d: dict) -> RCIDRun:
     )
 
 
-METRIC_KINDS = ("case1", "case2")  # no kind: the generic metrics
+METRIC_KINDS = ("case1", "case2", "generic")  # no kind, or "generic": the generic metrics
 
 
 def _check_metrics(spec: dict) -> None:

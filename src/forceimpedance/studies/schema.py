@@ -293,7 +293,8 @@ SCENARIO_METRICS = Table(
     (
         Key("kind", "string", "-", Derived("the generic metrics"),
             "`case1` or `case2`: the metrics of the paper's case (and its acceptance "
-            "checks)."),
+            "checks); `generic`: impact peak, largest force and tracking error (for a "
+            "shortened or modified run: `--set metrics.kind=generic`)."),
         Key("force_phase", "list of 2 float", "s", Derived("none"),
             "[t0, t1], t0 < t1: the force-controlled phase of the RMS force error."),
     ),

@@ -169,6 +169,8 @@ def check_rcid(run: RCIDRun, strict: bool = False, stacklevel: int = 2) -> bool:
     if run.controller != "force_impedance":
         return True
     kf = ForceLoop(run.KF, run.alpha).broadcast(6).KF[RCID_NORMAL_AXIS]
+    if kf == 0.0:
+        return True  # no force loop on the normal axis: nothing to bound
     at = (f"RCID axis model: controller {run.rates.controller_dt * 1e3:g} ms, inner loop "
           f"{run.rates.inner_dt * 1e3:g} ms")  # fmt: skip
     text = _problem(float(kf), rcid_bound(run), "the normal axis (z)", run.surface.stiffness, at)

@@ -235,6 +235,11 @@ def build_arm(arm: ArmParams, geometry, timestep: float) -> ArmModel:
     flat = _flat(geometry)
     trial = _assemble(arm, flat, (-k0, -arm.surface_damping), solimp, timestep)
     k_real, _ = press(trial, 20.0)
+    if not (math.isfinite(k_real) and k_real > 0.0):
+        raise ParameterError(
+            f"the tool does not press on the surface at rest (calibration stiffness "
+            f"{k_real!r} N/m): check arm.origin_x, arm.origin_z and arm.tool_length"
+        )
     k = k0 * geometry.stiffness / k_real
     return _assemble(arm, geometry, (-k, -arm.surface_damping), solimp, timestep)
 

@@ -118,6 +118,18 @@ class ArmParams:
             val = getattr(self, name)
             if isinstance(val, bool) or not isinstance(val, int) or val < low:
                 raise ParameterError(f"arm.{name} must be an integer >= {low}, got {val!r}")
+        # the Jaco's reach and payload (a few kg within ~0.9 m): beyond these the model has
+        # no meaning and the identification's least squares turn singular
+        for name, high in (("tool_mass", 10.0), ("tool_length", 0.5), ("tool_com", 0.5),
+                           ("tool_com_lateral", 0.5), ("origin_x", 0.8), ("origin_z", 0.8),
+                           ("ident_poses", 64), ("ident_samples", 10_000)):  # fmt: skip
+            val = getattr(self, name)
+            if abs(val) > high:
+                unit = "" if name.startswith("ident") else (" kg" if "mass" in name else " m")
+                raise ParameterError(
+                    f"arm.{name} must be at most {high:g}{unit} in magnitude (the Jaco's "
+                    f"reach and payload), got {val!r}"
+                )
         if self.tip_radius >= self.tool_length:
             raise ParameterError(
                 f"arm.tip_radius ({self.tip_radius!r} m) must be below arm.tool_length "
