@@ -105,7 +105,7 @@ def load_controller(path: str | Path) -> Controller:
     >>> ctrl.free.B, ctrl.force_loop.KF
     (array([12000.]), array([40.]))
     """
-    data, label = loader.read(path, "controller file")
+    data, label = loader.read(path, "controller")
     top = {k: v for k, v in data.items() if not isinstance(v, dict)}
     sections = {k: v for k, v in data.items() if isinstance(v, dict)}
     loader.check_keys(top, schema.CONTROLLER_TOP.names(), label)
