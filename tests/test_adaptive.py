@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from scipy.linalg import expm
 
 import forceimpedance as fi
-from forceimpedance.analysis.discrete import discrete_loop
+from forceimpedance.analysis.adaptive import bandwidth_margin
+from forceimpedance.analysis.discrete import kf_max_discrete
 from forceimpedance.controllers import (
     CONTROLLERS,
     AdaptiveForceImpedanceController,
@@ -69,14 +70,15 @@ def test_kernel_zoh_equals_scipy_expm(m, b, kk, t):
 
 
 def test_frozen_estimate_is_the_structured_law_with_the_scheduled_gains(rng):
-    """With the estimate pinned (ke_min ~ ke_max = Ke) and no feed-forward, a step of the
+    """With the estimate pinned (ke_min ~ ke_max = Ke) and no feed-forwards, a step of the
     adaptive law is the paper's Fig. 4 law with KF = lam (1 + Kf/Ke), lam = bandwidth /
     (1 + Ke/slow_from), and Bf scaled by sqrt(Ke/damping_from): what docs/stability.md's
     frozen-loop analysis (analysis.discrete) assumes. Agreement 1e-9 relative (the two
     exponentials differ by rounding only)."""
     imp = _imp()
     for ke in (3e3, 2e6, 2e7):
-        a = StiffnessAdaptation(ke_min=ke, ke_max=ke * (1 + 1e-12), feedforward=False)
+        a = StiffnessAdaptation(ke_min=ke, ke_max=ke * (1 + 1e-12), feedforward=False,
+                                surface_ff=0.0)
         ad = AdaptiveForceImpedanceController(T, imp, adaptation=a)
         contact = fi.Impedance(200.0, a.damping(ke, 1.2e4), 1.8e5)
         ref = fi.ForceImpedanceController(T, imp, contact, KF=a.kf(ke, 1.8e5))
@@ -100,18 +102,58 @@ def test_frozen_estimate_is_the_structured_law_with_the_scheduled_gains(rng):
         assert s1.x_delta[0] == pytest.approx(s2.x_delta[0], rel=1e-9, abs=1e-15)
 
 
-@pytest.mark.parametrize("ke", [1e3, 1e5, 1e6, 1e7, 2e7])
-def test_frozen_scheduled_loop_is_stable_with_margin(ke):
-    """The sampled loop (analysis.discrete: 500 Hz controller, 1 kHz ideal inner loop) at
-    the scheduled gains is stable for an exact estimate, and stays stable with the gains
-    the loop would get from an estimate 2x too stiff (the estimate's bias) and doubled
-    (gain margin 2)."""
+def test_frozen_loop_reader_agrees_with_the_structured_loop_analysis():
+    """analysis.adaptive reads the frozen adaptive law off the kernel and closes it around
+    the 1-dof model; without the surface feed-forward that loop is the Fig. 4 loop with
+    the scheduled gains, whose bound analysis.discrete computes independently (from the
+    structured form's maps): margin = kf_max_discrete / KF(Ke_hat), within the two
+    bisections' tolerances (1e-3 relative)."""
     imp = _imp()
-    a = StiffnessAdaptation()
-    for ke_hat in (ke, 2.0 * ke):
+    a = StiffnessAdaptation(surface_ff=0.0)
+    ctrl = AdaptiveForceImpedanceController(T, imp, adaptation=a)
+    for ke, ke_hat in ((1e3, 2e3), (1e5, 1e5), (2e6, 1e6), (1e7, 5e7)):
         contact = fi.Impedance(200.0, a.damping(ke_hat, 1.2e4), 1.8e5)
-        kf = a.kf(ke_hat, 1.8e5)
-        assert discrete_loop(imp, contact, 2.0 * kf, ke, 2e-3, 1e-3).is_stable(), (ke, ke_hat)
+        ref = kf_max_discrete(imp, contact, ke, 2e-3, 1e-3) / a.kf(ke_hat, 1.8e5)
+        assert bandwidth_margin(ctrl.params, ke, ke_hat) == pytest.approx(ref, rel=2e-3)
+
+
+RATIOS = (0.5, 1.0, 2.0, 10.0)  # estimate / truth, and the prior ke_max beside them
+
+
+def _margins(ctrl, ke, plant, inner_dt=1e-3):
+    a = ctrl.adaptation
+    hats = [min(max(r * ke, a.ke_min), a.ke_max) for r in RATIOS] + [a.ke_max]
+    return [bandwidth_margin(ctrl.params, ke, h, plant, 2e-3, inner_dt) for h in hats]
+
+
+@pytest.mark.parametrize("ke", [1e3, 1e4, 1e5, 1e6, 2e6, 5e6, 1e7])
+def test_frozen_scheduled_loop_is_stable_with_margin_on_the_1dof_model(ke):
+    """The default schedule with the surface feed-forward, frozen at estimates from half to
+    ten times the truth and at the prior: the 1-dof sampled loop (500 Hz, 1 kHz ideal inner
+    loop) keeps a bandwidth margin of at least 1.5 (measured minimum 1.76, at 1e6 N/m with a
+    tenfold overestimate; 2.2 wherever the estimate is within a factor 2)."""
+    m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "1dof")
+    assert min(m) >= 1.5, m
+    assert min(m[:3]) >= 2.0, m
+
+
+@pytest.mark.parametrize("ke", [1e5, 1e6, 2e6, 5e6, 1e7, 3e7])
+def test_frozen_scheduled_loop_is_stable_with_margin_on_the_rcid_model(ke):
+    """The same on the RCID axis model at its rates (500 Hz controller, 1 kHz inner loop)
+    outside the band where no gain is stable: margin >= 2.5 (measured minimum 2.99 at 1e5
+    N/m)."""
+    m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "rcid")
+    assert min(m) >= 2.5, m
+
+
+def test_rcid_2e7_has_no_stable_gain_at_1khz_and_margin_at_2khz():
+    """At 2e7 N/m the RCID's bare contact mode meets its 1 kHz inner loop's Nyquist
+    frequency (docs/stability.md section 5): the frozen adaptive loop is unstable for any
+    bandwidth and any estimate (margin 0), so no schedule can hold the cap there at the
+    paper's rates; with a 2 kHz inner loop the margin is >= 3 (measured 5.9)."""
+    ctrl = AdaptiveForceImpedanceController(T, _imp())
+    assert _margins(ctrl, 2e7, "rcid") == [0.0] * 5
+    assert min(_margins(ctrl, 2e7, "rcid", 5e-4)) >= 3.0
 
 
 def _run_1dof(case_name, controller="force_impedance_adaptive"):
@@ -218,12 +260,15 @@ def _approach(t):
     return xd, (0.01 if xd < 2e-3 else 0.0)
 
 
-def _press(ke_of_t, gap_of_t, duration, seed, ref=_approach):
+def _press(ke_of_t, gap_of_t, duration, seed, ref=_approach, adaptation=None):
     """The 1-dof plant with an ideal inner loop, stepped here (exact double integrator under
     the held acceleration), a surface at ``gap_of_t(t)`` [m] of stiffness ``ke_of_t(t)``
     [N/m], the reference ``ref(t)``, 0.1 N force noise. Returns t, the true force and
-    whether every command was finite."""
-    ctrl = build_controller("force_impedance_adaptive", T, _imp())
+    whether every command was finite (and the controller)."""
+    if adaptation is None:
+        ctrl = build_controller("force_impedance_adaptive", T, _imp())
+    else:
+        ctrl = AdaptiveForceImpedanceController(T, _imp(), adaptation=adaptation)
     noise = np.random.default_rng(seed).normal(0.0, 0.1, int(duration / T) + 1)
     x, v = -2e-3, 0.0
     n = int(duration / T)
@@ -239,7 +284,7 @@ def _press(ke_of_t, gap_of_t, duration, seed, ref=_approach):
         finite &= math.isfinite(a)
         x, v = x + v * T + 0.5 * a * T * T, v + a * T
         ts[i], fs[i] = t, f
-    return ts, fs, finite
+    return ts, fs, finite, ctrl
 
 
 def _late(t, f, events):
@@ -264,7 +309,7 @@ _FEW = max(3, settings.default.max_examples // 10)
 @given(lk=_log_ke, seed=st.integers(0, 2**16))
 def test_cap_and_finite_commands_over_random_stiffness(lk, seed):
     ke = 10.0**lk
-    t, f, finite = _press(lambda _t: ke, lambda _t: 0.0, 2.0, seed)
+    t, f, finite, _ = _press(lambda _t: ke, lambda _t: 0.0, 2.0, seed)
     assert finite
     assert f[_late(t, f, [])].max(initial=0.0) <= 1.05 * FD + 1.0
 
@@ -303,7 +348,7 @@ def test_cap_under_stiffness_steps_and_ramps(lk, factor, ramp, t_change, seed):
             return ke1
         return ke0 * (ke1 / ke0) ** ((t - t_change) / ramp)
 
-    t, f, finite = _press(ke_of_t, lambda _t: 0.0, t_change + ramp + 1.0, seed)
+    t, f, finite, _ = _press(ke_of_t, lambda _t: 0.0, t_change + ramp + 1.0, seed)
     assert finite
     late = _late(t, f, [])
     if ramp == 0.0:
@@ -340,7 +385,7 @@ def test_cap_through_contact_loss_and_recontact(lk, lk2, t_loss, gap, seed):
     def gap_of_t(t):
         return 0.01 if t_loss <= t < t_back else 0.0
 
-    t, f, finite = _press(lambda s: ke1 if s >= t_back else ke0, gap_of_t, t_again + 1.5, seed,
+    t, f, finite, _ = _press(lambda s: ke1 if s >= t_back else ke0, gap_of_t, t_again + 1.5, seed,
                           ref)  # fmt: skip
     assert finite
     assert f[_late(t, f, [])].max(initial=0.0) <= 1.05 * FD + 1.0
@@ -398,6 +443,60 @@ def test_steady_force_within_1pct_while_the_reference_presses_in(lk, speed, seed
     def ref(t):
         return -1e-3 + speed * t, speed
 
-    t, f, finite = _press(lambda _t: ke, lambda _t: 0.0, duration, seed, ref)
+    t, f, finite, _ = _press(lambda _t: ke, lambda _t: 0.0, duration, seed, ref)
     assert finite
     assert f[t >= duration - 0.3].mean() == pytest.approx(FD, rel=0.01)
+
+
+def test_surface_moving_toward_the_tool_leaves_no_force_error():
+    """A capped contact (1e6 N/m, reference 2 mm deep, fd = 50 N) whose surface then moves
+    toward the tool at 1 mm/s for 2 s. Without the surface feed-forward the integrator
+    lags the ramp by the analysis's ``v_s T / gi`` (gi the scheduled gain per period at the
+    final estimate: 7.04 N measured, 7.04 N predicted; 2 % allowed for the noise's mean and
+    the estimate's drift); with it the active integrator follows the
+    estimated surface and the mean force over the last second is fd within 1 % (the
+    force being steady, ``x - fe / Ke_hat`` moves with the surface whatever the
+    estimate's error)."""
+    v_s = 1e-3
+
+    def gap(t):
+        return -v_s * (t - 1.0) if t > 1.0 else 0.0
+
+    window = slice(int(2.0 / T), int(3.0 / T))
+    off = StiffnessAdaptation(surface_ff=0.0)
+    t, f, finite, ctrl = _press(lambda _t: 1e6, gap, 3.0, 7, adaptation=off)
+    assert finite
+    p = ctrl.params[0]
+    ke_hat = float(ctrl.state_array["ke_hat"][0])
+    lam = p["lam"] / (1.0 + ke_hat / p["ke_slow"])
+    gi = T * lam * (1.0 / ke_hat + 1.0 / p["Kf"])
+    assert f[window].mean() - FD == pytest.approx(v_s * T / gi, rel=0.02)
+    t, f, finite, _ = _press(lambda _t: 1e6, gap, 3.0, 7)
+    assert finite
+    assert f[window].mean() == pytest.approx(FD, rel=0.01)
+
+
+def test_surface_feedforward_options_checked():
+    with pytest.raises(ParameterError, match=r"surface_ff must be in \[0, 1\]"):
+        StiffnessAdaptation(surface_ff=1.5)
+    with pytest.raises(ParameterError, match="surface_ff must be >= 0"):
+        StiffnessAdaptation(surface_ff=-0.1)
+    with pytest.raises(ParameterError, match="ff_after must be > 0"):
+        StiffnessAdaptation(ff_after=0.0)
+
+
+def test_rcid_cases_meet_the_cap_with_the_one_configuration():
+    """The contact suite's RCID cases with the defaults (one configuration): case 1's hump
+    force max <= 1.05 fd (measured 104.95 N; the paper's law 107.5 N) and no time over
+    1.05 fd + 1 N after 0.2 s of contact at 2e6 and 1e5 N/m; at 1e6 N/m at most 0.05 s
+    (measured 0.022 s; the paper's law 0.134 s): the transition onto the cap, where the
+    force rises at Ks v_s before the integrator is active, is what is left."""
+    cases = {c.name: c for c in load_suite()}
+    r1 = run_case(cases["rcid_case1"], "force_impedance_adaptive")
+    assert r1["status"] == "ok"
+    assert r1["force_max_N"] <= 1.05 * 100.0
+    assert r1["cap_violation_after_s"] == 0.0
+    assert run_case(cases["rcid_stiffness_1e5"], "force_impedance_adaptive")[
+        "cap_violation_after_s"] == 0.0  # fmt: skip
+    assert run_case(cases["rcid_stiffness_1e6"], "force_impedance_adaptive")[
+        "cap_violation_after_s"] <= 0.05  # fmt: skip

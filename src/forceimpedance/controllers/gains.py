@@ -419,7 +419,9 @@ class StiffnessAdaptation:
     damping_from : float
         Stiffness [N/m] above which the contact damping grows, > 0.
     slow_from : float
-        Stiffness [N/m] at which the force-loop bandwidth is halved, > 0.
+        Stiffness [N/m] at which the force-loop bandwidth is halved, > 0 (default 1e7:
+        with the surface feed-forward the frozen loop keeps a bandwidth margin >= 1.76 on
+        the 1-dof model and >= 2.99 on the RCID axis model, ``docs/stability.md`` section 6).
     tau_hp : float
         Time constant of the high-pass filter on position and force [s], > 0.
     tau_up, tau_down : float
@@ -435,6 +437,16 @@ class StiffnessAdaptation:
     feedforward : bool
         Feed the reference's velocity into the active limited integrators (exact cap
         under a reference that keeps pressing in).
+    surface_ff : float
+        Weight in [0, 1] of the surface's estimated motion fed into the active limited
+        integrators (default 1): each period an active integrator also moves by
+        ``surface_ff`` times the change of ``x - fe / Ke_hat`` (the surface's position by
+        the estimate), so that a surface moving toward the tool (a hump) or away from it
+        leaves no force error; off while ``Ke_hat >= ke_max / 2`` (no evidence yet) and in
+        the first ``ff_after`` of a contact. 0: the previous law.
+    ff_after : float
+        Time in contact [s] after which the surface feed-forward ramps in, linearly over
+        as long again, > 0 (default 0.2 s: the estimate has left its prior by then).
 
     Raises
     ------
@@ -453,7 +465,7 @@ class StiffnessAdaptation:
     ke_min: float = 1e2
     ke_max: float = 5e7
     damping_from: float = 1e6
-    slow_from: float = 5e6
+    slow_from: float = 1e7
     tau_hp: float = 0.05
     tau_up: float = 0.01
     tau_down: float = 0.05
@@ -461,10 +473,12 @@ class StiffnessAdaptation:
     f_gate: float = 1.0
     x_gate: float = 0.0
     feedforward: bool = True
+    surface_ff: float = 1.0
+    ff_after: float = 0.2
 
     def __post_init__(self):
         for name in ("bandwidth", "ke_min", "ke_max", "damping_from", "slow_from", "tau_hp",
-                     "tau_up", "tau_down", "f_contact"):  # fmt: skip
+                     "tau_up", "tau_down", "f_contact", "ff_after"):  # fmt: skip
             object.__setattr__(self, name, v.positive(name, getattr(self, name)))
         for name in ("f_gate", "x_gate"):
             object.__setattr__(self, name, v.nonnegative(name, getattr(self, name)))
@@ -472,6 +486,10 @@ class StiffnessAdaptation:
             raise v.ParameterError(
                 f"ke_min must be < ke_max, got ke_min={self.ke_min!r}, ke_max={self.ke_max!r}"
             )
+        sff = v.nonnegative("surface_ff", self.surface_ff)
+        if sff > 1.0:
+            raise v.ParameterError(f"surface_ff must be in [0, 1], got {self.surface_ff!r}")
+        object.__setattr__(self, "surface_ff", sff)
         if not isinstance(self.feedforward, bool):
             raise v.ParameterError(f"feedforward must be True or False, got {self.feedforward!r}")
 

@@ -197,7 +197,9 @@ class AdaptiveForceImpedanceController(Controller):
     stiffness known exactly the force error decays at ``bandwidth`` on every surface; the
     estimate is biased toward stiffer (slower gains) and returns to ``ke_max`` out of
     contact. With ``feedforward`` an active integrator also follows the reference's
-    velocity, so a reference that keeps pressing in leaves no excess over ``fd``. Below
+    velocity, so a reference that keeps pressing in leaves no excess over ``fd``, and
+    with ``surface_ff`` the surface's estimated motion ``x - fe / Ke_hat``, so a surface
+    that rises under the tool (a hump) leaves none either. Below
     the limit, in free space and at rest the controller is the paper's (Fig. 3's static
     relation; no mode switch). See ``docs/controllers.md`` and ``docs/stability.md``.
 
@@ -257,7 +259,8 @@ class AdaptiveForceImpedanceController(Controller):
             "ke_damp": a.damping_from, "ke_slow": a.slow_from, "hp": -math.expm1(-t / a.tau_hp),
             "rate_up": -math.expm1(-t / a.tau_up), "rate_down": -math.expm1(-t / a.tau_down),
             "f_contact": a.f_contact, "f_gate": a.f_gate, "x_gate": a.x_gate,
-            "feedforward": 1.0 if a.feedforward else 0.0,
+            "feedforward": 1.0 if a.feedforward else 0.0, "surface_ff": a.surface_ff,
+            "ff_after": a.ff_after,
         }  # fmt: skip
         # KF in the record is the gain at the prior (ke_max); the kernel schedules its own
         n = max(free.n_axes, contact.n_axes)

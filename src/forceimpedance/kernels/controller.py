@@ -28,8 +28,9 @@ The stiffness-adaptive form (``FORM_ADAPTIVE``, controller ``force_impedance_ada
 runs the structured law with, at each step, a contact-stiffness estimate
 (:func:`_estimate`), the integrator gain and contact damping scheduled from it
 (:func:`adaptive_schedule`), the exact ZOH of the admittance with that damping
-(:func:`zoh_admittance`) and the reference's motion fed into the active integrators; its
-fields are zero in the records of the other forms, which compute exactly what they did.
+(:func:`zoh_admittance`), the reference's motion and the surface's estimated motion
+(the change of ``x - fe / Ke_hat``) fed into the active integrators; its fields are zero in
+the records of the other forms, which compute exactly what they did.
 
 The baselines of :mod:`forceimpedance.controllers.baselines` (hybrid, parallel,
 force-tracking impedance) step through the same function, with their own forms: a PI force
@@ -76,6 +77,8 @@ PARAMS = np.dtype(
         ("f_gate", "f8"),  # smallest high-passed force change used by the estimate [N]
         ("x_gate", "f8"),  # smallest high-passed position change used by the estimate [m]
         ("feedforward", "f8"),  # 1: the reference's velocity enters the active integrators
+        ("surface_ff", "f8"),  # weight of the surface's estimated motion in the active integrators
+        ("ff_after", "f8"),  # time in contact [s] after which surface_ff ramps in (over as long)
     ]
 )  # fmt: skip
 #: Per-axis state.
@@ -90,6 +93,8 @@ STATE = np.dtype(
         ("ke_hat", "f8"),  # stiffness estimate [N/m] (0: not yet set, read as ke_max)
         ("mx", "f8"), ("mf", "f8"),  # low-passed position [m] and force [N] in contact
         ("in_contact", "f8"),  # 1 while |fe| > f_contact
+        ("x_prev", "f8"), ("f_prev", "f8"),  # last step's position [m] and force [N]
+        ("contact_t", "f8"),  # time in contact so far [s] (0 out of contact)
     ]
 )  # fmt: skip
 #: Per-axis output of one step.
@@ -143,6 +148,9 @@ def copy_state(src, dst):
     dst["mx"] = src["mx"]
     dst["mf"] = src["mf"]
     dst["in_contact"] = src["in_contact"]
+    dst["x_prev"] = src["x_prev"]
+    dst["f_prev"] = src["f_prev"]
+    dst["contact_t"] = src["contact_t"]
 
 
 @kernel
@@ -434,17 +442,37 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     the gains: no contact mode to damp, and the admittance relaxes as the paper's); with
     ``feedforward`` an active
     integrator (``u_push < 0`` or ``u_pull > 0`` before the step) also moves by
-    ``-T vd``, so a reference pressing in at a constant rate leaves no force error."""
+    ``-T vd``, so a reference pressing in at a constant rate leaves no force error; with
+    ``surface_ff`` it moves first (before this step's command) by the weighted change of
+    the surface estimate ``x - fe / Ke_hat`` since the last step, so a surface that moves
+    leaves no force error either (for an elastic surface and ``Ke_hat = Ke`` the estimate
+    does not depend on the tool: a pure feed-forward; for ``Ke_hat != Ke`` it feeds back
+    ``(1 - Ke/Ke_hat) (x - xe)``, analysed in :mod:`forceimpedance.analysis.adaptive`).
+    The weight ramps in over ``ff_after`` .. ``2 ff_after`` of contact and is zero while
+    ``Ke_hat >= ke_max / 2``."""
     ke, mx, mf, contact = _estimate(pi, si, x, f)
     gi, bf = adaptive_schedule(pi, ke)
     if contact == 0.0:
         bf = pi["Bf"]  # no contact mode to damp: the admittance returns at the paper's rate
     x_d = si["x_delta"]
     v_d = si["v_delta"]
-    u = si["u_push"] + si["u_pull"]
+    u_push = si["u_push"]
+    u_pull = si["u_pull"]
+    ct = si["contact_t"] + pi["period"] if contact != 0.0 and si["in_contact"] != 0.0 else 0.0
+    # the surface feed-forward needs an estimate: off while Ke_hat is within a factor 2 of
+    # its prior (no evidence yet: the tool's own motion would pass for the surface's)
+    if ct > pi["ff_after"] and pi["surface_ff"] != 0.0 and ke < 0.5 * pi["ke_max"]:
+        # the surface's estimated displacement this period, x - fe / Ke_hat differenced
+        w = pi["surface_ff"] * min(1.0, ct / pi["ff_after"] - 1.0)
+        ds = w * ((x - si["x_prev"]) - (f - si["f_prev"]) / ke)
+        if u_push < 0.0:
+            u_push = min(0.0, u_push + ds)
+        if u_pull > 0.0:
+            u_pull = max(0.0, u_pull + ds)
+    u = u_push + u_pull
     # an active integrator follows the reference (feed-forward): the compliant reference
     # xd + xD + u then stands still, and so does its velocity
-    active = pi["feedforward"] != 0.0 and (si["u_push"] < 0.0 or si["u_pull"] > 0.0)
+    active = pi["feedforward"] != 0.0 and (u_push < 0.0 or u_pull > 0.0)
     vr = 0.0 if active else vd
     ar = 0.0 if active else ad
     a_d = (-f - bf * v_d - pi["Kf"] * x_d) / pi["Mf"]
@@ -455,16 +483,16 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     xn = p00 * x_d + p01 * v_d + g0 * f
     vn = p10 * x_d + p11 * v_d + g1 * f
     if freeze:
-        up = si["u_push"]
-        ul = si["u_pull"]
+        up = u_push
+        ul = u_pull
     else:
         ff = pi["feedforward"] * pi["period"] * vd
-        up = si["u_push"] + gi * (fd - f)
-        if si["u_push"] < 0.0:
+        up = u_push + gi * (fd - f)
+        if u_push < 0.0:
             up -= ff
         up = min(0.0, up)
-        ul = si["u_pull"] + gi * (-pi["alpha"] * fd - f)
-        if si["u_pull"] > 0.0:
+        ul = u_pull + gi * (-pi["alpha"] * fd - f)
+        if u_pull > 0.0:
             ul -= ff
         ul = max(0.0, ul)
     if not (
@@ -486,3 +514,6 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     si["mx"] = mx
     si["mf"] = mf
     si["in_contact"] = contact
+    si["x_prev"] = x
+    si["f_prev"] = f
+    si["contact_t"] = ct

@@ -1,0 +1,186 @@
+"""The stiffness-adaptive force loop frozen at an estimate, on both plants' sampled models.
+
+With its estimate ``Ke_hat`` held (the estimate's update rates set to zero in a copy of the
+parameters), one step of :func:`forceimpedance.kernels.controller.controller_step` in the
+adaptive form, push integrator active and the surface feed-forward fully on, is affine in
+``[x_delta, v_delta, w]`` and the inputs, where ``w = u_push - c s_prev`` is the push
+integrator less the weighted surface estimate ``s = x - fe / Ke_hat`` of the previous
+step (``c`` the feed-forward's weight; 0 while ``Ke_hat >= ke_max / 2``, where the
+kernel leaves the feed-forward off): the feed-forward then is a direct feedthrough of
+``c s(x, fe)`` into the integrator's output and ``w`` integrates ``gi (fd - fe)`` only. The
+maps are read off the kernel (as :mod:`forceimpedance.controllers.linear` does for the
+other forms) and closed around the 1-dof model (:mod:`.discrete`) or the RCID axis model
+(:mod:`.rcid_axis`). On an elastic surface with ``Ke_hat = Ke`` the feedthrough is zero
+(``x - Ke x / Ke = 0``) and the loop is the Fig. 4 loop with the scheduled gains.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from forceimpedance import _validate as v
+from forceimpedance.analysis.discrete import _assemble, _plant_blocks, largest_stable_gain
+from forceimpedance.analysis.rcid_axis import U as RCID_U
+from forceimpedance.analysis.rcid_axis import _period_parts
+from forceimpedance.controllers.packing import new_output, new_state
+from forceimpedance.kernels.controller import FORM_ADAPTIVE, controller_step
+from forceimpedance.plants.onedof.inner_loop import InnerLoop
+from forceimpedance.plants.rcid.params import RCIDParams
+
+INPUTS = ("x", "v", "fe", "xd", "vd", "ad", "fd")
+_F0 = 1e3  # baseline force [N]: in contact, above every f_contact, clamps the pull side
+
+
+def _frozen_params(params: np.ndarray, ke_hat: float, lam_scale: float) -> np.ndarray:
+    p = np.ascontiguousarray(params[:1]).copy()
+    if int(p[0]["form"]) != FORM_ADAPTIVE:
+        raise v.ParameterError("params must be an adaptive controller's (FORM_ADAPTIVE)")
+    p[0]["rate_up"] = 0.0
+    p[0]["rate_down"] = 0.0
+    p[0]["lam"] = p[0]["lam"] * lam_scale
+    return p
+
+
+def _step(p, ke_hat, state3, w):
+    """One kernel step in the coordinates ``[x_delta, v_delta, w]``."""
+    # the kernel's feed-forward is off while the estimate is within a factor 2 of its prior
+    c = float(p[0]["surface_ff"]) if ke_hat < 0.5 * float(p[0]["ke_max"]) else 0.0
+    s = new_state(1)
+    s[0]["x_delta"], s[0]["v_delta"] = state3[0], state3[1]
+    s[0]["ke_hat"] = ke_hat
+    s[0]["in_contact"] = 1.0
+    s[0]["contact_t"] = 1e6  # long in contact: the feed-forward at its full weight
+    s[0]["x_prev"], s[0]["f_prev"] = 0.0, _F0
+    s[0]["mx"], s[0]["mf"] = 0.0, _F0
+    s[0]["u_push"] = state3[2] + c * (0.0 - _F0 / ke_hat)
+    out = new_output(1)
+    args = [np.array([float(x)]) for x in w]
+    controller_step(p, s, *args, np.zeros(1), out)
+    w_next = s[0]["u_push"] - c * (w[0] - w[2] / ke_hat)
+    nxt = np.array([s[0]["x_delta"], s[0]["v_delta"], w_next])
+    return nxt, np.array([out[0]["acc_ref"], out[0]["x_ref"], out[0]["v_ref"]])
+
+
+def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0):
+    """(A, B, C, D) of the adaptive law frozen at ``ke_hat``, state ``[x_delta, v_delta, w]``.
+
+    Parameters
+    ----------
+    params : np.ndarray
+        ``PARAMS`` records of an adaptive controller (its ``params``); the first axis.
+    ke_hat : float
+        The held estimate [N/m], > 0.
+    lam_scale : float
+        Factor on the force-loop bandwidth ``lam`` [-] (1: the controller's own).
+
+    Returns
+    -------
+    a : (3, 3) array
+    b : (3, 7) array
+        Inputs ``[x, v, fe, xd, vd, ad, fd]`` to next state.
+    c : (3, 3) array
+        State to outputs ``[acc_ref, x_ref, v_ref]``.
+    d : (3, 7) array
+    """
+    ke_hat = v.positive("ke_hat", ke_hat)
+    p = _frozen_params(params, ke_hat, lam_scale)
+    s0 = np.array([0.0, 0.0, -1.0])
+    w0 = np.array([0.0, 0.0, _F0, 0.0, 0.0, 0.0, 0.0])
+    n0, y0 = _step(p, ke_hat, s0, w0)
+    a, c = np.zeros((3, 3)), np.zeros((3, 3))
+    for j in range(3):
+        sj = s0.copy()
+        sj[j] += 1.0
+        n1, y1 = _step(p, ke_hat, sj, w0)
+        a[:, j], c[:, j] = n1 - n0, y1 - y0
+    b, d = np.zeros((3, 7)), np.zeros((3, 7))
+    for j in range(7):
+        wj = w0.copy()
+        wj[j] += 1.0
+        n1, y1 = _step(p, ke_hat, s0, wj)
+        b[:, j], d[:, j] = n1 - n0, y1 - y0
+    return a, b, c, d
+
+
+def _closed(maps, Ke, plant, controller_dt, inner_dt, rcid_params):
+    m = v.whole_multiple("controller_dt", controller_dt, "inner_dt", inner_dt)
+    if plant == "1dof":
+        phi, g_new, g_old, n = _plant_blocks(InnerLoop("ideal"), inner_dt, m, False)
+        return _assemble(maps, phi, g_new, g_old, n, Ke, False), n + 2
+    t0, fwd = _period_parts(maps, Ke, rcid_params or RCIDParams(), inner_dt, m, 2)
+    for _ in range(m - 1):
+        t0 = fwd @ t0
+    return t0, RCID_U
+
+
+@functools.lru_cache(maxsize=4096)
+def _parts(key, params_bytes, ke_hat, Ke, plant, controller_dt, inner_dt, rcid_params):
+    params = np.frombuffer(params_bytes, dtype=key)
+    m0 = frozen_maps(params, ke_hat, 0.0)
+    m1 = frozen_maps(params, ke_hat, 1.0)
+    base, iw = _closed(m0, Ke, plant, controller_dt, inner_dt, rcid_params)
+    top, _ = _closed(m1, Ke, plant, controller_dt, inner_dt, rcid_params)
+    return base, top - base, iw
+
+
+def bandwidth_margin(params: np.ndarray, Ke: float, ke_hat: float, plant: str = "1dof",
+                     controller_dt: float = 2e-3, inner_dt: float = 1e-3,
+                     rcid_params: RCIDParams | None = None) -> float:  # fmt: skip
+    """Largest factor on the scheduled bandwidth that keeps the frozen loop stable.
+
+    The loop on a surface of stiffness ``Ke`` with the estimate held at ``ke_hat``: the
+    adaptive law (its schedule, contact damping and surface feed-forward, read off the
+    kernel) closed around the 1-dof model (ideal inner loop, the benchmark suite's) or
+    the RCID axis model at the given rates. A value above 1 is the gain margin of the
+    schedule there; 0 means unstable for any force-loop gain.
+
+    Parameters
+    ----------
+    params : np.ndarray
+        ``PARAMS`` records of an adaptive controller (first axis used).
+    Ke : float
+        True surface stiffness [N/m], > 0.
+    ke_hat : float
+        Held estimate [N/m], > 0.
+    plant : {"1dof", "rcid"}
+        Which model.
+    controller_dt, inner_dt : float
+        Controller and inner-loop periods [s].
+    rcid_params : RCIDParams, optional
+        The RCID (default parameters).
+
+    Returns
+    -------
+    float
+        The factor [-].
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range or ``params`` is not the adaptive form's.
+
+    Examples
+    --------
+    >>> import forceimpedance as fi
+    >>> from forceimpedance.controllers import AdaptiveForceImpedanceController
+    >>> from forceimpedance.analysis.adaptive import bandwidth_margin
+    >>> ctrl = AdaptiveForceImpedanceController(2e-3, fi.paper_impedance(1))
+    >>> bandwidth_margin(ctrl.params, 1e5, 1e5) > 1.5
+    True
+    """
+    if plant not in ("1dof", "rcid"):
+        raise v.ParameterError(f"plant must be '1dof' or 'rcid', got {plant!r}")
+    Ke = v.positive("Ke", Ke)
+    ke_hat = v.positive("ke_hat", ke_hat)
+    p = np.ascontiguousarray(params[:1])
+    base, slope, iw = _parts(p.dtype, p.tobytes(), float(ke_hat), float(Ke), plant,
+                             float(controller_dt), float(inner_dt), rcid_params)  # fmt: skip
+
+    def stable(scale):
+        return float(np.max(np.abs(np.linalg.eigvals(base + scale * slope)))) < 1.0
+
+    keep = [i for i in range(base.shape[0]) if i != iw]
+    impedance_only = float(np.max(np.abs(np.linalg.eigvals(base[np.ix_(keep, keep)])))) < 1.0
+    return largest_stable_gain(stable, impedance_only, rtol=1e-3, start=0.05, cap=1e3)
