@@ -6,7 +6,11 @@ adaptive form, push integrator active and the surface feed-forward fully on, is 
 ``[x_delta, v_delta, w]`` and the inputs, where ``w = u_push - c s_prev`` is the push
 integrator less the weighted surface estimate ``s = x - fe / Ke_hat`` of the previous
 step (``c`` the feed-forward's weight; 0 while ``Ke_hat >= ke_max / 2``, where the
-kernel leaves the feed-forward off): the feed-forward then is a direct feedthrough of
+kernel leaves the feed-forward off). The kernel applies the feed-forward on one side
+only (a push integrator follows a surface coming toward the tool while the force is over
+the limit, beyond a dead band), so
+the law is piecewise affine: these maps are its regime with the feed-forward applied; the
+other regime is the law with ``surface_ff = 0``. In the first regime the feed-forward then is a direct feedthrough of
 ``c s(x, fe)`` into the integrator's output and ``w`` integrates ``gi (fd - fe)`` only. The
 maps are read off the kernel (as :mod:`forceimpedance.controllers.linear` does for the
 other forms) and closed around the 1-dof model (:mod:`.discrete`) or the RCID axis model
@@ -30,7 +34,9 @@ from forceimpedance.plants.onedof.inner_loop import InnerLoop
 from forceimpedance.plants.rcid.params import RCIDParams
 
 INPUTS = ("x", "v", "fe", "xd", "vd", "ad", "fd")
-_F0 = 1e3  # baseline force [N]: in contact, above every f_contact, clamps the pull side
+_F0 = 1e3  # baseline force [N]: in contact, above every f_contact and fd = 0 (push side
+# over its limit, where the feed-forward applies), clamps the pull side
+_XP = 10.0  # previous position of the baseline [m] (see _step)
 
 
 def _frozen_params(params: np.ndarray, ke_hat: float, lam_scale: float) -> np.ndarray:
@@ -52,9 +58,12 @@ def _step(p, ke_hat, state3, w):
     s[0]["ke_hat"] = ke_hat
     s[0]["in_contact"] = 1.0
     s[0]["contact_t"] = 1e6  # long in contact: the feed-forward at its full weight
-    s[0]["x_prev"], s[0]["f_prev"] = 0.0, _F0
+    # the previous sample far beyond the present one: the surface estimate has moved
+    # toward the tool by ~_XP this period, on the side (and beyond the dead band) where
+    # the kernel applies the feed-forward, for every unit perturbation below
+    s[0]["x_prev"], s[0]["f_prev"] = _XP, _F0
     s[0]["mx"], s[0]["mf"] = 0.0, _F0
-    s[0]["u_push"] = state3[2] + c * (0.0 - _F0 / ke_hat)
+    s[0]["u_push"] = state3[2] + c * (_XP - _F0 / ke_hat)
     out = new_output(1)
     args = [np.array([float(x)]) for x in w]
     controller_step(p, s, *args, np.zeros(1), out)
@@ -86,7 +95,7 @@ def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0):
     """
     ke_hat = v.positive("ke_hat", ke_hat)
     p = _frozen_params(params, ke_hat, lam_scale)
-    s0 = np.array([0.0, 0.0, -1.0])
+    s0 = np.array([0.0, 0.0, -100.0])  # deep in the active region, after the feed-forward
     w0 = np.array([0.0, 0.0, _F0, 0.0, 0.0, 0.0, 0.0])
     n0, y0 = _step(p, ke_hat, s0, w0)
     a, c = np.zeros((3, 3)), np.zeros((3, 3))

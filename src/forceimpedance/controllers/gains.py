@@ -441,12 +441,20 @@ class StiffnessAdaptation:
         Weight in [0, 1] of the surface's estimated motion fed into the active limited
         integrators (default 1): each period an active integrator also moves by
         ``surface_ff`` times the change of ``x - fe / Ke_hat`` (the surface's position by
-        the estimate), so that a surface moving toward the tool (a hump) or away from it
-        leaves no force error; off while ``Ke_hat >= ke_max / 2`` (no evidence yet) and in
-        the first ``ff_after`` of a contact. 0: the previous law.
+        the estimate), so that a surface moving toward the tool (a hump) leaves no force
+        error. One side only, and only while the force is beyond its limit: a push
+        integrator follows a surface coming toward the tool while fe > fd, a pull
+        integrator one going away (an estimate far too stiff makes the tool's own motion
+        look like the surface's); off while ``Ke_hat >=
+        ke_max / 2`` (no evidence yet) and in the first ``ff_after`` of a contact. 0: the
+        previous law.
     ff_after : float
         Time in contact [s] after which the surface feed-forward ramps in, linearly over
         as long again, > 0 (default 0.2 s: the estimate has left its prior by then).
+    ff_band : float
+        Dead band of the surface feed-forward as a force [N], >= 0: surface motion below
+        ``ff_band / Ke_hat`` per period is ignored (default 0.5 N, 5x the suite's force
+        noise: applied on one side, noise would otherwise ratchet the integrator).
 
     Raises
     ------
@@ -475,12 +483,13 @@ class StiffnessAdaptation:
     feedforward: bool = True
     surface_ff: float = 1.0
     ff_after: float = 0.2
+    ff_band: float = 0.5
 
     def __post_init__(self):
         for name in ("bandwidth", "ke_min", "ke_max", "damping_from", "slow_from", "tau_hp",
                      "tau_up", "tau_down", "f_contact", "ff_after"):  # fmt: skip
             object.__setattr__(self, name, v.positive(name, getattr(self, name)))
-        for name in ("f_gate", "x_gate"):
+        for name in ("f_gate", "x_gate", "ff_band"):
             object.__setattr__(self, name, v.nonnegative(name, getattr(self, name)))
         if not self.ke_min < self.ke_max:
             raise v.ParameterError(

@@ -78,6 +78,7 @@ PARAMS = np.dtype(
         ("x_gate", "f8"),  # smallest high-passed position change used by the estimate [m]
         ("feedforward", "f8"),  # 1: the reference's velocity enters the active integrators
         ("surface_ff", "f8"),  # weight of the surface's estimated motion in the active integrators
+        ("ff_band", "f8"),  # force-equivalent dead band of the surface feed-forward [N]
         ("ff_after", "f8"),  # time in contact [s] after which surface_ff ramps in (over as long)
     ]
 )  # fmt: skip
@@ -449,7 +450,10 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     does not depend on the tool: a pure feed-forward; for ``Ke_hat != Ke`` it feeds back
     ``(1 - Ke/Ke_hat) (x - xe)``, analysed in :mod:`forceimpedance.analysis.adaptive`).
     The weight ramps in over ``ff_after`` .. ``2 ff_after`` of contact and is zero while
-    ``Ke_hat >= ke_max / 2``."""
+    ``Ke_hat >= ke_max / 2``; it acts on one side only (the push integrator follows a
+    surface coming toward the tool while the force is over fd, the pull integrator one
+    going away while the pull is over alpha fd), beyond a dead band of ``ff_band /
+    Ke_hat`` per period."""
     ke, mx, mf, contact = _estimate(pi, si, x, f)
     gi, bf = adaptive_schedule(pi, ke)
     if contact == 0.0:
@@ -465,10 +469,19 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         # the surface's estimated displacement this period, x - fe / Ke_hat differenced
         w = pi["surface_ff"] * min(1.0, ct / pi["ff_after"] - 1.0)
         ds = w * ((x - si["x_prev"]) - (f - si["f_prev"]) / ke)
-        if u_push < 0.0:
-            u_push = min(0.0, u_push + ds)
-        if u_pull > 0.0:
-            u_pull = max(0.0, u_pull + ds)
+        band = pi["ff_band"] / ke
+        # only the safe side, and only while the force is beyond the limit: a push
+        # integrator follows a surface coming toward the tool (ds < 0) while fe > fd, a
+        # pull integrator one going away while fe < -alpha fd; the rest is left to the
+        # integrators' own error (an estimate far too stiff makes the tool's own motion
+        # look like the surface's: into a soft part like a receding surface, which would
+        # cancel the reference's feed-forward, back out of it like an approaching one,
+        # which would ratchet the force under fd); a dead band of ff_band / Ke_hat per
+        # period is taken off (force noise would otherwise ratchet the integrator)
+        if u_push < 0.0 and ds < -band and f > fd:
+            u_push = u_push + ds + band
+        if u_pull > 0.0 and ds > band and f < -pi["alpha"] * fd:
+            u_pull = u_pull + ds - band
     u = u_push + u_pull
     # an active integrator follows the reference (feed-forward): the compliant reference
     # xd + xD + u then stands still, and so does its velocity

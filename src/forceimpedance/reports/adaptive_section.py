@@ -1,46 +1,54 @@
 """Section 6 of ``docs/stability.md``: the stiffness-adaptive force loop's frozen-loop gain
-margins (from :func:`forceimpedance.analysis.discrete.kf_max_discrete`) and the argument for
-the loop while its estimate moves."""
+margins on the 1-dof and RCID models (from
+:func:`forceimpedance.analysis.adaptive.bandwidth_margin`, feed-forwards included) and the
+argument for the loop while its estimate moves."""
 
 from __future__ import annotations
 
-from forceimpedance.analysis.discrete import kf_max_discrete
-from forceimpedance.controllers.gains import Impedance, StiffnessAdaptation, paper_impedance
-from forceimpedance.plants.onedof import InnerLoop
+from dataclasses import replace
 
-KES = (1e3, 1e4, 1e5, 1e6, 2e6, 5e6, 1e7, 2e7)  # N/m
+from forceimpedance.analysis.adaptive import bandwidth_margin
+from forceimpedance.controllers.gains import StiffnessAdaptation, paper_impedance
+from forceimpedance.controllers.laws import AdaptiveForceImpedanceController
+
+KES = (1e3, 1e4, 1e5, 1e6, 2e6, 5e6, 1e7, 2e7)  # N/m, the 1-dof model's rows
+KES_RCID = (1e5, 1e6, 2e6, 5e6, 1e7, 2e7, 3e7)  # N/m, the RCID axis model's rows
 RATIOS = (0.5, 1.0, 2.0, 10.0, None)  # estimate / truth; None: the prior ke_max
 
 
-def margin_table(inner: InnerLoop, delay: bool) -> list[list[str]]:
-    """Gain margins ``kf_max_discrete(Ke) / KF(Ke_hat)`` of the frozen adaptive loop.
+def margin_table(adaptation: StiffnessAdaptation, plant: str = "1dof", inner_dt: float = 1e-3,
+                 kes=KES) -> list[list[str]]:  # fmt: skip
+    """Bandwidth margins of the frozen adaptive loop
+    (:func:`forceimpedance.analysis.adaptive.bandwidth_margin`).
 
-    Paper's gains, the default :class:`StiffnessAdaptation`, 500 Hz controller, 1 kHz inner
-    loop; one row per stiffness of :data:`KES`, one column per estimate of :data:`RATIOS`.
+    Paper's gains, 500 Hz controller; one row per stiffness, one column per estimate of
+    :data:`RATIOS`.
 
     Parameters
     ----------
-    inner : InnerLoop
-        Model of the inner acceleration loop.
-    delay : bool
-        One inner period of computation delay.
+    adaptation : StiffnessAdaptation
+        The schedule and feed-forwards.
+    plant : {"1dof", "rcid"}
+        The 1-dof model (ideal inner loop) or the RCID axis model.
+    inner_dt : float
+        Inner-loop period [s].
+    kes : sequence of float
+        Surface stiffnesses [N/m].
 
     Returns
     -------
     list of list of str
         Rows ``[Ke, margin, ...]`` formatted with 3 significant digits [N/m, -].
     """
-    imp = paper_impedance(1)
-    a = StiffnessAdaptation()
-    kf, bf = float(imp.K[0]), float(imp.B[0])
+    ctrl = AdaptiveForceImpedanceController(2e-3, paper_impedance(1), adaptation=adaptation)
+    a = adaptation
     rows = []
-    for ke in KES:
+    for ke in kes:
         row = [f"{ke:.0e}"]
         for r in RATIOS:
             kh = a.ke_max if r is None else min(max(r * ke, a.ke_min), a.ke_max)
-            contact = Impedance(float(imp.M[0]), a.damping(kh, bf), kf)
-            kmax = kf_max_discrete(imp, contact, ke, 2e-3, 1e-3, inner, delay)
-            row.append(f"{kmax / a.kf(kh, kf):.3g}")
+            m = bandwidth_margin(ctrl.params, ke, kh, plant, 2e-3, inner_dt)
+            row.append(f"{m:.3g}")
         rows.append(row)
     return rows
 
@@ -68,30 +76,53 @@ def adaptive_section() -> list[str]:
         "**Frozen loops.** With the estimate held at `Ke_hat`, one step of the adaptive law "
         f"is the Fig. 4 law with `KF = lam (1 + Kf/Ke_hat)`, `lam = {a.bandwidth:g} / "
         f"(1 + Ke_hat/{a.slow_from:g})` 1/s, and `Bf = 1.2e4 max(1, sqrt(Ke_hat/"
-        f"{a.damping_from:g}))` N s/m (checked to 1e-9 in `tests/test_adaptive.py`), so the "
-        "sampled loop of section 2 applies as it is. The gain margin `kf_max_discrete(Ke) / "
-        "KF(Ke_hat)` of the frozen loop on a surface of stiffness `Ke` (paper's gains "
-        "otherwise, 500 Hz controller, 1 kHz inner loop), for estimates from half to ten "
-        f"times the truth and at the prior `ke_max = {a.ke_max:g} N/m`:",
+        f"{a.damping_from:g}))` N s/m (checked to 1e-9 in `tests/test_adaptive.py`), plus the "
+        "surface feed-forward: the active push integrator moves by the change of the "
+        "surface estimate `x - fe/Ke_hat` when that estimate comes toward the tool by more "
+        "than the dead band (one side only, so the law is piecewise affine: the tables give "
+        "the regime with the feed-forward applied and the regime without it). In the coordinates `w = u - x_s,prev` that is a direct "
+        "feedthrough of `x - fe/Ke_hat` into the integrator's output, and on an elastic "
+        "surface `x - fe/Ke_hat = (1 - Ke/Ke_hat) (x - xe)`: zero when the estimate is right "
+        "(the loop is then the Fig. 4 loop, a pure feed-forward of the surface's motion), a "
+        "positive position feedback of weight `1 - Ke/Ke_hat` otherwise. With the estimate's "
+        "error the continuous equal-dynamics loop becomes `Md s^3 + Bd s^2 + (Kd Ke/Ke_hat + "
+        "Ke) s + KF Ke`, with `KF = lam (1 + Kd/Ke_hat)`; Routh gives `lam < Bd/Md` whatever "
+        "`Ke` and `Ke_hat`, and quasi-statically the force error decays at `lam` on every "
+        "surface and for every estimate; but with `Ke_hat >> Ke` the weight nears 1, the "
+        "reference follows the tool and the tool's position has a nearly neutral mode (the "
+        "reason for the feed-forward's guards, `docs/controllers.md`). `forceimpedance.analysis.adaptive` reads the frozen law "
+        "(feed-forward included) off the kernel and closes it around the sampled 1-dof and "
+        "RCID models; the tables give the largest factor on `lam` that keeps it stable (the "
+        "gain margin of the schedule; 0: unstable for every gain) on a surface `Ke`, for "
+        "estimates from half to ten times the truth and at the prior "
+        f"`ke_max = {a.ke_max:g} N/m` (where the feed-forward is off), 500 Hz controller:",
         "",
-        "Ideal inner loop, no computation delay (the 1-dof plant of the benchmark suite):",
+        "The default schedule, 1-dof model (ideal inner loop at 1 kHz, the benchmark suite's "
+        "plant):",
         "",
-        *_table(margin_table(InnerLoop("ideal"), False)),
+        *_table(margin_table(a, "1dof")),
         "",
-        "Second-order inner loop at 400 rad/s with one inner period of delay (0: the frozen "
-        "loop is unstable for every KF > 0, i.e. its contact impedance is):",
+        "The same without the surface feed-forward (`surface_ff = 0`, the first "
+        f"{a.ff_after:g} s of a contact; the columns reproduce `kf_max_discrete / KF`, "
+        "tested):",
         "",
-        *_table(margin_table(InnerLoop("second_order", 400.0), True)),
+        *_table(margin_table(replace(a, surface_ff=0.0), "1dof")),
         "",
-        "Read: on the suite's plant every frozen loop with an estimate at or above the truth "
-        "has a gain margin of at least 2.2, growing with the estimate (an overestimate lowers "
-        "KF and raises the damping), and even a twofold underestimate is stable (margin >= "
-        "1.12). The schedule is therefore designed for an estimate biased upward "
-        "(`docs/controllers.md`: faster up than down, back to the prior at contact loss). "
-        "With the second-order 400 rad/s model the schedule is stable only up to about 1e6 "
-        'N/m: that model is pessimistic for the RCID (section 2, "The RCID is not a '
-        "`Gaa(s)` loop\"), but it also says the schedule was not checked on the RCID's loop, "
-        "where the adaptive controller loses the 2e7 N/m case (`docs/controllers.md`).",
+        "The default schedule, RCID axis model (1 kHz inner loop):",
+        "",
+        *_table(margin_table(a, "rcid", 1e-3, KES_RCID)),
+        "",
+        "And with a 2 kHz inner loop:",
+        "",
+        *_table(margin_table(a, "rcid", 5e-4, (1e7, 2e7, 3e7))),
+        "",
+        "Read: on the 1-dof model the feed-forward makes the margin nearly uniform, 2.2 at "
+        "the soft end for any estimate within a factor 2 (without it a twofold underestimate "
+        "left 1.12), the smallest 1.76 (1e6 N/m, an estimate ten times too stiff); on the "
+        "RCID model the margin is at least 3 outside the band [1.33e7, 2.15e7] N/m of "
+        "section 5, where it is 0 for every estimate and every bandwidth: no schedule holds "
+        "the cap at 2e7 N/m with the RCID's 1 kHz inner loop, and with a 2 kHz inner loop "
+        "the frozen loop there has a margin of about 6.",
         "",
         "**While the estimate moves: a conservative argument, not a proof.** Write the closed "
         "loop in contact as `z[k+1] = A(theta_k) z[k]`, `theta = log Ke_hat`, with "
