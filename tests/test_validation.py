@@ -22,7 +22,8 @@ BAD = [
     (lambda: fi.Impedance("a", 1.0, 1.0), r"Md must be a real number, got 'a'"),
     (lambda: fi.ForceLoop(0.0), r"KF must be > 0 \(on at least one axis; 0 on an axis: no "
      r"force loop there\), got 0\.0"),
-    (lambda: fi.ForceLoop(-1.0), r"KF must be > 0, got -1\.0"),
+    (lambda: fi.ForceLoop(-1.0), r"KF must be >= 0 \(0: no force loop on that axis\), "
+     r"got -1\.0"),
     (lambda: fi.ForceLoop(40.0, -0.5), r"alpha must be >= 0, got -0\.5"),
     (lambda: fi.ElasticSurface(0.0), r"Ke must be > 0, got 0\.0"),
     (lambda: fi.ElasticSurface(-2e6), r"Ke must be > 0, got -2000000\.0"),

@@ -10,7 +10,8 @@ kernel leaves the feed-forward off). The kernel applies the feed-forward on one 
 only (a push integrator follows a surface coming toward the tool while the force is over
 the limit, beyond a dead band), so
 the law is piecewise affine: these maps are its regime with the feed-forward applied; the
-other regime is the law with ``surface_ff = 0``. In the first regime the feed-forward then is a direct feedthrough of
+other regime is the law with ``surface_ff = 0``. In the first regime the feed-forward then
+is a direct feedthrough of
 ``c s(x, fe)`` into the integrator's output and ``w`` integrates ``gi (fd - fe)`` only. The
 maps are read off the kernel (as :mod:`forceimpedance.controllers.linear` does for the
 other forms) and closed around the 1-dof model (:mod:`.discrete`) or the RCID axis model

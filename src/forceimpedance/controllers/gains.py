@@ -18,7 +18,7 @@ def _gain(name: str, value: object) -> float:
     """A force-loop gain: finite and >= 0 (0: no force loop on that axis)."""
     out = v.finite(name, value)
     if out < 0.0:
-        raise v.ParameterError(f"{name} must be > 0, got {out!r}")
+        raise v.ParameterError(f"{name} must be >= 0 (0: no force loop on that axis), got {out!r}")
     return out
 
 
