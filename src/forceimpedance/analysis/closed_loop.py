@@ -12,7 +12,7 @@ import control as ct
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance.controllers.gains import Impedance
+from forceimpedance.controllers.gains import Impedance, require_force_limited
 
 
 def _axis(imp: Impedance, axis: int) -> tuple[float, float, float]:
@@ -177,8 +177,7 @@ def closed_loop(
     """
     KF = v.positive("KF", KF)
     Ke = v.positive("Ke", Ke)
-    free.require_stiffness("the force-loop analysis", [axis])
-    contact.require_stiffness("the force-loop analysis", [axis])
+    require_force_limited(free, contact, "the force-loop analysis", [axis])
     a = impedance_poly(free, axis)
     b = impedance_poly(contact, axis)
     kx = a[2]

@@ -27,7 +27,7 @@ import control as ct
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance.controllers.gains import Impedance
+from forceimpedance.controllers.gains import Impedance, require_force_limited
 from forceimpedance.controllers.linear import linear_maps
 from forceimpedance.controllers.packing import pack
 from forceimpedance.kernels import controller as k
@@ -274,8 +274,7 @@ def _parts(free, contact, Ke, controller_dt, inner_dt, inner_loop, delay, axis) 
     ti = v.positive("inner_dt", inner_dt)
     m = v.whole_multiple("controller_dt", tc, "inner_dt", ti)
     inner = inner_loop or InnerLoop("ideal")
-    free.require_stiffness("the force-loop analysis", [axis])
-    contact.require_stiffness("the force-loop analysis", [axis])
+    require_force_limited(free, contact, "the force-loop analysis", [axis])
     imp = (float(free.M[axis]), float(free.B[axis]), float(free.K[axis]),
            float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis]))  # fmt: skip
     return _parts_cached(imp, Ke, tc, ti, m, inner, bool(delay))

@@ -21,7 +21,7 @@ import numpy as np
 
 from forceimpedance import _validate as v
 from forceimpedance.analysis.discrete import _controller_maps, largest_stable_gain
-from forceimpedance.controllers.gains import Impedance
+from forceimpedance.controllers.gains import Impedance, require_force_limited
 from forceimpedance.plants.onedof.inner_loop import discretize
 from forceimpedance.plants.rcid.device import RCID
 from forceimpedance.plants.rcid.observer import gains as observer_gains
@@ -227,8 +227,7 @@ def _stability(free, contact, Ke, params, controller_dt, inner_dt, axis):
     """``stable(KF) -> bool`` and the stability without the force loop."""
     params = params or RCIDParams()
     Ke = v.positive("Ke", Ke)
-    free.require_stiffness("the force-loop analysis", [axis])
-    contact.require_stiffness("the force-loop analysis", [axis])
+    require_force_limited(free, contact, "the force-loop analysis", [axis])
     base, slope, g_unit = _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis)
 
     def radius(mat):

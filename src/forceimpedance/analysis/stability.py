@@ -15,7 +15,7 @@ from forceimpedance.analysis.closed_loop import closed_loop, closed_loop_equal, 
 from forceimpedance.analysis.discrete import _parts, kf_max_discrete
 from forceimpedance.analysis.rcid_axis import _stability as _rcid_stability
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
-from forceimpedance.controllers.gains import Impedance
+from forceimpedance.controllers.gains import Impedance, require_force_limited
 from forceimpedance.errors import ParameterError, StabilityWarning
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
 from forceimpedance.plants.rcid.params import RCIDParams
@@ -225,8 +225,7 @@ def characteristic_split(
         If ``Ke`` is not > 0 or ``axis`` is out of range.
     """
     Ke = v.positive("Ke", Ke)
-    free.require_stiffness("the force-loop analysis", [axis])
-    contact.require_stiffness("the force-loop analysis", [axis])
+    require_force_limited(free, contact, "the force-loop analysis", [axis])
     a = impedance_poly(free, axis)
     b = impedance_poly(contact, axis)
     mx, bx, kx = a

@@ -24,6 +24,8 @@ from __future__ import annotations
 import functools
 from typing import TYPE_CHECKING
 
+from forceimpedance.controllers.gains import require_force_limited
+
 if TYPE_CHECKING:
     import sympy as sp
 
@@ -115,8 +117,7 @@ def kf_bound_ke_infinity(free: Impedance, contact: Impedance, axis: int = 0) -> 
     >>> kf_bound_ke_infinity(imp, imp)  # Bd / Md
     60.0
     """
-    free.require_stiffness("the force-loop analysis", [axis])
-    contact.require_stiffness("the force-loop analysis", [axis])
+    require_force_limited(free, contact, "the force-loop analysis", [axis])
     mx, kx = float(free.M[axis]), float(free.K[axis])
     mf, bf, kf = float(contact.M[axis]), float(contact.B[axis]), float(contact.K[axis])
     return bf * kf * mx / (kx * mf * mf)

@@ -11,7 +11,7 @@ import numpy as np
 
 from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
-from forceimpedance.controllers.gains import ForceLoop, Impedance
+from forceimpedance.controllers.gains import ForceLoop, Impedance, require_force_limited
 from forceimpedance.controllers.packing import new_output, new_state, pack
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import controller as k
@@ -177,8 +177,8 @@ class Controller:
         force_gain = self.force_loop.KF if self.force_loop else np.zeros(n)
         # a force limit acts through Kx (Fig. 4) and integrates fe / Kf (eq. 8)
         limited = [i for i in range(n) if force_gain[i] > 0.0]
-        self.free.require_stiffness(f"the force loop (KF > 0 on axis {limited})", limited)
-        self.contact.require_stiffness(f"the force loop (KF > 0 on axis {limited})", limited)
+        require_force_limited(self.free, self.contact,
+                              f"the force loop (KF > 0 on axis {limited})", limited)  # fmt: skip
         alpha = self.force_loop.alpha if self.force_loop else np.zeros(n)
         self.n_axes = n
         self.params = pack(

@@ -226,6 +226,28 @@ def paper_impedance(n_axes: int = 6, name: str = "d") -> Impedance:
     return Impedance(PAPER_MD[:n], PAPER_BD[:n], PAPER_KD[:n], name)
 
 
+def require_force_limited(free: Impedance, contact: Impedance, what: str, axes) -> None:
+    """Raise unless ``Kx > 0`` and ``Kf > 0`` on ``axes``: the force limit acts through Kx
+    (Fig. 4) and integrates ``fe / Kf`` (eq. 8).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    what : str
+        What needs it (for the message).
+    axes : sequence of int
+        The force-limited axes.
+
+    Raises
+    ------
+    ParameterError
+        If one of them has zero stiffness there.
+    """
+    free.require_stiffness(what, axes)
+    contact.require_stiffness(what, axes)
+
+
 @strict_kwargs
 @dataclass(frozen=True)
 class ForceLoop:

@@ -261,12 +261,19 @@ def _force_impedance_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     else:
         up = min(0.0, si["u_push"] + pi["gi"] * (fd - f))
         ul = max(0.0, si["u_pull"] + pi["gi"] * (-pi["alpha"] * fd - f))
+    _commit(oi, si, acc, xc, vc, xn, vn, up, ul, flags)
+
+
+@inline_kernel
+def _commit(oi, si, acc, xc, vc, xn, vn, up, ul, flags):
+    """Write one axis's outputs and next state of the paper's law (Fig. 4, eqs. 5-8), or,
+    when finite inputs overflowed it, hold them and report ``F_INVALID``; True if written."""
     if not (
         math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc) and math.isfinite(xn)
         and math.isfinite(vn) and math.isfinite(up) and math.isfinite(ul)
     ):  # fmt: skip
         oi["fault"] = flags + F_INVALID  # finite inputs so large the law overflows: hold
-        return
+        return False
     oi["acc_ref"] = acc
     oi["x_ref"] = xc
     oi["v_ref"] = vc
@@ -275,6 +282,7 @@ def _force_impedance_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     si["v_delta"] = vn
     si["u_push"] = up
     si["u_pull"] = ul
+    return True
 
 
 @inline_kernel
@@ -508,21 +516,11 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         if u_pull > 0.0:
             ul -= ff
         ul = max(0.0, ul)
-    if not (
-        math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc) and math.isfinite(xn)
-        and math.isfinite(vn) and math.isfinite(up) and math.isfinite(ul)
-        and math.isfinite(mx) and math.isfinite(mf)
-    ):  # fmt: skip
+    if not (math.isfinite(mx) and math.isfinite(mf)):
         oi["fault"] = flags + F_INVALID
         return
-    oi["acc_ref"] = acc
-    oi["x_ref"] = xc
-    oi["v_ref"] = vc
-    oi["fault"] = flags
-    si["x_delta"] = xn
-    si["v_delta"] = vn
-    si["u_push"] = up
-    si["u_pull"] = ul
+    if not _commit(oi, si, acc, xc, vc, xn, vn, up, ul, flags):
+        return
     si["ke_hat"] = ke
     si["mx"] = mx
     si["mf"] = mf
