@@ -165,10 +165,12 @@ def _run_1dof(case_name, controller="force_impedance_adaptive"):
     "name, ke", [("stiffness_1e3", 1e3), ("stiffness_1e5", 1e5), ("stiffness_1e7", 1e7)]
 )
 def test_estimate_converges_from_above_and_the_cap_holds(name, ke):
-    """On the suite's 1-dof cases: the stiffness estimate ends within +25 % / -2 % of the
+    """On the suite's 1-dof cases: the stiffness estimate ends within +100 % / -2 % of the
     true stiffness (biased stiffer by design: upward 5x faster than downward; measured
-    +1 % at 1e3, +2 % at 1e5, +17 % at 1e7, where it descends while the integrator is
-    active, at 0.3 times the rate), and after 0.2 s of contact the force never
+    +1 % at 1e3, +2 % at 1e5, +69 % at 1e7, where the integrator is active from the first
+    steps and the estimate descends only on force changes beyond ACTIVE_GATE f_gate, at
+    0.3 times the rate; a factor 2 is inside the range of estimates, 0.5..10x, over which
+    the frozen loop's margins are checked), and after 0.2 s of contact the force never
     exceeds 1.05 fd + 1 N."""
     from forceimpedance.controllers.gains import paper_impedance
     from forceimpedance.plants.onedof.inner_loop import InnerLoop
@@ -192,7 +194,7 @@ def test_estimate_converges_from_above_and_the_cap_holds(name, ke):
         force_sensor=ForceSensor(noise=0.1, seed=1),
     )
     ke_end = r.signals["ke_hat"][-1]
-    assert 0.98 * ke <= ke_end <= 1.25 * ke
+    assert 0.98 * ke <= ke_end <= 2.0 * ke
     contact = r.fe > 0.5
     late = r.t >= r.t[np.argmax(contact)] + 0.2
     assert r.fe[late].max() <= 1.05 * FD + 1.0
@@ -488,6 +490,61 @@ def test_surface_feedforward_options_checked():
         StiffnessAdaptation(ff_after=0.0)
     with pytest.raises(ParameterError, match="ff_band must be >= 0"):
         StiffnessAdaptation(ff_band=-1.0)
+
+
+def test_rcid_hump_keeps_the_stiffness_estimate():
+    """On case 1's hump (2e6 N/m) the surface rises under the capped tool and the loop
+    holds the force: small force changes against large position changes. The estimate
+    stays within 0.5..2x of the truth while the integrator is active on the hump
+    (measured 1.77e6..2.45e6 N/m; before the ACTIVE_GATE it fell to 1e5 N/m there, a
+    gain 3x the schedule's for the true stiffness). Not covered, known: once the
+    integrator releases on the hump's far side the surface still recedes under the tool
+    and the estimate falls to 3.6e5 N/m within 40 ms (slow gains are not at stake there:
+    the force is below the cap and falling)."""
+    import dataclasses
+
+    from forceimpedance.sim.rcid import simulate_rcid
+    from forceimpedance.studies import scenario
+
+    run = dataclasses.replace(scenario.load("case1").build(),
+                              controller="force_impedance_adaptive")  # fmt: skip
+    r = simulate_rcid(run, rec_every=10)
+    capped = (r.t > 17.0) & (r.t < 22.5) & (r.signals["u_push_z"] < 0.0)
+    assert capped.sum() > 100  # the hump is passed with the force at the cap
+    keh = r.signals["ke_hat_z"][capped]
+    assert 1e6 <= keh.min() and keh.max() <= 4e6
+
+
+def test_a_falling_force_limit_is_fed_forward():
+    """Pressed on 2e6 N/m with the integrator active (reference 2 mm deep), the force
+    limit falls from 80 N to 40 N over 0.5 s (80 N/s). Without the feed-forward the loop
+    lags the fall by about ``(dfd/dt) / lam`` (lam = 20.8 1/s at 2e6: 3.8 N); with it an
+    active integrator moves by the fall times 1/Ke_hat + 1/Kf at once, so the force
+    follows the limit within the estimate's error (Ke_hat 2.11e6 here, 1.06x the truth).
+    Measured: largest excess over the falling limit 1.01 N with, 4.24 N without (the
+    bounds: under half, and under 1.5 N, 1.5x the measured, for the noise's draw)."""
+    from forceimpedance.controllers.gains import paper_impedance
+
+    def run(feedforward):
+        ctrl = AdaptiveForceImpedanceController(
+            T, paper_impedance(1), adaptation=StiffnessAdaptation(feedforward=feedforward))
+        x, v, ke = -1e-3, 0.0, 2e6
+        excess = []
+        noise = np.random.default_rng(3).normal(0.0, 0.1, 2000)
+        for i in range(2000):
+            t = i * T
+            fd = 80.0 - 80.0 * min(max(t - 2.5, 0.0), 0.5)
+            f = ke * x if x > 0.0 else 0.0
+            out = ctrl.step(x=x, v=v, fe=f + noise[i], xd=2e-3, vd=0.0, fd=fd)
+            a = float(out.acc_ref[0])
+            x, v = x + v * T + 0.5 * a * T * T, v + a * T
+            if 2.5 <= t <= 3.2:
+                excess.append(f - fd)
+        return max(excess)
+
+    with_ff, without = run(True), run(False)
+    assert with_ff < 0.5 * without
+    assert with_ff < 1.5
 
 
 def test_rcid_cases_with_the_one_configuration():

@@ -457,8 +457,10 @@ class StiffnessAdaptation:
         Smallest high-passed position change the estimate uses [m], >= 0 (above the
         position noise).
     feedforward : bool
-        Feed the reference's velocity into the active limited integrators (exact cap
-        under a reference that keeps pressing in).
+        Feed the references into the active limited integrators: the reference's
+        velocity (exact cap under a reference that keeps pressing in) and a falling
+        force limit, times the series compliance ``1/Ke_hat + 1/Kf`` (no lag over a
+        limit that is lowered; a rising limit is left to the integrators).
     surface_ff : float
         Weight in [0, 1] of the surface's estimated motion fed into the active limited
         integrators (default 1): each period an active integrator also moves by

@@ -96,6 +96,7 @@ STATE = np.dtype(
         ("in_contact", "f8"),  # 1 while |fe| > f_contact
         ("x_prev", "f8"), ("f_prev", "f8"),  # last step's position [m] and force [N]
         ("contact_t", "f8"),  # time in contact so far [s] (0 out of contact)
+        ("fd_prev", "f8"),  # last step's force limit [N] (0 before the first step)
     ]
 )  # fmt: skip
 #: Per-axis output of one step.
@@ -123,6 +124,9 @@ FORM_HYBRID = 2  # Raibert-Craig: selected axes switch from position to force co
 FORM_PARALLEL = 3  # Chiaverini-Sciavicco: PD position loop plus PI force loop
 FORM_TRACKING = 4  # force-tracking impedance: impedance about an adapted reference
 FORM_ADAPTIVE = 5  # Fig. 4 with the stiffness-adaptive force loop (_adapt)
+# while a limited integrator is active, evidence of a softer surface needs a force change of
+# ACTIVE_GATE f_gate (the loop then holds the force: small changes are its own regulation)
+ACTIVE_GATE = 2.5
 
 
 @kernel
@@ -152,6 +156,7 @@ def copy_state(src, dst):
     dst["x_prev"] = src["x_prev"]
     dst["f_prev"] = src["f_prev"]
     dst["contact_t"] = src["contact_t"]
+    dst["fd_prev"] = src["fd_prev"]
 
 
 @kernel
@@ -414,11 +419,14 @@ def _estimate(pi, si, x, f):
     ``xe``. A sample with ``|hf| > f_gate``, ``|hx| > x_gate`` and ``hf hx > 0`` (loading
     or unloading; a surface that moves toward the tool gives opposite signs and is
     ignored) moves ``log ke_hat`` toward ``log(hf / hx)`` (clipped to the range), fast
-    upward (``rate_up``) and more slowly downward (``rate_down``), ten times more slowly
-    still while an integrator is active (the tool then no longer simply follows the
-    reference into a surface that stands still: the force may come from a surface that
-    moves, which the pair cannot tell from a softer one): noise and moving surfaces bias
-    the estimate toward stiffer, i.e. slower, gains."""
+    upward (``rate_up``) and more slowly downward (``rate_down``); while an integrator is
+    active, downward at 0.3 ``rate_down`` and only from a force change beyond
+    ``ACTIVE_GATE f_gate`` (the tool then no longer simply follows the reference into a
+    surface that stands still: the loop holds the force while a surface that moves
+    carries the tool, and the small force changes of that regulation against large
+    position changes would read as a soft surface; measured on the RCID's hump, 2e6 N/m,
+    without this gate the estimate fell to 1e5 N/m): noise and moving surfaces bias the
+    estimate toward stiffer, i.e. slower, gains."""
     ke = si["ke_hat"] if si["ke_hat"] > 0.0 else pi["ke_max"]
     if abs(f) <= pi["f_contact"]:
         return pi["ke_max"], x, f, 0.0
@@ -435,7 +443,7 @@ def _estimate(pi, si, x, f):
             ke = ke * math.exp(pi["rate_up"] * d)
         elif si["u_push"] == 0.0 and si["u_pull"] == 0.0:
             ke = ke * math.exp(pi["rate_down"] * d)
-        else:
+        elif abs(hf) > ACTIVE_GATE * pi["f_gate"]:
             ke = ke * math.exp(0.3 * pi["rate_down"] * d)
         ke = min(max(ke, pi["ke_min"]), pi["ke_max"])
     return ke, mx, mf, 1.0
@@ -461,7 +469,10 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     ``Ke_hat >= ke_max / 2``; it acts on one side only (the push integrator follows a
     surface coming toward the tool while the force is over fd, the pull integrator one
     going away while the pull is over alpha fd), beyond a dead band of ``ff_band /
-    Ke_hat`` per period."""
+    Ke_hat`` per period; with ``feedforward`` a force limit that falls moves an active
+    integrator at once by the fall times ``1/Ke_hat + 1/Kf`` (``alpha`` times that for the
+    pull integrator), so a falling limit is not lagged over; a rising one is left to the
+    integrators (safe side: an estimate too soft would overshoot it)."""
     ke, mx, mf, contact = _estimate(pi, si, x, f)
     gi, bf = adaptive_schedule(pi, ke)
     if contact == 0.0:
@@ -508,13 +519,19 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         ul = u_pull
     else:
         ff = pi["feedforward"] * pi["period"] * vd
+        # a force limit that falls: an active integrator moves at once by the fall times
+        # the series compliance 1/Ke_hat + 1/Kf (the safe side only: a rising limit is
+        # left to the integrators, an estimate too soft would overshoot it)
+        dfd = 0.0
+        if pi["feedforward"] != 0.0 and math.isfinite(fd) and math.isfinite(si["fd_prev"]):
+            dfd = min(0.0, fd - si["fd_prev"]) * (1.0 / ke + 1.0 / pi["Kf"])
         up = u_push + gi * (fd - f)
         if u_push < 0.0:
-            up -= ff
+            up += dfd - ff
         up = min(0.0, up)
         ul = u_pull + gi * (-pi["alpha"] * fd - f)
         if u_pull > 0.0:
-            ul -= ff
+            ul -= pi["alpha"] * dfd + ff
         ul = max(0.0, ul)
     if not (math.isfinite(mx) and math.isfinite(mf)):
         oi["fault"] = flags + F_INVALID
@@ -528,3 +545,4 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     si["x_prev"] = x
     si["f_prev"] = f
     si["contact_t"] = ct
+    si["fd_prev"] = fd

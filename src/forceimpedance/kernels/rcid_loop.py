@@ -93,7 +93,8 @@ R_TIPA = 69  # true tool-tip linear acceleration in W (3)
 R_TIP_ALPHA = 72  # true angular acceleration of the tool (3)
 R_FAULT = 75  # controller fault bits, z axis (see kernels.controller)
 R_FAULT_ANY = 76  # controller fault bits, or-ed over the six axes
-N_REC = 77
+R_KEH = 77  # adaptive loop's stiffness estimates (6; 0 for the other laws, 0 before the first step)
+N_REC = 83
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
@@ -607,6 +608,7 @@ def run_loop(model, inputs, cp, cs, y, data, work, rec, rec_every):
                 row[R_UP + i] = cs[i]["u_push"]
                 row[R_UL + i] = cs[i]["u_pull"]
                 row[R_XDL + i] = cs[i]["x_delta"]
+                row[R_KEH + i] = cs[i]["ke_hat"]
                 row[R_LEGF + i] = y[Y_LEGF + i]
             row[R_PEN] = pen
             row[R_FD] = fdk[AX_Z]

@@ -486,6 +486,11 @@ def _result(rec: np.ndarray, run: RCIDRun, wall: float) -> SimulationResult:
     put("fd", sk.R_FD, "N")
     put("fault_z", sk.R_FAULT, "1")
     put("fault_any", sk.R_FAULT_ANY, "1")
+    if run.controller == "force_impedance_adaptive":
+        for i, ax in enumerate(AXES[: sk.AX_RX]):
+            # the adaptive loop's stiffness estimates, before the step of each row
+            # (0 before the first step: read as the prior ke_max)
+            put(f"ke_hat_{ax}", sk.R_KEH + i, "N/m")
     sig["surface_z"] = run.surface.height(sig["tip_x"])
     units["surface_z"] = "m"
     meta = {
