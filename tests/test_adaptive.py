@@ -70,7 +70,7 @@ def test_kernel_zoh_equals_scipy_expm(m, b, kk, t):
 
 
 def test_frozen_estimate_is_the_structured_law_with_the_scheduled_gains(rng):
-    """With the estimate pinned (ke_min ~ ke_max = Ke) and no feed-forwards, a step of the
+    """With the estimate pinned (ke_min ~ ke_max = Ke), no feed-forwards and no lead, a step of the
     adaptive law is the paper's Fig. 4 law with KF = lam (1 + Kf/Ke), lam = bandwidth /
     (1 + Ke/slow_from), and Bf scaled by sqrt(Ke/damping_from): what docs/stability.md's
     frozen-loop analysis (analysis.discrete) assumes. Agreement 1e-9 relative (the two
@@ -78,7 +78,7 @@ def test_frozen_estimate_is_the_structured_law_with_the_scheduled_gains(rng):
     imp = _imp()
     for ke in (3e3, 2e6, 2e7):
         a = StiffnessAdaptation(ke_min=ke, ke_max=ke * (1 + 1e-12), feedforward=False,
-                                surface_ff=0.0)
+                                surface_ff=0.0, lead=0.0)
         ad = AdaptiveForceImpedanceController(T, imp, adaptation=a)
         contact = fi.Impedance(200.0, a.damping(ke, 1.2e4), 1.8e5)
         ref = fi.ForceImpedanceController(T, imp, contact, KF=a.kf(ke, 1.8e5))
@@ -107,14 +107,58 @@ def test_frozen_loop_reader_agrees_with_the_structured_loop_analysis():
     the 1-dof model; without the surface feed-forward that loop is the Fig. 4 loop with
     the scheduled gains, whose bound analysis.discrete computes independently (from the
     structured form's maps): margin = kf_max_discrete / KF(Ke_hat), within the two
-    bisections' tolerances (1e-3 relative)."""
+    bisections' tolerances (1e-3 relative). The lead off: it is the adaptive law's own
+    (checked against simulation in test_lead_margin_matches_simulation)."""
     imp = _imp()
-    a = StiffnessAdaptation(surface_ff=0.0)
+    a = StiffnessAdaptation(surface_ff=0.0, lead=0.0)
     ctrl = AdaptiveForceImpedanceController(T, imp, adaptation=a)
     for ke, ke_hat in ((1e3, 2e3), (1e5, 1e5), (2e6, 1e6), (1e7, 5e7)):
         contact = fi.Impedance(200.0, a.damping(ke_hat, 1.2e4), 1.8e5)
         ref = kf_max_discrete(imp, contact, ke, 2e-3, 1e-3) / a.kf(ke_hat, 1.8e5)
         assert bandwidth_margin(ctrl.params, ke, ke_hat) == pytest.approx(ref, rel=2e-3)
+
+
+def test_lead_margin_matches_simulation():
+    """The frozen-loop reader with the lead (a state for the filtered rate and one for the
+    last force sample) against the kernel in closed loop: a lead of 0.1 s (five times the
+    default, so that the lead, not the integrator, sets the bound) on 1e6 N/m with the
+    estimate pinned at the truth. The analysis gives a bandwidth margin m = 0.94; after a
+    5 N step of fd the simulated force error decays at 0.9 m (envelope ratio 0.047) and
+    does not at 1.1 m (1.0: the limit cycle that the integrator's clamp makes of the
+    instability). Without the lead the same check gives the analysis' 2.28 (0.043 at
+    0.9 m, 1.0 at 1.1 m)."""
+    from forceimpedance.analysis.adaptive import bandwidth_margin as bm
+
+    imp = _imp()
+    ke = 1e6
+
+    def ctrl(scale):
+        a = StiffnessAdaptation(ke_min=ke, ke_max=ke * (1 + 1e-12), surface_ff=0.0,
+                                lead=0.1, ff_after=1e-3, bandwidth=25.0 * scale)
+        return AdaptiveForceImpedanceController(T, imp, adaptation=a)
+
+    m = bm(ctrl(1.0).params, ke, ke)
+    assert 0.3 < m < 3.0  # the lead sets the bound in this range
+
+    def envelope_ratio(scale):
+        c = ctrl(scale)
+        x, v = 0.0, 0.0
+        f_hist = []
+        for i in range(int(4.0 / T)):
+            t = i * T
+            fd = 40.0 if t < 1.0 else 45.0
+            f = ke * x if x > 0.0 else 0.0
+            out = c.step(x=x, v=v, fe=f, xd=1e-3, vd=0.0, fd=fd)
+            a = float(out.acc_ref[0])
+            x, v = x + v * T + 0.5 * a * T * T, v + a * T
+            f_hist.append(f - fd)
+        e = np.abs(np.array(f_hist))
+        early = e[int(1.5 / T):int(2.5 / T)].max()
+        late = e[int(3.0 / T):].max()
+        return late / early
+
+    assert envelope_ratio(0.9 * m) < 0.1
+    assert envelope_ratio(1.1 * m) > 0.5
 
 
 RATIOS = (0.5, 1.0, 2.0, 10.0)  # estimate / truth, and the prior ke_max beside them
@@ -128,20 +172,20 @@ def _margins(ctrl, ke, plant, inner_dt=1e-3):
 
 @pytest.mark.parametrize("ke", [1e3, 1e4, 1e5, 1e6, 2e6, 5e6, 1e7])
 def test_frozen_scheduled_loop_is_stable_with_margin_on_the_1dof_model(ke):
-    """The default schedule with the surface feed-forward, frozen at estimates from half to
-    ten times the truth and at the prior: the 1-dof sampled loop (500 Hz, 1 kHz ideal inner
-    loop) keeps a bandwidth margin of at least 1.5 (measured minimum 1.76, at 1e6 N/m with a
-    tenfold overestimate; 2.2 wherever the estimate is within a factor 2)."""
+    """The default schedule with the surface feed-forward and the lead, frozen at estimates
+    from half to ten times the truth and at the prior: the 1-dof sampled loop (500 Hz,
+    1 kHz ideal inner loop) keeps a bandwidth margin of at least 1.5 (measured minimum
+    1.57, at 2e6 N/m with the estimate at half the truth; without the lead 1.75, at
+    3.2e5 N/m with a tenfold overestimate)."""
     m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "1dof")
     assert min(m) >= 1.5, m
-    assert min(m[:3]) >= 2.0, m
 
 
 @pytest.mark.parametrize("ke", [1e5, 1e6, 2e6, 5e6, 1e7, 3e7])
 def test_frozen_scheduled_loop_is_stable_with_margin_on_the_rcid_model(ke):
     """The same on the RCID axis model at its rates (500 Hz controller, 1 kHz inner loop)
-    outside the band where no gain is stable: margin >= 2.5 (measured minimum 2.99 at 1e5
-    N/m)."""
+    outside the band where no gain is stable: margin >= 2.5 (measured minimum 2.61 at 1e5
+    N/m with the estimate at half the truth; 2.99 without the lead)."""
     m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "rcid")
     assert min(m) >= 2.5, m
 
@@ -520,8 +564,8 @@ def test_a_falling_force_limit_is_fed_forward():
     limit falls from 80 N to 40 N over 0.5 s (80 N/s). Without the feed-forward the loop
     lags the fall by about ``(dfd/dt) / lam`` (lam = 20.8 1/s at 2e6: 3.8 N); with it an
     active integrator moves by the fall times 1/Ke_hat + 1/Kf at once, so the force
-    follows the limit within the estimate's error (Ke_hat 2.11e6 here, 1.06x the truth).
-    Measured: largest excess over the falling limit 1.01 N with, 4.24 N without (the
+    follows the limit within the estimate's error (Ke_hat 2.12e6 here, 1.06x the truth).
+    Measured: largest excess over the falling limit 1.03 N with, 4.17 N without (the
     bounds: under half, and under 1.5 N, 1.5x the measured, for the noise's draw)."""
     from forceimpedance.controllers.gains import paper_impedance
 

@@ -50,8 +50,12 @@ def _frozen_params(params: np.ndarray, ke_hat: float, lam_scale: float) -> np.nd
     return p
 
 
+_FR0 = 0.0  # baseline force rate [N/s] (the lead is linear in it)
+
+
 def _step(p, ke_hat, state3, w):
-    """One kernel step in the coordinates ``[x_delta, v_delta, w]``."""
+    """One kernel step in the coordinates ``[x_delta, v_delta, w, f_rate, f_prev]``
+    (``f_prev`` about the baseline ``_F0``, ``f_rate`` about ``_FR0``)."""
     # the kernel's feed-forward is off while the estimate is within a factor 2 of its prior
     c = float(p[0]["surface_ff"]) if ke_hat < 0.5 * float(p[0]["ke_max"]) else 0.0
     s = new_state(1)
@@ -62,19 +66,24 @@ def _step(p, ke_hat, state3, w):
     # the previous sample far beyond the present one: the surface estimate has moved
     # toward the tool by ~_XP this period, on the side (and beyond the dead band) where
     # the kernel applies the feed-forward, for every unit perturbation below
-    s[0]["x_prev"], s[0]["f_prev"] = _XP, _F0
+    f_prev = _F0 + state3[4]
+    s[0]["x_prev"], s[0]["f_prev"] = _XP, f_prev
+    s[0]["f_rate"] = _FR0 + state3[3]
     s[0]["mx"], s[0]["mf"] = 0.0, _F0
-    s[0]["u_push"] = state3[2] + c * (_XP - _F0 / ke_hat)
+    s[0]["u_push"] = state3[2] + c * (_XP - f_prev / ke_hat)
     out = new_output(1)
     args = [np.array([float(x)]) for x in w]
     controller_step(p, s, *args, np.zeros(1), out)
     w_next = s[0]["u_push"] - c * (w[0] - w[2] / ke_hat)
-    nxt = np.array([s[0]["x_delta"], s[0]["v_delta"], w_next])
+    nxt = np.array([s[0]["x_delta"], s[0]["v_delta"], w_next, s[0]["f_rate"] - _FR0,
+                    s[0]["f_prev"] - _F0])  # fmt: skip
     return nxt, np.array([out[0]["acc_ref"], out[0]["x_ref"], out[0]["v_ref"]])
 
 
 def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0):
-    """(A, B, C, D) of the adaptive law frozen at ``ke_hat``, state ``[x_delta, v_delta, w]``.
+    """(A, B, C, D) of the adaptive law frozen at ``ke_hat``, state ``[x_delta, v_delta, w,
+    f_rate, f_prev]`` (the low-passed force rate of the integrators' lead and the last
+    force sample: the lead's filter).
 
     Parameters
     ----------
@@ -87,25 +96,25 @@ def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0):
 
     Returns
     -------
-    a : (3, 3) array
-    b : (3, 7) array
+    a : (5, 5) array
+    b : (5, 7) array
         Inputs ``[x, v, fe, xd, vd, ad, fd]`` to next state.
-    c : (3, 3) array
+    c : (3, 5) array
         State to outputs ``[acc_ref, x_ref, v_ref]``.
     d : (3, 7) array
     """
     ke_hat = v.positive("ke_hat", ke_hat)
     p = _frozen_params(params, ke_hat, lam_scale)
-    s0 = np.array([0.0, 0.0, -100.0])  # deep in the active region, after the feed-forward
+    s0 = np.array([0.0, 0.0, -100.0, 0.0, 0.0])  # deep in the active region
     w0 = np.array([0.0, 0.0, _F0, 0.0, 0.0, 0.0, 0.0])
     n0, y0 = _step(p, ke_hat, s0, w0)
-    a, c = np.zeros((3, 3)), np.zeros((3, 3))
-    for j in range(3):
+    a, c = np.zeros((5, 5)), np.zeros((3, 5))
+    for j in range(5):
         sj = s0.copy()
         sj[j] += 1.0
         n1, y1 = _step(p, ke_hat, sj, w0)
         a[:, j], c[:, j] = n1 - n0, y1 - y0
-    b, d = np.zeros((3, 7)), np.zeros((3, 7))
+    b, d = np.zeros((5, 7)), np.zeros((3, 7))
     for j in range(7):
         wj = w0.copy()
         wj[j] += 1.0

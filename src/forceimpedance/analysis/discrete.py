@@ -205,7 +205,7 @@ def _assemble(maps, phi, g_new, g_old, n, Ke, delay):
     sense[2, 0] = Ke
     row_p = cd[0] @ sense  # acceleration reference from the plant state
     row_c = cc[0]  # ... and from the controller state
-    nc = 3
+    nc = ca.shape[0]  # xD, vD, u and any further state of the law
     nd = 1 if delay else 0
     size = n + nc + nd
     a = np.zeros((size, size))

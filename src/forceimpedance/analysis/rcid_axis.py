@@ -27,7 +27,8 @@ from forceimpedance.plants.rcid.device import RCID
 from forceimpedance.plants.rcid.observer import gains as observer_gains
 from forceimpedance.plants.rcid.params import RCIDParams
 
-# state: x, v, f_act | xh, vh | af | xD, vD, u | r (held reference)
+# state: x, v, f_act | xh, vh | af | xD, vD, u | r (held reference) | a controller's
+# further states, if its law has more than three (appended after r)
 X, V, FA, XH, VH, AF, XDL, VDL, U, R = range(10)
 N = 10
 
@@ -117,51 +118,59 @@ def _period_parts(maps, Ke, params, ti, n_ticks, axis):
     ff = params.inner_loop.feedforward
     ca, cb, cc, cd = maps  # the controller's law, read off its kernel
     phi, gam = _rcid_plant(m, wa, Ke, ti)
+    nt = N + ca.shape[0] - 3  # the controller's states beyond xD, vD, u follow r
+    extra = list(range(N, nt))
 
     def tick(with_controller: bool) -> np.ndarray:
         # 1. measurements at the tick: x, a = (f_act - Ke x)/m, fe = Ke x
-        meas_x = np.zeros(N)
+        meas_x = np.zeros(nt)
         meas_x[X] = 1.0
-        meas_a = np.zeros(N)
+        meas_a = np.zeros(nt)
         meas_a[FA] = 1.0 / m
         meas_a[X] = -Ke / m
         fe = Ke * meas_x
         # 2. observer update (rows expressed in the old state)
-        xp = np.zeros(N)
+        xp = np.zeros(nt)
         xp[XH] = 1.0
         xp[VH] = ti
         xp += 0.5 * ti * ti * meas_a
-        vp = np.zeros(N)
+        vp = np.zeros(nt)
         vp[VH] = 1.0
         vp += ti * meas_a
         res = meas_x - xp
         xh_new = xp + l1 * res
         vh_new = vp + l2 / ti * res
         # 3. controller (every n ticks) on the updated estimates and the measured force
-        xd_row = np.zeros(N)
+        xd_row = np.zeros(nt)
         xd_row[XDL] = 1.0
-        vd_row = np.zeros(N)
+        vd_row = np.zeros(nt)
         vd_row[VDL] = 1.0
-        u_row = np.zeros(N)
+        u_row = np.zeros(nt)
         u_row[U] = 1.0
+        e_rows = np.zeros((len(extra), nt))
+        for k, j in enumerate(extra):
+            e_rows[k, j] = 1.0
         if with_controller:
-            s_rows = np.array([xd_row, vd_row, u_row])
-            w_rows = np.zeros((7, N))
+            s_rows = np.vstack([xd_row, vd_row, u_row, e_rows])
+            w_rows = np.zeros((7, nt))
             w_rows[0], w_rows[1], w_rows[2] = xh_new, vh_new, fe
-            xdl_new, vdl_new, u_new = ca @ s_rows + cb @ w_rows
+            c_new = ca @ s_rows + cb @ w_rows
+            xdl_new, vdl_new, u_new = c_new[:3]
+            e_new = c_new[3:]
             r_new = cc[0] @ s_rows + cd[0] @ w_rows
         else:
-            r_new = np.zeros(N)
+            r_new = np.zeros(nt)
             r_new[R] = 1.0
             xdl_new, vdl_new, u_new = xd_row, vd_row, u_row
+            e_new = e_rows
         # 4. reference filter and command f = m a_f + fe
-        af_row = np.zeros(N)
+        af_row = np.zeros(nt)
         af_row[AF] = 1.0
         af_new = af_row + rf * (ff * r_new - af_row)
         fcmd = m * af_new + fe
         # 5. plant over the tick
-        out = np.zeros((N, N))
-        plant_old = np.zeros((3, N))
+        out = np.zeros((nt, nt))
+        plant_old = np.zeros((3, nt))
         plant_old[0, X] = plant_old[1, V] = plant_old[2, FA] = 1.0
         out[X : FA + 1] = phi @ plant_old + np.outer(gam, fcmd)
         out[XH] = xh_new
@@ -171,6 +180,7 @@ def _period_parts(maps, Ke, params, ti, n_ticks, axis):
         out[VDL] = vdl_new
         out[U] = u_new
         out[R] = r_new
+        out[N:] = e_new
         return out
 
     return tick(True), (tick(False) if n_ticks > 1 else None)

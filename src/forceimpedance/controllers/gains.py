@@ -442,8 +442,9 @@ class StiffnessAdaptation:
         Stiffness [N/m] above which the contact damping grows, > 0.
     slow_from : float
         Stiffness [N/m] at which the force-loop bandwidth is halved, > 0 (default 1e7:
-        with the surface feed-forward the frozen loop keeps a bandwidth margin >= 1.76 on
-        the 1-dof model and >= 2.99 on the RCID axis model, ``docs/stability.md`` section 6).
+        with the surface feed-forward and the lead the frozen loop keeps a bandwidth
+        margin >= 1.57 on the 1-dof model and >= 2.61 on the RCID axis model,
+        ``docs/stability.md`` section 6).
     tau_hp : float
         Time constant of the high-pass filter on position and force [s], > 0.
     tau_up, tau_down : float
@@ -480,6 +481,26 @@ class StiffnessAdaptation:
         ``ff_band / Ke_hat`` per period is ignored (default 0.5 N, 5x the suite's force
         noise: applied on one side, noise would otherwise ratchet the integrator).
 
+    lead : float
+        Lead time [s], >= 0, of the force in the limited integrators' inputs (default
+        0.02 s): they integrate the force error predicted ``lead`` ahead, ``fd - fe - lead
+        d(fe - fd)/dt`` (the pull integrator ``-alpha fd - fe - lead d(fe - fd)/dt``: the
+        pull side's own error rate differs by ``(1 + alpha) dfd/dt`` while the limit
+        moves), so a force rising
+        onto the limit (the reference pressing in, a surface rising under the tool)
+        engages the push integrator that much earlier and the overshoot of the transition
+        onto the cap shrinks (case 1's hump on the RCID: 105.1 N without, 104.2 N with).
+        The rate is the difference of ``fe - fd`` low-passed over ``tau_lead``; the lead
+        is ramped in with the surface feed-forward (``ff_after`` .. ``2 ff_after`` of
+        contact: a landing gives the estimate its evidence first). At rest it is zero: the
+        static relation of Fig. 3 and free space are the paper's; linear, it leaves no bias
+        from noise. Its cost: the frozen loop's bandwidth margin falls from 1.75 to 1.57
+        on the 1-dof model and from 2.99 to 2.61 on the RCID axis model
+        (``docs/stability.md`` section 6). 0: off.
+    tau_lead : float
+        Time constant [s], > 0, of the low-pass on the force's rate (default 0.06 s: 0.02
+        s gave the same onsets with a margin of 1.31).
+
     Raises
     ------
     ParameterError
@@ -508,12 +529,14 @@ class StiffnessAdaptation:
     surface_ff: float = 1.0
     ff_after: float = 0.2
     ff_band: float = 0.5
+    lead: float = 0.02
+    tau_lead: float = 0.06
 
     def __post_init__(self):
         for name in ("bandwidth", "ke_min", "ke_max", "damping_from", "slow_from", "tau_hp",
-                     "tau_up", "tau_down", "f_contact", "ff_after"):  # fmt: skip
+                     "tau_up", "tau_down", "f_contact", "ff_after", "tau_lead"):  # fmt: skip
             object.__setattr__(self, name, v.positive(name, getattr(self, name)))
-        for name in ("f_gate", "x_gate", "ff_band"):
+        for name in ("f_gate", "x_gate", "ff_band", "lead"):
             object.__setattr__(self, name, v.nonnegative(name, getattr(self, name)))
         if not self.ke_min < self.ke_max:
             raise v.ParameterError(

@@ -260,7 +260,8 @@ class AdaptiveForceImpedanceController(Controller):
             "rate_up": -math.expm1(-t / a.tau_up), "rate_down": -math.expm1(-t / a.tau_down),
             "f_contact": a.f_contact, "f_gate": a.f_gate, "x_gate": a.x_gate,
             "feedforward": 1.0 if a.feedforward else 0.0, "surface_ff": a.surface_ff,
-            "ff_after": a.ff_after, "ff_band": a.ff_band,
+            "ff_after": a.ff_after, "ff_band": a.ff_band, "lead": a.lead,
+            "lead_lp": -math.expm1(-t / a.tau_lead),
         }  # fmt: skip
         # KF in the record is the gain at the prior (ke_max); the kernel schedules its own
         n = max(free.n_axes, contact.n_axes)

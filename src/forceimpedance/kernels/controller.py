@@ -80,6 +80,8 @@ PARAMS = np.dtype(
         ("surface_ff", "f8"),  # weight of the surface's estimated motion in the active integrators
         ("ff_band", "f8"),  # force-equivalent dead band of the surface feed-forward [N]
         ("ff_after", "f8"),  # time in contact [s] after which surface_ff ramps in (over as long)
+        ("lead", "f8"),  # lead time [s] of the force rate in the limited integrators' inputs
+        ("lead_lp", "f8"),  # low-pass coefficient per period of that rate, 1 - exp(-T / tau)
     ]
 )  # fmt: skip
 #: Per-axis state.
@@ -97,6 +99,7 @@ STATE = np.dtype(
         ("x_prev", "f8"), ("f_prev", "f8"),  # last step's position [m] and force [N]
         ("contact_t", "f8"),  # time in contact so far [s] (0 out of contact)
         ("fd_prev", "f8"),  # last step's force limit [N] (0 before the first step)
+        ("f_rate", "f8"),  # low-passed rate of fe - fd in contact [N/s]
     ]
 )  # fmt: skip
 #: Per-axis output of one step.
@@ -157,6 +160,7 @@ def copy_state(src, dst):
     dst["f_prev"] = src["f_prev"]
     dst["contact_t"] = src["contact_t"]
     dst["fd_prev"] = src["fd_prev"]
+    dst["f_rate"] = src["f_rate"]
 
 
 @kernel
@@ -472,13 +476,25 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     Ke_hat`` per period; with ``feedforward`` a force limit that falls moves an active
     integrator at once by the fall times ``1/Ke_hat + 1/Kf`` (``alpha`` times that for the
     pull integrator), so a falling limit is not lagged over; a rising one is left to the
-    integrators (safe side: an estimate too soft would overshoot it)."""
+    integrators (safe side: an estimate too soft would overshoot it); with ``lead`` the
+    integrators integrate the force error predicted ``lead`` ahead, ``fd - fe - lead
+    d(fe - fd)/dt`` (that rate low-passed, ``f_rate``; ramped in with ``surface_ff`` over
+    ``ff_after`` .. ``2 ff_after`` of contact), so a force that rises onto the limit
+    engages the push integrator that much earlier; linear, so noise leaves no bias."""
     ke, mx, mf, contact = _estimate(pi, si, x, f)
     gi, bf = adaptive_schedule(pi, ke)
     if contact == 0.0:
         bf = pi["Bf"]  # no contact mode to damp: the admittance returns at the paper's rate
     x_d = si["x_delta"]
     v_d = si["v_delta"]
+    # the rate of the force over its limit, fe - fd, in contact, low-passed (0 out of
+    # contact and at a new contact; a limit that moves is not a force error)
+    fr = 0.0
+    if contact != 0.0 and si["in_contact"] != 0.0:
+        df = f - si["f_prev"]
+        if math.isfinite(fd) and math.isfinite(si["fd_prev"]) and si["fd_prev"] > 0.0:
+            df -= fd - si["fd_prev"]
+        fr = si["f_rate"] + pi["lead_lp"] * (df / pi["period"] - si["f_rate"])
     u_push = si["u_push"]
     u_pull = si["u_pull"]
     ct = si["contact_t"] + pi["period"] if contact != 0.0 and si["in_contact"] != 0.0 else 0.0
@@ -525,11 +541,14 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         dfd = 0.0
         if pi["feedforward"] != 0.0 and math.isfinite(fd) and math.isfinite(si["fd_prev"]):
             dfd = min(0.0, fd - si["fd_prev"]) * (1.0 / ke + 1.0 / pi["Kf"])
-        up = u_push + gi * (fd - f)
+        # the lead, ramped in with the surface feed-forward (ff_after .. 2 ff_after of
+        # contact): a landing gives the estimate its evidence before it acts
+        lead = pi["lead"] * min(1.0, max(0.0, ct / pi["ff_after"] - 1.0))
+        up = u_push + gi * (fd - f - lead * fr)
         if u_push < 0.0:
             up += dfd - ff
         up = min(0.0, up)
-        ul = u_pull + gi * (-pi["alpha"] * fd - f)
+        ul = u_pull + gi * (-pi["alpha"] * fd - f - lead * fr)
         if u_pull > 0.0:
             ul -= pi["alpha"] * dfd + ff
         ul = max(0.0, ul)
@@ -546,3 +565,4 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     si["f_prev"] = f
     si["contact_t"] = ct
     si["fd_prev"] = fd
+    si["f_rate"] = fr

@@ -67,6 +67,21 @@ def adaptive_section() -> list[str]:
     list of str
     """
     a = StiffnessAdaptation()
+    one = margin_table(a, "1dof")
+    bare = margin_table(replace(a, surface_ff=0.0, lead=0.0), "1dof")
+    rcid = margin_table(a, "rcid", 1e-3, KES_RCID)
+    fast = margin_table(a, "rcid", 5e-4, (1e7, 2e7, 3e7))
+    soft = [float(m) for r in one[:2] for m in r[1:4]]  # 1e3, 1e4 N/m; within a factor 2
+    soft_bare = min(float(r[1]) for r in bare[:2])
+    at_2e7 = min(float(m) for m in fast[1][1:])
+
+    def smallest(rows, skip=()):
+        vals = [(float(m), r[0], RATIOS[i]) for r in rows if float(r[0]) not in skip
+                for i, m in enumerate(r[1:])]  # fmt: skip
+        m, ke, ratio = min(vals)
+        where = "the prior" if ratio is None else f"an estimate {ratio:g} x the truth"
+        return f"{m:.3g} ({ke} N/m, {where})"
+
     lines = [
         "## 6. The stiffness-adaptive force loop (`force_impedance_adaptive`)",
         "",
@@ -80,7 +95,10 @@ def adaptive_section() -> list[str]:
         "surface feed-forward: the active push integrator moves by the change of the "
         "surface estimate `x - fe/Ke_hat` when that estimate comes toward the tool by more "
         "than the dead band (one side only, so the law is piecewise affine: the tables give "
-        "the regime with the feed-forward applied and the regime without it). In the "
+        "the regime with the feed-forward applied and the regime without it), and the lead: "
+        f"the integrators integrate `fd - fe - {a.lead:g} d(fe - fd)/dt`, the rate low-passed "
+        f"over {a.tau_lead:g} s (two more states of the law, the filtered rate and the last "
+        "force sample, carried by the maps). In the "
         "coordinates `w = u - x_s,prev` that is a direct "
         "feedthrough of `x - fe/Ke_hat` into the integrator's output, and on an elastic "
         "surface `x - fe/Ke_hat = (1 - Ke/Ke_hat) (x - xe)`: zero when the estimate is right "
@@ -102,29 +120,31 @@ def adaptive_section() -> list[str]:
         "The default schedule, 1-dof model (ideal inner loop at 1 kHz, the benchmark suite's "
         "plant):",
         "",
-        *_table(margin_table(a, "1dof")),
+        *_table(one),
         "",
-        "The same without the surface feed-forward (`surface_ff = 0`, the first "
-        f"{a.ff_after:g} s of a contact; the columns reproduce `kf_max_discrete / KF`, "
-        "tested):",
+        "The same without the surface feed-forward and the lead (`surface_ff = 0`, "
+        f"`lead = 0`: the first {a.ff_after:g} s of a contact, before both ramp in; the "
+        "columns reproduce `kf_max_discrete / KF`, tested):",
         "",
-        *_table(margin_table(replace(a, surface_ff=0.0), "1dof")),
+        *_table(bare),
         "",
         "The default schedule, RCID axis model (1 kHz inner loop):",
         "",
-        *_table(margin_table(a, "rcid", 1e-3, KES_RCID)),
+        *_table(rcid),
         "",
         "And with a 2 kHz inner loop:",
         "",
-        *_table(margin_table(a, "rcid", 5e-4, (1e7, 2e7, 3e7))),
+        *_table(fast),
         "",
-        "Read: on the 1-dof model the feed-forward makes the margin nearly uniform, 2.2 at "
-        "the soft end for any estimate within a factor 2 (without it a twofold underestimate "
-        "left 1.12), the smallest 1.76 (1e6 N/m, an estimate ten times too stiff); on the "
-        "RCID model the margin is at least 3 outside the band [1.33e7, 2.15e7] N/m of "
-        "section 5, where it is 0 for every estimate and every bandwidth: no schedule holds "
+        "Read: on the 1-dof model the feed-forward makes the margin nearly uniform, "
+        f"{min(soft):.2g}..{max(soft):.2g} at the soft end (1e3, 1e4 N/m) for any estimate "
+        f"within a factor 2 (without it and the lead a twofold underestimate leaves "
+        f"{soft_bare:.3g}), the smallest {smallest(one, (2e7,))} within the goal's 1e3..1e7 N/m "
+        f"(without the lead 1.75); on the RCID model the smallest outside the band "
+        f"[1.33e7, 2.15e7] N/m of section 5 is {smallest(rcid, (2e7,))} (without the lead "
+        "2.99); in the band it is 0 for every estimate and every bandwidth: no schedule holds "
         "the cap at 2e7 N/m with the RCID's 1 kHz inner loop, and with a 2 kHz inner loop "
-        "the frozen loop there has a margin of about 6.",
+        f"the frozen loop there has a margin of at least {at_2e7:.3g}.",
         "",
         "**While the estimate moves: a conservative argument, not a proof.** Write the closed "
         "loop in contact as `z[k+1] = A(theta_k) z[k]`, `theta = log Ke_hat`, with "
