@@ -13,6 +13,12 @@ from forceimpedance.errors import ParameterError
 
 MAX_AXES = 6
 
+#: Sample periods of a control loop [s]: between 1 MHz and 1 Hz (no force-control loop runs
+#: faster; one slower cannot hold a contact).
+PERIOD_RANGE = (1e-6, 1.0)
+#: Integration steps of a plant [s]: 1 ns (far below any mechanical time constant) to 1 s.
+TIME_STEP_RANGE = (1e-9, 1.0)
+
 
 def _as_float(name: str, value: object) -> float:
     if isinstance(value, bool):
@@ -53,6 +59,32 @@ def in_range(name: str, value: object, low: float, high: float) -> float:
     if not low <= out <= high:
         raise ParameterError(f"{name} must be in [{low}, {high}], got {out!r}")
     return out
+
+
+def bounded(name: str, value: object, low: float, high: float, unit: str = "",
+            why: str = "") -> float:  # fmt: skip
+    """Return ``value`` as a float, requiring it > 0 and in the physical range [low, high].
+
+    The message names the unit and ``why`` the range is what it is
+    (``Md must be in [0.001, 1e+05] kg (...), got 1e-300``); a value <= 0 keeps the
+    message of :func:`positive`.
+    """
+    out = positive(name, value)
+    if not low <= out <= high:
+        unit = f" {unit}" if unit else ""
+        why = f" ({why})" if why else ""
+        raise ParameterError(f"{name} must be in [{low:g}, {high:g}]{unit}{why}, got {out!r}")
+    return out
+
+
+def period(name: str, value: object) -> float:
+    """A control loop's sample period [s], in :data:`PERIOD_RANGE`."""
+    return bounded(name, value, *PERIOD_RANGE, "s", "a sampled control loop runs at 1 Hz to 1 MHz")
+
+
+def time_step(name: str, value: object) -> float:
+    """A plant's integration step [s], in :data:`TIME_STEP_RANGE`."""
+    return bounded(name, value, *TIME_STEP_RANGE, "s", "a plant integration step")
 
 
 def axis_vector(name: str, value: object, check=positive, n: int | None = None) -> np.ndarray:

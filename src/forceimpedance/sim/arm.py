@@ -43,7 +43,7 @@ from forceimpedance.plants.rcid.surface import Surface
 from forceimpedance.sim.contact_status import warn_if_unstable
 from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
 from forceimpedance.sim.onedof import check_sensor_range
-from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, Rates
 from forceimpedance.sim.rcid import RCIDTask
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.spatial import orientation_error, wrench_adjoint
@@ -222,7 +222,9 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
     Raises
     ------
     ParameterError
-        Inconsistent rates, unreachable start, a fault kind the arm has no sensor for.
+        Inconsistent rates, more plant steps than
+        :data:`forceimpedance.sim.rates.MAX_ARM_PLANT_STEPS` (a duration shorter than one
+        controller period), unreachable start, a fault kind the arm has no sensor for.
     SimulationError
         Non-finite state or penetration beyond ``penetration_limit``.
 
@@ -236,6 +238,7 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
     if isinstance(rec_every, bool) or not isinstance(rec_every, int) or rec_every < 1:
         raise ParameterError(f"rec_every must be an integer >= 1, got {rec_every!r}")
     rates, task, arm = run.rates, run.task, run.arm
+    rates.plant_steps(task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")
     n_inner = int(round(task.duration / rates.inner_dt))
     if n_inner < 2:
         raise ParameterError(

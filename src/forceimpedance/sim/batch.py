@@ -305,6 +305,7 @@ def prepare_batch(
     duration = v.positive("duration", duration)
     if not members:
         raise ParameterError("members must hold at least one run, got none")
+    rates.plant_steps(duration)  # each member within the step budget (MAX_PLANT_STEPS)
     n = len(members)
     m_inner = rates.plant_per_inner
     m_ctrl = rates.inner_per_controller

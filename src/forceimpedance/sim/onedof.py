@@ -309,7 +309,8 @@ def simulate_1dof(
     ------
     ParameterError
         If an argument is out of range (the controller's axes or period, ``duration``,
-        a negative ``fd``, the sensor range).
+        a negative ``fd``, the sensor range), or the run would take more plant steps than
+        :data:`forceimpedance.sim.rates.MAX_PLANT_STEPS`.
     SimulationError
         If the plant state becomes non-finite or the penetration passes
         ``penetration_limit``.
@@ -346,6 +347,7 @@ def simulate_1dof(
     inner_loop = inner_loop or InnerLoop()
     duration = v.positive("duration", duration)
     check_controller(controller, rates)
+    rates.plant_steps(duration)  # within the step budget (MAX_PLANT_STEPS)
     m_inner = rates.plant_per_inner
     m_ctrl = rates.inner_per_controller
     n_plant = round(duration / rates.controller_dt) * m_ctrl * m_inner

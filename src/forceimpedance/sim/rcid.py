@@ -184,8 +184,9 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     ------
     ParameterError
         Inconsistent rates, a plant step too coarse for the stiffness, a duration shorter
-        than two inner periods, a negative fd, a sensor range below fd, a fault kind the
-        RCID has no sensor for.
+        than two inner periods or one controller period, more plant steps than
+        :data:`forceimpedance.sim.rates.MAX_PLANT_STEPS`, a negative fd, a sensor range
+        below fd, a fault kind the RCID has no sensor for.
     """
     rates = run.rates
     dev = RCID(run.device)
@@ -196,6 +197,7 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
         )
     check_plant_step(dev, rates.plant_dt, run.surface.stiffness)
     task = run.task
+    rates.plant_steps(task.duration, prefix="rates.")  # within MAX_PLANT_STEPS
     n_inner = int(round(task.duration / rates.inner_dt))
     if n_inner < 2:
         raise ParameterError(

@@ -28,7 +28,7 @@ from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.surface import Surface
 from forceimpedance.sim.arm import ArmRun, simulate_arm
-from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, Rates
 from forceimpedance.sim.rcid import RCIDRun, RCIDTask, simulate_rcid
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.studies import loader, schema
@@ -237,8 +237,10 @@ def _build_arm(d: dict) -> ArmRun:
     free, contact, force_loop = _gains(d)
     arm = ArmParams(**d.get("arm", {}))
     rates = Rates(**{"plant_dt": 5e-4, **d.get("rates", {})})
+    task = _task(d)
+    rates.plant_steps(task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")  # step budget
     return ArmRun(
-        task=_task(d),
+        task=task,
         surface=Surface(**d.get("surface", {})),
         free=free,
         contact=contact,
@@ -258,6 +260,7 @@ def _build_rcid(d: dict) -> RCIDRun:
     task = _task(d)
     device = RCIDParams(**{k: c(**d.get(k, {})) for k, c in DEVICE_SECTIONS.items()})
     rates = Rates(**d.get("rates", {}))
+    rates.plant_steps(task.duration, prefix="rates.")  # the step budget, MAX_PLANT_STEPS
     seed = loader.integer("seed", d.get("seed", 0), minimum=0)
     return RCIDRun(
         task=task,

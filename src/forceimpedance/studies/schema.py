@@ -36,7 +36,7 @@ from forceimpedance.plants.rcid.params import (
     Sensors,
 )
 from forceimpedance.plants.rcid.surface import Surface
-from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, MAX_PLANT_STEPS, Rates
 
 
 class Required:
@@ -308,7 +308,10 @@ DEVICE_SECTIONS = {
     "observer": Observer,
 }
 _SECTION_DOCS = {
-    "rates": "The three nested periods of the run (each a whole multiple of the one below).",
+    "rates": "The three nested periods of the run (each a whole multiple of the one below). "
+    f"The step budget: a run may take at most {MAX_PLANT_STEPS:.0e} plant steps (duration / "
+    f"plant_dt), on the arm {MAX_ARM_PLANT_STEPS:.0e}, about two minutes of simulation; "
+    "beyond it, or shorter than one controller period, it is refused.",
     "surface": "The elastic contact surface and its profile, in the task frame.",
     "geometry": "The RCID's Gough-Stewart geometry.",
     "mass": "The RCID's masses and inertias.",
