@@ -369,8 +369,9 @@ SWEEP_SPEC = 'scenario = "case2"\n[parameters]\n"seed" = [1]\n'
     "args, message",
     [
         (["run", "case1", "--set", "duration=1e12", "--out", "OUT"],
-         "the RCID run would store 1e+15 samples (about"),
-        (["demo", "--plant-dt", "1e-9", "--out", "OUT"], "the run would store 6e+09 samples"),
+         "the run would take 1e+15 plant steps (duration 1e+12 s / rates.plant_dt 0.001 s), "
+         "more than the budget of 3e+07"),
+        (["demo", "--plant-dt", "1e-9", "--out", "OUT"], "the run would take 6e+09 plant steps"),
         (["sweep", "SPEC", "--out", "OUT", "--workers", "0"],
          "argument --workers: must be an integer >= 1, got 0"),
         (["sweep", "SPEC", "--out", "OUT", "--workers", "-2"],
@@ -408,9 +409,12 @@ def test_hostile_inputs_are_one_line_errors(tmp_path, capsys, args, message):
 
 def test_stability_json_is_valid_for_extreme_values(capsys):
     # numbers beyond float range come out as null: valid JSON, never Infinity or NaN
-    assert main(["stability", "--Md", "1e300", "--KF", "1e300", "--json"]) == 0
+    # (KF = 1e300 1/s: unstable, exit 3; an inertia of 1e300 kg is out of range, exit 2)
+    assert main(["stability", "--KF", "1e300", "--json"]) == 3
     text = capsys.readouterr().out
-    json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))
+    data = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON {c}"))
+    assert None in data["continuous"]["routh_first_column"]  # an overflow, written as null
+    assert main(["stability", "--Md", "1e300", "--KF", "1e300", "--json"]) == 2
 
 
 def test_scenarios_show_prints_a_start_for_a_file(tmp_path, capsys):

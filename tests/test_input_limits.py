@@ -4,6 +4,7 @@ the controller file's messages in its own key names."""
 
 import re
 
+import numpy as np
 import pytest
 
 import forceimpedance as fi
@@ -72,3 +73,87 @@ def test_cli_refuses_a_run_beyond_the_budget(tmp_path, capsys):
     assert "4.1e+08 plant steps" in line and "budget of 3e+07" in line
     line = _cli_error(["demo", "--plant-dt", "1e-7", "--out", "OUT"], capsys, tmp_path)
     assert "6e+07 plant steps" in line and "budget of 3e+07" in line
+
+
+# -- 2. physical ranges of masses, gains and periods ------------------------------------------
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: fi.Impedance(1e-300, 1.2e4, 1.8e5),
+         r"Md must be in \[0\.001, 1e\+06\] kg on a translational axis .*got 1e-300"),
+        (lambda: fi.Impedance(1e300, 1.2e4, 1.8e5), r"Md must be in .* kg .*got 1e\+300"),
+        (lambda: fi.Impedance(200.0, 1e300, 1.8e5), r"Bd must be at most 1e\+10 N s/m"),
+        (lambda: fi.Impedance(200.0, 1.2e4, 1e300), r"Kd must be at most 1e\+12 N/m"),
+        (lambda: fi.ForceImpedanceController(1e300, IMP),
+         r"period must be in \[1e-06, 1\] s .*got 1e\+300"),
+        (lambda: fi.HybridController(1e-300, IMP), r"period must be in \[1e-06, 1\] s"),
+        (lambda: fi.Rates(controller_dt=1e300), r"controller_dt must be in \[1e-06, 1\] s"),
+        (lambda: fi.Rates(plant_dt=1e-300), r"plant_dt must be in \[1e-09, 1\] s"),
+    ],
+)  # fmt: skip
+def test_absurd_masses_gains_and_periods_are_refused_at_construction(make, message):
+    with pytest.raises(fi.ParameterError, match=message):
+        make()
+
+
+@pytest.mark.parametrize("M, B, K, period", [(1e-3, 1.2e4, 1.8e5, 2e-3), (1e6, 1e10, 1e12, 1e-6),
+                                              (200.0, 1.2e4, 1.8e5, 1.0)])
+def test_the_ends_of_the_ranges_still_step_without_a_fault(M, B, K, period):
+    """Inside the ranges the law does not overflow: no F_INVALID (1e-300 kg or a 1e300 s
+    period made every step F_INVALID before they were refused)."""
+    ctrl = fi.ForceImpedanceController(period, fi.Impedance(M, B, K), KF=40.0)
+    out = ctrl.step(x=[0.0], v=[0.0], fe=[150.0], xd=[1e-3], fd=[100.0])
+    assert out.fault[0] == 0.0 and np.isfinite(out.acc_ref[0])
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("gains.Md=1e-300", r"Md must be in \[0\.001, 1e\+06\] kg"),
+        ("gains.Kd=1e300", r"Kd must be at most 1e\+12 N/m"),
+        ("rates.controller_dt=1e300", r"controller_dt must be in \[1e-06, 1\] s"),
+        ("inner_loop.period=1e300", r"period must be in \[1e-06, 1\] s"),
+        ("mass.platform_mass=1e-300", r"platform_mass must be in \[0\.001, 1000\] kg"),
+        ("mass.platform_mass=1e300", r"platform_mass must be in \[0\.001, 1000\] kg"),
+        ("mass.lower_leg_inertia=1e-300", r"lower_leg_inertia must be in \[1e-09, 1000\] kg m\^2"),
+        ("mass.platform_inertia=[1e-300, 4e-3, 6e-3]", r"platform_inertia\[0\] must be in"),
+    ],
+)
+def test_absurd_scenario_values_are_refused(override, message):
+    with pytest.raises(fi.ParameterError, match=message):
+        scenario.load("case1").with_overrides([override])
+
+
+def test_absurd_arm_tool_mass_is_refused():
+    with pytest.raises(fi.ParameterError, match=r"arm\.tool_mass must be in \[0\.01, 10\] kg"):
+        scenario.load("arm_case1").with_overrides(["arm.tool_mass=1e-300"])
+
+
+def test_cli_refuses_an_absurd_mass(tmp_path, capsys):
+    line = _cli_error(["run", "case1", "--set", "gains.Md=1e-300", "--out", "OUT"],
+                      capsys, tmp_path)  # fmt: skip
+    assert "Md must be in [0.001, 1e+06] kg on a translational axis" in line and "1e-300" in line
+
+
+def test_every_shipped_value_lies_in_the_ranges():
+    """The scenarios, the suite and the paper's and examples' gains all build."""
+    for name in scenario.registry():
+        scenario.load(name).build()
+    fi.Impedance([200.0] * 3 + [1.0] * 3, [1.2e4] * 3 + [40.0] * 3, [1.8e5] * 3 + [400.0] * 3)
+
+
+# -- 6. rotational axes have their own range and units --------------------------------------
+def test_rotational_axes_are_checked_in_their_own_units():
+    # 5e10 N/m is a legitimate (stiff) translational value; on a rotational axis it is not
+    trans = fi.Impedance([200.0] * 6, [1.2e4] * 6, [5e10] * 3 + [400.0] * 3)
+    assert trans.K[0] == 5e10
+    with pytest.raises(fi.ParameterError,
+                       match=r"^Kd\[3\] must be at most 1e\+10 N m/rad on a rotational axis"):
+        fi.Impedance([200.0] * 6, [1.2e4] * 6, [1.8e5] * 3 + [5e10] * 3)  # fmt: skip
+    # the paper's 1 kg m^2 is fine on a rotational axis; 1e-7 kg m^2 too (1 g at 1 cm)
+    fi.Impedance([200.0] * 3 + [1e-7] * 3, [1.2e4] * 3 + [1e-3] * 3, [1.8e5] * 3 + [0.0] * 3)
+    with pytest.raises(fi.ParameterError, match=r"Md\[4\] must be in \[1e-07, 10000\] kg m\^2"):
+        fi.Impedance([200.0] * 4 + [1e5, 1.0], [1.2e4] * 3 + [40.0] * 3, [1.8e5] * 3 + [400.0] * 3)
+    # a one-axis set broadcast to six axes is checked on the rotational axes too
+    with pytest.raises(fi.ParameterError, match=r"Kx\[3\] must be at most 1e\+10 N m/rad"):
+        fi.Impedance(200.0, 1.2e4, 5e10, "x").broadcast(6)

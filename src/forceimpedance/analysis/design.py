@@ -18,7 +18,7 @@ from forceimpedance.analysis.discrete import (
 from forceimpedance.analysis.rcid_axis import has_stable_gain_rcid, kf_max_rcid, period_map
 from forceimpedance.analysis.stability import LoopModel, kf_max, sampled_kf_max, sampled_stable
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
-from forceimpedance.controllers.gains import Impedance
+from forceimpedance.controllers.gains import GAIN_RANGES, Impedance
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
 from forceimpedance.plants.rcid.params import RCIDParams
 
@@ -253,6 +253,9 @@ def stable_dynamics_window(
     zeta = v.positive("zeta", zeta)
     grid = np.geomspace(v.positive("Ke_min", ke_min), v.positive("Ke_max", ke_max), int(n_ke))
     ws = np.geomspace(1.0, 3000.0, int(n_w))
+    # only the frequencies whose gains lie in the physical ranges (GAIN_RANGES)
+    top = GAIN_RANGES["translational"]
+    ws = ws[(mass * ws**2 <= top["K"][1]) & (2.0 * zeta * mass * ws <= top["B"][1])]
     ok = []
     for w in ws:
         imp = Impedance(mass, 2.0 * zeta * mass * w, mass * w * w)
@@ -271,7 +274,7 @@ def stable_dynamics_window(
                     for k in grid
                 )
             )
-    good = ws[np.array(ok)]
+    good = ws[np.array(ok, dtype=bool)]
     if good.size == 0:
         return math.nan, math.nan
     return float(good.min()), float(good.max())

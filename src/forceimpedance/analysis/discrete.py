@@ -270,8 +270,8 @@ def _parts_cached(imp: tuple, Ke: float, tc: float, ti: float, m: int, inner: In
 
 def _parts(free, contact, Ke, controller_dt, inner_dt, inner_loop, delay, axis) -> _LoopParts:
     Ke = v.positive("Ke", Ke)
-    tc = v.positive("controller_dt", controller_dt)
-    ti = v.positive("inner_dt", inner_dt)
+    tc = v.period("controller_dt", controller_dt)
+    ti = v.period("inner_dt", inner_dt)
     m = v.whole_multiple("controller_dt", tc, "inner_dt", ti)
     inner = inner_loop or InnerLoop("ideal")
     require_force_limited(free, contact, "the force-loop analysis", [axis])

@@ -431,10 +431,11 @@ class LoopModel:
     Parameters
     ----------
     controller_dt : float
-        Controller period Tc [s], > 0, a whole multiple of ``inner_dt`` (default 2 ms, the
-        paper's 500 Hz).
+        Controller period Tc [s], in [1e-6, 1], a whole multiple of ``inner_dt`` (default
+        2 ms, the paper's 500 Hz).
     inner_dt : float
-        Inner acceleration loop period Ti [s], > 0 (default 1 ms, the paper's 1 kHz).
+        Inner acceleration loop period Ti [s], in [1e-6, 1] (default 1 ms, the paper's
+        1 kHz).
     inner_loop : InnerLoop
         ``Gaa(s)`` of the 1-dof model (default ideal, the 1-dof suite's); not used by the
         RCID model.
@@ -450,8 +451,8 @@ class LoopModel:
     Raises
     ------
     ParameterError
-        If a period is not > 0, ``controller_dt`` is not a whole multiple of ``inner_dt``,
-        ``model`` is unknown, or ``delay`` is asked of the RCID model.
+        If a period is not in [1e-6, 1] s, ``controller_dt`` is not a whole multiple of
+        ``inner_dt``, ``model`` is unknown, or ``delay`` is asked of the RCID model.
 
     Examples
     --------
@@ -472,8 +473,8 @@ class LoopModel:
     def __post_init__(self):
         if self.model not in MODELS:
             raise ParameterError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}")
-        object.__setattr__(self, "controller_dt", v.positive("controller_dt", self.controller_dt))
-        object.__setattr__(self, "inner_dt", v.positive("inner_dt", self.inner_dt))
+        object.__setattr__(self, "controller_dt", v.period("controller_dt", self.controller_dt))
+        object.__setattr__(self, "inner_dt", v.period("inner_dt", self.inner_dt))
         v.whole_multiple("controller_dt", self.controller_dt, "inner_dt", self.inner_dt)
         if not isinstance(self.inner_loop, InnerLoop):
             raise ParameterError(f"inner_loop must be an InnerLoop, got {self.inner_loop!r}")

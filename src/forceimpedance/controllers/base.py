@@ -116,7 +116,8 @@ class Controller:
     Parameters
     ----------
     period : float
-        Sample period T [s], > 0.
+        Sample period T [s], in [1e-6, 1] (a sampled force-control loop runs between
+        1 MHz and 1 Hz).
     free : Impedance
         Free-space error dynamics ``Mx, Bx, Kx`` (eq. 6) [kg, N s/m, N/m].
     contact : Impedance
@@ -141,8 +142,8 @@ class Controller:
     Raises
     ------
     ParameterError
-        If ``period`` is not > 0, ``max_age`` is not an integer >= 0, or the gain sets have
-        incompatible numbers of axes.
+        If ``period`` is not in [1e-6, 1] s, ``max_age`` is not an integer >= 0, or the gain
+        sets have incompatible numbers of axes.
     """
 
     kind = "controller"
@@ -161,7 +162,7 @@ class Controller:
         max_age: int = k.DEFAULT_MAX_AGE,
         adaptation: dict | None = None,
     ):
-        self.period = v.positive("period", period)
+        self.period = v.period("period", period)
         if isinstance(max_age, bool) or not isinstance(max_age, int) or max_age < 0:
             raise v.ParameterError(f"max_age must be an integer >= 0 (periods), got {max_age!r}")
         self.max_age = max_age

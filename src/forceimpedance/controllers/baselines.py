@@ -82,7 +82,7 @@ class _Baseline(Controller):
         self.switch = switch
         self.force_axes = _selection("force_axes", force_axes, n)
         super().__init__(
-            v.positive("period", period), position, position, None, self.form_code,
+            v.period("period", period), position, position, None, self.form_code,
             (self.force.kp, self.force.ki, self.force_axes),
             (switch.f_on, switch.f_off, switch.release),
         )  # fmt: skip
@@ -97,7 +97,7 @@ class HybridController(_Baseline):
     Parameters
     ----------
     period : float
-        Sample period [s], > 0.
+        Sample period [s], in [1e-6, 1].
     position : Impedance
         Position loop ``M, B, K`` (virtual inertia [kg], damping [N s/m], stiffness [N/m])
         on every axis; the
@@ -116,8 +116,8 @@ class HybridController(_Baseline):
     Raises
     ------
     ParameterError
-        If ``period`` is not > 0, an argument has the wrong type, or ``force_axes`` is not
-        one or ``n_axes`` true/false values.
+        If ``period`` is not in [1e-6, 1] s, an argument has the wrong type, or
+        ``force_axes`` is not one or ``n_axes`` true/false values.
 
     Notes
     -----
@@ -161,7 +161,7 @@ class ParallelController(_Baseline):
     Parameters
     ----------
     period : float
-        Sample period [s], > 0.
+        Sample period [s], in [1e-6, 1].
     position : Impedance
         PD position loop ``M, B, K`` [kg, N s/m, N/m] on every axis.
     force : ForcePI, optional
@@ -212,7 +212,7 @@ class ForceTrackingImpedanceController(_Baseline):
     Parameters
     ----------
     period : float
-        Sample period [s], > 0.
+        Sample period [s], in [1e-6, 1].
     position : Impedance
         The impedance ``Md, Bd, Kd`` of eq. 2 [kg, N s/m, N/m] on every axis.
     force : ForcePI, optional

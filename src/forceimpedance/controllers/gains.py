@@ -1,7 +1,9 @@
 """Gain sets of the controllers: frozen, validated, per-axis (diagonal) parameters.
 
 All values in SI units: translational axes in kg, N s/m, N/m; rotational axes in
-kg m^2, N m s/rad, N m/rad. A scalar is broadcast over the axes.
+kg m^2, N m s/rad, N m/rad. A scalar is broadcast over the axes. Axes 0..2 are
+translational (x, y, z), axes 3..5 rotational (about x, y, z); a one-axis set is
+translational.
 """
 
 from __future__ import annotations
@@ -12,6 +14,56 @@ import numpy as np
 
 from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
+
+#: Physical ranges (low, high, unit) of an impedance's inertia M, damping B and stiffness K
+#: per kind of axis, checked by :class:`Impedance`. Translational: inertia from a gram (the
+#: moving part of a micro-manipulator) to 1000 t; stiffness up to 1e12 N/m, the stiffest
+#: contact the analysis studies (a controller stiffer than any contact means nothing);
+#: damping up to 1e10 N s/m, the critical damping of 1000 t on 1e12 N/m (2e9) and more.
+#: Rotational: the same at a 0.1 m lever arm (x 0.01 m^2), the inertia from 1 g at 1 cm
+#: (1e-7 kg m^2). B > 0 and K >= 0 have no other lower bound. Far beyond these ranges
+#: (1e-300 kg, 1e300 N/m) the discretised law overflows and every step reports
+#: ``F_INVALID``: such values are refused at construction instead.
+GAIN_RANGES = {
+    "translational": {"M": (1e-3, 1e6, "kg"), "B": (0.0, 1e10, "N s/m"),
+                      "K": (0.0, 1e12, "N/m")},
+    "rotational": {"M": (1e-7, 1e4, "kg m^2"), "B": (0.0, 1e8, "N m s/rad"),
+                   "K": (0.0, 1e10, "N m/rad")},
+}  # fmt: skip
+ROTATIONAL_FROM = 3  # axes 0..2 translational, 3..5 rotational
+
+
+def axis_kind(axis: int) -> str:
+    """``"translational"`` for axes 0..2 (x, y, z), ``"rotational"`` for 3..5.
+
+    Parameters
+    ----------
+    axis : int
+        The axis, 0..5.
+
+    Returns
+    -------
+    str
+    """
+    return "rotational" if axis >= ROTATIONAL_FROM else "translational"
+
+
+def _check_range(label: str, letter: str, values: np.ndarray, given: int) -> None:
+    """Every axis of M, B or K inside its kind's physical range (:data:`GAIN_RANGES`);
+    ``given``: how many values were given (1: one for every axis)."""
+    for i, value in enumerate(values):
+        kind = axis_kind(i)
+        low, high, unit = GAIN_RANGES[kind][letter]
+        if low <= value <= high:
+            continue
+        where = label if given == 1 else f"{label}[{i}]"
+        allowed = f"in [{low:g}, {high:g}] {unit}" if low > 0.0 else f"at most {high:g} {unit}"
+        axes = f"; the one value applies to axes 0..{values.size - 1}" if where == label and (
+            values.size > 1) else ""  # fmt: skip
+        raise v.ParameterError(
+            f"{where} must be {allowed} on a {kind} axis (physical range{axes}), got "
+            f"{float(value)!r}"
+        )
 
 
 def _gain(name: str, value: object) -> float:
@@ -38,24 +90,33 @@ class Impedance:
     Used for the desired impedance (Md, Bd, Kd, eq. 1), the free-space error dynamics
     (Mx, Bx, Kx, eq. 6) and the contact admittance (Mf, Bf, Kf, eq. 5).
 
+    Each axis is checked against its kind's physical range (:data:`GAIN_RANGES`; axes 0..2
+    translational, 3..5 rotational).
+
     Parameters
     ----------
     M : float or sequence
-        Inertia [kg] or [kg m^2], > 0.
+        Inertia [kg] or [kg m^2], > 0: 1e-3..1e6 kg on a translational axis,
+        1e-7..1e4 kg m^2 on a rotational one.
     B : float or sequence
-        Damping [N s/m] or [N m s/rad], > 0.
+        Damping [N s/m] or [N m s/rad], > 0: at most 1e10 N s/m, or 1e8 N m s/rad.
     K : float or sequence
         Stiffness [N/m] or [N m/rad], > 0, or 0: no stiffness (free-space dynamics of pure
         damping, an admittance axis; a force-limited axis needs ``Kx > 0`` and ``Kf > 0``,
-        checked by the controllers).
+        checked by the controllers); at most 1e12 N/m, or 1e10 N m/rad.
     name : str
         Suffix used in error messages (``"d"`` gives ``Md``, ``Bd``, ``Kd``); not compared.
+    labels : tuple of 3 str, optional
+        Names of M, B and K in error messages instead (a controller file's
+        ``("[admittance] mass", "[admittance] damping", "[admittance] stiffness")``); not
+        compared.
 
     Raises
     ------
     ParameterError
-        If a value is not finite and > 0 (``K``: >= 0), or ``M``, ``B``, ``K`` have different
-        numbers of axes (other than 1, which is broadcast).
+        If a value is not finite and > 0 (``K``: >= 0) or outside its physical range, or
+        ``M``, ``B``, ``K`` have different numbers of axes (other than 1, which is
+        broadcast).
 
     Examples
     --------
@@ -71,25 +132,50 @@ class Impedance:
     B: np.ndarray
     K: np.ndarray
     name: str = field(default="d", compare=False)
+    labels: tuple | None = field(default=None, compare=False)
+
+    def label(self, letter: str) -> str:
+        """How error messages name ``letter`` (``"M"``, ``"B"`` or ``"K"``): ``Md``, or the
+        given label.
+
+        Parameters
+        ----------
+        letter : {"M", "B", "K"}
+            The quantity.
+
+        Returns
+        -------
+        str
+        """
+        if self.labels is not None:
+            return self.labels["MBK".index(letter)]
+        return f"{letter}{self.name}"
 
     def __post_init__(self):
+        if self.labels is not None and (
+            not isinstance(self.labels, tuple) or len(self.labels) != 3
+            or not all(isinstance(t, str) for t in self.labels)
+        ):  # fmt: skip
+            raise v.ParameterError(f"labels must be 3 strings (M, B, K), got {self.labels!r}")
         sizes = []
         for letter in "MBK":
             raw = getattr(self, letter)
             check = _stiffness if letter == "K" else v.positive
-            arr = v.axis_vector(f"{letter}{self.name}", raw, check)
+            arr = v.axis_vector(self.label(letter), raw, check)
             object.__setattr__(self, letter, arr)
             sizes.append(arr.size)
         n = max(sizes)
         for letter, size in zip("MBK", sizes, strict=True):
             if size not in (1, n):
                 raise v.ParameterError(
-                    f"{letter}{self.name} has {size} axis values, expected 1 or {n}"
+                    f"{self.label(letter)} has {size} axis values, expected 1 or {n}"
                 )
             if size == 1 and n > 1:
                 arr = np.full(n, getattr(self, letter)[0])
                 arr.setflags(write=False)
                 object.__setattr__(self, letter, arr)
+        for letter, size in zip("MBK", sizes, strict=True):
+            _check_range(self.label(letter), letter, getattr(self, letter), size)
 
     @property
     def n_axes(self) -> int:
@@ -121,7 +207,8 @@ class Impedance:
                 f"{self.name!r} impedance has {self.n_axes} axes, cannot use it on {n}"
             )
         return Impedance(
-            np.full(n, self.M[0]), np.full(n, self.B[0]), np.full(n, self.K[0]), self.name
+            np.full(n, self.M[0]), np.full(n, self.B[0]), np.full(n, self.K[0]), self.name,
+            self.labels,
         )
 
     def natural_frequency(self) -> np.ndarray:
@@ -151,8 +238,9 @@ class Impedance:
         idx = range(self.n_axes) if axes is None else axes
         for i in idx:
             if self.K[i if self.n_axes > 1 else 0] == 0.0:  # a one-axis set: every axis
+                k = self.label("K")
                 raise v.ParameterError(
-                    f"K{self.name}[{i}] = 0 (no stiffness) but {what} needs K{self.name} > 0 "
+                    f"{k}[{i}] = 0 (no stiffness) but {what} needs {k} > 0 "
                     "there: a zero-stiffness axis is an admittance axis without force limit"
                 )
 

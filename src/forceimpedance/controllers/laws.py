@@ -31,14 +31,14 @@ class ImpedanceController(Controller):
     Parameters
     ----------
     period : float
-        Sample period [s], > 0.
+        Sample period [s], in [1e-6, 1].
     impedance : Impedance
         Desired impedance ``Md, Bd, Kd`` (eq. 1) [kg, N s/m, N/m], one to six axes.
 
     Raises
     ------
     ParameterError
-        If ``period`` is not > 0.
+        If ``period`` is not in [1e-6, 1] s.
 
     See Also
     --------
@@ -71,7 +71,7 @@ class NewImpedanceController(Controller):
     Parameters
     ----------
     period : float
-        Sample period [s], > 0.
+        Sample period [s], in [1e-6, 1].
     free : Impedance
         Free-space error dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m].
     contact : Impedance
@@ -80,7 +80,7 @@ class NewImpedanceController(Controller):
     Raises
     ------
     ParameterError
-        If ``period`` is not > 0 or the gain sets have incompatible numbers of axes.
+        If ``period`` is not in [1e-6, 1] s or the gain sets have incompatible numbers of axes.
 
     Examples
     --------
@@ -111,7 +111,7 @@ class ForceImpedanceController(Controller):
     Parameters
     ----------
     period : float
-        Sample period [s], > 0.
+        Sample period [s], in [1e-6, 1].
     free : Impedance
         Free-space error dynamics ``Mx, Bx, Kx`` [kg, N s/m, N/m] (eq. 6).
     contact : Impedance, optional

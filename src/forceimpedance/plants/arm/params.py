@@ -27,7 +27,8 @@ class ArmParams:
     origin_x, origin_z : float
         Task-frame origin (the surface point at task x = 0) in the base frame [m].
     tool_mass : float
-        Tool (payload) mass [kg], > 0.
+        Tool (payload) mass [kg], in [0.01, 10] (below 10 g the tool's weight, 0.1 N, is
+        within one F/T reading's default noise; the Jaco carries a few kg).
     tool_com : float
         Tool centre of mass along the tool axis from the sensor [m], >= 0.
     tool_com_lateral : float
@@ -130,6 +131,11 @@ class ArmParams:
                     f"arm.{name} must be at most {high:g}{unit} in magnitude (the Jaco's "
                     f"reach and payload), got {val!r}"
                 )
+        if self.tool_mass < 0.01:
+            raise ParameterError(
+                f"arm.tool_mass must be in [0.01, 10] kg (below 10 g the tool's weight is "
+                f"within one F/T reading's noise), got {self.tool_mass!r}"
+            )
         if self.tip_radius >= self.tool_length:
             raise ParameterError(
                 f"arm.tip_radius ({self.tip_radius!r} m) must be below arm.tool_length "

@@ -23,6 +23,18 @@ def _check_positive(obj, names):
         object.__setattr__(obj, name, v.positive(name, getattr(obj, name)))
 
 
+def _check_range(obj, names, low, high, unit, why):
+    for name in names:
+        object.__setattr__(obj, name, v.bounded(name, getattr(obj, name), low, high, unit, why))
+
+
+# Physical ranges of the device's masses and inertias: a Gough-Stewart platform from a
+# micro-positioner's (grams) to a motion simulator's (a tonne).
+MASS_RANGE = (1e-3, 1e3)  # kg
+INERTIA_RANGE = (1e-9, 1e3)  # kg m^2: a gram at 1 mm to a tonne at 1 m
+_WHY = "a Gough-Stewart platform from a micro-positioner to a motion simulator"
+
+
 def _check_nonneg(obj, names):
     for name in names:
         object.__setattr__(obj, name, v.nonnegative(name, getattr(obj, name)))
@@ -115,23 +127,26 @@ class MassProperties:
     Parameters
     ----------
     platform_mass : float
-        Platform with force sensor and tool [kg], > 0.
+        Platform with force sensor and tool [kg], in [1e-3, 1e3].
     platform_inertia : sequence of 3 float
-        Principal inertias about P's axes at the centre of mass [kg m^2], > 0.
+        Principal inertias about P's axes at the centre of mass [kg m^2], in [1e-9, 1e3].
     lower_leg_mass : float
-        Actuator stator, pivoting about the base joint [kg], > 0.
+        Actuator stator, pivoting about the base joint [kg], in [1e-3, 1e3].
     lower_leg_com : float
         Its centre of mass from the base joint along the leg [m], > 0.
     lower_leg_inertia : float
-        Its transverse inertia about its centre of mass [kg m^2], > 0.
+        Its transverse inertia about its centre of mass [kg m^2], in [1e-9, 1e3].
     upper_leg_mass : float
-        Actuator rod, sliding in the stator [kg], > 0.
+        Actuator rod, sliding in the stator [kg], in [1e-3, 1e3].
     upper_leg_com : float
         Its centre of mass from the platform joint back along the leg [m], > 0.
     upper_leg_inertia : float
-        Its transverse inertia about its centre of mass [kg m^2], > 0.
+        Its transverse inertia about its centre of mass [kg m^2], in [1e-9, 1e3].
     leg_damping : float
         Viscous friction of each prismatic joint [N s/m], >= 0.
+
+    The ranges of masses and inertias span Gough-Stewart platforms from a
+    micro-positioner's (grams) to a motion simulator's (a tonne).
 
     Raises
     ------
@@ -150,15 +165,19 @@ class MassProperties:
     leg_damping: float = 10.0  # N s/m, viscous friction of each prismatic joint
 
     def __post_init__(self):
-        _check_positive(
-            self,
-            ["platform_mass", "lower_leg_mass", "lower_leg_com", "lower_leg_inertia",
-             "upper_leg_mass", "upper_leg_com", "upper_leg_inertia"],
-        )  # fmt: skip
+        _check_positive(self, ["lower_leg_com", "upper_leg_com"])
+        _check_range(self, ["platform_mass", "lower_leg_mass", "upper_leg_mass"], *MASS_RANGE,
+                     "kg", _WHY)  # fmt: skip
+        _check_range(self, ["lower_leg_inertia", "upper_leg_inertia"], *INERTIA_RANGE,
+                     "kg m^2", _WHY)  # fmt: skip
         _check_nonneg(self, ["leg_damping"])
+
+        def inertia(name, value):
+            return v.bounded(name, value, *INERTIA_RANGE, "kg m^2", _WHY)
+
         object.__setattr__(
             self, "platform_inertia",
-            tuple(v.axis_vector("platform_inertia", self.platform_inertia, v.positive, 3)),
+            tuple(v.axis_vector("platform_inertia", self.platform_inertia, inertia, 3)),
         )  # fmt: skip
 
 
@@ -252,7 +271,8 @@ class InnerLoop:
     Parameters
     ----------
     period : float
-        Sample period of the inner loop [s], > 0 (default 1 ms, the paper's 1 kHz).
+        Sample period of the inner loop [s], in [1e-6, 1] (default 1 ms, the paper's
+        1 kHz).
     integral_gain : float
         Integral action on the acceleration error [1/s], >= 0 (default 0: off, see
         docs/rcid.md).
@@ -273,7 +293,7 @@ class InnerLoop:
     reference_filter: float = 410.0  # rad/s, first-order shaping of the reference (0: none)
 
     def __post_init__(self):
-        _check_positive(self, ["period"])
+        object.__setattr__(self, "period", v.period("period", self.period))
         _check_nonneg(self, ["integral_gain", "feedforward", "reference_filter"])
 
 
