@@ -157,3 +157,53 @@ def test_rotational_axes_are_checked_in_their_own_units():
     # a one-axis set broadcast to six axes is checked on the rotational axes too
     with pytest.raises(fi.ParameterError, match=r"Kx\[3\] must be at most 1e\+10 N m/rad"):
         fi.Impedance(200.0, 1.2e4, 5e10, "x").broadcast(6)
+
+
+# -- 3. value types in data files --------------------------------------------------------------
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('[gains]\nKF = "40"\n', 'KF in [gains] of x.toml must be a number or a list of numbers, '
+                                 'got "40" (a string)'),
+        ("[gains]\nKF = true\n", "KF in [gains] of x.toml must be a number or a list of numbers, "
+                                 "got true (a boolean)"),
+        ('[gains]\nMd = ["200", 200, 200, 1, 1, 1]\n', "(a list holding a string)"),
+        ('duration = "3"\n', 'duration in x.toml must be a number, got "3" (a string)'),
+        ('[sensors]\nforce_range = "1000"\n', "force_range in [sensors] of x.toml must be a "
+                                                "number"),
+        ('[actuators]\ndac_bits = "16"\n', "dac_bits in [actuators] of x.toml must be an integer"),
+        ("[sensors]\nenabled = 1\n", "enabled in [sensors] of x.toml must be true or false, got 1"),
+        ("[task]\nfd = true\n", "fd in [task] of x.toml must be a number or a list of numbers"),
+    ],
+)  # fmt: skip
+def test_a_value_of_the_wrong_type_in_a_file_names_its_key(tmp_path, text, message):
+    f = tmp_path / "x.toml"
+    f.write_text("duration = 0.5\n" * ("duration" not in text) + text)
+    with pytest.raises(fi.ParameterError) as info:
+        scenario.load(f)
+    assert message.replace("x.toml", str(f)) in str(info.value)
+
+
+def test_set_parses_its_text_so_numbers_stay_numbers():
+    sc = scenario.load("case1").with_overrides(["gains.KF=40", "duration=0.5"])
+    assert sc.data["gains"]["KF"] == 40 and sc.build().KF == (40.0,)
+    with pytest.raises(fi.ParameterError, match=r'KF in \[gains\] of case1\.toml \(with --set\) '
+                                                r'must be a number .*got "40" \(a string\)'):
+        scenario.load("case1").with_overrides(['gains.KF="40"'])  # fmt: skip
+    with pytest.raises(fi.ParameterError, match=r"got true \(a boolean\)"):
+        scenario.load("case1").with_overrides(["gains.KF=true"])
+
+
+def test_the_library_refuses_strings_as_numbers():
+    with pytest.raises(fi.ParameterError, match=r"Ke must be a real number, got '2e6'"):
+        fi.ElasticSurface("2e6")
+    with pytest.raises(fi.ParameterError, match=r"KF\[0\] must be a real number, got '40'"):
+        fi.ForceLoop(["40"])
+
+
+def test_cli_refuses_a_string_gain_in_a_file(tmp_path, capsys):
+    f = tmp_path / "kf.toml"
+    f.write_text('duration = 0.5\n[gains]\nKF = "40"\n')
+    line = _cli_error(["run", str(f), "--out", "OUT"], capsys, tmp_path)
+    assert line == (f'fic: error: KF in [gains] of {f} must be a number or a list of numbers, '
+                    'got "40" (a string)')  # fmt: skip

@@ -21,7 +21,8 @@ TIME_STEP_RANGE = (1e-9, 1.0)
 
 
 def _as_float(name: str, value: object) -> float:
-    if isinstance(value, bool):
+    # a boolean or a string is not a number, even when float() would take it ("40", True)
+    if isinstance(value, (bool, np.bool_, str, bytes)):
         raise ParameterError(f"{name} must be a real number, got {value!r}")
     try:
         out = float(value)  # type: ignore[arg-type]

@@ -73,6 +73,16 @@ def _check_keys(data: dict, source: str) -> None:
             loader.check_keys({key: value}, TOP_KEYS, source)
 
 
+def _check_types(data: dict, source: str) -> None:
+    """Every value of the type its key's table gives (``KF = "40"`` and ``KF = true`` are
+    errors naming the key; ``--set gains.KF=40`` is parsed as TOML first, a number)."""
+    top = {k: v for k, v in data.items() if not isinstance(v, dict)}
+    schema.SCENARIO_TOP.check_types(top, source)
+    for key, value in data.items():
+        if isinstance(value, dict) and key in schema.SCENARIO_SECTIONS:
+            schema.SCENARIO_SECTIONS[key].check_types(value, f"[{key}] of {source}")
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario: the TOML data (nested dict) and where it came from.
@@ -167,9 +177,11 @@ class Scenario:
         Raises
         ------
         ParameterError
-            If the plant is unknown or a value is out of range or of the wrong type.
+            If the plant is unknown or a value is out of range or of the wrong type (a
+            string or a boolean where a number is expected: the message names the key).
         """
         d = self.data
+        _check_types(d, self.source)
         plant = d.get("plant", "rcid")
         if plant not in PLANTS:
             raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")

@@ -26,6 +26,7 @@ from forceimpedance.controllers.gains import (
     PAPER_KF,
     PAPER_MD,
 )
+from forceimpedance.errors import ParameterError
 from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import (
     Actuators,
@@ -96,6 +97,97 @@ class Key:
     default: object
     doc: str
 
+    def kind(self) -> str:
+        """What TOML values the key takes, read off :attr:`type`: ``"number"``,
+        ``"numbers"`` (a list of numbers), ``"number or numbers"``, ``"integer"``,
+        ``"boolean"``, ``"string"``, or ``"other"`` (tables, lists of strings: checked by
+        their readers).
+
+        Returns
+        -------
+        str
+        """
+        t = self.type
+        numeric = "float" in t or "number" in t
+        listed = "list" in t or "sequence" in t
+        if numeric and listed:  # a dataclass's "sequence of 3 float" also takes one number
+            return "number or numbers" if " or " in t or "sequence" in t else "numbers"
+        if numeric:
+            return "number"
+        simple = {"int": "integer", "integer": "integer", "bool": "boolean",
+                  "boolean": "boolean", "str": "string", "string": "string"}  # fmt: skip
+        return simple.get(t, "other")
+
+    def check(self, value: object, where: str) -> None:
+        """Require ``value`` to be of the key's TOML type (a number is an integer or a float,
+        never a boolean or a string such as ``"40"``).
+
+        Parameters
+        ----------
+        value : object
+            The value read from the file (or from ``--set``).
+        where : str
+            Where the key is, for the message (``"[gains] of case1.toml"``).
+
+        Raises
+        ------
+        ParameterError
+            Naming the place, the key, what was found and what is allowed.
+        """
+        kind = self.kind()
+
+        def number(x):
+            return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+        if kind == "number":
+            ok = number(value)
+        elif kind == "numbers":  # a tuple too: data given from Python rather than TOML
+            ok = isinstance(value, (list, tuple)) and all(number(x) for x in value)
+        elif kind == "number or numbers":
+            ok = number(value) or (
+                isinstance(value, (list, tuple)) and all(number(x) for x in value)
+            )
+        elif kind == "integer":
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        elif kind == "boolean":
+            ok = isinstance(value, bool)
+        elif kind == "string":
+            ok = isinstance(value, str)
+        else:
+            return
+        if not ok:
+            allowed = {"number": "a number", "numbers": "a list of numbers",
+                       "number or numbers": "a number or a list of numbers",
+                       "integer": "an integer", "boolean": "true or false",
+                       "string": "a string"}[kind]  # fmt: skip
+            raise ParameterError(
+                f"{self.name} in {where} must be {allowed}, got {_toml_text(value)} "
+                f"({_toml_kind(value)})"
+            )
+
+
+def _toml_kind(value: object) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, list):
+        bad = [x for x in value if isinstance(x, (bool, str, list, dict))]
+        return f"a list holding {_toml_kind(bad[0])}" if bad else "a list"
+    if isinstance(value, dict):
+        return "a table"
+    return type(value).__name__
+
+
+def _toml_text(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace('"', '\\"') + '"'
+    return repr(value)
+
 
 @dataclass(frozen=True)
 class Table:
@@ -123,6 +215,27 @@ class Table:
         set of str
         """
         return {k.name for k in self.keys}
+
+    def check_types(self, table: dict, where: str) -> None:
+        """Require every value of ``table`` whose key the table has to be of its type
+        (:meth:`Key.check`; unknown keys are the readers' to report).
+
+        Parameters
+        ----------
+        table : dict
+            The values read.
+        where : str
+            Where the table is, for the message (``"[gains] of case1.toml"``).
+
+        Raises
+        ------
+        ParameterError
+            On the first value of the wrong type.
+        """
+        keys = {k.name: k for k in self.keys}
+        for name, value in table.items():
+            if name in keys:
+                keys[name].check(value, where)
 
     def key(self, name: str) -> Key:
         """The entry of one key.
@@ -480,7 +593,9 @@ CONTROLLER_FORCE_LIMIT = Table(
 FORMATS: dict[str, tuple[str, list[Table]]] = {
     "scenario": (
         "A run on the RCID (`fic run`, `fic scenarios --show case1`). Sections are optional; "
-        "every key is checked and an unknown one is an error naming the allowed keys. "
+        "every key is checked and an unknown one is an error naming the allowed keys, as is a "
+        "value not of the key's type (`KF = \"40\"` or `KF = true` where a number is "
+        "expected). "
         "`fic run NAME --set section.key=value` overrides any key.",
         [SCENARIO_TOP, *SCENARIO_SECTIONS.values()],
     ),
