@@ -207,3 +207,25 @@ def test_cli_refuses_a_string_gain_in_a_file(tmp_path, capsys):
     line = _cli_error(["run", str(f), "--out", "OUT"], capsys, tmp_path)
     assert line == (f'fic: error: KF in [gains] of {f} must be a number or a list of numbers, '
                     'got "40" (a string)')  # fmt: skip
+
+
+# -- 4. a scenario file that defines nothing ----------------------------------------------------
+@pytest.mark.parametrize("text", ["", "# only a comment\n\n", "[gains]\n[surface]\n"])
+def test_an_empty_scenario_file_is_refused(tmp_path, text):
+    f = tmp_path / "empty.toml"
+    f.write_text(text)
+    with pytest.raises(fi.ParameterError, match=rf"^{re.escape(str(f))} defines nothing"):
+        scenario.load(f)
+
+
+def test_one_value_is_enough_for_a_scenario_file(tmp_path):
+    f = tmp_path / "short.toml"
+    f.write_text("duration = 0.5  # the rest: the defaults\n")
+    assert scenario.load(f).build().task.duration == 0.5
+
+
+def test_cli_refuses_an_empty_scenario_file(tmp_path, capsys):
+    f = tmp_path / "empty.toml"
+    f.write_text("# nothing yet\n")
+    line = _cli_error(["run", str(f), "--out", "OUT"], capsys, tmp_path)
+    assert line.startswith(f"fic: error: {f} defines nothing (no key with a value)")

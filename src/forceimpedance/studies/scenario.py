@@ -344,10 +344,17 @@ def load(name_or_path: str | Path) -> Scenario:
     Raises
     ------
     ParameterError
-        If the file does not exist or is not valid TOML, a key is unknown, or a value is
-        rejected.
+        If the file does not exist or is not valid TOML, defines nothing (empty, only
+        comments or empty sections: most likely the wrong file, and running the defaults
+        would hide it), a key is unknown, or a value is rejected.
     """
     data, source = loader.read(name_or_path, "scenario")
+    if not any(not isinstance(v, dict) or v for v in data.values()):
+        raise ParameterError(
+            f"{source} defines nothing (no key with a value): a scenario file sets at least "
+            "one value (the rest takes its defaults); `fic scenarios --show case1` prints one "
+            "to start from"
+        )
     _check_keys(data, source)
     sc = Scenario(data, source)
     sc.build()

@@ -595,7 +595,7 @@ FORMATS: dict[str, tuple[str, list[Table]]] = {
         "A run on the RCID (`fic run`, `fic scenarios --show case1`). Sections are optional; "
         "every key is checked and an unknown one is an error naming the allowed keys, as is a "
         "value not of the key's type (`KF = \"40\"` or `KF = true` where a number is "
-        "expected). "
+        "expected). A file that defines nothing (empty, or only comments) is refused. "
         "`fic run NAME --set section.key=value` overrides any key.",
         [SCENARIO_TOP, *SCENARIO_SECTIONS.values()],
     ),
