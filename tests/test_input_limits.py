@@ -229,3 +229,62 @@ def test_cli_refuses_an_empty_scenario_file(tmp_path, capsys):
     f.write_text("# nothing yet\n")
     line = _cli_error(["run", str(f), "--out", "OUT"], capsys, tmp_path)
     assert line.startswith(f"fic: error: {f} defines nothing (no key with a value)")
+
+
+# -- 5. the controller file's messages use its own key names -----------------------------------
+ADM = "[admittance]\nmass = 200\ndamping = 1.2e4\nstiffness = 1.8e5\n"
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[admittance]\nmass = -1\ndamping_ratio = 1\nstiffness = 1.8e5\n",
+         "[admittance] mass must be > 0, got -1.0"),
+        ("[admittance]\nmass = [200, -1]\ndamping = 1e4\nstiffness = 1.8e5\n",
+         "[admittance] mass[1] must be > 0, got -1.0"),
+        ("[admittance]\nmass = 200\ndamping = -5\nstiffness = 1.8e5\n",
+         "[admittance] damping must be > 0, got -5.0"),
+        ("[admittance]\nmass = 200\ndamping = 5\nstiffness = -1\n",
+         "[admittance] stiffness must be >= 0 (0: no stiffness), got -1.0"),
+        ("[admittance]\nmass = [200, 200]\ndamping = [5, 5, 5]\nstiffness = 1\n",
+         "[admittance] mass has 2 axis values, expected 1 or 3"),
+        ("[admittance]\nmass = 1e-300\ndamping = 5\nstiffness = 1e5\n",
+         "[admittance] mass must be in [0.001, 1e+06] kg on a translational axis"),
+        (ADM + "[contact]\nmass = 0\n", "[contact] mass must be > 0, got 0.0"),
+        (ADM + "[contact]\nstiffness = 0\n",
+         "[contact] stiffness[0] = 0 (no stiffness) but the force loop"),
+        ("[admittance]\nmass = 200\ndamping = 5\nstiffness = [1e5, 0]\n",
+         "[admittance] stiffness[1] = 0 (no stiffness) but the force loop"),
+        (ADM + "[force_limit]\nKF = -1\n", "[force_limit] KF must be >= 0"),
+        (ADM + "[force_limit]\nalpha = [0.25, -1]\n", "[force_limit] alpha[1] must be >= 0"),
+        (ADM + '[force_limit]\nKF = "40"\n',
+         "[force_limit] KF must be a number or a list of numbers, got '40'"),
+        ("[admittance]\nmass = 200\ndamping_ratio = -1\nstiffness = 1e5\n",
+         "[admittance] damping_ratio must be > 0"),
+    ],
+)  # fmt: skip
+def test_controller_file_errors_name_the_keys_written_in_the_file(tmp_path, text, message):
+    from forceimpedance.studies.controller_file import load_controller
+
+    f = tmp_path / "ctrl.toml"
+    f.write_text(text)
+    with pytest.raises(fi.ParameterError) as info:
+        load_controller(f)
+    text = str(info.value)
+    assert text.startswith(message), text
+    for internal in ("Mx", "Bx", "Kx", "Mf", "Bf", "Kf"):  # the names the file does not use
+        assert internal not in text, text
+
+
+def test_controller_file_names_the_rotational_range_of_a_contact_value(tmp_path):
+    from forceimpedance.studies.controller_file import load_controller
+
+    f = tmp_path / "ctrl.toml"
+    # a rotational stiffness of 5e10 N m/rad in [contact], in its own units and key
+    f.write_text("[admittance]\nmass = [200, 200, 200, 1, 1, 1]\ndamping = 40\n"
+                 "stiffness = [1e5, 1e5, 1e5, 400, 400, 400]\n"
+                 "[contact]\nstiffness = [1e5, 1e5, 1e5, 400, 400, 5e10]\n"
+                 "[force_limit]\nKF = [40, 40, 40, 0, 0, 0]\n")  # fmt: skip
+    with pytest.raises(fi.ParameterError, match=re.escape(
+            "[contact] stiffness[5] must be at most 1e+10 N m/rad on a rotational axis")):
+        load_controller(f)  # fmt: skip

@@ -28,7 +28,7 @@ import numpy as np
 
 from forceimpedance.controllers.base import Controller
 from forceimpedance.controllers.factory import build_controller
-from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF, Impedance
+from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF, ForceLoop, Impedance
 from forceimpedance.errors import ParameterError
 from forceimpedance.studies import loader, schema
 
@@ -36,21 +36,33 @@ LAWS = ("force_impedance", "impedance")
 
 
 def _axes(name: str, value: object) -> list[float]:
+    if not (loader.is_number(value) or isinstance(value, list)):
+        raise ParameterError(f"{name} must be a number or a list of numbers, got {value!r}")
     values = [value] if loader.is_number(value) else value
     return loader.number_list(name, values)
 
 
+def _given(a: np.ndarray) -> float | list[float]:
+    """One axis value as a number (its messages then carry no ``[0]``), several as a list."""
+    return float(a[0]) if a.size == 1 else a.tolist()
+
+
 def _dynamics(section: dict, where: str, letter: str, fallback: Impedance | None) -> Impedance:
-    """Mass, damping and stiffness of one section (``letter``: "x" or "f")."""
+    """Mass, damping and stiffness of one section (``letter``: "x" or "f"); every error
+    names the key as written in the file (``[admittance] mass``), or, for a value taken
+    from ``[admittance]``, where it came from."""
     loader.check_keys(section, schema.CONTROLLER_FREE.names(), f"[{where}]")
     if "damping" in section and "damping_ratio" in section:
         raise ParameterError(f"[{where}] gives damping and damping_ratio: give one of them")
+    labels = {}
 
     def get(key: str, default: np.ndarray | None) -> np.ndarray:
         if key in section:
-            return np.asarray(_axes(f"{where}.{key}", section[key]), dtype=float)
+            labels[key] = f"[{where}] {key}"
+            return np.asarray(_axes(f"[{where}] {key}", section[key]), dtype=float)
         if default is None:
             raise ParameterError(f"[{where}] needs {key}")
+        labels[key] = f"[admittance] {key} (used for [{where}])"
         return default
 
     M = get("mass", None if fallback is None else fallback.M)
@@ -62,17 +74,22 @@ def _dynamics(section: dict, where: str, letter: str, fallback: Impedance | None
         if not (M.size == K.size == zeta.size):
             raise ParameterError(f"[{where}] mass, stiffness and damping_ratio differ in axes")
         if np.any(zeta <= 0.0):
-            raise ParameterError(f"{where}.damping_ratio must be > 0, got {zeta.tolist()}")
+            raise ParameterError(f"[{where}] damping_ratio must be > 0, got {zeta.tolist()}")
         zero = [i for i in range(n) if K[i] == 0.0]
         if zero:
             raise ParameterError(
-                f"{where}.damping_ratio gives no damping where stiffness is 0 (axes {zero}): "
-                "give damping [N s/m] instead"
+                f"[{where}] damping_ratio gives no damping where stiffness is 0 (axes {zero}): "
+                "give damping (N s/m; N m s/rad on rotational axes) instead"
             )
-        B = 2.0 * zeta * np.sqrt(np.abs(M) * K)
+        # mass and stiffness are checked as such first (a negative mass: its own message)
+        Impedance(_given(M), 1.0, _given(K), letter,
+                  (labels["mass"], "damping", labels["stiffness"]))  # fmt: skip
+        B = 2.0 * zeta * np.sqrt(M * K)
+        labels["damping"] = f"[{where}] damping (2 damping_ratio sqrt(mass stiffness))"
     else:
         B = get("damping", None if fallback is None else fallback.B)
-    return Impedance(M.tolist(), B.tolist(), K.tolist(), letter)
+    return Impedance(_given(M), _given(B), _given(K), letter,
+                     (labels["mass"], labels["damping"], labels["stiffness"]))  # fmt: skip
 
 
 def load_controller(path: str | Path) -> Controller:
@@ -118,10 +135,14 @@ def load_controller(path: str | Path) -> Controller:
     contact = _dynamics(sections.get("contact", {}), "contact", "f", free)
     limit = sections.get("force_limit", {})
     loader.check_keys(limit, schema.CONTROLLER_FORCE_LIMIT.names(), "[force_limit]")
-    KF = _axes("force_limit.KF", limit.get("KF", PAPER_KF))
-    alpha = _axes("force_limit.alpha", limit.get("alpha", DEFAULT_ALPHA))
+    KF = _axes("[force_limit] KF", limit.get("KF", PAPER_KF))
+    alpha = _axes("[force_limit] alpha", limit.get("alpha", DEFAULT_ALPHA))
     if any(math.isinf(k) for k in KF):
-        raise ParameterError(f"force_limit.KF must be finite, got {KF}")
+        raise ParameterError(f"[force_limit] KF must be finite, got {KF}")
+    try:  # the force loop's own checks, in the file's names
+        ForceLoop(_given(np.array(KF)), _given(np.array(alpha)))
+    except ParameterError as exc:
+        raise ParameterError(f"[force_limit] {exc}") from None
     if law == "impedance":
         return build_controller(law, period, free)
     return build_controller(law, period, free, contact, KF=KF, alpha=alpha)
