@@ -3,18 +3,20 @@ synthetic forces, on the runs issue 14 named and on the paper's and the suite's 
 its growth rate against the sampled loop's eigenvalue; the check before a run at the real
 rates; the command line's exit status 3."""
 
+import dataclasses
 import warnings
 
 import numpy as np
 import pytest
 
 import forceimpedance as fi
+from forceimpedance.analysis import check_controller_stability
 from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
 from forceimpedance.cli import main
 from forceimpedance.sim import contact_status as cs
 from forceimpedance.studies import compare, scenario
-from forceimpedance.studies.stability_check import check_1dof, check_rcid, rcid_bound
+from forceimpedance.studies.stability_check import check_rcid, rcid_bound
 
 IMP = fi.paper_impedance(1)
 IDEAL = fi.InnerLoop("ideal")
@@ -211,26 +213,50 @@ def test_growth_rate_matches_the_sampled_loop_eigenvalue():
 # -- the check before a run ------------------------------------------------------------
 def test_check_before_the_run_at_the_real_rates():
     rates = fi.Rates()
+    check = check_controller_stability  # the one pre-run check (the demo task's)
     bound = kf_max_discrete(IMP, IMP, 2e6, rates.controller_dt, rates.inner_dt, IDEAL)
     assert 50.0 < bound < 55.0  # 52.04 1/s, below eq. 16's continuous 65.4 1/s
     inside = fi.ForceImpedanceController(2e-3, IMP, KF=0.99 * bound)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert check_1dof(inside, 2e6, rates, IDEAL)
+        assert check(inside, 2e6, IDEAL, inner_dt=rates.inner_dt)
     # 60 1/s: inside eq. 16 (the continuous check passes) but beyond the sampled bound
     past = fi.ForceImpedanceController(2e-3, IMP, KF=60.0)
-    assert fi.analysis.check_controller_stability(past, 2e6, IDEAL, sampled=False)
+    assert check(past, 2e6, IDEAL, sampled=False)
     with pytest.warns(fi.StabilityWarning, match=f"sampled-loop bound {bound:.4g} 1/s"):
-        assert not check_1dof(past, 2e6, rates, IDEAL)
+        assert not check(past, 2e6, IDEAL, inner_dt=rates.inner_dt)
     with pytest.raises(fi.StabilityError, match="refused: strict"):
-        check_1dof(past, 2e6, rates, IDEAL, strict=True)
+        check(past, 2e6, IDEAL, inner_dt=rates.inner_dt, on_unstable="raise")
     # the delay lowers the bound: a gain inside it without the delay is beyond with it
     delayed = kf_max_discrete(IMP, IMP, 2e6, rates.controller_dt, rates.inner_dt, IDEAL, True)
     assert delayed < bound
     mid = fi.ForceImpedanceController(2e-3, IMP, KF=0.5 * (delayed + bound))
-    assert check_1dof(mid, 2e6, rates, IDEAL)
+    assert check(mid, 2e6, IDEAL, inner_dt=rates.inner_dt)
     with pytest.warns(fi.StabilityWarning, match="one inner period of delay"):
-        assert not check_1dof(mid, 2e6, rates, IDEAL, delay=True)
+        assert not check(mid, 2e6, IDEAL, inner_dt=rates.inner_dt, delay=True)
+
+
+def test_the_rcid_adapter_checks_the_normal_axis_on_the_axis_model():
+    """check_rcid is check_controller_stability on the run's normal axis, RCID axis model,
+    the run's device and rates: its bound is kf_max_rcid's, to the bit."""
+    from forceimpedance.studies import stability_check
+
+    assert not hasattr(stability_check, "check_1dof")  # one 1-dof check: the analysis's
+    run = _case2().build()
+    direct = kf_max_rcid(run.free, run.contact, run.surface.stiffness, run.device,
+                         run.rates.controller_dt, run.rates.inner_dt, 2)  # fmt: skip
+    assert rcid_bound(run) == direct
+    past = dataclasses.replace(run, KF=1.01 * direct)
+    with pytest.warns(fi.StabilityWarning, match=r"on axis 2 \(z\) is at or beyond the "
+                                                 r"sampled-loop bound .*RCID axis model"):
+        assert not check_rcid(past)  # fmt: skip
+    with pytest.raises(fi.StabilityError, match="refused: strict"):
+        check_rcid(past, strict=True)
+    # only the normal axis: a tangential KF far past any bound is not the surface's to judge
+    tangential = dataclasses.replace(run, KF=(1e3, 1e3, 0.5 * direct, 40.0, 40.0, 40.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert check_rcid(tangential)
 
 
 def test_demo_strict_refuses_before_writing(tmp_path, capsys):

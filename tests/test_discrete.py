@@ -206,7 +206,7 @@ def test_range_check_warns_raises_or_stays_quiet():
             fi.ForceImpedanceController, (1e3, 1e7), 2e-3, imp, KF=8.0, on_unstable="raise"
         )
         assert check(slow, 1e7)
-    with pytest.raises(fi.ParameterError, match="exceeds the stability bound 10.2"):
+    with pytest.raises(fi.StabilityError, match=r"at or beyond the sampled-loop bound 10\.2 1/s"):
         checked_controller(
             fi.ForceImpedanceController, (1e3, 1e7), 2e-3, imp, KF=40.0, on_unstable="raise"
         )

@@ -16,7 +16,7 @@ from forceimpedance.analysis.discrete import _parts, kf_max_discrete
 from forceimpedance.analysis.rcid_axis import _stability as _rcid_stability
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
 from forceimpedance.controllers.gains import Impedance, require_force_limited
-from forceimpedance.errors import ParameterError, StabilityWarning
+from forceimpedance.errors import ParameterError, StabilityError, StabilityWarning
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
 from forceimpedance.plants.rcid.params import RCIDParams
 
@@ -688,6 +688,9 @@ def stiffness_grid(Ke, n: int = 9) -> np.ndarray:
     return np.geomspace(lo, hi, int(n)) if hi > lo else np.array([lo])
 
 
+AXIS_NAMES = ("x", "y", "z", "rx", "ry", "rz")  # of a 6-axis (task-space) gain set
+
+
 def check_controller_stability(
     controller: Controller,
     Ke: float | tuple[float, float],
@@ -701,6 +704,7 @@ def check_controller_stability(
     sampled: bool = True,
     on_unstable: str = "warn",
     n: int = 9,
+    axes: Sequence[int] | None = None,
 ) -> bool:
     """Check each axis's force-loop gain against the stability bound at the real rates.
 
@@ -709,7 +713,9 @@ def check_controller_stability(
     axis model) at ``inner_dt``, and the optional computation delay; ``sampled=False``
     uses the continuous-time bound :func:`kf_max` instead (the paper's eq. 16 and its
     general case, which the sampling can only lower). ``Ke`` may be one stiffness or a
-    range, checked on ``n`` log-spaced points.
+    range, checked on ``n`` log-spaced points. This is the one pre-run check: the demo
+    task and, through :func:`forceimpedance.studies.stability_check.check_rcid`, every RCID
+    run of ``fic run`` and ``fic reproduce`` use it (``--strict``: ``on_unstable="raise"``).
 
     Parameters
     ----------
@@ -736,10 +742,15 @@ def check_controller_stability(
         True (default): the sampled loop; False: continuous time.
     on_unstable : {"warn", "raise", "ignore"}
         What an axis beyond its bound does: a :class:`~forceimpedance.StabilityWarning`
-        per axis (default), a :class:`~forceimpedance.ParameterError` naming the first, or
-        nothing (the return value only).
+        per axis (default), a :class:`~forceimpedance.StabilityError` naming every such
+        axis (the command line's ``--strict``: exit status 3), or nothing (the return
+        value only).
     n : int
         Points of a stiffness range, 2..400.
+    axes : sequence of int, optional
+        The axes to check (default: every axis; the RCID model: the translational ones).
+        An RCID run checks its normal axis only, ``(2,)``: the surface's stiffness acts
+        along it.
 
     Returns
     -------
@@ -749,8 +760,9 @@ def check_controller_stability(
     Raises
     ------
     ParameterError
-        If ``Ke`` or an option is out of range, or (``on_unstable="raise"``) an axis is
-        beyond its bound.
+        If ``Ke``, an axis or an option is out of range.
+    StabilityError
+        With ``on_unstable="raise"``, if an axis is at or beyond its bound.
 
     Warns
     -----
@@ -785,20 +797,22 @@ def check_controller_stability(
         return True
     loop = LoopModel.for_plant(plant, controller.period, inner_dt, inner_loop, delay, rcid_params)
     if sampled:
-        where = loop.describe()
+        where, kind = loop.describe(), "sampled-loop"
     else:
         inner = loop.inner_loop
-        where = "continuous time, " + (
+        where, kind = "continuous time, " + (
             "ideal inner loop"
             if inner.kind == "ideal"
             else f"{inner.kind} inner loop at {inner.bandwidth:g} rad/s"
-        )
-    axes = (
-        range(controller.n_axes)
-        if not (sampled and loop.model == "rcid")
-        else range(min(3, controller.n_axes))
-    )
-    ok = True
+        ), "continuous-time"
+    n_check = controller.n_axes if not (sampled and loop.model == "rcid") else min(
+        3, controller.n_axes)  # fmt: skip
+    if axes is None:
+        axes = range(n_check)
+    for i in axes:
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < n_check:
+            raise ParameterError(f"axes must hold axes 0..{n_check - 1}, got {i!r}")
+    problems = []
     for i in axes:
         KF = float(controller.force_loop.KF[i])
         if KF == 0.0:
@@ -813,24 +827,25 @@ def check_controller_stability(
                 worst, ke_worst = bound, float(ke)
         if KF < worst:
             continue
-        ok = False
+        name = f"axis {i}" + (f" ({AXIS_NAMES[i]})" if controller.n_axes == 6 else "")
         span = (
             f"Ke={ke_worst:g} N/m"
             if grid.size == 1
-            else (f"Ke={ke_worst:g} N/m (worst of {grid[0]:g}..{grid[-1]:g} N/m)")
+            else f"Ke={ke_worst:g} N/m (worst of {grid[0]:g}..{grid[-1]:g} N/m)"
         )
-        what = (
-            f"the stability bound {worst:.4g} 1/s"
-            if worst > 0
-            else "the stability bound 0 1/s (no KF > 0 is stable: the loop is unstable in "
-            "contact even without the force loop)"
-        )
-        message = f"KF={KF:g} 1/s on axis {i} exceeds {what} for {span} ({where})"
-        if on_unstable == "raise":
-            raise ParameterError(message)
-        if on_unstable == "warn":
-            warnings.warn(message, StabilityWarning, stacklevel=stacklevel + 1)
-    return ok
+        if worst > 0.0:
+            problems.append(f"KF={KF:g} 1/s on {name} is at or beyond the {kind} bound "
+                            f"{worst:.4g} 1/s for {span} ({where}): the contact will "
+                            "oscillate")  # fmt: skip
+        else:
+            problems.append(f"no positive KF is stable on {name} at {span} ({where}): the "
+                            "impedance alone is unstable in contact there")  # fmt: skip
+    if problems and on_unstable == "raise":
+        raise StabilityError("; ".join(problems) + " (refused: strict checking)")
+    if on_unstable == "warn":
+        for text in problems:
+            warnings.warn(text, StabilityWarning, stacklevel=stacklevel + 1)
+    return not problems
 
 
 def checked_controller(cls, stiffness, *args, on_unstable: str = "warn",
@@ -863,8 +878,9 @@ def checked_controller(cls, stiffness, *args, on_unstable: str = "warn",
     Raises
     ------
     ParameterError
-        If an argument is out of range, or ``on_unstable="raise"`` and an axis is beyond
-        its bound somewhere in the range.
+        If an argument is out of range.
+    StabilityError
+        If ``on_unstable="raise"`` and an axis is beyond its bound somewhere in the range.
 
     Examples
     --------
@@ -874,7 +890,7 @@ def checked_controller(cls, stiffness, *args, on_unstable: str = "warn",
     ...                    fi.paper_impedance(1), KF=40.0, on_unstable="raise")
     Traceback (most recent call last):
     ...
-    forceimpedance.errors.ParameterError: KF=40 1/s on axis 0 exceeds the stability bound ...
+    forceimpedance.errors.StabilityError: KF=40 1/s on axis 0 is at or beyond the ...
     """
     ctrl = cls(*args, **kwargs)
     check_controller_stability(ctrl, stiffness, stacklevel=2, on_unstable=on_unstable,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from forceimpedance.analysis.stability import check_controller_stability
 from forceimpedance.controllers import ForceImpedanceController
 from forceimpedance.controllers.gains import (
     DEFAULT_ALPHA,
@@ -13,7 +14,6 @@ from forceimpedance.controllers.gains import (
 from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
 from forceimpedance.sim import Rates, Waypoints, simulate_1dof
 from forceimpedance.sim.result import SimulationResult
-from forceimpedance.studies.stability_check import check_1dof
 
 
 def approach_contact_retract(
@@ -36,7 +36,7 @@ def approach_contact_retract(
     (0.3 mm, about 50 N through the series stiffness) stays below the limit (impedance
     control) and the deep one (3 mm, about 500 N planned) is capped at fd (force control).
     Before running, ``KF`` is checked against the sampled loop's bound for ``Ke`` at the
-    run's rates and inner loop (:func:`~forceimpedance.studies.stability_check.check_1dof`);
+    run's rates and inner loop (:func:`~forceimpedance.analysis.check_controller_stability`);
     after it, the result's ``contact_status`` tells whether the force oscillated.
 
     Parameters
@@ -88,7 +88,8 @@ def approach_contact_retract(
     imp = impedance or paper_impedance(1)
     ctrl = ForceImpedanceController(rates.controller_dt, imp, imp, KF=KF, alpha=alpha)
     xd = Waypoints((0.0, 1.0, 2.0, 3.0, 4.0, 5.0), (start, shallow, shallow, deep, deep, start))
-    check_1dof(ctrl, Ke, rates, inner_loop, strict=strict)
+    check_controller_stability(ctrl, Ke, inner_loop, stacklevel=2, inner_dt=rates.inner_dt,
+                               on_unstable="raise" if strict else "warn")  # fmt: skip
     return simulate_1dof(
         ctrl, ElasticSurface(Ke, 0.0), xd, fd=fd, duration=6.0, rates=rates, inner_loop=inner_loop
     )
