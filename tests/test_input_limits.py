@@ -67,6 +67,15 @@ def test_the_budget_names_its_figure_on_the_1dof_paths():
         prepare_batch([member], 1.0, rates, IDEAL)
 
 
+def test_the_memory_limit_still_stands_within_the_budget():
+    # five members of 1e7 plant steps each (inside the budget) would store 2.5e7 controller
+    # samples of 200 B: more than the 4 GiB a batch may take, refused before allocating
+    ctrl = fi.ForceImpedanceController(2e-3, IMP)
+    members = [Member(ctrl, fi.ElasticSurface(2e6), 0.0, fd=100.0)] * 5
+    with pytest.raises(fi.ParameterError, match=r"the batch would store 2\.5e\+07 samples"):
+        prepare_batch(members, 1e4, fi.Rates(1e-3, 1e-3, 2e-3), IDEAL)
+
+
 def test_cli_refuses_a_run_beyond_the_budget(tmp_path, capsys):
     line = _cli_error(["run", "case1", "--set", "rates.plant_dt=1e-7", "--out", "OUT"],
                       capsys, tmp_path)  # fmt: skip
