@@ -28,7 +28,7 @@ from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.surface import Surface
 from forceimpedance.sim.arm import ArmRun, simulate_arm
-from forceimpedance.sim.rates import Rates
+from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, Rates
 from forceimpedance.sim.rcid import RCIDRun, RCIDTask, simulate_rcid
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.studies import loader, schema
@@ -71,6 +71,16 @@ def _check_keys(data: dict, source: str) -> None:
             loader.check_keys(value, SECTIONS[key], f"[{key}] of {source}")
         else:
             loader.check_keys({key: value}, TOP_KEYS, source)
+
+
+def _check_types(data: dict, source: str) -> None:
+    """Every value of the type its key's table gives (``KF = "40"`` and ``KF = true`` are
+    errors naming the key; ``--set gains.KF=40`` is parsed as TOML first, a number)."""
+    top = {k: v for k, v in data.items() if not isinstance(v, dict)}
+    schema.SCENARIO_TOP.check_types(top, source)
+    for key, value in data.items():
+        if isinstance(value, dict) and key in schema.SCENARIO_SECTIONS:
+            schema.SCENARIO_SECTIONS[key].check_types(value, f"[{key}] of {source}")
 
 
 @dataclass(frozen=True)
@@ -167,9 +177,11 @@ class Scenario:
         Raises
         ------
         ParameterError
-            If the plant is unknown or a value is out of range or of the wrong type.
+            If the plant is unknown or a value is out of range or of the wrong type (a
+            string or a boolean where a number is expected: the message names the key).
         """
         d = self.data
+        _check_types(d, self.source)
         plant = d.get("plant", "rcid")
         if plant not in PLANTS:
             raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
@@ -237,8 +249,10 @@ def _build_arm(d: dict) -> ArmRun:
     free, contact, force_loop = _gains(d)
     arm = ArmParams(**d.get("arm", {}))
     rates = Rates(**{"plant_dt": 5e-4, **d.get("rates", {})})
+    task = _task(d)
+    rates.plant_steps(task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")  # step budget
     return ArmRun(
-        task=_task(d),
+        task=task,
         surface=Surface(**d.get("surface", {})),
         free=free,
         contact=contact,
@@ -258,6 +272,7 @@ def _build_rcid(d: dict) -> RCIDRun:
     task = _task(d)
     device = RCIDParams(**{k: c(**d.get(k, {})) for k, c in DEVICE_SECTIONS.items()})
     rates = Rates(**d.get("rates", {}))
+    rates.plant_steps(task.duration, prefix="rates.")  # the step budget, MAX_PLANT_STEPS
     seed = loader.integer("seed", d.get("seed", 0), minimum=0)
     return RCIDRun(
         task=task,
@@ -329,10 +344,17 @@ def load(name_or_path: str | Path) -> Scenario:
     Raises
     ------
     ParameterError
-        If the file does not exist or is not valid TOML, a key is unknown, or a value is
-        rejected.
+        If the file does not exist or is not valid TOML, defines nothing (empty, only
+        comments or empty sections: most likely the wrong file, and running the defaults
+        would hide it), a key is unknown, or a value is rejected.
     """
     data, source = loader.read(name_or_path, "scenario")
+    if not any(not isinstance(v, dict) or v for v in data.values()):
+        raise ParameterError(
+            f"{source} defines nothing (no key with a value): a scenario file sets at least "
+            "one value (the rest takes its defaults); `fic scenarios --show case1` prints one "
+            "to start from"
+        )
     _check_keys(data, source)
     sc = Scenario(data, source)
     sc.build()
