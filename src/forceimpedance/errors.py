@@ -22,8 +22,9 @@ class StabilityWarning(UserWarning):
 
 
 class UnstableContactWarning(StabilityWarning):
-    """A run's recorded contact force shows a sustained oscillation or growth (its
-    ``result.contact_status`` is not ``"ok"``)."""
+    """A run's recorded contact force shows a sustained oscillation or growth, or the
+    contact was lost while the task meant it (its ``result.contact_status`` is not
+    ``"ok"``; a decaying oscillation is ok)."""
 
 
 class StabilityError(ForceImpedanceError, RuntimeError):

@@ -139,7 +139,8 @@ def add_parsers(sub) -> None:
         description="Simulate one axis approaching an elastic surface, pressing below "
         "and above the force limit, and retracting; writes demo.png and demo.csv. Before "
         "the run KF is checked against the sampled loop's bound at the real rates; after it "
-        "the force is checked for chatter, a limit cycle or growth (exit status 3).",
+        "the force is checked for chatter, a limit cycle, growth or contact lost (exit "
+        "status 3; a decaying oscillation is ok).",
     )
     add_gains(d)
     d.add_argument(
@@ -187,7 +188,8 @@ def add_parsers(sub) -> None:
         description="Run one RCID scenario; writes its CSV, an overview plot, its metrics "
         "(with contact_status, wall_time_s and compile_time_s) and its provenance. KF is "
         "checked before against the RCID axis model's sampled bound; a run whose force "
-        "chatters, cycles or grows exits with status 3.",
+        "chatters, cycles, grows or loses the contact it was meant to keep exits with "
+        "status 3.",
     )
     r.add_argument("scenario", help="registered name (see 'fic scenarios') or a TOML file")
     r.add_argument(

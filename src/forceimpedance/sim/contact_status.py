@@ -1,6 +1,8 @@
-"""Is the recorded contact stable? A detector of sustained force oscillations and growth.
+"""Is the recorded contact stable? A detector of sustained force oscillations, growth and
+contact lost.
 
-Computed after a run from the recorded contact force alone (never inside the loop). The
+Computed after a run from the recorded contact force (and, for contact lost, the planned
+penetration of the reference) alone, never inside the loop. The
 force is cut into blocks of ``BLOCK_S``; in each block its oscillation amplitude is the RMS
 about the block's own straight line (a least-squares fit, so a ramp of the force or of
 ``fd`` is not an oscillation). A block *oscillates* when that amplitude exceeds
@@ -9,15 +11,27 @@ the mean force) plus ``ABS_THRESHOLD_N``. A stretch of consecutive oscillating b
 at least ``SUSTAIN_S`` is then classified by how its amplitude evolves (median of its second
 half over the median of its first half, ``g``):
 
-- ``g < DECAY_RATIO``, or the amplitude fell from block to block at least
-  ``TREND_SHARE`` of the time (however slowly): a decaying transient (an impact ringing
-  down, a step of ``fd``, a lightly damped stable loop near its bound): ok;
+- a decaying transient (an impact ringing down, a step of ``fd``, a lightly damped stable
+  loop near its bound, a light tool's bounce dying out): ok. Decaying is any of
+  ``g < DECAY_RATIO``; the amplitude fell from block to block at least ``TREND_SHARE`` of
+  the time (however slowly); or its *envelope* falls: the median of the slopes of
+  log amplitude between every pair of blocks (the Theil-Sen line, which one outlying block
+  such as an impact does not tilt) gives a ratio per second of at most ``DECAY_PER_S``, and
+  the fall is significant: the Mann-Kendall statistic of the block amplitudes (the count
+  of pairs that fall minus those that rise) is below zero by at least ``DECAY_Z`` of its
+  standard deviation under no trend (one-sided 5 %). The envelope is fitted on the
+  ``BLOCK_S`` amplitudes at both scales (more points than the slow scale's blocks), over
+  at least ``FIT_MIN_BLOCKS`` of them (a sustained bounce cut by a planned retraction,
+  three level blocks and the drop, is not a decay: ``edge_gap`` with the parallel
+  baseline);
 - the stretch reaches the end of the record, its amplitude rose from block to block at
   least ``TREND_SHARE`` of the time and ended ``GROWTH_RATIO`` times where it started:
   ``"diverging"`` (an exponential growth still on when the run ended);
-- a stretch whose amplitude falls below ``SPLIT_RATIO`` of its peak so far and then rises
-  again is cut there (two excitations, each judged on its own: an impact, then a
-  re-contact after a gap);
+- a stretch is cut in two (two excitations, each judged on its own: an impact, then a
+  re-contact after a gap) where its amplitude falls below ``SPLIT_RATIO`` of its peak so
+  far and the next block rises to ``SPLIT_RISE`` times it, or where a block jumps to
+  ``JUMP_RATIO`` times the one before it after that one had fallen below ``JUMP_FLOOR`` of
+  the peak so far (a ring-down struck anew before it had died out);
 - otherwise a sustained oscillation: ``"chatter"`` when the contact is lost (force below
   ``CONTACT_N``) in at least half of its blocks (the tool bounces on the surface), else
   ``"limit_cycle"`` (it oscillates in contact).
@@ -26,6 +40,32 @@ An oscillation still below the threshold is ``"diverging"`` too when, over at le
 last ``QUIET_GROWTH_S`` of the record, it swings in every block, above ``QUIET_FLOOR_N``,
 and its amplitude rises block after block (``TREND_SHARE``) by ``GROWTH_RATIO`` or more (a
 loop just past its bound, growing slowly: caught before it is large).
+
+Contact lost. When no oscillation is found, the run is ``"lost"`` when the tool left the
+surface while the task meant contact and stayed off: at least ``LOST_S`` of consecutive
+``BLOCK_S`` blocks, each out of contact (``|fe| < CONTACT_N``) at least ``LOST_SHARE`` of
+its samples (brief touches of a tool that bounces off and flies for tenths of a second
+still count as off), after a contact that was lost while contact was intended, and
+lasting until the intended contact ends (or the record does) without the contact coming
+back (a block in contact more than ``1 - LOST_SHARE`` of its intended samples ends the
+stretch as a return: after an impact above ``fd`` the force loop may hold the tool off
+the surface for seconds while its integrator unwinds at about ``KF fd / Kf``, and then
+lands it; ``tests/test_properties.py``'s transients do). *Intended*
+means, at every sample from the last contact to the end of the stretch, ``fd >= LOST_FD_N``
+(a force limit that lets a contact force clearly above ``CONTACT_N`` through; ``fd``
+missing or infinite: no limit, so no objection) and the reference inside the surface and
+not withdrawing: ``depth > 0``, its planned penetration along the inward normal (1-dof:
+``xd - xe``; RCID and arm: ``xd_z - surface_z``), and no more than ``LOST_RETREAT_M``
+below its deepest since the last contact (a withdrawal lifts a force-limited tool off
+while the reference is still deep: ``press_10mm_s`` carries 25 mm of the limit's offset
+back out with it; a surface receding under the tool counts as a withdrawal too). The
+force limit alone cannot tell a loss from a plan:
+every shipped task keeps ``fd > 0`` while it withdraws the reference, and a surface that
+drops away (``edge_gap``) takes the contact with it; the planned penetration can (a
+retraction or an edge makes it negative), so it is an input (``depth``) and without it
+contact lost is not judged. Reducing ``fd`` to zero, withdrawing the reference, an edge,
+and the tool's slow way back to the surface after any of them (``fd`` returning from zero)
+are therefore never flagged.
 
 Why these numbers. ``REL_THRESHOLD`` and ``ABS_THRESHOLD_N`` are the force cap's own
 tolerance (5 % of fd plus 1 N, ten times the force sensor's 0.1 N noise). Measured: the
@@ -41,17 +81,39 @@ stability.md``: damping 0.01 at 227 rad/s, KF at the designed gain) halves its a
 0.3 s, so over one second its second-half median is under a third of the first's; a
 loop at 0.95 of its bound (``tests/test_rcid_stability.py``: x0.7 per second) decays
 block after block; a limit cycle keeps its amplitude (g near 1), its block amplitudes
-rising and falling about it. The rule runs at two scales, ``SCALES``:
+rising and falling about it. ``DECAY_PER_S``: a bounce whose block amplitudes scatter
+(the impacts fall unevenly into the blocks) and that decays by x0.6 a second is not
+monotone, and over a 2 s stretch its halves' medians, a second apart, differ by x0.6
+only (not below ``DECAY_RATIO``), yet it is stable; 0.8 a second (a time constant of
+4.5 s) leaves it a margin and stays clear of the slowest loss of amplitude a sustained
+oscillation shows (the RCID loop at 1.05 of its bound *grows* 4 % a second; a limit
+cycle's envelope has no trend, and the significance test keeps its scatter from passing
+as a decay). ``JUMP_RATIO`` and
+``JUMP_FLOOR``: a light tool (20 kg, 7.5e6 N/m, found by the ``thorough`` hypothesis
+profile of ``tests/test_properties.py``) rings down from its impact to 0.21-0.23 of its
+peak in 0.5-0.75 s, just above ``SPLIT_RATIO``, when the re-contact after the gap strikes
+it anew (x9.5 and x12.8 in one block); a sustained oscillation's block amplitudes vary by
+well under x2 from block to block (the demo's chatter at KF 1e3 1/s: at most x1.6), and a
+growth without a fall before it is never cut. ``SPLIT_RISE``: a decaying bounce's block
+amplitudes rise by up to x1.45 from one block to the next (the scatter of its impacts),
+which cut its tail off, to be judged alone, when any rise counted.
+``LOST_S``, ``LOST_SHARE``: with KF 1e4-1e8 1/s at 2e6 N/m (the sampled bound is
+52 1/s) the demo's tool leaves the surface at the second press and touches it only for
+4-10 ms every 0.2-0.5 s (in contact 1-5 % of the time) while the reference is 0.3-3 mm
+inside it; chatter is in contact about half the time (the RCID bounce at 13 Hz), so 90 %
+off tells them apart; one second is twice the longest flight measured there (0.48 s).
+``LOST_RETREAT_M``: a tenth of a millimetre, well below how far the shipped tasks'
+references withdraw before a force-limited contact ends (0.5-25 mm). The oscillation
+rule runs at two scales, ``SCALES``:
 0.25 s blocks over 1 s, and 0.5 s blocks over 1.5 s for a slow bouncing (4-8 Hz: the 1-dof
 demo with KF at 2.3-20 times its bound), which counts only where every 0.25 s block
 of it is above the threshold too and never below ``SLOW_KEEP`` of the 0.25 s peak before
 it (two impacts of a light tool that each ring down, close together, are not one
-oscillation: ``tests/test_properties.py``'s transients); the worse finding counts. Known
-limit: a light tool (20 kg) bouncing on a very stiff surface (7.5e7 N/m) at a small fd
-(2 N), decaying by only x0.6 over a second, is flagged chatter (found by the ``thorough``
-hypothesis profile of ``tests/test_impact.py``; not in the default run). Oscillations slower than
-about 4 Hz (under two periods in a 0.5 s block) and runs shorter than ``SUSTAIN_S`` are not
-judged (status ok).
+oscillation: ``tests/test_properties.py``'s transients); the worse finding counts.
+Known limits: oscillations slower than about 4 Hz (under two periods in a 0.5 s block)
+and runs shorter than ``SUSTAIN_S`` are not judged (status ok); a decay slower than
+``DECAY_PER_S`` whose block amplitudes are not monotone counts as sustained; a contact
+planned so shallow that its force stays under ``CONTACT_N`` reads as lost.
 """
 
 from __future__ import annotations
@@ -62,9 +124,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forceimpedance.errors import UnstableContactWarning
+from forceimpedance.errors import ParameterError, UnstableContactWarning
 
-STATUSES = ("ok", "chatter", "limit_cycle", "diverging")
+STATUSES = ("ok", "chatter", "limit_cycle", "diverging", "lost")
 BLOCK_S = 0.25  # s, block over which the oscillation amplitude is measured
 SUSTAIN_S = 1.0  # s, shortest oscillating stretch that is judged
 # (blocks of BLOCK_S, sustain [s]): the fast scale, and a slow one for bouncing at 4-8 Hz
@@ -75,13 +137,24 @@ ABS_THRESHOLD_N = 1.0  # N, ten times the force sensor's noise
 DECAY_RATIO = 0.5  # second-half / first-half amplitude below this: decaying transient
 GROWTH_RATIO = 1.5  # last / first amplitude of a stretch at the end of the record ...
 SPLIT_RATIO = 0.2  # an amplitude below this share of the stretch's peak that rises again
-# ends the stretch there (the force rang down, and something excited it anew)
+# (by SPLIT_RISE or more) ends the stretch there (the force rang down, and something
+# excited it anew)
+SPLIT_RISE = 2.0  # the rise that counts: the next block at least this many times the low one
+JUMP_RATIO = 3.0  # a block this many times the one before it starts a new stretch ...
+JUMP_FLOOR = 0.5  # ... when that one had fallen below this share of the peak so far
+DECAY_PER_S = 0.8  # Theil-Sen envelope ratio per second at most this: decaying ...
+DECAY_Z = 1.645  # ... when its Mann-Kendall fall is this many sigma (one-sided 5 %)
+FIT_MIN_BLOCKS = 5  # fewest blocks the envelope is fitted on
 TREND_SHARE = 0.8  # falling (or rising) from block to block this often: a monotone trend
 TREND_TOL = 0.01  # a block counts as rising (falling) when 1 % above (below) the one before
 QUIET_GROWTH_S = 2.0  # s, shortest growth below the threshold that is judged ...
 QUIET_FLOOR_N = 0.1  # N, ... from at least the force sensor's noise
 MIN_SWINGS = 4  # swings of the force about its trend in a block: two periods
 CONTACT_N = 0.5  # N, a force below this is no contact (as studies.metrics.CONTACT_N)
+LOST_FD_N = 2.0 * CONTACT_N  # N, fd at least this (with the reference inside): contact meant
+LOST_SHARE = 0.9  # out of contact this share of a block's samples: the block lost contact
+LOST_S = 1.0  # s, shortest stretch of blocks that lost contact that is judged
+LOST_RETREAT_M = 1e-4  # m, the reference withdrawn this far since the last contact: not meant
 
 
 @dataclass(frozen=True)
@@ -93,18 +166,26 @@ class ContactStatus:
     status : str
         One of :data:`STATUSES`: ``"ok"``, ``"chatter"`` (sustained oscillation with
         repeated contact loss), ``"limit_cycle"`` (sustained oscillation in contact),
-        ``"diverging"`` (an oscillation still growing at the end of the run).
+        ``"diverging"`` (an oscillation still growing at the end of the run), ``"lost"``
+        (the tool left the surface while the task meant contact and stayed off). A
+        decaying oscillation is ``"ok"``.
     onset_s : float or None
-        Start of the worst oscillating stretch [s] (None when ok).
+        Start of the worst oscillating stretch [s] (lost: the last contact before it; None
+        when ok).
     duration_s : float
-        Its length [s] (0 when ok).
+        Its length [s] (lost: from the last contact to the end of the stretch; 0 when ok).
     amplitude_N : float
         Largest block amplitude in it (RMS about the block's straight line) [N]; when ok,
-        the largest block amplitude of the whole run.
+        the largest block amplitude of the whole run; lost: the largest force of the
+        touches in the stretch.
     threshold_N : float
-        The threshold that amplitude was compared with, in the same block [N].
+        The threshold that amplitude was compared with, in the same block [N] (lost:
+        ``CONTACT_N``).
     growth : float or None
-        Median amplitude of the stretch's second half over its first half [-].
+        Median amplitude of the stretch's second half over its first half [-] (None when
+        lost).
+    contact_share : float or None
+        Lost: the share of the stretch's time in contact [-]; None otherwise.
     """
 
     status: str
@@ -113,10 +194,12 @@ class ContactStatus:
     amplitude_N: float = 0.0
     threshold_N: float = 0.0
     growth: float | None = None
+    contact_share: float | None = None
 
     @property
     def ok(self) -> bool:
-        """True when no sustained oscillation or growth was found."""
+        """True when no sustained oscillation, growth or contact lost was found (a decaying
+        oscillation is ok)."""
         return self.status == "ok"
 
     def describe(self) -> str:
@@ -128,6 +211,14 @@ class ContactStatus:
         """
         if self.ok:
             return f"contact ok (largest force oscillation {self.amplitude_N:.3g} N RMS)"
+        if self.status == "lost":
+            return (
+                f"contact lost: the tool left the surface while the task meant contact "
+                f"(fd >= {LOST_FD_N:g} N, reference inside the surface), from t="
+                f"{self.onset_s:.3g} s for {self.duration_s:.3g} s, in contact "
+                f"{100.0 * self.contact_share:.2g} % of that time (largest force "
+                f"{self.amplitude_N:.3g} N)"
+            )
         what = {
             "chatter": "the tool bounces on the surface (contact lost and regained)",
             "limit_cycle": "a sustained force oscillation in contact (limit cycle)",
@@ -188,14 +279,62 @@ def oscillation_amplitudes(
     return t[: res.shape[0] * n : n], np.sqrt(np.mean(res**2, axis=1))
 
 
-def _classify(amp, lost, i, j, k) -> str | None:
+def envelope_decays(amplitude: np.ndarray, block: float = BLOCK_S) -> bool:
+    """Whether block amplitudes fall as a decaying envelope (the detector's fit rule).
+
+    The Theil-Sen slope of log amplitude against time (the median of the slopes between
+    every pair of blocks) gives a ratio per second of at most :data:`DECAY_PER_S`, and the
+    Mann-Kendall statistic (pairs that rise minus pairs that fall) is at least
+    :data:`DECAY_Z` standard deviations below zero (one-sided 5 %, normal approximation
+    with a continuity correction). At least :data:`FIT_MIN_BLOCKS` blocks: then one
+    outlying block at either end (an impact first, the drop of a planned retraction last)
+    moves fewer than half of the pairwise slopes, so not their median.
+
+    Parameters
+    ----------
+    amplitude : np.ndarray
+        Consecutive block amplitudes [N], all > 0 (at least :data:`FIT_MIN_BLOCKS`, else
+        False).
+    block : float
+        Block length [s].
+
+    Returns
+    -------
+    bool
+        True for a significant decay of at least ``1 - DECAY_PER_S`` a second.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from forceimpedance.sim.contact_status import envelope_decays
+    >>> envelope_decays(10.0 * 0.6 ** (0.25 * np.arange(8)) * [1, 1.2, 0.9, 1.1, 1, 0.8, 1.2, 1])
+    True
+    >>> envelope_decays(10.0 * np.array([1, 1.2, 0.9, 1.1, 1, 0.8, 1.2, 1]))
+    False
+    """
+    a = np.asarray(amplitude, dtype=float)
+    m = a.size
+    if m < FIT_MIN_BLOCKS or not np.all(a > 0.0):
+        return False
+    y = np.log(a)
+    iu, ju = np.triu_indices(m, 1)
+    slope = float(np.median((y[ju] - y[iu]) / ((ju - iu) * block)))  # [1/s]
+    s = float(np.sum(np.sign(y[ju] - y[iu])))
+    sd = math.sqrt(m * (m - 1) * (2 * m + 5) / 18.0)
+    return math.exp(slope) <= DECAY_PER_S and (s + 1.0) / sd <= -DECAY_Z
+
+
+def _classify(amp, lost, i, j, k, envelope) -> str | None:
     """The status of the oscillating stretch of blocks i..j-1 (k blocks in all), or None
-    for a decaying transient."""
+    for a decaying transient. ``envelope``: (amplitudes, block [s]) of the stretch at the
+    fine scale, for the envelope fit."""
     seg = amp[i:j]
     half = (j - i) // 2
     steps = j - i - 1
     falling = np.count_nonzero(seg[1:] < (1.0 - TREND_TOL) * seg[:-1]) >= TREND_SHARE * steps
     if falling or np.median(seg[-half:]) < DECAY_RATIO * np.median(seg[:half]):
+        return None
+    if envelope_decays(*envelope):
         return None
     rising = np.count_nonzero(seg[1:] > (1.0 + TREND_TOL) * seg[:-1]) >= TREND_SHARE * steps
     if j == k and rising and seg[-1] >= GROWTH_RATIO * seg[0]:
@@ -205,7 +344,8 @@ def _classify(amp, lost, i, j, k) -> str | None:
     return "limit_cycle"
 
 
-def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) -> ContactStatus:
+def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None,
+                   depth: np.ndarray | None = None) -> ContactStatus:  # fmt: skip
     """Classify a run's contact force (see the module docstring for the rule).
 
     Parameters
@@ -217,10 +357,20 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) 
     fd : np.ndarray, optional
         Force limit (or desired force) at the same instants [N]; ``inf`` or missing: the
         mean force sets the scale.
+    depth : np.ndarray, optional
+        Planned penetration of the reference into the surface at the same instants [m]
+        (the reference minus the surface position along the inward normal; > 0: the
+        reference is inside the surface). Needed to judge contact lost (``"lost"``);
+        without it that is not judged.
 
     Returns
     -------
     ContactStatus
+
+    Raises
+    ------
+    ParameterError
+        If ``fe``, ``fd`` or ``depth`` has not one value per sample of ``t``.
 
     Examples
     --------
@@ -232,9 +382,20 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) 
     >>> bounce = np.maximum(0.0, 120.0 * np.sin(2 * np.pi * 13 * t))  # 0 to 120 N at 13 Hz
     >>> contact_status(t, bounce, np.full(t.size, 100.0)).status
     'chatter'
+    >>> off = np.where(t < 1.0, 50.0, 0.0)  # in contact, then off with the reference inside
+    >>> contact_status(t, off, np.full(t.size, 100.0), np.full(t.size, 1e-3)).status
+    'lost'
+    >>> contact_status(t, off, np.full(t.size, 100.0), np.where(t < 1.0, 1e-3, -1e-3)).status
+    'ok'
     """
     t = np.asarray(t, dtype=float)
     fe = np.asarray(fe, dtype=float)
+    for name, sig in (("fe", fe), ("fd", fd), ("depth", depth)):
+        if sig is not None and np.shape(sig)[:1] != t.shape[:1]:
+            raise ParameterError(
+                f"{name} must have one value per sample of t ({t.shape[0]}), got shape "
+                f"{np.shape(sig)}"
+            )
     if t.size < 2:
         return ContactStatus("ok")
     dt = float(t[1] - t[0])
@@ -251,7 +412,68 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None) 
     bad = [f for f in found if not f.ok]
     if bad:
         return max(bad, key=lambda f: f.amplitude_N)
+    if depth is not None:
+        gone = _lost(t, fe, fd, np.asarray(depth, dtype=float), n)
+        if gone is not None:
+            return gone
     return max(found, key=lambda f: f.amplitude_N)
+
+
+def _lost(t, fe, fd, depth, n) -> ContactStatus | None:
+    """The first stretch of contact lost (see the module docstring), or None."""
+    touch = np.abs(fe) >= CONTACT_N
+    k = fe.size // n
+    if k == 0 or not touch.any():
+        return None
+    first = int(np.argmax(touch))
+    # the last contact at or before each sample (-1: none yet)
+    last = np.maximum.accumulate(np.where(touch, np.arange(fe.size), -1))
+    # the reference's deepest planned penetration since that contact: a running maximum
+    # that restarts at every contact (each group's offset exceeds every earlier value)
+    group = np.cumsum(touch)
+    span = float(depth.max() - depth.min()) + 1.0
+    deepest = np.maximum.accumulate(depth + span * group) - span * group
+    intended = (depth > 0.0) & (depth >= deepest - LOST_RETREAT_M)
+    if fd is not None:
+        fd = np.asarray(fd, dtype=float)
+        intended &= ~(fd < LOST_FD_N)  # nan-free; inf (no limit) counts as intended
+    # samples since the last time contact was not intended (-1: always intended so far)
+    unmeant = np.maximum.accumulate(np.where(intended, -1, np.arange(fe.size)))
+    tb = touch[: k * n].reshape(k, n)
+    ib = intended[: k * n].reshape(k, n)
+    starts = np.arange(k) * n
+    off = ((1.0 - tb.mean(axis=1)) >= LOST_SHARE) & ib.all(axis=1) & (starts > first)
+    # the contact before the block was lost while contact was meant: intended throughout
+    # from that last contact on
+    off &= unmeant[starts] < last[starts]
+    need = max(1, math.ceil(LOST_S / (n * float(t[1] - t[0])) - 1e-9))
+    i = 0
+    while i < k:
+        if not off[i]:
+            i += 1
+            continue
+        j = i
+        while j < k and off[j]:  # each block intended throughout: no gap between
+            j += 1
+        if j - i >= need and not _returned(tb, ib, j):
+            a, b = int(last[starts[i]]), min(j * n, fe.size) - 1
+            return ContactStatus(
+                "lost", float(t[a]), float(t[b] - t[a]), float(np.abs(fe[a + 1 : b + 1]).max()),
+                CONTACT_N, None, float(touch[a + 1 : b + 1].mean()),
+            )  # fmt: skip
+        i = j
+    return None
+
+
+def _returned(tb, ib, j) -> bool:
+    """Whether the contact came back in block j, after a stretch of blocks that lost it:
+    the block is in contact more than ``1 - LOST_SHARE`` of its intended samples before
+    the intended contact ends (no block j: the record ended first)."""
+    if j >= tb.shape[0]:
+        return False
+    stop = ib.shape[1] if ib[j].all() else int(np.argmin(ib[j]))  # intent ends there
+    span = tb[j][:stop]
+    return span.size > 0 and span.mean() > 1.0 - LOST_SHARE
 
 
 def _judge(t, fe, fd, n, sustain, continuous) -> tuple[ContactStatus, np.ndarray, np.ndarray]:
@@ -289,14 +511,20 @@ def _judge(t, fe, fd, n, sustain, continuous) -> tuple[ContactStatus, np.ndarray
         j = i
         peak = 0.0
         while j < k and osc[j]:
-            if amp[j] < SPLIT_RATIO * peak and j + 1 < k and amp[j + 1] > amp[j]:
+            if j > i and amp[j] >= JUMP_RATIO * amp[j - 1] and amp[j - 1] < JUMP_FLOOR * peak:
+                break  # rang down and struck anew: block j starts the next stretch
+            if amp[j] < SPLIT_RATIO * peak and j + 1 < k and amp[j + 1] >= SPLIT_RISE * amp[j]:
                 j += 1  # died down and rose again: a new excitation, judged apart
                 break
             peak = max(peak, amp[j])
             j += 1
-        status = _classify(amp, lost, i, j, k) if j - i >= need else None
-        if status is not None and continuous is not None:
+        if continuous is None:
+            envelope = (amp[i:j], n * dt)
+        else:
             _, fine_amp, f = continuous
+            envelope = (fine_amp[i * f : j * f], n * dt / f)
+        status = _classify(amp, lost, i, j, k, envelope) if j - i >= need else None
+        if status is not None and continuous is not None:
             seg = fine_amp[i * f : j * f]
             if np.any(seg[1:] < SLOW_KEEP * np.maximum.accumulate(seg)[:-1]):
                 status = None

@@ -79,15 +79,23 @@ class SimulationResult:
 
     @cached_property
     def contact_status(self) -> ContactStatus:
-        """Whether the recorded contact force oscillates or grows (computed on first use):
-        :func:`forceimpedance.sim.contact_status.contact_status` of the force along the
-        force-controlled axis (``fe``, on the RCID ``fe_z``) against ``fd`` when recorded.
-        ``result.contact_status.status`` is ``"ok"``, ``"chatter"``, ``"limit_cycle"`` or
-        ``"diverging"``; a result without a force signal is ``"ok"``."""
-        force = self.signals.get("fe", self.signals.get("fe_z"))
-        if force is None or "t" not in self.signals:
+        """Whether the recorded contact force oscillates, grows or was lost (computed on
+        first use): :func:`forceimpedance.sim.contact_status.contact_status` of the force
+        along the force-controlled axis (``fe``, on the RCID and the arm ``fe_z``) against
+        ``fd`` when recorded, with the reference's planned penetration (``xd - xe``; RCID
+        and arm: ``xd_z - surface_z``) when recorded. ``result.contact_status.status`` is
+        ``"ok"``, ``"chatter"``, ``"limit_cycle"``, ``"diverging"`` or ``"lost"``; a result
+        without a force signal is ``"ok"``."""
+        sig = self.signals
+        force = sig.get("fe", sig.get("fe_z"))
+        if force is None or "t" not in sig:
             return ContactStatus("ok")
-        return contact_status(self.signals["t"], force, self.signals.get("fd"))
+        depth = None
+        if "fe" in sig and "xd" in sig and "xe" in sig:
+            depth = sig["xd"] - sig["xe"]
+        elif "fe" not in sig and "xd_z" in sig and "surface_z" in sig:
+            depth = sig["xd_z"] - sig["surface_z"]
+        return contact_status(sig["t"], force, sig.get("fd"), depth)
 
     @property
     def names(self) -> list[str]:

@@ -175,7 +175,7 @@ def reference_1dof(case: Case) -> Waypoints:
 
 def run_1dof_case(
     case: Case, controller: str
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, None]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, None, np.ndarray]:
     """Run a 1-dof case with one controller (paper gains, ideal inner loop, 500 Hz).
 
     Parameters
@@ -192,6 +192,8 @@ def run_1dof_case(
         at every plant step.
     drift : None
         No tangential axis on the 1-dof plant.
+    surface : np.ndarray
+        Surface position [m] (``xd - surface`` is the reference's planned penetration).
 
     Raises
     ------
@@ -219,12 +221,12 @@ def run_1dof_case(
             duration=_num(case, "duration"), rates=rates, inner_loop=InnerLoop("ideal"),
             force_sensor=sensor,
         )  # fmt: skip
-    return r.t, r.fe, r.signals["fd"], r.x, r.xd, None
+    return r.t, r.fe, r.signals["fd"], r.x, r.xd, None, r.xe
 
 
 def run_rcid_case(
     case: Case, controller: str
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Run an RCID case (its scenario with its overrides) with one controller.
 
     Parameters
@@ -241,6 +243,8 @@ def run_rcid_case(
         its reference [m], every other controller sample.
     drift : np.ndarray
         Tangential tracking error ``|tip_x - xd_x|`` [m].
+    surface : np.ndarray
+        Surface height under the tool along the normal [m].
 
     Raises
     ------
@@ -259,7 +263,7 @@ def run_rcid_case(
 
     r = scenario.simulate(run, rec_every=2)
     drift = np.abs(r.tip_x - r.xd_x)
-    return r.t, r.fe_z, r.fd, r.tip_z, r.xd_z, drift
+    return r.t, r.fe_z, r.fd, r.tip_z, r.xd_z, drift, r.surface_z
 
 
 METRICS = (
@@ -298,7 +302,7 @@ def run_case(case: Case, controller: str) -> dict:
     row = {"case": case.name, "plant": case.plant, "controller": controller}
     try:
         run = run_1dof_case if case.plant == "1dof" else run_rcid_case
-        t, fe, fd, x, xd, drift = run(case, controller)
+        t, fe, fd, x, xd, drift, surface = run(case, controller)
     except SimulationError as exc:
         row["status"] = str(exc).split(": ", 1)[-1]
         row.update(dict.fromkeys(METRICS))
@@ -308,7 +312,7 @@ def run_case(case: Case, controller: str) -> dict:
     row["status"] = "ok"
     row.update(contact_metrics(t, fe, fd, x, xd, case.data.get("steady"), case.data.get("free"),
                                drift))  # fmt: skip
-    row["contact_status"] = contact_status(t, fe, fd).status
+    row["contact_status"] = contact_status(t, fe, fd, xd - surface).status
     row["_trace"] = (t, fe, fd)
     return row
 
@@ -443,7 +447,7 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         "contact; drift = largest tangential error (RCID); free err = tracking error in the "
         "free-space window after contact. Empty: undefined (no contact, no window). A status "
         "in brackets is the run's contact status when it is not ok "
-        "(`forceimpedance.sim.contact_status`: chatter, limit_cycle, diverging).",
+        "(`forceimpedance.sim.contact_status`: chatter, limit_cycle, diverging, lost).",
         "",
         "Controllers: " + "; ".join(f"`{k}`: {v[1]}" for k, v in CONTROLLERS.items()) + ".",
         "",

@@ -286,7 +286,8 @@ def status_metrics(r: SimulationResult) -> dict:
     Returns
     -------
     dict
-        ``contact_status`` (``"ok"``, ``"chatter"``, ``"limit_cycle"`` or ``"diverging"``)
+        ``contact_status`` (``"ok"``, ``"chatter"``, ``"limit_cycle"``, ``"diverging"`` or
+        ``"lost"``)
         and ``force_oscillation_N`` (the largest block amplitude the detector measured
         [N]).
     """
