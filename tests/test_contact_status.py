@@ -257,7 +257,9 @@ def test_contact_lost_on_synthetic_forces():
     touches = off + np.where((t > 1.0) & ((t - 1.0) % 0.3 < 5e-3), 300.0, 0.0)
     s = cs.contact_status(t, touches, fd, inside)
     assert s.status == "lost" and s.contact_share == pytest.approx(5.0 / 300.0, rel=0.2)
-    assert s.amplitude_N == 300.0
+    # its amplitude is the blocks' (RMS about their line), as for every status: 0.3 s
+    # apart, a 5 ms pulse of 300 N is about 300 sqrt(5 / 250) = 42 N RMS in a 0.25 s block
+    assert 30.0 < s.amplitude_N < 50.0
     # off for less than LOST_S before the record ends: not judged
     short = t < 1.9
     assert cs.contact_status(t[short], off[short], fd[short], inside[short]).ok

@@ -229,7 +229,8 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
     Warns
     -----
     UnstableContactWarning
-        When the recorded normal force oscillates or grows (``result.contact_status``,
+        When the recorded normal force oscillates or grows, or the contact is lost while
+        the task means it (``result.contact_status``,
         :mod:`forceimpedance.sim.contact_status`).
     """
     mj = am_._mujoco()

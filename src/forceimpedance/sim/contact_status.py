@@ -176,11 +176,10 @@ class ContactStatus:
         Its length [s] (lost: from the last contact to the end of the stretch; 0 when ok).
     amplitude_N : float
         Largest block amplitude in it (RMS about the block's straight line) [N]; when ok,
-        the largest block amplitude of the whole run; lost: the largest force of the
-        touches in the stretch.
+        the largest block amplitude of the whole run.
     threshold_N : float
-        The threshold that amplitude was compared with, in the same block [N] (lost:
-        ``CONTACT_N``).
+        The threshold that amplitude was compared with, in the same block [N] (lost: the
+        contact threshold ``CONTACT_N`` the force stayed below).
     growth : float or None
         Median amplitude of the stretch's second half over its first half [-] (None when
         lost).
@@ -216,8 +215,8 @@ class ContactStatus:
                 f"contact lost: the tool left the surface while the task meant contact "
                 f"(fd >= {LOST_FD_N:g} N, reference inside the surface), from t="
                 f"{self.onset_s:.3g} s for {self.duration_s:.3g} s, in contact "
-                f"{100.0 * self.contact_share:.2g} % of that time (largest force "
-                f"{self.amplitude_N:.3g} N)"
+                f"{100.0 * self.contact_share:.2g} % of that time (force oscillation up to "
+                f"{self.amplitude_N:.3g} N RMS)"
             )
         what = {
             "chatter": "the tool bounces on the surface (contact lost and regained)",
@@ -413,14 +412,15 @@ def contact_status(t: np.ndarray, fe: np.ndarray, fd: np.ndarray | None = None,
     if bad:
         return max(bad, key=lambda f: f.amplitude_N)
     if depth is not None:
-        gone = _lost(t, fe, fd, np.asarray(depth, dtype=float), n)
+        gone = _lost(t, fe, fd, np.asarray(depth, dtype=float), n, fine_amp)
         if gone is not None:
             return gone
     return max(found, key=lambda f: f.amplitude_N)
 
 
-def _lost(t, fe, fd, depth, n) -> ContactStatus | None:
-    """The first stretch of contact lost (see the module docstring), or None."""
+def _lost(t, fe, fd, depth, n, amp) -> ContactStatus | None:
+    """The first stretch of contact lost (see the module docstring), or None; ``amp``: the
+    block amplitudes [N]."""
     touch = np.abs(fe) >= CONTACT_N
     k = fe.size // n
     if k == 0 or not touch.any():
@@ -457,10 +457,8 @@ def _lost(t, fe, fd, depth, n) -> ContactStatus | None:
             j += 1
         if j - i >= need and not _returned(tb, ib, j):
             a, b = int(last[starts[i]]), min(j * n, fe.size) - 1
-            return ContactStatus(
-                "lost", float(t[a]), float(t[b] - t[a]), float(np.abs(fe[a + 1 : b + 1]).max()),
-                CONTACT_N, None, float(touch[a + 1 : b + 1].mean()),
-            )  # fmt: skip
+            return ContactStatus("lost", float(t[a]), float(t[b] - t[a]), float(amp[i:j].max()),
+                                 CONTACT_N, None, float(touch[a + 1 : b + 1].mean()))  # fmt: skip
         i = j
     return None
 

@@ -317,7 +317,8 @@ def simulate_1dof(
     Warns
     -----
     UnstableContactWarning
-        When the recorded contact force oscillates or grows (``result.contact_status``,
+        When the recorded contact force oscillates or grows, or the contact is lost while
+        the task means it (``result.contact_status``,
         :mod:`forceimpedance.sim.contact_status`).
 
     See Also

@@ -330,7 +330,8 @@ def simulate_rcid(
     Warns
     -----
     UnstableContactWarning
-        When the recorded normal force oscillates or grows (``result.contact_status``,
+        When the recorded normal force oscillates or grows, or the contact is lost while
+        the task means it (``result.contact_status``,
         :mod:`forceimpedance.sim.contact_status`).
     """
     p = prepare_rcid(run, inject)

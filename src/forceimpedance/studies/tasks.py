@@ -37,7 +37,8 @@ def approach_contact_retract(
     control) and the deep one (3 mm, about 500 N planned) is capped at fd (force control).
     Before running, ``KF`` is checked against the sampled loop's bound for ``Ke`` at the
     run's rates and inner loop (:func:`~forceimpedance.studies.stability_check.check_1dof`);
-    after it, the result's ``contact_status`` tells whether the force oscillated.
+    after it, the result's ``contact_status`` tells whether the force oscillated or the
+    contact was lost.
 
     Parameters
     ----------
@@ -81,7 +82,8 @@ def approach_contact_retract(
     StabilityWarning
         If ``KF`` is at or beyond the sampled-loop bound (without ``strict``).
     UnstableContactWarning
-        If the recorded force oscillates or grows.
+        If the recorded force oscillates or grows, or the contact is lost while the task
+        means it.
     """
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop("ideal")
