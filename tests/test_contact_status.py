@@ -124,6 +124,27 @@ def test_a_sustained_or_barely_decaying_bounce_is_chatter(rate):
         assert s.status == "chatter", (seed, s.describe())
 
 
+def wobbling_ring(rate, seed):
+    """A force oscillation in contact (60 Hz about 80 N, fd 100 N: threshold 6 N) decaying
+    by ``rate`` per second, its amplitude wobbling by 25 % (a lognormal factor every 0.1 s,
+    interpolated): neither monotone nor smooth block to block."""
+    rng = np.random.default_rng(seed)
+    knots = np.arange(0.0, 4.2, 0.1)
+    mod = np.exp(np.interp(T, knots, 0.25 * rng.standard_normal(knots.size)))
+    return T, 80.0 + 30.0 * rate**T * mod * np.sin(2 * np.pi * 60.0 * T), FD
+
+
+@pytest.mark.parametrize("rate, status", [(0.6, "ok"), (0.7, "ok"), (0.9, "limit_cycle"),
+                                          (1.0, "limit_cycle")])  # fmt: skip
+def test_a_wobbling_oscillation_in_contact_decays_or_cycles(rate, status):
+    """The in-contact side of the same rule: decaying by x0.6 and x0.7 a second (above the
+    threshold for 2.5-3.5 s): ok for every wobble (measured before the envelope fit: 5
+    and 2 of 8 ok); at x0.9 and steady: a limit cycle."""
+    for seed in SEEDS:
+        s = cs.contact_status(*wobbling_ring(rate, seed))
+        assert s.status == status, (seed, s.describe())
+
+
 def test_envelope_fit():
     t = 0.25 * np.arange(8)
     scatter = np.array([1.0, 1.2, 0.9, 1.1, 1.0, 0.8, 1.2, 1.0])

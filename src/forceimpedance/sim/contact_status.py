@@ -112,8 +112,18 @@ it (two impacts of a light tool that each ring down, close together, are not one
 oscillation: ``tests/test_properties.py``'s transients); the worse finding counts.
 Known limits: oscillations slower than about 4 Hz (under two periods in a 0.5 s block)
 and runs shorter than ``SUSTAIN_S`` are not judged (status ok); a decay slower than
-``DECAY_PER_S`` whose block amplitudes are not monotone counts as sustained; a contact
-planned so shallow that its force stays under ``CONTACT_N`` reads as lost.
+``DECAY_PER_S`` whose block amplitudes are not monotone counts as sustained, and so may a
+fast one that stays above the threshold for fewer than ``FIT_MIN_BLOCKS`` blocks, where
+only the halves and the trend judge it (a 60 Hz ring from 21 N RMS decaying by x0.3 a
+second, its amplitude wobbling by 25 %: a limit cycle for 2 of 8 wobbles, before and
+after the envelope fit); a contact planned so shallow that its force stays under
+``CONTACT_N`` reads as lost; a loss on a surface receding under the tool is not judged.
+
+Every status but ``"ok"`` is a failure: :func:`warn_if_unstable` warns
+(:class:`~forceimpedance.errors.UnstableContactWarning`), ``fic`` exits 3, sweeps count
+the point unstable. ``"lost"`` is one too: the tool thrown off the surface by a gain far
+past its bound, which a planned withdrawal, a force limit set to zero or an edge never
+produce.
 """
 
 from __future__ import annotations
