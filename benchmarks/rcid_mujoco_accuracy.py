@@ -9,14 +9,15 @@ prints one JSON object:
   leg forces up to 50 N) at three speeds (0; 0.1 m/s and 1 rad/s; 1 m/s and 10 rad/s),
   for several closure impedances (solimp dmin = dmax), time constants (solref) and time
   steps; and the same from MuJoCo's own terms solved with hard closures (``kkt``), with
-  and without the closures' velocity term ``G' qdot`` (``kkt_no_gdot``);
+  and without the closures' velocity term ``G' qdot`` (``kkt_no_gdot``;
+  :func:`forceimpedance.plants.rcid.mjcf.rigid_acceleration`);
 * ``trajectory``: 50 ms of free motion from 5 random states (gravity-compensating leg
   forces plus up to 5 N), per integrator, time step and softness: the largest closure
   violation [m], the worst relative acceleration error along MuJoCo's trajectory (the
   project's model evaluated at MuJoCo's platform state), and the platform's position
   difference at 50 ms [m] against the project's model integrated by DOP853 (rtol 1e-11);
 * ``flat_force``: case 1's flat-part force with MuJoCo as the plant under the project's
-  controller and inner loop (``tests/test_rcid_mujoco.py::closed_loop_on_mujoco``),
+  controller and inner loop (:func:`forceimpedance.sim.rcid_mujoco.simulate_rcid_on_mujoco`),
   relative to the project's own run, for 16- and 32-bit DACs and several MuJoCo options;
 * ``mj_step_us``: median cost of one ``mj_step`` (RK4, 0.1 ms) [us].
 """
@@ -26,9 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import time
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -36,6 +35,9 @@ from scipy.integrate import solve_ivp
 
 from forceimpedance.plants.rcid import mjcf
 from forceimpedance.plants.rcid.device import RCID, Pose
+from forceimpedance.sim.rcid import simulate_rcid
+from forceimpedance.sim.rcid_mujoco import SHORT_CASE1, simulate_rcid_on_mujoco
+from forceimpedance.studies import scenario
 
 EQ = mujoco.mjtConstraint.mjCNSTR_EQUALITY
 
@@ -49,33 +51,6 @@ def random_state(dev, rng, speed):
 
 def rel(a, b):
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
-
-
-def kkt_acceleration(model, data, gdot=True):
-    """Hard-closure twist rate of the platform from MuJoCo's M, bias, G and G' qdot."""
-    mass = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, mass)
-    tau = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
-    rows = data.efc_type[: data.nefc] == EQ
-    g = data.efc_J.reshape(data.nefc, model.nv)[rows].copy()
-    rhs = np.zeros(g.shape[0])
-    if gdot:
-        qpos, qvel = data.qpos.copy(), data.qvel.copy()
-        jacs = []
-        for s in (1e-6, -1e-6):
-            q = qpos.copy()
-            mujoco.mj_integratePos(model, q, qvel, s)
-            data.qpos[:] = q
-            mujoco.mj_forward(model, data)
-            jacs.append(data.efc_J.reshape(data.nefc, model.nv)[rows].copy())
-        data.qpos[:] = qpos
-        mujoco.mj_forward(model, data)
-        rhs = -(jacs[0] - jacs[1]) / 2e-6 @ qvel
-    nc = g.shape[0]
-    sol = np.linalg.solve(np.block([[mass, g.T], [g, np.zeros((nc, nc))]]),
-                          np.concatenate([tau, rhs]))  # fmt: skip
-    rot = data.xmat[1].reshape(3, 3)
-    return np.concatenate([sol[0:3], rot @ sol[3:6]])
 
 
 def instant(dev, options, n, speeds, kkt=False):
@@ -94,9 +69,9 @@ def instant(dev, options, n, speeds, kkt=False):
             ours = dev.acceleration(pose, v, w, leg_force=f)
             worst["mujoco"] = max(worst["mujoco"], rel(mjcf.platform_acceleration(data), ours))
             if kkt:
-                worst["kkt"] = max(worst["kkt"], rel(kkt_acceleration(model, data), ours))
+                worst["kkt"] = max(worst["kkt"], rel(mjcf.rigid_acceleration(model, data), ours))
                 worst["kkt_no_gdot"] = max(
-                    worst["kkt_no_gdot"], rel(kkt_acceleration(model, data, False), ours)
+                    worst["kkt_no_gdot"], rel(mjcf.rigid_acceleration(model, data, False), ours)
                 )
         out[f"speed_{speed:g}"] = worst if kkt else worst["mujoco"]
     return out
@@ -152,23 +127,18 @@ def trajectory(dev, options, n, duration=0.05):
 
 
 def flat_force(option_sets):
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from forceimpedance.sim.rcid import simulate_rcid
-    from forceimpedance.studies import scenario
-    from tests.test_rcid_mujoco import SHORT_CASE1, closed_loop_on_mujoco
-
     out = {}
     for bits in (32, 16):
         run = (
             scenario.load("case1")
-            .with_overrides(SHORT_CASE1 + [f"actuators.dac_bits={bits}"])
+            .with_overrides([*SHORT_CASE1, f"actuators.dac_bits={bits}"])
             .build()
         )
         res = simulate_rcid(run)
         ours = float(res.signals["fe_z"][res.signals["t"] >= 1.2].mean())
         row = {"project_N": ours}
         for name, o in option_sets.items():
-            times, force = closed_loop_on_mujoco(run, o, 1.3)
+            times, force = simulate_rcid_on_mujoco(run, o)
             row[name] = float(force[times >= 1.2].mean() / ours - 1.0)
         out[f"dac_{bits}bit"] = row
     return out

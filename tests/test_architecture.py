@@ -130,3 +130,24 @@ def test_no_backend_switch_anywhere():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env=env)  # fmt: skip
     assert out.stdout.strip().lower() == "svg"
+
+
+BENCHMARKS = PKG.parent.parent / "benchmarks"
+
+
+@pytest.mark.skipif(not BENCHMARKS.is_dir(), reason="not a checkout (no benchmarks/)")
+def test_benchmarks_do_not_depend_on_the_tests():
+    # a benchmark measures the library; what it shares with a test lives in the library
+    # (the tests are not an installed package, and editing one must not change a figure)
+    bad = []
+    for path in sorted(BENCHMARKS.glob("*.py")):
+        tree = ast.parse(path.read_text(), str(path))
+        for node in ast.walk(tree):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            bad += [f"{path.name}:{node.lineno} imports {n}" for n in names
+                    if n.split(".")[0] in ("tests", "conftest")]  # fmt: skip
+            if (isinstance(node, ast.Attribute) and node.attr == "insert"
+                    and ast.unparse(node.value) == "sys.path"):  # fmt: skip
+                bad.append(f"{path.name}:{node.lineno} edits sys.path")
+    assert not bad, "\n".join(bad)

@@ -6,7 +6,6 @@ limits them: docs/rcid.md, "Cross-check against MuJoCo".
 """
 
 import ast
-import math
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +15,7 @@ import forceimpedance as fi
 from forceimpedance.plants.rcid import mjcf
 from forceimpedance.plants.rcid.device import RCID, Pose
 from forceimpedance.plants.rcid.params import MassProperties, RCIDParams
+from forceimpedance.sim.rcid_mujoco import LOOP_OPTIONS, SHORT_CASE1, simulate_rcid_on_mujoco
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -33,7 +33,7 @@ def test_generator_imports_mujoco_only_when_compiling():
     inside = {f.name for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)
               and any(isinstance(n, ast.Import) and n.names[0].name == "mujoco"
                       for n in ast.walk(f))}  # fmt: skip
-    assert inside == {"build_model", "set_state"}
+    assert inside == {"build_model", "set_state", "rigid_acceleration"}
 
 
 def test_options_reject_bad_values():
@@ -135,33 +135,12 @@ def test_exact_constrained_solve_of_mujoco_terms_matches_to_round_off(device, rn
     params = device.params
     model = mjcf.build_model(params)
     data = mujoco.MjData(model)
-    eq = mujoco.mjtConstraint.mjCNSTR_EQUALITY
     for _ in range(5):
         pose, v, w, f = random_state(device, rng, 1.0)
         mjcf.set_state(model, data, params, pose.position, pose.quaternion, v, w)
         mjcf.set_leg_force(model, data, f)
         mujoco.mj_forward(model, data)
-        mass = np.zeros((model.nv, model.nv))
-        mujoco.mj_fullM(model, data, mass)
-        tau = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
-        rows = data.efc_type[: data.nefc] == eq
-        qpos, qvel = data.qpos.copy(), data.qvel.copy()
-        jacs = []
-        for s in (1e-6, -1e-6):
-            q = qpos.copy()
-            mujoco.mj_integratePos(model, q, qvel, s)
-            data.qpos[:] = q
-            mujoco.mj_forward(model, data)
-            jacs.append(data.efc_J.reshape(data.nefc, model.nv)[rows].copy())
-        data.qpos[:] = qpos
-        mujoco.mj_forward(model, data)
-        g = data.efc_J.reshape(data.nefc, model.nv)[rows]
-        gdot_qdot = (jacs[0] - jacs[1]) / 2e-6 @ qvel
-        nc = g.shape[0]
-        kkt = np.block([[mass, g.T], [g, np.zeros((nc, nc))]])
-        sol = np.linalg.solve(kkt, np.concatenate([tau, -gdot_qdot]))
-        rot = data.xmat[1].reshape(3, 3)
-        rigid = np.concatenate([sol[0:3], rot @ sol[3:6]])
+        rigid = mjcf.rigid_acceleration(model, data)
         ours = device.acceleration(pose, v, w, leg_force=f)
         assert np.linalg.norm(rigid - ours) / np.linalg.norm(ours) < 1e-8
 
@@ -178,121 +157,19 @@ def test_mass_distribution_of_the_legs_matters(rng):
 # -- the steady contact force of case 1's flat part, in closed loop -------------------------
 
 
-def closed_loop_on_mujoco(run, options, duration):
-    """Case 1's start (approach, then at rest in contact on the flat surface) with MuJoCo's
-    RCID as the plant: the project's force-impedance controller (500 Hz) and its 1 kHz
-    model-based inner loop (the project's M, h, gravity and J, the reference filter, the
-    device's DAC and force limit), ideal sensors (the true pose, twist and contact force),
-    the surface as the same elastic half-space (Ke delta along +z) applied to the tool tip
-    as an external force at every MuJoCo step. Returns the times [s] and the contact
-    force along the normal [N] at every inner tick."""
-    params, dev = run.device, RCID(run.device)
-    geo = params.geometry
-    rtool = geo.tool_offset()
-    model = mjcf.build_model(params, options)
-    data = mujoco.MjData(model)
-    ctrl = fi.ForceImpedanceController(run.rates.controller_dt, run.free, run.contact,
-                                       KF=run.KF, alpha=run.alpha)  # fmt: skip
-    tip_home = geo.home_position() + rtool
-    base_z = run.task.z.values[0] - tip_home[2]  # B in W: the tip at home on the reference
-    ke = run.surface.stiffness
-    surface_b = run.surface.z0 - base_z  # the flat surface's height in B [m]
-    il, act = params.inner_loop, params.actuators
-    rf = 1.0 - math.exp(-il.reference_filter * run.rates.inner_dt)
-    dac = 2.0 * act.force_max / 2**act.dac_bits
-    # start at home, at rest, the legs holding the platform against gravity (as simulate_rcid)
-    _, _, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
-    mjcf.set_state(model, data, params, dev.home.position, dev.home.quaternion,
-                   np.zeros(3), np.zeros(3))  # fmt: skip
-    mjcf.set_leg_force(model, data, np.linalg.solve(jac.T, -grav))
-    n_tick = int(round(duration / run.rates.inner_dt))
-    m_sub = int(round(run.rates.inner_dt / options.timestep))
-    m_ctrl = run.rates.inner_per_controller
-    fd = np.array([run.task.fd_tangential] * 2 + [run.task.fd.values[0]]
-                  + [run.task.fd_torque] * 3)  # fmt: skip
-    xd, vd, ad = np.zeros(6), np.zeros(6), np.zeros(6)
-    afilt = np.zeros(6)
-    acc_ref = np.zeros(6)
-    body = 1  # the platform
-    times, force = np.empty(n_tick), np.empty(n_tick)
-
-    def contact():
-        rot = data.xmat[body].reshape(3, 3)
-        tip = data.qpos[0:3] + rot @ rtool
-        f_tool = np.array([0.0, 0.0, -ke * max(tip[2] - surface_b, 0.0)])
-        data.xfrc_applied[body, 0:3] = f_tool
-        data.xfrc_applied[body, 3:6] = _cross(rot @ rtool, f_tool)
-        return f_tool
-
-    for k in range(n_tick):
-        t = k * run.rates.inner_dt
-        mujoco.mj_forward(model, data)
-        f_tool = contact()
-        rot = data.xmat[body].reshape(3, 3).copy()
-        pose = Pose(data.qpos[0:3].copy(), data.qpos[3:7].copy())
-        v = data.qvel[0:3].copy()
-        w = rot @ data.qvel[3:6]
-        rt = rot @ rtool
-        fe = np.concatenate([-f_tool, np.zeros(3)])  # the F/T reading: -(force on the tool)
-        times[k], force[k] = t, fe[2]
-        if k % m_ctrl == 0:
-            for a, ref in ((0, run.task.x), (2, run.task.z)):
-                xd[a], vd[a], ad[a] = (float(np.asarray(s).ravel()[0]) for s in ref.sample(t))
-            x = np.concatenate([np.array([0.0, 0.0, base_z]) + pose.position + rt,
-                                _rotvec(pose.quaternion)])  # fmt: skip
-            vt = np.concatenate([v + _cross(w, rt), w])
-            acc_ref = ctrl.step(x, vt, fe, xd, vd, ad, fd).acc_ref.copy()
-        # inner loop: the platform acceleration wanted, then J^T f = M a + h - Q_g - W + J^T c l'
-        ades = np.concatenate([acc_ref[0:3] - _cross(acc_ref[3:6], rt)
-                               - _cross(w, _cross(w, rt)), acc_ref[3:6]])  # fmt: skip
-        afilt += rf * (ades - afilt)
-        mass, bias, grav, jac, ldot = dev.terms(pose, v, w)
-        wrench = np.concatenate([-fe[0:3], -_cross(rt, fe[0:3])])
-        q = mass @ afilt + bias - grav - wrench + jac.T @ (params.mass.leg_damping * ldot)
-        f = np.clip(np.linalg.solve(jac.T, q), -act.force_max, act.force_max)
-        data.ctrl[:] = np.round(f / dac) * dac
-        for _ in range(m_sub):  # the contact force at each step's own state
-            mujoco.mj_step1(model, data)
-            contact()
-            mujoco.mj_step2(model, data)
-    return times, force
-
-
-def _cross(a, b):
-    """a x b of two 3-vectors (numpy's cross costs 70 us a call, most of the loop)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])  # fmt: skip
-
-
-def _rotvec(q):
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_quat(np.roll(q, -1)).as_rotvec()
-
-
-# MuJoCo's step for the closed loop: implicitfast (MuJoCo's recommended integrator, the
-# legs' damping implicit), 0.25 ms (the bare contact mode 976 rad/s at w h = 0.24), the
-# closures' time constant twice the step (MuJoCo's floor).
-LOOP_OPTIONS = mjcf.MujocoOptions(integrator="implicitfast", timestep=2.5e-4, solref=(5e-4, 1.0))
-# Case 1 up to the flat part, shortened: the approach from 5 mm above to 0.3 mm into the
-# surface in 0.3 s instead of 2 s, then at rest in contact (no sliding: frictionless, the
-# slide does not change the normal force on the flat part), ideal sensors. The loop's
-# slowest mode (the contact displacement x_delta, Kd/Bd = 15 1/s) has settled to 1e-5
-# 0.8 s after the approach: the force is averaged over the last 0.1 s.
-SHORT_CASE1 = ["task.z_times=[0.1,0.4,37,39]", "duration=1.3", "sensors.enabled=false"]
-
-
 def flat_forces(dac_bits):
-    """The steady force of SHORT_CASE1 from the project's run and from MuJoCo's plant
+    """The steady force of SHORT_CASE1 (case 1 up to its flat part, shortened; at rest in
+    contact from 0.4 s, the force averaged over the last 0.1 s of 1.3 s) from the project's
+    run and from MuJoCo's plant (:func:`simulate_rcid_on_mujoco`, ``LOOP_OPTIONS``)
     [N], the impedance prediction Kd Ke/(Kd + Ke) 0.3 mm [N], and the run."""
     from forceimpedance.sim.rcid import simulate_rcid
     from forceimpedance.studies import scenario
 
     run = scenario.load("case1").with_overrides(
-        SHORT_CASE1 + [f"actuators.dac_bits={dac_bits}"]).build()  # fmt: skip
+        [*SHORT_CASE1, f"actuators.dac_bits={dac_bits}"]).build()  # fmt: skip
     res = simulate_rcid(run)
     ours = res.signals["fe_z"][res.signals["t"] >= 1.2].mean()
-    times, force = closed_loop_on_mujoco(run, LOOP_OPTIONS, 1.3)
+    times, force = simulate_rcid_on_mujoco(run, LOOP_OPTIONS)
     theirs = force[times >= 1.2].mean()
     kd, ke = run.contact.K[2], run.surface.stiffness
     return ours, theirs, kd * ke / (kd + ke) * run.task.z.values[1], run

@@ -25,9 +25,10 @@ axial inertia: :attr:`MujocoOptions.axial_inertia` (default 1e-9 kg m^2, against
 transverse inertias of 6e-5 and 1.5e-4 kg m^2).
 
 This module does not import MuJoCo at import time: :func:`mjcf_text` and
-:func:`leg_joint_positions` are plain Python; :func:`build_model` and
-:func:`set_state` import ``mujoco`` (the optional extra) when called. The comparison and
-what limits it are in docs/rcid.md ("Cross-check against MuJoCo").
+:func:`leg_joint_positions` are plain Python; :func:`build_model`, :func:`set_state`
+and :func:`rigid_acceleration` import ``mujoco`` (the optional extra) when called. The
+comparison and what limits it are in docs/rcid.md ("Cross-check against MuJoCo"); the
+closed loop on this model is :mod:`forceimpedance.sim.rcid_mujoco`.
 """
 
 from __future__ import annotations
@@ -367,7 +368,7 @@ def set_leg_force(model, data, force) -> None:
         data.act[:] = f
 
 
-def platform_acceleration(data) -> np.ndarray:
+def platform_acceleration(data, qacc=None) -> np.ndarray:
     """The platform's twist rate (v' [m/s^2], w' [rad/s^2]) in B, from a forwarded
     ``mujoco.MjData`` of the generated model (MuJoCo's angular acceleration of a free
     joint is in the body frame; it is turned into B here).
@@ -376,11 +377,62 @@ def platform_acceleration(data) -> np.ndarray:
     ----------
     data : mujoco.MjData
         After ``mujoco.mj_forward``.
+    qacc : array_like, optional
+        Joint accelerations to read instead of MuJoCo's ``data.qacc`` (the platform's six
+        first) [m/s^2, rad/s^2].
 
     Returns
     -------
     np.ndarray
         Shape (6,).
     """
+    acc = data.qacc if qacc is None else np.asarray(qacc, dtype=float)
     rot = np.asarray(data.xmat[1], dtype=float).reshape(3, 3)  # body 1: the platform
-    return np.concatenate([data.qacc[0:3], rot @ data.qacc[3:6]])
+    return np.concatenate([acc[0:3], rot @ acc[3:6]])
+
+
+def rigid_acceleration(model, data, gdot: bool = True) -> np.ndarray:
+    """The platform's twist rate with the loop closures hard, from MuJoCo's own terms: the
+    open tree's mass matrix and bias forces, the closures' Jacobian ``G`` and (``gdot``)
+    ``G' qdot`` by central differences along the motion (+-1e-6 s), solved as one KKT
+    system. An independent rigid solution to set against the project's model and against
+    MuJoCo's soft one (docs/rcid.md).
+
+    Parameters
+    ----------
+    model, data : mujoco.MjModel, mujoco.MjData
+        From :func:`build_model`, after :func:`set_state`, :func:`set_leg_force` and
+        ``mujoco.mj_forward``; ``data`` is forwarded at shifted positions and restored.
+    gdot : bool
+        Include the closures' velocity term ``G' qdot`` (False: leave it out, to show
+        what it weighs).
+
+    Returns
+    -------
+    np.ndarray
+        Shape (6,): v' [m/s^2] and w' [rad/s^2] in B.
+    """
+    import mujoco
+
+    mass = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, mass)
+    tau = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
+    rows = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    g = data.efc_J.reshape(data.nefc, model.nv)[rows].copy()
+    rhs = np.zeros(g.shape[0])
+    if gdot:
+        qpos, qvel = data.qpos.copy(), data.qvel.copy()
+        jacs = []
+        for s in (1e-6, -1e-6):
+            q = qpos.copy()
+            mujoco.mj_integratePos(model, q, qvel, s)
+            data.qpos[:] = q
+            mujoco.mj_forward(model, data)
+            jacs.append(data.efc_J.reshape(data.nefc, model.nv)[rows].copy())
+        data.qpos[:] = qpos
+        mujoco.mj_forward(model, data)
+        rhs = -(jacs[0] - jacs[1]) / 2e-6 @ qvel
+    nc = g.shape[0]
+    sol = np.linalg.solve(np.block([[mass, g.T], [g, np.zeros((nc, nc))]]),
+                          np.concatenate([tau, rhs]))  # fmt: skip
+    return platform_acceleration(data, sol[: model.nv])
