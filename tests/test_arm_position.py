@@ -6,6 +6,7 @@ servo) from simulations on both sides. The points nearer the boundaries are `slo
 
 import dataclasses
 import functools
+import json
 import math
 
 import numpy as np
@@ -274,3 +275,58 @@ def test_bad_input_is_rejected():
     with pytest.raises(ParameterError, match="name"):
         ap.position_stability(contact(49.5), model(load("arm_case1").build(), False)
                               ).stable_range("KF", 40.0)  # fmt: skip
+
+
+# -- fic stability --plant arm -----------------------------------------------------------
+
+ARM_CLI = ["stability", "--plant", "arm", "--scenario", "arm_case1",
+           "--set", "arm.interface=position"]  # fmt: skip
+
+
+@pytest.mark.parametrize(("kf", "status"), [(80.0, 0), (112.0, 3)])
+def test_fic_stability_plant_arm_gives_the_simulations_verdict(kf, status, capsys):
+    """The command's verdict on the force-limited press of test_kf_boundary_with_the_force
+    _at_its_limit (20 N, Bf 3e4, servo 150 rad/s): KF = 80 stable (exit 0), KF = 112
+    unstable (exit 3), as the MuJoCo simulations of the same settings are (the contact
+    holds at 80, opens at 112: the cached runs of that test)."""
+    from forceimpedance.cli import main
+
+    _, r = press((_bf(3e4), f"gains.KF={kf}"), True)
+    assert contact_opens(r) == (status == 3)  # what the simulation did
+    code = main([*ARM_CLI, "--set", f"gains.KF={kf}", "--capped", "--force", "20", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == status and out["exit_status"] == status
+    assert out["stable"] == (status == 0) and out["regime"] == "capped"
+    ((kf_b, _),) = [(b["KF"], b["mode_hz"]) for b in out["kf_boundaries"]]
+    assert 80.0 < kf_b < 112.0  # the boundary lies between them (103 1/s)
+    assert "torque interface" in out["not_analysed"]
+
+
+def test_fic_stability_plant_arm_text_says_what_it_analyses(capsys):
+    from forceimpedance.cli import main
+
+    assert main(ARM_CLI) == 0  # the shipped settings, impedance regime at 50 N
+    text = capsys.readouterr().out
+    assert "position interface" in text and "not analysed: the torque interface" in text
+    assert text.strip().splitlines()[-1].startswith("verdict: stable")
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["stability", "--plant", "arm"], "arm.interface must be 'position' for --plant arm, "
+     "got 'torque'"),
+    ([*ARM_CLI, "--KF", "50"], "--KF applies to --plant 1dof or rcid"),
+    ([*ARM_CLI, "--controller-rate", "1000"], "--set rates.controller_dt"),
+    (["stability", "--plant", "arm", "--scenario", "case1"], "needs an arm scenario"),
+    ([*ARM_CLI, "--force", "-3"], "--force must be > 0, got -3.0"),
+    (["stability", "--capped"], "--capped applies to --plant arm"),
+    (["design", "--plant", "arm"], "invalid choice: 'arm'"),
+])  # fmt: skip
+def test_fic_stability_plant_arm_bad_input_exits_2(argv, message, capsys):
+    from forceimpedance.cli import main
+
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # the parser's own errors
+        code = exc.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err

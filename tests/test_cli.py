@@ -432,12 +432,13 @@ def test_a_number_is_a_one_waypoint_list():
 
 
 def test_ctrl_c_is_one_line(monkeypatch, capsys):
-    from forceimpedance.cli import simulate
+    from forceimpedance.studies import scenario
 
     def interrupted(args):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(simulate, "registry", lambda: interrupted(None))
+    # fic scenarios imports the registry when it runs (the parser stays light)
+    monkeypatch.setattr(scenario, "registry", lambda: interrupted(None))
     assert main(["scenarios"]) == 130
     assert capsys.readouterr().err.strip().splitlines() == ["fic: interrupted"]
 

@@ -40,6 +40,32 @@ def test_help_shows_the_examples_and_the_exit_statuses(capsys):
     assert len(_examples()) >= 5
 
 
+def test_the_command_line_starts_without_the_heavy_modules():
+    # fic --help and every command's parser load neither python-control nor scipy.signal
+    # nor matplotlib: the commands import them when they run (a fresh interpreter, since
+    # this one has them loaded; the start-up time itself: benchmarks/bench_cli_startup.py)
+    code = (
+        "import sys, forceimpedance.cli as c\n"
+        "p = c.build_parser()\n"
+        "sub = next(a for a in p._actions if a.dest == 'command')\n"
+        "for cmd in sub.choices.values(): cmd.format_help()\n"
+        "print(' '.join(m for m in ('control', 'scipy.signal', 'matplotlib', "
+        "'forceimpedance.analysis', 'forceimpedance.studies', 'forceimpedance.plotting') "
+        "if m in sys.modules) or 'none')"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)  # fmt: skip
+    assert out.stdout.strip() == "none"
+
+
+def test_the_parser_knows_the_analysis_plants():
+    # the parser lists the sampled loop's plants without importing the analysis
+    from forceimpedance.analysis.stability import PLANTS
+    from forceimpedance.cli.analysis import LOOP_PLANTS
+
+    assert LOOP_PLANTS == PLANTS
+
+
 def test_every_help_example_parses():
     # the cheap half in the default run: every example's options exist (the slow test below
     # runs them)

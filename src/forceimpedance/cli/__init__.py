@@ -15,8 +15,6 @@ import sys
 import traceback
 import warnings
 
-import matplotlib
-
 from forceimpedance import __version__
 from forceimpedance.cli import analysis, simulate, studies
 from forceimpedance.cli._common import (
@@ -79,9 +77,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``fic`` with ``argv`` (default: the process arguments); returns the exit status."""
-    matplotlib.use("Agg")  # figures go to files; no window
     parser = build_parser()
     args = parser.parse_args(argv)
+    import matplotlib  # here, not at import: fic --help and a parser error stay light
+
+    matplotlib.use("Agg")  # figures go to files; no window
 
     def show(message, category, filename, lineno, file=None, line=None):
         print(f"fic: warning: {message}", file=sys.stderr)

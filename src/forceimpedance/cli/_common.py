@@ -7,8 +7,6 @@ import math
 import sys
 from pathlib import Path
 
-from tqdm import tqdm
-
 from forceimpedance.controllers.gains import (
     PAPER_BD,
     PAPER_KD,
@@ -180,6 +178,8 @@ class _Bar:
 
     def __call__(self, done: int, total: int, label: str) -> None:
         if self.bar is None:
+            from tqdm import tqdm
+
             fmt = "{desc} {bar} {n_fmt}/{total_fmt} [{elapsed}<{remaining}]"
             self.bar = tqdm(total=total, file=self.stream, leave=False, dynamic_ncols=True,
                             bar_format=fmt)  # fmt: skip

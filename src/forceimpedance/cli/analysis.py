@@ -8,19 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance.analysis import (
-    characteristic_split,
-    closed_loop_equal,
-    closed_loop_poles,
-    kf_bound_eq16,
-    kf_bound_ke_independent,
-    kf_max,
-    routh_table,
-)
-from forceimpedance.analysis.design import design_contact, design_kf
-from forceimpedance.analysis.stability import EXIT_UNSTABLE, PLANTS, LoopModel
-from forceimpedance.analysis.verdict import stability_verdict
 from forceimpedance.cli._common import (
+    EXIT_UNSTABLE,
     add_gains,
     add_inner,
     dynamics,
@@ -31,9 +20,13 @@ from forceimpedance.cli._common import (
     say,
 )
 from forceimpedance.plants.onedof import InnerLoop
-from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf
-from forceimpedance.reports.stability_report import write_report
-from forceimpedance.sim.rates import Rates
+
+# The analysis (python-control, scipy.signal), the plots and the reports are imported by the
+# commands that use them, not here: building the parser (fic --help) stays light.
+
+#: the plants of the one-axis sampled loop (analysis.stability.PLANTS; a test checks they
+#: agree, the parser must not import the analysis to read them)
+LOOP_PLANTS = ("1dof", "rcid")
 
 
 def _rate(args, rate_name: str, dt_name: str | None, default_dt: float) -> float:
@@ -48,8 +41,11 @@ def _rate(args, rate_name: str, dt_name: str | None, default_dt: float) -> float
     return default_dt if dt is None else dt
 
 
-def loop_model(args, dt_options: bool = False) -> LoopModel:
-    """The :class:`LoopModel` of the ``--plant``, rate, inner-loop and delay options."""
+def loop_model(args, dt_options: bool = False):
+    """The :class:`~forceimpedance.analysis.stability.LoopModel` of the ``--plant``, rate,
+    inner-loop and delay options."""
+    from forceimpedance.analysis.stability import LoopModel
+
     plant = getattr(args, "plant", None) or ("rcid" if getattr(args, "model", "gaa") == "rcid"
                                              else "1dof")  # fmt: skip
     if getattr(args, "model", None) == "gaa" and getattr(args, "plant", None) == "rcid":
@@ -66,6 +62,16 @@ def loop_model(args, dt_options: bool = False) -> LoopModel:
 
 
 def _continuous(free, contact, KF, Ke, inner, args) -> dict:
+    from forceimpedance.analysis import (
+        characteristic_split,
+        closed_loop_equal,
+        closed_loop_poles,
+        kf_bound_eq16,
+        kf_bound_ke_independent,
+        kf_max,
+        routh_table,
+    )
+
     equal = free.same_as(contact)
     bound = kf_max(free, contact, Ke, 0, inner)
     poles = closed_loop_poles(free, contact, KF, Ke, 0, inner)
@@ -86,7 +92,139 @@ def _continuous(free, contact, KF, Ke, inner, args) -> dict:
     }
 
 
+# what --plant arm takes from the scenario instead of the one-axis options (dest -> key)
+ARM_FROM_SCENARIO = {
+    "Md": "gains.Md", "Bd": "gains.Bd", "Kd": "gains.Kd", "Mx": "gains.Mx", "Bx": "gains.Bx",
+    "Kx": "gains.Kx", "Mf": "gains.Mf", "Bf": "gains.Bf", "Kf": "gains.Kf", "KF": "gains.KF",
+    "Ke": "surface.stiffness", "inner_loop": "arm.servo_bandwidth", "inner_bandwidth":
+    "arm.servo_bandwidth", "inner_damping": "arm.servo_damping", "controller_rate":
+    "rates.controller_dt", "inner_rate": "rates.inner_dt", "delay": "rates.inner_dt",
+}  # fmt: skip
+ARM_ONLY = ("scenario", "set", "force", "capped", "dx")
+
+
+def _arm_stability(args) -> int:
+    """``fic stability --plant arm``: the position interface's normal-axis contact loop of
+    an arm scenario (:func:`forceimpedance.analysis.arm_position.position_interface_stability`)."""
+    from forceimpedance.analysis.arm_position import position_interface_stability
+    from forceimpedance.sim.arm import ArmRun
+    from forceimpedance.studies.scenario import load
+
+    given = [k for k in ARM_FROM_SCENARIO if getattr(args, k) != args.one_axis_defaults[k]]
+    if given:
+        opt = "--" + given[0].replace("_", "-")
+        raise v.ParameterError(
+            f"{opt} applies to --plant 1dof or rcid; --plant arm takes its gains, surface, "
+            f"servo and rates from the scenario: --set {ARM_FROM_SCENARIO[given[0]]}=..."
+        )
+    sc = load(args.scenario or "arm_case1")
+    if args.set:
+        sc = sc.with_overrides(args.set)
+    run = sc.build()
+    if not isinstance(run, ArmRun):
+        raise v.ParameterError(
+            f'--plant arm needs an arm scenario (plant = "arm"), got {sc.name!r}'
+        )
+    if run.arm.interface != "position":
+        raise v.ParameterError(
+            f"arm.interface must be 'position' for --plant arm, got {run.arm.interface!r}: "
+            "the analysis models the position interface only (the torque interface's "
+            "operational-space loop is not modelled); add --set arm.interface=position"
+        )
+    if args.force is not None:
+        v.positive("--force", args.force)
+    dx = v.finite("--dx", args.dx)
+    st = position_interface_stability(run, args.force, args.capped, dx)
+    force = args.force if args.force is not None else (
+        float(max(run.task.fd.values)) if args.capped else 50.0)  # fmt: skip
+    regime = "force-limited (limited integrator active)" if args.capped else "impedance"
+    status = 0 if st.stable else EXIT_UNSTABLE
+    c = run.contact.broadcast(3) if run.contact.n_axes < 3 else run.contact
+    kf_z = float(np.broadcast_to(np.asarray(run.KF, dtype=float), (6,))[2])
+    analysed = (
+        "the normal axis of the position interface in sustained contact on the flat "
+        "surface, linear: controller (ZOH admittance, hold), inverse kinematics taken as "
+        "exact, computed-torque PID servo, MuJoCo's contact linearised at the operating "
+        "point, the arm's effective mass, F/T low-pass and sample age"
+    )
+    not_analysed = (
+        "the torque interface; the tangential and rotational axes; the first impact and "
+        "contact opening (the hump); the arm's mass changing along the path (check the "
+        "path's ends with --dx)"
+    )
+    if args.json:
+        out = {
+            "verdict": "stable" if st.stable else "unstable",
+            "stable": st.stable,
+            "plant": "arm",
+            "scenario": sc.name,
+            "interface": run.arm.interface,
+            "regime": "capped" if args.capped else "impedance",
+            "force_N": force,
+            "dx_m": dx,
+            "Ke": run.surface.stiffness,
+            "KF": kf_z,
+            "contact_z": {"Mf": float(c.M[2]), "Bf": float(c.B[2]), "Kf": float(c.K[2])},
+            "spectral_radius": st.spectral_radius,
+            "mode_hz": st.mode_hz,
+            "mode_damping": st.mode_damping,
+            "gain_margin": st.gain_margin,
+            "phase_margin_deg": st.phase_margin_deg,
+            "delay_margin_s": st.delay_margin_s,
+            "bf_boundaries": [{"Bf": b, "mode_hz": f} for b, f in st.bf_boundaries],
+            "kf_boundaries": [{"KF": b, "mode_hz": f} for b, f in st.kf_boundaries],
+            "analysed": analysed,
+            "not_analysed": not_analysed,
+            "exit_status": status,
+        }
+        print(json.dumps(json_safe(out), allow_nan=False))
+        return status
+    r = run.rates
+    print(f"arm, position interface ({sc.name}): {analysed}")
+    print(f"  not analysed: {not_analysed}")
+    print(f"  operating point: {force:g} N at task x = {dx:g} m, {regime} regime; Ke = "
+          f"{run.surface.stiffness:g} N/m; servo {run.arm.servo_bandwidth:g} rad/s; "
+          f"MuJoCo {r.plant_dt * 1e3:g} ms, servo and F/T {r.inner_dt * 1e3:g} ms, "
+          f"controller {r.controller_dt * 1e3:g} ms")  # fmt: skip
+    print(
+        f"  normal axis: Mf = {float(c.M[2]):g} kg, Bf = {float(c.B[2]):g} N s/m, "
+        f"Kf = {float(c.K[2]):g} N/m" + (f", KF = {kf_z:g} 1/s" if args.capped else "")
+    )
+    word = "stable" if st.stable else "UNSTABLE"
+    print(f"  {word}: spectral radius {st.spectral_radius:.5g} per controller period; least "
+          f"damped mode {st.mode_hz:.4g} Hz, damping ratio {st.mode_damping:.3f}")  # fmt: skip
+    if st.stable:
+        print(f"  margins: gain x{st.gain_margin:.3g}, extra lag {st.phase_margin_deg:.3g} deg, "
+              f"extra delay {st.delay_margin_s * 1e3:.3g} ms")  # fmt: skip
+    print(
+        "  Bf boundaries in [1e2, 1e6] N s/m: "
+        + (", ".join(f"{b:.4g} ({f:.3g} Hz)" for b, f in st.bf_boundaries) or "none")
+    )
+    if args.capped:
+        print(
+            "  KF boundaries in [1, 1e4] 1/s: "
+            + (", ".join(f"{b:.4g} ({f:.3g} Hz)" for b, f in st.kf_boundaries) or "none")
+        )
+    if st.stable:
+        print("verdict: stable (position interface, normal axis, at this operating point)")
+        return 0
+    print(
+        f"verdict: UNSTABLE (exit status {EXIT_UNSTABLE}): the {st.mode_hz:.4g} Hz mode grows "
+        f"at {st.mode_rate:.3g} 1/s; the loop turns stable across a boundary listed above "
+        "(Bf, or KF with --capped), or with a slower servo (arm.servo_bandwidth)"
+    )
+    return status
+
+
 def cmd_stability(args) -> int:
+    if args.plant == "arm":
+        return _arm_stability(args)
+    given = [k for k in ARM_ONLY if getattr(args, k) not in (None, False, 0.0)]
+    if given:
+        raise v.ParameterError(f"--{given[0]} applies to --plant arm, got --plant "
+                               f"{args.plant or '1dof'}")  # fmt: skip
+    from forceimpedance.analysis.verdict import stability_verdict
+
     free, contact = dynamics(args)
     KF = v.positive("KF", args.KF)
     Ke = v.positive("Ke", args.Ke)
@@ -187,6 +325,10 @@ def _print_proposal(p, label: str) -> None:
 
 
 def cmd_design(args) -> int:
+    from forceimpedance.analysis.design import design_contact, design_kf
+    from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf
+    from forceimpedance.sim.rates import Rates
+
     free, contact = dynamics(args)
     loop = loop_model(args, dt_options=True)
     Rates(loop.inner_dt, loop.inner_dt, loop.controller_dt)  # the periods' own checks
@@ -255,19 +397,29 @@ def cmd_design(args) -> int:
 
 
 def cmd_stability_report(args) -> int:
+    from forceimpedance.reports.stability_report import write_report
+
     say(args, f"wrote {write_report(Path(args.out), progress(args))}")
     return 0
 
 
-def add_rates(p, dt_twins: bool = False) -> None:
-    """The options of the real rates: --plant, --controller-rate, --inner-rate, --delay."""
+def add_rates(p, dt_twins: bool = False, arm: bool = False) -> None:
+    """The options of the real rates: --plant, --controller-rate, --inner-rate, --delay
+    (with ``arm`` also ``--plant arm``)."""
     g = p.add_argument_group("rates (the sampled loop)")
     g.add_argument(
         "--plant",
-        choices=PLANTS,
+        choices=(*LOOP_PLANTS, "arm") if arm else LOOP_PLANTS,
         default=None,
         help="which plant's loop: 1dof (inner loop Gaa(s), --inner-loop) or rcid (the RCID "
-        "axis model) (default 1dof)",
+        "axis model)"
+        + (
+            "; arm: the MuJoCo arm's position interface, from a scenario (--scenario, --set; "
+            "see the arm options)"
+            if arm
+            else ""
+        )
+        + " (default 1dof)",
     )
     g.add_argument(
         "--controller-rate",
@@ -303,14 +455,35 @@ def add_parsers(sub) -> None:
     )
     add_gains(s)
     add_inner(s, "ideal")
-    add_rates(s)
+    add_rates(s, arm=True)
+    a = s.add_argument_group(
+        "arm (--plant arm: the position interface's contact loop along the normal, the "
+        "sampled model checked against the MuJoCo simulation; the torque interface is not "
+        "modelled)"
+    )
+    a.add_argument("--scenario", default=None,
+                   help="arm scenario, name or TOML file, with arm.interface = position "
+                   "(default arm_case1)")  # fmt: skip
+    a.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a scenario value, e.g. gains.KF=80 (repeatable)")  # fmt: skip
+    a.add_argument("--force", type=float, default=None,
+                   help="operating force [N] (default: the largest fd with --capped, else "
+                   "50)")  # fmt: skip
+    a.add_argument("--capped", action="store_true",
+                   help="the force-limited regime (limited integrator active; KF acts) "
+                   "instead of the impedance regime")  # fmt: skip
+    a.add_argument("--dx", type=float, default=0.0,
+                   help="task x of the operating point [m] (default 0; the arm's effective "
+                   "mass changes along a path)")  # fmt: skip
     s.add_argument(
         "--json",
         action="store_true",
         help="print one JSON object: verdict, kf_max [1/s] and stable of the sampled loop, "
-        "the sampled and continuous verdicts, reason, remedies",
+        "the sampled and continuous verdicts, reason, remedies (--plant arm: verdict, "
+        "margins, the mode and the Bf / KF boundaries)",
     )
-    s.set_defaults(func=cmd_stability)
+    s.set_defaults(func=cmd_stability,
+                   one_axis_defaults={k: s.get_default(k) for k in ARM_FROM_SCENARIO})  # fmt: skip
     dz = sub.add_parser(
         "design",
         help="contact dynamics and KF stable with a margin over a stiffness range (exit 3: none)",

@@ -19,20 +19,18 @@ from forceimpedance.cli._common import (
     verbosity,
 )
 from forceimpedance.controllers.gains import DEFAULT_ALPHA
-from forceimpedance.plotting.onedof import plot_1dof
-from forceimpedance.plotting.rcid import time_panels
-from forceimpedance.reports.reproduce import reproduce, run_case
-from forceimpedance.sim import Rates
-from forceimpedance.sim.rcid import RCIDRun
-from forceimpedance.studies import loader
-from forceimpedance.studies.bandwidth import measure_inner_loop
-from forceimpedance.studies.provenance import provenance
-from forceimpedance.studies.scenario import load, registry
-from forceimpedance.studies.stability_check import rcid_bound
-from forceimpedance.studies.tasks import approach_contact_retract
+
+# The commands import what they run (the studies, the plots, the reports) when called, so
+# that ``fic --help`` and a command's parser do not load python-control, scipy.signal or
+# matplotlib (tests/test_cli_conventions.py, benchmarks/bench_cli_startup.py).
 
 
 def cmd_demo(args) -> int:
+    from forceimpedance.plotting.onedof import plot_1dof
+    from forceimpedance.sim import Rates
+    from forceimpedance.studies.provenance import provenance
+    from forceimpedance.studies.tasks import approach_contact_retract
+
     free, contact = dynamics(args)
     rates = Rates(args.plant_dt, args.inner_dt, args.controller_dt)
     res = approach_contact_retract(
@@ -69,6 +67,9 @@ def status_code(*statuses) -> int:
 
 
 def cmd_scenarios(args) -> int:
+    from forceimpedance.studies import loader
+    from forceimpedance.studies.scenario import load, registry
+
     if args.show:
         load(args.show)  # validated; printed as written
         path, _ = loader.locate(args.show, "scenario")
@@ -80,6 +81,12 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_run(args) -> int:
+    from forceimpedance.plotting.rcid import time_panels
+    from forceimpedance.reports.reproduce import run_case
+    from forceimpedance.sim.rcid import RCIDRun
+    from forceimpedance.studies.provenance import provenance
+    from forceimpedance.studies.stability_check import rcid_bound
+
     sc, run, res, metrics = run_case(args.scenario, args.set or (), args.strict)
     if verbosity(args) > 0 and run.controller == "force_impedance" and isinstance(run, RCIDRun):
         say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
@@ -100,6 +107,8 @@ def cmd_run(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    from forceimpedance.reports.reproduce import reproduce
+
     cases = tuple(dict.fromkeys(f"case{c}" for c in args.case)) if args.case else ("case1", "case2")
     metrics = reproduce(Path(args.out), args.set or (), cases, args.strict, progress(args))
     say(args, (Path(args.out) / "metrics.md").read_text())
@@ -108,6 +117,9 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_inner_loop(args) -> int:
+    from forceimpedance.studies.bandwidth import measure_inner_loop
+    from forceimpedance.studies.scenario import load
+
     sc = load(args.scenario)
     if args.set:
         sc = sc.with_overrides(args.set)

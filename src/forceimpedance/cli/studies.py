@@ -6,15 +6,17 @@ import json
 from pathlib import Path
 
 from forceimpedance.cli._common import out_folder, positive_int, progress, say
-from forceimpedance.plotting.compare import plot_compare
-from forceimpedance.plotting.sweep import summary_plots
-from forceimpedance.studies import bench, compare, loader
-from forceimpedance.studies.provenance import provenance, suite_provenance
-from forceimpedance.studies.scenario import load
-from forceimpedance.studies.sweep import load_spec, run_sweep
+
+# The commands import the studies and plots when called (fic --help stays light).
 
 
 def cmd_sweep(args) -> int:
+    from forceimpedance.plotting.sweep import summary_plots
+    from forceimpedance.studies import loader
+    from forceimpedance.studies.provenance import provenance
+    from forceimpedance.studies.scenario import load
+    from forceimpedance.studies.sweep import load_spec, run_sweep
+
     spec = load_spec(args.spec)
     out = Path(args.out)
     counts = run_sweep(spec, out, args.workers, args.scheduler, progress(args) or False)
@@ -31,6 +33,10 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    from forceimpedance.plotting.compare import plot_compare
+    from forceimpedance.studies import compare
+    from forceimpedance.studies.provenance import provenance, suite_provenance
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     controllers = args.controllers.split(",") if args.controllers else None
@@ -57,6 +63,8 @@ def cmd_compare(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    from forceimpedance.studies import bench
+
     figures = bench.run(quick=args.quick)
     if args.json:
         print(json.dumps(figures))
