@@ -12,11 +12,12 @@ pytest.importorskip("mujoco")
 pytest.importorskip("dm_control.third_party", reason="dm_control ships the Jaco model")
 
 from forceimpedance.cli import main  # noqa: E402
-from forceimpedance.errors import ParameterError  # noqa: E402
+from forceimpedance.errors import ParameterError, SimulationError  # noqa: E402
 from forceimpedance.plants.arm import model as am  # noqa: E402
 from forceimpedance.plants.arm.params import ArmParams  # noqa: E402
 from forceimpedance.plants.rcid.surface import Surface  # noqa: E402
 from forceimpedance.reports.reproduce import run_case  # noqa: E402
+from forceimpedance.sim.arm import simulate_arm  # noqa: E402
 from forceimpedance.studies.scenario import load, simulate  # noqa: E402
 
 KE, KD = 2e6, 1.8e5  # N/m, the scenarios' surface and the paper's translational Kd
@@ -174,6 +175,84 @@ def test_arm_options_are_checked():
         key = assignment.split("=")[0]
         with pytest.raises(ParameterError, match=rf"{key} must be at most .* \(the Jaco's"):
             load("arm_case2").with_overrides([assignment])
+
+
+@pytest.mark.parametrize(("assignments", "message"), [
+    (["arm.tool_mass=1e-9"], "arm.tool_mass must be at least 0.01 kg (allowed 0.01 to 10 kg"),
+    (["arm.tool_mass=1e6"], "arm.tool_mass must be at most 10 kg"),
+    # a 1e6 rad/s servo used to print MuJoCo's "WARNING: Nan, Inf or huge value in CTRL"
+    (["arm.interface=position", "arm.servo_bandwidth=1e6"],
+     "arm.servo_bandwidth must keep the joint servo stable at its 1 ms period"),
+    (["arm.torque_limit_scale=1e-6"], "arm.torque_limit_scale must let the joints hold the "
+     "arm against gravity at the start pose"),
+])  # fmt: skip
+def test_absurd_arm_inputs_exit_2_with_one_line(assignments, message, tmp_path, capfd):
+    """Physically absurd [arm] values through `fic run`: exit 2 (nothing run), one line
+    on stderr naming the key, its value and what is allowed, no traceback and none of
+    MuJoCo's own text."""
+    sets = [a for x in ["duration=0.3", *assignments] for a in ("--set", x)]
+    code = main(["run", "arm_case1", *sets, "--out", str(tmp_path)])
+    out, err = capfd.readouterr()
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1, err
+    value = float(assignments[-1].split("=")[1])
+    assert message in lines[0] and f"got {value!r}" in lines[0]
+    assert "WARNING" not in out + err and "Traceback" not in err
+
+
+def test_servo_limit_is_the_simulations(monkeypatch):
+    """check_servo's limit (the servo's sampled loop in free space, 895 rad/s at 1 ms)
+    against the simulation with the check lifted: 850 rad/s holds the arm 3 mm above the
+    surface for 0.3 s, 950 rad/s diverges within it."""
+    limit = None
+    try:
+        am.check_servo(ArmParams(interface="position", servo_bandwidth=1e4), 1e-3, 5e-4)
+    except ParameterError as exc:
+        limit = float(str(exc).split("stable up to ")[1].split(" rad/s")[0])
+    assert limit is not None and 850.0 < limit < 950.0
+    monkeypatch.setattr(am, "check_servo", lambda *a: None)  # the simulation's own verdict
+    for wn, diverges in ((850.0, False), (950.0, True)):
+        run = load("arm_case1").with_overrides([
+            "duration=0.3", "arm.interface=position", f"arm.servo_bandwidth={wn}"]).build()
+        if diverges:
+            with pytest.raises(SimulationError):
+                simulate(run)
+        else:
+            assert np.abs(simulate(run).fe_z).max() == 0.0  # still above the surface
+
+
+def test_a_mujoco_warning_stops_the_run_in_one_line(capfd):
+    """A huge acceleration reference (1e12 m/s^2 from 20 ms, through ``inject``) makes
+    MuJoCo warn of a huge control and ignore it; the run stops there with one line, and
+    MuJoCo's text reaches neither stderr nor a MUJOCO_LOG.TXT."""
+    run = load("arm_case1").with_overrides(["duration=0.1"]).build()
+    inject = np.zeros((50, 6))
+    inject[10:, 2] = 1e12
+    with pytest.raises(SimulationError) as info:
+        simulate_arm(run, inject=inject)
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith("arm run stopped at t=0.0200 s: MuJoCo warned: "
+                                               "Nan, Inf or huge value in CTRL")  # fmt: skip
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_a_mujoco_text_nobody_checked_is_one_warning(tmp_path, monkeypatch, capfd):
+    import mujoco
+
+    monkeypatch.chdir(tmp_path)
+    model = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body><joint name="j"/><geom size="0.1"/></body></worldbody>'
+        '<actuator><motor joint="j"/></actuator></mujoco>')  # fmt: skip
+    data = mujoco.MjData(model)
+    data.ctrl[0] = np.nan
+    with pytest.warns(RuntimeWarning, match=r"^MuJoCo: Nan, Inf or huge value in CTRL"):
+        with am.mujoco_messages():
+            mujoco.mj_step(model, data)
+    with pytest.raises(ParameterError, match="here: MuJoCo warned: Nan, Inf or huge value"):
+        am.check_warnings(data, "here", ParameterError)
+    assert capfd.readouterr() == ("", "") and not list(tmp_path.iterdir())
+    assert mujoco.get_mju_user_warning() is None  # the handler put back
 
 
 def test_fic_run_on_the_arm(tmp_path, capsys):

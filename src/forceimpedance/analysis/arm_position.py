@@ -271,14 +271,18 @@ def linearise_contact(arm_model, depth: float, dx: float = 0.0) -> ContactLinear
             raise ParameterError(f"expected one contact at depth {depth!r} m, got {data.nefc}")
         return float(data.efc_force[0]), 1.0 / float(jn @ np.linalg.solve(mass, jn))
 
-    q0 = pose(depth)
-    f0, m_c = force(q0, 0.0, 0.0)
-    # the force is linear in v and a while the contact is active (MuJoCo's one-row solve)
-    # and nearly so in depth: steps that keep it active (a unilateral contact clips at 0)
-    dz, dv, da = 1e-3 * depth, 1e-4, 1e-2
-    kx = (force(pose(depth + dz), 0.0, 0.0)[0] - force(pose(depth - dz), 0.0, 0.0)[0]) / (2 * dz)
-    kv = (force(q0, dv, 0.0)[0] - f0) / dv
-    ka = (force(q0, 0.0, da)[0] - f0) / da
+    with am_.mujoco_messages():  # MuJoCo's warnings: one line, never its text on stderr
+        q0 = pose(depth)
+        f0, m_c = force(q0, 0.0, 0.0)
+        # the force is linear in v and a while the contact is active (MuJoCo's one-row
+        # solve) and nearly so in depth: steps that keep it active (a unilateral contact
+        # clips at 0)
+        dz, dv, da = 1e-3 * depth, 1e-4, 1e-2
+        kx = (force(pose(depth + dz), 0.0, 0.0)[0]
+              - force(pose(depth - dz), 0.0, 0.0)[0]) / (2 * dz)  # fmt: skip
+        kv = (force(q0, dv, 0.0)[0] - f0) / dv
+        ka = (force(q0, 0.0, da)[0] - f0) / da
+        am_.check_warnings(data, "the contact linearisation", ParameterError)
     return ContactLinearisation(kx, kv, ka, m_c, f0)
 
 

@@ -147,6 +147,7 @@ def identify(arm_model, arm: ArmParams, q_start, rng) -> tuple:
         fs.append(reading[:3])
         ts.append(reading[3:])
         rs.append(data.site_xmat[arm_model.ft_site].reshape(3, 3).copy())
+    am_.check_warnings(data, "the F/T identification", ParameterError)
     return identify_payload(np.array(fs), np.array(ts), np.array(rs))
 
 
@@ -231,7 +232,20 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
     UnstableContactWarning
         When the recorded normal force oscillates or grows (``result.contact_status``,
         :mod:`forceimpedance.sim.contact_status`).
+
+    Notes
+    -----
+    MuJoCo's own warnings never reach stderr: a warning MuJoCo counts during the run
+    stops it with a one-line ``SimulationError``, during the surface calibration or the
+    identification a ``ParameterError`` (:func:`forceimpedance.plants.arm.model.check_warnings`).
+    Before the run, a position servo unstable at its period and torque limits that cannot
+    hold the arm against gravity at the start are refused (``ParameterError``).
     """
+    with am_.mujoco_messages():
+        return _simulate(run, inject, rec_every, timer)
+
+
+def _simulate(run: ArmRun, inject, rec_every: int, timer) -> SimulationResult:
     mj = am_._mujoco()
     if isinstance(rec_every, bool) or not isinstance(rec_every, int) or rec_every < 1:
         raise ParameterError(f"rec_every must be an integer >= 1, got {rec_every!r}")
@@ -270,6 +284,8 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
                              "encoders); use force_nan, force_inf or force_dropout")  # fmt: skip
 
     check_sensor_range(arm.ft_range, fd_all[:, 2], "arm.ft_range")
+    if arm.interface == "position":
+        am_.check_servo(arm, rates.inner_dt, rates.plant_dt)
     amod = am_.build_arm(arm, run.surface, rates.plant_dt)
     m = amod.model
     data = mj.MjData(m)
@@ -278,6 +294,8 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
     q0, res = am_.inverse_kinematics(amod, data, start, R_BT, am_.Q_GUESS)
     if res > 1e-6:
         raise ParameterError(f"the start pose is out of the arm's reach (IK residual {res:.3g})")
+    data.qpos[:] = q0
+    am_.check_torque_limits(amod, data, arm, "the start pose")
     payload = identify(amod, arm, q0, rng) if arm.compensate else None
     ft = FTPreprocessor(payload, rates.inner_dt, arm.ft_filter_hz, arm.ft_range)
     noise = rng.standard_normal((n_inner, 6))
@@ -400,6 +418,8 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
         for _ in range(m_plant - 1):
             mj.mj_step(m, data)
         t_mj += time.perf_counter() - t_a
+        if data.warning.number.any():  # MuJoCo reset or ignored something: stop here
+            am_.check_warnings(data, f"arm run stopped at t={k * rates.inner_dt:.4f} s")
         if not math.isfinite(data.qpos.sum()):
             raise SimulationError(f"arm run stopped at t={k * rates.inner_dt:.4f} s: the plant "
                                   "state became non-finite")  # fmt: skip

@@ -10,14 +10,16 @@ package that ships the model files (``dm_control/third_party/kinova``), it is no
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from forceimpedance.errors import ParameterError
+from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.spatial import orientation_error
 
@@ -42,6 +44,174 @@ def _mujoco():
             "plant 'arm' needs the optional extra mujoco: pip install 'forceimpedance[mujoco]'"
         ) from None
     return mujoco
+
+
+@contextlib.contextmanager
+def mujoco_messages():
+    """While active, MuJoCo's warning texts are collected instead of printed on stderr
+    (and appended to ``MUJOCO_LOG.TXT`` in the working folder); the previous handler is
+    put back on exit. Each warning also counts in its ``MjData.warning``, which
+    :func:`check_warnings` turns into one-line errors; a text left over (one no data
+    counted, or no check read) becomes one ``RuntimeWarning`` line, ``MuJoCo: ...``.
+
+    Yields
+    ------
+    list of str
+        The texts caught so far.
+    """
+    mj = _mujoco()
+    caught: list[str] = []
+    previous = mj.get_mju_user_warning()
+    mj.set_mju_user_warning(caught.append)
+    checked = False
+    try:
+        yield caught
+        checked = True
+    finally:
+        mj.set_mju_user_warning(previous)
+    if checked and caught:  # not after an error, which already said what went wrong
+        more = f" (and {len(caught) - 1} more)" if len(caught) > 1 else ""
+        warnings.warn(f"MuJoCo: {caught[0]}{more}", RuntimeWarning, stacklevel=3)
+
+
+def check_warnings(data, when: str, error: type = SimulationError) -> None:
+    """Raise when MuJoCo counted a warning in ``data`` (``MjData.warning``: an inertia too
+    close to singular, a full contact or constraint buffer, a NaN, infinite or huge
+    (> 1e10) position, velocity, acceleration or control). MuJoCo goes on after these
+    (it resets the state on a bad position, velocity or acceleration, ignores a bad
+    control, drops contacts that do not fit), so nothing after one is the run it was.
+
+    Parameters
+    ----------
+    data : mujoco.MjData
+        The data to check.
+    when : str
+        What was running, for the message (e.g. ``"arm run stopped at t=0.1230 s"``).
+    error : type
+        The exception to raise: :class:`SimulationError` during a run (exit status 3),
+        :class:`ParameterError` while the model is calibrated or identified (bad input).
+
+    Raises
+    ------
+    SimulationError or ParameterError
+        One line: ``when``, MuJoCo's text and how often it was counted.
+    """
+    counts = np.asarray(data.warning.number)
+    if not counts.any():
+        return
+    mj = _mujoco()
+    kind = int(np.argmax(counts > 0))
+    text = mj.mju_warningText(kind, int(data.warning[kind].lastinfo)).rstrip(".")
+    raise error(f"{when}: MuJoCo warned: {text} (counted {int(counts[kind])}); the "
+                "simulation is not valid from there")  # fmt: skip
+
+
+def servo_spectral_radius(arm: ArmParams, inner_dt: float, plant_dt: float) -> float:
+    """Largest pole magnitude [-] of one joint under the position interface's servo, per
+    inner period, in free space: the computed torque cancels the arm's inertia and bias,
+    so each joint's error is a double integrator under the PID of ``arm`` held over
+    ``inner_dt`` (the integral updated first, as in :mod:`forceimpedance.sim.arm`) and
+    integrated by MuJoCo's semi-implicit Euler at ``plant_dt``. Below 1: stable.
+
+    Parameters
+    ----------
+    arm : ArmParams
+        Servo bandwidth, damping and integral fraction.
+    inner_dt, plant_dt : float
+        Servo period and MuJoCo step [s]; ``inner_dt`` a whole multiple of ``plant_dt``.
+
+    Returns
+    -------
+    float
+    """
+    wn, zeta = arm.servo_bandwidth, arm.servo_damping
+    kp, kd, ki = wn * wn, 2.0 * zeta * wn, arm.servo_integral * wn**3
+    n = max(1, int(round(inner_dt / plant_dt)))
+    phi = np.empty((3, 3))
+    for j in range(3):  # state: joint error's position, velocity, integral
+        x, v, i_e = np.eye(3)[j]
+        i_e += -x * inner_dt
+        a = kp * -x - kd * v + ki * i_e
+        for _ in range(n):
+            v += plant_dt * a
+            x += plant_dt * v
+        phi[:, j] = (x, v, i_e)
+    return float(np.abs(np.linalg.eigvals(phi)).max())
+
+
+def check_servo(arm: ArmParams, inner_dt: float, plant_dt: float) -> None:
+    """Refuse a position-interface servo that is unstable at its sampling period even in
+    free space (:func:`servo_spectral_radius`), naming the largest stable bandwidth.
+
+    Parameters
+    ----------
+    arm : ArmParams
+        The servo settings.
+    inner_dt, plant_dt : float
+        Servo period and MuJoCo step [s].
+
+    Raises
+    ------
+    ParameterError
+        If the servo's sampled loop is unstable.
+    """
+    import dataclasses
+
+    if servo_spectral_radius(arm, inner_dt, plant_dt) < 1.0:
+        return
+    lo, hi = 1e-3 / inner_dt, arm.servo_bandwidth
+    if servo_spectral_radius(dataclasses.replace(arm, servo_bandwidth=lo), inner_dt,
+                             plant_dt) >= 1.0:  # fmt: skip
+        limit = "no bandwidth is (check arm.servo_damping and arm.servo_integral)"
+    else:
+        for _ in range(50):  # bisection in log to 1e-6 of the bracket
+            mid = math.sqrt(lo * hi)
+            stable = servo_spectral_radius(dataclasses.replace(arm, servo_bandwidth=mid),
+                                           inner_dt, plant_dt) < 1.0  # fmt: skip
+            lo, hi = (mid, hi) if stable else (lo, mid)
+        limit = f"stable up to {lo:.4g} rad/s"
+    raise ParameterError(
+        f"arm.servo_bandwidth must keep the joint servo stable at its {inner_dt * 1e3:g} ms "
+        f"period (with servo_damping {arm.servo_damping:g}, servo_integral "
+        f"{arm.servo_integral:g}: {limit}), got {arm.servo_bandwidth!r} rad/s"
+    )
+
+
+def check_torque_limits(am: ArmModel, data, arm: ArmParams, where: str) -> None:
+    """Refuse joint torque limits that cannot hold the arm and its tool still against
+    gravity at the posture in ``data`` (the run would start by falling).
+
+    Parameters
+    ----------
+    am : ArmModel
+        The compiled arm.
+    data : mujoco.MjData
+        At the posture, at rest (``qvel`` is zeroed, kinematics and bias recomputed).
+    arm : ArmParams
+        For the message (``torque_limit_scale``).
+    where : str
+        The posture's name, for the message.
+
+    Raises
+    ------
+    ParameterError
+        If a joint needs more than its limit to hold the posture.
+    """
+    mj = _mujoco()
+    m = am.model
+    data.qvel[:] = 0.0
+    mj.mj_forward(m, data)
+    need = np.abs(np.asarray(data.qfrc_bias[: m.nu]))
+    lim = np.where(m.actuator_ctrllimited.astype(bool), m.actuator_ctrlrange[:, 1], np.inf)
+    short = need > lim
+    if np.any(short):
+        j = int(np.argmax(need / np.where(np.isfinite(lim), lim, np.inf)))
+        scale_min = float(np.max(need / np.asarray(PEAK_TORQUE)))
+        raise ParameterError(
+            f"arm.torque_limit_scale must let the joints hold the arm against gravity at "
+            f"{where} (joint {j} needs {need[j]:.3g} N m, its limit is {lim[j]:.3g} N m: at "
+            f"least {scale_min:.3g} here), got {arm.torque_limit_scale!r}"
+        )
 
 
 def jaco_xml() -> Path:
@@ -234,7 +404,8 @@ def build_arm(arm: ArmParams, geometry, timestep: float) -> ArmModel:
     k0 = 1e4
     flat = _flat(geometry)
     trial = _assemble(arm, flat, (-k0, -arm.surface_damping), solimp, timestep)
-    k_real, _ = press(trial, 20.0)
+    with mujoco_messages():
+        k_real, _ = press(trial, 20.0)
     if not (math.isfinite(k_real) and k_real > 0.0):
         raise ParameterError(
             f"the tool does not press on the surface at rest (calibration stiffness "
@@ -379,6 +550,7 @@ def press(am: ArmModel, force: float, duration: float = 0.5, dx: float = 0.0):
         if k >= n - int(round(0.1 / m.opt.timestep)):
             fs.append(float(data.efc_force.sum()) if data.nefc else 0.0)
             pens.append(float(-(data.site_xpos[am.tcp] - target) @ R_BASE_TASK[:, 2] * -1.0))
+    check_warnings(data, f"the surface calibration (a {force:g} N press)", ParameterError)
     pen = float(np.mean(pens))
     if pen <= 0.0:
         raise ParameterError("the surface calibration found no contact (arm.origin off the patch?)")

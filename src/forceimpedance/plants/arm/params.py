@@ -11,6 +11,7 @@ from forceimpedance._validate import strict_kwargs
 from forceimpedance.errors import ParameterError
 
 INTERFACES = ("torque", "position")
+TOOL_MASS_MIN = 0.01  # kg: weighs 0.1 N, the default F/T noise's standard deviation
 
 
 @strict_kwargs
@@ -27,7 +28,8 @@ class ArmParams:
     origin_x, origin_z : float
         Task-frame origin (the surface point at task x = 0) in the base frame [m].
     tool_mass : float
-        Tool (payload) mass [kg], > 0.
+        Tool (payload) mass [kg], in [0.01, 10] (a lighter tool's weight is lost in the
+        F/T noise the identification averages; 10 kg bounds the Jaco's payload).
     tool_com : float
         Tool centre of mass along the tool axis from the sensor [m], >= 0.
     tool_com_lateral : float
@@ -118,6 +120,12 @@ class ArmParams:
             val = getattr(self, name)
             if isinstance(val, bool) or not isinstance(val, int) or val < low:
                 raise ParameterError(f"arm.{name} must be an integer >= {low}, got {val!r}")
+        if self.tool_mass < TOOL_MASS_MIN:
+            raise ParameterError(
+                f"arm.tool_mass must be at least {TOOL_MASS_MIN:g} kg (allowed "
+                f"{TOOL_MASS_MIN:g} to 10 kg: a lighter tool's weight, under 0.1 N, is lost "
+                f"in the F/T noise the identification averages), got {self.tool_mass!r}"
+            )
         # the Jaco's reach and payload (a few kg within ~0.9 m): beyond these the model has
         # no meaning and the identification's least squares turn singular
         for name, high in (("tool_mass", 10.0), ("tool_length", 0.5), ("tool_com", 0.5),
