@@ -94,11 +94,15 @@ def _continuous(free, contact, KF, Ke, inner, args) -> dict:
 
 # what --plant arm takes from the scenario instead of the one-axis options (dest -> key)
 ARM_FROM_SCENARIO = {
-    "Md": "gains.Md", "Bd": "gains.Bd", "Kd": "gains.Kd", "Mx": "gains.Mx", "Bx": "gains.Bx",
-    "Kx": "gains.Kx", "Mf": "gains.Mf", "Bf": "gains.Bf", "Kf": "gains.Kf", "KF": "gains.KF",
-    "Ke": "surface.stiffness", "inner_loop": "arm.servo_bandwidth", "inner_bandwidth":
-    "arm.servo_bandwidth", "inner_damping": "arm.servo_damping", "controller_rate":
-    "rates.controller_dt", "inner_rate": "rates.inner_dt", "delay": "rates.inner_dt",
+    **{k: f"--set gains.{k}=..." for k in ("Md", "Bd", "Kd", "Mx", "Bx", "Kx", "Mf", "Bf",
+                                           "Kf", "KF")},
+    "Ke": "--set surface.stiffness=...",
+    "inner_loop": "the joint servo instead: --set arm.servo_bandwidth=...",
+    "inner_bandwidth": "--set arm.servo_bandwidth=...",
+    "inner_damping": "--set arm.servo_damping=...",
+    "controller_rate": "--set rates.controller_dt=...",
+    "inner_rate": "--set rates.inner_dt=...",
+    "delay": "no extra delay: its model has the holds and the F/T sample's age",
 }  # fmt: skip
 ARM_ONLY = ("scenario", "set", "force", "capped", "dx")
 
@@ -106,7 +110,7 @@ ARM_ONLY = ("scenario", "set", "force", "capped", "dx")
 def _arm_stability(args) -> int:
     """``fic stability --plant arm``: the position interface's normal-axis contact loop of
     an arm scenario (:func:`forceimpedance.analysis.arm_position.position_interface_stability`)."""
-    from forceimpedance.analysis.arm_position import position_interface_stability
+    from forceimpedance.analysis.arm_position import loop_settings, position_interface_stability
     from forceimpedance.sim.arm import ArmRun
     from forceimpedance.studies.scenario import load
 
@@ -115,7 +119,7 @@ def _arm_stability(args) -> int:
         opt = "--" + given[0].replace("_", "-")
         raise v.ParameterError(
             f"{opt} applies to --plant 1dof or rcid; --plant arm takes its gains, surface, "
-            f"servo and rates from the scenario: --set {ARM_FROM_SCENARIO[given[0]]}=..."
+            f"servo and rates from the scenario ({ARM_FROM_SCENARIO[given[0]]})"
         )
     sc = load(args.scenario or "arm_case1")
     if args.set:
@@ -139,8 +143,7 @@ def _arm_stability(args) -> int:
         float(max(run.task.fd.values)) if args.capped else 50.0)  # fmt: skip
     regime = "force-limited (limited integrator active)" if args.capped else "impedance"
     status = 0 if st.stable else EXIT_UNSTABLE
-    c = run.contact.broadcast(3) if run.contact.n_axes < 3 else run.contact
-    kf_z = float(np.broadcast_to(np.asarray(run.KF, dtype=float), (6,))[2])
+    ls = loop_settings(run.contact, run.KF, run.arm, run.rates, args.capped)  # the z axis
     analysed = (
         "the normal axis of the position interface in sustained contact on the flat "
         "surface, linear: controller (ZOH admittance, hold), inverse kinematics taken as "
@@ -163,8 +166,8 @@ def _arm_stability(args) -> int:
             "force_N": force,
             "dx_m": dx,
             "Ke": run.surface.stiffness,
-            "KF": kf_z,
-            "contact_z": {"Mf": float(c.M[2]), "Bf": float(c.B[2]), "Kf": float(c.K[2])},
+            "KF": ls.KF,
+            "contact_z": {"Mf": ls.mf, "Bf": ls.bf, "Kf": ls.kf},
             "spectral_radius": st.spectral_radius,
             "mode_hz": st.mode_hz,
             "mode_damping": st.mode_damping,
@@ -187,8 +190,8 @@ def _arm_stability(args) -> int:
           f"MuJoCo {r.plant_dt * 1e3:g} ms, servo and F/T {r.inner_dt * 1e3:g} ms, "
           f"controller {r.controller_dt * 1e3:g} ms")  # fmt: skip
     print(
-        f"  normal axis: Mf = {float(c.M[2]):g} kg, Bf = {float(c.B[2]):g} N s/m, "
-        f"Kf = {float(c.K[2]):g} N/m" + (f", KF = {kf_z:g} 1/s" if args.capped else "")
+        f"  normal axis: Mf = {ls.mf:g} kg, Bf = {ls.bf:g} N s/m, Kf = {ls.kf:g} N/m"
+        + (f", KF = {ls.KF:g} 1/s" if args.capped else "")
     )
     word = "stable" if st.stable else "UNSTABLE"
     print(f"  {word}: spectral radius {st.spectral_radius:.5g} per controller period; least "
