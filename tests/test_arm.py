@@ -185,6 +185,7 @@ def test_arm_options_are_checked():
      "arm.servo_bandwidth must keep the joint servo stable at its 1 ms period"),
     (["arm.torque_limit_scale=1e-6"], "arm.torque_limit_scale must let the joints hold the "
      "arm against gravity at the start pose"),
+    (["arm.surface_damping=1e6"], "or arm.surface_damping so high that the contact creeps"),
 ])  # fmt: skip
 def test_absurd_arm_inputs_exit_2_with_one_line(assignments, message, tmp_path, capfd):
     """Physically absurd [arm] values through `fic run`: exit 2 (nothing run), one line

@@ -553,5 +553,9 @@ def press(am: ArmModel, force: float, duration: float = 0.5, dx: float = 0.0):
     check_warnings(data, f"the surface calibration (a {force:g} N press)", ParameterError)
     pen = float(np.mean(pens))
     if pen <= 0.0:
-        raise ParameterError("the surface calibration found no contact (arm.origin off the patch?)")
+        raise ParameterError(
+            f"the surface calibration found no contact: the {force:g} N press did not reach "
+            f"the surface in {duration:g} s (arm.origin off the patch, or arm.surface_damping "
+            f"so high that the contact creeps: got {-am.solref[1]!r} 1/s, default 40)"
+        )
     return float(np.mean(fs)) / pen, float(np.mean(fs))
