@@ -664,6 +664,25 @@ def position_stability(lin: ContactLinearisation, st: LoopSettings) -> PositionS
     )
 
 
+def operating_force(run, capped: bool = False) -> float:
+    """The press :func:`position_interface_stability` analyses by default [N]: the run's
+    largest force limit fd when ``capped`` (the force at its limit), else 50 N (the arm
+    cases' flat part, 49.5 N planned).
+
+    Parameters
+    ----------
+    run : ArmRun
+        The run (its ``task.fd``).
+    capped : bool
+        The force-limited regime.
+
+    Returns
+    -------
+    float
+    """
+    return float(max(run.task.fd.values)) if capped else 50.0
+
+
 def position_interface_stability(run, force: float | None = None, capped: bool = False,
                                  dx: float = 0.0) -> PositionStability:  # fmt: skip
     """:func:`position_stability` for an arm run's settings, MuJoCo's contact linearised
@@ -693,7 +712,7 @@ def position_interface_stability(run, force: float | None = None, capped: bool =
     from forceimpedance.plants.arm import model as am_
 
     if force is None:
-        force = float(max(run.task.fd.values)) if capped else 50.0
+        force = operating_force(run, capped)
     if not (math.isfinite(force) and force > 0.0):
         raise ParameterError(f"force must be finite and > 0, got {force!r}")
     flat = dataclasses.replace(run.surface, hump_height=0.0, incline=0.0, z0=0.0)

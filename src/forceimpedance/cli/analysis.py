@@ -110,7 +110,11 @@ ARM_ONLY = ("scenario", "set", "force", "capped", "dx")
 def _arm_stability(args) -> int:
     """``fic stability --plant arm``: the position interface's normal-axis contact loop of
     an arm scenario (:func:`forceimpedance.analysis.arm_position.position_interface_stability`)."""
-    from forceimpedance.analysis.arm_position import loop_settings, position_interface_stability
+    from forceimpedance.analysis.arm_position import (
+        loop_settings,
+        operating_force,
+        position_interface_stability,
+    )
     from forceimpedance.sim.arm import ArmRun
     from forceimpedance.studies.scenario import load
 
@@ -138,9 +142,8 @@ def _arm_stability(args) -> int:
     if args.force is not None:
         v.positive("--force", args.force)
     dx = v.finite("--dx", args.dx)
-    st = position_interface_stability(run, args.force, args.capped, dx)
-    force = args.force if args.force is not None else (
-        float(max(run.task.fd.values)) if args.capped else 50.0)  # fmt: skip
+    force = operating_force(run, args.capped) if args.force is None else args.force
+    st = position_interface_stability(run, force, args.capped, dx)
     regime = "force-limited (limited integrator active)" if args.capped else "impedance"
     status = 0 if st.stable else EXIT_UNSTABLE
     ls = loop_settings(run.contact, run.KF, run.arm, run.rates, args.capped)  # the z axis
