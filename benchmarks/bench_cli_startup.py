@@ -6,6 +6,12 @@ Run from anywhere with the project installed: ``python benchmarks/bench_cli_star
 runs [s] (the first, which warms the file cache, is run and left out), and which heavy
 modules importing :mod:`forceimpedance.cli` loads (python-control, scipy.signal, numba,
 matplotlib's pyplot, mujoco).
+
+Measured on the 2-core machine (load about 2.5, 3 x 11 runs, medians): 1.60 to 1.77 s
+with the command modules importing the analysis, studies and plots at the top (control,
+scipy.signal, numba, pyplot loaded); 0.54 to 0.56 s with the commands importing them when
+called (numba only). ``import forceimpedance`` alone takes 0.50 to 0.53 s there (numba and
+scipy.linalg through the controllers), the rest of what is left.
 """
 
 from __future__ import annotations
