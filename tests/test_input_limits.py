@@ -134,7 +134,7 @@ def test_absurd_scenario_values_are_refused(override, message):
 
 
 def test_absurd_arm_tool_mass_is_refused():
-    with pytest.raises(fi.ParameterError, match=r"arm\.tool_mass must be in \[0\.01, 10\] kg"):
+    with pytest.raises(fi.ParameterError, match=r"arm\.tool_mass must be at least 0\.01 kg"):
         scenario.load("arm_case1").with_overrides(["arm.tool_mass=1e-300"])
 
 

@@ -271,14 +271,18 @@ def linearise_contact(arm_model, depth: float, dx: float = 0.0) -> ContactLinear
             raise ParameterError(f"expected one contact at depth {depth!r} m, got {data.nefc}")
         return float(data.efc_force[0]), 1.0 / float(jn @ np.linalg.solve(mass, jn))
 
-    q0 = pose(depth)
-    f0, m_c = force(q0, 0.0, 0.0)
-    # the force is linear in v and a while the contact is active (MuJoCo's one-row solve)
-    # and nearly so in depth: steps that keep it active (a unilateral contact clips at 0)
-    dz, dv, da = 1e-3 * depth, 1e-4, 1e-2
-    kx = (force(pose(depth + dz), 0.0, 0.0)[0] - force(pose(depth - dz), 0.0, 0.0)[0]) / (2 * dz)
-    kv = (force(q0, dv, 0.0)[0] - f0) / dv
-    ka = (force(q0, 0.0, da)[0] - f0) / da
+    with am_.mujoco_messages():  # MuJoCo's warnings: one line, never its text on stderr
+        q0 = pose(depth)
+        f0, m_c = force(q0, 0.0, 0.0)
+        # the force is linear in v and a while the contact is active (MuJoCo's one-row
+        # solve) and nearly so in depth: steps that keep it active (a unilateral contact
+        # clips at 0)
+        dz, dv, da = 1e-3 * depth, 1e-4, 1e-2
+        kx = (force(pose(depth + dz), 0.0, 0.0)[0]
+              - force(pose(depth - dz), 0.0, 0.0)[0]) / (2 * dz)  # fmt: skip
+        kv = (force(q0, dv, 0.0)[0] - f0) / dv
+        ka = (force(q0, 0.0, da)[0] - f0) / da
+        am_.check_warnings(data, "the contact linearisation", ParameterError)
     return ContactLinearisation(kx, kv, ka, m_c, f0)
 
 
@@ -660,6 +664,25 @@ def position_stability(lin: ContactLinearisation, st: LoopSettings) -> PositionS
     )
 
 
+def operating_force(run, capped: bool = False) -> float:
+    """The press :func:`position_interface_stability` analyses by default [N]: the run's
+    largest force limit fd when ``capped`` (the force at its limit), else 50 N (the arm
+    cases' flat part, 49.5 N planned).
+
+    Parameters
+    ----------
+    run : ArmRun
+        The run (its ``task.fd``).
+    capped : bool
+        The force-limited regime.
+
+    Returns
+    -------
+    float
+    """
+    return float(max(run.task.fd.values)) if capped else 50.0
+
+
 def position_interface_stability(run, force: float | None = None, capped: bool = False,
                                  dx: float = 0.0) -> PositionStability:  # fmt: skip
     """:func:`position_stability` for an arm run's settings, MuJoCo's contact linearised
@@ -689,7 +712,7 @@ def position_interface_stability(run, force: float | None = None, capped: bool =
     from forceimpedance.plants.arm import model as am_
 
     if force is None:
-        force = float(max(run.task.fd.values)) if capped else 50.0
+        force = operating_force(run, capped)
     if not (math.isfinite(force) and force > 0.0):
         raise ParameterError(f"force must be finite and > 0, got {force!r}")
     flat = dataclasses.replace(run.surface, hump_height=0.0, incline=0.0, z0=0.0)
