@@ -607,3 +607,37 @@ def test_rcid_cases_with_the_one_configuration():
         "cap_violation_after_s"] == 0.0  # fmt: skip
     assert run_case(cases["rcid_stiffness_1e6"], "force_impedance_adaptive")[
         "cap_violation_after_s"] <= 0.1  # fmt: skip
+
+
+def test_scenario_adaptation_section_reaches_the_kernel():
+    """``[adaptation]`` (or ``--set adaptation.KEY=...``) sets the adaptive controller's
+    StiffnessAdaptation in a scenario: on case 1 without the lead the hump's peak is the
+    one measured before the lead (105.1 N, rec_every 2) and higher than with it (104.2 N);
+    a bad value names the section; the section is refused for another controller, and a
+    comparison runs the other controllers without it."""
+    import dataclasses
+
+    from forceimpedance.sim.rcid import simulate_rcid
+    from forceimpedance.studies import scenario
+
+    base = ["controller=force_impedance_adaptive"]
+    off = scenario.load("case1").with_overrides([*base, "adaptation.lead=0"]).build()
+    on = scenario.load("case1").with_overrides(base).build()
+    assert off.adaptation.lead == 0.0 and on.adaptation == StiffnessAdaptation()
+    peak_off = simulate_rcid(off, rec_every=2).fe_z.max()
+    peak_on = simulate_rcid(on, rec_every=2).fe_z.max()
+    assert peak_off == pytest.approx(105.14, abs=0.05)
+    assert peak_on < peak_off - 0.5
+    with pytest.raises(ParameterError, match=r"\[adaptation\] lead must be >= 0"):
+        scenario.load("case1").with_overrides([*base, "adaptation.lead=-1"])
+    with pytest.raises(ParameterError, match="applies to controller force_impedance_adaptive"):
+        scenario.load("case1").with_overrides(["adaptation.lead=0"])
+    with pytest.raises(ParameterError, match="applies to controller force_impedance_adaptive"):
+        simulate_rcid(dataclasses.replace(off, controller="force_impedance"))
+    from forceimpedance.studies.compare import Case, run_rcid_case
+
+    case = Case("short", "rcid", {"scenario": "case1", "set": [
+        *base, "adaptation.lead=0", "duration=4.0", "metrics.kind=generic"]})  # fmt: skip
+    fe_paper = run_rcid_case(case, "force_impedance")[1]
+    fe_adaptive = run_rcid_case(case, "force_impedance_adaptive")[1]
+    assert fe_paper.max() > 20.0 and not np.array_equal(fe_paper, fe_adaptive)

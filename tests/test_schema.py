@@ -107,8 +107,11 @@ def constant_defaults():
     ("section", "key"), list(constant_defaults()), ids=lambda x: getattr(x, "name", x)
 )
 def test_scenario_default_is_what_the_reader_uses(section, key):
-    # the [arm] section belongs to the arm plant; every other one to the RCID (the default)
+    # the [arm] section belongs to the arm plant, [adaptation] to the adaptive controller;
+    # every other one to the RCID (the default) and the paper's controller
     top = {"plant": "arm"} if section == "arm" else {}
+    if section == "adaptation":
+        top = {"controller": "force_impedance_adaptive"}
     base = canon(Scenario(top, "defaults").build())
     data = {key.name: key.default} if not section else {section: {key.name: key.default}}
     assert canon(Scenario({**top, **data}, "given").build()) == base
@@ -153,7 +156,8 @@ def test_every_key_is_documented():
                 assert key.type and key.unit and key.doc, (table.name, key)
     # a dataclass-backed float key has a unit in its docstring unless it is dimensionless
     dimensionless = {"friction", "incline", "feedforward", "enabled", "dac_bits",
-                     "surface_impedance", "servo_damping", "servo_integral", "torque_limit_scale"}
+                     "surface_impedance", "servo_damping", "servo_integral", "torque_limit_scale",
+                     "surface_ff"}
     for table in schema.SCENARIO_SECTIONS.values():
         for key in table.keys:
             if key.name not in dimensionless and key.type == "float":

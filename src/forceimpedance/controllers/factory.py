@@ -17,6 +17,7 @@ from forceimpedance.controllers.gains import (
     ContactSwitch,
     ForcePI,
     Impedance,
+    StiffnessAdaptation,
 )
 from forceimpedance.controllers.laws import (
     AdaptiveForceImpedanceController,
@@ -53,6 +54,7 @@ def build_controller(
     force_pi: ForcePI | None = None,
     switch: ContactSwitch | None = None,
     force_axes: bool | Sequence[bool] = True,
+    adaptation: StiffnessAdaptation | None = None,
 ) -> Controller:
     """The controller ``name`` (a key of :data:`CONTROLLERS`).
 
@@ -86,6 +88,9 @@ def build_controller(
         The baselines' contact detection (default: :class:`ContactSwitch`'s).
     force_axes : bool or sequence of bool
         The baselines' force-controlled axes (default: every axis).
+    adaptation : StiffnessAdaptation, optional
+        The adaptive controller's estimate and schedule (default: its defaults); refused
+        for the other controllers.
 
     Returns
     -------
@@ -107,10 +112,15 @@ def build_controller(
     if name not in CONTROLLERS:
         raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
     cls = CONTROLLERS[name][0]
+    if adaptation is not None and name != "force_impedance_adaptive":
+        raise ParameterError(
+            f"adaptation applies to controller force_impedance_adaptive only, got {name!r}"
+        )
     if name == "force_impedance":
         return cls(period, free, contact, KF=KF, alpha=alpha)
     if name == "force_impedance_adaptive":
-        return cls(period, free, contact, alpha=alpha)  # KF: scheduled by the kernel
+        # KF: scheduled by the kernel
+        return cls(period, free, contact, adaptation=adaptation, alpha=alpha)
     if name == "impedance":
         return cls(period, free)
     return cls(period, free, force_pi, force_axes, switch)

@@ -551,7 +551,7 @@ class StiffnessAdaptation:
         force limit, times the series compliance ``1/Ke_hat + 1/Kf`` (no lag over a
         limit that is lowered; a rising limit is left to the integrators).
     surface_ff : float
-        Weight in [0, 1] of the surface's estimated motion fed into the active limited
+        Weight [-], 0 to 1, of the surface's estimated motion fed into the active limited
         integrators (default 1): each period an active integrator also moves by
         ``surface_ff`` times the change of ``x - fe / Ke_hat`` (the surface's position by
         the estimate), so that a surface moving toward the tool (a hump) leaves no force

@@ -32,7 +32,7 @@ from scipy.spatial.transform import Rotation
 
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers import build_controller
-from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF, Impedance
+from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF, Impedance, StiffnessAdaptation
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels.controller import F_ACT_SAT, F_STALE
 from forceimpedance.kernels.faults import INJ_FORCE_DROPOUT, INJ_FORCE_INF, INJ_FORCE_NAN
@@ -81,6 +81,8 @@ class ArmRun:
         A name of :data:`forceimpedance.controllers.CONTROLLERS`.
     faults : tuple of Fault
         Injected F/T faults (force_nan, force_inf, force_dropout).
+    adaptation : StiffnessAdaptation, optional
+        The adaptive controller's estimate and schedule (default: its defaults).
     """
 
     task: RCIDTask
@@ -95,6 +97,7 @@ class ArmRun:
     penetration_limit: float = 5e-3
     controller: str = "force_impedance"
     faults: tuple = ()
+    adaptation: StiffnessAdaptation | None = None
 
 
 def identify(arm_model, arm: ArmParams, q_start, rng) -> tuple:
@@ -265,7 +268,8 @@ def _simulate(run: ArmRun, inject, rec_every: int, timer) -> SimulationResult:
     # the baselines control the normal force only (as on the RCID)
     normal_only = (False, False, True, False, False, False)
     ctrl = build_controller(run.controller, rates.controller_dt, run.free, run.contact,
-                            KF=run.KF, alpha=run.alpha, force_axes=normal_only)  # fmt: skip
+                            KF=run.KF, alpha=run.alpha, force_axes=normal_only,
+                            adaptation=run.adaptation)  # fmt: skip
     if ctrl.n_axes != 6:
         raise ParameterError(f"the arm needs 6-axis gains, got {ctrl.n_axes}")
     if ctrl.setpoint:

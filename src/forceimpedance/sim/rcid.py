@@ -18,6 +18,7 @@ from forceimpedance.controllers.gains import (
     ContactSwitch,
     ForcePI,
     Impedance,
+    StiffnessAdaptation,
 )
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels import rcid_loop as sk
@@ -109,6 +110,8 @@ class RCIDRun:
         A name of :data:`forceimpedance.controllers.CONTROLLERS`.
     force_pi, switch : ForcePI, ContactSwitch, optional
         The baselines' force loop and contact switch (default: theirs).
+    adaptation : StiffnessAdaptation, optional
+        The adaptive controller's estimate and schedule (default: its defaults).
     faults : tuple of Fault
         Injected sensor faults.
     """
@@ -126,6 +129,7 @@ class RCIDRun:
     controller: str = "force_impedance"  # or a baseline, see controllers.CONTROLLERS
     force_pi: ForcePI | None = None  # the baselines' force loop (default: theirs)
     switch: ContactSwitch | None = None  # the baselines' contact switch (default: theirs)
+    adaptation: StiffnessAdaptation | None = None  # force_impedance_adaptive's (default: its)
     faults: tuple = ()  # injected sensor faults (forceimpedance.sim.faults.Fault)
 
 
@@ -232,7 +236,7 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     ctrl = build_controller(
         run.controller, rates.controller_dt, run.free, run.contact, KF=run.KF, alpha=run.alpha,
         force_pi=run.force_pi, switch=run.switch,
-        force_axes=FORCE_AXES.get(run.controller, False),
+        force_axes=FORCE_AXES.get(run.controller, False), adaptation=run.adaptation,
     )  # fmt: skip
     if ctrl.setpoint:  # fd is the desired force: along the normal only
         fd[:, sk.AX_X] = fd[:, sk.AX_Y] = 0.0

@@ -259,7 +259,10 @@ def run_rcid_case(
         raise ParameterError(f"case {case.name}: set must be a list of key=value, got {sets!r}")
     if sets:
         sc = sc.with_overrides(list(sets))
-    run = dataclasses.replace(sc.build(), controller=controller)
+    run = sc.build()
+    # a case's [adaptation] is the adaptive controller's; the others run without it
+    adaptation = run.adaptation if controller == "force_impedance_adaptive" else None
+    run = dataclasses.replace(run, controller=controller, adaptation=adaptation)
 
     r = scenario.simulate(run, rec_every=2)
     drift = np.abs(r.tip_x - r.xd_x)

@@ -22,6 +22,7 @@ from forceimpedance.controllers.gains import (
     PAPER_MD,
     ForceLoop,
     Impedance,
+    StiffnessAdaptation,
 )
 from forceimpedance.errors import ParameterError
 from forceimpedance.plants.arm.params import ArmParams
@@ -244,6 +245,23 @@ def _task(d: dict) -> RCIDTask:
     return task
 
 
+def _adaptation(d: dict) -> StiffnessAdaptation | None:
+    """The [adaptation] section: the adaptive controller's StiffnessAdaptation (its defaults
+    without the section), None for the other controllers (the section is refused there)."""
+    controller = d.get("controller", "force_impedance")
+    if "adaptation" not in d and controller != "force_impedance_adaptive":
+        return None
+    if controller != "force_impedance_adaptive":
+        raise ParameterError(
+            "[adaptation] applies to controller force_impedance_adaptive only, got "
+            f"controller {controller!r}"
+        )
+    try:
+        return StiffnessAdaptation(**d.get("adaptation", {}))
+    except ParameterError as exc:
+        raise ParameterError(f"[adaptation] {exc}") from None
+
+
 def _build_arm(d: dict) -> ArmRun:
     _check_metrics(d.get("metrics", {}))
     free, contact, force_loop = _gains(d)
@@ -263,6 +281,7 @@ def _build_arm(d: dict) -> ArmRun:
         seed=loader.integer("seed", d.get("seed", 0), minimum=0),
         penetration_limit=loader.positive("penetration_limit", d.get("penetration_limit", 5e-3)),
         controller=_controller(d.get("controller", "force_impedance")),
+        adaptation=_adaptation(d),
     )
 
 
@@ -286,6 +305,7 @@ def _build_rcid(d: dict) -> RCIDRun:
         seed=seed,
         penetration_limit=loader.positive("penetration_limit", d.get("penetration_limit", 5e-3)),
         controller=_controller(d.get("controller", "force_impedance")),
+        adaptation=_adaptation(d),
     )
 
 

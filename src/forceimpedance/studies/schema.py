@@ -25,6 +25,7 @@ from forceimpedance.controllers.gains import (
     PAPER_KD,
     PAPER_KF,
     PAPER_MD,
+    StiffnessAdaptation,
 )
 from forceimpedance.errors import ParameterError
 from forceimpedance.plants.arm.params import ArmParams
@@ -433,6 +434,10 @@ _SECTION_DOCS = {
     "inner_loop": "The 1 kHz model-based acceleration loop.",
     "observer": "The velocity observer.",
     "arm": "The Kinova Jaco arm in MuJoCo (plant `arm`): interface, tool, sensor, servo.",
+    "adaptation": "The stiffness-adaptive force loop (`controller = "
+    '"force_impedance_adaptive"` only; `forceimpedance.controllers.gains.'
+    "StiffnessAdaptation`, `docs/controllers.md`): the estimate, the schedule, the "
+    "feed-forwards and the lead.",
 }
 SCENARIO_SECTIONS: dict[str, Table] = {
     "rates": from_dataclass(Rates, "[rates]", _SECTION_DOCS["rates"]),
@@ -442,6 +447,8 @@ SCENARIO_SECTIONS: dict[str, Table] = {
     "metrics": SCENARIO_METRICS,
     **{k: from_dataclass(c, f"[{k}]", _SECTION_DOCS[k]) for k, c in DEVICE_SECTIONS.items()},
     "arm": from_dataclass(ArmParams, "[arm]", _SECTION_DOCS["arm"]),
+    "adaptation": from_dataclass(StiffnessAdaptation, "[adaptation]",
+                                 _SECTION_DOCS["adaptation"]),  # fmt: skip
 }
 
 # -- compare suite -------------------------------------------------------------------------
