@@ -123,7 +123,7 @@ def test_lead_margin_matches_simulation():
     last force sample) against the kernel in closed loop: a lead of 0.1 s (five times the
     default, so that the lead, not the integrator, sets the bound) on 1e6 N/m with the
     estimate pinned at the truth. The analysis gives a bandwidth margin m = 0.94; after a
-    5 N step of fd the simulated force error decays at 0.9 m (envelope ratio 0.047) and
+    5 N step of fd the simulated force error decays at 0.9 m (envelope ratio 0.052) and
     does not at 1.1 m (1.0: the limit cycle that the integrator's clamp makes of the
     instability). Without the lead the same check gives the analysis' 2.28 (0.043 at
     0.9 m, 1.0 at 1.1 m)."""
@@ -179,22 +179,31 @@ def test_frozen_scheduled_loop_is_stable_with_margin_on_the_1dof_model(ke):
     3.2e5 N/m with a tenfold overestimate)."""
     m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "1dof")
     assert min(m) >= 1.5, m
+    # at rest in contact the feed-forward is off (inside its dead band): measured minimum
+    # 1.08, at 1e3 N/m with a twofold underestimate (1.12 without the lead)
+    rest = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
+        surface_ff=0.0))  # fmt: skip
+    assert min(_margins(rest, ke, "1dof")) >= 1.05
 
 
 @pytest.mark.parametrize("ke", [1e5, 1e6, 2e6, 5e6, 1e7, 3e7])
 def test_frozen_scheduled_loop_is_stable_with_margin_on_the_rcid_model(ke):
     """The same on the RCID axis model at its rates (500 Hz controller, 1 kHz inner loop)
     outside the band where no gain is stable: margin >= 2.5 (measured minimum 2.61 at 1e5
-    N/m with the estimate at half the truth; 2.99 without the lead)."""
+    N/m with the estimate at half the truth; 2.99 without the lead); at rest, the
+    feed-forward off, >= 1.5 (measured 1.78 there; 1.86 without the lead)."""
     m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "rcid")
     assert min(m) >= 2.5, m
+    rest = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
+        surface_ff=0.0))  # fmt: skip
+    assert min(_margins(rest, ke, "rcid")) >= 1.5
 
 
 def test_rcid_2e7_has_no_stable_gain_at_1khz_and_margin_at_2khz():
     """At 2e7 N/m the RCID's bare contact mode meets its 1 kHz inner loop's Nyquist
     frequency (docs/stability.md section 5): the frozen adaptive loop is unstable for any
     bandwidth and any estimate (margin 0), so no schedule can hold the cap there at the
-    paper's rates; with a 2 kHz inner loop the margin is >= 3 (measured 5.9)."""
+    paper's rates; with a 2 kHz inner loop the margin is >= 3 (measured 7.9)."""
     ctrl = AdaptiveForceImpedanceController(T, _imp())
     assert _margins(ctrl, 2e7, "rcid") == [0.0] * 5
     assert min(_margins(ctrl, 2e7, "rcid", 5e-4)) >= 3.0
@@ -211,7 +220,7 @@ def _run_1dof(case_name, controller="force_impedance_adaptive"):
 def test_estimate_converges_from_above_and_the_cap_holds(name, ke):
     """On the suite's 1-dof cases: the stiffness estimate ends within +100 % / -2 % of the
     true stiffness (biased stiffer by design: upward 5x faster than downward; measured
-    +1 % at 1e3, +2 % at 1e5, +69 % at 1e7, where the integrator is active from the first
+    +6.8 % at 1e3, +12.2 % at 1e5, +70 % at 1e7, where the integrator is active from the first
     steps and the estimate descends only on force changes beyond ACTIVE_GATE f_gate, at
     0.3 times the rate; a factor 2 is inside the range of estimates, 0.5..10x, over which
     the frozen loop's margins are checked), and after 0.2 s of contact the force never
@@ -540,10 +549,11 @@ def test_rcid_hump_keeps_the_stiffness_estimate():
     """On case 1's hump (2e6 N/m) the surface rises under the capped tool and the loop
     holds the force: small force changes against large position changes. The estimate
     stays within 0.5..2x of the truth while the integrator is active on the hump
-    (measured 1.77e6..2.45e6 N/m; before the ACTIVE_GATE it fell to 1e5 N/m there, a
-    gain 3x the schedule's for the true stiffness). Not covered, known: once the
+    (measured: held at 2.45e6 N/m, its value after the landing; before the ACTIVE_GATE it
+    fell to 1e5 N/m there, a gain 3x the schedule's for the true stiffness). Not covered,
+    known: once the
     integrator releases on the hump's far side the surface still recedes under the tool
-    and the estimate falls to 3.6e5 N/m within 40 ms (slow gains are not at stake there:
+    and the estimate falls to 5.4e5 N/m within 40 ms (slow gains are not at stake there:
     the force is below the cap and falling)."""
     import dataclasses
 
@@ -559,54 +569,107 @@ def test_rcid_hump_keeps_the_stiffness_estimate():
     assert 1e6 <= keh.min() and keh.max() <= 4e6
 
 
-def test_a_falling_force_limit_is_fed_forward():
-    """Pressed on 2e6 N/m with the integrator active (reference 2 mm deep), the force
-    limit falls from 80 N to 40 N over 0.5 s (80 N/s). Without the feed-forward the loop
-    lags the fall by about ``(dfd/dt) / lam`` (lam = 20.8 1/s at 2e6: 3.8 N); with it an
-    active integrator moves by the fall times 1/Ke_hat + 1/Kf at once, so the force
-    follows the limit within the estimate's error (Ke_hat 2.12e6 here, 1.06x the truth).
-    Measured: largest excess over the falling limit 1.03 N with, 4.17 N without (the
-    bounds: under half, and under 1.5 N, 1.5x the measured, for the noise's draw)."""
+def _falling_limit(rate, lead, pull=False, ke=2e6):
+    """The 1-dof plant pressed (push: reference 2 mm deep) or bonded and pulled back
+    (pull: reference 2 mm behind the surface from 1 s) on ``ke``; from 2.5 s the limit
+    falls from 80 N to 40 N at ``rate`` [N/s] (None: a step). Returns the largest excess
+    over the active limit (fd, or alpha fd pulling) and the smallest force magnitude
+    from 2.5 s to 4.5 s."""
     from forceimpedance.controllers.gains import paper_impedance
 
-    def run(feedforward):
-        ctrl = AdaptiveForceImpedanceController(
-            T, paper_impedance(1), adaptation=StiffnessAdaptation(feedforward=feedforward))
-        x, v, ke = -1e-3, 0.0, 2e6
-        excess = []
-        noise = np.random.default_rng(3).normal(0.0, 0.1, 2000)
-        for i in range(2000):
-            t = i * T
-            fd = 80.0 - 80.0 * min(max(t - 2.5, 0.0), 0.5)
-            f = ke * x if x > 0.0 else 0.0
-            out = ctrl.step(x=x, v=v, fe=f + noise[i], xd=2e-3, vd=0.0, fd=fd)
-            a = float(out.acc_ref[0])
-            x, v = x + v * T + 0.5 * a * T * T, v + a * T
-            if 2.5 <= t <= 3.2:
-                excess.append(f - fd)
-        return max(excess)
+    ctrl = AdaptiveForceImpedanceController(
+        T, paper_impedance(1), adaptation=StiffnessAdaptation(lead=lead))
+    x, v = (0.0 if pull else -1e-3), 0.0
+    noise = np.random.default_rng(3).normal(0.0, 0.1, 2250)
+    excess, low = [], np.inf
+    for i in range(2250):
+        t = i * T
+        fall = 80.0 - (rate * (t - 2.5) if rate else 40.0) if t >= 2.5 else 80.0
+        fd = max(fall, 40.0)
+        xd = (-2e-3 if t >= 1.0 else 2e-3) if pull else 2e-3
+        f = ke * x if (pull or x > 0.0) else 0.0
+        out = ctrl.step(x=x, v=v, fe=f + noise[i], xd=xd, vd=0.0, fd=fd)
+        a = float(out.acc_ref[0])
+        assert math.isfinite(a)
+        x, v = x + v * T + 0.5 * a * T * T, v + a * T
+        if t >= 2.5:
+            excess.append(-0.25 * fd - f if pull else f - fd)
+            low = min(low, abs(f))
+    return max(excess), low
 
-    with_ff, without = run(True), run(False)
-    assert with_ff < 0.5 * without
-    assert with_ff < 1.5
+
+def test_a_falling_force_limit_is_anticipated_by_the_lead():
+    """The lead's rate includes the limit's: a falling limit is anticipated, on the push
+    side (d(fe - fd)/dt) and on the pull side (d(fe + alpha fd)/dt). Measured at 400 N/s:
+    largest excess over the falling limit 12.8 N with the lead, 14.5 N without (push),
+    3.25 / 3.73 N (pull); a step fall never takes the tool off the surface (lowest force
+    34.9 N pushing, 8.8 N pulling; a feed-forward of the fall through the series
+    compliance, tried, lost contact at a step: counted once by the jump and again by the
+    integrator while the tool followed)."""
+    push_on, _ = _falling_limit(400.0, 0.02)
+    push_off, _ = _falling_limit(400.0, 0.0)
+    pull_on, _ = _falling_limit(400.0, 0.02, pull=True)
+    pull_off, _ = _falling_limit(400.0, 0.0, pull=True)
+    assert push_on < push_off - 1.0
+    assert pull_on < pull_off - 0.2
+    assert _falling_limit(None, 0.02)[1] > 30.0
+    assert _falling_limit(None, 0.02, pull=True)[1] > 5.0
+
+
+def test_reset_is_a_fresh_controller():
+    """``reset`` clears every state field (the estimate, its filters, the rates, the last
+    samples): after a run ending at another limit, a reset controller steps bit for bit
+    as a new one."""
+    from forceimpedance.controllers.gains import paper_impedance
+
+    used = AdaptiveForceImpedanceController(T, paper_impedance(1))
+    for i in range(500):
+        used.step(x=2e-5, v=0.0, fe=40.0 + 0.1 * i, xd=1e-3, fd=100.0)
+    used.reset(u_push=-1e-3)
+    fresh = AdaptiveForceImpedanceController(T, paper_impedance(1))
+    fresh.reset(u_push=-1e-3)
+    for i in range(50):
+        w = dict(x=2e-5, v=0.0, fe=60.0 - 0.2 * i, xd=1e-3, fd=50.0)
+        a, b = used.step(**w).copy(), fresh.step(**w).copy()
+        assert np.array_equal(a.acc_ref, b.acc_ref) and np.array_equal(a.x_ref, b.x_ref)
+    assert np.array_equal(used.state_array, fresh.state_array)
+
+
+def test_an_absurd_force_jump_is_a_fault_not_a_nan():
+    """A force jump of 2e307 N (finite samples, a rate beyond the float range) is refused
+    with F_INVALID and leaves the state finite, with the lead on and off."""
+    from forceimpedance.controllers import F_INVALID
+    from forceimpedance.controllers.gains import paper_impedance
+
+    for lead in (0.0, 0.02):
+        ctrl = AdaptiveForceImpedanceController(T, paper_impedance(1),
+                                                adaptation=StiffnessAdaptation(lead=lead))
+        for _ in range(300):
+            ctrl.step(x=2e-5, v=0.0, fe=1e3, xd=1e-3, fd=50.0)
+        faults = []
+        for fe in (1e307, -1e307, 1e307):
+            faults.append(int(ctrl.step(x=2e-5, v=0.0, fe=fe, xd=1e-3, fd=50.0).fault[0]))
+        assert any(f & F_INVALID for f in faults)
+        for name in ctrl.state_array.dtype.names:
+            assert np.all(np.isfinite(ctrl.state_array[name])), name
 
 
 def test_rcid_cases_with_the_one_configuration():
     """The contact suite's RCID cases with the defaults (one configuration): case 1's hump
-    force max <= 1.05 fd + 1 N (measured 105.50 N: issue 12's 1.05 fd is missed by 0.5 N;
-    the paper's law 107.5 N, the adaptive law without the surface feed-forward 112.1 N) and
-    no time over 1.05 fd + 1 N after 0.2 s of contact at 2e6 and 1e5 N/m; at 1e6 N/m at
-    most 0.1 s (measured 0.054 s; the paper's law 0.134 s): the transition onto the cap,
-    where the force rises at Ks v_s before the integrator is active, is what is left."""
+    force max <= 1.05 fd, issue 12's goal (measured 104.23 N; 105.50 N before the lead,
+    the paper's law 107.5 N, the adaptive law without the surface feed-forward 112.1 N),
+    and no time over 1.05 fd + 1 N after 0.2 s of contact at 2e6, 1e5 and 1e6 N/m
+    (measured 0 s; at 1e6 N/m 0.054 s before the lead, the paper's law 0.134 s). The runs
+    are seeded: the same numbers every time."""
     cases = {c.name: c for c in load_suite()}
     r1 = run_case(cases["rcid_case1"], "force_impedance_adaptive")
     assert r1["status"] == "ok"
-    assert r1["force_max_N"] <= 1.05 * 100.0 + 1.0
+    assert r1["force_max_N"] <= 1.05 * 100.0
     assert r1["cap_violation_after_s"] == 0.0
     assert run_case(cases["rcid_stiffness_1e5"], "force_impedance_adaptive")[
         "cap_violation_after_s"] == 0.0  # fmt: skip
     assert run_case(cases["rcid_stiffness_1e6"], "force_impedance_adaptive")[
-        "cap_violation_after_s"] <= 0.1  # fmt: skip
+        "cap_violation_after_s"] == 0.0  # fmt: skip
 
 
 def test_scenario_adaptation_section_reaches_the_kernel():

@@ -5,7 +5,7 @@ parameters), one step of :func:`forceimpedance.kernels.controller.controller_ste
 adaptive form, push integrator active and the surface feed-forward fully on, is affine in
 ``[x_delta, v_delta, w]`` and the inputs, where ``w = u_push - c s_prev`` is the push
 integrator less the weighted surface estimate ``s = x - fe / Ke_hat`` of the previous
-step (``c`` the feed-forward's weight; 0 while ``Ke_hat >= ke_max / 2``, where the
+step (``c`` the feed-forward's weight; 0 while ``Ke_hat >= FF_EVIDENCE ke_max``, where the
 kernel leaves the feed-forward off). The kernel applies the feed-forward on one side
 only (a push integrator follows a surface coming toward the tool while the force is over
 the limit, beyond a dead band), so
@@ -30,7 +30,7 @@ from forceimpedance.analysis.discrete import _assemble, _plant_blocks, largest_s
 from forceimpedance.analysis.rcid_axis import U as RCID_U
 from forceimpedance.analysis.rcid_axis import _period_parts
 from forceimpedance.controllers.packing import new_output, new_state
-from forceimpedance.kernels.controller import FORM_ADAPTIVE, controller_step
+from forceimpedance.kernels.controller import FF_EVIDENCE, FORM_ADAPTIVE, controller_step
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
 from forceimpedance.plants.rcid.params import RCIDParams
 
@@ -56,8 +56,8 @@ _FR0 = 0.0  # baseline force rate [N/s] (the lead is linear in it)
 def _step(p, ke_hat, state3, w):
     """One kernel step in the coordinates ``[x_delta, v_delta, w, f_rate, f_prev]``
     (``f_prev`` about the baseline ``_F0``, ``f_rate`` about ``_FR0``)."""
-    # the kernel's feed-forward is off while the estimate is within a factor 2 of its prior
-    c = float(p[0]["surface_ff"]) if ke_hat < 0.5 * float(p[0]["ke_max"]) else 0.0
+    # the kernel's feed-forward is off while the estimate is within 10 % of its prior
+    c = float(p[0]["surface_ff"]) if ke_hat < FF_EVIDENCE * float(p[0]["ke_max"]) else 0.0
     s = new_state(1)
     s[0]["x_delta"], s[0]["v_delta"] = state3[0], state3[1]
     s[0]["ke_hat"] = ke_hat
@@ -98,7 +98,9 @@ def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0):
     -------
     a : (5, 5) array
     b : (5, 7) array
-        Inputs ``[x, v, fe, xd, vd, ad, fd]`` to next state.
+        Inputs ``[x, v, fe, xd, vd, ad, fd]`` to next state (the ``fd`` column holds the
+        limit's direct effect only: the filter of the limit's rate, ``r_rate``, is not a
+        state of these maps, which the margins use with fd held).
     c : (3, 5) array
         State to outputs ``[acc_ref, x_ref, v_ref]``.
     d : (3, 7) array

@@ -256,17 +256,12 @@ class Controller:
         if np.any(ul < 0.0):
             raise v.ParameterError(f"u_pull must be >= 0 (pull integrator limit), got {ul}")
         s = self._s
+        for name in s.dtype.names:  # every other field as before the first step (the
+            s[name] = 0.0  # adaptive loop's estimate back to its prior, its filters empty)
         s["x_delta"] = xs
         s["v_delta"] = vs
         s["u_push"] = up
         s["u_pull"] = ul
-        s["force_integral"] = 0.0
-        s["engaged"] = 0.0
-        s["age"] = 0.0
-        s["ke_hat"] = 0.0  # the adaptive loop's estimate back to its prior
-        s["mx"] = 0.0
-        s["mf"] = 0.0
-        s["in_contact"] = 0.0
 
     # -- stepping ------------------------------------------------------------------
     def _vec(self, a, default, name):

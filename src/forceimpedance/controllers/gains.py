@@ -531,8 +531,8 @@ class StiffnessAdaptation:
     slow_from : float
         Stiffness [N/m] at which the force-loop bandwidth is halved, > 0 (default 1e7:
         with the surface feed-forward and the lead the frozen loop keeps a bandwidth
-        margin >= 1.57 on the 1-dof model and >= 2.61 on the RCID axis model,
-        ``docs/stability.md`` section 6).
+        margin >= 1.57 on the 1-dof model and >= 2.61 on the RCID axis model, >= 1.08 and
+        >= 1.78 at rest, ``docs/stability.md`` section 6).
     tau_hp : float
         Time constant of the high-pass filter on position and force [s], > 0.
     tau_up, tau_down : float
@@ -546,10 +546,8 @@ class StiffnessAdaptation:
         Smallest high-passed position change the estimate uses [m], >= 0 (above the
         position noise).
     feedforward : bool
-        Feed the references into the active limited integrators: the reference's
-        velocity (exact cap under a reference that keeps pressing in) and a falling
-        force limit, times the series compliance ``1/Ke_hat + 1/Kf`` (no lag over a
-        limit that is lowered; a rising limit is left to the integrators).
+        Feed the reference's velocity into the active limited integrators (exact cap
+        under a reference that keeps pressing in).
     surface_ff : float
         Weight [-], 0 to 1, of the surface's estimated motion fed into the active limited
         integrators (default 1): each period an active integrator also moves by
@@ -558,9 +556,8 @@ class StiffnessAdaptation:
         error. One side only, and only while the force is beyond its limit: a push
         integrator follows a surface coming toward the tool while fe > fd, a pull
         integrator one going away (an estimate far too stiff makes the tool's own motion
-        look like the surface's); off while ``Ke_hat >=
-        ke_max / 2`` (no evidence yet) and in the first ``ff_after`` of a contact. 0: the
-        previous law.
+        look like the surface's); off while ``Ke_hat >= 0.9 ke_max`` (no evidence yet) and
+        in the first ``ff_after`` of a contact. 0: the previous law.
     ff_after : float
         Time in contact [s] after which the surface feed-forward ramps in, linearly over
         as long again, > 0 (default 0.2 s: the estimate has left its prior by then).
@@ -570,24 +567,24 @@ class StiffnessAdaptation:
         noise: applied on one side, noise would otherwise ratchet the integrator).
 
     lead : float
-        Lead time [s], >= 0, of the force in the limited integrators' inputs (default
-        0.02 s): they integrate the force error predicted ``lead`` ahead, ``fd - fe - lead
-        d(fe - fd)/dt`` (the pull integrator ``-alpha fd - fe - lead d(fe - fd)/dt``: the
-        pull side's own error rate differs by ``(1 + alpha) dfd/dt`` while the limit
-        moves), so a force rising
-        onto the limit (the reference pressing in, a surface rising under the tool)
-        engages the push integrator that much earlier and the overshoot of the transition
-        onto the cap shrinks (case 1's hump on the RCID: 105.1 N without, 104.2 N with).
-        The rate is the difference of ``fe - fd`` low-passed over ``tau_lead``; the lead
-        is ramped in with the surface feed-forward (``ff_after`` .. ``2 ff_after`` of
-        contact: a landing gives the estimate its evidence first). At rest it is zero: the
-        static relation of Fig. 3 and free space are the paper's; linear, it leaves no bias
-        from noise. Its cost: the frozen loop's bandwidth margin falls from 1.75 to 1.57
-        on the 1-dof model and from 2.99 to 2.61 on the RCID axis model
-        (``docs/stability.md`` section 6). 0: off.
+        Lead time [s], >= 0, in the limited integrators' inputs (default 0.02 s): they
+        integrate their errors predicted ``lead`` ahead, ``fd - fe - lead d(fe - fd)/dt``
+        (the pull integrator ``-alpha fd - fe - lead d(fe + alpha fd)/dt``), so a force
+        rising onto the limit (the reference pressing in, a surface rising under the
+        tool) engages the push integrator that much earlier and the overshoot of the
+        transition onto the cap shrinks (case 1's hump on the RCID: 105.1 N without,
+        104.2 N with), and a limit that falls is anticipated by as much. The rates are
+        the differences of ``fe`` and ``fd`` low-passed over ``tau_lead``; the lead is
+        ramped in with the surface feed-forward (``ff_after`` .. ``2 ff_after`` of
+        contact: a landing gives the estimate its evidence first). At rest it is zero:
+        the static relation of Fig. 3 and free space are the paper's; linear, it leaves
+        no bias from noise. Its cost: the frozen loop's bandwidth margin on the 1-dof
+        model falls from 1.76 to 1.57 with the surface feed-forward acting and from 1.12
+        to 1.08 at rest (a twofold underestimate at 1e3 N/m), on the RCID axis model from
+        2.99 to 2.61 and from 1.86 to 1.78 (``docs/stability.md`` section 6). 0: off.
     tau_lead : float
-        Time constant [s], > 0, of the low-pass on the force's rate (default 0.06 s: 0.02
-        s gave the same onsets with a margin of 1.31).
+        Time constant [s], > 0, of the low-pass on those rates (default 0.06 s: 0.02 s
+        gave the same onsets with a margin of 1.18, 0.04 s 1.43).
 
     Raises
     ------

@@ -99,7 +99,8 @@ STATE = np.dtype(
         ("x_prev", "f8"), ("f_prev", "f8"),  # last step's position [m] and force [N]
         ("contact_t", "f8"),  # time in contact so far [s] (0 out of contact)
         ("fd_prev", "f8"),  # last step's force limit [N] (0 before the first step)
-        ("f_rate", "f8"),  # low-passed rate of fe - fd in contact [N/s]
+        ("f_rate", "f8"),  # low-passed rate of the measured force in contact [N/s]
+        ("r_rate", "f8"),  # the same low-pass of the force limit's rate [N/s]
     ]
 )  # fmt: skip
 #: Per-axis output of one step.
@@ -130,6 +131,8 @@ FORM_ADAPTIVE = 5  # Fig. 4 with the stiffness-adaptive force loop (_adapt)
 # while a limited integrator is active, evidence of a softer surface needs a force change of
 # ACTIVE_GATE f_gate (the loop then holds the force: small changes are its own regulation)
 ACTIVE_GATE = 2.5
+# the surface feed-forward acts once the estimate has left its prior by this factor
+FF_EVIDENCE = 0.9
 
 
 @kernel
@@ -161,6 +164,7 @@ def copy_state(src, dst):
     dst["contact_t"] = src["contact_t"]
     dst["fd_prev"] = src["fd_prev"]
     dst["f_rate"] = src["f_rate"]
+    dst["r_rate"] = src["r_rate"]
 
 
 @kernel
@@ -470,37 +474,38 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     does not depend on the tool: a pure feed-forward; for ``Ke_hat != Ke`` it feeds back
     ``(1 - Ke/Ke_hat) (x - xe)``, analysed in :mod:`forceimpedance.analysis.adaptive`).
     The weight ramps in over ``ff_after`` .. ``2 ff_after`` of contact and is zero while
-    ``Ke_hat >= ke_max / 2``; it acts on one side only (the push integrator follows a
+    ``Ke_hat >= FF_EVIDENCE ke_max``; it acts on one side only (the push integrator follows a
     surface coming toward the tool while the force is over fd, the pull integrator one
     going away while the pull is over alpha fd), beyond a dead band of ``ff_band /
-    Ke_hat`` per period; with ``feedforward`` a force limit that falls moves an active
-    integrator at once by the fall times ``1/Ke_hat + 1/Kf`` (``alpha`` times that for the
-    pull integrator), so a falling limit is not lagged over; a rising one is left to the
-    integrators (safe side: an estimate too soft would overshoot it); with ``lead`` the
-    integrators integrate the force error predicted ``lead`` ahead, ``fd - fe - lead
-    d(fe - fd)/dt`` (that rate low-passed, ``f_rate``; ramped in with ``surface_ff`` over
-    ``ff_after`` .. ``2 ff_after`` of contact), so a force that rises onto the limit
-    engages the push integrator that much earlier; linear, so noise leaves no bias."""
+    Ke_hat`` per period; with ``lead`` the integrators integrate their errors predicted
+    ``lead`` ahead, ``fd - fe - lead d(fe - fd)/dt`` (push) and ``-alpha fd - fe - lead
+    d(fe + alpha fd)/dt`` (pull), the rates of the force and of its limit low-passed
+    (``f_rate``, ``r_rate``) and the lead ramped in with ``surface_ff`` over ``ff_after``
+    .. ``2 ff_after`` of contact: a force that rises onto the limit engages the push
+    integrator that much earlier, a limit that falls is anticipated by as much; linear,
+    so noise leaves no bias."""
     ke, mx, mf, contact = _estimate(pi, si, x, f)
     gi, bf = adaptive_schedule(pi, ke)
     if contact == 0.0:
         bf = pi["Bf"]  # no contact mode to damp: the admittance returns at the paper's rate
     x_d = si["x_delta"]
     v_d = si["v_delta"]
-    # the rate of the force over its limit, fe - fd, in contact, low-passed (0 out of
-    # contact and at a new contact; a limit that moves is not a force error)
+    # the rates, low-passed, of the measured force and of its limit (both 0 out of contact
+    # and at a new contact; the limit's 0 at the first step and for fd = inf)
     fr = 0.0
+    rr = 0.0
     if contact != 0.0 and si["in_contact"] != 0.0:
-        df = f - si["f_prev"]
-        if math.isfinite(fd) and math.isfinite(si["fd_prev"]) and si["fd_prev"] > 0.0:
-            df -= fd - si["fd_prev"]
-        fr = si["f_rate"] + pi["lead_lp"] * (df / pi["period"] - si["f_rate"])
+        fr = si["f_rate"] + pi["lead_lp"] * ((f - si["f_prev"]) / pi["period"] - si["f_rate"])
+        known = si["ke_hat"] != 0.0 and math.isfinite(fd) and math.isfinite(si["fd_prev"])
+        dfd = (fd - si["fd_prev"]) / pi["period"] if known else 0.0
+        rr = si["r_rate"] + pi["lead_lp"] * (dfd - si["r_rate"])
     u_push = si["u_push"]
     u_pull = si["u_pull"]
     ct = si["contact_t"] + pi["period"] if contact != 0.0 and si["in_contact"] != 0.0 else 0.0
-    # the surface feed-forward needs an estimate: off while Ke_hat is within a factor 2 of
-    # its prior (no evidence yet: the tool's own motion would pass for the surface's)
-    if ct > pi["ff_after"] and pi["surface_ff"] != 0.0 and ke < 0.5 * pi["ke_max"]:
+    # the surface feed-forward needs an estimate: off while Ke_hat is within 10 % of its
+    # prior (no evidence yet: the tool's own motion would pass for the surface's; at half
+    # the prior, as first built, a 2e7 N/m surface estimated at 2.9e7 never had it)
+    if ct > pi["ff_after"] and pi["surface_ff"] != 0.0 and ke < FF_EVIDENCE * pi["ke_max"]:
         # the surface's estimated displacement this period, x - fe / Ke_hat differenced
         w = pi["surface_ff"] * min(1.0, ct / pi["ff_after"] - 1.0)
         ds = w * ((x - si["x_prev"]) - (f - si["f_prev"]) / ke)
@@ -535,24 +540,22 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         ul = u_pull
     else:
         ff = pi["feedforward"] * pi["period"] * vd
-        # a force limit that falls: an active integrator moves at once by the fall times
-        # the series compliance 1/Ke_hat + 1/Kf (the safe side only: a rising limit is
-        # left to the integrators, an estimate too soft would overshoot it)
-        dfd = 0.0
-        if pi["feedforward"] != 0.0 and math.isfinite(fd) and math.isfinite(si["fd_prev"]):
-            dfd = min(0.0, fd - si["fd_prev"]) * (1.0 / ke + 1.0 / pi["Kf"])
         # the lead, ramped in with the surface feed-forward (ff_after .. 2 ff_after of
         # contact): a landing gives the estimate its evidence before it acts
         lead = pi["lead"] * min(1.0, max(0.0, ct / pi["ff_after"] - 1.0))
-        up = u_push + gi * (fd - f - lead * fr)
+        # each integrator's error predicted lead ahead: fd - fe - lead d(fe - fd)/dt for
+        # the push side, -alpha fd - fe - lead d(fe + alpha fd)/dt for the pull side
+        alpha = pi["alpha"]
+        up = u_push + gi * (fd - f - lead * (fr - rr))
         if u_push < 0.0:
-            up += dfd - ff
+            up -= ff
         up = min(0.0, up)
-        ul = u_pull + gi * (-pi["alpha"] * fd - f - lead * fr)
+        ul = u_pull + gi * (-alpha * fd - f - lead * (fr + alpha * rr))
         if u_pull > 0.0:
-            ul -= pi["alpha"] * dfd + ff
+            ul -= ff
         ul = max(0.0, ul)
-    if not (math.isfinite(mx) and math.isfinite(mf)):
+    if not (math.isfinite(mx) and math.isfinite(mf) and math.isfinite(fr)
+            and math.isfinite(rr)):  # fmt: skip
         oi["fault"] = flags + F_INVALID
         return
     if not _commit(oi, si, acc, xc, vc, xn, vn, up, ul, flags):
@@ -566,3 +569,4 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     si["contact_t"] = ct
     si["fd_prev"] = fd
     si["f_rate"] = fr
+    si["r_rate"] = rr

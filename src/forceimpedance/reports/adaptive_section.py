@@ -53,6 +53,27 @@ def margin_table(adaptation: StiffnessAdaptation, plant: str = "1dof", inner_dt:
     return rows
 
 
+def smallest_of(rows: list[list[str]], skip=()) -> tuple[float, str, float | None]:
+    """The smallest margin of a :func:`margin_table`, its stiffness and estimate ratio.
+
+    Parameters
+    ----------
+    rows : list of list of str
+        A :func:`margin_table`.
+    skip : sequence of float
+        Stiffnesses [N/m] left out.
+
+    Returns
+    -------
+    tuple
+        ``(margin [-], Ke as written, ratio or None for the prior)``.
+    """
+    vals = [(float(m), r[0], i) for r in rows if float(r[0]) not in skip
+            for i, m in enumerate(r[1:])]  # fmt: skip
+    m, ke, i = min(vals)
+    return m, ke, RATIOS[i]
+
+
 def _table(rows):
     head = ["Ke [N/m]"] + ["Ke_hat = ke_max" if r is None else f"Ke_hat = {r:g} Ke" for r in RATIOS]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -68,17 +89,19 @@ def adaptive_section() -> list[str]:
     """
     a = StiffnessAdaptation()
     one = margin_table(a, "1dof")
+    rest = margin_table(replace(a, surface_ff=0.0), "1dof")
     bare = margin_table(replace(a, surface_ff=0.0, lead=0.0), "1dof")
     rcid = margin_table(a, "rcid", 1e-3, KES_RCID)
+    rcid_rest = margin_table(replace(a, surface_ff=0.0), "rcid", 1e-3, KES_RCID)
     fast = margin_table(a, "rcid", 5e-4, (1e7, 2e7, 3e7))
     soft = [float(m) for r in one[:2] for m in r[1:4]]  # 1e3, 1e4 N/m; within a factor 2
-    soft_bare = min(float(r[1]) for r in bare[:2])
+    no_lead = smallest_of(margin_table(replace(a, lead=0.0), "1dof"), (2e7,))
+    no_lead_rcid = smallest_of(margin_table(replace(a, lead=0.0), "rcid", 1e-3, KES_RCID),
+                               (2e7,))  # fmt: skip
     at_2e7 = min(float(m) for m in fast[1][1:])
 
     def smallest(rows, skip=()):
-        vals = [(float(m), r[0], RATIOS[i]) for r in rows if float(r[0]) not in skip
-                for i, m in enumerate(r[1:])]  # fmt: skip
-        m, ke, ratio = min(vals)
+        m, ke, ratio = smallest_of(rows, skip)
         where = "the prior" if ratio is None else f"an estimate {ratio:g} x the truth"
         return f"{m:.3g} ({ke} N/m, {where})"
 
@@ -95,10 +118,13 @@ def adaptive_section() -> list[str]:
         "surface feed-forward: the active push integrator moves by the change of the "
         "surface estimate `x - fe/Ke_hat` when that estimate comes toward the tool by more "
         "than the dead band (one side only, so the law is piecewise affine: the tables give "
-        "the regime with the feed-forward applied and the regime without it), and the lead: "
-        f"the integrators integrate `fd - fe - {a.lead:g} d(fe - fd)/dt`, the rate low-passed "
-        f"over {a.tau_lead:g} s (two more states of the law, the filtered rate and the last "
-        "force sample, carried by the maps). In the "
+        "the regime with the feed-forward applied, the regime without it, at rest in "
+        "contact, where the surface's estimated motion stays in the dead band, and the "
+        "first 0.2 s of a contact, before the feed-forward and the lead ramp in), and the "
+        f"lead: the integrators integrate `fd - fe - {a.lead:g} d(fe - fd)/dt`, the rates "
+        f"low-passed over {a.tau_lead:g} s (two more states of the law in the maps, the "
+        "filtered force rate and the last force sample; the limit's rate is zero, fd "
+        "being held). In the "
         "coordinates `w = u - x_s,prev` that is a direct "
         "feedthrough of `x - fe/Ke_hat` into the integrator's output, and on an elastic "
         "surface `x - fe/Ke_hat = (1 - Ke/Ke_hat) (x - xe)`: zero when the estimate is right "
@@ -122,9 +148,14 @@ def adaptive_section() -> list[str]:
         "",
         *_table(one),
         "",
-        "The same without the surface feed-forward and the lead (`surface_ff = 0`, "
-        f"`lead = 0`: the first {a.ff_after:g} s of a contact, before both ramp in; the "
-        "columns reproduce `kf_max_discrete / KF`, tested):",
+        "The same without the surface feed-forward (`surface_ff = 0`, the lead on: at rest "
+        "in contact, the surface's estimated motion inside the dead band):",
+        "",
+        *_table(rest),
+        "",
+        "And without either (`surface_ff = 0`, `lead = 0`: the first "
+        f"{a.ff_after:g} s of a contact, before both ramp in; the columns reproduce "
+        "`kf_max_discrete / KF`, tested):",
         "",
         *_table(bare),
         "",
@@ -132,17 +163,25 @@ def adaptive_section() -> list[str]:
         "",
         *_table(rcid),
         "",
+        "The RCID axis model without the surface feed-forward (at rest in contact):",
+        "",
+        *_table(rcid_rest),
+        "",
         "And with a 2 kHz inner loop:",
         "",
         *_table(fast),
         "",
         "Read: on the 1-dof model the feed-forward makes the margin nearly uniform, "
         f"{min(soft):.2g}..{max(soft):.2g} at the soft end (1e3, 1e4 N/m) for any estimate "
-        f"within a factor 2 (without it and the lead a twofold underestimate leaves "
-        f"{soft_bare:.3g}), the smallest {smallest(one, (2e7,))} within the goal's 1e3..1e7 N/m "
-        f"(without the lead 1.75); on the RCID model the smallest outside the band "
-        f"[1.33e7, 2.15e7] N/m of section 5 is {smallest(rcid, (2e7,))} (without the lead "
-        "2.99); in the band it is 0 for every estimate and every bandwidth: no schedule holds "
+        f"within a factor 2, the smallest {smallest(one, (2e7,))} within the goal's "
+        f"1e3..1e7 N/m (without the lead {no_lead[0]:.3g}); at rest, without the "
+        f"feed-forward, the smallest is {smallest(rest, (2e7,))}: a twofold underestimate "
+        "of a soft surface, where the estimate is biased the other way (+7 % at 1e3 N/m on "
+        f"the suite; without the lead {smallest(bare, (2e7,))}). On the RCID model the "
+        "smallest outside the band [1.33e7, 2.15e7] N/m of section 5 is "
+        f"{smallest(rcid, (2e7,))} (without the lead {no_lead_rcid[0]:.3g}), at rest "
+        f"{smallest(rcid_rest, (2e7,))}; "
+        "in the band it is 0 for every estimate and every bandwidth: no schedule holds "
         "the cap at 2e7 N/m with the RCID's 1 kHz inner loop, and with a 2 kHz inner loop "
         f"the frozen loop there has a margin of at least {at_2e7:.3g}.",
         "",
