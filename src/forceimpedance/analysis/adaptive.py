@@ -3,7 +3,8 @@
 With its estimate ``Ke_hat`` held (the estimate's update rates set to zero in a copy of the
 parameters), one step of :func:`forceimpedance.kernels.controller.controller_step` in the
 adaptive form, push integrator active and the surface feed-forward fully on, is affine in
-``[x_delta, v_delta, w]`` and the inputs, where ``w = u_push - c s_prev`` is the push
+``[x_delta, v_delta, w, f_rate, f_prev]`` (the last two: the lead's filtered force rate
+and the last force sample) and the inputs, where ``w = u_push - c s_prev`` is the push
 integrator less the weighted surface estimate ``s = x - fe / Ke_hat`` of the previous
 step (``c`` the feed-forward's weight; 0 while ``Ke_hat >= FF_EVIDENCE ke_max``, where the
 kernel leaves the feed-forward off). The kernel applies the feed-forward on one side
