@@ -704,3 +704,18 @@ def test_scenario_adaptation_section_reaches_the_kernel():
     fe_paper = run_rcid_case(case, "force_impedance")[1]
     fe_adaptive = run_rcid_case(case, "force_impedance_adaptive")[1]
     assert fe_paper.max() > 20.0 and not np.array_equal(fe_paper, fe_adaptive)
+
+
+def test_the_command_line_says_what_the_adaptive_run_ignores(tmp_path, capsys):
+    """``fic run`` with the adaptive controller: a KF other than the paper's is ignored (the
+    law schedules its own) and says so; ``-v`` says that no pre-run check covers it."""
+    from forceimpedance.cli import main
+
+    base = ["run", "case1", "--set", "controller=force_impedance_adaptive", "--set",
+            "duration=1", "--set", "metrics.kind=generic", "--out", str(tmp_path)]  # fmt: skip
+    assert main(["-v", *base, "--set", "gains.KF=1e6"]) == 0
+    out = capsys.readouterr()
+    assert "gains.KF is ignored by controller force_impedance_adaptive" in out.err
+    assert "stability check: none before the run for force_impedance_adaptive" in out.out
+    assert main(["-q", *base]) == 0
+    assert "ignored" not in capsys.readouterr().err

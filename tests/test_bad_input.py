@@ -86,7 +86,7 @@ TABLE = [
         "'durations'",
         "allowed: controller",
     ),  # fmt: skip
-    ("lib", lambda: Surface(stiffness=0.0), "Ke", "0.0"),
+    ("lib", lambda: Surface(stiffness=0.0), "surface.stiffness", "0.0"),
     ("lib", lambda: Surface(hump_height=-1e-3), "hump_height", "-0.001"),
     ("lib", lambda: Sensors(force_range=-5.0), "force_range", "-5.0"),
     ("lib", lambda: Actuators(dac_bits=40), "dac_bits", "40"),
@@ -106,7 +106,7 @@ TABLE = [
     (
         "cli",
         ["run", "case1", "--set", "surface.stiffness=-2e6", "--out", "OUT"],
-        "Ke",
+        "surface.stiffness",
         "-2000000.0",
     ),
     ("cli", ["run", "case1", "--set", "rates.plant_dt=0.01", "--out", "OUT"], "plant_dt", "0.01"),

@@ -297,3 +297,17 @@ def test_controller_file_names_the_rotational_range_of_a_contact_value(tmp_path)
     with pytest.raises(fi.ParameterError, match=re.escape(
             "[contact] stiffness[5] must be at most 1e+10 N m/rad on a rotational axis")):
         load_controller(f)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["run", "case1", "--set", "surface.stiffness=1e300", "--out", "OUT"],
+     ["stability", "--Ke", "1e300", "--plant", "rcid"],
+     ["stability", "--Ke", "1e300"]],  # fmt: skip
+)
+def test_an_absurd_surface_stiffness_is_bad_input(args, capsys, tmp_path):
+    # was an internal error (exit 70: the pre-run check's eigenvalues of inf) or a message
+    # about Bf, which the user never set
+    message = _cli_error(args, capsys, tmp_path)
+    assert re.search(r"stiffness must be in \[1, 1e\+12\] N/m|Ke must be in \[1, 1e\+12\] N/m",
+                     message), message

@@ -172,7 +172,7 @@ def test_scenario_registry_and_overrides():
     [
         ("surface.stifness=1", "unknown key 'stifness' in --set surface.stifness; allowed in"),
         ("surfac.stiffness=1", "unknown section 'surfac'"),
-        ("surface.stiffness=-1", "Ke must be > 0, got -1.0"),
+        ("surface.stiffness=-1", "surface.stiffness must be > 0, got -1.0"),
         ("rates.plant_dt=3e-4", "inner_dt (0.001 s) must be a whole multiple of plant_dt"),
         ("gains.KF=0", "KF must be > 0 (on at least one axis; 0 on an axis: no force loop "
                        "there), got 0.0"),

@@ -60,7 +60,7 @@ def test_coulomb_friction_opposes_sliding():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"stiffness": 0.0}, "Ke must be > 0, got 0.0"),
+        ({"stiffness": 0.0}, "surface.stiffness must be > 0, got 0.0"),
         ({"friction": -0.1}, "friction must be >= 0, got -0.1"),
         ({"hump_width": 0.0}, "hump_width must be > 0, got 0.0"),
         ({"edge_x": float("nan")}, "edge_x must be a number or inf, got nan"),

@@ -91,7 +91,7 @@ def test_monte_carlo_points_are_seeded(tmp_path, short_case2):
     "body, message",
     [
         ('[parameters]\n"surface.hardness" = [1.0]\n', "unknown key 'hardness'"),
-        ('[parameters]\n"surface.stiffness" = [-1.0]\n', "Ke must be > 0, got -1.0"),
+        ('[parameters]\n"surface.stiffness" = [-1.0]\n', "surface.stiffness must be > 0, got -1.0"),
         ('mode = "random"\n[parameters]\n"seed" = [1]\n', "mode must be 'grid' or 'monte_carlo'"),
         (
             'mode = "monte_carlo"\nsamples = 2\n[parameters]\n"seed" = [1, 2]\n',

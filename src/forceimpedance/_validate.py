@@ -18,6 +18,9 @@ MAX_AXES = 6
 PERIOD_RANGE = (1e-6, 1.0)
 #: Integration steps of a plant [s]: 1 ns (far below any mechanical time constant) to 1 s.
 TIME_STEP_RANGE = (1e-9, 1.0)
+#: Contact stiffness of a surface [N/m]: a foam's 1 N/m to 1e12 N/m, beyond any contact
+#: (steel on steel over a square centimetre is about 1e9..1e10 N/m).
+STIFFNESS_RANGE = (1.0, 1e12)
 
 
 def _as_float(name: str, value: object) -> float:
@@ -76,6 +79,11 @@ def bounded(name: str, value: object, low: float, high: float, unit: str = "",
         why = f" ({why})" if why else ""
         raise ParameterError(f"{name} must be in [{low:g}, {high:g}]{unit}{why}, got {out!r}")
     return out
+
+
+def stiffness(name: str, value: object) -> float:
+    """A surface's contact stiffness [N/m], in :data:`STIFFNESS_RANGE`."""
+    return bounded(name, value, *STIFFNESS_RANGE, "N/m", "from a foam's to beyond any contact")
 
 
 def period(name: str, value: object) -> float:

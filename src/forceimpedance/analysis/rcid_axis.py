@@ -236,7 +236,7 @@ def kf_max_rcid(free: Impedance, contact: Impedance, Ke: float, params: RCIDPara
 def _stability(free, contact, Ke, params, controller_dt, inner_dt, axis):
     """``stable(KF) -> bool`` and the stability without the force loop."""
     params = params or RCIDParams()
-    Ke = v.positive("Ke", Ke)
+    Ke = v.stiffness("Ke", Ke)
     require_force_limited(free, contact, "the force-loop analysis", [axis])
     base, slope, g_unit = _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis)
 

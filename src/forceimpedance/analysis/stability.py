@@ -224,7 +224,7 @@ def characteristic_split(
     ParameterError
         If ``Ke`` is not > 0 or ``axis`` is out of range.
     """
-    Ke = v.positive("Ke", Ke)
+    Ke = v.stiffness("Ke", Ke)
     require_force_limited(free, contact, "the force-loop analysis", [axis])
     a = impedance_poly(free, axis)
     b = impedance_poly(contact, axis)

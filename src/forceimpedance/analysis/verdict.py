@@ -176,7 +176,7 @@ def stability_verdict(free: Impedance, contact: Impedance, KF: float, Ke: float,
     """
     loop = loop or LoopModel()
     KF = v.positive("KF", KF)
-    Ke = v.positive("Ke", Ke)
+    Ke = v.stiffness("Ke", Ke)
     bound = sampled_kf_max(free, contact, Ke, loop, axis)
     z = _closed_poles(free, contact, KF, Ke, loop, axis)
     radius = float(np.max(np.abs(z)))

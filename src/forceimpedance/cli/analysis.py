@@ -233,7 +233,7 @@ def cmd_stability(args) -> int:
 
     free, contact = dynamics(args)
     KF = v.positive("KF", args.KF)
-    Ke = v.positive("Ke", args.Ke)
+    Ke = v.stiffness("Ke", args.Ke)
     loop = loop_model(args)
     # the continuous loop: the 1-dof inner-loop model, or (RCID) an ideal inner loop
     inner = loop.inner_loop if loop.model == "gaa" else InnerLoop("ideal")

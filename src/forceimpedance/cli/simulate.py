@@ -4,7 +4,10 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
+
+import numpy as np
 
 from forceimpedance.cli._common import (
     EXIT_OK,
@@ -18,7 +21,7 @@ from forceimpedance.cli._common import (
     say,
     verbosity,
 )
-from forceimpedance.controllers.gains import DEFAULT_ALPHA
+from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF
 
 # The commands import what they run (the studies, the plots, the reports) when called, so
 # that ``fic --help`` and a command's parser do not load python-control, scipy.signal or
@@ -92,6 +95,14 @@ def cmd_run(args) -> int:
         say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
                   f"Ke = {run.surface.stiffness:g} N/m, {run.rates.controller_dt * 1e3:g} ms "
                   f"/ {run.rates.inner_dt * 1e3:g} ms")  # fmt: skip
+    if run.controller == "force_impedance_adaptive":
+        if any(k != PAPER_KF for k in np.atleast_1d(run.KF)):  # a KF of the user's
+            warnings.warn("gains.KF is ignored by controller force_impedance_adaptive (it "
+                          "schedules its own KF; its bandwidth is adaptation.bandwidth)",
+                          UserWarning, stacklevel=2)  # fmt: skip
+        say(args, "stability check: none before the run for force_impedance_adaptive (its "
+                  "scheduled loop's margins at its defaults: docs/stability.md section 6); "
+                  "the run's contact status judges it", 1)  # fmt: skip
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     res.to_csv(out / f"{sc.name}.csv", every=args.every)

@@ -60,7 +60,7 @@ class Surface:
     offset: object = None
 
     def __post_init__(self):
-        object.__setattr__(self, "stiffness", v.positive("Ke", self.stiffness))
+        object.__setattr__(self, "stiffness", v.stiffness("Ke", self.stiffness))
         object.__setattr__(self, "position", v.finite("xe", self.position))
         object.__setattr__(self, "damping", v.nonnegative("Ce", self.damping))
         if not isinstance(self.bilateral, bool):

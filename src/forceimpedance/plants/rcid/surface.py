@@ -79,7 +79,7 @@ class Surface:
     edge_drop: float = 0.0  # m
 
     def __post_init__(self):
-        object.__setattr__(self, "stiffness", v.positive("Ke", self.stiffness))
+        object.__setattr__(self, "stiffness", v.stiffness("surface.stiffness", self.stiffness))
         for name in ("damping", "friction", "hump_height", "edge_drop"):
             object.__setattr__(self, name, v.nonnegative(name, getattr(self, name)))
         for name in ("z0", "incline", "hump_center"):
