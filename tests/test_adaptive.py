@@ -719,3 +719,29 @@ def test_the_command_line_says_what_the_adaptive_run_ignores(tmp_path, capsys):
     assert "stability check: none before the run for force_impedance_adaptive" in out.out
     assert main(["-q", *base]) == 0
     assert "ignored" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "kw, message",
+    [({"lead": 5.0}, r"lead must be in \[0, 1\] s"),
+     ({"bandwidth": 1e-30}, r"bandwidth must be in \[0.001, 10000\] 1/s"),
+     ({"tau_hp": 1e9}, r"tau_hp must be in \[1e-06, 10\] s"),
+     ({"ke_max": 1e300}, r"ke_max must be in \[1, 1e\+12\] N/m"),
+     ({"f_gate": 1e6}, r"f_gate must be at most 1e4 N")],  # fmt: skip
+)
+def test_absurd_adaptation_values_are_refused(kw, message):
+    # lead = 5 s gave a 200 N hump at exit 0, bandwidth = 1e-30 lost contact unnoticed
+    with pytest.raises(ParameterError, match=message):
+        StiffnessAdaptation(**kw)
+
+
+def test_set_of_a_whole_section_and_the_arm_analysis_of_the_adaptive_law(tmp_path, capsys):
+    """``--set gains=1`` says to set a key of the section; ``fic stability --plant arm``
+    refuses a controller it does not model instead of analysing the fixed-gain law."""
+    from forceimpedance.cli import main
+
+    assert main(["run", "case1", "--set", "gains=1", "--out", str(tmp_path)]) == 2
+    assert "set one of its keys, --set gains.KEY=VALUE" in capsys.readouterr().err
+    assert main(["stability", "--plant", "arm", "--set", "arm.interface=position", "--set",
+                 "controller=force_impedance_adaptive"]) == 2  # fmt: skip
+    assert "is not modelled by --plant arm" in capsys.readouterr().err

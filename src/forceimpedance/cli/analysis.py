@@ -139,6 +139,12 @@ def _arm_stability(args) -> int:
             "the analysis models the position interface only (the torque interface's "
             "operational-space loop is not modelled); add --set arm.interface=position"
         )
+    if run.controller != "force_impedance":
+        raise v.ParameterError(
+            f"controller {run.controller!r} is not modelled by --plant arm: the analysis "
+            "models the force-impedance controller with its fixed KF (for the adaptive "
+            "one's scheduled loop see docs/stability.md section 6)"
+        )
     if args.force is not None:
         v.positive("--force", args.force)
     dx = v.finite("--dx", args.dx)

@@ -589,7 +589,9 @@ class StiffnessAdaptation:
     Raises
     ------
     ParameterError
-        If a value is out of range.
+        If a value is out of range, including the sanity ranges that refuse typing errors:
+        bandwidth in [1e-3, 1e4] 1/s, stiffnesses in [1, 1e12] N/m, time constants in
+        [1 us, 10 s], lead <= 1 s, forces <= 1e4 N.
 
     Examples
     --------
@@ -631,6 +633,22 @@ class StiffnessAdaptation:
         if sff > 1.0:
             raise v.ParameterError(f"surface_ff must be in [0, 1], got {self.surface_ff!r}")
         object.__setattr__(self, "surface_ff", sff)
+        # sanity ranges (far outside any useful setting: they refuse typing errors, they do
+        # not make a setting stable; the frozen-loop margins do, docs/stability.md)
+        v.bounded("bandwidth", self.bandwidth, 1e-3, 1e4, "1/s",
+                  "from a 1000 s force loop to beyond any sampled one")  # fmt: skip
+        for name in ("ke_min", "ke_max", "damping_from", "slow_from"):
+            v.stiffness(name, getattr(self, name))
+        for name in ("tau_hp", "tau_up", "tau_down", "tau_lead", "ff_after"):
+            v.bounded(name, getattr(self, name), 1e-6, 10.0, "s", "1 us to 10 s")
+        if self.lead > 1.0:
+            raise v.ParameterError(
+                f"lead must be in [0, 1] s (a lead beyond the loop's own time scale only "
+                f"adds the force's noise), got {self.lead!r}"
+            )
+        for name in ("f_contact", "f_gate", "ff_band"):
+            if getattr(self, name) > 1e4:
+                raise v.ParameterError(f"{name} must be at most 1e4 N, got {getattr(self, name)!r}")
         if not isinstance(self.feedforward, bool):
             raise v.ParameterError(f"feedforward must be True or False, got {self.feedforward!r}")
 

@@ -155,6 +155,11 @@ class Scenario:
                     )
                 data.setdefault(section, {})[sub] = value
             else:
+                if key in SECTIONS:
+                    raise ParameterError(
+                        f"--set {key}=...: [{key}] is a section; set one of its keys, "
+                        f"--set {key}.KEY=VALUE (keys: {', '.join(sorted(SECTIONS[key]))})"
+                    )
                 if key not in TOP_KEYS:
                     raise ParameterError(
                         f"unknown key '{key}' in --set; allowed top-level keys: "
