@@ -51,12 +51,10 @@ def _frozen_params(params: np.ndarray, ke_hat: float, lam_scale: float) -> np.nd
     return p
 
 
-_FR0 = 0.0  # baseline force rate [N/s] (the lead is linear in it)
-
-
 def _step(p, ke_hat, state3, w):
     """One kernel step in the coordinates ``[x_delta, v_delta, w, f_rate, f_prev]``
-    (``f_prev`` about the baseline ``_F0``, ``f_rate`` about ``_FR0``)."""
+    (``f_prev`` about the baseline ``_F0``; the lead is linear in ``f_rate``, taken about
+    0)."""
     # the kernel's feed-forward is off while the estimate is within 10 % of its prior
     c = float(p[0]["surface_ff"]) if ke_hat < FF_EVIDENCE * float(p[0]["ke_max"]) else 0.0
     s = new_state(1)
@@ -69,14 +67,14 @@ def _step(p, ke_hat, state3, w):
     # the kernel applies the feed-forward, for every unit perturbation below
     f_prev = _F0 + state3[4]
     s[0]["x_prev"], s[0]["f_prev"] = _XP, f_prev
-    s[0]["f_rate"] = _FR0 + state3[3]
+    s[0]["f_rate"] = state3[3]
     s[0]["mx"], s[0]["mf"] = 0.0, _F0
     s[0]["u_push"] = state3[2] + c * (_XP - f_prev / ke_hat)
     out = new_output(1)
     args = [np.array([float(x)]) for x in w]
     controller_step(p, s, *args, np.zeros(1), out)
     w_next = s[0]["u_push"] - c * (w[0] - w[2] / ke_hat)
-    nxt = np.array([s[0]["x_delta"], s[0]["v_delta"], w_next, s[0]["f_rate"] - _FR0,
+    nxt = np.array([s[0]["x_delta"], s[0]["v_delta"], w_next, s[0]["f_rate"],
                     s[0]["f_prev"] - _F0])  # fmt: skip
     return nxt, np.array([out[0]["acc_ref"], out[0]["x_ref"], out[0]["v_ref"]])
 

@@ -267,22 +267,18 @@ def _adaptation(d: dict) -> StiffnessAdaptation | None:
         raise ParameterError(f"[adaptation] {exc}") from None
 
 
-def _build_arm(d: dict) -> ArmRun:
-    _check_metrics(d.get("metrics", {}))
-    free, contact, force_loop = _gains(d)
-    arm = ArmParams(**d.get("arm", {}))
-    rates = Rates(**{"plant_dt": 5e-4, **d.get("rates", {})})
-    task = _task(d)
-    rates.plant_steps(task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")  # step budget
-    return ArmRun(
+def _run_fields(d: dict, task: RCIDTask, gains: tuple) -> dict:
+    """The fields an RCID run and an arm run share: task, surface, gains (``_gains(d)``,
+    read first by the builders so that its errors come first), seed, penetration limit,
+    controller and its adaptation."""
+    free, contact, force_loop = gains
+    return dict(
         task=task,
         surface=Surface(**d.get("surface", {})),
         free=free,
         contact=contact,
         KF=tuple(force_loop.KF),
         alpha=tuple(force_loop.alpha),
-        rates=rates,
-        arm=arm,
         seed=loader.integer("seed", d.get("seed", 0), minimum=0),
         penetration_limit=loader.positive("penetration_limit", d.get("penetration_limit", 5e-3)),
         controller=_controller(d.get("controller", "force_impedance")),
@@ -290,28 +286,24 @@ def _build_arm(d: dict) -> ArmRun:
     )
 
 
+def _build_arm(d: dict) -> ArmRun:
+    _check_metrics(d.get("metrics", {}))
+    gains = _gains(d)
+    arm = ArmParams(**d.get("arm", {}))
+    rates = Rates(**{"plant_dt": 5e-4, **d.get("rates", {})})
+    task = _task(d)
+    rates.plant_steps(task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")  # step budget
+    return ArmRun(**_run_fields(d, task, gains), rates=rates, arm=arm)
+
+
 def _build_rcid(d: dict) -> RCIDRun:
     _check_metrics(d.get("metrics", {}))
-    free, contact, force_loop = _gains(d)
+    gains = _gains(d)
     task = _task(d)
     device = RCIDParams(**{k: c(**d.get(k, {})) for k, c in DEVICE_SECTIONS.items()})
     rates = Rates(**d.get("rates", {}))
     rates.plant_steps(task.duration, prefix="rates.")  # the step budget, MAX_PLANT_STEPS
-    seed = loader.integer("seed", d.get("seed", 0), minimum=0)
-    return RCIDRun(
-        task=task,
-        surface=Surface(**d.get("surface", {})),
-        free=free,
-        contact=contact,
-        KF=tuple(force_loop.KF),
-        alpha=tuple(force_loop.alpha),
-        rates=rates,
-        device=device,
-        seed=seed,
-        penetration_limit=loader.positive("penetration_limit", d.get("penetration_limit", 5e-3)),
-        controller=_controller(d.get("controller", "force_impedance")),
-        adaptation=_adaptation(d),
-    )
+    return RCIDRun(**_run_fields(d, task, gains), rates=rates, device=device)
 
 
 METRIC_KINDS = ("case1", "case2", "generic")  # no kind, or "generic": the generic metrics
