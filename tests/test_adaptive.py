@@ -70,7 +70,8 @@ def test_kernel_zoh_equals_scipy_expm(m, b, kk, t):
 
 
 def test_frozen_estimate_is_the_structured_law_with_the_scheduled_gains(rng):
-    """With the estimate pinned (ke_min ~ ke_max = Ke), no feed-forwards and no lead, a step of the
+    """With the estimate pinned (ke_min ~ ke_max = Ke), no feed-forwards, no lead and no
+    relaxation, a step of the
     adaptive law is the paper's Fig. 4 law with KF = lam (1 + Kf/Ke), lam = bandwidth /
     (1 + Ke/slow_from), and Bf scaled by sqrt(Ke/damping_from): what docs/stability.md's
     frozen-loop analysis (analysis.discrete) assumes. Agreement 1e-9 relative (the two
@@ -78,7 +79,7 @@ def test_frozen_estimate_is_the_structured_law_with_the_scheduled_gains(rng):
     imp = _imp()
     for ke in (3e3, 2e6, 2e7):
         a = StiffnessAdaptation(ke_min=ke, ke_max=ke * (1 + 1e-12), feedforward=False,
-                                surface_ff=0.0, lead=0.0)
+                                surface_ff=0.0, lead=0.0, relax=0.0)
         ad = AdaptiveForceImpedanceController(T, imp, adaptation=a)
         contact = fi.Impedance(200.0, a.damping(ke, 1.2e4), 1.8e5)
         ref = fi.ForceImpedanceController(T, imp, contact, KF=a.kf(ke, 1.8e5))
@@ -164,10 +165,11 @@ def test_lead_margin_matches_simulation():
 RATIOS = (0.5, 1.0, 2.0, 10.0)  # estimate / truth, and the prior ke_max beside them
 
 
-def _margins(ctrl, ke, plant, inner_dt=1e-3):
+def _margins(ctrl, ke, plant, inner_dt=1e-3, below=False):
     a = ctrl.adaptation
     hats = [min(max(r * ke, a.ke_min), a.ke_max) for r in RATIOS] + [a.ke_max]
-    return [bandwidth_margin(ctrl.params, ke, h, plant, 2e-3, inner_dt) for h in hats]
+    return [bandwidth_margin(ctrl.params, ke, h, plant, 2e-3, inner_dt, below=below)
+            for h in hats]  # fmt: skip
 
 
 @pytest.mark.parametrize("ke", [1e3, 1e4, 1e5, 1e6, 2e6, 5e6, 1e7])
@@ -184,6 +186,10 @@ def test_frozen_scheduled_loop_is_stable_with_margin_on_the_1dof_model(ke):
     rest = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
         surface_ff=0.0))  # fmt: skip
     assert min(_margins(rest, ke, "1dof")) >= 1.05
+    # under the limit, the integrator active (the admittance's relaxation acting): measured
+    # minimum 1.08 at 1e3 N/m, the same as at rest
+    assert min(_margins(AdaptiveForceImpedanceController(T, _imp()), ke, "1dof",
+                        below=True)) >= 1.05  # fmt: skip
 
 
 @pytest.mark.parametrize("ke", [1e5, 1e6, 2e6, 5e6, 1e7, 3e7])
@@ -197,6 +203,9 @@ def test_frozen_scheduled_loop_is_stable_with_margin_on_the_rcid_model(ke):
     rest = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
         surface_ff=0.0))  # fmt: skip
     assert min(_margins(rest, ke, "rcid")) >= 1.5
+    # under the limit with the relaxation: measured 1.71 at 1e5 N/m (1.78 without it)
+    assert min(_margins(AdaptiveForceImpedanceController(T, _imp()), ke, "rcid",
+                        below=True)) >= 1.5  # fmt: skip
 
 
 def test_rcid_2e7_has_no_stable_gain_at_1khz_and_margin_at_2khz():
@@ -251,6 +260,62 @@ def test_estimate_converges_from_above_and_the_cap_holds(name, ke):
     contact = r.fe > 0.5
     late = r.t >= r.t[np.argmax(contact)] + 0.2
     assert r.fe[late].max() <= 1.05 * FD + 1.0
+
+
+def test_relaxation_moves_the_admittance_not_the_compliant_reference():
+    """While the force is under the limit of an active push integrator (after the ramp-in),
+    the relaxation moves xD toward -fd / Kf and the integrator by the opposite amount: two
+    controllers, relaxation on and off, fed the same samples, keep the same compliant
+    reference xd + xD + u at the step after a transfer (1e-12 relative) while their xD
+    differ; over the limit, and in the first ff_after of contact, nothing is transferred
+    (bit-identical states)."""
+    on = AdaptiveForceImpedanceController(T, _imp())
+    off = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(relax=0.0))
+    assert on.adaptation.relax > 0.0
+    # 0.5 s in contact over the limit: the push integrator winds in, no transfer
+    for _ in range(250):
+        w = dict(x=1e-5, v=0.0, fe=60.0, xd=1e-3, fd=FD)
+        on.step(**w)
+        off.step(**w)
+    assert np.array_equal(on.state_array, off.state_array)
+    assert on.state_array["u_push"][0] < 0.0
+    # under the limit: one transfer step, then the compliant reference of the next step
+    w = dict(x=1e-5, v=0.0, fe=30.0, xd=1e-3, fd=FD)
+    on.step(**w)
+    off.step(**w)
+    s_on, s_off = on.state_array[0], off.state_array[0]
+    xd_on = float(s_on["x_delta"])
+    assert abs(xd_on - float(s_off["x_delta"])) > 1e-7  # the transfer: 0.1 um or more
+    # toward the static value -fd / Kf
+    assert abs(xd_on + FD / 1.8e5) < abs(float(s_off["x_delta"]) + FD / 1.8e5)
+    sum_on = float(s_on["x_delta"] + s_on["u_push"])
+    sum_off = float(s_off["x_delta"] + s_off["u_push"])
+    assert sum_on == pytest.approx(sum_off, rel=1e-12)
+    o_on, o_off = on.step(**w).copy(), off.step(**w).copy()
+    assert float(o_on.x_ref[0]) == pytest.approx(float(o_off.x_ref[0]), rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["stiffness_1e5", "stiffness_1e6", "stiffness_1e7"])
+def test_settling_within_half_a_second_from_first_contact(name):
+    """Issue 12's settling goal on the suite's cases whose references allow it (at 1e3 and
+    1e4 N/m the reference itself needs 0.94 s and 0.50 s from first contact to press
+    0.98 fd into the surface): within 2 % of the capped force in <= 0.5 s (measured 0.49,
+    0.28, 0.42 s; without the admittance's relaxation 1e7 N/m took 0.89 s, tested below)."""
+    assert _run_1dof(name)["settling_2pct_s"] <= 0.5
+
+
+def test_without_the_relaxation_the_stiff_landing_settles_slowly(monkeypatch):
+    """The check above can fail: with relax = 0 the 1e7 N/m case settles in 0.89 s (the
+    admittance's slow pole Kf / Bf' sets the integrator's pace)."""
+    import forceimpedance.studies.compare as cmp
+
+    def build(name, period, free, contact=None, **kw):
+        return AdaptiveForceImpedanceController(
+            period, free, contact, adaptation=StiffnessAdaptation(relax=0.0)
+        )
+
+    monkeypatch.setattr(cmp, "build_controller", build)
+    assert _run_1dof("stiffness_1e7")["settling_2pct_s"] > 0.7
 
 
 def test_estimate_returns_to_its_prior_at_contact_loss():

@@ -586,11 +586,26 @@ class StiffnessAdaptation:
         Time constant [s], > 0, of the low-pass on those rates (default 0.06 s: 0.02 s
         gave the same onsets with a margin of 1.18, 0.04 s 1.43).
 
+    relax : float
+        Rate [1/s], >= 0, at which the contact admittance's displacement is moved toward
+        its static value ``-fd / Kf`` (the pull side ``alpha fd / Kf``) while the force is
+        under its limit and that side's integrator is active, the integrator taking the
+        difference, so the compliant reference ``xd + xD + u`` is unchanged by the transfer;
+        only in the direction that unwinds the integrator (default 15: ``stiffness_1e7`` settles within 2 % in 0.42 s instead of 0.89 s).
+        Without it the integrator winds back after a landing only as fast as the
+        admittance relaxes, whose slow pole ``Kf / Bf'`` is about 3.7 1/s on 1e7 N/m with
+        the scheduled damping ``Bf'``; the force error then is ``Kf |xD'| / KF``. Ramped in
+        with the lead (``ff_after`` .. ``2 ff_after`` of contact: relaxed during a landing
+        it takes a fast impact's whole compliance off the admittance and the tool bounces);
+        at rest in contact ``xD = -fd / Kf`` already, so the static relation of Fig. 3 and
+        free space are the paper's. Its cost: the RCID axis model's margin below the limit
+        1.78 -> 1.71 (``docs/stability.md`` section 6). 0: off.
+
     Raises
     ------
     ParameterError
         If a value is out of range, including the sanity ranges that refuse typing errors:
-        bandwidth in [1e-3, 1e4] 1/s, stiffnesses in [1, 1e12] N/m, time constants in
+        bandwidth in [1e-3, 1e4] 1/s, relax <= 1e3 1/s, stiffnesses in [1, 1e12] N/m, time constants in
         [1 us, 10 s], lead <= 1 s, forces <= 1e4 N.
 
     Examples
@@ -618,12 +633,13 @@ class StiffnessAdaptation:
     ff_band: float = 0.5
     lead: float = 0.02
     tau_lead: float = 0.06
+    relax: float = 15.0
 
     def __post_init__(self):
         for name in ("bandwidth", "ke_min", "ke_max", "damping_from", "slow_from", "tau_hp",
                      "tau_up", "tau_down", "f_contact", "ff_after", "tau_lead"):  # fmt: skip
             object.__setattr__(self, name, v.positive(name, getattr(self, name)))
-        for name in ("f_gate", "x_gate", "ff_band", "lead"):
+        for name in ("f_gate", "x_gate", "ff_band", "lead", "relax"):
             object.__setattr__(self, name, v.nonnegative(name, getattr(self, name)))
         if not self.ke_min < self.ke_max:
             raise v.ParameterError(
@@ -641,6 +657,11 @@ class StiffnessAdaptation:
             v.stiffness(name, getattr(self, name))
         for name in ("tau_hp", "tau_up", "tau_down", "tau_lead", "ff_after"):
             v.bounded(name, getattr(self, name), 1e-6, 10.0, "s", "1 us to 10 s")
+        if self.relax > 1e3:
+            raise v.ParameterError(
+                f"relax must be in [0, 1e3] 1/s (0: off; faster than any sampled contact "
+                f"mode beyond), got {self.relax!r}"
+            )
         if self.lead > 1.0:
             raise v.ParameterError(
                 f"lead must be in [0, 1] s (a lead beyond the loop's own time scale only "

@@ -82,6 +82,7 @@ PARAMS = np.dtype(
         ("ff_after", "f8"),  # time in contact [s] after which surface_ff ramps in (over as long)
         ("lead", "f8"),  # lead time [s] of the force rate in the limited integrators' inputs
         ("lead_lp", "f8"),  # low-pass coefficient per period of that rate, 1 - exp(-T / tau)
+        ("relax", "f8"),  # per period, 1 - exp(-T rate): xD moved toward -fd / Kf (see _adapt)
     ]
 )  # fmt: skip
 #: Per-axis state.
@@ -483,7 +484,11 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     (``f_rate``, ``r_rate``) and the lead ramped in with ``surface_ff`` over ``ff_after``
     .. ``2 ff_after`` of contact: a force that rises onto the limit engages the push
     integrator that much earlier, a limit that falls is anticipated by as much; linear,
-    so noise leaves no bias."""
+    so noise leaves no bias; with ``relax`` (ramped in as the lead), while the force is under
+    an active integrator's limit the admittance's displacement moves toward its static
+    value ``-fd / Kf`` (pull side ``alpha fd / Kf``) at that rate and the integrator takes
+    the difference, the compliant reference unchanged: the integrator winds back after a
+    landing without waiting for the admittance's slow pole ``Kf / Bf'``."""
     ke, mx, mf, contact = _estimate(pi, si, x, f)
     gi, bf = adaptive_schedule(pi, ke)
     if contact == 0.0:
@@ -542,7 +547,8 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         ff = pi["feedforward"] * pi["period"] * vd
         # the lead, ramped in with the surface feed-forward (ff_after .. 2 ff_after of
         # contact): a landing gives the estimate its evidence before it acts
-        lead = pi["lead"] * min(1.0, max(0.0, ct / pi["ff_after"] - 1.0))
+        ramp = min(1.0, max(0.0, ct / pi["ff_after"] - 1.0))
+        lead = pi["lead"] * ramp
         # each integrator's error predicted lead ahead: fd - fe - lead d(fe - fd)/dt for
         # the push side, -alpha fd - fe - lead d(fe + alpha fd)/dt for the pull side
         alpha = pi["alpha"]
@@ -554,6 +560,23 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         if u_pull > 0.0:
             ul -= ff
         ul = max(0.0, ul)
+        # the admittance's relaxation: while the force is under an active integrator's
+        # limit (winding back after a landing), the displacement xD moves toward its
+        # static value (-fd / Kf, the pull side alpha fd / Kf) and the integrator takes
+        # the difference: the compliant reference xd + xD + u is unchanged by the
+        # transfer; only toward the integrator's clamp (an xD beyond its static value is
+        # left to the admittance: moving it back would hold the integrator active and,
+        # as the reference withdraws, delay its release and the tool would overshoot the
+        # reference); ramped in with the lead
+        rk = pi["relax"] * ramp
+        if rk != 0.0 and u_push < 0.0 and f < fd:
+            d = max(min(rk * (-fd / pi["Kf"] - xn), 0.0), up)
+            up -= d
+            xn += d
+        elif rk != 0.0 and u_pull > 0.0 and f > -alpha * fd:
+            d = min(max(rk * (alpha * fd / pi["Kf"] - xn), 0.0), ul)
+            ul -= d
+            xn += d
     if not (math.isfinite(mx) and math.isfinite(mf) and math.isfinite(fr)
             and math.isfinite(rr)):  # fmt: skip
         oi["fault"] = flags + F_INVALID
