@@ -108,10 +108,11 @@ def test_frozen_loop_reader_agrees_with_the_structured_loop_analysis():
     the 1-dof model; without the surface feed-forward that loop is the Fig. 4 loop with
     the scheduled gains, whose bound analysis.discrete computes independently (from the
     structured form's maps): margin = kf_max_discrete / KF(Ke_hat), within the two
-    bisections' tolerances (1e-3 relative). The lead off: it is the adaptive law's own
-    (checked against simulation in test_lead_margin_matches_simulation)."""
+    bisections' tolerances (1e-3 relative). The lead and the relaxation off: they are the
+    adaptive law's own (checked against simulation in test_lead_margin_matches_simulation
+    and test_relaxation_margin_matches_simulation)."""
     imp = _imp()
-    a = StiffnessAdaptation(surface_ff=0.0, lead=0.0)
+    a = StiffnessAdaptation(surface_ff=0.0, lead=0.0, relax=0.0)
     ctrl = AdaptiveForceImpedanceController(T, imp, adaptation=a)
     for ke, ke_hat in ((1e3, 2e3), (1e5, 1e5), (2e6, 1e6), (1e7, 5e7)):
         contact = fi.Impedance(200.0, a.damping(ke_hat, 1.2e4), 1.8e5)
@@ -140,72 +141,95 @@ def test_lead_margin_matches_simulation():
 
     m = bm(ctrl(1.0).params, ke, ke)
     assert 0.3 < m < 3.0  # the lead sets the bound in this range
+    assert _envelope_ratio(ctrl(0.9 * m), ke) < 0.1
+    assert _envelope_ratio(ctrl(1.1 * m), ke) > 0.5
 
-    def envelope_ratio(scale):
-        c = ctrl(scale)
-        x, v = 0.0, 0.0
-        f_hist = []
-        for i in range(int(4.0 / T)):
-            t = i * T
-            fd = 40.0 if t < 1.0 else 45.0
-            f = ke * x if x > 0.0 else 0.0
-            out = c.step(x=x, v=v, fe=f, xd=1e-3, vd=0.0, fd=fd)
-            a = float(out.acc_ref[0])
-            x, v = x + v * T + 0.5 * a * T * T, v + a * T
-            f_hist.append(f - fd)
-        e = np.abs(np.array(f_hist))
-        early = e[int(1.5 / T):int(2.5 / T)].max()
-        late = e[int(3.0 / T):].max()
-        return late / early
 
-    assert envelope_ratio(0.9 * m) < 0.1
-    assert envelope_ratio(1.1 * m) > 0.5
+def _envelope_ratio(c, ke):
+    """Step ``c`` in closed loop with a unit mass on an elastic surface ``ke`` (ideal
+    acceleration tracking), fd 40 -> 45 N at 1 s; the largest force error after 3 s over
+    the largest from 1.5 to 2.5 s (< 1: decaying, ~1: a sustained oscillation)."""
+    x, v = 0.0, 0.0
+    f_hist = []
+    for i in range(int(4.0 / T)):
+        t = i * T
+        fd = 40.0 if t < 1.0 else 45.0
+        f = ke * x if x > 0.0 else 0.0
+        out = c.step(x=x, v=v, fe=f, xd=1e-3, vd=0.0, fd=fd)
+        a = float(out.acc_ref[0])
+        x, v = x + v * T + 0.5 * a * T * T, v + a * T
+        f_hist.append(f - fd)
+    e = np.abs(np.array(f_hist))
+    return e[int(3.0 / T):].max() / e[int(1.5 / T):int(2.5 / T)].max()
+
+
+def test_relaxation_margin_matches_simulation():
+    """The frozen-loop reader with the admittance's relaxation against the kernel in closed
+    loop (as the lead's check above): relax = 1000 1/s (the largest allowed, so that it
+    moves the bound) on 1e6 N/m, the estimate pinned at the truth, no lead, no
+    feed-forward. The analysis gives a margin m = 1.89 (2.28 without the relaxation); the
+    simulated force error decays at 0.9 m (envelope ratio 0.016) and does not at 1.1 m
+    (1.005), where without the relaxation it decays (0.065)."""
+    ke = 1e6
+
+    def ctrl(scale, relax):
+        a = StiffnessAdaptation(ke_min=ke, ke_max=ke * (1 + 1e-12), surface_ff=0.0, lead=0.0,
+                                relax=relax, ff_after=1e-3, bandwidth=25.0 * scale)
+        return AdaptiveForceImpedanceController(T, _imp(), adaptation=a)
+
+    m = bandwidth_margin(ctrl(1.0, 1000.0).params, ke, ke)
+    m0 = bandwidth_margin(ctrl(1.0, 0.0).params, ke, ke)
+    assert m < 0.9 * m0  # the relaxation moves the bound
+    assert _envelope_ratio(ctrl(0.9 * m, 1000.0), ke) < 0.1
+    assert _envelope_ratio(ctrl(1.1 * m, 1000.0), ke) > 0.5
+    assert _envelope_ratio(ctrl(1.1 * m, 0.0), ke) < 0.2
 
 
 RATIOS = (0.5, 1.0, 2.0, 10.0)  # estimate / truth, and the prior ke_max beside them
 
 
-def _margins(ctrl, ke, plant, inner_dt=1e-3, below=False):
+def _margins(ctrl, ke, plant, inner_dt=1e-3):
     a = ctrl.adaptation
     hats = [min(max(r * ke, a.ke_min), a.ke_max) for r in RATIOS] + [a.ke_max]
-    return [bandwidth_margin(ctrl.params, ke, h, plant, 2e-3, inner_dt, below=below)
-            for h in hats]  # fmt: skip
+    return [bandwidth_margin(ctrl.params, ke, h, plant, 2e-3, inner_dt) for h in hats]
 
 
 @pytest.mark.parametrize("ke", [1e3, 1e4, 1e5, 1e6, 2e6, 5e6, 1e7])
 def test_frozen_scheduled_loop_is_stable_with_margin_on_the_1dof_model(ke):
-    """The default schedule with the surface feed-forward and the lead, frozen at estimates
-    from half to ten times the truth and at the prior: the 1-dof sampled loop (500 Hz,
-    1 kHz ideal inner loop) keeps a bandwidth margin of at least 1.5 (measured minimum
-    1.57, at 2e6 N/m with the estimate at half the truth; without the lead 1.75, at
-    3.2e5 N/m with a tenfold overestimate)."""
+    """The default schedule with the surface feed-forward, the lead and the relaxation,
+    frozen at estimates from half to ten times the truth and at the prior: the 1-dof
+    sampled loop (500 Hz, 1 kHz ideal inner loop) keeps a bandwidth margin of at least 1.5
+    (measured minimum 1.55, at 1e6 N/m with a tenfold overestimate; 1.57 without the
+    relaxation, 1.67 without the lead)."""
     m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "1dof")
     assert min(m) >= 1.5, m
     # at rest in contact the feed-forward is off (inside its dead band): measured minimum
-    # 1.08, at 1e3 N/m with a twofold underestimate (1.12 without the lead)
+    # 1.08, at 1e3 N/m with a twofold underestimate, with the relaxation acting or clamped
+    # (1.12 without the lead)
     rest = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
         surface_ff=0.0))  # fmt: skip
     assert min(_margins(rest, ke, "1dof")) >= 1.05
-    # under the limit, the integrator active (the admittance's relaxation acting): measured
-    # minimum 1.08 at 1e3 N/m, the same as at rest
-    assert min(_margins(AdaptiveForceImpedanceController(T, _imp()), ke, "1dof",
-                        below=True)) >= 1.05  # fmt: skip
+    # the relaxation clamped as well (at rest its step changes sign with the noise)
+    still = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
+        surface_ff=0.0, relax=0.0))  # fmt: skip
+    assert min(_margins(still, ke, "1dof")) >= 1.05
 
 
 @pytest.mark.parametrize("ke", [1e5, 1e6, 2e6, 5e6, 1e7, 3e7])
 def test_frozen_scheduled_loop_is_stable_with_margin_on_the_rcid_model(ke):
     """The same on the RCID axis model at its rates (500 Hz controller, 1 kHz inner loop)
-    outside the band where no gain is stable: margin >= 2.5 (measured minimum 2.61 at 1e5
-    N/m with the estimate at half the truth; 2.99 without the lead); at rest, the
-    feed-forward off, >= 1.5 (measured 1.78 there; 1.86 without the lead)."""
+    outside the band where no gain is stable: margin >= 2.5 (measured minimum 2.58 at 1e5
+    N/m with the estimate at half the truth; 2.61 without the relaxation); at rest, the
+    feed-forward off, >= 1.5 (measured 1.71 there with the relaxation acting, 1.78 with it
+    clamped)."""
     m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "rcid")
     assert min(m) >= 2.5, m
     rest = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
         surface_ff=0.0))  # fmt: skip
     assert min(_margins(rest, ke, "rcid")) >= 1.5
-    # under the limit with the relaxation: measured 1.71 at 1e5 N/m (1.78 without it)
-    assert min(_margins(AdaptiveForceImpedanceController(T, _imp()), ke, "rcid",
-                        below=True)) >= 1.5  # fmt: skip
+    still = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
+        surface_ff=0.0, relax=0.0))  # fmt: skip
+    assert min(_margins(still, ke, "rcid")) >= 1.5
 
 
 def test_rcid_2e7_has_no_stable_gain_at_1khz_and_margin_at_2khz():
@@ -229,11 +253,11 @@ def _run_1dof(case_name, controller="force_impedance_adaptive"):
 def test_estimate_converges_from_above_and_the_cap_holds(name, ke):
     """On the suite's 1-dof cases: the stiffness estimate ends within +100 % / -2 % of the
     true stiffness (biased stiffer by design: upward 5x faster than downward; measured
-    +6.8 % at 1e3, +12.2 % at 1e5, +70 % at 1e7, where the integrator is active from the first
-    steps and the estimate descends only on force changes beyond ACTIVE_GATE f_gate, at
-    0.3 times the rate; a factor 2 is inside the range of estimates, 0.5..10x, over which
-    the frozen loop's margins are checked), and after 0.2 s of contact the force never
-    exceeds 1.05 fd + 1 N."""
+    +6.8 % at 1e3, +11.4 % at 1e5, +34 % at 1e7, where the integrator is active from the
+    first steps and the estimate descends only on force changes beyond ACTIVE_GATE f_gate,
+    at 0.3 times the rate (+70 % before the admittance's relaxation); a factor 2 is inside
+    the range of estimates, 0.5..10x, over which the frozen loop's margins are checked),
+    and after 0.2 s of contact the force never exceeds 1.05 fd + 1 N."""
     from forceimpedance.controllers.gains import paper_impedance
     from forceimpedance.plants.onedof.inner_loop import InnerLoop
     from forceimpedance.plants.onedof.sensor import ForceSensor
@@ -262,37 +286,54 @@ def test_estimate_converges_from_above_and_the_cap_holds(name, ke):
     assert r.fe[late].max() <= 1.05 * FD + 1.0
 
 
+def _one_step_with_and_without_relaxation(ctrl, **w):
+    """Step ``ctrl`` and a copy of it (same state) whose relaxation is off; return both
+    states after the step."""
+    import copy
+
+    probe = copy.deepcopy(ctrl)
+    params = probe.params.copy()
+    params["relax"] = 0.0
+    probe.params = params
+    ctrl.step(**w)
+    probe.step(**w)
+    return ctrl.state_array[0].copy(), probe.state_array[0].copy()
+
+
 def test_relaxation_moves_the_admittance_not_the_compliant_reference():
-    """While the force is under the limit of an active push integrator (after the ramp-in),
-    the relaxation moves xD toward -fd / Kf and the integrator by the opposite amount: two
-    controllers, relaxation on and off, fed the same samples, keep the same compliant
-    reference xd + xD + u at the step after a transfer (1e-12 relative) while their xD
-    differ; over the limit, and in the first ff_after of contact, nothing is transferred
-    (bit-identical states)."""
-    on = AdaptiveForceImpedanceController(T, _imp())
-    off = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(relax=0.0))
-    assert on.adaptation.relax > 0.0
-    # 0.5 s in contact over the limit: the push integrator winds in, no transfer
-    for _ in range(250):
-        w = dict(x=1e-5, v=0.0, fe=60.0, xd=1e-3, fd=FD)
-        on.step(**w)
-        off.step(**w)
-    assert np.array_equal(on.state_array, off.state_array)
-    assert on.state_array["u_push"][0] < 0.0
-    # under the limit: one transfer step, then the compliant reference of the next step
-    w = dict(x=1e-5, v=0.0, fe=30.0, xd=1e-3, fd=FD)
-    on.step(**w)
-    off.step(**w)
-    s_on, s_off = on.state_array[0], off.state_array[0]
-    xd_on = float(s_on["x_delta"])
-    assert abs(xd_on - float(s_off["x_delta"])) > 1e-7  # the transfer: 0.1 um or more
-    # toward the static value -fd / Kf
-    assert abs(xd_on + FD / 1.8e5) < abs(float(s_off["x_delta"]) + FD / 1.8e5)
-    sum_on = float(s_on["x_delta"] + s_on["u_push"])
-    sum_off = float(s_off["x_delta"] + s_off["u_push"])
-    assert sum_on == pytest.approx(sum_off, rel=1e-12)
-    o_on, o_off = on.step(**w).copy(), off.step(**w).copy()
-    assert float(o_on.x_ref[0]) == pytest.approx(float(o_off.x_ref[0]), rel=1e-12)
+    """The relaxation moves xD toward -fd / Kf and the active integrator by the opposite
+    amount: from the same state, a step with it and a step without leave the same
+    compliant reference xd + xD + u (1e-12 relative) with different xD, over the limit
+    (xD less compressed, the integrator wound further) and under it (the opposite); in
+    the first ff_after of contact (the ramp) nothing is transferred (bit-identical)."""
+    ctrl = AdaptiveForceImpedanceController(T, _imp())
+    kf = 1.8e5
+    assert ctrl.adaptation.relax > 0.0
+    over = dict(x=1e-5, v=0.0, fe=100.0, xd=1e-3, fd=FD)
+    for _ in range(50):  # 0.1 s in contact: inside the ramp
+        ctrl.step(**over)
+    on, off = _one_step_with_and_without_relaxation(ctrl, **over)
+    assert on.tobytes() == off.tobytes()
+    for _ in range(300):  # 0.7 s in contact, over the limit: the integrator winds in
+        ctrl.step(**over)
+    assert ctrl.state_array["u_push"][0] < 0.0
+    on, off = _one_step_with_and_without_relaxation(ctrl, **over)
+    assert float(on["x_delta"] + on["u_push"]) == pytest.approx(
+        float(off["x_delta"] + off["u_push"]), rel=1e-12)  # fmt: skip
+    assert float(on["x_delta"]) - float(off["x_delta"]) > 1e-8  # toward -fd / Kf
+    assert float(on["x_delta"]) < -FD / kf < 0.0  # still beyond it: fe > fd
+    under = dict(x=1e-5, v=0.0, fe=30.0, xd=1e-3, fd=FD)
+    for _ in range(100):  # the force drops under the limit: xD relaxes above -fd / Kf
+        ctrl.step(**under)
+    assert float(ctrl.state_array["x_delta"][0]) > -FD / kf
+    on, off = _one_step_with_and_without_relaxation(ctrl, **under)
+    assert float(on["x_delta"] + on["u_push"]) == pytest.approx(
+        float(off["x_delta"] + off["u_push"]), rel=1e-12)  # fmt: skip
+    assert float(off["x_delta"]) - float(on["x_delta"]) > 1e-8
+    # the next command of the controller sees that compliant reference
+    nxt = ctrl.step(**under)
+    assert float(nxt.x_ref[0]) == pytest.approx(
+        1e-3 + float(on["x_delta"] + on["u_push"]), rel=1e-9)  # fmt: skip
 
 
 @pytest.mark.parametrize("name", ["stiffness_1e5", "stiffness_1e6", "stiffness_1e7"])
@@ -570,7 +611,8 @@ def test_steady_force_within_1pct_while_the_reference_presses_in(lk, speed, seed
 
 def test_surface_moving_toward_the_tool_is_fed_forward():
     """A capped contact (1e6 N/m, reference 2 mm deep, fd = 50 N) whose surface then moves
-    toward the tool at 1 mm/s for 2 s. Without the surface feed-forward the integrator
+    toward the tool at 1 mm/s for 2 s. Without the surface feed-forward (and without the
+    admittance's relaxation, which winds the integrator faster) the integrator
     lags the ramp by the analysis's ``v_s T / gi`` (gi the scheduled gain per period at the
     final estimate: 7.04 N measured, 7.04 N predicted; 2 % allowed for the noise's mean and
     the estimate's drift). With it the active integrator follows the estimated surface
@@ -584,7 +626,7 @@ def test_surface_moving_toward_the_tool_is_fed_forward():
         return -v_s * (t - 1.0) if t > 1.0 else 0.0
 
     window = slice(int(2.0 / T), int(3.0 / T))
-    off = StiffnessAdaptation(surface_ff=0.0)
+    off = StiffnessAdaptation(surface_ff=0.0, relax=0.0)
     t, f, finite, ctrl = _press(lambda _t: 1e6, gap, 3.0, 7, adaptation=off)
     assert finite
     p = ctrl.params[0]
@@ -634,7 +676,7 @@ def test_rcid_hump_keeps_the_stiffness_estimate():
     assert 1e6 <= keh.min() and keh.max() <= 4e6
 
 
-def _falling_limit(rate, lead, pull=False, ke=2e6):
+def _falling_limit(rate, lead, pull=False, ke=2e6, relax=15.0):
     """The 1-dof plant pressed (push: reference 2 mm deep) or bonded and pulled back
     (pull: reference 2 mm behind the surface from 1 s) on ``ke``; from 2.5 s the limit
     falls from 80 N to 40 N at ``rate`` [N/s] (None: a step). Returns the largest excess
@@ -643,7 +685,7 @@ def _falling_limit(rate, lead, pull=False, ke=2e6):
     from forceimpedance.controllers.gains import paper_impedance
 
     ctrl = AdaptiveForceImpedanceController(
-        T, paper_impedance(1), adaptation=StiffnessAdaptation(lead=lead))
+        T, paper_impedance(1), adaptation=StiffnessAdaptation(lead=lead, relax=relax))
     x, v = (0.0 if pull else -1e-3), 0.0
     noise = np.random.default_rng(3).normal(0.0, 0.1, 2250)
     excess, low = [], np.inf
@@ -665,20 +707,25 @@ def _falling_limit(rate, lead, pull=False, ke=2e6):
 
 def test_a_falling_force_limit_is_anticipated_by_the_lead():
     """The lead's rate includes the limit's: a falling limit is anticipated, on the push
-    side (d(fe - fd)/dt) and on the pull side (d(fe + alpha fd)/dt). Measured at 400 N/s:
-    largest excess over the falling limit 12.8 N with the lead, 14.5 N without (push),
-    3.25 / 3.73 N (pull); a step fall never takes the tool off the surface (lowest force
-    34.9 N pushing, 8.8 N pulling; a feed-forward of the fall through the series
-    compliance, tried, lost contact at a step: counted once by the jump and again by the
-    integrator while the tool followed)."""
-    push_on, _ = _falling_limit(400.0, 0.02)
-    push_off, _ = _falling_limit(400.0, 0.0)
-    pull_on, _ = _falling_limit(400.0, 0.02, pull=True)
-    pull_off, _ = _falling_limit(400.0, 0.0, pull=True)
+    side (d(fe - fd)/dt) and on the pull side (d(fe + alpha fd)/dt). Measured at 400 N/s,
+    the relaxation off: largest excess over the falling limit 12.8 N with the lead, 14.5 N
+    without (push), 3.25 / 3.73 N (pull). The admittance's relaxation (over the limit it
+    winds the integrator further as the admittance is compressed beyond -fd / Kf) cuts the
+    excess further: 10.2 N (push) and 2.8 N (pull) at 400 N/s, 2.65 -> 1.05 N at 40 N/s. A
+    step fall never takes the tool off the surface (lowest force 25.3 N pushing, 6.2 N
+    pulling; 34.9 / 8.8 N without the relaxation; a feed-forward of the fall through the
+    series compliance, tried, lost contact at a step: counted once by the jump and again
+    by the integrator while the tool followed)."""
+    push_on, _ = _falling_limit(400.0, 0.02, relax=0.0)
+    push_off, _ = _falling_limit(400.0, 0.0, relax=0.0)
+    pull_on, _ = _falling_limit(400.0, 0.02, pull=True, relax=0.0)
+    pull_off, _ = _falling_limit(400.0, 0.0, pull=True, relax=0.0)
     assert push_on < push_off - 1.0
     assert pull_on < pull_off - 0.2
-    assert _falling_limit(None, 0.02)[1] > 30.0
-    assert _falling_limit(None, 0.02, pull=True)[1] > 5.0
+    assert _falling_limit(400.0, 0.02)[0] < push_on - 1.0
+    assert _falling_limit(40.0, 0.02)[0] < 0.6 * _falling_limit(40.0, 0.02, relax=0.0)[0]
+    assert _falling_limit(None, 0.02)[1] > 20.0
+    assert _falling_limit(None, 0.02, pull=True)[1] > 4.0
 
 
 def test_reset_is_a_fresh_controller():
@@ -721,7 +768,8 @@ def test_an_absurd_force_jump_is_a_fault_not_a_nan():
 
 def test_rcid_cases_with_the_one_configuration():
     """The contact suite's RCID cases with the defaults (one configuration): case 1's hump
-    force max <= 1.05 fd, issue 12's goal (measured 104.23 N; 105.50 N before the lead,
+    force max <= 1.05 fd, issue 12's goal (measured 104.31 N; 104.23 N before the
+    admittance's relaxation, 105.50 N before the lead,
     the paper's law 107.5 N, the adaptive law without the surface feed-forward 112.1 N),
     and no time over 1.05 fd + 1 N after 0.2 s of contact at 2e6, 1e5 and 1e6 N/m
     (measured 0 s; at 1e6 N/m 0.054 s before the lead, the paper's law 0.134 s). The runs
@@ -740,7 +788,7 @@ def test_rcid_cases_with_the_one_configuration():
 def test_scenario_adaptation_section_reaches_the_kernel():
     """``[adaptation]`` (or ``--set adaptation.KEY=...``) sets the adaptive controller's
     StiffnessAdaptation in a scenario: on case 1 without the lead the hump's peak is the
-    one measured before the lead (105.1 N, rec_every 2) and higher than with it (104.2 N);
+    one measured before the lead (105.1 N, rec_every 2) and higher than with it (104.3 N);
     a bad value names the section; the section is refused for another controller, and a
     comparison runs the other controllers without it."""
     import dataclasses

@@ -11,7 +11,9 @@ kernel leaves the feed-forward off). The kernel applies the feed-forward on one 
 only (a push integrator follows a surface coming toward the tool while the force is over
 the limit, beyond a dead band), so
 the law is piecewise affine: these maps are its regime with the feed-forward applied; the
-other regime is the law with ``surface_ff = 0``. In the first regime the feed-forward then
+other regime is the law with ``surface_ff = 0``. Likewise the admittance's relaxation
+(``relax``) acts in the direction of the force error only: these maps have it acting, the
+law with ``relax = 0`` is the regime where it is clamped. In the first regime the feed-forward then
 is a direct feedthrough of
 ``c s(x, fe)`` into the integrator's output and ``w`` integrates ``gi (fd - fe)`` only. The
 maps are read off the kernel (as :mod:`forceimpedance.controllers.linear` does for the
@@ -51,14 +53,12 @@ def _frozen_params(params: np.ndarray, ke_hat: float, lam_scale: float) -> np.nd
     return p
 
 
-def _step(p, ke_hat, state3, w, below=False):
+def _step(p, ke_hat, state3, w):
     """One kernel step in the coordinates ``[x_delta, v_delta, w, f_rate, f_prev]``
     (``f_prev`` about the baseline ``_F0``; the lead is linear in ``f_rate``, taken about
-    0). ``below``: the limit above the force, where the kernel applies no surface
-    feed-forward."""
+    0)."""
     # the kernel's feed-forward is off while the estimate is within 10 % of its prior
-    ff_on = not below and ke_hat < FF_EVIDENCE * float(p[0]["ke_max"])
-    c = float(p[0]["surface_ff"]) if ff_on else 0.0
+    c = float(p[0]["surface_ff"]) if ke_hat < FF_EVIDENCE * float(p[0]["ke_max"]) else 0.0
     s = new_state(1)
     s[0]["x_delta"], s[0]["v_delta"] = state3[0], state3[1]
     s[0]["ke_hat"] = ke_hat
@@ -81,8 +81,7 @@ def _step(p, ke_hat, state3, w, below=False):
     return nxt, np.array([out[0]["acc_ref"], out[0]["x_ref"], out[0]["v_ref"]])
 
 
-def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0,
-                below: bool = False):
+def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0):
     """(A, B, C, D) of the adaptive law frozen at ``ke_hat``, state ``[x_delta, v_delta, w,
     f_rate, f_prev]`` (the low-passed force rate of the integrators' lead and the last
     force sample: the lead's filter).
@@ -95,10 +94,6 @@ def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0,
         The held estimate [N/m], > 0.
     lam_scale : float
         Factor on the force-loop bandwidth ``lam`` [-] (1: the controller's own).
-    below : bool
-        The regime with the force under its limit, the push integrator active (winding
-        back after a landing): no surface feed-forward, the admittance's relaxation
-        (``relax``) acting; False: the force over its limit, the feed-forward acting.
 
     Returns
     -------
@@ -113,23 +108,23 @@ def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0,
     """
     ke_hat = v.positive("ke_hat", ke_hat)
     p = _frozen_params(params, ke_hat, lam_scale)
-    s0 = np.array([0.0, 0.0, -100.0, 0.0, 0.0])  # deep in the active region
-    # below: fd = 2 _F0, so that the relaxation's step rk (-fd / Kf - xD) stays negative
-    # (the kernel clamps it at 0) for every unit perturbation, each of which raises xD or
-    # lowers -fd / Kf
-    w0 = np.array([0.0, 0.0, _F0, 0.0, 0.0, 0.0, 2.0 * _F0 if below else 0.0])
-    n0, y0 = _step(p, ke_hat, s0, w0, below)
+    # deep in the active region, xD far beyond its static value -fd / Kf: the admittance's
+    # relaxation winds the integrator further for every unit perturbation (the kernel
+    # clamps its step at 0 on the other side; relax = 0 in the parameters: that regime)
+    s0 = np.array([-100.0, 0.0, -100.0, 0.0, 0.0])
+    w0 = np.array([0.0, 0.0, _F0, 0.0, 0.0, 0.0, 0.0])
+    n0, y0 = _step(p, ke_hat, s0, w0)
     a, c = np.zeros((5, 5)), np.zeros((3, 5))
     for j in range(5):
         sj = s0.copy()
         sj[j] += 1.0
-        n1, y1 = _step(p, ke_hat, sj, w0, below)
+        n1, y1 = _step(p, ke_hat, sj, w0)
         a[:, j], c[:, j] = n1 - n0, y1 - y0
     b, d = np.zeros((5, 7)), np.zeros((3, 7))
     for j in range(7):
         wj = w0.copy()
         wj[j] += 1.0
-        n1, y1 = _step(p, ke_hat, s0, wj, below)
+        n1, y1 = _step(p, ke_hat, s0, wj)
         b[:, j], d[:, j] = n1 - n0, y1 - y0
     return a, b, c, d
 
@@ -146,10 +141,10 @@ def _closed(maps, Ke, plant, controller_dt, inner_dt, rcid_params):
 
 
 @functools.lru_cache(maxsize=4096)
-def _parts(key, params_bytes, ke_hat, Ke, plant, controller_dt, inner_dt, rcid_params, below):
+def _parts(key, params_bytes, ke_hat, Ke, plant, controller_dt, inner_dt, rcid_params):
     params = np.frombuffer(params_bytes, dtype=key)
-    m0 = frozen_maps(params, ke_hat, 0.0, below)
-    m1 = frozen_maps(params, ke_hat, 1.0, below)
+    m0 = frozen_maps(params, ke_hat, 0.0)
+    m1 = frozen_maps(params, ke_hat, 1.0)
     base, iw = _closed(m0, Ke, plant, controller_dt, inner_dt, rcid_params)
     top, _ = _closed(m1, Ke, plant, controller_dt, inner_dt, rcid_params)
     return base, top - base, iw
@@ -157,8 +152,7 @@ def _parts(key, params_bytes, ke_hat, Ke, plant, controller_dt, inner_dt, rcid_p
 
 def bandwidth_margin(params: np.ndarray, Ke: float, ke_hat: float, plant: str = "1dof",
                      controller_dt: float = 2e-3, inner_dt: float = 1e-3,
-                     rcid_params: RCIDParams | None = None,
-                     below: bool = False) -> float:  # fmt: skip
+                     rcid_params: RCIDParams | None = None) -> float:  # fmt: skip
     """Largest factor on the scheduled bandwidth that keeps the frozen loop stable.
 
     The loop on a surface of stiffness ``Ke`` with the estimate held at ``ke_hat``: the
@@ -181,10 +175,6 @@ def bandwidth_margin(params: np.ndarray, Ke: float, ke_hat: float, plant: str = 
         Controller and inner-loop periods [s].
     rcid_params : RCIDParams, optional
         The RCID (default parameters).
-    below : bool
-        The regime with the force under its limit and the push integrator active (the
-        admittance's relaxation acting, no surface feed-forward); default: over the
-        limit, the feed-forward acting (``surface_ff = 0`` in the parameters: not acting).
 
     Returns
     -------
@@ -211,8 +201,7 @@ def bandwidth_margin(params: np.ndarray, Ke: float, ke_hat: float, plant: str = 
     ke_hat = v.positive("ke_hat", ke_hat)
     p = np.ascontiguousarray(params[:1])
     base, slope, iw = _parts(p.dtype, p.tobytes(), float(ke_hat), float(Ke), plant,
-                             float(controller_dt), float(inner_dt), rcid_params,
-                             bool(below))  # fmt: skip
+                             float(controller_dt), float(inner_dt), rcid_params)  # fmt: skip
 
     def stable(scale):
         return float(np.max(np.abs(np.linalg.eigvals(base + scale * slope)))) < 1.0

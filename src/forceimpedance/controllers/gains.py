@@ -530,9 +530,9 @@ class StiffnessAdaptation:
         Stiffness [N/m] above which the contact damping grows, > 0.
     slow_from : float
         Stiffness [N/m] at which the force-loop bandwidth is halved, > 0 (default 1e7:
-        with the surface feed-forward and the lead the frozen loop keeps a bandwidth
-        margin >= 1.57 on the 1-dof model and >= 2.61 on the RCID axis model, >= 1.08 and
-        >= 1.78 at rest, ``docs/stability.md`` section 6).
+        with the surface feed-forward, the lead and the relaxation the frozen loop keeps a
+        bandwidth margin >= 1.55 on the 1-dof model and >= 2.58 on the RCID axis model,
+        >= 1.08 and >= 1.71 at rest, ``docs/stability.md`` section 6).
     tau_hp : float
         Time constant of the high-pass filter on position and force [s], > 0.
     tau_up, tau_down : float
@@ -588,25 +588,28 @@ class StiffnessAdaptation:
 
     relax : float
         Rate [1/s], >= 0, at which the contact admittance's displacement is moved toward
-        its static value ``-fd / Kf`` (the pull side ``alpha fd / Kf``) while the force is
-        under its limit and that side's integrator is active, the integrator taking the
-        difference, so the compliant reference ``xd + xD + u`` is unchanged by the transfer;
-        only in the direction that unwinds the integrator (default 15: ``stiffness_1e7`` settles within 2 % in 0.42 s instead of 0.89 s).
+        its static value ``-fd / Kf`` (the pull side ``alpha fd / Kf``) while that side's
+        integrator is active, the integrator taking the difference, so the compliant
+        reference ``xd + xD + u`` is unchanged by the transfer; only in the direction of
+        the force error (under the limit it only unwinds the integrator, over it only
+        winds it further). Default 15: ``stiffness_1e7`` settles within 2 % in 0.42 s
+        instead of 0.89 s, ``rcid_case2`` is over the cap for 0.21 s instead of 0.26 s.
         Without it the integrator winds back after a landing only as fast as the
         admittance relaxes, whose slow pole ``Kf / Bf'`` is about 3.7 1/s on 1e7 N/m with
-        the scheduled damping ``Bf'``; the force error then is ``Kf |xD'| / KF``. Ramped in
-        with the lead (``ff_after`` .. ``2 ff_after`` of contact: relaxed during a landing
-        it takes a fast impact's whole compliance off the admittance and the tool bounces);
-        at rest in contact ``xD = -fd / Kf`` already, so the static relation of Fig. 3 and
-        free space are the paper's. Its cost: the RCID axis model's margin below the limit
-        1.78 -> 1.71 (``docs/stability.md`` section 6). 0: off.
+        the scheduled damping ``Bf'``, the force error meanwhile ``Kf |xD'| / KF``.
+        Ramped in with the lead (``ff_after`` .. ``2 ff_after`` of contact: relaxed
+        during a landing, it takes a fast impact's compliance off the admittance and the
+        tool bounces); at rest in contact ``xD = -fd / Kf`` already, so the static
+        relation of Fig. 3 and free space are the paper's. Its cost: the frozen loop's
+        smallest margins fall from 1.57 to 1.55 (1-dof) and from 1.78 to 1.71 (RCID axis
+        model, at rest; ``docs/stability.md`` section 6). 0: off.
 
     Raises
     ------
     ParameterError
         If a value is out of range, including the sanity ranges that refuse typing errors:
-        bandwidth in [1e-3, 1e4] 1/s, relax <= 1e3 1/s, stiffnesses in [1, 1e12] N/m, time constants in
-        [1 us, 10 s], lead <= 1 s, forces <= 1e4 N.
+        bandwidth in [1e-3, 1e4] 1/s, relax <= 1e3 1/s, stiffnesses in [1, 1e12] N/m,
+        time constants in [1 us, 10 s], lead <= 1 s, forces <= 1e4 N.
 
     Examples
     --------

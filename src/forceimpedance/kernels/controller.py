@@ -484,11 +484,12 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     (``f_rate``, ``r_rate``) and the lead ramped in with ``surface_ff`` over ``ff_after``
     .. ``2 ff_after`` of contact: a force that rises onto the limit engages the push
     integrator that much earlier, a limit that falls is anticipated by as much; linear,
-    so noise leaves no bias; with ``relax`` (ramped in as the lead), while the force is under
-    an active integrator's limit the admittance's displacement moves toward its static
-    value ``-fd / Kf`` (pull side ``alpha fd / Kf``) at that rate and the integrator takes
-    the difference, the compliant reference unchanged: the integrator winds back after a
-    landing without waiting for the admittance's slow pole ``Kf / Bf'``."""
+    so noise leaves no bias; with ``relax`` (ramped in as the lead), while an integrator is
+    active the admittance's displacement moves toward its static value ``-fd / Kf`` (pull
+    side ``alpha fd / Kf``) at that rate, in the direction of the force error only, and the
+    integrator takes the difference, the compliant reference unchanged: the integrator
+    winds back after a landing (and follows a falling limit) without waiting for the
+    admittance's slow pole ``Kf / Bf'``."""
     ke, mx, mf, contact = _estimate(pi, si, x, f)
     gi, bf = adaptive_schedule(pi, ke)
     if contact == 0.0:
@@ -560,21 +561,23 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         if u_pull > 0.0:
             ul -= ff
         ul = max(0.0, ul)
-        # the admittance's relaxation: while the force is under an active integrator's
-        # limit (winding back after a landing), the displacement xD moves toward its
-        # static value (-fd / Kf, the pull side alpha fd / Kf) and the integrator takes
-        # the difference: the compliant reference xd + xD + u is unchanged by the
-        # transfer; only toward the integrator's clamp (an xD beyond its static value is
-        # left to the admittance: moving it back would hold the integrator active and,
-        # as the reference withdraws, delay its release and the tool would overshoot the
-        # reference); ramped in with the lead
+        # the admittance's relaxation: while an integrator is active, the displacement
+        # xD moves toward its static value (-fd / Kf, the pull side alpha fd / Kf) and the
+        # integrator takes the difference: the compliant reference xd + xD + u is
+        # unchanged by the transfer. Only in the direction of the force error: under the
+        # limit it only unwinds the integrator (an xD still beyond its static value is
+        # left to the admittance: moving it back would hold the integrator active and, as
+        # the reference withdraws, delay its release, the tool then overshooting the
+        # reference), over the limit it only winds it further. Ramped in with the lead.
         rk = pi["relax"] * ramp
-        if rk != 0.0 and u_push < 0.0 and f < fd:
-            d = max(min(rk * (-fd / pi["Kf"] - xn), 0.0), up)
+        if rk != 0.0 and u_push < 0.0:
+            d = rk * (-fd / pi["Kf"] - xn)
+            d = max(min(d, 0.0), up) if f < fd else max(d, 0.0)
             up -= d
             xn += d
-        elif rk != 0.0 and u_pull > 0.0 and f > -alpha * fd:
-            d = min(max(rk * (alpha * fd / pi["Kf"] - xn), 0.0), ul)
+        elif rk != 0.0 and u_pull > 0.0:
+            d = rk * (alpha * fd / pi["Kf"] - xn)
+            d = min(max(d, 0.0), ul) if f > -alpha * fd else min(d, 0.0)
             ul -= d
             xn += d
     if not (math.isfinite(mx) and math.isfinite(mf) and math.isfinite(fr)

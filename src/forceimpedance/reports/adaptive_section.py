@@ -17,7 +17,7 @@ RATIOS = (0.5, 1.0, 2.0, 10.0, None)  # estimate / truth; None: the prior ke_max
 
 
 def margin_table(adaptation: StiffnessAdaptation, plant: str = "1dof", inner_dt: float = 1e-3,
-                 kes=KES, below: bool = False) -> list[list[str]]:  # fmt: skip
+                 kes=KES) -> list[list[str]]:  # fmt: skip
     """Bandwidth margins of the frozen adaptive loop
     (:func:`forceimpedance.analysis.adaptive.bandwidth_margin`).
 
@@ -34,9 +34,6 @@ def margin_table(adaptation: StiffnessAdaptation, plant: str = "1dof", inner_dt:
         Inner-loop period [s].
     kes : sequence of float
         Surface stiffnesses [N/m].
-    below : bool
-        The regime with the force under its limit (the admittance's relaxation acting, no
-        surface feed-forward) instead of over it.
 
     Returns
     -------
@@ -50,7 +47,7 @@ def margin_table(adaptation: StiffnessAdaptation, plant: str = "1dof", inner_dt:
         row = [f"{ke:.0e}"]
         for r in RATIOS:
             kh = a.ke_max if r is None else min(max(r * ke, a.ke_min), a.ke_max)
-            m = bandwidth_margin(ctrl.params, ke, kh, plant, 2e-3, inner_dt, below=below)
+            m = bandwidth_margin(ctrl.params, ke, kh, plant, 2e-3, inner_dt)
             row.append(f"{m:.3g}")
         rows.append(row)
     return rows
@@ -93,13 +90,12 @@ def adaptive_section() -> list[str]:
     a = StiffnessAdaptation()
     one = margin_table(a, "1dof")
     rest = margin_table(replace(a, surface_ff=0.0), "1dof")
-    bare = margin_table(replace(a, surface_ff=0.0, lead=0.0), "1dof")
+    still = margin_table(replace(a, surface_ff=0.0, relax=0.0), "1dof")
+    bare = margin_table(replace(a, surface_ff=0.0, lead=0.0, relax=0.0), "1dof")
     rcid = margin_table(a, "rcid", 1e-3, KES_RCID)
     rcid_rest = margin_table(replace(a, surface_ff=0.0), "rcid", 1e-3, KES_RCID)
-    under = margin_table(a, "1dof", below=True)
-    rcid_under = margin_table(a, "rcid", 1e-3, KES_RCID, below=True)
-    no_relax = smallest_of(margin_table(replace(a, relax=0.0), "rcid", 1e-3, KES_RCID,
-                                        below=True), (2e7,))  # fmt: skip
+    rcid_still = margin_table(replace(a, surface_ff=0.0, relax=0.0), "rcid", 1e-3, KES_RCID)
+    no_relax = smallest_of(margin_table(replace(a, relax=0.0), "1dof"), (2e7,))
     fast = margin_table(a, "rcid", 5e-4, (1e7, 2e7, 3e7))
     soft = [float(m) for r in one[:2] for m in r[1:4]]  # 1e3, 1e4 N/m; within a factor 2
     no_lead = smallest_of(margin_table(replace(a, lead=0.0), "1dof"), (2e7,))
@@ -127,13 +123,14 @@ def adaptive_section() -> list[str]:
         "than the dead band (one side only, so the law is piecewise affine: the tables give "
         "the regime with the feed-forward applied, the regime without it, at rest in "
         "contact, where the surface's estimated motion stays in the dead band, and the "
-        "first 0.2 s of a contact, before the feed-forward and the lead ramp in), and the "
+        "first 0.2 s of a contact, before the feed-forward and the lead ramp in), the "
         f"lead: the integrators integrate `fd - fe - {a.lead:g} d(fe - fd)/dt`, the rates "
         f"low-passed over {a.tau_lead:g} s (two more states of the law in the maps, the "
         "filtered force rate and the last force sample; the limit's rate is zero, fd "
-        "being held); and the admittance's relaxation: while the force is under the limit "
-        f"of an active integrator, `xD` moves toward `-fd/Kf` at {a.relax:g} 1/s and the "
-        "integrator takes the difference (a regime of its own, tabled below). In the "
+        "being held), and the admittance's relaxation: while an integrator is active, `xD` "
+        f"moves toward `-fd/Kf` at {a.relax:g} 1/s and the integrator takes the difference, "
+        "in the direction of the force error only (another switch of the piecewise-affine "
+        "law: the tables have it acting, and clamped where said). In the "
         "coordinates `w = u - x_s,prev` that is a direct "
         "feedthrough of `x - fe/Ke_hat` into the integrator's output, and on an elastic "
         "surface `x - fe/Ke_hat = (1 - Ke/Ke_hat) (x - xe)`: zero when the estimate is right "
@@ -157,18 +154,20 @@ def adaptive_section() -> list[str]:
         "",
         *_table(one),
         "",
-        "The same without the surface feed-forward (`surface_ff = 0`, the lead on: at rest "
-        "in contact, the surface's estimated motion inside the dead band):",
+        "The same without the surface feed-forward (`surface_ff = 0`, the lead and the "
+        "relaxation on: the surface's estimated motion inside the dead band, as after a "
+        "landing and at rest in contact):",
         "",
         *_table(rest),
         "",
-        "Under the limit with the integrator active (winding back after a landing: no "
-        "surface feed-forward, the admittance's relaxation acting), 1-dof model:",
+        "The same with the relaxation clamped too (`relax = 0`: at rest in contact the "
+        "admittance sits at its static value and the relaxation's step changes sign with "
+        "the noise, so this regime and the one above alternate):",
         "",
-        *_table(under),
+        *_table(still),
         "",
-        "And without either (`surface_ff = 0`, `lead = 0`: the first "
-        f"{a.ff_after:g} s of a contact, before both ramp in; the columns reproduce "
+        "And without any of the three (`surface_ff = 0`, `lead = 0`, `relax = 0`: the first "
+        f"{a.ff_after:g} s of a contact, before they ramp in; the columns reproduce "
         "`kf_max_discrete / KF`, tested):",
         "",
         *_table(bare),
@@ -177,13 +176,13 @@ def adaptive_section() -> list[str]:
         "",
         *_table(rcid),
         "",
-        "The RCID axis model without the surface feed-forward (at rest in contact):",
+        "The RCID axis model without the surface feed-forward (the relaxation acting):",
         "",
         *_table(rcid_rest),
         "",
-        "The RCID axis model under the limit (the relaxation acting):",
+        "And with the relaxation clamped too:",
         "",
-        *_table(rcid_under),
+        *_table(rcid_still),
         "",
         "And with a 2 kHz inner loop:",
         "",
@@ -192,15 +191,16 @@ def adaptive_section() -> list[str]:
         "Read: on the 1-dof model the feed-forward makes the margin nearly uniform, "
         f"{min(soft):.2g}..{max(soft):.2g} at the soft end (1e3, 1e4 N/m) for any estimate "
         f"within a factor 2, the smallest {smallest(one, (2e7,))} within the goal's "
-        f"1e3..1e7 N/m (without the lead {no_lead[0]:.3g}); at rest, without the "
-        f"feed-forward, the smallest is {smallest(rest, (2e7,))}: a twofold underestimate "
-        "of a soft surface, where the estimate is biased the other way (+7 % at 1e3 N/m on "
-        f"the suite; without the lead {smallest(bare, (2e7,))}). On the RCID model the "
+        f"1e3..1e7 N/m (without the lead {no_lead[0]:.3g}, without the relaxation "
+        f"{no_relax[0]:.3g}); without the feed-forward the smallest is "
+        f"{smallest(rest, (2e7,))} with the relaxation and {smallest(still, (2e7,))} "
+        "without: a twofold underestimate of a soft surface, where the estimate is biased "
+        "the other way (+7 % at 1e3 N/m on the suite; without the lead "
+        f"{smallest(bare, (2e7,))}). On the RCID model the "
         "smallest outside the band [1.33e7, 2.15e7] N/m of section 5 is "
-        f"{smallest(rcid, (2e7,))} (without the lead {no_lead_rcid[0]:.3g}), at rest "
-        f"{smallest(rcid_rest, (2e7,))}, under the limit {smallest(rcid_under, (2e7,))} "
-        f"(without the relaxation {no_relax[0]:.3g}; on the 1-dof model "
-        f"{smallest(under, (2e7,))}); "
+        f"{smallest(rcid, (2e7,))} (without the lead {no_lead_rcid[0]:.3g}), without the "
+        f"feed-forward {smallest(rcid_rest, (2e7,))} (the relaxation's cost: "
+        f"{smallest(rcid_still, (2e7,))} with it clamped); "
         "in the band it is 0 for every estimate and every bandwidth: no schedule holds "
         "the cap at 2e7 N/m with the RCID's 1 kHz inner loop, and with a 2 kHz inner loop "
         f"the frozen loop there has a margin of at least {at_2e7:.3g}.",
