@@ -552,6 +552,16 @@ def test_cap_through_contact_loss_and_recontact(lk, lk2, t_loss, gap, seed):
     assert f[_late(t, f, [])].max(initial=0.0) <= 1.05 * FD + 1.0
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "found by the thorough profile: re-contact at 10 mm/s on 4.2e5 N/m after a 1e3 N/m part "
+    "(lk=3, lk2=5.625, t_loss=1, gap=0, seed=0): the impact (92 N) bounces the tool nearly off "
+    "(9 N) and the second rise peaks at 54.16 N 0.21 s after contact, over 1.05 fd + 1 N = "
+    "53.5 N; the same without the lead and the relaxation (the landing, not the ramped terms)"))
+def test_recontact_after_a_bounce_counterexample():
+    test_cap_through_contact_loss_and_recontact.hypothesis.inner_test(
+        lk=3.0, lk2=5.625, t_loss=1.0, gap=0.0, seed=0)  # fmt: skip
+
+
 # -- the simulators run the law: single and batch, 1-dof and RCID -----------------------------
 def test_batch_members_are_the_single_runs_bit_for_bit():
     from forceimpedance.sim.batch import Member, simulate_1dof_batch
