@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import platform
+import subprocess
 import sys
 from importlib import metadata
+from pathlib import Path
 
 from forceimpedance import __version__
+from forceimpedance.controllers.gains import StiffnessAdaptation
 from forceimpedance.kernels.jit import HAVE_NUMBA
 from forceimpedance.studies.scenario import Scenario, load
 
@@ -17,6 +21,34 @@ def _version(package: str) -> str | None:
         return metadata.version(package)
     except metadata.PackageNotFoundError:
         return None
+
+
+def _git(*args: str) -> str | None:
+    """``git args`` in the package's source tree, stripped; None where that is not a git
+    checkout (an installed wheel) or git is missing."""
+    try:
+        done = subprocess.run(["git", *args], cwd=Path(__file__).resolve().parent,
+                              capture_output=True, text=True, timeout=10, check=False)  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return done.stdout.strip() if done.returncode == 0 else None
+
+
+def source_revision() -> dict:
+    """The source the library runs from (the version number alone does not tell two
+    checkouts apart).
+
+    Returns
+    -------
+    dict
+        ``commit`` (the checkout's sha) and ``modified`` (whether tracked files differ
+        from it); both None outside a git checkout (an installed wheel) or without git.
+    """
+    commit = _git("rev-parse", "HEAD")
+    if commit is None:
+        return {"commit": None, "modified": None}
+    status = _git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": commit, "modified": None if status is None else bool(status)}
 
 
 def provenance(scenarios: list[Scenario], argv: list[str] | None = None,
@@ -37,12 +69,16 @@ def provenance(scenarios: list[Scenario], argv: list[str] | None = None,
     Returns
     -------
     dict
-        ``forceimpedance`` (version), ``python``, ``numpy``, ``numba`` (None: interpreted
-        kernels), ``platform``, ``command``, ``created_utc``, ``scenarios`` (per name: its
-        source and resolved data) and the keys of ``extra``, JSON-ready.
+        ``forceimpedance`` (version), ``source`` (:func:`source_revision`), ``python``,
+        ``numpy``, ``numba`` (None: interpreted kernels), ``platform``, ``command``,
+        ``created_utc``, ``scenarios`` (per name: its source and resolved data),
+        ``defaults`` (the values a scenario does not record because it did not set them:
+        ``adaptation``, the adaptive controller's StiffnessAdaptation) and the keys of
+        ``extra``, JSON-ready.
     """
     out = {
         "forceimpedance": __version__,
+        "source": source_revision(),
         "python": platform.python_version(),
         "numpy": _version("numpy"),
         "numba": _version("numba") if HAVE_NUMBA else None,
@@ -50,6 +86,7 @@ def provenance(scenarios: list[Scenario], argv: list[str] | None = None,
         "command": list(sys.argv if argv is None else argv),
         "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "scenarios": {sc.name: {"source": sc.source, "data": sc.data} for sc in scenarios},
+        "defaults": {"adaptation": dataclasses.asdict(StiffnessAdaptation())},
     }
     out.update(extra or {})
     return out
