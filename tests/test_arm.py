@@ -55,6 +55,25 @@ def test_surface_stiffness_is_tuned_to_2e6():
         assert k == pytest.approx(KE, rel=2e-3)  # measured spread 1e-4 over 10-40 N, 0-150 mm
 
 
+def test_surface_damping_range_is_where_mujocos_contact_holds():
+    """The range's top, 1000 1/s, against the press with the check bypassed: MuJoCo's
+    explicit contact damping is unstable at B plant_dt > 2 (4000 1/s at 0.5 ms); at 3800
+    1/s the press stays on the surface, at 4200 1/s the contact throws the tool off."""
+    arm, flat = ArmParams(), Surface(stiffness=2e6)
+    solimp = (arm.surface_impedance, arm.surface_impedance, 0.001, 0.5, 2.0)
+    for damping, holds in ((3800.0, True), (4200.0, False)):
+        a = am._assemble(arm, flat, (-1e3, -damping), solimp, 5e-4)
+        if holds:
+            assert am.press(a, 20.0)[1] == pytest.approx(20.0, rel=0.01)
+        else:
+            with pytest.raises(ParameterError, match="found no contact"):
+                am.press(a, 20.0)
+    ArmParams(surface_damping=1000.0)  # the top of the range is accepted
+    for bad in (1000.5, -1.0):
+        with pytest.raises(ParameterError, match=rf"arm.surface_damping must be .*got {bad!r}"):
+            ArmParams(surface_damping=bad)
+
+
 @pytest.mark.parametrize("interface", ["torque", "position"])
 def test_flat_force_is_the_impedance_prediction(interface):
     """Below the limit (fd 100 N) the held force is Kd Ke / (Kd + Ke) times the reference
@@ -185,7 +204,8 @@ def test_arm_options_are_checked():
      "arm.servo_bandwidth must keep the joint servo stable at its 1 ms period"),
     (["arm.torque_limit_scale=1e-6"], "arm.torque_limit_scale must let the joints hold the "
      "arm against gravity at the start pose"),
-    (["arm.surface_damping=1e6"], "or arm.surface_damping so high that the contact creeps"),
+    (["arm.surface_damping=1e6"], "arm.surface_damping must be in [0, 1000] 1/s (MuJoCo's "
+     "contact damping, integrated explicitly: unstable above 2/plant_dt"),
 ])  # fmt: skip
 def test_absurd_arm_inputs_exit_2_with_one_line(assignments, message, tmp_path, capfd):
     """Physically absurd [arm] values through `fic run`: exit 2 (nothing run), one line

@@ -12,6 +12,13 @@ from forceimpedance.errors import ParameterError
 
 INTERFACES = ("torque", "position")
 TOOL_MASS_MIN = 0.01  # kg: weighs 0.1 N, the default F/T noise's standard deviation
+# MuJoCo's contact damping, solref's second entry [1/s]: 0 (the contact rings) to 1000 1/s.
+# MuJoCo integrates the contact's reference acceleration -B v explicitly, so B * plant_dt
+# must stay below 2: at the 0.5 ms step the 20 N calibration press holds at 3800 1/s and
+# throws the tool off the surface at 4200 1/s (measured); 1000 keeps a factor 4 at 0.5 ms
+# and is already 25 times the default 40 (a contact damper of 1.3e6 N s/m, 40 times the
+# controller's Bf, at the scenarios' 2e6 N/m).
+SURFACE_DAMPING_MAX = 1000.0
 
 
 @strict_kwargs
@@ -53,7 +60,8 @@ class ArmParams:
     ident_samples : int
         Readings averaged per pose, >= 1.
     surface_damping : float
-        MuJoCo contact damping of the surface (solref's second entry, [1/s]), >= 0.
+        MuJoCo contact damping of the surface (solref's second entry, [1/s]), in
+        [0, 1000] (MuJoCo's explicit contact damping is unstable at ``B plant_dt`` > 2).
     surface_impedance : float
         solimp d of the surface contact [-], in (0, 1).
     servo_bandwidth : float
@@ -110,6 +118,12 @@ class ArmParams:
         for name in ("tool_com", "ft_noise", "ft_torque_noise", "surface_damping",
                      "servo_integral", "posture_gain"):  # fmt: skip
             v.nonnegative(f"arm.{name}", getattr(self, name))
+        if self.surface_damping > SURFACE_DAMPING_MAX:
+            raise ParameterError(
+                f"arm.surface_damping must be in [0, {SURFACE_DAMPING_MAX:g}] 1/s (MuJoCo's "
+                f"contact damping, integrated explicitly: unstable above 2/plant_dt, 4000 1/s "
+                f"at 0.5 ms), got {self.surface_damping!r}"
+            )
         if not 0.0 < self.surface_impedance < 1.0:
             raise ParameterError(
                 f"arm.surface_impedance must be in (0, 1), got {self.surface_impedance!r}"
