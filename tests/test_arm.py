@@ -55,6 +55,48 @@ def test_surface_stiffness_is_tuned_to_2e6():
         assert k == pytest.approx(KE, rel=2e-3)  # measured spread 1e-4 over 10-40 N, 0-150 mm
 
 
+def _static_stiffness(a, depth: float) -> float:
+    """MuJoCo's own static stiffness of the contact with the tip held ``depth`` [m] into the
+    flat surface at x = 0: ``K I / R`` from its constraint row (``efc_KBIP``, ``efc_R``), the
+    force per depth at rest. Independent of :func:`press` and of its fit."""
+    import mujoco as mj
+
+    data = mj.MjData(a.model)
+    target = a.origin + am.R_BASE_TASK @ np.array([0.0, 0.0, depth])
+    q, res = am.inverse_kinematics(a, data, target, am.R_BASE_TASK, am.Q_GUESS)
+    assert res < 1e-9
+    data.qpos[:] = q
+    mj.mj_forward(a.model, data)
+    assert data.nefc == 1 and data.contact[0].dist == pytest.approx(-depth, rel=1e-6)
+    k, _, imp = data.efc_KBIP[0, :3]
+    return float(k * imp / data.efc_R[0])
+
+
+@pytest.mark.parametrize(("ke", "damping"), [
+    (1e4, 40.0), (1e5, 40.0), (1e6, 40.0), (1e7, 40.0),
+    (1e4, 1000.0),  # the damping range's top: creep 25 times slower than the default's
+    (1e5, 0.0),  # no damping: the contact rings through the whole press
+])  # fmt: skip
+def test_press_reads_soft_and_stiff_surfaces(ke, damping):
+    """A 0.5 s, 20 N press reads the surface's configured stiffness from 1e4 to 1e7 N/m.
+    Force over penetration at its end read 12.8 times a 1e4 N/m surface and 1.76 times a
+    1e5 one: MuJoCo's contact is a spring beside a 5.3e4 N s/m damper (B / R), so under a
+    constant force the depth creeps with the time constant 5.3 s at 1e4 N/m; the press now
+    fits f = k x + c v + m a over the creep. The reference is MuJoCo's own constraint row
+    at a shallow and at the press's depth (the spring is linear since the tip's solimp is
+    depth-independent: it rose by 10 % over the 2 mm of a 20 N press on 1e4 N/m), so the
+    check does not rest on the press the calibration also uses. 1e-3: measured within
+    1.4e-4 over 1e4..1e7 N/m, 5..80 N, x = 0 and 150 mm, damping 0..1000 1/s (the fit
+    leaves out J-dot qdot and the tool's tilt)."""
+    a = am.build_arm(ArmParams(surface_damping=damping), Surface(stiffness=ke), 5e-4)
+    depth = 20.0 / ke
+    for d in (2e-6, depth):  # the calibration's depth (20 N on 1.3e7 N/m) and the press's
+        assert _static_stiffness(a, d) == pytest.approx(ke, rel=1e-3)
+    k, f = am.press(a, 20.0)
+    assert k == pytest.approx(ke, rel=1e-3)
+    assert 0.6 * 20.0 < f < 1.2 * 20.0  # in contact, carrying the push (ringing at 0 1/s)
+
+
 def test_surface_damping_range_is_where_mujocos_contact_holds():
     """The range's top, 1000 1/s, against the press with the check bypassed: MuJoCo's
     explicit contact damping is unstable at B plant_dt > 2 (4000 1/s at 0.5 ms); at 3800

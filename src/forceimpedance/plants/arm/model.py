@@ -282,8 +282,16 @@ def _spec(arm: ArmParams, geometry, solref, solimp, timestep: float):
     length, r = arm.tool_length, arm.tip_radius
     tool.add_geom(name="rod", type=mj.mjtGeom.mjGEOM_CYLINDER, size=[0.01, length / 2, 0],
                   pos=[0, 0, length / 2], mass=0, contype=0, conaffinity=0)  # fmt: skip
+    # the tip's solimp: d0 = d1 = 0.99. It inherited the Jaco's default class (0.99, 0.999,
+    # width 1 mm), and MuJoCo averages the two geoms' solimp, so the contact's impedance
+    # rose from 0.945 to 0.9495 over the first millimetre of depth, and the static stiffness
+    # (K I / R, R proportional to (1 - I) / I) with it: +10 % at the 1.8 mm of a 20 N press on
+    # 1e4 N/m, against the calibration's 1.5 um. With d0 = d1 the contact's impedance is
+    # (d + 0.99) / 2 at every depth (0.945, the shallow value, hence the same dynamics at
+    # the scenarios' 2e6 N/m, where 100 N is 50 um deep) and the spring is linear.
     tool.add_geom(name="tip", type=mj.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
-                  pos=[0, 0, length - r], mass=0, contype=1, conaffinity=0, condim=1)  # fmt: skip
+                  pos=[0, 0, length - r], mass=0, contype=1, conaffinity=0, condim=1,
+                  solimp=[0.99, 0.99, 0.001, 0.5, 2.0])  # fmt: skip
     tool.add_site(name="tcp", pos=[0.0, 0.0, length])
     s.add_sensor(name="ft_force", type=mj.mjtSensor.mjSENS_FORCE,
                  objtype=mj.mjtObj.mjOBJ_SITE, objname="ft_sensor")  # fmt: skip
@@ -505,11 +513,21 @@ def inverse_kinematics(am: ArmModel, data, position, rotation, q0, iters: int = 
 
 def press(am: ArmModel, force: float, duration: float = 0.5, dx: float = 0.0):
     """Press the tool on the surface with a constant normal force and measure the static
-    contact stiffness (constraint force over penetration).
+    contact stiffness.
 
     The arm is put on the surface at task x = ``dx``; the torques cancel gravity and
     Coriolis, push ``force`` [N] along the inward normal at the tcp and damp the tcp's
-    motion; over the last 0.1 s the mean contact force and penetration are read.
+    motion. MuJoCo's soft contact is a spring in parallel with a damper and an inertia,
+    ``f = k x + c v + m a`` (``k = K I / R``, ``c = B / R``, ``m = 1 / R``; about 5.3e4
+    N s/m and 1242 kg with the default damping, whatever the stiffness), so under a
+    constant force the penetration creeps with the time constant ``c / k``: 5.3 ms at 1e7
+    N/m, 0.53 s at 1e5 and 5.3 s at 1e4. Force over penetration at the end of a 0.5 s
+    press read 1.75 times a 1e5 N/m surface and 12 times a 1e4 one; a settled reading
+    within 10 % needs 2.4 time constants, 13 s of pressing at 1e4 N/m. The stiffness is
+    instead the least-squares fit of the contact force on the tip's penetration, its rate
+    and its acceleration along the normal over every sample in contact, which reads the
+    spring during the creep: within 1e-4 of MuJoCo's own ``K I / R`` from 1e4 to 1e7 N/m
+    in 0.5 s.
 
     Parameters
     ----------
@@ -525,20 +543,27 @@ def press(am: ArmModel, force: float, duration: float = 0.5, dx: float = 0.0):
     Returns
     -------
     stiffness : float
-        Mean contact force over mean penetration [N/m].
+        The contact's static stiffness, the fitted ``k`` [N/m].
     force : float
-        Mean contact force [N].
+        Mean contact force over the last 0.1 s [N].
+
+    Raises
+    ------
+    ParameterError
+        If the press found no contact, or MuJoCo warned during it.
     """
     mj = _mujoco()
     m = am.model
     data = mj.MjData(m)
     target = am.origin + R_BASE_TASK @ np.array([dx, 0.0, 0.0])
+    normal = R_BASE_TASK[:, 2]  # inward, base frame
     q, _ = inverse_kinematics(am, data, target, R_BASE_TASK, Q_GUESS)
     data.qpos[:] = q
     data.qvel[:] = 0.0
     mass = np.zeros((m.nv, m.nv))
     n = int(round(duration / m.opt.timestep))
-    fs, pens = [], []
+    last = n - int(round(0.1 / m.opt.timestep))
+    rows = []  # contact force, penetration, its rate, its acceleration, along the normal
     push = np.r_[R_BASE_TASK @ np.array([0.0, 0.0, force]), np.zeros(3)]
     for k in range(n):
         mj.mj_step1(m, data)
@@ -546,16 +571,26 @@ def press(am: ArmModel, force: float, duration: float = 0.5, dx: float = 0.0):
         mj.mj_fullM(m, data, mass)
         lam = np.linalg.inv(jac @ np.linalg.solve(mass, jac.T))
         data.ctrl[:] = jac.T @ (lam @ (-50.0 * (jac @ data.qvel)) + push) + data.qfrc_bias
+        jn = normal @ jac[:3]
+        rate = float(jn @ data.qvel)  # of the state the force acts on
         mj.mj_step2(m, data)
-        if k >= n - int(round(0.1 / m.opt.timestep)):
-            fs.append(float(data.efc_force.sum()) if data.nefc else 0.0)
-            pens.append(float(-(data.site_xpos[am.tcp] - target) @ R_BASE_TASK[:, 2] * -1.0))
+        pen = float((data.site_xpos[am.tcp] - target) @ normal)  # site_xpos: that state
+        if data.nefc and pen > 0.0:
+            # the step's acceleration (qacc of that state; J-dot qdot ~ v^2 / 0.5 m is
+            # below 1e-8 m/s^2 at these mm/s)
+            acc = float(jn @ data.qacc)
+            rows.append((float(data.efc_force.sum()), pen, rate, acc, k >= last))
     check_warnings(data, f"the surface calibration (a {force:g} N press)", ParameterError)
-    pen = float(np.mean(pens))
-    if pen <= 0.0:
+    tail = [r for r in rows if r[4]]
+    if len(rows) < 4 or len(tail) < len(range(last, n)):
         raise ParameterError(
-            f"the surface calibration found no contact: the {force:g} N press did not reach "
-            f"the surface in {duration:g} s (arm.origin off the patch, or arm.surface_damping "
-            f"so high that the contact creeps: got {-am.solref[1]!r} 1/s, default 40)"
+            f"the surface calibration found no contact: the {force:g} N press did not stay "
+            f"on the surface for {duration:g} s (arm.origin off the patch, or "
+            f"arm.surface_damping too high: got {-am.solref[1]!r} 1/s, default 40)"
         )
-    return float(np.mean(fs)) / pen, float(np.mean(fs))
+    rec = np.array([r[:4] for r in rows])
+    cols = rec[:, 1:]
+    scale = np.abs(cols).max(axis=0)
+    scale[scale == 0.0] = 1.0  # a column that never moved (no excitation) fits as zero
+    coef = np.linalg.lstsq(cols / scale, rec[:, 0], rcond=None)[0] / scale
+    return float(coef[0]), float(np.mean([r[0] for r in tail]))

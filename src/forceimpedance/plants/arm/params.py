@@ -63,7 +63,8 @@ class ArmParams:
         MuJoCo contact damping of the surface (solref's second entry, [1/s]), in
         [0, 1000] (MuJoCo's explicit contact damping is unstable at ``B plant_dt`` > 2).
     surface_impedance : float
-        solimp d of the surface contact [-], in (0, 1).
+        solimp d of the surface [-], in (0, 1). MuJoCo averages it with the tip's 0.99:
+        the contact's impedance is ``(d + 0.99) / 2`` (0.945 by default) at every depth.
     servo_bandwidth : float
         Position interface: natural frequency of the joint servo [rad/s], > 0.
     servo_damping : float
