@@ -522,12 +522,12 @@ def press(am: ArmModel, force: float, duration: float = 0.5, dx: float = 0.0):
     N s/m and 1242 kg with the default damping, whatever the stiffness), so under a
     constant force the penetration creeps with the time constant ``c / k``: 5.3 ms at 1e7
     N/m, 0.53 s at 1e5 and 5.3 s at 1e4. Force over penetration at the end of a 0.5 s
-    press read 1.75 times a 1e5 N/m surface and 12 times a 1e4 one; a settled reading
+    press read 1.76 times a 1e5 N/m surface and 12.8 times a 1e4 one; a settled reading
     within 10 % needs 2.4 time constants, 13 s of pressing at 1e4 N/m. The stiffness is
     instead the least-squares fit of the contact force on the tip's penetration, its rate
     and its acceleration along the normal over every sample in contact, which reads the
-    spring during the creep: within 1e-4 of MuJoCo's own ``K I / R`` from 1e4 to 1e7 N/m
-    in 0.5 s.
+    spring during the creep: within 1.4e-4 of the configured stiffness from 1e4 to 1e7
+    N/m in 0.5 s.
 
     Parameters
     ----------
