@@ -114,6 +114,9 @@ def test_surface_damping_range_is_where_mujocos_contact_holds():
     for bad in (1000.5, -1.0):
         with pytest.raises(ParameterError, match=rf"arm.surface_damping must be .*got {bad!r}"):
             ArmParams(surface_damping=bad)
+    # the same margin at a coarser plant step: 1000 1/s at 1 ms is B dt = 1, refused
+    with pytest.raises(ParameterError, match=r"surface_damping x the plant step must be <= 0.5"):
+        am.build_arm(ArmParams(surface_damping=1000.0), flat, 1e-3)
 
 
 @pytest.mark.parametrize("interface", ["torque", "position"])

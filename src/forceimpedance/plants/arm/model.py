@@ -407,6 +407,16 @@ def build_arm(arm: ArmParams, geometry, timestep: float) -> ArmModel:
     ArmModel
     """
     check_geometry(geometry)
+    # MuJoCo integrates the contact's damping explicitly: unstable at B dt > 2 (measured at
+    # 0.5 ms: holds at 3800 1/s, throws the tool off at 4200 1/s); ArmParams' range (1000 1/s)
+    # is a factor 4 below that at 0.5 ms, and so is this bound at any step
+    if arm.surface_damping * timestep > 0.5:
+        raise ParameterError(
+            f"arm.surface_damping x the plant step must be <= 0.5 (MuJoCo's explicit contact "
+            f"damping is unstable at 2), got {arm.surface_damping:g} 1/s x {timestep:g} s = "
+            f"{arm.surface_damping * timestep:g}: lower arm.surface_damping or "
+            f"rates.plant_dt"
+        )
     d = arm.surface_impedance
     solimp = (d, d, 0.001, 0.5, 2.0)
     k0 = 1e4
