@@ -13,7 +13,7 @@ from forceimpedance.sim.arm import ArmRun
 from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.studies.acceptance import ACCEPTANCE
-from forceimpedance.studies.metrics import scenario_metrics, status_metrics
+from forceimpedance.studies.metrics import check_metrics, scenario_metrics, status_metrics
 from forceimpedance.studies.provenance import provenance
 from forceimpedance.studies.scenario import Scenario, load, simulate
 from forceimpedance.studies.stability_check import check_rcid
@@ -95,6 +95,7 @@ def run_case(
     if overrides:
         sc = sc.with_overrides(list(overrides))
     run = sc.build()
+    check_metrics(run, sc.data.get("metrics", {}))  # before the run, not after it
     if isinstance(run, RCIDRun):  # the arm has no sampled-loop model of its own yet
         check_rcid(run, strict)
     compile_time = warm_up(sc)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -137,27 +138,16 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
     s = run.surface
     kd = float(run.contact.K[2])
     ke = s.stiffness
-    half = 0.5 * s.hump_width
     depth = max(run.task.z.values)
     on_depth = np.abs(r.xd_z - depth) < 1e-9
-    before = (
-        on_depth
-        & (r.tip_x > s.hump_center - half - 0.030)
-        & (r.tip_x < s.hump_center - half - 0.005)
-    )
-    after = (
-        on_depth
-        & (r.tip_x > s.hump_center + half + 0.005)
-        & (r.tip_x < s.hump_center + half + 0.030)
-    )
-    hump = on_depth & (np.abs(r.tip_x - s.hump_center) < half)
+    before, hump, after = (on_depth & (r.tip_x > lo) & (r.tip_x < hi)
+                           for _, lo, hi in _case1_windows(run))  # fmt: skip
     pen_ref = depth - s.z0
     prediction = kd * ke / (kd + ke) * pen_ref
     if not (before.any() and after.any() and hump.any()):
-        raise ParameterError(
-            "case1 metrics need the tool to slide over the flat parts and the hump at the "
-            "contact depth; this run does not"
-        )
+        missed = [w for w, m in zip(_case1_windows(run), (before, hump, after), strict=True)
+                  if not m.any()]  # fmt: skip
+        raise ParameterError(_case1_need(run, missed, f"this run (0 to {r.t[-1]:g} s)"))
     f_before = float(r.fe_z[before].mean())
     f_after = float(r.fe_z[after].mean())
     out = {
@@ -175,6 +165,97 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
     }
     _optional("free_space_error_after_mm", lambda: free_space_error_after(r), out, 1e3)
     return out
+
+
+def _case1_windows(run) -> list[tuple[str, float, float]]:
+    """Where case 1's metrics read the force: (name, x_min, x_max) of the tool tip [m]
+    along the surface, with the reference at the contact depth."""
+    s = run.surface
+    half = 0.5 * s.hump_width
+    c = s.hump_center
+    return [("the flat before the hump", c - half - 0.030, c - half - 0.005),
+            ("the hump", c - half, c + half),
+            ("the flat after it", c + half + 0.005, c + half + 0.030)]  # fmt: skip
+
+
+def _case1_first(run) -> list[float]:
+    """For each window of :func:`_case1_windows`, the first time [s] the task's reference
+    is at the contact depth inside it (inf: never), sampled at the controller period. The
+    tool tip follows the reference within a millimetre (the windows keep 5 mm from the
+    hump), so a run that long has samples in the window."""
+    task = run.task
+    end = max(task.x.times[-1], task.z.times[-1])
+    t = np.arange(0.0, end + run.rates.controller_dt, run.rates.controller_dt)
+    x, z = task.x.sample(t)[0], task.z.sample(t)[0]
+    on_depth = np.abs(z - max(task.z.values)) < 1e-9
+    first = []
+    for _, lo, hi in _case1_windows(run):
+        inside = np.flatnonzero(on_depth & (x > lo) & (x < hi))
+        first.append(float(t[inside[0]]) if inside.size else math.inf)
+    return first
+
+
+def _case1_time_needed(run) -> float:
+    """The time [s] by which the reference has been in every window (inf: never)."""
+    return max(_case1_first(run))
+
+
+def _case1_need(run, missed, what: str) -> str:
+    """The message of a run case 1's metrics cannot measure: what they need, what
+    ``what`` missed, and the two ways out."""
+    depth = max(run.task.z.values)
+    where = ", ".join(f"{n} (x {lo * 1e3:g}..{hi * 1e3:g} mm)" for n, lo, hi in
+                      _case1_windows(run))  # fmt: skip
+    need = _case1_time_needed(run)
+    when = (f"the task's reference is in all of them by t = {need:.4g} s (set duration > "
+            f"{need:.4g})" if math.isfinite(need)
+            else "the task's reference never is in all of them")  # fmt: skip
+    return (
+        f"metrics.kind = \"case1\" needs the tool at the contact depth (z reference "
+        f"{depth * 1e3:g} mm) sliding over {where}; {what} misses "
+        f"{', '.join(n for n, _, _ in missed)}: {when}; or --set metrics.kind=generic for "
+        "the metrics any run has (impact peak, largest force, largest tracking error)"
+    )
+
+
+def check_metrics(run, metrics_spec: dict) -> None:
+    """Before a run: can its scenario's ``[metrics]`` be measured on a run this long?
+
+    Case 1 needs the reference at the contact depth over both flats and the hump
+    (:func:`case1_metrics`), case 2 the force-controlled phase inside the run
+    (:func:`case2_metrics`); other kinds need nothing.
+
+    Parameters
+    ----------
+    run : RCIDRun or ArmRun
+        The run's description (task, surface, rates, duration [s]).
+    metrics_spec : dict
+        The scenario's ``[metrics]`` section.
+
+    Raises
+    ------
+    ParameterError
+        If the run is too short for them (the message says what they need, and
+        ``--set metrics.kind=generic``).
+    """
+    kind = metrics_spec.get("kind", "")
+    duration = run.task.duration
+    if kind == "case1":
+        need = _case1_time_needed(run)
+        if need > duration:
+            missed = [w for w, t in zip(_case1_windows(run), _case1_first(run), strict=True)
+                      if t > duration]  # fmt: skip
+            raise ParameterError(_case1_need(run, missed, f"duration = {duration:g} s"))
+    elif kind == "case2" and "force_phase" in metrics_spec:
+        t0, t1 = (float(x) for x in metrics_spec["force_phase"])
+        if t1 > duration:
+            raise ParameterError(
+                f"metrics.kind = \"case2\" measures the force over metrics.force_phase "
+                f"[{t0:g}, {t1:g}] s, which needs duration >= {t1:g} s, got duration = "
+                f"{duration:g} s; set a longer duration, a phase inside the run "
+                "(--set metrics.force_phase=[t0, t1]), or --set metrics.kind=generic for the "
+                "metrics any run has (impact peak, largest force, largest tracking error)"
+            )
 
 
 def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase: Sequence[float]) -> dict:
