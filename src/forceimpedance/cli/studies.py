@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import shlex
 from pathlib import Path
 
 from forceimpedance.cli._common import out_folder, positive_int, progress, say
+from forceimpedance.errors import ParameterError
 
 # The commands import the studies and plots when called (fic --help stays light).
 
@@ -37,15 +39,13 @@ def cmd_compare(args) -> int:
     from forceimpedance.studies import compare
     from forceimpedance.studies.provenance import provenance, suite_provenance
 
+    controllers = None if args.controllers is None else controller_list(args.controllers)
+    cases = compare.load_suite(args.suite)  # a bad suite is refused before any folder
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    controllers = args.controllers.split(",") if args.controllers else None
     rows = compare.run_suite(args.suite, args.quick, controllers, progress(args))
-    cases = compare.load_suite(args.suite)
     compare.write_csv(rows, out / "compare.csv")
-    cmd = "fic compare" + (" --quick" if args.quick else "") + f" --out {args.out}"
-    cmd += f" --doc {args.doc}" if args.doc else ""
-    md = compare.markdown(rows, cases, cmd)
+    md = compare.markdown(rows, cases, compare_command(args, controllers))
     (out / "compare.md").write_text(md + "\n")
     plot_compare(rows, out)
     if args.doc:
@@ -60,6 +60,42 @@ def cmd_compare(args) -> int:
     say(args, f"{len(rows)} runs ({failed} stopped early, see status); wrote {out}/compare.csv, "
               "compare.md, plots and provenance.json")  # fmt: skip
     return 0
+
+
+def controller_list(text: str) -> list[str]:
+    """The ``--controllers`` value: comma-separated keys of
+    :data:`~forceimpedance.controllers.CONTROLLERS`, each once; an empty list, an empty
+    item or an unknown name is bad input (ParameterError)."""
+    from forceimpedance.controllers import CONTROLLERS
+
+    allowed = ", ".join(CONTROLLERS)
+    names = [n.strip() for n in text.split(",")]
+    if not any(names):
+        raise ParameterError(f"--controllers must name at least one of {allowed}, got {text!r}")
+    for n in names:
+        if n not in CONTROLLERS:
+            what = "an empty name" if not n else repr(n)
+            raise ParameterError(f"--controllers must be a comma-separated list of {allowed}; "
+                                 f"got {what} in {text!r}")  # fmt: skip
+    if len(set(names)) != len(names):
+        raise ParameterError(f"--controllers names a controller twice: {text!r}")
+    return names
+
+
+def compare_command(args, controllers: list[str] | None) -> str:
+    """The ``fic compare`` command line that reproduces this run (compare.md's header):
+    every option that changes what runs or where it is written."""
+    words = ["fic", "compare"]
+    if args.suite != "contact":
+        words += ["--suite", str(args.suite)]
+    if args.quick:
+        words.append("--quick")
+    if controllers is not None:
+        words += ["--controllers", ",".join(controllers)]
+    words += ["--out", str(args.out)]
+    if args.doc:
+        words += ["--doc", str(args.doc)]
+    return shlex.join(words)
 
 
 def cmd_bench(args) -> int:
@@ -109,7 +145,10 @@ def add_parsers(sub) -> None:
     cp.add_argument("--out", required=True, type=out_folder, help="output directory")
     cp.add_argument("--suite", default="contact", help="shipped suite name or TOML file")
     cp.add_argument("--quick", action="store_true", help="only the cases marked quick")
-    cp.add_argument("--controllers", help="comma-separated subset of the controllers")
+    cp.add_argument("--controllers", metavar="NAMES",
+                    help="comma-separated subset of the controllers, each once, e.g. "
+                    "force_impedance,impedance (default: all; an unknown name is refused "
+                    "with the list of valid ones)")  # fmt: skip
     cp.add_argument("--doc", help="also write the Markdown table to this path")
     cp.set_defaults(func=cmd_compare)
     b = sub.add_parser(

@@ -432,6 +432,7 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
     ParameterError
         If a metric is not finite.
     """
+    ran = {r["controller"] for r in rows}  # the header lists the controllers that ran
     lines = [
         "# Contact benchmarks",
         "",
@@ -452,7 +453,8 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         "in brackets is the run's contact status when it is not ok "
         "(`forceimpedance.sim.contact_status`: chatter, limit_cycle, diverging, lost).",
         "",
-        "Controllers: " + "; ".join(f"`{k}`: {v[1]}" for k, v in CONTROLLERS.items()) + ".",
+        "Controllers: " + "; ".join(f"`{k}`: {v[1]}" for k, v in CONTROLLERS.items()
+                                    if k in ran) + ".",  # fmt: skip
         "",
     ]
     by_case: dict = {}
