@@ -312,7 +312,8 @@ def test_fic_stability_plant_arm_text_says_what_it_analyses(capsys):
 
 
 @pytest.mark.parametrize(("argv", "message"), [
-    (["stability", "--plant", "arm"], "arm.interface must be 'position' for --plant arm, "
+    (["stability", "--plant", "arm", "--scenario", "arm_case1"],  # chosen: no switch
+     "arm.interface must be 'position' for --plant arm, "
      "got 'torque'"),
     ([*ARM_CLI, "--KF", "50"], "--KF applies to --plant 1dof or rcid"),
     ([*ARM_CLI, "--controller-rate", "1000"], "--set rates.controller_dt"),
@@ -330,3 +331,20 @@ def test_fic_stability_plant_arm_bad_input_exits_2(argv, message, capsys):
         code = exc.code
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0], err
+
+
+def test_fic_stability_plant_arm_default_analyses_the_position_interface(capsys):
+    """Without --scenario the default arm_case1 (torque interface, not modelled) is
+    analysed through its position interface, and the output says so (it was refused)."""
+    from forceimpedance.cli import main
+
+    assert main(["stability", "--plant", "arm", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["interface"] == "position" and out["scenario"] == "arm_case1"
+    assert "runs the torque interface, which is not modelled" in out["note"]
+    assert main(["stability", "--plant", "arm", "--set", "arm.interface=position", "--json"]) == 0
+    chosen = json.loads(capsys.readouterr().out)
+    assert chosen["note"] is None  # asked for: no note
+    assert chosen["spectral_radius"] == out["spectral_radius"]  # the same loop
+    assert main(["stability", "--plant", "arm", "--set", "arm.interface=torque"]) == 2
+    assert "arm.interface must be 'position'" in capsys.readouterr().err

@@ -413,7 +413,7 @@ def test_stability_json_is_valid_for_extreme_values(capsys):
     assert main(["stability", "--KF", "1e300", "--json"]) == 3
     text = capsys.readouterr().out
     data = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON {c}"))
-    assert None in data["continuous"]["routh_first_column"]  # an overflow, written as null
+    assert None not in data["continuous"]["routh_first_column"]  # finite: no overflow
     assert main(["stability", "--Md", "1e300", "--KF", "1e300", "--json"]) == 2
 
 
@@ -532,3 +532,145 @@ def test_an_internal_error_is_one_line_exit_70(monkeypatch, capsys):
     ]
     assert main(["-v", "scenarios"]) == 70
     assert "Traceback" in capsys.readouterr().err
+
+
+# -- fic stability: no NaN at extreme KF, bounds in words; stiffness messages agree -------
+def test_stability_routh_column_is_finite_at_kf_1e300(capsys):
+    # eq. 15's cubic 200 s^3 + 1.2e4 s^2 + 2.18e6 s + 2e306 (KF Ke = 1e300 x 2e6): its
+    # Routh column is 200, 1.2e4, 2.18e6 - 200 x 2e306 / 1.2e4, 2e306, all within float
+    # range (the cross-multiplied form overflowed to -inf, nan). rtol 1e-12: a few roundings
+    assert main(["stability", "--KF", "1e300"]) == 3
+    text = capsys.readouterr().out
+    assert "nan" not in text.lower() and "inf " not in text
+    (line,) = [ln for ln in text.splitlines() if "Routh first column" in ln]
+    column = [float(c) for c in line.split(":")[1].split()]
+    expected = [200.0, 1.2e4, 2.18e6 - 200.0 / 1.2e4 * 2e306, 2e306]  # -3.333e304
+    np.testing.assert_allclose(column, expected, rtol=1e-3)  # printed with 4 digits
+    assert main(["stability", "--KF", "1e300", "--json"]) == 3
+    data = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(data["continuous"]["routh_first_column"], expected, rtol=1e-12)
+
+
+@pytest.mark.parametrize("argv", [
+    ["--KF", "1e300", "--Kx", "1e5"],  # eq. 14's quintic: KF x its coefficients overflow
+    ["--KF", "1e300", "--inner-loop", "second_order"],
+    ["--KF", "1e300", "--Ke", "1e12"],  # KF Ke = 1e312
+    ["--KF", "1e308"],
+])  # fmt: skip
+def test_stability_kf_beyond_float_range_is_one_line_with_the_bounds(argv, capsys):
+    # was an internal error (exit 70: LinAlgError) or a table of NaN
+    assert main(["stability", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fic: error: KF = "), err
+    assert "is too large to analyse" in err[0] and "largest stable KF is" in err[0]
+    assert "nan" not in err[0]
+
+
+def test_stability_says_why_there_is_no_bound(capsys):
+    # a contact loop unstable without the force loop: the sampled bound is 0, printed as
+    # "none" (was "0 1/s"); Kx = 1e-6 N/m: no KF up to the search's 1e9 1/s is unstable
+    # (was "inf 1/s")
+    assert main(["stability", "--Md", "1e-3", "--Bd", "1e10", "--Kd", "1e12",
+                 "--Ke", "1e12"]) == 3  # fmt: skip
+    text = capsys.readouterr().out
+    assert "KF bound (largest stable KF): none: no KF > 0 is stable" in text
+    main(["stability", "--Kx", "1e-6"])
+    text = capsys.readouterr().out
+    assert "none found: every KF up to 1e9 1/s is stable" in text and "inf" not in text
+
+
+def test_stability_eq16_line_uses_the_free_space_dynamics(capsys):
+    # Kx = Kf = 1e5 (equal dynamics, Kd = 1e4 unused): eq. 16 is Bd (Kx + Ke) / (Md Ke)
+    # = 1.2e4 x 2.1e6 / (200 x 2e6) = 63 1/s (was 60.3: the unused Kd)
+    assert main(["stability", "--Kd", "1e4", "--Kx", "1e5", "--Kf", "1e5", "--json"]) == 0
+    cont = json.loads(capsys.readouterr().out)["continuous"]
+    assert cont["kf_bound_eq16"] == pytest.approx(63.0, rel=1e-12)
+    assert cont["kf_max"] == pytest.approx(63.0, rel=1e-9)  # the same bound, kf_max's way
+
+
+STIFF = "the force loop needs Kx > 0 and Kf > 0: its limit acts through Kx, it integrates fe / Kf)"
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["stability", "--Kd", "0"], f"Kd must be > 0 (Kx and Kf default to it; {STIFF}, got 0.0"),
+    (["stability", "--Kd", "-3"], f"Kd must be > 0 (Kx and Kf default to it; {STIFF}, got -3.0"),
+    (["stability", "--Kd", "0", "--Kx", "1e5"], f"Kd must be > 0 (Kf defaults to it; {STIFF}"),
+    (["stability", "--Kx", "0"], f"Kx must be > 0 ({STIFF}, got 0.0"),
+    (["stability", "--Kf", "-1"], f"Kf must be > 0 ({STIFF}, got -1.0"),
+    (["design", "--Kd", "0"], f"Kd must be > 0 (Kx and Kf default to it; {STIFF}, got 0.0"),
+    (["demo", "--Kd", "-3", "--out", "OUT"], f"Kd must be > 0 (Kx and Kf default to it; {STIFF}"),
+    # a Kd that neither Kx nor Kf takes keeps the desired impedance's own rule (>= 0)
+    (["stability", "--Kd", "-3", "--Kx", "1e5", "--Kf", "1e5"],
+     "Kd must be >= 0 (0: no stiffness), got -3.0"),
+])  # fmt: skip
+def test_stiffness_messages_agree_with_what_is_allowed(argv, message, tmp_path, capsys):
+    argv = [str(tmp_path / "out") if a == "OUT" else a for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"fic: error: {message}"), err
+
+
+def test_stability_kd_zero_is_allowed_when_kx_and_kf_are_given(capsys):
+    # then Kd is only the desired impedance, where 0 (no stiffness) is allowed
+    assert main(["stability", "--Kd", "0", "--Kx", "1e5", "--Kf", "1e5"]) == 0
+    assert "verdict: stable" in capsys.readouterr().out
+
+
+# -- fic run: a run too short for its scenario's metrics is refused before it runs --------
+@pytest.mark.parametrize(("argv", "message"), [
+    (["run", "case1", "--set", "duration=3"],
+     'metrics.kind = "case1" needs the tool at the contact depth (z reference 0.3 mm) '
+     "sliding over the flat before the hump (x 30..55 mm), the hump (x 60..90 mm), the flat "
+     "after it (x 95..120 mm); duration = 3 s misses the flat before the hump, the hump, the "
+     "flat after it: the task's reference is in all of them by t = 24 s (set duration > 24); "
+     "or --set metrics.kind=generic"),
+    # case1.toml: x at 5 mm/s from 6 s, 5 mm at 6 s, so x = 95 mm (the flat after the hump,
+    # its start excluded) just after 6 + 90 / 5 = 24 s; the 20 s run misses only that flat
+    (["run", "case1", "--set", "duration=20"], "duration = 20 s misses the flat after it:"),
+    (["run", "case2", "--set", "duration=10"],
+     'metrics.kind = "case2" measures the force over metrics.force_phase [5, 13] s, which '
+     "needs duration >= 13 s, got duration = 10 s"),
+])  # fmt: skip
+def test_run_too_short_for_its_metrics_says_what_they_need(argv, message, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fic: error: ") and message in err[0], err
+    assert "--set metrics.kind=generic" in err[0]
+    assert not out.exists()  # refused before the run: nothing simulated or written
+
+
+# -- fic compare: the header is the command that ran; a bad controller list is refused ----
+@pytest.mark.parametrize(("value", "message"), [
+    ("", "--controllers must name at least one of force_impedance, "),
+    (" , ", "--controllers must name at least one of "),
+    ("force_impedance,,impedance", "got an empty name in 'force_impedance,,impedance'"),
+    ("pid", "got 'pid' in 'pid'"),
+    ("impedance,impedance", "--controllers names a controller twice: 'impedance,impedance'"),
+])  # fmt: skip
+def test_compare_refuses_an_empty_or_unknown_controller_list(value, message, tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert main(["compare", "--quick", "--controllers", value, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fic: error: ") and message in err[0], err
+    assert not out.exists()  # refused before anything ran
+
+
+def test_compare_header_is_the_command_that_ran(tmp_path, capsys):
+    suite = tmp_path / "suite.toml"
+    suite.write_text(
+        'name = "tiny"\n[defaults]\nstiffness = 2e6\nsurface_position = 0.0\nstart = -0.002\n'
+        "approach_speed = 0.01\ndepth = 0.0005\nfd = 50.0\nnoise = 0.1\nretract_at = 1.0\n"
+        'duration = 1.4\nsteady = [0.8, 0.95]\n[[case]]\nname = "soft"\nstiffness = 2e5\n'
+    )
+    out = tmp_path / "cmp"
+    assert main(["compare", "--suite", str(suite), "--controllers", "impedance, force_impedance",
+                 "--out", str(out)]) == 0  # fmt: skip
+    md = (out / "compare.md").read_text()
+    assert (f"Generated by `fic compare --suite {suite} --controllers "
+            f"impedance,force_impedance --out {out}`") in md  # fmt: skip
+    (controllers,) = [ln for ln in md.splitlines() if ln.startswith("Controllers: ")]
+    assert controllers.startswith("Controllers: `force_impedance`: ")
+    assert "`impedance`: " in controllers
+    for other in ("force_impedance_adaptive", "hybrid", "parallel", "force_tracking"):
+        assert f"`{other}`" not in controllers  # did not run: not listed

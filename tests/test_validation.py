@@ -84,7 +84,9 @@ def run_cli(*args):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["stability", "--Kd", "-3"], "Kd must be >= 0 (0: no stiffness), got -3.0"),
+        (["stability", "--Kd", "-3"], "Kd must be > 0 (Kx and Kf default to it; the force "
+         "loop needs Kx > 0 and Kf > 0: its limit acts through Kx, it integrates fe / Kf), "
+         "got -3.0"),
         (["stability", "--Ke", "0"], "Ke must be > 0, got 0.0"),
         (["stability", "--KF", "nan"], "KF must be finite, got nan"),
         (["stability", "--Mf", "-1"], "Mf must be > 0, got -1.0"),

@@ -36,7 +36,10 @@ def routh_table(coeffs: Sequence[float] | np.ndarray) -> np.ndarray:
     """Routh array of a polynomial (coefficients highest power first).
 
     A zero pivot is replaced by a small epsilon (relative to the coefficients), the usual
-    device; rows beyond the degree are not produced.
+    device; rows beyond the degree are not produced. Each entry is formed as
+    ``a - (b / pivot) c``, dividing first, so that an entry within float range is computed
+    even when the product of the cross-multiplied form would overflow (eq. 15's cubic at
+    KF = 1e300 1/s: entries of 1e304, products of 1e310).
 
     Parameters
     ----------
@@ -73,10 +76,9 @@ def routh_table(coeffs: Sequence[float] | np.ndarray) -> np.ndarray:
         pivot = table[i - 1, 0]
         if pivot == 0.0:
             pivot = table[i - 1, 0] = eps
+        ratio = table[i - 2, 0] / pivot
         for j in range(width - 1):
-            table[i, j] = (
-                pivot * table[i - 2, j + 1] - table[i - 2, 0] * table[i - 1, j + 1]
-            ) / pivot
+            table[i, j] = table[i - 2, j + 1] - ratio * table[i - 1, j + 1]
     return table
 
 

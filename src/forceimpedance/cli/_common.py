@@ -7,6 +7,7 @@ import math
 import sys
 from pathlib import Path
 
+from forceimpedance import _validate as v
 from forceimpedance.controllers.gains import (
     PAPER_BD,
     PAPER_KD,
@@ -96,10 +97,31 @@ def inner_loop(args):
 
 
 def dynamics(args) -> tuple[Impedance, Impedance]:
+    """The free-space and contact dynamics of the gain options (``--Mx`` ... ``--Kf``,
+    each defaulting to its ``--*d``), for the force-impedance loop.
+
+    The force loop acts through both stiffnesses (its limit through Kx, its integrator on
+    ``fe / Kf``), so Kx and Kf must be > 0; the message names the option the value came
+    from (``--Kd`` when Kx or Kf defaults to it), for zero and negative values alike. A
+    ``--Kd`` that neither takes keeps the desired impedance's own check (>= 0).
+    """
+
     def pick(name, fallback):
         val = getattr(args, name)
         return fallback if val is None else val
 
+    for name in ("Kx", "Kf"):
+        given = getattr(args, name) is not None
+        source = name if given else "Kd"
+        value = v.finite(source, pick(name, args.Kd))
+        if value <= 0.0:
+            defaults = [k for k in ("Kx", "Kf") if getattr(args, k) is None]
+            also = (f"{' and '.join(defaults)} default{'s' if len(defaults) == 1 else ''} to "
+                    "it; " if source == "Kd" else "")  # fmt: skip
+            raise v.ParameterError(
+                f"{source} must be > 0 ({also}the force loop needs Kx > 0 and Kf > 0: its "
+                f"limit acts through Kx, it integrates fe / Kf), got {value!r}"
+            )
     Impedance(args.Md, args.Bd, args.Kd, "d")  # validate the desired impedance first
     free = Impedance(pick("Mx", args.Md), pick("Bx", args.Bd), pick("Kx", args.Kd), "x")
     contact = Impedance(pick("Mf", args.Md), pick("Bf", args.Bd), pick("Kf", args.Kd), "f")

@@ -61,35 +61,80 @@ def loop_model(args, dt_options: bool = False):
     return LoopModel.for_plant(plant, tc, ti, inner, args.delay)
 
 
-def _continuous(free, contact, KF, Ke, inner, args) -> dict:
+def _continuous(free, contact, KF, Ke, inner, bound) -> dict:
+    """The continuous-time loop at ``KF``: poles, characteristic polynomial, Routh column
+    (``bound``: its KF bound, computed by the caller; KF-independent)."""
     from forceimpedance.analysis import (
         characteristic_split,
         closed_loop_equal,
         closed_loop_poles,
         kf_bound_eq16,
         kf_bound_ke_independent,
-        kf_max,
         routh_table,
     )
 
     equal = free.same_as(contact)
-    bound = kf_max(free, contact, Ke, 0, inner)
     poles = closed_loop_poles(free, contact, KF, Ke, 0, inner)
-    p0, p1 = characteristic_split(free, contact, Ke, 0, inner)
-    char = np.polyadd(p0, KF * p1)
     if equal and inner.kind == "ideal":
         char = closed_loop_equal(free, KF, Ke).QX  # eq. 15's cubic
+    else:
+        p0, p1 = characteristic_split(free, contact, Ke, 0, inner)
+        char = np.polyadd(p0, KF * p1)
     table = routh_table(char)
+    column = [float(c) for c in table[:, 0]]
+    if not (np.all(np.isfinite(char)) and np.all(np.isfinite(column))
+            and np.all(np.isfinite(poles))):  # fmt: skip
+        raise FloatingPointError("non-finite characteristic polynomial, Routh column or pole")
+    M, B, K = float(free.M[0]), float(free.B[0]), float(free.K[0])
     return {
         "kf_max": bound,
         "stable": bool(np.all(poles.real < 0.0)),
         "inner_loop": inner.kind,
-        "kf_bound_eq16": kf_bound_eq16(args.Md, args.Bd, args.Kd, Ke) if equal else None,
-        "kf_bound_ke_independent": kf_bound_ke_independent(args.Md, args.Bd) if equal else None,
+        "kf_bound_eq16": kf_bound_eq16(M, B, K, Ke) if equal else None,
+        "kf_bound_ke_independent": kf_bound_ke_independent(M, B) if equal else None,
         "poles": [{"re": float(p.real), "im": float(p.imag)} for p in poles],
         "characteristic_polynomial": [float(c) for c in char],
-        "routh_first_column": [float(c) for c in table[:, 0]],
+        "routh_first_column": column,
     }
+
+
+def _continuous_at(free, contact, KF, Ke, inner, sampled_bound) -> dict:
+    """:func:`_continuous`, or a ParameterError when ``KF`` is so large that the closed
+    loop's polynomial, its Routh column or its roots leave float range (no NaN printed)."""
+    from forceimpedance.analysis import kf_max
+
+    bound = kf_max(free, contact, Ke, 0, inner)
+    try:
+        with np.errstate(over="raise", invalid="raise"):
+            return _continuous(free, contact, KF, Ke, inner, bound)
+    except (FloatingPointError, np.linalg.LinAlgError):
+        raise v.ParameterError(
+            f"KF = {KF:g} 1/s is too large to analyse: the closed loop's characteristic "
+            f"polynomial, its Routh column or its poles leave float range (1.8e308) at "
+            f"Ke = {Ke:g} N/m; {_largest(sampled_bound)} (sampled loop), {_largest(bound)} "
+            "(continuous time)"
+        ) from None
+
+
+def _bound_text(bound: float, sampled: bool = False) -> str:
+    """A KF bound [1/s] for the table: the number, or why there is none (``sampled``: the
+    bisection of :func:`~forceimpedance.analysis.discrete.largest_stable_gain` stops at
+    1e9 1/s)."""
+    if bound <= 0.0:
+        return "none: no KF > 0 is stable"
+    if not np.isfinite(bound):
+        return ("none found: every KF up to 1e9 1/s is stable" if sampled
+                else "none: every KF > 0 is stable (no finite bound)")  # fmt: skip
+    return f"{bound:.6g} 1/s"
+
+
+def _largest(bound: float) -> str:
+    """A KF bound [1/s] in words (0: none, inf: no finite bound)."""
+    if bound <= 0.0:
+        return "no KF > 0 is stable"
+    if not np.isfinite(bound):
+        return "every KF > 0 is stable (no finite bound)"
+    return f"the largest stable KF is {bound:.4g} 1/s"
 
 
 # what --plant arm takes from the scenario instead of the one-axis options (dest -> key)
@@ -105,6 +150,9 @@ ARM_FROM_SCENARIO = {
     "delay": "no extra delay: its model has the holds and the F/T sample's age",
 }  # fmt: skip
 ARM_ONLY = ("scenario", "set", "force", "capped", "dx")
+#: the scenario of ``fic stability --plant arm`` without ``--scenario``; its torque
+#: interface is not modelled, so its position interface is analysed (with a note)
+DEFAULT_ARM_SCENARIO = "arm_case1"
 
 
 def _arm_stability(args) -> int:
@@ -125,9 +173,18 @@ def _arm_stability(args) -> int:
             f"{opt} applies to --plant 1dof or rcid; --plant arm takes its gains, surface, "
             f"servo and rates from the scenario ({ARM_FROM_SCENARIO[given[0]]})"
         )
-    sc = load(args.scenario or "arm_case1")
+    sc = load(args.scenario or DEFAULT_ARM_SCENARIO)
     if args.set:
         sc = sc.with_overrides(args.set)
+    note = ""
+    chosen = any(a.split("=", 1)[0].strip() == "arm.interface" for a in args.set or ())
+    interface = (sc.data.get("arm") or {}).get("interface", "torque")
+    if args.scenario is None and not chosen and interface != "position":
+        # the default scenario: analyse its position interface (same gains, surface, rates)
+        sc = sc.with_overrides(["arm.interface=position"])
+        note = (f"{DEFAULT_ARM_SCENARIO} runs the {interface} interface, which is not "
+                "modelled; analysed: its position interface (arm.interface = position, the "
+                "same gains, surface, servo and rates)")  # fmt: skip
     run = sc.build()
     if not isinstance(run, ArmRun):
         raise v.ParameterError(
@@ -187,6 +244,7 @@ def _arm_stability(args) -> int:
             "kf_boundaries": [{"KF": b, "mode_hz": f} for b, f in st.kf_boundaries],
             "analysed": analysed,
             "not_analysed": not_analysed,
+            "note": note or None,
             "exit_status": status,
         }
         print(json.dumps(json_safe(out), allow_nan=False))
@@ -194,6 +252,8 @@ def _arm_stability(args) -> int:
     r = run.rates
     print(f"arm, position interface ({sc.name}): {analysed}")
     print(f"  not analysed: {not_analysed}")
+    if note:
+        print(f"  note: {note}")
     print(f"  operating point: {force:g} N at task x = {dx:g} m, {regime} regime; Ke = "
           f"{run.surface.stiffness:g} N/m; servo {run.arm.servo_bandwidth:g} rad/s; "
           f"MuJoCo {r.plant_dt * 1e3:g} ms, servo and F/T {r.inner_dt * 1e3:g} ms, "
@@ -244,8 +304,8 @@ def cmd_stability(args) -> int:
     # the continuous loop: the 1-dof inner-loop model, or (RCID) an ideal inner loop
     inner = loop.inner_loop if loop.model == "gaa" else InnerLoop("ideal")
     equal = free.same_as(contact)
-    cont = _continuous(free, contact, KF, Ke, inner, args)
     verdict = stability_verdict(free, contact, KF, Ke, loop)
+    cont = _continuous_at(free, contact, KF, Ke, inner, verdict.kf_max)
     status = 0 if verdict.stable else EXIT_UNSTABLE
     if args.json:
         d = verdict.as_dict()
@@ -273,7 +333,7 @@ def cmd_stability(args) -> int:
         return status
     word = "stable" if verdict.stable else "UNSTABLE"
     print(f"sampled loop: {loop.describe()}; Ke = {Ke:g} N/m")
-    print(f"  KF bound (largest stable KF): {verdict.kf_max:.6g} 1/s")
+    print(f"  KF bound (largest stable KF): {_bound_text(verdict.kf_max, sampled=True)}")
     print(
         f"  KF = {KF:g} 1/s: {word} (spectral radius {verdict.spectral_radius:.5g}; least "
         f"damped pole {verdict.pole_rad_s:.4g} rad/s, damping ratio {verdict.pole_damping:.3f})"
@@ -283,7 +343,7 @@ def cmd_stability(args) -> int:
         + ("" if inner.kind == "ideal" else f" at {inner.bandwidth:g} rad/s")
         + f"; dynamics {'equal (Fig. 5, eq. 15)' if equal else 'general (eq. 14)'}"
     )
-    print(f"  KF bound (largest stable KF): {cont['kf_max']:.6g} 1/s")
+    print(f"  KF bound (largest stable KF): {_bound_text(cont['kf_max'])}")
     if equal:
         print(f"    eq. 16 bound Bd(Kd+Ke)/(Md Ke): {cont['kf_bound_eq16']:.6g} 1/s")
         print(f"    Ke-independent bound Bd/Md:     {cont['kf_bound_ke_independent']:.6g} 1/s")
@@ -474,8 +534,11 @@ def add_parsers(sub) -> None:
         "modelled)"
     )
     a.add_argument("--scenario", default=None,
-                   help="arm scenario, name or TOML file, with arm.interface = position "
-                   "(default arm_case1)")  # fmt: skip
+                   help="arm scenario, name or TOML file, with arm.interface = position (a "
+                   "torque-interface scenario is refused: that loop is not modelled). "
+                   "Default: arm_case1 with its interface switched to position (same gains, "
+                   "surface, servo and rates; the output says so), unless --set "
+                   "arm.interface=... chooses")  # fmt: skip
     a.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scenario value, e.g. gains.KF=80 (repeatable)")  # fmt: skip
     a.add_argument("--force", type=float, default=None,
