@@ -5,6 +5,8 @@ from __future__ import annotations
 import functools
 import inspect
 import math
+import os
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -129,6 +131,22 @@ def whole_multiple(name: str, value: float, base_name: str, base: float) -> int:
             f"{name} ({value!r} s) must be a whole multiple of {base_name} ({base!r} s)"
         )
     return int(k)
+
+
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def user_stacklevel() -> int:
+    """The ``stacklevel`` for :func:`warnings.warn`, called by the function that warns,
+    that points the warning at the first line outside this package: the user's call,
+    however many of the package's functions and decorators (:func:`strict_kwargs`'s
+    wrapper) lie between (the outermost frame when every frame is the package's)."""
+    frame = sys._getframe(1)  # the function calling warnings.warn: its stacklevel 1
+    level = 1
+    while frame.f_back is not None and frame.f_code.co_filename.startswith(_PACKAGE_DIR):
+        frame = frame.f_back
+        level += 1
+    return level
 
 
 def strict_kwargs(obj):

@@ -697,7 +697,7 @@ def check_controller_stability(
     controller: Controller,
     Ke: float | tuple[float, float],
     inner_loop: InnerLoop | None = None,
-    stacklevel: int = 2,
+    stacklevel: int | None = None,
     *,
     inner_dt: float = 1e-3,
     delay: bool = False,
@@ -727,9 +727,10 @@ def check_controller_stability(
         Environment stiffness [N/m], > 0, or a range ``(ke_min, ke_max)``.
     inner_loop : InnerLoop, optional
         The 1-dof inner-loop model (default: ideal).
-    stacklevel : int
+    stacklevel : int, optional
         Where the warning points, as in :func:`warnings.warn` but counted from the caller:
-        1 is the line calling this function, 2 (default) the line calling that caller.
+        1 is the line calling this function, 2 the line calling that caller; default: the
+        first line outside forceimpedance (the user's call, through any of its functions).
     inner_dt : float
         Inner-loop period [s] (default 1 ms); the controller's period must be a whole
         multiple of it.
@@ -846,7 +847,8 @@ def check_controller_stability(
         raise StabilityError("; ".join(problems) + " (refused: strict checking)")
     if on_unstable == "warn":
         for text in problems:
-            warnings.warn(text, StabilityWarning, stacklevel=stacklevel + 1)
+            level = v.user_stacklevel() if stacklevel is None else stacklevel + 1
+            warnings.warn(text, StabilityWarning, stacklevel=level)
     return not problems
 
 
@@ -895,6 +897,6 @@ def checked_controller(cls, stiffness, *args, on_unstable: str = "warn",
     forceimpedance.errors.StabilityError: KF=40 1/s on axis 0 is at or beyond the ...
     """
     ctrl = cls(*args, **kwargs)
-    check_controller_stability(ctrl, stiffness, stacklevel=2, on_unstable=on_unstable,
+    check_controller_stability(ctrl, stiffness, on_unstable=on_unstable,
                                **(check or {}))  # fmt: skip
     return ctrl

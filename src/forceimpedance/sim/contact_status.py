@@ -134,6 +134,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from forceimpedance._validate import user_stacklevel
 from forceimpedance.errors import ParameterError, UnstableContactWarning
 
 STATUSES = ("ok", "chatter", "limit_cycle", "diverging", "lost")
@@ -577,7 +578,8 @@ def _quiet_growth(amp, res, k, block):
     return None
 
 
-def warn_if_unstable(status: ContactStatus, label: str = "the run", stacklevel: int = 2) -> bool:
+def warn_if_unstable(status: ContactStatus, label: str = "the run",
+                     stacklevel: int | None = None) -> bool:  # fmt: skip
     """Warn (:class:`~forceimpedance.errors.UnstableContactWarning`) when ``status`` is not ok.
 
     Parameters
@@ -586,8 +588,9 @@ def warn_if_unstable(status: ContactStatus, label: str = "the run", stacklevel: 
         A run's status.
     label : str
         The run, for the message.
-    stacklevel : int
-        As in :func:`warnings.warn`, counted from the caller of this function.
+    stacklevel : int, optional
+        As in :func:`warnings.warn`, counted from the caller of this function; default:
+        the first line outside forceimpedance (the user's call of the simulation).
 
     Returns
     -------
@@ -596,6 +599,6 @@ def warn_if_unstable(status: ContactStatus, label: str = "the run", stacklevel: 
     """
     if status.ok:
         return True
-    warnings.warn(f"{label}: {status.describe()}", UnstableContactWarning,
-                  stacklevel=stacklevel + 1)  # fmt: skip
+    level = user_stacklevel() if stacklevel is None else stacklevel + 1
+    warnings.warn(f"{label}: {status.describe()}", UnstableContactWarning, stacklevel=level)
     return False

@@ -50,7 +50,7 @@ def rcid_bound(run: RCIDRun) -> float:
                           RCID_NORMAL_AXIS)  # fmt: skip
 
 
-def check_rcid(run: RCIDRun, strict: bool = False, stacklevel: int = 2) -> bool:
+def check_rcid(run: RCIDRun, strict: bool = False, stacklevel: int | None = None) -> bool:
     """Check an RCID run's normal force loop against the RCID axis model's sampled bound.
 
     Only the force-impedance controller is checked (the baselines' force loops are not
@@ -62,8 +62,9 @@ def check_rcid(run: RCIDRun, strict: bool = False, stacklevel: int = 2) -> bool:
         The run.
     strict : bool
         Raise instead of warning.
-    stacklevel : int
-        Where the warning points, counted from the caller.
+    stacklevel : int, optional
+        Where the warning points, counted from the caller; default: the first line outside
+        forceimpedance.
 
     Returns
     -------
@@ -86,7 +87,8 @@ def check_rcid(run: RCIDRun, strict: bool = False, stacklevel: int = 2) -> bool:
     ctrl = build_controller(run.controller, run.rates.controller_dt, run.free, run.contact,
                             KF=run.KF, alpha=run.alpha)  # fmt: skip
     return check_controller_stability(
-        ctrl, run.surface.stiffness, stacklevel=stacklevel + 1, inner_dt=run.rates.inner_dt,
+        ctrl, run.surface.stiffness, stacklevel=None if stacklevel is None else stacklevel + 1,
+        inner_dt=run.rates.inner_dt,
         plant="rcid", rcid_params=run.device, axes=(RCID_NORMAL_AXIS,),
         on_unstable="raise" if strict else "warn",
     )  # fmt: skip

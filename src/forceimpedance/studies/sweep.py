@@ -50,6 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
+from forceimpedance._validate import user_stacklevel
 from forceimpedance.errors import ForceImpedanceError, ParameterError, UnstableContactWarning
 from forceimpedance.studies import loader
 from forceimpedance.studies.metrics import scenario_metrics, status_metrics
@@ -273,7 +274,7 @@ def _stored_row(path: Path, index: int) -> dict | None:
         row = None
     if not isinstance(row, dict) or row.get("point") != index or "status" not in row:
         warnings.warn(f"{path.name} is not a stored point row; computing point {index} again",
-                      stacklevel=3)  # fmt: skip
+                      stacklevel=user_stacklevel())  # fmt: skip
         return None
     return row
 

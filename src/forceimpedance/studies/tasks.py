@@ -90,7 +90,7 @@ def approach_contact_retract(
     imp = impedance or paper_impedance(1)
     ctrl = ForceImpedanceController(rates.controller_dt, imp, imp, KF=KF, alpha=alpha)
     xd = Waypoints((0.0, 1.0, 2.0, 3.0, 4.0, 5.0), (start, shallow, shallow, deep, deep, start))
-    check_controller_stability(ctrl, Ke, inner_loop, stacklevel=2, inner_dt=rates.inner_dt,
+    check_controller_stability(ctrl, Ke, inner_loop, inner_dt=rates.inner_dt,
                                on_unstable="raise" if strict else "warn")  # fmt: skip
     return simulate_1dof(
         ctrl, ElasticSurface(Ke, 0.0), xd, fd=fd, duration=6.0, rates=rates, inner_loop=inner_loop
