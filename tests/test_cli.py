@@ -630,6 +630,11 @@ def test_stability_kd_zero_is_allowed_when_kx_and_kf_are_given(capsys):
     (["run", "case2", "--set", "duration=10"],
      'metrics.kind = "case2" measures the force over metrics.force_phase [5, 13] s, which '
      "needs duration >= 13 s, got duration = 10 s"),
+    # the arm: its own checks run inside its simulation, so its metrics are judged after
+    # the 0.3 s run (a phase cut short used to be measured in part, or said "outside")
+    (["run", "arm_case2", "--set", "duration=0.3"],
+     'metrics.kind = "case2" measures the force over metrics.force_phase [5, 13] s, which '
+     "needs duration >= 13 s, got duration = 0.3 s"),
 ])  # fmt: skip
 def test_run_too_short_for_its_metrics_says_what_they_need(argv, message, tmp_path, capsys):
     out = tmp_path / "out"
@@ -637,7 +642,7 @@ def test_run_too_short_for_its_metrics_says_what_they_need(argv, message, tmp_pa
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("fic: error: ") and message in err[0], err
     assert "--set metrics.kind=generic" in err[0]
-    assert not out.exists()  # refused before the run: nothing simulated or written
+    assert not out.exists()  # refused before anything is written
 
 
 # -- fic compare: the header is the command that ran; a bad controller list is refused ----

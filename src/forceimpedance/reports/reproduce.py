@@ -95,8 +95,10 @@ def run_case(
     if overrides:
         sc = sc.with_overrides(list(overrides))
     run = sc.build()
-    check_metrics(run, sc.data.get("metrics", {}))  # before the run, not after it
     if isinstance(run, RCIDRun):  # the arm has no sampled-loop model of its own yet
+        # before the run, not after it; the arm's own checks of its values run inside its
+        # simulation and come first there (its metrics then fail after the run, as clearly)
+        check_metrics(run, sc.data.get("metrics", {}))
         check_rcid(run, strict)
     compile_time = warm_up(sc)
     result = simulate(run)

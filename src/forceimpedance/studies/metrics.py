@@ -248,14 +248,23 @@ def check_metrics(run, metrics_spec: dict) -> None:
             raise ParameterError(_case1_need(run, missed, f"duration = {duration:g} s"))
     elif kind == "case2" and "force_phase" in metrics_spec:
         t0, t1 = (float(x) for x in metrics_spec["force_phase"])
-        if t1 > duration:
-            raise ParameterError(
-                f"metrics.kind = \"case2\" measures the force over metrics.force_phase "
-                f"[{t0:g}, {t1:g}] s, which needs duration >= {t1:g} s, got duration = "
-                f"{duration:g} s; set a longer duration, a phase inside the run "
-                "(--set metrics.force_phase=[t0, t1]), or --set metrics.kind=generic for the "
-                "metrics any run has (impact peak, largest force, largest tracking error)"
-            )
+        if t1 > duration + PHASE_TOL:
+            raise ParameterError(_case2_need(t0, t1, duration))
+
+
+#: s, how far a force phase may end past the run's duration (rounding of a period count)
+PHASE_TOL = 1e-9
+
+
+def _case2_need(t0: float, t1: float, duration: float) -> str:
+    """The message of a run shorter than case 2's force phase."""
+    return (
+        f"metrics.kind = \"case2\" measures the force over metrics.force_phase "
+        f"[{t0:g}, {t1:g}] s, which needs duration >= {t1:g} s, got duration = "
+        f"{duration:g} s; set a longer duration, a phase inside the run "
+        "(--set metrics.force_phase=[t0, t1]), or --set metrics.kind=generic for the "
+        "metrics any run has (impact peak, largest force, largest tracking error)"
+    )
 
 
 def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase: Sequence[float]) -> dict:
@@ -270,7 +279,7 @@ def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase: Sequence[float
         An RCID run (:func:`forceimpedance.sim.rcid.simulate_rcid`): signals ``t`` [s],
         ``fe_z`` [N], ``tip_*``, ``xd_*`` [m].
     run : RCIDRun
-        The run's description (unused; the signature of every scenario metric).
+        The run's description (its duration [s]).
     force_phase : sequence of 2 float
         ``[t0, t1]``, the force-controlled phase [s].
 
@@ -285,9 +294,11 @@ def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase: Sequence[float
     Raises
     ------
     ParameterError
-        If the phase holds no sample of the run.
+        If the phase ends after the run or holds no sample of it.
     """
     t0, t1 = (float(x) for x in force_phase)
+    if t1 > run.task.duration + PHASE_TOL:  # a phase cut short would be measured in part
+        raise ParameterError(_case2_need(t0, t1, run.task.duration))
     m = (r.t >= t0) & (r.t <= t1)
     if not m.any():
         raise ParameterError(
