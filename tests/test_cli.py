@@ -679,3 +679,13 @@ def test_compare_header_is_the_command_that_ran(tmp_path, capsys):
     assert "`impedance`: " in controllers
     for other in ("force_impedance_adaptive", "hybrid", "parallel", "force_tracking"):
         assert f"`{other}`" not in controllers  # did not run: not listed
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "1e7"])
+def test_stability_rate_options_give_their_range_whatever_the_value(value, capsys):
+    # one message for --controller-rate whatever is wrong with it (0 said "> 0", 1e7 named
+    # controller_dt): the allowed range in Hz, that of a control loop's period
+    assert main(["stability", "--controller-rate", value]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"fic: error: controller-rate must be in [1, 1e+06] Hz (a sampled control "
+                   f"loop runs at 1 Hz to 1 MHz), got {float(value)!r}"]  # fmt: skip

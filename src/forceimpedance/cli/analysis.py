@@ -36,8 +36,14 @@ def _rate(args, rate_name: str, dt_name: str | None, default_dt: float) -> float
     if rate is not None and dt is not None:
         flag = rate_name.replace("_", "-")
         raise v.ParameterError(f"give --{flag} or --{dt_name.replace('_', '-')}, not both")
-    if rate is not None:
-        return 1.0 / v.positive(rate_name.replace("_", "-"), rate)
+    if rate is not None:  # the range of v.PERIOD_RANGE, in Hz, one message for any value
+        low, high = (1.0 / p for p in reversed(v.PERIOD_RANGE))
+        flag = rate_name.replace("_", "-")
+        hz = v.finite(flag, rate)
+        if not low <= hz <= high:
+            raise v.ParameterError(f"{flag} must be in [{low:g}, {high:g}] Hz (a sampled "
+                                   f"control loop runs at 1 Hz to 1 MHz), got {hz!r}")  # fmt: skip
+        return 1.0 / hz
     return default_dt if dt is None else dt
 
 
