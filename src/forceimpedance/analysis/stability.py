@@ -36,7 +36,10 @@ def routh_table(coeffs: Sequence[float] | np.ndarray) -> np.ndarray:
     """Routh array of a polynomial (coefficients highest power first).
 
     A zero pivot is replaced by a small epsilon (relative to the coefficients), the usual
-    device; rows beyond the degree are not produced.
+    device; rows beyond the degree are not produced. Each entry is formed as
+    ``a - (b / pivot) c``, dividing first, so that an entry within float range is computed
+    even when the product of the cross-multiplied form would overflow (eq. 15's cubic at
+    KF = 1e300 1/s: entries of 1e304, products of 1e310).
 
     Parameters
     ----------
@@ -73,10 +76,9 @@ def routh_table(coeffs: Sequence[float] | np.ndarray) -> np.ndarray:
         pivot = table[i - 1, 0]
         if pivot == 0.0:
             pivot = table[i - 1, 0] = eps
+        ratio = table[i - 2, 0] / pivot
         for j in range(width - 1):
-            table[i, j] = (
-                pivot * table[i - 2, j + 1] - table[i - 2, 0] * table[i - 1, j + 1]
-            ) / pivot
+            table[i, j] = table[i - 2, j + 1] - ratio * table[i - 1, j + 1]
     return table
 
 
@@ -695,7 +697,7 @@ def check_controller_stability(
     controller: Controller,
     Ke: float | tuple[float, float],
     inner_loop: InnerLoop | None = None,
-    stacklevel: int = 2,
+    stacklevel: int | None = None,
     *,
     inner_dt: float = 1e-3,
     delay: bool = False,
@@ -725,9 +727,10 @@ def check_controller_stability(
         Environment stiffness [N/m], > 0, or a range ``(ke_min, ke_max)``.
     inner_loop : InnerLoop, optional
         The 1-dof inner-loop model (default: ideal).
-    stacklevel : int
+    stacklevel : int, optional
         Where the warning points, as in :func:`warnings.warn` but counted from the caller:
-        1 is the line calling this function, 2 (default) the line calling that caller.
+        1 is the line calling this function, 2 the line calling that caller; default: the
+        first line outside forceimpedance (the user's call, through any of its functions).
     inner_dt : float
         Inner-loop period [s] (default 1 ms); the controller's period must be a whole
         multiple of it.
@@ -844,7 +847,8 @@ def check_controller_stability(
         raise StabilityError("; ".join(problems) + " (refused: strict checking)")
     if on_unstable == "warn":
         for text in problems:
-            warnings.warn(text, StabilityWarning, stacklevel=stacklevel + 1)
+            level = v.user_stacklevel() if stacklevel is None else stacklevel + 1
+            warnings.warn(text, StabilityWarning, stacklevel=level)
     return not problems
 
 
@@ -893,6 +897,6 @@ def checked_controller(cls, stiffness, *args, on_unstable: str = "warn",
     forceimpedance.errors.StabilityError: KF=40 1/s on axis 0 is at or beyond the ...
     """
     ctrl = cls(*args, **kwargs)
-    check_controller_stability(ctrl, stiffness, stacklevel=2, on_unstable=on_unstable,
+    check_controller_stability(ctrl, stiffness, on_unstable=on_unstable,
                                **(check or {}))  # fmt: skip
     return ctrl

@@ -13,7 +13,7 @@ from forceimpedance.sim.arm import ArmRun
 from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.studies.acceptance import ACCEPTANCE
-from forceimpedance.studies.metrics import scenario_metrics, status_metrics
+from forceimpedance.studies.metrics import check_metrics, scenario_metrics, status_metrics
 from forceimpedance.studies.provenance import provenance
 from forceimpedance.studies.scenario import Scenario, load, simulate
 from forceimpedance.studies.stability_check import check_rcid
@@ -96,6 +96,9 @@ def run_case(
         sc = sc.with_overrides(list(overrides))
     run = sc.build()
     if isinstance(run, RCIDRun):  # the arm has no sampled-loop model of its own yet
+        # before the run, not after it; the arm's own checks of its values run inside its
+        # simulation and come first there (its metrics then fail after the run, as clearly)
+        check_metrics(run, sc.data.get("metrics", {}))
         check_rcid(run, strict)
     compile_time = warm_up(sc)
     result = simulate(run)
