@@ -336,12 +336,94 @@ def test_relaxation_moves_the_admittance_not_the_compliant_reference():
         1e-3 + float(on["x_delta"] + on["u_push"]), rel=1e-9)  # fmt: skip
 
 
+def test_relaxation_on_the_pull_side_and_never_rewinding_a_released_integrator():
+    """The pull side mirrors the push side (pulling over alpha fd: xD toward alpha fd / Kf,
+    the pull integrator wound further, the compliant reference unchanged); and a
+    withdrawal at 20 mm/s from a capped press on 1e4 N/m, where the lead's predicted error
+    releases the push integrator while the measured force is still over fd: the
+    relaxation never holds on to an integrator that its own step released (found by review:
+    it did on 4 steps of this run)."""
+    import copy
+
+    from forceimpedance.controllers.gains import paper_impedance
+
+    ctrl = AdaptiveForceImpedanceController(T, _imp(), alpha=0.25)
+    pulled = dict(x=-1e-5, v=0.0, fe=-40.0, xd=-1e-3, fd=FD)  # over alpha fd = 12.5 N
+    for _ in range(400):
+        ctrl.step(**pulled)
+    assert ctrl.state_array["u_pull"][0] > 0.0
+    on, off = _one_step_with_and_without_relaxation(ctrl, **pulled)
+    assert float(on["x_delta"] + on["u_pull"]) == pytest.approx(
+        float(off["x_delta"] + off["u_pull"]), rel=1e-12)  # fmt: skip
+    assert float(off["x_delta"]) - float(on["x_delta"]) > 1e-8  # toward +alpha fd / Kf
+
+    ke = 1e4
+    c = AdaptiveForceImpedanceController(T, paper_impedance(1))
+    x, v = -1e-3, 0.0
+    noise = np.random.default_rng(1).normal(0.0, 0.1, 1250)
+    rewound = 0
+    for i in range(1250):
+        t = i * T
+        deep = FD / ke + 3e-3
+        if t < 1.0:
+            xd = min(-1e-3 + 0.01 * t, deep)
+            vd = 0.01 if xd < deep else 0.0
+        else:
+            xd, vd = deep - 0.02 * (t - 1.0), -0.02
+        f = ke * x if x > 0.0 else 0.0
+        w = dict(x=x, v=v, fe=f + noise[i], xd=xd, vd=vd, fd=FD)
+        before = float(c.state_array["u_push"][0])
+        probe = copy.deepcopy(c)
+        params = probe.params.copy()
+        params["relax"] = 0.0
+        probe.params = params
+        a = float(c.step(**w).acc_ref[0])
+        probe.step(**w)
+        released = before < 0.0 and float(probe.state_array["u_push"][0]) == 0.0
+        rewound += released and float(c.state_array["u_push"][0]) < 0.0
+        x, v = x + v * T + 0.5 * a * T * T, v + a * T
+    assert rewound == 0
+
+
+def test_no_limit_with_alpha_zero_keeps_the_pull_side_finite():
+    """alpha = 0 and fd = inf (no limit, step's default) while the pull integrator is
+    active: the pull limit alpha fd is 0 (alpha = 0: no pulling allowed), not NaN (found by
+    review: the relaxation's NaN held the axis in F_INVALID with its last acceleration for
+    good); the law goes on (the integrator keeps limiting the pull) with finite commands."""
+    from forceimpedance.controllers import F_INVALID
+
+    c = AdaptiveForceImpedanceController(T, _imp(), alpha=0.0)
+    for _ in range(400):
+        c.step(x=-1e-5, v=0.0, fe=-40.0, xd=-1e-3, fd=FD)
+    u0 = float(c.state_array["u_pull"][0])
+    assert u0 > 0.0
+    for _ in range(20):
+        out = c.step(x=-1e-5, v=0.0, fe=-5.0, xd=-1e-3)
+        assert not int(out.fault[0]) & F_INVALID
+        assert math.isfinite(float(out.acc_ref[0]))
+    assert float(c.state_array["u_pull"][0]) > u0  # the state advanced: 5 N pulled over 0
+
+
+def test_a_deep_copy_steps_on_its_own():
+    """copy.deepcopy of a controller: its output views its own record (before, the copy's
+    step returned the outputs of the original's last step)."""
+    import copy
+
+    a = AdaptiveForceImpedanceController(T, _imp())
+    a.step(x=0.0, v=0.0, fe=0.0, xd=1e-3, fd=FD)
+    b = copy.deepcopy(a)
+    out_b = b.step(x=0.0, v=0.0, fe=0.0, xd=2e-3, fd=FD)
+    assert float(out_b.acc_ref[0]) == pytest.approx(1.8e5 * 2e-3 / 200.0, rel=1e-9)
+    assert float(a.output.acc_ref[0]) == pytest.approx(1.8e5 * 1e-3 / 200.0, rel=1e-9)
+
+
 @pytest.mark.parametrize("name", ["stiffness_1e5", "stiffness_1e6", "stiffness_1e7"])
 def test_settling_within_half_a_second_from_first_contact(name):
     """Issue 12's settling goal on the suite's cases whose references allow it (at 1e3 and
     1e4 N/m the reference itself needs 0.94 s and 0.50 s from first contact to press
     0.98 fd into the surface): within 2 % of the capped force in <= 0.5 s (measured 0.49,
-    0.28, 0.42 s; without the admittance's relaxation 1e7 N/m took 0.89 s, tested below)."""
+    0.28, 0.42 s; without the admittance's relaxation 0.50, 0.38 and 0.89 s: only the
+    1e7 N/m case needs it, tested below)."""
     assert _run_1dof(name)["settling_2pct_s"] <= 0.5
 
 
@@ -552,7 +634,7 @@ def test_cap_through_contact_loss_and_recontact(lk, lk2, t_loss, gap, seed):
     assert f[_late(t, f, [])].max(initial=0.0) <= 1.05 * FD + 1.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
     "found by the thorough profile: re-contact at 10 mm/s on 4.2e5 N/m after a 1e3 N/m part "
     "(lk=3, lk2=5.625, t_loss=1, gap=0, seed=0): the impact (92 N) bounces the tool nearly off "
     "(9 N) and the second rise peaks at 54.16 N 0.21 s after contact, over 1.05 fd + 1 N = "

@@ -99,9 +99,10 @@ def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0):
     -------
     a : (5, 5) array
     b : (5, 7) array
-        Inputs ``[x, v, fe, xd, vd, ad, fd]`` to next state (the ``fd`` column holds the
-        limit's direct effect only: the filter of the limit's rate, ``r_rate``, is not a
-        state of these maps, which the margins use with fd held).
+        Inputs ``[x, v, fe, xd, vd, ad, fd]`` to next state (the ``fd`` column is a unit
+        step of the limit from a baseline whose last limit was 0, so it also carries the
+        lead's response to that step through ``r_rate``, which is not a state of these
+        maps; the margins use fd held and do not read this column).
     c : (3, 5) array
         State to outputs ``[acc_ref, x_ref, v_ref]``.
     d : (3, 7) array

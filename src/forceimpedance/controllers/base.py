@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -197,6 +198,19 @@ class Controller:
         self.output = ControllerOutput(
             self._out["acc_ref"], self._out["x_ref"], self._out["v_ref"], self._out["fault"]
         )
+
+    def __deepcopy__(self, memo):
+        """A controller with a copy of this one's state and parameters, stepping on its own
+        (its ``output`` views its own output record, not a copy of this one's)."""
+        new = self.__class__.__new__(self.__class__)
+        memo[id(self)] = new
+        for name, value in self.__dict__.items():
+            if name != "output":
+                setattr(new, name, copy.deepcopy(value, memo))
+        new.output = ControllerOutput(
+            new._out["acc_ref"], new._out["x_ref"], new._out["v_ref"], new._out["fault"]
+        )
+        return new
 
     # -- state ---------------------------------------------------------------------
     @property

@@ -65,7 +65,7 @@ PARAMS = np.dtype(
         ("release", "f8"),  # baselines: withdrawal behind the tool that releases [m]
         ("max_age", "f8"),  # periods of stale or invalid data tolerated before the safe stop
         ("form", "i8"),  # which law: FORM_*
-        # FORM_ADAPTIVE only (zero for the other forms): see _adapt below
+        # FORM_ADAPTIVE only (zero for the other forms): see _adaptive_law below
         ("period", "f8"),  # controller period T [s]
         ("lam", "f8"),  # force-loop bandwidth lambda [1/s]: KF = lambda (1 + Kf / Ke_hat)
         ("ke_min", "f8"), ("ke_max", "f8"),  # range of the stiffness estimate [N/m]
@@ -82,7 +82,7 @@ PARAMS = np.dtype(
         ("ff_after", "f8"),  # time in contact [s] after which surface_ff ramps in (over as long)
         ("lead", "f8"),  # lead time [s] of the force rate in the limited integrators' inputs
         ("lead_lp", "f8"),  # low-pass coefficient per period of that rate, 1 - exp(-T / tau)
-        ("relax", "f8"),  # per period, 1 - exp(-T rate): xD moved toward -fd / Kf (see _adapt)
+        ("relax", "f8"),  # per period, 1 - exp(-T rate): xD moved toward -fd / Kf (_adaptive_law)
     ]
 )  # fmt: skip
 #: Per-axis state.
@@ -128,7 +128,7 @@ FORM_DIRECT = 1  # Fig. 1 / eq. 2, with the force loop entering through Kd (Fig.
 FORM_HYBRID = 2  # Raibert-Craig: selected axes switch from position to force control
 FORM_PARALLEL = 3  # Chiaverini-Sciavicco: PD position loop plus PI force loop
 FORM_TRACKING = 4  # force-tracking impedance: impedance about an adapted reference
-FORM_ADAPTIVE = 5  # Fig. 4 with the stiffness-adaptive force loop (_adapt)
+FORM_ADAPTIVE = 5  # Fig. 4 with the stiffness-adaptive force loop (_adaptive_law)
 # while a limited integrator is active, evidence of a softer surface needs a force change of
 # ACTIVE_GATE f_gate (the loop then holds the force: small changes are its own regulation)
 ACTIVE_GATE = 2.5
@@ -553,11 +553,13 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         # each integrator's error predicted lead ahead: fd - fe - lead d(fe - fd)/dt for
         # the push side, -alpha fd - fe - lead d(fe + alpha fd)/dt for the pull side
         alpha = pi["alpha"]
+        # the pull side's limit alpha fd (0 when alpha = 0, also for fd = inf: no NaN)
+        afd = alpha * fd if alpha != 0.0 else 0.0
         up = u_push + gi * (fd - f - lead * (fr - rr))
         if u_push < 0.0:
             up -= ff
         up = min(0.0, up)
-        ul = u_pull + gi * (-alpha * fd - f - lead * (fr + alpha * rr))
+        ul = u_pull + gi * (-afd - f - lead * (fr + alpha * rr))
         if u_pull > 0.0:
             ul -= ff
         ul = max(0.0, ul)
@@ -568,16 +570,17 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         # limit it only unwinds the integrator (an xD still beyond its static value is
         # left to the admittance: moving it back would hold the integrator active and, as
         # the reference withdraws, delay its release, the tool then overshooting the
-        # reference), over the limit it only winds it further. Ramped in with the lead.
+        # reference), over the limit it only winds it further, and never an integrator
+        # that this step's own error has just released. Ramped in with the lead.
         rk = pi["relax"] * ramp
-        if rk != 0.0 and u_push < 0.0:
+        if rk != 0.0 and u_push < 0.0 and up < 0.0:
             d = rk * (-fd / pi["Kf"] - xn)
             d = max(min(d, 0.0), up) if f < fd else max(d, 0.0)
             up -= d
             xn += d
-        elif rk != 0.0 and u_pull > 0.0:
-            d = rk * (alpha * fd / pi["Kf"] - xn)
-            d = min(max(d, 0.0), ul) if f > -alpha * fd else min(d, 0.0)
+        elif rk != 0.0 and u_pull > 0.0 and ul > 0.0:
+            d = rk * (afd / pi["Kf"] - xn)
+            d = min(max(d, 0.0), ul) if f > -afd else min(d, 0.0)
             ul -= d
             xn += d
     if not (math.isfinite(mx) and math.isfinite(mf) and math.isfinite(fr)

@@ -229,15 +229,22 @@ def adaptive_section() -> list[str]:
         "",
         "What the argument does not cover, and where the tests stand in: the constants `c`, "
         '`rho` were not computed, so "small enough" is not shown for these rates; the '
-        "switching between the clamped and the active integrator (section 4) and contact "
-        "loss make the loop piecewise; the estimate's evidence itself depends on the state. "
+        "switching between the clamped and the active integrator (section 4), between the "
+        "relaxation acting and clamped (at rest in contact the two alternate, about half the "
+        "steps each, with the noise) and contact loss make the loop piecewise: each regime's "
+        "frozen loop is stable, which does not prove the switched loop is; the margins scale "
+        f"`lam` only (the relaxation's rate stays at {a.relax:g} 1/s); the estimate's "
+        "evidence itself depends on the state. "
         "The property tests of `tests/test_adaptive.py` (hypothesis; a few examples in the "
         "default profile, 50 each under `HYPOTHESIS_PROFILE=thorough`) simulate random "
         "stiffness 1e3..1e7 N/m, stiffness steps of up to 10x (the cap again 0.4 s after the "
         "step) and geometric ramps up to a factor 2 per second, contact loss at an edge and "
         "re-contact with a part of another stiffness, and a reference pressing in at 2..10 "
-        "mm/s: the force never exceeds 1.05 fd + 1 N after 0.2 s of contact and every "
-        "command is finite.",
+        "mm/s: every command is finite, and the force stays under 1.05 fd + 1 N after 0.2 s "
+        "of contact except in one counterexample the thorough profile found (re-contact at "
+        "10 mm/s on 4.2e5 N/m after a 1e3 N/m part: the impact bounces the tool nearly off "
+        "and the second rise peaks at 54.2 N 0.21 s after contact, over 53.5 N; the same "
+        "without the lead and the relaxation; kept as a strict xfail).",
         "",
     ]
     return lines
