@@ -21,6 +21,16 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 MD, BD, KD, KE = 200.0, 1.2e4, 1.8e5, 2e6
 
 
+#: A one-case 1-dof benchmark suite (a soft surface, a short run) for the compare command's
+#: tests; append more [[case]] tables to it.
+TINY_SUITE = (
+    'name = "tiny"\n[defaults]\nstiffness = 2e6\nsurface_position = 0.0\nstart = -0.002\n'
+    "approach_speed = 0.01\ndepth = 0.0005\nfd = 50.0\nnoise = 0.1\nretract_at = 1.0\n"
+    "duration = 1.4\nsteady = [0.8, 0.95]\n"
+    '[[case]]\nname = "soft"\nstiffness = 2e5\n'
+)
+
+
 @pytest.fixture
 def paper_axis():
     return fi.Impedance(MD, BD, KD)

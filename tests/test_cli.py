@@ -11,6 +11,7 @@ import pytest
 import forceimpedance as fi
 from forceimpedance.cli import main
 
+from .conftest import TINY_SUITE
 from .test_analysis import largest_stable_kf
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -663,11 +664,7 @@ def test_compare_refuses_an_empty_or_unknown_controller_list(value, message, tmp
 
 def test_compare_header_is_the_command_that_ran(tmp_path, capsys):
     suite = tmp_path / "suite.toml"
-    suite.write_text(
-        'name = "tiny"\n[defaults]\nstiffness = 2e6\nsurface_position = 0.0\nstart = -0.002\n'
-        "approach_speed = 0.01\ndepth = 0.0005\nfd = 50.0\nnoise = 0.1\nretract_at = 1.0\n"
-        'duration = 1.4\nsteady = [0.8, 0.95]\n[[case]]\nname = "soft"\nstiffness = 2e5\n'
-    )
+    suite.write_text(TINY_SUITE)
     out = tmp_path / "cmp"
     assert main(["compare", "--suite", str(suite), "--controllers", "impedance, force_impedance",
                  "--out", str(out)]) == 0  # fmt: skip

@@ -22,6 +22,8 @@ import forceimpedance as fi
 from forceimpedance.cli import EXAMPLES, build_parser, main
 from forceimpedance.cli import _common as common
 
+from .conftest import TINY_SUITE
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -144,11 +146,7 @@ def test_progress_only_where_it_helps():
 def test_compare_and_sweep_write_provenance(tmp_path, capsys):
     suite = tmp_path / "suite.toml"
     suite.write_text(
-        'name = "tiny"\n[defaults]\nstiffness = 2e6\nsurface_position = 0.0\nstart = -0.002\n'
-        "approach_speed = 0.01\ndepth = 0.0005\nfd = 50.0\nnoise = 0.1\nretract_at = 1.0\n"
-        "duration = 1.4\nsteady = [0.8, 0.95]\n"
-        '[[case]]\nname = "soft"\nstiffness = 2e5\n'
-        '[[case]]\nname = "rcid_short"\nplant = "rcid"\nscenario = "case2"\n'
+        TINY_SUITE + '[[case]]\nname = "rcid_short"\nplant = "rcid"\nscenario = "case2"\n'
         'set = ["duration=1.0", "metrics.force_phase=[0.5, 1.0]"]\nsteady = [0.5, 1.0]\n'
         '[[case]]\nname = "rcid_other"\nplant = "rcid"\nscenario = "case2"\n'
         'set = ["duration=1.2", "metrics.force_phase=[0.5, 1.0]"]\nsteady = [0.5, 1.0]\n'
