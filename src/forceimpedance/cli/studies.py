@@ -139,15 +139,17 @@ def add_parsers(sub) -> None:
     cp = sub.add_parser(
         "compare",
         help="run the contact benchmark suite with every controller",
-        description="Every controller (force-impedance and the baselines) on every case of "
-        "a suite; writes compare.csv, compare.md and plots.",
+        description="Every controller (the paper's force-impedance law, its stiffness-"
+        "adaptive form force_impedance_adaptive, and the baselines) on every case of a suite; "
+        "writes compare.csv, compare.md and plots.",
     )
     cp.add_argument("--out", required=True, type=out_folder, help="output directory")
     cp.add_argument("--suite", default="contact", help="shipped suite name or TOML file")
     cp.add_argument("--quick", action="store_true", help="only the cases marked quick")
     cp.add_argument("--controllers", metavar="NAMES",
                     help="comma-separated subset of the controllers, each once, e.g. "
-                    "force_impedance,impedance (default: all; an unknown name is refused "
+                    "force_impedance,force_impedance_adaptive (default: all; an unknown name "
+                    "is refused "
                     "with the list of valid ones)")  # fmt: skip
     cp.add_argument("--doc", help="also write the Markdown table to this path")
     cp.set_defaults(func=cmd_compare)
