@@ -83,6 +83,25 @@ def test_long_fault_is_a_dropout_and_brakes_to_rest(clean, kind):
     assert abs(r.fe[-1] - clean.fe[-1]) < 0.005 * FD
 
 
+@pytest.mark.parametrize("controller", ["force_impedance", "force_impedance_adaptive"])
+def test_a_law_that_keeps_overflowing_reaches_the_safe_stop(controller):
+    """Finite inputs so large that the law overflows (x = 1e308 against xd = -1e308: Kx (xd - x)
+    is -inf) are F_INVALID with the outputs held, as an invalid input is; held for more than
+    max_age periods in a row they are a dropout, the safe stop, like invalid data (before,
+    the valid inputs reset the age every period and the held command went on for good);
+    valid inputs that the law can take clear it."""
+    from forceimpedance.controllers import build_controller
+
+    c = build_controller(controller, T, fi.paper_impedance(1))
+    c.step(x=0.0, v=1e-3, fe=0.0, xd=1e-3, fd=FD)
+    faults = [int(c.step(x=1e308, v=1e-3, fe=0.0, xd=-1e308, fd=FD).fault[0])
+              for _ in range(8)]  # fmt: skip
+    assert faults[:5] == [k.F_INVALID] * 5  # ridden through for max_age = 5 periods
+    assert all(f == k.F_INVALID + k.F_DROPOUT for f in faults[5:])  # then the safe stop
+    assert float(c.output.acc_ref[0]) == pytest.approx(-(1.2e4 / 200.0) * 1e-3, rel=1e-12)
+    assert int(c.step(x=0.0, v=0.0, fe=0.0, xd=1e-3, fd=FD).fault[0]) == 0
+
+
 def test_short_dropout_is_ridden_through(clean):
     r = run([Fault("force_dropout", 2.0, 2.006)])
     bits = fault_bits(r)

@@ -81,24 +81,30 @@ def run_cli(*args):
     )
 
 
+# each case is a fresh interpreter (about 1.7 s, most of it importing numba): two in the
+# default run, the rest with the long studies (`slow`)
+_SLOW = pytest.mark.slow
+
+
 @pytest.mark.parametrize(
     "args, message",
     [
         (["stability", "--Kd", "-3"], "Kd must be > 0 (Kx and Kf default to it; the force "
          "loop needs Kx > 0 and Kf > 0: its limit acts through Kx, it integrates fe / Kf), "
          "got -3.0"),
-        (["stability", "--Ke", "0"], "Ke must be > 0, got 0.0"),
-        (["stability", "--KF", "nan"], "KF must be finite, got nan"),
-        (["stability", "--Mf", "-1"], "Mf must be > 0, got -1.0"),
-        (
+        pytest.param(["stability", "--Ke", "0"], "Ke must be > 0, got 0.0", marks=_SLOW),
+        pytest.param(["stability", "--KF", "nan"], "KF must be finite, got nan", marks=_SLOW),
+        pytest.param(["stability", "--Mf", "-1"], "Mf must be > 0, got -1.0", marks=_SLOW),
+        pytest.param(
             ["stability", "--inner-bandwidth", "-1", "--inner-loop", "first_order"],
-            "inner_bandwidth must be > 0, got -1.0",
+            "inner_bandwidth must be > 0, got -1.0", marks=_SLOW,
         ),
-        (
+        pytest.param(
             ["demo", "--out", "OUT", "--plant-dt", "3e-4"],
-            "inner_dt (0.001 s) must be a whole multiple of plant_dt (0.0003 s)",
+            "inner_dt (0.001 s) must be a whole multiple of plant_dt (0.0003 s)", marks=_SLOW,
         ),
-        (["demo", "--out", "OUT", "--alpha", "-1"], "alpha must be >= 0, got -1.0"),
+        pytest.param(["demo", "--out", "OUT", "--alpha", "-1"], "alpha must be >= 0, got -1.0",
+                     marks=_SLOW),
         (["demo", "--out", "OUT", "--fd", "-10"], "fd must be >= 0, got -10.0 N at t=0 s"),
     ],
 )

@@ -222,15 +222,13 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, health, out):
             and math.isfinite(xd[i]) and math.isfinite(vd[i]) and math.isfinite(ad[i])
             and fd[i] >= 0.0
         )  # fmt: skip
+        age0 = si["age"]
         if valid and (bits & F_STALE) == 0:
             si["age"] = 0.0
         else:
             si["age"] += 1.0
         if si["age"] > pi["max_age"]:
-            brake = -pi["Bx"] / pi["Mx"] * v[i]
-            oi["acc_ref"] = brake if math.isfinite(brake) else 0.0
-            oi["v_ref"] = 0.0
-            oi["fault"] = flags + F_DROPOUT + (0.0 if valid else F_INVALID)
+            _safe_stop(pi, oi, v[i], flags + (0.0 if valid else F_INVALID))
             continue
         if not valid:
             oi["fault"] = flags + F_INVALID
@@ -245,6 +243,22 @@ def controller_step(p, s, x, v, fe, xd, vd, ad, fd, health, out):
         else:
             _force_impedance_law(pi, si, oi, x[i], v[i], fe[i], xd[i], vd[i], ad[i], fd[i],
                                  freeze, flags)  # fmt: skip
+        if (int(oi["fault"]) & F_INVALID) != 0:
+            # valid inputs the law overflowed on (outputs held): counted as invalid data,
+            # so that a persistent overflow reaches the safe stop after max_age periods
+            si["age"] = age0 + 1.0
+            if si["age"] > pi["max_age"]:
+                _safe_stop(pi, oi, v[i], flags + F_INVALID)
+
+
+@inline_kernel
+def _safe_stop(pi, oi, v, flags):
+    """The dropout's outputs: brake to rest where the axis is, ``acc_ref = -(Bx/Mx) v`` (0
+    if that is not finite), ``v_ref = 0``, ``x_ref`` held; fault ``flags + F_DROPOUT``."""
+    brake = -pi["Bx"] / pi["Mx"] * v
+    oi["acc_ref"] = brake if math.isfinite(brake) else 0.0
+    oi["v_ref"] = 0.0
+    oi["fault"] = flags + F_DROPOUT
 
 
 @inline_kernel
