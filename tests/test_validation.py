@@ -82,36 +82,50 @@ def run_cli(*args):
 
 
 # each case is a fresh interpreter (about 1.7 s, most of it importing numba): two in the
-# default run, the rest with the long studies (`slow`)
+# default run, the rest with the long studies (`slow`); all of them run in-process below
 _SLOW = pytest.mark.slow
 
 
-@pytest.mark.parametrize(
-    "args, message",
-    [
-        (["stability", "--Kd", "-3"], "Kd must be > 0 (Kx and Kf default to it; the force "
-         "loop needs Kx > 0 and Kf > 0: its limit acts through Kx, it integrates fe / Kf), "
-         "got -3.0"),
-        pytest.param(["stability", "--Ke", "0"], "Ke must be > 0, got 0.0", marks=_SLOW),
-        pytest.param(["stability", "--KF", "nan"], "KF must be finite, got nan", marks=_SLOW),
-        pytest.param(["stability", "--Mf", "-1"], "Mf must be > 0, got -1.0", marks=_SLOW),
-        pytest.param(
-            ["stability", "--inner-bandwidth", "-1", "--inner-loop", "first_order"],
-            "inner_bandwidth must be > 0, got -1.0", marks=_SLOW,
-        ),
-        pytest.param(
-            ["demo", "--out", "OUT", "--plant-dt", "3e-4"],
-            "inner_dt (0.001 s) must be a whole multiple of plant_dt (0.0003 s)", marks=_SLOW,
-        ),
-        pytest.param(["demo", "--out", "OUT", "--alpha", "-1"], "alpha must be >= 0, got -1.0",
-                     marks=_SLOW),
-        (["demo", "--out", "OUT", "--fd", "-10"], "fd must be >= 0, got -10.0 N at t=0 s"),
-    ],
-)
+_CASES = [
+    (["stability", "--Kd", "-3"], "Kd must be > 0 (Kx and Kf default to it; the force "
+     "loop needs Kx > 0 and Kf > 0: its limit acts through Kx, it integrates fe / Kf), "
+     "got -3.0"),
+    pytest.param(["stability", "--Ke", "0"], "Ke must be > 0, got 0.0", marks=_SLOW),
+    pytest.param(["stability", "--KF", "nan"], "KF must be finite, got nan", marks=_SLOW),
+    pytest.param(["stability", "--Mf", "-1"], "Mf must be > 0, got -1.0", marks=_SLOW),
+    pytest.param(
+        ["stability", "--inner-bandwidth", "-1", "--inner-loop", "first_order"],
+        "inner_bandwidth must be > 0, got -1.0", marks=_SLOW,
+    ),
+    pytest.param(
+        ["demo", "--out", "OUT", "--plant-dt", "3e-4"],
+        "inner_dt (0.001 s) must be a whole multiple of plant_dt (0.0003 s)", marks=_SLOW,
+    ),
+    pytest.param(["demo", "--out", "OUT", "--alpha", "-1"], "alpha must be >= 0, got -1.0",
+                 marks=_SLOW),
+    (["demo", "--out", "OUT", "--fd", "-10"], "fd must be >= 0, got -10.0 N at t=0 s"),
+]
+
+
+@pytest.mark.parametrize("args, message", _CASES)
 def test_cli_bad_input_one_line_no_traceback(tmp_path, args, message):
     args = [str(tmp_path) if a == "OUT" else a for a in args]
     proc = run_cli(*args)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert lines == [f"fic: error: {message}"]
+
+
+@pytest.mark.parametrize(
+    "args, message", [c.values if hasattr(c, "values") else c for c in _CASES]
+)
+def test_cli_bad_input_one_line_in_process(tmp_path, capsys, args, message):
+    """The same cases through ``main`` in this interpreter (milliseconds each): exit 2 and
+    the one line."""
+    from forceimpedance.cli import main
+
+    args = [str(tmp_path) if a == "OUT" else a for a in args]
+    assert main(args) == 2
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert lines == [f"fic: error: {message}"]
