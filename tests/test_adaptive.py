@@ -188,6 +188,14 @@ def test_relaxation_margin_matches_simulation():
 RATIOS = (0.5, 1.0, 2.0, 10.0)  # estimate / truth, and the prior ke_max beside them
 
 
+def _regimes():
+    """The frozen law's regimes: the defaults (feed-forward, lead and relaxation acting),
+    the feed-forward off (inside its dead band, at rest in contact), and the relaxation
+    clamped as well (at rest its step changes sign with the noise)."""
+    return [AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(**kw))
+            for kw in ({}, {"surface_ff": 0.0}, {"surface_ff": 0.0, "relax": 0.0})]  # fmt: skip
+
+
 def _margins(ctrl, ke, plant, inner_dt=1e-3):
     a = ctrl.adaptation
     hats = [min(max(r * ke, a.ke_min), a.ke_max) for r in RATIOS] + [a.ke_max]
@@ -201,17 +209,13 @@ def test_frozen_scheduled_loop_is_stable_with_margin_on_the_1dof_model(ke):
     sampled loop (500 Hz, 1 kHz ideal inner loop) keeps a bandwidth margin of at least 1.5
     (measured minimum 1.55, at 1e6 N/m with a tenfold overestimate; 1.57 without the
     relaxation, 1.67 without the lead)."""
-    m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "1dof")
+    default, rest, still = _regimes()
+    m = _margins(default, ke, "1dof")
     assert min(m) >= 1.5, m
     # at rest in contact the feed-forward is off (inside its dead band): measured minimum
     # 1.08, at 1e3 N/m with a twofold underestimate, with the relaxation acting or clamped
     # (1.12 without the lead)
-    rest = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
-        surface_ff=0.0))  # fmt: skip
     assert min(_margins(rest, ke, "1dof")) >= 1.05
-    # the relaxation clamped as well (at rest its step changes sign with the noise)
-    still = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
-        surface_ff=0.0, relax=0.0))  # fmt: skip
     assert min(_margins(still, ke, "1dof")) >= 1.05
 
 
@@ -222,13 +226,10 @@ def test_frozen_scheduled_loop_is_stable_with_margin_on_the_rcid_model(ke):
     N/m with the estimate at half the truth; 2.61 without the relaxation); at rest, the
     feed-forward off, >= 1.5 (measured 1.71 there with the relaxation acting, 1.78 with it
     clamped)."""
-    m = _margins(AdaptiveForceImpedanceController(T, _imp()), ke, "rcid")
+    default, rest, still = _regimes()
+    m = _margins(default, ke, "rcid")
     assert min(m) >= 2.5, m
-    rest = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
-        surface_ff=0.0))  # fmt: skip
     assert min(_margins(rest, ke, "rcid")) >= 1.5
-    still = AdaptiveForceImpedanceController(T, _imp(), adaptation=StiffnessAdaptation(
-        surface_ff=0.0, relax=0.0))  # fmt: skip
     assert min(_margins(still, ke, "rcid")) >= 1.5
 
 
@@ -343,7 +344,6 @@ def test_relaxation_on_the_pull_side_and_never_rewinding_a_released_integrator()
     releases the push integrator while the measured force is still over fd: the
     relaxation never holds on to an integrator that its own step released (found by review:
     it did on 4 steps of this run)."""
-    import copy
 
     from forceimpedance.controllers.gains import paper_impedance
 
@@ -373,14 +373,10 @@ def test_relaxation_on_the_pull_side_and_never_rewinding_a_released_integrator()
         f = ke * x if x > 0.0 else 0.0
         w = dict(x=x, v=v, fe=f + noise[i], xd=xd, vd=vd, fd=FD)
         before = float(c.state_array["u_push"][0])
-        probe = copy.deepcopy(c)
-        params = probe.params.copy()
-        params["relax"] = 0.0
-        probe.params = params
-        a = float(c.step(**w).acc_ref[0])
-        probe.step(**w)
-        released = before < 0.0 and float(probe.state_array["u_push"][0]) == 0.0
-        rewound += released and float(c.state_array["u_push"][0]) < 0.0
+        on, off = _one_step_with_and_without_relaxation(c, **w)
+        a = float(c.output.acc_ref[0])
+        released = before < 0.0 and float(off["u_push"]) == 0.0
+        rewound += released and float(on["u_push"]) < 0.0
         x, v = x + v * T + 0.5 * a * T * T, v + a * T
     assert rewound == 0
 
