@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.linalg import expm
 
@@ -70,8 +70,8 @@ def test_kernel_zoh_equals_scipy_expm(m, b, kk, t):
 
 
 def test_frozen_estimate_is_the_structured_law_with_the_scheduled_gains(rng):
-    """With the estimate pinned (ke_min ~ ke_max = Ke), no feed-forwards, no lead and no
-    relaxation, a step of the
+    """With the estimate pinned (ke_min ~ ke_max = Ke), no feed-forwards, no lead, no
+    relaxation and no landing gain, a step of the
     adaptive law is the paper's Fig. 4 law with KF = lam (1 + Kf/Ke), lam = bandwidth /
     (1 + Ke/slow_from), and Bf scaled by sqrt(Ke/damping_from): what docs/stability.md's
     frozen-loop analysis (analysis.discrete) assumes. Agreement 1e-9 relative (the two
@@ -79,7 +79,7 @@ def test_frozen_estimate_is_the_structured_law_with_the_scheduled_gains(rng):
     imp = _imp()
     for ke in (3e3, 2e6, 2e7):
         a = StiffnessAdaptation(ke_min=ke, ke_max=ke * (1 + 1e-12), feedforward=False,
-                                surface_ff=0.0, lead=0.0, relax=0.0)
+                                surface_ff=0.0, lead=0.0, relax=0.0, land_gain=1.0)
         ad = AdaptiveForceImpedanceController(T, imp, adaptation=a)
         contact = fi.Impedance(200.0, a.damping(ke, 1.2e4), 1.8e5)
         ref = fi.ForceImpedanceController(T, imp, contact, KF=a.kf(ke, 1.8e5))
@@ -546,6 +546,11 @@ _FEW = max(3, settings.default.max_examples // 10)
 
 @settings(max_examples=_FEW)
 @given(lk=_log_ke, seed=st.integers(0, 2**16))
+# a landing at 10 mm/s on 5e5 N/m bounced and rose to 56.6 N after 0.2 s before the
+# landing gain (land_gain); on 3.2e4 N/m the transition onto the cap reached 53.50 N just
+# after 0.2 s before the lead ramped in from the first contact (both 51.1 N now)
+@example(lk=5.7, seed=0)
+@example(lk=4.5, seed=1)
 def test_cap_and_finite_commands_over_random_stiffness(lk, seed):
     ke = 10.0**lk
     t, f, finite, _ = _press(lambda _t: ke, lambda _t: 0.0, 2.0, seed)
@@ -630,12 +635,10 @@ def test_cap_through_contact_loss_and_recontact(lk, lk2, t_loss, gap, seed):
     assert f[_late(t, f, [])].max(initial=0.0) <= 1.05 * FD + 1.0
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "found by the thorough profile: re-contact at 10 mm/s on 4.2e5 N/m after a 1e3 N/m part "
-    "(lk=3, lk2=5.625, t_loss=1, gap=0, seed=0): the impact (92 N) bounces the tool nearly off "
-    "(9 N) and the second rise peaks at 54.16 N 0.21 s after contact, over 1.05 fd + 1 N = "
-    "53.5 N; the same without the lead and the relaxation (the landing, not the ramped terms)"))
-def test_recontact_after_a_bounce_counterexample():
+def test_recontact_after_a_bounce():
+    """Found by the thorough profile before the landing gain (land_gain): re-contact at 10
+    mm/s on 4.2e5 N/m after a 1e3 N/m part bounced the tool nearly off (9 N) and the second
+    rise peaked at 54.16 N 0.21 s after contact, over 1.05 fd + 1 N = 53.5 N (50.7 N now)."""
     test_cap_through_contact_loss_and_recontact.hypothesis.inner_test(
         lk=3.0, lk2=5.625, t_loss=1.0, gap=0.0, seed=0)  # fmt: skip
 

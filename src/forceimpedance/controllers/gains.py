@@ -575,8 +575,10 @@ class StiffnessAdaptation:
         transition onto the cap shrinks (case 1's hump on the RCID: 105.1 N without,
         104.2 N with), and a limit that falls is anticipated by as much. The rates are
         the differences of ``fe`` and ``fd`` low-passed over ``tau_lead``; the lead is
-        ramped in with the surface feed-forward (``ff_after`` .. ``2 ff_after`` of
-        contact: a landing gives the estimate its evidence first). At rest it is zero:
+        ramped in over the first ``ff_after`` of contact (at once, an impact's force rate
+        would engage the integrator; ramped in after ``ff_after``, as first built, a
+        reference pressing at 10 mm/s into 3.2e4 N/m reached the cap at 0.2 s without it
+        and overshot to 53.5 N, now 51.4 N). At rest it is zero:
         the static relation of Fig. 3 and free space are the paper's; linear, it leaves
         no bias from noise. Its cost: the frozen loop's bandwidth margin on the 1-dof
         model falls from 1.76 to 1.57 with the surface feed-forward acting and from 1.12
@@ -597,12 +599,21 @@ class StiffnessAdaptation:
         Without it the integrator winds back after a landing only as fast as the
         admittance relaxes, whose slow pole ``Kf / Bf'`` is about 3.7 1/s on 1e7 N/m with
         the scheduled damping ``Bf'``, the force error meanwhile ``Kf |xD'| / KF``.
-        Ramped in with the lead (``ff_after`` .. ``2 ff_after`` of contact: relaxed
+        Ramped in with the surface feed-forward (``ff_after`` .. ``2 ff_after`` of contact: relaxed
         during a landing, it takes a fast impact's compliance off the admittance and the
         tool bounces); at rest in contact ``xD = -fd / Kf`` already, so the static
         relation of Fig. 3 and free space are the paper's. Its cost: the frozen loop's
         smallest margins fall from 1.57 to 1.55 (1-dof) and from 1.78 to 1.71 (RCID axis
         model, at rest; ``docs/stability.md`` section 6). 0: off.
+    land_gain : float
+        Factor [-], in (0, 1], on the force-loop gain during a landing: the first
+        ``ff_after`` of contact, back to the schedule's gain over ``ff_after`` .. ``2
+        ff_after`` (default 0.8). A landing starts from the prior and the estimate falls
+        only at 0.3x its rate while an integrator is active, so the admittance is still
+        heavily damped and acts as a second integrator beside the force loop's: at the
+        full gain a landing at 10 mm/s on 3.8e5 .. 5.3e5 N/m bounced (93 N, then 8 N) and
+        rose again to 53.9 .. 56.6 N after 0.2 s of contact, over the cap (53.5 N); at 0.8
+        at most 51.0 N over 1e3 .. 1e7 N/m (0.9: 54.1 N at 5e5 N/m). 1: off.
 
     Raises
     ------
@@ -637,6 +648,7 @@ class StiffnessAdaptation:
     lead: float = 0.02
     tau_lead: float = 0.06
     relax: float = 15.0
+    land_gain: float = 0.8
 
     def __post_init__(self):
         for name in ("bandwidth", "ke_min", "ke_max", "damping_from", "slow_from", "tau_hp",
@@ -664,6 +676,12 @@ class StiffnessAdaptation:
             raise v.ParameterError(
                 f"relax must be in [0, 1e3] 1/s (0: off; faster than any sampled contact "
                 f"mode beyond), got {self.relax!r}"
+            )
+        object.__setattr__(self, "land_gain", v.positive("land_gain", self.land_gain))
+        if self.land_gain > 1.0:
+            raise v.ParameterError(
+                f"land_gain must be in (0, 1] (a factor on the force-loop gain during a "
+                f"landing; 1: off), got {self.land_gain!r}"
             )
         if self.lead > 1.0:
             raise v.ParameterError(

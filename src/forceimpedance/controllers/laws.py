@@ -262,6 +262,7 @@ class AdaptiveForceImpedanceController(Controller):
             "feedforward": 1.0 if a.feedforward else 0.0, "surface_ff": a.surface_ff,
             "ff_after": a.ff_after, "ff_band": a.ff_band, "lead": a.lead,
             "lead_lp": -math.expm1(-t / a.tau_lead), "relax": -math.expm1(-t * a.relax),
+            "land": a.land_gain,
         }  # fmt: skip
         # KF in the record is the gain at the prior (ke_max); the kernel schedules its own
         n = max(free.n_axes, contact.n_axes)

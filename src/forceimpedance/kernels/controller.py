@@ -83,6 +83,7 @@ PARAMS = np.dtype(
         ("lead", "f8"),  # lead time [s] of the force rate in the limited integrators' inputs
         ("lead_lp", "f8"),  # low-pass coefficient per period of that rate, 1 - exp(-T / tau)
         ("relax", "f8"),  # per period, 1 - exp(-T rate): xD moved toward -fd / Kf (_adaptive_law)
+        ("land", "f8"),  # factor on the force-loop gain during a landing (first ff_after) [-]
     ]
 )  # fmt: skip
 #: Per-axis state.
@@ -495,10 +496,14 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     Ke_hat`` per period; with ``lead`` the integrators integrate their errors predicted
     ``lead`` ahead, ``fd - fe - lead d(fe - fd)/dt`` (push) and ``-alpha fd - fe - lead
     d(fe + alpha fd)/dt`` (pull), the rates of the force and of its limit low-passed
-    (``f_rate``, ``r_rate``) and the lead ramped in with ``surface_ff`` over ``ff_after``
-    .. ``2 ff_after`` of contact: a force that rises onto the limit engages the push
-    integrator that much earlier, a limit that falls is anticipated by as much; linear,
-    so noise leaves no bias; with ``relax`` (ramped in as the lead), while an integrator is
+    (``f_rate``, ``r_rate``) and the lead ramped in over the first ``ff_after`` of
+    contact: a force that rises onto the limit engages the push integrator that much
+    earlier, a limit that falls is anticipated by as much; linear, so noise leaves no
+    bias; during a landing (the first ``ff_after`` of contact) the integrators' gain is
+    ``land`` times the schedule's, back to it over ``ff_after`` .. ``2 ff_after`` (the
+    estimate is still far above the truth and falling: at the full gain a landing at 10
+    mm/s on 4e5 N/m bounced and rose again over the cap after 0.2 s); with ``relax``
+    (ramped in as the surface feed-forward), while an integrator is
     active the admittance's displacement moves toward its static value ``-fd / Kf`` (pull
     side ``alpha fd / Kf``) at that rate, in the direction of the force error only, and the
     integrator takes the difference, the compliant reference unchanged: the integrator
@@ -522,6 +527,10 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     u_push = si["u_push"]
     u_pull = si["u_pull"]
     ct = si["contact_t"] + pi["period"] if contact != 0.0 and si["in_contact"] != 0.0 else 0.0
+    # the ramp of the terms that need evidence (surface feed-forward, relaxation) and of
+    # the landing's gain back to the schedule's: ff_after .. 2 ff_after of contact
+    ramp = min(1.0, max(0.0, ct / pi["ff_after"] - 1.0))
+    gi = gi * (pi["land"] + (1.0 - pi["land"]) * ramp)
     # the surface feed-forward needs an estimate: off while Ke_hat is within 10 % of its
     # prior (no evidence yet: the tool's own motion would pass for the surface's; at half
     # the prior, as first built, a 2e7 N/m surface estimated at 2.9e7 never had it)
@@ -560,10 +569,9 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         ul = u_pull
     else:
         ff = pi["feedforward"] * pi["period"] * vd
-        # the lead, ramped in with the surface feed-forward (ff_after .. 2 ff_after of
-        # contact): a landing gives the estimate its evidence before it acts
-        ramp = min(1.0, max(0.0, ct / pi["ff_after"] - 1.0))
-        lead = pi["lead"] * ramp
+        # the lead, ramped in over the first ff_after of contact (it needs no estimate; an
+        # impact's force rate does not engage it at once)
+        lead = pi["lead"] * min(1.0, ct / pi["ff_after"])
         # each integrator's error predicted lead ahead: fd - fe - lead d(fe - fd)/dt for
         # the push side, -alpha fd - fe - lead d(fe + alpha fd)/dt for the pull side
         alpha = pi["alpha"]
