@@ -565,7 +565,8 @@ RAMP_RATE = math.log(2.0)  # 1/s: the fastest ramp of ln Ke tested (a factor 2 p
 # With Ke << Kf the force grows at fd d(ln Ke)/dt under a held penetration and the loop's
 # lag leaves about fd (d ln Ke/dt) / lambda over fd; the estimate also rises above the truth
 # while the force grows without motion, slowing the loop: measured 59.3 N at a factor 4 per
-# second from 1e4 N/m (over the cap), at most 52.6 N at a factor 2 per second
+# second from 1e4 N/m (over the cap), at most 52.6 N at a factor 2 per second in the examples
+# then run (the thorough profile has since found 54.8 N: the strict xfail below)
 
 
 @settings(max_examples=_FEW)
@@ -598,6 +599,19 @@ def test_cap_under_stiffness_steps_and_ramps(lk, factor, ramp, t_change, seed):
     if ramp == 0.0:
         late &= ~((t >= t_change) & (t < t_change + STEP_GRACE))
     assert f[late].max(initial=0.0) <= 1.05 * FD + 1.0
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "found by the thorough profile (the law before and after the landing gain alike): the "
+    "part stiffens from 5.6e3 to 5.6e4 N/m at 2x per second under a held 2 mm reference; "
+    "the estimate stays at 6.8e3 N/m while the force rises without motion (0.23x the truth "
+    "when the force reaches the cap at 3e4 N/m), the loop then over-corrects (47.9 N) and, "
+    "as the regulated tool turns (hx near 0), the ramp's force change reads as a stiffer "
+    "surface: the estimate jumps to 4.2e5 N/m (11x), the loop slows to about a quarter of "
+    "its bandwidth and the ramp carries the force to 54.8 N, over 1.05 fd + 1 N = 53.5 N"))
+def test_stiffening_ramp_through_the_cap_counterexample():
+    test_cap_under_stiffness_steps_and_ramps.hypothesis.inner_test(
+        lk=3.75, factor=1.0, ramp=1.0, t_change=1.0, seed=0)  # fmt: skip
 
 
 @settings(max_examples=_FEW)

@@ -166,9 +166,12 @@ def adaptive_section() -> list[str]:
         "",
         *_table(still),
         "",
-        "And without any of the three (`surface_ff = 0`, `lead = 0`, `relax = 0`: the first "
-        f"{a.ff_after:g} s of a contact, before they ramp in; the columns reproduce "
-        "`kf_max_discrete / KF`, tested):",
+        "And without any of the three (`surface_ff = 0`, `lead = 0`, `relax = 0`: the start "
+        f"of a contact; the lead ramps in over its first {a.ff_after:g} s, the other two "
+        f"over the next {a.ff_after:g} s; the columns reproduce `kf_max_discrete / KF`, "
+        f"tested). During the landing the law runs at `land_gain` = {a.land_gain:g} of the "
+        "scheduled gain, back to it while the other two ramp in: its margins there are this "
+        f"table's and, the lead fully in, the one above, divided by {a.land_gain:g}:",
         "",
         *_table(bare),
         "",
@@ -241,10 +244,16 @@ def adaptive_section() -> list[str]:
         "step) and geometric ramps up to a factor 2 per second, contact loss at an edge and "
         "re-contact with a part of another stiffness, and a reference pressing in at 2..10 "
         "mm/s: every command is finite, and the force stays under 1.05 fd + 1 N after 0.2 s "
-        "of contact except in one counterexample the thorough profile found (re-contact at "
-        "10 mm/s on 4.2e5 N/m after a 1e3 N/m part: the impact bounces the tool nearly off "
-        "and the second rise peaks at 54.2 N 0.21 s after contact, over 53.5 N; the same "
-        "without the lead and the relaxation; kept as a strict xfail).",
+        "of contact. The one counterexample the thorough profile found was a landing's "
+        "(re-contact at 10 mm/s on 4.2e5 N/m after a 1e3 N/m part: the impact bounced the "
+        "tool nearly off and the second rise peaked at 54.2 N 0.21 s after contact, over "
+        "53.5 N); at the landing gain `land_gain` it peaks at 50.7 N "
+        "(`test_recontact_after_a_bounce`). A second one, found since, is not fixed (a "
+        "strict xfail, `test_stiffening_ramp_through_the_cap_counterexample`): a part "
+        "stiffening at 2x per second from 5.6e3 to 5.6e4 N/m under a held reference; the "
+        "estimate, left behind while the force rose without motion, then jumps to 11x the "
+        "truth as the ramp's force change is read against the regulated tool's small "
+        "motion, and the slowed loop lets the ramp carry the force to 54.8 N.",
         "",
     ]
     return lines
