@@ -253,7 +253,13 @@ def adaptive_section() -> list[str]:
         "stiffening at 2x per second from 5.6e3 to 5.6e4 N/m under a held reference; the "
         "estimate, left behind while the force rose without motion, then jumps to 11x the "
         "truth as the ramp's force change is read against the regulated tool's small "
-        "motion, and the slowed loop lets the ramp carry the force to 54.8 N.",
+        "motion, and the slowed loop lets the ramp carry the force to 54.8 N. From force "
+        "and position alone a part that stiffens cannot be told from a surface that comes "
+        "toward the tool (`fe = Ke (x - xe)`): letting a force that rises without the "
+        "tool's motion raise the estimate (tried: the residual `hf - Ke_hat hx` over a "
+        "0.25 s high-pass, before the cap) holds this ramp at 51.3 N but takes a hump's "
+        "estimate to the prior, the surface feed-forward off: the 1-dof hump then peaks at "
+        "137 N, case 1's on the RCID at 135 N.",
         "",
     ]
     return lines
