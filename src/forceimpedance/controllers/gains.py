@@ -578,7 +578,7 @@ class StiffnessAdaptation:
         ramped in over the first ``ff_after`` of contact (at once, an impact's force rate
         would engage the integrator; ramped in after ``ff_after``, as first built, a
         reference pressing at 10 mm/s into 3.2e4 N/m reached the cap at 0.2 s without it
-        and overshot to 53.5 N, now 51.4 N). At rest it is zero:
+        and overshot to 53.5 N, now 51.1 N). At rest it is zero:
         the static relation of Fig. 3 and free space are the paper's; linear, it leaves
         no bias from noise. Its cost: the frozen loop's bandwidth margin on the 1-dof
         model falls from 1.76 to 1.57 with the surface feed-forward acting and from 1.12
@@ -613,7 +613,7 @@ class StiffnessAdaptation:
         heavily damped and acts as a second integrator beside the force loop's: at the
         full gain a landing at 10 mm/s on 3.8e5 .. 5.3e5 N/m bounced (93 N, then 8 N) and
         rose again to 53.9 .. 56.6 N after 0.2 s of contact, over the cap (53.5 N); at 0.8
-        at most 51.0 N over 1e3 .. 1e7 N/m (0.9: 54.1 N at 5e5 N/m). 1: off.
+        at most 51.2 N over 1e3 .. 1e7 N/m (0.9: 54.1 N at 5e5 N/m). 1: off.
 
     Raises
     ------
