@@ -186,6 +186,30 @@ REC = (
 COL = {name: i for i, name in enumerate(REC)}
 
 
+def _cols(first: str, n: int) -> slice:
+    return slice(COL[first], COL[first] + n)
+
+
+S_TIP, S_TIP_V, S_ROT = _cols("tip_x", 3), _cols("tip_vx", 3), _cols("rot_x", 3)
+S_FE = _cols("fe_x", 3)
+S_XD, S_FE_MEAS, S_ACC_REF = _cols("xd_x", 3), _cols("fe_meas_x", 6), _cols("acc_ref_x", 6)
+S_X_REF, S_X_DELTA = _cols("x_ref_x", 6), _cols("x_delta_x", 6)
+S_U_PUSH, S_U_PULL = _cols("u_push_x", 6), _cols("u_pull_x", 6)
+S_Q, S_TAU = _cols("q_0", 6), _cols("tau_0", 6)
+S_TIP_A, S_TIP_ALPHA = _cols("tip_ax", 3), _cols("tip_alphax", 3)
+S_TIP_ACC = _cols("tip_ax", 6)  # tip_a* then tip_alpha*
+C_PEN = COL["penetration"]
+# the columns that change only at a controller step (recorded once per step)
+CTRL_REC = np.r_[np.arange(len(REC))[S_TIP_V], np.arange(len(REC))[S_ROT], COL["fault_z"],
+                 COL["fault_any"], np.arange(COL["acc_ref_x"], COL["u_pull_x"] + 6)]  # fmt: skip
+R_TB = np.ascontiguousarray(R_BT.T)  # R_task_base
+# the same rotation on both halves of a twist, wrench or 6-axis acceleration
+R6_BT = np.kron(np.eye(2), R_BT)
+R6_TB = np.ascontiguousarray(R6_BT.T)
+EYE3 = np.eye(3)
+MIN_PIVOT = 1e-15  # smallest pivot of J M^-1 J^T's Cholesky factor counted as full rank
+
+
 class _Timer:
     """Wall time spent in MuJoCo's calls vs the rest (the benchmark's split)."""
 
@@ -252,9 +276,45 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
 
 
 def _simulate(run: ArmRun, inject, rec_every: int, timer) -> SimulationResult:
-    mj = am_._mujoco()
     if isinstance(rec_every, bool) or not isinstance(rec_every, int) or rec_every < 1:
         raise ParameterError(f"rec_every must be an integer >= 1, got {rec_every!r}")
+    setup = _prepare(run, inject)
+    rec, wall, t_mj = _loop(setup, rec_every)
+    if timer is not None:
+        timer.mujoco += t_mj
+    return _result(rec, run, wall, setup.payload, setup.amod)
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """An arm run ready for its loop (:func:`_prepare`): the compiled arm and its data at
+    the start pose (held still, the first F/T reading computed), the controller, the F/T
+    preprocessor, the per-controller-step references, the per-tick fault codes and
+    sensor noise, and the loop's step counts."""
+
+    run: ArmRun
+    amod: object
+    data: object
+    ctrl: object
+    ft: FTPreprocessor
+    payload: object
+    q0: np.ndarray
+    n_inner: int  # inner-loop ticks
+    m_plant: int  # MuJoCo steps per tick
+    m_ctrl: int  # ticks per controller step
+    n_ctrl: int  # controller steps
+    xd: np.ndarray  # (n_ctrl, 6) references: position [m, rad]
+    vd: np.ndarray  # velocity
+    ad: np.ndarray  # acceleration
+    fd: np.ndarray  # force limit / desired force [N, N m]
+    inj: np.ndarray  # (n_inner,) fault codes
+    noise: np.ndarray  # (n_inner, 6) F/T noise [N, N m]
+    bias: np.ndarray  # (6,) F/T bias [N, N m]
+    inject: np.ndarray | None  # (n_ctrl, 6) added to the acceleration reference
+
+
+def _prepare(run: ArmRun, inject) -> _Setup:
+    mj = am_._mujoco()
     rates, task, arm = run.rates, run.task, run.arm
     rates.plant_steps(task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")
     n_inner = int(round(task.duration / rates.inner_dt))
@@ -316,174 +376,222 @@ def _simulate(run: ArmRun, inject, rec_every: int, timer) -> SimulationResult:
     mj.mj_forward(m, data)
     data.ctrl[:] = data.qfrc_bias
     mj.mj_forward(m, data)  # the first F/T reading: held still
+    return _Setup(run, amod, data, ctrl, ft, payload, q0, n_inner, m_plant, m_ctrl, n_ctrl,
+                  xd_all, vd_all, ad_all, fd_all, inj, noise, bias, inject)  # fmt: skip
+
+
+def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
+    """The run's ticks: the recorded signals (``REC`` columns, one row per recorded tick),
+    the loop's wall time and the part of it inside MuJoCo's step functions [s]."""
+    mj = am_._mujoco()
+    run, amod, data, ctrl, ft = setup.run, setup.amod, setup.data, setup.ctrl, setup.ft
+    arm, rates, q0, inject = run.arm, run.rates, setup.q0, setup.inject
+    n_inner, m_plant, m_ctrl, n_ctrl = setup.n_inner, setup.m_plant, setup.m_ctrl, setup.n_ctrl
+    xd_all, vd_all, ad_all, fd_all = setup.xd, setup.vd, setup.ad, setup.fd
+    inj, noise, bias = setup.inj, setup.noise, setup.bias
+    m = amod.model
     nv = m.nv
-    mass = np.zeros((nv, nv))
-    jac = np.zeros((6, nv))
-    jdot = np.zeros((6, nv))
-    minv_jt_t = np.zeros((6, nv))
-    servo_tau = np.zeros(nv)
-    lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
-    limited = m.actuator_ctrllimited.astype(bool)
     origin = amod.origin
     tcp, fts, tool_body = amod.tcp, amod.ft_site, amod.tool_body
-    eye6 = np.eye(6)
     position = arm.interface == "position"
+    dt = rates.inner_dt
+    # MuJoCo's arrays read and written in place: views into data, valid for the whole run
+    # (the contact and constraint arrays change size and are read when needed)
+    qpos, qvel, qacc, qfrc_bias = data.qpos, data.qvel, data.qacc, data.qfrc_bias
+    ctrl_in, warned, ft_raw = data.ctrl, data.warning.number, data.sensordata[:6]
+    p, r_tool = data.site_xpos[tcp], data.site_xmat[tcp].reshape(3, 3)  # tcp, base frame
+    p_s, r_s = data.site_xpos[fts], data.site_xmat[fts].reshape(3, 3)  # F/T sensor
+    # actuator limits, an unlimited motor at +-inf
+    limited = m.actuator_ctrllimited.astype(bool)
+    lo = np.where(limited, m.actuator_ctrlrange[:, 0], -np.inf)
+    hi = np.where(limited, m.actuator_ctrlrange[:, 1], np.inf)
+    # this tick's state and Jacobians (base frame)
+    qd, tw = np.zeros(nv), np.zeros(6)
+    jac, jdot = np.zeros((6, nv)), np.zeros((6, nv))
+    # the F/T chain: raw sample, the one held over a dropout, the wrench in the task frame
+    sample = np.zeros(6)
+    held = ft_raw + bias
+    fe_t, fe_b = np.zeros(6), np.zeros(6)
+    # the controller's measurements, health bits and (possibly injected) acceleration
+    x, v, health, acc_t = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
+    out, state = ctrl.output, ctrl.state_array
+    # operational-space terms: M^-1 J^T (transposed), J M^-1 J^T and its Cholesky factor
+    minv_jt_t, lam_inv = np.zeros((6, nv)), np.zeros((6, 6))
+    a_b, lam_y, mass = np.zeros(6), np.zeros(6), np.zeros((nv, nv))
+    tau, clipped = np.zeros(nv), np.zeros(nv)
+    # position interface: IK reference, joint command, servo
     wn, zeta = arm.servo_bandwidth, arm.servo_damping
     kp, kd, ki = wn * wn, 2.0 * zeta * wn, arm.servo_integral * wn**3
-    q_cmd, qd_cmd, e_int = q0.copy(), np.zeros(nv), np.zeros(nv)
+    q_cmd, qd_cmd, e, e_int = q0.copy(), np.zeros(nv), np.zeros(nv), np.zeros(nv)
+    servo_tau, j_ik, p_ref = np.zeros(nv), np.zeros((6, nv)), np.zeros(3)
     d_ik = mj.MjData(m)
     q_post = q0.copy()
 
-    n_rec = (n_inner + rec_every - 1) // rec_every
-    rec = np.zeros((n_rec, len(REC)))
-    acc_t = np.zeros(6)
-    fe_t = np.zeros(6)
-    fe_b = np.zeros(6)
-    health = np.zeros(6)
-    last_reading = np.array(data.sensordata[:6]) + bias
+    ticks = np.arange(0, n_inner, rec_every)
+    rec = np.zeros((ticks.size, len(REC)))  # per recorded tick (tip, fe, tip_a*: base frame)
+    rec_ctrl = np.zeros((n_ctrl, len(REC)))  # per controller step (CTRL_REC columns)
+    f_con = np.zeros(3)
     sat = 0
     t_mj = 0.0
-    x = np.zeros(6)
-    v = np.zeros(6)
-    out = ctrl.output
-    t0 = time.perf_counter()
+    step1, step2, mj_step, jac_site = mj.mj_step1, mj.mj_step2, mj.mj_step, mj.mj_jacSite
+    clock = time.perf_counter
+    t0 = clock()
     for k in range(n_inner):
-        t_a = time.perf_counter()
-        mj.mj_step1(m, data)
-        t_mj += time.perf_counter() - t_a
-        p = data.site_xpos[tcp]
-        r_tool = data.site_xmat[tcp].reshape(3, 3)
-        mj.mj_jacSite(m, data, jac[:3], jac[3:], tcp)
-        qd = data.qvel.copy()
-        tw = jac @ qd
+        t_a = clock()
+        step1(m, data)
+        t_mj += clock() - t_a
+        jac_site(m, data, jac[:3], jac[3:], tcp)
+        qd[:] = qvel
         # F/T sample (the previous step's acceleration-stage reading), faults, preprocessing
         code = inj[k]
         stale = 0
         if code & INJ_FORCE_DROPOUT:
-            reading = last_reading
+            reading = held
             stale = F_STALE
         else:
-            reading = data.sensordata[:6] + bias + noise[k]
+            reading = sample
+            np.add(ft_raw, bias, out=reading)
+            reading += noise[k]
             if code & INJ_FORCE_NAN:
-                reading = reading * np.nan
+                reading[:] = np.nan
             elif code & INJ_FORCE_INF:
-                reading = np.where(np.arange(6) == 2, np.inf, reading)
-            last_reading = reading
-        r_s = data.site_xmat[fts].reshape(3, 3)
+                reading[2] = np.inf
+            held[:] = reading
         if math.isfinite(reading.sum()):
             w_s, fsat = ft.step(reading, r_s)
             # to the task frame, about the tcp
-            ad_ = wrench_adjoint(R_BT.T @ r_s, R_BT.T @ (data.site_xpos[fts] - p))
-            fe_t[:] = ad_ @ w_s
+            np.matmul(wrench_adjoint(R_TB @ r_s, R_TB @ (p_s - p)), w_s, out=fe_t)
+            np.matmul(R6_BT, fe_t, out=fe_b)  # the fed-forward wrench keeps its last valid value
         else:
             fe_t[:] = np.nan
             fsat = 0
         if k % m_ctrl == 0:
             i = k // m_ctrl
-            x[:3] = R_BT.T @ (p - origin)
-            x[3:] = orientation_error(R_BT.T @ r_tool, eye6[:3, :3])
-            v[:3] = R_BT.T @ tw[:3]
-            v[3:] = R_BT.T @ tw[3:]
+            np.matmul(R_TB, p - origin, out=x[:3])
+            x[3:] = orientation_error(R_TB @ r_tool, EYE3)
+            np.matmul(jac, qd, out=tw)
+            np.matmul(R6_TB, tw, out=v)
             health[:] = stale | fsat | sat
             ctrl.step(x, v, fe_t, xd_all[i], vd_all[i], ad_all[i], fd_all[i], health)
             acc_t[:] = out.acc_ref
             if inject is not None:
                 acc_t += inject[i]
+            _record_controller(rec_ctrl[i], x, v, out, state, acc_t)
             if position:
-                p_ref = origin + R_BT @ out.x_ref[:3]
+                # the compliant reference through IK (two Newton steps from the last
+                # solution) and the joint rates of its velocity
+                np.matmul(R_BT, out.x_ref[:3], out=p_ref)
+                p_ref += origin
                 r_ref = R_BT @ Rotation.from_rotvec(out.x_ref[3:]).as_matrix()
                 q_cmd, _ = am_.inverse_kinematics(amod, d_ik, p_ref, r_ref, q_cmd, iters=2)
-                j_ik = am_.tcp_jacobian(amod, d_ik)
-                v_ref_b = np.r_[R_BT @ out.v_ref[:3], R_BT @ out.v_ref[3:]]
-                qd_cmd = np.linalg.solve(j_ik, v_ref_b)
+                jac_site(m, d_ik, j_ik[:3], j_ik[3:], tcp)
+                qd_cmd = np.linalg.solve(j_ik, R6_BT @ out.v_ref)
         mj.mj_jacDot(m, data, jdot[:3], jdot[3:], p, tool_body)
         if position:
-            e = q_cmd - data.qpos
-            e_int += e * rates.inner_dt
+            # computed-torque PID on the joints
+            np.subtract(q_cmd, qpos, out=e)
+            e_int += e * dt
             mj.mj_mulM(m, data, servo_tau, kp * e + kd * (qd_cmd - qd) + ki * e_int)
-            tau = servo_tau + data.qfrc_bias
+            np.add(servo_tau, qfrc_bias, out=tau)
         else:
-            a_b = np.r_[R_BT @ acc_t[:3], R_BT @ acc_t[3:]]
-            if math.isfinite(fe_t.sum()):
-                fe_b[:3] = R_BT @ fe_t[:3]
-                fe_b[3:] = R_BT @ fe_t[3:]
+            # operational space: tau = J^T (Lambda (a - Jdot qdot) + fe) + b
+            np.matmul(R6_BT, acc_t, out=a_b)
             mj.mj_solveM(m, data, minv_jt_t, jac)  # M^-1 J^T, from MuJoCo's factor of M
-            minv_jt = minv_jt_t.T
-            lam = np.linalg.inv(jac @ minv_jt)
-            tau = jac.T @ (lam @ (a_b - jdot @ qd) + fe_b) + data.qfrc_bias
+            np.matmul(jac, minv_jt_t.T, out=lam_inv)
+            if mj.mju_cholFactor(lam_inv, MIN_PIVOT) < 6:
+                raise SimulationError(
+                    f"arm run stopped at t={k * dt:.4f} s: the tcp Jacobian is singular "
+                    "(the arm is at a singularity)"
+                )
+            a_b -= jdot @ qd
+            mj.mju_cholSolve(lam_y, lam_inv, a_b)  # Lambda (a - Jdot qdot)
+            lam_y += fe_b
+            np.matmul(jac.T, lam_y, out=tau)
+            tau += qfrc_bias
             if nv > 6 and arm.posture_gain > 0.0:  # null space: only a redundant arm has one
                 mj.mj_fullM(m, data, mass)
-                jbar = minv_jt @ lam
-                posture = mass @ (arm.posture_gain * (q_post - data.qpos)
+                jbar = minv_jt_t.T @ np.linalg.inv(jac @ minv_jt_t.T)
+                posture = mass @ (arm.posture_gain * (q_post - qpos)
                                   - 2.0 * math.sqrt(arm.posture_gain) * qd)  # fmt: skip
                 tau += (np.eye(nv) - jac.T @ jbar.T) @ posture
-        clipped = np.where(limited, np.clip(tau, lo, hi), tau)
-        sat = F_ACT_SAT if np.any(clipped != tau) else 0
-        data.ctrl[:] = clipped
-        t_a = time.perf_counter()
-        mj.mj_step2(m, data)
-        tip_acc = jac @ data.qacc + jdot @ qd  # at the tick's start state, base frame
+        np.minimum(np.maximum(tau, lo, out=clipped), hi, out=clipped)  # np.clip, in place
+        sat = F_ACT_SAT if (clipped != tau).any() else 0
+        ctrl_in[:] = clipped
+        t_a = clock()
+        step2(m, data)
+        t_mj += clock() - t_a
+        recording = k % rec_every == 0
+        if recording:
+            row = rec[k // rec_every]
+            # the tip's acceleration at the tick's start state (qacc of step2), base frame
+            tip_acc = row[S_TIP_ACC]
+            np.matmul(jac, qacc, out=tip_acc)
+            tip_acc += jdot @ qd
+        t_a = clock()
         for _ in range(m_plant - 1):
-            mj.mj_step(m, data)
-        t_mj += time.perf_counter() - t_a
-        if data.warning.number.any():  # MuJoCo reset or ignored something: stop here
-            am_.check_warnings(data, f"arm run stopped at t={k * rates.inner_dt:.4f} s")
-        if not math.isfinite(data.qpos.sum()):
-            raise SimulationError(f"arm run stopped at t={k * rates.inner_dt:.4f} s: the plant "
+            mj_step(m, data)
+        t_mj += clock() - t_a
+        if warned.any():  # MuJoCo reset or ignored something: stop here
+            am_.check_warnings(data, f"arm run stopped at t={k * dt:.4f} s")
+        if not math.isfinite(qpos.sum()):
+            raise SimulationError(f"arm run stopped at t={k * dt:.4f} s: the plant "
                                   "state became non-finite")  # fmt: skip
-        if k % rec_every == 0:
-            _record(rec[k // rec_every], k * rates.inner_dt, data, amod, run, x, v, fe_t, out,
-                    ctrl.state_array, acc_t, tip_acc,
-                    xd_all[k // m_ctrl], fd_all[k // m_ctrl, 2], tau=clipped)  # fmt: skip
         # MuJoCo's deepest contact (negative distance), the divergence check
-        if data.nefc and -float(data.efc_pos.min()) > run.penetration_limit:
+        penetration = -float(data.efc_pos.min()) if data.nefc else 0.0
+        if recording:
+            row[S_TIP] = p
+            row[S_FE] = _contact_force(data, f_con)
+            row[C_PEN] = penetration
+            row[S_FE_MEAS] = fe_t if math.isfinite(fe_t.sum()) else 0.0
+            row[S_Q] = qpos[:6]
+            row[S_TAU] = clipped[:6]
+        if penetration > run.penetration_limit:
             raise SimulationError(
-                f"arm run stopped at t={k * rates.inner_dt:.4f} s: the penetration exceeded "
+                f"arm run stopped at t={k * dt:.4f} s: the penetration exceeded "
                 f"{run.penetration_limit * 1e3:g} mm"
             )
-    wall = time.perf_counter() - t0
-    if timer is not None:
-        timer.mujoco += t_mj
-    return _result(rec, run, wall, payload, amod)
+    wall = clock() - t0
+    # the base-frame columns to the task frame; the controller's columns and the
+    # references from the controller step each recorded tick belongs to
+    rec[:, S_TIP] -= origin
+    for s in (S_TIP, S_FE, S_TIP_A, S_TIP_ALPHA):
+        rec[:, s] = rec[:, s] @ R_BT  # each row r: R_BT^T r
+    ci = ticks // m_ctrl
+    rec[:, CTRL_REC] = rec_ctrl[ci][:, CTRL_REC]
+    rec[:, COL["t"]] = ticks * dt
+    rec[:, S_XD] = xd_all[ci, :3]
+    rec[:, COL["fd"]] = fd_all[ci, 2]
+    return rec, wall, t_mj
 
 
-def _record(row, t, data, amod, run, x, v, fe_t, out, state, acc, tip_acc, xd, fd,
-            tau) -> None:  # fmt: skip
-    p = data.site_xpos[amod.tcp]
-    tip = R_BT.T @ (p - amod.origin)
-    row[COL["t"]] = t
-    row[COL["tip_x"] : COL["tip_z"] + 1] = tip
-    row[COL["tip_vx"] : COL["tip_vz"] + 1] = v[:3]
-    row[COL["rot_x"] : COL["rot_z"] + 1] = x[3:]
-    # true contact force of the tool on the surface, task frame: normal force along the
-    # outward surface normal's opposite
-    f = np.zeros(3)
-    for i in range(data.ncon):
-        c = data.contact[i]
-        n = np.array(c.frame[:3])
+def _contact_force(data, f: np.ndarray) -> np.ndarray:
+    """The true contact force of the tool on the surface [N], base frame, into ``f``:
+    MuJoCo's normal constraint forces along the surface's inward normal (each contact
+    frame's normal turned to point down, into the surface)."""
+    f[:] = 0.0
+    for c in range(data.ncon):
+        con = data.contact[c]
+        n = con.frame[:3]
+        f_n = data.efc_force[con.efc_address]
         if n[2] < 0.0:
-            n = -n
-        f -= data.efc_force[c.efc_address] * n
-    row[COL["fe_x"] : COL["fe_z"] + 1] = R_BT.T @ f
-    row[COL["xd_x"] : COL["xd_z"] + 1] = xd[:3]
-    row[COL["fd"]] = fd
-    row[COL["penetration"]] = -float(data.efc_pos.min()) if data.nefc else 0.0
-    row[COL["fault_z"]] = out.fault[2]
-    bits = 0
-    for f in out.fault:
-        bits |= int(f)
-    row[COL["fault_any"]] = bits
-    base = COL["fe_meas_x"]
-    row[base : base + 6] = fe_t if math.isfinite(fe_t.sum()) else 0.0
-    row[COL["acc_ref_x"] : COL["acc_ref_x"] + 6] = acc
-    row[COL["x_ref_x"] : COL["x_ref_x"] + 6] = out.x_ref
-    row[COL["tip_ax"] : COL["tip_ax"] + 3] = R_BT.T @ tip_acc[:3]
-    row[COL["tip_alphax"] : COL["tip_alphax"] + 3] = R_BT.T @ tip_acc[3:]
-    for name in ("x_delta", "u_push", "u_pull"):
-        b = COL[f"{name}_x"]
-        row[b : b + 6] = state[name]
-    row[COL["q_0"] : COL["q_5"] + 1] = data.qpos[:6]
-    row[COL["tau_0"] : COL["tau_5"] + 1] = tau[:6]
+            f += f_n * n
+        else:
+            f -= f_n * n
+    return f
+
+
+def _record_controller(row, x, v, out, state, acc) -> None:
+    """The controller-rate signals of one controller step into ``row`` (CTRL_REC)."""
+    row[S_TIP_V] = v[:3]
+    row[S_ROT] = x[3:]
+    fault = out.fault
+    row[COL["fault_z"]] = fault[2]
+    row[COL["fault_any"]] = np.bitwise_or.reduce(fault)
+    row[S_ACC_REF] = acc
+    row[S_X_REF] = out.x_ref
+    row[S_X_DELTA] = state["x_delta"]
+    row[S_U_PUSH] = state["u_push"]
+    row[S_U_PULL] = state["u_pull"]
 
 
 def _result(rec, run, wall, payload, amod) -> SimulationResult:

@@ -125,6 +125,7 @@ class FTPreprocessor:
         self.delay = 0.0 if math.isinf(cutoff_hz) else 1.0 / (2 * math.pi * cutoff_hz)
         self.force_range = float(force_range)
         self.y = None
+        self._x = np.zeros(6)  # this sample's compensated wrench (step's scratch buffer)
 
     def compensate(self, reading: np.ndarray, r_base_sensor: np.ndarray) -> np.ndarray:
         """The wrench the tool exerts on the environment, about the sensor origin, sensor
@@ -142,11 +143,16 @@ class FTPreprocessor:
         np.ndarray
             Shape (6,) [N, N m]; the reading itself when there is no payload.
         """
+        return self._compensate(np.array(reading, dtype=float), r_base_sensor)
+
+    def _compensate(self, out: np.ndarray, r_base_sensor: np.ndarray) -> np.ndarray:
+        # in place on out (a float64 copy of the reading): minus the bias, minus the tool's
+        # weight w u (u = R^T e_z, the third row of R) and its moment c x (w u)
         p = self.payload
         if p is None:
-            return np.array(reading, dtype=float)
+            return out
         g = p.weight * r_base_sensor[2, :]
-        out = np.array(reading, dtype=float) - p.bias
+        out -= p.bias
         out[:3] -= g
         out[3:] -= cross(p.com, g)
         return out
@@ -168,12 +174,16 @@ class FTPreprocessor:
         health : int
             ``F_FORCE_SAT`` when a force channel is at the range, else 0.
         """
-        health = F_FORCE_SAT if np.any(np.abs(reading[:3]) >= self.force_range) else 0
-        r = np.array(reading, dtype=float)
-        r[:3] = np.clip(r[:3], -self.force_range, self.force_range)
-        x = self.compensate(r, r_base_sensor)
-        if self.y is None or not np.all(np.isfinite(self.y)):
+        fr = self.force_range
+        health = (F_FORCE_SAT if abs(reading[0]) >= fr or abs(reading[1]) >= fr
+                  or abs(reading[2]) >= fr else 0)  # fmt: skip
+        x = self._x
+        x[:] = reading
+        np.minimum(np.maximum(x[:3], -fr, out=x[:3]), fr, out=x[:3])  # np.clip, in place
+        self._compensate(x, r_base_sensor)
+        y = self.y
+        if y is None or not np.isfinite(y).all():
             self.y = x.copy()
         else:
-            self.y += self.alpha * (x - self.y)
+            y += self.alpha * (x - y)
         return self.y, health

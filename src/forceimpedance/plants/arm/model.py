@@ -503,20 +503,23 @@ def inverse_kinematics(am: ArmModel, data, position, rotation, q0, iters: int = 
     m = am.model
     q = np.array(q0, dtype=float)
     err = np.inf
+    e = np.empty(6)  # pose error: position [m], then orientation [rad]
+    jac = np.zeros((6, m.nv))
+    damping = 1e-10 * np.eye(6)  # keeps the 6 x 6 system solvable at a singularity
+    xpos, xmat = data.site_xpos[am.tcp], data.site_xmat[am.tcp].reshape(3, 3)
     for _ in range(iters):
         data.qpos[:] = q
         mj.mj_kinematics(m, data)
         mj.mj_comPos(m, data)
-        e = np.r_[
-            position - data.site_xpos[am.tcp],
-            -orientation_error(data.site_xmat[am.tcp].reshape(3, 3), rotation),
-        ]
-        err = float(np.linalg.norm(e))
+        np.subtract(position, xpos, out=e[:3])
+        e[3:] = orientation_error(xmat, rotation)
+        np.negative(e[3:], out=e[3:])
+        err = math.sqrt(e @ e)
         if err < 1e-12:
             break
-        jac = tcp_jacobian(am, data)
-        step = jac.T @ np.linalg.solve(jac @ jac.T + 1e-10 * np.eye(6), e)
-        norm = float(np.linalg.norm(step))
+        mj.mj_jacSite(m, data, jac[:3], jac[3:], am.tcp)
+        step = jac.T @ np.linalg.solve(jac @ jac.T + damping, e)
+        norm = math.sqrt(step @ step)
         q += step if norm < 0.3 else step * (0.3 / norm)  # limited: Newton from far away
     return q, err
 
