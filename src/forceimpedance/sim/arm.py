@@ -11,14 +11,21 @@ Two interfaces (``arm.interface``):
 
 * ``"torque"``: operational-space control. The controller's task acceleration ``a`` is
   realised by ``tau = J^T (Lambda (a - Jdot qdot) + fe) + b(q, qdot) + N^T tau_posture``
-  with ``Lambda = (J M^-1 J^T)^-1`` from MuJoCo's mass matrix and the tcp Jacobian, ``b``
-  gravity and Coriolis, ``fe`` the compensated F/T wrench (cancelling the contact force
+  with ``Lambda = (J M^-1 J^T)^-1`` from MuJoCo's mass matrix and the tcp Jacobian
+  (``M^-1 J^T`` by ``mj_solveM``, ``Lambda (a - Jdot qdot)`` by MuJoCo's Cholesky factor
+  of ``J M^-1 J^T``: ``mju_cholFactor``, ``mju_cholSolve``), ``b`` gravity and
+  Coriolis, ``fe`` the compensated F/T wrench (cancelling the contact force
   the controller already accounts for), ``N`` the dynamically consistent null-space
   projector (zero on the 6-joint Jaco: the task uses every joint).
 * ``"position"``: the controller's compliant reference ``x_ref, v_ref`` (Fig. 2's
   ``xd + x_delta + u``) through inverse kinematics (two Newton steps per controller sample
   from the last solution) to a joint position servo, computed-torque PID at 1 kHz:
   ``tau = M (wn^2 e + 2 zeta wn de + wi wn^2 int e) + b`` with ``wi = servo_integral wn``.
+
+The loop reads and writes MuJoCo's arrays in place and works in preallocated buffers; the
+signals that change only at a controller step are recorded once per step and spread over
+the ticks at the end (:func:`_loop`; ``tests/test_arm_loop.py`` holds it against a plain
+reference loop).
 """
 
 from __future__ import annotations
@@ -254,7 +261,8 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
         :data:`forceimpedance.sim.rates.MAX_ARM_PLANT_STEPS` (a duration shorter than one
         controller period), unreachable start, a fault kind the arm has no sensor for.
     SimulationError
-        Non-finite state or penetration beyond ``penetration_limit``.
+        Non-finite state, penetration beyond ``penetration_limit``, or (torque interface)
+        a tcp Jacobian without full rank (the arm at a singularity).
 
     Warns
     -----
@@ -431,6 +439,7 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
     rec = np.zeros((ticks.size, len(REC)))  # per recorded tick (tip, fe, tip_a*: base frame)
     rec_ctrl = np.zeros((n_ctrl, len(REC)))  # per controller step (CTRL_REC columns)
     f_con = np.zeros(3)
+    codes = inj.tolist()  # the ticks' fault codes as Python ints
     sat = 0
     t_mj = 0.0
     step1, step2, mj_step, jac_site = mj.mj_step1, mj.mj_step2, mj.mj_step, mj.mj_jacSite
@@ -443,7 +452,7 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
         jac_site(m, data, jac[:3], jac[3:], tcp)
         qd[:] = qvel
         # F/T sample (the previous step's acceleration-stage reading), faults, preprocessing
-        code = inj[k]
+        code = codes[k]
         stale = 0
         if code & INJ_FORCE_DROPOUT:
             reading = held
@@ -457,7 +466,8 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
             elif code & INJ_FORCE_INF:
                 reading[2] = np.inf
             held[:] = reading
-        if math.isfinite(reading.sum()):
+        fe_valid = math.isfinite(reading.sum())
+        if fe_valid:
             w_s, fsat = ft.step(reading, r_s)
             # to the task frame, about the tcp
             np.matmul(wrench_adjoint(R_TB @ r_s, R_TB @ (p_s - p)), w_s, out=fe_t)
@@ -542,7 +552,7 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
             row[S_TIP] = p
             row[S_FE] = _contact_force(data, f_con)
             row[C_PEN] = penetration
-            row[S_FE_MEAS] = fe_t if math.isfinite(fe_t.sum()) else 0.0
+            row[S_FE_MEAS] = fe_t if fe_valid else 0.0
             row[S_Q] = qpos[:6]
             row[S_TAU] = clipped[:6]
         if penetration > run.penetration_limit:

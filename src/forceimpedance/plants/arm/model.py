@@ -34,6 +34,8 @@ Q_GUESS = (-0.241, 2.460, 5.297, -3.231, 0.353, -1.901)
 # R_base_task: task x along base x, task z along -base z (the inward normal of a surface
 # below the tool), so task y is -base y.
 R_BASE_TASK = np.diag([1.0, -1.0, -1.0])
+# the inverse kinematics' damping of J J^T: keeps the 6 x 6 system solvable at a singularity
+_IK_DAMPING = 1e-10 * np.eye(6)
 
 
 def _mujoco():
@@ -505,7 +507,6 @@ def inverse_kinematics(am: ArmModel, data, position, rotation, q0, iters: int = 
     err = np.inf
     e = np.empty(6)  # pose error: position [m], then orientation [rad]
     jac = np.zeros((6, m.nv))
-    damping = 1e-10 * np.eye(6)  # keeps the 6 x 6 system solvable at a singularity
     xpos, xmat = data.site_xpos[am.tcp], data.site_xmat[am.tcp].reshape(3, 3)
     for _ in range(iters):
         data.qpos[:] = q
@@ -518,7 +519,7 @@ def inverse_kinematics(am: ArmModel, data, position, rotation, q0, iters: int = 
         if err < 1e-12:
             break
         mj.mj_jacSite(m, data, jac[:3], jac[3:], am.tcp)
-        step = jac.T @ np.linalg.solve(jac @ jac.T + damping, e)
+        step = jac.T @ np.linalg.solve(jac @ jac.T + _IK_DAMPING, e)
         norm = math.sqrt(step @ step)
         q += step if norm < 0.3 else step * (0.3 / norm)  # limited: Newton from far away
     return q, err
