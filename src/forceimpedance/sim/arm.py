@@ -579,14 +579,17 @@ def _contact_force(data, f: np.ndarray) -> np.ndarray:
     MuJoCo's normal constraint forces along the surface's inward normal (each contact
     frame's normal turned to point down, into the surface)."""
     f[:] = 0.0
-    for c in range(data.ncon):
-        con = data.contact[c]
-        n = con.frame[:3]
-        f_n = data.efc_force[con.efc_address]
-        if n[2] < 0.0:
-            f += f_n * n
-        else:
-            f -= f_n * n
+    ncon = data.ncon
+    if ncon:
+        contacts, efc_force = data.contact, data.efc_force
+        frames, rows = contacts.frame, contacts.efc_address
+        for c in range(ncon):
+            n = frames[c, :3]
+            f_n = efc_force[rows[c]]
+            if n[2] < 0.0:
+                f += f_n * n
+            else:
+                f -= f_n * n
     return f
 
 
