@@ -256,7 +256,9 @@ def test_absurd_arm_inputs_exit_2_with_one_line(assignments, message, tmp_path, 
     """Physically absurd [arm] values through `fic run`: exit 2 (nothing run), one line
     on stderr naming the key, its value and what is allowed, no traceback and none of
     MuJoCo's own text."""
-    sets = [a for x in ["duration=0.3", *assignments] for a in ("--set", x)]
+    # generic metrics: a 0.3 s run is too short for case 1's, refused before these checks
+    sets = [a for x in ["duration=0.3", 'metrics.kind="generic"', *assignments]
+            for a in ("--set", x)]  # fmt: skip
     code = main(["run", "arm_case1", *sets, "--out", str(tmp_path)])
     out, err = capfd.readouterr()
     lines = err.strip().splitlines()

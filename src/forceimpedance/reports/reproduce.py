@@ -9,7 +9,7 @@ from pathlib import Path
 
 from forceimpedance.errors import ForceImpedanceError, ParameterError
 from forceimpedance.plotting.rcid import fig6_panels, time_panels
-from forceimpedance.sim.arm import ArmRun
+from forceimpedance.sim.arm import MAX_ARM_PLANT_STEPS, ArmRun
 from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.studies.acceptance import ACCEPTANCE
@@ -91,22 +91,62 @@ def run_case(
     StabilityError
         With ``strict``, if the gain is at or beyond the sampled-loop bound.
     """
+    sc, run = prepare_case(name, overrides, strict)
+    result, metrics = _execute(sc, run)
+    return sc, run, result, metrics
+
+
+def prepare_case(
+    name: str, overrides: Sequence[str] = (), strict: bool = False
+) -> tuple[Scenario, RCIDRun | ArmRun]:
+    """Everything :func:`run_case` checks before it simulates: the scenario, its overrides,
+    the step budget, whether its metrics can be measured on a run this long and (RCID)
+    its normal force loop at the real rates.
+
+    Parameters
+    ----------
+    name : str
+        A registered scenario or a file.
+    overrides : sequence of str
+        ``--set`` assignments applied to the scenario.
+    strict : bool
+        Refuse a gain beyond the sampled-loop bound (StabilityError) instead of warning.
+
+    Returns
+    -------
+    scenario : Scenario
+    run : RCIDRun or ArmRun
+
+    Raises
+    ------
+    ParameterError
+        If the scenario or an override is invalid, or the run too short for its metrics.
+    StabilityError
+        With ``strict``, if the gain is at or beyond the sampled-loop bound.
+    """
     sc = load(name)
     if overrides:
         sc = sc.with_overrides(list(overrides))
     run = sc.build()
+    if isinstance(run, ArmRun):  # its step budget first, as its simulation would say it
+        run.rates.plant_steps(run.task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")
+    # before any simulation (the warm-up included): a run too short for its metrics is
+    # refused in milliseconds, not after the run (on the arm, seconds to minutes of MuJoCo)
+    check_metrics(run, sc.data.get("metrics", {}))
     if isinstance(run, RCIDRun):  # the arm has no sampled-loop model of its own yet
-        # before the run, not after it; the arm's own checks of its values run inside its
-        # simulation and come first there (its metrics then fail after the run, as clearly)
-        check_metrics(run, sc.data.get("metrics", {}))
         check_rcid(run, strict)
+    return sc, run
+
+
+def _execute(sc: Scenario, run: RCIDRun | ArmRun) -> tuple[SimulationResult, dict]:
+    """Warm up, simulate and measure a prepared case (:func:`prepare_case`)."""
     compile_time = warm_up(sc)
     result = simulate(run)
     metrics = scenario_metrics(result, run, sc.data.get("metrics", {}))
     metrics.update(status_metrics(result))
     metrics["wall_time_s"] = result.meta["wall_time_s"]
     metrics["compile_time_s"] = compile_time
-    return sc, run, result, metrics
+    return result, metrics
 
 
 def _fmt(v):
@@ -164,15 +204,18 @@ def reproduce(out: str | Path, overrides: Sequence[str] = (), cases: Sequence[st
         if progress:
             progress(i, steps, label)
 
+    # every case is checked before the first runs: a bad override for case 2 is refused
+    # before case 1's minute of simulation, not after it with case 1's files written
+    prepared = [prepare_case(name, overrides, strict) for name in cases]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     metrics = {}
     resolved = []
     lines = ["# Reproduction of the paper's Fig. 6", ""]
-    for k, name in enumerate(cases):
+    for k, (name, (sc, run)) in enumerate(zip(cases, prepared, strict=True)):
         letters, title = CASES[name]
         step(2 * k, f"{name}: simulating")
-        sc, run, res, m = run_case(name, overrides, strict)
+        res, m = _execute(sc, run)
         resolved.append(sc)
         step(2 * k + 1, f"{name}: figures and CSV")
         fig6_panels(res, out, letters, title)
