@@ -125,7 +125,7 @@ def design_kf(
     free, contact : Impedance
         Free-space and contact dynamics [kg, N s/m, N/m].
     ke_min, ke_max : float
-        Stiffness range [N/m], ``0 < ke_min <= ke_max``.
+        Stiffness range [N/m], ``1 <= ke_min <= ke_max <= 1e12``.
     controller_dt, inner_dt : float
         Controller and inner-loop periods [s] (``controller_dt`` a whole multiple).
     inner_loop : InnerLoop, optional
@@ -151,8 +151,8 @@ def design_kf(
     """
     if model not in ("gaa", "rcid"):
         raise v.ParameterError(f"model must be 'gaa' or 'rcid', got {model!r}")
-    ke_min = v.positive("Ke_min", ke_min)
-    ke_max = v.positive("Ke_max", ke_max)
+    ke_min = v.stiffness("Ke_min", ke_min)
+    ke_max = v.stiffness("Ke_max", ke_max)
     if ke_max < ke_min:
         raise v.ParameterError(f"Ke_max ({ke_max:g}) must be >= Ke_min ({ke_min:g})")
     gain_margin = v.in_range("gain_margin", gain_margin, 1.0, 1e6)
@@ -251,7 +251,7 @@ def stable_dynamics_window(
         raise v.ParameterError(f"model must be 'gaa' or 'rcid', got {model!r}")
     mass = v.positive("mass", mass)
     zeta = v.positive("zeta", zeta)
-    grid = np.geomspace(v.positive("Ke_min", ke_min), v.positive("Ke_max", ke_max), int(n_ke))
+    grid = np.geomspace(v.stiffness("Ke_min", ke_min), v.stiffness("Ke_max", ke_max), int(n_ke))
     ws = np.geomspace(1.0, 3000.0, int(n_w))
     # only the frequencies whose gains lie in the physical ranges (GAIN_RANGES)
     top = GAIN_RANGES["translational"]
@@ -472,7 +472,8 @@ def design_contact(
     gain_margin : float
         Factor [-] between the worst bound and KF, in [1, 1e6].
     ke_margin : float
-        The range is checked up to ``ke_max * ke_margin`` [-], in [1, 100].
+        The range is checked up to ``ke_max * ke_margin`` [-], in [1, 100] (less when
+        that would pass the largest stiffness, 1e12 N/m: the range then ends there).
     n : int, optional
         Stiffness points, 2..400 (default: 8 per decade, at least 13).
     suggest : bool
@@ -502,12 +503,15 @@ def design_contact(
     (0.0, True, True)
     """
     loop = loop or LoopModel()
-    ke_min = v.positive("Ke_min", ke_min)
-    ke_max = v.positive("Ke_max", ke_max)
+    ke_min = v.stiffness("Ke_min", ke_min)
+    ke_max = v.stiffness("Ke_max", ke_max)
     if ke_max < ke_min:
         raise v.ParameterError(f"Ke_max ({ke_max:g}) must be >= Ke_min ({ke_min:g})")
     gain_margin = v.in_range("gain_margin", gain_margin, 1.0, 1e6)
     ke_margin = v.in_range("ke_margin", ke_margin, 1.0, 100.0)
+    # the checked range ends at the stiffest surface a model takes (v.STIFFNESS_RANGE): the
+    # margin shrinks there instead of naming a stiffness nobody gave (1.25e12 for 1e12)
+    ke_margin = min(ke_margin, v.STIFFNESS_RANGE[1] / ke_max)
     if n is None:
         n = min(400, max(13, math.ceil(8 * math.log10(ke_max * ke_margin / ke_min)) + 1))
     if not 2 <= int(n) <= 400:

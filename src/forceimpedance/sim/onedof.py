@@ -110,6 +110,11 @@ def raise_for_status(status: int, controller_dt: float, pen_lim: float, label: s
         )
 
 
+#: The largest finite force limit or desired force [N]: beyond any manipulator's force (1e308
+#: overflowed the contact judgement's statistics into inf instead of being refused).
+FD_MAX = 1e9
+
+
 def check_sensor_range(force_range: float, fd: np.ndarray, label: str) -> None:
     """Require the force sensor's range to exceed the largest finite fd.
 
@@ -233,7 +238,8 @@ def sample_references(
     Raises
     ------
     ParameterError
-        If ``fd`` is negative at a sample, or not given for a setpoint controller.
+        If ``fd`` is negative or above :data:`FD_MAX` at a sample, or not given for a
+        setpoint controller.
     """
     xd_s, vd_s, ad_s = as_profile("xd", xd).sample(t)
     fd_given = isinstance(fd, Profile) or float(fd) != np.inf
@@ -246,6 +252,12 @@ def sample_references(
     if np.any(fd_s < 0.0):
         i = int(np.argmax(fd_s < 0.0))
         raise ParameterError(f"{label} must be >= 0, got {float(fd_s[i])!r} N at t={t[i]:g} s")
+    big = np.isfinite(fd_s) & (fd_s > FD_MAX)
+    if np.any(big):
+        i = int(np.argmax(big))
+        raise ParameterError(f"{label} must be at most {FD_MAX:g} N (beyond any manipulator's "
+                             f"force; inf: no limit), got {float(fd_s[i])!r} N at t={t[i]:g} "
+                             "s")  # fmt: skip
     return xd_s, vd_s, ad_s, fd_s, fd_given
 
 

@@ -33,6 +33,13 @@ if TYPE_CHECKING:
 INNER_LOOP_KINDS = ("ideal", "first_order", "second_order")
 
 
+#: Bandwidth w of the first- and second-order models [rad/s]: beyond these the models' state
+#: matrices leave float range in the analysis (1e308 gave an overflow, not an error).
+BANDWIDTH_RANGE = (1.0, 1e7)
+#: Damping ratio z of the second-order model [-].
+DAMPING_RANGE = (1e-3, 100.0)
+
+
 @strict_kwargs
 @dataclass(frozen=True)
 class InnerLoop:
@@ -44,10 +51,11 @@ class InnerLoop:
         ``Gaa(s)``: ``w^2 / (s^2 + 2 z w s + w^2)``, ``w / (s + w)`` or 1 (module
         docstring); default ``"second_order"``.
     bandwidth : float
-        Bandwidth w [rad/s] of the first- and second-order models, > 0 (default 400, the
-        paper's inner loop).
+        Bandwidth w [rad/s] of the first- and second-order models, in
+        :data:`BANDWIDTH_RANGE` (default 400, the paper's inner loop).
     damping : float
-        Damping ratio z [-] of the second-order model, > 0 (default 1/sqrt(2)).
+        Damping ratio z [-] of the second-order model, in :data:`DAMPING_RANGE` (default
+        1/sqrt(2)).
     acc_limit : float
         What the actuators can deliver [m/s^2], > 0 (inf: no limit): the acceleration
         reference is clipped to +-acc_limit and the controller told (``F_ACT_SAT``).
@@ -55,7 +63,7 @@ class InnerLoop:
     Raises
     ------
     ParameterError
-        If ``kind`` is unknown or a value is not > 0.
+        If ``kind`` is unknown or a value is out of its range.
 
     Examples
     --------
@@ -80,8 +88,12 @@ class InnerLoop:
             raise ParameterError(
                 f"inner_loop must be one of {', '.join(INNER_LOOP_KINDS)}, got {self.kind!r}"
             )
-        object.__setattr__(self, "bandwidth", v.positive("inner_bandwidth", self.bandwidth))
-        object.__setattr__(self, "damping", v.positive("inner_damping", self.damping))
+        object.__setattr__(self, "bandwidth", v.bounded(
+            "inner_bandwidth", self.bandwidth, *BANDWIDTH_RANGE, "rad/s",
+            "an acceleration loop of 0.16 Hz to 1.6 MHz"))  # fmt: skip
+        object.__setattr__(self, "damping", v.bounded(
+            "inner_damping", self.damping, *DAMPING_RANGE, "",
+            "a damping ratio, from nearly undamped to overdamped"))  # fmt: skip
         a = self.acc_limit
         if isinstance(a, bool) or not isinstance(a, (int, float)) or not a > 0:
             raise ParameterError(f"acc_limit must be > 0 [m/s^2] (inf: none), got {a!r}")
