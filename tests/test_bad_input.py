@@ -121,7 +121,34 @@ TABLE = [
     ("cli", ["compare", "--out", "OUT", "--controllers", "pid"], "controller", "'pid'"),
     ("cli", ["compare", "--out", "OUT", "--suite", "nosuch"], "suite", "'nosuch'"),
     ("cli", ["design", "--ke-min", "1e7", "--ke-max", "1e4"], "Ke_max", "10000"),
-]
+    # found by attacking the command line: each was an internal error (70), a message about
+    # a value nobody gave, or accepted
+    ("lib", lambda: fi.InnerLoop("second_order", bandwidth=1e308), "inner_bandwidth", "1e+308"),
+    ("lib", lambda: fi.InnerLoop("second_order", damping=1e308), "inner_damping", "1e+308"),
+    (
+        "lib",
+        lambda: fi.simulate_1dof(
+            fi.ForceImpedanceController(2e-3, IMP), fi.ElasticSurface(2e6), 0.0, fd=1e308,
+            duration=0.1, inner_loop=fi.InnerLoop("ideal"),
+        ),
+        "fd",
+        "1e+308",
+    ),  # fmt: skip
+    ("cli", ["stability", "--inner-bandwidth", "1e308", "--inner-loop", "second_order"],
+     "inner_bandwidth", "1e+308"),
+    ("cli", ["stability", "--inner-bandwidth", "1e308", "--inner-loop", "first_order"],
+     "inner_bandwidth", "[1, 1e+07] rad/s"),
+    ("cli", ["stability", "--inner-damping", "1e308", "--inner-loop", "second_order"],
+     "inner_damping", "1e+308"),
+    ("cli", ["demo", "--inner-damping", "1e308", "--inner-loop", "second_order", "--out", "OUT"],
+     "inner_damping", "1e+308"),
+    ("cli", ["design", "--ke-min", "1e4", "--ke-max", "1e300"], "Ke_max", "1e+300"),
+    ("cli", ["design", "--ke-min", "1e-300", "--ke-max", "1e4"], "Ke_min", "[1, 1e+12] N/m"),
+    ("cli", ["demo", "--fd", "1e308", "--out", "OUT"], "fd must be at most 1e+09 N", "1e+308"),
+    ("cli", ["inner-loop", "--scenario", "arm_case1"], "--scenario", "'arm_case1'"),
+    ("cli", ["scenarios", "--show", ""], "scenario", "got ''"),
+    ("cli", ["sweep", "", "--out", "OUT"], "sweep spec", "got ''"),
+]  # fmt: skip
 
 
 @pytest.mark.parametrize("where, what, field, value", TABLE)
@@ -141,3 +168,22 @@ def test_bad_input(where, what, field, value, tmp_path, capsys):
     assert "\n" not in message
     assert field in message, message
     assert value in message, message
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ('scenario = "case2"\nmode = "monte_carlo"\nsamples = 1000000000\n'
+     '[parameters]\n"gains.KF" = {uniform = [1.0, 2.0]}\n',
+     "samples must be an integer in 1..100000 (each draw is a run), got 1000000000"),
+    ('scenario = "case2"\n[parameters]\n"gains.KF" = [' + ", ".join(["40.0"] * 400) + "]\n"
+     '"seed" = [' + ", ".join(str(i) for i in range(400)) + "]\n",
+     "has 160000 points (400 x 400), more than the 100000 a sweep may have"),
+])  # fmt: skip
+def test_a_sweep_too_large_is_refused_before_it_is_drawn(text, message, tmp_path, capsys):
+    # 1e9 Monte Carlo draws used to be drawn and validated one by one: the process grew
+    # until the system killed it (exit 137 after 78 s), with no message
+    spec = tmp_path / "big.toml"
+    spec.write_text(text)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fic: error: ") and message in err[0], err
+    assert not (tmp_path / "out").exists()

@@ -327,8 +327,13 @@ def test_a_suite_case_name_is_a_safe_file_name(tmp_path):
         (["-q", "-v", "scenarios"], "argument -v/--verbose: not allowed with argument -q"),
         (["scenarios", "-q", "-v"], "argument -v/--verbose: not allowed with argument -q"),
         (["stability", "--strict"], "unrecognized arguments: --strict"),
+        # refused by the parser, not after the run with an empty --out left behind
+        (["run", "case2", "--every", "0", "--out", "x"],
+         "argument --every: must be an integer >= 1, got 0"),
+        (["run", "case2", "--every", "-1", "--out", "x"],
+         "argument --every: must be an integer >= 1, got -1"),
     ],
-)
+)  # fmt: skip
 def test_usage_errors_are_one_line(capsys, args, message):
     with pytest.raises(SystemExit) as exc:
         main(args)
@@ -631,8 +636,7 @@ def test_stability_kd_zero_is_allowed_when_kx_and_kf_are_given(capsys):
     (["run", "case2", "--set", "duration=10"],
      'metrics.kind = "case2" measures the force over metrics.force_phase [5, 13] s, which '
      "needs duration >= 13 s, got duration = 10 s"),
-    # the arm: its own checks run inside its simulation, so its metrics are judged after
-    # the 0.3 s run (a phase cut short used to be measured in part, or said "outside")
+    # the arm: judged before its simulation too (tests below: nothing is simulated)
     (["run", "arm_case2", "--set", "duration=0.3"],
      'metrics.kind = "case2" measures the force over metrics.force_phase [5, 13] s, which '
      "needs duration >= 13 s, got duration = 0.3 s"),
@@ -686,3 +690,105 @@ def test_stability_rate_options_give_their_range_whatever_the_value(value, capsy
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"fic: error: controller-rate must be in [1, 1e+06] Hz (a sampled control "
                    f"loop runs at 1 Hz to 1 MHz), got {float(value)!r}"]  # fmt: skip
+
+
+# -- nothing is simulated for a run that will be refused; results are written all or none --
+def _no_simulation(monkeypatch):
+    """Make any simulation of fic run / fic reproduce fail the test (the warm-up included)."""
+    from forceimpedance.reports import reproduce
+
+    def simulate(run):
+        raise AssertionError("simulated a run that is refused")
+
+    monkeypatch.setattr(reproduce, "simulate", simulate)
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    # the arm used to simulate first (warm-up and 20 s of MuJoCo: minutes) and refuse after
+    (["run", "arm_case1", "--set", "duration=20"],
+     'metrics.kind = "case1" needs the tool at the contact depth'),
+    (["run", "arm_case2", "--set", "duration=12"],
+     'metrics.kind = "case2" measures the force over metrics.force_phase [5, 13] s'),
+    (["run", "arm_case1", "--set", "duration=1e9"], "the run would take 2e+12 plant steps"),
+    # case 2's phase beyond its run: case 1 used to run first and leave its files
+    (["reproduce", "--set", "metrics.force_phase=[0.0, 50.0]"],
+     "metrics.force_phase [0, 50] s, which needs duration >= 50 s"),
+])  # fmt: skip
+def test_a_refused_run_is_refused_before_any_simulation(argv, message, tmp_path, monkeypatch,
+                                                        capsys):  # fmt: skip
+    _no_simulation(monkeypatch)
+    out = tmp_path / "out"
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fic: error: ") and message in err[0], err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("below", ["", "sub"])
+def test_an_out_that_is_a_file_is_refused_before_the_run(below, tmp_path, monkeypatch, capsys):
+    # it used to run, then fail on mkdir: "[Errno 17] File exists" without naming --out
+    _no_simulation(monkeypatch)
+    f = tmp_path / "results.txt"
+    f.write_text("keep me")
+    out = f / below if below else f
+    assert main(["run", "case2", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"fic: error: --out must be a folder, got "
+                                               f"{str(out)!r} ("), err  # fmt: skip
+    assert f.read_text() == "keep me"
+
+
+SHORT_RUN = ["run", "case2", "--set", "duration=0.2", "--set", 'metrics.kind="generic"',
+             "--every", "10"]  # fmt: skip
+
+
+def test_an_interrupted_run_keeps_the_earlier_result_whole(tmp_path, monkeypatch, capsys):
+    """Ctrl-C while the results are written: the earlier run's files stay as they were
+    (the new CSV used to replace the old one beside the old plot, metrics and provenance:
+    a mixed result that looks complete); a run that completes replaces them and says so."""
+    out = tmp_path / "out"
+    assert main([*SHORT_RUN, "--set", "seed=1", "--out", str(out)]) == 0
+    before = {f.name: f.read_bytes() for f in out.iterdir()}
+    assert sorted(before) == ["case2.csv", "case2.png", "case2_metrics.json",
+                              "case2_provenance.json"]  # fmt: skip
+    capsys.readouterr()
+    from forceimpedance.plotting import rcid as plots
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as m:  # the plot comes after the CSV
+        m.setattr(plots, "time_panels", interrupted)
+        assert main([*SHORT_RUN, "--set", "seed=2", "--out", str(out)]) == 130
+    assert {f.name: f.read_bytes() for f in out.iterdir()} == before  # nothing half-written
+    assert capsys.readouterr().err.strip().splitlines() == ["fic: interrupted"]
+    assert main([*SHORT_RUN, "--set", "seed=2", "--out", str(out)]) == 0
+    after = {f.name: f.read_bytes() for f in out.iterdir()}
+    assert sorted(after) == sorted(before) and after["case2.csv"] != before["case2.csv"]
+    assert f"fic: replaced 4 files of an earlier run in {out}" in capsys.readouterr().err
+
+
+def test_an_interrupted_first_run_leaves_no_folder(tmp_path, monkeypatch, capsys):
+    from forceimpedance.plotting import rcid as plots
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(plots, "time_panels", interrupted)
+    out = tmp_path / "new" / "out"
+    assert main([*SHORT_RUN, "--out", str(out)]) == 130
+    assert not out.exists()  # the folder it made, empty, is removed (not its parents)
+
+
+def test_the_stiffest_surface_is_analysed_without_naming_a_stiffer_one(capsys):
+    # the proposal checks the range up to Ke x 1.25 (the models' margin): at the largest
+    # stiffness allowed, 1e12 N/m, this used to refuse the run with "Ke must be in [1,
+    # 1e+12] N/m, got 1250000000000.0", a value nobody gave; the margin now ends at 1e12
+    assert main(["stability", "--plant", "rcid", "--Ke", "1e12", "--json"]) == 3
+    out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == "unstable" and out["Ke"] == 1e12
+    from forceimpedance.analysis.design import design_contact
+
+    imp = fi.paper_impedance(1)
+    d = design_contact(imp, imp, 1e11, 1e12, n=2, suggest=False)
+    assert d.ke_max * d.ke_margin == pytest.approx(1e12, rel=1e-12)

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from forceimpedance import _validate as v
@@ -16,6 +20,7 @@ from forceimpedance.controllers.gains import (
     PAPER_MD,
     Impedance,
 )
+from forceimpedance.errors import ParameterError
 from forceimpedance.plants.onedof import InnerLoop
 
 INNER_CHOICES = ("ideal", "first_order", "second_order")
@@ -134,6 +139,96 @@ def out_folder(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError("--out must name a folder, got an empty string")
     return Path(text)
+
+
+def check_out(path: str | Path) -> Path:
+    """Before a command runs: can ``--out`` be a folder it writes in?
+
+    The folder, or the nearest of its parents that exists, must be a folder the user may
+    write in; otherwise a one-line ParameterError naming ``--out`` (before a run of minutes,
+    not after it).
+    """
+    out = Path(path)
+    probe = out
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    where = "" if probe == out else f"its parent {str(probe)!r} "
+    if probe.exists() and not probe.is_dir():
+        raise ParameterError(f"--out must be a folder, got {str(out)!r} ({where or 'a '}"
+                             f"{'is a ' if where else ''}file)")  # fmt: skip
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ParameterError(f"--out must be a folder you may write in, got {str(out)!r} "
+                             f"({where or 'it '}is read-only or not permitted)")  # fmt: skip
+    return out
+
+
+class Staged:
+    """Results written into a hidden folder inside ``out`` (``.fic-partial-*``) and moved
+    into ``out`` only once all of them are written (:func:`staged`); ``replaced`` counts the
+    files of an earlier run they replaced."""
+
+    def __init__(self, out: Path, path: Path):
+        self.out, self.path, self.replaced = out, path, 0
+
+
+def _last(p: Path) -> tuple:
+    # the files that say a run is complete are moved in last
+    return ("provenance" in p.name or p.name == "metrics.json", str(p))
+
+
+@contextlib.contextmanager
+def staged(out: str | Path):
+    """A command's results, all or none: the block writes into ``Staged.path``; when it
+    ends normally the files are moved into ``out`` (one rename each, the provenance and
+    ``metrics.json`` last), under a lock on ``out`` so that two commands writing into the
+    same folder do not interleave their files; when it fails or is interrupted (Ctrl-C)
+    the staged files are deleted and ``out`` keeps what it held (no half-written result
+    beside an earlier complete one)."""
+    out = Path(out)
+    created = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Staged(out, Path(tempfile.mkdtemp(prefix=".fic-partial-", dir=out)))
+    done = False
+    try:
+        yield stage
+        files = sorted((f for f in stage.path.rglob("*") if f.is_file()), key=_last)
+        with _locked(out):
+            for f in files:
+                dest = out / f.relative_to(stage.path)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                stage.replaced += dest.exists()
+                os.replace(f, dest)
+        done = True
+    finally:
+        shutil.rmtree(stage.path, ignore_errors=True)
+        if created and not done:
+            with contextlib.suppress(OSError):  # only when empty: the folder it made
+                out.rmdir()
+
+
+@contextlib.contextmanager
+def _locked(folder: Path):
+    """An exclusive lock on ``folder`` (flock on the folder itself: no lock file; released
+    by the system if the holder dies); no lock where flock is missing."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def replaced_note(args, stage: Staged) -> None:
+    """Say (stderr, not with -q) that results of an earlier run in ``--out`` were replaced:
+    never silently."""
+    if stage.replaced and verbosity(args) >= 0:
+        print(f"fic: replaced {stage.replaced} file{'s' if stage.replaced > 1 else ''} of an "
+              f"earlier run in {stage.out}", file=sys.stderr)  # fmt: skip
 
 
 def positive_int(text: str) -> int:

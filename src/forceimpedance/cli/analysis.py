@@ -12,6 +12,7 @@ from forceimpedance.cli._common import (
     EXIT_UNSTABLE,
     add_gains,
     add_inner,
+    check_out,
     dynamics,
     inner_loop,
     json_safe,
@@ -410,6 +411,8 @@ def cmd_design(args) -> int:
     free, contact = dynamics(args)
     loop = loop_model(args, dt_options=True)
     Rates(loop.inner_dt, loop.inner_dt, loop.controller_dt)  # the periods' own checks
+    if args.out:
+        check_out(args.out)
     points = 13 if args.points is None else args.points
     d = design_kf(free, contact, args.ke_min, args.ke_max, loop.controller_dt, loop.inner_dt,
                   loop.inner_loop, loop.delay, args.gain_margin, points, loop.model)  # fmt: skip
@@ -477,7 +480,7 @@ def cmd_design(args) -> int:
 def cmd_stability_report(args) -> int:
     from forceimpedance.reports.stability_report import write_report
 
-    say(args, f"wrote {write_report(Path(args.out), progress(args))}")
+    say(args, f"wrote {write_report(check_out(args.out), progress(args))}")
     return 0
 
 

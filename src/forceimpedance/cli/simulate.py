@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import warnings
-from pathlib import Path
 
 import numpy as np
 
@@ -14,11 +13,15 @@ from forceimpedance.cli._common import (
     EXIT_UNSTABLE,
     add_gains,
     add_inner,
+    check_out,
     dynamics,
     inner_loop,
     out_folder,
+    positive_int,
     progress,
+    replaced_note,
     say,
+    staged,
     verbosity,
 )
 from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF
@@ -34,19 +37,26 @@ def cmd_demo(args) -> int:
     from forceimpedance.studies.provenance import provenance
     from forceimpedance.studies.tasks import approach_contact_retract
 
+    out = check_out(args.out)
     free, contact = dynamics(args)
     rates = Rates(args.plant_dt, args.inner_dt, args.controller_dt)
     res = approach_contact_retract(
         Ke=args.Ke, fd=args.fd, KF=args.KF, alpha=args.alpha, impedance=free,
         rates=rates, inner_loop=inner_loop(args), strict=args.strict,
     )  # fmt: skip
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    every = max(1, int(round(1e-3 / rates.plant_dt)))
-    csv_path = res.to_csv(out / "demo.csv", every=every)
-    png_path = plot_1dof(
-        res, out / "demo.png", "1-dof force-impedance control: approach, contact, retract"
-    )
+    with staged(out) as stage:
+        every = max(1, int(round(1e-3 / rates.plant_dt)))
+        res.to_csv(stage.path / "demo.csv", every=every)
+        plot_1dof(res, stage.path / "demo.png",
+                  "1-dof force-impedance control: approach, contact, retract")  # fmt: skip
+        demo = {k: getattr(args, k) for k in ("Ke", "fd", "KF", "alpha", "plant_dt", "inner_dt",
+                                              "controller_dt", "strict")}  # fmt: skip
+        prov = provenance([], extra={"demo": {**demo, "impedance": [free.M[0], free.B[0],
+                                                                  free.K[0]]}})  # fmt: skip
+        (stage.path / "demo_provenance.json").write_text(json.dumps(prov, indent=2,
+                                                                    default=float))  # fmt: skip
+    replaced_note(args, stage)
+    csv_path, png_path = out / "demo.csv", out / "demo.png"
     shallow = res.window(1.7, 2.0).fe.mean()
     deep = res.window(3.7, 4.0).fe.mean()
     say(args, f"force on the shallow dwell: {shallow:.2f} N (impedance regime)")
@@ -55,11 +65,6 @@ def cmd_demo(args) -> int:
     say(args, f"largest x - xd:             {(res.x - res.xd).max() * 1e3:.4f} mm")
     say(args, f"contact status:             {res.contact_status.status}")
     say(args, f"  {res.contact_status.describe()}", 1)
-    demo = {k: getattr(args, k) for k in ("Ke", "fd", "KF", "alpha", "plant_dt", "inner_dt",
-                                          "controller_dt", "strict")}  # fmt: skip
-    prov = provenance([], extra={"demo": {**demo, "impedance": [free.M[0], free.B[0],
-                                                              free.K[0]]}})  # fmt: skip
-    (out / "demo_provenance.json").write_text(json.dumps(prov, indent=2, default=float))
     say(args, f"wrote {csv_path}, {png_path} and demo_provenance.json")
     return status_code(res.contact_status)
 
@@ -73,8 +78,8 @@ def cmd_scenarios(args) -> int:
     from forceimpedance.studies import loader
     from forceimpedance.studies.scenario import load, registry
 
-    if args.show:
-        load(args.show)  # validated; printed as written
+    if args.show is not None:
+        load(args.show)  # validated; printed as written (an empty name is refused)
         path, _ = loader.locate(args.show, "scenario")
         print(path.read_text(encoding="utf-8"), end="")
         return 0
@@ -90,6 +95,7 @@ def cmd_run(args) -> int:
     from forceimpedance.studies.provenance import provenance
     from forceimpedance.studies.stability_check import rcid_bound
 
+    out = check_out(args.out)
     sc, run, res, metrics = run_case(args.scenario, args.set or (), args.strict)
     if verbosity(args) > 0 and run.controller == "force_impedance" and isinstance(run, RCIDRun):
         say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
@@ -103,12 +109,13 @@ def cmd_run(args) -> int:
         say(args, "stability check: none before the run for force_impedance_adaptive (its "
                   "scheduled loop's margins at its defaults: docs/stability.md section 6); "
                   "the run's contact status judges it", 1)  # fmt: skip
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    res.to_csv(out / f"{sc.name}.csv", every=args.every)
-    time_panels(res, out / f"{sc.name}.png", sc.name)
-    (out / f"{sc.name}_metrics.json").write_text(json.dumps(metrics, indent=2))
-    (out / f"{sc.name}_provenance.json").write_text(json.dumps(provenance([sc]), indent=2))
+    with staged(out) as stage:
+        res.to_csv(stage.path / f"{sc.name}.csv", every=args.every)
+        time_panels(res, stage.path / f"{sc.name}.png", sc.name)
+        (stage.path / f"{sc.name}_metrics.json").write_text(json.dumps(metrics, indent=2))
+        (stage.path / f"{sc.name}_provenance.json").write_text(
+            json.dumps(provenance([sc]), indent=2))  # fmt: skip
+    replaced_note(args, stage)
     for k, val in metrics.items():
         say(args, f"{k}: {val:.6g}" if isinstance(val, float) else f"{k}: {val}")
     say(args, f"  {res.contact_status.describe()}", 1)
@@ -121,20 +128,31 @@ def cmd_reproduce(args) -> int:
     from forceimpedance.reports.reproduce import reproduce
 
     cases = tuple(dict.fromkeys(f"case{c}" for c in args.case)) if args.case else ("case1", "case2")
-    metrics = reproduce(Path(args.out), args.set or (), cases, args.strict, progress(args))
-    say(args, (Path(args.out) / "metrics.md").read_text())
+    out = check_out(args.out)
+    with staged(out) as stage:
+        metrics = reproduce(stage.path, args.set or (), cases, args.strict, progress(args))
+    replaced_note(args, stage)
+    say(args, (out / "metrics.md").read_text())
     bad = [c for c, m in metrics.items() if m["contact_status"] != "ok"]
     return EXIT_UNSTABLE if bad else EXIT_OK
 
 
 def cmd_inner_loop(args) -> int:
+    from forceimpedance.errors import ParameterError
+    from forceimpedance.sim.rcid import RCIDRun
     from forceimpedance.studies.bandwidth import measure_inner_loop
     from forceimpedance.studies.scenario import load
 
     sc = load(args.scenario)
     if args.set:
         sc = sc.with_overrides(args.set)
-    resp = measure_inner_loop(sc.build())
+    run = sc.build()
+    if not isinstance(run, RCIDRun):  # an arm's joint servo is not the RCID's inner loop
+        plant = sc.data.get("plant", "rcid")
+        raise ParameterError(f"--scenario must be an RCID scenario (plant = \"rcid\"): the "
+                             f"command measures the RCID's inner loop; got {sc.name!r} (plant "
+                             f"= {plant!r})")  # fmt: skip
+    resp = measure_inner_loop(run)
     d = resp.as_dict()
     if args.json:
         print(json.dumps(d))
@@ -226,9 +244,9 @@ def add_parsers(sub) -> None:
     )
     r.add_argument(
         "--every",
-        type=int,
+        type=positive_int,
         default=1,
-        help="write every N-th sample to the CSV (default %(default)s)",
+        help="write every N-th sample to the CSV, N >= 1 (default %(default)s)",
     )
     add_strict(r)
     r.set_defaults(func=cmd_run)

@@ -3,10 +3,19 @@
 from __future__ import annotations
 
 import json
+import os
 import shlex
 from pathlib import Path
 
-from forceimpedance.cli._common import out_folder, positive_int, progress, say
+from forceimpedance.cli._common import (
+    check_out,
+    out_folder,
+    positive_int,
+    progress,
+    replaced_note,
+    say,
+    staged,
+)
 from forceimpedance.errors import ParameterError
 
 # The commands import the studies and plots when called (fic --help stays light).
@@ -20,7 +29,7 @@ def cmd_sweep(args) -> int:
     from forceimpedance.studies.sweep import load_spec, run_sweep
 
     spec = load_spec(args.spec)
-    out = Path(args.out)
+    out = check_out(args.out)
     counts = run_sweep(spec, out, args.workers, args.scheduler, progress(args) or False)
     summary_plots(counts["rows"], spec.names, out)
     data, _ = loader.read(Path(args.spec), "sweep spec")
@@ -41,25 +50,44 @@ def cmd_compare(args) -> int:
 
     controllers = None if args.controllers is None else controller_list(args.controllers)
     cases = compare.load_suite(args.suite)  # a bad suite is refused before any folder
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    rows = compare.run_suite(args.suite, args.quick, controllers, progress(args))
-    compare.write_csv(rows, out / "compare.csv")
-    md = compare.markdown(rows, cases, compare_command(args, controllers))
-    (out / "compare.md").write_text(md + "\n")
-    plot_compare(rows, out)
+    out = check_out(args.out)
     if args.doc:
-        Path(args.doc).write_text(md + "\n")
-    ran = [c for c in cases if c.quick] if args.quick else cases
-    extra = {"suite": str(args.suite), "quick": args.quick, "cases": suite_provenance(ran),
-             "controllers": sorted({r["controller"] for r in rows})}  # fmt: skip
-    (out / "provenance.json").write_text(
-        json.dumps(provenance([], extra=extra), indent=2, default=str)
-    )
+        check_doc(args.doc)
+    rows = compare.run_suite(args.suite, args.quick, controllers, progress(args))
+    md = compare.markdown(rows, cases, compare_command(args, controllers))
+    with staged(out) as stage:
+        compare.write_csv(rows, stage.path / "compare.csv")
+        (stage.path / "compare.md").write_text(md + "\n")
+        plot_compare(rows, stage.path)
+        ran = [c for c in cases if c.quick] if args.quick else cases
+        extra = {"suite": str(args.suite), "quick": args.quick, "cases": suite_provenance(ran),
+                 "controllers": sorted({r["controller"] for r in rows})}  # fmt: skip
+        (stage.path / "provenance.json").write_text(
+            json.dumps(provenance([], extra=extra), indent=2, default=str)
+        )
+    replaced_note(args, stage)
+    if args.doc:
+        doc = Path(args.doc)
+        tmp = doc.with_name(f".{doc.name}.fic-partial")
+        tmp.write_text(md + "\n")
+        tmp.replace(doc)  # whole or not at all
     failed = sum(r["status"] != "ok" for r in rows)
     say(args, f"{len(rows)} runs ({failed} stopped early, see status); wrote {out}/compare.csv, "
               "compare.md, plots and provenance.json")  # fmt: skip
     return 0
+
+
+def check_doc(text: str) -> Path:
+    """The ``--doc`` value, before the suite runs: a file path whose folder exists (it is
+    not created) and is writable; an empty path, a folder or a missing folder is refused."""
+    doc = Path(text)
+    if not text.strip() or doc.is_dir():
+        raise ParameterError(f"--doc must name a file, got {text!r}")
+    folder = doc.parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
+        raise ParameterError(f"--doc must be a file in a folder that exists and you may write "
+                             f"in, got {text!r}")  # fmt: skip
+    return doc
 
 
 def controller_list(text: str) -> list[str]:

@@ -80,8 +80,13 @@ def locate(name_or_path: str | Path, kind: str) -> tuple[Path, str]:
         If the file does not exist or the name is not registered.
     """
     text = str(name_or_path)
+    if not text.strip():  # Path("") is the current folder
+        what = f"a registered {kind} name or " if kind in PACKAGE_DIRS else ""
+        raise ParameterError(f"{kind} must be {what}a TOML file, got {text!r}")
     path = Path(text)
     if path.suffix == ".toml" or path.exists():
+        if path.is_dir():
+            raise ParameterError(f"{kind} file {text!r} is a folder, not a TOML file")
         if not path.is_file():
             raise ParameterError(f"{kind} file {text!r} does not exist")
         return path, text

@@ -62,6 +62,9 @@ except ImportError:  # pragma: no cover - not POSIX: claims are not exclusive th
     fcntl = None
 
 SPEC_KEYS = {"scenario", "mode", "samples", "seed", "parameters"}
+#: Points of one sweep at most: each is a run of seconds to minutes (1e5 is days of CPU); the
+#: points and their validation are held in memory before anything runs.
+MAX_POINTS = 100_000
 DISTRIBUTIONS = ("uniform", "log_uniform", "integers")
 
 
@@ -117,6 +120,8 @@ def load_spec(path: str | Path) -> SweepSpec:
         If the file is invalid, a key or distribution unknown, bounds out of order, or a
         point gives a value its scenario rejects.
     """
+    if not str(path).strip():  # Path("") would be the current folder
+        raise ParameterError(f"sweep spec must be a TOML file, got {str(path)!r}")
     data, path = loader.read(Path(path), "sweep spec")
     loader.check_keys(data, SPEC_KEYS, path)
     if "scenario" not in data:
@@ -132,11 +137,20 @@ def load_spec(path: str | Path) -> SweepSpec:
         for name, values in params.items():
             if not isinstance(values, list) or not values:
                 raise ParameterError(f"grid parameter {name!r} must be a non-empty list of values")
+        count = math.prod(len(values) for values in params.values())
+        if count > MAX_POINTS:
+            sizes = " x ".join(str(len(values)) for values in params.values())
+            raise ParameterError(f"the grid in {path} has {count} points ({sizes}), more "
+                                 f"than the {MAX_POINTS} a sweep may have (each point is a "
+                                 "run)")  # fmt: skip
         points = [
             dict(zip(names, combo, strict=True)) for combo in itertools.product(*params.values())
         ]
     elif mode == "monte_carlo":
         samples = loader.integer("samples", data.get("samples", 0), minimum=1)
+        if samples > MAX_POINTS:
+            raise ParameterError(f"samples must be an integer in 1..{MAX_POINTS} (each draw is "
+                                 f"a run), got {samples!r}")  # fmt: skip
         rng = np.random.default_rng(loader.integer("seed", data.get("seed", 0), minimum=0))
         columns = {}
         for name, dist in params.items():
