@@ -148,6 +148,8 @@ TABLE = [
     ("cli", ["inner-loop", "--scenario", "arm_case1"], "--scenario", "'arm_case1'"),
     ("cli", ["scenarios", "--show", ""], "scenario", "got ''"),
     ("cli", ["sweep", "", "--out", "OUT"], "sweep spec", "got ''"),
+    # was exit 3, "UNSTABLE: KF = 1e-300 1/s is beyond the sampled loop's bound 52.04 1/s"
+    ("cli", ["stability", "--KF", "1e-300"], "KF must be at least 1e-06 1/s", "1e-300"),
 ]  # fmt: skip
 
 

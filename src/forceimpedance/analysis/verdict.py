@@ -25,6 +25,11 @@ from forceimpedance.analysis.stability import LoopModel, _hz, kf_max, sampled_kf
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.plants.rcid.params import RCIDParams
 
+#: The smallest KF a verdict is told for [1/s]: below about 1e-15 1/s the sampled loop's
+#: integrator pole is 1 to double precision and the verdict read "UNSTABLE ... beyond the
+#: bound 52 1/s" for KF = 1e-300; 1e-6 1/s (a time constant of 12 days) keeps a wide margin.
+KF_MIN = 1e-6
+
 
 @dataclass(frozen=True)
 class Verdict:
@@ -140,7 +145,7 @@ def stability_verdict(free: Impedance, contact: Impedance, KF: float, Ke: float,
     free, contact : Impedance
         Free-space and contact dynamics [kg, N s/m, N/m].
     KF : float
-        Force-loop integral gain [1/s], > 0.
+        Force-loop integral gain [1/s], at least :data:`KF_MIN`.
     Ke : float
         Surface stiffness [N/m], > 0.
     loop : LoopModel, optional
@@ -158,7 +163,7 @@ def stability_verdict(free: Impedance, contact: Impedance, KF: float, Ke: float,
     Raises
     ------
     ParameterError
-        If a value is out of range.
+        If a value is out of range (KF below :data:`KF_MIN` included).
 
     Examples
     --------
@@ -176,6 +181,11 @@ def stability_verdict(free: Impedance, contact: Impedance, KF: float, Ke: float,
     """
     loop = loop or LoopModel()
     KF = v.positive("KF", KF)
+    if KF < KF_MIN:
+        raise v.ParameterError(
+            f"KF must be at least {KF_MIN:g} 1/s (a slower force loop's integrator pole rounds "
+            f"onto the unit circle: no verdict can be told), got {KF!r}"
+        )
     Ke = v.stiffness("Ke", Ke)
     bound = sampled_kf_max(free, contact, Ke, loop, axis)
     z = _closed_poles(free, contact, KF, Ke, loop, axis)
