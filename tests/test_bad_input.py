@@ -150,6 +150,12 @@ TABLE = [
     ("cli", ["sweep", "", "--out", "OUT"], "sweep spec", "got ''"),
     # was exit 3, "UNSTABLE: KF = 1e-300 1/s is beyond the sampled loop's bound 52.04 1/s"
     ("cli", ["stability", "--KF", "1e-300"], "KF must be at least 1e-06 1/s", "1e-300"),
+    # were an internal error (SVD of NaN) and an inverse kinematics for a 5e301 m press
+    ("cli", ["stability", "--plant", "arm", "--dx", "1e308"], "--dx must be in [-1, 1] m",
+     "1e+308"),
+    ("cli", ["stability", "--plant", "arm", "--force", "1e308"], "--force must be in (0, 200] N",
+     "1e+308"),
+    ("cli", ["design", "--points", "1"], "--points must be an integer in 2..400", "got 1"),
 ]  # fmt: skip
 
 

@@ -157,6 +157,9 @@ ARM_FROM_SCENARIO = {
     "delay": "no extra delay: its model has the holds and the F/T sample's age",
 }  # fmt: skip
 ARM_ONLY = ("scenario", "set", "force", "capped", "dx")
+#: m, the largest task x of --dx (the Jaco reaches about 0.9 m; an unreachable pose within it
+#: is refused by the inverse kinematics with its residual)
+ARM_DX_MAX = 1.0
 #: the scenario of ``fic stability --plant arm`` without ``--scenario``; its torque
 #: interface is not modelled, so its position interface is analysed (with a note)
 DEFAULT_ARM_SCENARIO = "arm_case1"
@@ -211,7 +214,14 @@ def _arm_stability(args) -> int:
         )
     if args.force is not None:
         v.positive("--force", args.force)
+        if args.force > run.arm.ft_range:  # 1e308 N used to ask the IK for a 5e301 m press
+            raise v.ParameterError(f"--force must be in (0, {run.arm.ft_range:g}] N (the "
+                                   f"F/T sensor's range, arm.ft_range), got "
+                                   f"{args.force!r}")  # fmt: skip
     dx = v.finite("--dx", args.dx)
+    if abs(dx) > ARM_DX_MAX:  # 1e308 m used to end in an internal error (SVD of NaN)
+        raise v.ParameterError(f"--dx must be in [-{ARM_DX_MAX:g}, {ARM_DX_MAX:g}] m (the Jaco's "
+                               f"reach), got {dx!r}")  # fmt: skip
     force = operating_force(run, args.capped) if args.force is None else args.force
     st = position_interface_stability(run, force, args.capped, dx)
     regime = "force-limited (limited integrator active)" if args.capped else "impedance"
@@ -414,6 +424,8 @@ def cmd_design(args) -> int:
     if args.out:
         check_out(args.out)
     points = 13 if args.points is None else args.points
+    if not 2 <= points <= 400:  # the analysis names it n
+        raise v.ParameterError(f"--points must be an integer in 2..400, got {points!r}")
     d = design_kf(free, contact, args.ke_min, args.ke_max, loop.controller_dt, loop.inner_dt,
                   loop.inner_loop, loop.delay, args.gain_margin, points, loop.model)  # fmt: skip
     out = d.as_dict()
