@@ -195,3 +195,17 @@ def test_a_sweep_too_large_is_refused_before_it_is_drawn(text, message, tmp_path
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("fic: error: ") and message in err[0], err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_suite_case_missing_a_number_is_refused_when_loaded(tmp_path, capsys):
+    # it used to be found while the suite ran (after the cases before it), as "must be a
+    # number, got None"
+    suite = tmp_path / "suite.toml"
+    suite.write_text('[[case]]\nname = "a"\nstiffness = 2e5\n')
+    with pytest.raises(fi.ParameterError, match=r"^case a: surface_position is missing \(a "
+                       r"number, in the case or in the suite's \[defaults\]\)$"):  # fmt: skip
+        compare.load_suite(suite)
+    out = tmp_path / "out"
+    assert main(["compare", "--suite", str(suite), "--out", str(out)]) == 2
+    assert capsys.readouterr().err.startswith("fic: error: case a: surface_position is missing")
+    assert not out.exists()

@@ -111,15 +111,27 @@ def load_suite(name: str | Path = "contact") -> list[Case]:
         seen.add(name)
         quick = loader.boolean(f"case {name}: quick", raw.get("quick", False))
         merged = {**defaults, **raw} if plant == "1dof" else dict(raw)
-        cases.append(Case(name, plant, merged, str(raw.get("description", "")), quick))
+        case = Case(name, plant, merged, str(raw.get("description", "")), quick)
+        if plant == "1dof":  # every number a run reads, before the first case runs
+            for key in NUMBERS_1DOF:
+                _num(case, key)
+        cases.append(case)
     if not cases:
         raise ParameterError(f"{label} defines no [[case]]")
     return cases
 
 
 # -- 1-dof cases ---------------------------------------------------------------------------
+#: The numbers every 1-dof case needs (in the case or the suite's [defaults]).
+NUMBERS_1DOF = ("stiffness", "surface_position", "start", "approach_speed", "depth",
+                "retract_at", "fd", "noise", "duration")  # fmt: skip
+
+
 def _num(case: Case, key: str) -> float:
-    return loader.number(f"case {case.name}: {key}", case.data.get(key))
+    if key not in case.data:  # said "must be a number, got None"
+        raise ParameterError(f"case {case.name}: {key} is missing (a number, in the case or "
+                             "in the suite's [defaults])")  # fmt: skip
+    return loader.number(f"case {case.name}: {key}", case.data[key])
 
 
 def reference_1dof(case: Case) -> Waypoints:
