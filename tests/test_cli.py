@@ -792,3 +792,30 @@ def test_the_stiffest_surface_is_analysed_without_naming_a_stiffer_one(capsys):
     imp = fi.paper_impedance(1)
     d = design_contact(imp, imp, 1e11, 1e12, n=2, suggest=False)
     assert d.ke_max * d.ke_margin == pytest.approx(1e12, rel=1e-12)
+
+
+def test_staged_results_are_moved_in_whole_or_not_at_all(tmp_path):
+    """The staging behind every command that writes results: subfolders kept (the
+    stability report's figures/), files of other runs left alone, an error inside the block
+    leaves the folder as it was and removes the staging folder."""
+    from forceimpedance.cli._common import staged
+
+    out = tmp_path / "docs"
+    out.mkdir()
+    (out / "other.md").write_text("not ours")
+    with staged(out) as stage:
+        (stage.path / "figures").mkdir()
+        (stage.path / "figures" / "a.png").write_text("new a")
+        (stage.path / "page.md").write_text("new page")
+        assert not (out / "page.md").exists()  # nothing visible before the block ends
+    assert stage.replaced == 0
+    assert (out / "figures" / "a.png").read_text() == "new a"
+    assert (out / "page.md").read_text() == "new page"
+    with pytest.raises(RuntimeError), staged(out) as stage:
+        (stage.path / "page.md").write_text("half")
+        raise RuntimeError("the figure failed")
+    assert (out / "page.md").read_text() == "new page"
+    assert sorted(p.name for p in out.iterdir()) == ["figures", "other.md", "page.md"]
+    with staged(out) as stage:
+        (stage.path / "page.md").write_text("newer page")
+    assert stage.replaced == 1 and (out / "page.md").read_text() == "newer page"

@@ -18,7 +18,9 @@ from forceimpedance.cli._common import (
     json_safe,
     out_folder,
     progress,
+    replaced_note,
     say,
+    staged,
 )
 from forceimpedance.plants.onedof import InnerLoop
 
@@ -492,7 +494,11 @@ def cmd_design(args) -> int:
 def cmd_stability_report(args) -> int:
     from forceimpedance.reports.stability_report import write_report
 
-    say(args, f"wrote {write_report(check_out(args.out), progress(args))}")
+    out = check_out(args.out)
+    with staged(out) as stage:  # the page and its figures all or none (a run of minutes)
+        page = write_report(stage.path, progress(args))
+    replaced_note(args, stage)
+    say(args, f"wrote {out / page.relative_to(stage.path)}")
     return 0
 
 
