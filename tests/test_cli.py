@@ -819,3 +819,14 @@ def test_staged_results_are_moved_in_whole_or_not_at_all(tmp_path):
     with staged(out) as stage:
         (stage.path / "page.md").write_text("newer page")
     assert stage.replaced == 1 and (out / "page.md").read_text() == "newer page"
+
+
+def test_the_remedies_never_suggest_rates_beyond_the_allowed_ones(capsys):
+    # unstable at 1 Hz with a 1 MHz inner loop: the faster rates tried for the remedies
+    # halve the inner period, and 5e-7 s used to end the command with "inner_dt must be
+    # in [1e-06, 1] s ..., got 5e-07", a value nobody gave; it is now left out
+    assert main(["stability", "--inner-rate", "1e6", "--controller-rate", "1", "--json"]) == 3
+    out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == "unstable"
+    # of the two tried (controller twice as fast; inner loop twice as fast) the first only
+    assert list(out["faster"]) == ["2 Hz controller, 1000 kHz inner loop"], out["faster"]

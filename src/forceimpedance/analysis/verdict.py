@@ -128,8 +128,8 @@ def _faster_rates(loop: LoopModel) -> list[tuple[str, LoopModel]]:
     tc, ti = loop.controller_dt, loop.inner_dt
     out = []
     for c, i in ((tc / 2, min(ti, tc / 2)), (tc, ti / 2)):
-        if (c, i) == (tc, ti):
-            continue
+        if (c, i) == (tc, ti) or min(c, i) < v.PERIOD_RANGE[0]:
+            continue  # (a 1 MHz inner loop halved was refused as "inner_dt ... got 5e-07")
         faster = loop.with_rates(c, i)
         out.append((f"{_hz(c)} controller, {_hz(i)} inner loop", faster))
     return out
