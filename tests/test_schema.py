@@ -67,7 +67,12 @@ def test_suite_keys_are_the_schema(tmp_path):
 
 
 def test_suite_case_defaults(tmp_path):
-    (case,) = compare.load_suite(write(tmp_path, '[[case]]\nname = "a"\n'))
+    # the numbers a 1-dof case requires (checked when the suite is loaded) from [defaults]
+    required = [k.name for k in schema.SUITE_CASE_1DOF.keys
+                if isinstance(k.default, schema.Required)]  # fmt: skip
+    assert sorted(required) == sorted(compare.NUMBERS_1DOF)
+    numbers = "".join(f"{k} = 1.0\n" for k in required)
+    (case,) = compare.load_suite(write(tmp_path, f'[defaults]\n{numbers}[[case]]\nname = "a"\n'))
     for key, got in (("plant", case.plant), ("quick", case.quick),
                      ("description", case.description)):  # fmt: skip
         assert got == schema.SUITE_CASE.key(key).default, key
