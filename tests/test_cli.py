@@ -830,3 +830,14 @@ def test_the_remedies_never_suggest_rates_beyond_the_allowed_ones(capsys):
     assert out["verdict"] == "unstable"
     # of the two tried (controller twice as fast; inner loop twice as fast) the first only
     assert list(out["faster"]) == ["2 Hz controller, 1000 kHz inner loop"], out["faster"]
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_an_out_the_system_refuses_is_refused_before_the_run(monkeypatch, capsys):
+    # no folder can be made in /proc, whoever asks (root passes a permission check): it
+    # used to run first, then fail with "[Errno 2] No such file or directory: '/proc/...'"
+    _no_simulation(monkeypatch)
+    assert main(["run", "case2", "--out", "/proc/fic_no_such/out"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["fic: error: --out must be a folder you may write in, got "
+                   "'/proc/fic_no_such/out' (No such file or directory)"]  # fmt: skip

@@ -159,6 +159,20 @@ def check_out(path: str | Path) -> Path:
     if not os.access(probe, os.W_OK | os.X_OK):
         raise ParameterError(f"--out must be a folder you may write in, got {str(out)!r} "
                              f"({where or 'it '}is read-only or not permitted)")  # fmt: skip
+    # the system's own word (root passes os.access; /proc and /sys refuse anyway): make the
+    # missing folders and a file in them, then remove what was made
+    made = [out, *out.parents[: len(out.parents) - len(probe.parents) - 1]] if probe != out else []
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        raise ParameterError(f"--out must be a folder you may write in, got {str(out)!r} "
+                             f"({exc.strerror or exc})") from None  # fmt: skip
+    finally:
+        for folder in made:  # deepest first; only the empty ones this made
+            with contextlib.suppress(OSError):
+                folder.rmdir()
     return out
 
 
