@@ -3,6 +3,7 @@ the stability report, the benchmark figures and the inner-loop measurement."""
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -819,6 +820,52 @@ def test_staged_results_are_moved_in_whole_or_not_at_all(tmp_path):
     with staged(out) as stage:
         (stage.path / "page.md").write_text("newer page")
     assert stage.replaced == 1 and (out / "page.md").read_text() == "newer page"
+
+
+def test_design_maps_are_written_both_or_neither(tmp_path, monkeypatch, capsys):
+    """fic design --out stages its two maps: when the second map fails, the folder keeps
+    the earlier run's maps (drawn for another range) untouched and no staging folder is
+    left."""
+    import forceimpedance.plotting.stability as ps
+    from forceimpedance.cli._common import EXIT_INTERRUPTED
+
+    args = ["design", "--ke-min", "1e5", "--ke-max", "2e6", "--points", "3", "--kf-only",
+            "--out", str(tmp_path)]  # fmt: skip
+    assert main([*args[:4], "3e6", *args[5:]]) == 0  # an earlier run: other maps
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    assert sorted(before) == ["map_ke_kf.png", "map_ratio_kf.png"]
+
+    def broken(*_a, **_k):
+        raise KeyboardInterrupt  # Ctrl-C while the second map is drawn
+
+    monkeypatch.setattr(ps, "map_ratio_kf", broken)
+    assert main(args) == EXIT_INTERRUPTED  # Ctrl-C: one line, no traceback
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    capsys.readouterr()
+
+
+def test_a_killed_writers_staging_folder_is_removed_by_the_next_run(tmp_path):
+    """A writer killed outright leaves its .fic-partial-<pid>-* folder; the next staged
+    write into the same --out removes it when that process is gone, and keeps a live
+    writer's (here this process's own id) and a name that carries no process id."""
+    import subprocess
+    import sys
+
+    from forceimpedance.cli._common import PARTIAL, staged
+
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    dead = tmp_path / f"{PARTIAL}{int(gone.stdout)}-abc"
+    live = tmp_path / f"{PARTIAL}{os.getpid()}-def"
+    other = tmp_path / f"{PARTIAL}notapid"
+    for folder in (dead, live, other):
+        folder.mkdir()
+        (folder / "results.csv").write_text("half")
+    with staged(tmp_path) as stage:
+        (stage.path / "results.csv").write_text("whole")
+    assert not dead.exists()
+    assert live.exists() and other.exists()
+    assert (tmp_path / "results.csv").read_text() == "whole"
 
 
 def test_the_remedies_never_suggest_rates_beyond_the_allowed_ones(capsys):

@@ -201,7 +201,8 @@ def staged(out: str | Path):
     out = Path(out)
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
-    stage = Staged(out, Path(tempfile.mkdtemp(prefix=".fic-partial-", dir=out)))
+    _remove_orphans(out)
+    stage = Staged(out, Path(tempfile.mkdtemp(prefix=f"{PARTIAL}{os.getpid()}-", dir=out)))
     done = False
     try:
         yield stage
@@ -218,6 +219,26 @@ def staged(out: str | Path):
         if created and not done:
             with contextlib.suppress(OSError):  # only when empty: the folder it made
                 out.rmdir()
+
+
+PARTIAL = ".fic-partial-"  # staging folders: .fic-partial-<pid of the writer>-<random>
+
+
+def _remove_orphans(out: Path) -> None:
+    """Delete the staging folders in ``out`` whose writer is gone (a process killed outright,
+    SIGKILL or a power cut, leaves its folder behind; Ctrl-C and errors clean up): those
+    whose process id no longer exists on this machine. A live writer's, or one whose id
+    cannot be read, is kept."""
+    for folder in out.glob(PARTIAL + "*"):
+        pid = folder.name[len(PARTIAL):].split("-", 1)[0]
+        if not (pid.isdigit() and folder.is_dir()):
+            continue
+        try:
+            os.kill(int(pid), 0)  # signal 0: does the process exist (nothing is sent)
+        except ProcessLookupError:
+            shutil.rmtree(folder, ignore_errors=True)
+        except (PermissionError, OverflowError, OSError):
+            continue  # alive under another user, or not a process id: keep
 
 
 @contextlib.contextmanager

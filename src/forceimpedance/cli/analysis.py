@@ -441,15 +441,15 @@ def cmd_design(args) -> int:
     status = 0 if feasible else EXIT_UNSTABLE
     out["exit_status"] = status
     if args.out:
-        folder = Path(args.out)
-        folder.mkdir(parents=True, exist_ok=True)
         rr = (loop.controller_dt, loop.inner_dt)
-        out["maps"] = [
-            str(map_ke_kf(free, contact, (args.ke_min, args.ke_max), rr, loop.inner_loop,
-                          loop.delay, d.KF, folder / "map_ke_kf.png")),
-            str(map_ratio_kf(free, contact, d.ke_worst, rr, loop.inner_loop, loop.delay,
-                             folder / "map_ratio_kf.png")),
-        ]  # fmt: skip
+        names = ("map_ke_kf.png", "map_ratio_kf.png")
+        with staged(args.out) as stage:  # both maps or neither
+            map_ke_kf(free, contact, (args.ke_min, args.ke_max), rr, loop.inner_loop,
+                      loop.delay, d.KF, stage.path / names[0])
+            map_ratio_kf(free, contact, d.ke_worst, rr, loop.inner_loop, loop.delay,
+                         stage.path / names[1])  # fmt: skip
+        replaced_note(args, stage)
+        out["maps"] = [str(Path(args.out) / name) for name in names]
     if args.json:
         print(json.dumps(json_safe(out), allow_nan=False))
         return status
