@@ -440,6 +440,10 @@ def test_a_number_is_a_one_waypoint_list():
 
     run = load("case1").with_overrides(["task.fd_times=0.0", "task.fd=60"]).build()
     assert run.task.fd.values == (60.0,) and run.task.fd.times == (0.0,)
+    # its rate likewise (it was refused as "must be a list of numbers")
+    run = load("case1").with_overrides(["task.fd_times=0.0", "task.fd=60",
+                                        "task.fd_rates=0.0"]).build()  # fmt: skip
+    assert run.task.fd.values == (60.0,) and run.task.fd.rates == (0.0,)
 
 
 def test_ctrl_c_is_one_line(monkeypatch, capsys):

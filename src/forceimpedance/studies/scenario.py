@@ -206,8 +206,9 @@ def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
     times = task.get(f"{key}_times", [0.0])
     values = task.get(key, [default_value])
     rates = task.get(f"{key}_rates")
-    # a single number is the one-waypoint list (task.fd=60: a constant 60 N)
+    # a single number is the one-waypoint list (task.fd=60: a constant 60 N; its rate too)
     times, values = ([x] if loader.is_number(x) else x for x in (times, values))
+    rates = [rates] if loader.is_number(rates) else rates
     times = loader.number_list(f"task.{key}_times", times)
     values = loader.number_list(f"task.{key}", values)
     rates = None if rates is None else loader.number_list(f"task.{key}_rates", rates)
