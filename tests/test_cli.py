@@ -218,6 +218,11 @@ def test_design_json_and_maps(tmp_path, capsys):
         assert r["damping"] == pytest.approx(zeta, abs=0.3 * w * 2e-3)
     assert (tmp_path / "map_ke_kf.png").stat().st_size > 10_000
     assert (tmp_path / "map_ratio_kf.png").stat().st_size > 10_000
+    # its provenance: the versions and the design it printed (the command is the process's
+    # argv, pytest's here)
+    record = json.loads((tmp_path / "design_provenance.json").read_text())
+    assert record["forceimpedance"] == fi.__version__
+    assert record["design"]["KF"] == out["KF"] and record["design"]["maps"] == out["maps"]
 
 
 def test_design_rejects_an_inverted_range(capsys):
@@ -824,6 +829,22 @@ def test_staged_results_are_moved_in_whole_or_not_at_all(tmp_path):
     with staged(out) as stage:
         (stage.path / "page.md").write_text("newer page")
     assert stage.replaced == 1 and (out / "page.md").read_text() == "newer page"
+    # beside it, other.md is not this run's (figures/ it did not write into: not counted)
+    assert stage.kept == 1
+
+
+def test_a_partial_rewrite_says_which_files_are_not_from_this_run(tmp_path, capsys):
+    """fic reproduce --case 2 into case 1's reproduction folder replaces its metrics and
+    provenance and leaves case 1's files: said on stderr, not silently mixed."""
+    assert main(["reproduce", "--case", "1", "--out", str(tmp_path), "-q"]) == 0
+    capsys.readouterr()
+    assert main(["reproduce", "--case", "2", "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    left = sorted(p.name for p in tmp_path.glob("case1*")) + sorted(
+        p.name for p in tmp_path.glob("fig6[abc].png"))
+    assert len(left) == 5  # case1.csv, case1_time.png, fig6a..c.png
+    assert "other files there are not from this run" in err
+    assert f"; {len(left)} other files" in err
 
 
 def test_design_maps_are_written_both_or_neither(tmp_path, monkeypatch, capsys):
@@ -837,7 +858,7 @@ def test_design_maps_are_written_both_or_neither(tmp_path, monkeypatch, capsys):
             "--out", str(tmp_path)]  # fmt: skip
     assert main([*args[:4], "3e6", *args[5:]]) == 0  # an earlier run: other maps
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
-    assert sorted(before) == ["map_ke_kf.png", "map_ratio_kf.png"]
+    assert sorted(before) == ["design_provenance.json", "map_ke_kf.png", "map_ratio_kf.png"]
 
     def broken(*_a, **_k):
         raise KeyboardInterrupt  # Ctrl-C while the second map is drawn

@@ -179,10 +179,11 @@ def check_out(path: str | Path) -> Path:
 class Staged:
     """Results written into a hidden folder inside ``out`` (``.fic-partial-*``) and moved
     into ``out`` only once all of them are written (:func:`staged`); ``replaced`` counts the
-    files of an earlier run they replaced."""
+    files of an earlier run they replaced, ``kept`` the other files beside them (in ``out``
+    and in the subfolders the run wrote into) that are not this run's."""
 
     def __init__(self, out: Path, path: Path):
-        self.out, self.path, self.replaced = out, path, 0
+        self.out, self.path, self.replaced, self.kept = out, path, 0, 0
 
 
 def _last(p: Path) -> tuple:
@@ -208,11 +209,16 @@ def staged(out: str | Path):
         yield stage
         files = sorted((f for f in stage.path.rglob("*") if f.is_file()), key=_last)
         with _locked(out):
+            written = set()
             for f in files:
                 dest = out / f.relative_to(stage.path)
                 dest.parent.mkdir(parents=True, exist_ok=True)
                 stage.replaced += dest.exists()
                 os.replace(f, dest)
+                written.add(dest)
+            folders = {out} | {d.parent for d in written}
+            stage.kept = sum(1 for d in folders for f in d.iterdir()
+                             if f.is_file() and f not in written)  # fmt: skip
         done = True
     finally:
         shutil.rmtree(stage.path, ignore_errors=True)
@@ -259,11 +265,22 @@ def _locked(folder: Path):
 
 
 def replaced_note(args, stage: Staged) -> None:
-    """Say (stderr, not with -q) that results of an earlier run in ``--out`` were replaced:
-    never silently."""
-    if stage.replaced and verbosity(args) >= 0:
-        print(f"fic: replaced {stage.replaced} file{'s' if stage.replaced > 1 else ''} of an "
-              f"earlier run in {stage.out}", file=sys.stderr)  # fmt: skip
+    """Say (stderr, not with -q) that results of an earlier run in ``--out`` were replaced,
+    and how many files there are not this run's (an earlier run's that this one did not
+    write, e.g. case 1's beside a reproduction of case 2 alone): never silently."""
+    if verbosity(args) < 0 or not (stage.replaced or stage.kept):
+        return
+    parts = []
+    if stage.replaced:
+        parts.append(f"replaced {stage.replaced} file{'s' if stage.replaced > 1 else ''} of "
+                     f"an earlier run in {stage.out}")  # fmt: skip
+    if stage.kept:
+        n = stage.kept
+        parts.append(f"{n} other file{'s' if n > 1 else ''} there {'are' if n > 1 else 'is'} "
+                     f"not from this run" if stage.replaced else
+                     f"{n} file{'s' if n > 1 else ''} in {stage.out} "
+                     f"{'are' if n > 1 else 'is'} not from this run")  # fmt: skip
+    print(f"fic: {'; '.join(parts)}", file=sys.stderr)
 
 
 def positive_int(text: str) -> int:

@@ -441,15 +441,20 @@ def cmd_design(args) -> int:
     status = 0 if feasible else EXIT_UNSTABLE
     out["exit_status"] = status
     if args.out:
+        from forceimpedance.studies.provenance import provenance
+
         rr = (loop.controller_dt, loop.inner_dt)
         names = ("map_ke_kf.png", "map_ratio_kf.png")
-        with staged(args.out) as stage:  # both maps or neither
+        out["maps"] = [str(Path(args.out) / name) for name in names]
+        with staged(args.out) as stage:  # both maps and their provenance, or none
             map_ke_kf(free, contact, (args.ke_min, args.ke_max), rr, loop.inner_loop,
                       loop.delay, d.KF, stage.path / names[0])
             map_ratio_kf(free, contact, d.ke_worst, rr, loop.inner_loop, loop.delay,
                          stage.path / names[1])  # fmt: skip
+            record = provenance([], extra={"design": json_safe(out)})
+            (stage.path / "design_provenance.json").write_text(
+                json.dumps(record, indent=2, default=str, allow_nan=False))  # fmt: skip
         replaced_note(args, stage)
-        out["maps"] = [str(Path(args.out) / name) for name in names]
     if args.json:
         print(json.dumps(json_safe(out), allow_nan=False))
         return status
@@ -488,6 +493,8 @@ def cmd_design(args) -> int:
         print(f"no choice exists with these contact dynamics (exit status {EXIT_UNSTABLE})")
     for m in out.get("maps", []):
         print(f"wrote {m}")
+    if args.out:
+        print(f"wrote {Path(args.out) / 'design_provenance.json'}")
     return status
 
 
