@@ -176,6 +176,9 @@ def check_out(path: str | Path) -> Path:
     return out
 
 
+PARTIAL = ".fic-partial-"  # staging folders: .fic-partial-<pid of the writer>-<random>
+
+
 class Staged:
     """Results written into a hidden folder inside ``out`` (``.fic-partial-*``) and moved
     into ``out`` only once all of them are written (:func:`staged`); ``replaced`` counts the
@@ -227,9 +230,6 @@ def staged(out: str | Path):
                 out.rmdir()
 
 
-PARTIAL = ".fic-partial-"  # staging folders: .fic-partial-<pid of the writer>-<random>
-
-
 def _remove_orphans(out: Path) -> None:
     """Delete the staging folders in ``out`` whose writer is gone (a process killed outright,
     SIGKILL or a power cut, leaves its folder behind; Ctrl-C and errors clean up): those
@@ -243,7 +243,7 @@ def _remove_orphans(out: Path) -> None:
             os.kill(int(pid), 0)  # signal 0: does the process exist (nothing is sent)
         except ProcessLookupError:
             shutil.rmtree(folder, ignore_errors=True)
-        except (PermissionError, OverflowError, OSError):
+        except (OverflowError, OSError):
             continue  # alive under another user, or not a process id: keep
 
 
@@ -270,16 +270,16 @@ def replaced_note(args, stage: Staged) -> None:
     write, e.g. case 1's beside a reproduction of case 2 alone): never silently."""
     if verbosity(args) < 0 or not (stage.replaced or stage.kept):
         return
+    def files(n, other=""):
+        return f"{n} {other}file{'s' if n > 1 else ''}"
+
     parts = []
     if stage.replaced:
-        parts.append(f"replaced {stage.replaced} file{'s' if stage.replaced > 1 else ''} of "
-                     f"an earlier run in {stage.out}")  # fmt: skip
+        parts.append(f"replaced {files(stage.replaced)} of an earlier run in {stage.out}")
     if stage.kept:
-        n = stage.kept
-        parts.append(f"{n} other file{'s' if n > 1 else ''} there {'are' if n > 1 else 'is'} "
-                     f"not from this run" if stage.replaced else
-                     f"{n} file{'s' if n > 1 else ''} in {stage.out} "
-                     f"{'are' if n > 1 else 'is'} not from this run")  # fmt: skip
+        where = (f"{files(stage.kept, 'other ')} there" if stage.replaced
+                 else f"{files(stage.kept)} in {stage.out}")  # fmt: skip
+        parts.append(f"{where} {'are' if stage.kept > 1 else 'is'} not from this run")
     print(f"fic: {'; '.join(parts)}", file=sys.stderr)
 
 

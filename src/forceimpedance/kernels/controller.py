@@ -536,7 +536,7 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
     # the prior, as first built, a 2e7 N/m surface estimated at 2.9e7 never had it)
     if ct > pi["ff_after"] and pi["surface_ff"] != 0.0 and ke < FF_EVIDENCE * pi["ke_max"]:
         # the surface's estimated displacement this period, x - fe / Ke_hat differenced
-        w = pi["surface_ff"] * min(1.0, ct / pi["ff_after"] - 1.0)
+        w = pi["surface_ff"] * ramp
         ds = w * ((x - si["x_prev"]) - (f - si["f_prev"]) / ke)
         band = pi["ff_band"] / ke
         # only the safe side, and only while the force is beyond the limit: a push
@@ -593,7 +593,8 @@ def _adaptive_law(pi, si, oi, x, v, f, xd, vd, ad, fd, freeze, flags):
         # left to the admittance: moving it back would hold the integrator active and, as
         # the reference withdraws, delay its release, the tool then overshooting the
         # reference), over the limit it only winds it further, and never an integrator
-        # that this step's own error has just released. Ramped in with the lead.
+        # that this step's own error has just released. Ramped in with the surface
+        # feed-forward (ramp).
         rk = pi["relax"] * ramp
         if rk != 0.0 and u_push < 0.0 and up < 0.0:
             d = rk * (-fd / pi["Kf"] - xn)
