@@ -871,30 +871,36 @@ def test_an_absurd_force_jump_is_a_fault_not_a_nan():
             assert np.all(np.isfinite(ctrl.state_array[name])), name
 
 
+# The RCID's hump peak and time over the cap move with the path through the 16-bit DAC's
+# dead band (docs/rcid.md): measured over 4 other noise seeds, one ulp of Ke up and down and
+# the plant step halved (tests/spread.py; re-measured by tests/test_tolerances.py, slow).
+# Adaptive law: force max 104.4 .. 105.9 N on case 1 (spread 1.0 N), 103.2 .. 104.2 N at
+# 1e5 N/m (0.58 N), 104.9 .. 106.1 N at 1e6 N/m (1.15 N); time over 1.05 fd + 1 N after
+# 0.2 s of contact 0 s everywhere but 1e6 N/m: 0 .. 0.022 s (spread 0.020 s).
+ADAPTIVE_HUMP_MAX_N = 110.0  # 1.10 fd: 3x the largest spread (3.45 N) above the largest base
+ADAPTIVE_OVER_CAP_AFTER_S = 0.07  # s: 3x the 0.022 s worst case, rounded up
+
+
 def test_rcid_cases_with_the_one_configuration():
-    """The contact suite's RCID cases with the defaults (one configuration): case 1's hump
-    force max <= 1.05 fd, issue 12's goal (measured 104.31 N; 104.23 N before the
-    admittance's relaxation, 105.50 N before the lead,
-    the paper's law 107.5 N, the adaptive law without the surface feed-forward 112.1 N),
-    and no time over 1.05 fd + 1 N after 0.2 s of contact at 2e6, 1e5 and 1e6 N/m
-    (measured 0 s; at 1e6 N/m 0.054 s before the lead, the paper's law 0.134 s). The runs
-    are seeded: the same numbers every time."""
+    """The contact suite's RCID cases with the defaults (one configuration): the hump's
+    force max within 1.10 fd and at most 0.07 s over 1.05 fd + 1 N after 0.2 s of contact
+    at 2e6, 1e5 and 1e6 N/m. Issue 12's goal of 1.05 fd is met by the seed-1 run of case 1
+    (104.9 N) but not by every run the DAC's dead band allows: 104.4 .. 106.1 N over the
+    perturbations above, against 106.8 .. 108.6 N for the paper's law (whose time over the
+    cap after 0.2 s is 0.09 .. 0.19 s on case 1)."""
     cases = {c.name: c for c in load_suite()}
-    r1 = run_case(cases["rcid_case1"], "force_impedance_adaptive")
-    assert r1["status"] == "ok"
-    assert r1["force_max_N"] <= 1.05 * 100.0
-    assert r1["cap_violation_after_s"] == 0.0
-    assert run_case(cases["rcid_stiffness_1e5"], "force_impedance_adaptive")[
-        "cap_violation_after_s"] == 0.0  # fmt: skip
-    assert run_case(cases["rcid_stiffness_1e6"], "force_impedance_adaptive")[
-        "cap_violation_after_s"] == 0.0  # fmt: skip
+    for name in ("rcid_case1", "rcid_stiffness_1e5", "rcid_stiffness_1e6"):
+        row = run_case(cases[name], "force_impedance_adaptive")
+        assert row["status"] == "ok", name
+        assert row["force_max_N"] <= ADAPTIVE_HUMP_MAX_N, name
+        assert row["cap_violation_after_s"] <= ADAPTIVE_OVER_CAP_AFTER_S, name
 
 
 def test_scenario_adaptation_section_reaches_the_kernel():
     """``[adaptation]`` (or ``--set adaptation.KEY=...``) sets the adaptive controller's
-    StiffnessAdaptation in a scenario: on case 1 without the lead the hump's peak is the
-    one measured before the lead (105.1 N, rec_every 2) and higher than with it (104.3 N);
-    a bad value names the section; the section is refused for another controller, and a
+    StiffnessAdaptation in a scenario: case 1 with ``adaptation.lead=0`` is, bit for bit,
+    the run with ``StiffnessAdaptation(lead=0)`` and not the default's; a bad value names
+    the section; the section is refused for another controller, and a
     comparison runs the other controllers without it."""
     import dataclasses
 
@@ -902,13 +908,17 @@ def test_scenario_adaptation_section_reaches_the_kernel():
     from forceimpedance.studies import scenario
 
     base = ["controller=force_impedance_adaptive"]
-    off = scenario.load("case1").with_overrides([*base, "adaptation.lead=0"]).build()
-    on = scenario.load("case1").with_overrides(base).build()
+    off = scenario.load("case1").with_overrides([*base, "adaptation.lead=0",
+                                                 "duration=24.0"]).build()  # fmt: skip
+    on = scenario.load("case1").with_overrides([*base, "duration=24.0"]).build()  # past the hump
     assert off.adaptation.lead == 0.0 and on.adaptation == StiffnessAdaptation()
-    peak_off = simulate_rcid(off, rec_every=2).fe_z.max()
-    peak_on = simulate_rcid(on, rec_every=2).fe_z.max()
-    assert peak_off == pytest.approx(105.14, abs=0.05)
-    assert peak_on < peak_off - 0.5
+    # the section's value is the one the kernel runs: the same bits as the Python API's
+    # StiffnessAdaptation(lead=0) (a plumbing check; the lead's effect on the hump, 0.25 ..
+    # 1.1 N over seeds, ulps and half steps, is too small beside its own spread to assert)
+    api = dataclasses.replace(on, adaptation=StiffnessAdaptation(lead=0.0))
+    fe_off = simulate_rcid(off, rec_every=2).fe_z
+    np.testing.assert_array_equal(fe_off, simulate_rcid(api, rec_every=2).fe_z)
+    assert not np.array_equal(fe_off, simulate_rcid(on, rec_every=2).fe_z)
     with pytest.raises(ParameterError, match=r"\[adaptation\] lead must be >= 0"):
         scenario.load("case1").with_overrides([*base, "adaptation.lead=-1"])
     with pytest.raises(ParameterError, match="applies to controller force_impedance_adaptive"):

@@ -281,18 +281,30 @@ DOC_BANDWIDTH = {"x": 406, "y": 410, "z": 400, "rx": 401, "ry": 411, "rz": 406}
 DOC_COUPLING = {"x": 0.046, "y": 0.031, "z": 0.046, "rx": 0.039, "ry": 0.051, "rz": 0.049}
 
 
+# The measurement's own spread (tests/spread.py): with its seed fixed, one ulp of Md or Bd
+# changes nothing and the plant step halved moves a bandwidth by at most 0.23 rad/s and a
+# coupling by 5.7e-4; four other multisine seeds and another sensor-noise seed move a
+# bandwidth by up to 16.3 rad/s (ry) and a coupling by up to 0.023 (coupling is the sensor
+# noise's floor).
+TABLE_TOL_RAD_S = 1.0  # > 3x 0.23 rad/s
+TABLE_TOL_COUPLING = 2e-3  # > 3x 5.7e-4
+PAPER_BANDWIDTH_REL = 0.15  # 60 rad/s: > 3x the 16.3 rad/s spread over seeds
+
+
 def test_inner_loop_json_matches_the_documented_table(capsys):
     """`fic inner-loop --json` on case 1's device, all six axes. The measurement is seeded
     (multisine phases, sensor noise), so it reproduces the table in docs/rcid.md to its
-    rounding: 1 rad/s (tolerance 1 rad/s) and 0.001 (tolerance 0.001); and every axis is the
-    paper's 400 rad/s within 5 % (measured 400 to 411)."""
+    rounding (1 rad/s, 0.002: 3x the spread of a halved plant step); and every axis is
+    the paper's 400 rad/s within 15 % (3x what another seed moves it; measured 389 to
+    417 over five seeds)."""
     assert main(["inner-loop", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out["bandwidth_rad_s"]) == set(DOC_BANDWIDTH)
     for ax, bw in out["bandwidth_rad_s"].items():
-        assert bw == pytest.approx(DOC_BANDWIDTH[ax], abs=1.0), ax
-        assert bw == pytest.approx(400.0, rel=0.05), ax
-        assert out["cross_coupling"][ax] == pytest.approx(DOC_COUPLING[ax], abs=1e-3), ax
+        assert bw == pytest.approx(DOC_BANDWIDTH[ax], abs=TABLE_TOL_RAD_S), ax
+        assert bw == pytest.approx(400.0, rel=PAPER_BANDWIDTH_REL), ax
+        assert out["cross_coupling"][ax] == pytest.approx(DOC_COUPLING[ax],
+                                                          abs=TABLE_TOL_COUPLING), ax  # fmt: skip
 
 
 @pytest.mark.parametrize(

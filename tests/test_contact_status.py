@@ -5,6 +5,7 @@ impact and re-contact) are ok; its growth rate against the sampled loop's eigenv
 check before a run at the real rates; the command line's exit status 3."""
 
 import dataclasses
+import re
 import warnings
 
 import numpy as np
@@ -15,7 +16,7 @@ from forceimpedance.analysis import check_controller_stability
 from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
 from forceimpedance.cli import main
-from forceimpedance.errors import ParameterError
+from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.sim import contact_status as cs
 from forceimpedance.studies import compare, scenario
 from forceimpedance.studies.stability_check import check_rcid, rcid_bound
@@ -333,7 +334,10 @@ def test_the_1dof_demo_at_1e8_is_flagged(tmp_path, capsys):
     rc = main(["demo", "--Ke", "1e8", "--out", str(tmp_path)])
     captured = capsys.readouterr()
     assert rc == 3
-    assert "peak contact force:         4945.65 N" in captured.out
+    # the chatter's peak is chaotic: 4946, 5092 and 5342 N at Ke = 1e8 and one ulp either
+    # side; what holds is that it is tens of times the 100 N limit
+    peak = float(re.search(r"peak contact force:\s+([0-9.]+) N", captured.out).group(1))
+    assert peak > 10.0 * 100.0
     assert "contact status:             chatter" in captured.out
     assert "fic: warning: no positive KF is stable on axis 0 at Ke=1e+08 N/m" in captured.err
     assert "fic: warning: the run: contact chatter" in captured.err
@@ -409,9 +413,13 @@ def test_the_rcid_suite_cases_are_flagged_where_the_axis_model_predicts():
     flagged, predicted = set(), set()
     for case in compare.load_suite("contact"):
         if case.plant == "rcid" and case.name != "rcid_case1":  # case 1: the paper test
-            t, fe, fd, _, xd, _, surface = compare.run_rcid_case(case, "force_impedance")
-            if not cs.contact_status(t, fe, fd, xd - surface).ok:
-                flagged.add(case.name)
+            try:
+                t, fe, fd, _, xd, _, surface = compare.run_rcid_case(case, "force_impedance")
+            except SimulationError:  # the unstable case's growth may reach a leg's stroke
+                flagged.add(case.name)  # (one ulp of Ke does): stopped, flagged as well
+            else:
+                if not cs.contact_status(t, fe, fd, xd - surface).ok:
+                    flagged.add(case.name)
             sc = scenario.load(case.data["scenario"]).with_overrides(case.data.get("set", []))
             run = sc.build()
             if kf_max_rcid(run.free, run.contact, run.surface.stiffness) <= 40.0:

@@ -41,6 +41,19 @@ def _g(x):
     return f"{x:.4g}"
 
 
+#: Relative resolution of the corner table's simulated numbers: below this fraction of the
+#: run's own scale (fd for forces, the corner depth for u_push) a value is round-off (it
+#: moves with the last bits of Ke, the CPU and numpy) and is printed as a bound.
+ROUND_OFF = 1e-9
+
+
+def _resolved(x: float, scale: float) -> str:
+    """``x`` to 4 digits, or ``< r`` when ``|x|`` is below the resolution ``r`` =
+    ``ROUND_OFF * scale``."""
+    res = ROUND_OFF * abs(scale)
+    return f"< {res:.0e}" if abs(x) < res else _g(x)
+
+
 def corner_limit_cycles(imp: Impedance, rates: Rates, fractions=(0.3, 0.6, 0.9), kes=(2e5, 2e6)):
     """Simulate the saturation corner.
 
@@ -64,7 +77,8 @@ def corner_limit_cycles(imp: Impedance, rates: Rates, fractions=(0.3, 0.6, 0.9),
     -------
     list of tuple of str
         Per (Ke, fraction): Ke [N/m], KF [1/s], force std [N], force mean [N] and the
-        smallest u_push [um], formatted for the table.
+        smallest u_push [um], formatted for the table (a std or u_push below
+        :data:`ROUND_OFF` of fd or of the corner depth as ``< bound``).
     """
     rows = []
     for ke in kes:
@@ -93,9 +107,9 @@ def corner_limit_cycles(imp: Impedance, rates: Rates, fractions=(0.3, 0.6, 0.9),
                 (
                     f"{ke:g}",
                     f"{frac:g} x {bound:.3g}",
-                    _g(float(w.fe.std())),
+                    _resolved(float(w.fe.std()), fd),
                     _g(float(w.fe.mean())),
-                    _g(float(w.u_push.min() * 1e6)),
+                    _resolved(float(w.u_push.min() * 1e6), corner * 1e6),
                 )
             )
     return rows
@@ -317,7 +331,9 @@ def write_report(out: Path, progress=None) -> Path:
         "The push integrator is clamped at 0, so the loop switches between impedance control "
         "(clamped) and force control (active). Simulated (1-dof, ideal inner loop, 500 Hz): the "
         "reference penetration sweeps across the corner `fd / Ks` and back, then rests on "
-        "it; the force's standard deviation over the last second:",
+        "it; the force's standard deviation over the last second (`< r`: below 1e-9 of fd, "
+        "or of the corner depth for u_push, where a value is round-off and moves with the "
+        "machine):",
         "",
     ]
     lines += _table(

@@ -115,6 +115,7 @@ def load_suite(name: str | Path = "contact") -> list[Case]:
         if plant == "1dof":  # every number a run reads, before the first case runs
             for key in NUMBERS_1DOF:
                 _num(case, key)
+            _seed(case)
         cases.append(case)
     if not cases:
         raise ParameterError(f"{label} defines no [[case]]")
@@ -125,6 +126,11 @@ def load_suite(name: str | Path = "contact") -> list[Case]:
 #: The numbers every 1-dof case needs (in the case or the suite's [defaults]).
 NUMBERS_1DOF = ("stiffness", "surface_position", "start", "approach_speed", "depth",
                 "retract_at", "fd", "noise", "duration")  # fmt: skip
+
+
+def _seed(case: Case) -> int:
+    """The seed of a 1-dof case's force-sensor noise (1 unless the case sets one)."""
+    return loader.integer(f"case {case.name}: seed", case.data.get("seed", 1), minimum=0)
 
 
 def _num(case: Case, key: str) -> float:
@@ -225,7 +231,7 @@ def run_1dof_case(
         _num(case, "stiffness"), _num(case, "surface_position"),
         bilateral=d.get("bilateral", False), offset=offset,
     )  # fmt: skip
-    sensor = ForceSensor(noise=_num(case, "noise"), seed=1)
+    sensor = ForceSensor(noise=_num(case, "noise"), seed=_seed(case))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", StabilityWarning)
         r = simulate_1dof(

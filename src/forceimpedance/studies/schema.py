@@ -501,6 +501,7 @@ SUITE_CASE_1DOF = Table(
             "Force limit (the baselines: desired force), >= 0."),
         Key("noise", "float", "N", Required(_IN_DEFAULTS),
             "Standard deviation of the force sensor noise, >= 0."),
+        Key("seed", "integer", "-", 1, "Seed of the force sensor's noise, >= 0."),
         Key("retract_at", "float", "s", Required(_IN_DEFAULTS),
             "When the withdrawal starts (after the approach)."),
         Key("duration", "float", "s", Required(_IN_DEFAULTS), "Simulated time."),
