@@ -35,10 +35,17 @@ def case2(rcid_run):
 
 
 def test_case1_acceptance(case1):
+    """The paper's lines (studies/acceptance.py). Measured over 6 other noise seeds and one
+    ulp of Ke (SPREAD below): the hump's 107.5 N moves by 1.1 N (7.5 N to the 115 N line),
+    the flat error's 0.34 % by 0.27 % (5 % line). The tracking error after contact, 0.034 mm,
+    moves by 0.0086 mm: every run measured meets the 0.05 mm line (at most 0.042 mm), but with
+    less than 3 spreads to spare, so the test holds it to 0.034 + 3 x 0.009 = 0.061 mm and the
+    report (fic reproduce) judges the 0.05 mm line."""
     res, run, m = case1
     fd = m["force_limit_N"]
     assert fd == 100.0
-    assert not acceptance.failed("case1", m)  # the paper's lines (studies/acceptance.py)
+    assert not acceptance.failed("case1", m, only=("hump_force_max_N", "flat_force_error_pct"))
+    assert m["free_space_error_after_mm"] < 0.061
     assert m["hump_force_max_N"] > 0.9 * fd  # ... and the hump did push to the limit
     # flat parts: the impedance prediction Kd Ke/(Kd+Ke) * 0.3 mm = 49.54 N within 5 %
     assert m["impedance_prediction_N"] == pytest.approx(49.541, rel=1e-4)
@@ -56,6 +63,8 @@ def test_acceptance_lines_fail_where_they_should():
 
 
 def test_case2_acceptance(case2):
+    # RMS error 1.72 % moving by 0.055 % (5 % line); excess beyond xd 0.015 mm moving by
+    # 0.0071 mm (0.1 mm line): both lines clear 3 spreads
     res, run, m = case2
     assert not acceptance.failed("case2", m)
     assert m["mean_desired_force_N"] > 50.0

@@ -6,11 +6,13 @@ sensors or a law, and on a new machine or new versions."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
 from forceimpedance.sim.rcid import simulate_rcid
-from forceimpedance.studies import scenario
+from forceimpedance.studies import acceptance, scenario
 from forceimpedance.studies.bandwidth import measure_inner_loop
 from forceimpedance.studies.compare import Case, load_suite, run_case
 from forceimpedance.studies.metrics import scenario_metrics
@@ -45,8 +47,8 @@ def test_adaptive_rcid_bounds_clear_three_spreads(name, ke):
     assert ADAPTIVE_OVER_CAP_AFTER_S >= 3.0 * worst, s.table()
 
 
-@pytest.mark.parametrize("name", ["case1", "case2"])
-def test_half_step_tolerances_clear_three_spreads(name):
+@functools.cache
+def _scenario_spread(name):
     def run(over):
         sc = scenario.load(name)
         if over:
@@ -54,10 +56,26 @@ def test_half_step_tolerances_clear_three_spreads(name):
         built = sc.build()
         return scenario_metrics(simulate_rcid(built), built, sc.data["metrics"])
 
-    s = spread.measure(run, spread.scenario_perturbations(1, 2e6, 1e-3, seeds=6,
-                                                          half_step=False))  # fmt: skip
+    return spread.measure(run, spread.scenario_perturbations(1, 2e6, 1e-3, seeds=6,
+                                                             half_step=False))  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["case1", "case2"])
+def test_half_step_tolerances_clear_three_spreads(name):
+    s = _scenario_spread(name)
     for key, value in s.base.items():
         assert spread.covers(half_step_tolerance(name, key, value), s.of(key)), s.table([key])
+
+
+@pytest.mark.parametrize("name", ["case1", "case2"])
+def test_acceptance_margins_clear_three_spreads(name):
+    """The lines test_rcid_sim.py asserts of the paper's cases: each clears 3 spreads (case
+    1's tracking-error line of 0.05 mm does not and is asserted at 0.061 mm there)."""
+    s = _scenario_spread(name)
+    for check in acceptance.ACCEPTANCE[name]:
+        bound = 0.061 if check.metric == "free_space_error_after_mm" else check.bound(s.base)
+        margin = bound - s.base[check.metric]
+        assert spread.covers(margin, s.of(check.metric)), s.table([check.metric])
 
 
 def test_inner_loop_tolerances_clear_three_spreads():

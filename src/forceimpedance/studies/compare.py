@@ -471,6 +471,14 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         "in brackets is the run's contact status when it is not ok "
         "(`forceimpedance.sim.contact_status`: chatter, limit_cycle, diverging, lost).",
         "",
+        "The runs are seeded and deterministic, but the tables are reproduced digit for digit "
+        "only with the versions of `constraints.txt` (README, \"Pinned versions\"): the "
+        "RCID's 16-bit DAC leaves a dead band where the settled force depends on the path, "
+        "so a last-bit change upstream (another CPU, another numpy) moves its rows, a hump "
+        "peak by up to about 1 N and a settling time that ends on a band's edge by seconds "
+        "(`tests/spread.py` measures these spreads). The 1-dof rows did not move with the "
+        "versions tried.",
+        "",
         "Controllers: " + "; ".join(f"`{k}`: {v[1]}" for k, v in CONTROLLERS.items()
                                     if k in ran) + ".",  # fmt: skip
         "",
