@@ -126,10 +126,16 @@ def test_flat_force_is_the_impedance_prediction(interface):
     softness (measured 1e-4), the identified payload's error (< 0.02 N)."""
     run, r = short(interface, 100.0)
     prediction = KD * KE / (KD + KE) * 3e-4
+    # spread 0.10 N (torque; 0.02 N position) over 4 seeds, 1 ulp of Ke and the plant step
+    # halved, measured at 0.04 N from the prediction: the 0.50 N tolerance keeps >= 3x
     assert hold(r) == pytest.approx(prediction, rel=0.01)
     # the identification found the tool and the bias (1 kg; 2 N on the z channel)
+    # mass: 0.9995 kg, spread 0.0012 kg over 4 seeds (1 ulp of Ke, half step: none): >= 3x
     assert r.meta["payload_mass_kg"] == pytest.approx(run.arm.tool_mass, rel=0.01)
-    assert r.meta["ft_bias"][2] == pytest.approx(run.arm.ft_bias, abs=0.05)
+    # bias: 1.985 N, spread 0.027 N over 4 seeds (1.985 .. 2.012 N; 1 ulp of Ke and the
+    # half step move it by nothing): 0.1 N, one noise deviation of a sample, keeps 3x (0.05
+    # N left less than 1.3x)
+    assert r.meta["ft_bias"][2] == pytest.approx(run.arm.ft_bias, abs=0.1)
 
 
 @pytest.mark.parametrize("interface", ["torque", "position"])
@@ -137,6 +143,8 @@ def test_cap_is_fd_after_taring_and_gravity_compensation(interface):
     """Pressed deeper than fd allows (49.5 N planned, fd 20 N): the limited integrator
     holds the measured force at fd, so after compensation the true force is fd within 1 %."""
     _, r = short(interface, 20.0)
+    # 19.98 N (torque) and 19.96 N (position), spread 0.017 and 0.022 N over 4 seeds, 1 ulp
+    # of Ke and the plant step halved: the 0.2 N tolerance keeps >= 3x
     assert hold(r) == pytest.approx(20.0, rel=0.01)
 
 

@@ -179,7 +179,8 @@ def test_bf_boundary_with_a_fast_servo():
     y = stable.fe_z
     early = np.ptp(y[(stable.t > 0.6) & (stable.t < 0.7)])
     late = np.ptp(y[(stable.t > 0.9) & (stable.t < 1.0)])
-    # the mode decays at 6 1/s: exp(-6 * 0.3) = 0.17 of the early ringing (0.5: margin)
+    # the mode decays at 6 1/s: exp(-6 * 0.3) = 0.17 of the early ringing (0.5: margin;
+    # measured 0.15, 0.20 with the plant step halved, a spread of 0.05: >= 3x)
     assert late < 0.5 * early
     run, unstable = press((_bf(6e3), W600), False)
     st6 = ap.position_stability(contact(49.5), model(run, False))
@@ -218,7 +219,7 @@ def test_boundaries_near(extra, capped, stable):
 def test_a_longer_controller_period():
     """Controller at 4 ms instead of 2 ms (a longer hold, more delay), force at the limit:
     the model's mode moves to 41 Hz with a damping ratio of 0.07 and the simulation's
-    step response is the model's within 3 % rms (measured 1.8 %: the inverse kinematics'
+    step response is the model's within 3 % rms (measured 1.9 %: the inverse kinematics'
     two Newton steps now follow twice the motion)."""
     extra = (_bf(3e4), "rates.controller_dt=4e-3")
     run, sim = measured_step(extra, True, 2.0, 63)

@@ -71,13 +71,18 @@ def check_03_paper_cases(g):
     m1, m2, soft = g["m1"], g["m2"], g["m_soft"]
     # flat contact below the limit: the desired stiffness in series with the surface
     # (Kd Ke / (Kd + Ke)) times the 0.3 mm depth; 2 %: sensor noise and the observer
+    # (measured -0.24 % and -0.25 %, spread 0.54 % over 4 seeds, 1 ulp of Ke and the plant
+    # step halved: the 2 % keeps >= 3x)
     for m, ke in ((m1, 2e6), (soft, 2e5)):
         expected = 1.8e5 * ke / (1.8e5 + ke) * 0.3e-3
         assert m["flat_force_N"] == pytest.approx(expected, rel=0.02)
     # over the hump the 100 N limit holds; the paper's Fig. 6a shows a transient of a few
-    # N above it, 10 % is the acceptance bound of fic reproduce
+    # N above it; 1.15 fd is the acceptance bound of fic reproduce (studies/acceptance.py).
+    # Measured 107.5 N (2e6 N/m) and 107.4 N (2e5 N/m), spread 1.05 and 0.17 N over 4 seeds,
+    # 1 ulp of Ke and the plant step halved (range 106.8 .. 108.6 N): 110 N left 2.4x the
+    # spread, 115 N leaves 7x
     for m in (m1, soft):
-        assert 95.0 < m["hump_force_max_N"] < 110.0
+        assert 95.0 < m["hump_force_max_N"] < 115.0
     assert m2["force_rms_error_N"] < 3.0  # tracking the force limit (paper: a few N)
 
 
@@ -88,7 +93,10 @@ def check_04_monte_carlo_sweep(g):
     assert np.all(np.isfinite(rms)) and np.all(rms > 0.5)
     # more sensor noise, more force error: the noisiest draw against the quietest
     assert rms[np.argmax(noise)] > rms[np.argmin(noise)]
-    assert np.all((g["peak"] > 20.0) & (g["peak"] < 200.0))  # an approach, not a crash
+    # an approach, not a crash: the quick draws peak at 48 .. 63 N, moving by up to 7.2 N
+    # (that draw's noise is 0.8 N) over 4 other noise seeds, 1 ulp of Ke and the plant step
+    # halved: each >= 6x its spread above 20 N
+    assert np.all((g["peak"] > 20.0) & (g["peak"] < 200.0))
 
 
 def check_05_compare_controllers(g):
@@ -110,10 +118,13 @@ def check_05_compare_controllers(g):
 def check_06_arm_mujoco(g):
     # flat contact on the arm, both interfaces: the desired stiffness in series with the
     # MuJoCo surface (calibrated to 2e6 N/m) times the depth; 1 %: as tests/test_arm.py
-    # (the F/T noise averaged, the contact's softness, the identified payload's error)
+    # (the F/T noise averaged, the contact's softness, the identified payload's error);
+    # quick run: 49.58 N (torque) and 49.54 N (position) against 49.54 N, spread 0.10 and
+    # 0.02 N over 4 seeds, 1 ulp of Ke and the plant step halved (tests/test_arm.py): >= 3x
     for interface, (res, flat, metrics) in g["results"].items():
         held = flat.mean() if flat is not None else metrics["flat_force_N"]
         assert held == pytest.approx(g["prediction"], rel=0.01), interface
+        # 0.9995 kg, spread 0.0012 kg over 4 seeds: the 0.01 kg keeps >= 3x
         assert res.meta["payload_mass_kg"] == pytest.approx(1.0, rel=0.01)
         if metrics is not None:
             assert metrics["hump_force_max_N"] < 115.0  # issue 13's acceptance: 1.15 fd

@@ -44,7 +44,9 @@ def test_force_limit_reached(paper_axis, inner, Ke):
     assert np.ptp(final) < 0.5
     # Position limited force control: the position never passes xd. Tolerance 1 um: the
     # sampled tracking error and impact overshoot while xd itself crosses the surface;
-    # once xd is 0.1 mm inside the surface, strictly.
+    # once xd is 0.1 mm inside the surface, strictly (the closest, 400 rad/s inner loop at
+    # 2e5 N/m: 53 nm short of xd, 42 nm with the plant step halved, a spread of 11 nm over
+    # that and 1 ulp of Ke; noise-free sensor: the strict bound keeps 4.8x)
     assert np.max(r.x - r.xd) < 1e-6
     deep = r.xd > 1e-4
     assert np.all(r.x[deep] < r.xd[deep])
