@@ -77,8 +77,9 @@ def stiffness_ulps(stiffness: float) -> list[Overrides]:
     return [(f"surface.stiffness={float(np.nextafter(stiffness, d))!r}",) for d in (math.inf, 0.0)]
 
 
-def scenario_perturbations(seed: int, stiffness: float, plant_dt: float,
-                           seeds: int = 4, half_step: bool = True) -> dict[str, Overrides]:  # fmt: skip
+def scenario_perturbations(
+    seed: int, stiffness: float, plant_dt: float, seeds: int = 4, half_step: bool = True
+) -> dict[str, Overrides]:
     """The standard perturbations of an RCID scenario run: ``seeds`` other noise seeds,
     one ulp of the stiffness up and down, the plant step halved."""
     out = {f"seed={seed + k}": (f"seed={seed + k}",) for k in range(1, seeds + 1)}
