@@ -689,23 +689,10 @@ def run_loop_batch(models, inputs, cp, cs, y, work, rec, rec_every, status, tick
     returns.
 
     The prange body is a single call: with no array view taken in it, numba finds no
-    aliases and compiles it with its array arguments known not to alias (see
-    :func:`run_loop_single`)."""
+    aliases and compiles it with its array arguments known not to alias. A single run is
+    a batch of one (:func:`forceimpedance.sim.rcid.simulate_rcid`): called directly, the
+    loop measured 1.8x slower (9.1 against 4.9 us per 1 ms tick, case 1)."""
     for k in prange(y.shape[0]):
         st, tk = run_member(models, inputs, cp, cs, y, work, rec, rec_every, k)
         status[k] = st
         ticks[k] = tk
-
-
-@parallel_kernel
-def run_loop_single(model, inputs, cp, cs, y, work, rec, rec_every, out):
-    """:func:`run_loop` for one run with a fresh :data:`LoopData`, called from a parallel
-    kernel as the batch calls it; ``out`` (2,) receives (status, tick reached).
-
-    Same function, same bits; but numba compiles a loop called from a ``prange`` body
-    with its array arguments known not to alias, and on this model that measured about
-    1.8x faster than the direct call (9.1 against 4.9 us per 1 ms tick, case 1)."""
-    for _ in prange(1):
-        st, tk = run_loop(model, inputs, cp, cs, y, new_loop_data(), work, rec, rec_every)
-        out[0] = st
-        out[1] = tk

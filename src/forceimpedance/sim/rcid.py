@@ -28,7 +28,6 @@ from forceimpedance.kernels.rcid_workspace import (
     Y_LEGF,
     Y_POS,
     Y_QUAT,
-    make_work,
     make_work_stack,
     stack_members,
 )
@@ -340,18 +339,36 @@ def simulate_rcid(
         the task means it (``result.contact_status``,
         :mod:`forceimpedance.sim.contact_status`).
     """
-    p = prepare_rcid(run, inject)
-    rec = np.zeros(((p.inputs.n_inner + rec_every - 1) // rec_every, sk.N_REC))
-    t0 = time.perf_counter()
-    out = np.zeros(2, dtype=np.int64)  # (status, tick reached)
-    launch(sk.run_loop_single, p.model, p.inputs, p.cp, p.cs, p.y, make_work(), rec,
-           rec_every, out)  # fmt: skip
-    status, tick = int(out[0]), int(out[1])
-    wall = time.perf_counter() - t0
-    _raise_for(status, tick, run)
-    result = _result(rec, run, wall)
+    # a batch of one: the same compiled loop as the batch (one compilation, not two; the
+    # loop called from a prange body is compiled with its arrays known not to alias)
+    rec, status, ticks, wall = _run_prepared([prepare_rcid(run, inject)], rec_every)
+    _raise_for(int(status[0]), int(ticks[0]), run)
+    result = _result(rec[0], run, wall)
     warn_if_unstable(result.contact_status, "RCID run")  # never silent (batch: on demand)
     return result
+
+
+def _run_prepared(prepared: list, rec_every: int):
+    """Run prepared members (sharing duration and rates) through the compiled batch loop;
+    returns the records (n, n_rows, N_REC), the statuses and ticks reached (n,) and the
+    wall time [s]."""
+
+    def stack(arrays):
+        return np.ascontiguousarray(np.stack(arrays))
+
+    n = len(prepared)
+    n_inner = prepared[0].inputs.n_inner
+    rec = np.zeros((n, (n_inner + rec_every - 1) // rec_every, sk.N_REC))
+    status = np.zeros(n, dtype=np.int64)
+    ticks = np.zeros(n, dtype=np.int64)
+    t0 = time.perf_counter()
+    launch(
+        sk.run_loop_batch,
+        stack_members([p.model for p in prepared]), stack_members([p.inputs for p in prepared]),
+        stack([p.cp for p in prepared]), stack([p.cs for p in prepared]),
+        stack([p.y for p in prepared]), make_work_stack(n), rec, rec_every, status, ticks,
+    )  # fmt: skip
+    return rec, status, ticks, time.perf_counter() - t0
 
 
 @strict_kwargs
@@ -400,22 +417,7 @@ def simulate_rcid_batch(runs: list[RCIDRun], rec_every: int = 10) -> list[Simula
             bv[sk.BV_RATE, :, n:] = 0.0
             prepared[i] = p._replace(inputs=p.inputs._replace(bt=bt, bv=bv))
 
-    def stack(arrays):
-        return np.ascontiguousarray(np.stack(arrays))
-
-    n = len(runs)
-    n_rec = (first["n_inner"] + rec_every - 1) // rec_every
-    rec = np.zeros((n, n_rec, sk.N_REC))
-    status = np.zeros(n, dtype=np.int64)
-    ticks = np.zeros(n, dtype=np.int64)
-    t0 = time.perf_counter()
-    launch(
-        sk.run_loop_batch,
-        stack_members([p.model for p in prepared]), stack_members([p.inputs for p in prepared]),
-        stack([p.cp for p in prepared]), stack([p.cs for p in prepared]),
-        stack([p.y for p in prepared]), make_work_stack(n), rec, rec_every, status, ticks,
-    )  # fmt: skip
-    wall = time.perf_counter() - t0
+    rec, status, ticks, wall = _run_prepared(prepared, rec_every)
     out = []
     for i, r in enumerate(runs):
         _raise_for(int(status[i]), int(ticks[i]), r, f"batch member {i}")
