@@ -925,3 +925,25 @@ def test_an_out_the_system_refuses_is_refused_before_the_run(monkeypatch, capsys
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["fic: error: --out must be a folder you may write in, got "
                    "'/proc/fic_no_such/out' (No such file or directory)"]  # fmt: skip
+
+
+def test_demo_runs_the_contact_dynamics_it_is_given(tmp_path, capsys):
+    """`fic demo --Mf/--Bf/--Kf` sets the contact dynamics of the run (they were dropped: the
+    CSV with --Bf 1e6 was the default's byte for byte, and exit 0), and the run agrees with
+    `fic stability` on the same options: Bf = 1e6 N s/m puts the sampled bound at 7.4 1/s,
+    below KF = 40 1/s (both exit 3, the demo chatters); the design of issue 25 (Bf 2.152e4
+    N s/m, KF 23.67 1/s on 2e6 N/m) is stable there and its demo holds the contact (both
+    exit 0, status ok)."""
+    assert main(["demo", "--out", str(tmp_path / "a")]) == 0
+    capsys.readouterr()
+    assert main(["stability", "--Bf", "1e6"]) == 3
+    assert main(["demo", "--Bf", "1e6", "--out", str(tmp_path / "b")]) == 3
+    assert "contact status:             chatter" in capsys.readouterr().out
+    a = (tmp_path / "a" / "demo.csv").read_bytes()
+    assert a != (tmp_path / "b" / "demo.csv").read_bytes()
+    prov = json.loads((tmp_path / "b" / "demo_provenance.json").read_text())
+    assert prov["demo"]["contact"] == [200.0, 1e6, 1.8e5]
+    design = ["--Bf", "2.152e4", "--KF", "23.67"]
+    assert main(["stability", *design]) == 0
+    assert main(["demo", *design, "--out", str(tmp_path / "c")]) == 0
+    assert "contact status:             ok" in capsys.readouterr().out

@@ -42,7 +42,7 @@ def cmd_demo(args) -> int:
     rates = Rates(args.plant_dt, args.inner_dt, args.controller_dt)
     res = approach_contact_retract(
         Ke=args.Ke, fd=args.fd, KF=args.KF, alpha=args.alpha, impedance=free,
-        rates=rates, inner_loop=inner_loop(args), strict=args.strict,
+        contact=contact, rates=rates, inner_loop=inner_loop(args), strict=args.strict,
     )  # fmt: skip
     with staged(out) as stage:
         every = max(1, int(round(1e-3 / rates.plant_dt)))
@@ -51,8 +51,9 @@ def cmd_demo(args) -> int:
                   "1-dof force-impedance control: approach, contact, retract")  # fmt: skip
         demo = {k: getattr(args, k) for k in ("Ke", "fd", "KF", "alpha", "plant_dt", "inner_dt",
                                               "controller_dt", "strict")}  # fmt: skip
-        prov = provenance([], extra={"demo": {**demo, "impedance": [free.M[0], free.B[0],
-                                                                  free.K[0]]}})  # fmt: skip
+        prov = provenance([], extra={"demo": {
+            **demo, "impedance": [free.M[0], free.B[0], free.K[0]],
+            "contact": [contact.M[0], contact.B[0], contact.K[0]]}})  # fmt: skip
         (stage.path / "demo_provenance.json").write_text(json.dumps(prov, indent=2,
                                                                     default=float))  # fmt: skip
     replaced_note(args, stage)

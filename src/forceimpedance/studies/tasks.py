@@ -25,6 +25,7 @@ def approach_contact_retract(
     deep: float = 3e-3,
     start: float = -5e-3,
     impedance: Impedance | None = None,
+    contact: Impedance | None = None,
     rates: Rates | None = None,
     inner_loop: InnerLoop | None = None,
     strict: bool = False,
@@ -55,7 +56,10 @@ def approach_contact_retract(
     start : float
         Start (and end) of the reference, off the surface [m].
     impedance : Impedance, optional
-        Equal free-space and contact dynamics (default: the paper's, one axis).
+        Free-space dynamics (default: the paper's, one axis) [kg, N s/m, N/m].
+    contact : Impedance, optional
+        Contact dynamics of the new impedance structure (default: ``impedance``, the
+        conventional case) [kg, N s/m, N/m].
     rates : Rates, optional
         Simulation periods (default 0.1 / 1 / 2 ms).
     inner_loop : InnerLoop, optional
@@ -88,7 +92,8 @@ def approach_contact_retract(
     rates = rates or Rates()
     inner_loop = inner_loop or InnerLoop("ideal")
     imp = impedance or paper_impedance(1)
-    ctrl = ForceImpedanceController(rates.controller_dt, imp, imp, KF=KF, alpha=alpha)
+    ctrl = ForceImpedanceController(rates.controller_dt, imp, contact or imp, KF=KF,
+                                    alpha=alpha)  # fmt: skip
     xd = Waypoints((0.0, 1.0, 2.0, 3.0, 4.0, 5.0), (start, shallow, shallow, deep, deep, start))
     check_controller_stability(ctrl, Ke, inner_loop, inner_dt=rates.inner_dt,
                                on_unstable="raise" if strict else "warn")  # fmt: skip
