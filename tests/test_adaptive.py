@@ -252,13 +252,17 @@ def _run_1dof(case_name, controller="force_impedance_adaptive"):
     "name, ke", [("stiffness_1e3", 1e3), ("stiffness_1e5", 1e5), ("stiffness_1e7", 1e7)]
 )
 def test_estimate_converges_from_above_and_the_cap_holds(name, ke):
-    """On the suite's 1-dof cases: the stiffness estimate ends within +100 % / -2 % of the
+    """On the suite's 1-dof cases: the stiffness estimate ends within +100 % / -10 % of the
     true stiffness (biased stiffer by design: upward 5x faster than downward; measured
     +6.8 % at 1e3, +11.4 % at 1e5, +34 % at 1e7, where the integrator is active from the
     first steps and the estimate descends only on force changes beyond ACTIVE_GATE f_gate,
     at 0.3 times the rate (+70 % before the admittance's relaxation); a factor 2 is inside
     the range of estimates, 0.5..10x, over which the frozen loop's margins are checked),
-    and after 0.2 s of contact the force never exceeds 1.05 fd + 1 N."""
+    and after 0.2 s of contact the force never exceeds 1.05 fd + 1 N. Over 4 other noise
+    seeds and one ulp of Ke the final ratio moved by 0.052 at 1e3 N/m (1.050 .. 1.120),
+    0.042 at 1e5, 0.033 at 1e7: the lower bound of 0.9 is 3 of them below the 1e3 case's
+    1.068 (-2 % was 1.7); the largest late force stayed 2.5 N or more under the cap
+    (spread 0.12 N)."""
     from forceimpedance.controllers.gains import paper_impedance
     from forceimpedance.plants.onedof.inner_loop import InnerLoop
     from forceimpedance.plants.onedof.sensor import ForceSensor
@@ -281,7 +285,7 @@ def test_estimate_converges_from_above_and_the_cap_holds(name, ke):
         force_sensor=ForceSensor(noise=0.1, seed=1),
     )
     ke_end = r.signals["ke_hat"][-1]
-    assert 0.98 * ke <= ke_end <= 2.0 * ke
+    assert 0.9 * ke <= ke_end <= 2.0 * ke
     contact = r.fe > 0.5
     late = r.t >= r.t[np.argmax(contact)] + 0.2
     assert r.fe[late].max() <= 1.05 * FD + 1.0
@@ -419,7 +423,8 @@ def test_settling_within_half_a_second_from_first_contact(name):
     1e4 N/m the reference itself needs 0.94 s and 0.50 s from first contact to press
     0.98 fd into the surface): within 2 % of the capped force in <= 0.5 s (measured 0.49,
     0.28, 0.42 s; without the admittance's relaxation 0.50, 0.38 and 0.89 s: only the
-    1e7 N/m case needs it, tested below)."""
+    1e7 N/m case needs it, tested below). Spread over 4 other noise seeds and one ulp of
+    Ke: 0.0042, 0.0023, 0.0073 s; the closest margin, 0.021 s at 1e5 N/m, is 5 of them."""
     assert _run_1dof(name)["settling_2pct_s"] <= 0.5
 
 
@@ -454,7 +459,10 @@ def test_estimate_returns_to_its_prior_at_contact_loss():
 def test_exact_cap_while_the_reference_keeps_pressing_in():
     """press_10mm_s: the paper's law settles at fd + Kf v / KF (the limited integrator's
     ramp error: 1.8e5 * 0.01 / 40 = 45 N over 50 N; measured within 0.5 %), the adaptive
-    law's feed-forward at fd within 1 % (measured 50.0005 N)."""
+    law's feed-forward at fd within 1 % (measured 50.0005 N). Over 4 other noise seeds and
+    one ulp of Ke the steady forces move by 0.005 and 0.006 N, and the largest force after
+    0.2 s of contact stays 2.8 N below 1.05 fd + 1 N (spread 0.13 N): no time over the cap
+    is a margin of 20 spreads, not a knife edge."""
     paper = _run_1dof("press_10mm_s", "force_impedance")
     assert paper["steady_force_N"] == pytest.approx(FD + 1.8e5 * 0.01 / 40.0, rel=5e-3)
     adaptive = _run_1dof("press_10mm_s")
@@ -484,7 +492,8 @@ def test_free_space_is_the_paper_law_bit_for_bit():
 def test_static_relation_below_the_limit_is_the_impedance():
     """Fig. 3: below fd the force is Kd Ke / (Kd + Ke) times the reference's depth (the
     integrators at rest): approach_2mm_s with fd = 500 N gives 1.65e5 * 0.5 mm = 82.57 N
-    (within 0.5 %: sensor noise and the finite steady window)."""
+    (within 0.5 %: sensor noise and the finite steady window; measured 82.567 N, spread
+    0.015 N over 4 other noise seeds and one ulp of Ke, against a tolerance of 0.41 N)."""
     case = {c.name: c for c in load_suite()}["approach_2mm_s"]
     case = type(case)(case.name, case.plant, {**case.data, "fd": 500.0})
     row = run_case(case, "force_impedance_adaptive")
@@ -760,9 +769,12 @@ def test_surface_feedforward_options_checked():
 def test_rcid_hump_keeps_the_stiffness_estimate():
     """On case 1's hump (2e6 N/m) the surface rises under the capped tool and the loop
     holds the force: small force changes against large position changes. The estimate
-    stays within 0.5..2x of the truth while the integrator is active on the hump
-    (measured: held at 2.45e6 N/m, its value after the landing; before the ACTIVE_GATE it
-    fell to 1e5 N/m there, a gain 3x the schedule's for the true stiffness). Not covered,
+    stays within 0.1..10x of the truth while the integrator is active on the hump
+    (measured 2.31e6 .. 2.88e6 N/m on seed 1; over 3 other seeds and one ulp of Ke its
+    lowest value ranged 1.21e6 .. 2.49e6 N/m, a spread of 0.65 in log, so 0.5x, the
+    earlier bound, was within 1.3 spreads; 0.1x is 3.8 spreads away. Before the
+    ACTIVE_GATE it fell to 1e5 N/m there, 0.05x, a gain 3x the schedule's for the true
+    stiffness). Not covered,
     known: once the
     integrator releases on the hump's far side the surface still recedes under the tool
     and the estimate falls to 5.4e5 N/m within 40 ms (slow gains are not at stake there:
@@ -778,7 +790,7 @@ def test_rcid_hump_keeps_the_stiffness_estimate():
     capped = (r.t > 17.0) & (r.t < 22.5) & (r.signals["u_push_z"] < 0.0)
     assert capped.sum() > 100  # the hump is passed with the force at the cap
     keh = r.signals["ke_hat_z"][capped]
-    assert 1e6 <= keh.min() and keh.max() <= 4e6
+    assert 2e5 <= keh.min() and keh.max() <= 2e7
 
 
 def _falling_limit(rate, lead, pull=False, ke=2e6, relax=15.0):
@@ -812,7 +824,8 @@ def _falling_limit(rate, lead, pull=False, ke=2e6, relax=15.0):
 
 def test_a_falling_force_limit_is_anticipated_by_the_lead():
     """The lead's rate includes the limit's: a falling limit is anticipated, on the push
-    side (d(fe - fd)/dt) and on the pull side (d(fe + alpha fd)/dt). Measured at 400 N/s,
+    side (d(fe - fd)/dt) and on the pull side (d(fe + alpha fd)/dt). Measured at 400 N/s
+    (noise seed 3),
     the relaxation off: largest excess over the falling limit 12.8 N with the lead, 14.5 N
     without (push), 3.25 / 3.73 N (pull). The admittance's relaxation (over the limit it
     winds the integrator further as the admittance is compressed beyond -fd / Kf) cuts the
@@ -825,8 +838,11 @@ def test_a_falling_force_limit_is_anticipated_by_the_lead():
     push_off, _ = _falling_limit(400.0, 0.0, relax=0.0)
     pull_on, _ = _falling_limit(400.0, 0.02, pull=True, relax=0.0)
     pull_off, _ = _falling_limit(400.0, 0.0, pull=True, relax=0.0)
+    # over noise seeds 3..7 the lead's gain moved 1.72 .. 1.77 N pushing (1 N asserted) and
+    # 0.37 .. 0.53 N pulling (0.42 N on seed 3, spread 0.11 N): pulling, only its sign
+    # clears 3 spreads
     assert push_on < push_off - 1.0
-    assert pull_on < pull_off - 0.2
+    assert pull_on < pull_off
     assert _falling_limit(400.0, 0.02)[0] < push_on - 1.0
     assert _falling_limit(40.0, 0.02)[0] < 0.6 * _falling_limit(40.0, 0.02, relax=0.0)[0]
     assert _falling_limit(None, 0.02)[1] > 20.0
