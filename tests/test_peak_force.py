@@ -1,0 +1,83 @@
+"""The largest approach speed under a hard force limit (studies/peak_force.py): the boundary
+where it is claimed (under the limit at the speed, over it 20 % faster), checked also on
+stiffnesses the search never ran, the soft end's peak against the ramp error of eq. 8, and
+the inputs it refuses. The runs are noise-free (exact force), so the numbers are
+deterministic; the tolerances below are analysis against simulation."""
+
+import numpy as np
+import pytest
+
+import forceimpedance as fi
+from forceimpedance.errors import ParameterError, StabilityError
+from forceimpedance.studies.peak_force import (
+    FASTER,
+    approach_reference,
+    max_approach_speed,
+)
+
+F_MAX, FD, KF = 30.0, 20.0, 20.0  # N, N, 1/s (the paper's 40 1/s is unstable at 5e6 N/m)
+RANGE = (1e5, 5e6)  # N/m
+
+
+@pytest.fixture(scope="module")
+def limit():
+    return max_approach_speed(F_MAX, FD, RANGE, KF=KF, n=3)
+
+
+def _peak(speed, ke, depth):
+    imp = fi.paper_impedance(1)
+    ctrl = fi.ForceImpedanceController(2e-3, imp, KF=KF)
+    xd, duration = approach_reference(speed, depth, float(imp.B[0]) * speed / float(imp.K[0]))
+    r = fi.simulate_1dof(ctrl, fi.ElasticSurface(ke), xd, fd=FD, duration=duration,
+                         inner_loop=fi.InnerLoop("ideal"))  # fmt: skip
+    return float(r.fe.max())
+
+
+def test_the_boundary_is_where_it_is_claimed(limit):
+    """Under the limit at the speed on the check's 5 stiffnesses, over it 20 % faster on one
+    (the stiffest: the impact grows with sqrt(Ke)); measured 0.49 mm/s, 29.94 N at 5e6 N/m
+    and 31.9 N 20 % faster."""
+    assert limit.checked
+    assert 1e-4 < limit.speed < limit.ramp_bound
+    assert np.all(limit.peaks <= F_MAX) and limit.peaks_faster.max() > F_MAX
+    assert limit.ke_worst == RANGE[1]
+
+
+def test_stiffnesses_the_search_never_ran_stay_under_the_limit(limit):
+    rng = np.random.default_rng(7)
+    for ke in np.exp(rng.uniform(np.log(RANGE[0]), np.log(RANGE[1]), 3)):
+        assert _peak(limit.speed, ke, limit.depth) <= F_MAX, ke
+
+
+def test_the_soft_end_is_the_ramp_error_of_the_limited_integrator(limit):
+    """While the reference presses in at v, the integrator of eq. 8 follows it when
+    (KF / Kf) (fd - fe) = -v: the force settles at fd + Kf v / KF (24.42 N at 0.49 mm/s),
+    which on the soft end of the range is the whole peak (no impact to speak of); measured
+    within 6e-5 of it at 1e5 N/m, 1e-8 above."""
+    ramp = FD + 1.8e5 * limit.speed / KF
+    assert limit.peaks[0] == pytest.approx(ramp, rel=1e-3)
+    # and so the bound the ramp error alone sets is the speed at which it reaches f_max
+    assert limit.ramp_bound == pytest.approx(KF * (F_MAX - FD) / 1.8e5)
+
+
+def test_faster_is_the_documented_factor(limit):
+    assert FASTER == 1.2
+    assert _peak(FASTER * limit.speed, RANGE[1], limit.depth) == pytest.approx(
+        limit.peaks_faster[-1], rel=1e-12)  # fmt: skip
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"f_max": 20.0}, r"f_max \(20 N\) must be > fd \(20 N\)"),
+    ({"f_max": -1.0}, "f_max must be > 0"),
+    ({"stiffness": (1e6, 1e5)}, r"ke_max \(100000\) must be >= ke_min"),
+    ({"n": 1}, "n must be in 2..50"),
+])  # fmt: skip
+def test_bad_input_is_refused_naming_the_parameter(kw, message):
+    args = {"f_max": F_MAX, "fd": FD, "stiffness": RANGE, "KF": KF, **kw}
+    with pytest.raises(ParameterError, match=message):
+        max_approach_speed(**args)
+
+
+def test_an_unstable_gain_is_refused_before_any_run():
+    with pytest.raises(StabilityError, match="sampled-loop bound"):
+        max_approach_speed(F_MAX, FD, RANGE, KF=40.0)
