@@ -882,26 +882,28 @@ def test_design_maps_are_written_both_or_neither(tmp_path, monkeypatch, capsys):
 
 
 def test_a_killed_writers_staging_folder_is_removed_by_the_next_run(tmp_path):
-    """A writer killed outright leaves its .fic-partial-<pid>-* folder; the next staged
-    write into the same --out removes it when that process is gone, and keeps a live
-    writer's (here this process's own id) and a name that carries no process id."""
-    import subprocess
-    import sys
+    """A writer killed outright leaves its .fic-partial-* folder; the next staged write
+    into the same --out removes it once nothing holds its lock (a folder without one, an
+    earlier version's, too), and keeps a live writer's (its lock held, here by this
+    process through a descriptor of its own; tests/test_commit.py has the other cases)."""
+    import fcntl
 
-    from forceimpedance.cli._common import PARTIAL, staged
+    from forceimpedance.cli._common import LOCK, PARTIAL, staged
 
-    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True)  # fmt: skip
-    dead = tmp_path / f"{PARTIAL}{int(gone.stdout)}-abc"
-    live = tmp_path / f"{PARTIAL}{os.getpid()}-def"
-    other = tmp_path / f"{PARTIAL}notapid"
-    for folder in (dead, live, other):
+    dead, live, old = (tmp_path / f"{PARTIAL}{n}" for n in ("dead", "live", "123-old"))
+    for folder in (dead, live, old):
         folder.mkdir()
         (folder / "results.csv").write_text("half")
-    with staged(tmp_path) as stage:
-        (stage.path / "results.csv").write_text("whole")
-    assert not dead.exists()
-    assert live.exists() and other.exists()
+    os.close(os.open(dead / LOCK, os.O_RDWR | os.O_CREAT))
+    fd = os.open(live / LOCK, os.O_RDWR | os.O_CREAT)
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    try:
+        with staged(tmp_path) as stage:
+            (stage.path / "results.csv").write_text("whole")
+        assert not dead.exists() and not old.exists()
+        assert live.exists()
+    finally:
+        os.close(fd)
     assert (tmp_path / "results.csv").read_text() == "whole"
 
 

@@ -13,39 +13,84 @@ The package is layered, and imports run one way (``docs/architecture.md``):
 The names below are the everyday API.
 """
 
-from forceimpedance.controllers import (
-    ForceImpedanceController,
-    ForceTrackingImpedanceController,
-    HybridController,
-    ImpedanceController,
-    NewImpedanceController,
-    ParallelController,
-)
-from forceimpedance.controllers.gains import (
-    ContactSwitch,
-    ForceLoop,
-    ForcePI,
-    Impedance,
-    paper_impedance,
-)
-from forceimpedance.errors import (
-    ForceImpedanceError,
-    ParameterError,
-    SimulationError,
-    StabilityError,
-    StabilityWarning,
-    UnstableContactWarning,
-)
-from forceimpedance.plants.onedof import ElasticSurface, ForceSensor, InnerLoop, Surface
-from forceimpedance.sim import (
-    Constant,
-    Fault,
-    Rates,
-    SimulationResult,
-    Step,
-    Waypoints,
-    simulate_1dof,
-)
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # what the lazy names below resolve to, for type checkers and readers
+    from forceimpedance.controllers import (
+        ForceImpedanceController,
+        ForceTrackingImpedanceController,
+        HybridController,
+        ImpedanceController,
+        NewImpedanceController,
+        ParallelController,
+    )
+    from forceimpedance.controllers.gains import (
+        ContactSwitch,
+        ForceLoop,
+        ForcePI,
+        Impedance,
+        paper_impedance,
+    )
+    from forceimpedance.errors import (
+        ForceImpedanceError,
+        ParameterError,
+        SimulationError,
+        StabilityError,
+        StabilityWarning,
+        UnstableContactWarning,
+    )
+    from forceimpedance.plants.onedof import ElasticSurface, ForceSensor, InnerLoop, Surface
+    from forceimpedance.sim import (
+        Constant,
+        Fault,
+        Rates,
+        SimulationResult,
+        Step,
+        Waypoints,
+        simulate_1dof,
+    )
+
+#: the everyday API: name -> the module that defines it. The names are imported on first
+#: use (PEP 562), so that ``import forceimpedance`` (and the ``fic`` command line, which
+#: imports ``forceimpedance.cli``) loads neither numpy nor numba: the command line's own
+#: handlers are in place before those load (a Ctrl-C or a bad NUMBA_* variable during
+#: their import is one line, not a traceback).
+_LAZY = {
+    **dict.fromkeys(("ForceImpedanceController", "ForceTrackingImpedanceController",
+                     "HybridController", "ImpedanceController", "NewImpedanceController",
+                     "ParallelController"), "forceimpedance.controllers"),
+    **dict.fromkeys(("ContactSwitch", "ForceLoop", "ForcePI", "Impedance", "paper_impedance"),
+                    "forceimpedance.controllers.gains"),
+    **dict.fromkeys(("ForceImpedanceError", "ParameterError", "SimulationError",
+                     "StabilityError", "StabilityWarning", "UnstableContactWarning"),
+                    "forceimpedance.errors"),
+    **dict.fromkeys(("ElasticSurface", "ForceSensor", "InnerLoop", "Surface"),
+                    "forceimpedance.plants.onedof"),
+    **dict.fromkeys(("Constant", "Fault", "Rates", "SimulationResult", "Step", "Waypoints",
+                     "simulate_1dof"), "forceimpedance.sim"),
+}  # fmt: skip
+_SUBPACKAGES = ("analysis", "cli", "controllers", "errors", "kernels", "plants", "plotting",
+                "reports", "sim", "spatial", "studies")  # fmt: skip
+
+
+def __getattr__(name: str):
+    """The everyday API's names and the subpackages, imported on first use."""
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+    elif name in _SUBPACKAGES:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value  # once: later lookups do not come here
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__, *_SUBPACKAGES})
+
 
 __version__ = "0.2.0"
 

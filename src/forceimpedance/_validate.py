@@ -38,6 +38,33 @@ def _as_float(name: str, value: object) -> float:
     return out
 
 
+def real(name: str, value: object, unit: str = "", allowed: str = "") -> float:
+    """Return ``value`` as a float, requiring a real number; +-inf is one (NaN is not).
+
+    ``unit`` and ``allowed`` (what else the parameter takes) go into the message:
+    ``fd must be a real number [N] or a Profile, got [100.0]``.
+    """
+    unit = f" [{unit}]" if unit else ""
+    also = f" or {allowed}" if allowed else ""
+    if isinstance(value, (bool, np.bool_, str, bytes)) or np.ndim(value) != 0:
+        raise ParameterError(f"{name} must be a real number{unit}{also}, got {value!r}")
+    try:
+        out = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a real number{unit}{also}, got {value!r}") from None
+    if math.isnan(out):
+        raise ParameterError(f"{name} must be a real number{unit}{also}, got nan")
+    return out
+
+
+def instance(name: str, value: object, cls: type | tuple[type, ...], what: str) -> object:
+    """Return ``value``, requiring an instance of ``cls`` (``what`` names it in the
+    message: ``surface must be an ElasticSurface, got float 2000000.0``)."""
+    if not isinstance(value, cls):
+        raise ParameterError(f"{name} must be {what}, got {type(value).__name__} {value!r}")
+    return value
+
+
 def positive(name: str, value: object) -> float:
     """Return ``value`` as a float, requiring it finite and > 0."""
     out = _as_float(name, value)

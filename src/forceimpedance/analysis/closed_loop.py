@@ -21,6 +21,29 @@ def _axis(imp: Impedance, axis: int) -> tuple[float, float, float]:
     return float(imp.M[axis]), float(imp.B[axis]), float(imp.K[axis])
 
 
+def same_axes(free: Impedance, contact: Impedance) -> None:
+    """Require the free-space and contact gain sets of an analysis to have the same number
+    of axes (the analysis reads one axis of both: a set of 1 beside a set of 3 is a
+    mistake, not a broadcast; ``Impedance.broadcast(n)`` makes one of n).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        The two gain sets [kg, N s/m, N/m].
+
+    Raises
+    ------
+    ParameterError
+        If their numbers of axes differ (the message names both).
+    """
+    if free.n_axes != contact.n_axes:
+        raise v.ParameterError(
+            f"free and contact must have the same number of axes, got free with "
+            f"{free.n_axes} and contact with {contact.n_axes} (Impedance.broadcast(n) "
+            "gives a set n axes)"
+        )
+
+
 def impedance_poly(imp: Impedance, axis: int = 0) -> np.ndarray:
     """``M s^2 + B s + K`` (A(s) or B(s)) of one axis.
 
@@ -177,6 +200,7 @@ def closed_loop(
     """
     KF = v.positive("KF", KF)
     Ke = v.positive("Ke", Ke)
+    same_axes(free, contact)
     require_force_limited(free, contact, "the force-loop analysis", [axis])
     a = impedance_poly(free, axis)
     b = impedance_poly(contact, axis)

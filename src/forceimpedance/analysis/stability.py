@@ -11,7 +11,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance.analysis.closed_loop import closed_loop, closed_loop_equal, impedance_poly
+from forceimpedance.analysis.closed_loop import (
+    closed_loop,
+    closed_loop_equal,
+    impedance_poly,
+    same_axes,
+)
 from forceimpedance.analysis.discrete import _parts, kf_max_discrete
 from forceimpedance.analysis.rcid_axis import _stability as _rcid_stability
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
@@ -227,6 +232,7 @@ def characteristic_split(
         If ``Ke`` is not > 0 or ``axis`` is out of range.
     """
     Ke = v.stiffness("Ke", Ke)
+    same_axes(free, contact)
     require_force_limited(free, contact, "the force-loop analysis", [axis])
     a = impedance_poly(free, axis)
     b = impedance_poly(contact, axis)
@@ -349,7 +355,8 @@ def kf_max(
     Raises
     ------
     ParameterError
-        If ``Ke`` is not > 0 or ``axis`` is out of range.
+        If ``Ke`` is not > 0, ``axis`` is out of range, or ``free`` and ``contact`` have
+        different numbers of axes.
 
     Examples
     --------
@@ -362,6 +369,7 @@ def kf_max(
     >>> round(float(bound), 2)
     21.65
     """
+    same_axes(free, contact)
     ideal = inner_loop is None or inner_loop.kind == "ideal"
     if ideal and free.same_as(contact):
         return kf_bound_eq16(free.M[axis], free.B[axis], free.K[axis], Ke)

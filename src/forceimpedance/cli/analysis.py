@@ -55,10 +55,13 @@ def loop_model(args, dt_options: bool = False):
     inner-loop and delay options."""
     from forceimpedance.analysis.stability import LoopModel
 
-    plant = getattr(args, "plant", None) or ("rcid" if getattr(args, "model", "gaa") == "rcid"
-                                             else "1dof")  # fmt: skip
-    if getattr(args, "model", None) == "gaa" and getattr(args, "plant", None) == "rcid":
-        raise v.ParameterError("--model gaa contradicts --plant rcid (give one of them)")
+    given_plant, model = getattr(args, "plant", None), getattr(args, "model", None)
+    # --model (fic design) and --plant name the same choice: gaa is the 1dof plant's model
+    model_plant = {"gaa": "1dof", "rcid": "rcid"}.get(model)
+    if given_plant is not None and model_plant is not None and given_plant != model_plant:
+        raise v.ParameterError(f"--model {model} contradicts --plant {given_plant} (--model "
+                               f"{model} is --plant {model_plant}: give one of them)")  # fmt: skip
+    plant = given_plant or model_plant or "1dof"
     tc = _rate(args, "controller_rate", "controller_dt" if dt_options else None, 2e-3)
     ti = _rate(args, "inner_rate", "inner_dt" if dt_options else None, 1e-3)
     inner = inner_loop(args)

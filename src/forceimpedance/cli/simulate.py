@@ -63,7 +63,7 @@ def cmd_demo(args) -> int:
     say(args, f"force on the shallow dwell: {shallow:.2f} N (impedance regime)")
     say(args, f"force on the deep dwell:    {deep:.2f} N (limit fd = {args.fd:g} N)")
     say(args, f"peak contact force:         {res.fe.max():.2f} N")
-    say(args, f"largest x - xd:             {(res.x - res.xd).max() * 1e3:.4f} mm")
+    say(args, f"largest |x - xd|:           {np.abs(res.x - res.xd).max() * 1e3:.4g} mm")
     say(args, f"contact status:             {res.contact_status.status}")
     say(args, f"  {res.contact_status.describe()}", 1)
     say(args, f"wrote {csv_path}, {png_path} and demo_provenance.json")
@@ -93,6 +93,7 @@ def cmd_run(args) -> int:
     from forceimpedance.plotting.rcid import time_panels
     from forceimpedance.reports.reproduce import run_case
     from forceimpedance.sim.rcid import RCIDRun
+    from forceimpedance.studies.metrics import format_metric
     from forceimpedance.studies.provenance import provenance
     from forceimpedance.studies.stability_check import rcid_bound
 
@@ -117,8 +118,8 @@ def cmd_run(args) -> int:
         (stage.path / f"{sc.name}_provenance.json").write_text(
             json.dumps(provenance([sc]), indent=2))  # fmt: skip
     replaced_note(args, stage)
-    for k, val in metrics.items():
-        say(args, f"{k}: {val:.6g}" if isinstance(val, float) else f"{k}: {val}")
+    for k, val in metrics.items():  # an undefined metric (None) says so; never "-0"
+        say(args, f"{k}: {format_metric(val)}")
     say(args, f"  {res.contact_status.describe()}", 1)
     say(args, f"wrote {out / (sc.name + '.csv')}, {out / (sc.name + '.png')}, the metrics and "
               "the provenance")  # fmt: skip

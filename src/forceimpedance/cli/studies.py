@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import shlex
+import tempfile
 from pathlib import Path
 
 from forceimpedance.cli._common import (
@@ -26,16 +28,20 @@ def cmd_sweep(args) -> int:
     from forceimpedance.studies import loader
     from forceimpedance.studies.provenance import provenance
     from forceimpedance.studies.scenario import load
-    from forceimpedance.studies.sweep import load_spec, run_sweep
+    from forceimpedance.studies.sweep import load_spec, run_sweep, write_table
 
     spec = load_spec(args.spec)
     out = check_out(args.out)
-    counts = run_sweep(spec, out, args.workers, args.scheduler, progress(args) or False)
-    summary_plots(counts["rows"], spec.names, out)
+    counts = run_sweep(spec, out, args.workers, args.scheduler, progress(args) or False,
+                       write_results=False)  # fmt: skip
     data, _ = loader.read(Path(args.spec), "sweep spec")
     record = provenance([load(spec.scenario)], extra={
         "sweep_spec": {"source": str(args.spec), "data": data}, "points": spec.points})  # fmt: skip
-    (out / "provenance.json").write_text(json.dumps(record, indent=2, default=str))
+    with staged(out) as stage:  # the table, its figures and provenance: all or none
+        write_table(counts["rows"], spec.names, stage.path / "results.csv")
+        summary_plots(counts["rows"], spec.names, stage.path)
+        (stage.path / "provenance.json").write_text(json.dumps(record, indent=2, default=str))
+    replaced_note(args, stage)
     say(args, f"{counts['points']} points: {counts['computed']} computed, {counts['reused']} "
               f"reused, {counts['elsewhere']} by another sweep, {counts['failed']} failed, "
               f"{counts['unstable']} with unstable contact (contact_status); wrote "
@@ -65,12 +71,9 @@ def cmd_compare(args) -> int:
         (stage.path / "provenance.json").write_text(
             json.dumps(provenance([], extra=extra), indent=2, default=str)
         )
+        if args.doc:  # moved in with the results, or neither is
+            stage.write_beside(args.doc, md + "\n", "--doc")
     replaced_note(args, stage)
-    if args.doc:
-        doc = Path(args.doc)
-        tmp = doc.with_name(f".{doc.name}.fic-partial")
-        tmp.write_text(md + "\n")
-        tmp.replace(doc)  # whole or not at all
     failed = sum(r["status"] != "ok" for r in rows)
     say(args, f"{len(rows)} runs ({failed} stopped early, see status); wrote {out}/compare.csv, "
               "compare.md, plots and provenance.json")  # fmt: skip
@@ -79,7 +82,8 @@ def cmd_compare(args) -> int:
 
 def check_doc(text: str) -> Path:
     """The ``--doc`` value, before the suite runs: a file path whose folder exists (it is
-    not created) and is writable; an empty path, a folder or a missing folder is refused."""
+    not created) and takes a new file (the system's word: a file is made there and
+    removed); an empty path, a folder or a missing or read-only folder is refused."""
     doc = Path(text)
     if not text.strip() or doc.is_dir():
         raise ParameterError(f"--doc must name a file, got {text!r}")
@@ -87,6 +91,12 @@ def check_doc(text: str) -> Path:
     if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
         raise ParameterError(f"--doc must be a file in a folder that exists and you may write "
                              f"in, got {text!r}")  # fmt: skip
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ParameterError(f"--doc must be a file in a folder that exists and you may write "
+                             f"in, got {text!r} ({exc.strerror or exc})") from None  # fmt: skip
     return doc
 
 
@@ -138,6 +148,18 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _given(what: str):
+    """An option's argparse type: its text as given, refused when empty or blank (an empty
+    ``--doc`` or ``--scheduler`` would otherwise mean the option was not given)."""
+
+    def check(text: str) -> str:
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"must name {what}, got {text!r}")
+        return text
+
+    return check
+
+
 def add_parsers(sub) -> None:
     """Register this group's commands on the subparsers ``sub``."""
     sw = sub.add_parser(
@@ -151,17 +173,19 @@ def add_parsers(sub) -> None:
     sw.add_argument(
         "--out", required=True, type=out_folder, help="output folder (created if missing)"
     )
-    sw.add_argument(
+    where = sw.add_mutually_exclusive_group()  # --workers with --scheduler: refused
+    where.add_argument(
         "--workers",
         type=positive_int,
         default=None,
         help="local processes, >= 1 (default: all cores)",
     )
-    sw.add_argument(
+    where.add_argument(
         "--scheduler",
+        type=_given("a scheduler address (host:port)"),
         default=None,
         metavar="ADDRESS",
-        help="run on the Dask distributed scheduler at ADDRESS instead",
+        help="run on the Dask distributed scheduler at ADDRESS instead (not with --workers)",
     )
     sw.set_defaults(func=cmd_sweep)
     cp = sub.add_parser(
@@ -179,7 +203,8 @@ def add_parsers(sub) -> None:
                     "force_impedance,force_impedance_adaptive (default: all; an unknown name "
                     "is refused "
                     "with the list of valid ones)")  # fmt: skip
-    cp.add_argument("--doc", help="also write the Markdown table to this path")
+    cp.add_argument("--doc", type=_given("a file"),
+                    help="also write the Markdown table to this path")
     cp.set_defaults(func=cmd_compare)
     b = sub.add_parser(
         "bench",

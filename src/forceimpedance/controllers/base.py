@@ -195,9 +195,13 @@ class Controller:
         self._shape = (n,)
         self._zeros = np.zeros(n)
         self._inf = np.full(n, np.inf)
-        self.output = ControllerOutput(
-            self._out["acc_ref"], self._out["x_ref"], self._out["v_ref"], self._out["fault"]
-        )
+        self._bind_output()
+
+    def _bind_output(self) -> None:
+        """Point :attr:`output` at this controller's own output record (views, which
+        :meth:`step` overwrites in place)."""
+        out = self._out
+        self.output = ControllerOutput(out["acc_ref"], out["x_ref"], out["v_ref"], out["fault"])
 
     def __deepcopy__(self, memo):
         """A controller with a copy of this one's state and parameters, stepping on its own
@@ -207,10 +211,23 @@ class Controller:
         for name, value in self.__dict__.items():
             if name != "output":
                 setattr(new, name, copy.deepcopy(value, memo))
-        new.output = ControllerOutput(
-            new._out["acc_ref"], new._out["x_ref"], new._out["v_ref"], new._out["fault"]
-        )
+        new._bind_output()
         return new
+
+    def __getstate__(self) -> dict:
+        """What pickling keeps: everything but :attr:`output`, whose views of the output
+        record pickling would turn into detached copies (a controller whose ``step``
+        returned its last output before pickling, whatever the input)."""
+        state = self.__dict__.copy()
+        state.pop("output", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """Rebuild an unpickled controller: its state, parameters (read-only again, as
+        built) and an :attr:`output` that views its own output record."""
+        self.__dict__.update(state)
+        self.params.setflags(write=False)
+        self._bind_output()
 
     # -- state ---------------------------------------------------------------------
     @property

@@ -66,11 +66,25 @@ def _check_range(label: str, letter: str, values: np.ndarray, given: int) -> Non
         )
 
 
+#: The largest force-loop gain KF [1/s] a controller takes: the ceiling of the sampled-loop
+#: analysis' search (:func:`forceimpedance.analysis.discrete.largest_stable_gain`), 1000 times
+#: the fastest sample rate (1 MHz, :data:`forceimpedance._validate.PERIOD_RANGE`): far
+#: beyond every stable gain (tens of 1/s on the paper's loops; a runaway force loop is
+#: studied up to 1e8), short of what overflows the law (KF = 1e300 commanded -5e296 m/s^2).
+KF_MAX = 1e9
+
+
 def _gain(name: str, value: object) -> float:
-    """A force-loop gain: finite and >= 0 (0: no force loop on that axis)."""
+    """A force-loop gain [1/s]: finite, >= 0 (0: no force loop on that axis) and at most
+    :data:`KF_MAX`."""
     out = v.finite(name, value)
     if out < 0.0:
         raise v.ParameterError(f"{name} must be >= 0 (0: no force loop on that axis), got {out!r}")
+    if out > KF_MAX:
+        raise v.ParameterError(
+            f"{name} must be at most {KF_MAX:g} 1/s (the force loop's integral gain: the "
+            f"sampled-loop analysis' ceiling, 1000 x the fastest sample rate), got {out!r}"
+        )
     return out
 
 
@@ -348,8 +362,9 @@ class ForceLoop:
     Parameters
     ----------
     KF : float or sequence of float
-        Integral gain [1/s], > 0, applied to the force error divided by Kf; 0 on an axis:
-        no force loop there (no force limit, e.g. a zero-stiffness admittance axis).
+        Integral gain [1/s], in (0, :data:`KF_MAX`], applied to the force error divided by
+        Kf; 0 on an axis: no force loop there (no force limit, e.g. a zero-stiffness
+        admittance axis).
     alpha : float or sequence of float
         Pulling limit factor [-], >= 0: the pull integrator limits the force at -alpha*fd
         (default 0.25; the paper gives no value).

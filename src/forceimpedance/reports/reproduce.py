@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -13,7 +12,12 @@ from forceimpedance.sim.arm import MAX_ARM_PLANT_STEPS, ArmRun
 from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.studies.acceptance import ACCEPTANCE
-from forceimpedance.studies.metrics import check_metrics, scenario_metrics, status_metrics
+from forceimpedance.studies.metrics import (
+    check_metrics,
+    format_metric,
+    scenario_metrics,
+    status_metrics,
+)
 from forceimpedance.studies.provenance import provenance
 from forceimpedance.studies.scenario import Scenario, load, simulate
 from forceimpedance.studies.stability_check import check_rcid
@@ -150,7 +154,7 @@ def _execute(sc: Scenario, run: RCIDRun | ArmRun) -> tuple[SimulationResult, dic
 
 
 def _fmt(v):
-    return f"{v:.4g}" if isinstance(v, float) and math.isfinite(v) else str(v)
+    return format_metric(v, ".4g")  # None: "undefined"; never "-0"
 
 
 def reproduce(out: str | Path, overrides: Sequence[str] = (), cases: Sequence[str] = tuple(CASES),
@@ -228,7 +232,7 @@ def reproduce(out: str | Path, overrides: Sequence[str] = (), cases: Sequence[st
         lines += [f"| {key} | {_fmt(v)} |" for key, v in m.items()]
         lines += ["", "| acceptance check | result |", "| --- | --- |"]
         for check in ACCEPTANCE[name]:
-            lines.append(f"| {check.label} | {'pass' if check.passes(m) else 'FAIL'} |")
+            lines.append(f"| {check.label} | {check.result(m)} |")
         lines.append("")
     tmp = out / "metrics.json.tmp"
     tmp.write_text(json.dumps(metrics, indent=2, allow_nan=False))

@@ -67,8 +67,9 @@ def check_controller(controller: Controller, rates: Rates, label: str = "control
     ------
     ParameterError
         If the controller has more than one axis or its period differs from
-        ``rates.controller_dt``.
+        ``rates.controller_dt``, or is not a Controller.
     """
+    v.instance(label, controller, Controller, "a Controller (forceimpedance.controllers)")
     if controller.n_axes != 1:
         raise ParameterError(f"{label} must have 1 axis, got {controller.n_axes}")
     if abs(controller.period - rates.controller_dt) > 1e-12 * rates.controller_dt:
@@ -242,7 +243,8 @@ def sample_references(
         setpoint controller.
     """
     xd_s, vd_s, ad_s = as_profile("xd", xd).sample(t)
-    fd_given = isinstance(fd, Profile) or float(fd) != np.inf
+    # one force limit: a number (inf: none) or a profile of time, never a list of them
+    fd_given = isinstance(fd, Profile) or v.real(label, fd, "N", "a Profile") != np.inf
     if getattr(controller, "setpoint", False) and not fd_given:
         raise ParameterError(
             f"{label} must be given (a finite desired force) for the {controller.kind} "
@@ -356,8 +358,13 @@ def simulate_1dof(
     >>> round(float(res.x[-1]) * 1e3, 3)  # [mm]
     0.05
     """
-    rates = rates or Rates()
-    inner_loop = inner_loop or InnerLoop()
+    rates = v.instance("rates", rates or Rates(), Rates, "a Rates")
+    inner_loop = v.instance("inner_loop", inner_loop or InnerLoop(), InnerLoop, "an InnerLoop")
+    v.instance("surface", surface, ElasticSurface, "an ElasticSurface")
+    if force_sensor is not None:
+        v.instance("force_sensor", force_sensor, ForceSensor, "a ForceSensor")
+    if faults is not None and (isinstance(faults, Fault) or not isinstance(faults, Sequence)):
+        raise ParameterError(f"faults must be a sequence of Fault objects, got {faults!r}")
     duration = v.positive("duration", duration)
     check_controller(controller, rates)
     rates.plant_steps(duration)  # within the step budget (MAX_PLANT_STEPS)

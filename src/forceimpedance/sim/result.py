@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import os
+import secrets
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -141,18 +144,39 @@ class SimulationResult:
         Raises
         ------
         ParameterError
-            If ``every`` < 1.
+            If ``every`` is not an integer >= 1, or ``path`` is a folder or cannot be
+            written (a missing folder, no permission); nothing is left behind.
         """
-        if int(every) < 1:
-            raise ParameterError(f"every must be >= 1, got {every!r}")
-        path = Path(path)
+        if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
+            raise ParameterError(f"every must be an integer >= 1 (samples), got {every!r}")
+        every = int(every)
+        try:
+            path = Path(path)
+        except TypeError:
+            raise ParameterError(f"path must be a file path, got {path!r}") from None
+        if path.is_dir():
+            raise ParameterError(f"path must be a file, got {str(path)!r} (a folder)")
         names = self.names
-        cols = [self.signals[n][:: int(every)] for n in names]
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        with tmp.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow([f"{n} [{self.units.get(n, '-')}]" for n in names])
-            for row in zip(*cols, strict=True):
-                w.writerow([repr(float(x)) for x in row])
-        tmp.replace(path)
+        cols = [self.signals[n][::every] for n in names]
+        # a name of its own beside the file (never a user's file.tmp; two writers apart)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except OSError as exc:
+            raise ParameterError(f"path must be a file you may write, got {str(path)!r} "
+                                 f"({exc.strerror or exc})") from None  # fmt: skip
+        try:
+            with open(fd, "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow([f"{n} [{self.units.get(n, '-')}]" for n in names])
+                for row in zip(*cols, strict=True):
+                    w.writerow([repr(float(x)) for x in row])
+            os.replace(tmp, path)
+        except BaseException as exc:  # a full disk, Ctrl-C: no half-written file is left
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            if isinstance(exc, OSError):
+                raise ParameterError(f"path must be a file you may write, got {str(path)!r} "
+                                     f"({exc.strerror or exc})") from None  # fmt: skip
+            raise
         return path

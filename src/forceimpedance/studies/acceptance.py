@@ -42,14 +42,40 @@ class Check:
         scale = 1.0 if self.relative_to is None else float(metrics[self.relative_to])
         return self.limit * scale
 
-    def passes(self, metrics: dict) -> bool:
-        """Whether ``metrics`` meet this line.
+    def undefined(self, metrics: dict) -> bool:
+        """Whether this line cannot be judged: its metric (or what its bound is relative
+        to) is undefined (None), e.g. a force error in % of a 0 N limit.
 
         Parameters
         ----------
         metrics : dict
             A run's metrics.
         """
+        keys = (self.metric,) if self.relative_to is None else (self.metric, self.relative_to)
+        return any(metrics.get(k) is None for k in keys)
+
+    def result(self, metrics: dict) -> str:
+        """``"pass"``, ``"FAIL"`` or ``"undefined"`` (:meth:`undefined`).
+
+        Parameters
+        ----------
+        metrics : dict
+            A run's metrics.
+        """
+        if self.undefined(metrics):
+            return "undefined"
+        return "pass" if self.passes(metrics) else "FAIL"
+
+    def passes(self, metrics: dict) -> bool:
+        """Whether ``metrics`` meet this line (False when it is :meth:`undefined`).
+
+        Parameters
+        ----------
+        metrics : dict
+            A run's metrics.
+        """
+        if self.undefined(metrics):
+            return False
         value = float(metrics[self.metric])
         bound = self.bound(metrics)
         return value < bound if self.strict else value <= bound
@@ -77,7 +103,8 @@ ACCEPTANCE: dict[str, tuple[Check, ...]] = {
 
 def failed(case: str, metrics: dict, only: tuple[str, ...] | None = None) -> list[str]:
     """The labels of the acceptance lines of ``case`` that ``metrics`` fail, each with the
-    value and the bound (empty: accepted).
+    value and the bound (empty: accepted; a line that is undefined for these metrics,
+    :meth:`Check.undefined`, is not a failure).
 
     Parameters
     ----------
@@ -92,6 +119,6 @@ def failed(case: str, metrics: dict, only: tuple[str, ...] | None = None) -> lis
     for c in ACCEPTANCE[case]:
         if only is not None and c.metric not in only:
             continue
-        if not c.passes(metrics):
+        if not c.undefined(metrics) and not c.passes(metrics):
             out.append(f"{c.label}: {c.metric} = {metrics[c.metric]!r}, bound {c.bound(metrics)!r}")
     return out

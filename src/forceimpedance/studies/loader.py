@@ -115,7 +115,8 @@ def parse(text: bytes | str, label: str) -> dict:
     Raises
     ------
     ParameterError
-        If the bytes are not UTF-8 or the text is not valid TOML.
+        If the bytes are not UTF-8, the text is not valid TOML, or its arrays and tables
+        nest more than :data:`MAX_DEPTH` levels deep.
     """
     if isinstance(text, bytes):
         try:
@@ -124,9 +125,40 @@ def parse(text: bytes | str, label: str) -> dict:
             raise ParameterError(f"{label} is not UTF-8 text ({exc.reason} at byte "
                                  f"{exc.start})") from None  # fmt: skip
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{label} is not valid TOML: {exc}") from None
+    except RecursionError:  # tomllib parses nested arrays and tables recursively
+        raise ParameterError(_too_deep(label)) from None
+    if _depth(data) > MAX_DEPTH:
+        raise ParameterError(_too_deep(label))
+    return data
+
+
+#: how deep arrays and tables may nest in a scenario, suite, sweep spec or ``--set`` value
+#: (the deepest the schema has is 3: a table's array of arrays; this leaves room, and keeps
+#: everything that walks the data, the JSON of the provenance included, far from Python's
+#: recursion limit)
+MAX_DEPTH = 32
+
+
+def _too_deep(label: str) -> str:
+    return (f"{label} nests arrays or tables more than {MAX_DEPTH} levels deep (no value of a "
+            "scenario, suite or sweep spec nests more than a few)")  # fmt: skip
+
+
+def _depth(value: object) -> int:
+    """How deep lists and dicts nest in ``value`` (0: a plain value); without recursion."""
+    deepest, todo = 0, [(value, 0)]
+    while todo:
+        item, level = todo.pop()
+        if isinstance(item, (list, dict)):
+            level += 1
+            deepest = max(deepest, level)
+            if level > MAX_DEPTH:
+                return level
+            todo.extend((v, level) for v in (item.values() if isinstance(item, dict) else item))
+    return deepest
 
 
 def read(name_or_path: str | Path, kind: str) -> tuple[dict, str]:
@@ -403,6 +435,11 @@ def toml_value(text: str) -> object:
     object
         The TOML value (number, string, boolean, array, table), or ``text`` itself.
 
+    Raises
+    ------
+    ParameterError
+        If the value's arrays or tables nest more than :data:`MAX_DEPTH` levels deep.
+
     Examples
     --------
     >>> from forceimpedance.studies.loader import toml_value
@@ -410,6 +447,11 @@ def toml_value(text: str) -> object:
     (200000.0, [1, 2], 'case1')
     """
     try:
-        return tomllib.loads(f"v = {text}")["v"]
+        value = tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text
+    except RecursionError:
+        raise ParameterError(_too_deep("a --set value")) from None
+    if _depth(value) > MAX_DEPTH:
+        raise ParameterError(_too_deep("a --set value"))
+    return value

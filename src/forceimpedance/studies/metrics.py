@@ -19,6 +19,71 @@ CAP_GRACE = 0.2  # s after the first contact not counted by cap_violation_after_
 CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
 
 
+def percent_of(value: float, reference: float) -> float | None:
+    """``100 value / reference`` [%], or None (undefined) when ``reference`` is zero: a
+    metric relative to a force limit of 0 N ("touch nothing") or a prediction of 0 N has
+    no value, and is never a division by zero or a NaN.
+
+    Parameters
+    ----------
+    value : float
+        The quantity [its unit].
+    reference : float
+        What it is relative to [the same unit].
+
+    Returns
+    -------
+    float or None
+        The percentage [%], None when undefined.
+    """
+    if reference == 0.0 or not math.isfinite(reference):
+        return None
+    return 100.0 * value / reference
+
+
+def clean(metrics: dict) -> dict:
+    """``metrics`` with each negative zero made 0.0 (a metric that is zero prints ``0``, not
+    ``-0``) and each non-finite number made None: undefined (a metric is a number or None,
+    never NaN or inf, which JSON cannot hold).
+
+    Parameters
+    ----------
+    metrics : dict
+        Metric name to value.
+
+    Returns
+    -------
+    dict
+        The same dict, changed in place.
+    """
+    for key, value in metrics.items():
+        if isinstance(value, float):
+            metrics[key] = value + 0.0 if math.isfinite(value) else None  # -0.0 + 0.0 = 0.0
+    return metrics
+
+
+def format_metric(value, spec: str = ".6g") -> str:
+    """How a table shows a metric: a float with ``spec``, None as ``undefined``, anything
+    else as it is (``-0`` never appears: :func:`clean`).
+
+    Parameters
+    ----------
+    value : float, int, str or None
+        The metric [its unit, the suffix of its name: ``_N``, ``_mm``, ``_pct``].
+    spec : str
+        The format of a float (default ``.6g``).
+
+    Returns
+    -------
+    str
+    """
+    if value is None:
+        return "undefined"
+    if isinstance(value, float):
+        return format(value + 0.0, spec)
+    return str(value)
+
+
 def tracking_error(r: SimulationResult) -> np.ndarray:
     """Norm of the tool-tip position error ``|x - xd|`` [m] (Fig. 6b/e).
 
@@ -155,9 +220,9 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
         "flat_force_before_N": f_before,
         "flat_force_after_N": f_after,
         "impedance_prediction_N": prediction,
-        "flat_force_error_pct": 100.0
-        * max(abs(f_before - prediction), abs(f_after - prediction))
-        / prediction,
+        "flat_force_error_pct": percent_of(
+            max(abs(f_before - prediction), abs(f_after - prediction)), prediction
+        ),
         "hump_force_max_N": float(r.fe_z[hump].max()),
         "force_limit_N": float(r.fd.max()),
         "impact_force_peak_N": impact_peak(r),
@@ -289,7 +354,8 @@ def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase: Sequence[float
         ``force_rms_error_N``, ``force_rms_error_pct``, ``force_error_max_N``,
         ``mean_desired_force_N``, ``position_excess_max_mm``,
         ``position_excess_any_max_mm``, ``impact_force_peak_N`` and, when defined,
-        ``free_space_error_after_mm``.
+        ``free_space_error_after_mm``; ``force_rms_error_pct`` is None (undefined) when
+        the mean desired force is 0 N (a zero limit: touch nothing).
 
     Raises
     ------
@@ -312,7 +378,7 @@ def case2_metrics(r: SimulationResult, run: RCIDRun, force_phase: Sequence[float
         contact = np.ones_like(contact)
     out = {
         "force_rms_error_N": rms,
-        "force_rms_error_pct": 100.0 * rms / mean_fd,
+        "force_rms_error_pct": percent_of(rms, mean_fd),  # undefined for fd = 0
         "force_error_max_N": float(np.abs(err).max()),
         "mean_desired_force_N": mean_fd,
         "position_excess_max_mm": 1e3 * float(np.max((r.tip_z - r.xd_z)[contact])),
@@ -363,7 +429,7 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
             "force_max_N": float(r.fe_z.max()),
             "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
         }
-    return out
+    return clean(out)
 
 
 def status_metrics(r: SimulationResult) -> dict:
@@ -423,7 +489,7 @@ def arm_metrics(r: SimulationResult, run, kind: str) -> dict:
         if top.any():
             cap = float(r.fe_z[top].mean())
             out["cap_force_N"] = cap
-            out["cap_error_pct"] = 100.0 * (cap - float(r.fd.max())) / float(r.fd.max())
+            out["cap_error_pct"] = percent_of(cap - float(r.fd.max()), float(r.fd.max()))
     if "payload_mass_kg" in r.meta:
         out["payload_mass_kg"] = float(r.meta["payload_mass_kg"])
         out["ft_bias_z_N"] = float(r.meta["ft_bias"][2])
@@ -541,4 +607,4 @@ def contact_metrics(
         out["chatter_N"] = None
     out["drift_mm"] = None if drift is None else 1e3 * float(drift[ms].max())
     out["free_error_mm"] = None if mf is None else 1e3 * float(np.abs(x - xd)[mf].max())
-    return out
+    return clean(out)

@@ -14,7 +14,14 @@ Spec (TOML)::
 
 Each point's row is written to ``points/NNNNN_<hash>.json`` as soon as it is done (write to a
 temporary file, then rename), so an interrupted sweep loses nothing and a rerun computes
-only the missing points; ``results.csv`` is assembled (also atomically) at the end.
+only the missing points; ``results.csv`` is assembled (also atomically) at the end. Files are
+written under new names of their own (``tempfile``) and renamed into place: a symbolic link
+planted in ``points/`` is replaced, never written through.
+
+A worker process that dies (killed, crashed) breaks the local pool: the points that were in
+flight are run again, each in a process of its own, and the pool rebuilt for the rest; a point
+whose own process dies too is a row with that error (``status``), not stored (a rerun
+computes it again). The sweep goes on either way.
 
 Several sweeps may share one output folder (two terminals, two machines on a shared disk):
 before computing a point a sweep claims it, ``points/NNNNN_<hash>.claim``, by an exclusive
@@ -28,6 +35,7 @@ POSIX systems, the claims are written but not exclusive.)
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import errno
 import hashlib
@@ -36,15 +44,18 @@ import itertools
 import json
 import math
 import multiprocessing
+import multiprocessing.connection
 import os
+import signal
 import socket
 import sys
+import tempfile
 import threading
 import time
-import uuid
 import warnings
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import ALL_COMPLETED, FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -268,22 +279,33 @@ def _follow_parent(parent: int) -> None:
 
 
 def _atomic_write(path: Path, text: str) -> None:
-    # a temporary name of this process's own: two sweeps on one folder never share one
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+    """``text`` into ``path`` whole or not at all: written into a new file of an
+    unpredictable name beside it (created exclusively: never through a link planted there),
+    then renamed onto ``path`` (a symbolic link there is replaced, not written through)."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        tmp.write_text(text)
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
         os.replace(tmp, path)
     finally:
-        tmp.unlink(missing_ok=True)
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+
+
+def _read_text(path: Path) -> str:
+    """A stored file's text, never through a symbolic link (OSError for one)."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+    with os.fdopen(fd, encoding="utf-8") as f:
+        return f.read()
 
 
 def _stored_row(path: Path, index: int) -> dict | None:
     """The row stored for point ``index``, or None when the file is missing or unreadable
     (truncated, empty, not a row of this point): then the point is computed again."""
-    if not path.exists():
+    if not os.path.lexists(path):
         return None
     try:
-        row = json.loads(path.read_text())
+        row = json.loads(_read_text(path))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         row = None
     if not isinstance(row, dict) or row.get("point") != index or "status" not in row:
@@ -315,7 +337,13 @@ class _Claim:
     @classmethod
     def take(cls, path: Path) -> _Claim | None:
         while True:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:  # never through a link planted there: a sweep makes none, so it goes
+                fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
+            except OSError as exc:
+                if exc.errno != errno.ELOOP:
+                    raise
+                path.unlink()
+                continue
             if fcntl is None:
                 return cls(path, fd)
             try:
@@ -343,9 +371,96 @@ class _Claim:
             os.close(self.fd)
 
 
+def _alone(conn, parent: int, scenario: str, index: int, point: dict) -> None:
+    """In a process of its own: run one point and send its row through ``conn``."""
+    _follow_parent(parent)
+    conn.send(run_point(scenario, index, point))
+    conn.close()
+
+
+def _died_row(index: int, point: dict, exitcode: int | None) -> dict:
+    """The row of a point whose worker process died while running it, alone too."""
+    if exitcode is not None and exitcode < 0:
+        try:
+            how = f"killed by signal {-exitcode}, {signal.Signals(-exitcode).name}"
+        except ValueError:
+            how = f"killed by signal {-exitcode}"
+    else:
+        how = f"exit status {exitcode}"
+    return {"point": index, **point,
+            "status": f"error: its worker process died, in the pool and alone ({how}); not "
+                      "stored, a rerun computes it again"}  # fmt: skip
+
+
+def _run_alone(ctx, n: int, scenario: str, points: list[tuple[int, dict]]) -> list[tuple]:
+    """The rows of ``points``, each run in a process of its own (``n`` at a time), so that a
+    worker that dies is that point's: its row says so (:func:`_died_row`). Returns
+    ``(row, ran)`` per point, ``ran`` False for a row of a worker that died."""
+    rows, queue, running = {}, list(points), {}
+    while queue or running:
+        while queue and len(running) < n:
+            i, p = queue.pop(0)
+            recv, send = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_alone, args=(send, os.getpid(), scenario, i, p),
+                               daemon=True)  # fmt: skip
+            proc.start()
+            send.close()  # the child holds the other end: EOF here when it dies
+            running[recv] = (proc, i, p)
+        for recv in multiprocessing.connection.wait(list(running)):
+            proc, i, p = running.pop(recv)
+            try:
+                row = recv.recv()
+            except EOFError:
+                row = None
+            recv.close()
+            proc.join()
+            rows[i] = (row, True) if row is not None else (_died_row(i, p, proc.exitcode), False)
+    return [rows[i] for i, _ in points]
+
+
+def _in_pool(ctx, n: int, scenario: str, queue: list, take, store) -> list[tuple]:
+    """Run the points of ``queue`` (popped as they are submitted) on a pool of ``n``
+    workers until all are done or a worker dies (the pool is then unusable).
+
+    ``take(i, p)`` is this sweep's claim on a point (None: not to run here), ``store(row,
+    claim)`` keeps a row. Returns the ``(index, point, claim)`` of the points in flight
+    when the pool broke (empty when it did not): one of them killed its worker, or was
+    running in the one killed.
+    """
+    broken = []
+    with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_follow_parent,
+                             initargs=(os.getpid(),)) as pool:  # fmt: skip
+        pending = {}  # future -> (i, p, claim); at most 2 n in flight (one open claim each)
+        while queue or pending:
+            while queue and len(pending) < 2 * n and not broken:
+                i, p = queue.pop(0)
+                c = take(i, p)
+                if c is None:
+                    continue
+                try:
+                    pending[pool.submit(run_point, scenario, i, p)] = (i, p, c)
+                except BrokenProcessPool:
+                    broken.append((i, p, c))
+            if not pending:
+                break
+            finished, _ = wait(pending, return_when=ALL_COMPLETED if broken else FIRST_COMPLETED)
+            for fut in finished:
+                i, p, c = pending.pop(fut)
+                try:
+                    row = fut.result()
+                except BrokenProcessPool:
+                    broken.append((i, p, c))
+                    continue
+                store(row, c)
+            if broken and not pending:
+                break
+    return broken
+
+
 def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
               scheduler: str | None = None,
-              progress: bool | Callable[[int, int, str], object] = True) -> dict:  # fmt: skip
+              progress: bool | Callable[[int, int, str], object] = True,
+              write_results: bool = True) -> dict:  # fmt: skip
     """Run the missing points, write ``results.csv``.
 
     Parameters
@@ -355,15 +470,24 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
     out : str or Path
         Output folder: ``points/`` (one JSON file per finished point) and
         ``results.csv``; points already there are reused, not run again; points another
-        sweep is computing into the same folder are waited for, not run again.
+        sweep is computing into the same folder are waited for, not run again. A symbolic
+        link in ``points/`` is replaced, never written through; ``points`` itself must not
+        be one.
     workers : int, optional
-        Local worker processes (default: one per core; 1: in this process).
+        Local worker processes (default: one per core; 1: in this process). When a worker
+        dies (killed, crashed), the points that were in flight are run again, each in a
+        process of its own; one whose process dies again is a row with its error (not
+        stored: a rerun computes it again), and the pool is rebuilt for the rest.
     scheduler : str, optional
         Address of a Dask scheduler to run the points on instead (needs the
-        ``distributed`` extra).
+        ``distributed`` extra). A point Dask fails to run (its workers died) is a row with
+        the error, not stored.
     progress : bool or callable
         True: draw a progress bar on stderr; a callable is called as
         ``progress(done, total, label)``; False: nothing.
+    write_results : bool
+        Write ``results.csv`` (False: the caller writes the returned rows, e.g. with
+        :func:`write_table`; ``fic sweep`` stages it with its figures and provenance).
 
     Returns
     -------
@@ -375,10 +499,15 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
     Raises
     ------
     ParameterError
-        If ``scheduler`` is given without dask installed.
+        If ``scheduler`` is given without dask installed, or ``out/points`` is a symbolic
+        link.
     """
     out = Path(out)
     pts_dir = out / "points"
+    if pts_dir.is_symlink():
+        raise ParameterError(f"--out must not hold a symbolic link as points/, got "
+                             f"{str(pts_dir)!r} -> {os.readlink(pts_dir)!r} (a sweep writes "
+                             "its rows there)")  # fmt: skip
     pts_dir.mkdir(parents=True, exist_ok=True)
     base = load(spec.scenario).data
     files = [pts_dir / f"{i:05d}_{point_key(p, base)}.json" for i, p in enumerate(spec.points)]
@@ -391,11 +520,13 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
     if report:
         report(done, len(spec.points), "sweep")
 
-    def store(row, claim):
+    def store(row, claim, keep=True):
+        """Keep a finished row (``keep``: also in points/) and give up its claim."""
         nonlocal done, computed
         stored[row["point"]] = row
         try:
-            _atomic_write(files[row["point"]], json.dumps(row))
+            if keep:
+                _atomic_write(files[row["point"]], json.dumps(row))
         finally:
             claim.release()
         done += 1
@@ -412,7 +543,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
         c = _Claim.take(files[i].with_suffix(".claim"))
         if c is None:
             return None
-        row = _stored_row(files[i], i) if files[i].exists() else None
+        row = _stored_row(files[i], i)
         if row is None:
             return c
         c.release()  # finished by another sweep between the scan and the claim
@@ -422,6 +553,14 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
         return None
 
     waiting = []  # points another sweep holds
+
+    def take(i, p):
+        """The claim on point i to run it here, or None (waited for when another holds it)."""
+        c = claim(i)
+        if c is None and stored[i] is None:
+            waiting.append((i, p))
+        return c
+
     if todo and scheduler:
         try:
             from distributed import Client
@@ -433,46 +572,38 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
         except (ValueError, TypeError, OSError) as exc:
             raise ParameterError(f"--scheduler {scheduler!r}: {exc}") from None
         with client:
-            futures, claims = [], {}
+            futures = {}  # future -> (i, p, claim)
             for i, p in todo:
-                c = claim(i)
-                if c is None:
-                    waiting += [] if stored[i] else [(i, p)]
-                    continue
-                claims[i] = c
-                futures.append(client.submit(run_point, spec.scenario, i, p, pure=False))
-            for fut in dask_completed(futures):
-                row = fut.result()
-                store(row, claims.pop(row["point"]))
+                c = take(i, p)
+                if c is not None:
+                    futures[client.submit(run_point, spec.scenario, i, p, pure=False)] = (i, p, c)
+            for fut in dask_completed(list(futures)):
+                i, p, c = futures.pop(fut)
+                try:
+                    store(fut.result(), c)
+                except Exception as exc:  # noqa: BLE001 - run_point returns its errors:
+                    # this is Dask's (a worker died), for this point only
+                    store({"point": i, **p, "status": f"error: {type(exc).__name__}: {exc} "
+                           "(not stored, a rerun computes it again)"}, c, keep=False)  # fmt: skip
     elif todo:
         n = workers or os.cpu_count() or 1
         if n == 1:
             for i, p in todo:
-                c = claim(i)
-                if c is None:
-                    waiting += [] if stored[i] else [(i, p)]
-                    continue
-                store(run_point(spec.scenario, i, p), c)
+                c = take(i, p)
+                if c is not None:
+                    store(run_point(spec.scenario, i, p), c)
         else:
             # spawned, not forked: a fork after numba's OpenMP threads have started (the RCID
             # runs in a parallel kernel) can leave the child's thread pool unusable
             ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_follow_parent,
-                                     initargs=(os.getpid(),)) as pool:  # fmt: skip
-                pending = {}  # future -> claim; at most 2 n in flight (one open claim each)
-                queue = list(todo)
-                while queue or pending:
-                    while queue and len(pending) < 2 * n:
-                        i, p = queue.pop(0)
-                        c = claim(i)
-                        if c is None:
-                            waiting += [] if stored[i] else [(i, p)]
-                            continue
-                        pending[pool.submit(run_point, spec.scenario, i, p)] = c
-                    if pending:
-                        finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                        for fut in finished:
-                            store(fut.result(), pending.pop(fut))
+            queue = list(todo)
+            while True:
+                broken = _in_pool(ctx, n, spec.scenario, queue, take, store)
+                alone = _run_alone(ctx, n, spec.scenario, [(i, p) for i, p, _ in broken])
+                for (_, _, c), (row, ran) in zip(broken, alone, strict=True):
+                    store(row, c, keep=ran)
+                if not queue:
+                    break
     while waiting:  # rows another sweep computes: wait, or take over when it died
         still = []
         for i, p in waiting:
@@ -487,7 +618,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
         if waiting:
             time.sleep(POLL_S)
     rows = [stored[i] for i in range(len(files))]
-    write_table(rows, spec.names, out / "results.csv")
+    if write_results:
+        write_table(rows, spec.names, out / "results.csv")
     return {"points": len(spec.points), "computed": computed, "reused": reused,
             "elsewhere": elsewhere,
             "failed": sum(1 for r in rows if r["status"] != "ok"),

@@ -46,7 +46,8 @@ class ArmParams:
     tip_radius : float
         Radius of the spherical tip [m], > 0.
     ft_bias : float
-        Offset of the sensor's force channels (its z) [N].
+        Offset of the sensor's force channels (its z) [N], within the range:
+        ``|ft_bias| < ft_range``.
     ft_noise, ft_torque_noise : float
         Noise standard deviation [N], [N m], >= 0.
     ft_range : float
@@ -119,6 +120,12 @@ class ArmParams:
         for name in ("tool_com", "ft_noise", "ft_torque_noise", "surface_damping",
                      "servo_integral", "posture_gain"):  # fmt: skip
             v.nonnegative(f"arm.{name}", getattr(self, name))
+        if abs(self.ft_bias) >= self.ft_range:  # the channel would read its range always
+            raise ParameterError(
+                f"arm.ft_bias must be within the F/T sensor's range (|ft_bias| < arm.ft_range "
+                f"= {self.ft_range:g} N: a larger offset saturates the force channel), got "
+                f"{self.ft_bias!r}"
+            )
         if self.surface_damping > SURFACE_DAMPING_MAX:
             raise ParameterError(
                 f"arm.surface_damping must be in [0, {SURFACE_DAMPING_MAX:g}] 1/s (MuJoCo's "
