@@ -4,6 +4,8 @@ stiffnesses the search never ran, the soft end's peak against the ramp error of 
 the inputs it refuses. The runs are noise-free (exact force), so the numbers are
 deterministic; the tolerances below are analysis against simulation."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -81,3 +83,35 @@ def test_bad_input_is_refused_naming_the_parameter(kw, message):
 def test_an_unstable_gain_is_refused_before_any_run():
     with pytest.raises(StabilityError, match="sampled-loop bound"):
         max_approach_speed(F_MAX, FD, RANGE, KF=40.0)
+
+
+def test_fic_design_answers_a_hard_limit(capsys):
+    """`fic design --max-force`: the approach speed for the design it prints (here the KF
+    design for the given dynamics), the same as the library's for that KF."""
+    import json
+
+    from forceimpedance.cli import main
+
+    args = ["design", "--ke-min", "1e5", "--ke-max", "5e6", "--points", "3", "--kf-only",
+            "--max-force", "30", "--fd", "20", "--json"]  # fmt: skip
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    a = out["approach"]
+    assert a["checked"] and a["peak_N"] <= 30.0 < a["peak_faster_N"]
+    lib = max_approach_speed(F_MAX, FD, RANGE, KF=out["KF"], rates=fi.Rates(1e-4, 1e-3, 2e-3))
+    assert a["speed_m_s"] == lib.speed
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--max-force", "30", "--fd", "30"], r"--fd \(30 N\) must be < --max-force \(30 N\)"),
+    (["--fd", "20"], "--fd applies with --max-force"),
+    (["--max-force", "30", "--model", "rcid", "--plant", "rcid"],
+     "--max-force simulates the 1-dof plant"),
+    (["--max-force", "-3"], "--max-force must be > 0"),
+])  # fmt: skip
+def test_fic_design_refuses_a_bad_hard_limit(extra, message, capsys):
+    from forceimpedance.cli import main
+
+    assert main(["design", "--kf-only", "--points", "3", *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.search(message, err[0]), err

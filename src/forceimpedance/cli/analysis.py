@@ -426,6 +426,7 @@ def cmd_design(args) -> int:
     free, contact = dynamics(args)
     loop = loop_model(args, dt_options=True)
     Rates(loop.inner_dt, loop.inner_dt, loop.controller_dt)  # the periods' own checks
+    _check_max_force(args, loop)
     if args.out:
         check_out(args.out)
     points = 13 if args.points is None else args.points
@@ -441,6 +442,11 @@ def cmd_design(args) -> int:
                               args.ke_margin, args.points)  # fmt: skip
         out["proposal"] = prop.as_dict()
     feasible = prop.feasible if prop is not None else d.KF > 0.0
+    approach = None
+    if args.max_force is not None and feasible:
+        approach = _approach_limit(args, free, contact, d, prop, loop)
+        out["approach"] = _approach_dict(approach)
+        feasible = approach.speed > 0.0
     status = 0 if feasible else EXIT_UNSTABLE
     out["exit_status"] = status
     if args.out:
@@ -494,11 +500,70 @@ def cmd_design(args) -> int:
                 print("no design at up to 4x the inner-loop or 2x the controller rate either")
     elif d.KF == 0.0:
         print(f"no choice exists with these contact dynamics (exit status {EXIT_UNSTABLE})")
+    if approach is not None:
+        _print_approach(approach)
     for m in out.get("maps", []):
         print(f"wrote {m}")
     if args.out:
         print(f"wrote {Path(args.out) / 'design_provenance.json'}")
     return status
+
+
+def _check_max_force(args, loop) -> None:
+    """--max-force and --fd: positive, fd below the limit, the 1-dof model; before any
+    design runs."""
+    if args.max_force is None:
+        if args.fd is not None:
+            raise v.ParameterError(f"--fd applies with --max-force, got --fd {args.fd!r} alone")
+        return
+    f_max = v.positive("--max-force", args.max_force)
+    fd = f_max / 1.5 if args.fd is None else v.positive("--fd", args.fd)
+    if not fd < f_max:
+        raise v.ParameterError(f"--fd ({fd:g} N) must be < --max-force ({f_max:g} N): the "
+                               "steady force is fd, the transient adds to it")  # fmt: skip
+    if loop.model != "gaa":
+        raise v.ParameterError(f"--max-force simulates the 1-dof plant (--model gaa), got "
+                               f"--model {loop.model}")  # fmt: skip
+    args.fd = fd
+
+
+def _approach_limit(args, free, contact, d, prop, loop):
+    """The largest approach speed under --max-force with the design: the proposal's
+    contact dynamics and KF when there is one, else the given dynamics and the KF design."""
+    from forceimpedance.sim.rates import Rates
+    from forceimpedance.studies.peak_force import max_approach_speed
+
+    if prop is not None and prop.feasible:
+        contact, KF = prop.contact, prop.design.KF
+    else:
+        KF = d.KF
+    rates = Rates(loop.inner_dt / 10.0, loop.inner_dt, loop.controller_dt)
+    return max_approach_speed(args.max_force, args.fd, (args.ke_min, args.ke_max), free,
+                              contact, KF, rates=rates, inner_loop=loop.inner_loop)  # fmt: skip
+
+
+def _approach_dict(a) -> dict:
+    return {"max_force_N": a.f_max, "fd_N": a.fd, "speed_m_s": a.speed,
+            "ke_worst": a.ke_worst, "depth_m": a.depth, "checked": a.checked,
+            "peak_N": float(a.peaks.max()), "peak_faster_N": float(a.peaks_faster.max()),
+            "ramp_bound_m_s": a.ramp_bound}  # fmt: skip
+
+
+def _print_approach(a) -> None:
+    from forceimpedance.studies.peak_force import FASTER
+
+    if a.speed <= 0.0:
+        print(f"hard limit {a.f_max:g} N with fd = {a.fd:g} N: no approach speed of the search "
+              f"(down to 0.1 mm/s) keeps the force under it (exit status {EXIT_UNSTABLE})")
+        return
+    print(f"hard limit {a.f_max:g} N with fd = {a.fd:g} N: approach at most "
+          f"{a.speed * 1e3:.3g} mm/s, set by Ke = {a.ke_worst:.3g} N/m (peak {a.peaks.max():.4g} N"
+          f" over the range; {FASTER:g}x faster: {a.peaks_faster.max():.4g} N); the reference "
+          f"pressing on to {a.depth * 1e3:.3g} mm past the surface (the ramp error alone "
+          f"allows {a.ramp_bound * 1e3:.3g} mm/s)")  # fmt: skip
+    if not a.checked:
+        print("  the check did not hold (the peak does not grow with the speed everywhere): "
+              "treat the speed as a guess and simulate your task")
 
 
 def cmd_stability_report(args) -> int:
@@ -664,6 +729,20 @@ def add_parsers(sub) -> None:
         default=None,
         type=out_folder,
         help="folder for the stability maps (PNG, Gaa model); none: no maps",
+    )
+    dz.add_argument(
+        "--max-force",
+        type=float,
+        default=None,
+        help="hard limit of the contact force [N], the impact included: also find the "
+        "largest approach speed that keeps every stiffness of the range under it, by "
+        "simulation of the 1-dof plant with the design (gaa model only)",
+    )
+    dz.add_argument(
+        "--fd",
+        type=float,
+        default=None,
+        help="the force limit fd [N] for --max-force, below it (default: --max-force / 1.5)",
     )
     dz.add_argument("--json", action="store_true", help="print one JSON object")
     dz.set_defaults(func=cmd_design)
