@@ -116,6 +116,21 @@ def test_library_import_leaves_matplotlib_alone(module):
     assert out.stdout.strip() == "False"
 
 
+def test_import_forceimpedance_loads_no_heavy_module_until_a_name_is_used():
+    """``import forceimpedance`` loads its API on first use (PEP 562): numba, python-control,
+    scipy and matplotlib stay unloaded (numba loads when a kernel first runs), and the
+    first use of a name brings in what that name needs."""
+    heavy = ("numba", "control", "scipy", "matplotlib")
+    code = ("import sys, forceimpedance as fi\n"
+            f"print(sorted(m for m in {heavy!r} if m in sys.modules))\n"
+            "fi.Impedance; fi.analysis\n"
+            "print('control' in sys.modules)")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    before, after = out.stdout.split("\n")[:2]
+    assert before == "[]"
+    assert after == "True"  # fi.analysis (an AttributeError before the lazy API) loads it
+
+
 def test_no_backend_switch_anywhere():
     # python-control imports matplotlib (so the analysis does), but nothing of ours may
     # select a backend: a notebook user's choice survives importing every module
