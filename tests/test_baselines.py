@@ -223,3 +223,23 @@ def test_compare_rows_carry_the_contact_status(tmp_path):
     header, first, second = (tmp_path / "c.csv").read_text().splitlines()[:3]
     col = header.split(",").index("contact_status")
     assert first.split(",")[col] == stiff["contact_status"] and second.split(",")[col] == "ok"
+
+
+def test_every_contact_metric_is_registered_once():
+    """contact_metrics returns exactly the registered metrics (studies.metrics.CONTACT_METRICS:
+    name, unit, heading, definition, which way is better): the comparison's CSV columns, its
+    Markdown columns and their legend all read that one list."""
+    from forceimpedance.studies.metrics import CONTACT_METRICS, contact_metrics
+
+    t = np.arange(0.0, 2.0, 1e-3)
+    fe = np.where(t > 0.5, 50.0, 0.0)
+    m = contact_metrics(t, fe, np.full_like(t, 50.0), t * 0.0, t * 0.0, [1.5, 1.9], [0.1, 0.4])
+    names = [c.name for c in CONTACT_METRICS]
+    assert len(set(names)) == len(names) and set(m) == set(names)
+    assert all(c.better in ("lower", "higher", "fd") for c in CONTACT_METRICS)
+    assert all(c.name.endswith(f"_{c.unit}") for c in CONTACT_METRICS if c.unit)
+    assert compare.METRICS == tuple(names)
+    md = compare.markdown([], [], "fic compare")
+    for c in CONTACT_METRICS:
+        if c.label:
+            assert f"{c.label} = {c.definition}" in md

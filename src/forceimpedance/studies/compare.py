@@ -31,7 +31,7 @@ from forceimpedance.sim.onedof import simulate_1dof
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.studies import loader, scenario, schema
-from forceimpedance.studies.metrics import contact_metrics
+from forceimpedance.studies.metrics import CONTACT_METRICS, contact_metrics
 
 # the allowed keys, from the one table of keys (which the format reference is made of)
 CASE_KEYS_1DOF = schema.SUITE_CASE_1DOF.names() | {"steady", "free"}
@@ -287,12 +287,8 @@ def run_rcid_case(
     return r.t, r.fe_z, r.fd, r.tip_z, r.xd_z, drift, r.surface_z
 
 
-METRICS = (
-    "impact_peak_N", "overshoot_N", "cap_violations", "cap_violation_s", "settling_s",
-    "steady_force_N", "steady_force_error_N", "chatter_N", "beyond_xd_mm", "drift_mm",
-    "free_error_mm", "force_max_N", "force_min_N", "cap_violation_after_s",
-    "settling_2pct_s",
-)  # fmt: skip
+#: The metrics of a row, in the CSV's order (:data:`~.metrics.CONTACT_METRICS`).
+METRICS = tuple(m.name for m in CONTACT_METRICS)
 
 
 def run_case(case: Case, controller: str) -> dict:
@@ -419,14 +415,8 @@ def write_csv(rows: list[dict], path: Path) -> None:
     tmp.replace(path)
 
 
-MD_COLUMNS = (
-    ("impact_peak_N", "impact [N]"), ("overshoot_N", "over fd [N]"),
-    ("cap_violation_s", "cap viol. [s]"), ("cap_violation_after_s", "viol. >0.2 s [s]"),
-    ("settling_s", "settle [s]"), ("settling_2pct_s", "settle 2 % [s]"),
-    ("steady_force_N", "steady f [N]"), ("chatter_N", "chatter [N]"),
-    ("beyond_xd_mm", "beyond xd [mm]"), ("drift_mm", "drift [mm]"),
-    ("free_error_mm", "free err [mm]"),
-)  # fmt: skip
+#: The Markdown tables' columns: (metric, heading) of the metrics with a label.
+MD_COLUMNS = tuple((m.name, m.heading) for m in CONTACT_METRICS if m.label)
 
 
 def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
@@ -459,15 +449,9 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         "Every case runs with every controller on the same plant, sensors and references. "
         "fd is the force limit of the force-impedance controller and the desired force of "
         "the baselines (hybrid, parallel, force-tracking). Metrics (definitions in "
-        "`forceimpedance.studies.metrics.contact_metrics`): impact = largest force in the "
-        "0.3 s after "
-        "first contact; over fd = largest excess over fd; cap viol. = time with "
-        "fe > 1.05 fd + 1 N; viol. >0.2 s = the same from 0.2 s after first contact on; "
-        "settle = first contact to the last exit from the +-5 % band (settle 2 %: +-2 %); "
-        "steady f = mean force in the steady window; chatter = RMS of the force about its "
-        "20 ms mean there; beyond xd = largest overshoot of the position reference while in "
-        "contact; drift = largest tangential error (RCID); free err = tracking error in the "
-        "free-space window after contact. Empty: undefined (no contact, no window). A status "
+        "`forceimpedance.studies.metrics.contact_metrics`): "
+        + "; ".join(f"{m.label} = {m.definition}" for m in CONTACT_METRICS if m.label)
+        + ". Empty: undefined (no contact, no window). A status "
         "in brackets is the run's contact status when it is not ok "
         "(`forceimpedance.sim.contact_status`: chatter, limit_cycle, diverging, lost).",
         "",

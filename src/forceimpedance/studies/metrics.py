@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,6 +18,66 @@ SETTLE_BAND = 0.05  # settled: within 5 % of the steady force (at least +-1 N)
 SETTLE_BAND_FINE = 0.02  # settling_2pct_s: within 2 % of the steady force (at least 0.4 N)
 CAP_GRACE = 0.2  # s after the first contact not counted by cap_violation_after_s
 CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One metric of :func:`contact_metrics`: what the comparison's CSV, its Markdown
+    tables and their definitions read.
+
+    Parameters
+    ----------
+    name : str
+        The key in the metrics dict (its unit's suffix included, ``impact_peak_N``).
+    unit : str
+        The unit [``N``, ``s``, ``mm``; ``""``: a count].
+    label : str
+        The short column heading, without the unit (``impact``); empty: not in the tables.
+    definition : str
+        What it measures, one clause (the report's legend).
+    better : str
+        Which way is better: ``"lower"``, ``"higher"`` or ``"fd"`` (closer to the force
+        limit).
+    """
+
+    name: str
+    unit: str
+    label: str
+    definition: str
+    better: str = "lower"
+
+    @property
+    def heading(self) -> str:
+        """The column heading with its unit, ``impact [N]``."""
+        return f"{self.label} [{self.unit}]" if self.unit else self.label
+
+
+_CAP = f"fe > {1 + CAP_MARGIN[0]:g} fd + {CAP_MARGIN[1]:g} N"
+
+#: The metrics of :func:`contact_metrics`, in the order of the comparison's CSV; those with
+#: a label are the Markdown tables' columns, in this order.
+CONTACT_METRICS = (
+    Metric("impact_peak_N", "N", "impact", "largest force in the 0.3 s after first contact"),
+    Metric("overshoot_N", "N", "over fd", "largest excess over fd"),
+    Metric("cap_violation_s", "s", "cap viol.", f"time with {_CAP}"),
+    Metric("cap_violation_after_s", "s", "viol. >0.2 s",
+           f"the same from {CAP_GRACE:g} s after first contact on"),
+    Metric("settling_s", "s", "settle",
+           f"first contact to the last exit from the +-{SETTLE_BAND * 100:g} % band"),
+    Metric("settling_2pct_s", "s", "settle 2 %", f"the same with +-{SETTLE_BAND_FINE * 100:g} %"),
+    Metric("steady_force_N", "N", "steady f", "mean force in the steady window", "fd"),
+    Metric("chatter_N", "N", "chatter",
+           f"RMS of the force about its {CHATTER_WINDOW * 1e3:g} ms mean there"),
+    Metric("beyond_xd_mm", "mm", "beyond xd",
+           "largest overshoot of the position reference while in contact"),
+    Metric("drift_mm", "mm", "drift", "largest tangential error (RCID)"),
+    Metric("free_error_mm", "mm", "free err",
+           "tracking error in the free-space window after contact"),
+    Metric("cap_violations", "", "", f"episodes with {_CAP}"),
+    Metric("steady_force_error_N", "N", "", "mean force minus fd in the steady window", "fd"),
+    Metric("force_max_N", "N", "", "largest force"),
+    Metric("force_min_N", "N", "", "smallest force", "higher"),
+)  # fmt: skip
 
 
 def percent_of(value: float, reference: float) -> float | None:
