@@ -115,3 +115,19 @@ def test_fic_design_refuses_a_bad_hard_limit(extra, message, capsys):
     assert main(["design", "--kf-only", "--points", "3", *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re.search(message, err[0]), err
+
+
+def test_a_run_over_the_hard_limit_says_so_and_exits_4(tmp_path, capsys):
+    """`fic demo --max-force`: the demo's deep press peaks at 123.4 N (fd = 100 N: the cap is
+    a steady-state cap); under a 200 N limit the run is ok and says its largest force, over
+    a 110 N one it says when and how much (one line) and exits 4, its files written."""
+    from forceimpedance.cli import main
+
+    assert main(["demo", "--out", str(tmp_path / "a"), "--max-force", "200"]) == 0
+    assert "under --max-force 200 N" in capsys.readouterr().out
+    assert main(["demo", "--out", str(tmp_path / "b"), "--max-force", "110"]) == 4
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.match(
+        r"fic: error: the contact force reached 12\d\.\d N at t = 2\.\d+ s, over --max-force "
+        r"110 N \(exit status 4\)", err[0]), err  # fmt: skip
+    assert (tmp_path / "b" / "demo.csv").exists()

@@ -4,9 +4,10 @@ as one line, ``fic: error: ...``; warnings as ``fic: warning: ...``. Exit status
 1 the output could not be written (its reader went away: a closed pipe; standard output
 closed); 2 bad input or a bad environment (nothing was run); 3 unstable contact (a gain
 beyond the sampled-loop bound with ``--strict``, a sustained force oscillation or growth
-found in the run, or a run stopped as diverged or out of the device's limits); 70 an
-internal error (a bug: one line, the traceback with ``-v``); 130 interrupted (Ctrl-C), 128 +
-the signal's number for SIGTERM (143) and SIGHUP (129).
+found in the run, or a run stopped as diverged or out of the device's limits); 4 the
+contact force went over ``--max-force``; 70 an internal error (a bug: one line, the
+traceback with ``-v``); 130 interrupted (Ctrl-C), 128 + the signal's number for SIGTERM
+(143) and SIGHUP (129).
 
 This module imports the standard library only: :func:`main` puts its handlers (signals,
 output streams, errors) in place before it loads numpy, numba, matplotlib and the command
@@ -51,8 +52,9 @@ examples:
 
 exit status: 0 done; 1 output pipe closed (or standard output closed); 2 bad input or
 environment; 3 unstable contact (predicted with --strict, detected in the run's force, or
-the run stopped as diverged); 70 internal error (a bug; -v shows the traceback); 130
-interrupted (Ctrl-C; 143 SIGTERM, 129 SIGHUP: cleaned up the same way).
+the run stopped as diverged); 4 force over --max-force; 70 internal error (a bug; -v
+shows the traceback); 130 interrupted (Ctrl-C; 143 SIGTERM, 129 SIGHUP: cleaned up the
+same way).
 """
 
 #: the signals that interrupt a command like Ctrl-C (their cleanup runs), exit 128 + number

@@ -539,6 +539,7 @@ EXIT_OK = 0
 EXIT_PIPE = 1  # the reader of stdout went away
 EXIT_BAD_INPUT = 2  # a bad value, file or option: nothing was (or could be) run
 EXIT_UNSTABLE = 3  # the contact is unstable: predicted (--strict), detected, or the run stopped
+EXIT_FORCE = 4  # the contact force went over the hard limit the user gave (--max-force)
 EXIT_INTERNAL = 70  # a bug (sysexits EX_SOFTWARE): one line, the traceback with -v
 EXIT_INTERRUPTED = 130
 

@@ -3,12 +3,15 @@
 
 from __future__ import annotations
 
+import argparse
 import json
+import sys
 import warnings
 
 import numpy as np
 
 from forceimpedance.cli._common import (
+    EXIT_FORCE,
     EXIT_OK,
     EXIT_UNSTABLE,
     add_gains,
@@ -67,12 +70,53 @@ def cmd_demo(args) -> int:
     say(args, f"contact status:             {res.contact_status.status}")
     say(args, f"  {res.contact_status.describe()}", 1)
     say(args, f"wrote {csv_path}, {png_path} and demo_provenance.json")
-    return status_code(res.contact_status)
+    return hard_limit(args, res, status_code(res.contact_status))
 
 
 def status_code(*statuses) -> int:
     """Exit status 3 when a run's contact status is not ok (the library has warned)."""
     return EXIT_OK if all(s.ok for s in statuses) else EXIT_UNSTABLE
+
+
+def positive_force(text: str) -> float:
+    """A force option [N]: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a force > 0 [N], got {text!r}") from None
+    if not (np.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a finite force > 0 [N], got {value!r}")
+    return value
+
+
+def add_max_force(p) -> None:
+    """--max-force: a hard limit of the normal contact force, checked on the run."""
+    p.add_argument(
+        "--max-force",
+        type=positive_force,
+        default=None,
+        metavar="N",
+        help="hard limit of the normal contact force [N], the impact included: a run whose "
+        f"force goes over it says so and exits with status {EXIT_FORCE} (its files are "
+        "written: they show what happened)",
+    )
+
+
+def hard_limit(args, res, status: int) -> int:
+    """The exit status with --max-force checked on the run's normal contact force
+    (``fe_z``, ``fe`` on the 1-dof plant): over the limit, one line on stderr and status
+    :data:`EXIT_FORCE` (unless the contact was already unstable, status 3)."""
+    if args.max_force is None:
+        return status
+    fe = res.signals["fe_z"] if "fe_z" in res.names else res.signals["fe"]
+    i = int(np.argmax(fe))
+    peak, t = float(fe[i]), float(res.t[i])
+    if peak <= args.max_force:
+        say(args, f"largest contact force {peak:.4g} N, under --max-force {args.max_force:g} N")
+        return status
+    print(f"fic: error: the contact force reached {peak:.4g} N at t = {t:.4g} s, over "
+          f"--max-force {args.max_force:g} N (exit status {EXIT_FORCE})", file=sys.stderr)
+    return status if status != EXIT_OK else EXIT_FORCE
 
 
 def cmd_scenarios(args) -> int:
@@ -123,7 +167,7 @@ def cmd_run(args) -> int:
     say(args, f"  {res.contact_status.describe()}", 1)
     say(args, f"wrote {out / (sc.name + '.csv')}, {out / (sc.name + '.png')}, the metrics and "
               "the provenance")  # fmt: skip
-    return status_code(res.contact_status)
+    return hard_limit(args, res, status_code(res.contact_status))
 
 
 def cmd_reproduce(args) -> int:
@@ -215,6 +259,7 @@ def add_parsers(sub) -> None:
         "--out", required=True, type=out_folder, help="output folder (created if missing)"
     )
     add_strict(d)
+    add_max_force(d)
     d.set_defaults(func=cmd_demo)
     sc = sub.add_parser(
         "scenarios",
@@ -251,6 +296,7 @@ def add_parsers(sub) -> None:
         help="write every N-th sample to the CSV, N >= 1 (default %(default)s)",
     )
     add_strict(r)
+    add_max_force(r)
     r.set_defaults(func=cmd_run)
     rp = sub.add_parser(
         "reproduce",
