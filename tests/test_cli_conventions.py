@@ -62,7 +62,7 @@ def test_the_command_line_starts_without_the_heavy_modules():
 
 def test_the_parser_knows_the_analysis_plants():
     # the parser lists the sampled loop's plants without importing the analysis
-    from forceimpedance.analysis.stability import PLANTS
+    from forceimpedance.analysis.loop_model import PLANTS
     from forceimpedance.cli.analysis import LOOP_PLANTS
 
     assert LOOP_PLANTS == PLANTS

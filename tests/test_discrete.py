@@ -11,12 +11,8 @@ import forceimpedance as fi
 from forceimpedance import analysis as an
 from forceimpedance.analysis.design import design_contact
 from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
-from forceimpedance.analysis.stability import (
-    LoopModel,
-    check_controller_stability,
-    checked_controller,
-    sampled_kf_max,
-)
+from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max
+from forceimpedance.analysis.stability import check_controller_stability, checked_controller
 
 from .conftest import KE
 from .test_simulation import equilibrium

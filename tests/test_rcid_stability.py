@@ -73,7 +73,7 @@ def test_designed_rcid_keeps_the_cap_at_2e7(rcid_run):
     that design keeps the cap: hump force 105.1 N measured (acceptance: <= 1.15 fd; the
     paper's gains at the paper's rates: ~500 N, the strict xfail of test_rcid_sim.py)."""
     from forceimpedance.analysis.design import design_contact
-    from forceimpedance.analysis.stability import LoopModel
+    from forceimpedance.analysis.loop_model import LoopModel
     from forceimpedance.studies import acceptance
 
     d = design_contact(PAPER, PAPER, 1e5, 2e7, LoopModel.for_plant("rcid"), n=13)

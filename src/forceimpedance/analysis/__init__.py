@@ -9,13 +9,8 @@ from forceimpedance.analysis.closed_loop import (
     impedance_poly,
     static_force,
 )
-from forceimpedance.analysis.design import design_contact
-from forceimpedance.analysis.impact import approach_peak, contact_model, contact_response
-from forceimpedance.analysis.stability import (
-    LoopModel,
+from forceimpedance.analysis.continuous import (
     characteristic_split,
-    check_controller_stability,
-    checked_controller,
     closed_loop_poles,
     kf_bound_eq16,
     kf_bound_ke_independent,
@@ -23,8 +18,11 @@ from forceimpedance.analysis.stability import (
     kf_max_general,
     routh_stable,
     routh_table,
-    sampled_kf_max,
 )
+from forceimpedance.analysis.design import design_contact
+from forceimpedance.analysis.impact import approach_peak, contact_model, contact_response
+from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max
+from forceimpedance.analysis.stability import check_controller_stability, checked_controller
 from forceimpedance.analysis.verdict import stability_verdict
 
 __all__ = [

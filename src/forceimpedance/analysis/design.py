@@ -9,14 +9,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from forceimpedance import _validate as v
+from forceimpedance.analysis.continuous import kf_max
 from forceimpedance.analysis.discrete import (
     _parts,
     discrete_loop,
     has_stable_gain,
     kf_max_discrete,
 )
+from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max, sampled_stable
 from forceimpedance.analysis.rcid_axis import has_stable_gain_rcid, kf_max_rcid, period_map
-from forceimpedance.analysis.stability import LoopModel, kf_max, sampled_kf_max, sampled_stable
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
 from forceimpedance.controllers.gains import GAIN_RANGES, Impedance
 from forceimpedance.plants.onedof.inner_loop import InnerLoop

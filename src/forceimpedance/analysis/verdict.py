@@ -18,10 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from forceimpedance import _validate as v
+from forceimpedance.analysis.continuous import kf_max
 from forceimpedance.analysis.design import design_contact, least_damped, stable_dynamics_window
 from forceimpedance.analysis.discrete import discrete_loop
+from forceimpedance.analysis.loop_model import LoopModel, _hz, sampled_kf_max
 from forceimpedance.analysis.rcid_axis import period_map
-from forceimpedance.analysis.stability import LoopModel, _hz, kf_max, sampled_kf_max
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.plants.rcid.params import RCIDParams
 

@@ -27,7 +27,7 @@ from forceimpedance.plants.onedof import InnerLoop
 # The analysis (python-control, scipy.signal), the plots and the reports are imported by the
 # commands that use them, not here: building the parser (fic --help) stays light.
 
-#: the plants of the one-axis sampled loop (analysis.stability.PLANTS; a test checks they
+#: the plants of the one-axis sampled loop (analysis.loop_model.PLANTS; a test checks they
 #: agree, the parser must not import the analysis to read them)
 LOOP_PLANTS = ("1dof", "rcid")
 
@@ -51,9 +51,9 @@ def _rate(args, rate_name: str, dt_name: str | None, default_dt: float) -> float
 
 
 def loop_model(args, dt_options: bool = False):
-    """The :class:`~forceimpedance.analysis.stability.LoopModel` of the ``--plant``, rate,
+    """The :class:`~forceimpedance.analysis.loop_model.LoopModel` of the ``--plant``, rate,
     inner-loop and delay options."""
-    from forceimpedance.analysis.stability import LoopModel
+    from forceimpedance.analysis.loop_model import LoopModel
 
     given_plant, model = getattr(args, "plant", None), getattr(args, "model", None)
     # --model (fic design) and --plant name the same choice: gaa is the 1dof plant's model

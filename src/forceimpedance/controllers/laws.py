@@ -120,7 +120,7 @@ class ForceImpedanceController(Controller):
     KF : float or sequence of float
         Force-loop integral gain [1/s], > 0 (default 40 1/s, the paper's). With equal
         dynamics and an ideal inner loop the loop is stable for ``KF < Bd (Kd + Ke) /
-        (Md Ke)`` (eq. 16, :func:`~forceimpedance.analysis.stability.kf_max`).
+        (Md Ke)`` (eq. 16, :func:`~forceimpedance.analysis.continuous.kf_max`).
     alpha : float or sequence of float
         Pulling limit factor [-], >= 0: the force is limited to ``-alpha*fd`` when pulling
         (default 0.25).

@@ -9,9 +9,9 @@ from typing import TYPE_CHECKING
 import matplotlib.pyplot as plt
 import numpy as np
 
+from forceimpedance.analysis.continuous import kf_max
 from forceimpedance.analysis.design import free_space_variant, spectral_radius_map
 from forceimpedance.analysis.discrete import kf_max_discrete
-from forceimpedance.analysis.stability import kf_max
 
 if TYPE_CHECKING:
     from forceimpedance.controllers.gains import Impedance
@@ -50,7 +50,7 @@ def map_ke_kf(
     Shades the spectral radius of the sampled closed loop
     (:func:`forceimpedance.analysis.design.spectral_radius_map`) on 40 x 40 log-spaced
     points, KF from 0.5 to 500 1/s, and draws the continuous-time bound of the ideal inner
-    loop (:func:`forceimpedance.analysis.stability.kf_max`).
+    loop (:func:`forceimpedance.analysis.continuous.kf_max`).
 
     Parameters
     ----------

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
+from forceimpedance.analysis.continuous import kf_max
 from forceimpedance.analysis.design import design_contact, design_kf, stable_dynamics_window
 from forceimpedance.analysis.discrete import discrete_loop, has_stable_gain, kf_max_discrete
+from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max
 from forceimpedance.analysis.rcid_axis import effective_mass, has_stable_gain_rcid, kf_max_rcid
-from forceimpedance.analysis.stability import LoopModel, kf_max, sampled_kf_max
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
 from forceimpedance.controllers import ForceImpedanceController
 from forceimpedance.controllers.gains import Impedance, paper_impedance
@@ -414,7 +415,7 @@ def _real_rates(imp: Impedance, six: Impedance) -> list[str]:
         "## 5. Verdicts at the real rates, and designed contact dynamics",
         "",
         "`fic stability` and `analysis.check_controller_stability` judge the **sampled** loop "
-        "by default (`analysis.stability.LoopModel`: controller period, inner loop and its "
+        "by default (`analysis.loop_model.LoopModel`: controller period, inner loop and its "
         "period, computation delay; `--plant rcid` the RCID axis model) and print the "
         "continuous-time result beside it; an unstable verdict exits with status 3 (2 is bad "
         "input), with the reason and what to change: a lower KF, faster rates, the stable "

@@ -16,11 +16,8 @@ of ``sim/`` instead report what the run did, ``result.contact_status``.)
 
 from __future__ import annotations
 
-from forceimpedance.analysis.stability import (
-    LoopModel,
-    check_controller_stability,
-    sampled_kf_max,
-)
+from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max
+from forceimpedance.analysis.stability import check_controller_stability
 from forceimpedance.controllers import build_controller
 from forceimpedance.sim.rcid import RCIDRun
 
@@ -43,7 +40,7 @@ def rcid_bound(run: RCIDRun) -> float:
     Returns
     -------
     float
-        :func:`~forceimpedance.analysis.stability.sampled_kf_max` of the normal axis on
+        :func:`~forceimpedance.analysis.loop_model.sampled_kf_max` of the normal axis on
         the RCID axis model [1/s].
     """
     return sampled_kf_max(run.free, run.contact, run.surface.stiffness, _loop(run),
