@@ -315,3 +315,22 @@ def test_kf_max_refuses_gain_sets_of_different_axes():
         kf_max(fi.paper_impedance(1), fi.paper_impedance(3), 2e6)
     assert kf_max(fi.paper_impedance(3), fi.paper_impedance(3), 2e6, axis=2) == pytest.approx(
         65.4)
+
+
+@pytest.mark.parametrize("option", ["--Kf", "--Kx", "--Kd"])
+@pytest.mark.parametrize("value", ["5e-324", "1e-310", "1e-308"])
+def test_a_vanishing_force_loop_stiffness_is_refused_not_a_crash(option, value, capsys):
+    """A stiffness > 0 but subnormal or near it on the force-limited axis (the loop integrates
+    fe / Kf and acts through Kx): was exit 70, LinAlgError from NaN in the sampled loop's
+    matrix; now bad input naming the stiffness (and so is the controller itself)."""
+    assert main(["stability", option, value]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "must be >= 1e-100" in err[0], err
+    with pytest.raises(fi.ParameterError, match=r"Kf\[0\] must be >= 1e-100"):
+        fi.ForceImpedanceController(0.002, fi.Impedance(200.0, 1.2e4, 1.8e5),
+                                    contact=fi.Impedance(200.0, 1.2e4, float(value), "f"))
+
+
+def test_a_small_but_representable_force_loop_stiffness_is_analysed(capsys):
+    assert main(["stability", "--Kf", "1e-20", "--json"]) in (0, 3)
+    assert "kf_max" in capsys.readouterr().out

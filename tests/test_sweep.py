@@ -382,3 +382,133 @@ def test_two_sweep_processes_on_one_folder(tmp_path, short_case2):
     rows = read(out / "results.csv")
     assert [r["point"] for r in rows] == [str(i) for i in range(30)]
     assert all(r["status"] == "ok" for r in rows)
+
+
+def test_a_relative_scenario_path_is_found_from_the_specs_folder(tmp_path, short_case2, capsys,
+                                                                  monkeypatch):  # fmt: skip
+    """`scenario = "short.toml"` (or "sub/../short.toml", or a bare file name beside the
+    spec) is the file beside the spec, whatever the current folder; a registered name stays
+    a name even when a file of that name sits beside the spec; the provenance records the
+    resolved path."""
+    import json
+
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # the current folder has no short.toml
+    (tmp_path / "sub").mkdir()
+    for text in ("short.toml", "sub/../short.toml", "./short.toml"):
+        spec = load_spec(write_spec(tmp_path, text, '[parameters]\n"gains.KF" = [20.0]\n'))
+        assert Path(spec.scenario).is_absolute()
+        assert Path(spec.scenario).resolve() == short_case2.resolve()
+    # a file in the current folder of the same name is not the one used
+    (elsewhere / "short.toml").write_text("this is not TOML [")
+    assert Path(load_spec(tmp_path / "spec.toml").scenario).resolve() == short_case2.resolve()
+    # a bare name that is a file beside the spec (no .toml), a registered name
+    (tmp_path / "mine").write_text(short_case2.read_text())
+    spec = load_spec(write_spec(tmp_path, "mine", '[parameters]\n"gains.KF" = [20.0]\n'))
+    assert spec.scenario == str(tmp_path / "mine")
+    (tmp_path / "case1").write_text("not a scenario")
+    assert load_spec(write_spec(tmp_path, "case1", '[parameters]\n"seed" = [1]\n')).scenario \
+        == "case1"  # fmt: skip
+    with pytest.raises(fi.ParameterError, match="unknown scenario 'nothing' in .*registered"):
+        load_spec(write_spec(tmp_path, "nothing", '[parameters]\n"seed" = [1]\n'))
+    with pytest.raises(fi.ParameterError, match="does not exist"):
+        load_spec(write_spec(tmp_path, "missing.toml", '[parameters]\n"seed" = [1]\n'))
+    # the command, run from another folder, and its provenance
+    spec = write_spec(tmp_path, "short.toml", '[parameters]\n"gains.KF" = [20.0]\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "-q"]) == 0
+    record = json.loads((out / "provenance.json").read_text())
+    assert record["sweep_spec"]["scenario"] == str(short_case2)
+    assert [s["source"] for s in record["scenarios"].values()] == [str(short_case2)]
+
+
+SLOW_POINTS = """
+import time
+from forceimpedance.studies import sweep
+
+real = sweep.run_point
+
+
+def run_point(scenario, index, point):
+    if index >= 2:  # points 2 and up: a long run (a minute)
+        time.sleep(60)
+    return real(scenario, index, point)
+"""
+
+# the sweep's command line with its run_point slowed down (a module the spawned workers import
+# by name: they unpickle the function from there)
+SLOW_SWEEP = """
+import sys
+import slowpoints
+from forceimpedance.studies import sweep
+from forceimpedance.cli import main
+
+sweep.run_point = slowpoints.run_point
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_sigterm_stops_a_sweep_at_once_and_it_resumes(tmp_path, short_case2):
+    """SIGTERM while two local workers run long points: exit 143 with one line within
+    seconds (the sweep used to wait for the points in flight, a minute here), the workers
+    gone, no claim or staging folder left, the stored rows reused by the rerun."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    def descendants(pid):
+        found, todo = [], [pid]
+        while todo:
+            parent = todo.pop()
+            for stat in Path("/proc").glob("[0-9]*/stat"):
+                try:
+                    fields = stat.read_text().rsplit(")", 1)[1].split()
+                except OSError:
+                    continue
+                if int(fields[1]) == parent:
+                    found.append(int(stat.parent.name))
+                    todo.append(found[-1])
+        return found
+
+    (tmp_path / "slowpoints.py").write_text(SLOW_POINTS)
+    spec = write_spec(tmp_path, short_case2, "[parameters]\nseed = [0, 1, 2, 3, 4, 5]\n")
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(tmp_path), *filter(None, [os.environ.get("PYTHONPATH")])])}  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-c", SLOW_SWEEP, "sweep", str(spec), "--out",
+                             str(out), "--workers", "2"], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while len(list((out / "points").glob("*.json"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)  # points 2 and 3 in the workers
+        kids = descendants(proc.pid)
+        assert len(list((out / "points").glob("*.claim"))) == 4, "the points did not start"
+        start = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+        took = time.monotonic() - start
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 143
+    assert err.decode().splitlines() == ["fic: interrupted (SIGTERM)"]
+    assert took < 10.0, f"the sweep took {took:.1f} s to stop"
+    deadline = time.monotonic() + 10
+    while (alive := [k for k in kids if _running(k)]) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    for k in alive:
+        os.kill(k, signal.SIGKILL)
+    assert not alive, f"processes {alive} outlived the sweep"
+    assert sorted(p.name[:5] for p in (out / "points").iterdir()) == ["00000", "00001"]
+    assert not list(out.glob(".fic-partial*")) and not (out / "results.csv").exists()
+    # the rerun reuses the stored rows and computes the rest
+    counts = run_sweep(load_spec(spec), out, workers=1, progress=False)
+    assert (counts["reused"], counts["computed"]) == (2, 4)
+    assert [r["status"] for r in counts["rows"]] == ["ok"] * 6

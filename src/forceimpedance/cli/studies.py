@@ -36,7 +36,9 @@ def cmd_sweep(args) -> int:
                        write_results=False)  # fmt: skip
     data, _ = loader.read(Path(args.spec), "sweep spec")
     record = provenance([load(spec.scenario)], extra={
-        "sweep_spec": {"source": str(args.spec), "data": data}, "points": spec.points})  # fmt: skip
+        "sweep_spec": {"source": str(args.spec), "data": data,
+                       "scenario": spec.scenario},  # resolved: from the spec's folder
+        "points": spec.points})  # fmt: skip
     with staged(out) as stage:  # the table, its figures and provenance: all or none
         write_table(counts["rows"], spec.names, stage.path / "results.csv")
         summary_plots(counts["rows"], spec.names, stage.path)

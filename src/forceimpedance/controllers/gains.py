@@ -31,6 +31,12 @@ GAIN_RANGES = {
                    "K": (0.0, 1e10, "N m/rad")},
 }  # fmt: skip
 ROTATIONAL_FROM = 3  # axes 0..2 translational, 3..5 rotational
+#: The smallest stiffness [N/m, N m/rad] on an axis with a force loop (Kx and Kf): the loop
+#: integrates ``fe / Kf`` and acts through Kx, and near the float range's end (1e-308 N/m
+#: and below, subnormals) its per-period gain ``Tc KF / Kf`` and the products of the
+#: analysis overflow to inf and NaN. The floor keeps 200 decades of room from that, and is
+#: far below any physical stiffness; 0 stays the admittance axis without a force limit.
+FORCE_LOOP_K_MIN = 1e-100
 
 
 def axis_kind(axis: int) -> str:
@@ -235,7 +241,8 @@ class Impedance:
             return self.B / (2.0 * np.sqrt(self.K * self.M))
 
     def require_stiffness(self, what: str, axes=None) -> None:
-        """Raise unless ``K > 0`` on the given axes (the force loop acts through it).
+        """Raise unless ``K >= FORCE_LOOP_K_MIN`` (> 0) on the given axes (the force loop
+        acts through it; :data:`FORCE_LOOP_K_MIN`).
 
         Parameters
         ----------
@@ -247,15 +254,22 @@ class Impedance:
         Raises
         ------
         ParameterError
-            If an axis has zero stiffness.
+            If an axis has zero stiffness, or one so small the force loop overflows.
         """
         idx = range(self.n_axes) if axes is None else axes
         for i in idx:
-            if self.K[i if self.n_axes > 1 else 0] == 0.0:  # a one-axis set: every axis
-                k = self.label("K")
+            value = float(self.K[i if self.n_axes > 1 else 0])  # a one-axis set: every axis
+            k = self.label("K")
+            if value == 0.0:
                 raise v.ParameterError(
                     f"{k}[{i}] = 0 (no stiffness) but {what} needs {k} > 0 "
                     "there: a zero-stiffness axis is an admittance axis without force limit"
+                )
+            if value < FORCE_LOOP_K_MIN:
+                raise v.ParameterError(
+                    f"{k}[{i}] must be >= {FORCE_LOOP_K_MIN:g} for {what}, got {value!r}: the "
+                    "force loop integrates fe / Kf and acts through Kx, and its gains overflow "
+                    "the float range below that (0 there: an admittance axis without force limit)"
                 )
 
     def same_as(self, other: Impedance) -> bool:

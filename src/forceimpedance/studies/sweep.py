@@ -3,7 +3,7 @@ a Dask cluster, one tidy CSV row per run, resumable, every file written atomical
 
 Spec (TOML)::
 
-    scenario = "case2"           # registered name or a scenario file
+    scenario = "case2"           # registered name or a scenario file (path from the spec's folder)
     mode = "grid"                # or "monte_carlo"
     samples = 50                 # monte_carlo: number of draws
     seed = 7                     # monte_carlo: seed of the draws
@@ -190,12 +190,35 @@ def load_spec(path: str | Path) -> SweepSpec:
         points = [{n: columns[n][i] for n in names} for i in range(samples)]
     else:
         raise ParameterError(f"mode must be 'grid' or 'monte_carlo', got {mode!r}")
-    spec = SweepSpec(loader.string("scenario", data["scenario"]), points, names)
+    scenario = _scenario_of(loader.string("scenario", data["scenario"]), Path(path))
+    spec = SweepSpec(scenario, points, names)
     # validate every override once, before anything runs
     base = load(spec.scenario)
     for point in spec.points:
         base.with_overrides([f"{k}={_literal(v)}" for k, v in point.items()])
     return spec
+
+
+def _scenario_of(text: str, spec_path: Path) -> str:
+    """The spec's ``scenario`` value as :func:`load` takes it: a registered name stays a
+    name; a file (a value ending in ``.toml`` or naming a folder, or the name of a file
+    beside the spec) is found relative to the spec file's folder, not the current one, and
+    returned as an absolute path (local and Dask workers read it from any folder)."""
+    if not text.strip():
+        raise ParameterError(f"scenario in {spec_path} must be a registered scenario name or "
+                             f"a TOML file, got {text!r}")  # fmt: skip
+    file = Path(text)
+    registered = loader.shipped("scenario")
+    path_like = file.suffix == ".toml" or any(sep and sep in text for sep in (os.sep, os.altsep))
+    if not path_like and text in registered:
+        return text
+    if not file.is_absolute():
+        file = spec_path.parent / file
+    if path_like or file.exists():
+        return os.path.abspath(file)
+    raise ParameterError(f"unknown scenario {text!r} in {spec_path}; registered: "
+                         f"{', '.join(registered)} (or a TOML file, relative to the spec's "
+                         "folder)")  # fmt: skip
 
 
 def _bounds(where: str, bounds, integers: bool) -> tuple:
@@ -268,7 +291,11 @@ def run_point(scenario: str, index: int, point: dict) -> dict:
 
 def _follow_parent(parent: int) -> None:
     """In a worker process: exit when the sweep's main process is gone (killed, even by
-    SIGKILL), instead of running on with the pipes held."""
+    SIGKILL), instead of running on with the pipes held. Ctrl-C is the main process's to
+    handle (it reaches the whole process group): a worker ignores SIGINT and is terminated by
+    the main process (:func:`_stop_workers`), instead of printing a traceback of its own."""
+    with contextlib.suppress(ValueError, OSError):  # ValueError: not the main thread
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     def watch():
         while os.getppid() == parent:
@@ -364,11 +391,15 @@ class _Claim:
             os.close(fd)
 
     def release(self) -> None:
-        """Remove the claim file (under the lock) and unlock it."""
+        """Remove the claim file (under the lock) and unlock it (once: a second call does
+        nothing)."""
+        if self.fd is None:
+            return
         try:
             self.path.unlink(missing_ok=True)
         finally:
-            os.close(self.fd)
+            fd, self.fd = self.fd, None
+            os.close(fd)
 
 
 def _alone(conn, parent: int, scenario: str, index: int, point: dict) -> None:
@@ -392,11 +423,38 @@ def _died_row(index: int, point: dict, exitcode: int | None) -> dict:
                       "stored, a rerun computes it again"}  # fmt: skip
 
 
+def _stop_workers(procs) -> None:
+    """Terminate the worker processes ``procs`` (SIGTERM, then SIGKILL after 5 s) and reap
+    them: an interrupted sweep stops at once instead of waiting for the points they run (their
+    rows are lost: a rerun computes them)."""
+    procs = [p for p in procs if p is not None]
+    for p in procs:
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            p.terminate()
+    deadline = time.monotonic() + 5.0
+    for p in procs:
+        with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
+            p.join(max(deadline - time.monotonic(), 0.0))
+            if p.is_alive():
+                p.kill()
+                p.join(1.0)
+
+
 def _run_alone(ctx, n: int, scenario: str, points: list[tuple[int, dict]]) -> list[tuple]:
     """The rows of ``points``, each run in a process of its own (``n`` at a time), so that a
     worker that dies is that point's: its row says so (:func:`_died_row`). Returns
-    ``(row, ran)`` per point, ``ran`` False for a row of a worker that died."""
+    ``(row, ran)`` per point, ``ran`` False for a row of a worker that died. Interrupted
+    (Ctrl-C, SIGTERM), it terminates the processes running before it lets the interrupt on."""
     rows, queue, running = {}, list(points), {}
+    try:
+        _alone_loop(ctx, n, scenario, rows, queue, running)
+    except BaseException:
+        _stop_workers([proc for proc, _, _ in running.values()])
+        raise
+    return [rows[i] for i, _ in points]
+
+
+def _alone_loop(ctx, n: int, scenario: str, rows: dict, queue: list, running: dict) -> None:
     while queue or running:
         while queue and len(running) < n:
             i, p = queue.pop(0)
@@ -415,7 +473,6 @@ def _run_alone(ctx, n: int, scenario: str, points: list[tuple[int, dict]]) -> li
             recv.close()
             proc.join()
             rows[i] = (row, True) if row is not None else (_died_row(i, p, proc.exitcode), False)
-    return [rows[i] for i, _ in points]
 
 
 def _in_pool(ctx, n: int, scenario: str, queue: list, take, store) -> list[tuple]:
@@ -426,10 +483,15 @@ def _in_pool(ctx, n: int, scenario: str, queue: list, take, store) -> list[tuple
     claim)`` keeps a row. Returns the ``(index, point, claim)`` of the points in flight
     when the pool broke (empty when it did not): one of them killed its worker, or was
     running in the one killed.
+
+    Interrupted (Ctrl-C, SIGTERM, SIGHUP: a KeyboardInterrupt here), it cancels the points
+    not started, terminates the workers (the points they run are lost, their claims freed)
+    and lets the interrupt on: it does not wait for the points in flight.
     """
     broken = []
-    with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_follow_parent,
-                             initargs=(os.getpid(),)) as pool:  # fmt: skip
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_follow_parent,
+                               initargs=(os.getpid(),))  # fmt: skip
+    try:
         pending = {}  # future -> (i, p, claim); at most 2 n in flight (one open claim each)
         while queue or pending:
             while queue and len(pending) < 2 * n and not broken:
@@ -454,6 +516,13 @@ def _in_pool(ctx, n: int, scenario: str, queue: list, take, store) -> list[tuple
                 store(row, c)
             if broken and not pending:
                 break
+    except BaseException:
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        _stop_workers(procs)
+        pool.shutdown(wait=True)  # the pool's threads end once its workers are gone
+        raise
+    pool.shutdown(wait=True)
     return broken
 
 
@@ -520,6 +589,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
     if report:
         report(done, len(spec.points), "sweep")
 
+    held = []  # the claims this sweep took: given up if it is interrupted
+
     def store(row, claim, keep=True):
         """Keep a finished row (``keep``: also in points/) and give up its claim."""
         nonlocal done, computed
@@ -543,6 +614,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
         c = _Claim.take(files[i].with_suffix(".claim"))
         if c is None:
             return None
+        held.append(c)
         row = _stored_row(files[i], i)
         if row is None:
             return c
@@ -561,62 +633,70 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
             waiting.append((i, p))
         return c
 
-    if todo and scheduler:
-        try:
-            from distributed import Client
-            from distributed import as_completed as dask_completed
-        except ImportError:
-            raise ParameterError("--scheduler needs the 'distributed' extra (dask)") from None
-        try:
-            client = Client(scheduler)
-        except (ValueError, TypeError, OSError) as exc:
-            raise ParameterError(f"--scheduler {scheduler!r}: {exc}") from None
-        with client:
-            futures = {}  # future -> (i, p, claim)
-            for i, p in todo:
-                c = take(i, p)
-                if c is not None:
-                    futures[client.submit(run_point, spec.scenario, i, p, pure=False)] = (i, p, c)
-            for fut in dask_completed(list(futures)):
-                i, p, c = futures.pop(fut)
-                try:
-                    store(fut.result(), c)
-                except Exception as exc:  # noqa: BLE001 - run_point returns its errors:
-                    # this is Dask's (a worker died), for this point only
-                    store({"point": i, **p, "status": f"error: {type(exc).__name__}: {exc} "
-                           "(not stored, a rerun computes it again)"}, c, keep=False)  # fmt: skip
-    elif todo:
-        n = workers or os.cpu_count() or 1
-        if n == 1:
-            for i, p in todo:
-                c = take(i, p)
+    try:
+        if todo and scheduler:
+            try:
+                from distributed import Client
+                from distributed import as_completed as dask_completed
+            except ImportError:
+                raise ParameterError("--scheduler needs the 'distributed' extra (dask)") from None
+            try:
+                client = Client(scheduler)
+            except (ValueError, TypeError, OSError) as exc:
+                raise ParameterError(f"--scheduler {scheduler!r}: {exc}") from None
+            with client:
+                futures = {}  # future -> (i, p, claim)
+                for i, p in todo:
+                    c = take(i, p)
+                    if c is not None:
+                        fut = client.submit(run_point, spec.scenario, i, p, pure=False)
+                        futures[fut] = (i, p, c)
+                for fut in dask_completed(list(futures)):
+                    i, p, c = futures.pop(fut)
+                    try:
+                        store(fut.result(), c)
+                    except Exception as exc:  # noqa: BLE001 - run_point returns its errors:
+                        # this is Dask's (a worker died), for this point only
+                        status = (f"error: {type(exc).__name__}: {exc} (not stored, a rerun "
+                                  "computes it again)")  # fmt: skip
+                        store({"point": i, **p, "status": status}, c, keep=False)
+        elif todo:
+            n = workers or os.cpu_count() or 1
+            if n == 1:
+                for i, p in todo:
+                    c = take(i, p)
+                    if c is not None:
+                        store(run_point(spec.scenario, i, p), c)
+            else:
+                # spawned, not forked: a fork after numba's OpenMP threads have started (the RCID
+                # runs in a parallel kernel) can leave the child's thread pool unusable
+                ctx = multiprocessing.get_context("spawn")
+                queue = list(todo)
+                while True:
+                    broken = _in_pool(ctx, n, spec.scenario, queue, take, store)
+                    alone = _run_alone(ctx, n, spec.scenario, [(i, p) for i, p, _ in broken])
+                    for (_, _, c), (row, ran) in zip(broken, alone, strict=True):
+                        store(row, c, keep=ran)
+                    if not queue:
+                        break
+        while waiting:  # rows another sweep computes: wait, or take over when it died
+            still = []
+            for i, p in waiting:
+                c = claim(i)  # free once the other sweep stored the row (taken) or died
                 if c is not None:
                     store(run_point(spec.scenario, i, p), c)
-        else:
-            # spawned, not forked: a fork after numba's OpenMP threads have started (the RCID
-            # runs in a parallel kernel) can leave the child's thread pool unusable
-            ctx = multiprocessing.get_context("spawn")
-            queue = list(todo)
-            while True:
-                broken = _in_pool(ctx, n, spec.scenario, queue, take, store)
-                alone = _run_alone(ctx, n, spec.scenario, [(i, p) for i, p, _ in broken])
-                for (_, _, c), (row, ran) in zip(broken, alone, strict=True):
-                    store(row, c, keep=ran)
-                if not queue:
-                    break
-    while waiting:  # rows another sweep computes: wait, or take over when it died
-        still = []
-        for i, p in waiting:
-            c = claim(i)  # free once the other sweep stored the row (taken) or died
-            if c is not None:
-                store(run_point(spec.scenario, i, p), c)
-            elif stored[i] is None:
-                still.append((i, p))
-            elif report:
-                report(done, len(spec.points), f"point {i} (another sweep)")
-        waiting = still
-        if waiting:
-            time.sleep(POLL_S)
+                elif stored[i] is None:
+                    still.append((i, p))
+                elif report:
+                    report(done, len(spec.points), f"point {i} (another sweep)")
+            waiting = still
+            if waiting:
+                time.sleep(POLL_S)
+    except BaseException:  # interrupted: the claims of the points not stored are given up
+        for c in held:
+            with contextlib.suppress(OSError):
+                c.release()
+        raise
     rows = [stored[i] for i in range(len(files))]
     if write_results:
         write_table(rows, spec.names, out / "results.csv")
