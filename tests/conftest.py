@@ -1,5 +1,8 @@
 import functools
 import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -74,3 +77,42 @@ def rcid_run():
         return res, run, (_rcid_metrics(name, tuple(overrides)) if metrics else None)
 
     return get
+
+
+# -- the RCID loop compiled beside the session -----------------------------------------------
+#: The process compiling the RCID loop into numba's cache (tests/_prewarm.py), or None.
+_PREWARM: subprocess.Popen | None = None
+
+
+def pytest_sessionstart(session):
+    """Start tests/_prewarm.py (FORCEIMPEDANCE_PREWARM=0: not) and make this process's
+    first RCID run wait for it (at most 10 min; then it compiles the loop itself)."""
+    global _PREWARM
+    if os.environ.get("FORCEIMPEDANCE_PREWARM", "1") == "0":
+        return
+    import forceimpedance.sim.rcid as rcid
+    from forceimpedance.kernels.jit import HAVE_NUMBA
+
+    if not HAVE_NUMBA:
+        return
+    script = Path(__file__).with_name("_prewarm.py")
+    _PREWARM = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)  # fmt: skip
+    real = rcid.launch
+
+    def launch(kernel, *args):
+        if kernel is rcid.sk.run_loop_batch:
+            rcid.launch = real  # once
+            try:
+                _PREWARM.wait(timeout=600)
+            except subprocess.TimeoutExpired:
+                pass
+        return real(kernel, *args)
+
+    rcid.launch = launch
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if _PREWARM is not None and _PREWARM.poll() is None:
+        _PREWARM.kill()
+        _PREWARM.wait()

@@ -845,6 +845,7 @@ def test_staged_results_are_moved_in_whole_or_not_at_all(tmp_path):
     assert stage.kept == 1
 
 
+@pytest.mark.slow  # 7 s: two whole reproductions
 def test_a_partial_rewrite_says_which_files_are_not_from_this_run(tmp_path, capsys):
     """fic reproduce --case 2 into case 1's reproduction folder replaces its metrics and
     provenance and leaves case 1's files: said on stderr, not silently mixed."""
@@ -907,6 +908,7 @@ def test_a_killed_writers_staging_folder_is_removed_by_the_next_run(tmp_path):
     assert (tmp_path / "results.csv").read_text() == "whole"
 
 
+@pytest.mark.slow  # 4.5 s: a design per remedy
 def test_the_remedies_never_suggest_rates_beyond_the_allowed_ones(capsys):
     # unstable at 1 Hz with a 1 MHz inner loop: the faster rates tried for the remedies
     # halve the inner period, and 5e-7 s used to end the command with "inner_dt must be

@@ -431,6 +431,7 @@ def _killer(stop: threading.Event, times: int | None) -> threading.Thread:
     return th
 
 
+@pytest.mark.slow  # 7 s; the default run has test_a_point_whose_worker_dies_alone_too_...
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux's /proc")
 def test_a_sweep_goes_on_when_a_worker_is_killed(tmp_path, short_case2):
     """kill -9 of one worker: the points in flight run again (alone), the pool is rebuilt,

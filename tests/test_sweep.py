@@ -193,6 +193,7 @@ def _running(pid: int) -> bool:
         return False
 
 
+@pytest.mark.slow  # 5 s; the default run has test_sigterm_stops_a_sweep_at_once_...
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 def test_workers_exit_when_the_sweep_is_killed(tmp_path, short_case2):
     # SIGKILL leaves no chance to clean up: the workers notice their parent is gone
