@@ -1,7 +1,8 @@
 """Continuous-time stability of the force loop: the Routh-Hurwitz table, the bound of
 eq. 16, its Ke-independent limit, and the general case (different free-space and contact
 dynamics, a finite inner loop): the largest stable KF and the closed-loop poles. The sampled
-loop is :mod:`.loop_model`; the check a run makes before it starts, :mod:`.stability`."""
+loop is :mod:`forceimpedance.analysis.loop_model`; the check a run makes before it starts,
+:mod:`forceimpedance.analysis.stability`."""
 
 from __future__ import annotations
 
