@@ -35,6 +35,20 @@ TINY_SUITE = (
 
 
 @pytest.fixture
+def short_case2(tmp_path):
+    """case2 cut to 6 s (force phase 5-6 s), as a scenario file: each sweep point of it runs
+    in a fraction of a second (tests/test_sweep.py, tests/test_commit.py)."""
+    from forceimpedance.studies.scenario import scenario_dir
+
+    text = (scenario_dir() / "case2.toml").read_text()
+    text = text.replace("duration = 20.0", "duration = 6.0")
+    text = text.replace("force_phase = [5.0, 13.0]", "force_phase = [5.0, 6.0]")
+    path = tmp_path / "short.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture
 def paper_axis():
     return fi.Impedance(MD, BD, KD)
 

@@ -17,7 +17,7 @@ import pytest
 
 from forceimpedance.cli import main
 from forceimpedance.cli._common import LOCK, PARTIAL, staged
-from forceimpedance.studies.scenario import load, scenario_dir
+from forceimpedance.studies.scenario import load
 from forceimpedance.studies.sweep import load_spec, point_key, run_sweep
 
 from .conftest import TINY_SUITE
@@ -189,16 +189,6 @@ def test_a_link_in_out_is_replaced_not_written_through(tmp_path):
     assert not (out / "provenance.json").is_symlink() and not (out / "figures").is_symlink()
     assert (out / "figures" / "a.png").read_text() == "new figures/a.png"
     assert stage.replaced == 1
-
-
-@pytest.fixture
-def short_case2(tmp_path):
-    text = (scenario_dir() / "case2.toml").read_text()
-    text = text.replace("duration = 20.0", "duration = 6.0")
-    text = text.replace("force_phase = [5.0, 13.0]", "force_phase = [5.0, 6.0]")
-    path = tmp_path / "short.toml"
-    path.write_text(text)
-    return path
 
 
 def sweep_spec(tmp_path, scenario, values):

@@ -14,17 +14,6 @@ from forceimpedance.studies.scenario import scenario_dir
 from forceimpedance.studies.sweep import load_spec, run_sweep
 
 
-@pytest.fixture
-def short_case2(tmp_path):
-    """case2 cut to 6 s (force phase 5-6 s) so that each point runs in a fraction of a second."""
-    text = (scenario_dir() / "case2.toml").read_text()
-    text = text.replace("duration = 20.0", "duration = 6.0")
-    text = text.replace("force_phase = [5.0, 13.0]", "force_phase = [5.0, 6.0]")
-    path = tmp_path / "short.toml"
-    path.write_text(text)
-    return path
-
-
 def write_spec(tmp_path, scenario, body):
     path = tmp_path / "spec.toml"
     path.write_text(f'scenario = "{scenario}"\n' + body)
