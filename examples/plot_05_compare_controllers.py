@@ -22,12 +22,12 @@ inclined by 0.1 that the plan takes as flat.
 # -----------------------------------
 import matplotlib.pyplot as plt
 
-from forceimpedance.controllers import CONTROLLERS
+from forceimpedance.controllers import controller_names
 from forceimpedance.studies.compare import load_suite, run_case
 
 CASES = ("approach_2mm_s", "hump_2mm", "pull_off", "rcid_incline")
 cases = [c for c in load_suite("contact") if c.name in CASES]
-rows = [run_case(case, name) for case in cases for name in CONTROLLERS]
+rows = [run_case(case, name) for case in cases for name in controller_names()]
 
 # %%
 # A few of the metrics (``forceimpedance.studies.metrics.contact_metrics``): the largest

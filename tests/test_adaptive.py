@@ -13,16 +13,13 @@ from hypothesis import strategies as st
 from scipy.linalg import expm
 
 import forceimpedance as fi
+from forceimpedance import laws
 from forceimpedance.analysis.adaptive import bandwidth_margin
 from forceimpedance.analysis.discrete import kf_max_discrete
-from forceimpedance.controllers import (
-    CONTROLLERS,
-    AdaptiveForceImpedanceController,
-    StiffnessAdaptation,
-    build_controller,
-)
+from forceimpedance.controllers import build_controller
 from forceimpedance.errors import ParameterError
-from forceimpedance.kernels import controller as k
+from forceimpedance.kernels import zoh as k
+from forceimpedance.laws import AdaptiveForceImpedanceController, StiffnessAdaptation
 from forceimpedance.studies.compare import load_suite, run_case
 
 T = 2e-3  # s, the controller period of the suite (500 Hz)
@@ -34,10 +31,11 @@ def _imp():
 
 
 def test_registered_and_bad_adaptation_rejected():
-    assert "force_impedance_adaptive" in CONTROLLERS
+    assert "force_impedance_adaptive" in laws.names()
     ctrl = build_controller("force_impedance_adaptive", T, _imp())
     assert isinstance(ctrl, AdaptiveForceImpedanceController)
-    assert ctrl.params["form"][0] == k.FORM_ADAPTIVE
+    assert ctrl.law is laws.get("force_impedance_adaptive")
+    assert laws.law_of(ctrl.params) is ctrl.law
     with pytest.raises(ParameterError, match="ke_min must be < ke_max"):
         StiffnessAdaptation(ke_min=1e6, ke_max=1e5)
     with pytest.raises(ParameterError, match="bandwidth must be > 0"):

@@ -22,6 +22,7 @@ LAYERS = {
     "spatial": 1.5,
     "controllers": 2,
     "plants": 2,
+    "laws": 2.5,
     "sim": 3,
     "analysis": 3,
     "studies": 4,

@@ -155,10 +155,10 @@ _INPUTS = [dict(x=0.0, v=0.0, fe=f, xd=1e-3, fd=100.0) for f in (0.0, 50.0, 150.
 
 
 def _controllers():
-    from forceimpedance.controllers import CONTROLLERS, build_controller
+    from forceimpedance.controllers import build_controller, controller_names
 
     imp = fi.paper_impedance(1)
-    return {name: build_controller(name, 2e-3, imp) for name in CONTROLLERS}
+    return {name: build_controller(name, 2e-3, imp) for name in controller_names()}
 
 
 def _run(ctrl):

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from forceimpedance.cli import main
-from forceimpedance.controllers import (
-    CONTROLLERS,
+from forceimpedance.controllers.factory import controller_names
+from forceimpedance.controllers.gains import ContactSwitch, ForcePI, paper_impedance
+from forceimpedance.errors import ParameterError
+from forceimpedance.laws import (
     ForceImpedanceController,
     ForceTrackingImpedanceController,
     HybridController,
     ParallelController,
 )
-from forceimpedance.controllers.gains import ContactSwitch, ForcePI, paper_impedance
-from forceimpedance.errors import ParameterError
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
 from forceimpedance.plants.onedof.surface import ElasticSurface
 from forceimpedance.sim.onedof import simulate_1dof
@@ -181,7 +181,7 @@ def test_compare_quick_end_to_end(tmp_path):
     assert main(["compare", "--quick", "--out", str(tmp_path), "--doc", str(doc)]) == 0
     rows = list(csv.DictReader(open(tmp_path / "compare.csv")))
     quick = [c for c in compare.load_suite() if c.quick]
-    assert len(rows) == len(CONTROLLERS) * len(quick)  # every registered controller
+    assert len(rows) == len(controller_names()) * len(quick)  # every registered controller
     by = {(r["case"], r["controller"]): r for r in rows}
     hump_fi = by[("hump_2mm", "force_impedance")]
     hump_imp = by[("hump_2mm", "impedance")]

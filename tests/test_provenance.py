@@ -5,7 +5,7 @@ import subprocess
 from pathlib import Path
 
 import forceimpedance as fi
-from forceimpedance.controllers.gains import StiffnessAdaptation
+from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.studies import provenance as prov_mod
 from forceimpedance.studies.provenance import provenance, source_revision
 from forceimpedance.studies.scenario import load

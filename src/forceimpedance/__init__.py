@@ -2,8 +2,10 @@
 
 The package is layered, and imports run one way (``docs/architecture.md``):
 
-- :mod:`.kernels`: compiled control laws, contact laws and plant models;
-- :mod:`.controllers`: the controllers over the kernel laws, their gains, the registry;
+- :mod:`.kernels`: the compiled loops, the guard around every law, contact laws and plant
+  models;
+- :mod:`.controllers`: the controller object, the gain sets, the factory;
+- :mod:`.laws`: the control laws, each a plug-in in its own module, and their registry;
 - :mod:`.plants`: the 1-dof plant and the RCID (surface, sensors, inner loop);
 - :mod:`.sim`: rates, references, faults, results and the simulators;
 - :mod:`.analysis`: transfer functions, stability bounds, the sampled loop, gain design;
@@ -19,14 +21,6 @@ import importlib
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # what the lazy names below resolve to, for type checkers and readers
-    from forceimpedance.controllers import (
-        ForceImpedanceController,
-        ForceTrackingImpedanceController,
-        HybridController,
-        ImpedanceController,
-        NewImpedanceController,
-        ParallelController,
-    )
     from forceimpedance.controllers.gains import (
         ContactSwitch,
         ForceLoop,
@@ -41,6 +35,16 @@ if TYPE_CHECKING:  # what the lazy names below resolve to, for type checkers and
         StabilityError,
         StabilityWarning,
         UnstableContactWarning,
+    )
+    from forceimpedance.laws import (
+        AdaptiveForceImpedanceController,
+        ForceImpedanceController,
+        ForceTrackingImpedanceController,
+        HybridController,
+        ImpedanceController,
+        NewImpedanceController,
+        ParallelController,
+        StiffnessAdaptation,
     )
     from forceimpedance.plants.onedof import ElasticSurface, ForceSensor, InnerLoop, Surface
     from forceimpedance.sim import (
@@ -59,9 +63,10 @@ if TYPE_CHECKING:  # what the lazy names below resolve to, for type checkers and
 #: handlers are in place before those load (a Ctrl-C or a bad NUMBA_* variable during
 #: their import is one line, not a traceback).
 _LAZY = {
-    **dict.fromkeys(("ForceImpedanceController", "ForceTrackingImpedanceController",
-                     "HybridController", "ImpedanceController", "NewImpedanceController",
-                     "ParallelController"), "forceimpedance.controllers"),
+    **dict.fromkeys(("AdaptiveForceImpedanceController", "ForceImpedanceController",
+                     "ForceTrackingImpedanceController", "HybridController",
+                     "ImpedanceController", "NewImpedanceController", "ParallelController",
+                     "StiffnessAdaptation"), "forceimpedance.laws"),
     **dict.fromkeys(("ContactSwitch", "ForceLoop", "ForcePI", "Impedance", "paper_impedance"),
                     "forceimpedance.controllers.gains"),
     **dict.fromkeys(("ForceImpedanceError", "ParameterError", "SimulationError",
@@ -72,8 +77,8 @@ _LAZY = {
     **dict.fromkeys(("Constant", "Fault", "Rates", "SimulationResult", "Step", "Waypoints",
                      "simulate_1dof"), "forceimpedance.sim"),
 }  # fmt: skip
-_SUBPACKAGES = ("analysis", "cli", "controllers", "errors", "kernels", "plants", "plotting",
-                "reports", "sim", "spatial", "studies")  # fmt: skip
+_SUBPACKAGES = ("analysis", "cli", "controllers", "errors", "kernels", "laws", "plants",
+                "plotting", "reports", "sim", "spatial", "studies")  # fmt: skip
 
 
 def __getattr__(name: str):
@@ -95,6 +100,7 @@ def __dir__() -> list[str]:
 __version__ = "0.2.0"
 
 __all__ = [
+    "AdaptiveForceImpedanceController",
     "Constant",
     "ContactSwitch",
     "ElasticSurface",
@@ -117,6 +123,7 @@ __all__ = [
     "SimulationResult",
     "StabilityError",
     "StabilityWarning",
+    "StiffnessAdaptation",
     "UnstableContactWarning",
     "Step",
     "Surface",

@@ -32,8 +32,10 @@ from forceimpedance import _validate as v
 from forceimpedance.analysis.discrete import _assemble, _plant_blocks, largest_stable_gain
 from forceimpedance.analysis.rcid_axis import U as RCID_U
 from forceimpedance.analysis.rcid_axis import _period_parts
-from forceimpedance.controllers.packing import new_output, new_state
-from forceimpedance.kernels.controller import FF_EVIDENCE, FORM_ADAPTIVE, controller_step
+from forceimpedance.controllers.linear import step_once
+from forceimpedance.controllers.registry import law_of
+from forceimpedance.laws.adaptive import FF_EVIDENCE
+from forceimpedance.laws.adaptive import LAW as ADAPTIVE
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
 from forceimpedance.plants.rcid.params import RCIDParams
 
@@ -45,8 +47,8 @@ _XP = 10.0  # previous position of the baseline [m] (see _step)
 
 def _frozen_params(params: np.ndarray, ke_hat: float, lam_scale: float) -> np.ndarray:
     p = np.ascontiguousarray(params[:1]).copy()
-    if int(p[0]["form"]) != FORM_ADAPTIVE:
-        raise v.ParameterError("params must be an adaptive controller's (FORM_ADAPTIVE)")
+    if law_of(p) is not ADAPTIVE:
+        raise v.ParameterError(f"params must be an adaptive controller's ({ADAPTIVE.name})")
     p[0]["rate_up"] = 0.0
     p[0]["rate_down"] = 0.0
     p[0]["lam"] = p[0]["lam"] * lam_scale
@@ -59,26 +61,20 @@ def _step(p, ke_hat, state3, w):
     0)."""
     # the kernel's feed-forward is off while the estimate is within 10 % of its prior
     c = float(p[0]["surface_ff"]) if ke_hat < FF_EVIDENCE * float(p[0]["ke_max"]) else 0.0
-    s = new_state(1)
-    s[0]["x_delta"], s[0]["v_delta"] = state3[0], state3[1]
-    s[0]["ke_hat"] = ke_hat
-    s[0]["in_contact"] = 1.0
-    s[0]["contact_t"] = 1e6  # long in contact: the feed-forward at its full weight
     # the previous sample far beyond the present one: the surface estimate has moved
     # toward the tool by ~_XP this period, on the side (and beyond the dead band) where
     # the kernel applies the feed-forward, for every unit perturbation below
     f_prev = _F0 + state3[4]
-    s[0]["x_prev"], s[0]["f_prev"] = _XP, f_prev
-    s[0]["f_rate"] = state3[3]
-    s[0]["mx"], s[0]["mf"] = 0.0, _F0
-    s[0]["u_push"] = state3[2] + c * (_XP - f_prev / ke_hat)
-    out = new_output(1)
-    args = [np.array([float(x)]) for x in w]
-    controller_step(p, s, *args, np.zeros(1), out)
-    w_next = s[0]["u_push"] - c * (w[0] - w[2] / ke_hat)
-    nxt = np.array([s[0]["x_delta"], s[0]["v_delta"], w_next, s[0]["f_rate"],
-                    s[0]["f_prev"] - _F0])  # fmt: skip
-    return nxt, np.array([out[0]["acc_ref"], out[0]["x_ref"], out[0]["v_ref"]])
+    state = {
+        "x_delta": state3[0], "v_delta": state3[1], "ke_hat": ke_hat, "in_contact": 1.0,
+        "contact_t": 1e6,  # long in contact: the feed-forward at its full weight
+        "x_prev": _XP, "f_prev": f_prev, "f_rate": state3[3], "mx": 0.0, "mf": _F0,
+        "u_push": state3[2] + c * (_XP - f_prev / ke_hat),
+    }  # fmt: skip
+    s, y = step_once(p, state, w)
+    w_next = s["u_push"] - c * (w[0] - w[2] / ke_hat)
+    nxt = np.array([s["x_delta"], s["v_delta"], w_next, s["f_rate"], s["f_prev"] - _F0])
+    return nxt, y
 
 
 def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0):
@@ -190,7 +186,7 @@ def bandwidth_margin(params: np.ndarray, Ke: float, ke_hat: float, plant: str = 
     Examples
     --------
     >>> import forceimpedance as fi
-    >>> from forceimpedance.controllers import AdaptiveForceImpedanceController
+    >>> from forceimpedance.laws import AdaptiveForceImpedanceController
     >>> from forceimpedance.analysis.adaptive import bandwidth_margin
     >>> ctrl = AdaptiveForceImpedanceController(2e-3, fi.paper_impedance(1))
     >>> bandwidth_margin(ctrl.params, 1e5, 1e5) > 1.5

@@ -372,7 +372,7 @@ def loop_settings(contact, KF, arm, rates, capped: bool = False) -> LoopSettings
 
 
 def _zoh(mf, bf, kf, t):
-    from forceimpedance.kernels.controller import zoh_admittance
+    from forceimpedance.kernels.zoh import zoh_admittance
 
     p00, p01, p10, p11, g0, g1 = zoh_admittance(mf, bf, kf, t)
     return np.array([[p00, p01], [p10, p11]]), np.array([g0, g1])

@@ -29,8 +29,7 @@ import numpy as np
 from forceimpedance import _validate as v
 from forceimpedance.controllers.gains import Impedance, require_force_limited
 from forceimpedance.controllers.linear import linear_maps
-from forceimpedance.controllers.packing import pack
-from forceimpedance.kernels import controller as k
+from forceimpedance.laws.force_impedance import pack
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 
 
@@ -183,7 +182,7 @@ def _controller_maps(tc: float, mx: float, bx: float, kx: float, mf: float, bf: 
                      kf: float):  # fmt: skip
     """The controller's linear maps read off the kernel at ``gi = 0`` and ``gi = 1``, and
     ``gi`` per unit KF (from :func:`pack`). Cached (read-only)."""
-    p = pack(tc, [mx], [bx], [kx], [mf], [bf], [kf], [1.0], [0.0], k.FORM_STRUCTURED)
+    p = pack(tc, (mx, bx, kx), (mf, bf, kf), [1.0], [0.0])
     g_unit = float(p[0]["gi"])
     rows = []
     for gi in (0.0, 1.0, 2.0):
@@ -328,6 +327,56 @@ def discrete_loop(
     KF = v.positive("KF", KF)
     parts = _parts(free, contact, Ke, controller_dt, inner_dt, inner_loop, delay, axis)
     return parts.loop(KF)
+
+
+def controller_loop(
+    controller,
+    Ke: float,
+    inner_dt: float = 1e-3,
+    inner_loop: InnerLoop | None = None,
+    delay: bool = False,
+) -> DiscreteLoop:
+    """The discrete closed loop of any law's controller in contact with a 1-dof plant.
+
+    The law's linear maps are read off its own step in the regime its law declares
+    (:func:`~forceimpedance.controllers.linear.linear_maps`, :attr:`Law.linear
+    <forceimpedance.laws.Law.linear>`) and closed around the inner loop and the double
+    integrator sampled at the controller's period (as :func:`discrete_loop` does for the
+    paper's law): a law of one's own gets the same analysis.
+
+    Parameters
+    ----------
+    controller : Controller
+        A one-axis controller (its first axis is used); its period is the controller
+        period Tc.
+    Ke : float
+        Surface stiffness [N/m], > 0.
+    inner_dt : float
+        Inner-loop period Ti [s]; Tc a whole multiple of it.
+    inner_loop : InnerLoop, optional
+        Model of ``Gaa(s)`` (default: ideal).
+    delay : bool
+        One inner period of computation delay.
+
+    Returns
+    -------
+    DiscreteLoop
+        Its ``poles()``, ``spectral_radius()`` and ``is_stable()`` (no integrator of the
+        paper's force loop is singled out).
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range or the law declares no linear regime.
+    """
+    Ke = v.positive("Ke", Ke)
+    tc = controller.period
+    ti = v.period("inner_dt", inner_dt)
+    m = v.whole_multiple("controller's period", tc, "inner_dt", ti)
+    phi, g_new, g_old, n = _plant_blocks(inner_loop or InnerLoop("ideal"), ti, m, bool(delay))
+    maps = linear_maps(controller.params)
+    closed = _assemble(maps, phi, g_new, g_old, n, Ke, bool(delay))
+    return DiscreteLoop(closed, None, 0.0, tc)
 
 
 def kf_max_discrete(

@@ -30,8 +30,7 @@ from forceimpedance import _validate as v
 from forceimpedance.analysis.closed_loop import _axis
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.controllers.linear import linear_maps
-from forceimpedance.controllers.packing import pack
-from forceimpedance.kernels import controller as k
+from forceimpedance.laws.force_impedance import pack
 
 
 def contact_model(
@@ -69,7 +68,7 @@ def contact_model(
     ke = v.positive("Ke", Ke)
     # the acceleration reference is affine in the controller state [xD, vD, u] and the
     # inputs [x, v, fe, xd, vd, ad, fd], and independent of the period (1 ms here)
-    p = pack(1e-3, [mx], [bx], [kx], [mf], [bf], [kf], [1.0], [0.0], k.FORM_STRUCTURED)
+    p = pack(1e-3, (mx, bx, kx), (mf, bf, kf), [1.0], [0.0])
     _, _, cc, cd = linear_maps(p)
     acc_s, acc_w = cc[0], cd[0]
     # x = p + xe, xd = (xd - xe) + xe: xe cancels (d acc/dx = -d acc/dxd); fe = Ke p

@@ -204,7 +204,7 @@ def checked_controller(cls, stiffness, *args, on_unstable: str = "warn",
     Parameters
     ----------
     cls : type
-        A controller class (:data:`forceimpedance.controllers.CONTROLLERS`).
+        A controller class (a law's, :mod:`forceimpedance.laws`).
     stiffness : float or (float, float)
         Surface stiffness [N/m], or a range ``(ke_min, ke_max)`` [N/m].
     *args, **kwargs

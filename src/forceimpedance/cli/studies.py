@@ -56,6 +56,8 @@ def cmd_compare(args) -> int:
     from forceimpedance.studies import compare
     from forceimpedance.studies.provenance import provenance, suite_provenance
 
+    for path in args.law or ():  # laws of one's own join the registered ones
+        load_law_file(path)
     controllers = None if args.controllers is None else controller_list(args.controllers)
     cases = compare.load_suite(args.suite)  # a bad suite is refused before any folder
     out = check_out(args.out)
@@ -102,18 +104,30 @@ def check_doc(text: str) -> Path:
     return doc
 
 
+def load_law_file(path: str) -> tuple[str, ...]:
+    """Load a ``--law`` file (:func:`forceimpedance.laws.load_file`); its errors are bad
+    input (ParameterError, one line)."""
+    from forceimpedance.controllers.registry import load_file
+
+    try:
+        return load_file(path)
+    except ParameterError as exc:
+        raise ParameterError(f"--law: {exc}") from None
+
+
 def controller_list(text: str) -> list[str]:
     """The ``--controllers`` value: comma-separated keys of
-    :data:`~forceimpedance.controllers.CONTROLLERS`, each once; an empty list, an empty
+    registered laws (:func:`forceimpedance.laws.names`), each once; an empty list, an empty
     item or an unknown name is bad input (ParameterError)."""
-    from forceimpedance.controllers import CONTROLLERS
+    from forceimpedance.controllers import registry
 
-    allowed = ", ".join(CONTROLLERS)
+    known = registry.names()
+    allowed = ", ".join(known)
     names = [n.strip() for n in text.split(",")]
     if not any(names):
         raise ParameterError(f"--controllers must name at least one of {allowed}, got {text!r}")
     for n in names:
-        if n not in CONTROLLERS:
+        if n not in known:
             what = "an empty name" if not n else repr(n)
             raise ParameterError(f"--controllers must be a comma-separated list of {allowed}; "
                                  f"got {what} in {text!r}")  # fmt: skip
@@ -130,6 +144,8 @@ def compare_command(args, controllers: list[str] | None) -> str:
         words += ["--suite", str(args.suite)]
     if args.quick:
         words.append("--quick")
+    for path in args.law or ():
+        words += ["--law", str(path)]
     if controllers is not None:
         words += ["--controllers", ",".join(controllers)]
     words += ["--out", str(args.out)]
@@ -207,6 +223,10 @@ def add_parsers(sub) -> None:
                     "with the list of valid ones)")  # fmt: skip
     cp.add_argument("--doc", type=_given("a file"),
                     help="also write the Markdown table to this path")
+    cp.add_argument("--law", action="append", metavar="FILE", type=_given("a .py file"),
+                    help="a Python file that registers a law of your own "
+                    "(forceimpedance.laws.register); it joins the controllers compared "
+                    "(repeat for more files)")  # fmt: skip
     cp.set_defaults(func=cmd_compare)
     b = sub.add_parser(
         "bench",

@@ -1,20 +1,9 @@
-"""Discrete-time interaction controllers over the one kernel of the laws
-(:mod:`forceimpedance.kernels.controller`), their gains and the registry."""
+"""Discrete-time interaction controllers: the controller object over a law, the gain sets,
+the registry of laws and the factory (the laws and their controller classes are in
+:mod:`forceimpedance.laws`)."""
 
 from forceimpedance.controllers.base import Controller, ControllerOutput, ControllerState
-from forceimpedance.controllers.baselines import (
-    ForceTrackingImpedanceController,
-    HybridController,
-    ParallelController,
-)
-from forceimpedance.controllers.factory import CONTROLLERS, build_controller
-from forceimpedance.controllers.gains import StiffnessAdaptation
-from forceimpedance.controllers.laws import (
-    AdaptiveForceImpedanceController,
-    ForceImpedanceController,
-    ImpedanceController,
-    NewImpedanceController,
-)
+from forceimpedance.controllers.factory import build_controller, controller_names
 from forceimpedance.kernels.controller import (
     F_ACT_SAT,
     F_DROPOUT,
@@ -29,17 +18,9 @@ __all__ = [
     "F_FORCE_SAT",
     "F_INVALID",
     "F_STALE",
-    "AdaptiveForceImpedanceController",
-    "StiffnessAdaptation",
-    "CONTROLLERS",
-    "build_controller",
     "Controller",
     "ControllerOutput",
     "ControllerState",
-    "ForceImpedanceController",
-    "ForceTrackingImpedanceController",
-    "HybridController",
-    "ImpedanceController",
-    "NewImpedanceController",
-    "ParallelController",
+    "build_controller",
+    "controller_names",
 ]

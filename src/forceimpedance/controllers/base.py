@@ -1,52 +1,63 @@
-"""The discrete-time controller object around
+"""The discrete-time controller object: a law (:mod:`forceimpedance.laws`) stepped by
 :func:`forceimpedance.kernels.controller.controller_step`."""
 
 from __future__ import annotations
 
 import copy
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance._validate import strict_kwargs
-from forceimpedance.controllers.gains import ForceLoop, Impedance, require_force_limited
-from forceimpedance.controllers.packing import new_output, new_state, pack
+from forceimpedance.controllers.registry import Law, get
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import controller as k
 
 _F8 = np.dtype(np.float64)
 
 
-@dataclass(frozen=True)
 class ControllerState:
-    """Internal state of a controller, per axis (copies, see :attr:`Controller.state`).
+    """Copies of a controller's state, per axis: one attribute per field of its law's
+    ``STATE`` record but the header's ``age`` (see :attr:`Controller.state`).
+
+    For the paper's controllers: ``x_delta`` [m] and ``v_delta`` [m/s], the contact
+    displacement of the admittance (Fig. 2, eq. 5) and its rate, ``u_push`` (<= 0) and
+    ``u_pull`` (>= 0) [m], the limited integrators (Fig. 4, eq. 8); for the baselines
+    ``force_integral`` [N] and ``engaged`` (1: force loop engaged); the adaptive law adds
+    its estimate and filters.
 
     Parameters
     ----------
-    x_delta : np.ndarray
-        Contact displacement [m] of the contact admittance (Fig. 2, eq. 5), one entry
-        per axis.
-    v_delta : np.ndarray
-        Its rate [m/s].
-    u_push, u_pull : np.ndarray
-        Outputs of the push (<= 0) and pull (>= 0) limited integrators of the force loop
-        [m] (Fig. 4, eq. 8).
-    force_integral : np.ndarray
-        The baselines' force-error integral ``I`` [N]; zero for the paper's controllers.
-    engaged : np.ndarray
-        The baselines' contact switch (1: force loop engaged, 0: released); zero for the
-        paper's controllers.
+    fields : mapping of str to np.ndarray
+        Field name -> one value per axis.
     """
 
-    x_delta: np.ndarray
-    v_delta: np.ndarray
-    u_push: np.ndarray
-    u_pull: np.ndarray
-    force_integral: np.ndarray
-    engaged: np.ndarray
+    __slots__ = ("_fields",)
+
+    def __init__(self, fields: dict):
+        object.__setattr__(self, "_fields", dict(fields))
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        if name.startswith("__") or name == "_fields":
+            raise AttributeError(name)
+        try:
+            return self._fields[name]
+        except KeyError:
+            raise AttributeError(f"this law's state has no field {name!r} (it has "
+                                 f"{', '.join(self._fields)})") from None  # fmt: skip
+
+    def __setattr__(self, name, value):
+        raise AttributeError("ControllerState is a read-only copy (Controller.reset sets "
+                             "the state)")  # fmt: skip
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The field names, in the record's order."""
+        return tuple(self._fields)
+
+    def __repr__(self) -> str:
+        body = ", ".join(f"{k}={v!r}" for k, v in self._fields.items())
+        return f"ControllerState({body})"
 
 
 class ControllerOutput:
@@ -107,95 +118,89 @@ class ControllerOutput:
 
 
 class Controller:
-    """Base of the interaction controllers: n axes (1..6), fixed sample period.
+    """Base of the interaction controllers: a law (:mod:`forceimpedance.laws`), n axes
+    (1..6), a fixed sample period.
 
-    Not built directly: use :class:`~forceimpedance.controllers.laws.ImpedanceController`,
-    :class:`~forceimpedance.controllers.laws.NewImpedanceController`,
-    :class:`~forceimpedance.controllers.laws.ForceImpedanceController` or a baseline of
-    :mod:`forceimpedance.controllers.baselines`.
+    Not built directly: use :class:`~forceimpedance.ImpedanceController`,
+    :class:`~forceimpedance.NewImpedanceController`,
+    :class:`~forceimpedance.ForceImpedanceController`, a baseline, or a law's ``build``.
+    A law of one's own subclasses this with its parameter records.
 
     Parameters
     ----------
     period : float
         Sample period T [s], in [1e-6, 1] (a sampled force-control loop runs between
         1 MHz and 1 Hz).
-    free : Impedance
-        Free-space error dynamics ``Mx, Bx, Kx`` (eq. 6) [kg, N s/m, N/m].
-    contact : Impedance
-        Contact admittance ``Mf, Bf, Kf`` (eq. 5) [kg, N s/m, N/m]; a one-axis set is
-        broadcast to the axes of ``free`` (and the other way round).
-    force_loop : ForceLoop or None
-        The limited-integrator force loop (eq. 8); None: no force loop.
-    form : int
-        Which law the kernel runs, a ``FORM_*`` code of
-        :mod:`forceimpedance.kernels.controller`.
-    force_pi : tuple, optional
-        The baselines' force loop: per-axis (kp [-], ki [1/s], selection 1/0).
-    switch : tuple, optional
-        The baselines' contact switch: (f_on [N], f_off [N], release [m]).
-    max_age : int
-        Periods [-] of stale or invalid measurements ridden through before the safe stop,
-        >= 0.
-    adaptation : dict, optional
-        The stiffness-adaptive loop's parameter fields (``FORM_ADAPTIVE``, see
-        :func:`~forceimpedance.controllers.packing.pack`).
+    law : Law
+        The control law (:class:`forceimpedance.laws.Law`).
+    params : np.ndarray
+        The law's ``PARAMS`` records, one per axis (1..6), its header filled
+        (``max_age``, ``Mx``, ``Bx``); copied and made read-only.
 
     Raises
     ------
     ParameterError
-        If ``period`` is not in [1e-6, 1] s, ``max_age`` is not an integer >= 0, or the gain
-        sets have incompatible numbers of axes.
+        If ``period`` is not in [1e-6, 1] s, ``params`` is not ``law``'s records, or the
+        header's ``max_age`` is not an integer >= 0.
     """
 
     kind = "controller"
-    #: True when fd is a desired force to track (the baselines), False when it is a limit.
-    setpoint = False
 
-    def __init__(
-        self,
-        period: float,
-        free: Impedance,
-        contact: Impedance,
-        force_loop: ForceLoop | None,
-        form: int,
-        force_pi: tuple | None = None,
-        switch: tuple | None = None,
-        max_age: int = k.DEFAULT_MAX_AGE,
-        adaptation: dict | None = None,
-    ):
+    def __init__(self, period: float, law, params: np.ndarray):
         self.period = v.period("period", period)
-        if isinstance(max_age, bool) or not isinstance(max_age, int) or max_age < 0:
-            raise v.ParameterError(f"max_age must be an integer >= 0 (periods), got {max_age!r}")
-        self.max_age = max_age
-        for name, imp in (("free", free), ("contact", contact)):
-            if not isinstance(imp, Impedance):
-                raise v.ParameterError(
-                    f"{name} must be an Impedance (M, B, K per axis), got {type(imp).__name__}"
-                )
-        n = max(free.n_axes, contact.n_axes)
-        self.free = free.broadcast(n)
-        self.contact = contact.broadcast(n)
-        self.force_loop = force_loop.broadcast(n) if force_loop is not None else None
-        force_gain = self.force_loop.KF if self.force_loop else np.zeros(n)
-        # a force limit acts through Kx (Fig. 4) and integrates fe / Kf (eq. 8)
-        limited = [i for i in range(n) if force_gain[i] > 0.0]
-        require_force_limited(self.free, self.contact,
-                              f"the force loop (KF > 0 on axis {limited})", limited)  # fmt: skip
-        alpha = self.force_loop.alpha if self.force_loop else np.zeros(n)
+        if not isinstance(law, Law):
+            raise ParameterError(f"law must be a forceimpedance.laws.Law, got {law!r}")
+        if not isinstance(params, np.ndarray) or params.dtype != law.params or params.ndim != 1:
+            got = getattr(params, "dtype", type(params))
+            raise ParameterError(f"params must be a 1-d array of law {law.name}'s PARAMS "
+                                 f"records, got {got}")  # fmt: skip
+        if not 1 <= params.shape[0] <= 6:
+            raise ParameterError(f"a controller has 1 to 6 axes, got {params.shape[0]}")
+        age = params["max_age"]
+        if np.any((age < 0) | (age != np.floor(age))):
+            raise ParameterError(f"max_age must be an integer >= 0 (periods), got {age}")
+        self.law = law
+        self.max_age = int(age[0])
+        n = params.shape[0]
         self.n_axes = n
-        self.params = pack(
-            self.period,
-            self.free.M, self.free.B, self.free.K,
-            self.contact.M, self.contact.B, self.contact.K,
-            force_gain, alpha, form, force_pi, switch, max_age, adaptation,
-        )  # fmt: skip
-        self.params.setflags(write=False)
-        self._s = new_state(n)
-        self._out = new_output(n)
+        self._p = np.ascontiguousarray(params).copy()
+        self._s = np.zeros(n, dtype=law.state)
+        self._out = np.zeros(n, dtype=k.OUTPUT)
+        self._bind_rows()
         self._shape = (n,)
         self._zeros = np.zeros(n)
         self._inf = np.full(n, np.inf)
         self._bind_output()
+
+    @property
+    def params(self) -> np.ndarray:
+        """The law's parameter records, one per axis (a read-only view)."""
+        view = self._p.view()
+        view.setflags(write=False)
+        return view
+
+    @params.setter
+    def params(self, records: np.ndarray) -> None:
+        """Replace the parameter records (same law, same number of axes), e.g. a copy
+        with one field changed; the state is kept."""
+        if (not isinstance(records, np.ndarray) or records.dtype != self.law.params
+                or records.shape != self._p.shape):  # fmt: skip
+            raise ParameterError(f"params must be {self.n_axes} records of law "
+                                 f"{self.law.name}'s PARAMS, got {records!r}")  # fmt: skip
+        self._p = np.ascontiguousarray(records).copy()
+        self._bind_rows()
+
+    @property
+    def setpoint(self) -> bool:
+        """True when fd is a desired force to track (the baselines), False when it is a
+        limit."""
+        return self.law.setpoint
+
+    def _bind_rows(self) -> None:
+        """The float64 matrix views of the records that the compiled step takes."""
+        self._p_rows = k.rows(self._p)
+        self._s_rows = k.rows(self._s)
+        self._o_rows = k.rows(self._out)
 
     def _bind_output(self) -> None:
         """Point :attr:`output` at this controller's own output record (views, which
@@ -209,8 +214,10 @@ class Controller:
         new = self.__class__.__new__(self.__class__)
         memo[id(self)] = new
         for name, value in self.__dict__.items():
-            if name != "output":
+            if name not in ("output", "law") and not name.endswith("_rows"):
                 setattr(new, name, copy.deepcopy(value, memo))
+        new.law = self.law
+        new._bind_rows()
         new._bind_output()
         return new
 
@@ -218,81 +225,63 @@ class Controller:
         """What pickling keeps: everything but :attr:`output`, whose views of the output
         record pickling would turn into detached copies (a controller whose ``step``
         returned its last output before pickling, whatever the input)."""
-        state = self.__dict__.copy()
-        state.pop("output", None)
+        state = {n: x for n, x in self.__dict__.items()
+                 if n not in ("output", "law") and not n.endswith("_rows")}  # fmt: skip
+        state["law"] = (self.law.name, self.law.module)
         return state
 
     def __setstate__(self, state: dict) -> None:
         """Rebuild an unpickled controller: its state, parameters (read-only again, as
         built) and an :attr:`output` that views its own output record."""
+        name, module = state.pop("law")
         self.__dict__.update(state)
-        self.params.setflags(write=False)
+        self.law = get(name, module)
+        self._bind_rows()
         self._bind_output()
 
     # -- state ---------------------------------------------------------------------
     @property
     def state(self) -> ControllerState:
-        """Copy of the internal state, per axis (:class:`ControllerState`)."""
+        """Copy of the internal state, per axis (:class:`ControllerState`: the law's state
+        fields)."""
         s = self._s
-        return ControllerState(
-            s["x_delta"].copy(), s["v_delta"].copy(), s["u_push"].copy(), s["u_pull"].copy(),
-            s["force_integral"].copy(), s["engaged"].copy(),
-        )  # fmt: skip
+        return ControllerState({n: s[n].copy() for n in s.dtype.names[1:]})
 
     @property
     def state_array(self) -> np.ndarray:
-        """The kernel's state (live): one ``STATE`` record per axis, fields x_delta [m],
-        v_delta [m/s], u_push [m], u_pull [m], force_integral [N], engaged, age [periods]
-        (see :mod:`forceimpedance.kernels.controller`)."""
+        """The law's state (live): one ``STATE`` record per axis, the header's ``age``
+        [periods] first, then the law's fields (see its module in
+        :mod:`forceimpedance.laws`)."""
         return self._s
 
-    @strict_kwargs
-    def reset(
-        self,
-        x_delta: float | Sequence[float] = 0.0,
-        v_delta: float | Sequence[float] = 0.0,
-        u_push: float | Sequence[float] = 0.0,
-        u_pull: float | Sequence[float] = 0.0,
-    ) -> None:
-        """Set the internal state (default: all zero, as before any contact).
-
-        The baselines' force integral and contact switch, the age of the last valid
-        sample and the adaptive loop's stiffness estimate (back to its prior) are reset
-        too. A scalar is broadcast over the axes.
+    def reset(self, **fields) -> None:
+        """Set the internal state: every field zero (as before any contact), then the given
+        ones.
 
         Parameters
         ----------
-        x_delta : float or sequence of float
-            Contact displacement [m], finite.
-        v_delta : float or sequence of float
-            Its rate [m/s], finite.
-        u_push : float or sequence of float
-            Push integrator output [m], <= 0.
-        u_pull : float or sequence of float
-            Pull integrator output [m], >= 0.
+        **fields : float or sequence of float
+            State fields of the law (``state_array``'s names but ``age``) [the field's
+            unit], finite, a scalar broadcast over the axes.
 
         Raises
         ------
         ParameterError
-            If a value is not finite, has the wrong number of axes, or an integrator is
-            set beyond its clamp.
+            If a name is not a state field of the law, or a value is not finite or has
+            the wrong number of axes.
         """
-        n = self.n_axes
-        xs = v.axis_vector("x_delta", x_delta, v.finite, n)
-        vs = v.axis_vector("v_delta", v_delta, v.finite, n)
-        up = v.axis_vector("u_push", u_push, v.finite, n)
-        ul = v.axis_vector("u_pull", u_pull, v.finite, n)
-        if np.any(up > 0.0):
-            raise v.ParameterError(f"u_push must be <= 0 (push integrator limit), got {up}")
-        if np.any(ul < 0.0):
-            raise v.ParameterError(f"u_pull must be >= 0 (pull integrator limit), got {ul}")
+        names = self._s.dtype.names[1:]
+        values = {}
+        for name, value in fields.items():
+            if name not in names:
+                raise ParameterError(f"reset: {name!r} is not a state field of law "
+                                     f"{self.law.name} ({', '.join(names)})")  # fmt: skip
+            values[name] = v.axis_vector(name, value, v.finite, self.n_axes)
         s = self._s
-        for name in s.dtype.names:  # every other field as before the first step (the
-            s[name] = 0.0  # adaptive loop's estimate back to its prior, its filters empty)
-        s["x_delta"] = xs
-        s["v_delta"] = vs
-        s["u_push"] = up
-        s["u_pull"] = ul
+        for name in s.dtype.names:
+            s[name] = 0.0
+        for name, value in values.items():
+            s[name] = value
 
     # -- stepping ------------------------------------------------------------------
     def _vec(self, a, default, name):
@@ -365,11 +354,11 @@ class Controller:
                     f"F_ACT_SAT), got {health.tolist()}"
                 )
         k.controller_step(
-            self.params, self._s,
+            self.law.step, self._p_rows, self._s_rows,
             vec(x, None, "x"), vec(v, None, "v"), vec(fe, None, "fe"), vec(xd, None, "xd"),
             vec(vd, z, "vd"), vec(ad, z, "ad"), vec(fd, fd_default, "fd"),
             z if health is None else health,
-            self._out,
+            self._o_rows,
         )  # fmt: skip
         return self.output
 
@@ -398,8 +387,8 @@ class Controller:
         health = np.zeros(self.n_axes)
         k.health_words_valid(health)
         try:
-            k.controller_step(self.params, self._s, z, z, z, z, z, z, self._inf, health,
-                              self._out)  # fmt: skip
+            k.controller_step(self.law.step, self._p_rows, self._s_rows, z, z, z, z, z, z,
+                              self._inf, health, self._o_rows)  # fmt: skip
         finally:
             self._s[...] = state
             self._out[...] = out

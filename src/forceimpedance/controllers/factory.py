@@ -1,96 +1,45 @@
-"""Build any controller by name, from the gains a scenario holds."""
+"""Build any registered law's controller by name, from the gains a scenario holds."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping
 
-from forceimpedance._validate import strict_kwargs
+from forceimpedance.controllers import registry
 from forceimpedance.controllers.base import Controller
-from forceimpedance.controllers.baselines import (
-    ForceTrackingImpedanceController,
-    HybridController,
-    ParallelController,
-)
-from forceimpedance.controllers.gains import (
-    DEFAULT_ALPHA,
-    PAPER_KF,
-    ContactSwitch,
-    ForcePI,
-    Impedance,
-    StiffnessAdaptation,
-)
-from forceimpedance.controllers.laws import (
-    AdaptiveForceImpedanceController,
-    ForceImpedanceController,
-    ImpedanceController,
-)
+from forceimpedance.controllers.gains import Impedance
 from forceimpedance.errors import ParameterError
 
-#: name -> (class, one-line description)
-CONTROLLERS = {
-    "force_impedance": (ForceImpedanceController, "force-impedance controller (Fig. 4)"),
-    "force_impedance_adaptive": (
-        AdaptiveForceImpedanceController,
-        "force-impedance, stiffness-adaptive force loop, reference feed-forward",
-    ),
-    "impedance": (ImpedanceController, "conventional impedance control (Fig. 1)"),
-    "hybrid": (HybridController, "hybrid force/position, contact switch (Raibert-Craig)"),
-    "parallel": (ParallelController, "parallel force/position (Chiaverini-Sciavicco)"),
-    "force_tracking": (
-        ForceTrackingImpedanceController,
-        "force-tracking impedance, adapted reference (after Seraji-Colbaugh)",
-    ),
-}
+
+def controller_names() -> tuple[str, ...]:
+    """Every registered law's name (the package's first)."""
+    return registry.names()
 
 
-@strict_kwargs
-def build_controller(
-    name: str,
-    period: float,
-    free: Impedance,
-    contact: Impedance | None = None,
-    KF: float | Sequence[float] = PAPER_KF,
-    alpha: float | Sequence[float] = DEFAULT_ALPHA,
-    force_pi: ForcePI | None = None,
-    switch: ContactSwitch | None = None,
-    force_axes: bool | Sequence[bool] = True,
-    adaptation: StiffnessAdaptation | None = None,
-) -> Controller:
-    """The controller ``name`` (a key of :data:`CONTROLLERS`).
-
-    The paper's controllers use ``free``, ``contact``, ``KF``, ``alpha`` (the adaptive one
-    ignores ``KF``: it schedules its own, :class:`StiffnessAdaptation`); the conventional
-    impedance controller and the baselines use ``free`` as their impedance / position gains,
-    and the baselines ``force_pi`` (default: the class's), ``switch`` and ``force_axes``;
-    the other arguments are ignored.
+def build_controller(name: str, period: float, free: Impedance, contact: Impedance | None = None,
+                     options: Mapping | None = None, **more) -> Controller:  # fmt: skip
+    """The controller of the law ``name`` (:func:`forceimpedance.laws.names`).
 
     Parameters
     ----------
     name : str
-        ``"force_impedance"``, ``"force_impedance_adaptive"``, ``"impedance"``,
-        ``"hybrid"``, ``"parallel"`` or ``"force_tracking"``.
+        A registered law, e.g. ``"force_impedance"``, ``"force_impedance_adaptive"``,
+        ``"impedance"``, ``"hybrid"``, ``"parallel"``, ``"force_tracking"`` or one of
+        your own.
     period : float
-        Sample period [s], > 0.
+        Sample period [s], in [1e-6, 1].
     free : Impedance
         Free-space dynamics ``Mx, Bx, Kx`` (the impedance ``Md, Bd, Kd`` of the
         conventional controller, the position gains ``M, B, K`` of the baselines)
         [kg, N s/m, N/m].
     contact : Impedance, optional
-        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m] of the force-impedance controller
-        (default: ``free``).
-    KF : float or sequence of float
-        Force-loop integral gain [1/s], > 0 (force-impedance controller).
-    alpha : float or sequence of float
-        Pulling limit factor [-], >= 0 (force-impedance controller).
-    force_pi : ForcePI, optional
-        The baselines' PI force loop (default: the class's).
-    switch : ContactSwitch, optional
-        The baselines' contact detection (default: :class:`ContactSwitch`'s).
-    force_axes : bool or sequence of bool
-        The baselines' force-controlled axes (default: every axis).
-    adaptation : StiffnessAdaptation, optional
-        The adaptive controller's estimate and schedule (default: its defaults); refused
-        for the other controllers.
+        Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m] (default: ``free``; the laws
+        without a contact admittance do not use it).
+    options : mapping, optional
+        The law's own options (:attr:`forceimpedance.laws.Law.options`: ``KF``, ``alpha``
+        for ``force_impedance``; ``adaptation``, ``alpha`` for the adaptive law; ``force``,
+        ``force_axes``, ``switch`` for the baselines).
+    **more
+        More options, merged into ``options``.
 
     Returns
     -------
@@ -100,7 +49,8 @@ def build_controller(
     Raises
     ------
     ParameterError
-        If ``name`` is not a registered controller or a gain is out of range.
+        If ``name`` is not a registered law, an option is not one of the law's, or a gain
+        is out of range.
 
     Examples
     --------
@@ -109,18 +59,55 @@ def build_controller(
     >>> build_controller("hybrid", 2e-3, paper_impedance(1))
     HybridController(period=0.002, n_axes=1)
     """
-    if name not in CONTROLLERS:
-        raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
-    cls = CONTROLLERS[name][0]
-    if adaptation is not None and name != "force_impedance_adaptive":
-        raise ParameterError(
-            f"adaptation applies to controller force_impedance_adaptive only, got {name!r}"
-        )
-    if name == "force_impedance":
-        return cls(period, free, contact, KF=KF, alpha=alpha)
-    if name == "force_impedance_adaptive":
-        # KF: scheduled by the kernel
-        return cls(period, free, contact, adaptation=adaptation, alpha=alpha)
-    if name == "impedance":
-        return cls(period, free)
-    return cls(period, free, force_pi, force_axes, switch)
+    law = registry.get(name)
+    opts = dict(options or {})
+    opts.update(more)
+    unknown = [o for o in opts if o not in law.options]
+    if unknown:
+        allowed = ", ".join(law.options) or "none"
+        raise ParameterError(f"{unknown[0]} does not apply to controller {name} (its options: "
+                             f"{allowed})")  # fmt: skip
+    return law.build(period, free, contact, opts)
+
+
+def build_from_fields(name: str, period: float, free: Impedance, contact: Impedance | None,
+                      fields: Mapping, given: Mapping = ()) -> Controller:  # fmt: skip
+    """The controller of the law ``name`` from a run description's fields: of ``fields``
+    (option name -> value), those that are options of the law and not None; every entry
+    of ``given`` that is not None must be an option of the law.
+
+    Parameters
+    ----------
+    name : str
+        A registered law.
+    period : float
+        Sample period [s].
+    free, contact : Impedance
+        Free-space and contact dynamics (``contact`` may be None).
+    fields : mapping
+        Candidate options with defaults, e.g. a run's ``KF``, ``alpha``.
+    given : mapping
+        Options the run sets explicitly (None: not set), e.g. ``adaptation``, ``force``,
+        ``switch`` and the run's own ``options``.
+
+    Returns
+    -------
+    Controller
+
+    Raises
+    ------
+    ParameterError
+        If an entry of ``given`` is not an option of the law.
+    """
+    law = registry.get(name)
+    opts = {k: x for k, x in fields.items() if k in law.options and x is not None}
+    for key, value in dict(given).items():
+        if value is None:
+            continue
+        if key not in law.options:
+            takers = [n for n in registry.BUILTIN if key in registry.get(n).options]
+            where = f"applies to controller {', '.join(takers)}, not" if takers else "is not"
+            raise ParameterError(f"{key} {where} an option of controller {name} (its "
+                                 f"options: {', '.join(law.options) or 'none'})")  # fmt: skip
+        opts[key] = value
+    return law.build(period, free, contact, opts)

@@ -48,6 +48,28 @@ def parallel_kernel(func):
 prange = _numba.prange if HAVE_NUMBA else range
 
 
+def _law_signature():
+    """The one signature of a law's per-axis step (see :mod:`.controller`)."""
+    from numba import types
+
+    vec = types.float64[::1]
+    f8 = types.float64
+    return types.int64(vec, vec, f8, f8, f8, f8, f8, f8, f8, types.boolean, vec)
+
+
+def law_kernel(func):
+    """Compile a control law's per-axis step to a C-callable function of the one law
+    signature (:data:`forceimpedance.kernels.controller.LAW_SIGNATURE`), else return it.
+
+    Every law compiles to the same function type, so a compiled loop that takes a law as
+    an argument (the simulators, :func:`~forceimpedance.kernels.controller.controller_step`)
+    compiles once for every law, a user's own included, and calls the law through its
+    address."""
+    if HAVE_NUMBA:
+        return _numba.cfunc(_law_signature(), cache=True, error_model="numpy")(func)
+    return func
+
+
 _LAUNCH_LOCK = threading.Lock()
 
 

@@ -28,9 +28,10 @@ from forceimpedance.kernels.controller import (
     F_ACT_SAT,
     F_FORCE_SAT,
     F_STALE,
-    OUTPUT,
+    O_ACC,
+    O_FAULT,
+    O_XREF,
     controller_step,
-    copy_state,
 )
 from forceimpedance.kernels.faults import (
     INJ_FORCE_DROPOUT,
@@ -98,7 +99,7 @@ member k reads ``xd[ref_row[k]]`` (with ``vd``, ``ad``), ``fd[fd_row[k]]``,
 Record = namedtuple("Record", ["ctrl", "ctrl_state", "z", "acc", "fe"])
 Record.__doc__ = """What a run writes.
 
-ctrl : (n_ctrl,) ``CTRL_RECORD`` rows; ctrl_state : (n_ctrl,) ``STATE`` records (before
+ctrl : (n_ctrl,) ``CTRL_RECORD`` rows; ctrl_state : (n_ctrl, n_state) the law's state rows (before
 each step). With a plant record (``z`` has rows): z (n_plant, nz) plant state, acc (n_plant,)
 commanded acceleration [m/s^2], fe (n_plant,) contact force [N], at every plant step.
 """
@@ -146,9 +147,9 @@ def _advance(phi, gam, j, z, a, out):
 
 
 @kernel
-def run_1dof(plant, m, p, s, z, rec):
+def run_1dof(plant, m, law, p, s, z, rec):
     """Run one member in place (``z``, the plant state, and ``s``, the controller state,
-    advance; ``p``: the controller's ``PARAMS`` records, one axis).
+    advance; ``law``: the law's compiled step, ``p``: its parameter row, shape (1, n)).
 
     Returns 0, or 1 + the controller step at which the plant state became non-finite, or
     -(1 + the step) at which the penetration (its magnitude, for a bonded surface)
@@ -169,7 +170,7 @@ def run_1dof(plant, m, p, s, z, rec):
     svd = np.zeros(1)
     sad = np.zeros(1)
     sfd = np.zeros(1)
-    out = np.zeros(1, dtype=OUTPUT)
+    out = np.zeros((1, 4))
     health = np.zeros(1)
     held = 0.0  # the force driver's last sample
     last_rec = 0.0  # the last finite reading, for the record
@@ -214,9 +215,10 @@ def run_1dof(plant, m, p, s, z, rec):
         svd[0] = m.vd[kc]
         sad[0] = m.ad[kc]
         sfd[0] = m.fd[kc]
-        copy_state(s[0], rec.ctrl_state[kc])
-        controller_step(p, s, x, vel, fe, sd, svd, sad, sfd, health, out)
-        a = out[0]["acc_ref"]
+        for c in range(s.shape[1]):
+            rec.ctrl_state[kc, c] = s[0, c]
+        controller_step(law, p, s, x, vel, fe, sd, svd, sad, sfd, health, out)
+        a = out[0, O_ACC]
         act_sat = abs(a) > plant.acc_limit
         if act_sat:
             a = plant.acc_limit if a > 0.0 else -plant.acc_limit
@@ -224,9 +226,9 @@ def run_1dof(plant, m, p, s, z, rec):
         r["x"] = z[0]
         r["fe"] = f_true
         r["acc_ref"] = a
-        r["x_ref"] = out[0]["x_ref"]
+        r["x_ref"] = out[0, O_XREF]
         r["fe_meas"] = last_rec
-        r["fault"] = out[0]["fault"]
+        r["fault"] = out[0, O_FAULT]
         for _ in range(plant.m_ctrl):
             if record_plant:
                 for i in range(nz):
@@ -260,12 +262,14 @@ def inputs_of(batch, k, no_plant_record):
 
 
 @parallel_kernel
-def run_1dof_batch(plant, members, p, s, z, ctrl, ctrl_state, status):
-    """Members 0..N-1 of a :class:`BatchInputs` (and the leading axis of ``p``, ``s``,
-    ``z``, ``ctrl``, ``ctrl_state``) in parallel; plant steps not recorded; ``status[k]``:
-    the return value of :func:`run_1dof`."""
+def run_1dof_batch(plant, members, law, index, p, s, z, ctrl, ctrl_state, status):
+    """Members ``index[j]`` of a :class:`BatchInputs`, all of one law, in parallel: ``p``,
+    ``s``, ``ctrl_state`` are the group's (row j), ``z``, ``ctrl``, ``status`` the whole
+    batch's (row ``index[j]``); plant steps not recorded; ``status[k]``: the return value
+    of :func:`run_1dof`."""
     no_z = np.zeros((0, z.shape[1]))
     no_acc = np.zeros(0)
-    for k in prange(p.shape[0]):
-        rec = Record(ctrl[k], ctrl_state[k], no_z, no_acc, no_acc)
-        status[k] = run_1dof(plant, inputs_of(members, k, no_acc), p[k], s[k], z[k], rec)
+    for j in prange(index.shape[0]):
+        k = index[j]
+        rec = Record(ctrl[k], ctrl_state[j], no_z, no_acc, no_acc)
+        status[k] = run_1dof(plant, inputs_of(members, k, no_acc), law, p[j], s[j], z[k], rec)

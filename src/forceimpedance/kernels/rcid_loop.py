@@ -2,7 +2,7 @@
 
 Per inner-loop tick (period ``ti``): sensors are sampled, the pose is found by forward
 kinematics from the measured leg lengths, the velocity observer is updated; every ``m_ctrl``
-ticks the force-impedance controller (the same kernel as :class:`ForceImpedanceController`)
+ticks the controller's law (:mod:`forceimpedance.laws`, the step its controller object takes)
 computes the task acceleration reference; the inner loop turns it into leg force commands
 (DAC), held while the plant is integrated over ``m_plant`` steps of ``h``: rigid bodies and
 contact by RK4, the first-order actuators exactly.
@@ -14,7 +14,8 @@ The kernels take their arguments by name, grouped as in pinocchio (model / data)
   sensor noise, injected faults and accelerations;
 * the plant kernels below the loop take only what they read: :data:`PlantModel` and
   :data:`BasePath`, picked out of ``model`` and ``inputs`` once per run;
-* ``cp``, ``cs``: the controller's parameters and state (:mod:`.controller`), handed to
+* ``law``, ``sig``, ``cp``, ``cs``: the controller's law (its compiled step), the state
+  columns recorded as its signals, its parameter and state rows (6, n), handed to
   :func:`controller_step` as they are (the state is updated in place);
 * ``y`` (N_Y,): the plant state, updated in place; layout ``Y_*`` in :mod:`.rcid_workspace`:
   platform CoM position c, quaternion, linear and angular velocity, actual leg forces, all
@@ -41,7 +42,8 @@ from forceimpedance.kernels.controller import (
     F_ACT_SAT,
     F_FORCE_SAT,
     F_STALE,
-    OUTPUT,
+    O_ACC,
+    O_FAULT,
     controller_step,
 )
 from forceimpedance.kernels.faults import (
@@ -81,9 +83,11 @@ R_FEM = 13  # measured fe (6: force, torque about the tip; the last finite readi
 R_XH = 19  # observer position estimate (6)
 R_VH = 25  # observer velocity estimate (6)
 R_ACC = 31  # controller acceleration reference (6)
-R_UP = 37  # push integrators (6)
-R_UL = 43  # pull integrators (6)
-R_XDL = 49  # controller contact displacement x_delta (6)
+# the law's recorded state (its signals, forceimpedance.laws.Law.signals), 6 axes each,
+# before the step of each row: signal j at column R_SIGNAL[j] + axis
+R_SIG0 = 37
+R_SIG1 = 43
+R_SIG2 = 49
 R_LEGF = 55  # actual leg forces (6)
 R_PEN = 61  # normal penetration
 R_BASE = 62  # base position in W (3)
@@ -93,7 +97,8 @@ R_TIPA = 69  # true tool-tip linear acceleration in W (3)
 R_TIP_ALPHA = 72  # true angular acceleration of the tool (3)
 R_FAULT = 75  # controller fault bits, z axis (see kernels.controller)
 R_FAULT_ANY = 76  # controller fault bits, or-ed over the six axes
-R_KEH = 77  # adaptive loop's stiffness estimates (6; 0 for the other laws, 0 before the first step)
+R_SIG3 = 77
+R_SIGNAL = (R_SIG0, R_SIG1, R_SIG2, R_SIG3)
 N_REC = 83
 
 STATUS_OK = 0
@@ -220,7 +225,7 @@ def new_loop_data():
         ad=np.zeros(6),
         fd=np.zeros(6),
         health=np.zeros(6),  # health bits per axis (F_* of kernels.controller)
-        ctrl_out=np.zeros(6, dtype=OUTPUT),  # controller outputs (kernels.controller)
+        ctrl_out=np.zeros((6, 4)),  # controller outputs (OUTPUT rows, kernels.controller)
         acc_ref=np.zeros(6),  # task acceleration reference, held [m/s^2, rad/s^2]
         # inner loop
         acc_des=np.zeros(6),  # platform acceleration wanted in B [m/s^2, rad/s^2]
@@ -365,9 +370,11 @@ def rk4_step(plant, path, y, k1, leg_cmd, t, work):
 
 
 @kernel
-def run_loop(model, inputs, cp, cs, y, data, work, rec, rec_every):
+def run_loop(model, inputs, law, sig, cp, cs, y, data, work, rec, rec_every):
     """Run the whole simulation from the plant state ``y`` (N_Y,) (advanced in place) and
-    the controller state ``cs``; fills ``rec`` with one row every ``rec_every`` ticks.
+    the controller state ``cs`` (6, n_state) of the law ``law`` (its compiled step, its
+    parameter rows ``cp``); fills ``rec`` with one row every ``rec_every`` ticks, the state
+    columns ``sig`` (4,; -1: none) recorded as the law's signals.
     ``data`` is initialised here. Returns (status STATUS_*, tick reached).
 
     With ``inputs.use_inject``, ``inputs.inject[kc]`` is added to the controller's task
@@ -415,11 +422,8 @@ def run_loop(model, inputs, cp, cs, y, data, work, rec, rec_every):
         vdk[i] = 0.0
         adk[i] = 0.0
         fdk[i] = 0.0
-        ci = cout[i]
-        ci["acc_ref"] = 0.0
-        ci["x_ref"] = 0.0
-        ci["v_ref"] = 0.0
-        ci["fault"] = 0.0
+        for c in range(4):
+            cout[i, c] = 0.0
     stale = False  # the force sample the controller will read is not new
     act_sat = False  # an actuator hit its limit since the last controller step
     fault_any = 0
@@ -520,12 +524,12 @@ def run_loop(model, inputs, cp, cs, y, data, work, rec, rec_every):
                     hb += F_ACT_SAT
                 health[i] = hb
             act_sat = False
-            controller_step(cp, cs, xh, vh, fem, xdk, vdk, adk, fdk, health, cout)
+            controller_step(law, cp, cs, xh, vh, fem, xdk, vdk, adk, fdk, health, cout)
             fault_any = 0
             for i in range(6):
-                fault_any |= int(cout[i]["fault"])
+                fault_any |= int(cout[i, O_FAULT])
             for i in range(6):
-                acc_ref[i] = cout[i]["acc_ref"]
+                acc_ref[i] = cout[i, O_ACC]
                 if inputs.use_inject:
                     acc_ref[i] += inputs.inject[kc, i]
         # --- inner loop: platform acceleration wanted in B
@@ -605,14 +609,13 @@ def run_loop(model, inputs, cp, cs, y, data, work, rec, rec_every):
                 row[R_XH + i] = xh[i]
                 row[R_VH + i] = vh[i]
                 row[R_ACC + i] = acc_ref[i]
-                row[R_UP + i] = cs[i]["u_push"]
-                row[R_UL + i] = cs[i]["u_pull"]
-                row[R_XDL + i] = cs[i]["x_delta"]
-                row[R_KEH + i] = cs[i]["ke_hat"]
+                for j in range(4):
+                    c = sig[j]
+                    row[R_SIGNAL[j] + i] = cs[i, c] if c >= 0 else 0.0
                 row[R_LEGF + i] = y[Y_LEGF + i]
             row[R_PEN] = pen
             row[R_FD] = fdk[AX_Z]
-            row[R_FAULT] = cout[AX_Z]["fault"]
+            row[R_FAULT] = cout[AX_Z, O_FAULT]
             row[R_FAULT_ANY] = fault_any
         # --- plant over one inner period
         # the derivative at the tick (dy) is the first RK4 stage of the first step
@@ -675,24 +678,24 @@ def member_inputs(stack, k):
 
 
 @kernel
-def run_member(models, inputs, cp, cs, y, work, rec, rec_every, k):
+def run_member(models, inputs, law, sig, cp, cs, y, work, rec, rec_every, k):
     """:func:`run_loop` for member k of stacked arguments (each with a leading member axis),
     with a fresh :data:`LoopData`; returns (status, tick reached)."""
-    return run_loop(member_model(models, k), member_inputs(inputs, k), cp[k], cs[k], y[k],
-                    new_loop_data(), member_work(work, k), rec[k], rec_every)  # fmt: skip
+    return run_loop(member_model(models, k), member_inputs(inputs, k), law, sig, cp[k], cs[k],
+                    y[k], new_loop_data(), member_work(work, k), rec[k], rec_every)  # fmt: skip
 
 
 @parallel_kernel
-def run_loop_batch(models, inputs, cp, cs, y, work, rec, rec_every, status, ticks):
+def run_loop_batch(models, inputs, law, sig, cp, cs, y, work, rec, rec_every, status, ticks):
     """:func:`run_loop` for members 0..N-1 of stacked arguments (leading axis N; ``rec``
-    (N, n_rows, N_REC)), in parallel; ``status`` and ``ticks`` (N,) receive what each
-    returns.
+    (N, n_rows, N_REC)), all of the law ``law``, in parallel; ``status`` and ``ticks``
+    (N,) receive what each returns.
 
     The prange body is a single call: with no array view taken in it, numba finds no
     aliases and compiles it with its array arguments known not to alias. A single run is
     a batch of one (:func:`forceimpedance.sim.rcid.simulate_rcid`): called directly, the
     loop measured 1.8x slower (9.1 against 4.9 us per 1 ms tick, case 1)."""
     for k in prange(y.shape[0]):
-        st, tk = run_member(models, inputs, cp, cs, y, work, rec, rec_every, k)
+        st, tk = run_member(models, inputs, law, sig, cp, cs, y, work, rec, rec_every, k)
         status[k] = st
         ticks[k] = tk

@@ -8,8 +8,9 @@ from __future__ import annotations
 from dataclasses import replace
 
 from forceimpedance.analysis.adaptive import bandwidth_margin
-from forceimpedance.controllers.gains import StiffnessAdaptation, paper_impedance
-from forceimpedance.controllers.laws import AdaptiveForceImpedanceController
+from forceimpedance.controllers.gains import paper_impedance
+from forceimpedance.laws import AdaptiveForceImpedanceController
+from forceimpedance.laws.adaptation import StiffnessAdaptation
 
 KES = (1e3, 1e4, 1e5, 1e6, 2e6, 5e6, 1e7, 2e7)  # N/m, the 1-dof model's rows
 KES_RCID = (1e5, 1e6, 2e6, 5e6, 1e7, 2e7, 3e7)  # N/m, the RCID axis model's rows

@@ -14,9 +14,9 @@ from forceimpedance.analysis.discrete import discrete_loop, has_stable_gain, kf_
 from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max
 from forceimpedance.analysis.rcid_axis import effective_mass, has_stable_gain_rcid, kf_max_rcid
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
-from forceimpedance.controllers import ForceImpedanceController
 from forceimpedance.controllers.gains import Impedance, paper_impedance
 from forceimpedance.errors import StabilityWarning
+from forceimpedance.laws import ForceImpedanceController
 from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
 from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf, plot_kf_bound_vs_ke

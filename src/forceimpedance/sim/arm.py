@@ -38,11 +38,13 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from forceimpedance._validate import strict_kwargs
-from forceimpedance.controllers import build_controller
-from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF, Impedance, StiffnessAdaptation
+from forceimpedance.controllers.factory import build_from_fields
+from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF, Impedance
+from forceimpedance.controllers.registry import MAX_SIGNALS
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels.controller import F_ACT_SAT, F_STALE
 from forceimpedance.kernels.faults import INJ_FORCE_DROPOUT, INJ_FORCE_INF, INJ_FORCE_NAN
+from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm import model as am_
 from forceimpedance.plants.arm.ft import FTPreprocessor, identify_payload
 from forceimpedance.plants.arm.params import ArmParams
@@ -51,7 +53,7 @@ from forceimpedance.sim.contact_status import warn_if_unstable
 from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
 from forceimpedance.sim.onedof import check_sensor_range
 from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, Rates
-from forceimpedance.sim.rcid import RCIDTask
+from forceimpedance.sim.rcid import RCIDTask, axis_unit
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.spatial import orientation_error, wrench_adjoint
 
@@ -85,11 +87,13 @@ class ArmRun:
     penetration_limit : float
         Penetration beyond which the run stops as diverged [m].
     controller : str
-        A name of :data:`forceimpedance.controllers.CONTROLLERS`.
+        A registered law (:func:`forceimpedance.laws.names`).
     faults : tuple of Fault
         Injected F/T faults (force_nan, force_inf, force_dropout).
     adaptation : StiffnessAdaptation, optional
         The adaptive controller's estimate and schedule (default: its defaults).
+    options : tuple of (str, object)
+        More options of the law (:attr:`forceimpedance.laws.Law.options`), as pairs.
     """
 
     task: RCIDTask
@@ -105,6 +109,7 @@ class ArmRun:
     controller: str = "force_impedance"
     faults: tuple = ()
     adaptation: StiffnessAdaptation | None = None
+    options: tuple = ()
 
 
 def identify(arm_model, arm: ArmParams, q_start, rng) -> tuple:
@@ -185,8 +190,10 @@ REC = (
     "fe_x", "fe_y", "fe_z", "xd_x", "xd_y", "xd_z", "fd", "penetration", "fault_z",
     "fault_any",
     *(f"fe_meas_{a}" for a in AXES), *(f"acc_ref_{a}" for a in AXES),
-    *(f"x_ref_{a}" for a in AXES), *(f"x_delta_{a}" for a in AXES),
-    *(f"u_push_{a}" for a in AXES), *(f"u_pull_{a}" for a in AXES),
+    *(f"x_ref_{a}" for a in AXES),
+    # the law's recorded state (forceimpedance.laws.Law.signals), named by the law in the
+    # result: signal j of axis a in column sig{j}_{a}
+    *(f"sig{j}_{a}" for j in range(MAX_SIGNALS) for a in AXES),
     *(f"q_{i}" for i in range(6)), *(f"tau_{i}" for i in range(6)),
     "tip_ax", "tip_ay", "tip_az", "tip_alphax", "tip_alphay", "tip_alphaz",
 )  # fmt: skip
@@ -200,15 +207,16 @@ def _cols(first: str, n: int) -> slice:
 S_TIP, S_TIP_V, S_ROT = _cols("tip_x", 3), _cols("tip_vx", 3), _cols("rot_x", 3)
 S_FE = _cols("fe_x", 3)
 S_XD, S_FE_MEAS, S_ACC_REF = _cols("xd_x", 3), _cols("fe_meas_x", 6), _cols("acc_ref_x", 6)
-S_X_REF, S_X_DELTA = _cols("x_ref_x", 6), _cols("x_delta_x", 6)
-S_U_PUSH, S_U_PULL = _cols("u_push_x", 6), _cols("u_pull_x", 6)
+S_X_REF = _cols("x_ref_x", 6)
+S_SIGNAL = tuple(_cols(f"sig{j}_x", 6) for j in range(MAX_SIGNALS))
 S_Q, S_TAU = _cols("q_0", 6), _cols("tau_0", 6)
 S_TIP_A, S_TIP_ALPHA = _cols("tip_ax", 3), _cols("tip_alphax", 3)
 S_TIP_ACC = _cols("tip_ax", 6)  # tip_a* then tip_alpha*
 C_PEN = COL["penetration"]
 # the columns that change only at a controller step (recorded once per step)
 CTRL_REC = np.r_[np.arange(len(REC))[S_TIP_V], np.arange(len(REC))[S_ROT], COL["fault_z"],
-                 COL["fault_any"], np.arange(COL["acc_ref_x"], COL["u_pull_x"] + 6)]  # fmt: skip
+                 COL["fault_any"],
+                 np.arange(COL["acc_ref_x"], COL[f"sig{MAX_SIGNALS - 1}_rz"] + 1)]  # fmt: skip
 R_TB = np.ascontiguousarray(R_BT.T)  # R_task_base
 # the same rotation on both halves of a twist, wrench or 6-axis acceleration
 R6_BT = np.kron(np.eye(2), R_BT)
@@ -290,7 +298,7 @@ def _simulate(run: ArmRun, inject, rec_every: int, timer) -> SimulationResult:
     rec, wall, t_mj = _loop(setup, rec_every)
     if timer is not None:
         timer.mujoco += t_mj
-    return _result(rec, run, wall, setup.payload, setup.amod)
+    return _result(rec, run, wall, setup.payload, setup.amod, setup.ctrl.law)
 
 
 @dataclass(frozen=True)
@@ -335,9 +343,10 @@ def _prepare(run: ArmRun, inject) -> _Setup:
     xd_all, vd_all, ad_all, fd_all = _references(task, np.arange(n_ctrl) * rates.controller_dt)
     # the baselines control the normal force only (as on the RCID)
     normal_only = (False, False, True, False, False, False)
-    ctrl = build_controller(run.controller, rates.controller_dt, run.free, run.contact,
-                            KF=run.KF, alpha=run.alpha, force_axes=normal_only,
-                            adaptation=run.adaptation)  # fmt: skip
+    fields = {"KF": run.KF, "alpha": run.alpha, "force_axes": normal_only}
+    given = {"adaptation": run.adaptation, **dict(run.options)}
+    ctrl = build_from_fields(run.controller, rates.controller_dt, run.free, run.contact,
+                             fields, given)  # fmt: skip
     if ctrl.n_axes != 6:
         raise ParameterError(f"the arm needs 6-axis gains, got {ctrl.n_axes}")
     if ctrl.setpoint:
@@ -423,6 +432,7 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
     # the controller's measurements, health bits and (possibly injected) acceleration
     x, v, health, acc_t = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
     out, state = ctrl.output, ctrl.state_array
+    signals = ctrl.law.signals
     # operational-space terms: M^-1 J^T (transposed), J M^-1 J^T and its Cholesky factor
     minv_jt_t, lam_inv = np.zeros((6, nv)), np.zeros((6, 6))
     a_b, lam_y, mass = np.zeros(6), np.zeros(6), np.zeros((nv, nv))
@@ -486,7 +496,7 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
             acc_t[:] = out.acc_ref
             if inject is not None:
                 acc_t += inject[i]
-            _record_controller(rec_ctrl[i], x, v, out, state, acc_t)
+            _record_controller(rec_ctrl[i], x, v, out, state, acc_t, signals)
             if position:
                 # the compliant reference through IK (two Newton steps from the last
                 # solution) and the joint rates of its velocity
@@ -593,8 +603,9 @@ def _contact_force(data, f: np.ndarray) -> np.ndarray:
     return f
 
 
-def _record_controller(row, x, v, out, state, acc) -> None:
-    """The controller-rate signals of one controller step into ``row`` (CTRL_REC)."""
+def _record_controller(row, x, v, out, state, acc, signals) -> None:
+    """The controller-rate signals of one controller step into ``row`` (CTRL_REC); the
+    state fields ``signals`` (the law's) into the signal columns."""
     row[S_TIP_V] = v[:3]
     row[S_ROT] = x[3:]
     fault = out.fault
@@ -602,15 +613,21 @@ def _record_controller(row, x, v, out, state, acc) -> None:
     row[COL["fault_any"]] = np.bitwise_or.reduce(fault)
     row[S_ACC_REF] = acc
     row[S_X_REF] = out.x_ref
-    row[S_X_DELTA] = state["x_delta"]
-    row[S_U_PUSH] = state["u_push"]
-    row[S_U_PULL] = state["u_pull"]
+    for j, name in enumerate(signals):
+        row[S_SIGNAL[j]] = state[name]
 
 
-def _result(rec, run, wall, payload, amod) -> SimulationResult:
+def _result(rec, run, wall, payload, amod, law) -> SimulationResult:
     units = {}
     sig = {}
     for name, col in COL.items():
+        if name.startswith("sig"):  # the law's signals, by their names
+            j, ax = int(name[3]), name.split("_", 1)[1]
+            if j < len(law.signals):
+                own = f"{law.signals[j]}_{ax}"
+                sig[own] = rec[:, col]
+                units[own] = axis_unit(law.units.get(law.signals[j], ""), ax in "xyz")
+            continue
         sig[name] = rec[:, col]
         if name == "t":
             u = "s"

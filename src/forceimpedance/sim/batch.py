@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.base import Controller
 from forceimpedance.errors import ParameterError
-from forceimpedance.kernels.controller import STATE
+from forceimpedance.kernels.controller import rows
 from forceimpedance.kernels.jit import launch
 from forceimpedance.kernels.onedof import CTRL_RECORD, BatchInputs, Plant, run_1dof_batch
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
@@ -91,10 +92,11 @@ class BatchResult:
         Acceleration reference [m/s^2].
     x_ref : np.ndarray
         Compliant position reference [m].
-    x_delta : np.ndarray
-        Contact displacement [m] (the controller state at the sample, before its step).
-    u_push, u_pull : np.ndarray
-        Limited integrators [m] (state at the sample, before the step).
+    state : dict of str to np.ndarray
+        The recorded state of the members' laws (:attr:`forceimpedance.laws.Law.signals`:
+        for the paper's laws ``x_delta``, ``u_push``, ``u_pull`` [m]) at the samples,
+        before each step; a signal is NaN for the members whose law has no such state.
+        Each is also an attribute (``batch.u_push``).
     inputs : BatchInputs
         The batch's inputs (:class:`forceimpedance.kernels.onedof.BatchInputs`); the
         properties ``xd`` (desired position [m]) and ``fd`` (force limit [N], inf: none)
@@ -107,10 +109,14 @@ class BatchResult:
     fe_meas: np.ndarray
     acc_ref: np.ndarray
     x_ref: np.ndarray
-    x_delta: np.ndarray
-    u_push: np.ndarray
-    u_pull: np.ndarray
+    state: dict = field(repr=False)
     inputs: BatchInputs = field(repr=False)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        state = self.__dict__.get("state")
+        if state is not None and name in state:
+            return state[name]
+        raise AttributeError(f"BatchResult has no signal {name!r}")
 
     @functools.cached_property
     def xd(self) -> np.ndarray:
@@ -191,10 +197,9 @@ class PreparedBatch:
     inputs : BatchInputs
         The members' inputs (:class:`forceimpedance.kernels.onedof.BatchInputs`: per-member
         rows and the signal tables they share).
-    params : np.ndarray
-        The controllers' ``PARAMS`` records, shape (N, 1).
-    state : np.ndarray
-        The controllers' initial ``STATE`` records, shape (N, 1).
+    groups : tuple of LawGroup
+        The members by law: each group's law, member indices, parameter and initial state
+        rows.
     z0 : np.ndarray
         The initial plant states, shape (N, nz).
     tc : np.ndarray
@@ -205,8 +210,7 @@ class PreparedBatch:
 
     plant: Plant
     inputs: BatchInputs
-    params: np.ndarray
-    state: np.ndarray
+    groups: tuple
     z0: np.ndarray
     tc: np.ndarray
     controller_dt: float
@@ -229,15 +233,21 @@ def run_prepared(batch: PreparedBatch) -> BatchResult:
     SimulationError
         If a member's plant state becomes non-finite or its penetration passes its limit.
     """
-    s = batch.state.copy()
     z = batch.z0.copy()
     n = batch.inputs.ref_row.shape[0]
     n_ctrl = batch.tc.size
     ctrl = np.empty((n, n_ctrl), dtype=CTRL_RECORD)
-    ctrl_state = np.empty((n, n_ctrl), dtype=STATE)
     status = np.zeros(n, dtype=np.int64)
-    launch(run_1dof_batch, batch.plant, batch.inputs, batch.params, s, z, ctrl, ctrl_state,
-           status)  # fmt: skip
+    state = {}
+    for g in batch.groups:
+        s = g.state.copy()
+        ctrl_state = np.empty((g.index.size, n_ctrl, s.shape[-1]))
+        launch(run_1dof_batch, batch.plant, batch.inputs, g.law.step, g.index, g.params, s, z,
+               ctrl, ctrl_state, status)  # fmt: skip
+        for name in g.law.signals:
+            if name not in state:
+                state[name] = np.full((n, n_ctrl), np.nan)
+            state[name][g.index] = ctrl_state[:, :, g.law.state.names.index(name)]
     bad = np.flatnonzero(status)
     if bad.size:
         k = int(bad[0])
@@ -245,8 +255,7 @@ def run_prepared(batch: PreparedBatch) -> BatchResult:
                          f"member {k}")  # fmt: skip
     return BatchResult(
         t=batch.tc, x=ctrl["x"], fe=ctrl["fe"], fe_meas=ctrl["fe_meas"], acc_ref=ctrl["acc_ref"],
-        x_ref=ctrl["x_ref"], x_delta=ctrl_state["x_delta"], u_push=ctrl_state["u_push"],
-        u_pull=ctrl_state["u_pull"], inputs=batch.inputs,
+        x_ref=ctrl["x_ref"], state=state, inputs=batch.inputs,
     )  # fmt: skip
 
 
@@ -264,12 +273,26 @@ def _group(groups: dict, ref, name: str, k: int) -> int:
     return entry[0]
 
 
-def _stack_records(arrays: list) -> np.ndarray:
-    """Stack equal record arrays along a new first axis (by their bytes: numpy's stack of
-    structured arrays compares the fields of every pair)."""
-    first = arrays[0]
-    raw = np.stack([np.ascontiguousarray(a).view(np.uint8) for a in arrays])
-    return raw.view(first.dtype).reshape(len(arrays), *first.shape)
+class LawGroup(NamedTuple):
+    """The members of a batch that run one law."""
+
+    law: object  # forceimpedance.laws.Law
+    index: np.ndarray  # the members' indices (int64)
+    params: np.ndarray  # their parameter rows, (n_members, 1, n_params) float64
+    state: np.ndarray  # their initial state rows, (n_members, 1, n_state) float64
+
+
+def _law_groups(controllers: list) -> tuple:
+    """The members grouped by law, in order of first appearance."""
+    by_law: dict = {}
+    for k, c in enumerate(controllers):
+        by_law.setdefault(c.law.name, (c.law, []))[1].append(k)
+    groups = []
+    for law, index in by_law.values():
+        p = np.stack([rows(controllers[k].params) for k in index])
+        s = np.stack([rows(controllers[k].state_array) for k in index])
+        groups.append(LawGroup(law, np.array(index, dtype=np.int64), p, s))
+    return tuple(groups)
 
 
 def prepare_batch(
@@ -383,8 +406,7 @@ def prepare_batch(
     if bad.size:
         k = int(bad[0])
         check_sensor_range(float(fsens[k, 1]), fd[fd_row[k]], f"members[{k}].force_sensor.range")
-    p = _stack_records([m.controller.params for m in members])
-    s = _stack_records([m.controller.state_array for m in members])
+    groups = _law_groups([m.controller for m in members])
     surf = np.array([m.surface.pack() for m in members])
     z = np.zeros((n, nz))
     z[:, 0] = [xd[ref_row[k], 0] if m.x0 is None else v.finite("x0", m.x0)
@@ -397,4 +419,4 @@ def prepare_batch(
         np.zeros((1, n_ctrl)), ref_row, fd_row, xe_row, noise_row, np.zeros(n, dtype=np.int64),
     )  # fmt: skip
     plant = Plant(phi, gam, inner_loop.acc_limit, m_ctrl)
-    return PreparedBatch(plant, inputs, p, s, z, tc, rates.controller_dt)
+    return PreparedBatch(plant, inputs, groups, z, tc, rates.controller_dt)

@@ -17,7 +17,7 @@ from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.base import Controller
 from forceimpedance.errors import ParameterError, SimulationError
-from forceimpedance.kernels.controller import FORM_ADAPTIVE, STATE
+from forceimpedance.kernels.controller import rows
 from forceimpedance.kernels.onedof import CTRL_RECORD, Inputs, Plant, Record, run_1dof
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
 from forceimpedance.plants.onedof.sensor import ForceSensor
@@ -40,14 +40,8 @@ UNITS = {
     "xe": "m",
     "acc_ref": "m/s^2",
     "x_ref": "m",
-    "x_delta": "m",
-    "u_push": "m",
-    "u_pull": "m",
     "fe_meas": "N",
     "fault": "1",
-    "force_integral": "N",
-    "engaged": "1",
-    "ke_hat": "N/m",
 }
 
 
@@ -394,13 +388,16 @@ def simulate_1dof(
     t = np.arange(n_rec) * rates.plant_dt
     xe_all = surface.position_at(t)
     rec = Record(
-        np.empty(n_ctrl, dtype=CTRL_RECORD), np.empty(n_ctrl, dtype=STATE),
+        np.empty(n_ctrl, dtype=CTRL_RECORD), np.empty((n_ctrl, len(controller.law.state.names))),
         np.empty((n_rec, nz)), np.empty(n_rec), np.empty(n_rec),
     )  # fmt: skip
     member = Inputs(surface.pack(), sensor_row, pen_lim, xd_s, vd_s, ad_s, fd_s,
                     surface.position_at(t_ctrl), fnoise, inj, xe_all)  # fmt: skip
     plant = Plant(phi, gam, inner_loop.acc_limit, m_ctrl)
-    status = run_1dof(plant, member, controller.params, controller.state_array, z, rec)
+    law = controller.law
+    # the parameters as a (writable) copy, the state in place: the run advances it
+    status = run_1dof(plant, member, law.step, rows(controller.params).copy(),
+                      rows(controller.state_array), z, rec)  # fmt: skip
     raise_for_status(status, rates.controller_dt, pen_lim)
     Ke = surface.stiffness
 
@@ -422,21 +419,15 @@ def simulate_1dof(
         "xe": xe_all,
         "acc_ref": hold(ctrl_out["acc_ref"], per),
         "x_ref": hold(ctrl_out["x_ref"], per),
-        "x_delta": hold(ctrl_state["x_delta"], per),
-        "u_push": hold(ctrl_state["u_push"], per),
-        "u_pull": hold(ctrl_state["u_pull"], per),
         "fe_meas": hold(ctrl_out["fe_meas"], per),
         "fault": hold(ctrl_out["fault"], per),
-        "force_integral": hold(ctrl_state["force_integral"], per),
-        "engaged": hold(ctrl_state["engaged"], per),
     }
+    units = dict(UNITS)
+    for name in law.signals:  # the law's recorded state, before each step
+        signals[name] = hold(ctrl_state[:, law.state.names.index(name)], per)
+        units[name] = law.units.get(name, "")
     if fd_given:
         signals["fd"] = hold(fd_s, per)
-    if np.any(controller.params["form"] == FORM_ADAPTIVE):
-        # the adaptive loop's stiffness estimate (0 before the first step: its prior)
-        ke_hat = np.where(ctrl_state["ke_hat"] > 0.0, ctrl_state["ke_hat"],
-                          controller.params["ke_max"][0])  # fmt: skip
-        signals["ke_hat"] = hold(ke_hat, per)
     meta = {
         "controller": controller.kind,
         "plant_dt": rates.plant_dt,
@@ -446,6 +437,6 @@ def simulate_1dof(
         "Ke": Ke,
         "xe": surface.position,
     }
-    result = SimulationResult(signals, {k: UNITS[k] for k in signals}, meta)
+    result = SimulationResult(signals, {k: units[k] for k in signals}, meta)
     warn_if_unstable(result.contact_status)  # never silent (batch results: on demand)
     return result

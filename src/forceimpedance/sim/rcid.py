@@ -11,17 +11,18 @@ from typing import NamedTuple
 import numpy as np
 
 from forceimpedance._validate import strict_kwargs
-from forceimpedance.controllers import build_controller
+from forceimpedance.controllers.factory import build_from_fields
 from forceimpedance.controllers.gains import (
     DEFAULT_ALPHA,
     PAPER_KF,
     ContactSwitch,
     ForcePI,
     Impedance,
-    StiffnessAdaptation,
 )
+from forceimpedance.controllers.registry import get as get_law
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels import rcid_loop as sk
+from forceimpedance.kernels.controller import rows
 from forceimpedance.kernels.jit import launch
 from forceimpedance.kernels.rcid_workspace import (
     N_Y,
@@ -31,6 +32,7 @@ from forceimpedance.kernels.rcid_workspace import (
     make_work_stack,
     stack_members,
 )
+from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.rcid.device import RCID
 from forceimpedance.plants.rcid.observer import gains as observer_gains
 from forceimpedance.plants.rcid.params import RCIDParams
@@ -106,13 +108,16 @@ class RCIDRun:
     penetration_limit : float
         Penetration beyond which the run stops as diverged [m].
     controller : str
-        A name of :data:`forceimpedance.controllers.CONTROLLERS`.
+        A registered law (:func:`forceimpedance.laws.names`).
     force_pi, switch : ForcePI, ContactSwitch, optional
         The baselines' force loop and contact switch (default: theirs).
     adaptation : StiffnessAdaptation, optional
         The adaptive controller's estimate and schedule (default: its defaults).
     faults : tuple of Fault
         Injected sensor faults.
+    options : tuple of (str, object)
+        More options of the law (:attr:`forceimpedance.laws.Law.options`), as pairs; the
+        fields above that the law takes are passed to it too.
     """
 
     task: RCIDTask
@@ -125,11 +130,12 @@ class RCIDRun:
     device: RCIDParams = RCIDParams()
     seed: int = 0
     penetration_limit: float = 5e-3  # m, beyond this the run stops as diverged
-    controller: str = "force_impedance"  # or a baseline, see controllers.CONTROLLERS
+    controller: str = "force_impedance"  # a registered law (forceimpedance.laws.names())
     force_pi: ForcePI | None = None  # the baselines' force loop (default: theirs)
     switch: ContactSwitch | None = None  # the baselines' contact switch (default: theirs)
     adaptation: StiffnessAdaptation | None = None  # force_impedance_adaptive's (default: its)
     faults: tuple = ()  # injected sensor faults (forceimpedance.sim.faults.Fault)
+    options: tuple = ()  # more options of the law, (name, value) pairs (a law of your own)
 
 
 # The baselines' force-controlled axes on the RCID. The hybrid and force-tracking controllers
@@ -168,8 +174,9 @@ class PreparedRCID(NamedTuple):
 
     model: sk.RCIDModel
     inputs: sk.RCIDInputs
-    cp: np.ndarray  # controller parameters (kernels.controller; opaque here)
-    cs: np.ndarray  # controller state (advanced in place by the run)
+    law: object  # the controller's law (forceimpedance.laws.Law)
+    cp: np.ndarray  # its parameter rows (6, n_params; opaque here)
+    cs: np.ndarray  # its state rows (6, n_state; advanced in place by the run)
     y: np.ndarray  # initial plant state (N_Y,), layout Y_* of kernels.rcid_workspace
 
 
@@ -232,11 +239,12 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     if np.any(fd[:, sk.AX_Z] < 0.0):
         i = int(np.argmax(fd[:, sk.AX_Z] < 0.0))
         raise ParameterError(f"fd must be >= 0, got {float(fd[i, sk.AX_Z])!r} N at t={tc[i]:g} s")
-    ctrl = build_controller(
-        run.controller, rates.controller_dt, run.free, run.contact, KF=run.KF, alpha=run.alpha,
-        force_pi=run.force_pi, switch=run.switch,
-        force_axes=FORCE_AXES.get(run.controller, False), adaptation=run.adaptation,
-    )  # fmt: skip
+    fields = {"KF": run.KF, "alpha": run.alpha,
+              "force_axes": FORCE_AXES.get(run.controller, False)}  # fmt: skip
+    given = {"force": run.force_pi, "switch": run.switch, "adaptation": run.adaptation,
+             **dict(run.options)}  # fmt: skip
+    ctrl = build_from_fields(run.controller, rates.controller_dt, run.free, run.contact,
+                             fields, given)  # fmt: skip
     if ctrl.setpoint:  # fd is the desired force: along the normal only
         fd[:, sk.AX_X] = fd[:, sk.AX_Y] = 0.0
     else:  # fd limits every axis
@@ -289,7 +297,8 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
         inject=np.zeros((1, 6)) if inject is None else inject,
         use_inject=inject is not None,
     )  # fmt: skip
-    return PreparedRCID(model, inputs, ctrl.params.copy(), ctrl.state_array.copy(), y)
+    return PreparedRCID(model, inputs, ctrl.law, rows(ctrl.params).copy(),
+                        rows(ctrl.state_array).copy(), y)  # fmt: skip
 
 
 def _raise_for(status: int, tick: int, run: RCIDRun, label: str = "RCID run") -> None:
@@ -358,16 +367,30 @@ def _run_prepared(prepared: list, rec_every: int):
 
     n = len(prepared)
     n_inner = prepared[0].inputs.n_inner
-    rec = np.zeros((n, (n_inner + rec_every - 1) // rec_every, sk.N_REC))
+    n_rows = (n_inner + rec_every - 1) // rec_every
+    rec = np.zeros((n, n_rows, sk.N_REC))
     status = np.zeros(n, dtype=np.int64)
     ticks = np.zeros(n, dtype=np.int64)
+    by_law: dict = {}
+    for i, p in enumerate(prepared):
+        by_law.setdefault(p.law.name, []).append(i)
     t0 = time.perf_counter()
-    launch(
-        sk.run_loop_batch,
-        stack_members([p.model for p in prepared]), stack_members([p.inputs for p in prepared]),
-        stack([p.cp for p in prepared]), stack([p.cs for p in prepared]),
-        stack([p.y for p in prepared]), make_work_stack(n), rec, rec_every, status, ticks,
-    )  # fmt: skip
+    for index in by_law.values():  # one launch per law (members in parallel)
+        group = [prepared[i] for i in index]
+        law = group[0].law
+        g_rec = rec if len(index) == n else np.zeros((len(index), n_rows, sk.N_REC))
+        g_status = np.zeros(len(index), dtype=np.int64)
+        g_ticks = np.zeros(len(index), dtype=np.int64)
+        launch(
+            sk.run_loop_batch,
+            stack_members([p.model for p in group]), stack_members([p.inputs for p in group]),
+            law.step, law.signal_columns, stack([p.cp for p in group]),
+            stack([p.cs for p in group]), stack([p.y for p in group]),
+            make_work_stack(len(index)), g_rec, rec_every, g_status, g_ticks,
+        )  # fmt: skip
+        if g_rec is not rec:
+            rec[index] = g_rec
+        status[index], ticks[index] = g_status, g_ticks
     return rec, status, ticks, time.perf_counter() - t0
 
 
@@ -463,7 +486,29 @@ def check_plant_step(dev: RCID, plant_dt: float, stiffness: float) -> None:
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
+#: A law's unit of a translational axis -> the same quantity on a rotational axis.
+ROTATIONAL_UNIT = {"m": "rad", "m/s": "rad/s", "N": "N m", "N/m": "N m/rad", "N s/m": "N m s/rad"}
+
+
+def axis_unit(unit: str, linear: bool) -> str:
+    """The unit of a law's signal on an axis.
+
+    Parameters
+    ----------
+    unit : str
+        The law's unit (for a translational axis).
+    linear : bool
+        True on a translational axis, False on a rotational one.
+
+    Returns
+    -------
+    str
+    """
+    return unit if linear else ROTATIONAL_UNIT.get(unit, unit)
+
+
 def _result(rec: np.ndarray, run: RCIDRun, wall: float) -> SimulationResult:
+    law = get_law(run.controller)
     sig = {"t": rec[:, sk.R_T]}
     units = {"t": "s"}
 
@@ -487,19 +532,13 @@ def _result(rec: np.ndarray, run: RCIDRun, wall: float) -> SimulationResult:
         put(f"xhat_{ax}", sk.R_XH + i, unit)
         put(f"vhat_{ax}", sk.R_VH + i, unit + "/s")
         put(f"acc_ref_{ax}", sk.R_ACC + i, unit + "/s^2")
-        put(f"u_push_{ax}", sk.R_UP + i, unit)
-        put(f"u_pull_{ax}", sk.R_UL + i, unit)
-        put(f"x_delta_{ax}", sk.R_XDL + i, unit)
+        for j, name in enumerate(law.signals):  # the law's state, before each row's step
+            put(f"{name}_{ax}", sk.R_SIGNAL[j] + i, axis_unit(law.units.get(name, ""), linear))
         put(f"leg_force_{i}", sk.R_LEGF + i, "N")
     put("penetration", sk.R_PEN, "m")
     put("fd", sk.R_FD, "N")
     put("fault_z", sk.R_FAULT, "1")
     put("fault_any", sk.R_FAULT_ANY, "1")
-    if run.controller == "force_impedance_adaptive":
-        for i, ax in enumerate(AXES[: sk.AX_RX]):
-            # the adaptive loop's stiffness estimates, before the step of each row
-            # (0 before the first step: read as the prior ke_max)
-            put(f"ke_hat_{ax}", sk.R_KEH + i, "N/m")
     sig["surface_z"] = run.surface.height(sig["tip_x"])
     units["surface_z"] = "m"
     meta = {

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from forceimpedance.controllers import ForceImpedanceController
+from forceimpedance.laws import ForceImpedanceController
 from forceimpedance.plants.rcid import mjcf
 from forceimpedance.plants.rcid.device import RCID, Pose
 from forceimpedance.spatial import cross

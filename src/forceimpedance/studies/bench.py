@@ -8,9 +8,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from forceimpedance.controllers import ForceImpedanceController
 from forceimpedance.controllers.gains import paper_impedance
 from forceimpedance.kernels.jit import HAVE_NUMBA
+from forceimpedance.laws import ForceImpedanceController
 from forceimpedance.plants.onedof import ElasticSurface
 from forceimpedance.sim import Rates, Waypoints
 from forceimpedance.sim.batch import Member, prepare_batch, run_prepared, simulate_1dof_batch

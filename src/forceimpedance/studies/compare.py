@@ -2,7 +2,7 @@
 
 A suite (TOML, shipped in ``forceimpedance/studies/suites/``) lists cases on the 1-dof plant
 (built here from a few keys) and on the RCID (a registered scenario with overrides). Each case
-runs with each controller of :data:`~forceimpedance.controllers.CONTROLLERS`; the metrics come
+runs with each controller of :func:`forceimpedance.laws.names`; the metrics come
 from the result objects (:func:`forceimpedance.studies.metrics.contact_metrics`). A run that
 stops (a leg off its stroke, a penetration beyond the limit) is a result too: its status says
 why, its metrics are empty.
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from forceimpedance.controllers import CONTROLLERS, build_controller
+from forceimpedance.controllers import build_controller, registry
 from forceimpedance.controllers.gains import paper_impedance
 from forceimpedance.errors import ParameterError, SimulationError, StabilityWarning
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
@@ -201,7 +201,7 @@ def run_1dof_case(
     case : Case
         A 1-dof case.
     controller : str
-        A key of :data:`~forceimpedance.controllers.CONTROLLERS`.
+        A registered law (:func:`forceimpedance.laws.names`).
 
     Returns
     -------
@@ -252,7 +252,7 @@ def run_rcid_case(
     case : Case
         An RCID case (keys ``scenario``, ``set``).
     controller : str
-        A key of :data:`~forceimpedance.controllers.CONTROLLERS`.
+        A registered law (:func:`forceimpedance.laws.names`).
 
     Returns
     -------
@@ -301,7 +301,7 @@ def run_case(case: Case, controller: str) -> dict:
     case : Case
         The case.
     controller : str
-        A key of :data:`~forceimpedance.controllers.CONTROLLERS`.
+        A registered law (:func:`forceimpedance.laws.names`).
 
     Returns
     -------
@@ -346,7 +346,7 @@ def run_suite(suite: str | Path = "contact", quick: bool = False,
     quick : bool
         Only the cases marked ``quick``.
     controllers : iterable of str, optional
-        Keys of :data:`~forceimpedance.controllers.CONTROLLERS` (default: all).
+        Keys of :func:`forceimpedance.laws.names` (default: all).
     progress : callable, optional
         Called as ``progress(done, total, label)`` after each run.
 
@@ -363,10 +363,9 @@ def run_suite(suite: str | Path = "contact", quick: bool = False,
     cases = load_suite(suite)
     if quick:
         cases = [c for c in cases if c.quick]
-    names = list(CONTROLLERS) if controllers is None else list(controllers)
+    names = list(registry.names()) if controllers is None else list(controllers)
     for n in names:
-        if n not in CONTROLLERS:
-            raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {n!r}")
+        registry.get(n)  # an unknown name is refused with the list of the registered ones
     rows = []
     for c in cases:
         for n in names:
@@ -463,7 +462,7 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         "(`tests/spread.py` measures these spreads). The 1-dof rows did not move with the "
         "versions tried.",
         "",
-        "Controllers: " + "; ".join(f"`{k}`: {v[1]}" for k, v in CONTROLLERS.items()
+        "Controllers: " + "; ".join(f"`{k}`: {registry.describe(k)}" for k in registry.names()
                                     if k in ran) + ".",  # fmt: skip
         "",
     ]

@@ -103,8 +103,8 @@ def load_controller(path: str | Path) -> Controller:
     Returns
     -------
     Controller
-        A :class:`~forceimpedance.controllers.laws.ForceImpedanceController`, or an
-        :class:`~forceimpedance.controllers.laws.ImpedanceController`.
+        A :class:`~forceimpedance.laws.ForceImpedanceController`, or an
+        :class:`~forceimpedance.laws.ImpedanceController`.
 
     Raises
     ------

@@ -30,9 +30,9 @@ import numpy as np
 
 from forceimpedance import _validate as v
 from forceimpedance.analysis.stability import check_controller_stability
-from forceimpedance.controllers import ForceImpedanceController
 from forceimpedance.controllers.gains import DEFAULT_ALPHA, Impedance, paper_impedance
 from forceimpedance.errors import ParameterError, StabilityWarning
+from forceimpedance.laws import ForceImpedanceController
 from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
 from forceimpedance.sim import Rates, Waypoints, simulate_1dof
 

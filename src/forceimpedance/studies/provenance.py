@@ -11,8 +11,8 @@ from importlib import metadata
 from pathlib import Path
 
 from forceimpedance import __version__
-from forceimpedance.controllers.gains import StiffnessAdaptation
 from forceimpedance.kernels.jit import HAVE_NUMBA
+from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.studies.scenario import Scenario, load
 
 

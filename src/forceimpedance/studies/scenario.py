@@ -2,7 +2,7 @@
 
 A scenario file has top-level keys (``name``, ``description``, ``plant``, ``duration``,
 ``seed``, ``penetration_limit``, ``controller``: the force-impedance controller by default,
-or a baseline of :data:`forceimpedance.controllers.CONTROLLERS`) and sections; every key
+or another registered law, :func:`forceimpedance.laws.names`) and sections; every key
 is checked, an unknown one is an error listing the allowed names. Dotted overrides
 (``surface.stiffness=2e5``) are parsed as TOML values and go through the same checks.
 """
@@ -13,7 +13,7 @@ import copy
 from dataclasses import dataclass
 from pathlib import Path
 
-from forceimpedance.controllers import CONTROLLERS
+from forceimpedance.controllers import registry as laws
 from forceimpedance.controllers.gains import (
     DEFAULT_ALPHA,
     PAPER_BD,
@@ -22,9 +22,9 @@ from forceimpedance.controllers.gains import (
     PAPER_MD,
     ForceLoop,
     Impedance,
-    StiffnessAdaptation,
 )
 from forceimpedance.errors import ParameterError
+from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.surface import Surface
@@ -69,7 +69,8 @@ def _check_keys(data: dict, source: str) -> None:
                 raise ParameterError(
                     f"unknown section [{key}] in {source}; allowed: {', '.join(sorted(SECTIONS))}"
                 )
-            loader.check_keys(value, SECTIONS[key], f"[{key}] of {source}")
+            if key != "law":  # [law] holds the law's own options: the law checks them
+                loader.check_keys(value, SECTIONS[key], f"[{key}] of {source}")
         else:
             loader.check_keys({key: value}, TOP_KEYS, source)
 
@@ -148,7 +149,7 @@ class Scenario:
                         f"unknown section '{section}' in --set {key}; allowed: "
                         f"{', '.join(sorted(SECTIONS))}"
                     )
-                if sub not in SECTIONS[section]:
+                if sub not in SECTIONS[section] and section != "law":
                     raise ParameterError(
                         f"unknown key '{sub}' in --set {key}; allowed in [{section}]: "
                         f"{', '.join(sorted(SECTIONS[section]))}"
@@ -282,8 +283,9 @@ def _run_fields(d: dict, task: RCIDTask, gains: tuple) -> dict:
         alpha=tuple(force_loop.alpha),
         seed=loader.integer("seed", d.get("seed", 0), minimum=0),
         penetration_limit=loader.positive("penetration_limit", d.get("penetration_limit", 5e-3)),
-        controller=_controller(d.get("controller", "force_impedance")),
+        controller=_controller(d.get("controller", "force_impedance"), d.get("law_file")),
         adaptation=_adaptation(d),
+        options=_law_options(d.get("law", {})),
     )
 
 
@@ -321,9 +323,19 @@ def _check_metrics(spec: dict) -> None:
             )
 
 
-def _controller(name) -> str:
-    if name not in CONTROLLERS:
-        raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+def _law_options(section: dict) -> tuple:
+    """The [law] section: the controller's own options (its law's ``options``), as
+    (name, value) pairs (lists as tuples); the law refuses the ones it does not take."""
+    return tuple((k, tuple(x) if isinstance(x, list) else x) for k, x in sorted(section.items()))
+
+
+def _controller(name, law_file=None) -> str:
+    if law_file is not None:  # a law of one's own: its file registers it
+        laws.load_file(loader.string("law_file", law_file))
+    if not isinstance(name, str):
+        raise ParameterError(f"controller must be a law's name ({', '.join(laws.names())}), "
+                             f"got {name!r}")  # fmt: skip
+    laws.get(name)  # an unknown name is refused with the list of the registered ones
     return name
 
 
@@ -374,6 +386,11 @@ def load(name_or_path: str | Path) -> Scenario:
             "to start from"
         )
     _check_keys(data, source)
+    given = Path(str(name_or_path))
+    if isinstance(data.get("law_file"), str) and given.is_file():
+        # a relative law file is found beside the scenario file, whatever the current folder
+        # (stored absolute: a sweep's workers read it from any folder)
+        data["law_file"] = str((given.parent / Path(data["law_file"]).expanduser()).resolve())
     sc = Scenario(data, source)
     sc.build()
     _ = sc.name

@@ -18,16 +18,16 @@ import math
 import re
 from dataclasses import dataclass
 
-from forceimpedance.controllers.factory import CONTROLLERS
 from forceimpedance.controllers.gains import (
     DEFAULT_ALPHA,
     PAPER_BD,
     PAPER_KD,
     PAPER_KF,
     PAPER_MD,
-    StiffnessAdaptation,
 )
+from forceimpedance.controllers.registry import BUILTIN
 from forceimpedance.errors import ParameterError
+from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import (
     Actuators,
@@ -350,8 +350,13 @@ SCENARIO_TOP = Table(
         Key("seed", "integer", "-", 0, "Seed of the sensor noise, >= 0."),
         Key("penetration_limit", "float", "m", 5e-3,
             "Penetration beyond which the run stops as diverged, > 0."),
+        Key("law_file", "string", "-", Derived("none"),
+            "A Python file that registers a law of your own (`forceimpedance.laws.register`),"
+            " loaded before `controller` is read; a relative path is found beside the "
+            "scenario file (with `--set`, from the current folder)."),
         Key("controller", "string", "-", "force_impedance",
-            "The controller: " + ", ".join(f"`{k}`" for k in CONTROLLERS) + "."),
+            "The controller's law: " + ", ".join(f"`{k}`" for k in BUILTIN)
+            + ", or a law of your own (registered, `forceimpedance.laws.register`)."),
     ),
 )  # fmt: skip
 SCENARIO_GAINS = Table(
@@ -449,6 +454,10 @@ SCENARIO_SECTIONS: dict[str, Table] = {
     "arm": from_dataclass(ArmParams, "[arm]", _SECTION_DOCS["arm"]),
     "adaptation": from_dataclass(StiffnessAdaptation, "[adaptation]",
                                  _SECTION_DOCS["adaptation"]),  # fmt: skip
+    # the law's own options: open (any key), checked by the law (its Law.options)
+    "law": Table("[law]", "The controller's own options, for a law that takes more than "
+                 "the gains and the force limit (its `Law.options`, e.g. `f_max` of the "
+                 "example `plot_07_own_law`); the law refuses a key it does not take.", ()),
 }
 
 # -- compare suite -------------------------------------------------------------------------
@@ -551,6 +560,10 @@ CONTROLLER_TOP = Table(
     "top level",
     "The controller and its period.",
     (
+        Key("law_file", "string", "-", Derived("none"),
+            "A Python file that registers a law of your own (`forceimpedance.laws.register`),"
+            " loaded before `controller` is read; a relative path is found beside the "
+            "scenario file (with `--set`, from the current folder)."),
         Key("controller", "string", "-", "force_impedance",
             "`force_impedance` or `impedance` (the conventional impedance, eq. 2: reads "
             "only [admittance])."),

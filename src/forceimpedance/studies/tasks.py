@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from forceimpedance.analysis.stability import check_controller_stability
-from forceimpedance.controllers import ForceImpedanceController
 from forceimpedance.controllers.gains import (
     DEFAULT_ALPHA,
     PAPER_KE,
@@ -11,6 +10,7 @@ from forceimpedance.controllers.gains import (
     Impedance,
     paper_impedance,
 )
+from forceimpedance.laws import ForceImpedanceController
 from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
 from forceimpedance.sim import Rates, Waypoints, simulate_1dof
 from forceimpedance.sim.result import SimulationResult
