@@ -130,6 +130,20 @@ def check_06_arm_mujoco(g):
             assert metrics["hump_force_max_N"] < 115.0  # issue 13's acceptance: 1.15 fd
 
 
+def check_07_own_law(g):
+    # the law of one's own, registered, ran on the 1-dof plant and was analysed: at rest
+    # both settle at 30 N (noise-free runs: 30.0015 N left of the clipped law's decay)
+    from forceimpedance import laws
+
+    clipped, paper = g["runs"].values()
+    assert g["LAW"] is laws.get("clipped_impedance")
+    assert abs(clipped.fe[-1] - 30.0) < 0.3 and abs(paper.fe[-1] - 30.0) < 0.3
+    # moving in, the clipped law's damping acts above the clip (80 N measured); the
+    # force-impedance limit acts on the whole force (58 N)
+    assert clipped.fe.max() > paper.fe.max() > 30.0
+    assert g["loop"].is_stable() and clipped.f_cmd.max() > 30.0
+
+
 CHECKS = {name[6:]: f for name, f in globals().items() if name.startswith("check_")}
 
 

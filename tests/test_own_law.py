@@ -162,3 +162,56 @@ def test_linear_analysis_reads_it_off_its_own_step(own):
     # this one at once: the poles differ by round-off, measured 1.4e-11 here
     np.testing.assert_allclose(poles, expect, rtol=0, atol=1e-10)
 
+
+
+CLIP_LAW = '''
+import numpy as np
+from forceimpedance import laws
+from forceimpedance.controllers import Controller
+from forceimpedance.kernels.controller import O_ACC, O_VREF, O_XREF
+from forceimpedance.kernels.jit import law_kernel
+
+PARAMS, STATE = laws.layout("clip_test", params=("Kx", "f_max"), state=("f_cmd",))
+MX, BX, KX, F_MAX = laws.index_of(PARAMS, "Mx Bx Kx f_max")
+
+@law_kernel
+def step(p, s, x, v, fe, xd, vd, ad, fd, freeze, out):
+    f = min(max(p[KX] * (xd - x), -p[F_MAX]), p[F_MAX]) + p[BX] * (vd - v)
+    out[O_ACC] = ad + (f - fe) / p[MX]
+    out[O_XREF] = x + (f - fe) / p[KX]
+    out[O_VREF] = vd
+    s[1] = f
+    return 0
+
+class Clip(Controller):
+    def __init__(self, period, imp, f_max=30.0):
+        p = np.zeros(imp.n_axes, dtype=PARAMS)
+        p["max_age"], p["Mx"], p["Bx"], p["Kx"], p["f_max"] = 5, imp.M, imp.B, imp.K, f_max
+        super().__init__(period, LAW, p)
+
+LAW = laws.register(laws.Law(
+    name="clip_test", description="spring force clipped", params=PARAMS, state=STATE,
+    step=step, build=lambda t, free, contact, o: Clip(t, free, **dict(o)),
+    options=("f_max",), signals=("f_cmd",), module=__name__))
+'''
+
+
+def test_a_scenario_names_its_law_file_and_options(tmp_path):
+    """A scenario's ``law_file`` and ``[law]`` section reach the law: on the RCID (case 1,
+    its hump and noise), a spring force clipped to f_max = 25 N settles at 25 N along the
+    normal (mean over 3..6 s: 24.90 .. 25.33 N over seeds 0-3; bound 3.5x that spread)."""
+    from forceimpedance.sim.rcid import simulate_rcid
+    from forceimpedance.studies import scenario
+
+    (tmp_path / "clip.py").write_text(CLIP_LAW)
+    text = (scenario.scenario_dir() / "case1.toml").read_text()
+    text = text.replace('controller = "force_impedance"', "")
+    path = tmp_path / "s.toml"
+    path.write_text('law_file = "clip.py"\ncontroller = "clip_test"\n' + text
+                    + "\n[law]\nf_max = 25.0\n")  # fmt: skip
+    sc = scenario.load(path).with_overrides(["duration=6.0", "metrics.kind=generic"])
+    assert dict(sc.build().options) == {"f_max": 25.0}
+    r = simulate_rcid(sc.build(), rec_every=10)
+    assert abs(float(r.fe_z[r.t >= 3.0].mean()) - 25.0) < 1.5
+    with pytest.raises(ParameterError, match=r"unknown key 'colour' in \[law\].*allowed: f_max"):
+        sc.with_overrides(["law.colour=1"])

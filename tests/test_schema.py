@@ -15,9 +15,10 @@ import re
 import numpy as np
 import pytest
 
+from forceimpedance import laws
 from forceimpedance.errors import ParameterError
 from forceimpedance.studies import compare, schema, sweep
-from forceimpedance.studies.scenario import Scenario, load
+from forceimpedance.studies.scenario import RUN_OPTIONS, Scenario, load
 
 ALLOWED = re.compile(r"allowed(?: in \[\w+\]| top-level keys)?: (.*)$")
 
@@ -43,11 +44,14 @@ def test_scenario_keys_are_the_schema(tmp_path):
     sections = accepted(load, write(tmp_path, "[colour]\na = 1\n"))
     assert sections == set(schema.SCENARIO_SECTIONS)
     for name, table in schema.SCENARIO_SECTIONS.items():
+        # [law] is open: the controller's law checks it against its own options
+        own = [o for o in laws.get("force_impedance").options if o not in RUN_OPTIONS]
+        keys = (set(own) or {"none"}) if name == "law" else table.names()
         got = accepted(load, write(tmp_path, f"[{name}]\ncolour = 1\n"))
-        assert got == table.names(), name
+        assert got == keys, name
         # the --set path checks against the same set
         got = accepted(load("case1").with_overrides, [f"{name}.colour=1"])
-        assert got == table.names(), name
+        assert got == keys, name
 
 
 def test_suite_keys_are_the_schema(tmp_path):

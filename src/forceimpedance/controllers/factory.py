@@ -107,7 +107,7 @@ def build_from_fields(name: str, period: float, free: Impedance, contact: Impeda
         if key not in law.options:
             takers = [n for n in registry.BUILTIN if key in registry.get(n).options]
             where = f"applies to controller {', '.join(takers)}, not" if takers else "is not"
-            raise ParameterError(f"{key} {where} an option of controller {name} (its "
-                                 f"options: {', '.join(law.options) or 'none'})")  # fmt: skip
+            raise ParameterError(f"{key} {where} an option of controller {name}; allowed: "
+                                 f"{', '.join(law.options) or 'none'}")  # fmt: skip
         opts[key] = value
     return law.build(period, free, contact, opts)

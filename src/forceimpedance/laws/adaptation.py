@@ -14,29 +14,24 @@ class StiffnessAdaptation:
     """The stiffness-adaptive force loop (controller ``force_impedance_adaptive``).
 
     An online estimate ``Ke_hat`` of the contact stiffness (from the measured force and
-    position, see :func:`forceimpedance.laws.adaptive._estimate`) schedules the force
-    loop so that its bandwidth is the same on every surface:
-    ``KF = bandwidth (1 + Kf / Ke_hat)`` (the force error then decays at ``bandwidth``
-    whatever the stiffness, the series stiffness ``Kf Ke / (Kf + Ke)`` being divided out),
-    and the contact damping ``Bf max(1, sqrt(Ke_hat / damping_from))`` (the contact mode
-    of a stiff surface stays damped at the sampling rate). The defaults are checked
-    against the sampled loop in ``docs/stability.md`` (paper's gains, 500 Hz).
+    position, :func:`forceimpedance.laws.adaptive._estimate`) schedules the force loop so
+    that its bandwidth is the same on every surface: ``KF = bandwidth (1 + Kf / Ke_hat)``
+    (the series stiffness ``Kf Ke / (Kf + Ke)`` divided out), and the contact damping
+    ``Bf max(1, sqrt(Ke_hat / damping_from))``. The margins of the defaults are the
+    generated tables of ``docs/stability.md`` (section 6); how each default was chosen is in
+    ``docs/design-notes.md``.
 
     Parameters
     ----------
     bandwidth : float
-        Force-loop bandwidth lambda [1/s] on soft surfaces, > 0 (default 25: 40 ms time
-        constant, half the sampled loop's bound of about 55 1/s at 500 Hz).
+        Force-loop bandwidth lambda [1/s] on soft surfaces, > 0.
     ke_min, ke_max : float
         Range of the estimate [N/m], 0 < ke_min < ke_max; ``ke_max`` is also the prior
         (out of contact, and at every new contact).
     damping_from : float
         Stiffness [N/m] above which the contact damping grows, > 0.
     slow_from : float
-        Stiffness [N/m] at which the force-loop bandwidth is halved, > 0 (default 1e7:
-        with the surface feed-forward, the lead and the relaxation the frozen loop keeps a
-        bandwidth margin >= 1.55 on the 1-dof model and >= 2.58 on the RCID axis model,
-        >= 1.08 and >= 1.71 at rest, ``docs/stability.md`` section 6).
+        Stiffness [N/m] at which the force-loop bandwidth is halved, > 0.
     tau_hp : float
         Time constant of the high-pass filter on position and force [s], > 0.
     tau_up, tau_down : float
@@ -45,79 +40,45 @@ class StiffnessAdaptation:
     f_contact : float
         Force magnitude above which an axis is in contact [N], > 0.
     f_gate : float
-        Smallest high-passed force change the estimate uses [N], >= 0 (above the noise).
+        Smallest high-passed force change the estimate uses [N], >= 0.
     x_gate : float
-        Smallest high-passed position change the estimate uses [m], >= 0 (above the
-        position noise).
+        Smallest high-passed position change the estimate uses [m], >= 0.
     feedforward : bool
-        Feed the reference's velocity into the active limited integrators (exact cap
-        under a reference that keeps pressing in).
+        Feed the reference's velocity into the active limited integrators (no force
+        error under a reference that keeps pressing in).
     surface_ff : float
         Weight [-], 0 to 1, of the surface's estimated motion fed into the active limited
-        integrators (default 1): each period an active integrator also moves by
-        ``surface_ff`` times the change of ``x - fe / Ke_hat`` (the surface's position by
-        the estimate), so that a surface moving toward the tool (a hump) leaves no force
-        error. One side only, and only while the force is beyond its limit: a push
-        integrator follows a surface coming toward the tool while fe > fd, a pull
-        integrator one going away (an estimate far too stiff makes the tool's own motion
-        look like the surface's); off while ``Ke_hat >= 0.9 ke_max`` (no evidence yet) and
-        in the first ``ff_after`` of a contact. 0: the previous law.
+        integrators: each period an active integrator also moves by ``surface_ff`` times
+        the change of ``x - fe / Ke_hat``. One side only, and only while the force is
+        beyond its limit (a push integrator follows a surface coming toward the tool while
+        fe > fd, a pull integrator one going away); off while ``Ke_hat >= 0.9 ke_max``
+        and in the first ``ff_after`` of a contact. 0: off.
     ff_after : float
-        Time in contact [s] after which the surface feed-forward ramps in, linearly over
-        as long again, > 0 (default 0.2 s: the estimate has left its prior by then).
+        Time in contact [s] after which the surface feed-forward and the relaxation ramp
+        in, linearly over as long again, > 0; also the length of a landing (``lead``,
+        ``land_gain``).
     ff_band : float
         Dead band of the surface feed-forward as a force [N], >= 0: surface motion below
-        ``ff_band / Ke_hat`` per period is ignored (default 0.5 N, 5x the suite's force
-        noise: applied on one side, noise would otherwise ratchet the integrator).
-
+        ``ff_band / Ke_hat`` per period is ignored.
     lead : float
-        Lead time [s], >= 0, in the limited integrators' inputs (default 0.02 s): they
-        integrate their errors predicted ``lead`` ahead, ``fd - fe - lead d(fe - fd)/dt``
-        (the pull integrator ``-alpha fd - fe - lead d(fe + alpha fd)/dt``), so a force
-        rising onto the limit (the reference pressing in, a surface rising under the
-        tool) engages the push integrator that much earlier and the overshoot of the
-        transition onto the cap shrinks (case 1's hump on the RCID: 105.1 N without,
-        104.2 N with), and a limit that falls is anticipated by as much. The rates are
-        the differences of ``fe`` and ``fd`` low-passed over ``tau_lead``; the lead is
-        ramped in over the first ``ff_after`` of contact (at once, an impact's force rate
-        would engage the integrator; ramped in after ``ff_after``, as first built, a
-        reference pressing at 10 mm/s into 3.2e4 N/m reached the cap at 0.2 s without it
-        and overshot to 53.5 N, now 51.1 N). At rest it is zero:
-        the static relation of Fig. 3 and free space are the paper's; linear, it leaves
-        no bias from noise. Its cost: the frozen loop's bandwidth margin on the 1-dof
-        model falls from 1.76 to 1.57 with the surface feed-forward acting and from 1.12
-        to 1.08 at rest (a twofold underestimate at 1e3 N/m), on the RCID axis model from
-        2.99 to 2.61 and from 1.86 to 1.78 (``docs/stability.md`` section 6). 0: off.
+        Lead time [s], >= 0, in the limited integrators' inputs: they integrate their
+        errors predicted ``lead`` ahead, ``fd - fe - lead d(fe - fd)/dt`` (the pull
+        integrator ``-alpha fd - fe - lead d(fe + alpha fd)/dt``), the rates low-passed
+        over ``tau_lead``, the lead ramped in over the first ``ff_after`` of contact;
+        zero at rest (the static relation of Fig. 3 and free space are the paper's).
+        0: off.
     tau_lead : float
-        Time constant [s], > 0, of the low-pass on those rates (default 0.06 s: 0.02 s
-        gave the same onsets with a margin of 1.18, 0.04 s 1.43).
-
+        Time constant [s], > 0, of the low-pass on those rates.
     relax : float
         Rate [1/s], >= 0, at which the contact admittance's displacement is moved toward
         its static value ``-fd / Kf`` (the pull side ``alpha fd / Kf``) while that side's
-        integrator is active, the integrator taking the difference, so the compliant
-        reference ``xd + xD + u`` is unchanged by the transfer; only in the direction of
-        the force error (under the limit it only unwinds the integrator, over it only
-        winds it further). Default 15: ``stiffness_1e7`` settles within 2 % in 0.42 s
-        instead of 0.89 s, ``rcid_case2`` is over the cap for 0.21 s instead of 0.26 s.
-        Without it the integrator winds back after a landing only as fast as the
-        admittance relaxes, whose slow pole ``Kf / Bf'`` is about 3.7 1/s on 1e7 N/m with
-        the scheduled damping ``Bf'``, the force error meanwhile ``Kf |xD'| / KF``.
-        Ramped in with the surface feed-forward (``ff_after`` .. ``2 ff_after`` of contact: relaxed
-        during a landing, it takes a fast impact's compliance off the admittance and the
-        tool bounces); at rest in contact ``xD = -fd / Kf`` already, so the static
-        relation of Fig. 3 and free space are the paper's. Its cost: the frozen loop's
-        smallest margins fall from 1.57 to 1.55 (1-dof) and from 1.78 to 1.71 (RCID axis
-        model, at rest; ``docs/stability.md`` section 6). 0: off.
+        integrator is active, the integrator taking the difference (the compliant
+        reference ``xd + xD + u`` unchanged), only in the direction of the force error;
+        ramped in with the surface feed-forward. 0: off.
     land_gain : float
-        Factor [-], in (0, 1], on the force-loop gain during a landing: the first
-        ``ff_after`` of contact, back to the schedule's gain over ``ff_after`` .. ``2
-        ff_after`` (default 0.8). A landing starts from the prior and the estimate falls
-        only at 0.3x its rate while an integrator is active, so the admittance is still
-        heavily damped and acts as a second integrator beside the force loop's: at the
-        full gain a landing at 10 mm/s on 3.8e5 .. 5.3e5 N/m bounced (93 N, then 8 N) and
-        rose again to 53.9 .. 56.6 N after 0.2 s of contact, over the cap (53.5 N); at 0.8
-        at most 51.2 N over 1e3 .. 1e7 N/m (0.9: 54.1 N at 5e5 N/m). 1: off.
+        Factor [-], in (0, 1], on the force-loop gain during a landing (the first
+        ``ff_after`` of contact), back to the schedule's gain over ``ff_after`` .. ``2
+        ff_after``. 1: off.
 
     Raises
     ------

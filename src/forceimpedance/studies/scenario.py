@@ -285,7 +285,7 @@ def _run_fields(d: dict, task: RCIDTask, gains: tuple) -> dict:
         penetration_limit=loader.positive("penetration_limit", d.get("penetration_limit", 5e-3)),
         controller=_controller(d.get("controller", "force_impedance"), d.get("law_file")),
         adaptation=_adaptation(d),
-        options=_law_options(d.get("law", {})),
+        options=_law_options(d.get("law", {}), d.get("controller", "force_impedance")),
     )
 
 
@@ -323,9 +323,22 @@ def _check_metrics(spec: dict) -> None:
             )
 
 
-def _law_options(section: dict) -> tuple:
+#: The law options a scenario sets in its own sections, not in [law].
+RUN_OPTIONS = ("KF", "alpha", "adaptation", "force", "force_axes", "switch")
+
+
+def _law_options(section: dict, controller: str) -> tuple:
     """The [law] section: the controller's own options (its law's ``options``), as
-    (name, value) pairs (lists as tuples); the law refuses the ones it does not take."""
+    (name, value) pairs (lists as tuples); a key the law does not take is refused here,
+    a value by the law when the run builds its controller. The options the other sections
+    set (:data:`RUN_OPTIONS`: ``KF``, ``alpha`` from [gains], [adaptation] ...) are not
+    [law]'s."""
+    allowed = [o for o in laws.get(controller).options if o not in RUN_OPTIONS]
+    for key in section:
+        if key not in allowed:
+            raise ParameterError(f"unknown key '{key}' in [law]: controller {controller} "
+                                 f"takes no such option; allowed: "
+                                 f"{', '.join(allowed) or 'none'}")  # fmt: skip
     return tuple((k, tuple(x) if isinstance(x, list) else x) for k, x in sorted(section.items()))
 
 

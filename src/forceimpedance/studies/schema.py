@@ -440,7 +440,7 @@ _SECTION_DOCS = {
     "observer": "The velocity observer.",
     "arm": "The Kinova Jaco arm in MuJoCo (plant `arm`): interface, tool, sensor, servo.",
     "adaptation": "The stiffness-adaptive force loop (`controller = "
-    '"force_impedance_adaptive"` only; `forceimpedance.controllers.gains.'
+    '"force_impedance_adaptive"` only; `forceimpedance.laws.adaptation.'
     "StiffnessAdaptation`, `docs/controllers.md`): the estimate, the schedule, the "
     "feed-forwards and the lead.",
 }
@@ -686,6 +686,8 @@ def markdown(title: str = "File formats") -> str:
         lines += [f"## {fmt[0].upper() + fmt[1:]}", "", doc, ""]
         for table in tables:
             lines += [f"### {fmt}: {table.name}", "", table.doc, ""]
+            if not table.keys:  # an open table: its keys are its reader's (a law's options)
+                continue
             lines.append("| key | type | unit | default | meaning |")
             lines.append("| --- | --- | --- | --- | --- |")
             for k in table.keys:
