@@ -15,8 +15,8 @@ from forceimpedance.cli import main  # noqa: E402
 from forceimpedance.errors import ParameterError, SimulationError  # noqa: E402
 from forceimpedance.plants.arm import model as am  # noqa: E402
 from forceimpedance.plants.arm.params import ArmParams  # noqa: E402
-from forceimpedance.plants.rcid.surface import Surface  # noqa: E402
-from forceimpedance.reports.reproduce import run_case  # noqa: E402
+from forceimpedance.plants.rcid.surface import ProfiledSurface  # noqa: E402
+from forceimpedance.reports.reproduce import run_scenario  # noqa: E402
 from forceimpedance.sim.arm import simulate_arm  # noqa: E402
 from forceimpedance.studies.scenario import load, simulate  # noqa: E402
 
@@ -48,7 +48,7 @@ def hold(r, t0=1.3):
 def test_surface_stiffness_is_tuned_to_2e6():
     """MuJoCo's soft contact, calibrated once at 20 N, is 2e6 N/m at other forces and along
     the path (a static press: mean constraint force over penetration)."""
-    a = am.build_arm(ArmParams(), Surface(stiffness=KE), 5e-4)
+    a = am.build_arm(ArmParams(), ProfiledSurface(stiffness=KE), 5e-4)
     for force, dx in ((10.0, 0.0), (80.0, 0.15)):
         k, f = am.press(a, force, dx=dx)
         assert f == pytest.approx(force, rel=1e-3)  # at rest: the contact carries the push
@@ -63,7 +63,7 @@ def _static_stiffness(a, depth: float) -> float:
 
     data = mj.MjData(a.model)
     target = a.origin + am.R_BASE_TASK @ np.array([0.0, 0.0, depth])
-    q, res = am.inverse_kinematics(a, data, target, am.R_BASE_TASK, am.Q_GUESS)
+    q, res = am.inverse_kinematics(a, data, target, am.R_BASE_TASK, a.robot.q_guess)
     assert res < 1e-9
     data.qpos[:] = q
     mj.mj_forward(a.model, data)
@@ -88,7 +88,7 @@ def test_press_reads_soft_and_stiff_surfaces(ke, damping):
     check does not rest on the press the calibration also uses. 1e-3: measured within
     1.4e-4 over 1e4..1e7 N/m, 5..80 N, x = 0 and 150 mm, damping 0..1000 1/s (the fit
     leaves out J-dot qdot and the tool's tilt)."""
-    a = am.build_arm(ArmParams(surface_damping=damping), Surface(stiffness=ke), 5e-4)
+    a = am.build_arm(ArmParams(surface_damping=damping), ProfiledSurface(stiffness=ke), 5e-4)
     depth = 20.0 / ke
     for d in (2e-6, depth):  # the calibration's depth (20 N on 1.3e7 N/m) and the press's
         assert _static_stiffness(a, d) == pytest.approx(ke, rel=1e-3)
@@ -101,7 +101,7 @@ def test_surface_damping_range_is_where_mujocos_contact_holds():
     """The range's top, 1000 1/s, against the press with the check bypassed: MuJoCo's
     explicit contact damping is unstable at B plant_dt > 2 (4000 1/s at 0.5 ms); at 3800
     1/s the press stays on the surface, at 4200 1/s the contact throws the tool off."""
-    arm, flat = ArmParams(), Surface(stiffness=2e6)
+    arm, flat = ArmParams(), ProfiledSurface(stiffness=2e6)
     solimp = (arm.surface_impedance, arm.surface_impedance, 0.001, 0.5, 2.0)
     for damping, holds in ((3800.0, True), (4200.0, False)):
         a = am._assemble(arm, flat, (-1e3, -damping), solimp, 5e-4)
@@ -349,7 +349,7 @@ def test_fic_run_on_the_arm(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("interface", ["torque", "position"])
 def test_arm_case1_acceptance(interface):
-    _, run, _, m = run_case("arm_case1", [f"arm.interface={interface}"])
+    _, run, _, m = run_scenario("arm_case1", [f"arm.interface={interface}"])
     fd = run.task.fd.values[0]
     assert m["hump_force_max_N"] <= 1.15 * fd
     assert m["flat_force_error_pct"] <= 5.0
@@ -360,6 +360,6 @@ def test_arm_case1_acceptance(interface):
 @pytest.mark.slow
 @pytest.mark.parametrize(("interface", "excess_mm"), [("torque", 0.1), ("position", 0.1)])
 def test_arm_case2_acceptance(interface, excess_mm):
-    _, _, _, m = run_case("arm_case2", [f"arm.interface={interface}"])
+    _, _, _, m = run_scenario("arm_case2", [f"arm.interface={interface}"])
     assert m["force_rms_error_pct"] <= 5.0
     assert m["position_excess_max_mm"] <= excess_mm

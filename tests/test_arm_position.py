@@ -103,7 +103,7 @@ def test_contact_linearisation_is_mujocos_soft_contact():
     amod = am.build_arm(run.arm, dataclasses.replace(run.surface, hump_height=0.0), 5e-4)
     d = mujoco.MjData(amod.model)
     target = amod.origin + am.R_BASE_TASK @ np.array([0.0, 0.0, 49.5 / KE])
-    d.qpos[:], _ = am.inverse_kinematics(amod, d, target, am.R_BASE_TASK, am.Q_GUESS)
+    d.qpos[:], _ = am.inverse_kinematics(amod, d, target, am.R_BASE_TASK, amod.robot.q_guess)
     mujoco.mj_forward(amod.model, d)
     k, b, imp, _ = d.efc_KBIP[0]
     m = np.zeros((6, 6))

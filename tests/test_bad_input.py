@@ -11,7 +11,7 @@ from forceimpedance.cli import main
 from forceimpedance.controllers.gains import ContactSwitch, ForcePI
 from forceimpedance.plants.onedof.sensor import ForceSensor
 from forceimpedance.plants.rcid.params import Actuators, Geometry, Sensors
-from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.plants.rcid.surface import ProfiledSurface
 from forceimpedance.sim.faults import Fault
 from forceimpedance.studies import compare, scenario
 
@@ -86,8 +86,8 @@ TABLE = [
         "'durations'",
         "allowed: controller",
     ),  # fmt: skip
-    ("lib", lambda: Surface(stiffness=0.0), "surface.stiffness", "0.0"),
-    ("lib", lambda: Surface(hump_height=-1e-3), "hump_height", "-0.001"),
+    ("lib", lambda: ProfiledSurface(stiffness=0.0), "surface.stiffness", "0.0"),
+    ("lib", lambda: ProfiledSurface(hump_height=-1e-3), "hump_height", "-0.001"),
     ("lib", lambda: Sensors(force_range=-5.0), "force_range", "-5.0"),
     ("lib", lambda: Actuators(dac_bits=40), "dac_bits", "40"),
     ("lib", lambda: Geometry(stroke=-0.01), "stroke", "-0.01"),

@@ -184,10 +184,10 @@ def test_wall_time_excludes_the_compilation(tmp_path):
     second's, and the compilation is compile_time_s (measured: 20-30 s against 30-80 ms of
     simulation for 2 s of case 2; issue 14 saw 31.8 s in wall_time_s)."""
     code = (
-        "from forceimpedance.reports.reproduce import run_case\n"
+        "from forceimpedance.reports.reproduce import run_scenario\n"
         "sets = ['duration=2.0', 'metrics.force_phase=[1.0, 2.0]']\n"
-        "a = run_case('case2', sets)[3]\n"
-        "b = run_case('case2', sets)[3]\n"
+        "a = run_scenario('case2', sets)[3]\n"
+        "b = run_scenario('case2', sets)[3]\n"
         "print(a['wall_time_s'], a['compile_time_s'], b['wall_time_s'], b['compile_time_s'])\n"
     )
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}

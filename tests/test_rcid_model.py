@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import forceimpedance as fi
-from forceimpedance.plants.rcid.device import RCID, Pose
+from forceimpedance.plants.rcid.device import RCID, platform_from_rotvec, platform_pose, wxyz
 from forceimpedance.plants.rcid.params import MassProperties, RCIDParams
 
 
@@ -17,7 +17,7 @@ def rcid():
 def random_pose(rcid, rng, span=1.0):
     home = rcid.home.position
     pos = home + span * rng.uniform(-1, 1, 3) * np.array([8e-3, 8e-3, 8e-3])
-    return Pose.from_rotvec(pos, span * rng.uniform(-1, 1, 3) * 0.05)
+    return platform_from_rotvec(pos, span * rng.uniform(-1, 1, 3) * 0.05)
 
 
 def test_ik_fk_round_trip_over_workspace(rcid, rng):
@@ -49,14 +49,14 @@ def test_jacobian_matches_finite_differences(rcid, rng):
         jac = rcid.jacobian(pose)
         eps = 1e-7
         fd = np.empty((6, 6))
-        rot = Rotation.from_quat(np.roll(pose.quaternion, -1))
+        rot = Rotation.from_quat(pose.quaternion)
         for k in range(6):
             d = np.zeros(6)
             d[k] = eps
             legs = []
             for sgn in (1.0, -1.0):
                 r2 = Rotation.from_rotvec(sgn * d[3:]) * rot  # world-frame rotation increment
-                p2 = Pose(pose.position + sgn * d[:3], np.roll(r2.as_quat(), 1))
+                p2 = platform_pose(pose.position + sgn * d[:3], np.roll(r2.as_quat(), 1))
                 legs.append(rcid.inverse_kinematics(p2))
             fd[:, k] = (legs[0] - legs[1]) / (2 * eps)
         np.testing.assert_allclose(jac, fd, rtol=0, atol=1e-7)
@@ -65,7 +65,7 @@ def test_jacobian_matches_finite_differences(rcid, rng):
 def body_kinetic_energy(rcid, pose, v, w, dt=1e-7):
     """Kinetic energy of every body from finite differences of body positions and axes."""
     mpar = rcid.params.mass
-    rot = Rotation.from_quat(np.roll(pose.quaternion, -1))
+    rot = Rotation.from_quat(pose.quaternion)
 
     def bodies(s):
         r = Rotation.from_rotvec(np.asarray(w) * s) * rot
@@ -119,7 +119,7 @@ def test_dynamics_match_euler_lagrange(rcid, rng):
     of T(q, q') = 1/2 xi^T M xi and V(q), against the Kane model's accelerations."""
 
     def pose_of(q):
-        return Pose.from_rotvec(q[:3], q[3:])
+        return platform_from_rotvec(q[:3], q[3:])
 
     def emat(q):
         e = np.eye(6)
@@ -164,7 +164,7 @@ def rk4_free_motion(rcid, pose, v, w, dt, steps):
     def deriv(state):
         c, q, vv, ww = state[:3], state[3:7], state[7:10], state[10:13]
         q = q / np.linalg.norm(q)
-        acc = rcid.acceleration(Pose(c, q), vv, ww)
+        acc = rcid.acceleration(platform_pose(c, q), vv, ww)
         wq = np.array([0.0, *ww])
         qdot = 0.5 * np.array([
             wq[0] * q[0] - wq[1] * q[1] - wq[2] * q[2] - wq[3] * q[3],
@@ -174,7 +174,7 @@ def rk4_free_motion(rcid, pose, v, w, dt, steps):
         ])  # fmt: skip
         return np.concatenate([vv, qdot, acc])
 
-    s = np.concatenate([pose.position, pose.quaternion, v, w])
+    s = np.concatenate([pose.position, wxyz(pose), v, w])  # scalar first
     for _ in range(steps):
         k1 = deriv(s)
         k2 = deriv(s + 0.5 * dt * k1)
@@ -182,12 +182,12 @@ def rk4_free_motion(rcid, pose, v, w, dt, steps):
         k4 = deriv(s + dt * k3)
         s = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         s[3:7] /= np.linalg.norm(s[3:7])
-    return Pose(s[:3], s[3:7]), s[7:10], s[10:13]
+    return platform_pose(s[:3], s[3:7]), s[7:10], s[10:13]
 
 
 def test_energy_is_conserved_without_actuators_and_damping():
     rcid = RCID(RCIDParams(mass=MassProperties(leg_damping=0.0)))
-    pose = Pose.from_rotvec(rcid.home.position + [1e-3, -2e-3, 0.0], [0.01, 0.0, 0.02])
+    pose = platform_from_rotvec(rcid.home.position + [1e-3, -2e-3, 0.0], [0.01, 0.0, 0.02])
     v0, w0 = np.array([0.02, 0.01, -0.03]), np.array([0.3, -0.2, 0.5])
     e0 = rcid.energy(pose, v0, w0)
     p1, v1, w1 = rk4_free_motion(rcid, pose, v0, w0, 2e-4, 250)  # 50 ms of free fall

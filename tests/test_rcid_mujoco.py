@@ -13,7 +13,7 @@ import pytest
 
 import forceimpedance as fi
 from forceimpedance.plants.rcid import mjcf
-from forceimpedance.plants.rcid.device import RCID, Pose
+from forceimpedance.plants.rcid.device import RCID, platform_from_rotvec, platform_pose, wxyz
 from forceimpedance.plants.rcid.params import MassProperties, RCIDParams
 from forceimpedance.sim.rcid_mujoco import LOOP_OPTIONS, SHORT_CASE1, simulate_rcid_on_mujoco
 
@@ -75,7 +75,7 @@ def device():
 def random_state(dev, rng, speed=1.0):
     """A pose within the legs' stroke, a twist of up to 0.1 m/s and 1 rad/s per axis times
     ``speed``, and leg forces of up to 50 N."""
-    pose = Pose.from_rotvec(dev.home.position + rng.uniform(-1, 1, 3) * 8e-3,
+    pose = platform_from_rotvec(dev.home.position + rng.uniform(-1, 1, 3) * 8e-3,
                             rng.uniform(-1, 1, 3) * 0.05)  # fmt: skip
     v = speed * rng.uniform(-1, 1, 3) * 0.1
     w = speed * rng.uniform(-1, 1, 3) * 1.0
@@ -88,7 +88,7 @@ def worst_relative_error(dev, params, options, rng, n, speed):
     worst = 0.0
     for _ in range(n):
         pose, v, w, f = random_state(dev, rng, speed)
-        closure = mjcf.set_state(model, data, params, pose.position, pose.quaternion, v, w)
+        closure = mjcf.set_state(model, data, params, pose.position, wxyz(pose), v, w)
         assert closure < 1e-12  # the legs' joints close every loop at the pose
         mjcf.set_leg_force(model, data, f)
         mujoco.mj_forward(model, data)
@@ -137,7 +137,7 @@ def test_exact_constrained_solve_of_mujoco_terms_matches_to_round_off(device, rn
     data = mujoco.MjData(model)
     for _ in range(5):
         pose, v, w, f = random_state(device, rng, 1.0)
-        mjcf.set_state(model, data, params, pose.position, pose.quaternion, v, w)
+        mjcf.set_state(model, data, params, pose.position, wxyz(pose), v, w)
         mjcf.set_leg_force(model, data, f)
         mujoco.mj_forward(model, data)
         rigid = mjcf.rigid_acceleration(model, data)
@@ -197,7 +197,8 @@ def test_case1_flat_force_with_the_16_bit_dac_lies_in_its_dead_band():
     ours, theirs, prediction, run = flat_forces(16)
     dev = RCID(run.device)
     pen = ours / run.surface.stiffness  # the tip below the surface at rest [m]
-    pose = Pose(dev.home.position + [0.0, 0.0, pen - run.task.z.values[0]], dev.home.quaternion)
+    pose = platform_pose(dev.home.position + [0.0, 0.0, pen - run.task.z.values[0]],
+                         wxyz(dev.home))
     mass, _, _, jac, _ = dev.terms(pose, np.zeros(3), np.zeros(3))
     act = run.device.actuators
     q = 2.0 * act.force_max / 2**act.dac_bits

@@ -7,7 +7,7 @@ import pytest
 
 import forceimpedance as fi
 from forceimpedance.kernels.rcid_surface import contact_force, surface_height
-from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.plants.rcid.surface import ProfiledSurface
 
 
 def force(surface, pos, vel=(0.0, 0.0, 0.0)):
@@ -17,7 +17,7 @@ def force(surface, pos, vel=(0.0, 0.0, 0.0)):
 
 
 def test_flat_surface_is_a_spring_that_never_pulls():
-    s = Surface(2e6, damping=500.0)
+    s = ProfiledSurface(2e6, damping=500.0)
     pen, f = force(s, (0.0, 0.0, 1e-4))
     assert pen == pytest.approx(1e-4)
     np.testing.assert_allclose(f, [0.0, 0.0, -200.0])  # pushes the tool back (-z)
@@ -28,7 +28,7 @@ def test_flat_surface_is_a_spring_that_never_pulls():
 
 
 def test_hump_profile_and_normal():
-    s = Surface(2e6, hump_height=2e-3, hump_center=0.075, hump_width=0.03)
+    s = ProfiledSurface(2e6, hump_height=2e-3, hump_center=0.075, hump_width=0.03)
     z, dz = surface_height(s.pack(), 0.075)
     assert z == pytest.approx(-2e-3) and dz == pytest.approx(0.0, abs=1e-12)
     x = 0.075 - 0.0075  # half way up the rising side: slope pi H / w
@@ -44,13 +44,13 @@ def test_hump_profile_and_normal():
 
 
 def test_edge_drops_the_surface_away():
-    s = Surface(2e6, edge_x=0.1, edge_drop=2e-3)
+    s = ProfiledSurface(2e6, edge_x=0.1, edge_drop=2e-3)
     assert force(s, (0.099, 0.0, 1e-4))[1][2] < 0.0
     assert np.all(force(s, (0.101, 0.0, 1e-4))[1] == 0.0)
 
 
 def test_coulomb_friction_opposes_sliding():
-    s = Surface(2e6, friction=0.3)
+    s = ProfiledSurface(2e6, friction=0.3)
     _, f = force(s, (0.0, 0.0, 1e-4), (0.005, 0.0, 0.0))
     assert f[2] == pytest.approx(-200.0)
     # regularised at 0.1 mm/s: at 5 mm/s the friction is within 0.02 % of mu * N
@@ -68,4 +68,4 @@ def test_coulomb_friction_opposes_sliding():
 )
 def test_surface_validation(kwargs, message):
     with pytest.raises(fi.ParameterError, match=message.replace(".", r"\.")):
-        Surface(**kwargs)
+        ProfiledSurface(**kwargs)

@@ -9,7 +9,11 @@ operations.
 
 Frame names: ``base`` (the robot's base, MuJoCo's world), ``tool`` (the tool centre point,
 at the tip), ``sensor`` (the F/T sensor's measuring frame, at the flange), ``task`` (the
-surface frame of the scenarios: x along the sliding direction, z along the inward normal).
+surface frame of the scenarios: x along the sliding direction, z along the inward normal),
+``platform`` (the RCID's moving platform, at its centre of mass). One quaternion order
+throughout the package, scipy's (x, y, z, w); the RCID's compiled kernels and MuJoCo keep
+theirs (w, x, y, z) inside, converted at their boundary
+(:func:`forceimpedance.plants.rcid.device.wxyz`).
 A name like ``R_base_tool`` is the rotation taking tool coordinates to base coordinates.
 
 Orientation error: ``e = log(R_task_tool R_task_ref^T)``, the rotation vector (axis times
@@ -30,7 +34,7 @@ from scipy.spatial.transform import Rotation
 
 from forceimpedance.errors import ParameterError
 
-FRAMES = ("base", "tool", "sensor", "task")
+FRAMES = ("base", "tool", "sensor", "task", "platform")
 
 
 def _frame(name: str, what: str) -> str:

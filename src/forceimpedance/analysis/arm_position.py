@@ -249,7 +249,7 @@ def linearise_contact(arm_model, depth: float, dx: float = 0.0) -> ContactLinear
 
     def pose(z):
         target = arm_model.origin + r_bt @ np.array([dx, 0.0, z])
-        q, res = am_.inverse_kinematics(arm_model, data, target, r_bt, am_.Q_GUESS)
+        q, res = am_.inverse_kinematics(arm_model, data, target, r_bt, arm_model.robot.q_guess)
         if res > 1e-9:
             raise ParameterError(f"the pose at depth {z!r} m is unreachable (IK {res:.3g})")
         return q

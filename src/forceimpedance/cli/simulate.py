@@ -135,14 +135,14 @@ def cmd_scenarios(args) -> int:
 
 def cmd_run(args) -> int:
     from forceimpedance.plotting.rcid import time_panels
-    from forceimpedance.reports.reproduce import run_case
+    from forceimpedance.reports.reproduce import run_scenario
     from forceimpedance.sim.rcid import RCIDRun
     from forceimpedance.studies.metrics import format_metric
     from forceimpedance.studies.provenance import provenance
     from forceimpedance.studies.stability_check import rcid_bound
 
     out = check_out(args.out)
-    sc, run, res, metrics = run_case(args.scenario, args.set or (), args.strict)
+    sc, run, res, metrics = run_scenario(args.scenario, args.set or (), args.strict)
     if verbosity(args) > 0 and run.controller == "force_impedance" and isinstance(run, RCIDRun):
         say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
                   f"Ke = {run.surface.stiffness:g} N/m, {run.rates.controller_dt * 1e3:g} ms "

@@ -58,7 +58,7 @@ def warm_up(sc: Scenario) -> float | None:
         return None
 
 
-def run_case(
+def run_scenario(
     name: str, overrides: Sequence[str] = (), strict: bool = False
 ) -> tuple[Scenario, RCIDRun | ArmRun, SimulationResult, dict]:
     """Run a scenario (one of the paper's cases, or any) and measure it.
@@ -103,7 +103,7 @@ def run_case(
 def prepare_case(
     name: str, overrides: Sequence[str] = (), strict: bool = False
 ) -> tuple[Scenario, RCIDRun | ArmRun]:
-    """Everything :func:`run_case` checks before it simulates: the scenario, its overrides,
+    """Everything :func:`run_scenario` checks before it simulates: the scenario, its overrides,
     the step budget, whether its metrics can be measured on a run this long and (RCID)
     its normal force loop at the real rates.
 

@@ -48,7 +48,7 @@ from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm import model as am_
 from forceimpedance.plants.arm.ft import FTPreprocessor, identify_payload
 from forceimpedance.plants.arm.params import ArmParams
-from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.plants.rcid.surface import ProfiledSurface
 from forceimpedance.sim.contact_status import warn_if_unstable
 from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
 from forceimpedance.sim.onedof import check_sensor_range
@@ -57,7 +57,6 @@ from forceimpedance.sim.rcid import RCIDTask, axis_unit
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.spatial import orientation_error, wrench_adjoint
 
-R_BT = am_.R_BASE_TASK
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
@@ -70,7 +69,7 @@ class ArmRun:
     ----------
     task : RCIDTask
         References and limits in the task frame (``z_tip_home`` is not used).
-    surface : Surface
+    surface : ProfiledSurface
         The surface (stiffness [N/m], z0, incline, hump); no edge, no friction.
     free, contact : Impedance
         Free-space and contact dynamics, 6 axes.
@@ -97,7 +96,7 @@ class ArmRun:
     """
 
     task: RCIDTask
-    surface: Surface
+    surface: ProfiledSurface
     free: Impedance
     contact: Impedance
     KF: tuple | float = PAPER_KF
@@ -110,6 +109,9 @@ class ArmRun:
     faults: tuple = ()
     adaptation: StiffnessAdaptation | None = None
     options: tuple = ()
+
+
+R_BT = am_.R_BASE_TASK  # the task frame in the base frame
 
 
 def identify(arm_model, arm: ArmParams, q_start, rng) -> tuple:
@@ -376,7 +378,7 @@ def _prepare(run: ArmRun, inject) -> _Setup:
     data = mj.MjData(m)
     rng = np.random.default_rng(run.seed)
     start = amod.origin + R_BT @ np.array([xd_all[0, 0], 0.0, xd_all[0, 2]])
-    q0, res = am_.inverse_kinematics(amod, data, start, R_BT, am_.Q_GUESS)
+    q0, res = am_.inverse_kinematics(amod, data, start, R_BT, amod.robot.q_guess)
     if res > 1e-6:
         raise ParameterError(f"the start pose is out of the arm's reach (IK residual {res:.3g})")
     data.qpos[:] = q0

@@ -33,11 +33,11 @@ from forceimpedance.kernels.rcid_workspace import (
     stack_members,
 )
 from forceimpedance.laws.adaptation import StiffnessAdaptation
-from forceimpedance.plants.rcid.device import RCID
+from forceimpedance.plants.rcid.device import RCID, wxyz
 from forceimpedance.plants.rcid.observer import gains as observer_gains
 from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.sensors import draw_noise, sensor_table
-from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.plants.rcid.surface import ProfiledSurface
 from forceimpedance.sim.contact_status import warn_if_unstable
 from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
 from forceimpedance.sim.onedof import check_run_size, check_sensor_range
@@ -90,8 +90,8 @@ class RCIDRun:
     ----------
     task : RCIDTask
         References and limits.
-    surface : Surface
-        The contact surface (:class:`forceimpedance.plants.rcid.Surface`).
+    surface : ProfiledSurface
+        The contact surface (:class:`forceimpedance.plants.rcid.ProfiledSurface`).
     free, contact : Impedance
         Free-space and contact dynamics, 6 axes [kg, N s/m, N/m; rotational: kg m^2,
         N m s/rad, N m/rad].
@@ -121,7 +121,7 @@ class RCIDRun:
     """
 
     task: RCIDTask
-    surface: Surface
+    surface: ProfiledSurface
     free: Impedance
     contact: Impedance
     KF: tuple | float = PAPER_KF
@@ -256,7 +256,7 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     # initial state: home pose, at rest, legs holding the platform against gravity
     y = np.zeros(N_Y)
     y[Y_POS : Y_POS + 3] = dev.home.position
-    y[Y_QUAT : Y_QUAT + 4] = dev.home.quaternion
+    y[Y_QUAT : Y_QUAT + 4] = wxyz(dev.home)  # the kernels' order, scalar first
     mass, bias, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
     y[Y_LEGF : Y_LEGF + 6] = np.linalg.solve(jac.T, -grav)
 

@@ -17,7 +17,7 @@ from scipy.spatial.transform import Rotation
 
 from forceimpedance.laws import ForceImpedanceController
 from forceimpedance.plants.rcid import mjcf
-from forceimpedance.plants.rcid.device import RCID, Pose
+from forceimpedance.plants.rcid.device import RCID, platform_pose, wxyz
 from forceimpedance.spatial import cross
 
 #: MuJoCo's options for the closed loop: implicitfast (MuJoCo's recommended integrator, the
@@ -90,7 +90,7 @@ def simulate_rcid_on_mujoco(
     rf = 1.0 - math.exp(-il.reference_filter * run.rates.inner_dt)
     dac = 2.0 * act.force_max / 2**act.dac_bits
     _, _, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
-    mjcf.set_state(model, data, params, dev.home.position, dev.home.quaternion,
+    mjcf.set_state(model, data, params, dev.home.position, wxyz(dev.home),
                    np.zeros(3), np.zeros(3))  # fmt: skip
     mjcf.set_leg_force(model, data, np.linalg.solve(jac.T, -grav))
     n_tick = int(round(duration / run.rates.inner_dt))
@@ -117,7 +117,7 @@ def simulate_rcid_on_mujoco(
         mujoco.mj_forward(model, data)
         f_tool = contact()
         rot = data.xmat[body].reshape(3, 3).copy()
-        pose = Pose(data.qpos[0:3].copy(), data.qpos[3:7].copy())
+        pose = platform_pose(data.qpos[0:3].copy(), data.qpos[3:7])  # MuJoCo: w x y z
         v = data.qvel[0:3].copy()
         w = rot @ data.qvel[3:6]
         rt = rot @ rtool
@@ -126,7 +126,7 @@ def simulate_rcid_on_mujoco(
         if k % m_ctrl == 0:
             for a, ref in ((0, run.task.x), (2, run.task.z)):
                 xd[a], vd[a], ad[a] = (float(np.asarray(s).ravel()[0]) for s in ref.sample(t))
-            rotvec = Rotation.from_quat(np.roll(pose.quaternion, -1)).as_rotvec()
+            rotvec = Rotation.from_quat(pose.quaternion).as_rotvec()
             x = np.concatenate([np.array([0.0, 0.0, base_z]) + pose.position + rt, rotvec])
             vt = np.concatenate([v + cross(w, rt), w])
             acc_ref = ctrl.step(x, vt, fe, xd, vd, ad, fd).acc_ref.copy()

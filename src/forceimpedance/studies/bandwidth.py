@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.plants.rcid.surface import ProfiledSurface
 from forceimpedance.sim.arm import ArmRun, simulate_arm
 from forceimpedance.sim.rcid import AXES, RCIDRun, RCIDTask, simulate_rcid
 from forceimpedance.sim.reference import Waypoints
@@ -92,7 +92,7 @@ def measure_inner_loop(run: RCIDRun | ArmRun, amplitude=(3.0, 3.0, 3.0, 30.0, 30
     """
     period = 1.0  # s, lines at whole hertz
     tc = run.rates.controller_dt
-    far = Surface(run.surface.stiffness, z0=1.0)  # no contact
+    far = ProfiledSurface(run.surface.stiffness, z0=1.0)  # no contact
     task = RCIDTask(
         x=Waypoints((0.0,), (0.0,)), z=Waypoints((0.0,), (-2e-3,)), fd=Waypoints((0.0,), (0.0,)),
         duration=2.0 * period,

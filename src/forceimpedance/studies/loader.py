@@ -16,6 +16,7 @@ from collections.abc import Iterable
 from importlib import resources
 from pathlib import Path
 
+from forceimpedance import _validate as v
 from forceimpedance.errors import ParameterError
 
 PACKAGE_DIRS = {"scenario": "scenarios", "suite": "suites"}
@@ -267,10 +268,7 @@ def positive(name: str, value: object) -> float:
     value : object
         The TOML value.
     """
-    out = number(name, value)
-    if not out > 0.0:
-        raise ParameterError(f"{name} must be > 0, got {out!r}")
-    return out
+    return v.positive(name, number(name, value))  # the package's one check of "> 0"
 
 
 def nonnegative(name: str, value: object) -> float:

@@ -27,7 +27,7 @@ from forceimpedance.errors import ParameterError
 from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import RCIDParams
-from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.plants.rcid.surface import ProfiledSurface
 from forceimpedance.sim.arm import ArmRun, simulate_arm
 from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, Rates
 from forceimpedance.sim.rcid import RCIDRun, RCIDTask, simulate_rcid
@@ -276,7 +276,7 @@ def _run_fields(d: dict, task: RCIDTask, gains: tuple) -> dict:
     free, contact, force_loop = gains
     return dict(
         task=task,
-        surface=Surface(**d.get("surface", {})),
+        surface=ProfiledSurface(**d.get("surface", {})),
         free=free,
         contact=contact,
         KF=tuple(force_loop.KF),

@@ -30,14 +30,14 @@ from forceimpedance.errors import ParameterError
 from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import (
+    AccelerationLoop,
     Actuators,
     Geometry,
-    InnerLoop,
     MassProperties,
     Observer,
     Sensors,
 )
-from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.plants.rcid.surface import ProfiledSurface
 from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, MAX_PLANT_STEPS, Rates
 
 
@@ -423,7 +423,7 @@ DEVICE_SECTIONS = {
     "mass": MassProperties,
     "actuators": Actuators,
     "sensors": Sensors,
-    "inner_loop": InnerLoop,
+    "inner_loop": AccelerationLoop,
     "observer": Observer,
 }
 _SECTION_DOCS = {
@@ -447,7 +447,7 @@ _SECTION_DOCS = {
 SCENARIO_SECTIONS: dict[str, Table] = {
     "rates": from_dataclass(Rates, "[rates]", _SECTION_DOCS["rates"]),
     "gains": SCENARIO_GAINS,
-    "surface": from_dataclass(Surface, "[surface]", _SECTION_DOCS["surface"]),
+    "surface": from_dataclass(ProfiledSurface, "[surface]", _SECTION_DOCS["surface"]),
     "task": SCENARIO_TASK,
     "metrics": SCENARIO_METRICS,
     **{k: from_dataclass(c, f"[{k}]", _SECTION_DOCS[k]) for k, c in DEVICE_SECTIONS.items()},

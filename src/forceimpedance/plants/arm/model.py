@@ -11,28 +11,19 @@ package that ships the model files (``dm_control/third_party/kinova``), it is no
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import math
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.plants.arm.params import ArmParams
+from forceimpedance.plants.arm.robot import RobotDescription, robot
 from forceimpedance.spatial import orientation_error
 
-# Kinova's datasheet peak torques of the Jaco's actuators (as dm_control's JacoArm) [N m]
-PEAK_TORQUE = (30.5, 30.5, 30.5, 6.8, 6.8, 6.8)
-# The posture every IK starts from: the tool pointing down at the default task origin
-# (0.35, 0, 0.15) m. Found by inverse kinematics from 40 random starts at 9 origins, the
-# solution whose smallest Jacobian singular value along the 260 mm path is largest (0.11;
-# the wrist joint 5 stays >= 0.35 rad from its singularity at 0, where a straight-down
-# tool at a lower or nearer origin passes through it).
-Q_GUESS = (-0.241, 2.460, 5.297, -3.231, 0.353, -1.901)
 # R_base_task: task x along base x, task z along -base z (the inward normal of a surface
-# below the tool), so task y is -base y.
+# below the tool, for a base frame with z up), so task y is -base y.
 R_BASE_TASK = np.diag([1.0, -1.0, -1.0])
 # the inverse kinematics' damping of J J^T: keeps the 6 x 6 system solvable at a singularity
 _IK_DAMPING = 1e-10 * np.eye(6)
@@ -208,32 +199,12 @@ def check_torque_limits(am: ArmModel, data, arm: ArmParams, where: str) -> None:
     short = need > lim
     if np.any(short):
         j = int(np.argmax(need / np.where(np.isfinite(lim), lim, np.inf)))
-        scale_min = float(np.max(need / np.asarray(PEAK_TORQUE)))
+        scale_min = float(np.max(need / np.asarray(am.robot.peak_torque)))
         raise ParameterError(
             f"arm.torque_limit_scale must let the joints hold the arm against gravity at "
             f"{where} (joint {j} needs {need[j]:.3g} N m, its limit is {lim[j]:.3g} N m: at "
             f"least {scale_min:.3g} here), got {arm.torque_limit_scale!r}"
         )
-
-
-def jaco_xml() -> Path:
-    """The Jaco's MJCF file inside the installed dm_control package (not imported).
-
-    Raises
-    ------
-    ParameterError
-        If dm_control is not installed.
-    """
-    spec = importlib.util.find_spec("dm_control")
-    if spec is None or not spec.submodule_search_locations:
-        raise ParameterError(
-            "plant 'arm' needs dm_control (it ships the Jaco model): "
-            "pip install 'forceimpedance[mujoco]'"
-        )
-    path = Path(spec.submodule_search_locations[0]) / "third_party" / "kinova" / "jaco_arm.xml"
-    if not path.is_file():
-        raise ParameterError(f"the installed dm_control has no Jaco model at {path}")
-    return path
 
 
 @dataclass(frozen=True)
@@ -252,6 +223,8 @@ class ArmModel:
         Task-frame origin in the base frame [m].
     solref : tuple
         The surface's (-stiffness, -damping) as MuJoCo reads them (after calibration).
+    robot : RobotDescription
+        The robot (its model file, flange, torque limits, start posture, task frame).
     """
 
     model: object
@@ -260,11 +233,13 @@ class ArmModel:
     tool_body: int
     origin: np.ndarray
     solref: tuple
+    robot: RobotDescription
 
 
 def _spec(arm: ArmParams, geometry, solref, solimp, timestep: float):
     mj = _mujoco()
-    s = mj.MjSpec.from_file(str(jaco_xml()))
+    desc = robot(arm.robot)
+    s = mj.MjSpec.from_file(str(desc.model_path()))
     s.option.timestep = timestep
     s.option.integrator = mj.mjtIntegrator.mjINT_EULER
     for j in s.joints:
@@ -272,8 +247,8 @@ def _spec(arm: ArmParams, geometry, solref, solimp, timestep: float):
     for g in s.geoms:  # only the tip touches anything
         g.contype = 0
         g.conaffinity = 0
-    wrist = s.site("wristsite")
-    tool = s.body("b_6").add_body(name="tool", pos=wrist.pos, quat=wrist.quat)
+    wrist = s.site(desc.flange_site)
+    tool = s.body(desc.flange_body).add_body(name="tool", pos=wrist.pos, quat=wrist.quat)
     tool.mass = arm.tool_mass
     tool.ipos = [arm.tool_com_lateral, 0.0, arm.tool_com]
     # a slender rod about its centre of mass [kg m^2]
@@ -299,7 +274,7 @@ def _spec(arm: ArmParams, geometry, solref, solimp, timestep: float):
                  objtype=mj.mjtObj.mjOBJ_SITE, objname="ft_sensor")  # fmt: skip
     s.add_sensor(name="ft_torque", type=mj.mjtSensor.mjSENS_TORQUE,
                  objtype=mj.mjtObj.mjOBJ_SITE, objname="ft_sensor")  # fmt: skip
-    for j, tmax in zip(s.joints, PEAK_TORQUE, strict=True):
+    for j, tmax in zip(s.joints, desc.peak_torque, strict=True):
         lim = tmax * arm.torque_limit_scale
         act = s.add_actuator(name="motor_" + j.name, target=j.name,
                              trntype=mj.mjtTrn.mjTRN_JOINT)  # fmt: skip
@@ -342,7 +317,7 @@ def surface_height(geometry, x: np.ndarray) -> np.ndarray:
     Parameters
     ----------
     geometry : Surface
-        The scenario's surface (:class:`forceimpedance.plants.rcid.Surface`).
+        The scenario's surface (:class:`forceimpedance.plants.rcid.ProfiledSurface`).
     x : np.ndarray
         Task-frame x [m].
 
@@ -452,6 +427,7 @@ def _assemble(arm, geometry, solref, solimp, timestep) -> ArmModel:
         tool_body=mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, "tool"),
         origin=np.array([arm.origin_x, 0.0, arm.origin_z]),
         solref=tuple(float(x) for x in solref),
+        robot=robot(arm.robot),
     )
 
 
@@ -571,7 +547,7 @@ def press(am: ArmModel, force: float, duration: float = 0.5, dx: float = 0.0):
     data = mj.MjData(m)
     target = am.origin + R_BASE_TASK @ np.array([dx, 0.0, 0.0])
     normal = R_BASE_TASK[:, 2]  # inward, base frame
-    q, _ = inverse_kinematics(am, data, target, R_BASE_TASK, Q_GUESS)
+    q, _ = inverse_kinematics(am, data, target, R_BASE_TASK, am.robot.q_guess)
     data.qpos[:] = q
     data.qvel[:] = 0.0
     mass = np.zeros((m.nv, m.nv))

@@ -77,6 +77,9 @@ class ArmParams:
         inf: unlimited.
     posture_gain : float
         Null-space posture stiffness [1/s^2] (acts only on redundant arms), >= 0.
+    robot : str
+        The robot (its description, :data:`forceimpedance.plants.arm.robot.ROBOTS`):
+        ``"jaco"``, the Kinova Jaco of dm_control.
     """
 
     interface: str = "torque"
@@ -102,8 +105,12 @@ class ArmParams:
     servo_integral: float = 0.1
     torque_limit_scale: float = math.inf
     posture_gain: float = 25.0
+    robot: str = "jaco"
 
     def __post_init__(self):
+        from forceimpedance.plants.arm.robot import robot
+
+        robot(self.robot)  # a known robot (its description: plants/arm/robot.py)
         if self.interface not in INTERFACES:
             raise ParameterError(
                 f"arm.interface must be one of {', '.join(INTERFACES)}, got {self.interface!r}"

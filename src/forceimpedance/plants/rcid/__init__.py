@@ -5,27 +5,28 @@ the profiled contact surface (:mod:`.surface`), the sensors' tables (:mod:`.sens
 the velocity observer's design (:mod:`.observer`).
 """
 
-from forceimpedance.plants.rcid.device import RCID, Pose
+from forceimpedance.plants.rcid.device import RCID, platform_from_rotvec, platform_pose
 from forceimpedance.plants.rcid.params import (
+    AccelerationLoop,
     Actuators,
     Geometry,
-    InnerLoop,
     MassProperties,
     Observer,
     RCIDParams,
     Sensors,
 )
-from forceimpedance.plants.rcid.surface import Surface
+from forceimpedance.plants.rcid.surface import ProfiledSurface
 
 __all__ = [
     "RCID",
     "Actuators",
     "Geometry",
-    "InnerLoop",
+    "AccelerationLoop",
     "MassProperties",
     "Observer",
-    "Pose",
+    "platform_from_rotvec",
+    "platform_pose",
     "RCIDParams",
     "Sensors",
-    "Surface",
+    "ProfiledSurface",
 ]

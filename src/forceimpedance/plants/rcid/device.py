@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -12,42 +10,69 @@ from forceimpedance.kernels import rcid_model as k
 from forceimpedance.kernels.linalg import quat_to_rot
 from forceimpedance.kernels.rcid_workspace import make_work
 from forceimpedance.plants.rcid.params import RCIDParams, pack_mass
+from forceimpedance.spatial import Pose
 
 
-@dataclass(frozen=True)
-class Pose:
-    """Platform pose in the base frame B.
+def platform_pose(position, quaternion_wxyz) -> Pose:
+    """The platform's pose in the base frame from the RCID kernels' (and MuJoCo's)
+    quaternion order, scalar first.
 
     Parameters
     ----------
-    position : (3,) array
+    position : (3,) array_like
         Centre-of-mass position [m].
-    quaternion : (4,) array
-        Unit quaternion (w, x, y, z) of the platform's orientation.
+    quaternion_wxyz : (4,) array_like
+        Unit quaternion (w, x, y, z).
+
+    Returns
+    -------
+    Pose
+        Frames ``base`` (parent) and ``platform`` (child); quaternion in scipy's order.
     """
+    return Pose(position, np.roll(np.asarray(quaternion_wxyz, dtype=float), -1), "base",
+                "platform")  # fmt: skip
 
-    position: np.ndarray
-    quaternion: np.ndarray
 
-    @staticmethod
-    def from_rotvec(position, rotvec=(0.0, 0.0, 0.0)) -> Pose:
-        """A pose from a position and a rotation vector.
+def platform_from_rotvec(position, rotvec=(0.0, 0.0, 0.0)) -> Pose:
+    """The platform's pose in the base frame from a position and a rotation vector.
 
-        Parameters
-        ----------
-        position : (3,) array_like
-            Centre-of-mass position [m].
-        rotvec : (3,) array_like
-            Rotation vector (axis times angle) [rad].
-        """
-        xyzw = Rotation.from_rotvec(np.asarray(rotvec, dtype=float)).as_quat()
-        return Pose(np.asarray(position, dtype=float).copy(), np.roll(xyzw, 1))
+    Parameters
+    ----------
+    position : (3,) array_like
+        Centre-of-mass position [m].
+    rotvec : (3,) array_like
+        Rotation vector (axis times angle) [rad].
 
-    def rotation(self) -> np.ndarray:
-        """The rotation matrix (3, 3) of the orientation (platform to base)."""
-        rot = np.empty((3, 3))
-        quat_to_rot(np.asarray(self.quaternion, dtype=float), rot)
-        return rot
+    Returns
+    -------
+    Pose
+    """
+    xyzw = Rotation.from_rotvec(np.asarray(rotvec, dtype=float)).as_quat()
+    return Pose(position, xyzw, "base", "platform")
+
+
+def wxyz(pose: Pose) -> np.ndarray:
+    """The pose's quaternion in the kernels' (and MuJoCo's) order.
+
+    Parameters
+    ----------
+    pose : Pose
+        A pose (quaternion in scipy's order, x y z w).
+
+    Returns
+    -------
+    (4,) array
+        (w, x, y, z).
+    """
+    return np.roll(pose.quaternion, 1)
+
+
+def _rotation(pose: Pose) -> np.ndarray:
+    """The rotation matrix (3, 3) of the pose by the kernels' own conversion (platform to
+    base; the arithmetic of the compiled model)."""
+    rot = np.empty((3, 3))
+    quat_to_rot(wxyz(pose), rot)
+    return rot
 
 
 class RCID:
@@ -69,7 +94,7 @@ class RCID:
         self.mp = pack_mass(self.params.mass)
         self.gravity = np.array([0.0, 0.0, self.params.gravity])
         self._ws = make_work()
-        self.home = Pose(g.home_position(), np.array([1.0, 0.0, 0.0, 0.0]))
+        self.home = platform_pose(g.home_position(), np.array([1.0, 0.0, 0.0, 0.0]))
         self.home_lengths = self.inverse_kinematics(self.home)
 
     # -- kinematics -------------------------------------------------------------------
@@ -83,7 +108,7 @@ class RCID:
         """
         out = np.empty(6)
         k.inverse_kinematics(
-            np.asarray(pose.position, float), pose.rotation(), self.base, self.plat, out, self._ws
+            np.asarray(pose.position, float), _rotation(pose), self.base, self.plat, out, self._ws
         )
         return out
 
@@ -98,7 +123,7 @@ class RCID:
         r = np.empty((6, 3))
         u = np.empty((6, 3))
         ln = np.empty(6)
-        k.leg_vectors(np.asarray(pose.position, float), pose.rotation(), self.base, self.plat,
+        k.leg_vectors(np.asarray(pose.position, float), _rotation(pose), self.base, self.plat,
                       r, u, ln)  # fmt: skip
         jac = np.empty((6, 6))
         k.jacobian_from_legs(r, u, jac)
@@ -157,7 +182,7 @@ class RCID:
         self.check_stroke(lengths)
         guess = guess or self.home
         c = np.array(guess.position, dtype=float)
-        q = np.array(guess.quaternion, dtype=float)
+        q = wxyz(guess)
         it = k.forward_kinematics(lengths, c, q, self.base, self.plat, tol, max_iter, self._ws)
         if it == -1:
             raise SimulationError("forward kinematics: singular Jacobian (pose at a singularity)")
@@ -165,7 +190,7 @@ class RCID:
             raise SimulationError(
                 f"forward kinematics did not converge to {tol:g} m in {max_iter} iterations"
             )
-        return Pose(c, q)
+        return platform_pose(c, q)
 
     # -- dynamics ---------------------------------------------------------------------
     def terms(self, pose: Pose, v, w, gravity=None):
@@ -187,7 +212,7 @@ class RCID:
         jac = np.empty((6, 6))
         ldot = np.empty(6)
         g = self.gravity if gravity is None else np.asarray(gravity, float)
-        k.dynamics_terms(np.asarray(pose.position, float), pose.rotation(),
+        k.dynamics_terms(np.asarray(pose.position, float), _rotation(pose),
                          np.asarray(v, float), np.asarray(w, float), self.base, self.plat,
                          self.mp, g, mass, bias, grav, jac, ldot, self._ws)  # fmt: skip
         return mass, bias, grav, jac, ldot
@@ -218,7 +243,7 @@ class RCID:
         g = self.gravity if gravity is None else np.asarray(gravity, float)
         f = np.zeros(6) if leg_force is None else np.asarray(leg_force, float)
         wr = np.zeros(6) if wrench is None else np.asarray(wrench, float)
-        ok = k.forward_dynamics(np.asarray(pose.position, float), pose.rotation(),
+        ok = k.forward_dynamics(np.asarray(pose.position, float), _rotation(pose),
                                 np.asarray(v, float), np.asarray(w, float), self.base,
                                 self.plat, self.mp, g, f, wr, acc, mass, self._ws)  # fmt: skip
         if not ok:
@@ -242,7 +267,7 @@ class RCID:
         xi = np.concatenate([v, w])
         kinetic = 0.5 * xi @ mass @ xi
         mpar = self.params.mass
-        rot = pose.rotation()
+        rot = _rotation(pose)
         c = np.asarray(pose.position, float)
         pot = -mpar.platform_mass * g @ c
         for i in range(6):

@@ -265,7 +265,7 @@ class Sensors:
 
 @strict_kwargs
 @dataclass(frozen=True)
-class InnerLoop:
+class AccelerationLoop:
     """The 1 kHz task-space acceleration loop (model-based linearisation and decoupling).
 
     Parameters
@@ -335,7 +335,7 @@ class RCIDParams:
         Leg force actuators.
     sensors : Sensors
         Transducer noise and resolution.
-    inner_loop : InnerLoop
+    inner_loop : AccelerationLoop
         The task-space acceleration loop.
     observer : Observer
         The velocity observer.
@@ -353,7 +353,7 @@ class RCIDParams:
     mass: MassProperties = field(default_factory=MassProperties)
     actuators: Actuators = field(default_factory=Actuators)
     sensors: Sensors = field(default_factory=Sensors)
-    inner_loop: InnerLoop = field(default_factory=InnerLoop)
+    inner_loop: AccelerationLoop = field(default_factory=AccelerationLoop)
     observer: Observer = field(default_factory=Observer)
     gravity: float = 9.81  # m/s^2, along +z of W (the tool points down at the surface)
 

@@ -28,7 +28,7 @@ from forceimpedance.kernels.rcid_surface import surface_height_many
 
 @strict_kwargs
 @dataclass(frozen=True)
-class Surface:
+class ProfiledSurface:
     """Elastic half-space with a profile (hump, edge, incline), in the task frame W.
 
     Parameters
@@ -61,8 +61,8 @@ class Surface:
 
     Examples
     --------
-    >>> from forceimpedance.plants.rcid import Surface
-    >>> surface = Surface(hump_height=2e-3, hump_center=0.05, hump_width=0.03)
+    >>> from forceimpedance.plants.rcid import ProfiledSurface
+    >>> surface = ProfiledSurface(hump_height=2e-3, hump_center=0.05, hump_width=0.03)
     >>> surface.height([0.0, 0.05])  # the hump protrudes toward the tool (-z) [m]
     array([ 0.   , -0.002])
     """
