@@ -134,6 +134,7 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_run(args) -> int:
+    from forceimpedance.controllers.registry import get as get_law
     from forceimpedance.plotting.rcid import time_panels
     from forceimpedance.reports.reproduce import run_scenario
     from forceimpedance.sim.rcid import RCIDRun
@@ -147,14 +148,14 @@ def cmd_run(args) -> int:
         say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
                   f"Ke = {run.surface.stiffness:g} N/m, {run.rates.controller_dt * 1e3:g} ms "
                   f"/ {run.rates.inner_dt * 1e3:g} ms")  # fmt: skip
-    if run.controller == "force_impedance_adaptive":
-        if any(k != PAPER_KF for k in np.atleast_1d(run.KF)):  # a KF of the user's
-            warnings.warn("gains.KF is ignored by controller force_impedance_adaptive (it "
-                          "schedules its own KF; its bandwidth is adaptation.bandwidth)",
-                          UserWarning, stacklevel=2)  # fmt: skip
-        say(args, "stability check: none before the run for force_impedance_adaptive (its "
-                  "scheduled loop's margins at its defaults: docs/stability.md section 6); "
-                  "the run's contact status judges it", 1)  # fmt: skip
+    law = get_law(run.controller)
+    if "KF" not in law.options and any(k != PAPER_KF for k in np.atleast_1d(run.KF)):
+        warnings.warn(f"gains.KF is ignored by controller {law.name} (not one of its options: "
+                      f"{', '.join(law.options) or 'none'})", UserWarning, stacklevel=2)
+    if run.controller != "force_impedance":  # the pre-run bound is the paper law's
+        say(args, f"stability check: none before the run for {law.name} (the RCID axis "
+                  "model's bound is the paper's law's); the run's contact status judges it",
+            1)  # fmt: skip
     with staged(out) as stage:
         res.to_csv(stage.path / f"{sc.name}.csv", every=args.every)
         time_panels(res, stage.path / f"{sc.name}.png", sc.name)

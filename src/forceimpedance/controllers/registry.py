@@ -101,6 +101,9 @@ class Law:
         The unit of each signal (e.g. ``{"u_push": "m"}``; "" if not given).
     setpoint : bool
         True when ``fd`` is a desired force to track, False when it is a limit.
+    task_options : mapping
+        Options the RCID's task-space runs give the law, unless the run sets them (e.g.
+        the baselines' ``force_axes``: which of the six task axes are force controlled).
     linear : LinearRegime, optional
         The regime in which the linear analysis reads the law (None: not analysed).
     module : str
@@ -118,6 +121,7 @@ class Law:
     signals: tuple[str, ...] = ()
     units: Mapping[str, str] = field(default_factory=dict)
     setpoint: bool = False
+    task_options: Mapping[str, Any] = field(default_factory=dict)
     linear: LinearRegime | None = None
     module: str = ""
 

@@ -45,6 +45,10 @@ _P, _S = layout("force_pi", PARAMS_FIELDS, STATE_FIELDS)
 MX, BX, KX, KP, KI_T, AXIS, F_ON, F_OFF, RELEASE = index_of(
     _P, "Mx Bx Kx kp ki_T force_axis f_on f_off release")
 INTEGRAL, ENGAGED = index_of(_S, "force_integral engaged")
+#: On the RCID's six task axes, the normal force only (the tangential axes and the
+#: orientation keep position control: a force-controlled x would let the robot's sliding
+#: carry the platform off its stroke); the hybrid and force-tracking laws' task default.
+NORMAL_ONLY = {"force_axes": (False, False, True, False, False, False)}
 #: The state the simulators record.
 SIGNALS = ("force_integral", "engaged")
 UNITS = {"force_integral": "N", "engaged": "1"}

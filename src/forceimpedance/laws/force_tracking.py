@@ -82,6 +82,7 @@ LAW = register(Law(
     name=NAME, description="force-tracking impedance, adapted reference (after Seraji-Colbaugh)",
     params=PARAMS, state=STATE, step=step, build=fp.builder(ForceTrackingImpedanceController),
     options=("force", "force_axes", "switch"), signals=fp.SIGNALS, units=fp.UNITS, setpoint=True,
+    task_options=fp.NORMAL_ONLY,
     module=__name__,
 ))  # fmt: skip
 ForceTrackingImpedanceController.LAW = LAW

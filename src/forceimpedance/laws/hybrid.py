@@ -92,6 +92,7 @@ LAW = register(Law(
     name=NAME, description="hybrid force/position, contact switch (Raibert-Craig)",
     params=PARAMS, state=STATE, step=step, build=fp.builder(HybridController),
     options=("force", "force_axes", "switch"), signals=fp.SIGNALS, units=fp.UNITS, setpoint=True,
+    task_options=fp.NORMAL_ONLY,
     module=__name__,
 ))  # fmt: skip
 HybridController.LAW = LAW

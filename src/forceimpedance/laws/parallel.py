@@ -77,6 +77,9 @@ LAW = register(Law(
     name=NAME, description="parallel force/position (Chiaverini-Sciavicco)",
     params=PARAMS, state=STATE, step=step, build=fp.builder(ParallelController),
     options=("force", "force_axes", "switch"), signals=fp.SIGNALS, units=fp.UNITS, setpoint=True,
+    # the whole force vector, desired (0, 0, fd), as Chiaverini and Sciavicco formulate it
+    # (what makes it drift along an inclined surface)
+    task_options={"force_axes": (True, True, True, False, False, False)},
     module=__name__,
 ))  # fmt: skip
 ParallelController.LAW = LAW

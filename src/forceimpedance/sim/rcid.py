@@ -138,17 +138,6 @@ class RCIDRun:
     options: tuple = ()  # more options of the law, (name, value) pairs (a law of your own)
 
 
-# The baselines' force-controlled axes on the RCID. The hybrid and force-tracking controllers
-# control the normal force only (the tangential axes and the orientation keep position
-# control: a force-controlled x would let the robot's sliding carry the platform off its
-# stroke); the parallel controller acts on the whole force vector, desired (0, 0, fd), as
-# Chiaverini and Sciavicco formulate it, which is what makes it drift along an inclined
-# surface.
-FORCE_AXES = {
-    "hybrid": (False, False, True, False, False, False),
-    "force_tracking": (False, False, True, False, False, False),
-    "parallel": (True, True, True, False, False, False),
-}
 
 
 def _waypoint_arrays(profiles):
@@ -239,8 +228,8 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     if np.any(fd[:, sk.AX_Z] < 0.0):
         i = int(np.argmax(fd[:, sk.AX_Z] < 0.0))
         raise ParameterError(f"fd must be >= 0, got {float(fd[i, sk.AX_Z])!r} N at t={tc[i]:g} s")
-    fields = {"KF": run.KF, "alpha": run.alpha,
-              "force_axes": FORCE_AXES.get(run.controller, False)}  # fmt: skip
+    # the law's own task-space defaults (the baselines' force-controlled axes) first
+    fields = {**get_law(run.controller).task_options, "KF": run.KF, "alpha": run.alpha}
     given = {"force": run.force_pi, "switch": run.switch, "adaptation": run.adaptation,
              **dict(run.options)}  # fmt: skip
     ctrl = build_from_fields(run.controller, rates.controller_dt, run.free, run.contact,

@@ -278,8 +278,9 @@ def run_rcid_case(
     if sets:
         sc = sc.with_overrides(list(sets))
     run = sc.build()
-    # a case's [adaptation] is the adaptive controller's; the others run without it
-    adaptation = run.adaptation if controller == "force_impedance_adaptive" else None
+    # a case's [adaptation] is for a law that takes it; the others run without it
+    takes = "adaptation" in registry.get(controller).options
+    adaptation = run.adaptation if takes else None
     run = dataclasses.replace(run, controller=controller, adaptation=adaptation)
 
     r = scenario.simulate(run, rec_every=2)

@@ -256,11 +256,13 @@ def _adaptation(d: dict) -> StiffnessAdaptation | None:
     """The [adaptation] section: the adaptive controller's StiffnessAdaptation (its defaults
     without the section), None for the other controllers (the section is refused there)."""
     controller = d.get("controller", "force_impedance")
-    if "adaptation" not in d and controller != "force_impedance_adaptive":
+    takes = "adaptation" in laws.get(controller).options
+    if "adaptation" not in d and not takes:
         return None
-    if controller != "force_impedance_adaptive":
+    if not takes:
+        users = [n for n in laws.BUILTIN if "adaptation" in laws.get(n).options]
         raise ParameterError(
-            "[adaptation] applies to controller force_impedance_adaptive only, got "
+            f"[adaptation] applies to controller {', '.join(users)} only, got "
             f"controller {controller!r}"
         )
     try:
