@@ -18,7 +18,8 @@ import pytest
 from forceimpedance.cli import main
 from forceimpedance.cli._common import LOCK, PARTIAL, staged
 from forceimpedance.studies.scenario import load
-from forceimpedance.studies.sweep import load_spec, point_key, run_sweep
+from forceimpedance.studies.sweep import run_sweep
+from forceimpedance.studies.sweep_spec import load_spec, point_key
 
 from .conftest import TINY_SUITE
 

@@ -6,7 +6,7 @@ from forceimpedance.errors import ParameterError
 from forceimpedance.studies import loader
 from forceimpedance.studies.compare import load_suite
 from forceimpedance.studies.scenario import load
-from forceimpedance.studies.sweep import load_spec
+from forceimpedance.studies.sweep_spec import load_spec
 
 READERS = {"scenario": load, "suite": load_suite, "sweep spec": load_spec}
 

@@ -17,7 +17,7 @@ import pytest
 
 from forceimpedance import laws
 from forceimpedance.errors import ParameterError
-from forceimpedance.studies import compare, schema, sweep
+from forceimpedance.studies import compare, schema, sweep_spec
 from forceimpedance.studies.scenario import RUN_OPTIONS, Scenario, load
 
 ALLOWED = re.compile(r"allowed(?: in \[\w+\]| top-level keys)?: (.*)$")
@@ -83,12 +83,12 @@ def test_suite_case_defaults(tmp_path):
 
 
 def test_sweep_spec_keys_are_the_schema(tmp_path):
-    got = accepted(sweep.load_spec, write(tmp_path, 'scenario = "case2"\ncolour = 1\n'))
+    got = accepted(sweep_spec.load_spec, write(tmp_path, 'scenario = "case2"\ncolour = 1\n'))
     assert got == schema.SWEEP_SPEC.names()
     text = 'scenario = "case2"\nmode = "monte_carlo"\nsamples = 2\n'
     text += '[parameters]\n"seed" = {x = [0, 1]}\n'
     with pytest.raises(ParameterError) as info:
-        sweep.load_spec(write(tmp_path, text))
+        sweep_spec.load_spec(write(tmp_path, text))
     found = set(re.findall(r"(\w+) = \[low, high\]", str(info.value)))
     assert found == set(schema.SWEEP_DISTRIBUTIONS)
 

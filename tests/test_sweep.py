@@ -11,7 +11,8 @@ from forceimpedance.sim.rcid import simulate_rcid
 from forceimpedance.studies import scenario
 from forceimpedance.studies.metrics import scenario_metrics, status_metrics
 from forceimpedance.studies.scenario import scenario_dir
-from forceimpedance.studies.sweep import load_spec, run_sweep
+from forceimpedance.studies.sweep import run_sweep
+from forceimpedance.studies.sweep_spec import load_spec
 
 
 def write_spec(tmp_path, scenario, body):

@@ -28,7 +28,8 @@ def cmd_sweep(args) -> int:
     from forceimpedance.studies import loader
     from forceimpedance.studies.provenance import provenance
     from forceimpedance.studies.scenario import load
-    from forceimpedance.studies.sweep import load_spec, run_sweep, write_table
+    from forceimpedance.studies.sweep import run_sweep, write_table
+    from forceimpedance.studies.sweep_spec import load_spec
 
     spec = load_spec(args.spec)
     out = check_out(args.out)
