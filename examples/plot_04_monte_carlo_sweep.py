@@ -22,7 +22,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from forceimpedance.studies.sweep import load_spec, run_sweep
+from forceimpedance.studies.sweep import run_sweep
+from forceimpedance.studies.sweep_spec import load_spec
 
 # the test suite sets this to run a shortened version (fewer draws)
 QUICK = os.environ.get("FORCEIMPEDANCE_EXAMPLES_QUICK") == "1"

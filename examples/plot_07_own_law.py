@@ -25,8 +25,9 @@ compliant reference is the one-step target ``x + (F - fe) / Kx``.)
 # The law
 # -------
 # Records: every field float64, after the shared header ``max_age, Mx, Bx``
-# (``Mx``, ``Bx`` are also what the safe stop brakes with). The step reads them by column
-# constants and returns 0 (written) or 1 (overflow: the guard holds the outputs).
+# (``Mx``, ``Bx`` are also what the safe stop brakes with). The step gets every axis's rows
+# and the axis ``i``, reads them by column constants and returns 0 (written) or 1
+# (overflow: the guard holds the outputs).
 import numpy as np
 
 from forceimpedance import laws
@@ -41,16 +42,16 @@ MX, BX, KX, F_MAX = laws.index_of(PARAMS, "Mx Bx Kx f_max")
 
 
 @law_kernel
-def step(p, s, x, v, fe, xd, vd, ad, fd, freeze, out):
+def step(p, s, i, x, v, fe, xd, vd, ad, fd, freeze, out):
     """Impedance with its spring force clipped to f_max (fd is not used)."""
-    f = min(max(p[KX] * (xd - x), -p[F_MAX]), p[F_MAX]) + p[BX] * (vd - v)
-    acc = ad + (f - fe) / p[MX]
+    f = min(max(p[i, KX] * (xd - x), -p[i, F_MAX]), p[i, F_MAX]) + p[i, BX] * (vd - v)
+    acc = ad + (f - fe) / p[i, MX]
     if not np.isfinite(acc):
         return 1
-    out[O_ACC] = acc
-    out[O_XREF] = x + (f - fe) / p[KX]
-    out[O_VREF] = vd
-    s[F_CMD] = f
+    out[i, O_ACC] = acc
+    out[i, O_XREF] = x + (f - fe) / p[i, KX]
+    out[i, O_VREF] = vd
+    s[i, F_CMD] = f
     return 0
 
 

@@ -26,34 +26,35 @@ XD, VD, UP, UL, STEPS = laws.index_of(STATE, "x_delta v_delta u_push u_pull step
 
 
 @law_kernel
-def step(p, s, x, v, f, xd, vd, ad, fd, freeze, out):
-    x_d = s[XD]
-    v_d = s[VD]
-    u = s[UP] + s[UL]
-    a_d = (-f - p[BF] * v_d - p[KF] * x_d) / p[MF]  # eq. 5
-    acc = ad + a_d + (p[BX] * (vd + v_d - v) + p[KX] * (xd + x_d + u - x)) / p[MX]  # eq. 6-7
+def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
+    x_d = s[i, XD]
+    v_d = s[i, VD]
+    u = s[i, UP] + s[i, UL]
+    a_d = (-f - p[i, BF] * v_d - p[i, KF] * x_d) / p[i, MF]  # eq. 5
+    # eq. 6-7
+    acc = ad + a_d + (p[i, BX] * (vd + v_d - v) + p[i, KX] * (xd + x_d + u - x)) / p[i, MX]
     xc = xd + x_d + u
     vc = vd + v_d
-    xn = p[P00] * x_d + p[P01] * v_d + p[G0] * f  # exact ZOH of eq. 5
-    vn = p[P10] * x_d + p[P11] * v_d + p[G1] * f
+    xn = p[i, P00] * x_d + p[i, P01] * v_d + p[i, G0] * f  # exact ZOH of eq. 5
+    vn = p[i, P10] * x_d + p[i, P11] * v_d + p[i, G1] * f
     if freeze:
-        up = s[UP]
-        ul = s[UL]
+        up = s[i, UP]
+        ul = s[i, UL]
     else:  # eq. 8
-        up = min(0.0, s[UP] + p[GI] * (fd - f))
-        ul = max(0.0, s[UL] + p[GI] * (-p[ALPHA] * fd - f))
+        up = min(0.0, s[i, UP] + p[i, GI] * (fd - f))
+        ul = max(0.0, s[i, UL] + p[i, GI] * (-p[i, ALPHA] * fd - f))
     if not (math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc)
             and math.isfinite(xn) and math.isfinite(vn) and math.isfinite(up)
             and math.isfinite(ul)):  # fmt: skip
         return 1
-    out[O_ACC] = acc
-    out[O_XREF] = xc
-    out[O_VREF] = vc
-    s[XD] = xn
-    s[VD] = vn
-    s[UP] = up
-    s[UL] = ul
-    s[STEPS] += 1.0
+    out[i, O_ACC] = acc
+    out[i, O_XREF] = xc
+    out[i, O_VREF] = vc
+    s[i, XD] = xn
+    s[i, VD] = vn
+    s[i, UP] = up
+    s[i, UL] = ul
+    s[i, STEPS] += 1.0
     return 0
 
 

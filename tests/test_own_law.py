@@ -175,12 +175,12 @@ PARAMS, STATE = laws.layout("clip_test", params=("Kx", "f_max"), state=("f_cmd",
 MX, BX, KX, F_MAX = laws.index_of(PARAMS, "Mx Bx Kx f_max")
 
 @law_kernel
-def step(p, s, x, v, fe, xd, vd, ad, fd, freeze, out):
-    f = min(max(p[KX] * (xd - x), -p[F_MAX]), p[F_MAX]) + p[BX] * (vd - v)
-    out[O_ACC] = ad + (f - fe) / p[MX]
-    out[O_XREF] = x + (f - fe) / p[KX]
-    out[O_VREF] = vd
-    s[1] = f
+def step(p, s, i, x, v, fe, xd, vd, ad, fd, freeze, out):
+    f = min(max(p[i, KX] * (xd - x), -p[i, F_MAX]), p[i, F_MAX]) + p[i, BX] * (vd - v)
+    out[i, O_ACC] = ad + (f - fe) / p[i, MX]
+    out[i, O_XREF] = x + (f - fe) / p[i, KX]
+    out[i, O_VREF] = vd
+    s[i, 1] = f
     return 0
 
 class Clip(Controller):

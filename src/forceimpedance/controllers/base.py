@@ -12,6 +12,7 @@ from forceimpedance import _validate as v
 from forceimpedance.controllers.registry import Law, get
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import controller as k
+from forceimpedance.kernels.jit import entry_point
 
 _F8 = np.dtype(np.float64)
 
@@ -201,6 +202,7 @@ class Controller:
         self._p_rows = k.rows(self._p)
         self._s_rows = k.rows(self._s)
         self._o_rows = k.rows(self._out)
+        self._entry = None  # the compiled step for these arrays, bound at the first step
 
     def _bind_output(self) -> None:
         """Point :attr:`output` at this controller's own output record (views, which
@@ -214,7 +216,7 @@ class Controller:
         new = self.__class__.__new__(self.__class__)
         memo[id(self)] = new
         for name, value in self.__dict__.items():
-            if name not in ("output", "law") and not name.endswith("_rows"):
+            if name not in ("output", "law", "_entry") and not name.endswith("_rows"):
                 setattr(new, name, copy.deepcopy(value, memo))
         new.law = self.law
         new._bind_rows()
@@ -226,7 +228,7 @@ class Controller:
         record pickling would turn into detached copies (a controller whose ``step``
         returned its last output before pickling, whatever the input)."""
         state = {n: x for n, x in self.__dict__.items()
-                 if n not in ("output", "law") and not n.endswith("_rows")}  # fmt: skip
+                 if n not in ("output", "law", "_entry") and not n.endswith("_rows")}  # fmt: skip
         state["law"] = (self.law.name, self.law.module)
         return state
 
@@ -353,14 +355,23 @@ class Controller:
                     f"health must hold integer bit words 0..63 (F_STALE, F_FORCE_SAT, "
                     f"F_ACT_SAT), got {health.tolist()}"
                 )
-        k.controller_step(
-            self.law.step, self._p_rows, self._s_rows,
+        self._kernel()(
+            self.law.address, self._p_rows, self._s_rows,
             vec(x, None, "x"), vec(v, None, "v"), vec(fe, None, "fe"), vec(xd, None, "xd"),
             vec(vd, z, "vd"), vec(ad, z, "ad"), vec(fd, fd_default, "fd"),
             z if health is None else health,
             self._o_rows,
         )  # fmt: skip
         return self.output
+
+    def _kernel(self):
+        """The compiled guard and law for this controller's arrays (bound once)."""
+        if self._entry is None:
+            z = self._zeros
+            self._entry = entry_point(k.controller_step, (
+                self.law.address, self._p_rows, self._s_rows, z, z, z, z, z, z, z, z,
+                self._o_rows))  # fmt: skip
+        return self._entry
 
     def warmup(self) -> float:
         """Compile and run the law once so that the first real step is as fast as the rest.
@@ -387,8 +398,8 @@ class Controller:
         health = np.zeros(self.n_axes)
         k.health_words_valid(health)
         try:
-            k.controller_step(self.law.step, self._p_rows, self._s_rows, z, z, z, z, z, z,
-                              self._inf, health, self._o_rows)  # fmt: skip
+            self._kernel()(self.law.address, self._p_rows, self._s_rows, z, z, z, z, z, z,
+                           self._inf, health, self._o_rows)  # fmt: skip
         finally:
             self._s[...] = state
             self._out[...] = out

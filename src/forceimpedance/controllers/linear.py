@@ -50,7 +50,7 @@ def step_once(params: np.ndarray, state: dict, inputs) -> tuple[np.ndarray, np.n
         s[name] = value
     out = np.zeros(1, dtype=OUTPUT)
     args = [np.array([float(x)]) for x in inputs]
-    controller_step(law.step, rows(p), rows(s), *args, np.zeros(1), rows(out))
+    controller_step(law.address, rows(p), rows(s), *args, np.zeros(1), rows(out))
     return s[0], np.array([out[0][n] for n in OUTPUTS])
 
 

@@ -8,6 +8,7 @@ defines them, imported on first use (so that listing the names loads no compiler
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import importlib.util
@@ -149,6 +150,20 @@ class Law:
                                  f"{self.signals}")  # fmt: skip
         if not callable(self.build):
             raise ParameterError(f"law {self.name}: build must be callable, got {self.build!r}")
+
+    @functools.cached_property
+    def _code(self):
+        from forceimpedance.kernels.jit import law_address
+
+        return law_address(self.step)
+
+    @property
+    def address(self):
+        """The address of the law's step as a C-callable function of the one law signature
+        (:func:`forceimpedance.kernels.jit.law_address`; compiled, or loaded from the cache,
+        on first use): what the compiled loops take, so that each compiles once for every
+        law. The code lives as long as the law."""
+        return self._code[0]
 
     @property
     def signal_columns(self) -> np.ndarray:

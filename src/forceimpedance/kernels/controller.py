@@ -3,13 +3,15 @@
 A control law (:mod:`forceimpedance.laws`) is a compiled per-axis step of one signature
 (:func:`forceimpedance.kernels.jit.law_kernel`)::
 
-    status = step(p, s, x, v, fe, xd, vd, ad, fd, freeze, out)
+    status = step(p, s, i, x, v, fe, xd, vd, ad, fd, freeze, out)
 
-over one axis's parameter row ``p`` and state row ``s`` (float64 vectors: the law's own
-record layouts, whose first fields are the header below), the measurements and references
-of the axis, ``freeze`` (an actuator at its limit: integrators hold) and the output row
-``out``. The step writes ``out[O_ACC]``, ``out[O_XREF]``, ``out[O_VREF]`` and advances its
-state, and returns 0; or, when finite inputs overflow it, writes nothing and returns 1.
+for axis ``i`` of the parameter rows ``p`` and state rows ``s`` (float64 matrices, one row
+per axis: the law's own record layouts, whose first fields are the header below), the
+measurements and references of the axis, ``freeze`` (an actuator at its limit: integrators
+hold) and the output rows ``out``. The step writes ``out[i, O_ACC]``, ``out[i, O_XREF]``,
+``out[i, O_VREF]`` and advances ``s[i]``, and returns 0; or, when finite inputs overflow it,
+writes nothing and returns 1. The compiled loops call it through its C-callable entry
+(:func:`forceimpedance.kernels.jit.law_address`), one signature for every law.
 
 :func:`controller_step` runs a law over every axis, with what every law shares:
 
@@ -30,7 +32,7 @@ import math
 
 import numpy as np
 
-from forceimpedance.kernels.jit import inline_kernel, kernel
+from forceimpedance.kernels.jit import as_law, data_pointer, inline_kernel, kernel
 
 #: Fields every law's parameter record starts with (in this order).
 PARAMS_HEADER = ("max_age", "Mx", "Bx")
@@ -94,8 +96,9 @@ def controller_step(law, p, s, x, v, fe, xd, vd, ad, fd, health, out):
 
     Parameters
     ----------
-    law : compiled law step
-        The per-axis step of a law (its ``step``, :mod:`forceimpedance.laws`).
+    law : int
+        The address of a law's compiled step (its ``address``, :mod:`forceimpedance.laws`;
+        without numba, the step itself).
     p : (n, n_params) array
         One parameter row per axis (the law's ``PARAMS`` layout).
     s : (n, n_state) array
@@ -135,10 +138,23 @@ def controller_step(law, p, s, x, v, fe, xd, vd, ad, fd, health, out):
 
     So the controller never emits a non-finite command.
     """
-    for i in range(p.shape[0]):
-        pi = p[i]
-        si = s[i]
-        oi = out[i]
+    # the arrays are read and written through their data pointers (borrowed for the call):
+    # arrays held across the guard's branches cost their reference counting at every call
+    # (measured 60 ns per call for the 1-dof loop); this frame has no branch
+    n = p.shape[0]
+    _guard(as_law(law), data_pointer(p), data_pointer(s), data_pointer(out), n, p.shape[1],
+           s.shape[1], data_pointer(x), data_pointer(v), data_pointer(fe), data_pointer(xd),
+           data_pointer(vd), data_pointer(ad), data_pointer(fd), data_pointer(health))  # fmt: skip
+
+
+@kernel
+def _guard(step, p, s, out, n, n_p, n_s, x, v, fe, xd, vd, ad, fd, health):
+    """:func:`controller_step` on the tables' pointers (rows of ``n_p``, ``n_s`` and 4
+    values per axis)."""
+    for i in range(n):
+        pi = i * n_p
+        si = i * n_s
+        oi = i * 4
         h = health[i]
         bits = int(h) if 0.0 <= h < 64.0 else 0
         flags = float(bits & HEALTH_BITS)
@@ -147,35 +163,37 @@ def controller_step(law, p, s, x, v, fe, xd, vd, ad, fd, health, out):
             and math.isfinite(xd[i]) and math.isfinite(vd[i]) and math.isfinite(ad[i])
             and fd[i] >= 0.0
         )  # fmt: skip
-        age0 = si[S_AGE]
+        age0 = s[si + S_AGE]
         if valid and (bits & F_STALE) == 0:
-            si[S_AGE] = 0.0
+            s[si + S_AGE] = 0.0
         else:
-            si[S_AGE] += 1.0
-        if si[S_AGE] > pi[P_MAX_AGE]:
-            _safe_stop(pi, oi, v[i], flags + (0.0 if valid else F_INVALID))
+            s[si + S_AGE] += 1.0
+        if s[si + S_AGE] > p[pi + P_MAX_AGE]:
+            _safe_stop(p, out, pi, oi, v[i], flags + (0.0 if valid else F_INVALID))
             continue
         if not valid:
-            oi[O_FAULT] = flags + F_INVALID
+            out[oi + O_FAULT] = flags + F_INVALID
             continue
         freeze = (bits & F_ACT_SAT) != 0
-        status = law(pi, si, x[i], v[i], fe[i], xd[i], vd[i], ad[i], fd[i], freeze, oi)
+        status = step(p, s, out, n, n_p, n_s, i, x[i], v[i], fe[i], xd[i], vd[i], ad[i],
+                      fd[i], freeze)  # fmt: skip
         if status == 0:
-            oi[O_FAULT] = flags
+            out[oi + O_FAULT] = flags
         else:
             # valid inputs the law overflowed on (outputs held): counted as invalid data,
             # so that a persistent overflow reaches the safe stop after max_age periods
-            oi[O_FAULT] = flags + F_INVALID
-            si[S_AGE] = age0 + 1.0
-            if si[S_AGE] > pi[P_MAX_AGE]:
-                _safe_stop(pi, oi, v[i], flags + F_INVALID)
+            out[oi + O_FAULT] = flags + F_INVALID
+            s[si + S_AGE] = age0 + 1.0
+            if s[si + S_AGE] > p[pi + P_MAX_AGE]:
+                _safe_stop(p, out, pi, oi, v[i], flags + F_INVALID)
 
 
 @inline_kernel
-def _safe_stop(pi, oi, v, flags):
-    """The dropout's outputs: brake to rest where the axis is, ``acc_ref = -(Bx/Mx) v`` (0
-    if that is not finite), ``v_ref = 0``, ``x_ref`` held; fault ``flags + F_DROPOUT``."""
-    brake = -pi[P_BX] / pi[P_MX] * v
-    oi[O_ACC] = brake if math.isfinite(brake) else 0.0
-    oi[O_VREF] = 0.0
-    oi[O_FAULT] = flags + F_DROPOUT
+def _safe_stop(p, out, pi, oi, v, flags):
+    """The dropout's outputs of the axis at offsets ``pi``, ``oi``: brake to rest where the
+    axis is, ``acc_ref = -(Bx/Mx) v`` (0 if that is not finite), ``v_ref = 0``, ``x_ref``
+    held; fault ``flags + F_DROPOUT``."""
+    brake = -p[pi + P_BX] / p[pi + P_MX] * v
+    out[oi + O_ACC] = brake if math.isfinite(brake) else 0.0
+    out[oi + O_VREF] = 0.0
+    out[oi + O_FAULT] = flags + F_DROPOUT

@@ -88,13 +88,15 @@ FF_EVIDENCE = 0.9
 
 
 @inline_kernel
-def adaptive_schedule(p, ke):
+def adaptive_schedule(p, i, ke):
     """The scheduled loop at a stiffness estimate (compiled).
 
     Parameters
     ----------
     p : np.ndarray
-        The axis's parameter row.
+        The parameter rows of every axis.
+    i : int
+        The axis (row) [-].
     ke : float
         Stiffness estimate [N/m].
 
@@ -106,14 +108,14 @@ def adaptive_schedule(p, ke):
     bf : float
         The contact damping ``Bf max(1, sqrt(ke / ke_damp))`` [N s/m].
     """
-    lam = p[LAM] / (1.0 + ke / p[KE_SLOW])
-    gi = p[PERIOD] * lam * (1.0 / ke + 1.0 / p[KF])
-    bf = p[BF] * max(1.0, math.sqrt(ke / p[KE_DAMP]))
+    lam = p[i, LAM] / (1.0 + ke / p[i, KE_SLOW])
+    gi = p[i, PERIOD] * lam * (1.0 / ke + 1.0 / p[i, KF])
+    bf = p[i, BF] * max(1.0, math.sqrt(ke / p[i, KE_DAMP]))
     return gi, bf
 
 
 @inline_kernel
-def _estimate(p, s, x, f):
+def _estimate(p, s, i, x, f):
     """One update of the contact stiffness estimate (inputs valid); the new
     ``(ke_hat, mx, mf, in_contact)``, not yet stored.
 
@@ -133,30 +135,30 @@ def _estimate(p, s, x, f):
     position changes would read as a soft surface; measured on the RCID's hump, 2e6 N/m,
     without this gate the estimate fell to 1e5 N/m): noise and moving surfaces bias the
     estimate toward stiffer, i.e. slower, gains."""
-    ke = s[S_KE_HAT] if s[S_KE_HAT] > 0.0 else p[KE_MAX]
-    if abs(f) <= p[F_CONTACT]:
-        return p[KE_MAX], x, f, 0.0
-    if s[S_IN_CONTACT] == 0.0:
+    ke = s[i, S_KE_HAT] if s[i, S_KE_HAT] > 0.0 else p[i, KE_MAX]
+    if abs(f) <= p[i, F_CONTACT]:
+        return p[i, KE_MAX], x, f, 0.0
+    if s[i, S_IN_CONTACT] == 0.0:
         return ke, x, f, 1.0
-    hx = x - s[S_MX]
-    hf = f - s[S_MF]
-    mx = s[S_MX] + p[HP] * hx
-    mf = s[S_MF] + p[HP] * hf
-    if abs(hf) > p[F_GATE] and abs(hx) > p[X_GATE] and hf * hx > 0.0:
-        r = min(max(hf / hx, p[KE_MIN]), p[KE_MAX])
+    hx = x - s[i, S_MX]
+    hf = f - s[i, S_MF]
+    mx = s[i, S_MX] + p[i, HP] * hx
+    mf = s[i, S_MF] + p[i, HP] * hf
+    if abs(hf) > p[i, F_GATE] and abs(hx) > p[i, X_GATE] and hf * hx > 0.0:
+        r = min(max(hf / hx, p[i, KE_MIN]), p[i, KE_MAX])
         d = math.log(r) - math.log(ke)
         if d > 0.0:
-            ke = ke * math.exp(p[RATE_UP] * d)
-        elif s[S_U_PUSH] == 0.0 and s[S_U_PULL] == 0.0:
-            ke = ke * math.exp(p[RATE_DOWN] * d)
-        elif abs(hf) > ACTIVE_GATE * p[F_GATE]:
-            ke = ke * math.exp(0.3 * p[RATE_DOWN] * d)
-        ke = min(max(ke, p[KE_MIN]), p[KE_MAX])
+            ke = ke * math.exp(p[i, RATE_UP] * d)
+        elif s[i, S_U_PUSH] == 0.0 and s[i, S_U_PULL] == 0.0:
+            ke = ke * math.exp(p[i, RATE_DOWN] * d)
+        elif abs(hf) > ACTIVE_GATE * p[i, F_GATE]:
+            ke = ke * math.exp(0.3 * p[i, RATE_DOWN] * d)
+        ke = min(max(ke, p[i, KE_MIN]), p[i, KE_MAX])
     return ke, mx, mf, 1.0
 
 
 @law_kernel
-def step(p, s, x, v, f, xd, vd, ad, fd, freeze, out):
+def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
     """One axis of the stiffness-adaptive force-impedance controller (inputs valid).
 
     The law of Fig. 4 (structured form) with, this step, the gain and contact damping of
@@ -191,36 +193,36 @@ def step(p, s, x, v, f, xd, vd, ad, fd, freeze, out):
     integrator takes the difference, the compliant reference unchanged: the integrator
     winds back after a landing (and follows a falling limit) without waiting for the
     admittance's slow pole ``Kf / Bf'``."""
-    ke, mx, mf, contact = _estimate(p, s, x, f)
-    gi, bf = adaptive_schedule(p, ke)
+    ke, mx, mf, contact = _estimate(p, s, i, x, f)
+    gi, bf = adaptive_schedule(p, i, ke)
     if contact == 0.0:
-        bf = p[BF]  # no contact mode to damp: the admittance returns at the paper's rate
-    x_d = s[S_X_DELTA]
-    v_d = s[S_V_DELTA]
+        bf = p[i, BF]  # no contact mode to damp: the admittance returns at the paper's rate
+    x_d = s[i, S_X_DELTA]
+    v_d = s[i, S_V_DELTA]
     # the rates, low-passed, of the measured force and of its limit (both 0 out of contact
     # and at a new contact; the limit's 0 at the first step and for fd = inf)
     fr = 0.0
     rr = 0.0
-    if contact != 0.0 and s[S_IN_CONTACT] != 0.0:
-        fr = s[S_F_RATE] + p[LEAD_LP] * ((f - s[S_F_PREV]) / p[PERIOD] - s[S_F_RATE])
-        known = s[S_KE_HAT] != 0.0 and math.isfinite(fd) and math.isfinite(s[S_FD_PREV])
-        dfd = (fd - s[S_FD_PREV]) / p[PERIOD] if known else 0.0
-        rr = s[S_R_RATE] + p[LEAD_LP] * (dfd - s[S_R_RATE])
-    u_push = s[S_U_PUSH]
-    u_pull = s[S_U_PULL]
-    ct = s[S_CONTACT_T] + p[PERIOD] if contact != 0.0 and s[S_IN_CONTACT] != 0.0 else 0.0
+    if contact != 0.0 and s[i, S_IN_CONTACT] != 0.0:
+        fr = s[i, S_F_RATE] + p[i, LEAD_LP] * ((f - s[i, S_F_PREV]) / p[i, PERIOD] - s[i, S_F_RATE])
+        known = s[i, S_KE_HAT] != 0.0 and math.isfinite(fd) and math.isfinite(s[i, S_FD_PREV])
+        dfd = (fd - s[i, S_FD_PREV]) / p[i, PERIOD] if known else 0.0
+        rr = s[i, S_R_RATE] + p[i, LEAD_LP] * (dfd - s[i, S_R_RATE])
+    u_push = s[i, S_U_PUSH]
+    u_pull = s[i, S_U_PULL]
+    ct = s[i, S_CONTACT_T] + p[i, PERIOD] if contact != 0.0 and s[i, S_IN_CONTACT] != 0.0 else 0.0
     # the ramp of the terms that need evidence (surface feed-forward, relaxation) and of
     # the landing's gain back to the schedule's: ff_after .. 2 ff_after of contact
-    ramp = min(1.0, max(0.0, ct / p[FF_AFTER] - 1.0))
-    gi = gi * (p[LAND] + (1.0 - p[LAND]) * ramp)
+    ramp = min(1.0, max(0.0, ct / p[i, FF_AFTER] - 1.0))
+    gi = gi * (p[i, LAND] + (1.0 - p[i, LAND]) * ramp)
     # the surface feed-forward needs an estimate: off while Ke_hat is within 10 % of its
     # prior (no evidence yet: the tool's own motion would pass for the surface's; at half
     # the prior, as first built, a 2e7 N/m surface estimated at 2.9e7 never had it)
-    if ct > p[FF_AFTER] and p[SURFACE_FF] != 0.0 and ke < FF_EVIDENCE * p[KE_MAX]:
+    if ct > p[i, FF_AFTER] and p[i, SURFACE_FF] != 0.0 and ke < FF_EVIDENCE * p[i, KE_MAX]:
         # the surface's estimated displacement this period, x - fe / Ke_hat differenced
-        w = p[SURFACE_FF] * ramp
-        ds = w * ((x - s[S_X_PREV]) - (f - s[S_F_PREV]) / ke)
-        band = p[FF_BAND] / ke
+        w = p[i, SURFACE_FF] * ramp
+        ds = w * ((x - s[i, S_X_PREV]) - (f - s[i, S_F_PREV]) / ke)
+        band = p[i, FF_BAND] / ke
         # only the safe side, and only while the force is beyond the limit: a push
         # integrator follows a surface coming toward the tool (ds < 0) while fe > fd, a
         # pull integrator one going away while fe < -alpha fd; the rest is left to the
@@ -231,32 +233,32 @@ def step(p, s, x, v, f, xd, vd, ad, fd, freeze, out):
         # period is taken off (force noise would otherwise ratchet the integrator)
         if u_push < 0.0 and ds < -band and f > fd:
             u_push = u_push + ds + band
-        if u_pull > 0.0 and ds > band and f < -p[ALPHA] * fd:
+        if u_pull > 0.0 and ds > band and f < -p[i, ALPHA] * fd:
             u_pull = u_pull + ds - band
     u = u_push + u_pull
     # an active integrator follows the reference (feed-forward): the compliant reference
     # xd + xD + u then stands still, and so does its velocity
-    active = p[FEEDFORWARD] != 0.0 and (u_push < 0.0 or u_pull > 0.0)
+    active = p[i, FEEDFORWARD] != 0.0 and (u_push < 0.0 or u_pull > 0.0)
     vr = 0.0 if active else vd
     ar = 0.0 if active else ad
-    a_d = (-f - bf * v_d - p[KF] * x_d) / p[MF]
-    acc = ar + a_d + (p[BX] * (vr + v_d - v) + p[KX] * (xd + x_d + u - x)) / p[MX]
+    a_d = (-f - bf * v_d - p[i, KF] * x_d) / p[i, MF]
+    acc = ar + a_d + (p[i, BX] * (vr + v_d - v) + p[i, KX] * (xd + x_d + u - x)) / p[i, MX]
     xc = xd + x_d + u
     vc = vr + v_d
-    p00, p01, p10, p11, g0, g1 = zoh_admittance(p[MF], bf, p[KF], p[PERIOD])
+    p00, p01, p10, p11, g0, g1 = zoh_admittance(p[i, MF], bf, p[i, KF], p[i, PERIOD])
     xn = p00 * x_d + p01 * v_d + g0 * f
     vn = p10 * x_d + p11 * v_d + g1 * f
     if freeze:
         up = u_push
         ul = u_pull
     else:
-        ff = p[FEEDFORWARD] * p[PERIOD] * vd
+        ff = p[i, FEEDFORWARD] * p[i, PERIOD] * vd
         # the lead, ramped in over the first ff_after of contact (it needs no estimate; an
         # impact's force rate does not engage it at once)
-        lead = p[LEAD] * min(1.0, ct / p[FF_AFTER])
+        lead = p[i, LEAD] * min(1.0, ct / p[i, FF_AFTER])
         # each integrator's error predicted lead ahead: fd - fe - lead d(fe - fd)/dt for
         # the push side, -alpha fd - fe - lead d(fe + alpha fd)/dt for the pull side
-        alpha = p[ALPHA]
+        alpha = p[i, ALPHA]
         # the pull side's limit alpha fd (0 when alpha = 0, also for fd = inf: no NaN)
         afd = alpha * fd if alpha != 0.0 else 0.0
         up = u_push + gi * (fd - f - lead * (fr - rr))
@@ -277,32 +279,32 @@ def step(p, s, x, v, f, xd, vd, ad, fd, freeze, out):
         # reference), over the limit it only winds it further, and never an integrator
         # that this step's own error has just released. Ramped in with the surface
         # feed-forward (ramp).
-        rk = p[RELAX] * ramp
+        rk = p[i, RELAX] * ramp
         if rk != 0.0 and u_push < 0.0 and up < 0.0:
-            d = rk * (-fd / p[KF] - xn)
+            d = rk * (-fd / p[i, KF] - xn)
             d = max(min(d, 0.0), up) if f < fd else max(d, 0.0)
             up -= d
             xn += d
         elif rk != 0.0 and u_pull > 0.0 and ul > 0.0:
-            d = rk * (afd / p[KF] - xn)
+            d = rk * (afd / p[i, KF] - xn)
             d = min(max(d, 0.0), ul) if f > -afd else min(d, 0.0)
             ul -= d
             xn += d
     if not (math.isfinite(mx) and math.isfinite(mf) and math.isfinite(fr)
             and math.isfinite(rr)):  # fmt: skip
         return 1
-    if commit(s, out, acc, xc, vc, xn, vn, up, ul) != 0:
+    if commit(s, out, i, acc, xc, vc, xn, vn, up, ul) != 0:
         return 1
-    s[S_KE_HAT] = ke
-    s[S_MX] = mx
-    s[S_MF] = mf
-    s[S_IN_CONTACT] = contact
-    s[S_X_PREV] = x
-    s[S_F_PREV] = f
-    s[S_CONTACT_T] = ct
-    s[S_FD_PREV] = fd
-    s[S_F_RATE] = fr
-    s[S_R_RATE] = rr
+    s[i, S_KE_HAT] = ke
+    s[i, S_MX] = mx
+    s[i, S_MF] = mf
+    s[i, S_IN_CONTACT] = contact
+    s[i, S_X_PREV] = x
+    s[i, S_F_PREV] = f
+    s[i, S_CONTACT_T] = ct
+    s[i, S_FD_PREV] = fd
+    s[i, S_F_RATE] = fr
+    s[i, S_R_RATE] = rr
     return 0
 
 

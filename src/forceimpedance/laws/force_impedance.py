@@ -186,7 +186,7 @@ def impedance_setup(period, free, contact, force_loop, max_age):
 
 
 @inline_kernel
-def advance(p, s, out, f, fd, freeze, acc, xc, vc):
+def advance(p, s, out, i, f, fd, freeze, acc, xc, vc):
     """The structured family's shared update (compiled, inlined where it is called).
 
     The exact ZOH of the admittance (eq. 5), the limited integrators (eq. 8), and the
@@ -195,7 +195,9 @@ def advance(p, s, out, f, fd, freeze, acc, xc, vc):
     Parameters
     ----------
     p, s, out : np.ndarray
-        The axis's parameter, state and output rows.
+        The parameter, state and output rows of every axis.
+    i : int
+        The axis (row) [-].
     f, fd : float
         Measured force and force limit [N].
     freeze : bool
@@ -209,28 +211,30 @@ def advance(p, s, out, f, fd, freeze, acc, xc, vc):
     int
         0 when written, 1 (nothing written) if anything overflowed.
     """
-    x_d = s[XD]
-    v_d = s[VD]
-    xn = p[P00] * x_d + p[P01] * v_d + p[G0] * f
-    vn = p[P10] * x_d + p[P11] * v_d + p[G1] * f
+    x_d = s[i, XD]
+    v_d = s[i, VD]
+    xn = p[i, P00] * x_d + p[i, P01] * v_d + p[i, G0] * f
+    vn = p[i, P10] * x_d + p[i, P11] * v_d + p[i, G1] * f
     # eq. 8: one-sided limited integrators of the force error divided by Kf.
     if freeze:
-        up = s[UP]
-        ul = s[UL]
+        up = s[i, UP]
+        ul = s[i, UL]
     else:
-        up = min(0.0, s[UP] + p[GI] * (fd - f))
-        ul = max(0.0, s[UL] + p[GI] * (-p[ALPHA] * fd - f))
-    return commit(s, out, acc, xc, vc, xn, vn, up, ul)
+        up = min(0.0, s[i, UP] + p[i, GI] * (fd - f))
+        ul = max(0.0, s[i, UL] + p[i, GI] * (-p[i, ALPHA] * fd - f))
+    return commit(s, out, i, acc, xc, vc, xn, vn, up, ul)
 
 
 @inline_kernel
-def commit(s, out, acc, xc, vc, xn, vn, up, ul):
+def commit(s, out, i, acc, xc, vc, xn, vn, up, ul):
     """Write the outputs and next state of the structured family (compiled, inlined).
 
     Parameters
     ----------
     s, out : np.ndarray
-        The axis's state and output rows.
+        The state and output rows of every axis.
+    i : int
+        The axis (row) [-].
     acc, xc, vc : float
         Acceleration reference [m/s^2], compliant position [m] and velocity [m/s].
     xn, vn : float
@@ -248,28 +252,28 @@ def commit(s, out, acc, xc, vc, xn, vn, up, ul):
         and math.isfinite(vn) and math.isfinite(up) and math.isfinite(ul)
     ):  # fmt: skip
         return 1
-    out[O_ACC] = acc
-    out[O_XREF] = xc
-    out[O_VREF] = vc
-    s[XD] = xn
-    s[VD] = vn
-    s[UP] = up
-    s[UL] = ul
+    out[i, O_ACC] = acc
+    out[i, O_XREF] = xc
+    out[i, O_VREF] = vc
+    s[i, XD] = xn
+    s[i, VD] = vn
+    s[i, UP] = up
+    s[i, UL] = ul
     return 0
 
 
 @law_kernel
-def step(p, s, x, v, f, xd, vd, ad, fd, freeze, out):
+def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
     """One axis of the structured law (inputs valid): 0 with the outputs and next state
     written, or 1 (nothing written) when finite inputs overflow it."""
-    x_d = s[XD]
-    v_d = s[VD]
-    u = s[UP] + s[UL]
+    x_d = s[i, XD]
+    v_d = s[i, VD]
+    u = s[i, UP] + s[i, UL]
     # eq. 5 (Fig. 2): contact admittance driven by the force
-    a_d = (-f - p[BF] * v_d - p[KF] * x_d) / p[MF]
+    a_d = (-f - p[i, BF] * v_d - p[i, KF] * x_d) / p[i, MF]
     # eq. 6 with the force loop (Fig. 4, eq. 7): track xd + xD, u through Kx only
-    acc = ad + a_d + (p[BX] * (vd + v_d - v) + p[KX] * (xd + x_d + u - x)) / p[MX]
-    return advance(p, s, out, f, fd, freeze, acc, xd + x_d + u, vd + v_d)
+    acc = ad + a_d + (p[i, BX] * (vd + v_d - v) + p[i, KX] * (xd + x_d + u - x)) / p[i, MX]
+    return advance(p, s, out, i, f, fd, freeze, acc, xd + x_d + u, vd + v_d)
 
 
 class StructuredController(Controller):

@@ -55,13 +55,15 @@ UNITS = {"force_integral": "N", "engaged": "1"}
 
 
 @inline_kernel
-def switch(p, s, x, f, xd, fd):
+def switch(p, s, i, x, f, xd, fd):
     """The contact switch and the integral after it (compiled).
 
     Parameters
     ----------
     p, s : np.ndarray
-        The axis's parameter and state rows.
+        The parameter and state rows of every axis.
+    i : int
+        The axis (row) [-].
     x, f, xd, fd : float
         Measured position [m] and force [N], desired position [m] and force [N].
 
@@ -72,27 +74,29 @@ def switch(p, s, x, f, xd, fd):
     integral : float
         The force integral [N] (0 at an engagement or a release).
     """
-    engaged = s[ENGAGED]
-    integral = s[INTEGRAL]
-    if p[AXIS] != 0.0:
+    engaged = s[i, ENGAGED]
+    integral = s[i, INTEGRAL]
+    if p[i, AXIS] != 0.0:
         if engaged == 0.0:
-            if abs(f) >= p[F_ON]:
+            if abs(f) >= p[i, F_ON]:
                 engaged = 1.0
                 integral = 0.0
-        elif abs(f) < p[F_OFF] or (fd > 0.0 and xd < x - p[RELEASE]):
+        elif abs(f) < p[i, F_OFF] or (fd > 0.0 and xd < x - p[i, RELEASE]):
             engaged = 0.0
             integral = 0.0
     return engaged, integral
 
 
 @inline_kernel
-def finish(p, s, out, ef, engaged, integral, freeze, acc, xc, vc):
+def finish(p, s, out, i, ef, engaged, integral, freeze, acc, xc, vc):
     """Advance the integral and write the outputs and state (compiled).
 
     Parameters
     ----------
     p, s, out : np.ndarray
-        The axis's parameter, state and output rows.
+        The parameter, state and output rows of every axis.
+    i : int
+        The axis (row) [-].
     ef : float
         Force error ``fd - fe`` [N].
     engaged : float
@@ -114,17 +118,17 @@ def finish(p, s, out, ef, engaged, integral, freeze, acc, xc, vc):
     elif freeze:
         integral_next = integral
     else:
-        integral_next = integral + p[KI_T] * ef
+        integral_next = integral + p[i, KI_T] * ef
     if not (
         math.isfinite(acc) and math.isfinite(xc) and math.isfinite(vc)
         and math.isfinite(integral_next)
     ):  # fmt: skip
         return 1
-    out[O_ACC] = acc
-    out[O_XREF] = xc
-    out[O_VREF] = vc
-    s[INTEGRAL] = integral_next
-    s[ENGAGED] = engaged
+    out[i, O_ACC] = acc
+    out[i, O_XREF] = xc
+    out[i, O_VREF] = vc
+    s[i, INTEGRAL] = integral_next
+    s[i, ENGAGED] = engaged
     return 0
 
 

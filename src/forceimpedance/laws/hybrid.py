@@ -20,22 +20,22 @@ PARAMS, STATE = layout(NAME, fp.PARAMS_FIELDS, fp.STATE_FIELDS)
 
 
 @law_kernel
-def step(p, s, x, v, f, xd, vd, ad, fd, freeze, out):
+def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
     """One axis (inputs valid): 0 with the outputs and state written, 1 on overflow."""
-    engaged, integral = fp.switch(p, s, x, f, xd, fd)
+    engaged, integral = fp.switch(p, s, i, x, f, xd, fd)
     ef = fd - f
-    pi_out = p[KP] * ef + integral if engaged != 0.0 else 0.0
+    pi_out = p[i, KP] * ef + integral if engaged != 0.0 else 0.0
     if engaged != 0.0:
         # force control on the selected axis: Mx a = kp ef + I - Bx v
-        acc = (pi_out - p[BX] * v) / p[MX]
-        xc = x + pi_out / p[KX]
+        acc = (pi_out - p[i, BX] * v) / p[i, MX]
+        xc = x + pi_out / p[i, KX]
         vc = 0.0
     else:
         # position control: Mx (a - ad) = Bx (vd - v) + Kx (xd - x)
-        acc = ad + (p[BX] * (vd - v) + p[KX] * (xd - x)) / p[MX]
+        acc = ad + (p[i, BX] * (vd - v) + p[i, KX] * (xd - x)) / p[i, MX]
         xc = xd
         vc = vd
-    return fp.finish(p, s, out, ef, engaged, integral, freeze, acc, xc, vc)
+    return fp.finish(p, s, out, i, ef, engaged, integral, freeze, acc, xc, vc)
 
 
 @strict_kwargs

@@ -26,13 +26,13 @@ PARAMS, STATE = layout(NAME, fi_law.PARAMS.names[3:], fi_law.STATE.names[1:])
 
 
 @law_kernel
-def step(p, s, x, v, f, xd, vd, ad, fd, freeze, out):
+def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
     """One axis of eq. 2 with the force loop through Kd (Fig. 5), inputs valid: 0 with
     the outputs and next state written, or 1 (nothing written) on overflow."""
-    u = s[UP] + s[UL]
+    u = s[i, UP] + s[i, UL]
     # eq. 2, plus the force-loop output through Kd (Fig. 5): Md e'' + Bd e' + Kd e = -fe + Kd u
-    acc = ad + (-f + p[BX] * (vd - v) + p[KX] * (xd + u - x)) / p[MX]
-    return advance(p, s, out, f, fd, freeze, acc, xd + s[XD] + u, vd + s[fi_law.VD])
+    acc = ad + (-f + p[i, BX] * (vd - v) + p[i, KX] * (xd + u - x)) / p[i, MX]
+    return advance(p, s, out, i, f, fd, freeze, acc, xd + s[i, XD] + u, vd + s[i, fi_law.VD])
 
 
 @strict_kwargs

@@ -22,16 +22,16 @@ PARAMS, STATE = layout(NAME, fp.PARAMS_FIELDS, fp.STATE_FIELDS)
 
 
 @law_kernel
-def step(p, s, x, v, f, xd, vd, ad, fd, freeze, out):
+def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
     """One axis (inputs valid): 0 with the outputs and state written, 1 on overflow."""
-    engaged, integral = fp.switch(p, s, x, f, xd, fd)
+    engaged, integral = fp.switch(p, s, i, x, f, xd, fd)
     ef = fd - f
-    pi_out = p[KP] * ef + integral if engaged != 0.0 else 0.0
+    pi_out = p[i, KP] * ef + integral if engaged != 0.0 else 0.0
     # Mx (a - ad) = Bx (vd - v) + Kx (xd - x) + kp ef + I
-    acc = ad + (p[BX] * (vd - v) + p[KX] * (xd - x) + pi_out) / p[MX]
-    xc = xd + pi_out / p[KX]
+    acc = ad + (p[i, BX] * (vd - v) + p[i, KX] * (xd - x) + pi_out) / p[i, MX]
+    xc = xd + pi_out / p[i, KX]
     vc = vd
-    return fp.finish(p, s, out, ef, engaged, integral, freeze, acc, xc, vc)
+    return fp.finish(p, s, out, i, ef, engaged, integral, freeze, acc, xc, vc)
 
 
 @strict_kwargs

@@ -242,7 +242,7 @@ def run_prepared(batch: PreparedBatch) -> BatchResult:
     for g in batch.groups:
         s = g.state.copy()
         ctrl_state = np.empty((g.index.size, n_ctrl, s.shape[-1]))
-        launch(run_1dof_batch, batch.plant, batch.inputs, g.law.step, g.index, g.params, s, z,
+        launch(run_1dof_batch, batch.plant, batch.inputs, g.law.address, g.index, g.params, s, z,
                ctrl, ctrl_state, status)  # fmt: skip
         for name in g.law.signals:
             if name not in state:

@@ -396,7 +396,7 @@ def simulate_1dof(
     plant = Plant(phi, gam, inner_loop.acc_limit, m_ctrl)
     law = controller.law
     # the parameters as a (writable) copy, the state in place: the run advances it
-    status = run_1dof(plant, member, law.step, rows(controller.params).copy(),
+    status = run_1dof(plant, member, law.address, rows(controller.params).copy(),
                       rows(controller.state_array), z, rec)  # fmt: skip
     raise_for_status(status, rates.controller_dt, pen_lim)
     Ke = surface.stiffness

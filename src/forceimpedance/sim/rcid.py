@@ -373,7 +373,7 @@ def _run_prepared(prepared: list, rec_every: int):
         launch(
             sk.run_loop_batch,
             stack_members([p.model for p in group]), stack_members([p.inputs for p in group]),
-            law.step, law.signal_columns, stack([p.cp for p in group]),
+            law.address, law.signal_columns, stack([p.cp for p in group]),
             stack([p.cs for p in group]), stack([p.y for p in group]),
             make_work_stack(len(index)), g_rec, rec_every, g_status, g_ticks,
         )  # fmt: skip
