@@ -230,6 +230,7 @@ def test_design_rejects_an_inverted_range(capsys):
     assert "Ke_max (100000) must be >= Ke_min (1e+07)" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # 4 s: the whole page; its tables' parts are tested in test_discrete.py
 def test_stability_report_regenerates_the_page(tmp_path, capsys):
     """`fic stability-report` writes the page and its figures, and the page is the committed
     docs/stability.md (a generated page: when the analysis changes, regenerate it)."""

@@ -406,6 +406,7 @@ def test_the_contact_suite_is_flagged_exactly_where_the_sampled_loop_is_unstable
     assert flagged == predicted
 
 
+@pytest.mark.slow  # 3.6 s of RCID runs; the judgement itself: the tests above
 def test_the_rcid_suite_cases_are_flagged_where_the_axis_model_predicts():
     """The RCID cases with the paper's gains: flagged exactly where the RCID axis model has
     no stable KF at 40 1/s at the real rates (rcid_stiffness_2e7: inside the band 1.33e7 ..

@@ -440,6 +440,7 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow  # 4.9 s; SIGTERM of a run's command: test_attack.py in the default run
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 def test_sigterm_stops_a_sweep_at_once_and_it_resumes(tmp_path, short_case2):
     """SIGTERM while two local workers run long points: exit 143 with one line within
