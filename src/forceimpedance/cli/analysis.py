@@ -230,6 +230,14 @@ def add_rates(p, dt_twins: bool = False, arm: bool = False) -> None:
 
 def add_parsers(sub) -> None:
     """Register this group's commands on the subparsers ``sub``."""
+    _add_stability(sub)
+    _add_design(sub)
+    _add_stability_report(sub)
+
+
+def _add_stability(sub) -> None:
+    """``fic stability``: one axis's gains, inner loop and real rates, the arm's options
+    (``--plant arm``), ``--json``."""
     s = sub.add_parser(
         "stability",
         help="is the force loop of one axis stable at the real rates? (exit 3 if not)",
@@ -245,6 +253,20 @@ def add_parsers(sub) -> None:
     add_gains(s)
     add_inner(s, "ideal")
     add_rates(s, arm=True)
+    _add_arm_options(s)
+    s.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object: verdict, kf_max [1/s] and stable of the sampled loop, "
+        "the sampled and continuous verdicts, reason, remedies (--plant arm: verdict, "
+        "margins, the mode and the Bf / KF boundaries)",
+    )
+    s.set_defaults(func=cmd_stability,
+                   one_axis_defaults={k: s.get_default(k) for k in ARM_FROM_SCENARIO})  # fmt: skip
+
+
+def _add_arm_options(s) -> None:
+    """The options of ``fic stability --plant arm``: the scenario and its operating point."""
     a = s.add_argument_group(
         "arm (--plant arm: the position interface's contact loop along the normal, the "
         "sampled model checked against the MuJoCo simulation; the torque interface is not "
@@ -267,15 +289,11 @@ def add_parsers(sub) -> None:
     a.add_argument("--dx", type=float, default=0.0,
                    help="task x of the operating point [m] (default 0; the arm's effective "
                    "mass changes along a path)")  # fmt: skip
-    s.add_argument(
-        "--json",
-        action="store_true",
-        help="print one JSON object: verdict, kf_max [1/s] and stable of the sampled loop, "
-        "the sampled and continuous verdicts, reason, remedies (--plant arm: verdict, "
-        "margins, the mode and the Bf / KF boundaries)",
-    )
-    s.set_defaults(func=cmd_stability,
-                   one_axis_defaults={k: s.get_default(k) for k in ARM_FROM_SCENARIO})  # fmt: skip
+
+
+def _add_design(sub) -> None:
+    """``fic design``: the contact dynamics, the stiffness range, the loop model and rates,
+    the margins, the maps and the force limit (:func:`_add_force_limit`)."""
     dz = sub.add_parser(
         "design",
         help="contact dynamics and KF stable with a margin over a stiffness range (exit 3: none)",
@@ -345,6 +363,13 @@ def add_parsers(sub) -> None:
         type=out_folder,
         help="folder for the stability maps (PNG, Gaa model); none: no maps",
     )
+    _add_force_limit(dz)
+    dz.add_argument("--json", action="store_true", help="print one JSON object")
+    dz.set_defaults(func=cmd_design)
+
+
+def _add_force_limit(dz) -> None:
+    """``fic design``'s hard limit of the contact force: the largest approach speed under it."""
     dz.add_argument(
         "--max-force",
         type=float,
@@ -359,8 +384,10 @@ def add_parsers(sub) -> None:
         default=None,
         help="the force limit fd [N] for --max-force, below it (default: --max-force / 1.5)",
     )
-    dz.add_argument("--json", action="store_true", help="print one JSON object")
-    dz.set_defaults(func=cmd_design)
+
+
+def _add_stability_report(sub) -> None:
+    """``fic stability-report``: the folder of the regenerated page."""
     sr = sub.add_parser(
         "stability-report",
         help="write docs/stability.md and its figures",
