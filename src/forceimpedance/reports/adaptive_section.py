@@ -89,27 +89,46 @@ def adaptive_section() -> list[str]:
     list of str
     """
     a = StiffnessAdaptation()
-    one = margin_table(a, "1dof")
-    rest = margin_table(replace(a, surface_ff=0.0), "1dof")
-    still = margin_table(replace(a, surface_ff=0.0, relax=0.0), "1dof")
-    bare = margin_table(replace(a, surface_ff=0.0, lead=0.0, relax=0.0), "1dof")
-    rcid = margin_table(a, "rcid", 1e-3, KES_RCID)
-    rcid_rest = margin_table(replace(a, surface_ff=0.0), "rcid", 1e-3, KES_RCID)
-    rcid_still = margin_table(replace(a, surface_ff=0.0, relax=0.0), "rcid", 1e-3, KES_RCID)
-    no_relax = smallest_of(margin_table(replace(a, relax=0.0), "1dof"), (2e7,))
-    fast = margin_table(a, "rcid", 5e-4, (1e7, 2e7, 3e7))
-    soft = [float(m) for r in one[:2] for m in r[1:4]]  # 1e3, 1e4 N/m; within a factor 2
-    no_lead = smallest_of(margin_table(replace(a, lead=0.0), "1dof"), (2e7,))
-    no_lead_rcid = smallest_of(margin_table(replace(a, lead=0.0), "rcid", 1e-3, KES_RCID),
-                               (2e7,))  # fmt: skip
-    at_2e7 = min(float(m) for m in fast[1][1:])
+    tables = _margin_tables(a)
+    return [
+        *_frozen_loops(a),
+        *_tables_text(a, tables),
+        *_reading(tables),
+        *_moving_estimate(a),
+        *_not_covered(a),
+    ]
 
-    def smallest(rows, skip=()):
-        m, ke, ratio = smallest_of(rows, skip)
-        where = "the prior" if ratio is None else f"an estimate {ratio:g} x the truth"
-        return f"{m:.3g} ({ke} N/m, {where})"
 
-    lines = [
+def _margin_tables(a: StiffnessAdaptation) -> dict[str, list[list[str]]]:
+    """Every :func:`margin_table` the section prints or reads, by name: the default schedule
+    and its regimes without the surface feed-forward, the relaxation or the lead, on the
+    1-dof and the RCID models (the last also with a 2 kHz inner loop)."""
+    return {
+        "one": margin_table(a, "1dof"),
+        "rest": margin_table(replace(a, surface_ff=0.0), "1dof"),
+        "still": margin_table(replace(a, surface_ff=0.0, relax=0.0), "1dof"),
+        "bare": margin_table(replace(a, surface_ff=0.0, lead=0.0, relax=0.0), "1dof"),
+        "rcid": margin_table(a, "rcid", 1e-3, KES_RCID),
+        "rcid_rest": margin_table(replace(a, surface_ff=0.0), "rcid", 1e-3, KES_RCID),
+        "rcid_still": margin_table(replace(a, surface_ff=0.0, relax=0.0), "rcid", 1e-3, KES_RCID),
+        "no_relax": margin_table(replace(a, relax=0.0), "1dof"),
+        "fast": margin_table(a, "rcid", 5e-4, (1e7, 2e7, 3e7)),
+        "no_lead": margin_table(replace(a, lead=0.0), "1dof"),
+        "no_lead_rcid": margin_table(replace(a, lead=0.0), "rcid", 1e-3, KES_RCID),
+    }
+
+
+def _smallest(rows: list[list[str]], skip=()) -> str:
+    """The smallest margin of a table as the prose quotes it: ``margin (Ke N/m, where)``."""
+    m, ke, ratio = smallest_of(rows, skip)
+    where = "the prior" if ratio is None else f"an estimate {ratio:g} x the truth"
+    return f"{m:.3g} ({ke} N/m, {where})"
+
+
+def _frozen_loops(a: StiffnessAdaptation) -> list[str]:
+    """The section's heading and the frozen loops: one step of the adaptive law with its
+    estimate held, its feed-forward, lead and relaxation, and what the tables give."""
+    return [
         "## 6. The stiffness-adaptive force loop (`force_impedance_adaptive`)",
         "",
         "The controller is described in `docs/controllers.md`; the tables below come from "
@@ -150,22 +169,29 @@ def adaptive_section() -> list[str]:
         "estimates from half to ten times the truth and at the prior "
         f"`ke_max = {a.ke_max:g} N/m` (where the feed-forward is off), 500 Hz controller:",
         "",
+    ]
+
+
+def _tables_text(a: StiffnessAdaptation, t: dict[str, list[list[str]]]) -> list[str]:
+    """The margin tables, each with its caption: the 1-dof model's regimes, then the RCID
+    axis model's."""
+    return [
         "The default schedule, 1-dof model (ideal inner loop at 1 kHz, the benchmark suite's "
         "plant):",
         "",
-        *_table(one),
+        *_table(t["one"]),
         "",
         "The same without the surface feed-forward (`surface_ff = 0`, the lead and the "
         "relaxation on: the surface's estimated motion inside the dead band, as after a "
         "landing and at rest in contact):",
         "",
-        *_table(rest),
+        *_table(t["rest"]),
         "",
         "The same with the relaxation clamped too (`relax = 0`: at rest in contact the "
         "admittance sits at its static value and the relaxation's step changes sign with "
         "the noise, so this regime and the one above alternate):",
         "",
-        *_table(still),
+        *_table(t["still"]),
         "",
         "And without any of the three (`surface_ff = 0`, `lead = 0`, `relax = 0`: the start "
         f"of a contact; the lead ramps in over its first {a.ff_after:g} s, the other two "
@@ -174,41 +200,62 @@ def adaptive_section() -> list[str]:
         "scheduled gain, back to it while the other two ramp in: its margins there are this "
         f"table's and, the lead fully in, the one above, divided by {a.land_gain:g}:",
         "",
-        *_table(bare),
+        *_table(t["bare"]),
         "",
         "The default schedule, RCID axis model (1 kHz inner loop):",
         "",
-        *_table(rcid),
+        *_table(t["rcid"]),
         "",
         "The RCID axis model without the surface feed-forward (the relaxation acting):",
         "",
-        *_table(rcid_rest),
+        *_table(t["rcid_rest"]),
         "",
         "And with the relaxation clamped too:",
         "",
-        *_table(rcid_still),
+        *_table(t["rcid_still"]),
         "",
         "And with a 2 kHz inner loop:",
         "",
-        *_table(fast),
+        *_table(t["fast"]),
         "",
+    ]
+
+
+def _reading(t: dict[str, list[list[str]]]) -> list[str]:
+    """The reading of the tables: the smallest margins of each regime on both models, and
+    those without the lead or the relaxation."""
+    soft = [float(m) for r in t["one"][:2] for m in r[1:4]]  # 1e3, 1e4 N/m; within a factor 2
+    no_relax = smallest_of(t["no_relax"], (2e7,))
+    no_lead = smallest_of(t["no_lead"], (2e7,))
+    no_lead_rcid = smallest_of(t["no_lead_rcid"], (2e7,))
+    at_2e7 = min(float(m) for m in t["fast"][1][1:])
+    one, rest, still, bare = t["one"], t["rest"], t["still"], t["bare"]
+    rcid, rcid_rest, rcid_still = t["rcid"], t["rcid_rest"], t["rcid_still"]
+    return [
         "Read: on the 1-dof model the feed-forward makes the margin nearly uniform, "
         f"{min(soft):.2g}..{max(soft):.2g} at the soft end (1e3, 1e4 N/m) for any estimate "
-        f"within a factor 2, the smallest {smallest(one, (2e7,))} within the goal's "
+        f"within a factor 2, the smallest {_smallest(one, (2e7,))} within the goal's "
         f"1e3..1e7 N/m (without the lead {no_lead[0]:.3g}, without the relaxation "
         f"{no_relax[0]:.3g}); without the feed-forward the smallest is "
-        f"{smallest(rest, (2e7,))} with the relaxation and {smallest(still, (2e7,))} "
+        f"{_smallest(rest, (2e7,))} with the relaxation and {_smallest(still, (2e7,))} "
         "without: a twofold underestimate of a soft surface, where the estimate is biased "
         "the other way (+7 % at 1e3 N/m on the suite; without the lead "
-        f"{smallest(bare, (2e7,))}). On the RCID model the "
+        f"{_smallest(bare, (2e7,))}). On the RCID model the "
         "smallest outside the band [1.33e7, 2.15e7] N/m of section 5 is "
-        f"{smallest(rcid, (2e7,))} (without the lead {no_lead_rcid[0]:.3g}), without the "
-        f"feed-forward {smallest(rcid_rest, (2e7,))} (the relaxation's cost: "
-        f"{smallest(rcid_still, (2e7,))} with it clamped); "
+        f"{_smallest(rcid, (2e7,))} (without the lead {no_lead_rcid[0]:.3g}), without the "
+        f"feed-forward {_smallest(rcid_rest, (2e7,))} (the relaxation's cost: "
+        f"{_smallest(rcid_still, (2e7,))} with it clamped); "
         "in the band it is 0 for every estimate and every bandwidth: no schedule holds "
         "the cap at 2e7 N/m with the RCID's 1 kHz inner loop, and with a 2 kHz inner loop "
         f"the frozen loop there has a margin of at least {at_2e7:.3g}.",
         "",
+    ]
+
+
+def _moving_estimate(a: StiffnessAdaptation) -> list[str]:
+    """While the estimate moves: the conservative argument (a slowly varying downward drift,
+    fast upward moves that only add margin)."""
+    return [
         "**While the estimate moves: a conservative argument, not a proof.** Write the closed "
         "loop in contact as `z[k+1] = A(theta_k) z[k]`, `theta = log Ke_hat`, with "
         "`A(theta)` the frozen matrices above, each Schur stable with margin on the set "
@@ -231,6 +278,13 @@ def adaptive_section() -> list[str]:
         "drift of 1. applies. A jump to the prior only happens out of contact, where no loop "
         "closes through the surface.",
         "",
+    ]
+
+
+def _not_covered(a: StiffnessAdaptation) -> list[str]:
+    """What the argument does not cover, and the property tests and counterexamples that
+    stand in for it."""
+    return [
         "What the argument does not cover, and where the tests stand in: the constants `c`, "
         '`rho` were not computed, so "small enough" is not shown for these rates; the '
         "switching between the clamped and the active integrator (section 4), between the "
@@ -263,4 +317,3 @@ def adaptive_section() -> list[str]:
         "137 N, case 1's on the RCID at 135 N.",
         "",
     ]
-    return lines
