@@ -1,5 +1,6 @@
 import functools
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -19,6 +20,13 @@ import forceimpedance as fi
 settings.register_profile("ci", max_examples=30, derandomize=True, database=None, deadline=None)
 settings.register_profile("thorough", max_examples=500, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+# Ctrl-C as at a terminal. A shell starts a background job (``.ci/run &``, nohup) with
+# SIGINT ignored, Python then installs no KeyboardInterrupt handler, and the processes the
+# tests start inherit the ignored signal: fic rightly keeps a signal it was started without
+# (tests/test_attack.py), so the tests of what an interrupt does would test nothing there.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # The paper's translational gains (section 4) and environment.
 MD, BD, KD, KE = 200.0, 1.2e4, 1.8e5, 2e6
