@@ -10,6 +10,7 @@ evaluated from the plant state at every plant step for the record.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -257,6 +258,165 @@ def sample_references(
     return xd_s, vd_s, ad_s, fd_s, fd_given
 
 
+class _Run(NamedTuple):
+    """The checked arguments of one run with its controller instants and the references
+    sampled at them (:func:`_checked_run`)."""
+
+    rates: Rates
+    inner_loop: InnerLoop
+    t_ctrl: np.ndarray  # controller instants [s]
+    xd: Profile  # the desired position, sampled again at the plant steps for the record
+    xd_s: np.ndarray  # desired position at the controller instants [m]
+    vd_s: np.ndarray  # desired velocity [m/s]
+    ad_s: np.ndarray  # desired acceleration [m/s^2]
+    fd_s: np.ndarray  # force limit (baselines: desired force) [N], inf: none
+    fd_given: bool  # False when fd was the constant inf
+    pen_lim: float  # penetration limit [m]
+    fnoise: np.ndarray  # force sensor noise per controller instant [N]
+    sensor_row: np.ndarray  # the sensor's row of the kernel (SENS_* columns)
+    inj: np.ndarray  # fault-injection codes per controller instant
+
+
+def _checked_run(
+    controller: Controller,
+    surface: ElasticSurface,
+    xd: Profile | float,
+    fd: Profile | float,
+    duration: float,
+    rates: Rates | None,
+    inner_loop: InnerLoop | None,
+    force_sensor: ForceSensor | None,
+    faults: Sequence[Fault] | None,
+    penetration_limit: float,
+) -> _Run:
+    """Validate :func:`simulate_1dof`'s arguments (defaults filled in, the run's size within
+    its budgets) and sample the references, the sensor noise and the faults at the controller
+    instants; raises ParameterError as :func:`simulate_1dof` documents."""
+    rates = v.instance("rates", rates or Rates(), Rates, "a Rates")
+    inner_loop = v.instance("inner_loop", inner_loop or InnerLoop(), InnerLoop, "an InnerLoop")
+    v.instance("surface", surface, ElasticSurface, "an ElasticSurface")
+    if force_sensor is not None:
+        v.instance("force_sensor", force_sensor, ForceSensor, "a ForceSensor")
+    if faults is not None and (isinstance(faults, Fault) or not isinstance(faults, Sequence)):
+        raise ParameterError(f"faults must be a sequence of Fault objects, got {faults!r}")
+    duration = v.positive("duration", duration)
+    check_controller(controller, rates)
+    rates.plant_steps(duration)  # within the step budget (MAX_PLANT_STEPS)
+    m_inner = rates.plant_per_inner
+    m_ctrl = rates.inner_per_controller
+    n_plant = round(duration / rates.controller_dt) * m_ctrl * m_inner
+    check_run_size("the run", n_plant, 8.0 * (inner_loop.state_space()[0].shape[0] + 20),
+                   "shorten duration or use a longer plant_dt")  # fmt: skip
+    t_ctrl = controller_times(duration, rates)
+    n_ctrl = t_ctrl.size
+    xd_p = as_profile("xd", xd)
+    xd_s, vd_s, ad_s, fd_s, fd_given = sample_references(xd, fd, t_ctrl, controller=controller)
+    pen_lim = v.positive("penetration_limit", penetration_limit)
+    sensor = force_sensor or ForceSensor()
+    check_sensor_range(sensor.range, fd_s, "force_sensor.range")
+    fnoise, sensor_row = sensor.pack(n_ctrl)
+    inj = injection(faults, t_ctrl)
+    return _Run(rates, inner_loop, t_ctrl, xd_p, xd_s, vd_s, ad_s, fd_s, fd_given, pen_lim,
+                fnoise, sensor_row, inj)  # fmt: skip
+
+
+def _kernel_arguments(
+    run: _Run, controller: Controller, surface: ElasticSurface, x0: float | None, v0: float
+) -> tuple[Plant, Inputs, np.ndarray, Record, np.ndarray]:
+    """The compiled loop's plant, inputs, initial plant state and (empty) record of a checked
+    run, and the plant instants [s] the record is at; raises ParameterError for a non-finite
+    ``x0`` or ``v0``."""
+    rates, inner_loop = run.rates, run.inner_loop
+    m_inner = rates.plant_per_inner
+    m_ctrl = rates.inner_per_controller
+    n_ctrl = run.t_ctrl.size
+    a_mat, b_vec = inner_loop.state_space()
+    phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
+    nz = a_mat.shape[0]
+    z = np.zeros(nz)
+    z[0] = run.xd_s[0] if x0 is None else v.finite("x0", x0)
+    z[1] = v.finite("v0", v0)
+
+    n_rec = n_ctrl * m_ctrl * m_inner
+    t = np.arange(n_rec) * rates.plant_dt
+    xe_all = surface.position_at(t)
+    rec = Record(
+        np.empty(n_ctrl, dtype=CTRL_RECORD), np.empty((n_ctrl, len(controller.law.state.names))),
+        np.empty((n_rec, nz)), np.empty(n_rec), np.empty(n_rec),
+    )  # fmt: skip
+    member = Inputs(surface.pack(), run.sensor_row, run.pen_lim, run.xd_s, run.vd_s, run.ad_s,
+                    run.fd_s, surface.position_at(run.t_ctrl), run.fnoise, run.inj,
+                    xe_all)  # fmt: skip
+    plant = Plant(phi, gam, inner_loop.acc_limit, m_ctrl)
+    return plant, member, z, rec, t
+
+
+def _step(
+    run: _Run, controller: Controller, surface: ElasticSurface, x0: float | None, v0: float
+) -> tuple[np.ndarray, Inputs, Record]:
+    """Step the compiled loop through a checked run from ``x0``, ``v0`` (the controller's
+    state advanced in place): the plant instants [s], the loop's inputs and its record;
+    raises SimulationError for a non-zero status (:func:`raise_for_status`)."""
+    plant, member, z, rec, t = _kernel_arguments(run, controller, surface, x0, v0)
+    # the parameters as a (writable) copy, the state in place: the run advances it
+    status = run_1dof(plant, member, controller.law.address, rows(controller.params).copy(),
+                      rows(controller.state_array), z, rec)  # fmt: skip
+    raise_for_status(status, run.rates.controller_dt, run.pen_lim)
+    return t, member, rec
+
+
+def _result(
+    run: _Run,
+    controller: Controller,
+    surface: ElasticSurface,
+    t: np.ndarray,
+    member: Inputs,
+    rec: Record,
+) -> SimulationResult:
+    """The record of a finished run as a :class:`SimulationResult`: every signal at the plant
+    instants ``t`` [s] (the controller's held between its samples), their units and the
+    run's settings."""
+    rates = run.rates
+    law = controller.law
+    per = rates.inner_per_controller * rates.plant_per_inner
+    ctrl_out = rec.ctrl
+    ctrl_state = rec.ctrl_state
+    xs = rec.z[:, 0]
+    vs = rec.z[:, 1]
+    acc = rec.z[:, 2] if rec.z.shape[1] > 2 else rec.acc
+    hold = np.repeat
+    signals = {
+        "t": t,
+        "x": xs.copy(),
+        "v": vs.copy(),
+        "a": acc.copy(),
+        "xd": run.xd.sample(t)[0],
+        "vd": run.xd.sample(t)[1],
+        "fe": rec.fe,
+        "xe": member.xe_plant,
+        "acc_ref": hold(ctrl_out["acc_ref"], per),
+        "x_ref": hold(ctrl_out["x_ref"], per),
+        "fe_meas": hold(ctrl_out["fe_meas"], per),
+        "fault": hold(ctrl_out["fault"], per),
+    }
+    units = dict(UNITS)
+    for name in law.signals:  # the law's recorded state, before each step
+        signals[name] = hold(ctrl_state[:, law.state.names.index(name)], per)
+        units[name] = law.units.get(name, "")
+    if run.fd_given:
+        signals["fd"] = hold(run.fd_s, per)
+    meta = {
+        "controller": controller.kind,
+        "plant_dt": rates.plant_dt,
+        "inner_dt": rates.inner_dt,
+        "controller_dt": rates.controller_dt,
+        "inner_loop": run.inner_loop.kind,
+        "Ke": surface.stiffness,
+        "xe": surface.position,
+    }
+    return SimulationResult(signals, {k: units[k] for k in signals}, meta)
+
+
 @strict_kwargs
 def simulate_1dof(
     controller: Controller,
@@ -352,91 +512,9 @@ def simulate_1dof(
     >>> round(float(res.x[-1]) * 1e3, 3)  # [mm]
     0.05
     """
-    rates = v.instance("rates", rates or Rates(), Rates, "a Rates")
-    inner_loop = v.instance("inner_loop", inner_loop or InnerLoop(), InnerLoop, "an InnerLoop")
-    v.instance("surface", surface, ElasticSurface, "an ElasticSurface")
-    if force_sensor is not None:
-        v.instance("force_sensor", force_sensor, ForceSensor, "a ForceSensor")
-    if faults is not None and (isinstance(faults, Fault) or not isinstance(faults, Sequence)):
-        raise ParameterError(f"faults must be a sequence of Fault objects, got {faults!r}")
-    duration = v.positive("duration", duration)
-    check_controller(controller, rates)
-    rates.plant_steps(duration)  # within the step budget (MAX_PLANT_STEPS)
-    m_inner = rates.plant_per_inner
-    m_ctrl = rates.inner_per_controller
-    n_plant = round(duration / rates.controller_dt) * m_ctrl * m_inner
-    check_run_size("the run", n_plant, 8.0 * (inner_loop.state_space()[0].shape[0] + 20),
-                   "shorten duration or use a longer plant_dt")  # fmt: skip
-    t_ctrl = controller_times(duration, rates)
-    n_ctrl = t_ctrl.size
-    xd_p = as_profile("xd", xd)
-    xd_s, vd_s, ad_s, fd_s, fd_given = sample_references(xd, fd, t_ctrl, controller=controller)
-    pen_lim = v.positive("penetration_limit", penetration_limit)
-    sensor = force_sensor or ForceSensor()
-    check_sensor_range(sensor.range, fd_s, "force_sensor.range")
-    fnoise, sensor_row = sensor.pack(n_ctrl)
-    inj = injection(faults, t_ctrl)
-
-    a_mat, b_vec = inner_loop.state_space()
-    phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
-    nz = a_mat.shape[0]
-    z = np.zeros(nz)
-    z[0] = xd_s[0] if x0 is None else v.finite("x0", x0)
-    z[1] = v.finite("v0", v0)
-
-    n_rec = n_ctrl * m_ctrl * m_inner
-    t = np.arange(n_rec) * rates.plant_dt
-    xe_all = surface.position_at(t)
-    rec = Record(
-        np.empty(n_ctrl, dtype=CTRL_RECORD), np.empty((n_ctrl, len(controller.law.state.names))),
-        np.empty((n_rec, nz)), np.empty(n_rec), np.empty(n_rec),
-    )  # fmt: skip
-    member = Inputs(surface.pack(), sensor_row, pen_lim, xd_s, vd_s, ad_s, fd_s,
-                    surface.position_at(t_ctrl), fnoise, inj, xe_all)  # fmt: skip
-    plant = Plant(phi, gam, inner_loop.acc_limit, m_ctrl)
-    law = controller.law
-    # the parameters as a (writable) copy, the state in place: the run advances it
-    status = run_1dof(plant, member, law.address, rows(controller.params).copy(),
-                      rows(controller.state_array), z, rec)  # fmt: skip
-    raise_for_status(status, rates.controller_dt, pen_lim)
-    Ke = surface.stiffness
-
-    per = m_ctrl * m_inner
-    ctrl_out = rec.ctrl
-    ctrl_state = rec.ctrl_state
-    xs = rec.z[:, 0]
-    vs = rec.z[:, 1]
-    acc = rec.z[:, 2] if nz > 2 else rec.acc
-    hold = np.repeat
-    signals = {
-        "t": t,
-        "x": xs.copy(),
-        "v": vs.copy(),
-        "a": acc.copy(),
-        "xd": xd_p.sample(t)[0],
-        "vd": xd_p.sample(t)[1],
-        "fe": rec.fe,
-        "xe": xe_all,
-        "acc_ref": hold(ctrl_out["acc_ref"], per),
-        "x_ref": hold(ctrl_out["x_ref"], per),
-        "fe_meas": hold(ctrl_out["fe_meas"], per),
-        "fault": hold(ctrl_out["fault"], per),
-    }
-    units = dict(UNITS)
-    for name in law.signals:  # the law's recorded state, before each step
-        signals[name] = hold(ctrl_state[:, law.state.names.index(name)], per)
-        units[name] = law.units.get(name, "")
-    if fd_given:
-        signals["fd"] = hold(fd_s, per)
-    meta = {
-        "controller": controller.kind,
-        "plant_dt": rates.plant_dt,
-        "inner_dt": rates.inner_dt,
-        "controller_dt": rates.controller_dt,
-        "inner_loop": inner_loop.kind,
-        "Ke": Ke,
-        "xe": surface.position,
-    }
-    result = SimulationResult(signals, {k: units[k] for k in signals}, meta)
+    run = _checked_run(controller, surface, xd, fd, duration, rates, inner_loop, force_sensor,
+                       faults, penetration_limit)  # fmt: skip
+    t, member, rec = _step(run, controller, surface, x0, v0)
+    result = _result(run, controller, surface, t, member, rec)
     warn_if_unstable(result.contact_status)  # never silent (batch results: on demand)
     return result
