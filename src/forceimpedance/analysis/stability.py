@@ -34,20 +34,11 @@ AXIS_NAMES = ("x", "y", "z", "rx", "ry", "rz")  # of a 6-axis (task-space) gain 
 
 
 def check_controller_stability(
-    controller: Controller,
-    Ke: float | tuple[float, float],
-    inner_loop: InnerLoop | None = None,
-    stacklevel: int | None = None,
-    *,
-    inner_dt: float = 1e-3,
-    delay: bool = False,
-    plant: str = "1dof",
-    rcid_params: RCIDParams | None = None,
-    sampled: bool = True,
-    on_unstable: str = "warn",
-    n: int = 9,
-    axes: Sequence[int] | None = None,
-) -> bool:
+    controller: Controller, Ke: float | tuple[float, float], inner_loop: InnerLoop | None = None,
+    stacklevel: int | None = None, *, inner_dt: float = 1e-3, delay: bool = False,
+    plant: str = "1dof", rcid_params: RCIDParams | None = None, sampled: bool = True,
+    on_unstable: str = "warn", n: int = 9, axes: Sequence[int] | None = None,
+) -> bool:  # fmt: skip
     """Check each axis's force-loop gain against the stability bound at the real rates.
 
     By default the bound is that of the sampled loop (:func:`sampled_kf_max`): the
@@ -131,65 +122,112 @@ def check_controller_stability(
     >>> check_controller_stability(ctrl, Ke=(1e3, 1e7), on_unstable="ignore")  # 10.2 at 1e7
     False
     """
-    if on_unstable not in ON_UNSTABLE:
-        raise ParameterError(
-            f"on_unstable must be one of {', '.join(ON_UNSTABLE)}, got {on_unstable!r}"
-        )
+    _check_on_unstable(on_unstable)
     grid = stiffness_grid(Ke, n)
     if controller.force_loop is None:
         return True
     loop = LoopModel.for_plant(plant, controller.period, inner_dt, inner_loop, delay, rcid_params)
-    if sampled:
-        where, kind = loop.describe(), "sampled-loop"
-    else:
-        inner = loop.inner_loop
-        where, kind = "continuous time, " + (
-            "ideal inner loop"
-            if inner.kind == "ideal"
-            else f"{inner.kind} inner loop at {inner.bandwidth:g} rad/s"
-        ), "continuous-time"
-    n_check = controller.n_axes if not (sampled and loop.model == "rcid") else min(
-        3, controller.n_axes)  # fmt: skip
-    if axes is None:
-        axes = range(n_check)
-    for i in axes:
-        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < n_check:
-            raise ParameterError(f"axes must hold axes 0..{n_check - 1}, got {i!r}")
+    problems = _problems(controller, grid, loop, sampled, axes)
+    _report(problems, on_unstable, stacklevel)
+    return not problems
+
+
+def _check_on_unstable(on_unstable: str) -> None:
+    """Refuse an ``on_unstable`` not in :data:`ON_UNSTABLE` (ParameterError)."""
+    if on_unstable not in ON_UNSTABLE:
+        raise ParameterError(
+            f"on_unstable must be one of {', '.join(ON_UNSTABLE)}, got {on_unstable!r}"
+        )
+
+
+def _problems(controller: Controller, grid: np.ndarray, loop: LoopModel, sampled: bool,
+              axes: Sequence[int] | None) -> list[str]:  # fmt: skip
+    """One sentence per checked axis whose KF is at or beyond its smallest bound over the
+    stiffness ``grid`` [N/m], naming the bound, the stiffness and the rates; the axes are
+    validated first, and an axis without a force loop (KF 0) is skipped."""
+    where, kind = _described(loop, sampled)
+    axes = _checked_axes(controller, loop, sampled, axes)
     problems = []
     for i in axes:
         KF = float(controller.force_loop.KF[i])
         if KF == 0.0:
             continue  # no force loop on this axis: nothing to bound
-        worst, ke_worst = math.inf, float(grid[0])
-        for ke in grid:
-            if sampled:
-                bound = sampled_kf_max(controller.free, controller.contact, ke, loop, i)
-            else:
-                bound = kf_max(controller.free, controller.contact, ke, i, loop.inner_loop)
-            if bound < worst:
-                worst, ke_worst = bound, float(ke)
+        worst, ke_worst = _worst_bound(controller, grid, loop, i, sampled)
         if KF < worst:
             continue
-        name = f"axis {i}" + (f" ({AXIS_NAMES[i]})" if controller.n_axes == 6 else "")
-        span = (
-            f"Ke={ke_worst:g} N/m"
-            if grid.size == 1
-            else f"Ke={ke_worst:g} N/m (worst of {grid[0]:g}..{grid[-1]:g} N/m)"
-        )
-        if worst > 0.0:
-            problems.append(f"KF={KF:g} 1/s on {name} is at or beyond the {kind} bound "
-                            f"{worst:.4g} 1/s for {span} ({where}): the contact will "
-                            "oscillate")  # fmt: skip
+        problems.append(_problem(controller, i, KF, worst, ke_worst, grid, kind, where))
+    return problems
+
+
+def _described(loop: LoopModel, sampled: bool) -> tuple[str, str]:
+    """The rates and model a message names (``where``) and the kind of bound checked
+    (sampled-loop or continuous-time)."""
+    if sampled:
+        return loop.describe(), "sampled-loop"
+    inner = loop.inner_loop
+    if inner.kind == "ideal":
+        return "continuous time, ideal inner loop", "continuous-time"
+    where = f"continuous time, {inner.kind} inner loop at {inner.bandwidth:g} rad/s"
+    return where, "continuous-time"
+
+
+def _checked_axes(controller: Controller, loop: LoopModel, sampled: bool,
+                  axes: Sequence[int] | None) -> Sequence[int]:  # fmt: skip
+    """The axes to check: ``axes`` (each an int of the checkable ones) or every checkable
+    axis, all of them or, on the sampled RCID axis model, the translational ones."""
+    rcid = sampled and loop.model == "rcid"
+    n_check = min(3, controller.n_axes) if rcid else controller.n_axes
+    if axes is None:
+        axes = range(n_check)
+    for i in axes:
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < n_check:
+            raise ParameterError(f"axes must hold axes 0..{n_check - 1}, got {i!r}")
+    return axes
+
+
+def _worst_bound(controller: Controller, grid: np.ndarray, loop: LoopModel, i: int,
+                 sampled: bool) -> tuple[float, float]:  # fmt: skip
+    """The smallest bound on axis ``i``'s KF over the stiffness grid [1/s] (the sampled loop's
+    or the continuous-time one) and the first stiffness where it occurs [N/m]."""
+    worst, ke_worst = math.inf, float(grid[0])
+    for ke in grid:
+        if sampled:
+            bound = sampled_kf_max(controller.free, controller.contact, ke, loop, i)
         else:
-            problems.append(f"no positive KF is stable on {name} at {span} ({where}): the "
-                            "impedance alone is unstable in contact there")  # fmt: skip
+            bound = kf_max(controller.free, controller.contact, ke, i, loop.inner_loop)
+        if bound < worst:
+            worst, ke_worst = bound, float(ke)
+    return worst, ke_worst
+
+
+def _problem(controller: Controller, i: int, KF: float, worst: float, ke_worst: float,
+             grid: np.ndarray, kind: str, where: str) -> str:  # fmt: skip
+    """The sentence for axis ``i`` at or beyond its bound ``worst`` [1/s] at ``ke_worst``
+    [N/m]: the contact oscillates, or (no positive bound) the impedance alone is unstable."""
+    name = f"axis {i}" + (f" ({AXIS_NAMES[i]})" if controller.n_axes == 6 else "")
+    span = (
+        f"Ke={ke_worst:g} N/m"
+        if grid.size == 1
+        else f"Ke={ke_worst:g} N/m (worst of {grid[0]:g}..{grid[-1]:g} N/m)"
+    )
+    if worst > 0.0:
+        return (f"KF={KF:g} 1/s on {name} is at or beyond the {kind} bound {worst:.4g} 1/s "
+                f"for {span} ({where}): the contact will oscillate")  # fmt: skip
+    return (f"no positive KF is stable on {name} at {span} ({where}): the impedance alone "
+            "is unstable in contact there")  # fmt: skip
+
+
+def _report(problems: list[str], on_unstable: str, stacklevel: int | None) -> None:
+    """Raise the problems as one StabilityError (``"raise"``) or warn each as a
+    StabilityWarning (``"warn"``) at :func:`check_controller_stability`'s ``stacklevel``."""
     if problems and on_unstable == "raise":
         raise StabilityError("; ".join(problems) + " (refused: strict checking)")
     if on_unstable == "warn":
         for text in problems:
-            level = v.user_stacklevel() if stacklevel is None else stacklevel + 1
+            # an explicit stacklevel counts from check_controller_stability's caller: this
+            # function is one frame deeper (user_stacklevel counts from wherever it is)
+            level = v.user_stacklevel() if stacklevel is None else stacklevel + 2
             warnings.warn(text, StabilityWarning, stacklevel=level)
-    return not problems
 
 
 def checked_controller(cls, stiffness, *args, on_unstable: str = "warn",
