@@ -198,29 +198,63 @@ def stability_verdict(free: Impedance, contact: Impedance, KF: float, Ke: float,
     base = Verdict(KF, Ke, loop, bound, stable, radius, wn, zeta, cont, KF < cont)
     if stable or not remedies:
         return base
-    where = loop.describe()
+    reason = _reason(KF, Ke, bound, cont, loop.describe())
+    fixes, window, prop, faster = _remedies(free, contact, KF, Ke, loop, axis, bound, inner)
+    return Verdict(KF, Ke, loop, bound, stable, radius, wn, zeta, cont, KF < cont, reason,
+                   tuple(fixes), window, prop.as_dict(), faster)  # fmt: skip
+
+
+def _reason(KF: float, Ke: float, bound: float, cont: float, where: str) -> str:
+    """Why the sampled loop is unstable: KF beyond its bound ``bound`` [1/s] (the
+    continuous-time ``cont`` beside it), or no positive KF stable at all."""
     if bound > 0.0:
-        reason = (
+        return (
             f"KF = {KF:g} 1/s is beyond the sampled loop's bound {bound:.4g} 1/s at "
             f"Ke = {Ke:g} N/m ({where}); the continuous-time bound is {cont:.4g} 1/s"
         )
-    else:
-        reason = (
-            f"no KF > 0 is stable at Ke = {Ke:g} N/m ({where}): the loop is unstable in "
-            "contact even without the force loop"
-        )
+    return (
+        f"no KF > 0 is stable at Ke = {Ke:g} N/m ({where}): the loop is unstable in "
+        "contact even without the force loop"
+    )
+
+
+def _remedies(free, contact, KF, Ke, loop, axis, bound, inner):
+    """What would make an unstable loop stable, one sentence each, in this order: a lower KF,
+    faster rates, equal dynamics inside the stable window, the contact dynamics
+    :func:`.design.design_contact` proposes; with the window, the proposal and the bounds
+    at faster rates the sentences came from."""
     fixes = []
     if bound > 0.0:
         fixes.append(
             f"lower KF below {bound:.4g} 1/s ({bound / 2:.3g} 1/s with a gain margin of 2)"
         )
+    faster, sentences = _at_faster_rates(free, contact, KF, Ke, loop, axis)
+    fixes += sentences
+    window, sentence = _window_fix(contact, Ke, loop, axis, inner)
+    fixes.append(sentence)
+    prop = design_contact(free, contact, Ke, Ke, loop, n=2)
+    fixes += _proposal_fix(prop)
+    return fixes, window, prop, faster
+
+
+def _at_faster_rates(free, contact, KF, Ke, loop, axis) -> tuple[dict, list[str]]:
+    """The sampled bounds [1/s] at :func:`_faster_rates`, by label, and a sentence for each
+    rate that has a stable KF (whether its bound is above KF or still below)."""
     faster = {}
     for label, fl in _faster_rates(loop):
         faster[label] = sampled_kf_max(free, contact, Ke, fl, axis)
+    sentences = []
     for label, b in faster.items():
         if b > 0.0:
             verb = "above" if b > KF else "still below"
-            fixes.append(f"at {label} the bound is {b:.4g} 1/s ({verb} KF = {KF:g} 1/s)")
+            sentences.append(f"at {label} the bound is {b:.4g} 1/s ({verb} KF = {KF:g} 1/s)")
+    return faster, sentences
+
+
+def _window_fix(contact, Ke, loop, axis, inner) -> tuple[tuple[float, float], str]:
+    """The stable window [rad/s] of equal dynamics' natural frequency at this stiffness with
+    the contact inertia and damping ratio (:func:`.design.stable_dynamics_window`), and the
+    sentence saying it (or that there is none)."""
     mf = float(contact.M[axis if contact.n_axes > 1 else 0])
     zf = float(contact.damping_ratio()[axis if contact.n_axes > 1 else 0])
     wf = float(contact.natural_frequency()[axis if contact.n_axes > 1 else 0])
@@ -228,30 +262,32 @@ def stability_verdict(free: Impedance, contact: Impedance, KF: float, Ke: float,
                                     inner, loop.delay, n_ke=1, n_w=31, model=loop.model,
                                     rcid_params=loop.rcid_params)  # fmt: skip
     if math.isfinite(window[0]):
-        fixes.append(
+        return window, (
             f"equal free-space and contact dynamics with M = {mf:g} kg and damping ratio "
             f"{zf:.3g} have some stable KF at this stiffness for a natural frequency in "
             f"[{window[0]:.4g}, {window[1]:.4g}] rad/s (the contact dynamics: {wf:.4g} rad/s)"
         )
-    else:
-        fixes.append(
-            f"no natural frequency in 1..3000 rad/s of equal dynamics with M = {mf:g} kg and "
-            f"damping ratio {zf:.3g} has a stable KF at this stiffness and these rates"
-        )
-    prop = design_contact(free, contact, Ke, Ke, loop, n=2)
+    return window, (
+        f"no natural frequency in 1..3000 rad/s of equal dynamics with M = {mf:g} kg and "
+        f"damping ratio {zf:.3g} has a stable KF at this stiffness and these rates"
+    )
+
+
+def _proposal_fix(prop) -> list[str]:
+    """The sentence for :func:`.design.design_contact`'s proposal ``prop``: its contact
+    dynamics and KF, or those at the faster rates it found (none when neither exists)."""
     if prop.feasible:
         c = prop.contact
-        fixes.append(
+        return [
             f"or contact dynamics Mf = {float(c.M[0]):.4g} kg, Bf = {float(c.B[0]):.4g} N s/m, "
             f"Kf = {float(c.K[0]):.4g} N/m with KF = {prop.design.KF:.3g} 1/s (fic design)"
-        )
-    elif prop.alternative is not None:
+        ]
+    if prop.alternative is not None:
         a = prop.alternative
-        fixes.append(
+        return [
             f"no contact dynamics tried has a stable KF at these rates; at "
             f"{a.loop.describe()}: Mf = {float(a.contact.M[0]):.4g} kg, "
             f"Bf = {float(a.contact.B[0]):.4g} N s/m, Kf = {float(a.contact.K[0]):.4g} N/m, "
             f"KF = {a.design.KF:.3g} 1/s"
-        )
-    return Verdict(KF, Ke, loop, bound, stable, radius, wn, zeta, cont, KF < cont, reason,
-                   tuple(fixes), window, prop.as_dict(), faster)  # fmt: skip
+        ]
+    return []
