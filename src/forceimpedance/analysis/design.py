@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from forceimpedance import _validate as v
+from forceimpedance.analysis._contact_search import best_candidate, infeasible_bands
 from forceimpedance.analysis.continuous import kf_max
 from forceimpedance.analysis.discrete import (
     _parts,
@@ -16,7 +17,7 @@ from forceimpedance.analysis.discrete import (
     has_stable_gain,
     kf_max_discrete,
 )
-from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max, sampled_stable
+from forceimpedance.analysis.loop_model import LoopModel
 from forceimpedance.analysis.rcid_axis import has_stable_gain_rcid, kf_max_rcid, period_map
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
 from forceimpedance.controllers.gains import GAIN_RANGES, Impedance
@@ -420,23 +421,6 @@ class ContactDesign:
         return out
 
 
-def _worst_bound(free, contact, grid, loop, floor):
-    """min over the grid of the sampled bound; 0 when it cannot beat ``floor`` (a candidate
-    unstable at KF = floor somewhere is rejected with one eigenvalue problem per stiffness,
-    the stiffest first: there the bound is usually lowest)."""
-    if floor > 0.0:
-        gain = floor * (1.0 + 1e-9)
-        for ke in grid[::-1]:
-            if not sampled_stable(free, contact, gain, float(ke), loop):
-                return 0.0
-    worst = math.inf
-    for ke in grid[::-1]:
-        worst = min(worst, sampled_kf_max(free, contact, float(ke), loop))
-        if worst <= floor:
-            return 0.0
-    return worst
-
-
 def design_contact(
     free: Impedance,
     contact: Impedance,
@@ -504,6 +488,38 @@ def design_contact(
     (0.0, True, True)
     """
     loop = loop or LoopModel()
+    ke_min, ke_max, gain_margin, ke_margin, n = _checked_range(
+        ke_min, ke_max, gain_margin, ke_margin, n
+    )
+    free1 = Impedance(free.M[0], free.B[0], free.K[0], "x")
+    given = Impedance(contact.M[0], contact.B[0], contact.K[0], "f")
+    top = ke_max * ke_margin
+    grid = np.geomspace(ke_min, top, int(n))
+    candidates = _candidates(given, top)
+    best, _ = best_candidate(free1, candidates, grid, loop)
+
+    def kf_design(c):
+        return design_kf(free1, c, ke_min, top, loop.controller_dt, loop.inner_dt,
+                         loop.inner_loop, loop.delay, gain_margin, n, loop.model,
+                         loop.rcid_params)  # fmt: skip
+
+    given_design = kf_design(given)
+    infeasible, alternative = (), None
+    if best is None:
+        infeasible = infeasible_bands(free1, candidates, grid, loop)
+        if suggest:
+            alternative = _faster(free, contact, ke_min, ke_max, loop, gain_margin, ke_margin)
+    design = kf_design(best) if best is not None else None
+    if design is not None and best is given:
+        design = given_design
+    return ContactDesign(best, design, given_design, loop, ke_min, ke_max, ke_margin,
+                         infeasible, len(candidates), alternative)  # fmt: skip
+
+
+def _checked_range(ke_min, ke_max, gain_margin, ke_margin, n):
+    """:func:`design_contact`'s range [N/m], margins [-] and number of stiffnesses checked;
+    ``ke_margin`` shrunk where the range would pass the stiffest surface a model takes, ``n``
+    by default 8 per decade (at least 13)."""
     ke_min = v.stiffness("Ke_min", ke_min)
     ke_max = v.stiffness("Ke_max", ke_max)
     if ke_max < ke_min:
@@ -517,73 +533,20 @@ def design_contact(
         n = min(400, max(13, math.ceil(8 * math.log10(ke_max * ke_margin / ke_min)) + 1))
     if not 2 <= int(n) <= 400:
         raise v.ParameterError(f"n must be in 2..400, got {n!r}")
-    free1 = Impedance(free.M[0], free.B[0], free.K[0], "x")
-    given = Impedance(contact.M[0], contact.B[0], contact.K[0], "f")
-    top = ke_max * ke_margin
-    grid = np.geomspace(ke_min, top, int(n))
+    return ke_min, ke_max, gain_margin, ke_margin, n
+
+
+def _candidates(given: Impedance, top: float) -> list[Impedance]:
+    """The contact dynamics :func:`design_contact` tries: the given ones, then
+    ``Mf = f M0`` for ``f`` in :data:`MASS_FACTORS` with each damping ratio of
+    :data:`DAMPING_RATIOS` on the stiffest surface ``top`` [N/m], ``Kf`` kept."""
     m0, kf = float(given.M[0]), float(given.K[0])
     candidates = [given]
     for f in MASS_FACTORS:
         mf = f * m0
         for zeta in DAMPING_RATIOS:
             candidates.append(Impedance(mf, 2.0 * zeta * math.sqrt(mf * (kf + top)), kf, "f"))
-    best, best_bound = None, 0.0
-    for cand in candidates:
-        worst = _worst_bound(free1, cand, grid, loop, best_bound)
-        if worst > best_bound:
-            best, best_bound = cand, worst
-
-    def kf_design(c):
-        return design_kf(free1, c, ke_min, top, loop.controller_dt, loop.inner_dt,
-                         loop.inner_loop, loop.delay, gain_margin, n, loop.model,
-                         loop.rcid_params)  # fmt: skip
-
-    given_design = kf_design(given)
-    infeasible, alternative = (), None
-    if best is None:
-        infeasible = _infeasible_bands(free1, candidates, grid, loop)
-        if suggest:
-            alternative = _faster(free, contact, ke_min, ke_max, loop, gain_margin, ke_margin)
-    design = kf_design(best) if best is not None else None
-    if design is not None and best is given:
-        design = given_design
-    return ContactDesign(best, design, given_design, loop, ke_min, ke_max, ke_margin,
-                         infeasible, len(candidates), alternative)  # fmt: skip
-
-
-def _any_stable(free, candidates, ke, loop) -> bool:
-    return any(sampled_kf_max(free, c, float(ke), loop) > 0.0 for c in candidates)
-
-
-def _infeasible_bands(free, candidates, grid, loop) -> tuple:
-    """Runs of grid points where no candidate has a stable KF, their edges bisected (in
-    log Ke, to 2 %) toward the neighbouring feasible points."""
-    bad = [not _any_stable(free, candidates, k, loop) for k in grid]
-    bands = []
-    i = 0
-    while i < len(grid):
-        if not bad[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < len(grid) and bad[j + 1]:
-            j += 1
-        lo, hi = float(grid[i]), float(grid[j])
-        if i > 0:  # the lower edge lies in (grid[i-1], grid[i]]
-            a, b = float(grid[i - 1]), lo
-            while b / a > 1.02:
-                mid = math.sqrt(a * b)
-                a, b = (a, mid) if not _any_stable(free, candidates, mid, loop) else (mid, b)
-            lo = b
-        if j + 1 < len(grid):  # the upper edge lies in [grid[j], grid[j+1])
-            a, b = hi, float(grid[j + 1])
-            while b / a > 1.02:
-                mid = math.sqrt(a * b)
-                a, b = (mid, b) if not _any_stable(free, candidates, mid, loop) else (a, mid)
-            hi = a
-        bands.append((lo, hi))
-        i = j + 1
-    return tuple(bands)
+    return candidates
 
 
 def _faster(free, contact, ke_min, ke_max, loop, gain_margin, ke_margin):
