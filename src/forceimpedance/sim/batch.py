@@ -295,6 +295,123 @@ def _law_groups(controllers: list) -> tuple:
     return tuple(groups)
 
 
+class _Rows(NamedTuple):
+    """Which row of each signal table every member of a batch reads, and the tables of surface
+    positions and sensor noise (:func:`_member_rows`)."""
+
+    ref_row: np.ndarray  # each member's row of xd, vd, ad (int64)
+    fd_row: np.ndarray  # its row of fd
+    xe_row: np.ndarray  # its row of xe
+    noise_row: np.ndarray  # its row of fnoise (0: no noise)
+    x_groups: dict  # one entry per distinct xd: (row, the reference, the members' indices)
+    f_groups: dict  # one per distinct fd (inf: none)
+    xe: list  # the table of surface positions [m] at the controller instants, by row
+    fnoise: list  # the table of force sensor noise [N], by row
+
+
+def _member_rows(members: list[Member], rates: Rates, tc: np.ndarray) -> _Rows:
+    """Check each member's controller and fd against the ``rates`` and give it its rows:
+    members sharing a reference (one profile object, or one number), a flat surface at one
+    position, no noise, share one row of the signal tables; ``tc``: the controller instants
+    [s]. Raises ParameterError naming the first offending member."""
+    n = len(members)
+    n_ctrl = tc.size
+    x_groups: dict = {}
+    f_groups: dict = {}
+    flat_rows: dict = {}  # surface position -> its row of xe (surfaces without offset)
+    ref_row = np.empty(n, dtype=np.int64)
+    fd_row = np.empty(n, dtype=np.int64)
+    xe_row = np.empty(n, dtype=np.int64)
+    noise_row = np.zeros(n, dtype=np.int64)  # row 0: no noise
+    noise_rows = [np.zeros(n_ctrl)]
+    xe_rows = []
+    for k, m in enumerate(members):
+        c = m.controller
+        check_controller(c, rates, f"members[{k}].controller")
+        ref_row[k] = _group(x_groups, m.xd, "xd", k)
+        if isinstance(m.fd, Profile) or float(m.fd) != np.inf:
+            fd_row[k] = _group(f_groups, m.fd, "fd", k)
+        elif c.setpoint:
+            raise ParameterError(
+                f"members[{k}].fd must be given (a finite desired force) for the {c.kind} "
+                "controller, got inf"
+            )
+        else:
+            fd_row[k] = _group(f_groups, np.inf, "fd", k)
+        surface = m.surface
+        if surface.offset is None:
+            row = flat_rows.get(surface.position)
+            if row is None:
+                row = flat_rows[surface.position] = len(xe_rows)
+                xe_rows.append(np.full(n_ctrl, surface.position))
+        else:
+            row = len(xe_rows)
+            xe_rows.append(surface.position_at(tc))
+        xe_row[k] = row
+        sensor = m.force_sensor
+        if sensor is not None and sensor.noise != 0.0:
+            noise_row[k] = len(noise_rows)
+            noise_rows.append(sensor.noise_samples(n_ctrl))
+    return _Rows(ref_row, fd_row, xe_row, noise_row, x_groups, f_groups, xe_rows, noise_rows)
+
+
+def _position_tables(x_groups: dict, tc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The desired position [m], velocity [m/s] and acceleration [m/s^2] tables: one row per
+    distinct reference of ``x_groups``, sampled at the controller instants ``tc`` [s]."""
+    xd = np.empty((len(x_groups), tc.size))
+    vd = np.empty_like(xd)
+    ad = np.empty_like(xd)
+    for row, ref, _ in x_groups.values():
+        xd[row], vd[row], ad[row] = as_profile("xd", ref).sample(tc)
+    return xd, vd, ad
+
+
+def _force_table(
+    f_groups: dict, fd_row: np.ndarray, fsens: np.ndarray, tc: np.ndarray
+) -> np.ndarray:
+    """The force limit table [N] (inf: none): one row per distinct fd of ``f_groups``,
+    sampled at the controller instants ``tc`` [s], with the checks of a single run (fd >= 0,
+    each member's sensor range ``fsens[:, 1]`` [N] above its largest finite fd); raises
+    ParameterError naming the first offending member."""
+    n_ctrl = tc.size
+    fd = np.empty((len(f_groups), n_ctrl))
+    top = np.full(len(f_groups), -np.inf)  # the largest finite fd of each row
+    negative = []
+    for row, ref, idx in f_groups.values():
+        f = np.full(n_ctrl, np.inf) if ref is np.inf else as_profile("fd", ref).sample(tc)[0]
+        if np.any(f < 0.0):
+            negative.append((idx[0], f))
+        finite = f[np.isfinite(f)]
+        if finite.size:
+            top[row] = finite.max()
+        fd[row] = f
+    if negative:  # the checks of a single run, the first offending member named
+        k, f = min(negative, key=lambda item: item[0])
+        i = int(np.argmax(f < 0.0))
+        raise ParameterError(
+            f"members[{k}].fd must be >= 0, got {float(f[i])!r} N at t={tc[i]:g} s"
+        )
+    top_k = top[fd_row]
+    bad = np.flatnonzero(np.isfinite(top_k) & ~(fsens[:, 1] > top_k))
+    if bad.size:
+        k = int(bad[0])
+        check_sensor_range(float(fsens[k, 1]), fd[fd_row[k]], f"members[{k}].force_sensor.range")
+    return fd
+
+
+def _initial_states(
+    members: list[Member], xd: np.ndarray, ref_row: np.ndarray, nz: int
+) -> np.ndarray:
+    """The members' initial plant states, (N, nz): ``x0`` (default: the desired position at
+    t = 0, column 0 of the ``xd`` table [m] at each member's ``ref_row``), ``v0``, and no
+    acceleration; raises ParameterError for a non-finite one."""
+    z = np.zeros((len(members), nz))
+    z[:, 0] = [xd[ref_row[k], 0] if m.x0 is None else v.finite("x0", m.x0)
+               for k, m in enumerate(members)]  # fmt: skip
+    z[:, 1] = [v.finite("v0", m.v0) for m in members]
+    return z
+
+
 def prepare_batch(
     members: list[Member],
     duration: float,
@@ -335,88 +452,22 @@ def prepare_batch(
     check_run_size("the batch", n * round(duration / rates.controller_dt), 200.0,
                    "shorten duration or split the batch")  # fmt: skip
     tc = controller_times(duration, rates)
-    n_ctrl = tc.size
     a_mat, b_vec = inner_loop.state_space()
     phi, gam = discretize(a_mat, b_vec, rates.plant_dt, m_inner)
-    nz = a_mat.shape[0]
-    # members sharing a reference (one profile object, or one number), a flat surface at one
-    # position, no noise, share one row of the signal tables
-    x_groups: dict = {}
-    f_groups: dict = {}
-    flat_rows: dict = {}  # surface position -> its row of xe (surfaces without offset)
-    ref_row = np.empty(n, dtype=np.int64)
-    fd_row = np.empty(n, dtype=np.int64)
-    xe_row = np.empty(n, dtype=np.int64)
-    noise_row = np.zeros(n, dtype=np.int64)  # row 0: no noise
-    noise_rows = [np.zeros(n_ctrl)]
-    xe_rows = []
-    for k, m in enumerate(members):
-        c = m.controller
-        check_controller(c, rates, f"members[{k}].controller")
-        ref_row[k] = _group(x_groups, m.xd, "xd", k)
-        if isinstance(m.fd, Profile) or float(m.fd) != np.inf:
-            fd_row[k] = _group(f_groups, m.fd, "fd", k)
-        elif c.setpoint:
-            raise ParameterError(
-                f"members[{k}].fd must be given (a finite desired force) for the {c.kind} "
-                "controller, got inf"
-            )
-        else:
-            fd_row[k] = _group(f_groups, np.inf, "fd", k)
-        surface = m.surface
-        if surface.offset is None:
-            row = flat_rows.get(surface.position)
-            if row is None:
-                row = flat_rows[surface.position] = len(xe_rows)
-                xe_rows.append(np.full(n_ctrl, surface.position))
-        else:
-            row = len(xe_rows)
-            xe_rows.append(surface.position_at(tc))
-        xe_row[k] = row
-        sensor = m.force_sensor
-        if sensor is not None and sensor.noise != 0.0:
-            noise_row[k] = len(noise_rows)
-            noise_rows.append(sensor.noise_samples(n_ctrl))
-    xd = np.empty((len(x_groups), n_ctrl))
-    vd = np.empty_like(xd)
-    ad = np.empty_like(xd)
-    for row, ref, _ in x_groups.values():
-        xd[row], vd[row], ad[row] = as_profile("xd", ref).sample(tc)
+    shared = _member_rows(members, rates, tc)
+    xd, vd, ad = _position_tables(shared.x_groups, tc)
     sensors = [m.force_sensor or _EXACT_SENSOR for m in members]
     fsens = np.array([(ss.resolution, ss.range) for ss in sensors]).reshape(n, 2)
-    fd = np.empty((len(f_groups), n_ctrl))
-    top = np.full(len(f_groups), -np.inf)  # the largest finite fd of each row
-    negative = []
-    for row, ref, idx in f_groups.values():
-        f = np.full(n_ctrl, np.inf) if ref is np.inf else as_profile("fd", ref).sample(tc)[0]
-        if np.any(f < 0.0):
-            negative.append((idx[0], f))
-        finite = f[np.isfinite(f)]
-        if finite.size:
-            top[row] = finite.max()
-        fd[row] = f
-    if negative:  # the checks of a single run, the first offending member named
-        k, f = min(negative, key=lambda item: item[0])
-        i = int(np.argmax(f < 0.0))
-        raise ParameterError(
-            f"members[{k}].fd must be >= 0, got {float(f[i])!r} N at t={tc[i]:g} s"
-        )
-    top_k = top[fd_row]
-    bad = np.flatnonzero(np.isfinite(top_k) & ~(fsens[:, 1] > top_k))
-    if bad.size:
-        k = int(bad[0])
-        check_sensor_range(float(fsens[k, 1]), fd[fd_row[k]], f"members[{k}].force_sensor.range")
+    fd = _force_table(shared.f_groups, shared.fd_row, fsens, tc)
     groups = _law_groups([m.controller for m in members])
     surf = np.array([m.surface.pack() for m in members])
-    z = np.zeros((n, nz))
-    z[:, 0] = [xd[ref_row[k], 0] if m.x0 is None else v.finite("x0", m.x0)
-               for k, m in enumerate(members)]  # fmt: skip
-    z[:, 1] = [v.finite("v0", m.v0) for m in members]
+    z = _initial_states(members, xd, shared.ref_row, a_mat.shape[0])
     pen = np.array([v.positive(f"members[{k}].penetration_limit", m.penetration_limit)
                     for k, m in enumerate(members)])  # fmt: skip
     inputs = BatchInputs(
-        surf, fsens, pen, xd, vd, ad, fd, np.array(xe_rows), np.array(noise_rows),
-        np.zeros((1, n_ctrl)), ref_row, fd_row, xe_row, noise_row, np.zeros(n, dtype=np.int64),
+        surf, fsens, pen, xd, vd, ad, fd, np.array(shared.xe), np.array(shared.fnoise),
+        np.zeros((1, tc.size)), shared.ref_row, shared.fd_row, shared.xe_row, shared.noise_row,
+        np.zeros(n, dtype=np.int64),
     )  # fmt: skip
     plant = Plant(phi, gam, inner_loop.acc_limit, m_ctrl)
     return PreparedBatch(plant, inputs, groups, z, tc, rates.controller_dt)
