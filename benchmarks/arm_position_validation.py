@@ -20,6 +20,7 @@ import numpy as np
 from scipy.optimize import curve_fit
 
 from forceimpedance.analysis import arm_position as ap
+from forceimpedance.controllers.gains import PAPER_KF
 from forceimpedance.errors import SimulationError
 from forceimpedance.plants.arm import model as am
 from forceimpedance.studies.scenario import load, simulate
@@ -57,7 +58,7 @@ def model(run, capped: bool, n: int, step: float):
     force = 20.0 if capped else 49.5
     flat = am.build_arm(run.arm, run.surface, run.rates.plant_dt)
     lin = ap.linearise_contact(flat, force / run.surface.stiffness)
-    st = ap.loop_settings(run.contact, run.KF, run.arm, run.rates, capped)
+    st = ap.loop_settings(run.contact, run.law.get("KF", PAPER_KF), run.arm, run.rates, capped)
     resp = ap.position_step_response(lin, st, n, xd_step=0.0 if capped else step,
                                      fd_step=step if capped else 0.0)  # fmt: skip
     return ap.position_stability(lin, st), resp

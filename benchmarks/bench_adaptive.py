@@ -6,7 +6,6 @@ axes, and the wall time of the RCID's case 1 with each controller.
 Run: ``python benchmarks/bench_adaptive.py``.
 """
 
-import dataclasses
 import json
 import statistics
 import time
@@ -37,7 +36,7 @@ def step_us(name: str, n_axes: int, steps: int = 20000, repeats: int = 7) -> flo
 
 
 def rcid_wall_s(name: str, repeats: int = 3) -> float:
-    run = dataclasses.replace(scenario.load("case1").build(), controller=name)
+    run = scenario.load("case1").build(controller=name)
     simulate_rcid(run)  # compile
     walls = []
     for _ in range(repeats):

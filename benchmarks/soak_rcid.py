@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 import forceimpedance as fi
+from forceimpedance import LawConfig
 from forceimpedance.plants.rcid.surface import ProfiledSurface
 from forceimpedance.sim.rcid import RCIDRun, RCIDTask, simulate_rcid
 
@@ -38,7 +39,8 @@ def soak(hours: float = 1.0) -> dict:
     )
     imp = fi.paper_impedance(6)
     rates = fi.Rates(1e-3, 1e-3, 2e-3)  # the scenarios' rates
-    run = RCIDRun(task, ProfiledSurface(2e6), imp, imp, KF=40.0, rates=rates, seed=11)
+    run = RCIDRun(task, ProfiledSurface(2e6), imp, imp, LawConfig(KF=40.0), rates=rates,
+                  seed=11)
     warm = RCIDRun(
         RCIDTask(task.x, task.z, task.fd, duration=0.1), ProfiledSurface(2e6), imp, imp, rates=rates
     )

@@ -16,7 +16,7 @@ import forceimpedance as fi
 from forceimpedance import laws
 from forceimpedance.analysis.adaptive import bandwidth_margin
 from forceimpedance.analysis.discrete import kf_max_discrete
-from forceimpedance.controllers import build_controller
+from forceimpedance.controllers import LawConfig, build_controller
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels import zoh as k
 from forceimpedance.laws import AdaptiveForceImpedanceController, StiffnessAdaptation
@@ -688,13 +688,12 @@ def test_batch_members_are_the_single_runs_bit_for_bit():
 def test_rcid_batch_runs_the_adaptive_law_as_the_single_run():
     """The RCID simulator builds the controller by name (``controller`` of the run) and
     its batch gives the single run's bits; the adaptive law is not the paper's there."""
-    import dataclasses
 
     from forceimpedance.sim.rcid import simulate_rcid, simulate_rcid_batch
     from forceimpedance.studies import scenario
 
-    run = scenario.load("case1").with_overrides(["duration=4.0"]).build()
-    ada = dataclasses.replace(run, controller="force_impedance_adaptive")
+    sc = scenario.load("case1").with_overrides(["duration=4.0"])
+    run, ada = sc.build(), sc.build(controller="force_impedance_adaptive")
     single = simulate_rcid(ada, rec_every=10)
     (batch,) = simulate_rcid_batch([ada], rec_every=10)
     np.testing.assert_array_equal(single.fe_z, batch.fe_z)
@@ -777,13 +776,10 @@ def test_rcid_hump_keeps_the_stiffness_estimate():
     integrator releases on the hump's far side the surface still recedes under the tool
     and the estimate falls to 5.4e5 N/m within 40 ms (slow gains are not at stake there:
     the force is below the cap and falling)."""
-    import dataclasses
-
     from forceimpedance.sim.rcid import simulate_rcid
     from forceimpedance.studies import scenario
 
-    run = dataclasses.replace(scenario.load("case1").build(),
-                              controller="force_impedance_adaptive")  # fmt: skip
+    run = scenario.load("case1").build(controller="force_impedance_adaptive")
     r = simulate_rcid(run, rec_every=10)
     capped = (r.t > 17.0) & (r.t < 22.5) & (r.signals["u_push_z"] < 0.0)
     assert capped.sum() > 100  # the hump is passed with the force at the cap
@@ -925,11 +921,12 @@ def test_scenario_adaptation_section_reaches_the_kernel():
     off = scenario.load("case1").with_overrides([*base, "adaptation.lead=0",
                                                  "duration=24.0"]).build()  # fmt: skip
     on = scenario.load("case1").with_overrides([*base, "duration=24.0"]).build()  # past the hump
-    assert off.adaptation.lead == 0.0 and on.adaptation == StiffnessAdaptation()
+    assert off.law.get("adaptation").lead == 0.0
+    assert on.law.get("adaptation") == StiffnessAdaptation()
     # the section's value is the one the kernel runs: the same bits as the Python API's
     # StiffnessAdaptation(lead=0) (a plumbing check; the lead's effect on the hump, 0.25 ..
     # 1.1 N over seeds, ulps and half steps, is too small beside its own spread to assert)
-    api = dataclasses.replace(on, adaptation=StiffnessAdaptation(lead=0.0))
+    api = dataclasses.replace(on, law=on.law.with_options(adaptation=StiffnessAdaptation(lead=0.0)))
     fe_off = simulate_rcid(off, rec_every=2).fe_z
     np.testing.assert_array_equal(fe_off, simulate_rcid(api, rec_every=2).fe_z)
     assert not np.array_equal(fe_off, simulate_rcid(on, rec_every=2).fe_z)
@@ -937,8 +934,9 @@ def test_scenario_adaptation_section_reaches_the_kernel():
         scenario.load("case1").with_overrides([*base, "adaptation.lead=-1"])
     with pytest.raises(ParameterError, match="applies to controller force_impedance_adaptive"):
         scenario.load("case1").with_overrides(["adaptation.lead=0"])
-    with pytest.raises(ParameterError, match="applies to controller force_impedance_adaptive"):
-        simulate_rcid(dataclasses.replace(off, controller="force_impedance"))
+    with pytest.raises(ParameterError, match="adaptation does not apply to controller "
+                                             "force_impedance"):
+        LawConfig("force_impedance", off.law.options)
     from forceimpedance.studies.compare import Case, run_rcid_case
 
     case = Case("short", "rcid", {"scenario": "case1", "set": [

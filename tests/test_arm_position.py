@@ -16,6 +16,7 @@ pytest.importorskip("mujoco")
 pytest.importorskip("dm_control.third_party", reason="dm_control ships the Jaco model")
 
 from forceimpedance.analysis import arm_position as ap  # noqa: E402
+from forceimpedance.controllers.gains import PAPER_KF  # noqa: E402
 from forceimpedance.errors import ParameterError  # noqa: E402
 from forceimpedance.plants.arm import model as am  # noqa: E402
 from forceimpedance.studies.scenario import load, simulate  # noqa: E402
@@ -62,7 +63,7 @@ def contact(force: float):
 
 
 def model(run, capped: bool):
-    return ap.loop_settings(run.contact, run.KF, run.arm, run.rates, capped)
+    return ap.loop_settings(run.contact, run.law.get("KF", PAPER_KF), run.arm, run.rates, capped)
 
 
 def measured_step(extra: tuple, capped: bool, step: float, n: int):

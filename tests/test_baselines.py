@@ -1,7 +1,6 @@
 """The baseline controllers behave as their literature says; the benchmark suite runs."""
 
 import csv
-import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -59,10 +58,9 @@ def test_parallel_drifts_along_inclined_surface():
         ["surface.incline=0.1", "surface.hump_height=0.0", "duration=14.0",
          "task.x=[0.0, 0.0, 0.0, 0.0]", "task.x_rates=[0.0, 0.0, 0.0, 0.0]"]
     )  # fmt: skip
-    base = sc.build()
     drift = {}
     for name in ("parallel", "force_impedance"):
-        r = simulate_rcid(dataclasses.replace(base, controller=name), rec_every=10)
+        r = simulate_rcid(sc.build(controller=name), rec_every=10)
         m = r.t > 6.0
         drift[name] = np.abs(r.tip_x - r.xd_x)[m]
     assert drift["parallel"][-1] > 3e-3  # mm-scale drift, still growing

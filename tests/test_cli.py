@@ -172,7 +172,7 @@ def test_run_with_override_and_bad_override(tmp_path, capsys):
     rebuilt = Scenario(resolved["data"], "provenance").build()
     direct = load("case2").with_overrides(["duration=6.0", "metrics.force_phase=[5.0, 6.0]"])
     expect = direct.build()
-    same = ("task", "surface", "seed", "KF", "alpha", "device", "rates", "controller")
+    same = ("task", "surface", "seed", "law", "device", "rates")
     assert all(getattr(rebuilt, f) == getattr(expect, f) for f in same)
     assert main(["run", "case2", "--set", "surface.hardness=1", "--out", str(tmp_path)]) == 2
     assert "unknown key 'hardness'" in capsys.readouterr().err

@@ -491,14 +491,15 @@ def test_the_rcid_adapter_checks_the_normal_axis_on_the_axis_model():
     direct = kf_max_rcid(run.free, run.contact, run.surface.stiffness, run.device,
                          run.rates.controller_dt, run.rates.inner_dt, 2)  # fmt: skip
     assert rcid_bound(run) == direct
-    past = dataclasses.replace(run, KF=1.01 * direct)
+    past = dataclasses.replace(run, law=run.law.with_options(KF=1.01 * direct))
     with pytest.warns(fi.StabilityWarning, match=r"on axis 2 \(z\) is at or beyond the "
                                                  r"sampled-loop bound .*RCID axis model"):
         assert not check_rcid(past)  # fmt: skip
     with pytest.raises(fi.StabilityError, match="refused: strict"):
         check_rcid(past, strict=True)
     # only the normal axis: a tangential KF far past any bound is not the surface's to judge
-    tangential = dataclasses.replace(run, KF=(1e3, 1e3, 0.5 * direct, 40.0, 40.0, 40.0))
+    tangential = dataclasses.replace(
+        run, law=run.law.with_options(KF=(1e3, 1e3, 0.5 * direct, 40.0, 40.0, 40.0)))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert check_rcid(tangential)

@@ -98,7 +98,7 @@ def test_arm_run_is_the_package_law(own):
         "task.z_times=[0.1, 0.4]", "task.z=[-0.001, 0.0003]", "task.fd=[30.0]",
     ])  # fmt: skip
     ref = simulate(sc.build())
-    mine = simulate(dataclasses.replace(sc.build(), controller=NAME))
+    mine = simulate(sc.build(controller=NAME))
     assert ref.fe_z.max() > 5.0
     for name in ("fe_z", "tip_z", "acc_ref_z", "u_push_z", "tau_0"):
         np.testing.assert_array_equal(getattr(mine, name), getattr(ref, name), err_msg=name)
@@ -210,7 +210,7 @@ def test_a_scenario_names_its_law_file_and_options(tmp_path):
     path.write_text('law_file = "clip.py"\ncontroller = "clip_test"\n' + text
                     + "\n[law]\nf_max = 25.0\n")  # fmt: skip
     sc = scenario.load(path).with_overrides(["duration=6.0", "metrics.kind=generic"])
-    assert dict(sc.build().options) == {"f_max": 25.0}
+    assert sc.build().law == fi.LawConfig("clip_test", f_max=25.0)
     r = simulate_rcid(sc.build(), rec_every=10)
     assert abs(float(r.fe_z[r.t >= 3.0].mean()) - 25.0) < 1.5
     with pytest.raises(ParameterError, match=r"unknown key 'colour' in \[law\].*allowed: f_max"):

@@ -149,7 +149,7 @@ def test_rcid_runs_the_controller_kernel_itself(rcid_run):
     recorded acceleration references bit for bit: one control law, two callers."""
     res, run, _ = rcid_run("case2", "duration=6.0", metrics=False)
     ctrl = fi.ForceImpedanceController(run.rates.controller_dt, run.free, run.contact,
-                                       KF=run.KF, alpha=run.alpha)  # fmt: skip
+                                       **dict(run.law.options))  # fmt: skip
     every = run.rates.inner_per_controller
     tc = res.t[::every]
     xd = np.zeros((tc.size, 6))

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import forceimpedance as fi
+from forceimpedance import LawConfig
 from forceimpedance.analysis.rcid_axis import kf_max_rcid
 from forceimpedance.plants.rcid.params import RCIDParams, Sensors
 from forceimpedance.plants.rcid.surface import ProfiledSurface
@@ -28,7 +29,8 @@ def envelope(free, KF, Ke, duration=14.0):
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", fi.UnstableContactWarning)  # returned instead
-        res = simulate_rcid(RCIDRun(task, ProfiledSurface(Ke), free, PAPER, KF=KF, device=QUIET))
+        res = simulate_rcid(RCIDRun(task, ProfiledSurface(Ke), free, PAPER, LawConfig(KF=KF),
+                                    device=QUIET))
     err = np.abs(res.fe_z - 110.0)
     t = res.t
     return err[(t >= 4.0) & (t < 5.0)].max(), err[t > duration - 1].max(), res.contact_status

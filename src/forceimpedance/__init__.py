@@ -28,6 +28,7 @@ if TYPE_CHECKING:  # what the lazy names below resolve to, for type checkers and
         Impedance,
         paper_impedance,
     )
+    from forceimpedance.controllers.law_config import LawConfig
     from forceimpedance.errors import (
         ForceImpedanceError,
         ParameterError,
@@ -69,6 +70,7 @@ _LAZY = {
                      "StiffnessAdaptation"), "forceimpedance.laws"),
     **dict.fromkeys(("ContactSwitch", "ForceLoop", "ForcePI", "Impedance", "paper_impedance"),
                     "forceimpedance.controllers.gains"),
+    "LawConfig": "forceimpedance.controllers.law_config",
     **dict.fromkeys(("ForceImpedanceError", "ParameterError", "SimulationError",
                      "StabilityError", "StabilityWarning", "UnstableContactWarning"),
                     "forceimpedance.errors"),
@@ -115,6 +117,7 @@ __all__ = [
     "Impedance",
     "ImpedanceController",
     "InnerLoop",
+    "LawConfig",
     "NewImpedanceController",
     "ParallelController",
     "ParameterError",

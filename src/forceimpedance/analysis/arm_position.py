@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
+from forceimpedance.controllers.gains import PAPER_KF
 from forceimpedance.errors import ParameterError
 
 
@@ -718,5 +719,5 @@ def position_interface_stability(run, force: float | None = None, capped: bool =
     flat = dataclasses.replace(run.surface, hump_height=0.0, incline=0.0, z0=0.0)
     amod = am_.build_arm(run.arm, flat, run.rates.plant_dt)
     lin = linearise_contact(amod, force / run.surface.stiffness, dx)
-    return position_stability(lin, loop_settings(run.contact, run.KF, run.arm, run.rates,
-                                                 capped))  # fmt: skip
+    kf = run.law.get("KF", PAPER_KF)
+    return position_stability(lin, loop_settings(run.contact, kf, run.arm, run.rates, capped))

@@ -39,6 +39,7 @@ def arm_stability(args) -> int:
         operating_force,
         position_interface_stability,
     )
+    from forceimpedance.controllers.gains import PAPER_KF
     from forceimpedance.sim.arm import ArmRun
     from forceimpedance.studies.scenario import load
 
@@ -72,9 +73,9 @@ def arm_stability(args) -> int:
             "the analysis models the position interface only (the torque interface's "
             "operational-space loop is not modelled); add --set arm.interface=position"
         )
-    if run.controller != "force_impedance":
+    if run.law.name != "force_impedance":
         raise v.ParameterError(
-            f"controller {run.controller!r} is not modelled by --plant arm: the analysis "
+            f"controller {run.law.name!r} is not modelled by --plant arm: the analysis "
             "models the force-impedance controller with its fixed KF (for the adaptive "
             "one's scheduled loop see docs/stability.md section 6)"
         )
@@ -92,7 +93,8 @@ def arm_stability(args) -> int:
     st = position_interface_stability(run, force, args.capped, dx)
     regime = "force-limited (limited integrator active)" if args.capped else "impedance"
     status = 0 if st.stable else EXIT_UNSTABLE
-    ls = loop_settings(run.contact, run.KF, run.arm, run.rates, args.capped)  # the z axis
+    ls = loop_settings(run.contact, run.law.get("KF", PAPER_KF), run.arm, run.rates,
+                       args.capped)  # the z axis
     analysed = (
         "the normal axis of the position interface in sustained contact on the flat "
         "surface, linear: controller (ZOH admittance, hold), inverse kinematics taken as "

@@ -134,7 +134,6 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from forceimpedance.controllers.registry import get as get_law
     from forceimpedance.plotting.rcid import time_panels
     from forceimpedance.reports.reproduce import run_scenario
     from forceimpedance.sim.rcid import RCIDRun
@@ -144,15 +143,16 @@ def cmd_run(args) -> int:
 
     out = check_out(args.out)
     sc, run, res, metrics = run_scenario(args.scenario, args.set or (), args.strict)
-    if verbosity(args) > 0 and run.controller == "force_impedance" and isinstance(run, RCIDRun):
+    law = run.law.law
+    if verbosity(args) > 0 and law.name == "force_impedance" and isinstance(run, RCIDRun):
         say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
                   f"Ke = {run.surface.stiffness:g} N/m, {run.rates.controller_dt * 1e3:g} ms "
                   f"/ {run.rates.inner_dt * 1e3:g} ms")  # fmt: skip
-    law = get_law(run.controller)
-    if "KF" not in law.options and any(k != PAPER_KF for k in np.atleast_1d(run.KF)):
+    kf = np.atleast_1d(sc.data.get("gains", {}).get("KF", PAPER_KF))
+    if "KF" not in law.options and np.any(kf != PAPER_KF):  # a KF the scenario chose
         warnings.warn(f"gains.KF is ignored by controller {law.name} (not one of its options: "
                       f"{', '.join(law.options) or 'none'})", UserWarning, stacklevel=2)
-    if run.controller != "force_impedance":  # the pre-run bound is the paper law's
+    if law.name != "force_impedance":  # the pre-run bound is the paper law's
         say(args, f"stability check: none before the run for {law.name} (the RCID axis "
                   "model's bound is the paper's law's); the run's contact status judges it",
             1)  # fmt: skip

@@ -4,6 +4,7 @@ the registry of laws and the factory (the laws and their controller classes are 
 
 from forceimpedance.controllers.base import Controller, ControllerOutput, ControllerState
 from forceimpedance.controllers.factory import build_controller, controller_names
+from forceimpedance.controllers.law_config import LawConfig
 from forceimpedance.kernels.controller import (
     F_ACT_SAT,
     F_DROPOUT,
@@ -21,6 +22,7 @@ __all__ = [
     "Controller",
     "ControllerOutput",
     "ControllerState",
+    "LawConfig",
     "build_controller",
     "controller_names",
 ]

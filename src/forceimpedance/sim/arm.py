@@ -32,19 +32,18 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from forceimpedance._validate import strict_kwargs
-from forceimpedance.controllers.factory import build_from_fields
-from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF, Impedance
+from forceimpedance.controllers.gains import Impedance
+from forceimpedance.controllers.law_config import LawConfig
 from forceimpedance.controllers.registry import MAX_SIGNALS
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels.controller import F_ACT_SAT, F_STALE
 from forceimpedance.kernels.faults import INJ_FORCE_DROPOUT, INJ_FORCE_INF, INJ_FORCE_NAN
-from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm import model as am_
 from forceimpedance.plants.arm.ft import FTPreprocessor, identify_payload
 from forceimpedance.plants.arm.params import ArmParams
@@ -73,10 +72,10 @@ class ArmRun:
         The surface (stiffness [N/m], z0, incline, hump); no edge, no friction.
     free, contact : Impedance
         Free-space and contact dynamics, 6 axes.
-    KF : float or tuple
-        Force-loop integral gain [1/s].
-    alpha : float or tuple
-        Pull limit factor [-].
+    law : LawConfig
+        The control law and its own options (default: the paper's force-impedance
+        controller), built at ``rates.controller_dt``; the baselines control the normal
+        force only unless their ``force_axes`` option says otherwise.
     rates : Rates
         MuJoCo step, inner-loop and controller periods [s].
     arm : ArmParams
@@ -85,30 +84,20 @@ class ArmRun:
         Seed of the sensor noise.
     penetration_limit : float
         Penetration beyond which the run stops as diverged [m].
-    controller : str
-        A registered law (:func:`forceimpedance.laws.names`).
     faults : tuple of Fault
         Injected F/T faults (force_nan, force_inf, force_dropout).
-    adaptation : StiffnessAdaptation, optional
-        The adaptive controller's estimate and schedule (default: its defaults).
-    options : tuple of (str, object)
-        More options of the law (:attr:`forceimpedance.laws.Law.options`), as pairs.
     """
 
     task: RCIDTask
     surface: ProfiledSurface
     free: Impedance
     contact: Impedance
-    KF: tuple | float = PAPER_KF
-    alpha: float = DEFAULT_ALPHA
+    law: LawConfig = field(default_factory=LawConfig)
     rates: Rates = Rates(plant_dt=5e-4)
     arm: ArmParams = ArmParams()
     seed: int = 0
     penetration_limit: float = 5e-3
-    controller: str = "force_impedance"
     faults: tuple = ()
-    adaptation: StiffnessAdaptation | None = None
-    options: tuple = ()
 
 
 R_BT = am_.R_BASE_TASK  # the task frame in the base frame
@@ -345,10 +334,7 @@ def _prepare(run: ArmRun, inject) -> _Setup:
     xd_all, vd_all, ad_all, fd_all = _references(task, np.arange(n_ctrl) * rates.controller_dt)
     # the baselines control the normal force only (as on the RCID)
     normal_only = (False, False, True, False, False, False)
-    fields = {"KF": run.KF, "alpha": run.alpha, "force_axes": normal_only}
-    given = {"adaptation": run.adaptation, **dict(run.options)}
-    ctrl = build_from_fields(run.controller, rates.controller_dt, run.free, run.contact,
-                             fields, given)  # fmt: skip
+    ctrl = run.law.build(rates.controller_dt, run.free, run.contact, {"force_axes": normal_only})
     if ctrl.n_axes != 6:
         raise ParameterError(f"the arm needs 6-axis gains, got {ctrl.n_axes}")
     if ctrl.setpoint:

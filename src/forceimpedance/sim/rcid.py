@@ -5,21 +5,16 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
 from forceimpedance._validate import strict_kwargs
-from forceimpedance.controllers.factory import build_from_fields
 from forceimpedance.controllers.gains import (
-    DEFAULT_ALPHA,
-    PAPER_KF,
-    ContactSwitch,
-    ForcePI,
     Impedance,
 )
-from forceimpedance.controllers.registry import get as get_law
+from forceimpedance.controllers.law_config import LawConfig
 from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels import rcid_loop as sk
 from forceimpedance.kernels.controller import rows
@@ -32,7 +27,6 @@ from forceimpedance.kernels.rcid_workspace import (
     make_work_stack,
     stack_members,
 )
-from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.rcid.device import RCID, wxyz
 from forceimpedance.plants.rcid.observer import gains as observer_gains
 from forceimpedance.plants.rcid.params import RCIDParams
@@ -95,10 +89,9 @@ class RCIDRun:
     free, contact : Impedance
         Free-space and contact dynamics, 6 axes [kg, N s/m, N/m; rotational: kg m^2,
         N m s/rad, N m/rad].
-    KF : float or tuple
-        Force-loop integral gain per axis [1/s].
-    alpha : float or tuple
-        Pull limit factor per axis [-].
+    law : LawConfig
+        The control law and its own options (default: the paper's force-impedance
+        controller, KF = 40 1/s, alpha = 0.25), built at ``rates.controller_dt``.
     rates : Rates
         Plant step, inner-loop and controller periods [s].
     device : RCIDParams
@@ -107,37 +100,20 @@ class RCIDRun:
         Seed of the sensor noise.
     penetration_limit : float
         Penetration beyond which the run stops as diverged [m].
-    controller : str
-        A registered law (:func:`forceimpedance.laws.names`).
-    force_pi, switch : ForcePI, ContactSwitch, optional
-        The baselines' force loop and contact switch (default: theirs).
-    adaptation : StiffnessAdaptation, optional
-        The adaptive controller's estimate and schedule (default: its defaults).
     faults : tuple of Fault
         Injected sensor faults.
-    options : tuple of (str, object)
-        More options of the law (:attr:`forceimpedance.laws.Law.options`), as pairs; the
-        fields above that the law takes are passed to it too.
     """
 
     task: RCIDTask
     surface: ProfiledSurface
     free: Impedance
     contact: Impedance
-    KF: tuple | float = PAPER_KF
-    alpha: float = DEFAULT_ALPHA
+    law: LawConfig = field(default_factory=LawConfig)
     rates: Rates = Rates()
     device: RCIDParams = RCIDParams()
     seed: int = 0
     penetration_limit: float = 5e-3  # m, beyond this the run stops as diverged
-    controller: str = "force_impedance"  # a registered law (forceimpedance.laws.names())
-    force_pi: ForcePI | None = None  # the baselines' force loop (default: theirs)
-    switch: ContactSwitch | None = None  # the baselines' contact switch (default: theirs)
-    adaptation: StiffnessAdaptation | None = None  # force_impedance_adaptive's (default: its)
     faults: tuple = ()  # injected sensor faults (forceimpedance.sim.faults.Fault)
-    options: tuple = ()  # more options of the law, (name, value) pairs (a law of your own)
-
-
 
 
 def _waypoint_arrays(profiles):
@@ -228,12 +204,8 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     if np.any(fd[:, sk.AX_Z] < 0.0):
         i = int(np.argmax(fd[:, sk.AX_Z] < 0.0))
         raise ParameterError(f"fd must be >= 0, got {float(fd[i, sk.AX_Z])!r} N at t={tc[i]:g} s")
-    # the law's own task-space defaults (the baselines' force-controlled axes) first
-    fields = {**get_law(run.controller).task_options, "KF": run.KF, "alpha": run.alpha}
-    given = {"force": run.force_pi, "switch": run.switch, "adaptation": run.adaptation,
-             **dict(run.options)}  # fmt: skip
-    ctrl = build_from_fields(run.controller, rates.controller_dt, run.free, run.contact,
-                             fields, given)  # fmt: skip
+    # the law's own task-space defaults (the baselines' force-controlled axes)
+    ctrl = run.law.build(rates.controller_dt, run.free, run.contact, run.law.law.task_options)
     if ctrl.setpoint:  # fd is the desired force: along the normal only
         fd[:, sk.AX_X] = fd[:, sk.AX_Y] = 0.0
     else:  # fd limits every axis
@@ -497,7 +469,7 @@ def axis_unit(unit: str, linear: bool) -> str:
 
 
 def _result(rec: np.ndarray, run: RCIDRun, wall: float) -> SimulationResult:
-    law = get_law(run.controller)
+    law = run.law.law
     sig = {"t": rec[:, sk.R_T]}
     units = {"t": "s"}
 

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from forceimpedance.laws import ForceImpedanceController
+from forceimpedance.errors import ParameterError
 from forceimpedance.plants.rcid import mjcf
 from forceimpedance.plants.rcid.device import RCID, platform_pose, wxyz
 from forceimpedance.spatial import cross
@@ -39,15 +39,16 @@ def simulate_rcid_on_mujoco(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Run an RCID scenario's task with MuJoCo's RCID as the plant.
 
-    The project's force-impedance controller (at ``run.rates.controller_dt``, the run's
-    gains) and the RCID's model-based inner loop (at ``run.rates.inner_dt``: the project's
-    M, h, gravity and J at the true state, the reference filter, the device's DAC and force
-    limit), ideal sensors (the true pose, twist and contact force), the surface as the same
-    elastic half-space (``Ke delta`` along +z, flat at ``run.surface.z0``) applied to the
-    tool tip as an external force at every MuJoCo step. The platform starts at home, at
-    rest, the legs holding it against gravity (as :func:`forceimpedance.sim.rcid.simulate_rcid`).
-    Only the tasks' x and z references and the normal force limit are followed (no
-    hump, incline or friction: case 1's approach and flat part).
+    The run's controller (``run.law``, a law that takes ``fd`` as a limit, at
+    ``run.rates.controller_dt``, the run's gains) and the RCID's model-based inner loop (at
+    ``run.rates.inner_dt``: the project's M, h, gravity and J at the true state, the
+    reference filter, the device's DAC and force limit), ideal sensors (the true pose, twist
+    and contact force), the surface as the same elastic half-space (``Ke delta`` along +z,
+    flat at ``run.surface.z0``) applied to the tool tip as an external force at every MuJoCo
+    step. The platform starts at home, at rest, the legs holding it against gravity (as
+    :func:`forceimpedance.sim.rcid.simulate_rcid`). Only the tasks' x and z references and
+    the normal force limit are followed (no hump, incline or friction: case 1's approach and
+    flat part).
 
     Parameters
     ----------
@@ -70,6 +71,8 @@ def simulate_rcid_on_mujoco(
     ------
     ImportError
         If the optional ``mujoco`` package is not installed.
+    ParameterError
+        If the run's law tracks ``fd`` as a desired force (the baselines).
     """
     import mujoco
 
@@ -80,8 +83,11 @@ def simulate_rcid_on_mujoco(
     rtool = geo.tool_offset()
     model = mjcf.build_model(params, options)
     data = mujoco.MjData(model)
-    ctrl = ForceImpedanceController(run.rates.controller_dt, run.free, run.contact,
-                                    KF=run.KF, alpha=run.alpha)  # fmt: skip
+    ctrl = run.law.build(run.rates.controller_dt, run.free, run.contact,
+                         run.law.law.task_options)  # fmt: skip
+    if ctrl.setpoint:
+        raise ParameterError(f"controller {run.law.name} tracks fd as a desired force; "
+                             "simulate_rcid_on_mujoco runs the laws that take fd as a limit")
     tip_home = geo.home_position() + rtool
     base_z = run.task.z.values[0] - tip_home[2]  # B in W: the tip at home on the reference
     ke = run.surface.stiffness

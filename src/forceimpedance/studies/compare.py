@@ -11,7 +11,6 @@ why, its metrics are empty.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import math
 import warnings
 from collections.abc import Callable, Iterable
@@ -277,11 +276,8 @@ def run_rcid_case(
         raise ParameterError(f"case {case.name}: set must be a list of key=value, got {sets!r}")
     if sets:
         sc = sc.with_overrides(list(sets))
-    run = sc.build()
-    # a case's [adaptation] is for a law that takes it; the others run without it
-    takes = "adaptation" in registry.get(controller).options
-    adaptation = run.adaptation if takes else None
-    run = dataclasses.replace(run, controller=controller, adaptation=adaptation)
+    # the case's KF, alpha and [adaptation] go to the laws that take them
+    run = sc.build(controller=controller)
 
     r = scenario.simulate(run, rec_every=2)
     drift = np.abs(r.tip_x - r.xd_x)

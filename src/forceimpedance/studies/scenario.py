@@ -23,6 +23,7 @@ from forceimpedance.controllers.gains import (
     ForceLoop,
     Impedance,
 )
+from forceimpedance.controllers.law_config import LawConfig
 from forceimpedance.errors import ParameterError
 from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm.params import ArmParams
@@ -172,8 +173,15 @@ class Scenario:
         _ = out.name
         return out
 
-    def build(self) -> RCIDRun | ArmRun:
+    def build(self, controller: str | None = None) -> RCIDRun | ArmRun:
         """The run this scenario describes (all values validated).
+
+        Parameters
+        ----------
+        controller : str, optional
+            A registered law to run instead of the scenario's ``controller``: it takes the
+            scenario's ``KF``, ``alpha`` and [adaptation] where they are its options; the
+            scenario's [law] section (its own law's options) is left out.
 
         Returns
         -------
@@ -198,7 +206,8 @@ class Scenario:
                 f"{self.source}: section [{sorted(wrong)[0]}] does not apply to plant {plant!r}"
             )
         try:
-            return _build_arm(d) if plant in ARM_PLANTS else _build_rcid(d)
+            build = _build_arm if plant in ARM_PLANTS else _build_rcid
+            return build(d, controller)
         except TypeError as exc:  # wrong value type reaching a constructor
             raise ParameterError(f"{self.source}: {exc}") from None
 
@@ -252,63 +261,77 @@ def _task(d: dict) -> RCIDTask:
     return task
 
 
-def _adaptation(d: dict) -> StiffnessAdaptation | None:
+def _adaptation(d: dict, controller: str, override: bool) -> StiffnessAdaptation | None:
     """The [adaptation] section: the adaptive controller's StiffnessAdaptation (its defaults
-    without the section), None for the other controllers (the section is refused there)."""
-    controller = d.get("controller", "force_impedance")
+    without the section), None for the other controllers (the section is refused there,
+    unless ``override``: the scenario's own law is replaced by another)."""
     takes = "adaptation" in laws.get(controller).options
-    if "adaptation" not in d and not takes:
-        return None
     if not takes:
-        users = [n for n in laws.BUILTIN if "adaptation" in laws.get(n).options]
-        raise ParameterError(
-            f"[adaptation] applies to controller {', '.join(users)} only, got "
-            f"controller {controller!r}"
-        )
+        if "adaptation" in d and not override:
+            users = [n for n in laws.BUILTIN if "adaptation" in laws.get(n).options]
+            raise ParameterError(
+                f"[adaptation] applies to controller {', '.join(users)} only, got "
+                f"controller {controller!r}"
+            )
+        return None
     try:
         return StiffnessAdaptation(**d.get("adaptation", {}))
     except ParameterError as exc:
         raise ParameterError(f"[adaptation] {exc}") from None
 
 
-def _run_fields(d: dict, task: RCIDTask, gains: tuple) -> dict:
+def _law(d: dict, force_loop: ForceLoop, controller: str | None = None) -> LawConfig:
+    """The run's law: ``controller`` (with ``law_file``, the file that registers it) and
+    the options the scenario gives it: ``KF`` and ``alpha`` from [gains] and [adaptation]
+    where the law takes them, and [law]. ``controller`` given: that law instead of the
+    scenario's, with the scenario's sections for the options it does not take left out."""
+    own = _controller(d.get("controller", "force_impedance"), d.get("law_file"))
+    name = own if controller is None else _controller(controller)
+    takes = laws.get(name).options
+    options = {k: tuple(x) for k, x in (("KF", force_loop.KF), ("alpha", force_loop.alpha))
+               if k in takes}  # fmt: skip
+    adaptation = _adaptation(d, name, override=name != own)
+    if adaptation is not None:
+        options["adaptation"] = adaptation
+    if name == own:
+        options.update(_law_options(d.get("law", {}), name))
+    return LawConfig(name, options)
+
+
+def _run_fields(d: dict, task: RCIDTask, gains: tuple, controller: str | None) -> dict:
     """The fields an RCID run and an arm run share: task, surface, gains (``_gains(d)``,
     read first by the builders so that its errors come first), seed, penetration limit,
-    controller and its adaptation."""
+    and the law (:func:`_law`)."""
     free, contact, force_loop = gains
     return dict(
         task=task,
         surface=ProfiledSurface(**d.get("surface", {})),
         free=free,
         contact=contact,
-        KF=tuple(force_loop.KF),
-        alpha=tuple(force_loop.alpha),
         seed=loader.integer("seed", d.get("seed", 0), minimum=0),
         penetration_limit=loader.positive("penetration_limit", d.get("penetration_limit", 5e-3)),
-        controller=_controller(d.get("controller", "force_impedance"), d.get("law_file")),
-        adaptation=_adaptation(d),
-        options=_law_options(d.get("law", {}), d.get("controller", "force_impedance")),
+        law=_law(d, force_loop, controller),
     )
 
 
-def _build_arm(d: dict) -> ArmRun:
+def _build_arm(d: dict, controller: str | None = None) -> ArmRun:
     _check_metrics(d.get("metrics", {}))
     gains = _gains(d)
     arm = ArmParams(**d.get("arm", {}))
     rates = Rates(**{"plant_dt": 5e-4, **d.get("rates", {})})
     task = _task(d)
     rates.plant_steps(task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")  # step budget
-    return ArmRun(**_run_fields(d, task, gains), rates=rates, arm=arm)
+    return ArmRun(**_run_fields(d, task, gains, controller), rates=rates, arm=arm)
 
 
-def _build_rcid(d: dict) -> RCIDRun:
+def _build_rcid(d: dict, controller: str | None = None) -> RCIDRun:
     _check_metrics(d.get("metrics", {}))
     gains = _gains(d)
     task = _task(d)
     device = RCIDParams(**{k: c(**d.get(k, {})) for k, c in DEVICE_SECTIONS.items()})
     rates = Rates(**d.get("rates", {}))
     rates.plant_steps(task.duration, prefix="rates.")  # the step budget, MAX_PLANT_STEPS
-    return RCIDRun(**_run_fields(d, task, gains), rates=rates, device=device)
+    return RCIDRun(**_run_fields(d, task, gains, controller), rates=rates, device=device)
 
 
 METRIC_KINDS = ("case1", "case2", "generic")  # no kind, or "generic": the generic metrics

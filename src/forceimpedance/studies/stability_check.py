@@ -18,7 +18,6 @@ from __future__ import annotations
 
 from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max
 from forceimpedance.analysis.stability import check_controller_stability
-from forceimpedance.controllers import build_controller
 from forceimpedance.sim.rcid import RCIDRun
 
 RCID_NORMAL_AXIS = 2  # z: the axis pressed into the surface
@@ -79,10 +78,9 @@ def check_rcid(run: RCIDRun, strict: bool = False, stacklevel: int | None = None
     StabilityWarning
         Without ``strict``, when the gain is at or beyond the bound.
     """
-    if run.controller != "force_impedance":
+    if run.law.name != "force_impedance":
         return True
-    ctrl = build_controller(run.controller, run.rates.controller_dt, run.free, run.contact,
-                            KF=run.KF, alpha=run.alpha)  # fmt: skip
+    ctrl = run.law.build(run.rates.controller_dt, run.free, run.contact)
     return check_controller_stability(
         ctrl, run.surface.stiffness, stacklevel=None if stacklevel is None else stacklevel + 1,
         inner_dt=run.rates.inner_dt,
