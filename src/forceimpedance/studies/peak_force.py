@@ -138,6 +138,21 @@ def _peak(free, contact, KF, alpha, fd, ke, speed, depth, rates, inner_loop) -> 
     return float(r.fe.max())
 
 
+def _fastest(peak, f_max: float) -> float:
+    """The search for one stiffness: the largest speed of ``SPEED_RANGE`` [m/s] whose
+    ``peak(speed)`` [N] stays under ``f_max`` [N], by bisection of ``log(speed)`` to
+    ``RESOLUTION`` (0 when even the slowest exceeds it, the fastest when even that stays under)."""
+    a, b = SPEED_RANGE
+    if peak(a) > f_max:
+        return 0.0
+    if peak(b) <= f_max:
+        return b
+    while b / a > 1.0 + RESOLUTION:
+        m = math.sqrt(a * b)
+        a, b = (m, b) if peak(m) <= f_max else (a, m)
+    return a
+
+
 def max_approach_speed(
     f_max: float,
     fd: float,
@@ -209,16 +224,8 @@ def max_approach_speed(
     def peak(ke, speed):
         return _peak(free, contact, KF, alpha, fd, ke, speed, depth, rates, inner_loop)
 
-    def fastest(ke):  # bisection of log(speed) for one stiffness
-        a, b = SPEED_RANGE
-        if peak(ke, a) > f_max:
-            return 0.0
-        if peak(ke, b) <= f_max:
-            return b
-        while b / a > 1.0 + RESOLUTION:
-            m = math.sqrt(a * b)
-            a, b = (m, b) if peak(ke, m) <= f_max else (a, m)
-        return a
+    def fastest(ke):
+        return _fastest(lambda speed: peak(ke, speed), f_max)
 
     speeds = [fastest(ke) for ke in grid]
     worst = int(np.argmin(speeds))
