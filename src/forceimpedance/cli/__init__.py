@@ -15,7 +15,7 @@ modules, so that nothing that happens from the first line of :func:`main` on is 
 traceback.
 
 A SIGTERM or SIGHUP raises :class:`Interrupted`, a :class:`KeyboardInterrupt`: whatever
-cleans up after Ctrl-C (the staging folders of :func:`~forceimpedance.cli._common.staged`)
+cleans up after Ctrl-C (the staging folders of :func:`~forceimpedance.cli._staging.staged`)
 cleans up after them too; a second one of them ends the process at once (the default
 action).
 """
