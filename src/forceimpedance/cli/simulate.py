@@ -221,6 +221,15 @@ def add_strict(p) -> None:
 
 def add_parsers(sub) -> None:
     """Register this group's commands on the subparsers ``sub``."""
+    _add_demo(sub)
+    _add_scenarios(sub)
+    _add_run(sub)
+    _add_reproduce(sub)
+    _add_inner_loop(sub)
+
+
+def _add_demo(sub) -> None:
+    """``fic demo``: the 1-dof task's gains, force limit, rates, inner loop and output folder."""
     d = sub.add_parser(
         "demo",
         help="1-dof approach-contact-retract task: PNG plot and CSV",
@@ -262,6 +271,10 @@ def add_parsers(sub) -> None:
     add_strict(d)
     add_max_force(d)
     d.set_defaults(func=cmd_demo)
+
+
+def _add_scenarios(sub) -> None:
+    """``fic scenarios``: the list of registered scenarios, or one printed (``--show``)."""
     sc = sub.add_parser(
         "scenarios",
         help="list the registered scenarios",
@@ -271,6 +284,10 @@ def add_parsers(sub) -> None:
         "--show", metavar="NAME", help="print this scenario's TOML (a start for your own file)"
     )
     sc.set_defaults(func=cmd_scenarios)
+
+
+def _add_run(sub) -> None:
+    """``fic run``: the scenario, its overrides, the output folder and the CSV's stride."""
     r = sub.add_parser(
         "run",
         help="run a scenario (name or TOML file)",
@@ -299,6 +316,10 @@ def add_parsers(sub) -> None:
     add_strict(r)
     add_max_force(r)
     r.set_defaults(func=cmd_run)
+
+
+def _add_reproduce(sub) -> None:
+    """``fic reproduce``: the output folder, the overrides and the cases."""
     rp = sub.add_parser(
         "reproduce",
         help="the paper's two cases: Fig. 6 panels and metrics",
@@ -324,6 +345,10 @@ def add_parsers(sub) -> None:
     )
     add_strict(rp)
     rp.set_defaults(func=cmd_reproduce)
+
+
+def _add_inner_loop(sub) -> None:
+    """``fic inner-loop``: the scenario supplying the RCID and its overrides, ``--json``."""
     il = sub.add_parser(
         "inner-loop",
         help="measure the RCID inner loop's bandwidth",
