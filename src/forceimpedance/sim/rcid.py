@@ -163,47 +163,12 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
         :data:`forceimpedance.sim.rates.MAX_PLANT_STEPS`, a negative fd, a sensor range
         below fd, a fault kind the RCID has no sensor for.
     """
-    rates = run.rates
+    rates, task = run.rates, run.task
     dev = RCID(run.device)
-    inner_dt = run.device.inner_loop.period
-    if abs(inner_dt - rates.inner_dt) > 1e-12:
-        raise ParameterError(
-            f"inner_loop.period ({inner_dt!r} s) must equal rates.inner_dt ({rates.inner_dt!r} s)"
-        )
-    check_plant_step(dev, rates.plant_dt, run.surface.stiffness)
-    task = run.task
-    rates.plant_steps(task.duration, prefix="rates.")  # within MAX_PLANT_STEPS
-    n_inner = int(round(task.duration / rates.inner_dt))
-    if n_inner < 2:
-        raise ParameterError(
-            f"duration must cover at least two inner periods, got {task.duration!r}"
-        )
-    # the noise, injection and references per tick and a record row per tick at most
-    check_run_size("the RCID run", n_inner, 8.0 * (sk.N_REC + 40),
-                   "shorten duration (or record fewer ticks with rec_every)")  # fmt: skip
-    m_ctrl = rates.inner_per_controller
-    n_ctrl = (n_inner + m_ctrl - 1) // m_ctrl
+    n_inner, n_ctrl = _tick_counts(run, dev)
     tc = np.arange(n_ctrl) * rates.controller_dt
-
-    geo = run.device.geometry
-    tip_home = geo.home_position() + geo.tool_offset()
-    # robot base: follows x, holds the home tip at z_tip_home
-    base_x = Waypoints(task.x.times, tuple(np.array(task.x.values) - tip_home[0]), task.x.rates)
-    base_y = Waypoints((0.0,), (-tip_home[1],))
-    z_home = task.z.values[0] if task.z_tip_home is None else task.z_tip_home
-    base_z = Waypoints((0.0,), (z_home - tip_home[2],))
-    bt, bv, bn = _waypoint_arrays((base_x, base_y, base_z))
-
-    xd = np.zeros((n_ctrl, 6))
-    vd = np.zeros((n_ctrl, 6))
-    ad = np.zeros((n_ctrl, 6))
-    xd[:, sk.AX_X], vd[:, sk.AX_X], ad[:, sk.AX_X] = task.x.sample(tc)
-    xd[:, sk.AX_Z], vd[:, sk.AX_Z], ad[:, sk.AX_Z] = task.z.sample(tc)
-    fd = np.zeros((n_ctrl, 6))
-    fd[:, sk.AX_Z] = task.fd.sample(tc)[0]
-    if np.any(fd[:, sk.AX_Z] < 0.0):
-        i = int(np.argmax(fd[:, sk.AX_Z] < 0.0))
-        raise ParameterError(f"fd must be >= 0, got {float(fd[i, sk.AX_Z])!r} N at t={tc[i]:g} s")
+    bt, bv, bn = _robot_base(task, run.device.geometry)
+    xd, vd, ad, fd = _task_references(task, tc)
     # the law's own task-space defaults (the baselines' force-controlled axes)
     ctrl = run.law.build(rates.controller_dt, run.free, run.contact, run.law.law.task_options)
     if ctrl.setpoint:  # fd is the desired force: along the normal only
@@ -213,13 +178,7 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
         fd[:, sk.AX_RX :] = task.fd_torque
     if ctrl.n_axes != 6:
         raise ParameterError(f"the RCID needs 6-axis gains, got {ctrl.n_axes}")
-
-    # initial state: home pose, at rest, legs holding the platform against gravity
-    y = np.zeros(N_Y)
-    y[Y_POS : Y_POS + 3] = dev.home.position
-    y[Y_QUAT : Y_QUAT + 4] = wxyz(dev.home)  # the kernels' order, scalar first
-    mass, bias, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
-    y[Y_LEGF : Y_LEGF + 6] = np.linalg.solve(jac.T, -grav)
+    y = _initial_state(dev)
 
     sensors = run.device.sensors
     if sensors.enabled:
@@ -237,10 +196,89 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
             "fault kind position_nan is not available on the RCID (the pose comes from the "
             "leg sensors through forward kinematics); use force_nan, force_inf or force_dropout"
         )
+    model = _model(run, dev)
+    inputs = sk.RCIDInputs(
+        n_inner=n_inner, noise=draw_noise(run.seed, n_inner), inj=inj,
+        xd=xd, vd=vd, ad=ad, fd=fd, bt=bt, bv=bv, bn=bn,
+        inject=np.zeros((1, 6)) if inject is None else inject,
+        use_inject=inject is not None,
+    )  # fmt: skip
+    return PreparedRCID(model, inputs, ctrl.law, rows(ctrl.params).copy(),
+                        rows(ctrl.state_array).copy(), y)  # fmt: skip
+
+
+def _tick_counts(run: RCIDRun, dev: RCID) -> tuple[int, int]:
+    """Check a run's rates and duration (the inner loop's period, the plant step against the
+    stiffness, the plant steps and the run's memory); its inner ticks and controller steps."""
+    rates = run.rates
+    inner_dt = run.device.inner_loop.period
+    if abs(inner_dt - rates.inner_dt) > 1e-12:
+        raise ParameterError(
+            f"inner_loop.period ({inner_dt!r} s) must equal rates.inner_dt ({rates.inner_dt!r} s)"
+        )
+    check_plant_step(dev, rates.plant_dt, run.surface.stiffness)
+    task = run.task
+    rates.plant_steps(task.duration, prefix="rates.")  # within MAX_PLANT_STEPS
+    n_inner = int(round(task.duration / rates.inner_dt))
+    if n_inner < 2:
+        raise ParameterError(
+            f"duration must cover at least two inner periods, got {task.duration!r}"
+        )
+    # the noise, injection and references per tick and a record row per tick at most
+    check_run_size("the RCID run", n_inner, 8.0 * (sk.N_REC + 40),
+                   "shorten duration (or record fewer ticks with rec_every)")  # fmt: skip
+    m_ctrl = rates.inner_per_controller
+    return n_inner, (n_inner + m_ctrl - 1) // m_ctrl
+
+
+def _robot_base(task: RCIDTask, geo) -> tuple:
+    """The industrial robot's base waypoints, packed (:func:`_waypoint_arrays`): it follows
+    the x reference and holds the tip at ``z_tip_home`` with the RCID at home."""
+    tip_home = geo.home_position() + geo.tool_offset()
+    base_x = Waypoints(task.x.times, tuple(np.array(task.x.values) - tip_home[0]), task.x.rates)
+    base_y = Waypoints((0.0,), (-tip_home[1],))
+    z_home = task.z.values[0] if task.z_tip_home is None else task.z_tip_home
+    base_z = Waypoints((0.0,), (z_home - tip_home[2],))
+    return _waypoint_arrays((base_x, base_y, base_z))
+
+
+def _task_references(task: RCIDTask, tc: np.ndarray) -> tuple:
+    """The tip's references at the controller steps ``tc`` (n_ctrl, 6): position, velocity
+    and acceleration of the x and z references, the normal force limit ``fd`` (checked
+    >= 0; the other axes' limits are set with the law)."""
+    n_ctrl = tc.size
+    xd = np.zeros((n_ctrl, 6))
+    vd = np.zeros((n_ctrl, 6))
+    ad = np.zeros((n_ctrl, 6))
+    xd[:, sk.AX_X], vd[:, sk.AX_X], ad[:, sk.AX_X] = task.x.sample(tc)
+    xd[:, sk.AX_Z], vd[:, sk.AX_Z], ad[:, sk.AX_Z] = task.z.sample(tc)
+    fd = np.zeros((n_ctrl, 6))
+    fd[:, sk.AX_Z] = task.fd.sample(tc)[0]
+    if np.any(fd[:, sk.AX_Z] < 0.0):
+        i = int(np.argmax(fd[:, sk.AX_Z] < 0.0))
+        raise ParameterError(f"fd must be >= 0, got {float(fd[i, sk.AX_Z])!r} N at t={tc[i]:g} s")
+    return xd, vd, ad, fd
+
+
+def _initial_state(dev: RCID) -> np.ndarray:
+    """The plant's initial state (N_Y,): home pose, at rest, legs holding the platform
+    against gravity."""
+    y = np.zeros(N_Y)
+    y[Y_POS : Y_POS + 3] = dev.home.position
+    y[Y_QUAT : Y_QUAT + 4] = wxyz(dev.home)  # the kernels' order, scalar first
+    mass, bias, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
+    y[Y_LEGF : Y_LEGF + 6] = np.linalg.solve(jac.T, -grav)
+    return y
+
+
+def _model(run: RCIDRun, dev: RCID) -> sk.RCIDModel:
+    """The compiled loop's constants: the device (geometry, mass, actuators and DAC, sensors,
+    inner loop and observer gains), the surface, the penetration limit and the rates."""
+    rates, geo, sensors = run.rates, run.device.geometry, run.device.sensors
     act = run.device.actuators
     il = run.device.inner_loop
     l1, l2 = observer_gains(run.device.observer.bandwidth, rates.inner_dt)
-    model = sk.RCIDModel(
+    return sk.RCIDModel(
         base=dev.base, plat=dev.plat, rtool=geo.tool_offset(), mp=dev.mp, g=dev.gravity,
         lhome=dev.home_lengths, stroke=float(geo.stroke),
         act_bw=float(act.bandwidth), f_max=float(act.force_max),
@@ -250,16 +288,9 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
         ki=float(il.integral_gain), ff=float(il.feedforward), ref_bw=float(il.reference_filter),
         l1=float(l1), l2=float(l2), sp=run.surface.pack(),
         pen_limit=float(run.penetration_limit), h=float(rates.plant_dt),
-        ti=float(rates.inner_dt), m_plant=int(rates.plant_per_inner), m_ctrl=int(m_ctrl),
+        ti=float(rates.inner_dt), m_plant=int(rates.plant_per_inner),
+        m_ctrl=int(rates.inner_per_controller),
     )  # fmt: skip
-    inputs = sk.RCIDInputs(
-        n_inner=n_inner, noise=draw_noise(run.seed, n_inner), inj=inj,
-        xd=xd, vd=vd, ad=ad, fd=fd, bt=bt, bv=bv, bn=bn,
-        inject=np.zeros((1, 6)) if inject is None else inject,
-        use_inject=inject is not None,
-    )  # fmt: skip
-    return PreparedRCID(model, inputs, ctrl.law, rows(ctrl.params).copy(),
-                        rows(ctrl.state_array).copy(), y)  # fmt: skip
 
 
 def _raise_for(status: int, tick: int, run: RCIDRun, label: str = "RCID run") -> None:
