@@ -33,6 +33,8 @@ LOOP_OPTIONS = mjcf.MujocoOptions(integrator="implicitfast", timestep=2.5e-4, so
 #: the force averaged over the last 0.1 s is the steady one.
 SHORT_CASE1 = ("task.z_times=[0.1,0.4,37,39]", "duration=1.3", "sensors.enabled=false")
 
+_PLATFORM = 1  # MuJoCo's body of the platform
+
 
 def simulate_rcid_on_mujoco(
     run, options: mjcf.MujocoOptions | None = None, duration: float | None = None
@@ -79,8 +81,7 @@ def simulate_rcid_on_mujoco(
     options = options or LOOP_OPTIONS
     duration = run.task.duration if duration is None else duration
     params, dev = run.device, RCID(run.device)
-    geo = params.geometry
-    rtool = geo.tool_offset()
+    rtool = params.geometry.tool_offset()
     model = mjcf.build_model(params, options)
     data = mujoco.MjData(model)
     ctrl = run.law.build(run.rates.controller_dt, run.free, run.contact,
@@ -88,13 +89,10 @@ def simulate_rcid_on_mujoco(
     if ctrl.setpoint:
         raise ParameterError(f"controller {run.law.name} tracks fd as a desired force; "
                              "simulate_rcid_on_mujoco runs the laws that take fd as a limit")
-    tip_home = geo.home_position() + rtool
+    tip_home = params.geometry.home_position() + rtool
     base_z = run.task.z.values[0] - tip_home[2]  # B in W: the tip at home on the reference
-    ke = run.surface.stiffness
-    surface_b = run.surface.z0 - base_z  # the flat surface's height in B [m]
-    il, act = params.inner_loop, params.actuators
-    rf = 1.0 - math.exp(-il.reference_filter * run.rates.inner_dt)
-    dac = 2.0 * act.force_max / 2**act.dac_bits
+    surface = _Surface(rtool, run.surface.stiffness, run.surface.z0 - base_z)
+    inner = _InnerLoop(params, dev, run.rates.inner_dt)
     _, _, grav, jac, _ = dev.terms(dev.home, np.zeros(3), np.zeros(3))
     mjcf.set_state(model, data, params, dev.home.position, wxyz(dev.home),
                    np.zeros(3), np.zeros(3))  # fmt: skip
@@ -104,25 +102,13 @@ def simulate_rcid_on_mujoco(
     m_ctrl = run.rates.inner_per_controller
     fd = np.array([run.task.fd_tangential] * 2 + [run.task.fd.values[0]]
                   + [run.task.fd_torque] * 3)  # fmt: skip
-    xd, vd, ad = np.zeros(6), np.zeros(6), np.zeros(6)
-    afilt = np.zeros(6)
     acc_ref = np.zeros(6)
-    body = 1  # the platform
     times, force = np.empty(n_tick), np.empty(n_tick)
-
-    def contact():
-        rot = data.xmat[body].reshape(3, 3)
-        tip = data.qpos[0:3] + rot @ rtool
-        f_tool = np.array([0.0, 0.0, -ke * max(tip[2] - surface_b, 0.0)])
-        data.xfrc_applied[body, 0:3] = f_tool
-        data.xfrc_applied[body, 3:6] = cross(rot @ rtool, f_tool)
-        return f_tool
-
     for k in range(n_tick):
         t = k * run.rates.inner_dt
         mujoco.mj_forward(model, data)
-        f_tool = contact()
-        rot = data.xmat[body].reshape(3, 3).copy()
+        f_tool = surface.apply(data)
+        rot = data.xmat[_PLATFORM].reshape(3, 3).copy()
         pose = platform_pose(data.qpos[0:3].copy(), data.qpos[3:7])  # MuJoCo: w x y z
         v = data.qvel[0:3].copy()
         w = rot @ data.qvel[3:6]
@@ -130,23 +116,73 @@ def simulate_rcid_on_mujoco(
         fe = np.concatenate([-f_tool, np.zeros(3)])  # the F/T reading: -(force on the tool)
         times[k], force[k] = t, fe[2]
         if k % m_ctrl == 0:
-            for a, ref in ((0, run.task.x), (2, run.task.z)):
-                xd[a], vd[a], ad[a] = (float(np.asarray(s).ravel()[0]) for s in ref.sample(t))
-            rotvec = Rotation.from_quat(pose.quaternion).as_rotvec()
-            x = np.concatenate([np.array([0.0, 0.0, base_z]) + pose.position + rt, rotvec])
-            vt = np.concatenate([v + cross(w, rt), w])
-            acc_ref = ctrl.step(x, vt, fe, xd, vd, ad, fd).acc_ref.copy()
-        # inner loop: the platform acceleration wanted, then J^T f = M a + h - Q_g - W + J^T c l'
-        ades = np.concatenate([acc_ref[0:3] - cross(acc_ref[3:6], rt)
-                               - cross(w, cross(w, rt)), acc_ref[3:6]])  # fmt: skip
-        afilt += rf * (ades - afilt)
-        mass, bias, grav, jac, ldot = dev.terms(pose, v, w)
-        wrench = np.concatenate([-fe[0:3], -cross(rt, fe[0:3])])
-        q = mass @ afilt + bias - grav - wrench + jac.T @ (params.mass.leg_damping * ldot)
-        f = np.clip(np.linalg.solve(jac.T, q), -act.force_max, act.force_max)
-        data.ctrl[:] = np.round(f / dac) * dac
+            x, vt = _task_state(pose, v, w, rt, base_z)
+            acc_ref = ctrl.step(x, vt, fe, *_references(run.task, t), fd).acc_ref.copy()
+        data.ctrl[:] = inner.command(acc_ref, pose, v, w, rt, fe)
         for _ in range(m_sub):  # the contact force at each step's own state
             mujoco.mj_step1(model, data)
-            contact()
+            surface.apply(data)
             mujoco.mj_step2(model, data)
     return times, force
+
+
+class _Surface:
+    """The flat elastic half-space under the tool tip: ``Ke delta`` along +z on the tip, as
+    an external force (and its moment about the platform's origin) on the platform."""
+
+    def __init__(self, rtool: np.ndarray, ke: float, height: float):
+        self.rtool, self.ke, self.height = rtool, ke, height  # height: in B [m]
+
+    def apply(self, data) -> np.ndarray:
+        """Set the contact's external wrench on the platform at ``data``'s state; the force
+        on the tool [N]."""
+        rot = data.xmat[_PLATFORM].reshape(3, 3)
+        tip = data.qpos[0:3] + rot @ self.rtool
+        f_tool = np.array([0.0, 0.0, -self.ke * max(tip[2] - self.height, 0.0)])
+        data.xfrc_applied[_PLATFORM, 0:3] = f_tool
+        data.xfrc_applied[_PLATFORM, 3:6] = cross(rot @ self.rtool, f_tool)
+        return f_tool
+
+
+def _references(task, t: float) -> tuple:
+    """The task's x and z references at ``t``: position, velocity, acceleration (6 axes)."""
+    xd, vd, ad = np.zeros(6), np.zeros(6), np.zeros(6)
+    for a, ref in ((0, task.x), (2, task.z)):
+        xd[a], vd[a], ad[a] = (float(np.asarray(s).ravel()[0]) for s in ref.sample(t))
+    return xd, vd, ad
+
+
+def _task_state(pose, v: np.ndarray, w: np.ndarray, rt: np.ndarray, base_z: float) -> tuple:
+    """The controller's measurements: the tip's pose in W (position, rotation vector) and
+    its twist, from the platform's pose and twist (``rt`` the tool offset in W)."""
+    rotvec = Rotation.from_quat(pose.quaternion).as_rotvec()
+    x = np.concatenate([np.array([0.0, 0.0, base_z]) + pose.position + rt, rotvec])
+    vt = np.concatenate([v + cross(w, rt), w])
+    return x, vt
+
+
+class _InnerLoop:
+    """The RCID's model-based inner loop at one tick: the platform acceleration wanted for
+    the tip's ``acc_ref``, through the reference filter, then the leg forces of
+    ``J^T f = M a + h - Q_g - W + J^T c l'`` (the project's M, h, gravity and J at the true
+    state), limited and quantised by the device's DAC."""
+
+    def __init__(self, params, dev: RCID, inner_dt: float):
+        il, self.act = params.inner_loop, params.actuators
+        self.params, self.dev = params, dev
+        self.rf = 1.0 - math.exp(-il.reference_filter * inner_dt)
+        self.dac = 2.0 * self.act.force_max / 2**self.act.dac_bits
+        self.afilt = np.zeros(6)
+
+    def command(self, acc_ref, pose, v, w, rt, fe) -> np.ndarray:
+        """The leg forces [N] for the controller's ``acc_ref`` at the platform's state and
+        the F/T reading ``fe``."""
+        act = self.act
+        ades = np.concatenate([acc_ref[0:3] - cross(acc_ref[3:6], rt)
+                               - cross(w, cross(w, rt)), acc_ref[3:6]])  # fmt: skip
+        self.afilt += self.rf * (ades - self.afilt)
+        mass, bias, grav, jac, ldot = self.dev.terms(pose, v, w)
+        wrench = np.concatenate([-fe[0:3], -cross(rt, fe[0:3])])
+        q = mass @ self.afilt + bias - grav - wrench + jac.T @ (self.params.mass.leg_damping * ldot)
+        f = np.clip(np.linalg.solve(jac.T, q), -act.force_max, act.force_max)
+        return np.round(f / self.dac) * self.dac
