@@ -31,15 +31,49 @@ ARM_DX_MAX = 1.0
 DEFAULT_ARM_SCENARIO = "arm_case1"
 
 
+#: what the analysis models (printed with its verdict)
+ANALYSED = (
+    "the normal axis of the position interface in sustained contact on the flat "
+    "surface, linear: controller (ZOH admittance, hold), inverse kinematics taken as "
+    "exact, computed-torque PID servo, MuJoCo's contact linearised at the operating "
+    "point, the arm's effective mass, F/T low-pass and sample age"
+)
+#: what it leaves out
+NOT_ANALYSED = (
+    "the torque interface; the tangential and rotational axes; the first impact and "
+    "contact opening (the hump); the arm's mass changing along the path (check the "
+    "path's ends with --dx)"
+)
+
+
 def arm_stability(args) -> int:
     """``fic stability --plant arm``: the position interface's normal-axis contact loop of
-    an arm scenario (:func:`forceimpedance.analysis.arm_position.position_interface_stability`)."""
-    from forceimpedance.analysis.arm_position import (
-        loop_settings,
-        operating_force,
-        position_interface_stability,
-    )
+    an arm scenario (:func:`forceimpedance.analysis.arm_position.position_interface_stability`):
+    the scenario and the options checked (:func:`_arm_run`, :func:`_operating_point`), the
+    loop analysed, its verdict printed (:func:`_arm_json` or :func:`_print_arm`)."""
+    from forceimpedance.analysis.arm_position import loop_settings, position_interface_stability
     from forceimpedance.controllers.gains import PAPER_KF
+
+    sc, run, note = _arm_run(args)
+    force, dx = _operating_point(args, run)
+    st = position_interface_stability(run, force, args.capped, dx)
+    status = 0 if st.stable else EXIT_UNSTABLE
+    ls = loop_settings(run.contact, run.law.get("KF", PAPER_KF), run.arm, run.rates,
+                       args.capped)  # the z axis
+    if args.json:
+        out = _arm_json(args, sc, run, note, force, dx, st, ls, status)
+        print(json.dumps(json_safe(out), allow_nan=False))
+        return status
+    _print_arm(args, sc, run, note, force, dx, st, ls)
+    return status
+
+
+def _arm_run(args):
+    """The arm run ``fic stability --plant arm`` analyses, as ``(scenario, run, note)``:
+    the scenario (``--scenario``, default :data:`DEFAULT_ARM_SCENARIO` switched to its
+    position interface, which ``note`` says) with ``--set``; refused: a one-axis option
+    (:data:`ARM_FROM_SCENARIO`), a scenario of another plant, the torque interface, a law
+    other than the force-impedance controller."""
     from forceimpedance.sim.arm import ArmRun
     from forceimpedance.studies.scenario import load
 
@@ -79,6 +113,15 @@ def arm_stability(args) -> int:
             "models the force-impedance controller with its fixed KF (for the adaptive "
             "one's scheduled loop see docs/stability.md section 6)"
         )
+    return sc, run, note
+
+
+def _operating_point(args, run) -> tuple:
+    """The press analysed, ``(force [N], task x [m])``: ``--force`` within the F/T sensor's
+    range (default: :func:`~forceimpedance.analysis.arm_position.operating_force`) and
+    ``--dx`` within :data:`ARM_DX_MAX`."""
+    from forceimpedance.analysis.arm_position import operating_force
+
     if args.force is not None:
         v.positive("--force", args.force)
         if args.force > run.arm.ft_range:  # 1e308 N used to ask the IK for a 5e301 m press
@@ -90,53 +133,46 @@ def arm_stability(args) -> int:
         raise v.ParameterError(f"--dx must be in [-{ARM_DX_MAX:g}, {ARM_DX_MAX:g}] m (the Jaco's "
                                f"reach), got {dx!r}")  # fmt: skip
     force = operating_force(run, args.capped) if args.force is None else args.force
-    st = position_interface_stability(run, force, args.capped, dx)
+    return force, dx
+
+
+def _arm_json(args, sc, run, note, force, dx, st, ls, status) -> dict:
+    """``--json``'s object: the verdict, the operating point, the normal axis's settings
+    ``ls``, the stability ``st`` (margins, mode, boundaries), what is and is not analysed."""
+    return {
+        "verdict": "stable" if st.stable else "unstable",
+        "stable": st.stable,
+        "plant": "arm",
+        "scenario": sc.name,
+        "interface": run.arm.interface,
+        "regime": "capped" if args.capped else "impedance",
+        "force_N": force,
+        "dx_m": dx,
+        "Ke": run.surface.stiffness,
+        "KF": ls.KF,
+        "contact_z": {"Mf": ls.mf, "Bf": ls.bf, "Kf": ls.kf},
+        "spectral_radius": st.spectral_radius,
+        "mode_hz": st.mode_hz,
+        "mode_damping": st.mode_damping,
+        "gain_margin": st.gain_margin,
+        "phase_margin_deg": st.phase_margin_deg,
+        "delay_margin_s": st.delay_margin_s,
+        "bf_boundaries": [{"Bf": b, "mode_hz": f} for b, f in st.bf_boundaries],
+        "kf_boundaries": [{"KF": b, "mode_hz": f} for b, f in st.kf_boundaries],
+        "analysed": ANALYSED,
+        "not_analysed": NOT_ANALYSED,
+        "note": note or None,
+        "exit_status": status,
+    }
+
+
+def _print_arm(args, sc, run, note, force, dx, st, ls) -> None:
+    """The text report: what is analysed, the operating point, the normal axis, the
+    verdict with its mode, margins and boundaries (unstable: what turns it stable)."""
     regime = "force-limited (limited integrator active)" if args.capped else "impedance"
-    status = 0 if st.stable else EXIT_UNSTABLE
-    ls = loop_settings(run.contact, run.law.get("KF", PAPER_KF), run.arm, run.rates,
-                       args.capped)  # the z axis
-    analysed = (
-        "the normal axis of the position interface in sustained contact on the flat "
-        "surface, linear: controller (ZOH admittance, hold), inverse kinematics taken as "
-        "exact, computed-torque PID servo, MuJoCo's contact linearised at the operating "
-        "point, the arm's effective mass, F/T low-pass and sample age"
-    )
-    not_analysed = (
-        "the torque interface; the tangential and rotational axes; the first impact and "
-        "contact opening (the hump); the arm's mass changing along the path (check the "
-        "path's ends with --dx)"
-    )
-    if args.json:
-        out = {
-            "verdict": "stable" if st.stable else "unstable",
-            "stable": st.stable,
-            "plant": "arm",
-            "scenario": sc.name,
-            "interface": run.arm.interface,
-            "regime": "capped" if args.capped else "impedance",
-            "force_N": force,
-            "dx_m": dx,
-            "Ke": run.surface.stiffness,
-            "KF": ls.KF,
-            "contact_z": {"Mf": ls.mf, "Bf": ls.bf, "Kf": ls.kf},
-            "spectral_radius": st.spectral_radius,
-            "mode_hz": st.mode_hz,
-            "mode_damping": st.mode_damping,
-            "gain_margin": st.gain_margin,
-            "phase_margin_deg": st.phase_margin_deg,
-            "delay_margin_s": st.delay_margin_s,
-            "bf_boundaries": [{"Bf": b, "mode_hz": f} for b, f in st.bf_boundaries],
-            "kf_boundaries": [{"KF": b, "mode_hz": f} for b, f in st.kf_boundaries],
-            "analysed": analysed,
-            "not_analysed": not_analysed,
-            "note": note or None,
-            "exit_status": status,
-        }
-        print(json.dumps(json_safe(out), allow_nan=False))
-        return status
     r = run.rates
-    print(f"arm, position interface ({sc.name}): {analysed}")
-    print(f"  not analysed: {not_analysed}")
+    print(f"arm, position interface ({sc.name}): {ANALYSED}")
+    print(f"  not analysed: {NOT_ANALYSED}")
     if note:
         print(f"  note: {note}")
     print(f"  operating point: {force:g} N at task x = {dx:g} m, {regime} regime; Ke = "
@@ -164,10 +200,9 @@ def arm_stability(args) -> int:
         )
     if st.stable:
         print("verdict: stable (position interface, normal axis, at this operating point)")
-        return 0
+        return
     print(
         f"verdict: UNSTABLE (exit status {EXIT_UNSTABLE}): the {st.mode_hz:.4g} Hz mode grows "
         f"at {st.mode_rate:.3g} 1/s; the loop turns stable across a boundary listed above "
         "(Bf, or KF with --capped), or with a slower servo (arm.servo_bandwidth)"
     )
-    return status
