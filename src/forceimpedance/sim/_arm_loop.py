@@ -1,0 +1,323 @@
+"""The arm's multi-rate loop (:func:`_loop`), which :func:`forceimpedance.sim.arm.simulate_arm`
+runs on a prepared run (:class:`_Setup`, from :mod:`forceimpedance.sim.arm`'s ``_prepare``),
+and the columns of its record (``REC``, ``COL`` by name).
+
+Each inner-loop tick: MuJoCo's first stage (positions and velocities) and the tcp
+Jacobian; the F/T sample with its faults, preprocessed; at a controller step the controller
+and (position interface) the IK reference; the joint torques (operational-space control or
+the joint servo: :mod:`forceimpedance.sim.arm` states the formulas), clipped to the
+actuators' limits; MuJoCo's second stage and the tick's remaining plant steps; the checks
+(MuJoCo's warnings, a finite state, the penetration) and the tick's recorded row.
+
+The loop reads and writes MuJoCo's arrays in place and works in preallocated buffers; the
+signals that change only at a controller step are recorded once per step and spread over
+the ticks at the end (``tests/test_arm_loop.py`` holds it against a plain reference loop).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from forceimpedance.controllers.registry import MAX_SIGNALS
+from forceimpedance.errors import SimulationError
+from forceimpedance.kernels.controller import F_ACT_SAT, F_STALE
+from forceimpedance.kernels.faults import INJ_FORCE_DROPOUT, INJ_FORCE_INF, INJ_FORCE_NAN
+from forceimpedance.plants.arm import model as am_
+from forceimpedance.plants.arm.ft import FTPreprocessor
+from forceimpedance.spatial import orientation_error, wrench_adjoint
+
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+R_BT = am_.R_BASE_TASK  # the task frame in the base frame
+
+# the record's columns (one row per recorded tick; the result names them)
+REC = (
+    "t", "tip_x", "tip_y", "tip_z", "tip_vx", "tip_vy", "tip_vz", "rot_x", "rot_y", "rot_z",
+    "fe_x", "fe_y", "fe_z", "xd_x", "xd_y", "xd_z", "fd", "penetration", "fault_z",
+    "fault_any",
+    *(f"fe_meas_{a}" for a in AXES), *(f"acc_ref_{a}" for a in AXES),
+    *(f"x_ref_{a}" for a in AXES),
+    # the law's recorded state (forceimpedance.laws.Law.signals), named by the law in the
+    # result: signal j of axis a in column sig{j}_{a}
+    *(f"sig{j}_{a}" for j in range(MAX_SIGNALS) for a in AXES),
+    *(f"q_{i}" for i in range(6)), *(f"tau_{i}" for i in range(6)),
+    "tip_ax", "tip_ay", "tip_az", "tip_alphax", "tip_alphay", "tip_alphaz",
+)  # fmt: skip
+COL = {name: i for i, name in enumerate(REC)}
+
+
+def _cols(first: str, n: int) -> slice:
+    return slice(COL[first], COL[first] + n)
+
+
+S_TIP, S_TIP_V, S_ROT = _cols("tip_x", 3), _cols("tip_vx", 3), _cols("rot_x", 3)
+S_FE = _cols("fe_x", 3)
+S_XD, S_FE_MEAS, S_ACC_REF = _cols("xd_x", 3), _cols("fe_meas_x", 6), _cols("acc_ref_x", 6)
+S_X_REF = _cols("x_ref_x", 6)
+S_SIGNAL = tuple(_cols(f"sig{j}_x", 6) for j in range(MAX_SIGNALS))
+S_Q, S_TAU = _cols("q_0", 6), _cols("tau_0", 6)
+S_TIP_A, S_TIP_ALPHA = _cols("tip_ax", 3), _cols("tip_alphax", 3)
+S_TIP_ACC = _cols("tip_ax", 6)  # tip_a* then tip_alpha*
+C_PEN = COL["penetration"]
+# the columns that change only at a controller step (recorded once per step)
+CTRL_REC = np.r_[np.arange(len(REC))[S_TIP_V], np.arange(len(REC))[S_ROT], COL["fault_z"],
+                 COL["fault_any"],
+                 np.arange(COL["acc_ref_x"], COL[f"sig{MAX_SIGNALS - 1}_rz"] + 1)]  # fmt: skip
+R_TB = np.ascontiguousarray(R_BT.T)  # R_task_base
+# the same rotation on both halves of a twist, wrench or 6-axis acceleration
+R6_BT = np.kron(np.eye(2), R_BT)
+R6_TB = np.ascontiguousarray(R6_BT.T)
+EYE3 = np.eye(3)
+MIN_PIVOT = 1e-15  # smallest pivot of J M^-1 J^T's Cholesky factor counted as full rank
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """An arm run ready for its loop (``forceimpedance.sim.arm._prepare``): the compiled
+    arm and its data at the start pose (held still, the first F/T reading computed), the
+    controller, the F/T preprocessor, the per-controller-step references, the per-tick
+    fault codes and sensor noise, and the loop's step counts."""
+
+    run: object  # the ArmRun (forceimpedance.sim.arm)
+    amod: object
+    data: object
+    ctrl: object
+    ft: FTPreprocessor
+    payload: object
+    q0: np.ndarray
+    n_inner: int  # inner-loop ticks
+    m_plant: int  # MuJoCo steps per tick
+    m_ctrl: int  # ticks per controller step
+    n_ctrl: int  # controller steps
+    xd: np.ndarray  # (n_ctrl, 6) references: position [m, rad]
+    vd: np.ndarray  # velocity
+    ad: np.ndarray  # acceleration
+    fd: np.ndarray  # force limit / desired force [N, N m]
+    inj: np.ndarray  # (n_inner,) fault codes
+    noise: np.ndarray  # (n_inner, 6) F/T noise [N, N m]
+    bias: np.ndarray  # (6,) F/T bias [N, N m]
+    inject: np.ndarray | None  # (n_ctrl, 6) added to the acceleration reference
+
+
+def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
+    """The run's ticks: the recorded signals (``REC`` columns, one row per recorded tick),
+    the loop's wall time and the part of it inside MuJoCo's step functions [s]."""
+    mj = am_._mujoco()
+    run, amod, data, ctrl, ft = setup.run, setup.amod, setup.data, setup.ctrl, setup.ft
+    arm, rates, q0, inject = run.arm, run.rates, setup.q0, setup.inject
+    n_inner, m_plant, m_ctrl, n_ctrl = setup.n_inner, setup.m_plant, setup.m_ctrl, setup.n_ctrl
+    xd_all, vd_all, ad_all, fd_all = setup.xd, setup.vd, setup.ad, setup.fd
+    inj, noise, bias = setup.inj, setup.noise, setup.bias
+    m = amod.model
+    nv = m.nv
+    origin = amod.origin
+    tcp, fts, tool_body = amod.tcp, amod.ft_site, amod.tool_body
+    position = arm.interface == "position"
+    dt = rates.inner_dt
+    # MuJoCo's arrays read and written in place: views into data, valid for the whole run
+    # (the contact and constraint arrays change size and are read when needed)
+    qpos, qvel, qacc, qfrc_bias = data.qpos, data.qvel, data.qacc, data.qfrc_bias
+    ctrl_in, warned, ft_raw = data.ctrl, data.warning.number, data.sensordata[:6]
+    p, r_tool = data.site_xpos[tcp], data.site_xmat[tcp].reshape(3, 3)  # tcp, base frame
+    p_s, r_s = data.site_xpos[fts], data.site_xmat[fts].reshape(3, 3)  # F/T sensor
+    # actuator limits, an unlimited motor at +-inf
+    limited = m.actuator_ctrllimited.astype(bool)
+    lo = np.where(limited, m.actuator_ctrlrange[:, 0], -np.inf)
+    hi = np.where(limited, m.actuator_ctrlrange[:, 1], np.inf)
+    # this tick's state and Jacobians (base frame)
+    qd, tw = np.zeros(nv), np.zeros(6)
+    jac, jdot = np.zeros((6, nv)), np.zeros((6, nv))
+    # the F/T chain: raw sample, the one held over a dropout, the wrench in the task frame
+    sample = np.zeros(6)
+    held = ft_raw + bias
+    fe_t, fe_b = np.zeros(6), np.zeros(6)
+    # the controller's measurements, health bits and (possibly injected) acceleration
+    x, v, health, acc_t = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
+    out, state = ctrl.output, ctrl.state_array
+    signals = ctrl.law.signals
+    # operational-space terms: M^-1 J^T (transposed), J M^-1 J^T and its Cholesky factor
+    minv_jt_t, lam_inv = np.zeros((6, nv)), np.zeros((6, 6))
+    a_b, lam_y, mass = np.zeros(6), np.zeros(6), np.zeros((nv, nv))
+    tau, clipped = np.zeros(nv), np.zeros(nv)
+    # position interface: IK reference, joint command, servo
+    wn, zeta = arm.servo_bandwidth, arm.servo_damping
+    kp, kd, ki = wn * wn, 2.0 * zeta * wn, arm.servo_integral * wn**3
+    q_cmd, qd_cmd, e, e_int = q0.copy(), np.zeros(nv), np.zeros(nv), np.zeros(nv)
+    servo_tau, j_ik, p_ref = np.zeros(nv), np.zeros((6, nv)), np.zeros(3)
+    d_ik = mj.MjData(m)
+    q_post = q0.copy()
+
+    ticks = np.arange(0, n_inner, rec_every)
+    rec = np.zeros((ticks.size, len(REC)))  # per recorded tick (tip, fe, tip_a*: base frame)
+    rec_ctrl = np.zeros((n_ctrl, len(REC)))  # per controller step (CTRL_REC columns)
+    f_con = np.zeros(3)
+    codes = inj.tolist()  # the ticks' fault codes as Python ints
+    sat = 0
+    t_mj = 0.0
+    step1, step2, mj_step, jac_site = mj.mj_step1, mj.mj_step2, mj.mj_step, mj.mj_jacSite
+    clock = time.perf_counter
+    t0 = clock()
+    for k in range(n_inner):
+        t_a = clock()
+        step1(m, data)
+        t_mj += clock() - t_a
+        jac_site(m, data, jac[:3], jac[3:], tcp)
+        qd[:] = qvel
+        # F/T sample (the previous step's acceleration-stage reading), faults, preprocessing
+        code = codes[k]
+        stale = 0
+        if code & INJ_FORCE_DROPOUT:
+            reading = held
+            stale = F_STALE
+        else:
+            reading = sample
+            np.add(ft_raw, bias, out=reading)
+            reading += noise[k]
+            if code & INJ_FORCE_NAN:
+                reading[:] = np.nan
+            elif code & INJ_FORCE_INF:
+                reading[2] = np.inf
+            held[:] = reading
+        fe_valid = math.isfinite(reading.sum())
+        if fe_valid:
+            w_s, fsat = ft.step(reading, r_s)
+            # to the task frame, about the tcp
+            np.matmul(wrench_adjoint(R_TB @ r_s, R_TB @ (p_s - p)), w_s, out=fe_t)
+            np.matmul(R6_BT, fe_t, out=fe_b)  # the fed-forward wrench keeps its last valid value
+        else:
+            fe_t[:] = np.nan
+            fsat = 0
+        if k % m_ctrl == 0:
+            i = k // m_ctrl
+            np.matmul(R_TB, p - origin, out=x[:3])
+            x[3:] = orientation_error(R_TB @ r_tool, EYE3)
+            np.matmul(jac, qd, out=tw)
+            np.matmul(R6_TB, tw, out=v)
+            health[:] = stale | fsat | sat
+            ctrl.step(x, v, fe_t, xd_all[i], vd_all[i], ad_all[i], fd_all[i], health)
+            acc_t[:] = out.acc_ref
+            if inject is not None:
+                acc_t += inject[i]
+            _record_controller(rec_ctrl[i], x, v, out, state, acc_t, signals)
+            if position:
+                # the compliant reference through IK (two Newton steps from the last
+                # solution) and the joint rates of its velocity
+                np.matmul(R_BT, out.x_ref[:3], out=p_ref)
+                p_ref += origin
+                r_ref = R_BT @ Rotation.from_rotvec(out.x_ref[3:]).as_matrix()
+                q_cmd, _ = am_.inverse_kinematics(amod, d_ik, p_ref, r_ref, q_cmd, iters=2)
+                jac_site(m, d_ik, j_ik[:3], j_ik[3:], tcp)
+                qd_cmd = np.linalg.solve(j_ik, R6_BT @ out.v_ref)
+        mj.mj_jacDot(m, data, jdot[:3], jdot[3:], p, tool_body)
+        if position:
+            # computed-torque PID on the joints
+            np.subtract(q_cmd, qpos, out=e)
+            e_int += e * dt
+            mj.mj_mulM(m, data, servo_tau, kp * e + kd * (qd_cmd - qd) + ki * e_int)
+            np.add(servo_tau, qfrc_bias, out=tau)
+        else:
+            # operational space: tau = J^T (Lambda (a - Jdot qdot) + fe) + b
+            np.matmul(R6_BT, acc_t, out=a_b)
+            mj.mj_solveM(m, data, minv_jt_t, jac)  # M^-1 J^T, from MuJoCo's factor of M
+            np.matmul(jac, minv_jt_t.T, out=lam_inv)
+            if mj.mju_cholFactor(lam_inv, MIN_PIVOT) < 6:
+                raise SimulationError(
+                    f"arm run stopped at t={k * dt:.4f} s: the tcp Jacobian is singular "
+                    "(the arm is at a singularity)"
+                )
+            a_b -= jdot @ qd
+            mj.mju_cholSolve(lam_y, lam_inv, a_b)  # Lambda (a - Jdot qdot)
+            lam_y += fe_b
+            np.matmul(jac.T, lam_y, out=tau)
+            tau += qfrc_bias
+            if nv > 6 and arm.posture_gain > 0.0:  # null space: only a redundant arm has one
+                mj.mj_fullM(m, data, mass)
+                jbar = minv_jt_t.T @ np.linalg.inv(jac @ minv_jt_t.T)
+                posture = mass @ (arm.posture_gain * (q_post - qpos)
+                                  - 2.0 * math.sqrt(arm.posture_gain) * qd)  # fmt: skip
+                tau += (np.eye(nv) - jac.T @ jbar.T) @ posture
+        np.minimum(np.maximum(tau, lo, out=clipped), hi, out=clipped)  # np.clip, in place
+        sat = F_ACT_SAT if (clipped != tau).any() else 0
+        ctrl_in[:] = clipped
+        t_a = clock()
+        step2(m, data)
+        t_mj += clock() - t_a
+        recording = k % rec_every == 0
+        if recording:
+            row = rec[k // rec_every]
+            # the tip's acceleration at the tick's start state (qacc of step2), base frame
+            tip_acc = row[S_TIP_ACC]
+            np.matmul(jac, qacc, out=tip_acc)
+            tip_acc += jdot @ qd
+        t_a = clock()
+        for _ in range(m_plant - 1):
+            mj_step(m, data)
+        t_mj += clock() - t_a
+        if warned.any():  # MuJoCo reset or ignored something: stop here
+            am_.check_warnings(data, f"arm run stopped at t={k * dt:.4f} s")
+        if not math.isfinite(qpos.sum()):
+            raise SimulationError(f"arm run stopped at t={k * dt:.4f} s: the plant "
+                                  "state became non-finite")  # fmt: skip
+        # MuJoCo's deepest contact (negative distance), the divergence check
+        penetration = -float(data.efc_pos.min()) if data.nefc else 0.0
+        if recording:
+            row[S_TIP] = p
+            row[S_FE] = _contact_force(data, f_con)
+            row[C_PEN] = penetration
+            row[S_FE_MEAS] = fe_t if fe_valid else 0.0
+            row[S_Q] = qpos[:6]
+            row[S_TAU] = clipped[:6]
+        if penetration > run.penetration_limit:
+            raise SimulationError(
+                f"arm run stopped at t={k * dt:.4f} s: the penetration exceeded "
+                f"{run.penetration_limit * 1e3:g} mm"
+            )
+    wall = clock() - t0
+    # the base-frame columns to the task frame; the controller's columns and the
+    # references from the controller step each recorded tick belongs to
+    rec[:, S_TIP] -= origin
+    for s in (S_TIP, S_FE, S_TIP_A, S_TIP_ALPHA):
+        rec[:, s] = rec[:, s] @ R_BT  # each row r: R_BT^T r
+    ci = ticks // m_ctrl
+    rec[:, CTRL_REC] = rec_ctrl[ci][:, CTRL_REC]
+    rec[:, COL["t"]] = ticks * dt
+    rec[:, S_XD] = xd_all[ci, :3]
+    rec[:, COL["fd"]] = fd_all[ci, 2]
+    return rec, wall, t_mj
+
+
+def _contact_force(data, f: np.ndarray) -> np.ndarray:
+    """The true contact force of the tool on the surface [N], base frame, into ``f``:
+    MuJoCo's normal constraint forces along the surface's inward normal (each contact
+    frame's normal turned to point down, into the surface)."""
+    f[:] = 0.0
+    ncon = data.ncon
+    if ncon:
+        contacts, efc_force = data.contact, data.efc_force
+        frames, rows = contacts.frame, contacts.efc_address
+        for c in range(ncon):
+            n = frames[c, :3]
+            f_n = efc_force[rows[c]]
+            if n[2] < 0.0:
+                f += f_n * n
+            else:
+                f -= f_n * n
+    return f
+
+
+def _record_controller(row, x, v, out, state, acc, signals) -> None:
+    """The controller-rate signals of one controller step into ``row`` (CTRL_REC); the
+    state fields ``signals`` (the law's) into the signal columns."""
+    row[S_TIP_V] = v[:3]
+    row[S_ROT] = x[3:]
+    fault = out.fault
+    row[COL["fault_z"]] = fault[2]
+    row[COL["fault_any"]] = np.bitwise_or.reduce(fault)
+    row[S_ACC_REF] = acc
+    row[S_X_REF] = out.x_ref
+    for j, name in enumerate(signals):
+        row[S_SIGNAL[j]] = state[name]
