@@ -3,8 +3,9 @@
 Build (README, "Documentation"): ``python -m sphinx -W -b html docs docs/_build/html``.
 The Markdown pages are read by MyST; the API reference by autodoc and numpydoc from the
 docstrings; ``examples/`` is run by sphinx-gallery into ``auto_examples/``; the file format
-reference ``formats.md`` is generated here from :mod:`forceimpedance.studies.schema` at
-every build (it is not kept in git). ``stability.md`` and ``benchmarks.md`` are generated
+reference ``formats.md`` is generated here from :mod:`forceimpedance.studies.schema` and
+the metrics page ``metrics.md`` from :mod:`forceimpedance.studies.metric_registry` at
+every build (neither is kept in git). ``stability.md`` and ``benchmarks.md`` are generated
 by their commands (``fic stability-report``, ``fic compare``) and only included here.
 """
 
@@ -22,13 +23,13 @@ HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE.parent / "src"))  # the checkout's package, installed or not
 
 import forceimpedance  # noqa: E402
-from forceimpedance.studies import schema  # noqa: E402
+from forceimpedance.studies import metric_registry, schema  # noqa: E402
 
 # -- the generated format reference ----------------------------------------------------------
-_formats = schema.markdown()
-_path = HERE / "formats.md"
-if not _path.exists() or _path.read_text() != _formats:
-    _path.write_text(_formats)
+for _name, _page in (("formats.md", schema.markdown()), ("metrics.md", metric_registry.markdown())):
+    _path = HERE / _name
+    if not _path.exists() or _path.read_text() != _page:
+        _path.write_text(_page)
 
 # -- project -------------------------------------------------------------------------------
 project = "forceimpedance"

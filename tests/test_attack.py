@@ -66,8 +66,11 @@ def _wait_for(pid: int, library: str, timeout: float = 60.0) -> None:
 def test_an_interrupt_while_the_library_loads_is_one_line(signum, status):
     # the signal lands while numpy's compiled core loads (forceimpedance used to import it
     # before fic's handler existed: a KeyboardInterrupt traceback, or SIGTERM's death)
+    # the child starts with the default action, as under a terminal, whatever this
+    # process's disposition (a background job's SIGINT is ignored, and inherited)
     proc = subprocess.Popen([*FIC, "stability"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signum, signal.SIG_DFL))  # fmt: skip
     _wait_for(proc.pid, "_multiarray_umath")
     proc.send_signal(signum)
     out, err = proc.communicate(timeout=60)

@@ -223,7 +223,7 @@ def test_compare_rows_carry_the_contact_status(tmp_path):
     assert first.split(",")[col] == stiff["contact_status"] and second.split(",")[col] == "ok"
 
 
-def test_every_contact_metric_is_registered_once():
+def test_every_contact_metric_is_registered_once(tmp_path):
     """contact_metrics returns exactly the registered metrics (studies.metrics.CONTACT_METRICS:
     name, unit, heading, definition, which way is better): the comparison's CSV columns, its
     Markdown columns and their legend all read that one list."""
@@ -234,9 +234,12 @@ def test_every_contact_metric_is_registered_once():
     m = contact_metrics(t, fe, np.full_like(t, 50.0), t * 0.0, t * 0.0, [1.5, 1.9], [0.1, 0.4])
     names = [c.name for c in CONTACT_METRICS]
     assert len(set(names)) == len(names) and set(m) == set(names)
-    assert all(c.better in ("lower", "higher", "fd") for c in CONTACT_METRICS)
+    assert all(c.better in ("lower", "higher", "fd", "zero") for c in CONTACT_METRICS)
     assert all(c.name.endswith(f"_{c.unit}") for c in CONTACT_METRICS if c.unit)
-    assert compare.METRICS == tuple(names)
+    row = {"case": "c", "plant": "1dof", "controller": "x", "status": "ok", **m}
+    compare.write_csv([row], tmp_path / "c.csv")
+    header = (tmp_path / "c.csv").read_text().splitlines()[0].split(",")
+    assert header[5:] == names
     md = compare.markdown([], [], "fic compare")
     for c in CONTACT_METRICS:
         if c.label:

@@ -195,7 +195,7 @@ def test_a_value_of_the_wrong_type_in_a_file_names_its_key(tmp_path, text, messa
 
 def test_set_parses_its_text_so_numbers_stay_numbers():
     sc = scenario.load("case1").with_overrides(["gains.KF=40", "duration=0.5"])
-    assert sc.data["gains"]["KF"] == 40 and sc.build().KF == (40.0,)
+    assert sc.data["gains"]["KF"] == 40 and sc.build().law.get("KF") == (40.0,)
     with pytest.raises(fi.ParameterError, match=r'KF in \[gains\] of case1\.toml \(with --set\) '
                                                 r'must be a number .*got "40" \(a string\)'):
         scenario.load("case1").with_overrides(['gains.KF="40"'])  # fmt: skip

@@ -118,7 +118,8 @@ def test_editing_the_scenario_invalidates_stored_points(tmp_path, short_case2):
 def test_sweep_command_end_to_end(tmp_path, short_case2, capsys):
     """`fic sweep SPEC --out DIR`: a 2-point grid on the shortened case 2, one local worker
     (no process spawning): exit 0, results.csv with both points, one summary figure per
-    metric for the first four metrics (sorted: plotting.sweep.summary_plots)."""
+    metric for the first four scores of case 2 in the metrics registry's order
+    (plotting.sweep.summary_plots)."""
     spec = write_spec(tmp_path, short_case2, '[parameters]\n"gains.KF" = [20.0, 40.0]\n')
     out = tmp_path / "out"
     args = ["sweep", str(spec), "--out", str(out), "--workers", "1"]
@@ -131,10 +132,11 @@ def test_sweep_command_end_to_end(tmp_path, short_case2, capsys):
         ("0", "20.0", "ok"),
         ("1", "40.0", "ok"),
     ]
-    skip = ("point", "gains.KF", "status", "contact_status")  # contact_status: not a number
-    metrics = sorted(k for k in rows[0] if k not in skip)
+    first = ("impact_force_peak_N", "force_rms_error_N", "force_rms_error_pct",
+             "force_error_max_N")  # mean_desired_force_N is a quantity, not a score
+    assert all(m in rows[0] for m in first)
     pngs = sorted(p.name for p in out.glob("*.png"))
-    assert pngs == sorted(f"sweep_{m}.png" for m in metrics[:4])
+    assert pngs == sorted(f"sweep_{m}.png" for m in first)
     assert all((out / p).stat().st_size > 5_000 for p in pngs)
 
 

@@ -7,38 +7,33 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-# units of the scenario keys a sweep usually varies (SI, as the scenario files hold them)
-PARAM_UNITS = {
-    "surface.stiffness": "N/m", "surface.damping": "N s/m", "surface.z0": "m",
-    "surface.incline": "-", "surface.hump_height": "m", "surface.hump_width": "m",
-    "surface.hump_center": "m", "surface.friction": "-",
-    "gains.KF": "1/s", "gains.alpha": "-", "gains.Md": "kg", "gains.Bd": "N s/m",
-    "gains.Kd": "N/m", "rates.plant_dt": "s", "rates.inner_dt": "s",
-    "rates.controller_dt": "s", "duration": "s", "seed": "-",
-}  # fmt: skip
-# a metric's unit is its name's suffix (studies.metrics: _N, _mm, _pct, _s)
-SUFFIX_UNITS = {"_N": "N", "_mm": "mm", "_pct": "%", "_s": "s", "_rad_s": "rad/s"}
+from forceimpedance.studies import metric_registry, schema
+
 LOG_DECADES = 1.0  # a positive axis spanning at least this many decades is logarithmic
 
 
 def unit_of(name: str) -> str | None:
-    """The unit of a swept key or a metric, from :data:`PARAM_UNITS` or the metric's suffix.
+    """The unit of a swept key (the scenario schema's) or of a metric (the metrics
+    registry's).
 
     Parameters
     ----------
     name : str
-        A dotted scenario key or a metric name.
+        A dotted scenario key (``surface.stiffness``), a top-level one (``duration``) or a
+        metric name.
 
     Returns
     -------
     str or None
         The unit (``"-"``: a pure number), None when unknown.
     """
-    if name in PARAM_UNITS:
-        return PARAM_UNITS[name]
-    for suffix in sorted(SUFFIX_UNITS, key=len, reverse=True):
-        if name.endswith(suffix):
-            return SUFFIX_UNITS[suffix]
+    section, _, key = name.rpartition(".")
+    table = schema.SCENARIO_SECTIONS.get(section) if section else schema.SCENARIO_TOP
+    if table is not None and key in table.names():
+        return table.key(key).unit
+    metric = metric_registry.find(name)
+    if metric is not None:
+        return metric.unit or "-"
     return None
 
 
@@ -56,11 +51,24 @@ def _number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
+#: How a summary figure reads a metric's worst value, by which way is better (the
+#: registry's ``better``): (the worst of two values, its name); a metric that is not a
+#: score (``fd``, ``none``, unregistered) shows its largest value.
+_WORST = {
+    "lower": (max, "worst (largest)"),
+    "higher": (min, "worst (smallest)"),
+    "zero": (lambda a, b: a if abs(a) >= abs(b) else b, "worst (farthest from 0)"),
+}
+_LARGEST = (max, "largest")
+
+
 def metric_figure(rows: list[dict], first: str, metric: str):
-    """One summary figure: ``metric``'s worst (largest) value over the other parameters
-    against ``first``, every run as a dot, runs with unstable contact as red crosses; axes
-    labelled with units (:func:`unit_of`), logarithmic where the values are positive and
-    span a decade or more.
+    """One summary figure: ``metric``'s worst value over the other parameters against
+    ``first`` (the largest of a metric where lower is better, the smallest where higher is,
+    the farthest from 0 of a signed error; the largest of a quantity that is not a score:
+    the metrics registry's ``better``), every run as a dot, runs with unstable contact as
+    red crosses; axes labelled with units (:func:`unit_of`), logarithmic where the values
+    are positive and span a decade or more.
 
     Parameters
     ----------
@@ -76,12 +84,14 @@ def metric_figure(rows: list[dict], first: str, metric: str):
     matplotlib.figure.Figure
         The figure (the caller saves and closes it).
     """
+    known = metric_registry.find(metric)
+    pick, what = _WORST.get(known.better, _LARGEST) if known else _LARGEST
     worst = {}
     for r in rows:
-        worst[r[first]] = max(worst.get(r[first], -math.inf), r[metric])
+        worst[r[first]] = pick(worst[r[first]], r[metric]) if r[first] in worst else r[metric]
     xs = sorted(worst)
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(xs, [worst[x] for x in xs], "o-", label="worst over the other parameters")
+    ax.plot(xs, [worst[x] for x in xs], "o-", label=f"{what} over the other parameters")
     ax.scatter([r[first] for r in rows], [r[metric] for r in rows], s=8, alpha=0.4,
                label="every run")  # fmt: skip
     bad = [r for r in rows if r.get("contact_status", "ok") != "ok"]
@@ -94,7 +104,7 @@ def metric_figure(rows: list[dict], first: str, metric: str):
         ax.set_xscale("log")
     if _log_scale([r[metric] for r in rows]):
         ax.set_yscale("log")
-    ax.set_title(f"worst {metric} over the other parameters")
+    ax.set_title(f"{what} {metric} over the other parameters")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -103,7 +113,8 @@ def metric_figure(rows: list[dict], first: str, metric: str):
 
 def summary_plots(rows: list[dict], names: list[str], out: Path, limit: int = 4) -> list[Path]:
     """For each numeric metric (up to ``limit``) a :func:`metric_figure` against the first
-    parameter.
+    parameter: the scores first (a metric with a better direction), in the metrics
+    registry's order, then the other quantities.
 
     Parameters
     ----------
@@ -114,7 +125,7 @@ def summary_plots(rows: list[dict], names: list[str], out: Path, limit: int = 4)
     out : Path
         Existing folder; the files are ``sweep_<metric>.png``.
     limit : int
-        Largest number of metrics plotted (in name order).
+        Largest number of metrics plotted.
 
     Returns
     -------
@@ -125,7 +136,9 @@ def summary_plots(rows: list[dict], names: list[str], out: Path, limit: int = 4)
     if not ok:
         return []
     skip = (*names, "point", "status")
-    metric_names = sorted(k for k in ok[0] if k not in skip and _number(ok[0][k]))[:limit]
+    numeric = [k for k in metric_registry.order(ok[0]) if k not in skip and _number(ok[0][k])]
+    scores = [k for k in numeric if getattr(metric_registry.find(k), "better", "none") != "none"]
+    metric_names = (scores + [k for k in numeric if k not in scores])[:limit]
     paths = []
     for m in metric_names:
         fig = metric_figure([r for r in ok if _number(r.get(m))], names[0], m)

@@ -29,8 +29,8 @@ from forceimpedance.sim.contact_status import contact_status
 from forceimpedance.sim.onedof import simulate_1dof
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.reference import Waypoints
-from forceimpedance.studies import loader, scenario, schema
-from forceimpedance.studies.metrics import CONTACT_METRICS, contact_metrics
+from forceimpedance.studies import loader, metric_registry, scenario, schema
+from forceimpedance.studies.metrics import contact_metrics
 
 # the allowed keys, from the one table of keys (which the format reference is made of)
 CASE_KEYS_1DOF = schema.SUITE_CASE_1DOF.names() | {"steady", "free"}
@@ -284,8 +284,10 @@ def run_rcid_case(
     return r.t, r.fe_z, r.fd, r.tip_z, r.xd_z, drift, r.surface_z
 
 
-#: The metrics of a row, in the CSV's order (:data:`~.metrics.CONTACT_METRICS`).
-METRICS = tuple(m.name for m in CONTACT_METRICS)
+def _metrics() -> tuple:
+    """The metrics of a row, in the CSV's order: the registry's contact metrics, read when
+    a table is written (a metric registered after import is in it)."""
+    return metric_registry.metrics("contact")
 
 
 def run_case(case: Case, controller: str) -> dict:
@@ -304,7 +306,7 @@ def run_case(case: Case, controller: str) -> dict:
     -------
     dict
         ``case``, ``plant``, ``controller``, ``status`` (``"ok"`` or the reason), the
-        :data:`METRICS` (:func:`~forceimpedance.studies.metrics.contact_metrics`),
+        contact metrics (:func:`~forceimpedance.studies.metrics.contact_metrics`),
         ``contact_status`` (:func:`~forceimpedance.sim.contact_status.contact_status`) and
         ``_trace`` (``(t, fe, fd)`` for the plots, None when the run stopped).
 
@@ -319,7 +321,7 @@ def run_case(case: Case, controller: str) -> dict:
         t, fe, fd, x, xd, drift, surface = run(case, controller)
     except SimulationError as exc:
         row["status"] = str(exc).split(": ", 1)[-1]
-        row.update(dict.fromkeys(METRICS))
+        row.update(dict.fromkeys(m.name for m in _metrics()))
         row["contact_status"] = None
         row["_trace"] = None
         return row
@@ -384,7 +386,8 @@ def _fmt(v) -> str:
 
 
 def write_csv(rows: list[dict], path: Path) -> None:
-    """Write the rows' case, plant, controller, status and :data:`METRICS` as CSV.
+    """Write the rows' case, plant, controller, status and contact metrics (the registry's,
+    in its order) as CSV.
 
     Numbers with 4 significant digits, undefined metrics empty; written to a temporary file
     and renamed.
@@ -401,7 +404,8 @@ def write_csv(rows: list[dict], path: Path) -> None:
     ParameterError
         If a metric is not finite.
     """
-    cols = ["case", "plant", "controller", "status", "contact_status", *METRICS]
+    cols = ["case", "plant", "controller", "status", "contact_status",
+            *(m.name for m in _metrics())]  # fmt: skip
     tmp = path.with_suffix(".csv.part")
     with open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
@@ -411,8 +415,10 @@ def write_csv(rows: list[dict], path: Path) -> None:
     tmp.replace(path)
 
 
-#: The Markdown tables' columns: (metric, heading) of the metrics with a label.
-MD_COLUMNS = tuple((m.name, m.heading) for m in CONTACT_METRICS if m.label)
+def _md_columns() -> tuple:
+    """The Markdown tables' columns: (metric, heading) of the contact metrics with a
+    label."""
+    return tuple((m.name, m.heading) for m in _metrics() if m.label)
 
 
 def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
@@ -444,9 +450,9 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         "",
         "Every case runs with every controller on the same plant, sensors and references. "
         "fd is the force limit of the force-impedance controller and the desired force of "
-        "the baselines (hybrid, parallel, force-tracking). Metrics (definitions in "
-        "`forceimpedance.studies.metrics.contact_metrics`): "
-        + "; ".join(f"{m.label} = {m.definition}" for m in CONTACT_METRICS if m.label)
+        "the baselines (hybrid, parallel, force-tracking). Metrics (the metrics registry, "
+        "`forceimpedance.studies.metric_registry`; the site's metrics page): "
+        + "; ".join(f"{m.label} = {m.definition}" for m in _metrics() if m.label)
         + ". Empty: undefined (no contact, no window). A status "
         "in brackets is the run's contact status when it is not ok "
         "(`forceimpedance.sim.contact_status`: chatter, limit_cycle, diverging, lost).",
@@ -473,10 +479,11 @@ def markdown(rows: list[dict], cases: list[Case], command: str) -> str:
         lines.append("")
         if c.description:
             lines += [c.description, ""]
-        lines.append("| controller | status | " + " | ".join(h for _, h in MD_COLUMNS) + " |")
-        lines.append("|---|---|" + "---|" * len(MD_COLUMNS))
+        columns = _md_columns()
+        lines.append("| controller | status | " + " | ".join(h for _, h in columns) + " |")
+        lines.append("|---|---|" + "---|" * len(columns))
         for r in by_case[c.name]:
-            cells = [_fmt(r.get(k)) or "-" for k, _ in MD_COLUMNS]
+            cells = [_fmt(r.get(k)) or "-" for k, _ in columns]
             status = r["status"]
             if r.get("contact_status") not in (None, "ok"):
                 status += f" ({r['contact_status']})"  # the run's contact status, if not ok

@@ -1,148 +1,34 @@
-"""Metrics computed from result objects (never inside the simulator loop)."""
+"""Metrics computed from result objects (never inside the simulator loop): the scenarios'
+(case 1, case 2, any run, the arm's, the contact status), registered in
+:mod:`~forceimpedance.studies.metric_registry` beside the comparison's
+(:mod:`~forceimpedance.studies.comparison_metrics`)."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from forceimpedance.errors import ParameterError
 from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.sim.result import SimulationResult
-
-CONTACT_N = 0.5  # N, a force above this counts as contact (5x the force sensor noise)
-CAP_MARGIN = (0.05, 1.0)  # a cap violation: fe > fd (1 + 5 %) + 1 N (noise, quantisation)
-SETTLE_BAND = 0.05  # settled: within 5 % of the steady force (at least +-1 N)
-SETTLE_BAND_FINE = 0.02  # settling_2pct_s: within 2 % of the steady force (at least 0.4 N)
-CAP_GRACE = 0.2  # s after the first contact not counted by cap_violation_after_s
-CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
-
-
-@dataclass(frozen=True)
-class Metric:
-    """One metric of :func:`contact_metrics`: what the comparison's CSV, its Markdown
-    tables and their definitions read.
-
-    Parameters
-    ----------
-    name : str
-        The key in the metrics dict (its unit's suffix included, ``impact_peak_N``).
-    unit : str
-        The unit [``N``, ``s``, ``mm``; ``""``: a count].
-    label : str
-        The short column heading, without the unit (``impact``); empty: not in the tables.
-    definition : str
-        What it measures, one clause (the report's legend).
-    better : str
-        Which way is better: ``"lower"``, ``"higher"`` or ``"fd"`` (closer to the force
-        limit).
-    """
-
-    name: str
-    unit: str
-    label: str
-    definition: str
-    better: str = "lower"
-
-    @property
-    def heading(self) -> str:
-        """The column heading with its unit, ``impact [N]``."""
-        return f"{self.label} [{self.unit}]" if self.unit else self.label
-
-
-_CAP = f"fe > {1 + CAP_MARGIN[0]:g} fd + {CAP_MARGIN[1]:g} N"
-
-#: The metrics of :func:`contact_metrics`, in the order of the comparison's CSV; those with
-#: a label are the Markdown tables' columns, in this order.
-CONTACT_METRICS = (
-    Metric("impact_peak_N", "N", "impact", "largest force in the 0.3 s after first contact"),
-    Metric("overshoot_N", "N", "over fd", "largest excess over fd"),
-    Metric("cap_violation_s", "s", "cap viol.", f"time with {_CAP}"),
-    Metric("cap_violation_after_s", "s", "viol. >0.2 s",
-           f"the same from {CAP_GRACE:g} s after first contact on"),
-    Metric("settling_s", "s", "settle",
-           f"first contact to the last exit from the +-{SETTLE_BAND * 100:g} % band"),
-    Metric("settling_2pct_s", "s", "settle 2 %", f"the same with +-{SETTLE_BAND_FINE * 100:g} %"),
-    Metric("steady_force_N", "N", "steady f", "mean force in the steady window", "fd"),
-    Metric("chatter_N", "N", "chatter",
-           f"RMS of the force about its {CHATTER_WINDOW * 1e3:g} ms mean there"),
-    Metric("beyond_xd_mm", "mm", "beyond xd",
-           "largest overshoot of the position reference while in contact"),
-    Metric("drift_mm", "mm", "drift", "largest tangential error (RCID)"),
-    Metric("free_error_mm", "mm", "free err",
-           "tracking error in the free-space window after contact"),
-    Metric("cap_violations", "", "", f"episodes with {_CAP}"),
-    Metric("steady_force_error_N", "N", "", "mean force minus fd in the steady window", "fd"),
-    Metric("force_max_N", "N", "", "largest force"),
-    Metric("force_min_N", "N", "", "smallest force", "higher"),
-)  # fmt: skip
-
-
-def percent_of(value: float, reference: float) -> float | None:
-    """``100 value / reference`` [%], or None (undefined) when ``reference`` is zero: a
-    metric relative to a force limit of 0 N ("touch nothing") or a prediction of 0 N has
-    no value, and is never a division by zero or a NaN.
-
-    Parameters
-    ----------
-    value : float
-        The quantity [its unit].
-    reference : float
-        What it is relative to [the same unit].
-
-    Returns
-    -------
-    float or None
-        The percentage [%], None when undefined.
-    """
-    if reference == 0.0 or not math.isfinite(reference):
-        return None
-    return 100.0 * value / reference
-
-
-def clean(metrics: dict) -> dict:
-    """``metrics`` with each negative zero made 0.0 (a metric that is zero prints ``0``, not
-    ``-0``) and each non-finite number made None: undefined (a metric is a number or None,
-    never NaN or inf, which JSON cannot hold).
-
-    Parameters
-    ----------
-    metrics : dict
-        Metric name to value.
-
-    Returns
-    -------
-    dict
-        The same dict, changed in place.
-    """
-    for key, value in metrics.items():
-        if isinstance(value, float):
-            metrics[key] = value + 0.0 if math.isfinite(value) else None  # -0.0 + 0.0 = 0.0
-    return metrics
-
-
-def format_metric(value, spec: str = ".6g") -> str:
-    """How a table shows a metric: a float with ``spec``, None as ``undefined``, anything
-    else as it is (``-0`` never appears: :func:`clean`).
-
-    Parameters
-    ----------
-    value : float, int, str or None
-        The metric [its unit, the suffix of its name: ``_N``, ``_mm``, ``_pct``].
-    spec : str
-        The format of a float (default ``.6g``).
-
-    Returns
-    -------
-    str
-    """
-    if value is None:
-        return "undefined"
-    if isinstance(value, float):
-        return format(value + 0.0, spec)
-    return str(value)
+from forceimpedance.studies.comparison_metrics import CONTACT_METRICS, contact_metrics
+from forceimpedance.studies.metric_registry import (
+    CAP_GRACE,
+    CAP_MARGIN,
+    CHATTER_WINDOW,
+    CONTACT_N,
+    FREE_DELAY,
+    SCENARIO_IMPACT_WINDOW,
+    SETTLE_BAND,
+    SETTLE_BAND_FINE,
+    Metric,
+    clean,
+    format_metric,
+    percent_of,
+    register,
+)
 
 
 def tracking_error(r: SimulationResult) -> np.ndarray:
@@ -169,7 +55,7 @@ def _contact_span(r: SimulationResult):
     return r.t[idx[0]], r.t[idx[-1]]
 
 
-def impact_peak(r: SimulationResult, window: float = 0.5) -> float:
+def impact_peak(r: SimulationResult, window: float = SCENARIO_IMPACT_WINDOW) -> float:
     """Largest normal force in the first ``window`` s after first contact [N].
 
     Parameters
@@ -192,7 +78,7 @@ def impact_peak(r: SimulationResult, window: float = 0.5) -> float:
     return float(r.fe_z[m].max())
 
 
-def free_space_error_after(r: SimulationResult, delay: float = 1.0) -> float:
+def free_space_error_after(r: SimulationResult, delay: float = FREE_DELAY) -> float:
     """Largest tracking error from ``delay`` s after the last contact to the end [m].
 
     Parameters
@@ -557,115 +443,76 @@ def arm_metrics(r: SimulationResult, run, kind: str) -> dict:
     return out
 
 
-# -- contact metrics of any run (the comparison's) --------------------------------------
-def _window(t, w, name):
-    if w is None:
-        return None
-    if not (isinstance(w, list) and len(w) == 2):
-        raise ParameterError(f"{name} must be [t0, t1] in s, got {w!r}")
-    m = (t >= float(w[0])) & (t <= float(w[1]))
-    if not m.any():
-        raise ParameterError(f"{name} [{w[0]}, {w[1]}] s holds no sample of the run")
-    return m
+def _kinds(*kinds: str) -> dict:
+    return {"kinds": kinds}
 
 
-def contact_metrics(
-    t: np.ndarray,
-    fe: np.ndarray,
-    fd: np.ndarray,
-    x: np.ndarray,
-    xd: np.ndarray,
-    steady: list[float],
-    free: list[float] | None = None,
-    drift: np.ndarray | None = None,
-) -> dict:
-    """Metrics of one run (arrays at a common rate; ``x`` along the force axis, inward).
+for _m in (
+    Metric("impact_force_peak_N", "N", "", "largest normal force in the "
+           f"{SCENARIO_IMPACT_WINDOW:g} s after first contact", **_kinds("case1", "case2",
+                                                                        "generic")),
+    Metric("position_error_max_mm", "mm", "", "largest norm of the tool-tip position error "
+           "|x - xd|", **_kinds("case1", "generic")),
+    Metric("flat_force_N", "N", "", "mean force on the two flats (the tool 30 to 5 mm before "
+           "the hump's base and 5 to 30 mm after it, the reference at its contact depth)",
+           "none", **_kinds("case1")),
+    Metric("flat_force_before_N", "N", "", "the same on the flat before the hump", "none",
+           **_kinds("case1")),
+    Metric("flat_force_after_N", "N", "", "the same on the flat after it", "none",
+           **_kinds("case1")),
+    Metric("impedance_prediction_N", "N", "", "Kd Ke / (Kd + Ke) times the reference's "
+           "penetration below the flat surface", "none", **_kinds("case1")),
+    Metric("flat_force_error_pct", "%", "", "largest deviation of a flat's mean force from "
+           "the impedance prediction, relative to it", **_kinds("case1")),
+    Metric("hump_force_max_N", "N", "", "largest force over the hump, the reference at its "
+           "contact depth", **_kinds("case1")),
+    Metric("force_limit_N", "N", "", "largest force limit fd of the run", "none",
+           **_kinds("case1")),
+    Metric("force_rms_error_N", "N", "", "RMS of fe - fd over the force phase "
+           "(metrics.force_phase)", **_kinds("case2")),
+    Metric("force_rms_error_pct", "%", "", "the same relative to the mean fd over the phase "
+           "(undefined for fd = 0)", **_kinds("case2")),
+    Metric("force_error_max_N", "N", "", "largest |fe - fd| over the force phase",
+           **_kinds("case2")),
+    Metric("mean_desired_force_N", "N", "", "mean fd over the force phase", "none",
+           **_kinds("case2")),
+    Metric("position_excess_max_mm", "mm", "", "largest excursion of the tool tip beyond xd "
+           "along the normal while in contact (the position limit)", **_kinds("case2")),
+    Metric("position_excess_any_max_mm", "mm", "", "the same over the whole run (the "
+           "free-space transient after the tool leaves the surface included)",
+           **_kinds("case2")),
+    Metric("free_space_error_after_mm", "mm", "", f"largest |x - xd| from {FREE_DELAY:g} s "
+           "after the last contact to the end (defined when the run lasts that long)",
+           **_kinds("case1", "case2")),
+    Metric("orientation_error_max_mrad", "mrad", "", "largest norm of the tool's "
+           "orientation error (rotation vector) while in contact", **_kinds("arm")),
+    Metric("cap_force_N", "N", "", f"mean force on the hump's top (within "
+           f"{CAP_HALF_WIDTH * 1e3:g} mm of its centre), the reference at its contact depth "
+           "(case 1)", "fd", **_kinds("arm")),
+    Metric("cap_error_pct", "%", "", "cap_force_N minus fd, relative to fd (case 1)", "zero",
+           **_kinds("arm")),
+    Metric("payload_mass_kg", "kg", "", "the tool's mass found by the static identification",
+           "none", **_kinds("arm")),
+    Metric("ft_bias_z_N", "N", "", "the F/T sensor's bias along z found by the "
+           "identification", "none", **_kinds("arm")),
+    Metric("contact_status", "", "", "the run's contact status: ok, chatter, limit_cycle, "
+           "diverging or lost (forceimpedance.sim.contact_status)", "none",
+           **_kinds("status")),
+    Metric("force_oscillation_N", "N", "", "the largest block amplitude of the force "
+           "oscillation the contact-status detector measured", **_kinds("status")),
+    Metric("wall_time_s", "s", "", "wall time of the simulation (compilation apart)",
+           **_kinds("run")),
+    Metric("compile_time_s", "s", "", "wall time of the warm-up run that compiles the kernels "
+           "or loads them from numba's cache", **_kinds("run")),
+    Metric("simulated_s", "s", "", "simulated time (fic reproduce)", "none", **_kinds("run")),
+):
+    register(_m)
+del _m
 
-    impact_peak_N: largest force in the 0.3 s after first contact; overshoot_N: largest
-    excess of the force over fd; cap_violations / cap_violation_s: episodes and total time
-    with fe > fd (1 + 5 %) + 1 N; cap_violation_after_s: that time counted only from 0.2 s
-    after the first contact on; settling_s: from first contact to the last exit from the
-    +-5 % (>= 1 N) band about the steady force, taken up to the end of the steady window;
-    settling_2pct_s: the same with a +-2 % (>= 0.4 N) band;
-    steady_force_N, steady_force_error_N: mean fe and mean (fe - fd) over the steady
-    window; chatter_N: RMS of the force minus its 20 ms moving mean over the steady window;
-    beyond_xd_mm: largest (x - xd) in contact; drift_mm: largest tangential error over the
-    steady window (RCID); free_error_mm: largest ``|x - xd|`` over the free window;
-    force_max_N, force_min_N: extremes of fe. Undefined metrics are None.
-
-    Parameters
-    ----------
-    t : np.ndarray
-        Sample instants [s], evenly spaced.
-    fe : np.ndarray
-        Contact force [N].
-    fd : np.ndarray
-        Force limit (or desired force) [N].
-    x, xd : np.ndarray
-        Position along the force axis and its reference [m].
-    steady : list of 2 float
-        Steady window ``[t0, t1]`` [s].
-    free : list of 2 float, optional
-        Free-space window ``[t0, t1]`` [s] (default: none, ``free_error_mm`` is None).
-    drift : np.ndarray, optional
-        Tangential tracking error [m] (RCID; default: none).
-
-    Returns
-    -------
-    dict
-        Metric name to value.
-
-    Raises
-    ------
-    ParameterError
-        If a window is not ``[t0, t1]`` or holds no sample.
-    """
-    dt = float(t[1] - t[0])
-    ms = _window(t, steady, "steady")
-    mf = _window(t, free, "free")
-    contact = fe > CONTACT_N
-    out: dict = {}
-    if contact.any():
-        i0 = int(np.argmax(contact))
-        t0 = t[i0]
-        out["impact_peak_N"] = float(fe[(t >= t0) & (t <= t0 + 0.3)].max())
-        out["beyond_xd_mm"] = 1e3 * float(np.max((x - xd)[contact]))
-    else:
-        out["impact_peak_N"] = 0.0
-        out["beyond_xd_mm"] = None
-    out["force_max_N"] = float(fe.max())
-    out["force_min_N"] = float(fe.min())
-    out["overshoot_N"] = max(0.0, float(np.max(fe - fd)))
-    over = fe > fd * (1.0 + CAP_MARGIN[0]) + CAP_MARGIN[1]
-    out["cap_violations"] = int(np.count_nonzero(over[1:] & ~over[:-1]) + int(over[0]))
-    out["cap_violation_s"] = float(np.count_nonzero(over) * dt)
-    if contact.any():
-        late = t >= t[int(np.argmax(contact))] + CAP_GRACE
-        out["cap_violation_after_s"] = float(np.count_nonzero(over & late) * dt)
-    else:
-        out["cap_violation_after_s"] = 0.0
-    f_ss = float(fe[ms].mean())
-    out["steady_force_N"] = f_ss
-    out["steady_force_error_N"] = float(np.mean(fe[ms] - fd[ms]))
-    if contact.any():
-        end = int(np.flatnonzero(ms)[-1])
-        band = SETTLE_BAND * max(abs(f_ss), 20.0)
-        outside = np.flatnonzero(np.abs(fe[i0 : end + 1] - f_ss) > band)
-        out["settling_s"] = float(outside[-1] + 1) * dt if outside.size else 0.0
-        fine = SETTLE_BAND_FINE * max(abs(f_ss), 20.0)
-        outside = np.flatnonzero(np.abs(fe[i0 : end + 1] - f_ss) > fine)
-        out["settling_2pct_s"] = float(outside[-1] + 1) * dt if outside.size else 0.0
-    else:
-        out["settling_s"] = None
-        out["settling_2pct_s"] = None
-    n = max(1, int(round(CHATTER_WINDOW / dt)))
-    seg = fe[ms]
-    if seg.size > n:
-        smooth = np.convolve(seg, np.ones(n) / n, mode="valid")
-        lo = (n - 1) // 2
-        out["chatter_N"] = float(np.sqrt(np.mean((seg[lo : lo + smooth.size] - smooth) ** 2)))
-    else:
-        out["chatter_N"] = None
-    out["drift_mm"] = None if drift is None else 1e3 * float(drift[ms].max())
-    out["free_error_mm"] = None if mf is None else 1e3 * float(np.abs(x - xd)[mf].max())
-    return clean(out)
+__all__ = [
+    "CAP_GRACE", "CAP_MARGIN", "CHATTER_WINDOW", "CONTACT_METRICS", "CONTACT_N",
+    "SETTLE_BAND", "SETTLE_BAND_FINE", "Metric", "arm_metrics", "case1_metrics",
+    "case2_metrics", "check_metrics", "clean", "contact_metrics", "format_metric",
+    "free_space_error_after", "impact_peak", "percent_of", "scenario_metrics",
+    "status_metrics", "tracking_error",
+]  # fmt: skip

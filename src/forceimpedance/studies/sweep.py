@@ -57,6 +57,7 @@ from pathlib import Path
 
 from forceimpedance._validate import user_stacklevel
 from forceimpedance.errors import ForceImpedanceError, ParameterError, UnstableContactWarning
+from forceimpedance.studies import metric_registry
 from forceimpedance.studies.metrics import scenario_metrics, status_metrics
 from forceimpedance.studies.scenario import load, simulate
 from forceimpedance.studies.sweep_spec import SweepSpec, literal, point_key
@@ -523,7 +524,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
 
 
 def write_table(rows: list[dict], names: list[str], path: Path) -> None:
-    """One row per point: the point index, its parameters, the metrics, the status.
+    """One row per point: the point index, its parameters, the metrics (in the metrics
+    registry's order, then any others by name), the status.
 
     Parameters
     ----------
@@ -534,7 +536,8 @@ def write_table(rows: list[dict], names: list[str], path: Path) -> None:
     path : Path
         The CSV file (written atomically).
     """
-    metric_names = sorted({k for r in rows for k in r} - set(names) - {"point", "status"})
+    metric_names = metric_registry.order({k for r in rows for k in r} - set(names)
+                                         - {"point", "status"})  # fmt: skip
     header = ["point", *names, *metric_names, "status"]
     buf = io.StringIO()
     w = csv.writer(buf)
