@@ -396,131 +396,151 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
     pts_dir.mkdir(parents=True, exist_ok=True)
     base = load(spec.scenario).data
     files = [pts_dir / f"{i:05d}_{point_key(p, base)}.json" for i, p in enumerate(spec.points)]
-    stored = {i: _stored_row(f, i) for i, f in enumerate(files)}
-    todo = [(i, p) for i, p in enumerate(spec.points) if stored[i] is None]
+    ledger = _Ledger(files, _progress if progress is True else (progress or None))
+    todo = [(i, p) for i, p in enumerate(spec.points) if ledger.stored[i] is None]
     reused = len(spec.points) - len(todo)
-    done = reused
-    computed = 0
-    report = _progress if progress is True else (progress or None)
-    if report:
-        report(done, len(spec.points), "sweep")
-
-    held = []  # the claims this sweep took: given up if it is interrupted
-
-    def store(row, claim, keep=True):
-        """Keep a finished row (``keep``: also in points/) and give up its claim."""
-        nonlocal done, computed
-        stored[row["point"]] = row
-        try:
-            if keep:
-                _atomic_write(files[row["point"]], json.dumps(row))
-        finally:
-            claim.release()
-        done += 1
-        computed += 1
-        if report:
-            report(done, len(spec.points), f"point {row['point']}")
-
-    elsewhere = 0
-
-    def claim(i):
-        """This sweep's claim on point i, or None (another sweep holds it, or has just
-        stored its row: then the row is taken)."""
-        nonlocal done, elsewhere
-        c = _Claim.take(files[i].with_suffix(".claim"))
-        if c is None:
-            return None
-        held.append(c)
-        row = _stored_row(files[i], i)
-        if row is None:
-            return c
-        c.release()  # finished by another sweep between the scan and the claim
-        stored[i] = row
-        elsewhere += 1
-        done += 1
-        return None
-
-    waiting = []  # points another sweep holds
-
-    def take(i, p):
-        """The claim on point i to run it here, or None (waited for when another holds it)."""
-        c = claim(i)
-        if c is None and stored[i] is None:
-            waiting.append((i, p))
-        return c
-
+    ledger.done = reused
+    if ledger.report:
+        ledger.report(ledger.done, len(spec.points), "sweep")
     try:
         if todo and scheduler:
-            try:
-                from distributed import Client
-                from distributed import as_completed as dask_completed
-            except ImportError:
-                raise ParameterError("--scheduler needs the 'distributed' extra (dask)") from None
-            try:
-                client = Client(scheduler)
-            except (ValueError, TypeError, OSError) as exc:
-                raise ParameterError(f"--scheduler {scheduler!r}: {exc}") from None
-            with client:
-                futures = {}  # future -> (i, p, claim)
-                for i, p in todo:
-                    c = take(i, p)
-                    if c is not None:
-                        fut = client.submit(run_point, spec.scenario, i, p, pure=False)
-                        futures[fut] = (i, p, c)
-                for fut in dask_completed(list(futures)):
-                    i, p, c = futures.pop(fut)
-                    try:
-                        store(fut.result(), c)
-                    except Exception as exc:  # noqa: BLE001 - run_point returns its errors:
-                        # this is Dask's (a worker died), for this point only
-                        status = (f"error: {type(exc).__name__}: {exc} (not stored, a rerun "
-                                  "computes it again)")  # fmt: skip
-                        store({"point": i, **p, "status": status}, c, keep=False)
+            _run_on_dask(spec, todo, ledger, scheduler)
         elif todo:
-            n = workers or os.cpu_count() or 1
-            if n == 1:
-                for i, p in todo:
-                    c = take(i, p)
-                    if c is not None:
-                        store(run_point(spec.scenario, i, p), c)
-            else:
-                # spawned, not forked: a fork after numba's OpenMP threads have started (the RCID
-                # runs in a parallel kernel) can leave the child's thread pool unusable
-                ctx = multiprocessing.get_context("spawn")
-                queue = list(todo)
-                while True:
-                    broken = _in_pool(ctx, n, spec.scenario, queue, take, store)
-                    alone = _run_alone(ctx, n, spec.scenario, [(i, p) for i, p, _ in broken])
-                    for (_, _, c), (row, ran) in zip(broken, alone, strict=True):
-                        store(row, c, keep=ran)
-                    if not queue:
-                        break
-        while waiting:  # rows another sweep computes: wait, or take over when it died
-            still = []
-            for i, p in waiting:
-                c = claim(i)  # free once the other sweep stored the row (taken) or died
-                if c is not None:
-                    store(run_point(spec.scenario, i, p), c)
-                elif stored[i] is None:
-                    still.append((i, p))
-                elif report:
-                    report(done, len(spec.points), f"point {i} (another sweep)")
-            waiting = still
-            if waiting:
-                time.sleep(POLL_S)
+            _run_locally(spec, todo, ledger, workers or os.cpu_count() or 1)
+        _wait_for_others(spec, ledger)
     except BaseException:  # interrupted: the claims of the points not stored are given up
-        for c in held:
+        for c in ledger.held:
             with contextlib.suppress(OSError):
                 c.release()
         raise
-    rows = [stored[i] for i in range(len(files))]
+    rows = [ledger.stored[i] for i in range(len(files))]
     if write_results:
         write_table(rows, spec.names, out / "results.csv")
-    return {"points": len(spec.points), "computed": computed, "reused": reused,
-            "elsewhere": elsewhere,
+    return {"points": len(spec.points), "computed": ledger.computed, "reused": reused,
+            "elsewhere": ledger.elsewhere,
             "failed": sum(1 for r in rows if r["status"] != "ok"),
             "unstable": sum(1 for r in rows if r.get("contact_status", "ok") != "ok"),
             "rows": rows}  # fmt: skip
+
+
+class _Ledger:
+    """A sweep's book of its points: the rows stored (reused, computed here or by another
+    sweep), the claims this sweep holds, the points another sweep holds, the counts and
+    the progress report."""
+
+    def __init__(self, files: list[Path], report) -> None:
+        self.files = files
+        self.report = report
+        self.stored = {i: _stored_row(f, i) for i, f in enumerate(files)}
+        self.held = []  # the claims this sweep took: given up if it is interrupted
+        self.waiting = []  # points another sweep holds
+        self.done = self.computed = self.elsewhere = 0
+
+    def store(self, row, claim, keep=True):
+        """Keep a finished row (``keep``: also in points/) and give up its claim."""
+        self.stored[row["point"]] = row
+        try:
+            if keep:
+                _atomic_write(self.files[row["point"]], json.dumps(row))
+        finally:
+            claim.release()
+        self.done += 1
+        self.computed += 1
+        if self.report:
+            self.report(self.done, len(self.files), f"point {row['point']}")
+
+    def claim(self, i):
+        """This sweep's claim on point i, or None (another sweep holds it, or has just
+        stored its row: then the row is taken)."""
+        c = _Claim.take(self.files[i].with_suffix(".claim"))
+        if c is None:
+            return None
+        self.held.append(c)
+        row = _stored_row(self.files[i], i)
+        if row is None:
+            return c
+        c.release()  # finished by another sweep between the scan and the claim
+        self.stored[i] = row
+        self.elsewhere += 1
+        self.done += 1
+        return None
+
+    def take(self, i, p):
+        """The claim on point i to run it here, or None (waited for when another holds it)."""
+        c = self.claim(i)
+        if c is None and self.stored[i] is None:
+            self.waiting.append((i, p))
+        return c
+
+
+def _run_on_dask(spec: SweepSpec, todo: list, ledger: _Ledger, scheduler: str) -> None:
+    """Run the points ``todo`` on the Dask scheduler at ``scheduler``; a point Dask fails
+    to run is a row with the error, not stored."""
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+    except ImportError:
+        raise ParameterError("--scheduler needs the 'distributed' extra (dask)") from None
+    try:
+        client = Client(scheduler)
+    except (ValueError, TypeError, OSError) as exc:
+        raise ParameterError(f"--scheduler {scheduler!r}: {exc}") from None
+    with client:
+        futures = {}  # future -> (i, p, claim)
+        for i, p in todo:
+            c = ledger.take(i, p)
+            if c is not None:
+                fut = client.submit(run_point, spec.scenario, i, p, pure=False)
+                futures[fut] = (i, p, c)
+        for fut in dask_completed(list(futures)):
+            i, p, c = futures.pop(fut)
+            try:
+                ledger.store(fut.result(), c)
+            except Exception as exc:  # noqa: BLE001 - run_point returns its errors:
+                # this is Dask's (a worker died), for this point only
+                status = (f"error: {type(exc).__name__}: {exc} (not stored, a rerun "
+                          "computes it again)")  # fmt: skip
+                ledger.store({"point": i, **p, "status": status}, c, keep=False)
+
+
+def _run_locally(spec: SweepSpec, todo: list, ledger: _Ledger, n: int) -> None:
+    """Run the points ``todo`` in this process (``n`` = 1) or in a pool of ``n`` spawned
+    workers, each point of a dead worker again in a process of its own."""
+    if n == 1:
+        for i, p in todo:
+            c = ledger.take(i, p)
+            if c is not None:
+                ledger.store(run_point(spec.scenario, i, p), c)
+        return
+    # spawned, not forked: a fork after numba's OpenMP threads have started (the RCID
+    # runs in a parallel kernel) can leave the child's thread pool unusable
+    ctx = multiprocessing.get_context("spawn")
+    queue = list(todo)
+    while True:
+        broken = _in_pool(ctx, n, spec.scenario, queue, ledger.take, ledger.store)
+        alone = _run_alone(ctx, n, spec.scenario, [(i, p) for i, p, _ in broken])
+        for (_, _, c), (row, ran) in zip(broken, alone, strict=True):
+            ledger.store(row, c, keep=ran)
+        if not queue:
+            break
+
+
+def _wait_for_others(spec: SweepSpec, ledger: _Ledger) -> None:
+    """The rows another sweep computes: wait for them, or take a point over when that
+    sweep died."""
+    while ledger.waiting:
+        still = []
+        for i, p in ledger.waiting:
+            c = ledger.claim(i)  # free once the other sweep stored the row (taken) or died
+            if c is not None:
+                ledger.store(run_point(spec.scenario, i, p), c)
+            elif ledger.stored[i] is None:
+                still.append((i, p))
+            elif ledger.report:
+                ledger.report(ledger.done, len(spec.points), f"point {i} (another sweep)")
+        ledger.waiting = still
+        if ledger.waiting:
+            time.sleep(POLL_S)
 
 
 def write_table(rows: list[dict], names: list[str], path: Path) -> None:
