@@ -34,46 +34,42 @@ from forceimpedance.analysis.rcid_axis import U as RCID_U
 from forceimpedance.analysis.rcid_axis import _period_parts
 from forceimpedance.controllers.linear import step_once
 from forceimpedance.controllers.registry import law_of
-from forceimpedance.laws.adaptive import FF_EVIDENCE
+from forceimpedance.laws.adaptive import FF_EVIDENCE, FROZEN
 from forceimpedance.laws.adaptive import LAW as ADAPTIVE
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
 from forceimpedance.plants.rcid.params import RCIDParams
 
 INPUTS = ("x", "v", "fe", "xd", "vd", "ad", "fd")
-_F0 = 1e3  # baseline force [N]: in contact, above every f_contact and fd = 0 (push side
-# over its limit, where the feed-forward applies), clamps the pull side
-_XP = 10.0  # previous position of the baseline [m] (see _step)
 
 
-def _frozen_params(params: np.ndarray, ke_hat: float, lam_scale: float) -> np.ndarray:
+def _frozen_params(params: np.ndarray, lam_scale: float) -> np.ndarray:
+    """A copy of the first axis's parameters in the law's frozen regime
+    (:data:`forceimpedance.laws.adaptive.FROZEN`), its bandwidth scaled by ``lam_scale``."""
     p = np.ascontiguousarray(params[:1]).copy()
     if law_of(p) is not ADAPTIVE:
         raise v.ParameterError(f"params must be an adaptive controller's ({ADAPTIVE.name})")
-    p[0]["rate_up"] = 0.0
-    p[0]["rate_down"] = 0.0
+    for name, value in FROZEN.params.items():
+        p[0][name] = value
     p[0]["lam"] = p[0]["lam"] * lam_scale
     return p
 
 
 def _step(p, ke_hat, state3, w):
-    """One kernel step in the coordinates ``[x_delta, v_delta, w, f_rate, f_prev]``
-    (``f_prev`` about the baseline ``_F0``; the lead is linear in ``f_rate``, taken about
-    0)."""
+    """One kernel step in the coordinates ``[x_delta, v_delta, w, f_rate, f_prev]`` about
+    the law's frozen regime (``f_prev`` about the regime's; the lead is linear in
+    ``f_rate``, taken about 0)."""
+    base = FROZEN.base_state
+    f0, xp = base["f_prev"], base["x_prev"]
     # the kernel's feed-forward is off while the estimate is within 10 % of its prior
     c = float(p[0]["surface_ff"]) if ke_hat < FF_EVIDENCE * float(p[0]["ke_max"]) else 0.0
-    # the previous sample far beyond the present one: the surface estimate has moved
-    # toward the tool by ~_XP this period, on the side (and beyond the dead band) where
-    # the kernel applies the feed-forward, for every unit perturbation below
-    f_prev = _F0 + state3[4]
+    f_prev = f0 + state3[4]
     state = {
-        "x_delta": state3[0], "v_delta": state3[1], "ke_hat": ke_hat, "in_contact": 1.0,
-        "contact_t": 1e6,  # long in contact: the feed-forward at its full weight
-        "x_prev": _XP, "f_prev": f_prev, "f_rate": state3[3], "mx": 0.0, "mf": _F0,
-        "u_push": state3[2] + c * (_XP - f_prev / ke_hat),
+        **base, "x_delta": state3[0], "v_delta": state3[1], "ke_hat": ke_hat,
+        "f_prev": f_prev, "f_rate": state3[3], "u_push": state3[2] + c * (xp - f_prev / ke_hat),
     }  # fmt: skip
     s, y = step_once(p, state, w)
     w_next = s["u_push"] - c * (w[0] - w[2] / ke_hat)
-    nxt = np.array([s["x_delta"], s["v_delta"], w_next, s["f_rate"], s["f_prev"] - _F0])
+    nxt = np.array([s["x_delta"], s["v_delta"], w_next, s["f_rate"], s["f_prev"] - f0])
     return nxt, y
 
 
@@ -104,12 +100,12 @@ def frozen_maps(params: np.ndarray, ke_hat: float, lam_scale: float = 1.0):
     d : (3, 7) array
     """
     ke_hat = v.positive("ke_hat", ke_hat)
-    p = _frozen_params(params, ke_hat, lam_scale)
-    # deep in the active region, xD far beyond its static value -fd / Kf: the admittance's
-    # relaxation winds the integrator further for every unit perturbation (the kernel
-    # clamps its step at 0 on the other side; relax = 0 in the parameters: that regime)
-    s0 = np.array([-100.0, 0.0, -100.0, 0.0, 0.0])
-    w0 = np.array([0.0, 0.0, _F0, 0.0, 0.0, 0.0, 0.0])
+    p = _frozen_params(params, lam_scale)
+    # the regime's baseline (the kernel clamps the relaxation's step at 0 on the other
+    # side; relax = 0 in the parameters: that regime); w about u_push's, f_prev about its
+    base = FROZEN.base_state
+    s0 = np.array([base["x_delta"], 0.0, base["u_push"], 0.0, 0.0])
+    w0 = np.array([float(FROZEN.base_inputs.get(n, 0.0)) for n in INPUTS])
     n0, y0 = _step(p, ke_hat, s0, w0)
     a, c = np.zeros((5, 5)), np.zeros((3, 5))
     for j in range(5):

@@ -21,7 +21,7 @@ from forceimpedance._validate import strict_kwargs
 from forceimpedance.controllers.base import Controller
 from forceimpedance.controllers.gains import DEFAULT_ALPHA, ForceLoop, Impedance
 from forceimpedance.controllers.records import index_of, layout
-from forceimpedance.controllers.registry import Law, register
+from forceimpedance.controllers.registry import Law, LinearRegime, register
 from forceimpedance.errors import ParameterError
 from forceimpedance.kernels.controller import DEFAULT_MAX_AGE
 from forceimpedance.kernels.jit import inline_kernel, law_kernel
@@ -421,6 +421,25 @@ def build(period: float, free: Impedance, contact: Impedance | None, options) ->
     """
     return AdaptiveForceImpedanceController(period, free, contact, **dict(options))
 
+
+#: The regime in which the law's estimate is analysed frozen
+#: (:func:`forceimpedance.analysis.adaptive.frozen_maps`, which sets ``ke_hat`` and the
+#: coordinate ``w = u_push - c s_prev`` on top of it): the estimate's update rates 0; long in
+#: contact (the feed-forward and the lead at their full weight); the push integrator deep
+#: in its active region and over its limit (a large force against fd = 0, which also
+#: clamps the pull side; the low-passed force there too); the admittance's offset far
+#: beyond its static value (its relaxation winds the integrator further); the last sample
+#: far beyond the present position (the surface estimate has moved toward the tool, on the
+#: side and beyond the dead band where the feed-forward applies). A unit change of any
+#: state or input keeps every one of these; the state is ``[x_delta, v_delta, u_push,
+#: f_rate, f_prev]``.
+FROZEN = LinearRegime(
+    state=("x_delta", "v_delta", "u_push", "f_rate", "f_prev"),
+    base_state={"x_delta": -100.0, "u_push": -100.0, "in_contact": 1.0, "contact_t": 1e6,
+                "x_prev": 10.0, "f_prev": 1e3, "mf": 1e3},
+    base_inputs={"fe": 1e3},
+    params={"rate_up": 0.0, "rate_down": 0.0},
+)  # fmt: skip
 
 LAW = register(Law(
     name=NAME,
