@@ -105,60 +105,45 @@ class _Setup:
 
 def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
     """The run's ticks: the recorded signals (``REC`` columns, one row per recorded tick),
-    the loop's wall time and the part of it inside MuJoCo's step functions [s]."""
+    the loop's wall time and the part of it inside MuJoCo's step functions [s]. The
+    tick's stages: :class:`_FTChain`, :class:`_Controller` (at a controller step),
+    :class:`_JointServo` or :class:`_OperationalSpace`; the record: :func:`_task_frame`."""
     mj = am_._mujoco()
-    run, amod, data, ctrl, ft = setup.run, setup.amod, setup.data, setup.ctrl, setup.ft
-    arm, rates, q0, inject = run.arm, run.rates, setup.q0, setup.inject
+    run, amod, data = setup.run, setup.amod, setup.data
     n_inner, m_plant, m_ctrl, n_ctrl = setup.n_inner, setup.m_plant, setup.m_ctrl, setup.n_ctrl
-    xd_all, vd_all, ad_all, fd_all = setup.xd, setup.vd, setup.ad, setup.fd
-    inj, noise, bias = setup.inj, setup.noise, setup.bias
     m = amod.model
     nv = m.nv
-    origin = amod.origin
-    tcp, fts, tool_body = amod.tcp, amod.ft_site, amod.tool_body
-    position = arm.interface == "position"
-    dt = rates.inner_dt
+    tcp, tool_body = amod.tcp, amod.tool_body
+    position = run.arm.interface == "position"
+    dt = run.rates.inner_dt
     # MuJoCo's arrays read and written in place: views into data, valid for the whole run
     # (the contact and constraint arrays change size and are read when needed)
-    qpos, qvel, qacc, qfrc_bias = data.qpos, data.qvel, data.qacc, data.qfrc_bias
-    ctrl_in, warned, ft_raw = data.ctrl, data.warning.number, data.sensordata[:6]
-    p, r_tool = data.site_xpos[tcp], data.site_xmat[tcp].reshape(3, 3)  # tcp, base frame
-    p_s, r_s = data.site_xpos[fts], data.site_xmat[fts].reshape(3, 3)  # F/T sensor
-    # actuator limits, an unlimited motor at +-inf
-    limited = m.actuator_ctrllimited.astype(bool)
-    lo = np.where(limited, m.actuator_ctrlrange[:, 0], -np.inf)
-    hi = np.where(limited, m.actuator_ctrlrange[:, 1], np.inf)
-    # this tick's state and Jacobians (base frame)
-    qd, tw = np.zeros(nv), np.zeros(6)
+    qpos, qvel, qacc = data.qpos, data.qvel, data.qacc
+    ctrl_in, warned = data.ctrl, data.warning.number
+    p = data.site_xpos[tcp]  # tcp, base frame
+    lo, hi = _actuator_limits(m)
+    # this tick's state and Jacobians (base frame), its torque and the torque applied
+    qd = np.zeros(nv)
     jac, jdot = np.zeros((6, nv)), np.zeros((6, nv))
-    # the F/T chain: raw sample, the one held over a dropout, the wrench in the task frame
-    sample = np.zeros(6)
-    held = ft_raw + bias
-    fe_t, fe_b = np.zeros(6), np.zeros(6)
-    # the controller's measurements, health bits and (possibly injected) acceleration
-    x, v, health, acc_t = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
-    out, state = ctrl.output, ctrl.state_array
-    signals = ctrl.law.signals
-    # operational-space terms: M^-1 J^T (transposed), J M^-1 J^T and its Cholesky factor
-    minv_jt_t, lam_inv = np.zeros((6, nv)), np.zeros((6, 6))
-    a_b, lam_y, mass = np.zeros(6), np.zeros(6), np.zeros((nv, nv))
     tau, clipped = np.zeros(nv), np.zeros(nv)
-    # position interface: IK reference, joint command, servo
-    wn, zeta = arm.servo_bandwidth, arm.servo_damping
-    kp, kd, ki = wn * wn, 2.0 * zeta * wn, arm.servo_integral * wn**3
-    q_cmd, qd_cmd, e, e_int = q0.copy(), np.zeros(nv), np.zeros(nv), np.zeros(nv)
-    servo_tau, j_ik, p_ref = np.zeros(nv), np.zeros((6, nv)), np.zeros(3)
-    d_ik = mj.MjData(m)
-    q_post = q0.copy()
 
     ticks = np.arange(0, n_inner, rec_every)
     rec = np.zeros((ticks.size, len(REC)))  # per recorded tick (tip, fe, tip_a*: base frame)
     rec_ctrl = np.zeros((n_ctrl, len(REC)))  # per controller step (CTRL_REC columns)
+    ft = _FTChain(setup)
+    fe_t = ft.fe_t
+    controller = _Controller(setup, jac, qd, fe_t, rec_ctrl)
+    if position:
+        servo = _JointServo(setup, qd)
+        torque = servo.torque
+    else:
+        torque = _OperationalSpace(setup, jac, jdot, qd, controller.acc_t, ft.fe_b).torque
+    out = setup.ctrl.output
     f_con = np.zeros(3)
-    codes = inj.tolist()  # the ticks' fault codes as Python ints
     sat = 0
     t_mj = 0.0
     step1, step2, mj_step, jac_site = mj.mj_step1, mj.mj_step2, mj.mj_step, mj.mj_jacSite
+    ft_read, controller_step = ft.read, controller.step
     clock = time.perf_counter
     t0 = clock()
     for k in range(n_inner):
@@ -167,79 +152,13 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
         t_mj += clock() - t_a
         jac_site(m, data, jac[:3], jac[3:], tcp)
         qd[:] = qvel
-        # F/T sample (the previous step's acceleration-stage reading), faults, preprocessing
-        code = codes[k]
-        stale = 0
-        if code & INJ_FORCE_DROPOUT:
-            reading = held
-            stale = F_STALE
-        else:
-            reading = sample
-            np.add(ft_raw, bias, out=reading)
-            reading += noise[k]
-            if code & INJ_FORCE_NAN:
-                reading[:] = np.nan
-            elif code & INJ_FORCE_INF:
-                reading[2] = np.inf
-            held[:] = reading
-        fe_valid = math.isfinite(reading.sum())
-        if fe_valid:
-            w_s, fsat = ft.step(reading, r_s)
-            # to the task frame, about the tcp
-            np.matmul(wrench_adjoint(R_TB @ r_s, R_TB @ (p_s - p)), w_s, out=fe_t)
-            np.matmul(R6_BT, fe_t, out=fe_b)  # the fed-forward wrench keeps its last valid value
-        else:
-            fe_t[:] = np.nan
-            fsat = 0
+        fe_valid, ft_health = ft_read(k)  # the F/T sample, its faults, preprocessed
         if k % m_ctrl == 0:
-            i = k // m_ctrl
-            np.matmul(R_TB, p - origin, out=x[:3])
-            x[3:] = orientation_error(R_TB @ r_tool, EYE3)
-            np.matmul(jac, qd, out=tw)
-            np.matmul(R6_TB, tw, out=v)
-            health[:] = stale | fsat | sat
-            ctrl.step(x, v, fe_t, xd_all[i], vd_all[i], ad_all[i], fd_all[i], health)
-            acc_t[:] = out.acc_ref
-            if inject is not None:
-                acc_t += inject[i]
-            _record_controller(rec_ctrl[i], x, v, out, state, acc_t, signals)
+            controller_step(k // m_ctrl, ft_health | sat)
             if position:
-                # the compliant reference through IK (two Newton steps from the last
-                # solution) and the joint rates of its velocity
-                np.matmul(R_BT, out.x_ref[:3], out=p_ref)
-                p_ref += origin
-                r_ref = R_BT @ Rotation.from_rotvec(out.x_ref[3:]).as_matrix()
-                q_cmd, _ = am_.inverse_kinematics(amod, d_ik, p_ref, r_ref, q_cmd, iters=2)
-                jac_site(m, d_ik, j_ik[:3], j_ik[3:], tcp)
-                qd_cmd = np.linalg.solve(j_ik, R6_BT @ out.v_ref)
+                servo.follow(out)
         mj.mj_jacDot(m, data, jdot[:3], jdot[3:], p, tool_body)
-        if position:
-            # computed-torque PID on the joints
-            np.subtract(q_cmd, qpos, out=e)
-            e_int += e * dt
-            mj.mj_mulM(m, data, servo_tau, kp * e + kd * (qd_cmd - qd) + ki * e_int)
-            np.add(servo_tau, qfrc_bias, out=tau)
-        else:
-            # operational space: tau = J^T (Lambda (a - Jdot qdot) + fe) + b
-            np.matmul(R6_BT, acc_t, out=a_b)
-            mj.mj_solveM(m, data, minv_jt_t, jac)  # M^-1 J^T, from MuJoCo's factor of M
-            np.matmul(jac, minv_jt_t.T, out=lam_inv)
-            if mj.mju_cholFactor(lam_inv, MIN_PIVOT) < 6:
-                raise SimulationError(
-                    f"arm run stopped at t={k * dt:.4f} s: the tcp Jacobian is singular "
-                    "(the arm is at a singularity)"
-                )
-            a_b -= jdot @ qd
-            mj.mju_cholSolve(lam_y, lam_inv, a_b)  # Lambda (a - Jdot qdot)
-            lam_y += fe_b
-            np.matmul(jac.T, lam_y, out=tau)
-            tau += qfrc_bias
-            if nv > 6 and arm.posture_gain > 0.0:  # null space: only a redundant arm has one
-                mj.mj_fullM(m, data, mass)
-                jbar = minv_jt_t.T @ np.linalg.inv(jac @ minv_jt_t.T)
-                posture = mass @ (arm.posture_gain * (q_post - qpos)
-                                  - 2.0 * math.sqrt(arm.posture_gain) * qd)  # fmt: skip
-                tau += (np.eye(nv) - jac.T @ jbar.T) @ posture
+        torque(k, tau)
         np.minimum(np.maximum(tau, lo, out=clipped), hi, out=clipped)  # np.clip, in place
         sat = F_ACT_SAT if (clipped != tau).any() else 0
         ctrl_in[:] = clipped
@@ -277,17 +196,198 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
                 f"{run.penetration_limit * 1e3:g} mm"
             )
     wall = clock() - t0
-    # the base-frame columns to the task frame; the controller's columns and the
-    # references from the controller step each recorded tick belongs to
-    rec[:, S_TIP] -= origin
+    _task_frame(rec, rec_ctrl, ticks, setup)
+    return rec, wall, t_mj
+
+
+def _actuator_limits(m) -> tuple[np.ndarray, np.ndarray]:
+    """The actuators' lower and upper torque limits [N m], an unlimited motor at +-inf."""
+    limited = m.actuator_ctrllimited.astype(bool)
+    lo = np.where(limited, m.actuator_ctrlrange[:, 0], -np.inf)
+    hi = np.where(limited, m.actuator_ctrlrange[:, 1], np.inf)
+    return lo, hi
+
+
+class _FTChain:
+    """The F/T sensor's chain at a tick (:meth:`read`): the raw sample (the previous MuJoCo
+    step's acceleration-stage reading) with its bias, noise and injected faults, the last
+    one held over a dropout, preprocessed (:class:`FTPreprocessor`: saturation, tool
+    compensation, low-pass) and carried to the tcp in the task frame (``fe_t``) and, for the
+    operational-space feed-forward, in the base frame (``fe_b``)."""
+
+    def __init__(self, setup: _Setup):
+        data, amod = setup.data, setup.amod
+        self.ft, self.noise, self.bias = setup.ft, setup.noise, setup.bias
+        self.codes = setup.inj.tolist()  # the ticks' fault codes as Python ints
+        # views into MuJoCo's data: the sensor's reading, the F/T site's and the tcp's pose
+        fts = amod.ft_site
+        self.ft_raw = data.sensordata[:6]
+        self.p_s, self.r_s = data.site_xpos[fts], data.site_xmat[fts].reshape(3, 3)
+        self.p = data.site_xpos[amod.tcp]
+        # the raw sample, the one held over a dropout, the wrench in the task and base frames
+        self.sample = np.zeros(6)
+        self.held = self.ft_raw + self.bias
+        self.fe_t, self.fe_b = np.zeros(6), np.zeros(6)
+
+    def read(self, k: int) -> tuple[bool, int]:
+        """Tick ``k``'s wrench into ``fe_t`` and ``fe_b`` (NaN in ``fe_t`` for a non-finite
+        reading; ``fe_b`` keeps its last valid value); whether the reading was finite, and
+        its health bits (``F_STALE`` over a dropout, the preprocessor's saturation bit)."""
+        code = self.codes[k]
+        stale = 0
+        if code & INJ_FORCE_DROPOUT:
+            reading = self.held
+            stale = F_STALE
+        else:
+            reading = self.sample
+            np.add(self.ft_raw, self.bias, out=reading)
+            reading += self.noise[k]
+            if code & INJ_FORCE_NAN:
+                reading[:] = np.nan
+            elif code & INJ_FORCE_INF:
+                reading[2] = np.inf
+            self.held[:] = reading
+        if math.isfinite(reading.sum()):
+            r_s = self.r_s
+            w_s, fsat = self.ft.step(reading, r_s)
+            # to the task frame, about the tcp
+            np.matmul(wrench_adjoint(R_TB @ r_s, R_TB @ (self.p_s - self.p)), w_s, out=self.fe_t)
+            np.matmul(R6_BT, self.fe_t, out=self.fe_b)
+            return True, stale | fsat
+        self.fe_t[:] = np.nan
+        return False, stale
+
+
+class _Controller:
+    """The controller at a controller step (:meth:`step`): the measured tcp pose and twist in
+    the task frame, the health bits, the law's step on the step's references, the
+    acceleration reference (with ``inject`` added: ``acc_t``) and the step's record row."""
+
+    def __init__(self, setup: _Setup, jac, qd, fe_t, rec_ctrl):
+        data, amod, ctrl = setup.data, setup.amod, setup.ctrl
+        self.ctrl, self.inject, self.rec_ctrl = ctrl, setup.inject, rec_ctrl
+        self.xd, self.vd, self.ad, self.fd = setup.xd, setup.vd, setup.ad, setup.fd
+        # the tcp (views into MuJoCo's data, base frame) and the tick's Jacobian and rates
+        self.p, self.r_tool = data.site_xpos[amod.tcp], data.site_xmat[amod.tcp].reshape(3, 3)
+        self.origin, self.jac, self.qd, self.fe_t = amod.origin, jac, qd, fe_t
+        # the controller's measurements, health bits and (possibly injected) acceleration
+        self.x, self.v, self.health, self.acc_t = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
+        self.tw = np.zeros(6)  # the tcp's twist, base frame
+        self.out, self.state, self.signals = ctrl.output, ctrl.state_array, ctrl.law.signals
+
+    def step(self, i: int, health: int) -> None:
+        """Controller step ``i`` with the health bits ``health``."""
+        x, v, out, acc_t = self.x, self.v, self.out, self.acc_t
+        np.matmul(R_TB, self.p - self.origin, out=x[:3])
+        x[3:] = orientation_error(R_TB @ self.r_tool, EYE3)
+        np.matmul(self.jac, self.qd, out=self.tw)
+        np.matmul(R6_TB, self.tw, out=v)
+        self.health[:] = health
+        self.ctrl.step(x, v, self.fe_t, self.xd[i], self.vd[i], self.ad[i], self.fd[i],
+                       self.health)  # fmt: skip
+        acc_t[:] = out.acc_ref
+        if self.inject is not None:
+            acc_t += self.inject[i]
+        _record_controller(self.rec_ctrl[i], x, v, out, self.state, acc_t, self.signals)
+
+
+class _JointServo:
+    """The position interface: at a controller step the compliant reference through IK
+    (:meth:`follow`), at every tick the computed-torque PID on the joints (:meth:`torque`)."""
+
+    def __init__(self, setup: _Setup, qd):
+        self.mj = am_._mujoco()
+        arm, amod, data = setup.run.arm, setup.amod, setup.data
+        self.amod, self.m, self.data, self.qd = amod, amod.model, data, qd
+        self.qpos, self.qfrc_bias, self.dt = data.qpos, data.qfrc_bias, setup.run.rates.inner_dt
+        nv = self.m.nv
+        wn, zeta = arm.servo_bandwidth, arm.servo_damping
+        self.kp, self.kd, self.ki = wn * wn, 2.0 * zeta * wn, arm.servo_integral * wn**3
+        # the joint command and its rates, the error and its integral, the servo's M a
+        self.q_cmd, self.qd_cmd = setup.q0.copy(), np.zeros(nv)
+        self.e, self.e_int, self.servo_tau = np.zeros(nv), np.zeros(nv), np.zeros(nv)
+        # the IK's own data, the reference's tcp Jacobian and position
+        self.d_ik, self.j_ik, self.p_ref = self.mj.MjData(self.m), np.zeros((6, nv)), np.zeros(3)
+
+    def follow(self, out) -> None:
+        """The controller's compliant reference ``out.x_ref, out.v_ref`` to the joint
+        command: IK (two Newton steps from the last solution) and the joint rates of its
+        velocity."""
+        amod, p_ref, j_ik = self.amod, self.p_ref, self.j_ik
+        np.matmul(R_BT, out.x_ref[:3], out=p_ref)
+        p_ref += amod.origin
+        r_ref = R_BT @ Rotation.from_rotvec(out.x_ref[3:]).as_matrix()
+        self.q_cmd, _ = am_.inverse_kinematics(amod, self.d_ik, p_ref, r_ref, self.q_cmd, iters=2)
+        self.mj.mj_jacSite(self.m, self.d_ik, j_ik[:3], j_ik[3:], amod.tcp)
+        self.qd_cmd = np.linalg.solve(j_ik, R6_BT @ out.v_ref)
+
+    def torque(self, k: int, tau: np.ndarray) -> None:
+        """Tick ``k``'s joint torques into ``tau``:
+        ``M (kp e + kd de + ki int e) + b``."""
+        e, e_int, kp, kd, ki = self.e, self.e_int, self.kp, self.kd, self.ki
+        np.subtract(self.q_cmd, self.qpos, out=e)
+        e_int += e * self.dt
+        self.mj.mj_mulM(self.m, self.data, self.servo_tau,
+                        kp * e + kd * (self.qd_cmd - self.qd) + ki * e_int)  # fmt: skip
+        np.add(self.servo_tau, self.qfrc_bias, out=tau)
+
+
+class _OperationalSpace:
+    """The torque interface at a tick (:meth:`torque`): the controller's task acceleration
+    ``acc_t`` realised by ``tau = J^T (Lambda (a - Jdot qdot) + fe) + b``, ``Lambda (a -
+    Jdot qdot)`` by MuJoCo's Cholesky factor of ``J M^-1 J^T``, and on a redundant arm the
+    null-space posture term."""
+
+    def __init__(self, setup: _Setup, jac, jdot, qd, acc_t, fe_b):
+        self.mj = am_._mujoco()
+        data, m = setup.data, setup.amod.model
+        self.m, self.data, self.nv = m, data, m.nv
+        self.qpos, self.qfrc_bias, self.dt = data.qpos, data.qfrc_bias, setup.run.rates.inner_dt
+        self.jac, self.jdot, self.qd, self.acc_t, self.fe_b = jac, jdot, qd, acc_t, fe_b
+        # operational-space terms: M^-1 J^T (transposed), J M^-1 J^T and its Cholesky factor
+        nv = m.nv
+        self.minv_jt_t, self.lam_inv = np.zeros((6, nv)), np.zeros((6, 6))
+        self.a_b, self.lam_y, self.mass = np.zeros(6), np.zeros(6), np.zeros((nv, nv))
+        self.posture_gain, self.q_post = setup.run.arm.posture_gain, setup.q0.copy()
+
+    def torque(self, k: int, tau: np.ndarray) -> None:
+        """Tick ``k``'s joint torques into ``tau``; raises ``SimulationError`` at a
+        singular tcp Jacobian."""
+        mj, m, data, jac, qd = self.mj, self.m, self.data, self.jac, self.qd
+        minv_jt_t, lam_inv, a_b, lam_y = self.minv_jt_t, self.lam_inv, self.a_b, self.lam_y
+        np.matmul(R6_BT, self.acc_t, out=a_b)
+        mj.mj_solveM(m, data, minv_jt_t, jac)  # M^-1 J^T, from MuJoCo's factor of M
+        np.matmul(jac, minv_jt_t.T, out=lam_inv)
+        if mj.mju_cholFactor(lam_inv, MIN_PIVOT) < 6:
+            raise SimulationError(
+                f"arm run stopped at t={k * self.dt:.4f} s: the tcp Jacobian is singular "
+                "(the arm is at a singularity)"
+            )
+        a_b -= self.jdot @ qd
+        mj.mju_cholSolve(lam_y, lam_inv, a_b)  # Lambda (a - Jdot qdot)
+        lam_y += self.fe_b
+        np.matmul(jac.T, lam_y, out=tau)
+        tau += self.qfrc_bias
+        nv, gain = self.nv, self.posture_gain
+        if nv > 6 and gain > 0.0:  # null space: only a redundant arm has one
+            mj.mj_fullM(m, data, self.mass)
+            jbar = minv_jt_t.T @ np.linalg.inv(jac @ minv_jt_t.T)
+            posture = self.mass @ (gain * (self.q_post - self.qpos) - 2.0 * math.sqrt(gain) * qd)
+            tau += (np.eye(nv) - jac.T @ jbar.T) @ posture
+
+
+def _task_frame(rec: np.ndarray, rec_ctrl: np.ndarray, ticks: np.ndarray, setup: _Setup) -> None:
+    """The record finished in place: the base-frame columns to the task frame; the
+    controller's columns and the references from the controller step each recorded tick
+    belongs to; the ticks' times."""
+    rec[:, S_TIP] -= setup.amod.origin
     for s in (S_TIP, S_FE, S_TIP_A, S_TIP_ALPHA):
         rec[:, s] = rec[:, s] @ R_BT  # each row r: R_BT^T r
-    ci = ticks // m_ctrl
+    ci = ticks // setup.m_ctrl
     rec[:, CTRL_REC] = rec_ctrl[ci][:, CTRL_REC]
-    rec[:, COL["t"]] = ticks * dt
-    rec[:, S_XD] = xd_all[ci, :3]
-    rec[:, COL["fd"]] = fd_all[ci, 2]
-    return rec, wall, t_mj
+    rec[:, COL["t"]] = ticks * setup.run.rates.inner_dt
+    rec[:, S_XD] = setup.xd[ci, :3]
+    rec[:, COL["fd"]] = setup.fd[ci, 2]
 
 
 def _contact_force(data, f: np.ndarray) -> np.ndarray:
