@@ -136,7 +136,6 @@ def cmd_scenarios(args) -> int:
 def cmd_run(args) -> int:
     from forceimpedance.plotting.rcid import time_panels
     from forceimpedance.reports.reproduce import run_scenario
-    from forceimpedance.sim.rcid import RCIDRun
     from forceimpedance.studies.metrics import format_metric
     from forceimpedance.studies.provenance import provenance
     from forceimpedance.studies.stability_check import rcid_bound
@@ -144,7 +143,7 @@ def cmd_run(args) -> int:
     out = check_out(args.out)
     sc, run, res, metrics = run_scenario(args.scenario, args.set or (), args.strict)
     law = run.law.law
-    if verbosity(args) > 0 and law.name == "force_impedance" and isinstance(run, RCIDRun):
+    if verbosity(args) > 0 and law.name == "force_impedance" and run.plant == "rcid":
         say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
                   f"Ke = {run.surface.stiffness:g} N/m, {run.rates.controller_dt * 1e3:g} ms "
                   f"/ {run.rates.inner_dt * 1e3:g} ms")  # fmt: skip
@@ -186,7 +185,6 @@ def cmd_reproduce(args) -> int:
 
 def cmd_inner_loop(args) -> int:
     from forceimpedance.errors import ParameterError
-    from forceimpedance.sim.rcid import RCIDRun
     from forceimpedance.studies.bandwidth import measure_inner_loop
     from forceimpedance.studies.scenario import load
 
@@ -194,7 +192,7 @@ def cmd_inner_loop(args) -> int:
     if args.set:
         sc = sc.with_overrides(args.set)
     run = sc.build()
-    if not isinstance(run, RCIDRun):  # an arm's joint servo is not the RCID's inner loop
+    if run.plant != "rcid":  # an arm's joint servo is not the RCID's inner loop
         plant = sc.data.get("plant", "rcid")
         raise ParameterError(f"--scenario must be an RCID scenario (plant = \"rcid\"): the "
                              f"command measures the RCID's inner loop; got {sc.name!r} (plant "

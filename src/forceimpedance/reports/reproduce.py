@@ -8,7 +8,7 @@ from pathlib import Path
 
 from forceimpedance.errors import ForceImpedanceError, ParameterError
 from forceimpedance.plotting.rcid import fig6_panels, time_panels
-from forceimpedance.sim.arm import MAX_ARM_PLANT_STEPS, ArmRun
+from forceimpedance.sim.arm import ArmRun
 from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.sim.result import SimulationResult
 from forceimpedance.studies.acceptance import ACCEPTANCE
@@ -131,13 +131,11 @@ def prepare_case(
     sc = load(name)
     if overrides:
         sc = sc.with_overrides(list(overrides))
-    run = sc.build()
-    if isinstance(run, ArmRun):  # its step budget first, as its simulation would say it
-        run.rates.plant_steps(run.task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")
+    run = sc.build()  # the step budget checked
     # before any simulation (the warm-up included): a run too short for its metrics is
     # refused in milliseconds, not after the run (on the arm, seconds to minutes of MuJoCo)
     check_metrics(run, sc.data.get("metrics", {}))
-    if isinstance(run, RCIDRun):  # the arm has no sampled-loop model of its own yet
+    if run.plant == "rcid":  # the arm has no sampled-loop model of its own yet
         check_rcid(run, strict)
     return sc, run
 

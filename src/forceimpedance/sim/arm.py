@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -99,6 +100,25 @@ class ArmRun:
     seed: int = 0
     penetration_limit: float = 5e-3
     faults: tuple = ()
+
+    plant: ClassVar[str] = "arm"
+
+    def simulate(self, rec_every: int = 1, inject: np.ndarray | None = None) -> SimulationResult:
+        """Simulate the run (:func:`simulate_arm`; :class:`~forceimpedance.sim.runner.Run`).
+
+        Parameters
+        ----------
+        rec_every : int
+            Record every ``rec_every``-th inner-loop tick.
+        inject : np.ndarray, optional
+            Added to the controller's task acceleration reference, one row of 6 per
+            controller step [m/s^2, rad/s^2].
+
+        Returns
+        -------
+        SimulationResult
+        """
+        return simulate_arm(self, inject=inject, rec_every=rec_every)
 
 
 def identify(arm_model, arm: ArmParams, q_start, rng) -> tuple:

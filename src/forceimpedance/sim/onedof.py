@@ -9,8 +9,10 @@ evaluated from the plant state at every plant step for the record.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
-from typing import NamedTuple
+from dataclasses import dataclass
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
@@ -518,3 +520,81 @@ def simulate_1dof(
     result = _result(run, controller, surface, t, member, rec)
     warn_if_unstable(result.contact_status)  # never silent (batch results: on demand)
     return result
+
+
+@strict_kwargs
+@dataclass(frozen=True)
+class OneDofRun:
+    """Everything a 1-dof run needs: the arguments of :func:`simulate_1dof` as one
+    description (:class:`~forceimpedance.sim.runner.Run`, as the RCID's and the arm's).
+
+    Parameters
+    ----------
+    controller : Controller
+        A 1-axis controller whose period equals ``rates.controller_dt``; each
+        :meth:`simulate` runs a copy from its state at rest (the description is not
+        advanced).
+    surface : ElasticSurface
+        The environment.
+    xd : Profile or float
+        Desired position [m].
+    fd : Profile or float
+        Force limit [N] (``inf``: none); for the baselines the desired force.
+    duration : float
+        Simulated time [s].
+    rates : Rates, optional
+        Plant step, inner-loop and controller periods (default 0.1 / 1 / 2 ms).
+    inner_loop : InnerLoop, optional
+        The inner acceleration loop ``Gaa(s)`` (default: second order at 400 rad/s).
+    x0, v0 : float
+        Initial position [m] (default: the desired position at t = 0) and velocity [m/s].
+    force_sensor : ForceSensor, optional
+        The measured force the controller sees (default: exact).
+    faults : tuple of Fault
+        Injected sensor faults.
+    penetration_limit : float
+        Penetration beyond which the run stops as diverged [m].
+    """
+
+    plant: ClassVar[str] = "1dof"
+
+    controller: Controller
+    surface: ElasticSurface
+    xd: Profile | float
+    fd: Profile | float = np.inf
+    duration: float = 1.0
+    rates: Rates | None = None
+    inner_loop: InnerLoop | None = None
+    x0: float | None = None
+    v0: float = 0.0
+    force_sensor: ForceSensor | None = None
+    faults: tuple = ()
+    penetration_limit: float = 1.0
+
+    def simulate(self, rec_every: int = 1) -> SimulationResult:
+        """Simulate the run (:func:`simulate_1dof`) from the controller at rest.
+
+        Parameters
+        ----------
+        rec_every : int
+            1: the 1-dof plant records every plant step.
+
+        Returns
+        -------
+        SimulationResult
+
+        Raises
+        ------
+        ParameterError
+            If ``rec_every`` is not 1, or a value is out of range.
+        """
+        if rec_every != 1:
+            raise ParameterError(f"rec_every must be 1 for the 1-dof plant (it records every "
+                                 f"plant step), got {rec_every!r}")  # fmt: skip
+        ctrl = copy.deepcopy(self.controller)
+        ctrl.reset()
+        return simulate_1dof(ctrl, self.surface, self.xd, fd=self.fd, duration=self.duration,
+                             rates=self.rates, inner_loop=self.inner_loop, x0=self.x0,
+                             v0=self.v0, force_sensor=self.force_sensor,
+                             faults=list(self.faults) or None,
+                             penetration_limit=self.penetration_limit)  # fmt: skip

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
@@ -114,6 +114,25 @@ class RCIDRun:
     seed: int = 0
     penetration_limit: float = 5e-3  # m, beyond this the run stops as diverged
     faults: tuple = ()  # injected sensor faults (forceimpedance.sim.faults.Fault)
+
+    plant: ClassVar[str] = "rcid"
+
+    def simulate(self, rec_every: int = 1, inject: np.ndarray | None = None) -> SimulationResult:
+        """Simulate the run (:func:`simulate_rcid`; :class:`~forceimpedance.sim.runner.Run`).
+
+        Parameters
+        ----------
+        rec_every : int
+            Record every ``rec_every``-th inner-loop tick.
+        inject : np.ndarray, optional
+            Added to the controller's task acceleration reference, one row of 6 per
+            controller step [m/s^2, rad/s^2].
+
+        Returns
+        -------
+        SimulationResult
+        """
+        return simulate_rcid(self, inject=inject, rec_every=rec_every)
 
 
 def _waypoint_arrays(profiles):

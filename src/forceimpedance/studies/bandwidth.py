@@ -17,8 +17,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from forceimpedance.plants.rcid.surface import ProfiledSurface
-from forceimpedance.sim.arm import ArmRun, simulate_arm
-from forceimpedance.sim.rcid import AXES, RCIDRun, RCIDTask, simulate_rcid
+from forceimpedance.sim.arm import ArmRun
+from forceimpedance.sim.rcid import AXES, RCIDRun, RCIDTask
 from forceimpedance.sim.reference import Waypoints
 
 LINES_HZ = (4, 7, 11, 16, 22, 30, 38, 46, 54, 60, 66, 72, 80, 90, 105, 125, 150)
@@ -110,10 +110,7 @@ def measure_inner_loop(run: RCIDRun | ArmRun, amplitude=(3.0, 3.0, 3.0, 30.0, 30
         # equal acceleration amplitude per line, scaled so the multisine stays within amplitude
         per_line = amplitude[ax] / np.sqrt(lines.size)
         u[:, ax] = per_line * np.sin(np.outer(t, w) + phases).sum(axis=1)
-        if isinstance(free_run, ArmRun):
-            res = simulate_arm(free_run, inject=u)
-        else:
-            res = simulate_rcid(free_run, inject=u)
+        res = free_run.simulate(inject=u)
         m = res.t >= period - 1e-12
         ts = res.t[m]
         ref = res.signals[f"acc_ref_{AXES[ax]}"][m]  # held reference the inner loop used

@@ -29,9 +29,10 @@ from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.surface import ProfiledSurface
-from forceimpedance.sim.arm import ArmRun, simulate_arm
+from forceimpedance.sim import runner
+from forceimpedance.sim.arm import ArmRun
 from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, Rates
-from forceimpedance.sim.rcid import RCIDRun, RCIDTask, simulate_rcid
+from forceimpedance.sim.rcid import RCIDRun, RCIDTask
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.studies import loader, schema
 
@@ -378,8 +379,8 @@ def _controller(name, law_file=None) -> str:
 
 
 def simulate(run: RCIDRun | ArmRun, rec_every: int = 1):
-    """Simulate a built scenario on its plant (:func:`~forceimpedance.sim.rcid.simulate_rcid`
-    or :func:`~forceimpedance.sim.arm.simulate_arm`).
+    """Simulate a built scenario on its plant: the run's own ``simulate``
+    (:func:`forceimpedance.sim.runner.simulate`).
 
     Parameters
     ----------
@@ -392,9 +393,7 @@ def simulate(run: RCIDRun | ArmRun, rec_every: int = 1):
     -------
     SimulationResult
     """
-    if isinstance(run, ArmRun):
-        return simulate_arm(run, rec_every=rec_every)
-    return simulate_rcid(run, rec_every=rec_every)
+    return runner.simulate(run, rec_every=rec_every)
 
 
 def load(name_or_path: str | Path) -> Scenario:
