@@ -107,7 +107,7 @@ def _arm_run(args):
             "the analysis models the position interface only (the torque interface's "
             "operational-space loop is not modelled); add --set arm.interface=position"
         )
-    if run.law.name != "force_impedance":
+    if not run.law.law.kf_bound:
         raise v.ParameterError(
             f"controller {run.law.name!r} is not modelled by --plant arm: the analysis "
             "models the force-impedance controller with its fixed KF (for the adaptive "

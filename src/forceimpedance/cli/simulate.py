@@ -143,7 +143,7 @@ def cmd_run(args) -> int:
     out = check_out(args.out)
     sc, run, res, metrics = run_scenario(args.scenario, args.set or (), args.strict)
     law = run.law.law
-    if verbosity(args) > 0 and law.name == "force_impedance" and run.plant == "rcid":
+    if verbosity(args) > 0 and law.kf_bound and run.plant == "rcid":
         say(args, f"stability check: RCID axis model bound {rcid_bound(run):.4g} 1/s at "
                   f"Ke = {run.surface.stiffness:g} N/m, {run.rates.controller_dt * 1e3:g} ms "
                   f"/ {run.rates.inner_dt * 1e3:g} ms")  # fmt: skip
@@ -151,7 +151,7 @@ def cmd_run(args) -> int:
     if "KF" not in law.options and np.any(kf != PAPER_KF):  # a KF the scenario chose
         warnings.warn(f"gains.KF is ignored by controller {law.name} (not one of its options: "
                       f"{', '.join(law.options) or 'none'})", UserWarning, stacklevel=2)
-    if law.name != "force_impedance":  # the pre-run bound is the paper law's
+    if not law.kf_bound:  # the pre-run bound is of the fixed-KF push integrator
         say(args, f"stability check: none before the run for {law.name} (the RCID axis "
                   "model's bound is the paper's law's); the run's contact status judges it",
             1)  # fmt: skip

@@ -107,6 +107,10 @@ class Law:
         the baselines' ``force_axes``: which of the six task axes are force controlled).
     linear : LinearRegime, optional
         The regime in which the linear analysis reads the law (None: not analysed).
+    kf_bound : bool
+        True when its force loop is Fig. 4's limited push integrator at a fixed gain
+        ``KF``, which the KF bounds model (the RCID axis model's pre-run check, the arm's
+        position-interface analysis); False: those checks do not apply to it.
     module : str
         The module that registers the law (imported by a process that meets the name
         without the law, e.g. a sweep's worker unpickling a controller).
@@ -124,6 +128,7 @@ class Law:
     setpoint: bool = False
     task_options: Mapping[str, Any] = field(default_factory=dict)
     linear: LinearRegime | None = None
+    kf_bound: bool = False
     module: str = ""
 
     def __post_init__(self):

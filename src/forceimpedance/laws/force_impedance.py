@@ -484,5 +484,6 @@ LAW = register(Law(
     # large pushing force (a unit change of any variable keeps both regimes)
     linear=LinearRegime(state=("x_delta", "v_delta", "u_push"),
                         base_state={"u_push": -1.0}, base_inputs={"fe": 1e3}),
+    kf_bound=True,
     module=__name__,
 ))  # fmt: skip

@@ -49,8 +49,9 @@ def rcid_bound(run: RCIDRun) -> float:
 def check_rcid(run: RCIDRun, strict: bool = False, stacklevel: int | None = None) -> bool:
     """Check an RCID run's normal force loop against the RCID axis model's sampled bound.
 
-    Only the force-impedance controller is checked (the baselines' force loops are not
-    the push integrator the model holds).
+    Only a law whose force loop is the fixed-gain push integrator the model holds is
+    checked (:attr:`Law.kf_bound <forceimpedance.laws.Law.kf_bound>`: the force-impedance
+    controller; not the baselines' force loops nor the adaptive law's scheduled gain).
 
     Parameters
     ----------
@@ -78,7 +79,7 @@ def check_rcid(run: RCIDRun, strict: bool = False, stacklevel: int | None = None
     StabilityWarning
         Without ``strict``, when the gain is at or beyond the bound.
     """
-    if run.law.name != "force_impedance":
+    if not run.law.law.kf_bound:  # the model's loop is the fixed-KF push integrator
         return True
     ctrl = run.law.build(run.rates.controller_dt, run.free, run.contact)
     return check_controller_stability(
