@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.linalg import expm
 
 from forceimpedance import _validate as v
 from forceimpedance._validate import strict_kwargs
@@ -181,6 +180,8 @@ def discretize(
     (array([[1.   , 0.002],
            [0.   , 1.   ]]), array([2.e-06, 2.e-03]))
     """
+    from scipy.linalg import expm  # here: the command line starts without scipy.linalg
+
     n = a.shape[0]
     aug = np.zeros((n + 1, n + 1))
     aug[:n, :n] = a
