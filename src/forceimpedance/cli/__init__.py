@@ -329,10 +329,10 @@ def _main(argv: list[str] | None) -> int:
         _say(f"fic: warning: {message}")
 
     try:
-        _numba_ready()
-        parser = build_parser()
+        parser = build_parser()  # loads no kernel: fic --help and a parser error stay light
         args = parser.parse_args(argv)
-        _matplotlib_ready()  # here, not at import: fic --help and a parser error stay light
+        _numba_ready()  # here, not at import, and both before the command
+        _matplotlib_ready()
         warnings.showwarning = show
         status = int(args.func(args) or 0)
         sys.stdout.flush()  # a closed pipe shows here, inside the handler, not at exit

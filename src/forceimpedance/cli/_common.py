@@ -39,7 +39,6 @@ from forceimpedance.controllers.gains import (
     Impedance,
 )
 from forceimpedance.errors import ParameterError
-from forceimpedance.plants.onedof import InnerLoop
 
 INNER_CHOICES = ("ideal", "first_order", "second_order")
 
@@ -116,6 +115,8 @@ def add_inner(p: argparse.ArgumentParser, default: str) -> None:
 
 
 def inner_loop(args):
+    from forceimpedance.plants.onedof import InnerLoop  # at use: the parser loads no kernel
+
     return InnerLoop(args.inner_loop, args.inner_bandwidth, args.inner_damping)
 
 

@@ -23,7 +23,6 @@ from forceimpedance.cli._common import (
 from forceimpedance.cli.arm_stability import ARM_FROM_SCENARIO, ARM_ONLY, arm_stability
 from forceimpedance.cli.design import cmd_design
 from forceimpedance.cli.loop_args import LOOP_PLANTS, loop_model
-from forceimpedance.plants.onedof import InnerLoop
 
 # The analysis (python-control, scipy.signal), the plots and the reports are imported by the
 # commands that use them, not here: building the parser (fic --help) stays light.
@@ -118,6 +117,8 @@ def cmd_stability(args) -> int:
     Ke = v.stiffness("Ke", args.Ke)
     loop = loop_model(args)
     # the continuous loop: the 1-dof inner-loop model, or (RCID) an ideal inner loop
+    from forceimpedance.plants.onedof import InnerLoop
+
     inner = loop.inner_loop if loop.model == "gaa" else InnerLoop("ideal")
     equal = free.same_as(contact)
     verdict = stability_verdict(free, contact, KF, Ke, loop)
