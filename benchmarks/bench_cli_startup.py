@@ -11,7 +11,10 @@ Measured on the 2-core machine (load about 2.5, 3 x 11 runs, medians): 1.60 to 1
 with the command modules importing the analysis, studies and plots at the top (control,
 scipy.signal, numba, pyplot loaded); 0.54 to 0.56 s with the commands importing them when
 called (numba only). ``import forceimpedance`` alone takes 0.50 to 0.53 s there (numba and
-scipy.linalg through the controllers), the rest of what is left.
+scipy.linalg through the controllers), the rest of what is left. Later, 2 x 11 runs each,
+interleaved: 0.85 s before scipy.linalg was imported where the inner loop is discretised,
+0.59 s after; 0.22 s (3 runs) with the parser built without a kernel (numba loaded after
+the arguments are parsed, forceimpedance.controllers' names imported on first use).
 """
 
 from __future__ import annotations
