@@ -59,6 +59,7 @@ from forceimpedance.sim.onedof import check_sensor_range
 from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, Rates
 from forceimpedance.sim.rcid import RCIDTask, axis_unit
 from forceimpedance.sim.result import SimulationResult
+from forceimpedance.sim.runner import checked_inject
 
 
 @strict_kwargs
@@ -293,12 +294,7 @@ def _prepare(run: ArmRun, inject) -> _Setup:
         fd_all[:, :2] = task.fd_tangential
         fd_all[:, 3:] = task.fd_torque
     if inject is not None:
-        inject = np.asarray(inject, dtype=float)
-        if inject.shape != (n_ctrl, 6) or not np.all(np.isfinite(inject)):
-            raise ParameterError(
-                f"inject must be {n_ctrl} x 6 finite values (one row per controller step), "
-                f"got shape {inject.shape}"
-            )
+        inject = checked_inject(inject, n_ctrl)
         if arm.interface != "torque":
             raise ParameterError("inject needs arm.interface = torque (an acceleration input)")
     inj = injection(run.faults, np.arange(n_inner) * rates.inner_dt).astype(np.int64)

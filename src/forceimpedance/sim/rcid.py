@@ -38,6 +38,7 @@ from forceimpedance.sim.onedof import check_run_size, check_sensor_range
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.sim.result import SimulationResult
+from forceimpedance.sim.runner import checked_inject
 
 
 @strict_kwargs
@@ -203,12 +204,7 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     if sensors.enabled:
         check_sensor_range(sensors.force_range, fd[:, sk.AX_Z], "sensors.force_range")
     if inject is not None:
-        inject = np.ascontiguousarray(inject, dtype=float)
-        if inject.shape != (n_ctrl, 6) or not np.all(np.isfinite(inject)):
-            raise ParameterError(
-                f"inject must be {n_ctrl} x 6 finite values (one row per controller step), "
-                f"got shape {inject.shape}"
-            )
+        inject = checked_inject(inject, n_ctrl)
     inj = injection(run.faults, np.arange(n_inner) * rates.inner_dt)
     if np.any(inj.astype(np.int64) & INJ_POSITION_NAN):
         raise ParameterError(

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from typing import ClassVar, Protocol, runtime_checkable
 
+import numpy as np
+
 from forceimpedance.errors import ParameterError
 from forceimpedance.sim.result import SimulationResult
 
@@ -45,6 +47,37 @@ class Run(Protocol):
         SimulationResult
         """
         ...
+
+
+def checked_inject(inject, n_ctrl: int) -> np.ndarray:
+    """The acceleration a run's ``simulate`` adds to the controller's task reference (the
+    RCID's and the arm's ``inject``), checked: one row of 6 finite values per controller
+    step [m/s^2, rad/s^2].
+
+    Parameters
+    ----------
+    inject : array_like
+        The rows.
+    n_ctrl : int
+        Controller steps of the run.
+
+    Returns
+    -------
+    np.ndarray
+        ``inject`` as a C-contiguous float array of shape ``(n_ctrl, 6)``.
+
+    Raises
+    ------
+    ParameterError
+        If the shape is not ``(n_ctrl, 6)`` or a value is not finite.
+    """
+    inject = np.ascontiguousarray(inject, dtype=float)
+    if inject.shape != (n_ctrl, 6) or not np.all(np.isfinite(inject)):
+        raise ParameterError(
+            f"inject must be {n_ctrl} x 6 finite values (one row per controller step), "
+            f"got shape {inject.shape}"
+        )
+    return inject
 
 
 def simulate(run: Run, rec_every: int = 1) -> SimulationResult:
