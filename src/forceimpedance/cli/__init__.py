@@ -280,7 +280,7 @@ def build_parser():
     building it loads the library, not the analysis, the plots or matplotlib)."""
     import argparse
 
-    from forceimpedance.cli import analysis, simulate, studies
+    from forceimpedance.cli import analysis, realtime, simulate, studies
     from forceimpedance.cli._common import add_verbosity
 
     p = _parser_class()(
@@ -295,6 +295,7 @@ def build_parser():
     analysis.add_parsers(sub)
     simulate.add_parsers(sub)
     studies.add_parsers(sub)
+    realtime.add_parsers(sub)
     for command in sub.choices.values():  # fic -v run ... and fic run -v ... alike
         add_verbosity(command, default=argparse.SUPPRESS)
     return p

@@ -17,6 +17,16 @@ from forceimpedance.kernels.jit import entry_point
 _F8 = np.dtype(np.float64)
 
 
+def _rt_array(name: str, a, shape: tuple) -> None:
+    """Refuse ``a`` unless it is a float64, C-contiguous numpy array of ``shape``."""
+    if (type(a) is not np.ndarray or a.dtype != _F8 or a.shape != shape
+            or not a.flags.c_contiguous):  # fmt: skip
+        got = (f"{a.dtype} {a.shape}{'' if a.flags.c_contiguous else ' not C-contiguous'}"
+               if isinstance(a, np.ndarray) else type(a).__name__)  # fmt: skip
+        raise ParameterError(f"{name} must be a float64 C-contiguous array of shape {shape} "
+                             f"(preallocated, written in place), got {got}")  # fmt: skip
+
+
 class ControllerState:
     """Copies of a controller's state, per axis: one attribute per field of its law's
     ``STATE`` record but the header's ``age`` (see :attr:`Controller.state`).
@@ -203,6 +213,9 @@ class Controller:
         self._s_rows = k.rows(self._s)
         self._o_rows = k.rows(self._out)
         self._entry = None  # the compiled step for these arrays, bound at the first step
+        # the tables' addresses, which the steppers of realtime_step read at every call
+        self._p_addr = self._p_rows.ctypes.data
+        self._s_addr = self._s_rows.ctypes.data
 
     def _bind_output(self) -> None:
         """Point :attr:`output` at this controller's own output record (views, which
@@ -372,6 +385,108 @@ class Controller:
                 self.law.address, self._p_rows, self._s_rows, z, z, z, z, z, z, z, z,
                 self._o_rows))  # fmt: skip
         return self._entry
+
+    def realtime_step(self, x: np.ndarray, v: np.ndarray, fe: np.ndarray, xd: np.ndarray,
+                      vd: np.ndarray, ad: np.ndarray, fd: np.ndarray, health: np.ndarray,
+                      out: np.ndarray | None = None):  # fmt: skip
+        """A stepper bound to preallocated arrays: a function of no arguments that
+        advances the controller one period from the arrays' current values and writes its
+        outputs into ``out``, allocating nothing (the real-time path).
+
+        :meth:`step` checks and converts its arguments at every call and allocates a few
+        Python objects doing so; the stepper checks the arrays once, here, and then calls
+        the compiled guard and law (those of :meth:`step`: the same outputs and state, bit
+        for bit) on their addresses. Write the new measurements and references into the
+        arrays in place (``x[:] = ...``, ``np.copyto``) before each call. Without numba
+        the stepper calls the kernel in the interpreter, which allocates.
+
+        Parameters
+        ----------
+        x : np.ndarray
+            Measured position [m], one per axis (float64, C-contiguous, shape
+            ``(n_axes,)``, as every input below).
+        v : np.ndarray
+            Measured velocity [m/s].
+        fe : np.ndarray
+            Measured contact force [N], positive when the environment pushes back.
+        xd, vd, ad : np.ndarray
+            Desired position [m], velocity [m/s], acceleration [m/s^2].
+        fd : np.ndarray
+            Force limit [N], >= 0 (``inf``: none); for the baselines (``setpoint``) the
+            desired force.
+        health : np.ndarray
+            Per-axis bits from the drivers [-] (``F_STALE`` 2, ``F_FORCE_SAT`` 4,
+            ``F_ACT_SAT`` 8; 0: none). Not checked at each step as :meth:`step` checks
+            it: a word that is not an integer in 0..63 counts as 0 (no bit).
+        out : np.ndarray, optional
+            Output rows, float64, C-contiguous, shape ``(n_axes, 4)``: per axis
+            ``acc_ref`` [m/s^2], ``x_ref`` [m], ``v_ref`` [m/s] and the fault bits [-]
+            (as floats), the columns of
+            :data:`forceimpedance.kernels.controller.OUTPUT`. Default: the controller's
+            own output record, so that :attr:`output` shows each step's values.
+
+        Returns
+        -------
+        callable
+            ``stepper()``, returning None. It holds references to the arrays (they stay
+            valid while it lives) and reads the controller's parameter and state tables
+            at each call (:attr:`params` replaced and :meth:`reset` apply to it).
+
+        Raises
+        ------
+        ParameterError
+            If an array is not float64, C-contiguous, of its shape, or ``out`` is not
+            writeable.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import forceimpedance as fi
+        >>> ctrl = fi.ForceImpedanceController(2e-3, fi.paper_impedance(6), KF=40.0)
+        >>> x, v, fe, xd, vd, ad, health = (np.zeros(6) for _ in range(7))
+        >>> fd = np.full(6, 20.0)
+        >>> step = ctrl.realtime_step(x, v, fe, xd, vd, ad, fd, health)
+        >>> xd[:] = 1e-3  # the loop writes this period's values in place, then steps
+        >>> step()
+        >>> float(ctrl.output.acc_ref[0])  # Kx xd / Mx [m/s^2]
+        0.9
+        """
+        n = self.n_axes
+        inputs = {"x": x, "v": v, "fe": fe, "xd": xd, "vd": vd, "ad": ad, "fd": fd,
+                  "health": health}  # fmt: skip
+        for name, a in inputs.items():
+            _rt_array(name, a, (n,))
+        if out is None:
+            out = self._o_rows
+        else:
+            _rt_array("out", out, (n, 4))
+            if not out.flags.writeable:
+                raise ParameterError("out must be writeable (the stepper writes its rows)")
+        from forceimpedance.controllers import _rt_entry
+
+        arrays = tuple(inputs.values())
+        if _rt_entry.step_at is None:  # the interpreter: the kernel on the arrays
+            law, kernel = self.law.address, k.controller_step
+
+            def stepper() -> None:
+                kernel(law, self._p_rows, self._s_rows, *arrays, out)
+
+            return stepper
+        law = self.law.address
+        n_p, n_s = self._p_rows.shape[1], self._s_rows.shape[1]
+        xa, va, fea, xda, vda, ada, fda, ha = (a.ctypes.data for a in arrays)
+        o = out.ctypes.data
+        args = (law, self._p_addr, self._s_addr, o, n, n_p, n_s, xa, va, fea, xda, vda, ada,
+                fda, ha)  # fmt: skip
+        entry = entry_point(_rt_entry.step_at, args)
+        ctrl, keep = self, (arrays, out, self.law)
+
+        def stepper() -> None:
+            keep  # noqa: B018 - the arrays and the law's code stay alive with the stepper
+            entry(law, ctrl._p_addr, ctrl._s_addr, o, n, n_p, n_s, xa, va, fea, xda, vda, ada,
+                  fda, ha)  # fmt: skip
+
+        return stepper
 
     def warmup(self) -> float:
         """Compile and run the law once so that the first real step is as fast as the rest.
