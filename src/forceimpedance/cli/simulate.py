@@ -27,6 +27,7 @@ from forceimpedance.cli._common import (
     staged,
     verbosity,
 )
+from forceimpedance.cli.bag import add_mcap, check_mcap, write_bag
 from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF
 
 # The commands import what they run (the studies, the plots, the reports) when called, so
@@ -141,6 +142,7 @@ def cmd_run(args) -> int:
     from forceimpedance.studies.stability_check import rcid_bound
 
     out = check_out(args.out)
+    check_mcap(args)
     sc, run, res, metrics = run_scenario(args.scenario, args.set or (), args.strict)
     law = run.law.law
     if verbosity(args) > 0 and law.kf_bound and run.plant == "rcid":
@@ -162,6 +164,7 @@ def cmd_run(args) -> int:
         (stage.path / f"{sc.name}_provenance.json").write_text(
             json.dumps(provenance([sc]), indent=2))  # fmt: skip
     replaced_note(args, stage)
+    write_bag(args, run, res)
     for k, val in metrics.items():  # an undefined metric (None) says so; never "-0"
         say(args, f"{k}: {format_metric(val)}")
     say(args, f"  {res.contact_status.describe()}", 1)
@@ -309,8 +312,9 @@ def _add_run(sub) -> None:
         "--every",
         type=positive_int,
         default=1,
-        help="write every N-th sample to the CSV, N >= 1 (default %(default)s)",
+        help="write every N-th sample to the CSV (and the bag), N >= 1 (default %(default)s)",
     )
+    add_mcap(r)
     add_strict(r)
     add_max_force(r)
     r.set_defaults(func=cmd_run)
