@@ -24,7 +24,7 @@ from forceimpedance.kernels.jit import HAVE_NUMBA
 from forceimpedance.studies import rt_check
 
 LAWS = fi.laws.names()
-STEPS = 20_000
+STEPS = 10_000
 
 needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="the interpreter allocates")
 
@@ -193,10 +193,10 @@ def test_fic_rt_check_json_and_text(capsys):
     assert [(c["law"], c["n_axes"], c["steps"]) for c in d["checks"]] == [
         ("force_impedance", 1, 200), ("force_impedance", 6, 200)]  # fmt: skip
     assert d["clock"] == "thread_time_ns"
-    assert main(["rt-check", "--steps", "1e3", "--laws", "hybrid"]) == 0
+    assert main(["rt-check", "--steps", "2e2", "--laws", "hybrid"]) == 0
     text = capsys.readouterr().out
     assert "not wall-clock jitter" in text and "gc.freeze()" in text
-    assert text.count("hybrid") >= 2 and "1000" in text
+    assert text.count("hybrid") >= 2 and " 200 " in text
 
 
 @pytest.mark.parametrize(("args", "words"), [

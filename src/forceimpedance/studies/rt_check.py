@@ -35,6 +35,7 @@ What is measured, and what is not:
 
 from __future__ import annotations
 
+import functools
 import gc
 import statistics
 import time
@@ -175,8 +176,18 @@ def contact_frames(n_axes: int) -> np.ndarray:
     Returns
     -------
     np.ndarray
-        float64, shape ``(1500, 8, n_axes)``, C-contiguous.
+        float64, shape ``(1500, 8, n_axes)``, C-contiguous (a new array).
     """
+    one = _contact_record()  # (8, steps)
+    shift = one.shape[1] // 6
+    axes = [np.roll(one, -j * shift, axis=1) for j in range(n_axes)]
+    return np.ascontiguousarray(np.stack(axes, axis=-1).transpose(1, 0, 2))
+
+
+@functools.cache
+def _contact_record() -> np.ndarray:
+    """The 1-dof contact run's inputs at its controller steps, one row per input of
+    :data:`INPUTS` (read-only, computed once)."""
     from forceimpedance.laws import ForceImpedanceController
     from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
     from forceimpedance.plants.onedof.sensor import ForceSensor
@@ -193,10 +204,9 @@ def contact_frames(n_axes: int) -> np.ndarray:
     vd = sig["vd"][::per]
     rows = [sig["x"][::per], sig["v"][::per], sig["fe_meas"][::per], sig["xd"][::per], vd,
             np.gradient(vd, rates.controller_dt), sig["fd"][::per], np.zeros_like(vd)]  # fmt: skip
-    one = np.stack(rows)  # (8, steps)
-    shift = one.shape[1] // 6
-    axes = [np.roll(one, -j * shift, axis=1) for j in range(n_axes)]
-    return np.ascontiguousarray(np.stack(axes, axis=-1).transpose(1, 0, 2))
+    one = np.stack(rows)
+    one.setflags(write=False)
+    return one
 
 
 def _plan(frames: Sequence[np.ndarray], steps: int) -> list:
@@ -263,7 +273,7 @@ def measure_allocations(step: Callable[[], None], frames: np.ndarray, cur: np.nd
     def idle() -> None:
         return None
 
-    with _frozen_gc():
+    with _frozen_gc(collect=False):  # no collection can run: it would free blocks
         base = _traced(idle, views, cur, steps)
         got = _traced(step, views, cur, steps)
     return max(0, got[0] - base[0]), max(0, got[1] - base[1])
@@ -299,12 +309,17 @@ def time_steps(step: Callable[[], None], frames: np.ndarray, cur: np.ndarray,
 
 
 class _frozen_gc:
-    """``gc.collect(); gc.freeze(); gc.disable()`` for the block; after it the collector
-    is enabled again if it was, and the frozen objects go back to the oldest generation."""
+    """``gc.collect(); gc.freeze(); gc.disable()`` for the block (``collect=False``:
+    without the collection); after it the collector is enabled again if it was, and the
+    frozen objects go back to the oldest generation."""
+
+    def __init__(self, collect: bool = True):
+        self.collect = collect
 
     def __enter__(self):
         self.enabled = gc.isenabled()
-        gc.collect()
+        if self.collect:
+            gc.collect()
         gc.freeze()
         gc.disable()
         return self
