@@ -268,7 +268,7 @@ def test_the_state_definition_names_every_signal_with_its_unit():
 
 
 def test_fic_run_mcap(tmp_path, capsys):
-    bag, out = tmp_path / "case2.mcap", tmp_path / "out"
+    bag, out = tmp_path / "bags" / "case2.mcap", tmp_path / "out"  # bags/ created
     args = ["run", "case2", "--set", "duration=0.3", "--set", "metrics.force_phase=[0.0, 0.3]",
             "--every", "4", "--mcap", str(bag), "--out", str(out)]  # fmt: skip
     assert main(args) in (0, 3)
@@ -286,11 +286,12 @@ def test_fic_run_mcap(tmp_path, capsys):
 
 
 @pytest.mark.parametrize(("mcap", "words"), [
-    ("{tmp}/no/such/folder/x.mcap", ["--mcap", "must be in an existing folder", "/no/such"]),
+    ("{tmp}/file.txt/x.mcap", ["--mcap", "must be in a folder", "file.txt' is a file"]),
     ("{tmp}", ["--mcap", "must name a file", "(a folder)"]),
     ("", ["--mcap", "must name a .mcap file", "''"]),
 ])  # fmt: skip
 def test_fic_run_mcap_bad_input(mcap, words, tmp_path, capsys):
+    (tmp_path / "file.txt").write_text("")
     args = ["run", "case2", "--mcap", mcap.format(tmp=tmp_path), "--out", str(tmp_path / "o")]
     with pytest.raises(SystemExit) as info:
         main(args)

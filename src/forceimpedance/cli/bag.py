@@ -10,15 +10,19 @@ from forceimpedance.cli._common import say
 
 
 def mcap_file(text: str) -> Path:
-    """``--mcap``: a file path whose folder exists (checked before the run)."""
+    """``--mcap``: a file path (its folder is created if missing, after the run), checked
+    before the run: not a folder, and no file where one of its folders would be."""
     if not text.strip():
         raise argparse.ArgumentTypeError(f"must name a .mcap file, got {text!r}")
     path = Path(text)
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"must name a file, got {text!r} (a folder)")
-    if not path.parent.is_dir():
-        raise argparse.ArgumentTypeError(f"must be in an existing folder, got {text!r} "
-                                         f"({str(path.parent)!r} does not exist)")  # fmt: skip
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise argparse.ArgumentTypeError(f"must be in a folder, got {text!r} "
+                                                 f"({str(parent)!r} is a file)")  # fmt: skip
+            break
     return path
 
 
@@ -29,7 +33,8 @@ def add_mcap(p) -> None:
         type=mcap_file,
         metavar="FILE",
         help="also write the run as a ROS 2 bag (MCAP, message definitions embedded: "
-        "PlotJuggler, Foxglove, rerun), every --every-th sample; needs the ros2 extra",
+        "PlotJuggler, Foxglove, rerun), every --every-th sample; its folder is created if "
+        "missing; needs the ros2 extra",
     )
 
 
@@ -45,7 +50,13 @@ def write_bag(args, run, result) -> None:
     """After the run: write the bag ``--mcap`` names, if any."""
     if getattr(args, "mcap", None) is None:
         return
+    from forceimpedance.errors import ParameterError
     from forceimpedance.studies import ros2_bag
 
+    try:
+        args.mcap.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(f"--mcap must be a file you may write, got {str(args.mcap)!r} "
+                             f"({exc.strerror or exc})") from None  # fmt: skip
     ros2_bag.write_mcap(result, args.mcap, run, plant=run.plant, every=args.every)
     say(args, f"wrote {args.mcap} (ROS 2 bag)")
