@@ -250,21 +250,26 @@ def test_arm_case1_round_trips(tmp_path):
     check_bag(path, res, run.law.law, "arm")
 
 
-def test_the_state_definition_names_every_signal_with_its_unit():
-    law = fi.laws.get("force_impedance_adaptive")
+@pytest.mark.parametrize(("law", "signals"), [
+    ("force_impedance", {"x_delta": "[m | rad]", "u_push": "[m | rad]", "u_pull": "[m | rad]"}),
+    ("hybrid", {"force_integral": "[N | N m]", "engaged": "[1 | 1]"}),
+])  # fmt: skip
+def test_the_state_definition_names_every_signal_with_its_unit(law, signals):
+    law = fi.laws.get(law)
     text = ros2_bag.state_definition(law)
     top = _split(text)[None]
     fields = dict((name, typ) for typ, name in _fields(top))
-    assert fields == {"header": "std_msgs/Header", "t": "float64", "axes": "string[]",
-                      "fe_meas": "float64[]", "acc_ref": "float64[]", "x_ref": "float64[]",
-                      "x_delta": "float64[]", "u_push": "float64[]", "u_pull": "float64[]",
-                      "ke_hat": "float64[]", "fault_z": "uint32",
+    common = {"header": "std_msgs/Header", "t": "float64", "axes": "string[]",
+              "fe_meas": "float64[]", "acc_ref": "float64[]", "x_ref": "float64[]"}  # fmt: skip
+    assert fields == {**common, **dict.fromkeys(signals, "float64[]"), "fault_z": "uint32",
                       "fault_any": "uint32"}  # fmt: skip
     lines = {ln.split()[1]: ln for ln in top.splitlines() if ln and not ln.startswith("#")
              and not ln.startswith(" ")}  # fmt: skip
-    assert "[N/m | N m/rad]" in lines["ke_hat"] and "[m | rad]" in lines["x_delta"]
+    for name, units in signals.items():
+        assert units in lines[name], lines[name]
     assert "[N | N m]" in lines["fe_meas"] and "[s]" in lines["t"]
-    assert ros2_bag.state_type(law) == "forceimpedance_msgs/msg/ForceImpedanceAdaptiveState"
+    camel = "".join(w.capitalize() for w in law.name.split("_"))
+    assert ros2_bag.state_type(law) == f"forceimpedance_msgs/msg/{camel}State"
 
 
 def test_fic_run_mcap(tmp_path, capsys):
