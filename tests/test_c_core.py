@@ -59,13 +59,14 @@ C_DIR = Path(__file__).resolve().parents[1] / "c"
 STEPS_PER_LAW = 100_000
 #: The ZOH coefficients of the C init and of scipy's expm (the Python pack), dimensionless
 #: (see _dimensionless), over gains of practical controllers (natural frequency 1..1000
-#: rad/s, damping ratio 0.1..10, period 0.1..10 ms, inertia 0.1..1000): measured 1.1e-14.
+#: rad/s, damping ratio 0.1..10, period 0.1..10 ms, inertia 0.1..1000): measured 1.0e-14
+#: over 20000 random gain sets, 1.9e-15 over this test's.
 ZOH_PRACTICAL_BOUND = 1e-13
 #: C's ZOH against an exact (50-digit) reference anywhere in the validated ranges: the
 #: largest dimensionless error relative to the largest dimensionless coefficient, in units of
 #: eps * max(1, nu)^2, nu = max(w T, Bf T / Mf) (the phase w T of a lightly damped axis is
 #: known to eps w T, and the squarings double its error each): measured 1.8 over 5000
-#: random gain sets (scipy's expm: 30).
+#: random gain sets, 1.4 over this test's 600 (scipy's expm: 30).
 ZOH_REFERENCE_BOUND = 4.0
 
 
