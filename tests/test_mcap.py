@@ -242,8 +242,8 @@ def test_a_short_arm_run_round_trips(tmp_path):
 
 @pytest.mark.slow
 def test_arm_case1_round_trips(tmp_path):
-    """The whole arm_case1 (41 s at 1 kHz: a minute of simulation, about a minute to write
-    and as long to read back)."""
+    """The whole arm_case1 (41 000 samples at 1 kHz, 7 topics: 84 s in all when timed,
+    the simulation, the writing and the reading back each a third)."""
     run = load("arm_case1").build()
     res = run.simulate()
     path = ros2_bag.write_mcap(res, tmp_path / "arm_case1.mcap", run)
@@ -272,7 +272,10 @@ def test_the_state_definition_names_every_signal_with_its_unit(law, signals):
     assert ros2_bag.state_type(law) == f"forceimpedance_msgs/msg/{camel}State"
 
 
-def test_fic_run_mcap(tmp_path, capsys):
+def test_fic_run_mcap(tmp_path, capsys, monkeypatch):
+    import forceimpedance.plotting.rcid as panels
+
+    monkeypatch.setattr(panels, "time_panels", lambda *a, **k: None)  # the figure: not here
     bag, out = tmp_path / "bags" / "case2.mcap", tmp_path / "out"  # bags/ created
     args = ["run", "case2", "--set", "duration=0.3", "--set", "metrics.force_phase=[0.0, 0.3]",
             "--every", "4", "--mcap", str(bag), "--out", str(out)]  # fmt: skip

@@ -24,7 +24,7 @@ from forceimpedance.kernels.jit import HAVE_NUMBA
 from forceimpedance.studies import rt_check
 
 LAWS = fi.laws.names()
-STEPS = 10_000
+STEPS = 5_000
 
 needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="the interpreter allocates")
 

@@ -44,15 +44,16 @@ import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from forceimpedance import __version__
-from forceimpedance.controllers import registry
 from forceimpedance.controllers.registry import Law
 from forceimpedance.errors import ParameterError
-from forceimpedance.sim.rcid import ROTATIONAL_UNIT
-from forceimpedance.sim.result import SimulationResult
+
+if TYPE_CHECKING:  # the simulators (and numba) load when a run is written, not on import
+    from forceimpedance.sim.result import SimulationResult
 
 #: The frame every message's header names.
 FRAME = "task"
@@ -201,6 +202,8 @@ def state_definition(law: Law) -> str:
     -------
     str
     """
+    from forceimpedance.sim.rcid import ROTATIONAL_UNIT
+
     lines = [
         f"# The controller's internals at one sample of a forceimpedance run, law {law.name}:",
         "# one value per task axis in each array, in the order of `axes`. Units: [unit on",
@@ -257,6 +260,8 @@ def _law(law) -> Law:
     if isinstance(law, Law):
         return law
     if isinstance(law, str):
+        from forceimpedance.controllers import registry
+
         return registry.get(law)
     inner = getattr(getattr(law, "law", None), "law", None) or getattr(law, "law", None)
     if isinstance(inner, Law):  # a run (run.law.law) or a controller (ctrl.law)

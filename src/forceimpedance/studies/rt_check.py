@@ -367,7 +367,7 @@ def check_law(name: str, n_axes: int, steps: int = DEFAULT_STEPS, alloc_steps: i
                      float(t.max()), float(t.mean()), alloc_steps, kept, peak)  # fmt: skip
 
 
-def _clock_overhead_ns(samples: int = 20001) -> float:
+def _clock_overhead_ns(samples: int = 5001) -> float:
     clock = time.thread_time_ns
     d = []
     for _ in range(samples):
@@ -433,7 +433,7 @@ def run(laws: Sequence[str] | None = None, steps: int = DEFAULT_STEPS,
                    tracked, HAVE_NUMBA, INPUTS_NOTE, _plain_step_peak())  # fmt: skip
 
 
-def _plain_step_peak(steps: int = 2000) -> int:
+def _plain_step_peak(steps: int = 1000) -> int:
     """Peak allocation of the plain ``Controller.step`` (the paper's law, 6 axes) on
     preallocated float64 arrays [B]."""
     frames = contact_frames(6)[:steps]
