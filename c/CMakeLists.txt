@@ -24,7 +24,7 @@ foreach(law IN LISTS FIC_LAWS)
 endforeach()
 
 # -ffp-contract=off: no fused multiply-add, the bit-exact build (the numba kernels fuse none).
-set(FIC_C_FLAGS -std=c99 -Wall -Wextra -pedantic -Werror -ffp-contract=off)
+set(FIC_C_FLAGS -std=c99 -Wall -Wextra -pedantic -Wvla -Werror -ffp-contract=off)
 set(FIC_CXX_FLAGS -std=c++17 -Wall -Wextra -pedantic -Werror -ffp-contract=off)
 # the sanitizer build at -O0 (after the build type's -O3: the last -O counts; faster to build)
 set(FIC_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all

@@ -71,8 +71,8 @@ void fic_force_impedance_reset(fic_force_impedance_state *s);
 
 /**
  * Advance every axis one period: writes out (acc_ref, x_ref, v_ref and the fault bits of
- * every axis, see fic_guard in c/README.md) and advances s. Returns the OR of the axes'
- * fault bits.
+ * every axis: FIC_F_* of common.h; an axis with invalid inputs keeps its outputs) and
+ * advances s. Returns the OR of the axes' fault bits.
  */
 unsigned fic_force_impedance_step(const fic_force_impedance_params *p,
                                   fic_force_impedance_state *s, const fic_input *in,

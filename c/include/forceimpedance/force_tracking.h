@@ -19,14 +19,14 @@ typedef fic_force_pi_params fic_force_tracking_params;
 typedef fic_force_pi_state fic_force_tracking_state;
 
 /** fic_force_pi_init (the Python defaults: kp 0, ki 40 1/s). */
-fic_status fic_force_tracking_init(fic_force_tracking_params *p, int n_axes, double period, const fic_mbk *position,
-                       const double *kp, const double *ki, const int *force_axis,
-                       const fic_contact_switch *sw, int max_age);
+fic_status fic_force_tracking_init(fic_force_tracking_params *p, int n_axes, double period,
+                       const fic_mbk *position, const double *kp, const double *ki,
+                       const int *force_axis, const fic_contact_switch *sw, int max_age);
 
 void fic_force_tracking_reset(fic_force_tracking_state *s);
 
-unsigned fic_force_tracking_step(const fic_force_tracking_params *p, fic_force_tracking_state *s, const fic_input *in,
-                     fic_output *out);
+unsigned fic_force_tracking_step(const fic_force_tracking_params *p, fic_force_tracking_state *s,
+                     const fic_input *in, fic_output *out);
 
 #ifdef __cplusplus
 }

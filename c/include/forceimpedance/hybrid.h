@@ -20,14 +20,14 @@ typedef fic_force_pi_params fic_hybrid_params;
 typedef fic_force_pi_state fic_hybrid_state;
 
 /** fic_force_pi_init (the Python defaults: kp 1, ki 40 1/s). */
-fic_status fic_hybrid_init(fic_hybrid_params *p, int n_axes, double period, const fic_mbk *position,
-                       const double *kp, const double *ki, const int *force_axis,
-                       const fic_contact_switch *sw, int max_age);
+fic_status fic_hybrid_init(fic_hybrid_params *p, int n_axes, double period,
+                       const fic_mbk *position, const double *kp, const double *ki,
+                       const int *force_axis, const fic_contact_switch *sw, int max_age);
 
 void fic_hybrid_reset(fic_hybrid_state *s);
 
-unsigned fic_hybrid_step(const fic_hybrid_params *p, fic_hybrid_state *s, const fic_input *in,
-                     fic_output *out);
+unsigned fic_hybrid_step(const fic_hybrid_params *p, fic_hybrid_state *s,
+                     const fic_input *in, fic_output *out);
 
 #ifdef __cplusplus
 }

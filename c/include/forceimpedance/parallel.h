@@ -19,14 +19,14 @@ typedef fic_force_pi_params fic_parallel_params;
 typedef fic_force_pi_state fic_parallel_state;
 
 /** fic_force_pi_init (the Python defaults: kp 1, ki 40 1/s). */
-fic_status fic_parallel_init(fic_parallel_params *p, int n_axes, double period, const fic_mbk *position,
-                       const double *kp, const double *ki, const int *force_axis,
-                       const fic_contact_switch *sw, int max_age);
+fic_status fic_parallel_init(fic_parallel_params *p, int n_axes, double period,
+                       const fic_mbk *position, const double *kp, const double *ki,
+                       const int *force_axis, const fic_contact_switch *sw, int max_age);
 
 void fic_parallel_reset(fic_parallel_state *s);
 
-unsigned fic_parallel_step(const fic_parallel_params *p, fic_parallel_state *s, const fic_input *in,
-                     fic_output *out);
+unsigned fic_parallel_step(const fic_parallel_params *p, fic_parallel_state *s,
+                     const fic_input *in, fic_output *out);
 
 #ifdef __cplusplus
 }
