@@ -89,7 +89,7 @@ def add_parsers(sub) -> None:
     )
     rt.add_argument("--steps", type=steps_option, default=1_000_000,
                     help="steps timed per law and axis count, an integer in [100, 1e8] "
-                    "(default 1e6: about 3 s each, 40 s in all)")  # fmt: skip
+                    "(default 1e6: 1 to 2 minutes in all)")  # fmt: skip
     rt.add_argument("--laws", type=laws_option, default=None, metavar="NAMES",
                     help="comma-separated registered laws (default: every one; an unknown "
                     "name is refused with the list)")  # fmt: skip
