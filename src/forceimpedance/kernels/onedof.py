@@ -44,7 +44,8 @@ from forceimpedance.kernels.quantize import quantize
 
 # Columns of the packed surface row (plants.onedof.Surface.pack) and sensor row
 # (plants.onedof.ForceSensor.pack).
-SURF_KE, SURF_CE, SURF_BILATERAL = range(3)  # [N/m], [N s/m], 1: bonds at first contact
+# SURF_PAD, SURF_KPAD: a pad over the part, its thickness [m] (0: none) and stiffness [N/m]
+SURF_KE, SURF_CE, SURF_BILATERAL, SURF_PAD, SURF_KPAD = range(5)  # [N/m], [N s/m], 1: bonds
 SENS_RESOLUTION, SENS_RANGE = range(2)  # [N], [N]
 
 #: One row per controller instant.
@@ -76,7 +77,7 @@ Inputs = namedtuple(
 )  # fmt: skip
 Inputs.__doc__ = """One run's inputs (arrays per controller instant unless said).
 
-surface : (3,) array, ``SURF_*`` columns; sensor : (2,) array, ``SENS_*`` columns.
+surface : (5,) array, ``SURF_*`` columns; sensor : (2,) array, ``SENS_*`` columns.
 pen_limit : float, [m]: a run whose penetration (bonded: its magnitude) passes it stops.
 xd, vd, ad : desired position [m], velocity [m/s], acceleration [m/s^2].
 fd : force limit (baselines: desired force) [N].
@@ -106,13 +107,21 @@ commanded acceleration [m/s^2], fe (n_plant,) contact force [N], at every plant 
 
 
 @inline_kernel
-def contact_force(ke, ce, xe, x, v, bonded):
+def contact_force(ke, ce, xe, x, v, bonded, pad, k_pad):
     """Elastic (optionally damped) surface of stiffness ``ke`` [N/m], damping ``ce``
     [N s/m] at ``xe`` [m]: force pushing back on a tool at ``x`` [m] moving at ``v`` [m/s]
     [N] (see :class:`forceimpedance.plants.onedof.Surface`). It acts only while penetrated
-    and never pulls, unless the surface is bilateral and ``bonded``: then it pulls too."""
+    and never pulls, unless the surface is bilateral and ``bonded``: then it pulls too.
+    With a pad (``pad`` > 0 [m] thick, stiffness ``k_pad`` [N/m]) the spring is bilinear in
+    the penetration p: ``k_pad p`` while p < pad, then ``k_pad pad + ke (p - pad)``;
+    ``pad`` = 0 is the plain spring, computed as it always was."""
     pen = x - xe
-    f = ke * pen + ce * v
+    if pad > 0.0 and pen < pad:  # in the pad (bonded and pulled: the pad stretches)
+        f = k_pad * pen + ce * v
+    elif pad > 0.0:  # through the pad, on the part beneath
+        f = k_pad * pad + ke * (pen - pad) + ce * v
+    else:
+        f = ke * pen + ce * v
     if bonded:
         return f
     if pen <= 0.0:
@@ -124,7 +133,8 @@ def contact_force(ke, ce, xe, x, v, bonded):
 def contact_force_many(surface, xe, x, v, bonded, out):
     """:func:`contact_force` at every sample (arrays of equal length; ``bonded`` bool)."""
     for i in range(x.shape[0]):
-        out[i] = contact_force(surface[SURF_KE], surface[SURF_CE], xe[i], x[i], v[i], bonded[i])
+        out[i] = contact_force(surface[SURF_KE], surface[SURF_CE], xe[i], x[i], v[i], bonded[i],
+                               surface[SURF_PAD], surface[SURF_KPAD])  # fmt: skip
 
 
 @inline_kernel
@@ -161,6 +171,8 @@ def run_1dof(plant, m, law, p, s, z, rec):
     ke = m.surface[SURF_KE]
     ce = m.surface[SURF_CE]
     bilateral = m.surface[SURF_BILATERAL] != 0.0
+    pad = m.surface[SURF_PAD]
+    k_pad = m.surface[SURF_KPAD]
     resolution = m.sensor[SENS_RESOLUTION]
     force_range = m.sensor[SENS_RANGE]
     x = np.zeros(1)
@@ -184,7 +196,7 @@ def run_1dof(plant, m, law, p, s, z, rec):
             bonded = True  # a bilateral surface bonds at the first sampled contact
         x[0] = z[0]
         vel[0] = z[1]
-        f_true = contact_force(ke, ce, m.xe[kc], z[0], z[1], bonded)
+        f_true = contact_force(ke, ce, m.xe[kc], z[0], z[1], bonded, pad, k_pad)
         pen = z[0] - m.xe[kc]
         if pen > m.pen_limit or (bonded and -pen > m.pen_limit):
             return -(kc + 1)
@@ -239,7 +251,7 @@ def run_1dof(plant, m, law, p, s, z, rec):
                     rec.acc[row + j] = a
                     zj = rec.z[row + j]
                     rec.fe[row + j] = contact_force(ke, ce, m.xe_plant[row + j], zj[0], zj[1],
-                                                    bonded)  # fmt: skip
+                                                    bonded, pad, k_pad)  # fmt: skip
                 row += m_inner
             _advance(plant.phi, plant.gam, last, z, a, znew)
             for i in range(nz):
