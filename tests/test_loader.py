@@ -98,3 +98,50 @@ def test_a_suite_of_the_wrong_shape_is_one_error(tmp_path, text):
     f.write_text(text)
     with pytest.raises(ParameterError, match=r"(case|defaults) in .*s\.toml must be"):
         load_suite(f)
+
+
+SUITE_1DOF = ("[defaults]\nstiffness = 1e5\nsurface_position = 0.0\nstart = -0.002\n"
+              "approach_speed = 0.002\ndepth = 0.001\nfd = 50.0\nnoise = 0.1\nretract_at = 3.0\n"
+              "duration = 4.5\n[[case]]\nname = 'a'\n")  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "keys, message",
+    [
+        ("fd = -5", "fd must be >= 0 N, got -5.0"),
+        ("fd = '50'", "fd must be a number, got '50'"),
+        ("fd = []", r"fd must be a number or a list of at least one value, got \[\]"),
+        ("fd = [80, -20]\nfd_times = [1.0, 2.0]",
+         r"fd must be >= 0 N at every time, got \[80.0, -20.0\]"),
+        ("fd = [80, 'x']\nfd_times = [1.0, 2.0]", r"fd\[1\] must be a number, got 'x'"),
+        ("fd = [80, 20]\nfd_times = [1.0]",
+         r"fd_times must hold one time \[s\] per value of fd \(2\), got \[1.0\]"),
+        ("fd = [80, 20]\nfd_times = [2.0, 1.0]",
+         r"fd_times, fd, fd_rates: times must increase strictly, got times\[1\]=1.0 <= 2.0"),
+        ("fd = [80, 20]\nfd_times = [1.0, 2.0]\nfd_rates = [0.0, 5.0]",
+         "fd_times, fd, fd_rates: rates must start and end at 0, got 0.0 and 5.0"),
+        ("fd_times = [1.0]", r"fd_times needs fd as a list \(its value at each time\), got "
+                             "fd = 50.0"),
+        ("retract_speed = 0.0", "retract_speed must be > 0, got 0.0"),
+        ("retract_speed = 'fast'", "retract_speed must be a number, got 'fast'"),
+        ("surface_damping = -1.0", "surface_damping must be >= 0 N s/m, got -1.0"),
+        ("surface_damping = true", "surface_damping must be a number, got True"),
+        ("pad_thickness = -0.001\npad_stiffness = 1e4",
+         r"pad_thickness must be a finite thickness >= 0 m \(0: no pad\), got -0.001"),
+        ("pad_thickness = 0.002",
+         r"pad_stiffness must be > 0 N/m with a pad \(pad_thickness 0.002 m\), got 0.0"),
+        ("pad_thickness = 0.002\npad_stiffness = 1e13",
+         r"pad_stiffness must be in \[1, 1e\+12\] N/m .*, got 10000000000000.0"),
+        ("pad_stiffness = 1e4",
+         r"pad_stiffness must be 0 without a pad \(pad_thickness 0 m\), got 10000.0 N/m"),
+    ],
+)  # fmt: skip
+def test_a_bad_1dof_case_value_is_one_line_naming_the_key(tmp_path, keys, message):
+    """The force-limit profile, withdrawal, damping and pad keys of a 1-dof case: refused
+    when the suite is loaded (before any case runs), in one line that names the case, the
+    key, the value and what is allowed."""
+    f = tmp_path / "s.toml"
+    f.write_text(SUITE_1DOF + keys + "\n")
+    with pytest.raises(ParameterError, match=r"^case a: " + message + "$") as info:
+        load_suite(f)
+    assert "\n" not in str(info.value)

@@ -97,3 +97,36 @@ def test_sweep_figures_read_the_direction_and_units():
     assert list(high.lines[0].get_ydata()) == [7.0] and "worst (largest)" in high.get_title()
     assert low.get_ylabel() == "force_min_N [N]"
     plt.close("all")
+
+
+def test_cap_violation_grace_windows_read_the_limit_at_each_sample(tmp_path):
+    """The time over the cap from 0.1, 0.2 and 0.4 s after the first contact, against the
+    samples counted by hand, with a limit that falls from 80 to 20 N at 1 s: the cap is
+    1.05 fd + 1 N at each sample (85 N, then 22 N), so 50 N is over it only after the fall.
+    Over (1 ms samples): 0.50-0.55 s, 0.65-0.68 s and 0.75-0.80 s at 90 N, 1.0-1.3 s at
+    50 N; the grace windows end at 0.6, 0.7 and 0.9 s, inside stretches under the cap."""
+    n, dt = 2000, 1e-3
+    t = np.arange(n) * dt
+    i = np.arange(n)
+    fd = np.where(i < 1000, 80.0, 20.0)
+    fe = np.where(i < 500, 0.0, 50.0)
+    for a, b in ((500, 550), (650, 680), (750, 800)):
+        fe[a:b] = 90.0
+    fe[1300:] = 20.0
+    m = contact_metrics(t, fe, fd, t * 0.0, t * 0.0, [1.5, 1.9])
+    assert m["cap_violation_s"] == pytest.approx((50 + 30 + 50 + 300) * dt, abs=1e-12)
+    assert m["cap_violation_after_0p1_s"] == pytest.approx((30 + 50 + 300) * dt, abs=1e-12)
+    assert m["cap_violation_after_s"] == pytest.approx((50 + 300) * dt, abs=1e-12)
+    assert m["cap_violation_after_0p4_s"] == pytest.approx(300 * dt, abs=1e-12)
+    assert m["steady_force_error_N"] == 0.0  # 20 N against the limit of then, 20 N
+    # in the CSV, not in the Markdown tables (no label), on the metrics page with units
+    row = {"case": "c", "plant": "1dof", "controller": "x", "status": "ok", **m}
+    compare.write_csv([row], tmp_path / "c.csv")
+    header = (tmp_path / "c.csv").read_text().splitlines()[0].split(",")
+    assert header.index("cap_violation_after_s") + 1 == header.index("cap_violation_after_0p1_s")
+    assert "cap_violation_after_0p4_s" in header
+    md = compare.markdown([row], [compare.Case("c", "1dof", {})], "fic compare")
+    assert "0.4 s after first contact" not in md and "| viol. >0.2 s [s] |" in md
+    page = metric_registry.markdown()
+    assert ("| `cap_violation_after_0p4_s` | s | lower | time with fe > 1.05 fd + 1 N from 0.4 s "
+            "after first contact on |") in page  # fmt: skip

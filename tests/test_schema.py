@@ -188,3 +188,48 @@ def test_force_profile_rates_are_read():
     rest = Scenario({"task": task}, "rest").build()
     moving = Scenario({"task": {**task, "fd_rates": [0.0, 50.0, 0.0]}}, "moving").build()
     assert canon(rest) != canon(moving)
+
+
+_SUITE = ("[defaults]\nstiffness = 1e5\nsurface_position = 0.0\nstart = -0.002\n"
+          "approach_speed = 0.002\ndepth = 0.001\nfd = 50.0\nnoise = 0.1\nretract_at = 3.0\n"
+          "duration = 4.5\n")  # fmt: skip
+_SUITE_KEYS_WITH_A_DEFAULT = ("retract_speed", "surface_damping", "pad_thickness",
+                              "pad_stiffness")  # fmt: skip
+
+
+def _one_dof_case(tmp_path, keys: str = ""):
+    (case,) = compare.load_suite(write(tmp_path, _SUITE + '[[case]]\nname = "a"\n' + keys))
+    ref = compare.reference_1dof(case)
+    built = (compare.surface_1dof(case), ref.times, ref.values, compare.force_limit_1dof(case))
+    return canon(built)
+
+
+@pytest.mark.parametrize("name", _SUITE_KEYS_WITH_A_DEFAULT)
+def test_suite_1dof_default_is_what_the_reader_uses(tmp_path, name):
+    """Leaving out a 1-dof key with a default builds the case's surface, reference and
+    limit as giving the schema's default does; another value builds another one."""
+    key = schema.SUITE_CASE_1DOF.key(name)
+    base = _one_dof_case(tmp_path)
+    assert _one_dof_case(tmp_path, f"{name} = {key.default!r}\n") == base
+    other = {"retract_speed": "0.05", "surface_damping": "2e3",
+             "pad_thickness": "0.002\npad_stiffness = 1e4",
+             "pad_stiffness": "1e4\npad_thickness = 0.002"}[name]  # fmt: skip
+    assert _one_dof_case(tmp_path, f"{name} = {other}\n") != base
+
+
+def test_suite_1dof_keys_reach_the_run(tmp_path):
+    """A force-limit profile, the withdrawal's speed, the damping and the pad of a 1-dof
+    case are those of the run: the limit steps from 80 to 20 N, the withdrawal from 1 mm to
+    -2 mm at 50 mm/s takes 60 ms, the surface carries the damping and the pad."""
+    text = (_SUITE + '[[case]]\nname = "a"\nfd_times = [1.0, 1.002]\nfd = [80.0, 20.0]\n'
+            "retract_speed = 0.05\nsurface_damping = 2e3\npad_thickness = 0.002\n"
+            "pad_stiffness = 1e4\nstiffness = 1e7\nduration = 3.2\n")  # fmt: skip
+    (case,) = compare.load_suite(write(tmp_path, text))
+    assert compare.reference_1dof(case).times[-1] == pytest.approx(3.0 + 0.003 / 0.05)
+    s = compare.surface_1dof(case)
+    assert (s.stiffness, s.damping, s.pad_thickness, s.pad_stiffness) == (1e7, 2e3, 2e-3, 1e4)
+    t, fe, fd, *_ = compare.run_1dof_case(case, "force_impedance")
+    assert set(fd[t < 1.0]) == {80.0} and set(fd[t >= 1.002]) == {20.0}
+    # a number stays a constant limit (the run of a scalar fd, as before the profiles)
+    (plain,) = compare.load_suite(write(tmp_path, _SUITE + '[[case]]\nname = "b"\n'))
+    assert compare.force_limit_1dof(plain) == 50.0

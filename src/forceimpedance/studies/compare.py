@@ -54,9 +54,10 @@ class Case:
     data : dict
         The case's keys (for the 1-dof plant merged over the suite's ``[defaults]``):
         ``stiffness`` [N/m], ``surface_position`` [m], ``approach_speed`` [m/s], ``depth``
-        [m], ``fd`` [N], ``noise`` [N], ``retract_at`` [s], ``duration`` [s], ``start``
-        [m], windows ``steady`` and ``free`` ([t0, t1] in s), ...; for the RCID
-        ``scenario`` and ``set`` (overrides).
+        [m], ``fd`` [N] (a number, or a list of values at ``fd_times`` [s]), ``noise`` [N],
+        ``retract_at`` [s], ``duration`` [s], ``start`` [m], windows ``steady`` and
+        ``free`` ([t0, t1] in s), ``surface_damping`` [N s/m], ``pad_thickness`` [m],
+        ``pad_stiffness`` [N/m], ...; for the RCID ``scenario`` and ``set`` (overrides).
     description : str
         One line for the report.
     quick : bool
@@ -113,8 +114,12 @@ def load_suite(name: str | Path = "contact") -> list[Case]:
         case = Case(name, plant, merged, str(raw.get("description", "")), quick)
         if plant == "1dof":  # every number a run reads, before the first case runs
             for key in NUMBERS_1DOF:
-                _num(case, key)
+                if key != "fd":  # a number or a profile: force_limit_1dof
+                    _num(case, key)
             _seed(case)
+            force_limit_1dof(case)
+            surface_1dof(case)
+            _retract_speed(case)
         cases.append(case)
     if not cases:
         raise ParameterError(f"{label} defines no [[case]]")
@@ -139,17 +144,115 @@ def _num(case: Case, key: str) -> float:
     return loader.number(f"case {case.name}: {key}", case.data[key])
 
 
+def _retract_speed(case: Case) -> float:
+    """The withdrawal's speed [m/s] (``retract_speed``, default 10 mm/s), > 0."""
+    return loader.positive(f"case {case.name}: retract_speed",
+                           case.data.get("retract_speed", RETRACT_SPEED))  # fmt: skip
+
+
+def force_limit_1dof(case: Case) -> float | Waypoints:
+    """The force limit of a 1-dof case: ``fd`` [N], a number (constant) or a list of values
+    at ``fd_times`` [s] (with ``fd_rates`` [N/s], default rest: quintic blends between
+    the waypoints, held before the first and after the last), as the RCID scenarios' task.
+
+    Parameters
+    ----------
+    case : Case
+        A 1-dof case.
+
+    Returns
+    -------
+    float or Waypoints
+        The force limit [N]: a number when ``fd`` is one (the run is then the one of a
+        constant limit), else its profile.
+
+    Raises
+    ------
+    ParameterError
+        If ``fd`` is missing, negative, not a number or a list of numbers; ``fd_times`` or
+        ``fd_rates`` is given with a number ``fd``; or the lists differ in length, the times
+        do not increase strictly or an end rate is not 0.
+    """
+    d, label = case.data, f"case {case.name}"
+    if not isinstance(d.get("fd"), list):
+        for key in ("fd_times", "fd_rates"):
+            if key in d:
+                raise ParameterError(f"{label}: {key} needs fd as a list (its value at each "
+                                     f"time), got fd = {d.get('fd')!r}")  # fmt: skip
+        fd = _num(case, "fd")
+        if fd < 0.0:
+            raise ParameterError(f"{label}: fd must be >= 0 N, got {fd!r}")
+        return fd
+    values = loader.number_list(f"{label}: fd", d["fd"])
+    times = loader.number_list(f"{label}: fd_times", d.get("fd_times", []))
+    rates = d.get("fd_rates")
+    rates = None if rates is None else loader.number_list(f"{label}: fd_rates", rates)
+    if not values:
+        raise ParameterError(f"{label}: fd must be a number or a list of at least one value, "
+                             "got []")  # fmt: skip
+    if len(times) != len(values):
+        raise ParameterError(f"{label}: fd_times must hold one time [s] per value of fd "
+                             f"({len(values)}), got {times!r}")  # fmt: skip
+    if min(values) < 0.0:
+        raise ParameterError(f"{label}: fd must be >= 0 N at every time, got {values!r}")
+    try:
+        return Waypoints(tuple(times), tuple(values), None if rates is None else tuple(rates))
+    except ParameterError as exc:
+        raise ParameterError(f"{label}: fd_times, fd, fd_rates: {exc}") from None
+
+
+def surface_1dof(case: Case) -> ElasticSurface:
+    """The surface of a 1-dof case: ``stiffness`` [N/m] at ``surface_position`` [m], with
+    ``surface_damping`` [N s/m] (default 0), ``bilateral``, the ``offset`` profile [m] at
+    ``offset_times`` [s], and a pad of ``pad_thickness`` [m] and ``pad_stiffness`` [N/m]
+    over the part (default none; :class:`~forceimpedance.plants.onedof.surface.Surface`).
+
+    Parameters
+    ----------
+    case : Case
+        A 1-dof case.
+
+    Returns
+    -------
+    ElasticSurface
+
+    Raises
+    ------
+    ParameterError
+        Naming the case and the key, if a value is not a number or out of range.
+    """
+    d, label = case.data, f"case {case.name}"
+    offset = None
+    if "offset" in d:
+        offset = Waypoints(tuple(d.get("offset_times", ())), tuple(d["offset"]))
+    extra = {}  # the keys a case may add; absent, the surface is built as it always was
+    for key, field in (("surface_damping", "damping"), ("pad_thickness", "pad_thickness"),
+                       ("pad_stiffness", "pad_stiffness")):  # fmt: skip
+        if key in d:
+            extra[field] = loader.number(f"{label}: {key}", d[key])
+    if extra.get("damping", 0.0) < 0.0:
+        raise ParameterError(f"{label}: surface_damping must be >= 0 N s/m, got "
+                             f"{extra['damping']!r}")  # fmt: skip
+    try:
+        return ElasticSurface(_num(case, "stiffness"), _num(case, "surface_position"),
+                              bilateral=d.get("bilateral", False), offset=offset,
+                              **extra)  # fmt: skip
+    except ParameterError as exc:
+        raise ParameterError(f"{label}: {exc}") from None
+
+
 def reference_1dof(case: Case) -> Waypoints:
     """Approach at constant speed to the depth, hold, withdraw to the start.
 
     The approach starts at 0.2 s from ``start`` at ``approach_speed`` (20 ms quintic
-    blends at both ends), holds at ``depth`` until ``retract_at`` and withdraws at 10 mm/s.
+    blends at both ends), holds at ``depth`` until ``retract_at`` and withdraws at
+    ``retract_speed`` (default 10 mm/s).
 
     Parameters
     ----------
     case : Case
         A 1-dof case (keys ``approach_speed`` [m/s], ``depth`` [m], ``retract_at`` [s],
-        ``start`` [m]).
+        ``start`` [m], ``retract_speed`` [m/s]).
 
     Returns
     -------
@@ -175,7 +278,7 @@ def reference_1dof(case: Case) -> Waypoints:
     t1 = T_START + blend
     t2 = T_START + (depth - start) / speed
     t3 = t2 + blend
-    t_back = (depth - start) / RETRACT_SPEED
+    t_back = (depth - start) / _retract_speed(case)
     if not t3 < t_retract:
         raise ParameterError(
             f"case {case.name}: retract_at ({t_retract:g} s) must come after the approach "
@@ -219,22 +322,18 @@ def run_1dof_case(
     SimulationError
         If the run stops (divergence, penetration limit).
     """
-    d = case.data
     rates = Rates(1e-4, 1e-3, 2e-3)
     imp = paper_impedance(1)
-    ctrl = build_controller(controller, rates.controller_dt, imp, imp)
-    offset = None
-    if "offset" in d:
-        offset = Waypoints(tuple(d.get("offset_times", ())), tuple(d["offset"]))
-    surface = ElasticSurface(
-        _num(case, "stiffness"), _num(case, "surface_position"),
-        bilateral=d.get("bilateral", False), offset=offset,
-    )  # fmt: skip
+    # the sensor's noise, for a law that takes it (the adaptive law's thresholds)
+    noise = {"force_noise": _num(case, "noise")} if _num(case, "noise") > 0.0 else {}
+    options = {k: x for k, x in noise.items() if k in registry.get(controller).options}
+    ctrl = build_controller(controller, rates.controller_dt, imp, imp, options)
+    surface = surface_1dof(case)
     sensor = ForceSensor(noise=_num(case, "noise"), seed=_seed(case))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", StabilityWarning)
         r = simulate_1dof(
-            ctrl, surface, reference_1dof(case), fd=_num(case, "fd"),
+            ctrl, surface, reference_1dof(case), fd=force_limit_1dof(case),
             duration=_num(case, "duration"), rates=rates, inner_loop=InnerLoop("ideal"),
             force_sensor=sensor,
         )  # fmt: skip

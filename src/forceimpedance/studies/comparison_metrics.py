@@ -11,6 +11,8 @@ import numpy as np
 from forceimpedance.errors import ParameterError
 from forceimpedance.studies.metric_registry import (
     CAP_GRACE,
+    CAP_GRACE_LONG,
+    CAP_GRACE_SHORT,
     CAP_MARGIN,
     CHATTER_WINDOW,
     CONTACT_N,
@@ -126,11 +128,17 @@ def _impact(r: ContactRun):
     return float(r.fe[(r.t >= t0) & (r.t <= t0 + IMPACT_WINDOW)].max())
 
 
-def _cap_after(r: ContactRun):
-    if r.first is None:
-        return 0.0
-    late = r.t >= r.t[r.first] + CAP_GRACE
-    return float(np.count_nonzero(r.over & late) * r.dt)
+def _cap_after(grace: float):
+    """The time over the cap [s] from ``grace`` [s] after the first contact on (0 without
+    contact); the cap is the limit at each sample (``r.over``)."""
+
+    def cap_after(r: ContactRun):
+        if r.first is None:
+            return 0.0
+        late = r.t >= r.t[r.first] + grace
+        return float(np.count_nonzero(r.over & late) * r.dt)
+
+    return cap_after
 
 
 def _settling(band: float):
@@ -173,7 +181,11 @@ for _m in (
     Metric("cap_violation_s", "s", "cap viol.", f"time with {_CAP}",
            compute=lambda r: float(np.count_nonzero(r.over) * r.dt)),
     Metric("cap_violation_after_s", "s", "viol. >0.2 s",
-           f"the same from {CAP_GRACE:g} s after first contact on", compute=_cap_after),
+           f"the same from {CAP_GRACE:g} s after first contact on", compute=_cap_after(CAP_GRACE)),
+    # the same with other grace windows: in the CSV, not in the Markdown tables (no label)
+    *(Metric(f"cap_violation_after_{g:g}_s".replace(".", "p"), "s", "",
+             f"time with {_CAP} from {g:g} s after first contact on", compute=_cap_after(g))
+      for g in (CAP_GRACE_SHORT, CAP_GRACE_LONG)),
     Metric("settling_s", "s", "settle",
            f"first contact to the last exit from the +-{SETTLE_BAND * 100:g} % band",
            compute=_settling(SETTLE_BAND)),

@@ -25,6 +25,9 @@ SETTLE_BAND = 0.05  # settled: within 5 % of the steady force (at least +-1 N)
 SETTLE_BAND_FINE = 0.02  # settling_2pct_s: within 2 % of the steady force (at least 0.4 N)
 SETTLE_FLOOR = 20.0  # N, the settling bands are relative to at least this force
 CAP_GRACE = 0.2  # s after the first contact not counted by cap_violation_after_s
+#: s after the first contact not counted by cap_violation_after_0p1_s and
+#: cap_violation_after_0p4_s: the same count with a shorter and a longer grace window
+CAP_GRACE_SHORT, CAP_GRACE_LONG = 0.1, 0.4
 CHATTER_WINDOW = 0.02  # s, moving mean removed before the chatter RMS
 IMPACT_WINDOW = 0.3  # s after the first contact: impact_peak_N (the comparison's)
 SCENARIO_IMPACT_WINDOW = 0.5  # s after the first contact: impact_force_peak_N (scenarios')

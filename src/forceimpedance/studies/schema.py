@@ -207,8 +207,8 @@ SUITE_CASE_1DOF = Table(
     "[[case]], plant = \"1dof\"",
     "The 1-dof plant with an ideal inner loop, the paper's gains, a 500 Hz controller and a "
     "force sensor with white noise. The reference starts at `start`, approaches from 0.2 s "
-    "at `approach_speed` to `depth`, holds, and withdraws to `start` at 10 mm/s from "
-    "`retract_at`.",
+    "at `approach_speed` to `depth`, holds, and withdraws to `start` at `retract_speed` "
+    "from `retract_at`. The metrics read the force limit at each sample (a profile too).",
     (
         Key("stiffness", "float", "N/m", Required(_IN_DEFAULTS), "Surface stiffness Ke, > 0."),
         Key("surface_position", "float", "m", Required(_IN_DEFAULTS),
@@ -218,19 +218,39 @@ SUITE_CASE_1DOF = Table(
         Key("approach_speed", "float", "m/s", Required(_IN_DEFAULTS),
             "Speed of the approach, > 0."),
         Key("depth", "float", "m", Required(_IN_DEFAULTS), "Where the reference holds."),
-        Key("fd", "float", "N", Required(_IN_DEFAULTS),
-            "Force limit (the baselines: desired force), >= 0."),
+        Key("fd", "float or list of float", "N", Required(_IN_DEFAULTS),
+            "Force limit (the baselines: desired force), >= 0: a number (constant), or a "
+            "list of its values at `fd_times` (a profile: limit steps and ramps)."),
+        Key("fd_times", "list of float", "s", Derived("none: fd is a number"),
+            "Waypoint times of the force limit when `fd` is a list, one per value, strictly "
+            "increasing; held before the first and after the last, quintic blends between "
+            "(as the RCID task's `fd_times`)."),
+        Key("fd_rates", "list of float", "N/s", Derived("rest at every waypoint"),
+            "The limit's rates at its waypoints (first and last 0; a constant-rate ramp: its "
+            "rate at the inner waypoints)."),
         Key("noise", "float", "N", Required(_IN_DEFAULTS),
             "Standard deviation of the force sensor noise, >= 0."),
         Key("seed", "integer", "-", 1, "Seed of the force sensor's noise, >= 0."),
         Key("retract_at", "float", "s", Required(_IN_DEFAULTS),
             "When the withdrawal starts (after the approach)."),
+        Key("retract_speed", "float", "m/s", 0.01, "Speed of the withdrawal, > 0."),
         Key("duration", "float", "s", Required(_IN_DEFAULTS), "Simulated time."),
         Key("offset_times", "list of float", "s", [], "Waypoint times of the surface offset."),
         Key("offset", "list of float", "m", Derived("no offset"),
             "The surface position's displacement at those times (a moving surface, an edge)."),
         Key("bilateral", "boolean", "-", False,
             "The surface bonds to the tool at first contact (pulls as well as pushes)."),
+        Key("surface_damping", "float", "N s/m", 0.0,
+            "Surface damping Ce, >= 0: a viscoelastic (Kelvin-Voigt) surface, fe = Ke p + "
+            "Ce p' while penetrated, never pulling."),
+        Key("pad_thickness", "float", "m", 0.0,
+            "A pad over the part (a soft layer on steel), >= 0 (0: none): the force is "
+            "`pad_stiffness` p while the penetration p is below it, then "
+            "`pad_stiffness pad_thickness + stiffness (p - pad_thickness)` (bilinear, "
+            "continuous)."),
+        Key("pad_stiffness", "float", "N/m", 0.0,
+            "The pad's stiffness (`stiffness` is the part's beneath it): > 0 with a pad, 0 "
+            "without one."),
     ),
 )  # fmt: skip
 SUITE_CASE_RCID = Table(

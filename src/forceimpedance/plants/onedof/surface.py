@@ -99,7 +99,11 @@ class Surface:
                                  f"got {d0!r}")  # fmt: skip
         object.__setattr__(self, "pad_thickness", d0)
         if d0 > 0.0:
-            k1 = v.stiffness("pad_stiffness", self.pad_stiffness)
+            k1 = v.real("pad_stiffness", self.pad_stiffness, "N/m")
+            if not k1 > 0.0:
+                raise ParameterError(f"pad_stiffness must be > 0 N/m with a pad (pad_thickness "
+                                     f"{d0!r} m), got {k1!r}")  # fmt: skip
+            k1 = v.stiffness("pad_stiffness", k1)
         else:
             k1 = v.real("pad_stiffness", self.pad_stiffness, "N/m")
             if k1 != 0.0:
