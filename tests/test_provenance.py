@@ -20,7 +20,7 @@ def test_record_names_the_source_revision_and_the_unrecorded_defaults():
     rec = provenance([load("case1")], argv=["fic", "run", "case1"])
     json.dumps(rec)  # JSON-ready
     assert rec["forceimpedance"] == fi.__version__
-    assert rec["defaults"]["adaptation"]["relax"] == StiffnessAdaptation().relax
+    assert rec["defaults"]["adaptation"]["tau_est"] == StiffnessAdaptation().tau_est
     assert rec["defaults"]["adaptation"]["bandwidth"] == StiffnessAdaptation().bandwidth
     git = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
                          text=True, check=False)  # fmt: skip

@@ -166,7 +166,7 @@ def test_every_key_is_documented():
     # a dataclass-backed float key has a unit in its docstring unless it is dimensionless
     dimensionless = {"friction", "incline", "feedforward", "enabled", "dac_bits",
                      "surface_impedance", "servo_damping", "servo_integral", "torque_limit_scale",
-                     "surface_ff", "land_gain"}
+                     "surface_ff"}
     for table in schema.SCENARIO_SECTIONS.values():
         for key in table.keys:
             if key.name not in dimensionless and key.type == "float":

@@ -1,17 +1,20 @@
 """The stiffness-adaptive force-impedance law (``force_impedance_adaptive``).
 
 The structured law of Fig. 4 (:mod:`forceimpedance.laws.force_impedance`) run with, at each
-step, a contact-stiffness estimate (:func:`_estimate`), the integrator gain and contact
-damping scheduled from it (:func:`adaptive_schedule`), the exact ZOH of the admittance with
-that damping (:func:`~forceimpedance.kernels.zoh.zoh_admittance`), and the reference's
-motion and the surface's estimated motion (the change of ``x - fe / Ke_hat``) fed into the
-active integrators. Its configuration is
-:class:`~forceimpedance.laws.adaptation.StiffnessAdaptation`; its behaviour and margins are
-in ``docs/controllers.md`` and ``docs/stability.md``.
+step, a recursive least-squares estimate of the contact compliance and its standard error
+(:func:`_estimate`), the integrator gain scheduled at the upper and the contact damping at
+the lower confidence bound of the stiffness (:func:`adaptive_schedule`), the exact ZOH of
+the admittance with that damping (:func:`~forceimpedance.kernels.zoh.zoh_admittance`), the
+reference's and the limit's changes fed into the active integrators, once the estimate is
+known the surface's estimated motion and a lead on the force, and a floor that keeps the
+integrator from holding the tool off the part. Every threshold is in units of the force
+noise. Its configuration is :class:`~forceimpedance.laws.adaptation.StiffnessAdaptation`;
+its design and analysis are in ``docs/controllers.md`` and ``docs/stability.md``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 
@@ -27,7 +30,7 @@ from forceimpedance.kernels.controller import DEFAULT_MAX_AGE
 from forceimpedance.kernels.jit import inline_kernel, law_kernel
 from forceimpedance.kernels.zoh import zoh_admittance
 from forceimpedance.laws import force_impedance as fi_law
-from forceimpedance.laws.adaptation import StiffnessAdaptation
+from forceimpedance.laws.adaptation import DEFAULT_FORCE_NOISE, StiffnessAdaptation
 from forceimpedance.laws.force_impedance import commit
 
 NAME = "force_impedance_adaptive"
@@ -36,60 +39,62 @@ PARAMS, STATE = layout(
     NAME,
     params=fi_law.PARAMS.names[3:] + (
         "period",  # controller period T [s]
-        "lam",  # force-loop bandwidth lambda [1/s]: KF = lambda (1 + Kf / Ke_hat)
+        "lam",  # force-loop bandwidth lambda [1/s]: KF = lambda (1 + Kf / Ke_s)
         "ke_min", "ke_max",  # range of the stiffness estimate [N/m]
-        "ke_damp",  # Ke_hat above which Bf grows as sqrt(Ke_hat / ke_damp) [N/m]
-        "ke_slow",  # lambda falls as 1 / (1 + Ke_hat / ke_slow) [N/m]
+        "ke_damp",  # Ke_s above which Bf grows as sqrt(Ke_s / ke_damp) [N/m]
+        "ke_slow",  # lambda falls as 1 / (1 + Ke_s / ke_slow) [N/m]
         "hp",  # high-pass coefficient per period, 1 - exp(-T / tau_hp) [-]
-        "rate_up", "rate_down",  # log-estimate gains per update [-]
-        "f_contact",  # |fe| above which the axis is in contact [N]
-        "f_gate",  # smallest high-passed force change used by the estimate [N]
-        "x_gate",  # smallest high-passed position change used by the estimate [m]
-        "feedforward",  # 1: the reference's velocity enters the active integrators
-        "surface_ff",  # weight of the surface's estimated motion in the active integrators
-        "ff_band",  # force-equivalent dead band of the surface feed-forward [N]
-        "ff_after",  # time in contact [s] after which surface_ff ramps in (over as long)
-        "lead",  # lead time [s] of the force rate in the limited integrators' inputs
-        "lead_lp",  # low-pass coefficient per period of that rate, 1 - exp(-T / tau)
-        "relax",  # per period, 1 - exp(-T rate): xD moved toward -fd / Kf (see step)
-        "land",  # factor on the force-loop gain during a landing (first ff_after) [-]
+        "tau_hp",  # its time constant [s] (the lead reads the force rate as hf / tau_hp)
+        "forget",  # forgetting factor of the estimate per accepted sample, exp(-T / tau_est)
+        "max_step",  # largest change of log Ke_s per period in contact [-]
+        "noise",  # standard deviation of the measured force [N]
+        "lead",  # lead time [s] of the force in the limited integrators' inputs
+        "surface_ff",  # weight [-] of the surface's estimated motion in the active integrators
+        "m_lag",  # per period, 1 - exp(-T Kx / Bx): the impedance's lag of a limit change
     ),
     state=fi_law.STATE.names[1:] + (
-        "ke_hat",  # stiffness estimate [N/m] (0: not yet set, read as ke_max)
+        "ke_hat",  # the scheduled (conservative) stiffness Ke_s [N/m] (0: not yet set)
+        "c_hat",  # compliance estimate 1/Ke [m/N]
+        "p_c",  # its inverse information (RLS covariance without the residual) [1/N^2]
+        "r_var",  # weighted mean square of the estimate's prediction error [m^2]
+        "n_eff",  # the weight of that mean: the accepted samples, forgotten as c_hat's [-]
         "mx", "mf",  # low-passed position [m] and force [N] in contact
-        "in_contact",  # 1 while |fe| > f_contact
+        "in_contact",  # 1 while |fe| > 4 noise
         "x_prev", "f_prev",  # last step's position [m] and force [N]
-        "contact_t",  # time in contact so far [s] (0 out of contact)
         "fd_prev",  # last step's force limit [N] (0 before the first step)
-        "f_rate",  # low-passed rate of the measured force in contact [N/s]
-        "r_rate",  # the same low-pass of the force limit's rate [N/s]
+        "fd_m",  # the limit as the integrators see it: fd through the impedance's lag [N]
     ),
 )  # fmt: skip
 MX, BX = index_of(PARAMS, "Mx Bx")
 KX, MF, BF, KF, GI, ALPHA = index_of(PARAMS, "Kx Mf Bf Kf gi alpha")
-P00, P01, P10, P11, G0, G1 = index_of(PARAMS, "p00 p01 p10 p11 g0 g1")
 PERIOD, LAM, KE_MIN = index_of(PARAMS, "period lam ke_min")
 KE_MAX, KE_DAMP, KE_SLOW = index_of(PARAMS, "ke_max ke_damp ke_slow")
-HP, RATE_UP, RATE_DOWN = index_of(PARAMS, "hp rate_up rate_down")
-F_CONTACT, F_GATE, X_GATE = index_of(PARAMS, "f_contact f_gate x_gate")
-FEEDFORWARD, SURFACE_FF, FF_BAND = index_of(PARAMS, "feedforward surface_ff ff_band")
-FF_AFTER, LEAD, LEAD_LP = index_of(PARAMS, "ff_after lead lead_lp")
-RELAX, LAND = index_of(PARAMS, "relax land")
+HP, TAU_HP, FORGET, MAX_STEP = index_of(PARAMS, "hp tau_hp forget max_step")
+NOISE, LEAD, SURFACE_FF, M_LAG = index_of(PARAMS, "noise lead surface_ff m_lag")
 S_X_DELTA, S_V_DELTA, S_U_PUSH = index_of(STATE, "x_delta v_delta u_push")
-S_U_PULL, S_KE_HAT, S_MX = index_of(STATE, "u_pull ke_hat mx")
-S_MF, S_IN_CONTACT, S_X_PREV = index_of(STATE, "mf in_contact x_prev")
-S_F_PREV, S_CONTACT_T, S_FD_PREV = index_of(STATE, "f_prev contact_t fd_prev")
-S_F_RATE, S_R_RATE = index_of(STATE, "f_rate r_rate")
-# while a limited integrator is active, evidence of a softer surface needs a force change of
-# ACTIVE_GATE f_gate (the loop then holds the force: small changes are its own regulation)
-ACTIVE_GATE = 2.5
-# the surface feed-forward acts once the estimate has left its prior by this factor
-FF_EVIDENCE = 0.9
+S_U_PULL, S_KE_HAT, S_C_HAT = index_of(STATE, "u_pull ke_hat c_hat")
+S_P_C, S_R_VAR, S_N_EFF = index_of(STATE, "p_c r_var n_eff")
+S_MX, S_MF = index_of(STATE, "mx mf")
+S_IN_CONTACT, S_X_PREV, S_F_PREV, S_FD_PREV = index_of(STATE, "in_contact x_prev f_prev fd_prev")
+S_FD_M = index_of(STATE, "fd_m")[0]
+#: Thresholds in units of the force noise: contact, the estimate's smallest force change,
+#: the surface feed-forward's dead band per period (module docstring of the adaptation).
+N_CONTACT, N_EXCITE, N_BAND = 4.0, 3.0, 4.0
+#: The confidence bound: the conservative compliance is the estimate less this many
+#: standard errors.
+N_SE = 2.0
+#: The innovation gate while an integrator regulates: prediction errors beyond this many
+#: root-mean-square errors of the fit are not evidence of a softer surface.
+N_GATE = 3.0
+#: The largest change of the gain's stiffness per period, in log (a factor e^0.5): the
+#: search for a destabilizing variation of the frozen loops found none up to three times
+#: this rate (docs/stability.md section 6).
+LOG_STEP_MAX = 0.5
 
 
 @inline_kernel
-def adaptive_schedule(p, i, ke):
-    """The scheduled loop at a stiffness estimate (compiled).
+def adaptive_schedule(p, i, ke, ke_d):
+    """The scheduled loop (compiled).
 
     Parameters
     ----------
@@ -98,7 +103,9 @@ def adaptive_schedule(p, i, ke):
     i : int
         The axis (row) [-].
     ke : float
-        Stiffness estimate [N/m].
+        The gain's stiffness Ke_s [N/m] (the estimate's upper confidence bound).
+    ke_d : float
+        The damping's stiffness [N/m] (the estimate's lower confidence bound).
 
     Returns
     -------
@@ -106,139 +113,185 @@ def adaptive_schedule(p, i, ke):
         The integrators' gain per period ``T lam_k (1/ke + 1/Kf)`` [m/N] (that is
         ``KF = lam_k (1 + Kf/ke)``, ``lam_k = lambda / (1 + ke / ke_slow)``).
     bf : float
-        The contact damping ``Bf max(1, sqrt(ke / ke_damp))`` [N s/m].
+        The contact damping ``Bf max(1, sqrt(ke_d / ke_damp))`` [N s/m].
     """
     lam = p[i, LAM] / (1.0 + ke / p[i, KE_SLOW])
     gi = p[i, PERIOD] * lam * (1.0 / ke + 1.0 / p[i, KF])
-    bf = p[i, BF] * max(1.0, math.sqrt(ke / p[i, KE_DAMP]))
+    bf = p[i, BF] * max(1.0, math.sqrt(ke_d / p[i, KE_DAMP]))
     return gi, bf
 
 
 @inline_kernel
-def _estimate(p, s, i, x, f):
-    """One update of the contact stiffness estimate (inputs valid); the new
-    ``(ke_hat, mx, mf, in_contact)``, not yet stored.
+def prior(p, i):
+    """The estimate's prior: the stiffest surface expected, with the information of one
+    sample at the excitation threshold (no prediction error measured yet: the confidence
+    is zero until the first accepted sample) (compiled).
 
-    Out of contact (``|fe| <= f_contact``) the estimate returns to its prior ``ke_max``
-    (the stiffest surface expected: the slowest, safe force loop) and the filters follow
-    the measurements. In contact, ``x`` and ``fe`` are high-passed by the same first-order
-    filter (``hx = x - mx``, ``hf = fe - mf``, started at the first contact sample), so
-    for an elastic surface ``fe = Ke (x - xe)`` at rest, ``hf = Ke hx`` exactly whatever
-    ``xe``. A sample with ``|hf| > f_gate``, ``|hx| > x_gate`` and ``hf hx > 0`` (loading
-    or unloading; a surface that moves toward the tool gives opposite signs and is
-    ignored) moves ``log ke_hat`` toward ``log(hf / hx)`` (clipped to the range), fast
-    upward (``rate_up``) and more slowly downward (``rate_down``); while an integrator is
-    active, downward at 0.3 ``rate_down`` and only from a force change beyond
-    ``ACTIVE_GATE f_gate`` (the tool then no longer simply follows the reference into a
-    surface that stands still: the loop holds the force while a surface that moves
-    carries the tool, and the small force changes of that regulation against large
-    position changes would read as a soft surface; measured on the RCID's hump, 2e6 N/m,
-    without this gate the estimate fell to 1e5 N/m): noise and moving surfaces bias the
-    estimate toward stiffer, i.e. slower, gains."""
-    ke = s[i, S_KE_HAT] if s[i, S_KE_HAT] > 0.0 else p[i, KE_MAX]
-    if abs(f) <= p[i, F_CONTACT]:
-        return p[i, KE_MAX], x, f, 0.0
+    Parameters
+    ----------
+    p : np.ndarray
+        The parameter rows of every axis.
+    i : int
+        The axis (row) [-].
+
+    Returns
+    -------
+    c_hat : float
+        The compliance ``1 / ke_max`` [m/N].
+    p_c : float
+        Its inverse information ``1 / (3 noise)^2`` [1/N^2].
+    """
+    f0 = N_EXCITE * p[i, NOISE]
+    return 1.0 / p[i, KE_MAX], 1.0 / (f0 * f0)
+
+
+@inline_kernel
+def _estimate(p, s, i, x, f, fd):
+    """One update of the compliance estimate (inputs valid): the new ``(ke, ke_d, known,
+    c_hat, se, p_c, r_var, n_eff, mx, mf, in_contact, hf)``, not yet stored.
+
+    Out of contact (``|fe|`` at most ``4 noise``, or half of fd when that is smaller) the
+    estimate returns to its prior (:func:`prior`) and the filters follow the measurements.
+    In contact, ``x`` and ``fe`` are high-passed by the same first-order filter (``hx = x -
+    mx``, ``hf = fe - mf``, started at the first contact sample): for an elastic surface
+    ``fe = Ke (x - xe)``, ``hx = hf / Ke`` whatever ``xe``. The compliance ``c = 1/Ke`` is
+    the recursive least-squares fit of ``hx`` on ``hf`` with the forgetting factor
+    ``forget`` per accepted sample, projected onto ``[1/ke_max, 1/ke_min]``. A sample is
+    accepted when the force changed beyond ``3 noise`` (a dead zone in units of the noise)
+    with the position in the same direction; while an integrator regulates the force, a
+    sample that reads softer is accepted only if its prediction error is within ``N_GATE``
+    root-mean-square errors of the fit. The force is the regressor: its noise biases the
+    fit toward a stiffer surface (slower gains), and a force that does not change (the
+    loop holding it while a surface carries the tool) gives no information rather than a
+    wrong one. The standard error ``se`` of ``c`` is ``sqrt(r_var p_c)``, ``r_var`` the mean
+    square of the a-priori prediction errors weighted as the fit weighs its samples (inf
+    before the first accepted sample). The gain's stiffness ``ke`` is ``1 / (c - 2 se)``,
+    the upper confidence bound of the stiffness (``ke_max`` while that bound is not above
+    ``1/ke_max``), its logarithm moving at most ``max_step`` per period; the damping's,
+    ``ke_d``, is ``1 / (c + 2 se)``, the lower bound (``ke_min`` without data); ``known``:
+    the lower compliance bound is above zero (the estimate excludes a rigid surface)."""
+    ke_old = s[i, S_KE_HAT] if s[i, S_KE_HAT] > 0.0 else p[i, KE_MAX]
+    c0, p0 = prior(p, i)
+    # contact: the force beyond 4 noise, or beyond half the limit when that is smaller (a
+    # limit within a few noise levels of zero)
+    threshold = N_CONTACT * p[i, NOISE]
+    if 0.0 < fd < 2.0 * threshold:
+        threshold = 0.5 * fd
+    if abs(f) <= threshold:
+        return p[i, KE_MAX], p[i, KE_MIN], False, c0, math.inf, p0, 0.0, 0.0, x, f, 0.0, 0.0
     if s[i, S_IN_CONTACT] == 0.0:
-        return ke, x, f, 1.0
+        return p[i, KE_MAX], p[i, KE_MIN], False, c0, math.inf, p0, 0.0, 0.0, x, f, 1.0, 0.0
     hx = x - s[i, S_MX]
     hf = f - s[i, S_MF]
     mx = s[i, S_MX] + p[i, HP] * hx
     mf = s[i, S_MF] + p[i, HP] * hf
-    if abs(hf) > p[i, F_GATE] and abs(hx) > p[i, X_GATE] and hf * hx > 0.0:
-        r = min(max(hf / hx, p[i, KE_MIN]), p[i, KE_MAX])
-        d = math.log(r) - math.log(ke)
-        if d > 0.0:
-            ke = ke * math.exp(p[i, RATE_UP] * d)
-        elif s[i, S_U_PUSH] == 0.0 and s[i, S_U_PULL] == 0.0:
-            ke = ke * math.exp(p[i, RATE_DOWN] * d)
-        elif abs(hf) > ACTIVE_GATE * p[i, F_GATE]:
-            ke = ke * math.exp(0.3 * p[i, RATE_DOWN] * d)
-        ke = min(max(ke, p[i, KE_MIN]), p[i, KE_MAX])
-    return ke, mx, mf, 1.0
+    c = s[i, S_C_HAT]
+    pc = s[i, S_P_C]
+    rv = s[i, S_R_VAR]
+    ne = s[i, S_N_EFF]
+    e = hx - c * hf
+    # a sample is evidence when the force changed beyond the noise with the position in
+    # the same direction (the tool loading or unloading the part; a surface that moves
+    # under the tool gives opposite signs or no position change); while a limited
+    # integrator regulates the force, evidence of a softer surface is taken only when its
+    # prediction error is within N_GATE root-mean-square errors of the fit (closed-loop
+    # data: the force's changes are then the loop's own, correlated with the surface's
+    # motion, which reads as a much softer surface; a stiffer reading only slows the loop)
+    regulating = s[i, S_U_PUSH] < 0.0 or s[i, S_U_PULL] > 0.0
+    outlier = regulating and ne > 0.0 and e * hf > 0.0 and e * e > N_GATE * N_GATE * rv
+    if abs(hf) > N_EXCITE * p[i, NOISE] and hf * hx > 0.0 and not outlier:
+        lam = p[i, FORGET]
+        den = lam + pc * hf * hf
+        c = c + pc * hf / den * e
+        pc = min(pc / den, p0)
+        ne = lam * ne + 1.0
+        rv = rv + (e * e - rv) / ne
+        c = min(max(c, 1.0 / p[i, KE_MAX]), 1.0 / p[i, KE_MIN])
+    # the confidence bounds of the compliance (none without a measured prediction error)
+    se = math.sqrt(rv * pc) if ne > 0.0 else math.inf
+    lower = c - N_SE * se
+    target = p[i, KE_MAX] if lower * p[i, KE_MAX] <= 1.0 else 1.0 / lower
+    # the gain's stiffness moves at most max_step in log per period
+    step = p[i, MAX_STEP]
+    ke = min(max(target, ke_old * math.exp(-step)), ke_old * math.exp(step))
+    ke_d = 1.0 / min(1.0 / p[i, KE_MIN], c + N_SE * se)
+    return ke, ke_d, lower > 0.0, c, se, pc, rv, ne, mx, mf, 1.0, hf
 
 
 @law_kernel
 def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
     """One axis of the stiffness-adaptive force-impedance controller (inputs valid).
 
-    The law of Fig. 4 (structured form) with, this step, the gain and contact damping of
-    :func:`adaptive_schedule` at the updated estimate (:func:`_estimate`) and the exact
-    zero-order hold of the admittance with that damping (out of contact the damping of
-    the gains: no contact mode to damp, and the admittance relaxes as the paper's); with
-    ``feedforward`` an active
-    integrator (``u_push < 0`` or ``u_pull > 0`` before the step) also moves by
-    ``-T vd``, so a reference pressing in at a constant rate leaves no force error; with
-    ``surface_ff`` it moves first (before this step's command) by the weighted change of
-    the surface estimate ``x - fe / Ke_hat`` since the last step, so a surface that moves
-    leaves no force error either (for an elastic surface and ``Ke_hat = Ke`` the estimate
-    does not depend on the tool: a pure feed-forward; for ``Ke_hat != Ke`` it feeds back
-    ``(1 - Ke/Ke_hat) (x - xe)``, analysed in :mod:`forceimpedance.analysis.adaptive`).
-    The weight ramps in over ``ff_after`` .. ``2 ff_after`` of contact and is zero while
-    ``Ke_hat >= FF_EVIDENCE ke_max``; it acts on one side only (the push integrator follows a
-    surface coming toward the tool while the force is over fd, the pull integrator one
-    going away while the pull is over alpha fd), beyond a dead band of ``ff_band /
-    Ke_hat`` per period; with ``lead`` the integrators integrate their errors predicted
-    ``lead`` ahead, ``fd - fe - lead d(fe - fd)/dt`` (push) and ``-alpha fd - fe - lead
-    d(fe + alpha fd)/dt`` (pull), the rates of the force and of its limit low-passed
-    (``f_rate``, ``r_rate``) and the lead ramped in over the first ``ff_after`` of
-    contact: a force that rises onto the limit engages the push integrator that much
-    earlier, a limit that falls is anticipated by as much; linear, so noise leaves no
-    bias; during a landing (the first ``ff_after`` of contact) the integrators' gain is
-    ``land`` times the schedule's, back to it over ``ff_after`` .. ``2 ff_after`` (the
-    estimate is still far above the truth and falling: at the full gain a landing at 10
-    mm/s on 4e5 N/m bounced and rose again over the cap after 0.2 s); with ``relax``
-    (ramped in as the surface feed-forward), while an integrator is
-    active the admittance's displacement moves toward its static value ``-fd / Kf`` (pull
-    side ``alpha fd / Kf``) at that rate, in the direction of the force error only, and the
-    integrator takes the difference, the compliant reference unchanged: the integrator
-    winds back after a landing (and follows a falling limit) without waiting for the
-    admittance's slow pole ``Kf / Bf'``."""
-    ke, mx, mf, contact = _estimate(p, s, i, x, f)
-    gi, bf = adaptive_schedule(p, i, ke)
+    The law of Fig. 4 (structured form) with, this step, the gain of :func:`adaptive_schedule`
+    at the gain's stiffness of :func:`_estimate` and the contact damping at the damping's
+    (the exact zero-order hold of the admittance recomputed for it; out of contact the
+    damping of the gains: no contact mode to damp, and the admittance relaxes as the
+    paper's). Around the integrators, each term with its reason (docs/controllers.md):
+
+    * *reference feed-forward*: an active integrator (``u_push < 0`` or ``u_pull > 0``)
+      also moves by ``-T vd``, so a reference pressing in at a constant rate leaves no
+      force error;
+    * *surface feed-forward* (``surface_ff``, once the estimate is known): an active
+      integrator first moves by the change of the surface estimate ``x - c_hat fe`` since
+      the last step, on the safe side only (the push integrator follows a surface coming
+      toward the tool while fe > fd, the pull integrator one going away while the pull is
+      over alpha fd) and beyond a dead band of ``4 noise c_hat`` per period; for an elastic
+      surface and ``c_hat = 1/Ke`` a pure feed-forward, otherwise a feedback of ``(1 - Ke
+      c_hat) (x - xe)`` (:mod:`forceimpedance.analysis.adaptive`);
+    * *limit feed-forward*: an active integrator follows a change of the limit by the
+      change of the static reference, ``(c + 1/Kf) dfd`` at the stiffest compliance within
+      the confidence bounds, and integrates against the limit lagged by the free-space
+      impedance's time constant ``Bx/Kx`` (``fd_m``): a falling limit neither overshoots
+      nor takes the tool off the part;
+    * *lead* (``lead``, once the estimate is known): the integrators integrate ``fd_m - fe -
+      lead hf / tau_hp`` (the pull side ``-alpha fd_m - fe - ...``), ``hf / tau_hp`` the
+      high-passed force read as its rate; linear, so noise leaves no bias, and zero at rest
+      (Fig. 3's static relation and free space are the paper's);
+    * *floor*: the push integrator is never wound back behind the surface, ``xd + u`` not
+      behind ``x - c fe`` for any compliance within the confidence bounds (the stiffest
+      while fe < fd, the softest while fe > fd), out of contact not behind the tool: it
+      never holds the tool off the part."""
+    ke, ke_d, known, c, se, pc, rv, ne, mx, mf, contact, hf = _estimate(p, s, i, x, f, fd)
+    gi, bf = adaptive_schedule(p, i, ke, ke_d)
     if contact == 0.0:
         bf = p[i, BF]  # no contact mode to damp: the admittance returns at the paper's rate
     x_d = s[i, S_X_DELTA]
     v_d = s[i, S_V_DELTA]
-    # the rates, low-passed, of the measured force and of its limit (both 0 out of contact
-    # and at a new contact; the limit's 0 at the first step and for fd = inf)
-    fr = 0.0
-    rr = 0.0
-    if contact != 0.0 and s[i, S_IN_CONTACT] != 0.0:
-        fr = s[i, S_F_RATE] + p[i, LEAD_LP] * ((f - s[i, S_F_PREV]) / p[i, PERIOD] - s[i, S_F_RATE])
-        known = s[i, S_KE_HAT] != 0.0 and math.isfinite(fd) and math.isfinite(s[i, S_FD_PREV])
-        dfd = (fd - s[i, S_FD_PREV]) / p[i, PERIOD] if known else 0.0
-        rr = s[i, S_R_RATE] + p[i, LEAD_LP] * (dfd - s[i, S_R_RATE])
     u_push = s[i, S_U_PUSH]
     u_pull = s[i, S_U_PULL]
-    ct = s[i, S_CONTACT_T] + p[i, PERIOD] if contact != 0.0 and s[i, S_IN_CONTACT] != 0.0 else 0.0
-    # the ramp of the terms that need evidence (surface feed-forward, relaxation) and of
-    # the landing's gain back to the schedule's: ff_after .. 2 ff_after of contact
-    ramp = min(1.0, max(0.0, ct / p[i, FF_AFTER] - 1.0))
-    gi = gi * (p[i, LAND] + (1.0 - p[i, LAND]) * ramp)
-    # the surface feed-forward needs an estimate: off while Ke_hat is within 10 % of its
-    # prior (no evidence yet: the tool's own motion would pass for the surface's; at half
-    # the prior, as first built, a 2e7 N/m surface estimated at 2.9e7 never had it)
-    if ct > p[i, FF_AFTER] and p[i, SURFACE_FF] != 0.0 and ke < FF_EVIDENCE * p[i, KE_MAX]:
-        # the surface's estimated displacement this period, x - fe / Ke_hat differenced
-        w = p[i, SURFACE_FF] * ramp
-        ds = w * ((x - s[i, S_X_PREV]) - (f - s[i, S_F_PREV]) / ke)
-        band = p[i, FF_BAND] / ke
+    w = p[i, SURFACE_FF] if known else 0.0
+    if w > 0.0:
+        # the surface's estimated displacement this period, x - c fe differenced
+        ds = w * ((x - s[i, S_X_PREV]) - c * (f - s[i, S_F_PREV]))
+        band = N_BAND * p[i, NOISE] * c
         # only the safe side, and only while the force is beyond the limit: a push
         # integrator follows a surface coming toward the tool (ds < 0) while fe > fd, a
-        # pull integrator one going away while fe < -alpha fd; the rest is left to the
-        # integrators' own error (an estimate far too stiff makes the tool's own motion
-        # look like the surface's: into a soft part like a receding surface, which would
-        # cancel the reference's feed-forward, back out of it like an approaching one,
-        # which would ratchet the force under fd); a dead band of ff_band / Ke_hat per
-        # period is taken off (force noise would otherwise ratchet the integrator)
+        # pull integrator one going away while fe < -alpha fd; a dead band in units of
+        # the noise is taken off (one-sided, the noise would otherwise ratchet it)
         if u_push < 0.0 and ds < -band and f > fd:
             u_push = u_push + ds + band
         if u_pull > 0.0 and ds > band and f < -p[i, ALPHA] * fd:
             u_pull = u_pull + ds - band
+    # an active integrator follows a change of the limit by the change of the static
+    # reference, (c + 1/Kf) dfd at the stiffest compliance within the confidence bounds
+    # (the smallest move: the force does not overshoot the new limit)
+    fd0 = s[i, S_FD_PREV]
+    # the limit the integrators integrate against: the limit's change reaches the force
+    # through the free-space impedance, with its time constant Bx/Kx; the feed-forward
+    # above moves the reference for it, so the integrators take only the rest
+    fdm = fd
+    if math.isfinite(fd) and math.isfinite(fd0) and s[i, S_KE_HAT] != 0.0:
+        fdm = s[i, S_FD_M] + p[i, M_LAG] * (fd - s[i, S_FD_M])
+    if math.isfinite(fd) and math.isfinite(fd0) and fd != fd0 and s[i, S_KE_HAT] != 0.0:
+        dq = (fd - fd0) * (max(1.0 / p[i, KE_MAX], c - N_SE * se) + 1.0 / p[i, KF])
+        if u_push < 0.0:
+            u_push = min(0.0, u_push + dq)
+        if u_pull > 0.0:
+            u_pull = max(0.0, u_pull - p[i, ALPHA] * dq)
     u = u_push + u_pull
     # an active integrator follows the reference (feed-forward): the compliant reference
     # xd + xD + u then stands still, and so does its velocity
-    active = p[i, FEEDFORWARD] != 0.0 and (u_push < 0.0 or u_pull > 0.0)
+    active = u_push < 0.0 or u_pull > 0.0
     vr = 0.0 if active else vd
     ar = 0.0 if active else ad
     a_d = (-f - bf * v_d - p[i, KF] * x_d) / p[i, MF]
@@ -252,59 +305,51 @@ def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
         up = u_push
         ul = u_pull
     else:
-        ff = p[i, FEEDFORWARD] * p[i, PERIOD] * vd
-        # the lead, ramped in over the first ff_after of contact (it needs no estimate; an
-        # impact's force rate does not engage it at once)
-        lead = p[i, LEAD] * min(1.0, ct / p[i, FF_AFTER])
-        # each integrator's error predicted lead ahead: fd - fe - lead d(fe - fd)/dt for
-        # the push side, -alpha fd - fe - lead d(fe + alpha fd)/dt for the pull side
+        ff = p[i, PERIOD] * vd
+        # the force's rate, read off the high-pass (hf = tau_hp dfe/dt for a slow force),
+        # weighed in by the confidence
+        lead = p[i, LEAD] * hf / p[i, TAU_HP] if known else 0.0
         alpha = p[i, ALPHA]
         # the pull side's limit alpha fd (0 when alpha = 0, also for fd = inf: no NaN)
-        afd = alpha * fd if alpha != 0.0 else 0.0
-        up = u_push + gi * (fd - f - lead * (fr - rr))
+        afd = alpha * fdm if alpha != 0.0 else 0.0
+        up = u_push + gi * (fdm - f - lead)
         if u_push < 0.0:
             up -= ff
         up = min(0.0, up)
-        ul = u_pull + gi * (-afd - f - lead * (fr + alpha * rr))
+        # the floor of the push integrator: never wound back behind the surface, i.e. the
+        # compliant reference less the admittance, xd + u, not behind x - c fe for any
+        # compliance c within the estimate's confidence bounds (the stiffest of them while
+        # fe < fd, the softest while fe > fd: the static force there is then at most 0);
+        # out of contact, not behind the tool. The integrator thus never holds the tool
+        # off the part; it reduces the force from there at its own rate.
+        if up < 0.0:
+            if f > fd:
+                cu = min(1.0 / p[i, KE_MIN], c + N_SE * se)
+            else:
+                cu = max(1.0 / p[i, KE_MAX], c - N_SE * se)
+            floor = x - xd - cu * max(f, 0.0)
+            up = max(up, min(0.0, floor))
+        ul = u_pull + gi * (-afd - f - lead)
         if u_pull > 0.0:
             ul -= ff
         ul = max(0.0, ul)
-        # the admittance's relaxation: while an integrator is active, the displacement
-        # xD moves toward its static value (-fd / Kf, the pull side alpha fd / Kf) and the
-        # integrator takes the difference: the compliant reference xd + xD + u is
-        # unchanged by the transfer. Only in the direction of the force error: under the
-        # limit it only unwinds the integrator (an xD still beyond its static value is
-        # left to the admittance: moving it back would hold the integrator active and, as
-        # the reference withdraws, delay its release, the tool then overshooting the
-        # reference), over the limit it only winds it further, and never an integrator
-        # that this step's own error has just released. Ramped in with the surface
-        # feed-forward (ramp).
-        rk = p[i, RELAX] * ramp
-        if rk != 0.0 and u_push < 0.0 and up < 0.0:
-            d = rk * (-fd / p[i, KF] - xn)
-            d = max(min(d, 0.0), up) if f < fd else max(d, 0.0)
-            up -= d
-            xn += d
-        elif rk != 0.0 and u_pull > 0.0 and ul > 0.0:
-            d = rk * (afd / p[i, KF] - xn)
-            d = min(max(d, 0.0), ul) if f > -afd else min(d, 0.0)
-            ul -= d
-            xn += d
-    if not (math.isfinite(mx) and math.isfinite(mf) and math.isfinite(fr)
-            and math.isfinite(rr)):  # fmt: skip
+    if not (math.isfinite(mx) and math.isfinite(mf) and math.isfinite(c)
+            and math.isfinite(pc) and math.isfinite(rv)):  # fmt: skip
         return 1
     if commit(s, out, i, acc, xc, vc, xn, vn, up, ul) != 0:
         return 1
     s[i, S_KE_HAT] = ke
+    s[i, S_C_HAT] = c
+    s[i, S_P_C] = pc
+    s[i, S_R_VAR] = rv
+    s[i, S_N_EFF] = ne
     s[i, S_MX] = mx
     s[i, S_MF] = mf
     s[i, S_IN_CONTACT] = contact
     s[i, S_X_PREV] = x
     s[i, S_F_PREV] = f
-    s[i, S_CONTACT_T] = ct
     s[i, S_FD_PREV] = fd
-    s[i, S_F_RATE] = fr
-    s[i, S_R_RATE] = rr
+    s[i, S_FD_M] = fdm
     return 0
 
 
@@ -312,19 +357,17 @@ def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
 class AdaptiveForceImpedanceController(fi_law.StructuredController):
     """The force-impedance controller with a stiffness-adaptive force loop.
 
-    The law of Fig. 4 (eqs. 5-8) with, at every step, an online estimate ``Ke_hat`` of the
-    contact stiffness from the measured force and position, and from it the force-loop
-    gain ``KF = bandwidth (1 + Kf / Ke_hat) / (1 + Ke_hat / slow_from)`` and the contact
-    damping
-    ``Bf max(1, sqrt(Ke_hat / damping_from))`` (:class:`StiffnessAdaptation`). With a
-    stiffness known exactly the force error decays at ``bandwidth`` on every surface; the
-    estimate is biased toward stiffer (slower gains) and returns to ``ke_max`` out of
-    contact. With ``feedforward`` an active integrator also follows the reference's
-    velocity, so a reference that keeps pressing in leaves no excess over ``fd``, and
-    with ``surface_ff`` the surface's estimated motion ``x - fe / Ke_hat``, so a surface
-    that rises under the tool (a hump) leaves none either. Below
-    the limit, in free space and at rest the controller is the paper's (Fig. 3's static
-    relation; no mode switch). See ``docs/controllers.md`` and ``docs/stability.md``.
+    The law of Fig. 4 (eqs. 5-8) with, at every step, an online estimate of the contact
+    compliance and its standard error from the measured force and position; the
+    force-loop gain ``KF = bandwidth (1 + Kf / Ke_s) / (1 + Ke_s / slow_from)`` at the upper
+    confidence bound ``Ke_s`` of the stiffness (the series stiffness divided out: the force
+    error decays at about ``bandwidth`` on every surface) and the contact damping ``Bf
+    max(1, sqrt(Ke_d / damping_from))`` at the lower one (:class:`StiffnessAdaptation`).
+    An active integrator also follows the reference's velocity and the limit's changes,
+    once the estimate is known the surface's estimated motion, and never holds the tool
+    behind the surface. Below the limit, in free space and at rest the controller is the
+    paper's (Fig. 3's static relation; no mode switch). See ``docs/controllers.md`` and
+    ``docs/stability.md``.
 
     Parameters
     ----------
@@ -380,12 +423,9 @@ class AdaptiveForceImpedanceController(fi_law.StructuredController):
         fields = {
             "lam": a.bandwidth, "ke_min": a.ke_min, "ke_max": a.ke_max,
             "ke_damp": a.damping_from, "ke_slow": a.slow_from, "hp": -math.expm1(-t / a.tau_hp),
-            "rate_up": -math.expm1(-t / a.tau_up), "rate_down": -math.expm1(-t / a.tau_down),
-            "f_contact": a.f_contact, "f_gate": a.f_gate, "x_gate": a.x_gate,
-            "feedforward": 1.0 if a.feedforward else 0.0, "surface_ff": a.surface_ff,
-            "ff_after": a.ff_after, "ff_band": a.ff_band, "lead": a.lead,
-            "lead_lp": -math.expm1(-t / a.tau_lead), "relax": -math.expm1(-t * a.relax),
-            "land": a.land_gain,
+            "tau_hp": a.tau_hp, "forget": math.exp(-t / a.tau_est), "max_step": LOG_STEP_MAX,
+            "noise": DEFAULT_FORCE_NOISE if a.force_noise is None else a.force_noise,
+            "lead": a.lead, "surface_ff": 1.0 if a.surface_ff else 0.0,
         }  # fmt: skip
         # KF in the record is the gain at the prior (ke_max); the kernel schedules its own
         n = max(free.n_axes, contact.n_axes)
@@ -398,6 +438,7 @@ class AdaptiveForceImpedanceController(fi_law.StructuredController):
         params["period"] = period
         for name, value in fields.items():
             params[name] = value
+        params["m_lag"] = -np.expm1(-period * params["Kx"] / params["Bx"])
         super().__init__(period, LAW, params)
 
 
@@ -413,39 +454,45 @@ def build(period: float, free: Impedance, contact: Impedance | None, options) ->
     contact : Impedance or None
         Contact dynamics ``Mf, Bf, Kf`` [kg, N s/m, N/m] (None: ``free``).
     options : mapping
-        ``adaptation`` (:class:`StiffnessAdaptation`), ``alpha`` [-].
+        ``adaptation`` (:class:`StiffnessAdaptation`), ``alpha`` [-], ``force_noise`` [N]
+        (the run's sensor model: used when the adaptation leaves ``force_noise`` at None).
 
     Returns
     -------
     Controller
     """
-    return AdaptiveForceImpedanceController(period, free, contact, **dict(options))
+    opts = dict(options)
+    noise = opts.pop("force_noise", None)
+    a = opts.get("adaptation") or StiffnessAdaptation()
+    if noise is not None and isinstance(a, StiffnessAdaptation) and a.force_noise is None:
+        opts["adaptation"] = dataclasses.replace(a, force_noise=float(noise))
+    return AdaptiveForceImpedanceController(period, free, contact, **opts)
 
 
 #: The regime in which the law's estimate is analysed frozen
-#: (:func:`forceimpedance.analysis.adaptive.frozen_maps`, which sets ``ke_hat`` and the
-#: coordinate ``w = u_push - c s_prev`` on top of it): the estimate's update rates 0; long in
-#: contact (the feed-forward and the lead at their full weight); the push integrator deep
-#: in its active region and over its limit (a large force against fd = 0, which also
-#: clamps the pull side; the low-passed force there too); the admittance's offset far
-#: beyond its static value (its relaxation winds the integrator further); the last sample
-#: far beyond the present position (the surface estimate has moved toward the tool, on the
-#: side and beyond the dead band where the feed-forward applies). A unit change of any
-#: state or input keeps every one of these; the state is ``[x_delta, v_delta, u_push,
-#: f_rate, f_prev]``.
+#: (:func:`forceimpedance.analysis.adaptive.frozen_maps`, which sets ``ke_hat`` and
+#: ``c_hat`` and weighs the feed-forward and the lead by a confidence on top of it): the
+#: schedule's stiffness held (``max_step = 0``), no information gain (``p_c = 0``) and no
+#: prediction error (``r_var = 0``), so that the compliance estimate holds; the push
+#: integrator deep in its active region and over its limit (a large force against fd = 0,
+#: which also clamps the pull side; the low-passed force there too), far above its floor
+#: (the reference far beyond the tool); the last sample far
+#: beyond the present position (the surface estimate has moved toward the tool, on the side
+#: and beyond the dead band where the feed-forward applies). A unit change of any state or
+#: input keeps every one of these; the state is ``[x_delta, v_delta, u_push, mf]``.
 FROZEN = LinearRegime(
-    state=("x_delta", "v_delta", "u_push", "f_rate", "f_prev"),
-    base_state={"x_delta": -100.0, "u_push": -100.0, "in_contact": 1.0, "contact_t": 1e6,
-                "x_prev": 10.0, "f_prev": 1e3, "mf": 1e3},
-    base_inputs={"fe": 1e3},
-    params={"rate_up": 0.0, "rate_down": 0.0},
+    state=("x_delta", "v_delta", "u_push", "mf"),
+    base_state={"x_delta": -100.0, "u_push": -100.0, "in_contact": 1.0, "p_c": 0.0,
+                "r_var": 0.0, "n_eff": 1.0, "x_prev": 10.0, "f_prev": 1e3, "mf": 1e3},
+    base_inputs={"fe": 1e3, "xd": 1e3},
+    params={"max_step": 0.0},
 )  # fmt: skip
 
 LAW = register(Law(
     name=NAME,
     description="force-impedance, stiffness-adaptive force loop, reference feed-forward",
     params=PARAMS, state=STATE, step=step, build=build,
-    options=("adaptation", "alpha"),
+    options=("adaptation", "alpha", "force_noise"),
     signals=("x_delta", "u_push", "u_pull", "ke_hat"),
     units={"x_delta": "m", "u_push": "m", "u_pull": "m", "ke_hat": "N/m"},
     module=__name__,

@@ -285,7 +285,9 @@ def _prepare(run: ArmRun, inject) -> _Setup:
     xd_all, vd_all, ad_all, fd_all = _references(task, np.arange(n_ctrl) * rates.controller_dt)
     # the baselines control the normal force only (as on the RCID)
     normal_only = (False, False, True, False, False, False)
-    ctrl = run.law.build(rates.controller_dt, run.free, run.contact, {"force_axes": normal_only})
+    noise = {"force_noise": run.arm.ft_noise} if run.arm.ft_noise > 0.0 else {}
+    ctrl = run.law.build(rates.controller_dt, run.free, run.contact,
+                         {"force_axes": normal_only, **noise})  # fmt: skip
     if ctrl.n_axes != 6:
         raise ParameterError(f"the arm needs 6-axis gains, got {ctrl.n_axes}")
     if ctrl.setpoint:

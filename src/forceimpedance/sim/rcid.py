@@ -189,8 +189,12 @@ def prepare_rcid(run: RCIDRun, inject: np.ndarray | None = None) -> PreparedRCID
     tc = np.arange(n_ctrl) * rates.controller_dt
     bt, bv, bn = _robot_base(task, run.device.geometry)
     xd, vd, ad, fd = _task_references(task, tc)
-    # the law's own task-space defaults (the baselines' force-controlled axes)
-    ctrl = run.law.build(rates.controller_dt, run.free, run.contact, run.law.law.task_options)
+    # the law's own task-space defaults (the baselines' force-controlled axes) and the
+    # force sensor's noise (a law that takes it: the adaptive law's thresholds)
+    sigma = run.device.sensors.force_sigma()
+    noise = {"force_noise": sigma} if sigma > 0.0 else {}
+    ctrl = run.law.build(rates.controller_dt, run.free, run.contact,
+                         {**run.law.law.task_options, **noise})  # fmt: skip
     if ctrl.setpoint:  # fd is the desired force: along the normal only
         fd[:, sk.AX_X] = fd[:, sk.AX_Y] = 0.0
     else:  # fd limits every axis

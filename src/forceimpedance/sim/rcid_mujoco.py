@@ -84,8 +84,10 @@ def simulate_rcid_on_mujoco(
     rtool = params.geometry.tool_offset()
     model = mjcf.build_model(params, options)
     data = mujoco.MjData(model)
+    sigma = params.sensors.force_sigma()  # the force sensor's noise, for a law that takes it
+    noise = {"force_noise": sigma} if sigma > 0.0 else {}
     ctrl = run.law.build(run.rates.controller_dt, run.free, run.contact,
-                         run.law.law.task_options)  # fmt: skip
+                         {**run.law.law.task_options, **noise})  # fmt: skip
     if ctrl.setpoint:
         raise ParameterError(f"controller {run.law.name} tracks fd as a desired force; "
                              "simulate_rcid_on_mujoco runs the laws that take fd as a limit")

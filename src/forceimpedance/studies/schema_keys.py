@@ -308,5 +308,7 @@ def from_dataclass(cls: type, name: str, doc: str) -> Table:
         unit = m.group(1) if m else "-"
         text = _UNIT.sub("", text, count=1).replace(" ,", ",").replace(" .", ".").strip()
         default = f.default if f.default is not dataclasses.MISSING else Required()
+        if default is None:  # a field left to the reader or the run (its description says)
+            default = Derived("none: see the description")
         keys.append(Key(f.name, typ, unit, default, text))
     return Table(name, doc, tuple(keys))

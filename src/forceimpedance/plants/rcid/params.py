@@ -262,6 +262,19 @@ class Sensors:
         if not self.force_range > 0:
             raise v.ParameterError(f"force_range must be > 0 [N], got {self.force_range!r}")
 
+    def force_sigma(self) -> float:
+        """Standard deviation [N] of a force reading: the noise and the quantisation step's
+        uniform error, ``sqrt(force_noise^2 + force_resolution^2 / 12)`` (0 for ideal
+        sensors).
+
+        Returns
+        -------
+        float
+        """
+        if not self.enabled:
+            return 0.0
+        return (self.force_noise**2 + self.force_resolution**2 / 12.0) ** 0.5
+
 
 @strict_kwargs
 @dataclass(frozen=True)
