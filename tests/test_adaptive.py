@@ -250,8 +250,8 @@ def test_frozen_scheduled_loop_is_stable_with_margin_on_the_1dof_models(ke):
     """The default schedule frozen from 0.8 to 10 times the truth and at the prior, the
     feed-forward and the lead acting and not: the 1-dof sampled loop (500 Hz, 1 kHz inner
     loop) keeps a bandwidth margin of at least 1.5 with the ideal inner loop (the suite's;
-    measured minimum 1.77) and with the first-order 400 rad/s one (measured minimum 1.53,
-    at 1e6 N/m with the schedule at 0.8 of the truth)."""
+    measured minimum 2.54, at 1e6 N/m with the schedule at 0.8 of the truth) and with the
+    first-order 400 rad/s one (measured minimum 2.18 there; docs/stability.md section 6)."""
     for loop in (None, FIRST_ORDER):
         for kappa in (0.0, 1.0):
             m = _margins(ke, "1dof", loop, kappa=kappa)
@@ -261,8 +261,8 @@ def test_frozen_scheduled_loop_is_stable_with_margin_on_the_1dof_models(ke):
 @pytest.mark.parametrize("ke", [1e5, 1e6, 2e6, 5e6, 1e7])
 def test_frozen_scheduled_loop_is_stable_with_margin_on_the_rcid_model(ke):
     """The same on the RCID axis model at its rates (500 Hz controller, 1 kHz inner loop)
-    outside the band where no gain is stable: margin >= 2.5 (measured minimum 2.64, at
-    1e5 N/m with the schedule at 0.8 of the truth)."""
+    outside the band where no gain is stable: margin >= 2.5 (measured minimum 4.33, at
+    1e5 N/m with the schedule at 0.8 of the truth; 2.55 at 0.4 of it)."""
     for kappa in (0.0, 1.0):
         assert min(_margins(ke, "rcid", kappa=kappa)) >= 2.5
     # the hump's closed-loop data pulls the estimate down to 0.43x (test below): at 0.4x

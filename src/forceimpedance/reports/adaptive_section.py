@@ -1,40 +1,48 @@
 """Section 6 of ``docs/stability.md``: the stiffness-adaptive force loop's frozen-loop gain
-margins on the 1-dof and RCID models (from
-:func:`forceimpedance.analysis.adaptive.bandwidth_margin`, feed-forwards included) and the
-argument for the loop while its estimate moves."""
+margins on the 1-dof models (ideal and first-order inner loop) and the RCID axis model
+(from :func:`forceimpedance.analysis.adaptive.bandwidth_margin`, feed-forwards included),
+the growth of the loop while its schedule sweeps
+(:func:`forceimpedance.analysis.adaptive.variation_growth`), and the argument they make."""
 
 from __future__ import annotations
 
-from dataclasses import replace
-
-from forceimpedance.analysis.adaptive import bandwidth_margin
+from forceimpedance.analysis.adaptive import bandwidth_margin, variation_growth
 from forceimpedance.controllers.gains import paper_impedance
 from forceimpedance.laws import AdaptiveForceImpedanceController
 from forceimpedance.laws.adaptation import StiffnessAdaptation
+from forceimpedance.laws.adaptive import LOG_STEP_MAX, N_SE
+from forceimpedance.plants.onedof.inner_loop import InnerLoop
 
-KES = (1e3, 1e4, 1e5, 1e6, 2e6, 5e6, 1e7, 2e7)  # N/m, the 1-dof model's rows
-KES_RCID = (1e5, 1e6, 2e6, 5e6, 1e7, 2e7, 3e7)  # N/m, the RCID axis model's rows
-RATIOS = (0.5, 1.0, 2.0, 10.0, None)  # estimate / truth; None: the prior ke_max
+KES = (1e3, 1e4, 1e5, 1e6, 2e6, 5e6, 1e7, 2e7)  # N/m, the 1-dof models' rows
+KES_RCID = (1e5, 1e6, 2e6, 5e6, 1e7, 2e7)  # N/m, the RCID axis model's rows
+RATIOS = (0.4, 0.8, 1.0, 2.0, 10.0, None)  # gain's stiffness / truth; None: the prior
+FIRST_ORDER = InnerLoop("first_order", 400.0)
 
 
 def margin_table(adaptation: StiffnessAdaptation, plant: str = "1dof", inner_dt: float = 1e-3,
-                 kes=KES) -> list[list[str]]:  # fmt: skip
+                 kes=KES, inner_loop: InnerLoop | None = None,
+                 kappa: float = 1.0) -> list[list[str]]:  # fmt: skip
     """Bandwidth margins of the frozen adaptive loop
     (:func:`forceimpedance.analysis.adaptive.bandwidth_margin`).
 
-    Paper's gains, 500 Hz controller; one row per stiffness, one column per estimate of
-    :data:`RATIOS`.
+    Paper's gains, 500 Hz controller; one row per stiffness, one column per gain's
+    stiffness of :data:`RATIOS`, the compliance estimate at the truth (the damping's and
+    the surface feed-forward's).
 
     Parameters
     ----------
     adaptation : StiffnessAdaptation
         The schedule and feed-forwards.
     plant : {"1dof", "rcid"}
-        The 1-dof model (ideal inner loop) or the RCID axis model.
+        The 1-dof model or the RCID axis model.
     inner_dt : float
         Inner-loop period [s].
     kes : sequence of float
         Surface stiffnesses [N/m].
+    inner_loop : InnerLoop, optional
+        The 1-dof model's inner loop (default: ideal).
+    kappa : float
+        Weight [-] of the surface feed-forward and the lead (1: the estimate known, 0: not).
 
     Returns
     -------
@@ -48,35 +56,58 @@ def margin_table(adaptation: StiffnessAdaptation, plant: str = "1dof", inner_dt:
         row = [f"{ke:.0e}"]
         for r in RATIOS:
             kh = a.ke_max if r is None else min(max(r * ke, a.ke_min), a.ke_max)
-            m = bandwidth_margin(ctrl.params, ke, kh, plant, 2e-3, inner_dt)
+            m = bandwidth_margin(ctrl.params, ke, kh, plant, 2e-3, inner_dt,
+                                 inner_loop=inner_loop, c_hat=1.0 / ke, kappa=kappa)  # fmt: skip
             row.append(f"{m:.3g}")
         rows.append(row)
     return rows
 
 
-def smallest_of(rows: list[list[str]], skip=()) -> tuple[float, str, float | None]:
-    """The smallest margin of a :func:`margin_table`, its stiffness and estimate ratio.
+def sweep_table(adaptation: StiffnessAdaptation, kes=KES[:-1],
+                inner_loop: InnerLoop | None = FIRST_ORDER) -> list[list[str]]:  # fmt: skip
+    """The loop's growth per period while its gain's stiffness sweeps between any two
+    points of 0.8 times the truth .. the prior, at ``LOG_STEP_MAX`` and three times it
+    (:func:`forceimpedance.analysis.adaptive.variation_growth`), beside the frozen loops'
+    slowest mode (the limit of slow sweeps).
 
     Parameters
     ----------
-    rows : list of list of str
-        A :func:`margin_table`.
-    skip : sequence of float
-        Stiffnesses [N/m] left out.
+    adaptation : StiffnessAdaptation
+        The schedule and feed-forwards.
+    kes : sequence of float
+        Surface stiffnesses [N/m].
+    inner_loop : InnerLoop, optional
+        The 1-dof model's inner loop.
 
     Returns
     -------
-    tuple
-        ``(margin [-], Ke as written, ratio or None for the prior)``.
+    list of list of str
+        Rows ``[Ke, slow, at LOG_STEP_MAX, at 3 LOG_STEP_MAX]`` as ``1 - growth`` with 3
+        significant digits [N/m, -] (positive: the loop shrinks every period).
     """
+    ctrl = AdaptiveForceImpedanceController(2e-3, paper_impedance(1), adaptation=adaptation)
+    rows = []
+    for ke in kes:
+        hi = adaptation.ke_max / ke
+        g = variation_growth(ctrl.params, ke, (0.8, hi), (1e-6, LOG_STEP_MAX, 3 * LOG_STEP_MAX),
+                             "1dof", inner_loop=inner_loop, n_grid=17)  # fmt: skip
+        rows.append([f"{ke:.0e}", *(f"{1.0 - x:.3g}" for x in g)])
+    return rows
+
+
+def _smallest(rows: list[list[str]], skip=(), low: float = 0.8) -> str:
+    """The smallest margin of a :func:`margin_table` over the columns from ``low`` times
+    the truth up (the prior included), with where it is."""
     vals = [(float(m), r[0], i) for r in rows if float(r[0]) not in skip
-            for i, m in enumerate(r[1:])]  # fmt: skip
+            for i, m in enumerate(r[1:]) if RATIOS[i] is None or RATIOS[i] >= low]  # fmt: skip
     m, ke, i = min(vals)
-    return m, ke, RATIOS[i]
+    ratio = RATIOS[i]
+    where = "the prior" if ratio is None else f"a gain's stiffness {ratio:g} x the truth"
+    return f"{m:.3g} ({ke} N/m, {where})"
 
 
 def _table(rows):
-    head = ["Ke [N/m]"] + ["Ke_hat = ke_max" if r is None else f"Ke_hat = {r:g} Ke" for r in RATIOS]
+    head = ["Ke [N/m]"] + ["Ke_s = ke_max" if r is None else f"Ke_s = {r:g} Ke" for r in RATIOS]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     return out + ["| " + " | ".join(r) + " |" for r in rows]
 
@@ -89,231 +120,104 @@ def adaptive_section() -> list[str]:
     list of str
     """
     a = StiffnessAdaptation()
-    tables = _margin_tables(a)
-    return [
-        *_frozen_loops(a),
-        *_tables_text(a, tables),
-        *_reading(tables),
-        *_moving_estimate(a),
-        *_not_covered(a),
-    ]
-
-
-def _margin_tables(a: StiffnessAdaptation) -> dict[str, list[list[str]]]:
-    """Every :func:`margin_table` the section prints or reads, by name: the default schedule
-    and its regimes without the surface feed-forward, the relaxation or the lead, on the
-    1-dof and the RCID models (the last also with a 2 kHz inner loop)."""
-    return {
-        "one": margin_table(a, "1dof"),
-        "rest": margin_table(replace(a, surface_ff=0.0), "1dof"),
-        "still": margin_table(replace(a, surface_ff=0.0, relax=0.0), "1dof"),
-        "bare": margin_table(replace(a, surface_ff=0.0, lead=0.0, relax=0.0), "1dof"),
+    t = {
+        "ideal": margin_table(a, "1dof"),
+        "first": margin_table(a, "1dof", inner_loop=FIRST_ORDER),
+        "first_unknown": margin_table(a, "1dof", inner_loop=FIRST_ORDER, kappa=0.0),
         "rcid": margin_table(a, "rcid", 1e-3, KES_RCID),
-        "rcid_rest": margin_table(replace(a, surface_ff=0.0), "rcid", 1e-3, KES_RCID),
-        "rcid_still": margin_table(replace(a, surface_ff=0.0, relax=0.0), "rcid", 1e-3, KES_RCID),
-        "no_relax": margin_table(replace(a, relax=0.0), "1dof"),
-        "fast": margin_table(a, "rcid", 5e-4, (1e7, 2e7, 3e7)),
-        "no_lead": margin_table(replace(a, lead=0.0), "1dof"),
-        "no_lead_rcid": margin_table(replace(a, lead=0.0), "rcid", 1e-3, KES_RCID),
+        "fast": margin_table(a, "rcid", 5e-4, (1e7, 2e7)),
     }
-
-
-def _smallest(rows: list[list[str]], skip=()) -> str:
-    """The smallest margin of a table as the prose quotes it: ``margin (Ke N/m, where)``."""
-    m, ke, ratio = smallest_of(rows, skip)
-    where = "the prior" if ratio is None else f"an estimate {ratio:g} x the truth"
-    return f"{m:.3g} ({ke} N/m, {where})"
-
-
-def _frozen_loops(a: StiffnessAdaptation) -> list[str]:
-    """The section's heading and the frozen loops: one step of the adaptive law with its
-    estimate held, its feed-forward, lead and relaxation, and what the tables give."""
+    sweeps = sweep_table(a)
+    slowest = min(float(r[1]) for r in sweeps)
+    moving = min(min(float(x) for x in r[2:]) for r in sweeps)
     return [
         "## 6. The stiffness-adaptive force loop (`force_impedance_adaptive`)",
         "",
-        "The controller is described in `docs/controllers.md`; the tables below come from "
-        "`forceimpedance.reports.adaptive_section` (`forceimpedance.analysis.discrete`).",
+        "The law (docs/controllers.md) schedules its integrator gain at the upper confidence "
+        "bound `Ke_s = 1 / (c - 2 se)` of its compliance estimate `c` (standard error `se`) and "
+        "its contact damping at the lower one: `KF = lam (1 + Kf/Ke_s)`, `lam = "
+        f"{a.bandwidth:g} / (1 + Ke_s/{a.slow_from:g})` 1/s, `Bf = 1.2e4 max(1, sqrt(Ke_d/"
+        f"{a.damping_from:g}))` N s/m. Frozen (the estimate held, "
+        "`forceimpedance.laws.adaptive.FROZEN`), a step of the law is affine in its states "
+        "and inputs; `forceimpedance.analysis.adaptive` reads the maps off the kernel (the "
+        "surface feed-forward, the lead through the high-pass filter's state and the "
+        "reference's feed-forward included) and closes them around the 1-dof model or the "
+        "RCID axis model. Without the feed-forward and the lead it is the Fig. 4 law with "
+        "the scheduled gains (checked to 1e-9, and its margins against `kf_max_discrete`, "
+        "in `tests/test_adaptive.py`). The tables give the largest factor on `lam` that keeps "
+        "the frozen loop stable (0: unstable for any force-loop gain), the compliance "
+        "estimate at the truth and the gain's stiffness from 0.4 times the truth to the "
+        f"prior `ke_max = {a.ke_max:g} N/m`, the paper's gains, 500 Hz controller, 1 kHz "
+        "inner loop.",
         "",
-        "**Frozen loops.** With the estimate held at `Ke_hat`, one step of the adaptive law "
-        f"is the Fig. 4 law with `KF = lam (1 + Kf/Ke_hat)`, `lam = {a.bandwidth:g} / "
-        f"(1 + Ke_hat/{a.slow_from:g})` 1/s, and `Bf = 1.2e4 max(1, sqrt(Ke_hat/"
-        f"{a.damping_from:g}))` N s/m (checked to 1e-9 in `tests/test_adaptive.py`), plus the "
-        "surface feed-forward: the active push integrator moves by the change of the "
-        "surface estimate `x - fe/Ke_hat` when that estimate comes toward the tool by more "
-        "than the dead band (one side only, so the law is piecewise affine: the tables give "
-        "the regime with the feed-forward applied, the regime without it, at rest in "
-        "contact, where the surface's estimated motion stays in the dead band, and the "
-        "first 0.2 s of a contact, before the feed-forward and the lead ramp in), the "
-        f"lead: the integrators integrate `fd - fe - {a.lead:g} d(fe - fd)/dt`, the rates "
-        f"low-passed over {a.tau_lead:g} s (two more states of the law in the maps, the "
-        "filtered force rate and the last force sample; the limit's rate is zero, fd "
-        "being held), and the admittance's relaxation: while an integrator is active, `xD` "
-        f"moves toward `-fd/Kf` at {a.relax:g} 1/s and the integrator takes the difference, "
-        "in the direction of the force error only (another switch of the piecewise-affine "
-        "law: the tables have it acting, and clamped where said). In the "
-        "coordinates `w = u - x_s,prev` that is a direct "
-        "feedthrough of `x - fe/Ke_hat` into the integrator's output, and on an elastic "
-        "surface `x - fe/Ke_hat = (1 - Ke/Ke_hat) (x - xe)`: zero when the estimate is right "
-        "(the loop is then the Fig. 4 loop, a pure feed-forward of the surface's motion), a "
-        "positive position feedback of weight `1 - Ke/Ke_hat` otherwise. With the estimate's "
-        "error the continuous equal-dynamics loop becomes `Md s^3 + Bd s^2 + (Kd Ke/Ke_hat + "
-        "Ke) s + KF Ke`, with `KF = lam (1 + Kd/Ke_hat)`; Routh gives `lam < Bd/Md` whatever "
-        "`Ke` and `Ke_hat`, and quasi-statically the force error decays at `lam` on every "
-        "surface and for every estimate; but with `Ke_hat >> Ke` the weight nears 1, the "
-        "reference follows the tool and the tool's position has a nearly neutral mode (the "
-        "reason for the feed-forward's guards, `docs/controllers.md`). "
-        "`forceimpedance.analysis.adaptive` reads the frozen law "
-        "(feed-forward included) off the kernel and closes it around the sampled 1-dof and "
-        "RCID models; the tables give the largest factor on `lam` that keeps it stable (the "
-        "gain margin of the schedule; 0: unstable for every gain) on a surface `Ke`, for "
-        "estimates from half to ten times the truth and at the prior "
-        f"`ke_max = {a.ke_max:g} N/m` (where the feed-forward is off), 500 Hz controller:",
+        "1-dof model, ideal inner loop (the benchmark suite's), the estimate known (surface "
+        "feed-forward and lead acting):",
         "",
-    ]
-
-
-def _tables_text(a: StiffnessAdaptation, t: dict[str, list[list[str]]]) -> list[str]:
-    """The margin tables, each with its caption: the 1-dof model's regimes, then the RCID
-    axis model's."""
-    return [
-        "The default schedule, 1-dof model (ideal inner loop at 1 kHz, the benchmark suite's "
-        "plant):",
+        *_table(t["ideal"]),
         "",
-        *_table(t["one"]),
+        "1-dof model, first-order inner loop at 400 rad/s (the tool of issue 24), known:",
         "",
-        "The same without the surface feed-forward (`surface_ff = 0`, the lead and the "
-        "relaxation on: the surface's estimated motion inside the dead band, as after a "
-        "landing and at rest in contact):",
+        *_table(t["first"]),
         "",
-        *_table(t["rest"]),
+        "The same, the estimate not yet known (no surface feed-forward, no lead):",
         "",
-        "The same with the relaxation clamped too (`relax = 0`: at rest in contact the "
-        "admittance sits at its static value and the relaxation's step changes sign with "
-        "the noise, so this regime and the one above alternate):",
+        *_table(t["first_unknown"]),
         "",
-        *_table(t["still"]),
-        "",
-        "And without any of the three (`surface_ff = 0`, `lead = 0`, `relax = 0`: the start "
-        f"of a contact; the lead ramps in over its first {a.ff_after:g} s, the other two "
-        f"over the next {a.ff_after:g} s; the columns reproduce `kf_max_discrete / KF`, "
-        f"tested). During the landing the law runs at `land_gain` = {a.land_gain:g} of the "
-        "scheduled gain, back to it while the other two ramp in: its margins there are this "
-        f"table's and, the lead fully in, the one above, divided by {a.land_gain:g}:",
-        "",
-        *_table(t["bare"]),
-        "",
-        "The default schedule, RCID axis model (1 kHz inner loop):",
+        "RCID axis model (1 kHz inner loop), known:",
         "",
         *_table(t["rcid"]),
         "",
-        "The RCID axis model without the surface feed-forward (the relaxation acting):",
-        "",
-        *_table(t["rcid_rest"]),
-        "",
-        "And with the relaxation clamped too:",
-        "",
-        *_table(t["rcid_still"]),
-        "",
-        "And with a 2 kHz inner loop:",
+        "RCID axis model with a 2 kHz inner loop:",
         "",
         *_table(t["fast"]),
         "",
-    ]
-
-
-def _reading(t: dict[str, list[list[str]]]) -> list[str]:
-    """The reading of the tables: the smallest margins of each regime on both models, and
-    those without the lead or the relaxation."""
-    soft = [float(m) for r in t["one"][:2] for m in r[1:4]]  # 1e3, 1e4 N/m; within a factor 2
-    no_relax = smallest_of(t["no_relax"], (2e7,))
-    no_lead = smallest_of(t["no_lead"], (2e7,))
-    no_lead_rcid = smallest_of(t["no_lead_rcid"], (2e7,))
-    at_2e7 = min(float(m) for m in t["fast"][1][1:])
-    one, rest, still, bare = t["one"], t["rest"], t["still"], t["bare"]
-    rcid, rcid_rest, rcid_still = t["rcid"], t["rcid_rest"], t["rcid_still"]
-    return [
-        "Read: on the 1-dof model the feed-forward makes the margin nearly uniform, "
-        f"{min(soft):.2g}..{max(soft):.2g} at the soft end (1e3, 1e4 N/m) for any estimate "
-        f"within a factor 2, the smallest {_smallest(one, (2e7,))} within the goal's "
-        f"1e3..1e7 N/m (without the lead {no_lead[0]:.3g}, without the relaxation "
-        f"{no_relax[0]:.3g}); without the feed-forward the smallest is "
-        f"{_smallest(rest, (2e7,))} with the relaxation and {_smallest(still, (2e7,))} "
-        "without: a twofold underestimate of a soft surface, where the estimate is biased "
-        "the other way (+7 % at 1e3 N/m on the suite; without the lead "
-        f"{_smallest(bare, (2e7,))}). On the RCID model the "
-        "smallest outside the band [1.33e7, 2.15e7] N/m of section 5 is "
-        f"{_smallest(rcid, (2e7,))} (without the lead {no_lead_rcid[0]:.3g}), without the "
-        f"feed-forward {_smallest(rcid_rest, (2e7,))} (the relaxation's cost: "
-        f"{_smallest(rcid_still, (2e7,))} with it clamped); "
-        "in the band it is 0 for every estimate and every bandwidth: no schedule holds "
-        "the cap at 2e7 N/m with the RCID's 1 kHz inner loop, and with a 2 kHz inner loop "
-        f"the frozen loop there has a margin of at least {at_2e7:.3g}.",
+        "**Reading.** Over 1e3..1e7 N/m and gain's stiffnesses from 0.8 times the truth up, "
+        f"the smallest margin is {_smallest(t['ideal'], (2e7,))} on the ideal inner loop and "
+        f"{_smallest(t['first'], (2e7,))} on the first-order one "
+        f"({_smallest(t['first_unknown'], (2e7,))} with the estimate not known); at 0.4 "
+        f"times the truth {_smallest(t['first'], (2e7,), 0.4)}. On the RCID "
+        f"it is {_smallest(t['rcid'], (2e7,))} below 2e7 N/m (at 0.4 times the truth "
+        f"{_smallest(t['rcid'], (2e7,), 0.4)}); at 2e7 N/m no gain is stable "
+        "with the 1 kHz inner loop (section 5), with a 2 kHz one the margin is at least "
+        f"{min(float(m) for r in t['fast'] for m in r[1:]):.3g}. The schedule's damping "
+        f"(`damping_from` {a.damping_from:g} N/m) is what keeps the stiff end stable on the "
+        "first-order inner loop: with the damping from 1e6 N/m (the previous law's) the "
+        "frozen loop there has no stable gain at 1e7 N/m.",
         "",
-    ]
-
-
-def _moving_estimate(a: StiffnessAdaptation) -> list[str]:
-    """While the estimate moves: the conservative argument (a slowly varying downward drift,
-    fast upward moves that only add margin)."""
-    return [
-        "**While the estimate moves: a conservative argument, not a proof.** Write the closed "
-        "loop in contact as `z[k+1] = A(theta_k) z[k]`, `theta = log Ke_hat`, with "
-        "`A(theta)` the frozen matrices above, each Schur stable with margin on the set "
-        "`Theta = [log(Ke/2), log ke_max]` the biased estimate stays in. Two facts bound how "
-        "the estimate moves:",
+        "**While the estimate moves.** The schedule's stiffness moves at most "
+        f"`LOG_STEP_MAX` = {LOG_STEP_MAX:g} in log per period (a factor "
+        f"{2.718281828 ** LOG_STEP_MAX:.3g}). The loop with its gain's stiffness swept up and "
+        "down (a triangle wave in log) between every two points of a grid over 0.8 times "
+        "the truth .. the prior, first-order inner loop: the product of the frozen loops "
+        "over one wave has a spectral radius whose per-period root is the growth. "
+        "`1 - growth` per period (positive: shrinking), slow sweeps (the frozen loops' "
+        "slowest mode), at `LOG_STEP_MAX` and at three times it:",
         "",
-        "1. downward (the direction that raises KF) it moves at most a fraction "
-        "`1 - exp(-T/tau)` of its log-distance per period, `tau` = "
-        f"{1e3 * a.tau_down:g} ms with the integrators at rest and "
-        f"{1e3 * a.tau_down / 0.3:.0f} ms with one active: "
-        "`|theta[k+1] - theta[k]| <= 0.04 |log(r) - theta|`, a slowly varying parameter. "
-        "For a family that is uniformly exponentially stable, `||A(theta)^n|| <= c rho^n`, "
-        "the time-varying system is exponentially stable when "
-        "`sup ||A(theta[k+1]) - A(theta[k])||` is small enough against `(1 - rho)` and `c` "
-        "(the slowly varying systems theorem, e.g. Desoer 1969 in continuous time; Rugh, "
-        "*Linear System Theory*, in discrete time); the downward drift is of that kind;",
-        f"2. upward moves are fast ({1e3 * a.tau_up:g} ms), but each lowers the integrator's "
-        "gain and raises the damping, moving the loop deeper into the table's stable region, "
-        "and they stop once `Ke_hat` meets the evidence; between them the slow downward "
-        "drift of 1. applies. A jump to the prior only happens out of contact, where no loop "
-        "closes through the surface.",
+        "| Ke [N/m] | slow | LOG_STEP_MAX | 3 LOG_STEP_MAX |",
+        "|---|---|---|---|",
+        *["| " + " | ".join(r) + " |" for r in sweeps],
         "",
-    ]
-
-
-def _not_covered(a: StiffnessAdaptation) -> list[str]:
-    """What the argument does not cover, and the property tests and counterexamples that
-    stand in for it."""
-    return [
-        "What the argument does not cover, and where the tests stand in: the constants `c`, "
-        '`rho` were not computed, so "small enough" is not shown for these rates; the '
-        "switching between the clamped and the active integrator (section 4), between the "
-        "relaxation acting and clamped (at rest in contact the two alternate, about half the "
-        "steps each, with the noise) and contact loss make the loop piecewise: each regime's "
-        "frozen loop is stable, which does not prove the switched loop is; the margins scale "
-        f"`lam` only (the relaxation's rate stays at {a.relax:g} 1/s); the estimate's "
-        "evidence itself depends on the state. "
-        "The property tests of `tests/test_adaptive.py` (hypothesis; a few examples in the "
-        "default profile, 50 each under `HYPOTHESIS_PROFILE=thorough`) simulate random "
-        "stiffness 1e3..1e7 N/m, stiffness steps of up to 10x (the cap again 0.4 s after the "
-        "step) and geometric ramps up to a factor 2 per second, contact loss at an edge and "
-        "re-contact with a part of another stiffness, and a reference pressing in at 2..10 "
-        "mm/s: every command is finite, and the force stays under 1.05 fd + 1 N after 0.2 s "
-        "of contact. The one counterexample the thorough profile found was a landing's "
-        "(re-contact at 10 mm/s on 4.2e5 N/m after a 1e3 N/m part: the impact bounced the "
-        "tool nearly off and the second rise peaked at 54.2 N 0.21 s after contact, over "
-        "53.5 N); at the landing gain `land_gain` it peaks at 50.7 N "
-        "(`test_recontact_after_a_bounce`). A second one, found since, is not fixed (a "
-        "strict xfail, `test_stiffening_ramp_through_the_cap_counterexample`): a part "
-        "stiffening at 2x per second from 5.6e3 to 5.6e4 N/m under a held reference; the "
-        "estimate, left behind while the force rose without motion, then jumps to 11x the "
-        "truth as the ramp's force change is read against the regulated tool's small "
-        "motion, and the slowed loop lets the ramp carry the force to 54.8 N. From force "
-        "and position alone a part that stiffens cannot be told from a surface that comes "
-        "toward the tool (`fe = Ke (x - xe)`): letting a force that rises without the "
-        "tool's motion raise the estimate (tried: the residual `hf - Ke_hat hx` over a "
-        "0.25 s high-pass, before the cap) holds this ramp at 51.3 N but takes a hump's "
-        "estimate to the prior, the surface feed-forward off: the 1-dof hump then peaks at "
-        "137 N, case 1's on the RCID at 135 N.",
+        f"Every sweep shrinks (smallest `1 - growth` {moving:.3g} while moving, {slowest:.3g} "
+        "for slow sweeps: the slowest frozen mode, the prior's schedule on 1e3 N/m, sets it) "
+        "and none grows faster than the frozen loops: no destabilizing variation of the "
+        "schedule was found up to three times the rate the law allows "
+        "(`tests/test_adaptive.py::test_the_loop_decays_while_its_schedule_moves`; the same "
+        "search finds the growth of the RCID at 2e7 N/m, where every frozen loop is "
+        "unstable). This is a necessary condition searched over a family of variations, "
+        "not a proof for every variation: a common quadratic Lyapunov function over the "
+        "range was not found (the Lyapunov matrices of the frozen loops are dominated by "
+        "the slow integrator mode at the prior, and the rate bound they give, about 1e-9 in "
+        "log per period, says nothing).",
+        "",
+        "**The range it assumes, and what enforces it.** The margins are read from 0.8 times "
+        "the truth up; the law's gain's stiffness is the upper confidence bound "
+        f"(`{N_SE:g}` standard errors) of a fit whose regressor is the force, so that noise "
+        "and a surface moving under the held tool bias it stiffer, projected onto "
+        f"[{a.ke_min:g}, {a.ke_max:g}] N/m. Closed-loop data does read softer: on the RCID's "
+        "hump (case 1, 2e6 N/m) the gain's stiffness falls to 0.43 times the truth while the "
+        "integrator holds the force (`test_rcid_hump_keeps_the_stiffness_estimate`); the "
+        "column at 0.4 shows the RCID's loops keep a margin of 2 or more there. What no "
+        "estimator can see: a surface receding while the tool presses in reads softer than "
+        "it is, without a bound from force and position alone.",
         "",
     ]
