@@ -17,7 +17,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 # One source per law (what a law's C twin adds: its file here and its header).
-set(FIC_LAWS force_impedance impedance force_pi hybrid parallel force_tracking)
+set(FIC_LAWS force_impedance impedance force_pi hybrid parallel force_tracking
+    force_impedance_adaptive)
 set(FIC_SOURCES src/common.c)
 foreach(law IN LISTS FIC_LAWS)
   list(APPEND FIC_SOURCES src/${law}.c)

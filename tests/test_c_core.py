@@ -45,6 +45,8 @@ from forceimpedance.kernels.controller import (
     controller_step,
 )
 from forceimpedance.kernels.jit import kernel
+from forceimpedance.laws.adaptation import StiffnessAdaptation
+from forceimpedance.laws.adaptive import AdaptiveForceImpedanceController
 from forceimpedance.laws.force_impedance import (
     ForceImpedanceController,
     NewImpedanceController,
@@ -57,6 +59,11 @@ from forceimpedance.laws.parallel import ParallelController
 C_DIR = Path(__file__).resolve().parents[1] / "c"
 #: Random steps per law (at least).
 STEPS_PER_LAW = 100_000
+#: The adaptive law's random runs take each branch of its estimate and integrators at least
+#: this often (axis steps; see _estimator_branches).
+ADAPTIVE_BRANCHES_AT_LEAST = {"accepted": 1, "dead_zone": 1, "sign_gate": 1, "innovation_gate": 1,
+                              "projected": 1, "floor": 1, "limit_ff": 1, "surface_ff": 1,
+                              "known": 1, "contact_loss": 1}  # fmt: skip
 #: The ZOH coefficients of the C init and of scipy's expm (the Python pack), dimensionless
 #: (see _dimensionless), over gains of practical controllers (natural frequency 1..1000
 #: rad/s, damping ratio 0.1..10, period 0.1..10 ms, inertia 0.1..1000): measured 1.0e-14
@@ -187,6 +194,35 @@ def _baseline(cls):
     return draw
 
 
+def _adaptation(rng, noise=None):
+    """A StiffnessAdaptation anywhere in its validated ranges (mostly near its defaults)."""
+    near = rng.random() < 0.6
+    ke_min = _loguniform(rng, 10.0, 1e4) if near else _loguniform(rng, 1.0, 1e11)
+    ke_max = ke_min * (_loguniform(rng, 1e2, 1e6) if near else _loguniform(rng, 1.001, 1e8))
+    return StiffnessAdaptation(
+        bandwidth=_loguniform(rng, 3.0, 100.0) if near else _loguniform(rng, 1e-3, 1e4),
+        ke_min=ke_min, ke_max=min(ke_max, 1e12),
+        damping_from=_loguniform(rng, 1.0, 1e12), slow_from=_loguniform(rng, 1.0, 1e12),
+        tau_hp=_loguniform(rng, 1e-3, 0.5) if near else _loguniform(rng, 1e-6, 10.0),
+        tau_est=_loguniform(rng, 1e-2, 1.0) if near else _loguniform(rng, 1e-6, 10.0),
+        force_noise=noise, lead=0.0 if rng.random() < 0.2 else float(rng.uniform(0.0, 1.0)) ** 2,
+        surface_ff=bool(rng.random() < 0.8))  # fmt: skip
+
+
+def _draw_adaptive(rng, n, noise=None):
+    """An AdaptiveForceImpedanceController on n axes (a draw whose gain at the prior
+    exceeds KF_MAX is drawn again)."""
+    while True:
+        try:
+            return AdaptiveForceImpedanceController(
+                _period(rng), _gains(rng, n, [True] * n),
+                None if rng.random() < 0.3 else _gains(rng, n, [True] * n),
+                adaptation=_adaptation(rng, noise), alpha=_force_loop(rng, n)[1],
+                max_age=int(rng.integers(0, 9)))  # fmt: skip
+        except ParameterError:
+            continue
+
+
 #: Every ported law: its registered name (the C table's) -> a random controller of it.
 LAWS = {
     "force_impedance": _draw_force_impedance,
@@ -194,9 +230,10 @@ LAWS = {
     "hybrid": _baseline(HybridController),
     "parallel": _baseline(ParallelController),
     "force_tracking": _baseline(ForceTrackingImpedanceController),
+    "force_impedance_adaptive": _draw_adaptive,
 }
 #: Registered laws without a C twin (yet), and why.
-NOT_PORTED = {"force_impedance_adaptive": "being redesigned; its C twin follows"}
+NOT_PORTED: dict[str, str] = {}
 
 
 # -- random inputs -----------------------------------------------------------------------
@@ -250,6 +287,156 @@ def _inputs(rng, n_steps, n, setpoint):
     health[odd] = rng.choice([1.0, 16.0, 32.0, 63.0, 64.0, 66.0, 200.0], size=int(odd.sum()))
     inp[:, 7] = health
     return inp
+
+
+def _segments(rng, n_steps, levels):
+    """A piecewise-linear signal through random ``levels()`` held or ramped over segments
+    of 20..600 steps (one per axis column)."""
+    out = np.empty(n_steps)
+    t, a = 0, levels()
+    while t < n_steps:
+        length = int(rng.integers(20, 600))
+        b = a if rng.random() < 0.3 else levels()
+        ramp = int(rng.integers(1, length + 1))
+        seg = np.concatenate([np.linspace(a, b, ramp), np.full(length - ramp, b)])
+        out[t : t + length] = seg[: n_steps - t]
+        t, a = t + length, b
+    return out
+
+
+def _contact_inputs(rng, n_steps, n, noise):
+    """(n_steps, 8, n) inputs of contacts that exercise the adaptive law's estimator: per
+    axis an elastic surface (1e3..1e7 N/m, at times moving under the tool) and the tool
+    loading it in ramps, holding, unloading and leaving it (contact loss), the force
+    measured with noise (0.3..3 times the law's), the limit in steps and ramps (at times
+    within a few noise levels of zero, at times none), the reference pressing beyond the
+    surface or short of it; the sensor's stale bursts passing its last sample again
+    (beyond max_age at times), NaN, infinite and huge inputs, saturations and other health
+    words."""
+    period = 2e-3
+    inp = np.empty((n_steps, 8, n))
+    for i in range(n):
+        ke = _loguniform(rng, 1e3, 1e7)
+        sigma = noise * float(rng.uniform(0.3, 3.0))
+        fmax = noise * _loguniform(rng, 20.0, 2000.0)
+        xe = np.full(n_steps, float(rng.uniform(-1e-3, 1e-3)))
+        if rng.random() < 0.4:  # the surface moving under the tool
+            xe += (fmax / ke) * 0.3 * np.sin(np.arange(n_steps) * rng.uniform(1e-3, 3e-2))
+        depth = _segments(rng, n_steps, lambda: (fmax / ke) * (
+            float(rng.uniform(0.0, 1.0)) if rng.random() < 0.75 else -float(rng.uniform(0.1, 2))))
+        x = xe + depth + rng.normal(size=n_steps) * (0.02 * sigma / ke)
+        f = np.maximum(ke * (x - xe), 0.0) + rng.normal(size=n_steps) * sigma
+        inp[:, 0, i], inp[:, 2, i] = x, f
+        inp[:, 1, i] = np.gradient(x, period)
+        inp[:, 3, i] = x + _segments(rng, n_steps, lambda: (fmax / ke) * float(
+            rng.uniform(-1.0, 3.0)))  # fmt: skip
+        inp[:, 4, i] = np.gradient(inp[:, 3, i], period)
+        inp[:, 5, i] = rng.normal(size=n_steps) * 1e-3
+        fd = _segments(rng, n_steps, lambda: fmax * float(rng.uniform(0.05, 1.2)) if
+                       rng.random() < 0.85 else noise * float(rng.uniform(0.5, 8.0)))  # fmt: skip
+        if rng.random() < 0.1:
+            fd[: n_steps // 2] = np.inf  # no limit, then one
+        inp[:, 6, i] = fd
+    health = np.zeros((n_steps, n))
+    t = 0
+    while t < n_steps:  # stale bursts: the last sample passed again
+        t += int(rng.geometric(0.01))
+        length = int(rng.integers(1, 14))
+        axes = rng.random(n) < 0.7
+        if t < n_steps:
+            burst = slice(t, min(t + length, n_steps))
+            inp[burst, 2, axes] = inp[t - 1, 2, axes]
+            health[burst] += F_STALE * axes
+        t += length
+    health += F_FORCE_SAT * (rng.random((n_steps, n)) < 0.02)
+    health += F_ACT_SAT * (rng.random((n_steps, n)) < 0.04)
+    odd = rng.random((n_steps, n)) < 0.005
+    health[odd] = rng.choice([1.0, 16.0, 32.0, 63.0, 64.0, 66.0, 200.0], size=int(odd.sum()))
+    inp[:, 7] = health
+    vals = inp[:, :7]
+    for value, rate in ((np.nan, 0.002), (np.inf, 0.0005), (-np.inf, 0.0005), (1e308, 0.001),
+                        (-1.7e308, 0.001), (1e200, 0.001)):  # fmt: skip
+        vals[rng.random(vals.shape) < rate] = value
+    vals[:, 6][rng.random((n_steps, n)) < 0.002] = -1.0
+    return inp
+
+
+@functools.cache
+def _contact_episodes():
+    """The adaptive law's random runs: (n_axes, inputs, resets, max_age, noise), at least
+    STEPS_PER_LAW steps in all."""
+    rng = np.random.default_rng(2026)
+    runs, total = [], 0
+    while total < STEPS_PER_LAW:
+        n, n_steps = 1 + len(runs) % 6, int(rng.integers(1500, 6000))
+        noise = _loguniform(rng, 1e-3, 10.0)
+        runs.append((n, _contact_inputs(rng, n_steps, n, noise), rng.random(n_steps) < 0.001,
+                     float(rng.integers(0, 9)), noise))  # fmt: skip
+        total += n_steps
+    return runs
+
+
+def _estimator_branches(law, p_rows, s0, inputs, reset, outputs, states):
+    """How often each branch of the adaptive law's estimate and integrators was taken in a
+    run, recomputed from the kernel's states before and after each step (counts of axis
+    steps): samples accepted, in the dead zone, refused by the sign gate, by the
+    innovation gate, projected onto the range; steps on the floor, with the limit's
+    feed-forward, the surface's, with the estimate known; contact losses. Also checks
+    that a sample not accepted left the fit as it was."""
+    names = law.state.names
+    pn = law.params.names
+
+    def col(a, name):
+        return a[..., names.index(name)]
+
+    prev = np.concatenate([s0[None], states[:-1]])
+    prev[reset] = 0.0
+    fault = outputs[:, 3].astype(np.int64)
+    adv = (fault & (F_INVALID | F_DROPOUT)) == 0
+    health = inputs[:, 7].astype(np.int64)
+    freeze = ((np.where(health < 64, health, 0)) & F_ACT_SAT) != 0
+    x, f, xd, fd = inputs[:, 0], inputs[:, 2], inputs[:, 3], inputs[:, 6]
+    noise, ke_min, ke_max = (p_rows[:, pn.index(k)] for k in ("noise", "ke_min", "ke_max"))
+    with np.errstate(all="ignore"):
+        thr = np.where((fd > 0.0) & (fd < 8.0 * noise), 0.5 * fd, 4.0 * noise)
+        touching = np.abs(f) > thr
+        cont = adv & touching & (col(prev, "in_contact") == 1.0)
+        hx, hf = x - col(prev, "mx"), f - col(prev, "mf")
+        e = hx - col(prev, "c_hat") * hf
+        regulating = (col(prev, "u_push") < 0.0) | (col(prev, "u_pull") > 0.0)
+        outlier = (regulating & (col(prev, "n_eff") > 0.0) & (e * hf > 0.0)
+                   & (e * e > 9.0 * col(prev, "r_var")))  # fmt: skip
+        excite, sign = np.abs(hf) > 3.0 * noise, hf * hx > 0.0
+        accepted = cont & excite & sign & ~outlier
+        c, ne = col(states, "c_hat"), col(states, "n_eff")
+        se = np.where(ne > 0.0, np.sqrt(col(states, "r_var") * col(states, "p_c")), np.inf)
+        cu = np.where(f > fd, np.minimum(1.0 / ke_min, c + 2.0 * se),
+                      np.maximum(1.0 / ke_max, c - 2.0 * se))  # fmt: skip
+        floor = x - xd - cu * np.maximum(f, 0.0)
+        up = col(states, "u_push")
+        fd0 = col(prev, "fd_prev")
+        limit_ff = (adv & np.isfinite(fd) & np.isfinite(fd0) & (fd != fd0)
+                    & (col(prev, "ke_hat") != 0.0) & regulating)  # fmt: skip
+        known = adv & touching & (c - 2.0 * se > 0.0)
+        w = p_rows[:, pn.index("surface_ff")]
+        ds = w * ((x - col(prev, "x_prev")) - c * (f - col(prev, "f_prev")))
+        surface = known & (w > 0.0) & (col(prev, "u_push") < 0.0) & (ds < -4.0 * noise * c) & (
+            f > fd)  # fmt: skip
+    kept = cont & ~accepted
+    assert np.array_equal(c[kept], col(prev, "c_hat")[kept]), "a refused sample moved c_hat"
+    assert np.array_equal(ne[kept], col(prev, "n_eff")[kept]), "a refused sample moved n_eff"
+    return {
+        "accepted": int(np.count_nonzero(accepted)),
+        "dead_zone": int(np.count_nonzero(cont & ~excite)),
+        "sign_gate": int(np.count_nonzero(cont & excite & ~sign)),
+        "innovation_gate": int(np.count_nonzero(cont & excite & sign & outlier)),
+        "projected": int(np.count_nonzero(accepted & ((c == 1.0 / ke_max) | (c == 1.0 / ke_min)))),
+        "floor": int(np.count_nonzero(adv & ~freeze & (floor < 0.0) & (up == floor))),
+        "limit_ff": int(np.count_nonzero(limit_ff)),
+        "surface_ff": int(np.count_nonzero(surface)),
+        "known": int(np.count_nonzero(known)),
+        "contact_loss": int(np.count_nonzero(adv & ~touching & (col(prev, "in_contact") == 1.0))),
+    }
 
 
 # -- the two loops -----------------------------------------------------------------------
@@ -371,8 +558,11 @@ def test_random_steps_equal_the_kernel_bit_for_bit(clib, name):
     total, axes = 0, set()
     seen = {"faults": 0, "overflow": 0, "clean": 0}
     states_seen = []
-    for n, inputs, reset, max_age in _episodes(law.setpoint):
-        ctrl = LAWS[name](rng, n)
+    adaptive = name == "force_impedance_adaptive"
+    branches: dict[str, int] = {}
+    episodes = _contact_episodes() if adaptive else [(*e, None) for e in _episodes(law.setpoint)]
+    for n, inputs, reset, max_age, noise in episodes:
+        ctrl = _draw_adaptive(rng, n, noise) if adaptive else LAWS[name](rng, n)
         assert ctrl.law is law
         params = ctrl.params.copy()
         params["max_age"] = max_age
@@ -381,6 +571,9 @@ def test_random_steps_equal_the_kernel_bit_for_bit(clib, name):
         (ko, ks), (co, cs) = _both(clib, name, p_rows, s0, inputs, reset)
         _assert_same_bits(name, "outputs", ko, co, inputs)
         _assert_same_bits(name, "states", ks, cs, inputs)
+        if adaptive:
+            got = _estimator_branches(law, p_rows, s0, inputs, reset, ko, ks)
+            branches = {k: branches.get(k, 0) + v for k, v in got.items()}
         total += inputs.shape[0]
         axes.add(n)
         fault = ko[:, 3].astype(np.int64)
@@ -405,18 +598,26 @@ def test_random_steps_equal_the_kernel_bit_for_bit(clib, name):
     if "engaged" in names:
         e = st[:, names.index("engaged")]
         assert np.count_nonzero(e == 1.0) > 1000 and np.count_nonzero(e == 0.0) > 1000
+    if adaptive:  # every branch of the estimate and of the integrators' terms, many times
+        print(branches)
+        for branch, least in ADAPTIVE_BRANCHES_AT_LEAST.items():
+            assert branches[branch] >= least, (branch, branches)
 
 
+@pytest.mark.parametrize("controller", [None, "force_impedance_adaptive"])
 @pytest.mark.parametrize("case", ["case1", "case2"])
-def test_paper_cases_recorded_inputs_bit_for_bit(clib, rcid_run, case):
-    """The paper's RCID cases (section 4, Fig. 6): the inputs its controller received
-    (the observer's pose and twist, the F/T reading, the references, the health bits) at
-    every controller step, replayed; the kernel's replay gives the recorded acc_ref and
-    law state (which checks the recording), and the C core gives the same bits."""
+def test_paper_cases_recorded_inputs_bit_for_bit(clib, rcid_run, case, controller):
+    """The paper's RCID cases (section 4, Fig. 6), with their own controller and with the
+    adaptive law (``--set controller=force_impedance_adaptive``): the inputs the controller
+    received (the observer's pose and twist, the F/T reading, the references, the health
+    bits) at every controller step, replayed; the kernel's replay gives the recorded acc_ref
+    and law state (which checks the recording), and the C core gives the same bits."""
     from forceimpedance.sim.rcid import AXES, prepare_rcid
 
-    res, run, _ = rcid_run(case, metrics=False)
+    overrides = () if controller is None else (f"controller={controller}",)
+    res, run, _ = rcid_run(case, *overrides, metrics=False)
     prep = prepare_rcid(run)
+    assert controller is None or prep.law.name == controller
     assert not np.any(prep.inputs.inj)  # no injected faults: every F/T sample is fresh
     n_ctrl = prep.inputs.xd.shape[0]
     ticks = np.arange(n_ctrl) * prep.model.m_ctrl  # recorded every tick, after the step
@@ -442,6 +643,9 @@ def test_paper_cases_recorded_inputs_bit_for_bit(clib, rcid_run, case):
     _assert_same_bits(case, "states", ks, cs, inp)
     # the case presses into the force limit: the push integrator worked
     assert np.min(ks[:, 2, names.index("u_push")]) < 0.0
+    if controller == "force_impedance_adaptive":  # the estimate left its prior in contact
+        ke = ks[:, 2, names.index("ke_hat")]
+        assert np.any(ke < 0.5 * prep.cp[2, prep.law.params.names.index("ke_max")])
 
 
 # -- the C init against the Python pack ----------------------------------------------------
@@ -515,6 +719,70 @@ def test_c_init_packs_what_python_packs(clib):
         py = base.params.view(np.float64).reshape(n, -1)
         assert np.array_equal(c.view(np.uint64), py.view(np.uint64))
     assert worst <= ZOH_PRACTICAL_BOUND, worst
+
+
+def _c_adaptation(ffi, a):
+    c = ffi.new("fic_stiffness_adaptation *")
+    for f in ("bandwidth", "ke_min", "ke_max", "damping_from", "slow_from", "tau_hp", "tau_est",
+              "lead"):  # fmt: skip
+        setattr(c, f, getattr(a, f))
+    c.force_noise = 0.0 if a.force_noise is None else a.force_noise
+    c.surface_ff = int(a.surface_ff)
+    return c
+
+
+def test_c_init_packs_what_python_packs_adaptive(clib):
+    """The adaptive law's C init from physical gains and a StiffnessAdaptation: every field
+    the Python constructor packs (the per-period coefficients hp, forget and m_lag, the gain
+    at the prior, the noise's default), bit for bit, but the record's ZOH coefficients
+    (scipy's, within ZOH_PRACTICAL_BOUND for practical gains; the step recomputes its own);
+    out-of-range adaptations refused as Python refuses them."""
+    ffi, lib = clib
+    rng = np.random.default_rng(8)
+    law = laws.get("force_impedance_adaptive")
+    zoh = [law.params.names.index(f) for f in "p00 p01 p10 p11 g0 g1".split()]
+    other = [j for j in range(len(law.params.names)) if j not in zoh]
+    worst = 0.0
+    for _ in range(40):
+        n = int(rng.integers(1, 7))
+        ctrl = _draw_adaptive(rng, n, None if rng.random() < 0.3 else _loguniform(rng, 1e-3, 10))
+        p = ffi.new("fic_force_impedance_adaptive_params *")
+        st = lib.fic_force_impedance_adaptive_init(
+            p, n, ctrl.period, _mbk(ffi, ctrl.free), _mbk(ffi, ctrl.contact),
+            _c_adaptation(ffi, ctrl.adaptation), ffi.new("double[]", list(ctrl.force_loop.alpha)),
+            int(ctrl.params["max_age"][0]))  # fmt: skip
+        assert st == 0 and p.n_axes == n
+        c = _c_rows(ffi, p, n, len(law.params.names))
+        py = ctrl.params.view(np.float64).reshape(n, -1)
+        assert np.array_equal(c[:, other].view(np.uint64), py[:, other].view(np.uint64))
+        for i in range(n):
+            w = math.sqrt(ctrl.contact.K[i] / ctrl.contact.M[i])
+            z = ctrl.contact.B[i] / (2.0 * w * ctrl.contact.M[i]) if w > 0 else 0.0
+            if 1.0 <= w <= 1e3 and 0.1 <= z <= 10.0 and 1e-4 <= ctrl.period <= 1e-2:
+                d = _dimensionless(c[i, zoh] - py[i, zoh], ctrl.period, ctrl.contact.M[i])
+                worst = max(worst, float(np.max(np.abs(d))))
+    assert worst <= ZOH_PRACTICAL_BOUND, worst
+    # defaults (a NULL adaptation, contact and alpha) and the refusals
+    free = _mbk(ffi, Impedance(200.0, 1.2e4, 1.8e5))
+    p = ffi.new("fic_force_impedance_adaptive_params *")
+    assert lib.fic_force_impedance_adaptive_init(p, 1, 2e-3, free, ffi.NULL, ffi.NULL, ffi.NULL,
+                                                 5) == 0  # fmt: skip
+    py = AdaptiveForceImpedanceController(2e-3, Impedance(200.0, 1.2e4, 1.8e5)).params
+    c = _c_rows(ffi, p, 1, len(law.params.names))
+    assert np.array_equal(c[:, other].view(np.uint64),
+                          py.view(np.float64).reshape(1, -1)[:, other].view(np.uint64))
+    for bad in ({"bandwidth": 2e4}, {"ke_min": 0.5}, {"ke_min": 5e7}, {"ke_max": 2e12},
+                {"damping_from": 0.0}, {"slow_from": 1e13}, {"tau_hp": 1e-7}, {"tau_est": 11.0},
+                {"force_noise": 1e-10}, {"force_noise": 2e3}, {"lead": 1.5}, {"lead": -0.1},
+                {"bandwidth": 1e4, "ke_min": 1.0, "ke_max": 2.0}):  # fmt: skip
+        with pytest.raises(ParameterError):
+            AdaptiveForceImpedanceController(2e-3, Impedance(200.0, 1.2e4, 1e12),
+                                             adaptation=StiffnessAdaptation(**bad))  # fmt: skip
+        a = _c_adaptation(ffi, StiffnessAdaptation())
+        for k, val in bad.items():
+            setattr(a, k, val)
+        kbig = _mbk(ffi, Impedance(200.0, 1.2e4, 1e12))
+        assert lib.fic_force_impedance_adaptive_init(p, 1, 2e-3, kbig, kbig, a, ffi.NULL, 5) != 0
 
 
 def _exact_zoh(period, m, b, k):

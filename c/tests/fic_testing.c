@@ -24,10 +24,12 @@ typedef struct {
 typedef union {
     fic_force_impedance_params force_impedance;
     fic_force_pi_params force_pi;
+    fic_force_impedance_adaptive_params force_impedance_adaptive;
 } fict_params;
 typedef union {
     fic_force_impedance_state force_impedance;
     fic_force_pi_state force_pi;
+    fic_force_impedance_adaptive_state force_impedance_adaptive;
 } fict_state;
 
 #define FICT_WRAP(law)                                                                     \
@@ -50,10 +52,11 @@ FICT_WRAP(impedance)
 FICT_WRAP(hybrid)
 FICT_WRAP(parallel)
 FICT_WRAP(force_tracking)
+FICT_WRAP(force_impedance_adaptive)
 
 static const fict_law LAWS[] = {
     FICT_ENTRY(force_impedance), FICT_ENTRY(impedance), FICT_ENTRY(hybrid),
-    FICT_ENTRY(parallel),        FICT_ENTRY(force_tracking),
+    FICT_ENTRY(parallel),        FICT_ENTRY(force_tracking), FICT_ENTRY(force_impedance_adaptive),
 };
 
 #define N_LAWS ((int)(sizeof LAWS / sizeof LAWS[0]))

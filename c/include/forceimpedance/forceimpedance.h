@@ -8,6 +8,7 @@
 
 #include "forceimpedance/common.h"
 #include "forceimpedance/force_impedance.h"
+#include "forceimpedance/force_impedance_adaptive.h"
 #include "forceimpedance/force_pi.h"
 #include "forceimpedance/force_tracking.h"
 #include "forceimpedance/hybrid.h"
