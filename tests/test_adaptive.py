@@ -837,7 +837,7 @@ def test_an_absurd_force_jump_is_a_fault_not_a_nan():
 # Force max 104.9 .. 106.3 N on case 1 (spread 1.4 N), 105.6 .. 107.4 N at 1e5 N/m (1.9 N),
 # 105.1 .. 107.0 N at 1e6 N/m (1.9 N); time over 1.05 fd + 1 N after 0.2 s of contact
 # 0 .. 0.016 s on case 1, 0 .. 0.19 s at 1e5 N/m, 0 .. 0.046 s at 1e6 N/m.
-ADAPTIVE_HUMP_MAX_N = 113.0  # the largest base (107.4 N) and three times the largest spread
+ADAPTIVE_HUMP_MAX_N = 114.0  # the largest base (107.4 N) and three times the largest spread
 ADAPTIVE_OVER_CAP_AFTER_S = {
     "rcid_case1": 0.06,
     "rcid_stiffness_1e5": 0.76,

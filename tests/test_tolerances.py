@@ -44,7 +44,7 @@ def test_adaptive_rcid_bounds_clear_three_spreads(name, ke):
                        spread.scenario_perturbations(1, ke, 1e-3))  # fmt: skip
     assert ADAPTIVE_HUMP_MAX_N - s.base["force_max_N"] >= 3.0 * s.of("force_max_N"), s.table()
     worst = s.range("cap_violation_after_s")[1]
-    assert ADAPTIVE_OVER_CAP_AFTER_S >= 3.0 * worst, s.table()
+    assert ADAPTIVE_OVER_CAP_AFTER_S[name] >= 3.0 * worst, s.table()
 
 
 @functools.cache
