@@ -66,6 +66,23 @@ int main()
     check(near(hyb.output().acc_ref[0], 0.2), "hybrid");
     check(near(par.output().acc_ref[0], 1.1), "parallel");
     check(near(trk.output().acc_ref[0], 0.85), "force tracking");
+    // the adaptive law: free space as the paper's law; pressing, the estimate leaves its prior
+    fi::ForceImpedanceAdaptive ada;
+    check(ada.init(1, 2e-3, paper) == FIC_OK, "adaptive init");
+    fic_input_init(&in);
+    in.xd[0] = 1e-3;
+    in.fd[0] = 50.0;
+    check(ada.step(in) == 0u, "adaptive step");
+    check(near(ada.output().acc_ref[0], 0.9), "adaptive free space");
+    check(ada.state().axis[0].ke_hat == 5e7, "adaptive prior");
+    for (int k = 0; k < 200; ++k) {
+        in.x[0] = 1e-6 * k;
+        in.fe[0] = 2e5 * in.x[0];
+        ada.step(in);
+    }
+    check(ada.state().axis[0].ke_hat < 1e6, "adaptive estimate");
+    ada.reset();
+    check(ada.state().axis[0].ke_hat == 0.0, "adaptive reset");
     if (failures != 0) {
         std::fprintf(stderr, "%d check(s) failed\n", failures);
         return 1;

@@ -2,7 +2,8 @@
  * ctest: analytic checks of the C99 core (no Python): the paper's law settles at the force
  * limit against a stiff surface, the closed-form ZOH of a critically damped admittance,
  * single steps worked out by hand, the guard's fault bits, the safe stop, invalid inputs
- * holding the outputs, the init checks.
+ * holding the outputs, the init checks; the adaptive law: free space is the paper's law bit
+ * for bit, the estimate of an elastic surface, its prior out of contact, its init checks.
  */
 #include <math.h>
 #include <stdio.h>
@@ -338,6 +339,120 @@ static void test_init_checks(void)
     CHECK(pb.axis[0].ki_T == T * 40.0);
 }
 
+/* The adaptive law in free space (fe = 0): the paper's law bit for bit (its record's gain at
+ * the prior), the estimate at its prior throughout; with a force within the noise band
+ * (|fe| <= 4 noise) still the prior. */
+static void test_adaptive_free_space(void)
+{
+    fic_force_impedance_adaptive_params pa;
+    fic_force_impedance_adaptive_state sa;
+    fic_force_impedance_params pp;
+    fic_force_impedance_state sp;
+    fic_stiffness_adaptation ad;
+    fic_input in;
+    fic_output oa, op;
+    double kf;
+    int k, same = 1, prior = 1;
+    fic_stiffness_adaptation_init(&ad);
+    kf = ad.bandwidth * (1.0 + PAPER.K / ad.ke_max) / (1.0 + ad.ke_max / ad.slow_from);
+    CHECK(fic_force_impedance_adaptive_init(&pa, 1, T, &PAPER, NULL, NULL, NULL, 5) == FIC_OK);
+    CHECK(fic_force_impedance_init(&pp, 1, T, &PAPER, &PAPER, &kf, NULL, 5) == FIC_OK);
+    CHECK(pa.axis[0].gi == pp.axis[0].gi && pa.axis[0].noise == FIC_DEFAULT_FORCE_NOISE);
+    CHECK(pa.axis[0].hp == -expm1(-T / 0.05) && pa.axis[0].forget == exp(-T / 0.1));
+    fic_force_impedance_adaptive_reset(&sa);
+    fic_force_impedance_reset(&sp);
+    fic_output_init(&oa);
+    fic_output_init(&op);
+    fic_input_init(&in);
+    for (k = 0; k < 3000; ++k) {
+        const fic_force_impedance_adaptive_axis_state *a = &sa.axis[0];
+        double t = k * T;
+        in.x[0] = 1e-3 * sin(3.0 * t);
+        in.v[0] = 3e-3 * cos(3.0 * t);
+        in.xd[0] = 2e-3 * sin(1.3 * t);
+        in.vd[0] = 2.6e-3 * cos(1.3 * t);
+        in.ad[0] = -3.38e-3 * sin(1.3 * t);
+        in.fd[0] = k < 1500 ? 50.0 : 20.0 + 1e-3 * k;
+        in.health[0] = (k % 97 == 5) ? FIC_F_ACT_SAT : 0u;
+        in.fe[0] = k < 2000 ? 0.0 : 0.4 * sin(0.7 * k); /* then within the band, 4 noise */
+        CHECK(fic_force_impedance_adaptive_step(&pa, &sa, &in, &oa) == in.health[0]);
+        fic_force_impedance_step(&pp, &sp, &in, &op);
+        if (k < 2000) {
+            same &= oa.acc_ref[0] == op.acc_ref[0] && oa.x_ref[0] == op.x_ref[0] &&
+                    oa.v_ref[0] == op.v_ref[0] && a->x_delta == sp.axis[0].x_delta &&
+                    a->u_push == 0.0 && a->u_pull == 0.0 && sp.axis[0].u_push == 0.0;
+        } else {
+            same &= close_rel(oa.acc_ref[0], op.acc_ref[0], 1e-9);
+        }
+        prior &= a->ke_hat == ad.ke_max && a->c_hat == 1.0 / ad.ke_max &&
+                 a->p_c == 1.0 / ((3.0 * 0.1) * (3.0 * 0.1)) && a->n_eff == 0.0 && a->r_var == 0.0 &&
+                 a->in_contact == 0.0;
+    }
+    CHECK(same);
+    CHECK(prior);
+}
+
+/* Loading an elastic surface (noise-free, no limit): the compliance estimate is the
+ * surface's, the scheduled stiffness its upper bound close above it; the damping grows
+ * as sqrt(Ke / damping_from); contact lost, the estimate is back at its prior. */
+static void test_adaptive_estimate(void)
+{
+    const double ke = 2e5;
+    fic_force_impedance_adaptive_params p;
+    fic_force_impedance_adaptive_state s;
+    fic_input in;
+    fic_output out;
+    int k, accepted = 0;
+    double ne = 0.0;
+    CHECK(fic_force_impedance_adaptive_init(&p, 1, T, &PAPER, NULL, NULL, NULL, 5) == FIC_OK);
+    fic_force_impedance_adaptive_reset(&s);
+    fic_output_init(&out);
+    fic_input_init(&in); /* fd = inf: no limit */
+    for (k = 0; k < 1500; ++k) {
+        /* from 0.1 mm off the surface to 0.5 mm into it (100 N) in 0.8 s, then held */
+        double x = k < 400 ? -1e-4 + 6e-4 * k / 400.0 : 5e-4;
+        in.x[0] = x;
+        in.fe[0] = x > 0.0 ? ke * x : 0.0;
+        in.xd[0] = x;
+        CHECK(fic_force_impedance_adaptive_step(&p, &s, &in, &out) == 0u);
+        accepted += s.axis[0].n_eff != ne;
+        ne = s.axis[0].n_eff;
+    }
+    CHECK(accepted > 100);
+    CHECK(s.axis[0].in_contact == 1.0);
+    CHECK(close_rel(s.axis[0].c_hat, 1.0 / ke, 1e-6)); /* measured 3e-8 */
+    CHECK(s.axis[0].ke_hat >= ke && s.axis[0].ke_hat < 1.01 * ke);
+    for (k = 0; k < 10; ++k) { /* contact lost */
+        in.x[0] = -1e-4;
+        in.fe[0] = 0.0;
+        fic_force_impedance_adaptive_step(&p, &s, &in, &out);
+    }
+    CHECK(s.axis[0].ke_hat == p.axis[0].ke_max && s.axis[0].c_hat == 1.0 / p.axis[0].ke_max);
+    CHECK(s.axis[0].in_contact == 0.0 && s.axis[0].n_eff == 0.0);
+}
+
+/* The adaptive law's init refuses what StiffnessAdaptation and the constructor refuse. */
+static void test_adaptive_init_checks(void)
+{
+    fic_force_impedance_adaptive_params p;
+    fic_stiffness_adaptation a;
+    const fic_mbk soft = {200.0, 1.2e4, 0.0}, steel = {200.0, 1.2e4, 1e12};
+    fic_stiffness_adaptation_init(&a);
+    CHECK(fic_force_impedance_adaptive_init(&p, 1, T, &PAPER, &PAPER, &a, NULL, 5) == FIC_OK);
+    CHECK(fic_force_impedance_adaptive_init(NULL, 1, T, &PAPER, NULL, &a, NULL, 5) == FIC_E_NULL);
+    CHECK(fic_force_impedance_adaptive_init(&p, 7, T, &PAPER, NULL, &a, NULL, 5) == FIC_E_AXES);
+    CHECK(fic_force_impedance_adaptive_init(&p, 1, T, &soft, NULL, &a, NULL, 5) == FIC_E_GAIN);
+    a.ke_min = a.ke_max;
+    CHECK(fic_force_impedance_adaptive_init(&p, 1, T, &PAPER, NULL, &a, NULL, 5) == FIC_E_GAIN);
+    fic_stiffness_adaptation_init(&a);
+    a.force_noise = 1e-12;
+    CHECK(fic_force_impedance_adaptive_init(&p, 1, T, &PAPER, NULL, &a, NULL, 5) == FIC_E_GAIN);
+    fic_stiffness_adaptation_init(&a);
+    a.ke_min = 1.0;
+    a.ke_max = 2.0; /* the gain at the prior on steel: beyond 1e9 1/s */
+    CHECK(fic_force_impedance_adaptive_init(&p, 1, T, &steel, NULL, &a, NULL, 5) == FIC_E_GAIN);
+}
+
 int main(void)
 {
     test_zoh_closed_form();
@@ -347,6 +462,9 @@ int main(void)
     test_invalid_inputs_hold();
     test_health_bits();
     test_init_checks();
+    test_adaptive_free_space();
+    test_adaptive_estimate();
+    test_adaptive_init_checks();
     if (failures != 0) {
         fprintf(stderr, "%d check(s) failed\n", failures);
         return 1;

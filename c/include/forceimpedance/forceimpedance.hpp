@@ -73,6 +73,23 @@ public:
     }
 };
 
+// The stiffness-adaptive force-impedance controller (adaptation == nullptr: the defaults of
+// fic_stiffness_adaptation_init; contact == nullptr: free).
+class ForceImpedanceAdaptive
+    : public detail::Law<fic_force_impedance_adaptive_params, fic_force_impedance_adaptive_state,
+                         fic_force_impedance_adaptive_step, fic_force_impedance_adaptive_reset> {
+public:
+    fic_status init(int n_axes, double period, const fic_mbk *free,
+                    const fic_mbk *contact = nullptr,
+                    const fic_stiffness_adaptation *adaptation = nullptr,
+                    const double *alpha = nullptr, int max_age = FIC_DEFAULT_MAX_AGE) noexcept
+    {
+        fic_force_impedance_adaptive_reset(&state_);
+        return fic_force_impedance_adaptive_init(&params_, n_axes, period, free, contact,
+                                                 adaptation, alpha, max_age);
+    }
+};
+
 // Conventional impedance (Fig. 1); with kf the force loop through Kd (Fig. 5).
 class Impedance : public detail::Law<fic_impedance_params, fic_impedance_state,
                                      fic_impedance_step, fic_impedance_reset> {
