@@ -1,11 +1,13 @@
 """The zero-allocation controller step (Controller.realtime_step) and the real-time check
 (forceimpedance.studies.rt_check, fic rt-check): same bits as Controller.step, no
-allocation for any law, a check that sees an allocation when there is one, the command's
-output and its bad input."""
+allocation for any law, a check that sees an allocation when there is one, the C core's
+step beside the Python one (built on demand, once per module, into a temporary cache),
+the command's output and its bad input."""
 
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -27,6 +29,17 @@ LAWS = fi.laws.names()
 STEPS = 5_000
 
 needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="the interpreter allocates")
+HAVE_C_TOOLS = all(shutil.which(t) for t in ("cmake", "gcc", "g++"))
+needs_c_tools = pytest.mark.skipif(not HAVE_C_TOOLS, reason="no cmake, gcc or g++ (CI has them)")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _c_cache(tmp_path_factory):
+    """rt-check's on-demand build of the C core into this module's own cache folder (built
+    once here, not in the user's cache)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("cache")))
+        yield
 
 
 @pytest.fixture(scope="module")
@@ -66,6 +79,41 @@ def test_the_result_has_its_named_fields(check):
     assert set(d["checks"][0]) == {"law", "n_axes", "steps", "median_ns", "p99_ns", "p999_ns",
                                    "max_ns", "mean_ns", "alloc_steps", "alloc_retained_bytes",
                                    "alloc_peak_bytes", "zero_alloc"}  # fmt: skip
+
+
+@needs_c_tools
+def test_the_c_step_is_timed_beside_the_python_step(check, capsys):
+    """The C core's step of every law at 1 and 6 axes (the same gains and inputs, blocks of
+    1000 steps timed in C): a median per row, below the Python step's; the note says how;
+    the command's table has the column and the JSON the records."""
+    assert {(c.law, c.n_axes) for c in check.c_checks} == {(c.law, c.n_axes)
+                                                           for c in check.checks}  # fmt: skip
+    for c in check.c_checks:
+        assert c.steps == STEPS and c.block_len == rt_check.C_BLOCK
+        assert c.median_ns > 0.0 and check.c_median_ns(c.law, c.n_axes) == c.median_ns
+        py = next(p for p in check.checks if (p.law, p.n_axes) == (c.law, c.n_axes))
+        assert c.median_ns < py.median_ns, (c, py)  # compiled C, no interpreter around it
+    assert check.c_note.startswith("C step: the C99 core") and "\n" not in check.c_note
+    d = json.loads(json.dumps(check.as_dict()))
+    assert len(d["c_checks"]) == len(check.checks) and d["c_note"] == check.c_note
+    assert set(d["c_checks"][0]) == {"law", "n_axes", "steps", "block_len", "median_ns"}
+    assert main(["rt-check", "--steps", "200", "--laws", "force_impedance_adaptive"]) == 0
+    text = capsys.readouterr().out
+    assert "C median" in text.splitlines()[1] and "C step: the C99 core" in text
+    row = next(ln for ln in text.splitlines() if ln.startswith("force_impedance_adaptive"))
+    assert float(row.split()[7]) > 0.0  # the C column, in us
+
+
+def test_without_the_c_core_one_line_says_why(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(rt_check, "C_DIR", tmp_path / "no_c")
+    got = rt_check.run(laws=["hybrid"], steps=100, axes=(1,))
+    assert got.c_checks == () and got.c_median_ns("hybrid", 1) is None
+    assert got.c_note == "C step: not timed: the C core's sources (c/ of a source checkout) " \
+                         "are not here."  # fmt: skip
+    assert main(["rt-check", "--steps", "100", "--laws", "hybrid", "--no-c"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1] == "C step: not timed (not asked for)."
+    assert lines[2].split()[7] == "-"
 
 
 def test_the_inputs_are_a_contact_with_noise(frames6):

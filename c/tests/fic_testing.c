@@ -144,15 +144,15 @@ int fict_run(int k, int n_axes, const double *params, const double *state0, long
     return 0;
 }
 
-static double now_ns(void)
+static double now_ns(clockid_t clock)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(clock, &ts);
     return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
 }
 
-int fict_bench(int k, int n_axes, const double *params, long n_inputs, const double *inputs,
-               long n_blocks, long block_len, double *block_ns)
+static int bench(clockid_t clock, int k, int n_axes, const double *params, long n_inputs,
+                 const double *inputs, long n_blocks, long block_len, double *block_ns)
 {
     fict_params p;
     fict_state s;
@@ -177,15 +177,29 @@ int fict_bench(int k, int n_axes, const double *params, long n_inputs, const dou
     fic_output_init(&out);
     for (b = 0; b < n_blocks; ++b) {
         unsigned acc = 0u;
-        double t0 = now_ns();
+        double t0 = now_ns(clock);
         for (j = 0; j < block_len; ++j) {
             acc |= law->step(&p, &s, &in[c], &out);
             c = (c + 1 == n_inputs) ? 0 : c + 1;
         }
-        block_ns[b] = (now_ns() - t0) / (double)block_len;
+        block_ns[b] = (now_ns(clock) - t0) / (double)block_len;
         sink |= acc;
     }
     free(in);
     (void)sink;
     return 0;
+}
+
+int fict_bench(int k, int n_axes, const double *params, long n_inputs, const double *inputs,
+               long n_blocks, long block_len, double *block_ns)
+{
+    return bench(CLOCK_MONOTONIC, k, n_axes, params, n_inputs, inputs, n_blocks, block_len,
+                 block_ns);
+}
+
+int fict_bench_cpu(int k, int n_axes, const double *params, long n_inputs, const double *inputs,
+                   long n_blocks, long block_len, double *block_ns)
+{
+    return bench(CLOCK_THREAD_CPUTIME_ID, k, n_axes, params, n_inputs, inputs, n_blocks,
+                 block_len, block_ns);
 }

@@ -1,7 +1,7 @@
 /*
  * Test and benchmark support (not part of the core): a law table, a batch loop for the
  * equivalence tests (tests/test_c_core.py) and a timing loop for the benchmark
- * (benchmarks/bench_c_core.py). Built into the fic_testing shared library only.
+ * (benchmarks/bench_c_core.py, fic rt-check). Built into the fic_testing shared library only.
  *
  * Arrays are row-major doubles:
  *   params  (n_axes, n_params)  the Python PARAMS rows, copied into the law's struct;
@@ -33,5 +33,9 @@ int fict_run(int k, int n_axes, const double *params, const double *state0, long
  * block_ns[b] = the block's time per step [ns]. Returns 0, or -1 (bad law, axes). */
 int fict_bench(int k, int n_axes, const double *params, long n_inputs, const double *inputs,
                long n_blocks, long block_len, double *block_ns);
+
+/* The same with the thread's CPU time (CLOCK_THREAD_CPUTIME_ID): fic rt-check's C column. */
+int fict_bench_cpu(int k, int n_axes, const double *params, long n_inputs, const double *inputs,
+                   long n_blocks, long block_len, double *block_ns);
 
 #endif /* FIC_TESTING_H */

@@ -1,5 +1,5 @@
-"""Command ``rt-check``: CPU time and allocations of the Python controller step
-(:mod:`forceimpedance.studies.rt_check`)."""
+"""Command ``rt-check``: CPU time and allocations of the Python controller step, and the C
+core's step beside it (:mod:`forceimpedance.studies.rt_check`)."""
 
 from __future__ import annotations
 
@@ -48,15 +48,18 @@ def laws_option(text: str) -> tuple[str, ...]:
 def cmd_rt_check(args) -> int:
     from forceimpedance.studies import rt_check
 
-    result = rt_check.run(args.laws, args.steps, progress=progress(args))
+    result = rt_check.run(args.laws, args.steps, progress=progress(args), c_core=not args.no_c,
+                          c_build=args.c_build)  # fmt: skip
     if args.json:
         print(json.dumps(json_safe(result.as_dict())))
         return 0
     print(f"CPU time per controller step [us] ({result.clock}; "
           f"{'numba-compiled' if result.compiled else 'interpreted: numba not used'})")  # fmt: skip
     print(f"{'law':26s} {'axes':>4s} {'steps':>9s} {'median':>7s} {'p99':>7s} {'p99.9':>7s} "
-          f"{'max':>8s}  allocations")  # fmt: skip
+          f"{'max':>8s} {'C median':>8s}  allocations")  # fmt: skip
     for c in result.checks:
+        c_ns = result.c_median_ns(c.law, c.n_axes)
+        c_col = f"{c_ns / 1e3:8.3f}" if c_ns is not None else f"{'-':>8s}"
         alloc = "none" if c.zero_alloc else (
             f"ALLOCATES: {c.alloc_peak_bytes} B peak, {c.alloc_retained_bytes} B kept"
         )  # fmt: skip
@@ -64,7 +67,7 @@ def cmd_rt_check(args) -> int:
         print(
             f"{c.law:26s} {c.n_axes:4d} {c.steps:9d} "
             + " ".join(f"{x / 1e3:7.2f}" for x in us)
-            + f" {c.max_ns / 1e3:8.2f}  {alloc}"
+            + f" {c.max_ns / 1e3:8.2f} {c_col}  {alloc}"
         )
     alloc_steps = sorted({c.alloc_steps for c in result.checks})
     print()
@@ -72,6 +75,7 @@ def cmd_rt_check(args) -> int:
                        tracked=result.gc_tracked_objects,
                        alloc_steps="/".join(str(s) for s in alloc_steps),
                        plain=result.plain_step_alloc_peak_bytes, inputs=result.inputs))  # fmt: skip
+    print(result.c_note)
     return 0
 
 
@@ -84,8 +88,10 @@ def add_parsers(sub) -> None:
         "for every registered law and for 1 and 6 axes over the measured inputs of a "
         "contact: CPU time per step (median, 99th and 99.9th percentiles, maximum), the "
         "allocations per step (tracemalloc: none expected), with the garbage collector "
-        "frozen and disabled during the loop. CPU time, not wall-clock jitter: this does "
-        "not validate deadlines.",
+        "frozen and disabled during the loop; beside it the C99 core's step of the same law "
+        "and axis count (median CPU time per step, timed in blocks inside C; the core built "
+        "on demand with cmake, or the column left out with a note saying why). CPU time, "
+        "not wall-clock jitter: this does not validate deadlines.",
     )
     rt.add_argument("--steps", type=steps_option, default=1_000_000,
                     help="steps timed per law and axis count, an integer in [100, 1e8] "
@@ -93,5 +99,12 @@ def add_parsers(sub) -> None:
     rt.add_argument("--laws", type=laws_option, default=None, metavar="NAMES",
                     help="comma-separated registered laws (default: every one; an unknown "
                     "name is refused with the list)")  # fmt: skip
+    rt.add_argument("--c-build", metavar="DIR", default=None,
+                    help="the C core's build folder (cmake -S c -B DIR; its libfic_testing.so "
+                    "used if there, else built into it); default: built on demand with "
+                    "cmake into the user's cache (~/.cache/forceimpedance), once per "
+                    "version of c/")  # fmt: skip
+    rt.add_argument("--no-c", action="store_true",
+                    help="do not time the C core's step (the 'C median' column)")  # fmt: skip
     rt.add_argument("--json", action="store_true", help="print one JSON object (times in ns)")
     rt.set_defaults(func=cmd_rt_check)

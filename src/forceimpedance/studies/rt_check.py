@@ -31,17 +31,30 @@ What is measured, and what is not:
   numpy, numba and this package loaded, :attr:`RTCheck.gc_full_ms` measures one, tens of
   milliseconds against a 1 or 2 ms period. ``gc.freeze`` moves every object alive into a
   permanent generation that collections skip; ``gc.disable`` stops automatic collections.
+* The **C step** beside it (:func:`c_step_times`): the same law, gains and inputs stepped by
+  the laws' C99 core (``c/`` of a source checkout, built with ``-O3 -ffp-contract=off``),
+  timed in bulk inside C (blocks of 1000 steps, the thread's CPU time
+  ``CLOCK_THREAD_CPUTIME_ID`` around each block, the median of the blocks' time per step:
+  a single C step is shorter than the clock's own cost). The core is built on demand with
+  cmake into a cache folder named by a hash of ``c/``'s files (built once, rebuilt when
+  they change, never a stale library), or found in a given build folder; without cmake, a
+  C compiler, cffi or the sources, the check runs without the column and says why.
 """
 
 from __future__ import annotations
 
 import functools
 import gc
+import hashlib
+import os
+import shutil
 import statistics
+import subprocess
 import time
 import tracemalloc
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -111,6 +124,32 @@ class StepCheck:
 
 
 @dataclass(frozen=True)
+class CStepCheck:
+    """The C core's step of one law at one axis count (:func:`c_step_times`).
+
+    Parameters
+    ----------
+    law : str
+        The registered law (the C table's name).
+    n_axes : int
+        Axes stepped together.
+    steps : int
+        Steps timed (``blocks * block_len``).
+    block_len : int
+        Steps per timed block.
+    median_ns : float
+        Median over the blocks of the CPU time per step [ns] (the clock's cost, one call
+        pair per block, spread over the block).
+    """
+
+    law: str
+    n_axes: int
+    steps: int
+    block_len: int
+    median_ns: float
+
+
+@dataclass(frozen=True)
 class RTCheck:
     """The real-time check of every law (:func:`run`).
 
@@ -137,6 +176,10 @@ class RTCheck:
     plain_step_alloc_peak_bytes : int
         For comparison: the peak allocation of the plain :meth:`Controller.step` of the
         paper's law, 6 axes, given the same preallocated arrays [B].
+    c_checks : tuple of CStepCheck
+        The C core's step of the same laws and axis counts (empty when not timed).
+    c_note : str
+        One line: how the C step was timed, or why it was not.
     """
 
     checks: tuple[StepCheck, ...]
@@ -148,6 +191,15 @@ class RTCheck:
     compiled: bool
     inputs: str
     plain_step_alloc_peak_bytes: int
+    c_checks: tuple[CStepCheck, ...] = ()
+    c_note: str = ""
+
+    def c_median_ns(self, law: str, n_axes: int) -> float | None:
+        """The C step's median [ns] of ``law`` at ``n_axes``, or None (not timed)."""
+        for c in self.c_checks:
+            if c.law == law and c.n_axes == n_axes:
+                return c.median_ns
+        return None
 
     @property
     def zero_alloc(self) -> bool:
@@ -159,6 +211,7 @@ class RTCheck:
         dicts with their ``zero_alloc``; times in ns, the collection in ms."""
         d = asdict(self)
         d["checks"] = [{**asdict(c), "zero_alloc": c.zero_alloc} for c in self.checks]
+        d["c_checks"] = [asdict(c) for c in self.c_checks]
         d["zero_alloc"] = self.zero_alloc
         return d
 
@@ -384,8 +437,153 @@ def _full_collection() -> tuple[float, int]:
     return (time.perf_counter() - t0) * 1e3, tracked
 
 
+# -- the C core's step ------------------------------------------------------------------
+#: The C99 core's sources (a source checkout's ``c/``).
+C_DIR = Path(__file__).resolve().parents[3] / "c"
+#: Steps per timed block of the C step.
+C_BLOCK = 1000
+#: The C declarations rt-check uses (c/tests/fic_testing.h).
+_C_DECLS = """
+int fict_find(const char *name);
+int fict_n_params(int k);
+int fict_bench_cpu(int k, int n_axes, const double *params, long n_inputs,
+                   const double *inputs, long n_blocks, long block_len, double *block_ns);
+"""
+
+
+def _c_sources_hash(src: Path) -> str:
+    h = hashlib.sha256()
+    for path in sorted(p for p in src.rglob("*") if p.is_file()):
+        h.update(str(path.relative_to(src)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def _cache_root() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "forceimpedance"
+
+
+def c_core_library(build_dir: str | Path | None = None) -> tuple[Path | None, str]:
+    """The C core's test library (``libfic_testing.so``), built if need be.
+
+    Parameters
+    ----------
+    build_dir : str or Path, optional
+        A build folder of ``c/`` holding the library (e.g. ``cmake -S c -B build/c``), used
+        as it is if the library is there, else built into it. Default: a folder of the user's
+        cache (``$XDG_CACHE_HOME/forceimpedance`` or ``~/.cache/forceimpedance``) named by
+        a hash of ``c/``'s files, built there on first use.
+
+    Returns
+    -------
+    tuple
+        ``(path, how)``: the library and how it was had, or ``(None, why not)``.
+    """
+    given = build_dir is not None
+    if given and (Path(build_dir) / "libfic_testing.so").is_file():
+        return Path(build_dir) / "libfic_testing.so", f"the build in {build_dir}"
+    if not (C_DIR / "CMakeLists.txt").is_file():
+        return None, "the C core's sources (c/ of a source checkout) are not here"
+    missing = [t for t, found in (("cmake", shutil.which("cmake")),
+                                  ("a C compiler", shutil.which("gcc") or shutil.which("cc")))
+               if found is None]  # fmt: skip
+    if missing:
+        return None, f"{' and '.join(missing)} not found (the C core is built with cmake)"
+    where = Path(build_dir) if given else _cache_root() / f"c-core-{_c_sources_hash(C_DIR)}"
+    lib = where / "libfic_testing.so"
+    if lib.is_file():
+        return lib, f"built in {where}"
+    where.mkdir(parents=True, exist_ok=True)
+    gen = ["-G", "Ninja"] if shutil.which("ninja") else []
+    with open(where / ".lock", "w") as lock:
+        import fcntl
+
+        fcntl.flock(lock, fcntl.LOCK_EX)  # one build at a time into the folder
+        if not lib.is_file():
+            configure = ["cmake", "-S", str(C_DIR), "-B", str(where), *gen,
+                         "-DCMAKE_BUILD_TYPE=Release", "-DFIC_SANITIZE=OFF"]  # fmt: skip
+            compile_ = ["cmake", "--build", str(where), "--target", "fic_testing", "-j", "2"]
+            for cmd in (configure, compile_):
+                proc = subprocess.run(cmd, capture_output=True, text=True)
+                if proc.returncode != 0:
+                    tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or [""]
+                    return None, f"the C core's build failed ({' '.join(cmd[:2])}: {tail[0]})"
+    return lib, f"built on demand in {where}"
+
+
+def c_step_times(laws: Sequence[str], axes: Sequence[int], steps: int,
+                 build_dir: str | Path | None = None
+                 ) -> tuple[tuple[CStepCheck, ...], str]:  # fmt: skip
+    """The C core's step time of each law at each axis count, with the gains and inputs of
+    :func:`check_law` (the controller of :func:`build_controller` at :data:`PERIOD` with
+    the paper's gains, :func:`contact_frames`).
+
+    Each: ``steps // C_BLOCK`` blocks of :data:`C_BLOCK` steps (fewer steps: one block of
+    ``steps``) timed inside C with the thread's CPU clock; the median of the blocks' time
+    per step.
+
+    Parameters
+    ----------
+    laws : sequence of str
+        Registered laws (one the C core has not: left out, and said in the note).
+    axes : sequence of int
+        Axis counts, 1..6.
+    steps : int
+        Steps per law and axis count.
+    build_dir : str or Path, optional
+        As :func:`c_core_library`.
+
+    Returns
+    -------
+    tuple
+        ``(checks, note)``: the times (empty when the C core is not available) and one line
+        saying how they were taken or why not.
+    """
+    lib_path, how = c_core_library(build_dir)
+    if lib_path is None:
+        return (), f"C step: not timed: {how}."
+    try:
+        import cffi
+    except ImportError:
+        return (), "C step: not timed: cffi is not installed (the core extra: pip install " \
+                   "'forceimpedance[core]')."  # fmt: skip
+    ffi = cffi.FFI()
+    ffi.cdef(_C_DECLS)
+    try:
+        lib = ffi.dlopen(str(lib_path))
+    except OSError as exc:
+        return (), f"C step: not timed: {lib_path} does not load ({exc})."
+    block = min(C_BLOCK, steps)
+    blocks = max(1, steps // block)
+    out, absent = [], []
+    for n in axes:
+        frames = np.ascontiguousarray(contact_frames(n))
+        for name in laws:
+            k = lib.fict_find(name.encode())
+            ctrl = build_controller(name, PERIOD, paper_impedance(n))
+            p_rows = np.ascontiguousarray(ctrl.params.view(np.float64).reshape(n, -1))
+            if k < 0 or lib.fict_n_params(k) != p_rows.shape[1]:
+                absent.append(name)
+                continue
+            ns = np.zeros(blocks)
+            rc = lib.fict_bench_cpu(k, n, ffi.from_buffer("double[]", p_rows), frames.shape[0],
+                                    ffi.from_buffer("double[]", frames), blocks, block,
+                                    ffi.from_buffer("double[]", ns))  # fmt: skip
+            if rc != 0:
+                absent.append(name)
+                continue
+            out.append(CStepCheck(name, n, blocks * block, block, float(np.median(ns))))
+    note = (f"C step: the C99 core (c/, -O3 -ffp-contract=off, {how}), the same law, gains and "
+            f"inputs, timed inside C in blocks of {block} steps (the thread's CPU time, "
+            f"CLOCK_THREAD_CPUTIME_ID); the median of the blocks' time per step.")  # fmt: skip
+    if absent:
+        note += f" Not in the C core: {', '.join(sorted(set(absent)))}."
+    return tuple(out), note
+
+
 def run(laws: Sequence[str] | None = None, steps: int = DEFAULT_STEPS,
-        axes: Sequence[int] = AXES, progress=None) -> RTCheck:  # fmt: skip
+        axes: Sequence[int] = AXES, progress=None, c_core: bool = True,
+        c_build: str | Path | None = None) -> RTCheck:  # fmt: skip
     """The real-time check of ``laws`` at each axis count of ``axes``.
 
     Parameters
@@ -398,6 +596,10 @@ def run(laws: Sequence[str] | None = None, steps: int = DEFAULT_STEPS,
         Axis counts, each 1..6 (default 1 and 6).
     progress : callable, optional
         ``progress(done, total, text)`` after each law and axis count.
+    c_core : bool
+        Also time the C core's step (:func:`c_step_times`; default True).
+    c_build : str or Path, optional
+        The C core's build folder (default: built on demand in the user's cache).
 
     Returns
     -------
@@ -428,9 +630,14 @@ def run(laws: Sequence[str] | None = None, steps: int = DEFAULT_STEPS,
             checks.append(check_law(name, n, steps, ALLOC_STEPS, frames))
             if progress is not None:
                 progress(len(checks), total, f"{name}, {n} axes")
+    if c_core:
+        c_checks, c_note = c_step_times(laws, axes, steps, c_build)
+    else:
+        c_checks, c_note = (), "C step: not timed (not asked for)."
     return RTCheck(tuple(checks), "thread_time_ns",
                    time.get_clock_info("thread_time").resolution * 1e9, overhead, gc_ms,
-                   tracked, HAVE_NUMBA, INPUTS_NOTE, _plain_step_peak())  # fmt: skip
+                   tracked, HAVE_NUMBA, INPUTS_NOTE, _plain_step_peak(), c_checks,
+                   c_note)  # fmt: skip
 
 
 def _plain_step_peak(steps: int = 1000) -> int:
