@@ -6,7 +6,8 @@ Run: ``python benchmarks/bench_c_core.py [--build DIR] [--json FILE]``. Builds `
 folder) and loads its test library with cffi.
 
 Both sides step the same law over the same inputs: a contact at the force limit with
-noise (the paper's gains, 2 ms period; no faults), cycled over 1000 rows, 1e6 steps each:
+noise (the paper's gains, 2 ms period; no faults; the adaptive law with its default
+adaptation, in contact and estimating), cycled over 1000 rows, 1e6 steps each:
 
 * C: ``fict_bench`` (``c/tests/fic_testing.c``), 1000 blocks of 1000 steps, each block timed
   inside C with ``clock_gettime(CLOCK_MONOTONIC)``; the step through a function pointer of
@@ -70,6 +71,10 @@ def controller(name: str, n: int):
         return fi.ForceImpedanceController(PERIOD, imp, KF=40.0)
     if name == "impedance":
         return fi.ImpedanceController(PERIOD, imp)
+    if name == "force_impedance_adaptive":
+        from forceimpedance.laws import AdaptiveForceImpedanceController
+
+        return AdaptiveForceImpedanceController(PERIOD, imp)
     cls = {"hybrid": fi.HybridController, "parallel": fi.ParallelController,
            "force_tracking": fi.ForceTrackingImpedanceController}[name]  # fmt: skip
     return cls(PERIOD, imp)
@@ -144,7 +149,8 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         clib = load(build(args.build or Path(tmp)))
         rows = []
-        for name in ("force_impedance", "impedance", "hybrid", "parallel", "force_tracking"):
+        for name in ("force_impedance", "impedance", "hybrid", "parallel", "force_tracking",
+                     "force_impedance_adaptive"):  # fmt: skip
             for n in (1, 6):
                 ctrl = controller(name, n)
                 p_rows = ctrl.params.view(np.float64).reshape(n, -1).copy()
@@ -152,9 +158,9 @@ def main(argv=None) -> int:
                 rows.append({"law": name, "axes": n,
                              "c_ns": bench_c(clib, name, n, p_rows, inp),
                              "numba_ns": bench_numba(name, n, p_rows, inp)})  # fmt: skip
-    print(f"{'law':<16} {'axes':>4} {'C [ns]':>8} {'numba [ns]':>11}")
+    print(f"{'law':<24} {'axes':>4} {'C [ns]':>8} {'numba [ns]':>11}")
     for r in rows:
-        print(f"{r['law']:<16} {r['axes']:>4} {r['c_ns']:>8.1f} {r['numba_ns']:>11.1f}")
+        print(f"{r['law']:<24} {r['axes']:>4} {r['c_ns']:>8.1f} {r['numba_ns']:>11.1f}")
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2))
     return 0

@@ -38,7 +38,8 @@ What is measured, and what is not:
   a single C step is shorter than the clock's own cost). The core is built on demand with
   cmake into a cache folder named by a hash of ``c/``'s files (built once, rebuilt when
   they change, never a stale library), or found in a given build folder; without cmake, a
-  C compiler, cffi or the sources, the check runs without the column and says why.
+  C compiler, cffi or the sources, the check runs without the column and says why. (A
+  build folder per version of ``c/``: old ones stay in the cache until deleted.)
 """
 
 from __future__ import annotations
@@ -452,8 +453,11 @@ int fict_bench_cpu(int k, int n_axes, const double *params, long n_inputs,
 
 
 def _c_sources_hash(src: Path) -> str:
+    """A hash of what the C build reads (CMakeLists.txt, include/, src/, tests/)."""
     h = hashlib.sha256()
-    for path in sorted(p for p in src.rglob("*") if p.is_file()):
+    files = [src / "CMakeLists.txt"] + [p for d in ("include", "src", "tests")
+                                        for p in (src / d).rglob("*") if p.is_file()]  # fmt: skip
+    for path in sorted(files):
         h.update(str(path.relative_to(src)).encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()[:16]
 
