@@ -60,10 +60,13 @@ C_DIR = Path(__file__).resolve().parents[1] / "c"
 #: Random steps per law (at least).
 STEPS_PER_LAW = 100_000
 #: The adaptive law's random runs take each branch of its estimate and integrators at least
-#: this often (axis steps; see _estimator_branches).
-ADAPTIVE_BRANCHES_AT_LEAST = {"accepted": 1, "dead_zone": 1, "sign_gate": 1, "innovation_gate": 1,
-                              "projected": 1, "floor": 1, "limit_ff": 1, "surface_ff": 1,
-                              "known": 1, "contact_loss": 1}  # fmt: skip
+#: this often (axis steps; see _estimator_branches); measured over the 101769 steps: 54126
+#: accepted, 83046 dead zone, 23441 sign gate, 5907 innovation gate, 25912 projected, 18093
+#: floor, 25500 limit feed-forward, 917 surface feed-forward, 81493 known, 5788 losses.
+ADAPTIVE_BRANCHES_AT_LEAST = {"accepted": 5000, "dead_zone": 5000, "sign_gate": 2000,
+                              "innovation_gate": 500, "projected": 2000, "floor": 1000,
+                              "limit_ff": 2000, "surface_ff": 100, "known": 5000,
+                              "contact_loss": 500}  # fmt: skip
 #: The ZOH coefficients of the C init and of scipy's expm (the Python pack), dimensionless
 #: (see _dimensionless), over gains of practical controllers (natural frequency 1..1000
 #: rad/s, damping ratio 0.1..10, period 0.1..10 ms, inertia 0.1..1000): measured 1.0e-14
@@ -322,17 +325,19 @@ def _contact_inputs(rng, n_steps, n, noise):
         xe = np.full(n_steps, float(rng.uniform(-1e-3, 1e-3)))
         if rng.random() < 0.4:  # the surface moving under the tool
             xe += (fmax / ke) * 0.3 * np.sin(np.arange(n_steps) * rng.uniform(1e-3, 3e-2))
-        depth = _segments(rng, n_steps, lambda: (fmax / ke) * (
-            float(rng.uniform(0.0, 1.0)) if rng.random() < 0.75 else -float(rng.uniform(0.1, 2))))
+        scale = fmax / ke  # a depth of fmax [m]
+        depth = _segments(rng, n_steps, lambda s=scale: s * (
+            float(rng.uniform(0.0, 1.0)) if rng.random() < 0.75
+            else -float(rng.uniform(0.1, 2))))  # fmt: skip
         x = xe + depth + rng.normal(size=n_steps) * (0.02 * sigma / ke)
         f = np.maximum(ke * (x - xe), 0.0) + rng.normal(size=n_steps) * sigma
         inp[:, 0, i], inp[:, 2, i] = x, f
         inp[:, 1, i] = np.gradient(x, period)
-        inp[:, 3, i] = x + _segments(rng, n_steps, lambda: (fmax / ke) * float(
+        inp[:, 3, i] = x + _segments(rng, n_steps, lambda s=scale: s * float(
             rng.uniform(-1.0, 3.0)))  # fmt: skip
         inp[:, 4, i] = np.gradient(inp[:, 3, i], period)
         inp[:, 5, i] = rng.normal(size=n_steps) * 1e-3
-        fd = _segments(rng, n_steps, lambda: fmax * float(rng.uniform(0.05, 1.2)) if
+        fd = _segments(rng, n_steps, lambda fm=fmax: fm * float(rng.uniform(0.05, 1.2)) if
                        rng.random() < 0.85 else noise * float(rng.uniform(0.5, 8.0)))  # fmt: skip
         if rng.random() < 0.1:
             fd[: n_steps // 2] = np.inf  # no limit, then one
@@ -599,7 +604,6 @@ def test_random_steps_equal_the_kernel_bit_for_bit(clib, name):
         e = st[:, names.index("engaged")]
         assert np.count_nonzero(e == 1.0) > 1000 and np.count_nonzero(e == 0.0) > 1000
     if adaptive:  # every branch of the estimate and of the integrators' terms, many times
-        print(branches)
         for branch, least in ADAPTIVE_BRANCHES_AT_LEAST.items():
             assert branches[branch] >= least, (branch, branches)
 
@@ -770,7 +774,8 @@ def test_c_init_packs_what_python_packs_adaptive(clib):
     py = AdaptiveForceImpedanceController(2e-3, Impedance(200.0, 1.2e4, 1.8e5)).params
     c = _c_rows(ffi, p, 1, len(law.params.names))
     assert np.array_equal(c[:, other].view(np.uint64),
-                          py.view(np.float64).reshape(1, -1)[:, other].view(np.uint64))
+                          py.view(np.float64).reshape(1, -1)[:, other].view(
+                              np.uint64))  # fmt: skip
     for bad in ({"bandwidth": 2e4}, {"ke_min": 0.5}, {"ke_min": 5e7}, {"ke_max": 2e12},
                 {"damping_from": 0.0}, {"slow_from": 1e13}, {"tau_hp": 1e-7}, {"tau_est": 11.0},
                 {"force_noise": 1e-10}, {"force_noise": 2e3}, {"lead": 1.5}, {"lead": -0.1},
