@@ -301,6 +301,10 @@ def _traced(step, frames, cur, steps) -> tuple[int, int]:
     return after[0] - before[0], after[1] - before[0]
 
 
+#: Runs of the allocation check; its figures are the least over them.
+ALLOC_REPEATS = 3
+
+
 def measure_allocations(step: Callable[[], None], frames: np.ndarray, cur: np.ndarray,
                         steps: int) -> tuple[int, int]:  # fmt: skip
     """Allocations of ``step`` fed with ``frames``, with the collector frozen.
@@ -320,7 +324,8 @@ def measure_allocations(step: Callable[[], None], frames: np.ndarray, cur: np.nd
     -------
     tuple of int
         Bytes kept after the steps and the peak outstanding during them [B], each less
-        the same loop's with a stepper that does nothing (0, 0: nothing allocated).
+        the same loop's with a stepper that does nothing (0, 0: nothing allocated), each
+        the least of :data:`ALLOC_REPEATS` runs.
     """
     views = list(frames)
 
@@ -328,8 +333,13 @@ def measure_allocations(step: Callable[[], None], frames: np.ndarray, cur: np.nd
         return None
 
     with _frozen_gc(collect=False):  # no collection can run: it would free blocks
-        base = _traced(idle, views, cur, steps)
-        got = _traced(step, views, cur, steps)
+        # each the least of REPEATS runs: tracemalloc also counts what other threads of the
+        # process allocate meanwhile (a test's leftover worker, a log handler), which is
+        # not in every run; a step's own allocation is
+        runs = [(_traced(idle, views, cur, steps), _traced(step, views, cur, steps))
+                for _ in range(ALLOC_REPEATS)]  # fmt: skip
+    base = tuple(min(r[0][k] for r in runs) for k in (0, 1))
+    got = tuple(min(r[1][k] for r in runs) for k in (0, 1))
     return max(0, got[0] - base[0]), max(0, got[1] - base[1])
 
 
