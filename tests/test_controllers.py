@@ -182,12 +182,45 @@ def test_invalid_input_holds_the_last_command_and_recovers(rng, field, bad):
             np.testing.assert_array_equal(o.acc_ref[1], t.acc_ref[1])
 
 
-def test_negative_or_nan_force_limit_is_a_fault():
+def test_negative_force_limit_is_refused_by_step_and_a_fault_in_the_kernel():
+    """A negative fd is a caller's mistake: ``step`` (the friendly call) refuses it with a
+    one-line error naming fd, the value and what is allowed (it was only a fault bit), and
+    leaves the state alone; the real-time stepper (the compiled guard) still reports it as
+    an invalid input, F_INVALID, as it does a NaN, which ``step`` also leaves to it."""
     c = fi.ForceImpedanceController(T, fi.paper_impedance(2), KF=40.0)
-    o = c.step([0, 0], [0, 0], [10.0, 10.0], [0, 0], fd=[-1.0, np.nan])
-    assert o.fault.tolist() == [1.0, 1.0] and np.all(o.acc_ref == 0.0)
+    before = c.state_array.copy()
+    with pytest.raises(fi.ParameterError) as e:
+        c.step([0, 0], [0, 0], [10.0, 10.0], [0, 0], fd=[-1.0, 50.0])
+    assert str(e.value) == ("fd must be >= 0 N on every axis (the force limit; inf: no "
+                            "limit), got [-1.0, 50.0]")  # fmt: skip
+    assert "\n" not in str(e.value)
+    assert np.array_equal(c.state_array, before)
+    with pytest.raises(fi.ParameterError, match=r"fd must be >= 0 N .* got \[-2\.0, -2\.0\]"):
+        c.step(0.0, 0.0, 10.0, 0.0, fd=-2.0)
+    o = c.step([0, 0], [0, 0], [10.0, 10.0], [0, 0], fd=[np.nan, 50.0])  # NaN: the guard's
+    assert o.fault.tolist() == [1.0, 0.0]
     o = c.step([0, 0], [0, 0], [10.0, 10.0], [0, 0], fd=[np.inf, 50.0])  # inf: no limit
     assert o.fault.tolist() == [0.0, 0.0]
+    arrays = [np.zeros(2) for _ in range(8)]
+    arrays[2][:] = 10.0
+    arrays[6][:] = (-1.0, np.nan)
+    stepper = c.realtime_step(*arrays)
+    stepper()
+    assert c.output.fault.tolist() == [1.0, 1.0]  # the kernel: invalid input, no exception
+
+
+def test_step_without_fd_does_not_limit_the_force():
+    """``step`` without fd is fd = +inf for a limiting law (documented: no cap at all),
+    the same as passing inf; for the baselines (setpoint) it is a desired force of 0."""
+    args = ([0.0], [0.0], [500.0], [1e-3])
+    a = fi.ForceImpedanceController(T, fi.paper_impedance(1), KF=40.0)
+    b = fi.ForceImpedanceController(T, fi.paper_impedance(1), KF=40.0)
+    for _ in range(20):
+        oa, ob = a.step(*args), b.step(*args, fd=np.inf)
+        np.testing.assert_array_equal(oa.acc_ref, ob.acc_ref)
+    assert a.state.u_push[0] == 0.0  # 500 N measured and no limit: the force loop idle
+    doc = fi.ForceImpedanceController.step.__doc__
+    assert "no force limit at all" in doc
 
 
 @pytest.mark.parametrize(

@@ -345,8 +345,13 @@ class Controller:
         vd, ad : float or np.ndarray, optional
             Desired velocity [m/s] and acceleration [m/s^2] (default 0).
         fd : float or np.ndarray, optional
-            Force limit [N], >= 0 (default: none, i.e. +inf; ignored by the impedance
-            controllers). For the baselines (``setpoint``) the desired force (default 0).
+            Force limit [N], >= 0 on every axis (``inf``: no limit; ignored by the
+            impedance controllers). For the baselines (``setpoint``) the desired force [N],
+            >= 0 (default 0). **Not given, a limiting law runs with fd = +inf, that is
+            with no force limit at all**: the force-impedance controllers then act as
+            their impedance alone and press as hard as the reference asks. Pass the limit
+            at every step when the force must be capped (a negative fd is refused, a NaN
+            is an invalid input: ``F_INVALID``, the state not advanced).
         health : float or np.ndarray, optional
             Per-axis bits [-] from the drivers (default 0): ``F_STALE`` 2, no new force sample;
             ``F_FORCE_SAT`` 4, force reading at the sensor's range; ``F_ACT_SAT`` 8, an
@@ -357,6 +362,15 @@ class Controller:
         ControllerOutput
             Views of this step's outputs (overwritten by the next step: ``.copy()`` to
             keep); ``fault`` as integer bits.
+
+        Raises
+        ------
+        ParameterError
+            If an input has the wrong number of axes or is not a number, ``x``, ``v``,
+            ``fe`` or ``xd`` is None, ``health`` is not integer bit words 0..63, or ``fd``
+            is negative on an axis (the state is then not advanced). The compiled guard
+            behind :meth:`realtime_step` reports a negative fd as ``F_INVALID`` instead
+            (a real-time loop does not raise).
         """
         z = self._zeros
         fd_default = self._zeros if self.setpoint else self._inf
@@ -368,10 +382,14 @@ class Controller:
                     f"health must hold integer bit words 0..63 (F_STALE, F_FORCE_SAT, "
                     f"F_ACT_SAT), got {health.tolist()}"
                 )
+        fd = vec(fd, fd_default, "fd")
+        if fd.min() < 0.0:  # NaN compares False: left to the guard (F_INVALID)
+            what = "the desired force" if self.setpoint else "the force limit; inf: no limit"
+            raise ParameterError(f"fd must be >= 0 N on every axis ({what}), got {fd.tolist()}")
         self._kernel()(
             self.law.address, self._p_rows, self._s_rows,
             vec(x, None, "x"), vec(v, None, "v"), vec(fe, None, "fe"), vec(xd, None, "xd"),
-            vec(vd, z, "vd"), vec(ad, z, "ad"), vec(fd, fd_default, "fd"),
+            vec(vd, z, "vd"), vec(ad, z, "ad"), fd,
             z if health is None else health,
             self._o_rows,
         )  # fmt: skip
