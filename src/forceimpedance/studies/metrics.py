@@ -119,6 +119,27 @@ def _optional(name: str, func, out: dict, scale: float = 1.0) -> None:
         pass
 
 
+def at_cap(force: float, fd: float) -> bool:
+    """Whether ``force`` is at the force limit ``fd``: within the cap band below it (5 % of
+    fd + 1 N, :data:`~forceimpedance.studies.metric_registry.CAP_MARGIN`, the band of a cap
+    violation above it) or beyond. There the force loop, not the impedance, sets the force.
+
+    Parameters
+    ----------
+    force : float
+        A force [N] (a flat's mean force, or the impedance prediction).
+    fd : float
+        The force limit [N], >= 0 (inf: none, never at the cap).
+
+    Returns
+    -------
+    bool
+        True when ``force >= fd - (0.05 fd + 1 N)``.
+    """
+    rel, absolute = CAP_MARGIN
+    return force >= fd - (rel * fd + absolute)
+
+
 def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
     """Force limited impedance control over a hump.
 
@@ -140,7 +161,11 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
         ``flat_force_N`` (and ``_before_N``, ``_after_N``), ``impedance_prediction_N``,
         ``flat_force_error_pct``, ``hump_force_max_N``, ``force_limit_N``,
         ``impact_force_peak_N``, ``position_error_max_mm`` and, when defined,
-        ``free_space_error_after_mm``.
+        ``free_space_error_after_mm``. ``flat_force_error_pct`` [%] is the largest
+        deviation from the prediction of the flats whose force is not at the cap (neither
+        the flat's mean force nor the prediction :func:`at_cap` of the smallest fd over
+        the flat): None (undefined) when both are, the force then being fd's, not the
+        impedance's.
 
     Raises
     ------
@@ -162,14 +187,15 @@ def case1_metrics(r: SimulationResult, run: RCIDRun) -> dict:
         raise ParameterError(_case1_need(run, missed, f"this run (0 to {r.t[-1]:g} s)"))
     f_before = float(r.fe_z[before].mean())
     f_after = float(r.fe_z[after].mean())
+    # a flat's deviation from the impedance prediction, where its force is not at the cap
+    free = [abs(f - prediction) for f, m in ((f_before, before), (f_after, after))
+            if not at_cap(max(f, prediction), float(r.fd[m].min()))]  # fmt: skip
     out = {
         "flat_force_N": 0.5 * (f_before + f_after),
         "flat_force_before_N": f_before,
         "flat_force_after_N": f_after,
         "impedance_prediction_N": prediction,
-        "flat_force_error_pct": percent_of(
-            max(abs(f_before - prediction), abs(f_after - prediction)), prediction
-        ),
+        "flat_force_error_pct": percent_of(max(free), prediction) if free else None,
         "hump_force_max_N": float(r.fe_z[hump].max()),
         "force_limit_N": float(r.fd.max()),
         "impact_force_peak_N": impact_peak(r),
@@ -463,7 +489,9 @@ for _m in (
     Metric("impedance_prediction_N", "N", "", "Kd Ke / (Kd + Ke) times the reference's "
            "penetration below the flat surface", "none", **_kinds("case1")),
     Metric("flat_force_error_pct", "%", "", "largest deviation of a flat's mean force from "
-           "the impedance prediction, relative to it", **_kinds("case1")),
+           "the impedance prediction, relative to it, over the flats whose force is not at "
+           "the cap (the mean force and the prediction below the flat's smallest fd by more "
+           "than 5 % of it + 1 N); undefined when both flats are capped", **_kinds("case1")),
     Metric("hump_force_max_N", "N", "", "largest force over the hump, the reference at its "
            "contact depth", **_kinds("case1")),
     Metric("force_limit_N", "N", "", "largest force limit fd of the run", "none",
