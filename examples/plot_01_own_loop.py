@@ -27,6 +27,9 @@ Along the way the drivers misbehave, and the controller says so in its fault bit
 # KF = 40 1/s and pulling limit alpha = 0.25 on all of them. ``max_age`` is how many
 # periods of stale or invalid measurements the controller rides through before it stops
 # safely.
+import sys
+from pathlib import Path
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -162,7 +165,21 @@ ax_b.set_ylabel("fault bits (z)")
 ax_b.set_xlabel("time [s]")
 fig.suptitle("Force-impedance controller in a user's loop, 6 axes")
 fig.tight_layout()
-plt.show()
+# sphinx_gallery_start_ignore
+# Run directly (python examples/<this file>), the example saves its figures in the
+# current folder and says where, then shows them if a window can open; sphinx-gallery
+# captures the figures itself.
+if "sphinx_gallery" not in sys.modules:
+    _nums = plt.get_fignums()
+    _stem = Path(__file__).stem
+    _names = [f"{_stem}.png"] if len(_nums) == 1 else [
+        f"{_stem}_{i}.png" for i in range(1, len(_nums) + 1)]  # fmt: skip
+    for _num, _name in zip(_nums, _names, strict=True):
+        plt.figure(_num).savefig(_name)
+    print("saved the figures in", ", ".join(str(Path(n).resolve()) for n in _names))
+    if plt.get_backend().lower() not in ("agg", "pdf", "ps", "svg", "pgf", "cairo"):
+        plt.show()
+# sphinx_gallery_end_ignore
 
 # %%
 # The approach at about 6 mm/s hits the surface with a peak above the sensor's range (bit

@@ -16,6 +16,7 @@ process through :mod:`forceimpedance.studies.sweep`.
 # Monte Carlo draws of the surface stiffness (log-uniform over 1e5 .. 2e6 N/m), the noise of
 # the force channels (log-uniform, standard deviation 0.01 .. 2 N) and the noise seed.
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -82,4 +83,18 @@ ax_n.set_xlabel("force sensor noise (std) [N]")
 ax_n.set_ylabel("RMS force error, 5 .. 13 s [N]")
 fig.suptitle(f"Case 2, {len(rows)} Monte Carlo draws")
 fig.tight_layout()
-plt.show()
+# sphinx_gallery_start_ignore
+# Run directly (python examples/<this file>), the example saves its figures in the
+# current folder and says where, then shows them if a window can open; sphinx-gallery
+# captures the figures itself.
+if "sphinx_gallery" not in sys.modules:
+    _nums = plt.get_fignums()
+    _stem = Path(__file__).stem
+    _names = [f"{_stem}.png"] if len(_nums) == 1 else [
+        f"{_stem}_{i}.png" for i in range(1, len(_nums) + 1)]  # fmt: skip
+    for _num, _name in zip(_nums, _names, strict=True):
+        plt.figure(_num).savefig(_name)
+    print("saved the figures in", ", ".join(str(Path(n).resolve()) for n in _names))
+    if plt.get_backend().lower() not in ("agg", "pdf", "ps", "svg", "pgf", "cairo"):
+        plt.show()
+# sphinx_gallery_end_ignore

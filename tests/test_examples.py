@@ -152,8 +152,17 @@ def test_every_example_has_a_check():
     assert sorted(p.stem[5:] for p in SCRIPTS) == sorted(CHECKS)
 
 
+def saved_names(stem: str, n: int) -> list[str]:
+    """The files a direct run saves its ``n`` figures in: ``<stem>.png`` for one, else
+    ``<stem>_1.png`` .. ``<stem>_<n>.png``."""
+    return [f"{stem}.png"] if n == 1 else [f"{stem}_{i}.png" for i in range(1, n + 1)]
+
+
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.stem)
-def test_example_runs_and_makes_its_figure(script, monkeypatch, tmp_path):
+def test_example_runs_and_makes_its_figure(script, monkeypatch, tmp_path, capsys):
+    """Run as ``python examples/plot_*.py`` (outside sphinx-gallery, which captures the
+    figures itself), an example saves its figures in the current folder and says where
+    (plt.show() alone wrote nothing on a machine without a display)."""
     monkeypatch.setenv("FORCEIMPEDANCE_EXAMPLES_QUICK", "1")
     monkeypatch.chdir(tmp_path)  # whatever an example writes stays out of the checkout
     plt.close("all")
@@ -162,6 +171,11 @@ def test_example_runs_and_makes_its_figure(script, monkeypatch, tmp_path):
         g = runpy.run_path(str(script), run_name="__main__")
     figures = [plt.figure(n) for n in plt.get_fignums()]
     assert figures, f"{script.name} made no figure"
+    names = saved_names(script.stem, len(figures))
+    said = capsys.readouterr().out.splitlines()[-1]
+    assert said == "saved the figures in " + ", ".join(str(tmp_path / n) for n in names)
+    for name in names:
+        assert (tmp_path / name).stat().st_size > 10_000
     for i, fig in enumerate(figures):
         assert fig.axes and all(ax.has_data() for ax in fig.axes if ax.get_label() != "<colorbar>")
         fig.savefig(tmp_path / f"{i}.png")  # the figure draws
