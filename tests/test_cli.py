@@ -952,3 +952,28 @@ def test_demo_runs_the_contact_dynamics_it_is_given(tmp_path, capsys):
     assert main(["stability", *design]) == 0
     assert main(["demo", *design, "--out", str(tmp_path / "c")]) == 0
     assert "contact status:             ok" in capsys.readouterr().out
+
+
+def test_demo_csv_is_the_library_run_with_the_given_contact_impedance(tmp_path):
+    """The demo's CSV with --Bf 2.152e4 N s/m (and issue 25's KF = 23.67 1/s, stable
+    there) differs from the one with the default contact damping and is, byte for byte,
+    approach_contact_retract run with the contact impedance (Md, 2.152e4 N s/m, Kd) (the
+    paper's Md = 200 kg, Kd = 1.8e5 N/m) at the command's rates and inner loop."""
+    from forceimpedance.cli import build_parser
+    from forceimpedance.cli._common import inner_loop
+    from forceimpedance.sim import Rates
+    from forceimpedance.studies.tasks import approach_contact_retract
+
+    assert main(["demo", "--KF", "23.67", "--out", str(tmp_path / "a"), "-q"]) == 0
+    design = ["--Bf", "2.152e4", "--KF", "23.67"]
+    assert main(["demo", *design, "--out", str(tmp_path / "b"), "-q"]) == 0
+    a, b = ((tmp_path / d / "demo.csv").read_bytes() for d in "ab")
+    assert a != b
+    args = build_parser().parse_args(["demo", *design, "--out", str(tmp_path / "c")])
+    free = fi.paper_impedance(1)
+    contact = fi.Impedance(free.M, [2.152e4], free.K)
+    rates = Rates(args.plant_dt, args.inner_dt, args.controller_dt)
+    res = approach_contact_retract(KF=23.67, impedance=free, contact=contact, rates=rates,
+                                   inner_loop=inner_loop(args))  # fmt: skip
+    res.to_csv(tmp_path / "lib.csv", every=max(1, round(1e-3 / rates.plant_dt)))
+    assert (tmp_path / "lib.csv").read_bytes() == b
