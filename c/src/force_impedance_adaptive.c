@@ -16,6 +16,16 @@
 
 typedef fic_force_impedance_adaptive_axis_params fia_params;
 typedef fic_force_impedance_adaptive_axis_state fia_state;
+typedef fic_force_impedance_adaptive_memo fia_memo;
+
+/* What the guard hands the axis step as its parameters: a copy of the axis's head (what
+ * the guard reads), the axis's parameters and its memo (in the state struct, after the
+ * records, where the guard's per-axis state pointer does not reach). */
+typedef struct {
+    fic_params_head head;
+    const fia_params *p;
+    fia_memo *memo;
+} fia_axis_args;
 
 /* The exact ZOH of mf xD'' + bf xD' + kf xD = -fe over t: c = (p00, p01, p10, p11, g0, g1),
  * scaling and squaring of a degree-12 Taylor series (kernels/zoh.py, zoh_admittance). */
@@ -75,6 +85,61 @@ static void fia_zoh_admittance(double mf, double bf, double kf, double t, double
     c[5] = h1;
 }
 
+/* a and b the same double bit for bit, unless one is a NaN (then false: recompute): equal
+ * values of one sign (only the zeros have two encodings of one value). */
+static int fia_same(double a, double b)
+{
+    return a == b && (signbit(a) != 0) == (signbit(b) != 0);
+}
+
+/* The ZOH at (mf, bf, kf, t) from the memo if it holds these arguments bit for bit, else
+ * computed (and kept if every argument is finite): the same bits either way. */
+static void fia_zoh_memo(fia_memo *m, double mf, double bf, double kf, double t, double c[6])
+{
+    int k;
+    if (m->zoh_held != 0.0 && fia_same(bf, m->bf) && fia_same(mf, m->Mf) && fia_same(kf, m->Kf) &&
+        fia_same(t, m->period)) {
+        for (k = 0; k < 6; ++k) {
+            c[k] = m->zoh[k];
+        }
+        return;
+    }
+    fia_zoh_admittance(mf, bf, kf, t, c);
+    if (isfinite(mf) && isfinite(bf) && isfinite(kf) && isfinite(t)) {
+        m->Mf = mf;
+        m->bf = bf;
+        m->Kf = kf;
+        m->period = t;
+        for (k = 0; k < 6; ++k) {
+            m->zoh[k] = c[k];
+        }
+        m->zoh_held = 1.0;
+    } else {
+        m->zoh_held = 0.0;
+    }
+}
+
+/* exp(-step) and exp(step) from the memo if it holds this step bit for bit, else computed
+ * (and kept if finite): the same bits either way. */
+static void fia_exp_memo(fia_memo *m, double step, double *down, double *up)
+{
+    if (m->exp_held != 0.0 && fia_same(step, m->max_step)) {
+        *down = m->exp_down;
+        *up = m->exp_up;
+        return;
+    }
+    *down = exp(-step);
+    *up = exp(step);
+    if (isfinite(step)) {
+        m->max_step = step;
+        m->exp_down = *down;
+        m->exp_up = *up;
+        m->exp_held = 1.0;
+    } else {
+        m->exp_held = 0.0;
+    }
+}
+
 /* adaptive_schedule: the integrators' gain per period at the gain's stiffness ke and the
  * contact damping at the damping's ke_d. */
 static void fia_schedule(const fia_params *p, double ke, double ke_d, double *gi, double *bf)
@@ -92,8 +157,8 @@ typedef struct {
 } fia_estimate_t;
 
 /* _estimate: one update of the compliance estimate (inputs valid). */
-static void fia_estimate(const fia_params *p, const fia_state *s, double x, double f,
-                         double fd, fia_estimate_t *r)
+static void fia_estimate(const fia_params *p, const fia_state *s, fia_memo *memo, double x,
+                         double f, double fd, fia_estimate_t *r)
 {
     double ke_old = s->ke_hat > 0.0 ? s->ke_hat : p->ke_max;
     /* prior: 1/ke_max with the information of one sample at the excitation threshold */
@@ -101,7 +166,7 @@ static void fia_estimate(const fia_params *p, const fia_state *s, double x, doub
     double f0 = FIA_N_EXCITE * p->noise;
     double p0 = 1.0 / (f0 * f0);
     double threshold = FIA_N_CONTACT * p->noise;
-    double hx, hf, mx, mf, c, pc, rv, ne, e, se, lower, target, step;
+    double hx, hf, mx, mf, c, pc, rv, ne, e, se, lower, target, down, up;
     int regulating, outlier;
     if (0.0 < fd && fd < 2.0 * threshold) {
         threshold = 0.5 * fd;
@@ -144,8 +209,8 @@ static void fia_estimate(const fia_params *p, const fia_state *s, double x, doub
     se = ne > 0.0 ? sqrt(rv * pc) : HUGE_VAL;
     lower = c - FIA_N_SE * se;
     target = lower * p->ke_max <= 1.0 ? p->ke_max : 1.0 / lower;
-    step = p->max_step;
-    r->ke = fic__min(fic__max(target, ke_old * exp(-step)), ke_old * exp(step));
+    fia_exp_memo(memo, p->max_step, &down, &up); /* exp(-max_step), exp(max_step) */
+    r->ke = fic__min(fic__max(target, ke_old * down), ke_old * up);
     r->ke_d = 1.0 / fic__min(1.0 / p->ke_min, c + FIA_N_SE * se);
     r->known = lower > 0.0;
     r->c = c;
@@ -163,13 +228,14 @@ static int fia_axis(const void *pv, void *sv, double x, double v, double f, doub
                     double vd, double ad, double fd, int freeze, double *o_acc, double *o_x,
                     double *o_v)
 {
-    const fia_params *p = (const fia_params *)pv;
+    const fia_axis_args *args = (const fia_axis_args *)pv;
+    const fia_params *p = args->p;
     fia_state *s = (fia_state *)sv;
     fia_estimate_t est;
     double gi, bf, x_d, v_d, u_push, u_pull, w, fd0, fdm, u, vr, ar, a_d, acc, xc, vc;
     double z[6], xn, vn, up, ul, c, se;
     int active;
-    fia_estimate(p, s, x, f, fd, &est);
+    fia_estimate(p, s, args->memo, x, f, fd, &est);
     c = est.c;
     se = est.se;
     fia_schedule(p, est.ke, est.ke_d, &gi, &bf);
@@ -217,7 +283,7 @@ static int fia_axis(const void *pv, void *sv, double x, double v, double f, doub
     acc = ar + a_d + (p->head.Bx * (vr + v_d - v) + p->Kx * (xd + x_d + u - x)) / p->head.Mx;
     xc = xd + x_d + u;
     vc = vr + v_d;
-    fia_zoh_admittance(p->Mf, bf, p->Kf, p->period, z);
+    fia_zoh_memo(args->memo, p->Mf, bf, p->Kf, p->period, z);
     xn = z[0] * x_d + z[1] * v_d + z[4] * f;
     vn = z[2] * x_d + z[3] * v_d + z[5] * f;
     if (freeze) {
@@ -284,8 +350,14 @@ unsigned fic_force_impedance_adaptive_step(const fic_force_impedance_adaptive_pa
                                            fic_force_impedance_adaptive_state *s,
                                            const fic_input *in, fic_output *out)
 {
-    return fic__guard(p->n_axes, p->axis, sizeof p->axis[0], s->axis, sizeof s->axis[0], in,
-                      out, fia_axis);
+    fia_axis_args args[FIC_MAX_AXES];
+    int i, n = p->n_axes < FIC_MAX_AXES ? p->n_axes : FIC_MAX_AXES;
+    for (i = 0; i < n; ++i) {
+        args[i].head = p->axis[i].head;
+        args[i].p = &p->axis[i];
+        args[i].memo = &s->memo[i];
+    }
+    return fic__guard(n, args, sizeof args[0], s->axis, sizeof s->axis[0], in, out, fia_axis);
 }
 
 void fic_force_impedance_adaptive_reset(fic_force_impedance_adaptive_state *s)
@@ -296,6 +368,15 @@ void fic_force_impedance_adaptive_reset(fic_force_impedance_adaptive_state *s)
         a->head.age = a->x_delta = a->v_delta = a->u_push = a->u_pull = 0.0;
         a->ke_hat = a->c_hat = a->p_c = a->r_var = a->n_eff = a->mx = a->mf = 0.0;
         a->in_contact = a->x_prev = a->f_prev = a->fd_prev = a->fd_m = 0.0;
+    }
+    for (i = 0; i < FIC_MAX_AXES; ++i) { /* the memos emptied */
+        fia_memo *m = &s->memo[i];
+        int k;
+        m->Mf = m->bf = m->Kf = m->period = m->zoh_held = 0.0;
+        m->max_step = m->exp_down = m->exp_up = m->exp_held = 0.0;
+        for (k = 0; k < 6; ++k) {
+            m->zoh[k] = 0.0;
+        }
     }
 }
 

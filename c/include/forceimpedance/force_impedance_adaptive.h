@@ -8,7 +8,8 @@
  * gates, projection onto [1/ke_max, 1/ke_min]); the integrators' gain scheduled at the
  * upper confidence bound of the stiffness, KF = lambda (1 + Kf/Ke_s) / (1 + Ke_s/slow_from),
  * and the contact damping at the lower, Bf max(1, sqrt(Ke_d / damping_from)), with the
- * admittance's exact ZOH recomputed for that damping every step; the reference's and the
+ * admittance's exact ZOH at that damping (recomputed whenever the damping changes: a memo
+ * per axis in the state struct, after the records); the reference's and the
  * limit's changes fed into the active integrators, once the estimate is known the
  * surface's estimated motion and a lead on the force, and the push integrator's floor
  * (never behind the surface). Every threshold is in units of the force noise. Free space
@@ -93,8 +94,33 @@ typedef struct {
     fic_force_impedance_adaptive_axis_params axis[FIC_MAX_AXES];
 } fic_force_impedance_adaptive_params;
 
+/**
+ * The step's memo of one axis (C only: no Python record has it) of what is a pure function
+ * of a few doubles: the admittance's ZOH coefficients, a function of (Mf, bf, Kf, T) alone,
+ * and the bounds of the schedule's step, exp(-max_step) and exp(max_step). The step keeps
+ * the last values and their arguments and recomputes only when an argument differs from
+ * the kept one bit for bit (out of contact bf is the gains' Bf; in contact it changes when
+ * the estimate's confidence bound does, i.e. on accepted samples above damping_from).
+ * Only finite arguments are kept, so a NaN or infinite bf always recomputes. A memo is a
+ * cache, not state: the outputs and the axis states are the same bits as without it.
+ * Reset empties it, as does zeroing the state struct (a state struct must be one or the
+ * other before its first step, as without the memo); copying the axis records in or out
+ * leaves it valid (it depends on no state field).
+ */
 typedef struct {
+    double Mf, bf, Kf, period; /* the arguments of zoh (valid while zoh_held != 0) */
+    double zoh[6];             /* p00, p01, p10, p11, g0, g1 at those arguments */
+    double zoh_held;           /* 1: the fields above hold a ZOH; 0: empty */
+    double max_step;           /* the argument of exp_down, exp_up (valid while exp_held) */
+    double exp_down, exp_up;   /* exp(-max_step), exp(max_step) */
+    double exp_held;           /* 1: the three fields above hold; 0: empty */
+} fic_force_impedance_adaptive_memo;
+
+typedef struct {
+    /* the Python STATE records (a state is copied in and out as this array) */
     fic_force_impedance_adaptive_axis_state axis[FIC_MAX_AXES];
+    /* C only, after the records: the step's memo of each axis */
+    fic_force_impedance_adaptive_memo memo[FIC_MAX_AXES];
 } fic_force_impedance_adaptive_state;
 
 /** The Python defaults of StiffnessAdaptation (force_noise 0: the default noise). */
@@ -120,7 +146,8 @@ fic_status fic_force_impedance_adaptive_init(fic_force_impedance_adaptive_params
                                              const fic_stiffness_adaptation *a,
                                              const double *alpha, int max_age);
 
-/** Every state field zero (the estimate back to its prior), the age included. */
+/** Every state field zero (the estimate back to its prior), the age included; the memos
+ * emptied. */
 void fic_force_impedance_adaptive_reset(fic_force_impedance_adaptive_state *s);
 
 /** Advance every axis one period (as fic_force_impedance_step). */
