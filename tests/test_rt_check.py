@@ -25,7 +25,9 @@ from forceimpedance.controllers.base import Controller
 from forceimpedance.kernels.jit import HAVE_NUMBA
 from forceimpedance.studies import rt_check
 
-LAWS = fi.laws.names()
+# the package's laws (other test modules register laws of their own in the same process;
+# the check of those is not what these tests are about, and the C core has only these)
+LAWS = tuple(name for name in fi.laws.names() if name in fi.laws.BUILTIN)
 STEPS = 5_000
 
 needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="the interpreter allocates")
@@ -44,7 +46,7 @@ def _c_cache(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def check():
-    return rt_check.run(steps=STEPS)
+    return rt_check.run(laws=LAWS, steps=STEPS)
 
 
 @pytest.fixture(scope="module")

@@ -196,7 +196,20 @@ class RTCheck:
     c_note: str = ""
 
     def c_median_ns(self, law: str, n_axes: int) -> float | None:
-        """The C step's median [ns] of ``law`` at ``n_axes``, or None (not timed)."""
+        """The C step's median of ``law`` at ``n_axes``.
+
+        Parameters
+        ----------
+        law : str
+            A registered law's name.
+        n_axes : int
+            Axis count [-].
+
+        Returns
+        -------
+        float or None
+            The median [ns], None when the C step was not timed.
+        """
         for c in self.c_checks:
             if c.law == law and c.n_axes == n_axes:
                 return c.median_ns
