@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 import forceimpedance as fi
 from forceimpedance.analysis.discrete import discrete_loop, kf_max_discrete
+from forceimpedance.errors import ParameterError
 from forceimpedance.sim.rcid import simulate_rcid
 from forceimpedance.studies import scenario
 
@@ -88,11 +89,30 @@ def test_every_registered_scenario_is_deterministic(name, rcid_run):
     )
 )
 def test_the_controller_never_emits_a_non_finite_command(samples):
+    """Any float inputs, NaN and inf included, through the real-time path (the compiled
+    guard, which takes a negative fd as invalid data) and through ``step`` (which refuses a
+    negative fd with a ParameterError instead, the state not advanced): the commands are
+    always finite, and both paths give the same ones."""
     c = fi.ForceImpedanceController(2e-3, fi.paper_impedance(1), KF=40.0)
+    rt = fi.ForceImpedanceController(2e-3, fi.paper_impedance(1), KF=40.0)
+    cur = [np.zeros(1) for _ in range(8)]
+    out = np.zeros((1, 4))
+    step_rt = rt.realtime_step(*cur, out=out)
     for x, v, fe, xd, vd, ad, fd in samples:
-        o = c.step(x, v, fe, xd, vd, ad, fd)
+        for arr, value in zip(cur, (x, v, fe, xd, vd, ad, fd, 0.0), strict=True):
+            arr[0] = value
+        step_rt()
+        assert np.all(np.isfinite(out[0, :3]))
+        if fd < 0.0:
+            with pytest.raises(ParameterError, match="fd must be >= 0"):
+                c.step(x, v, fe, xd, vd, ad, fd)
+            c.step(x, v, fe, xd, vd, ad, math.nan)  # the guard's invalid step, as rt's
+        else:
+            c.step(x, v, fe, xd, vd, ad, fd)
+        o = c.output
         assert math.isfinite(o.acc_ref[0]) and math.isfinite(o.x_ref[0])
         assert math.isfinite(o.v_ref[0])
+        assert (o.acc_ref[0], o.x_ref[0], o.v_ref[0]) == tuple(out[0, :3])
 
 
 @settings(suppress_health_check=[HealthCheck.filter_too_much])
