@@ -307,7 +307,7 @@ def step(p, s, i, x, v, f, xd, vd, ad, fd, freeze, out):
     else:
         ff = p[i, PERIOD] * vd
         # the force's rate, read off the high-pass (hf = tau_hp dfe/dt for a slow force),
-        # weighed in by the confidence
+        # once the estimate is known
         lead = p[i, LEAD] * hf / p[i, TAU_HP] if known else 0.0
         alpha = p[i, ALPHA]
         # the pull side's limit alpha fd (0 when alpha = 0, also for fd = inf: no NaN)
