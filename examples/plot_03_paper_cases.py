@@ -21,7 +21,6 @@ way ``fic run case1 --set surface.stiffness=2e5`` does.
 # Run both cases
 # --------------
 import sys
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 
@@ -87,15 +86,9 @@ fig.tight_layout()
 # current folder and says where, then shows them if a window can open; sphinx-gallery
 # captures the figures itself.
 if "sphinx_gallery" not in sys.modules:
-    _nums = plt.get_fignums()
-    _stem = Path(__file__).stem
-    _names = [f"{_stem}.png"] if len(_nums) == 1 else [
-        f"{_stem}_{i}.png" for i in range(1, len(_nums) + 1)]  # fmt: skip
-    for _num, _name in zip(_nums, _names, strict=True):
-        plt.figure(_num).savefig(_name)
-    print("saved the figures in", ", ".join(str(Path(n).resolve()) for n in _names))
-    if plt.get_backend().lower() not in ("agg", "pdf", "ps", "svg", "pgf", "cairo"):
-        plt.show()
+    from forceimpedance.plotting import save_script_figures
+
+    save_script_figures(__file__)
 # sphinx_gallery_end_ignore
 
 # %%
