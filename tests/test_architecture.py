@@ -25,6 +25,7 @@ LAYERS = {
     "laws": 2.5,
     "sim": 3,
     "analysis": 3,
+    "robots": 3.5,
     "studies": 4,
     "plotting": 5,
     "reports": 6,
