@@ -129,7 +129,18 @@ class Dynamics(abc.ABC):
 
     @abc.abstractmethod
     def solve_mass(self, rhs: np.ndarray) -> np.ndarray:
-        """``M^-1 rhs`` for ``rhs`` of shape (n,) or (k, n) (one row per right-hand side)."""
+        """``M^-1 rhs``.
+
+        Parameters
+        ----------
+        rhs : np.ndarray
+            Joint-space vectors [N m], shape (n,) or (k, n) (one per row).
+
+        Returns
+        -------
+        np.ndarray
+            Joint accelerations [rad/s^2], the shape of ``rhs``.
+        """
 
     @abc.abstractmethod
     def mass(self) -> np.ndarray:
@@ -148,12 +159,39 @@ class Kinematics(abc.ABC):
     @abc.abstractmethod
     def inverse(self, position: np.ndarray, rotation: np.ndarray, q0: np.ndarray,
                 iters: int) -> np.ndarray:  # fmt: skip
-        """Joint positions [rad] that put the tcp at ``position`` [m], ``rotation`` (base
-        frame), by ``iters`` Newton steps from ``q0``."""
+        """Joint positions that put the tcp at a pose.
+
+        Parameters
+        ----------
+        position : np.ndarray
+            The tcp's position in the base frame [m], (3,).
+        rotation : np.ndarray
+            ``R_base_tcp``, (3, 3).
+        q0 : np.ndarray
+            The joint positions to start from [rad], (n,).
+        iters : int
+            Newton steps.
+
+        Returns
+        -------
+        np.ndarray
+            Joint positions [rad], (n,).
+        """
 
     @abc.abstractmethod
     def jacobian_at(self, q: np.ndarray) -> np.ndarray:
-        """The tcp's Jacobian (base frame) at ``q``, (6, n)."""
+        """The tcp's Jacobian at a posture.
+
+        Parameters
+        ----------
+        q : np.ndarray
+            Joint positions [rad], (n,).
+
+        Returns
+        -------
+        np.ndarray
+            The geometric Jacobian in the base frame, linear rows first, (6, n).
+        """
 
 
 class RobotBackend(abc.ABC):
@@ -195,7 +233,13 @@ class RobotBackend(abc.ABC):
 
     @abc.abstractmethod
     def write(self, command: np.ndarray) -> None:
-        """This period's command (shape and units: :attr:`command`)."""
+        """This period's command.
+
+        Parameters
+        ----------
+        command : np.ndarray
+            Shape and units as :attr:`command` says.
+        """
 
     @abc.abstractmethod
     def close(self) -> None:
