@@ -82,6 +82,7 @@ class Receive:
         self.host, self.frequency = host, frequency
         self.values = dict(values)
         self.protective = False
+        self.lost = False
         self.disconnected = False
 
     def getActualQ(self):
@@ -107,6 +108,9 @@ class Receive:
 
     def isEmergencyStopped(self):
         return False
+
+    def isConnected(self):
+        return not self.lost
 
     def disconnect(self):
         self.disconnected = True
@@ -249,6 +253,15 @@ def test_a_protective_stop_or_a_refused_servo_sets_the_error_bit(monkeypatch):
     assert b.read().health & H_ROBOT_ERROR
     with pytest.raises(SimulationError, match="has stopped: servoL was refused"):
         b.write(command(POSE))
+
+
+def test_a_lost_connection_sets_the_error_bit(monkeypatch):
+    b, _, made = backend(monkeypatch)
+    b.connect()
+    made["receive"].lost = True
+    made["receive"].values["timestamp"] += 0.002
+    assert b.read().health == H_ROBOT_ERROR
+    assert b.error == "the RTDE connection was lost"
 
 
 def test_refused_connection_is_one_line_naming_the_host(monkeypatch):

@@ -290,8 +290,8 @@ class URBackend(RobotBackend):
         -------
         RobotState
             This period's state; :data:`H_STATE_MISSED` when the controller's timestamp did
-            not advance, :data:`H_ROBOT_ERROR` on a protective or emergency stop or after a
-            servoL the controller refused.
+            not advance, :data:`H_ROBOT_ERROR` on a protective or emergency stop, after a
+            servoL the controller refused, or once the RTDE connection is lost.
 
         Raises
         ------
@@ -306,6 +306,8 @@ class URBackend(RobotBackend):
         state = ur_read(self._receive)
         if self._state is not None and state.t <= self._state.t:
             state.health |= H_STATE_MISSED
+        if self.error is None and not self._receive.isConnected():
+            self.error = "the RTDE connection was lost"
         if self.error is not None:
             state.health |= H_ROBOT_ERROR
         self._state = state
