@@ -147,7 +147,7 @@ def test_the_names_read_exist_in_the_installed_pylibfranka():
         assert hasattr(pylibfranka.RobotState, name), name
     for name in ("mass", "coriolis", "zero_jacobian"):
         assert hasattr(pylibfranka.Model, name), name
-    for name in ("start_torque_control", "load_model", "stop"):
+    for name in ("start_torque_control", "load_model", "stop", "set_collision_behavior"):
         assert hasattr(pylibfranka.Robot, name), name
     for name in ("readOnce", "writeOnce"):
         assert hasattr(pylibfranka.ActiveControlBase, name), name
@@ -233,6 +233,9 @@ class FakeLib:
 
             def stop(self):
                 lib.stopped = True
+
+            def set_collision_behavior(self, *thresholds):
+                lib.collision = thresholds
 
         self.Robot = Robot
 
@@ -350,3 +353,15 @@ def test_module_imports_and_backend_names_the_extra_without_pylibfranka(monkeypa
     with pytest.raises(ParameterError, match=r"pip install 'forceimpedance\[franka\]'") as e:
         fresh.FrankaBackend("172.16.0.2")
     assert "\n" not in str(e.value)
+
+
+def test_collision_thresholds_go_to_the_robot_before_control(monkeypatch):
+    lo, hi = [30.0] * 7, [40.0] * 7
+    flo, fhi = [30.0] * 6, [60.0] * 6
+    b, lib = backend(monkeypatch, [raw_state()], collision=(lo, hi, flo, fhi))
+    b.connect()
+    assert lib.collision == (lo, hi, flo, fhi)
+    with pytest.raises(ParameterError, match=r"^collision must be \(lower_torque"):
+        franka.FrankaBackend("h", collision=(lo, hi, flo))
+    with pytest.raises(ParameterError, match=r"^collision's lower_force must be <= its upper"):
+        franka.FrankaBackend("h", collision=(lo, hi, fhi, flo))

@@ -303,6 +303,12 @@ class FrankaBackend(RobotBackend):
     realtime : bool
         Require a real-time kernel (libfranka's ``RealtimeConfig.kEnforce``); False:
         ``kIgnore``.
+    collision : tuple of sequence of float, optional
+        ``(lower_torque, upper_torque, lower_force, upper_force)``: the robot's contact and
+        collision thresholds [N m] (7 each) and [N, N m] (6 each), given to libfranka's
+        ``set_collision_behavior`` before torque control starts (above the upper ones the
+        robot stops with a reflex: set them above the task's contact force). None: the
+        robot's own.
 
     Raises
     ------
@@ -315,7 +321,8 @@ class FrankaBackend(RobotBackend):
     n_joints = N_JOINTS
     command = "torque"
 
-    def __init__(self, host: str, limits: RobotLimits | None = None, realtime: bool = True):
+    def __init__(self, host: str, limits: RobotLimits | None = None, realtime: bool = True,
+                 collision=None):  # fmt: skip
         if not isinstance(host, str) or not host.strip():
             raise ParameterError(f"host must be the robot's address (a non-empty string, e.g. "
                                  f"'172.16.0.2'), got {host!r}")  # fmt: skip
@@ -336,6 +343,7 @@ class FrankaBackend(RobotBackend):
         if limits.max_missed > FRANKA_LIMITS.max_missed:
             raise ParameterError(f"limits.max_missed must be <= the Franka's 20, got "
                                  f"{limits.max_missed}")  # fmt: skip
+        self.collision = None if collision is None else _collision(collision)
         self._lib = _pylibfranka()
         self.host = host
         self.realtime = realtime
@@ -387,6 +395,8 @@ class FrankaBackend(RobotBackend):
             raise ParameterError(f"the Franka at {self.host} refused the connection: "
                                  f"{_line(exc)}") from None  # fmt: skip
         try:
+            if self.collision is not None:
+                self._robot.set_collision_behavior(*(c.tolist() for c in self.collision))
             self._model = self._robot.load_model()
             self._control = self._robot.start_torque_control()
             raw, _ = self._control.readOnce()
@@ -572,6 +582,28 @@ class FrankaBackend(RobotBackend):
         self._active()
         return FrankaDynamics(self._model, self._raw, self._jacobian, self._state.dq,
                               self._jacobian_rate)  # fmt: skip
+
+
+def _collision(collision) -> tuple:
+    sizes = (N_JOINTS, N_JOINTS, 6, 6)
+    what = ("collision must be (lower_torque, upper_torque, lower_force, upper_force) of 7, "
+            "7, 6 and 6 values > 0 [N m, N]")  # fmt: skip
+    if not isinstance(collision, (tuple, list)) or len(collision) != 4:
+        raise ParameterError(f"{what}, got {collision!r}")
+    out = []
+    for c, n in zip(collision, sizes, strict=True):
+        try:
+            a = np.asarray(c, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{what}, got {collision!r}") from None
+        if a.shape != (n,) or not np.all(np.isfinite(a)) or np.any(a <= 0.0):
+            raise ParameterError(f"{what}, got {collision!r}")
+        out.append(a)
+    for lo, hi, name in ((out[0], out[1], "torque"), (out[2], out[3], "force")):
+        if np.any(lo > hi):
+            raise ParameterError(f"collision's lower_{name} must be <= its upper_{name}, got "
+                                 f"{_fmt(lo)} and {_fmt(hi)}")  # fmt: skip
+    return tuple(out)
 
 
 def _line(exc: BaseException) -> str:
