@@ -104,14 +104,19 @@ class RobotLimits:
 
     def __post_init__(self):
         if len(self.torque_max) != len(self.torque_rate):
-            raise ParameterError(f"torque_max and torque_rate must have one value per joint, "
-                                 f"got {len(self.torque_max)} and {len(self.torque_rate)}")
+            raise ParameterError(
+                f"torque_max and torque_rate must have one value per joint, "
+                f"got {len(self.torque_max)} and {len(self.torque_rate)}"
+            )
         for name in ("torque_max", "torque_rate"):
             a = np.asarray(getattr(self, name), float)
             if np.any(~(a > 0.0)):
                 raise ParameterError(f"{name} must be > 0 (inf: none), got {getattr(self, name)}")
-        if isinstance(self.max_missed, bool) or not isinstance(self.max_missed, int) \
-                or self.max_missed < 1:
+        if (
+            isinstance(self.max_missed, bool)
+            or not isinstance(self.max_missed, int)
+            or self.max_missed < 1
+        ):
             raise ParameterError(f"max_missed must be an integer >= 1, got {self.max_missed!r}")
 
 

@@ -1,0 +1,240 @@
+"""The controller's loop on a robot (forceimpedance.robots): on the MuJoCo arm through the
+backend protocol it is the arm plant's loop, and its safety layer holds under injected
+faults (lost state and command packets, a frozen F/T sensor, a force spike, a force over
+the hard limit, a torque command over the rate limit, a stop and restart while pressing).
+
+The faults act on a short press (the Jaco, arm_case1's gains and tool, the tool 0.5 mm
+above the surface pressed 0.3 mm in at 1 mm/s, the force capped at fd = 40 N: in contact
+from 0.55 s, 51 N at the impact, within 1 % of fd from 0.75 s).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from forceimpedance.errors import ParameterError, SimulationError  # noqa: E402
+from forceimpedance.robots.inject import FaultyRobot, RobotFault  # noqa: E402
+from forceimpedance.robots.loop import Stop, run_task  # noqa: E402
+from forceimpedance.robots.mujoco import TORQUE_RATE, arm_task  # noqa: E402
+from forceimpedance.robots.safety import (  # noqa: E402
+    G_FORCE,
+    G_MISSED,
+    G_RATE,
+    G_STALE,
+    G_STOP,
+    SafetyConfig,
+)
+from forceimpedance.sim.arm import simulate_arm  # noqa: E402
+from forceimpedance.studies import scenario  # noqa: E402
+
+FD = 40.0  # N, the press's force limit
+LIMIT = 60.0  # N, the hard force limit of the fault runs
+FAULT_AT = 1.0  # s, when the faults start (the force held at fd since 0.75 s)
+PERIOD = 1e-3  # s, the arm's inner loop: the robot's period
+STEP_MAX = TORQUE_RATE * PERIOD  # N m per period
+PRESS = ["task.fd=[40.0]", "task.x_times=[0.0]", "task.x=[0.0]", "task.x_rates=[0.0]",
+         "task.z_times=[0.1, 0.9]", "task.z=[-0.0005, 0.0003]"]  # fmt: skip
+
+
+def _run(duration=1.4, interface="torque"):
+    sc = scenario.load("arm_case1").with_overrides(
+        [*PRESS, f"duration={duration}", f"arm.interface={interface}"]
+    )
+    return sc.build()
+
+
+def press(faults=(), duration=1.4, limit=LIMIT, **kw):
+    """The press through the loop, with the safety layer (hard limit ``limit``) and faults."""
+    task = arm_task(_run(duration))
+    backend = task.pop("backend")
+    if faults:
+        backend = FaultyRobot(backend, faults)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a stopped press loses its contact on purpose
+        return run_task(backend, **task, safety=SafetyConfig(force_limit=limit), **kw)
+
+
+def torque_steps(r):
+    taus = np.stack([r.signals[f"tau_{j}"] for j in range(6)])
+    return np.abs(np.diff(taus, axis=1)).max(axis=0)
+
+
+def periods_over(r, limit):
+    """The longest run of recorded periods with the true force over ``limit``."""
+    over = np.r_[False, r.fe_z > limit, False].astype(int)
+    edges = np.flatnonzero(np.diff(over))
+    return int(np.max(edges[1::2] - edges[::2])) if edges.size else 0
+
+
+def guard_times(r, bit):
+    return r.t[(r.guard.astype(int) & bit) != 0]
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return press()
+
+
+# -- the protocol loop is the arm plant's loop ----------------------------------------------------
+@pytest.mark.parametrize("interface", ["torque", "position"])
+def test_loop_through_the_protocol_is_the_arm_plants_loop(interface):
+    """With the safety layer off, the same run through the backend protocol and through
+    simulate_arm: the controller's inputs and outputs per tick to rounding (1e-9 of each
+    signal's range; measured 2e-11 at most), and the joint positions, which the loop
+    records from the state it reads at the start of a period and simulate_arm at the end
+    of the tick before (measured 2e-12)."""
+    run = _run(1.2, interface)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = simulate_arm(run)
+        r = run_task(**arm_task(run), safety=SafetyConfig(enabled=False))
+    assert r.fe_meas_z.max() > 30.0  # the comparison covers the contact
+    names = [f"{s}_{a}" for s in ("fe_meas", "x_ref", "acc_ref") for a in ("x", "z", "ry")]
+    if interface == "torque":
+        names += [f"tau_{j}" for j in range(6)]
+    for name in names:
+        a, b = ref.signals[name], r.signals[name]
+        assert np.max(np.abs(a - b)) <= 1e-9 * max(np.ptp(a), 1e-3), name
+    for j in range(6):
+        a, b = ref.signals[f"q_{j}"][:-1], r.signals[f"q_{j}"][1:]
+        assert np.max(np.abs(a - b)) <= 1e-9 * max(np.ptp(a), 1e-6), f"q_{j}"
+
+
+def test_the_safety_layer_leaves_a_nominal_press_alone(nominal):
+    """No guard acts on the nominal press: its torque steps stay under the Franka's rate
+    limit (measured 0.62 N m per period) and the force reaches fd."""
+    assert not nominal.guard.any(), nominal.meta["events"]
+    assert torque_steps(nominal).max() < STEP_MAX
+    assert abs(nominal.fe_z[-100:].mean() - FD) < 0.05 * FD
+
+
+# -- faults ---------------------------------------------------------------------------------------
+def check_fault_run(r):
+    """What holds under every fault: no torque step over the rate limit, no true force over
+    the hard limit, the guards and the stop in the record."""
+    assert torque_steps(r).max() <= STEP_MAX * (1.0 + 1e-9)
+    assert periods_over(r, LIMIT) == 0
+
+
+def test_a_few_lost_states_hold_the_command_and_the_task_goes_on():
+    r = press([RobotFault("state_lost", FAULT_AT, 0.010)])
+    check_fault_run(r)
+    held = guard_times(r, G_MISSED)
+    assert held.size == 10 and held[0] == pytest.approx(FAULT_AT, abs=0.5 * PERIOD)
+    assert not (r.guard.astype(int) & G_STOP).any()
+    assert abs(r.fe_z[-100:].mean() - FD) < 0.05 * FD
+
+
+def test_twenty_lost_states_in_a_row_stop_the_task_under_control():
+    r = press([RobotFault("state_lost", FAULT_AT, 0.030)])
+    check_fault_run(r)
+    stops = [e for e in r.meta["events"] if e[1] == "stop"]
+    assert len(stops) == 1 and "20 states missed" in stops[0][2]
+    # the 20th missed period, then the hold: the press unloads and the arm comes to rest
+    assert stops[0][0] == pytest.approx(FAULT_AT + 19 * PERIOD, abs=1.5 * PERIOD)
+    after = r.t > stops[0][0] + 0.15
+    assert r.fe_z[after].max() < 1.0
+    assert np.abs(r.tip_vz[r.t > r.t[-1] - 0.05]).max() < 1e-3
+
+
+def test_the_robot_stops_itself_after_twenty_lost_commands():
+    """libfranka's communication_constraints_violation: 19 lost commands are repeated by
+    the robot, the 20th in a row stops it."""
+    r = press([RobotFault("command_lost", FAULT_AT, 0.019 - 1e-6)])
+    check_fault_run(r)
+    with pytest.raises(SimulationError, match="20 periods in a row without a command"):
+        press([RobotFault("command_lost", FAULT_AT, 0.025)])
+
+
+def test_a_frozen_sensor_stops_the_task():
+    """The same sample again and again, unflagged: stale_after (20) periods, then a stop."""
+    r = press([RobotFault("wrench_frozen", FAULT_AT, 0.3)])
+    check_fault_run(r)
+    stale = guard_times(r, G_STALE)
+    assert stale.size and stale[0] == pytest.approx(FAULT_AT + 19 * PERIOD, abs=1.5 * PERIOD)
+    assert r.meta["stop_reason"].startswith("the wrench stale or frozen")
+    assert r.fe_z[r.t > stale[0] + 0.15].max() < 1.0
+
+
+def test_a_force_spike_over_the_hard_limit_stops_the_task_at_once():
+    r = press([RobotFault("wrench_spike", FAULT_AT, 0.0, (0.0, 0.0, 100.0, 0.0, 0.0, 0.0))])
+    check_fault_run(r)
+    hit = guard_times(r, G_FORCE)
+    assert hit.size == 1 and hit[0] == pytest.approx(FAULT_AT, abs=PERIOD)
+    assert "over the hard limit" in r.meta["stop_reason"]
+
+
+def test_a_true_force_over_the_hard_limit_lasts_at_most_one_period():
+    """A hard limit under the impact's peak (51 N): the stop as the force crosses it, the
+    command released at the rate limit; measured: over 45 N for one period."""
+    r = press(limit=45.0)
+    assert torque_steps(r).max() <= STEP_MAX * (1.0 + 1e-9)
+    assert guard_times(r, G_FORCE).size == 1
+    assert periods_over(r, 45.0) <= 1
+    assert r.fe_z.max() < 45.0 + 2.0
+
+
+def test_a_torque_command_over_the_rate_limit_is_spread_over_periods():
+    n = int(round(1.4 / PERIOD))
+    glitch = np.zeros((n, 6))
+    i0 = int(round(FAULT_AT / PERIOD))
+    glitch[i0 : i0 + 10, 1] = 5.0  # 5 N m on the shoulder for 10 ms
+    r = press(inject_torque=glitch)
+    check_fault_run(r)
+    assert guard_times(r, G_RATE).size >= 5
+    assert not (r.guard.astype(int) & G_STOP).any()
+    assert abs(r.fe_z[-100:].mean() - FD) < 0.05 * FD
+
+
+def test_stop_while_pressing_and_restart_without_a_kick():
+    """The task stops at 0.9 s while pressing at fd and restarts at 1.1 s: the command moves
+    at the rate limit both ways, the press unloads during the stop, and after the restart
+    (the law reset, its reference ramped over 0.2 s from where the tool is) the force is
+    within 5 % of fd within 0.5 s (measured 0.30 s)."""
+    r = press(duration=1.7, stops=(Stop(0.9, 1.1, ramp=0.2),))
+    check_fault_run(r)
+    events = [e[1] for e in r.meta["events"]]
+    assert events.count("stop") == 1 and events.count("resume") == 1
+    assert r.fe_z[(r.t > 1.05) & (r.t < 1.1)].max() < 1.0  # unloaded
+    late = (r.t > 1.1) & (np.abs(r.fe_z - FD) > 0.05 * FD)
+    settled = r.t[late].max()
+    assert settled < 1.1 + 0.5
+    assert r.fe_z[r.t > 1.1].max() < LIMIT
+
+
+# -- bad input ------------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: SafetyConfig(force_limit=0.0), "safety.force_limit must be > 0 N"),
+        (lambda: SafetyConfig(torque_rate=-1.0), "safety.torque_rate must be > 0"),
+        (lambda: SafetyConfig(stale_after=0), "safety.stale_after must be an integer >= 1"),
+        (lambda: SafetyConfig(max_missed=2.5), "safety.max_missed must be an integer >= 1"),
+        (lambda: SafetyConfig(stop_damping=math.nan), "safety.stop_damping must be finite"),
+        (lambda: Stop(1.0, 0.5), r"stop.restart must be > stop.at \(1 s\), got 0.5"),
+        (lambda: Stop(-1.0), "stop.at must be finite and >= 0 s"),
+        (lambda: RobotFault("brownout", 0.0), "fault kind must be one of state_lost"),
+        (lambda: RobotFault("wrench_spike", 0.0, 0.0, (1.0,)), "fault value must be 6 finite"),
+    ],
+)
+def test_bad_settings_are_one_line_errors(make, match):
+    with pytest.raises(ParameterError, match=match) as e:
+        make()
+    assert "\n" not in str(e.value)
+
+
+def test_a_controller_period_not_a_multiple_of_the_robots_is_refused():
+    task = arm_task(_run(0.2))
+    ctrl = task["controller"]
+    ctrl_bad = type(ctrl).__new__(type(ctrl))
+    ctrl_bad.__dict__.update(ctrl.__dict__)
+    ctrl_bad.period = 1.5e-3
+    task["controller"] = ctrl_bad
+    with pytest.raises(ParameterError, match="must be a whole multiple of the robot's"):
+        run_task(**task)
