@@ -1,6 +1,7 @@
 """The arm's multi-rate loop (:func:`_loop`), which :func:`forceimpedance.sim.arm.simulate_arm`
 runs on a prepared run (:class:`_Setup`, from :mod:`forceimpedance.sim.arm`'s ``_prepare``),
-and the columns of its record (``REC``, ``COL`` by name).
+and the columns of its record (:func:`layout`: one joint angle and torque column per joint;
+``REC``, ``COL`` by name for the 6-joint Jaco).
 
 Each inner-loop tick: MuJoCo's first stage (positions and velocities) and the tcp
 Jacobian; the F/T sample with its faults, preprocessed; at a controller step the controller
@@ -34,8 +35,10 @@ from forceimpedance.spatial import orientation_error, wrench_adjoint
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 R_BT = am_.R_BASE_TASK  # the task frame in the base frame
 
-# the record's columns (one row per recorded tick; the result names them)
-REC = (
+# the record's columns (one row per recorded tick; the result names them): the columns up to
+# the law's signals, the same for every robot, then one q_{i} and one tau_{i} per joint
+# (record_columns), then the tip's acceleration
+_REC_HEAD = (
     "t", "tip_x", "tip_y", "tip_z", "tip_vx", "tip_vy", "tip_vz", "rot_x", "rot_y", "rot_z",
     "fe_x", "fe_y", "fe_z", "xd_x", "xd_y", "xd_z", "fd", "penetration", "fault_z",
     "fault_any",
@@ -44,14 +47,60 @@ REC = (
     # the law's recorded state (forceimpedance.laws.Law.signals), named by the law in the
     # result: signal j of axis a in column sig{j}_{a}
     *(f"sig{j}_{a}" for j in range(MAX_SIGNALS) for a in AXES),
-    *(f"q_{i}" for i in range(6)), *(f"tau_{i}" for i in range(6)),
-    "tip_ax", "tip_ay", "tip_az", "tip_alphax", "tip_alphay", "tip_alphaz",
 )  # fmt: skip
+_REC_TAIL = ("tip_ax", "tip_ay", "tip_az", "tip_alphax", "tip_alphay", "tip_alphaz")
+
+
+def record_columns(n_joints: int) -> tuple[str, ...]:
+    """The record's column names for an arm of ``n_joints`` joints.
+
+    Parameters
+    ----------
+    n_joints : int
+        The robot's joint count [-] (6 on the Jaco, 7 on the FR3).
+
+    Returns
+    -------
+    tuple of str
+        The columns: the tick's signals, ``q_0`` .. ``q_{n-1}`` [rad], ``tau_0`` ..
+        ``tau_{n-1}`` [N m], the tip's acceleration.
+    """
+    joints = (*(f"q_{i}" for i in range(n_joints)), *(f"tau_{i}" for i in range(n_joints)))
+    return (*_REC_HEAD, *joints, *_REC_TAIL)
+
+
+#: The 6-joint record's columns (the Jaco's) and their indices by name; :func:`layout`
+#: gives any robot's (the columns before ``q_0`` are at the same indices for every robot).
+REC = record_columns(6)
 COL = {name: i for i, name in enumerate(REC)}
 
 
-def _cols(first: str, n: int) -> slice:
-    return slice(COL[first], COL[first] + n)
+def _cols(first: str, n: int, col: dict | None = None) -> slice:
+    i = (COL if col is None else col)[first]
+    return slice(i, i + n)
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """The record's columns for a joint count: names, indices by name and the slices of
+    the joint-dependent columns (joint angles and torques, the tip's acceleration)."""
+
+    rec: tuple
+    col: dict
+    q: slice
+    tau: slice
+    tip_a: slice
+    tip_alpha: slice
+    tip_acc: slice  # tip_a* then tip_alpha*
+
+
+def layout(n_joints: int) -> _Layout:
+    """The record's layout for an arm of ``n_joints`` joints [-] (:func:`record_columns`)."""
+    rec = record_columns(n_joints)
+    col = {name: i for i, name in enumerate(rec)}
+    return _Layout(rec, col, _cols("q_0", n_joints, col), _cols("tau_0", n_joints, col),
+                   _cols("tip_ax", 3, col), _cols("tip_alphax", 3, col),
+                   _cols("tip_ax", 6, col))  # fmt: skip
 
 
 S_TIP, S_TIP_V, S_ROT = _cols("tip_x", 3), _cols("tip_vx", 3), _cols("rot_x", 3)
@@ -59,11 +108,8 @@ S_FE = _cols("fe_x", 3)
 S_XD, S_FE_MEAS, S_ACC_REF = _cols("xd_x", 3), _cols("fe_meas_x", 6), _cols("acc_ref_x", 6)
 S_X_REF = _cols("x_ref_x", 6)
 S_SIGNAL = tuple(_cols(f"sig{j}_x", 6) for j in range(MAX_SIGNALS))
-S_Q, S_TAU = _cols("q_0", 6), _cols("tau_0", 6)
-S_TIP_A, S_TIP_ALPHA = _cols("tip_ax", 3), _cols("tip_alphax", 3)
-S_TIP_ACC = _cols("tip_ax", 6)  # tip_a* then tip_alpha*
 C_PEN = COL["penetration"]
-# the columns that change only at a controller step (recorded once per step)
+# the columns that change only at a controller step (recorded once per step; all before q_0)
 CTRL_REC = np.r_[np.arange(len(REC))[S_TIP_V], np.arange(len(REC))[S_ROT], COL["fault_z"],
                  COL["fault_any"],
                  np.arange(COL["acc_ref_x"], COL[f"sig{MAX_SIGNALS - 1}_rz"] + 1)]  # fmt: skip
@@ -104,7 +150,8 @@ class _Setup:
 
 
 def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
-    """The run's ticks: the recorded signals (``REC`` columns, one row per recorded tick),
+    """The run's ticks: the recorded signals (the columns of ``layout(n_joints)``, one row
+    per recorded tick),
     the loop's wall time and the part of it inside MuJoCo's step functions [s]. The
     tick's stages: :class:`_FTChain`, :class:`_Controller` (at a controller step),
     :class:`_JointServo` or :class:`_OperationalSpace`; the record: :func:`_task_frame`."""
@@ -127,9 +174,11 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
     jac, jdot = np.zeros((6, nv)), np.zeros((6, nv))
     tau, clipped = np.zeros(nv), np.zeros(nv)
 
+    lay = layout(amod.robot.n_joints)
+    s_q, s_tau, s_tip_acc = lay.q, lay.tau, lay.tip_acc
     ticks = np.arange(0, n_inner, rec_every)
-    rec = np.zeros((ticks.size, len(REC)))  # per recorded tick (tip, fe, tip_a*: base frame)
-    rec_ctrl = np.zeros((n_ctrl, len(REC)))  # per controller step (CTRL_REC columns)
+    rec = np.zeros((ticks.size, len(lay.rec)))  # per recorded tick (tip, fe, tip_a*: base frame)
+    rec_ctrl = np.zeros((n_ctrl, len(lay.rec)))  # per controller step (CTRL_REC columns)
     ft = _FTChain(setup)
     fe_t = ft.fe_t
     controller = _Controller(setup, jac, qd, fe_t, rec_ctrl)
@@ -169,7 +218,7 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
         if recording:
             row = rec[k // rec_every]
             # the tip's acceleration at the tick's start state (qacc of step2), base frame
-            tip_acc = row[S_TIP_ACC]
+            tip_acc = row[s_tip_acc]
             np.matmul(jac, qacc, out=tip_acc)
             tip_acc += jdot @ qd
         t_a = clock()
@@ -188,15 +237,15 @@ def _loop(setup: _Setup, rec_every: int) -> tuple[np.ndarray, float, float]:
             row[S_FE] = _contact_force(data, f_con)
             row[C_PEN] = penetration
             row[S_FE_MEAS] = fe_t if fe_valid else 0.0
-            row[S_Q] = qpos[:6]
-            row[S_TAU] = clipped[:6]
+            row[s_q] = qpos
+            row[s_tau] = clipped
         if penetration > run.penetration_limit:
             raise SimulationError(
                 f"arm run stopped at t={k * dt:.4f} s: the penetration exceeded "
                 f"{run.penetration_limit * 1e3:g} mm"
             )
     wall = clock() - t0
-    _task_frame(rec, rec_ctrl, ticks, setup)
+    _task_frame(rec, rec_ctrl, ticks, setup, lay)
     return rec, wall, t_mj
 
 
@@ -319,7 +368,10 @@ class _JointServo:
         r_ref = R_BT @ Rotation.from_rotvec(out.x_ref[3:]).as_matrix()
         self.q_cmd, _ = am_.inverse_kinematics(amod, self.d_ik, p_ref, r_ref, self.q_cmd, iters=2)
         self.mj.mj_jacSite(self.m, self.d_ik, j_ik[:3], j_ik[3:], amod.tcp)
-        self.qd_cmd = np.linalg.solve(j_ik, R6_BT @ out.v_ref)
+        if self.m.nv == 6:
+            self.qd_cmd = np.linalg.solve(j_ik, R6_BT @ out.v_ref)
+        else:  # a redundant arm: the least-norm joint rates, as the IK's steps
+            self.qd_cmd = j_ik.T @ np.linalg.solve(j_ik @ j_ik.T, R6_BT @ out.v_ref)
 
     def torque(self, k: int, tau: np.ndarray) -> None:
         """Tick ``k``'s joint torques into ``tau``:
@@ -376,12 +428,13 @@ class _OperationalSpace:
             tau += (np.eye(nv) - jac.T @ jbar.T) @ posture
 
 
-def _task_frame(rec: np.ndarray, rec_ctrl: np.ndarray, ticks: np.ndarray, setup: _Setup) -> None:
+def _task_frame(rec: np.ndarray, rec_ctrl: np.ndarray, ticks: np.ndarray, setup: _Setup,
+                lay: _Layout) -> None:  # fmt: skip
     """The record finished in place: the base-frame columns to the task frame; the
     controller's columns and the references from the controller step each recorded tick
     belongs to; the ticks' times."""
     rec[:, S_TIP] -= setup.amod.origin
-    for s in (S_TIP, S_FE, S_TIP_A, S_TIP_ALPHA):
+    for s in (S_TIP, S_FE, lay.tip_a, lay.tip_alpha):
         rec[:, s] = rec[:, s] @ R_BT  # each row r: R_BT^T r
     ci = ticks // setup.m_ctrl
     rec[:, CTRL_REC] = rec_ctrl[ci][:, CTRL_REC]

@@ -52,6 +52,7 @@ from forceimpedance.sim._arm_loop import (  # noqa: F401 - importable from here 
     REC,
     _loop,
     _Setup,
+    layout,
 )
 from forceimpedance.sim.contact_status import warn_if_unstable
 from forceimpedance.sim.faults import INJ_POSITION_NAN, injection
@@ -154,10 +155,11 @@ def identify(arm_model, arm: ArmParams, q_start, rng) -> tuple:
     if res > 1e-6:
         raise ParameterError(f"the identification pose is unreachable (IK residual {res:.3g})")
     for i in range(arm.ident_poses):
-        # wrist joints turned about the start: the tool's up direction sweeps the sphere
+        # the last three (wrist) joints turned about the start: the tool's up direction
+        # sweeps the sphere (joints 4-6 of the Jaco, 5-7 of the FR3)
         q = lifted.copy()
         if i:
-            q[3:6] += 0.9 * np.array([math.cos(2.4 * i), math.sin(2.4 * i), math.cos(1.3 * i)])
+            q[-3:] += 0.9 * np.array([math.cos(2.4 * i), math.sin(2.4 * i), math.cos(1.3 * i)])
         data.qpos[:] = q
         data.qvel[:] = 0.0
         mj.mj_forward(m, data)
@@ -336,7 +338,7 @@ def _prepare(run: ArmRun, inject) -> _Setup:
 def _result(rec, run, wall, payload, amod, law) -> SimulationResult:
     units = {}
     sig = {}
-    for name, col in COL.items():
+    for name, col in layout(amod.robot.n_joints).col.items():
         if name.startswith("sig"):  # the law's signals, by their names
             j, ax = int(name[3]), name.split("_", 1)[1]
             if j < len(law.signals):

@@ -242,8 +242,30 @@ def _spec(arm: ArmParams, geometry, solref, solimp, timestep: float):
     s = mj.MjSpec.from_file(str(desc.model_path()))
     s.option.timestep = timestep
     s.option.integrator = mj.mjtIntegrator.mjINT_EULER
-    for j in s.joints:
+    joints = list(s.joints)
+    if len(joints) != desc.n_joints or any(j.type != mj.mjtJoint.mjJNT_HINGE for j in joints):
+        raise ParameterError(f"robot {desc.name}: its model must have exactly its "
+                             f"{desc.n_joints} arm joints (hinges, in order), got "
+                             f"{[j.name for j in joints]}")  # fmt: skip
+    for j in joints:
+        # friction loss removed, as torque-controlled drives compensate it (the Jaco ships 2
+        # and 1 N m, the FR3 0.25 to 1.14 N m). The viscous damping is kept as shipped (the
+        # Jaco's 0.01, the FR3's 0.21 N m s/rad): MuJoCo's Euler integrates it implicitly,
+        # the control laws do not model it (as a real drive's viscous friction), and at the
+        # scenarios' joint rates (< 0.1 rad/s) it is below 0.03 N m
         j.frictionloss = 0.0
+        # no joint-level force clamp (the FR3 ships actuatorfrcrange): the only torque limit
+        # is the motors' ctrlrange below, which the loop clips, records and reports
+        # (F_ACT_SAT); a clamp MuJoCo applies after it would be neither
+        j.actfrclimited = mj.mjtLimited.mjLIMITED_FALSE
+    for b in s.bodies:
+        # no passive gravity compensation (the FR3 ships gravcomp="1" on every link): the
+        # interfaces add MuJoCo's qfrc_bias, gravity included, which would compensate it twice
+        b.gravcomp = 0.0
+    for a in list(s.actuators):  # the shipped actuators (the FR3's motors): ours replace them
+        s.delete(a)
+    for key in list(s.keys):  # keyframes are sized for the shipped actuators
+        s.delete(key)
     for g in s.geoms:  # only the tip touches anything
         g.contype = 0
         g.conaffinity = 0
@@ -274,7 +296,7 @@ def _spec(arm: ArmParams, geometry, solref, solimp, timestep: float):
                  objtype=mj.mjtObj.mjOBJ_SITE, objname="ft_sensor")  # fmt: skip
     s.add_sensor(name="ft_torque", type=mj.mjtSensor.mjSENS_TORQUE,
                  objtype=mj.mjtObj.mjOBJ_SITE, objname="ft_sensor")  # fmt: skip
-    for j, tmax in zip(s.joints, desc.peak_torque, strict=True):
+    for j, tmax in zip(joints, desc.peak_torque, strict=True):
         lim = tmax * arm.torque_limit_scale
         act = s.add_actuator(name="motor_" + j.name, target=j.name,
                              trntype=mj.mjtTrn.mjTRN_JOINT)  # fmt: skip
