@@ -238,3 +238,67 @@ def test_a_controller_period_not_a_multiple_of_the_robots_is_refused():
     task["controller"] = ctrl_bad
     with pytest.raises(ParameterError, match="must be a whole multiple of the robot's"):
         run_task(**task)
+
+
+# -- arm scenarios through the protocol ------------------------------------------------------
+def test_a_scenario_with_loop_robot_runs_through_the_protocol():
+    """``loop = "robot"``: the scenario builds a RobotArmRun, its [safety] section reaches
+    the safety layer, and its result carries the arm plant's names and metadata."""
+    from forceimpedance.robots.mujoco import RobotArmRun
+    from forceimpedance.studies.metrics import scenario_metrics
+
+    sc = scenario.load("arm_case1").with_overrides(
+        [*PRESS, "duration=0.8", "loop=robot", "safety.force_limit=45.0", "metrics.kind=generic"]
+    )
+    run = sc.build()
+    assert isinstance(run, RobotArmRun) and run.safety.force_limit == 45.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run.simulate()
+    assert r.meta["plant"] == "arm" and r.meta["loop"] == "robot"
+    assert "over the hard limit 45 N" in r.meta["stop_reason"]  # the impact's 51 N
+    m = scenario_metrics(r, run, sc.data["metrics"])
+    assert m["payload_mass_kg"] == pytest.approx(1.0, abs=0.01)
+    assert np.all(np.isfinite(r.surface_z))
+
+
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        (["loop=robotic"], "loop must be one of plant, robot"),
+        (["safety.force_limit=50.0"], r'section \[safety\] applies to loop = "robot"'),
+        (["loop=robot", "safety.stale_after=0"], "safety.stale_after must be an integer >= 1"),
+    ],
+)
+def test_scenario_loop_and_safety_errors(overrides, match):
+    with pytest.raises(ParameterError, match=match) as e:
+        scenario.load("arm_case1").with_overrides(overrides).build()
+    assert "\n" not in str(e.value)
+
+
+def test_loop_belongs_to_the_arm():
+    with pytest.raises(ParameterError, match="key loop does not apply to plant 'rcid'"):
+        scenario.load("case1").with_overrides(["loop=robot"]).build()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("interface", ["torque", "position"])
+@pytest.mark.parametrize("name", ["arm_case1", "arm_case2", "arm_fr3_case1", "arm_fr3_case2"])
+def test_arm_cases_through_the_protocol_meet_their_acceptance(name, interface):
+    """The whole arm cases, Jaco and FR3, through the protocol with the safety layer on (the
+    Franka's rate limit): the acceptance numbers of the arm plant's loop (flat force within
+    5 % of the impedance prediction, hump <= 1.15 fd; case 2's RMS force error <= 5 %); no
+    guard but the rate limit acts (on the Jaco, case 2's impact asks for more than 1 N m
+    per period once, at 3.35 s)."""
+    from forceimpedance.studies.metrics import scenario_metrics
+
+    sc = scenario.load(name).with_overrides([f"arm.interface={interface}", "loop=robot"])
+    run = sc.build()
+    r = run.simulate()
+    assert {e[1] for e in r.meta["events"]} <= {"rate"}, r.meta["events"][:5]
+    m = scenario_metrics(r, run, sc.data["metrics"])
+    if name.endswith("case1"):
+        assert abs(m["flat_force_error_pct"]) <= 5.0
+        assert m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]
+    else:
+        assert m["force_rms_error_pct"] <= 5.0

@@ -116,9 +116,12 @@ def constant_defaults():
     ("section", "key"), list(constant_defaults()), ids=lambda x: getattr(x, "name", x)
 )
 def test_scenario_default_is_what_the_reader_uses(section, key):
-    # the [arm] section belongs to the arm plant, [adaptation] to the adaptive controller;
+    # the [arm] section belongs to the arm plant, [safety] to its robot loop, [adaptation] to
+    # the adaptive controller;
     # every other one to the RCID (the default) and the paper's controller
-    top = {"plant": "arm"} if section == "arm" else {}
+    top = {"plant": "arm"} if section == "arm" or key.name == "loop" else {}
+    if section == "safety":  # the arm through the robot protocol
+        top = {"plant": "arm", "loop": "robot"}
     if section == "adaptation":
         top = {"controller": "force_impedance_adaptive"}
     base = canon(Scenario(top, "defaults").build())

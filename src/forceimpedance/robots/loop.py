@@ -119,7 +119,8 @@ def run_task(backend, controller, references, *, task_frame, ft=None, posture=No
         Task-frame signals (as the arm plant's): ``tip_*``, ``tip_v*``, ``rot_*``,
         ``fe_meas_*``, ``fe_*`` and ``penetration`` (when the robot knows the true contact:
         a simulated one), ``xd_*``, ``fd``, ``acc_ref_*``, ``x_ref_*``, the law's signals,
-        ``q_*``, ``tau_*`` (the command written: joint torques, or positions), ``health``,
+        ``q_*``, ``tau_*`` (the torque command, or the torques a position robot reports),
+        ``cmd_*`` (a position robot's command: joint positions or the tcp pose), ``health``,
         ``fault_z``, ``fault_any`` and ``guard`` (the safety layer's bits, per period);
         ``meta["events"]`` lists (time, guard, what) and ``meta["stop_reason"]`` the last
         stop's cause.
@@ -375,7 +376,8 @@ class _Record:
 
     def __init__(self, n: int, every: int, nj: int, law_signals, command: str):
         self.every = every
-        # the command's columns: joint torques, or the joint positions / tcp pose written
+        # tau_*: the torque command (torque robots) or the torques the robot reports; cmd_*:
+        # the joint positions or the tcp pose written (position robots)
         self.cmd = "tau" if command == "torque" else "cmd"
         self.width = 6 if command == "cartesian_pose" else nj
         self.ticks = np.arange(0, n, every)
@@ -385,7 +387,8 @@ class _Record:
                  *(f"fe_meas_{a}" for a in AXES), *(f"xd_{a}" for a in "xyz"), "fd",
                  *(f"acc_ref_{a}" for a in AXES), *(f"x_ref_{a}" for a in AXES),
                  *(f"{s}_{a}" for s in law_signals[:MAX_SIGNALS] for a in AXES),
-                 *(f"q_{j}" for j in range(nj)), *(f"{self.cmd}_{j}" for j in range(self.width)),
+                 *(f"q_{j}" for j in range(nj)), *(f"tau_{j}" for j in range(nj)),
+                 *(f"cmd_{j}" for j in range(self.width) if self.cmd == "cmd"),
                  "health", "fault_z", "fault_any", "guard"]  # fmt: skip
         self.sig = {name: np.zeros(m) for name in names}
         self.law_signals = law_signals[:MAX_SIGNALS]
@@ -425,10 +428,13 @@ class _Record:
                     s[f"{name}_{a}"][r] = st[name][j]
         cmd = np.asarray(cmd)
         first = cmd if cmd.ndim == 1 else cmd[0]
+        torques = first if self.cmd == "tau" else state.tau
         for j in range(self.nj):
             s[f"q_{j}"][r] = state.q[j]
-        for j in range(self.width):
-            s[f"{self.cmd}_{j}"][r] = first[j]
+            s[f"tau_{j}"][r] = torques[j]
+        if self.cmd == "cmd":
+            for j in range(self.width):
+                s[f"cmd_{j}"][r] = first[j]
         s["health"][r] = state.health | health
         fault = out.fault
         s["fault_z"][r] = fault[2]

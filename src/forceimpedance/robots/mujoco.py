@@ -19,10 +19,12 @@ scenario), the arguments of :func:`forceimpedance.robots.loop.run_task`.
 from __future__ import annotations
 
 import math
+import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from forceimpedance.errors import SimulationError
+from forceimpedance.errors import ParameterError, SimulationError
 from forceimpedance.kernels.faults import INJ_FORCE_DROPOUT, INJ_FORCE_INF, INJ_FORCE_NAN
 from forceimpedance.plants.arm import model as am_
 from forceimpedance.robots.protocol import (
@@ -33,7 +35,9 @@ from forceimpedance.robots.protocol import (
     RobotLimits,
     RobotState,
 )
+from forceimpedance.robots.safety import SafetyConfig
 from forceimpedance.sim import arm as sim_arm
+from forceimpedance.sim.result import SimulationResult
 
 #: The torque-rate limit of the simulated arms [N m/s], per joint: the Franka's 1000 N m/s
 #: (1 N m per 1 ms period), the rate libfranka refuses beyond.
@@ -374,3 +378,60 @@ def arm_task(run, torque_rate: float = TORQUE_RATE) -> dict:
         "posture": setup.q0.copy(),
         "posture_gain": run.arm.posture_gain,
     }
+
+
+@dataclass(frozen=True)
+class RobotArmRun(sim_arm.ArmRun):
+    """An arm run through the robot backend protocol (a scenario with ``loop = "robot"``):
+    the MuJoCo arm as a :class:`MujocoArm`, the loop of :func:`~forceimpedance.robots.loop.
+    run_task` with its safety layer. Its results carry the arm plant's names and metadata,
+    so the scenario's metrics, the bags and the command line read them as any arm run's.
+
+    Parameters
+    ----------
+    safety : SafetyConfig
+        The safety layer (scenario section ``[safety]``); the other fields as
+        :class:`~forceimpedance.sim.arm.ArmRun`'s.
+    """
+
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+
+    def simulate(self, rec_every: int = 1, inject: np.ndarray | None = None):
+        """Run it through the protocol.
+
+        Parameters
+        ----------
+        rec_every : int
+            Record every ``rec_every``-th robot period (inner-loop tick).
+        inject : None
+            Not available through the protocol (the inner-loop measurement uses the arm
+            plant's loop).
+
+        Returns
+        -------
+        SimulationResult
+            As :func:`~forceimpedance.robots.loop.run_task`'s, with ``surface_z`` [m] and the
+            arm plant's metadata (``plant = "arm"``, rates, the identified payload).
+        """
+        if inject is not None:
+            raise ParameterError("inject needs the arm plant's loop (loop = plant)")
+        from forceimpedance.robots.loop import run_task
+
+        with am_.mujoco_messages():
+            task = arm_task(self, torque_rate=TORQUE_RATE)
+            t0 = time.perf_counter()
+            r = run_task(**task, safety=self.safety, rec_every=rec_every)
+            wall = time.perf_counter() - t0
+        sig, units = dict(r.signals), dict(r.units)
+        sig["surface_z"] = am_.surface_height(self.surface, sig["tip_x"])
+        units["surface_z"] = "m"
+        payload = task["ft"].payload
+        meta = {**r.meta, "plant": "arm", "loop": "robot", "interface": self.arm.interface,
+                "plant_dt": self.rates.plant_dt, "inner_dt": self.rates.inner_dt,
+                "controller_dt": self.rates.controller_dt, "Ke": self.surface.stiffness,
+                "solref": list(task["backend"]._amod.solref), "seed": self.seed,
+                "wall_time_s": wall}  # fmt: skip
+        if payload is not None:
+            meta.update(payload_mass_kg=payload.mass, payload_com_m=payload.com.tolist(),
+                        ft_bias=payload.bias.tolist())  # fmt: skip
+        return SimulationResult(sig, units, meta)

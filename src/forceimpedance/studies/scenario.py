@@ -29,6 +29,8 @@ from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm.params import ArmParams
 from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.surface import ProfiledSurface
+from forceimpedance.robots.mujoco import RobotArmRun
+from forceimpedance.robots.safety import SafetyConfig
 from forceimpedance.sim import runner
 from forceimpedance.sim.arm import ArmRun
 from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, Rates
@@ -48,7 +50,9 @@ PLANTS = ("rcid", "arm", "mujoco")
 ARM_PLANTS = ("arm", "mujoco")
 # sections that belong to one plant only
 RCID_ONLY = set(DEVICE_SECTIONS)
-ARM_ONLY = {"arm"}
+ARM_ONLY = {"arm", "safety"}
+#: The arm's loops (top-level key ``loop``): its own, or through the robot protocol.
+LOOPS = ("plant", "robot")
 
 
 def scenario_dir() -> Path:
@@ -201,6 +205,9 @@ class Scenario:
         plant = d.get("plant", "rcid")
         if plant not in PLANTS:
             raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+        if "loop" in d and plant not in ARM_PLANTS:
+            raise ParameterError(f"{self.source}: key loop does not apply to plant {plant!r} "
+                                 "(the arm's loop)")  # fmt: skip
         wrong = (RCID_ONLY if plant in ARM_PLANTS else ARM_ONLY) & set(d)
         if wrong:
             raise ParameterError(
@@ -322,7 +329,14 @@ def _build_arm(d: dict, controller: str | None = None) -> ArmRun:
     rates = Rates(**{"plant_dt": 5e-4, **d.get("rates", {})})
     task = _task(d)
     rates.plant_steps(task.duration, MAX_ARM_PLANT_STEPS, prefix="rates.")  # step budget
-    return ArmRun(**_run_fields(d, task, gains, controller), rates=rates, arm=arm)
+    loop = loader.string("loop", d.get("loop", "plant"), LOOPS)
+    fields = dict(**_run_fields(d, task, gains, controller), rates=rates, arm=arm)
+    if loop == "robot":
+        return RobotArmRun(**fields, safety=SafetyConfig(**d.get("safety", {})))
+    if "safety" in d:
+        raise ParameterError('section [safety] applies to loop = "robot" (the arm through '
+                             'the robot protocol), got loop = "plant"')  # fmt: skip
+    return ArmRun(**fields)
 
 
 def _build_rcid(d: dict, controller: str | None = None) -> RCIDRun:

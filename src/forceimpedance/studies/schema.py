@@ -35,6 +35,7 @@ from forceimpedance.plants.rcid.params import (
     Sensors,
 )
 from forceimpedance.plants.rcid.surface import ProfiledSurface
+from forceimpedance.robots.safety import SafetyConfig
 from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, MAX_PLANT_STEPS, Rates
 from forceimpedance.studies.schema_keys import (  # noqa: F401 - importable from here as before
     Derived,
@@ -66,6 +67,11 @@ SCENARIO_TOP = Table(
             "A Python file that registers a law of your own (`forceimpedance.laws.register`),"
             " loaded before `controller` is read; a relative path is found beside the "
             "scenario file (with `--set`, from the current folder)."),
+        Key("loop", "string", "-", "plant",
+            "The arm's loop (plant `arm`): `plant`, the arm plant's own "
+            "(`forceimpedance.sim.arm`), or `robot`, through the robot backend protocol "
+            "with its safety layer (`forceimpedance.robots`, section [safety]): the MuJoCo "
+            "arm run as a robot is run."),
         Key("controller", "string", "-", "force_impedance",
             "The controller's law: " + ", ".join(f"`{k}`" for k in BUILTIN)
             + ", or a law of your own (registered, `forceimpedance.laws.register`)."),
@@ -151,6 +157,8 @@ _SECTION_DOCS = {
     "inner_loop": "The 1 kHz model-based acceleration loop.",
     "observer": "The velocity observer.",
     "arm": "The Kinova Jaco arm in MuJoCo (plant `arm`): interface, tool, sensor, servo.",
+    "safety": "The safety layer between the law and the robot (`loop = \"robot\"` only; "
+    "`forceimpedance.robots.safety.SafetyConfig`, `docs/on-your-robot.md`).",
     "adaptation": "The stiffness-adaptive force loop (`controller = "
     '"force_impedance_adaptive"` only; `forceimpedance.laws.adaptation.'
     "StiffnessAdaptation`, `docs/controllers.md`): the estimate, the schedule, the "
@@ -164,6 +172,7 @@ SCENARIO_SECTIONS: dict[str, Table] = {
     "metrics": SCENARIO_METRICS,
     **{k: from_dataclass(c, f"[{k}]", _SECTION_DOCS[k]) for k, c in DEVICE_SECTIONS.items()},
     "arm": from_dataclass(ArmParams, "[arm]", _SECTION_DOCS["arm"]),
+    "safety": from_dataclass(SafetyConfig, "[safety]", _SECTION_DOCS["safety"]),
     "adaptation": from_dataclass(StiffnessAdaptation, "[adaptation]",
                                  _SECTION_DOCS["adaptation"]),  # fmt: skip
     # the law's own options: open (any key), checked by the law (its Law.options)
@@ -296,6 +305,11 @@ CONTROLLER_TOP = Table(
             "A Python file that registers a law of your own (`forceimpedance.laws.register`),"
             " loaded before `controller` is read; a relative path is found beside the "
             "scenario file (with `--set`, from the current folder)."),
+        Key("loop", "string", "-", "plant",
+            "The arm's loop (plant `arm`): `plant`, the arm plant's own "
+            "(`forceimpedance.sim.arm`), or `robot`, through the robot backend protocol "
+            "with its safety layer (`forceimpedance.robots`, section [safety]): the MuJoCo "
+            "arm run as a robot is run."),
         Key("controller", "string", "-", "force_impedance",
             "`force_impedance` or `impedance` (the conventional impedance, eq. 2: reads "
             "only [admittance])."),
