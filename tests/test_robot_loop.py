@@ -42,8 +42,8 @@ PRESS = ["task.fd=[40.0]", "task.x_times=[0.0]", "task.x=[0.0]", "task.x_rates=[
          "task.z_times=[0.1, 0.9]", "task.z=[-0.0005, 0.0003]"]  # fmt: skip
 
 
-def _run(duration=1.4, interface="torque"):
-    sc = scenario.load("arm_case1").with_overrides(
+def _run(duration=1.4, interface="torque", name="arm_case1"):
+    sc = scenario.load(name).with_overrides(
         [*PRESS, f"duration={duration}", f"arm.interface={interface}"]
     )
     return sc.build()
@@ -58,6 +58,10 @@ def press(faults=(), duration=1.4, limit=LIMIT, **kw):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a stopped press loses its contact on purpose
         return run_task(backend, **task, safety=SafetyConfig(force_limit=limit), **kw)
+
+
+def run_joints(r):
+    return sum(1 for name in r.signals if name.startswith("q_"))
 
 
 def torque_steps(r):
@@ -82,14 +86,18 @@ def nominal():
 
 
 # -- the protocol loop is the arm plant's loop ----------------------------------------------------
-@pytest.mark.parametrize("interface", ["torque", "position"])
-def test_loop_through_the_protocol_is_the_arm_plants_loop(interface):
+@pytest.mark.parametrize(
+    "name, interface",
+    [("arm_case1", "torque"), ("arm_case1", "position"), ("arm_fr3_case1", "position")],
+)
+def test_loop_through_the_protocol_is_the_arm_plants_loop(name, interface):
     """With the safety layer off, the same run through the backend protocol and through
     simulate_arm: the controller's inputs and outputs per tick to rounding (1e-9 of each
     signal's range; measured 2e-11 at most), and the joint positions, which the loop
     records from the state it reads at the start of a period and simulate_arm at the end
-    of the tick before (measured 2e-12)."""
-    run = _run(1.2, interface)
+    of the tick before (measured 2e-12). The Jaco on both interfaces, and the 7-joint FR3 on
+    the position interface (its least-norm joint rates)."""
+    run = _run(1.2, interface, name)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ref = simulate_arm(run)
@@ -101,7 +109,7 @@ def test_loop_through_the_protocol_is_the_arm_plants_loop(interface):
     for name in names:
         a, b = ref.signals[name], r.signals[name]
         assert np.max(np.abs(a - b)) <= 1e-9 * max(np.ptp(a), 1e-3), name
-    for j in range(6):
+    for j in range(run_joints(ref)):
         a, b = ref.signals[f"q_{j}"][:-1], r.signals[f"q_{j}"][1:]
         assert np.max(np.abs(a - b)) <= 1e-9 * max(np.ptp(a), 1e-6), f"q_{j}"
 

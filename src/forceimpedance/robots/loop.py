@@ -328,8 +328,12 @@ class _Loop:
             if k % self.m_ctrl == 0:
                 kin = self.backend.kinematics()
                 self.q_cmd = kin.inverse(p_ref, r_ref, self.q_cmd, 2)
-                self.qd_cmd = np.linalg.solve(kin.jacobian_at(self.q_cmd),
-                                              self.r6_bt @ out.v_ref)  # fmt: skip
+                jac = kin.jacobian_at(self.q_cmd)
+                v_b = self.r6_bt @ out.v_ref
+                if jac.shape[1] == 6:
+                    self.qd_cmd = np.linalg.solve(jac, v_b)
+                else:  # a redundant arm: the least-norm joint rates, as the IK's steps
+                    self.qd_cmd = jac.T @ np.linalg.solve(jac @ jac.T, v_b)
             return np.stack([self.q_cmd, self.qd_cmd])
         pose = np.concatenate([p_ref, Rotation.from_matrix(r_ref).as_rotvec()])
         return np.stack([pose, self.r6_bt @ out.v_ref])
