@@ -389,9 +389,10 @@ class RobotArmRun(sim_arm.ArmRun):
 
     Parameters
     ----------
+    task, surface, free, contact, law, rates, arm, seed, penetration_limit, faults
+        As :class:`~forceimpedance.sim.arm.ArmRun`'s.
     safety : SafetyConfig
-        The safety layer (scenario section ``[safety]``); the other fields as
-        :class:`~forceimpedance.sim.arm.ArmRun`'s.
+        The safety layer (scenario section ``[safety]``).
     """
 
     safety: SafetyConfig = field(default_factory=SafetyConfig)
