@@ -104,11 +104,52 @@ def rcid_run():
 # -- the RCID loop compiled beside the session -----------------------------------------------
 #: The process compiling the RCID loop into numba's cache (tests/_prewarm.py), or None.
 _PREWARM: subprocess.Popen | None = None
+#: The environment variable naming the lock file the session's processes wait on while the
+#: loop compiles (held exclusively by the process that started tests/_prewarm.py).
+_LOCK_ENV = "FORCEIMPEDANCE_PREWARM_LOCK"
+
+
+def _hold_lock_while(proc, path):
+    """Hold an exclusive lock on ``path`` until ``proc`` ends (in a thread of this process):
+    pytest-xdist's workers, started after this, wait for it before their first RCID run."""
+    import fcntl
+    import threading
+
+    fd = os.open(path, os.O_CREAT | os.O_RDWR)
+    fcntl.flock(fd, fcntl.LOCK_EX)
+
+    def release():
+        proc.wait()
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
+
+    threading.Thread(target=release, daemon=True).start()
+
+
+def _wait_for_lock(path, timeout=600.0):
+    """Wait until the lock on ``path`` is free (at most ``timeout`` s; then go on)."""
+    import fcntl
+    import time
+
+    fd = os.open(path, os.O_CREAT | os.O_RDWR)
+    try:
+        end = time.monotonic() + timeout
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+                return
+            except BlockingIOError:
+                if time.monotonic() > end:
+                    return
+                time.sleep(0.2)
+    finally:
+        os.close(fd)
 
 
 def pytest_sessionstart(session):
-    """Start tests/_prewarm.py (FORCEIMPEDANCE_PREWARM=0: not) and make this process's
-    first RCID run wait for it (at most 10 min; then it compiles the loop itself)."""
+    """Start tests/_prewarm.py (FORCEIMPEDANCE_PREWARM=0: not) and make the first RCID run
+    of this process, and of each pytest-xdist worker, wait for it (a file lock; the workers
+    do not start a compilation of their own)."""
     global _PREWARM
     if os.environ.get("FORCEIMPEDANCE_PREWARM", "1") == "0":
         return
@@ -117,18 +158,28 @@ def pytest_sessionstart(session):
 
     if not HAVE_NUMBA:
         return
-    script = Path(__file__).with_name("_prewarm.py")
-    _PREWARM = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)  # fmt: skip
+    lock = os.environ.get(_LOCK_ENV)
+    if lock is None:  # the session's first process: start the compilation
+        import tempfile
+
+        script = Path(__file__).with_name("_prewarm.py")
+        _PREWARM = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.DEVNULL)  # fmt: skip
+        lock = str(Path(tempfile.gettempdir()) / f"forceimpedance-prewarm-{os.getpid()}.lock")
+        _hold_lock_while(_PREWARM, lock)
+        os.environ[_LOCK_ENV] = lock
     real = rcid.launch
 
     def launch(kernel, *args):
         if kernel is rcid.sk.run_loop_batch:
             rcid.launch = real  # once
-            try:
-                _PREWARM.wait(timeout=600)
-            except subprocess.TimeoutExpired:
-                pass
+            if _PREWARM is not None:
+                try:
+                    _PREWARM.wait(timeout=600)
+                except subprocess.TimeoutExpired:
+                    pass
+            else:
+                _wait_for_lock(lock)
         return real(kernel, *args)
 
     rcid.launch = launch
@@ -138,3 +189,6 @@ def pytest_sessionfinish(session, exitstatus):
     if _PREWARM is not None and _PREWARM.poll() is None:
         _PREWARM.kill()
         _PREWARM.wait()
+    lock = os.environ.get(_LOCK_ENV)
+    if _PREWARM is not None and lock:
+        Path(lock).unlink(missing_ok=True)
