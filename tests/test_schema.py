@@ -16,7 +16,9 @@ import numpy as np
 import pytest
 
 from forceimpedance import laws
+from forceimpedance.controllers.base import Controller
 from forceimpedance.errors import ParameterError
+from forceimpedance.kernels.controller import rows
 from forceimpedance.studies import compare, schema, sweep_spec
 from forceimpedance.studies.scenario import RUN_OPTIONS, Scenario, load
 
@@ -95,6 +97,9 @@ def test_sweep_spec_keys_are_the_schema(tmp_path):
 
 def canon(obj):
     """A built run as plain nested data (arrays as lists), comparable with ==."""
+    if isinstance(obj, Controller):  # a 1-dof run holds its controller, built at rest
+        return {"law": obj.law.name, "period": obj.period, "params": rows(obj.params).tolist(),
+                "free": canon(obj.free), "contact": canon(obj.contact)}  # fmt: skip
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: canon(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     if isinstance(obj, np.ndarray):
@@ -152,6 +157,72 @@ def _other(value):
     if isinstance(value, (list, tuple)):
         return [_other(x) for x in value]
     raise AssertionError(f"no other value for {value!r}")
+
+
+def test_1dof_scenario_keys_are_the_schema(tmp_path):
+    """A scenario on the 1-dof plant takes the sections of SCENARIO_SECTIONS_1DOF and their
+    keys, from a file and through --set; the RCID's own sections are refused by name."""
+    one = 'plant = "1dof"\n'
+    sections = accepted(load, write(tmp_path, one + "[colour]\na = 1\n"))
+    assert sections == set(schema.SCENARIO_SECTIONS_1DOF)
+    own = [o for o in laws.get("force_impedance").options if o not in RUN_OPTIONS]
+    for name, table in schema.SCENARIO_SECTIONS_1DOF.items():
+        keys = (set(own) or {"none"}) if name == "law" else table.names()
+        assert accepted(load, write(tmp_path, one + f"[{name}]\ncolour = 1\n")) == keys, name
+        assert accepted(load("demo1dof").with_overrides, [f"{name}.colour=1"]) == keys, name
+    for name in ("geometry", "observer", "arm", "safety"):
+        with pytest.raises(ParameterError, match=rf"section \[{name}\] does not apply to "
+                           "plant '1dof'"):  # fmt: skip
+            load(write(tmp_path, one + f"[{name}]\na = 1\n"))
+
+
+def constant_defaults_1dof():
+    tables = {"": schema.SCENARIO_TOP, **schema.SCENARIO_SECTIONS_1DOF}
+    for section, table in tables.items():
+        for key in table.keys:
+            if key.name == "loop" or section == "adaptation":  # the arm's; the adaptive law's
+                continue
+            if not isinstance(key.default, (schema.Required, schema.Derived)):
+                yield section, key
+
+
+def _default_1dof(section, key):
+    """The default a 1-dof scenario documents: [gains] one axis, the translational value."""
+    if section == "gains" and isinstance(key.default, list):
+        return key.default[0]
+    return key.default
+
+
+@pytest.mark.parametrize(
+    ("section", "key"), list(constant_defaults_1dof()), ids=lambda x: getattr(x, "name", x)
+)
+def test_1dof_scenario_default_is_what_the_reader_uses(section, key):
+    # as for the RCID: leaving a key out builds the run that giving its default builds, and
+    # another value another run (or is refused); the inner loop's bandwidth and damping are
+    # read by the second-order kind, the scenario default
+    top = {"plant": "1dof"}
+    base = canon(Scenario(top, "defaults").build())
+    default = _default_1dof(section, key)
+    if section == "" and key.name == "plant":
+        return  # the plant itself: plant = "rcid" builds another kind of run
+    data = {key.name: default} if not section else {section: {key.name: default}}
+    assert canon(Scenario({**top, **data}, "given").build()) == base
+    if section == "" and key.name == "description":
+        return  # not part of the run
+    other = _other(default)
+    if section == "inner_loop" and key.name == "kind":
+        other = "first_order"
+    data = {key.name: other} if not section else {section: {key.name: other}}
+    if section == "surface" and key.name.startswith("pad_"):  # the pad's pair, together
+        data = {"surface": {"pad_thickness": 1e-3, "pad_stiffness": 1e4}}
+    if section == "sensors" and key.name == "force_range":
+        other = 150.0  # above the default fd (100 N)
+        data = {"sensors": {"force_range": other}}
+    try:
+        changed = canon(Scenario({**top, **data}, "changed").build())
+    except ParameterError:
+        return  # the other value is out of range: the key is read all the same
+    assert changed != base
 
 
 def test_derived_gain_defaults():

@@ -35,19 +35,91 @@ from forceimpedance.controllers.gains import DEFAULT_ALPHA, PAPER_KF
 # matplotlib (tests/test_cli_conventions.py, benchmarks/bench_cli_startup.py).
 
 
+#: The shipped scenario that is ``fic demo``'s run (its options are overrides of it).
+DEMO_SCENARIO = "demo1dof"
+
+
+def demo_overrides(args) -> list[str]:
+    """``fic demo``'s options as ``--set`` overrides of :data:`DEMO_SCENARIO`: the gains
+    (``--Mx`` ... ``--Kf`` only when given: they default to ``--*d``), ``--KF``, ``--alpha``,
+    ``--Ke`` (``surface.stiffness``), ``--fd`` (``task.fd``), the rates and the inner loop
+    (its bandwidth and damping where the kind reads them, or when given another value than
+    the default: the scenario then refuses them, never ignores them)."""
+    from forceimpedance.plants.onedof import InnerLoop
+
+    sets = [f"gains.{k}={getattr(args, k)!r}" for k in ("Md", "Bd", "Kd", "KF", "alpha")]
+    sets += [f"gains.{k}={getattr(args, k)!r}" for k in ("Mx", "Bx", "Kx", "Mf", "Bf", "Kf")
+             if getattr(args, k) is not None]  # fmt: skip
+    sets += [f"surface.stiffness={args.Ke!r}", f"task.fd={args.fd!r}"]
+    sets += [f"rates.{k}={getattr(args, k)!r}" for k in ("plant_dt", "inner_dt",
+                                                        "controller_dt")]  # fmt: skip
+    sets.append(f"inner_loop.kind={args.inner_loop!r}".replace("'", '"'))
+    base = InnerLoop()
+    if args.inner_loop != "ideal" or args.inner_bandwidth != base.bandwidth:
+        sets.append(f"inner_loop.bandwidth={args.inner_bandwidth!r}")
+    if args.inner_loop == "second_order" or args.inner_damping != base.damping:
+        sets.append(f"inner_loop.damping={args.inner_damping!r}")
+    return sets
+
+
+def check_1dof(run, strict: bool = False) -> bool:
+    """The pre-run stability check of a 1-dof run: its controller's KF against the sampled
+    loop's bound at the run's stiffness, rates and inner loop
+    (:func:`~forceimpedance.analysis.check_controller_stability`); a law whose force loop
+    is not the fixed-KF push integrator the bound models is not checked."""
+    from forceimpedance.analysis.stability import check_controller_stability
+
+    ctrl = run.controller
+    if not ctrl.law.kf_bound:
+        return True
+    return check_controller_stability(ctrl, run.surface.stiffness, run.inner_loop,
+                                      inner_dt=run.rates.inner_dt,
+                                      on_unstable="raise" if strict else "warn")  # fmt: skip
+
+
+def bound_1dof(run) -> float:
+    """The sampled loop's largest stable KF of a 1-dof run [1/s] (at its stiffness, rates
+    and inner loop)."""
+    from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max
+
+    loop = LoopModel.for_plant("1dof", run.rates.controller_dt, run.rates.inner_dt,
+                               run.inner_loop)  # fmt: skip
+    ctrl = run.controller
+    return sampled_kf_max(ctrl.free, ctrl.contact, run.surface.stiffness, loop)
+
+
+def describe_1dof(run, data: dict) -> str:
+    """One line: a 1-dof run's inner loop and rates, and whether the inner loop is the
+    scenario's own or the default (second order at 400 rad/s, the library's)."""
+    il = run.inner_loop
+    gaa = {"ideal": "ideal (Gaa = 1)",
+           "first_order": f"first order, {il.bandwidth:g} rad/s",
+           "second_order": f"second order, {il.bandwidth:g} rad/s, damping "
+                           f"{il.damping:.4g}"}[il.kind]  # fmt: skip
+    given = "the scenario's" if "kind" in data.get("inner_loop", {}) else (
+        "the default: the library's, simulate_1dof's")
+    r = run.rates
+    return (f"plant 1dof: inner loop {gaa} ({given}), sampled every {r.inner_dt * 1e3:g} ms; "
+            f"controller every {r.controller_dt * 1e3:g} ms; plant step "
+            f"{r.plant_dt * 1e3:g} ms")
+
+
 def cmd_demo(args) -> int:
     from forceimpedance.plotting.onedof import plot_1dof
     from forceimpedance.sim import Rates
     from forceimpedance.studies.provenance import provenance
-    from forceimpedance.studies.tasks import approach_contact_retract
+    from forceimpedance.studies.scenario import load, simulate
 
     out = check_out(args.out)
+    # the options' own checks first (their messages name the options' quantities)
     free, contact = dynamics(args)
+    inner_loop(args)
     rates = Rates(args.plant_dt, args.inner_dt, args.controller_dt)
-    res = approach_contact_retract(
-        Ke=args.Ke, fd=args.fd, KF=args.KF, alpha=args.alpha, impedance=free,
-        contact=contact, rates=rates, inner_loop=inner_loop(args), strict=args.strict,
-    )  # fmt: skip
+    sets = demo_overrides(args)
+    sc = load(DEMO_SCENARIO).with_overrides(sets)
+    run = sc.build()
+    check_1dof(run, args.strict)
+    res = simulate(run)
     with staged(out) as stage:
         every = max(1, int(round(1e-3 / rates.plant_dt)))
         res.to_csv(stage.path / "demo.csv", every=every)
@@ -55,9 +127,10 @@ def cmd_demo(args) -> int:
                   "1-dof force-impedance control: approach, contact, retract")  # fmt: skip
         demo = {k: getattr(args, k) for k in ("Ke", "fd", "KF", "alpha", "plant_dt", "inner_dt",
                                               "controller_dt", "strict")}  # fmt: skip
-        prov = provenance([], extra={"demo": {
+        prov = provenance([sc], extra={"demo": {
             **demo, "impedance": [free.M[0], free.B[0], free.K[0]],
-            "contact": [contact.M[0], contact.B[0], contact.K[0]]}})  # fmt: skip
+            "contact": [contact.M[0], contact.B[0], contact.K[0]],
+            "scenario": DEMO_SCENARIO, "set": sets}})  # fmt: skip
         (stage.path / "demo_provenance.json").write_text(json.dumps(prov, indent=2,
                                                                     default=float))  # fmt: skip
     replaced_note(args, stage)
@@ -70,6 +143,7 @@ def cmd_demo(args) -> int:
     say(args, f"largest |x - xd|:           {np.abs(res.x - res.xd).max() * 1e3:.4g} mm")
     say(args, f"contact status:             {res.contact_status.status}")
     say(args, f"  {res.contact_status.describe()}", 1)
+    say(args, f"  {describe_1dof(run, sc.data)}", 1)
     say(args, f"wrote {csv_path}, {png_path} and demo_provenance.json")
     return hard_limit(args, res, status_code(res.contact_status))
 
@@ -139,10 +213,16 @@ def cmd_run(args) -> int:
     from forceimpedance.reports.reproduce import run_scenario
     from forceimpedance.studies.metrics import format_metric
     from forceimpedance.studies.provenance import provenance
+    from forceimpedance.studies.scenario import load
     from forceimpedance.studies.stability_check import rcid_bound
 
     out = check_out(args.out)
     check_mcap(args)
+    first = load(args.scenario)
+    if args.set:
+        first = first.with_overrides(list(args.set))
+    if first.data.get("plant") == "1dof":
+        return _run_1dof(args, out, first)
     sc, run, res, metrics = run_scenario(args.scenario, args.set or (), args.strict)
     law = run.law.law
     if verbosity(args) > 0 and law.kf_bound and run.plant == "rcid":
@@ -165,6 +245,49 @@ def cmd_run(args) -> int:
             json.dumps(provenance([sc]), indent=2))  # fmt: skip
     replaced_note(args, stage)
     write_bag(args, run, res)
+    for k, val in metrics.items():  # an undefined metric (None) says so; never "-0"
+        say(args, f"{k}: {format_metric(val)}")
+    say(args, f"  {res.contact_status.describe()}", 1)
+    say(args, f"wrote {out / (sc.name + '.csv')}, {out / (sc.name + '.png')}, the metrics and "
+              "the provenance")  # fmt: skip
+    return hard_limit(args, res, status_code(res.contact_status))
+
+
+def _run_1dof(args, out, sc) -> int:
+    """``fic run`` of a 1-dof scenario: its inner loop and rates printed, the pre-run
+    stability check (:func:`check_1dof`), the run, its CSV, plot, metrics and provenance."""
+    import types
+
+    from forceimpedance.plotting.onedof import plot_1dof
+    from forceimpedance.reports.reproduce import run_scenario
+    from forceimpedance.studies.metrics import format_metric
+    from forceimpedance.studies.provenance import provenance
+
+    run = sc.build()
+    say(args, describe_1dof(run, sc.data))
+    law = run.controller.law
+    if law.kf_bound:
+        say(args, f"stability check: sampled-loop bound {bound_1dof(run):.4g} 1/s at Ke = "
+                  f"{run.surface.stiffness:g} N/m (KF = "
+                  f"{float(run.controller.force_loop.KF[0]):g} 1/s)", 1)  # fmt: skip
+        check_1dof(run, args.strict)
+    else:
+        say(args, f"stability check: none before the run for {law.name} (the sampled "
+                  "bound is the paper's law's); the run's contact status judges it", 1)
+    kf = np.atleast_1d(sc.data.get("gains", {}).get("KF", PAPER_KF))
+    if "KF" not in law.options and np.any(kf != PAPER_KF):  # a KF the scenario chose
+        warnings.warn(f"gains.KF is ignored by controller {law.name} (not one of its options: "
+                      f"{', '.join(law.options) or 'none'})", UserWarning, stacklevel=2)
+    sc, run, res, metrics = run_scenario(args.scenario, args.set or (), args.strict)
+    with staged(out) as stage:
+        res.to_csv(stage.path / f"{sc.name}.csv", every=args.every)
+        plot_1dof(res, stage.path / f"{sc.name}.png", sc.name)
+        (stage.path / f"{sc.name}_metrics.json").write_text(json.dumps(metrics, indent=2))
+        (stage.path / f"{sc.name}_provenance.json").write_text(
+            json.dumps(provenance([sc]), indent=2))  # fmt: skip
+    replaced_note(args, stage)
+    # the bag's writer reads the law off the run (run.law.law): the 1-dof run's controller
+    write_bag(args, types.SimpleNamespace(plant=run.plant, law=run.controller), res)
     for k, val in metrics.items():  # an undefined metric (None) says so; never "-0"
         say(args, f"{k}: {format_metric(val)}")
     say(args, f"  {res.contact_status.describe()}", 1)

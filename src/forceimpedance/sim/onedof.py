@@ -10,6 +10,7 @@ evaluated from the plant state at every plant step for the record.
 from __future__ import annotations
 
 import copy
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import ClassVar, NamedTuple
@@ -582,6 +583,8 @@ class OneDofRun:
         Returns
         -------
         SimulationResult
+            :func:`simulate_1dof`'s result, with ``meta["wall_time_s"]``: the wall time of
+            the compiled loop's call [s] (as the RCID's and the arm's runs report it).
 
         Raises
         ------
@@ -593,8 +596,14 @@ class OneDofRun:
                                  f"plant step), got {rec_every!r}")  # fmt: skip
         ctrl = copy.deepcopy(self.controller)
         ctrl.reset()
-        return simulate_1dof(ctrl, self.surface, self.xd, fd=self.fd, duration=self.duration,
-                             rates=self.rates, inner_loop=self.inner_loop, x0=self.x0,
-                             v0=self.v0, force_sensor=self.force_sensor,
-                             faults=list(self.faults) or None,
-                             penetration_limit=self.penetration_limit)  # fmt: skip
+        # simulate_1dof's steps, the compiled call timed apart
+        run = _checked_run(ctrl, self.surface, self.xd, self.fd, self.duration, self.rates,
+                           self.inner_loop, self.force_sensor, list(self.faults) or None,
+                           self.penetration_limit)  # fmt: skip
+        start = time.perf_counter()
+        t, member, rec = _step(run, ctrl, self.surface, self.x0, self.v0)
+        wall = time.perf_counter() - start
+        result = _result(run, ctrl, self.surface, t, member, rec)
+        result.meta["wall_time_s"] = wall
+        warn_if_unstable(result.contact_status)  # never silent, as simulate_1dof
+        return result

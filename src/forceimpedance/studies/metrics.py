@@ -277,6 +277,8 @@ def check_metrics(run, metrics_spec: dict) -> None:
         ``--set metrics.kind=generic``).
     """
     kind = metrics_spec.get("kind", "")
+    if getattr(run, "plant", None) == "1dof":
+        return  # the generic metrics only (the scenario refuses the cases' kinds)
     duration = run.task.duration
     if kind == "case1":
         need = _case1_time_needed(run)
@@ -370,8 +372,8 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
     r : SimulationResult
         An RCID run (:func:`forceimpedance.sim.rcid.simulate_rcid`): signals ``t`` [s],
         ``fe_z`` [N], ``tip_*``, ``xd_*`` [m].
-    run : RCIDRun
-        The run's description.
+    run : RCIDRun, ArmRun or OneDofRun
+        The run's description (a 1-dof run: :func:`onedof_metrics`, the generic ones).
     metrics_spec : dict
         The ``[metrics]`` section: ``kind`` ``"case1"`` (:func:`case1_metrics`),
         ``"case2"`` (:func:`case2_metrics`, with ``force_phase`` [s]) or none (impact peak,
@@ -389,6 +391,8 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
         If the metric is undefined for this run.
     """
     kind = metrics_spec.get("kind", "")
+    if getattr(run, "plant", None) == "1dof":
+        return clean(onedof_metrics(r))
     extra = arm_metrics(r, run, kind) if r.meta.get("plant") == "arm" else {}
     if kind == "case1":
         out = {**case1_metrics(r, run), **extra}
@@ -403,6 +407,40 @@ def scenario_metrics(r: SimulationResult, run: RCIDRun, metrics_spec: dict) -> d
             "position_error_max_mm": 1e3 * float(tracking_error(r).max()),
         }
     return clean(out)
+
+
+def onedof_metrics(r: SimulationResult, window: float = SCENARIO_IMPACT_WINDOW) -> dict:
+    """The generic metrics of a 1-dof run, read off its signals ``t``, ``fe``, ``x``,
+    ``xd`` (the RCID's ``fe_z``, ``tip_*``, ``xd_*`` on its one axis).
+
+    Parameters
+    ----------
+    r : SimulationResult
+        A 1-dof run (:func:`forceimpedance.sim.onedof.simulate_1dof`): ``t`` [s], ``fe``
+        [N], ``x``, ``xd`` [m].
+    window : float
+        Length of the impact window after the first contact (force above ``CONTACT_N``)
+        [s].
+
+    Returns
+    -------
+    dict
+        ``impact_force_peak_N`` (the largest force in ``window`` after the first contact;
+        None, undefined, in a run that never touches the surface: there is no impact, and
+        0 N would read as a perfect one), ``force_max_N`` (the largest contact force over
+        the run) and ``position_error_max_mm`` (the largest ``|x - xd|``).
+    """
+    idx = np.flatnonzero(r.fe > CONTACT_N)
+    if idx.size:
+        t0 = r.t[idx[0]]
+        impact = float(r.fe[(r.t >= t0) & (r.t <= t0 + window)].max())
+    else:
+        impact = None
+    return {
+        "impact_force_peak_N": impact,
+        "force_max_N": float(r.fe.max()),
+        "position_error_max_mm": 1e3 * float(np.abs(r.x - r.xd).max()),
+    }
 
 
 def status_metrics(r: SimulationResult) -> dict:
@@ -475,8 +513,8 @@ def _kinds(*kinds: str) -> dict:
 
 for _m in (
     Metric("impact_force_peak_N", "N", "", "largest normal force in the "
-           f"{SCENARIO_IMPACT_WINDOW:g} s after first contact", **_kinds("case1", "case2",
-                                                                        "generic")),
+           f"{SCENARIO_IMPACT_WINDOW:g} s after first contact (on the 1-dof plant undefined "
+           "when the run never touches the surface)", **_kinds("case1", "case2", "generic")),
     Metric("position_error_max_mm", "mm", "", "largest norm of the tool-tip position error "
            "|x - xd|", **_kinds("case1", "generic")),
     Metric("flat_force_N", "N", "", "mean force on the two flats (the tool 30 to 5 mm before "
@@ -541,6 +579,7 @@ __all__ = [
     "CAP_GRACE", "CAP_MARGIN", "CHATTER_WINDOW", "CONTACT_METRICS", "CONTACT_N",
     "SETTLE_BAND", "SETTLE_BAND_FINE", "Metric", "arm_metrics", "case1_metrics",
     "case2_metrics", "check_metrics", "clean", "contact_metrics", "format_metric",
-    "free_space_error_after", "impact_peak", "percent_of", "scenario_metrics",
+    "free_space_error_after", "impact_peak", "onedof_metrics", "percent_of",
+    "scenario_metrics",
     "status_metrics", "tracking_error",
 ]  # fmt: skip

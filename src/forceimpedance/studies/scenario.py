@@ -1,6 +1,10 @@
 """Scenarios as data: TOML files, a registry, validation and ``--set`` overrides.
 
-A scenario file has top-level keys (``name``, ``description``, ``plant``, ``duration``,
+A scenario runs on the RCID (``plant = "rcid"``, the default), the MuJoCo arm (``"arm"``)
+or the 1-dof plant (``"1dof"``: :class:`~forceimpedance.sim.onedof.OneDofRun`, the
+arguments of :func:`~forceimpedance.sim.onedof.simulate_1dof` as data; its sections are
+:data:`forceimpedance.studies.schema.SCENARIO_SECTIONS_1DOF`). A scenario file has top-level
+keys (``name``, ``description``, ``plant``, ``duration``,
 ``seed``, ``penetration_limit``, ``controller``: the force-impedance controller by default,
 or another registered law, :func:`forceimpedance.laws.names`) and sections; every key
 is checked, an unknown one is an error listing the allowed names. Dotted overrides
@@ -13,11 +17,13 @@ import copy
 from dataclasses import dataclass
 from pathlib import Path
 
+from forceimpedance import _validate as v
 from forceimpedance.controllers import registry as laws
 from forceimpedance.controllers.gains import (
     DEFAULT_ALPHA,
     PAPER_BD,
     PAPER_KD,
+    PAPER_KE,
     PAPER_KF,
     PAPER_MD,
     ForceLoop,
@@ -27,12 +33,26 @@ from forceimpedance.controllers.law_config import LawConfig
 from forceimpedance.errors import ParameterError
 from forceimpedance.laws.adaptation import StiffnessAdaptation
 from forceimpedance.plants.arm.params import ArmParams
+from forceimpedance.plants.onedof.inner_loop import (
+    BANDWIDTH_RANGE,
+    DAMPING_RANGE,
+    INNER_LOOP_KINDS,
+    InnerLoop,
+)
+from forceimpedance.plants.onedof.sensor import ForceSensor
+from forceimpedance.plants.onedof.surface import Surface
 from forceimpedance.plants.rcid.params import RCIDParams
 from forceimpedance.plants.rcid.surface import ProfiledSurface
 from forceimpedance.robots.mujoco import RobotArmRun
 from forceimpedance.robots.safety import SafetyConfig
 from forceimpedance.sim import runner
 from forceimpedance.sim.arm import ArmRun
+from forceimpedance.sim.onedof import (
+    OneDofRun,
+    check_sensor_range,
+    controller_times,
+    sample_references,
+)
 from forceimpedance.sim.rates import MAX_ARM_PLANT_STEPS, Rates
 from forceimpedance.sim.rcid import RCIDRun, RCIDTask
 from forceimpedance.sim.reference import Waypoints
@@ -45,8 +65,11 @@ TASK_KEYS = schema.SCENARIO_TASK.names()
 METRIC_KEYS = schema.SCENARIO_METRICS.names()
 DEVICE_SECTIONS = schema.DEVICE_SECTIONS
 SECTIONS = {name: table.names() for name, table in schema.SCENARIO_SECTIONS.items()}
-#: "arm" and its alias "mujoco": the Kinova Jaco in MuJoCo (optional extra mujoco)
-PLANTS = ("rcid", "arm", "mujoco")
+#: The sections of a 1-dof scenario and their keys (plant = "1dof").
+SECTIONS_1DOF = {name: table.names() for name, table in schema.SCENARIO_SECTIONS_1DOF.items()}
+#: "arm" and its alias "mujoco": the Kinova Jaco in MuJoCo (optional extra mujoco); "1dof":
+#: one axis through its inner acceleration loop (forceimpedance.simulate_1dof)
+PLANTS = ("rcid", "arm", "mujoco", "1dof")
 ARM_PLANTS = ("arm", "mujoco")
 # sections that belong to one plant only
 RCID_ONLY = set(DEVICE_SECTIONS)
@@ -68,15 +91,42 @@ def registry() -> dict[str, str]:
     }
 
 
+def sections(plant: object) -> dict[str, set[str]]:
+    """The sections a scenario on ``plant`` takes and their keys.
+
+    Parameters
+    ----------
+    plant : object
+        The scenario's ``plant`` (absent: ``"rcid"``).
+
+    Returns
+    -------
+    dict of str to set of str
+        :data:`SECTIONS_1DOF` for ``"1dof"``, :data:`SECTIONS` otherwise.
+    """
+    return SECTIONS_1DOF if plant == "1dof" else SECTIONS
+
+
+def _not_for_plant(section: str, plant: object, where: str) -> ParameterError:
+    """The error of a section that exists for another plant than ``plant``."""
+    return ParameterError(f"section [{section}] does not apply to plant {plant!r} ({where}); "
+                          f"allowed: {', '.join(sorted(sections(plant)))}")  # fmt: skip
+
+
 def _check_keys(data: dict, source: str) -> None:
+    plant = data.get("plant", "rcid")
+    allowed = sections(plant)
     for key, value in data.items():
         if isinstance(value, dict):
-            if key not in SECTIONS:
+            if key not in allowed:
+                if plant == "1dof" and key in SECTIONS:
+                    raise _not_for_plant(key, plant, source)
                 raise ParameterError(
-                    f"unknown section [{key}] in {source}; allowed: {', '.join(sorted(SECTIONS))}"
+                    f"unknown section [{key}] in {source}; allowed: {', '.join(sorted(allowed))}"
                 )
             if key != "law":  # [law] holds the law's own options: the law checks them
-                loader.check_keys(value, SECTIONS[key], f"[{key}] of {source}")
+                where = f"[{key}] of {source}" + (" (plant 1dof)" if plant == "1dof" else "")
+                loader.check_keys(value, allowed[key], where)
         else:
             loader.check_keys({key: value}, TOP_KEYS, source)
 
@@ -86,9 +136,10 @@ def _check_types(data: dict, source: str) -> None:
     errors naming the key; ``--set gains.KF=40`` is parsed as TOML first, a number)."""
     top = {k: v for k, v in data.items() if not isinstance(v, dict)}
     schema.SCENARIO_TOP.check_types(top, source)
+    tables = schema.scenario_sections(data.get("plant", "rcid"))
     for key, value in data.items():
-        if isinstance(value, dict) and key in schema.SCENARIO_SECTIONS:
-            schema.SCENARIO_SECTIONS[key].check_types(value, f"[{key}] of {source}")
+        if isinstance(value, dict) and key in tables:
+            tables[key].check_types(value, f"[{key}] of {source}")
 
 
 @dataclass(frozen=True)
@@ -148,24 +199,28 @@ class Scenario:
             key, text = item.split("=", 1)
             key = key.strip()
             value = loader.toml_value(text.strip())
+            plant = data.get("plant", "rcid")
+            allowed = sections(plant)
             if "." in key:
                 section, sub = key.split(".", 1)
-                if section not in SECTIONS:
+                if section not in allowed:
+                    if plant == "1dof" and section in SECTIONS:
+                        raise _not_for_plant(section, plant, f"--set {key}")
                     raise ParameterError(
                         f"unknown section '{section}' in --set {key}; allowed: "
-                        f"{', '.join(sorted(SECTIONS))}"
+                        f"{', '.join(sorted(allowed))}"
                     )
-                if sub not in SECTIONS[section] and section != "law":
+                if sub not in allowed[section] and section != "law":
                     raise ParameterError(
                         f"unknown key '{sub}' in --set {key}; allowed in [{section}]: "
-                        f"{', '.join(sorted(SECTIONS[section]))}"
+                        f"{', '.join(sorted(allowed[section]))}"
                     )
                 data.setdefault(section, {})[sub] = value
             else:
-                if key in SECTIONS:
+                if key in allowed:
                     raise ParameterError(
                         f"--set {key}=...: [{key}] is a section; set one of its keys, "
-                        f"--set {key}.KEY=VALUE (keys: {', '.join(sorted(SECTIONS[key]))})"
+                        f"--set {key}.KEY=VALUE (keys: {', '.join(sorted(allowed[key]))})"
                     )
                 if key not in TOP_KEYS:
                     raise ParameterError(
@@ -174,11 +229,13 @@ class Scenario:
                     )
                 data[key] = value
         out = Scenario(data, self.source + " (with --set)")
+        if "plant" in data:  # a plant set by --set: every section must be one it takes
+            _check_keys(data, out.source)
         out.build()  # validate now
         _ = out.name
         return out
 
-    def build(self, controller: str | None = None) -> RCIDRun | ArmRun:
+    def build(self, controller: str | None = None) -> RCIDRun | ArmRun | OneDofRun:
         """The run this scenario describes (all values validated).
 
         Parameters
@@ -190,9 +247,10 @@ class Scenario:
 
         Returns
         -------
-        RCIDRun or ArmRun
+        RCIDRun, ArmRun or OneDofRun
             An :class:`~forceimpedance.sim.arm.ArmRun` when ``plant`` is ``"arm"`` (or
-            ``"mujoco"``).
+            ``"mujoco"``), a :class:`~forceimpedance.sim.onedof.OneDofRun` when it is
+            ``"1dof"`` (its controller built at rest).
 
         Raises
         ------
@@ -205,6 +263,15 @@ class Scenario:
         plant = d.get("plant", "rcid")
         if plant not in PLANTS:
             raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+        if plant == "1dof":
+            _check_keys(d, self.source)  # a description made in Python too: no key unread
+            if "loop" in d:
+                raise ParameterError(f"{self.source}: key loop does not apply to plant "
+                                     "'1dof' (the arm's loop)")  # fmt: skip
+            try:
+                return _build_1dof(d, controller)
+            except TypeError as exc:
+                raise ParameterError(f"{self.source}: {exc}") from None
         if "loop" in d and plant not in ARM_PLANTS:
             raise ParameterError(f"{self.source}: key loop does not apply to plant {plant!r} "
                                  "(the arm's loop)")  # fmt: skip
@@ -220,34 +287,50 @@ class Scenario:
             raise ParameterError(f"{self.source}: {exc}") from None
 
 
-def _waypoints(task: dict, key: str, default_value: float) -> Waypoints:
+def _waypoints(task: dict, key: str, default_value: float, section: str = "task") -> Waypoints:
     times = task.get(f"{key}_times", [0.0])
     values = task.get(key, [default_value])
     rates = task.get(f"{key}_rates")
     # a single number is the one-waypoint list (task.fd=60: a constant 60 N; its rate too)
     times, values = ([x] if loader.is_number(x) else x for x in (times, values))
     rates = [rates] if loader.is_number(rates) else rates
-    times = loader.number_list(f"task.{key}_times", times)
-    values = loader.number_list(f"task.{key}", values)
-    rates = None if rates is None else loader.number_list(f"task.{key}_rates", rates)
+    times = loader.number_list(f"{section}.{key}_times", times)
+    values = loader.number_list(f"{section}.{key}", values)
+    rates = None if rates is None else loader.number_list(f"{section}.{key}_rates", rates)
     try:
         return Waypoints(tuple(times), tuple(values), None if rates is None else tuple(rates))
     except ParameterError as exc:  # name the keys: task.fd_times / task.fd / task.fd_rates
-        raise ParameterError(f"task.{key}_times, task.{key}, task.{key}_rates: {exc}") from None
+        raise ParameterError(f"{section}.{key}_times, {section}.{key}, {section}.{key}_rates: "
+                             f"{exc}") from None  # fmt: skip
 
 
-def _gains(d: dict):
-    g = d.get("gains", {})
+def _gains(d: dict, defaults: tuple = (list(PAPER_MD), list(PAPER_BD), list(PAPER_KD)),
+           g: dict | None = None):
+    g = d.get("gains", {}) if g is None else g
     md, bd, kd = (
-        g.get("Md", list(PAPER_MD)),
-        g.get("Bd", list(PAPER_BD)),
-        g.get("Kd", list(PAPER_KD)),
+        g.get("Md", defaults[0]),
+        g.get("Bd", defaults[1]),
+        g.get("Kd", defaults[2]),
     )
     Impedance(md, bd, kd, "d")
     free = Impedance(g.get("Mx", md), g.get("Bx", bd), g.get("Kx", kd), "x")
     contact = Impedance(g.get("Mf", md), g.get("Bf", bd), g.get("Kf", kd), "f")
     force_loop = ForceLoop(g.get("KF", PAPER_KF), g.get("alpha", DEFAULT_ALPHA))
     return free, contact, force_loop
+
+
+def _gains_1dof(d: dict):
+    """[gains] of a 1-dof scenario: one axis, every value a number (or a list of one),
+    the defaults the translational axis's paper values."""
+    g = {}
+    for key, value in d.get("gains", {}).items():
+        if isinstance(value, (list, tuple)):
+            if len(value) != 1:
+                raise ParameterError(f"gains.{key} must be a number on plant '1dof' (one "
+                                     f"axis), got a list of {len(value)}: {value!r}")  # fmt: skip
+            value = value[0]
+        g[key] = value
+    return _gains(d, (PAPER_MD[0], PAPER_BD[0], PAPER_KD[0]), g)
 
 
 def _task(d: dict) -> RCIDTask:
@@ -349,6 +432,115 @@ def _build_rcid(d: dict, controller: str | None = None) -> RCIDRun:
     return RCIDRun(**_run_fields(d, task, gains, controller), rates=rates, device=device)
 
 
+def _surface_1dof(s: dict) -> Surface:
+    """[surface] of a 1-dof scenario: the elastic surface, its pad and its motion."""
+    offset = None
+    if any(k in s for k in ("offset", "offset_times", "offset_rates")):
+        if "offset" not in s:
+            raise ParameterError("surface.offset_times and surface.offset_rates need "
+                                 "surface.offset (the surface's displacement at those "
+                                 "times) [m]")  # fmt: skip
+        offset = _waypoints(s, "offset", 0.0, "surface")
+    ke = v.stiffness("surface.stiffness", loader.number("surface.stiffness",
+                                                        s.get("stiffness", PAPER_KE)))
+    fields = dict(
+        stiffness=ke,
+        position=loader.number("surface.z0", s.get("z0", 0.0)),
+        damping=loader.nonnegative("surface.damping", s.get("damping", 0.0)),
+        bilateral=loader.boolean("surface.bilateral", s.get("bilateral", False)),
+        offset=offset,
+        pad_thickness=loader.nonnegative("surface.pad_thickness", s.get("pad_thickness", 0.0)),
+        pad_stiffness=loader.nonnegative("surface.pad_stiffness", s.get("pad_stiffness", 0.0)),
+    )
+    try:
+        return Surface(**fields)
+    except ParameterError as exc:  # the pad's pair: "pad_stiffness must be > 0 ..."
+        raise ParameterError(f"surface.{exc}") from None
+
+
+#: Which [inner_loop] keys each kind of Gaa(s) reads (the others are refused, not ignored).
+INNER_KEYS = {"ideal": (), "first_order": ("bandwidth",),
+              "second_order": ("bandwidth", "damping")}  # fmt: skip
+
+
+def _inner_loop_1dof(il: dict) -> InnerLoop:
+    """[inner_loop] of a 1-dof scenario (its defaults: :class:`InnerLoop`'s own)."""
+    base = InnerLoop()
+    kind = loader.string("inner_loop.kind", il.get("kind", base.kind), INNER_LOOP_KINDS)
+    for key in ("bandwidth", "damping"):
+        if key in il and key not in INNER_KEYS[kind]:
+            users = [k for k, keys in INNER_KEYS.items() if key in keys]
+            raise ParameterError(f"inner_loop.{key} does not apply to inner_loop.kind = "
+                                 f"{kind!r}; it is read by kind {' and '.join(users)} only "
+                                 f"(got {il[key]!r})")  # fmt: skip
+    w = v.bounded("inner_loop.bandwidth",
+                  loader.number("inner_loop.bandwidth", il.get("bandwidth", base.bandwidth)),
+                  *BANDWIDTH_RANGE, "rad/s", "an acceleration loop of 0.16 Hz to 1.6 MHz")
+    z = v.bounded("inner_loop.damping",
+                  loader.number("inner_loop.damping", il.get("damping", base.damping)),
+                  *DAMPING_RANGE, "", "a damping ratio, from nearly undamped to overdamped")
+    acc = loader.number("inner_loop.acc_limit", il.get("acc_limit", base.acc_limit),
+                        finite=False)  # fmt: skip
+    if not acc > 0.0:
+        raise ParameterError(f"inner_loop.acc_limit must be > 0 [m/s^2] (inf: no limit), "
+                             f"got {acc!r}")  # fmt: skip
+    return InnerLoop(kind=kind, bandwidth=w, damping=z, acc_limit=acc)
+
+
+def _sensor_1dof(sd: dict, seed: int, fd_samples) -> ForceSensor:
+    """[sensors] of a 1-dof scenario: the force sensor (exact by default), seeded by
+    ``seed``; its range must exceed the largest force limit (``fd_samples`` [N], at the
+    controller instants)."""
+    noise = loader.nonnegative("sensors.force_noise", sd.get("force_noise", 0.0))
+    res = loader.nonnegative("sensors.force_resolution", sd.get("force_resolution", 0.0))
+    rng = loader.number("sensors.force_range", sd.get("force_range", float("inf")),
+                        finite=False)  # fmt: skip
+    if not rng > 0.0:
+        raise ParameterError(f"sensors.force_range must be > 0 [N] (inf: none), got {rng!r}")
+    check_sensor_range(rng, fd_samples, "sensors.force_range")
+    return ForceSensor(noise=noise, resolution=res, range=rng, seed=seed)
+
+
+def _build_1dof(d: dict, controller: str | None = None) -> OneDofRun:
+    """The 1-dof run of a scenario: ``simulate_1dof``'s arguments from its sections."""
+    spec = d.get("metrics", {})
+    _check_metrics(spec)
+    kind = spec.get("kind", "generic")
+    if kind != "generic":
+        raise ParameterError(f"metrics.kind = {kind!r} applies to the RCID and arm tasks (the "
+                             "paper's cases: a hump, a force phase on the RCID task); plant "
+                             "'1dof' has the generic metrics: kind = \"generic\" or "
+                             "none")  # fmt: skip
+    free, contact, force_loop = _gains_1dof(d)
+    rates = Rates(**d.get("rates", {}))
+    duration = loader.positive("duration", d.get("duration", 10.0))
+    rates.plant_steps(duration, prefix="rates.")  # the step budget, MAX_PLANT_STEPS
+    task = d.get("task", {})
+    xd = _waypoints(task, "z", 0.0)
+    fd = _waypoints(task, "fd", 100.0)
+    # the references as the run samples them: a negative or too large fd refused now, with
+    # simulate_1dof's own message ("fd must be >= 0, got -10.0 N at t=0 s")
+    fd_samples = sample_references(xd, fd, controller_times(duration, rates))[3]
+    seed = loader.integer("seed", d.get("seed", 0), minimum=0)
+    sensor = _sensor_1dof(d.get("sensors", {}), seed, fd_samples)
+    law = _law(d, force_loop, controller)
+    # the sensor's noise, for a law that takes it (the adaptive law's thresholds)
+    noise = {"force_noise": sensor.noise} if sensor.noise > 0.0 else {}
+    ctrl = law.build(rates.controller_dt, free, contact, noise)
+    return OneDofRun(
+        controller=ctrl,
+        surface=_surface_1dof(d.get("surface", {})),
+        xd=xd,
+        fd=fd,
+        duration=duration,
+        rates=rates,
+        inner_loop=_inner_loop_1dof(d.get("inner_loop", {})),
+        force_sensor=sensor,
+        penetration_limit=loader.positive("penetration_limit",
+                                          d.get("penetration_limit", 5e-3)),
+    )  # fmt: skip
+
+
 METRIC_KINDS = ("case1", "case2", "generic")  # no kind, or "generic": the generic metrics
 
 
@@ -392,16 +584,17 @@ def _controller(name, law_file=None) -> str:
     return name
 
 
-def simulate(run: RCIDRun | ArmRun, rec_every: int = 1):
+def simulate(run: RCIDRun | ArmRun | OneDofRun, rec_every: int = 1):
     """Simulate a built scenario on its plant: the run's own ``simulate``
     (:func:`forceimpedance.sim.runner.simulate`).
 
     Parameters
     ----------
-    run : RCIDRun or ArmRun
+    run : RCIDRun, ArmRun or OneDofRun
         What :meth:`Scenario.build` returned.
     rec_every : int
-        Record every ``rec_every``-th inner-loop tick.
+        Record every ``rec_every``-th inner-loop tick (the 1-dof plant: 1, every plant
+        step).
 
     Returns
     -------

@@ -20,6 +20,7 @@ from forceimpedance.controllers.gains import (
     DEFAULT_ALPHA,
     PAPER_BD,
     PAPER_KD,
+    PAPER_KE,
     PAPER_KF,
     PAPER_MD,
 )
@@ -57,8 +58,10 @@ SCENARIO_TOP = Table(
             "Names the run's output files: 1-100 letters, digits, '.', '_' or '-'."),
         Key("description", "string", "-", "", "One line shown by `fic scenarios`."),
         Key("plant", "string", "-", "rcid",
-            "The simulated plant: `rcid`, or `arm` (alias `mujoco`: the Kinova Jaco in "
-            "MuJoCo, optional extra `mujoco`)."),
+            "The simulated plant: `rcid`, `arm` (alias `mujoco`: the Kinova Jaco in "
+            "MuJoCo, optional extra `mujoco`), or `1dof` (one axis through its inner "
+            "acceleration loop, `forceimpedance.simulate_1dof`: the sections marked "
+            "plant = \"1dof\")."),
         Key("duration", "float", "s", 10.0, "Simulated time."),
         Key("seed", "integer", "-", 0, "Seed of the sensor noise, >= 0."),
         Key("penetration_limit", "float", "m", 5e-3,
@@ -79,7 +82,9 @@ SCENARIO_TOP = Table(
 )  # fmt: skip
 SCENARIO_GAINS = Table(
     "[gains]",
-    "The controller's gains (paper values by default)" + _AXES + ".",
+    "The controller's gains (paper values by default)" + _AXES + ". Plant `1dof`: one "
+    "axis, a number (or a list of one), default the translational axis's value (Md 200 kg, "
+    "Bd 1.2e4 N s/m, Kd 1.8e5 N/m, KF 40 1/s, alpha 0.25).",
     (
         Key("Md", _SIX, "kg; kg m^2", list(PAPER_MD), "Desired inertia of eq. 2, > 0."),
         Key("Bd", _SIX, "N s/m; N m s/rad", list(PAPER_BD), "Desired damping, > 0."),
@@ -180,6 +185,130 @@ SCENARIO_SECTIONS: dict[str, Table] = {
                  "the gains and the force limit (its `Law.options`, e.g. `f_max` of the "
                  "example `plot_07_own_law`); the law refuses a key it does not take.", ()),
 }
+
+# -- scenario, plant = "1dof" ---------------------------------------------------------------
+_ONE = 'plant = "1dof"'
+SCENARIO_SURFACE_1DOF = Table(
+    f"[surface], {_ONE}",
+    "The elastic surface of the 1-dof plant (`forceimpedance.ElasticSurface`): a spring, "
+    "optionally with a damper and a softer pad over it, acting while the tool is beyond "
+    "`z0` (the axis points into the surface, as the RCID's z); the same names as the "
+    "RCID's [surface] for the same quantities.",
+    (
+        Key("stiffness", "float", "N/m", PAPER_KE, "Surface stiffness Ke, in [1, 1e12]."),
+        Key("damping", "float", "N s/m", 0.0,
+            "Surface damping Ce, >= 0: fe = Ke p + Ce p' while penetrated (p > 0), never "
+            "pulling (unless bilateral)."),
+        Key("z0", "float", "m", 0.0,
+            "Where the surface is along the axis (the result's `xe`): contact for a "
+            "position beyond it."),
+        Key("bilateral", "boolean", "-", False,
+            "The surface bonds to the tool at first contact (pulls as well as pushes)."),
+        Key("pad_thickness", "float", "m", 0.0,
+            "A pad over the part, >= 0 (0: none): the force is `pad_stiffness` p while the "
+            "penetration p is below it, then `pad_stiffness pad_thickness + stiffness (p - "
+            "pad_thickness)`."),
+        Key("pad_stiffness", "float", "N/m", 0.0,
+            "The pad's stiffness: > 0 with a pad, 0 without one."),
+        Key("offset_times", _PROFILE, "s", Derived("[0.0] (with `offset`)"),
+            "Waypoint times of the surface's motion along the axis (its profile); given "
+            "without `offset`, refused."),
+        Key("offset", _PROFILE, "m", Derived("no offset"),
+            "The surface's displacement from `z0` at those times (a hump passing under the "
+            "tool appears as a bump in time, an edge as a step away; - : toward the tool)."),
+        Key("offset_rates", _PROFILE, "m/s", Derived("rest at every waypoint"),
+            "Its rates at the waypoints."),
+    ),
+)  # fmt: skip
+SCENARIO_TASK_1DOF = Table(
+    f"[task], {_ONE}",
+    "The references of the one axis, as waypoint profiles (as the RCID's [task]: held "
+    "before the first time and after the last, quintic blends between, at the listed "
+    "rates). The axis is the surface's normal, so its reference is `z` (the result's `xd`); "
+    "a tangential reference (`x`) or a tangential or torque limit has no axis here.",
+    (
+        Key("z_times", _PROFILE, "s", [0.0], "Waypoint times of the reference."),
+        Key("z", _PROFILE, "m", [0.0],
+            "Tool reference along the axis (into the surface: +); the tool starts at its "
+            "value at t = 0, at rest."),
+        Key("z_rates", _PROFILE, "m/s", Derived("rest at every waypoint"),
+            "Its rates at the waypoints."),
+        Key("fd_times", _PROFILE, "s", [0.0], "Waypoint times of the force limit."),
+        Key("fd", _PROFILE, "N", [100.0],
+            "Force limit (the baselines: the desired force), >= 0."),
+        Key("fd_rates", _PROFILE, "N/s", Derived("rest at every waypoint"),
+            "Its rates at the waypoints."),
+    ),
+)  # fmt: skip
+SCENARIO_INNER_1DOF = Table(
+    f"[inner_loop], {_ONE}",
+    "The closed inner acceleration loop Gaa(s) (`forceimpedance.InnerLoop`), sampled and "
+    "held every `rates.inner_dt`. It makes the plant an acceleration-tracking one: the "
+    "tool's acceleration follows the controller's acceleration reference through Gaa, so "
+    "the 1-dof model has no mass of its own (the tool's mass, and how well the robot's "
+    "torque loop moves it, are in the choice of Gaa and its bandwidth: docs/sizing.md). "
+    "The default is the library's (`simulate_1dof`'s: second order at 400 rad/s); `fic "
+    "demo`'s scenario `demo1dof` sets `ideal`.",
+    (
+        Key("kind", "string", "-", "second_order",
+            "`second_order` (w^2 / (s^2 + 2 z w s + w^2)), `first_order` (w / (s + w)) or "
+            "`ideal` (Gaa = 1)."),
+        Key("bandwidth", "float", "rad/s", 400.0,
+            "w of the first- and second-order models, in [1, 1e7] (refused for `ideal`)."),
+        Key("damping", "float", "-", 2.0**-0.5,
+            "Damping ratio z of the second-order model, in [1e-3, 100] (refused for the "
+            "others)."),
+        Key("acc_limit", "float", "m/s^2", float("inf"),
+            "What the actuators deliver, > 0 (inf: no limit): the acceleration reference is "
+            "clipped to +-acc_limit and the controller told."),
+    ),
+)  # fmt: skip
+SCENARIO_SENSORS_1DOF = Table(
+    f"[sensors], {_ONE}",
+    "The force sensor (`forceimpedance.ForceSensor`): clip(q(fe + noise n_k), -range, "
+    "range), one reading per controller sample, the noise seeded by the top-level `seed`; "
+    "the RCID's [sensors] names. Exact by default (the library's). The 1-dof sensor has no "
+    "delay and no filter: the controller reads the force at its sampling instant.",
+    (
+        Key("force_noise", "float", "N", 0.0,
+            "Standard deviation of the white noise, >= 0."),
+        Key("force_resolution", "float", "N", 0.0, "Quantisation step, >= 0 (0: none)."),
+        Key("force_range", "float", "N", float("inf"),
+            "Measuring range, > 0 (inf: none), above the largest finite fd."),
+    ),
+)  # fmt: skip
+#: The sections of a scenario on the 1-dof plant: [rates], [gains], [metrics],
+#: [adaptation] and [law] as for the other plants, its own [surface], [task],
+#: [inner_loop] and [sensors].
+SCENARIO_SECTIONS_1DOF: dict[str, Table] = {
+    "rates": SCENARIO_SECTIONS["rates"],
+    "gains": SCENARIO_GAINS,
+    "surface": SCENARIO_SURFACE_1DOF,
+    "task": SCENARIO_TASK_1DOF,
+    "metrics": SCENARIO_METRICS,
+    "inner_loop": SCENARIO_INNER_1DOF,
+    "sensors": SCENARIO_SENSORS_1DOF,
+    "adaptation": SCENARIO_SECTIONS["adaptation"],
+    "law": SCENARIO_SECTIONS["law"],
+}
+
+
+def scenario_sections(plant: object) -> dict[str, Table]:
+    """The sections a scenario on ``plant`` takes.
+
+    Parameters
+    ----------
+    plant : object
+        The scenario's ``plant`` value (absent: ``"rcid"``).
+
+    Returns
+    -------
+    dict of str to Table
+        :data:`SCENARIO_SECTIONS_1DOF` for ``"1dof"``, :data:`SCENARIO_SECTIONS` (the RCID's
+        and the arm's) otherwise.
+    """
+    return SCENARIO_SECTIONS_1DOF if plant == "1dof" else SCENARIO_SECTIONS
+
 
 # -- compare suite -------------------------------------------------------------------------
 _WINDOW = "list of 2 float"
@@ -359,12 +488,14 @@ CONTROLLER_FORCE_LIMIT = Table(
 
 FORMATS: dict[str, tuple[str, list[Table]]] = {
     "scenario": (
-        "A run on the RCID (`fic run`, `fic scenarios --show case1`). Sections are optional; "
+        "A run on the RCID, the MuJoCo arm or the 1-dof plant (`fic run`, `fic scenarios "
+        "--show case1`, `fic scenarios --show demo1dof`). Sections are optional; "
         "every key is checked and an unknown one is an error naming the allowed keys, as is a "
         "value not of the key's type (`KF = \"40\"` or `KF = true` where a number is "
         "expected). A file that defines nothing (empty, or only comments) is refused. "
         "`fic run NAME --set section.key=value` overrides any key.",
-        [SCENARIO_TOP, *SCENARIO_SECTIONS.values()],
+        [SCENARIO_TOP, *SCENARIO_SECTIONS.values(), SCENARIO_SURFACE_1DOF, SCENARIO_TASK_1DOF,
+         SCENARIO_INNER_1DOF, SCENARIO_SENSORS_1DOF],
     ),
     "suite": (
         "The contact benchmark suite of `fic compare` (shipped: `contact`): every case runs "
