@@ -5,7 +5,7 @@ the hard limit, a torque command over the rate limit, a stop and restart while p
 
 The faults act on a short press (the Jaco, arm_case1's gains and tool, the tool 0.5 mm
 above the surface pressed 0.3 mm in at 1 mm/s, the force capped at fd = 40 N: in contact
-from 0.55 s, 51 N at the impact, within 1 % of fd from 0.75 s).
+from 0.55 s, 51 N at the impact, within 2 % of fd from 0.7 s).
 """
 
 from __future__ import annotations
@@ -35,21 +35,21 @@ from forceimpedance.studies import scenario  # noqa: E402
 
 FD = 40.0  # N, the press's force limit
 LIMIT = 60.0  # N, the hard force limit of the fault runs
-FAULT_AT = 1.0  # s, when the faults start (the force held at fd since 0.75 s)
+FAULT_AT = 0.8  # s, when the faults start (the force within 2 % of fd since 0.7 s)
 PERIOD = 1e-3  # s, the arm's inner loop: the robot's period
 STEP_MAX = TORQUE_RATE * PERIOD  # N m per period
 PRESS = ["task.fd=[40.0]", "task.x_times=[0.0]", "task.x=[0.0]", "task.x_rates=[0.0]",
          "task.z_times=[0.1, 0.9]", "task.z=[-0.0005, 0.0003]"]  # fmt: skip
 
 
-def _run(duration=1.4, interface="torque", name="arm_case1"):
+def _run(duration=1.15, interface="torque", name="arm_case1"):
     sc = scenario.load(name).with_overrides(
         [*PRESS, f"duration={duration}", f"arm.interface={interface}"]
     )
     return sc.build()
 
 
-def press(faults=(), duration=1.4, limit=LIMIT, **kw):
+def press(faults=(), duration=1.15, limit=LIMIT, **kw):
     """The press through the loop, with the safety layer (hard limit ``limit``) and faults."""
     task = arm_task(_run(duration))
     backend = task.pop("backend")
@@ -189,7 +189,7 @@ def test_a_true_force_over_the_hard_limit_lasts_at_most_one_period():
 
 
 def test_a_torque_command_over_the_rate_limit_is_spread_over_periods():
-    n = int(round(1.4 / PERIOD))
+    n = int(round(1.15 / PERIOD))
     glitch = np.zeros((n, 6))
     i0 = int(round(FAULT_AT / PERIOD))
     glitch[i0 : i0 + 10, 1] = 5.0  # 5 N m on the shoulder for 10 ms
@@ -201,19 +201,19 @@ def test_a_torque_command_over_the_rate_limit_is_spread_over_periods():
 
 
 def test_stop_while_pressing_and_restart_without_a_kick():
-    """The task stops at 0.9 s while pressing at fd and restarts at 1.1 s: the command moves
+    """The task stops at 0.8 s while pressing at fd and restarts at 1.0 s: the command moves
     at the rate limit both ways, the press unloads during the stop, and after the restart
     (the law reset, its reference ramped over 0.2 s from where the tool is) the force is
     within 5 % of fd within 0.5 s (measured 0.30 s)."""
-    r = press(duration=1.7, stops=(Stop(0.9, 1.1, ramp=0.2),))
+    r = press(duration=1.55, stops=(Stop(0.8, 1.0, ramp=0.2),))
     check_fault_run(r)
     events = [e[1] for e in r.meta["events"]]
     assert events.count("stop") == 1 and events.count("resume") == 1
-    assert r.fe_z[(r.t > 1.05) & (r.t < 1.1)].max() < 1.0  # unloaded
-    late = (r.t > 1.1) & (np.abs(r.fe_z - FD) > 0.05 * FD)
+    assert r.fe_z[(r.t > 0.95) & (r.t < 1.0)].max() < 1.0  # unloaded
+    late = (r.t > 1.0) & (np.abs(r.fe_z - FD) > 0.05 * FD)
     settled = r.t[late].max()
-    assert settled < 1.1 + 0.5
-    assert r.fe_z[r.t > 1.1].max() < LIMIT
+    assert settled < 1.0 + 0.5
+    assert r.fe_z[r.t > 1.0].max() < LIMIT
 
 
 # -- bad input ------------------------------------------------------------------------------------
