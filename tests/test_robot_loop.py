@@ -310,3 +310,21 @@ def test_arm_cases_through_the_protocol_meet_their_acceptance(name, interface):
         assert m["hump_force_max_N"] <= 1.15 * m["force_limit_N"]
     else:
         assert m["force_rms_error_pct"] <= 5.0
+
+
+def test_the_scenario_s_controller_and_references_for_any_robot():
+    """arm_controller gives the controller and references a real robot's loop takes (the
+    Franka example of docs/robots.md): with the simulated arm as the backend, the run is the
+    one arm_task sets up."""
+    from forceimpedance.sim.arm import arm_controller
+
+    run = _run(0.3)
+    task = arm_task(run)
+    ref = run_task(**task, safety=SafetyConfig(enabled=False))
+    controller, references = arm_controller(run)
+    task = arm_task(run)
+    r = run_task(task["backend"], controller, references, task_frame=task["task_frame"],
+                 ft=task["ft"], posture_gain=task["posture_gain"],
+                 safety=SafetyConfig(enabled=False))  # fmt: skip
+    for name in ("tau_0", "tau_3", "x_ref_z", "fe_meas_z"):
+        np.testing.assert_array_equal(r.signals[name], ref.signals[name])

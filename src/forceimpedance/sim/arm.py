@@ -273,6 +273,52 @@ def _simulate(run: ArmRun, inject, rec_every: int, timer) -> SimulationResult:
     return _result(rec, run, wall, setup.payload, setup.amod, setup.ctrl.law)
 
 
+def arm_controller(run: ArmRun, n_steps: int | None = None) -> tuple:
+    """The controller and the references of an arm run, for any robot: the arm plant's
+    (:func:`simulate_arm`) and the robot loop's (:func:`forceimpedance.robots.loop.run_task`,
+    on a real robot too).
+
+    Parameters
+    ----------
+    run : ArmRun
+        The run (an arm scenario, built).
+    n_steps : int, optional
+        Controller steps (default: those of ``run.task.duration``).
+
+    Returns
+    -------
+    controller : Controller
+        The run's law at ``run.rates.controller_dt``, 6 task axes (the baselines control the
+        normal force only), told the F/T noise.
+    references : tuple of np.ndarray
+        ``xd, vd, ad, fd``, one row of 6 per controller step, task frame [m, rad, N, N m].
+
+    Raises
+    ------
+    ParameterError
+        A negative force limit, gains that are not 6-axis.
+    """
+    rates, task = run.rates, run.task
+    if n_steps is None:
+        n_inner = int(round(task.duration / rates.inner_dt))
+        m_ctrl = rates.inner_per_controller
+        n_steps = (n_inner + m_ctrl - 1) // m_ctrl
+    xd, vd, ad, fd = _references(task, np.arange(n_steps) * rates.controller_dt)
+    # the baselines control the normal force only (as on the RCID)
+    normal_only = (False, False, True, False, False, False)
+    noise = {"force_noise": run.arm.ft_noise} if run.arm.ft_noise > 0.0 else {}
+    ctrl = run.law.build(rates.controller_dt, run.free, run.contact,
+                         {"force_axes": normal_only, **noise})  # fmt: skip
+    if ctrl.n_axes != 6:
+        raise ParameterError(f"the arm needs 6-axis gains, got {ctrl.n_axes}")
+    if ctrl.setpoint:
+        fd[:, :2] = 0.0
+    else:
+        fd[:, :2] = task.fd_tangential
+        fd[:, 3:] = task.fd_torque
+    return ctrl, (xd, vd, ad, fd)
+
+
 def _prepare(run: ArmRun, inject) -> _Setup:
     mj = am_._mujoco()
     rates, task, arm = run.rates, run.task, run.arm
@@ -284,19 +330,7 @@ def _prepare(run: ArmRun, inject) -> _Setup:
         )
     m_plant, m_ctrl = rates.plant_per_inner, rates.inner_per_controller
     n_ctrl = (n_inner + m_ctrl - 1) // m_ctrl
-    xd_all, vd_all, ad_all, fd_all = _references(task, np.arange(n_ctrl) * rates.controller_dt)
-    # the baselines control the normal force only (as on the RCID)
-    normal_only = (False, False, True, False, False, False)
-    noise = {"force_noise": run.arm.ft_noise} if run.arm.ft_noise > 0.0 else {}
-    ctrl = run.law.build(rates.controller_dt, run.free, run.contact,
-                         {"force_axes": normal_only, **noise})  # fmt: skip
-    if ctrl.n_axes != 6:
-        raise ParameterError(f"the arm needs 6-axis gains, got {ctrl.n_axes}")
-    if ctrl.setpoint:
-        fd_all[:, :2] = 0.0
-    else:
-        fd_all[:, :2] = task.fd_tangential
-        fd_all[:, 3:] = task.fd_torque
+    ctrl, (xd_all, vd_all, ad_all, fd_all) = arm_controller(run, n_ctrl)
     if inject is not None:
         inject = checked_inject(inject, n_ctrl)
         if arm.interface != "torque":
