@@ -240,12 +240,12 @@ def test_arm_options_are_checked():
         load("case1").with_overrides(["arm.tool_mass=2.0"])
     with pytest.raises(ParameterError, match="surface.edge_x"):
         simulate(load("arm_case1").with_overrides(["surface.edge_x=0.1"]).build())
-    # values beyond the Jaco's reach and payload used to end in ZeroDivisionError,
+    # values beyond the arms' reach and payload used to end in ZeroDivisionError,
     # LinAlgError or a 45 GiB allocation; now one line naming the key
     for assignment in ("arm.tool_length=10", "arm.origin_z=1e3", "arm.tool_com=1e9",
                        "arm.tool_mass=1e30", "arm.ident_samples=1000000000"):  # fmt: skip
         key = assignment.split("=")[0]
-        with pytest.raises(ParameterError, match=rf"{key} must be at most .* \(the Jaco's"):
+        with pytest.raises(ParameterError, match=rf"{key} must be at most .* \(the arms'"):
             load("arm_case2").with_overrides([assignment])
 
 
