@@ -358,7 +358,9 @@ def _add_demo(sub) -> None:
         "demo",
         help="1-dof approach-contact-retract task: PNG plot and CSV",
         description="Simulate one axis approaching an elastic surface, pressing below "
-        "and above the force limit, and retracting; writes demo.png and demo.csv. Before "
+        "and above the force limit, and retracting; writes demo.png and demo.csv. The run is "
+        "the shipped scenario demo1dof (fic scenarios --show demo1dof) with the options as "
+        "its overrides: fic run demo1dof --set KEY=VALUE runs the same with any key. Before "
         "the run KF is checked against the sampled loop's bound at the real rates; after it "
         "the force is checked for chatter, a limit cycle, growth or contact lost (exit "
         "status 3; a decaying oscillation is ok).",
@@ -415,9 +417,11 @@ def _add_run(sub) -> None:
     r = sub.add_parser(
         "run",
         help="run a scenario (name or TOML file)",
-        description="Run one RCID scenario; writes its CSV, an overview plot, its metrics "
+        description="Run one scenario (RCID, MuJoCo arm or 1-dof plant); writes its CSV, an "
+        "overview plot, its metrics "
         "(with contact_status, wall_time_s and compile_time_s) and its provenance. KF is "
-        "checked before against the RCID axis model's sampled bound; a run whose force "
+        "checked before against the sampled bound (the RCID axis model's; on the 1-dof "
+        "plant Gaa(s)'s, whose inner loop and rates are printed); a run whose force "
         "chatters, cycles, grows or loses the contact it was meant to keep exits with "
         "status 3.",
     )
