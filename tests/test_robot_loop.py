@@ -201,19 +201,35 @@ def test_a_torque_command_over_the_rate_limit_is_spread_over_periods():
 
 
 def test_stop_while_pressing_and_restart_without_a_kick():
-    """The task stops at 0.8 s while pressing at fd and restarts at 1.0 s: the command moves
-    at the rate limit both ways, the press unloads during the stop, and after the restart
-    (the law reset, its reference ramped over 0.2 s from where the tool is) the force is
-    within 5 % of fd within 0.5 s (measured 0.30 s)."""
-    r = press(duration=1.55, stops=(Stop(0.8, 1.0, ramp=0.2),))
+    """The task stops at 0.8 s while pressing at fd and restarts at 1.0 s (torque
+    interface): the command moves at the rate limit both ways, the press unloads during
+    the stop, and after the restart (the law reset, its reference ramped over 0.3 s from
+    where the tool is) the force is within 5 % of fd within 0.5 s (measured 0.31 s; 48.8 N
+    at most, the first contact's impact 51 N)."""
+    r = press(duration=1.55, stops=(Stop(0.8, 1.0),))
     check_fault_run(r)
     events = [e[1] for e in r.meta["events"]]
     assert events.count("stop") == 1 and events.count("resume") == 1
     assert r.fe_z[(r.t > 0.95) & (r.t < 1.0)].max() < 1.0  # unloaded
     late = (r.t > 1.0) & (np.abs(r.fe_z - FD) > 0.05 * FD)
-    settled = r.t[late].max()
-    assert settled < 1.0 + 0.5
+    assert r.t[late].max() < 1.0 + 0.5
     assert r.fe_z[r.t > 1.0].max() < LIMIT
+
+
+def test_a_position_robot_holds_its_last_command_through_a_stop():
+    """On the position interface the stop holds the last joint command at rest (the press
+    is held, the servo's torque continuous: measured 2.4 N m at most per period against
+    0.8 N m at the first contact), and the restart goes on from the law's state: within 5 %
+    of fd 12 ms after it."""
+    task = arm_task(_run(1.3, "position"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run_task(**task, safety=SafetyConfig(force_limit=LIMIT), stops=(Stop(0.8, 1.0),))
+    hold = (r.t > 0.8) & (r.t < 1.0)
+    assert 0.9 * FD < r.fe_z[hold].min() and r.fe_z[hold].max() < 1.25 * FD  # held
+    assert torque_steps(r).max() < 3 * STEP_MAX
+    late = (r.t > 1.0) & (np.abs(r.fe_z - FD) > 0.05 * FD)
+    assert not late.any() or r.t[late].max() < 1.0 + 0.1
 
 
 # -- bad input ------------------------------------------------------------------------------------

@@ -61,12 +61,13 @@ class Stop:
     restart : float
         When it restarts [s] (inf: never), > ``at``.
     ramp : float
-        The reference's ramp from where the tool is to the task's reference [s], > 0.
+        A torque robot's restart: the reference's ramp from where the tool is to the
+        task's reference [s], > 0 (a position robot held its command: no ramp).
     """
 
     at: float
     restart: float = math.inf
-    ramp: float = 0.2
+    ramp: float = 0.3
 
     def __post_init__(self):
         if not (math.isfinite(self.at) and self.at >= 0.0):
@@ -238,7 +239,7 @@ class _Loop:
             gbits = self.guard.check_state(state, force)
             if pending:  # the task's own stop and restart
                 s = pending[0]
-                if t >= s.restart:
+                if t >= s.restart and k % self.m_ctrl == 0:  # at a controller step
                     if self.guard.stopped and self.guard.stop_reason == TASK_STOP:
                         self._restart(state, k // self.m_ctrl, s.ramp)
                     pending.pop(0)
@@ -257,9 +258,14 @@ class _Loop:
         return rec.result(self, be)
 
     def _restart(self, state, i: int, ramp: float) -> None:
-        """Reset the law and ramp its reference from the tool's pose (bumpless)."""
-        self.ramp = ramp
+        """End the task's stop without a kick. A torque robot went to its hold and
+        unloaded: the law restarts from its reset state, its reference ramped (zero rate at
+        both ends) from the tool's pose to the task's over ``ramp``. A position robot held
+        the last command, so nothing moved: the law goes on from the state it stopped in."""
         self.guard.resume(state.t)
+        if self.backend.command != "torque":
+            return
+        self.ramp = ramp
         self.ctrl.reset()
         self._pose(state)
         i = min(i, self.xd.shape[0] - 1)
@@ -304,14 +310,16 @@ class _Loop:
         self._pose(state)
         self.health[:] = health
         xd, vd = self.xd[i], self.vd[i]
-        if self.ramp_from >= 0.0:
-            s = (state.t - self.ramp_from) / self.ramp
+        ad = self.ad[i]
+        if self.ramp_from >= 0.0:  # the restart's offset, faded out by 1 - (3 s^2 - 2 s^3)
+            s, T = (state.t - self.ramp_from) / self.ramp, self.ramp
             if s < 1.0:
-                xd = xd + (1.0 - s) * self.offset
-                vd = vd - self.offset / self.ramp
+                xd = xd + (1.0 - s * s * (3.0 - 2.0 * s)) * self.offset
+                vd = vd - 6.0 * s * (1.0 - s) / T * self.offset
+                ad = ad - 6.0 * (1.0 - 2.0 * s) / (T * T) * self.offset
             else:
                 self.ramp_from = -1.0
-        self.ctrl.step(self.x, self.v, self.fe_t, xd, vd, self.ad[i], self.fd[i], self.health)
+        self.ctrl.step(self.x, self.v, self.fe_t, xd, vd, ad, self.fd[i], self.health)
         self.acc[:] = self.out.acc_ref
 
     def _command(self, state, k: int) -> np.ndarray:

@@ -145,7 +145,8 @@ class MujocoArm(RobotBackend):
         self._servo = _Servo(setup) if self.command == "joint_position" else None
         self._dyn = _MujocoDynamics(self)
         self._kin = None
-        self.applied = np.zeros(self.n_joints)  # the torque applied last period [N m]
+        # the torque applied last period [N m]: at the start, the hold of the preparation
+        self.applied = np.array(d.ctrl, dtype=float)
 
     # -- the protocol ---------------------------------------------------------------------
     def connect(self) -> RobotState:

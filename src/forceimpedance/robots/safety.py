@@ -18,9 +18,11 @@ the guards that acted (``G_*``, recorded per period, with the first time each ac
 * **stop** (a guard, or the task's own end: :meth:`SafetyLayer.stop`): the command goes,
   at the rate limit, to the robot's hold with joint damping: ``tau = b - M (d qdot)`` on a
   torque-controlled robot (``b`` the bias its dynamics give: the arm stays where it is,
-  unloads what it pressed and comes to rest), the posture or pose it had at the stop on a
-  position-controlled one. :meth:`SafetyLayer.resume` ends a stop (the loop resets the
-  controller and ramps the reference from where the tool is: no kick).
+  unloads what it pressed and comes to rest), the last command at rest on a
+  position-controlled one (the joint positions or the pose last written, zero rates: its
+  servo's error, hence its torque, as it was; a press is held, not released).
+  :meth:`SafetyLayer.resume` ends a stop (the loop resets the controller and ramps the
+  reference from where the tool is: no kick).
 """
 
 from __future__ import annotations
@@ -154,8 +156,8 @@ class SafetyLayer:
         self.stopped = True
         self.stop_reason = reason
         self.events.append((t, "stop", reason))
-        if not self.torque:
-            self._hold = None if state is None else _hold_command(self.backend, state)
+        if not self.torque:  # hold the last command, at rest: the servo's error as it was
+            self._hold = np.stack([self.last[0], np.zeros_like(self.last[1])])
 
     def resume(self, t: float) -> None:
         """End a stop (the task restarts from where the robot is).
@@ -287,8 +289,6 @@ class SafetyLayer:
 
     def _stop_command(self, state) -> np.ndarray:
         if not self.torque:
-            if self._hold is None:
-                self._hold = _hold_command(self.backend, state)
             return self._hold
         dyn = self.backend.dynamics()
         return dyn.bias() - dyn.mass() @ (self.config.stop_damping * state.dq)
@@ -299,13 +299,3 @@ class SafetyLayer:
             if new & bit and bit != G_STOP:
                 self.events.append((t, name, "acted"))
         self._active = bits
-
-
-def _hold_command(backend, state) -> np.ndarray:
-    """The command that holds a position-controlled robot where ``state`` has it."""
-    if backend.command == "joint_position":
-        return np.stack([state.q, np.zeros_like(state.q)])
-    from scipy.spatial.transform import Rotation
-
-    pose = np.concatenate([state.position, Rotation.from_matrix(state.rotation).as_rotvec()])
-    return np.stack([pose, np.zeros(6)])
