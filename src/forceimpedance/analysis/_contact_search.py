@@ -1,12 +1,24 @@
 """The search of :func:`~forceimpedance.analysis.design.design_contact` over candidate
 contact dynamics on a stiffness grid: each candidate's worst sampled-loop bound, the best
-candidate, and the bands of stiffness in which no candidate has a stable KF."""
+candidate, and the bands of stiffness in which no candidate has a stable KF.
+
+Each question is asked of the whole grid (or of every candidate) at once: the gain
+searches run side by side (:func:`~forceimpedance.analysis.discrete.largest_stable_gains`,
+one batched eigenvalue call per step), with the answers of the searches one at a time, bit
+for bit."""
 
 from __future__ import annotations
 
 import math
 
-from forceimpedance.analysis.loop_model import sampled_kf_max, sampled_stable
+import numpy as np
+
+from forceimpedance.analysis.discrete import largest_stable_gains
+from forceimpedance.analysis.loop_model import (
+    _problems,
+    sampled_kf_max_grid,
+    sampled_stable_grid,
+)
 
 
 def best_candidate(free, candidates, grid, loop):
@@ -21,32 +33,61 @@ def best_candidate(free, candidates, grid, loop):
     return best, best_bound
 
 
+def _stiffest_first(grid):
+    """The grid [N/m] from its stiffest point in chunks of 1, 2, 4, ... points: a search
+    that can stop early (there the bound is usually lowest) builds and tests few loops."""
+    rev = np.asarray(grid, dtype=float)[::-1]
+    i, size = 0, 1
+    while i < rev.size:
+        yield rev[i : i + size]
+        i += size
+        size *= 2
+
+
 def worst_bound(free, contact, grid, loop, floor):
     """min over the grid of the sampled bound; 0 when it cannot beat ``floor`` (a candidate
-    unstable at KF = floor somewhere is rejected with one eigenvalue problem per stiffness,
-    the stiffest first: there the bound is usually lowest)."""
+    unstable at KF = floor somewhere is rejected before any bound is searched). The grid is
+    taken stiffest first (:func:`_stiffest_first`), each chunk's loops side by side; the
+    answer is the one of a search point by point."""
     if floor > 0.0:
         gain = floor * (1.0 + 1e-9)
-        for ke in grid[::-1]:
-            if not sampled_stable(free, contact, gain, float(ke), loop):
+        for chunk in _stiffest_first(grid):
+            if not np.all(sampled_stable_grid(free, contact, gain, chunk, loop)):
                 return 0.0
+    # the stiffest point alone first (a candidate whose bound is lowest there, often 0,
+    # stops at once), then the rest of the grid side by side
+    rev = np.asarray(grid, dtype=float)[::-1]
     worst = math.inf
-    for ke in grid[::-1]:
-        worst = min(worst, sampled_kf_max(free, contact, float(ke), loop))
+    for chunk in (rev[:1], rev[1:]):
+        if chunk.size:
+            worst = min(worst, float(np.min(sampled_kf_max_grid(free, contact, chunk, loop))))
         if worst <= floor:
             return 0.0
     return worst
 
 
+def _any_stable(free, candidates, kes, loop) -> np.ndarray:
+    """Whether some candidate has a stable KF, at each stiffness of ``kes`` [N/m]: the
+    searches of every (stiffness, candidate) pair side by side, each stopped at its first
+    stable gain (``sampled_kf_max > 0`` without the search to the bound)."""
+    problems, rtol = [], 1e-6
+    for ke in kes:
+        for c in candidates:
+            found, rtol = _problems(free, c, [float(ke)], loop, 0)
+            problems += found
+    ok = largest_stable_gains(problems, rtol, stop_at_stable=True) > 0.0
+    return ok.reshape(len(kes), len(candidates)).any(axis=1)
+
+
 def any_stable(free, candidates, ke, loop) -> bool:
     """Whether some candidate has a stable KF at the stiffness ``ke`` [N/m]."""
-    return any(sampled_kf_max(free, c, float(ke), loop) > 0.0 for c in candidates)
+    return bool(_any_stable(free, candidates, [ke], loop)[0])
 
 
 def infeasible_bands(free, candidates, grid, loop) -> tuple:
     """Runs of grid points where no candidate has a stable KF, their edges bisected (in
     log Ke, to 2 %) toward the neighbouring feasible points."""
-    bad = [not any_stable(free, candidates, k, loop) for k in grid]
+    bad = ~_any_stable(free, candidates, grid, loop)
     bands = []
     i = 0
     while i < len(grid):

@@ -7,12 +7,15 @@ Polynomials are numpy coefficient arrays, highest power first. ``A(s) = Mx s^2 +
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from forceimpedance import _validate as v
 from forceimpedance.controllers.gains import Impedance, require_force_limited
+
+if TYPE_CHECKING:  # python-control is imported where a transfer function is built
+    import control as ct
 
 
 def _axis(imp: Impedance, axis: int) -> tuple[float, float, float]:
@@ -83,6 +86,8 @@ def admittance(imp: Impedance, axis: int = 0) -> ct.TransferFunction:
     control.TransferFunction
         Displacement [m] per force [N].
     """
+    import control as ct
+
     return ct.tf([1.0], impedance_poly(imp, axis))
 
 
@@ -101,6 +106,8 @@ def gx(free: Impedance, axis: int = 0) -> ct.TransferFunction:
     control.TransferFunction
         Position [m] per ``u`` [m].
     """
+    import control as ct
+
     m, b, k = _axis(free, axis)
     return ct.tf([k], [m, b, k])
 
@@ -131,16 +138,22 @@ class ClosedLoop:
     @property
     def from_xd(self) -> ct.TransferFunction:
         """``X / Xd = PX / QX`` [m/m]."""
+        import control as ct
+
         return ct.tf(self.PX, self.QX)
 
     @property
     def from_fd(self) -> ct.TransferFunction:
         """``X / Fd = PF / QX`` [m/N]."""
+        import control as ct
+
         return ct.tf(self.PF, self.QX)
 
     @property
     def from_xe(self) -> ct.TransferFunction:
         """``X / Xe = PE / QX`` [m/m]."""
+        import control as ct
+
         return ct.tf(self.PE, self.QX)
 
     def poles(self) -> np.ndarray:

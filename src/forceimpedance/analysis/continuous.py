@@ -177,6 +177,32 @@ def _re_im(coeffs_high_first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return re[::-1], im[::-1]
 
 
+def gaa_polynomials(inner_loop: InnerLoop | None) -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator of ``Gaa(s)`` (highest power first): the coefficients of
+    :meth:`InnerLoop.transfer_function <forceimpedance.plants.onedof.InnerLoop.
+    transfer_function>`, without building python-control's transfer function (whose import
+    took 2 to 3 s of a ``fic stability``); tests/test_stability.py checks they agree.
+
+    Parameters
+    ----------
+    inner_loop : InnerLoop or None
+        The 1-dof inner-loop model (None: ideal): ``1``, ``w / (s + w)`` or
+        ``w^2 / (s^2 + 2 z w s + w^2)``, ``w`` its bandwidth [rad/s], ``z`` its damping
+        ratio [-].
+
+    Returns
+    -------
+    num, den : np.ndarray
+        Coefficients in s [s^k-consistent units], highest power first.
+    """
+    if inner_loop is None or inner_loop.kind == "ideal":
+        return np.array([1.0]), np.array([1.0])
+    w, z = inner_loop.bandwidth, inner_loop.damping
+    if inner_loop.kind == "first_order":
+        return np.array([w], dtype=float), np.array([1.0, w])
+    return np.array([w**2], dtype=float), np.array([1.0, 2.0 * z * w, w**2])
+
+
 def characteristic_split(
     free: Impedance,
     contact: Impedance,
@@ -223,12 +249,7 @@ def characteristic_split(
     b = impedance_poly(contact, axis)
     mx, bx, kx = a
     kf = b[2]
-    if inner_loop is None or inner_loop.kind == "ideal":
-        num, den = np.array([1.0]), np.array([1.0])
-    else:
-        tf = inner_loop.transfer_function()
-        num = np.asarray(tf.num[0][0], dtype=float)
-        den = np.asarray(tf.den[0][0], dtype=float)
+    num, den = gaa_polynomials(inner_loop)
     s = np.array([1.0, 0.0])
     a_tilde = np.polyadd(mx * np.polymul([1.0, 0.0, 0.0], den), np.polymul([bx, kx], num))
     p0 = np.polyadd(

@@ -5,24 +5,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from forceimpedance import _validate as v
 from forceimpedance.analysis._contact_search import best_candidate, infeasible_bands
 from forceimpedance.analysis.continuous import kf_max
-from forceimpedance.analysis.discrete import (
-    _parts,
-    discrete_loop,
-    has_stable_gain,
-    kf_max_discrete,
-)
-from forceimpedance.analysis.loop_model import LoopModel
-from forceimpedance.analysis.rcid_axis import has_stable_gain_rcid, kf_max_rcid, period_map
+from forceimpedance.analysis.discrete import _parts, kf_max_discrete_grid, largest_stable_gains
+from forceimpedance.analysis.loop_model import LoopModel, _problems
 from forceimpedance.analysis.symbolic import kf_bound_ke_infinity
 from forceimpedance.controllers.gains import GAIN_RANGES, Impedance
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
-from forceimpedance.plants.rcid.params import RCIDParams
+
+if TYPE_CHECKING:  # the RCID's model (scipy.spatial, 0.6 s) is imported by the RCID model's
+    # branches: the 1-dof analysis does not load it
+    from forceimpedance.plants.rcid.params import RCIDParams
 
 
 @dataclass(frozen=True)
@@ -162,28 +160,23 @@ def design_kf(
         raise v.ParameterError(f"n must be in 2..400, got {n!r}")
     inner = inner_loop or InnerLoop("ideal")
     ke = np.geomspace(ke_min, ke_max, int(n))
+    # every stiffness's search side by side (the bounds of kf_max_discrete, axis 0, and of
+    # kf_max_rcid, its default axis, bit for bit)
     if model == "gaa":
-        bounds = np.array(
-            [kf_max_discrete(free, contact, k, controller_dt, inner_dt, inner, delay) for k in ke]
-        )
+        bounds = kf_max_discrete_grid(free, contact, ke, controller_dt, inner_dt, inner, delay)
     else:
-        bounds = np.array(
-            [kf_max_rcid(free, contact, k, rcid_params, controller_dt, inner_dt) for k in ke]
-        )
+        from forceimpedance.analysis.rcid_axis import gain_problem
+
+        bounds = largest_stable_gains([gain_problem(free, contact, k, rcid_params, controller_dt,
+                                                    inner_dt) for k in ke], 1e-5)  # fmt: skip
     i = int(np.argmin(bounds))
     gain = bounds[i] / gain_margin
     freq = np.full(ke.size, np.nan)  # undefined when no positive KF is stable
     damp = np.full(ke.size, np.nan)
-    for j, k in enumerate(ke):
-        if gain > 0:
-            if model == "gaa":
-                z = discrete_loop(
-                    free, contact, gain, k, controller_dt, inner_dt, inner, delay
-                ).poles()
-            else:
-                mat = period_map(free, contact, gain, k, rcid_params or RCIDParams(), controller_dt,
-                                 inner_dt)  # fmt: skip
-                z = np.linalg.eigvals(mat)
+    if gain > 0:
+        poles = _closed_loop_poles(free, contact, gain, ke, controller_dt, inner_dt, inner,
+                                   delay, model, rcid_params)  # fmt: skip
+        for j, z in enumerate(poles):
             freq[j], damp[j] = least_damped(z, controller_dt)
     return Design(
         KF=float(gain),
@@ -197,6 +190,28 @@ def design_kf(
         pole_freq=freq,
         pole_damping=damp,
     )
+
+
+def _closed_loop_poles(free, contact, KF, ke, controller_dt, inner_dt, inner, delay, model,
+                       rcid_params) -> np.ndarray:  # fmt: skip
+    """The closed-loop poles [-] at ``KF`` [1/s] on the stiffness grid ``ke`` [N/m], one
+    row per stiffness (one batched eigenvalue call): the 1-dof model's ordered as
+    :meth:`.discrete.DiscreteLoop.poles` orders them (largest modulus first), the RCID
+    model's as ``eigvals(period_map(...))`` gives them."""
+    KF = v.positive("KF", KF)
+    if model == "gaa":
+        mats = np.stack([_parts(free, contact, k, controller_dt, inner_dt, inner, delay,
+                                0).closed(KF) for k in ke])  # fmt: skip
+        z = np.linalg.eigvals(mats)
+        order = np.argsort(-np.abs(z), axis=-1, kind="stable")
+        return np.take_along_axis(z, order, axis=-1)
+    from forceimpedance.analysis.rcid_axis import period_map
+    from forceimpedance.plants.rcid.params import RCIDParams
+
+    params = rcid_params or RCIDParams()
+    mats = np.stack([period_map(free, contact, KF, k, params, controller_dt, inner_dt)
+                     for k in ke])  # fmt: skip
+    return np.linalg.eigvals(mats)
 
 
 def stable_dynamics_window(
@@ -258,25 +273,18 @@ def stable_dynamics_window(
     # only the frequencies whose gains lie in the physical ranges (GAIN_RANGES)
     top = GAIN_RANGES["translational"]
     ws = ws[(mass * ws**2 <= top["K"][1]) & (2.0 * zeta * mass * ws <= top["B"][1])]
-    ok = []
+    # kf_max_discrete(...) > 0 at every Ke, without searching each bound: every (w, Ke)
+    # pair's search side by side, each stopped at its first stable gain
+    loop = LoopModel(controller_dt, inner_dt, inner_loop or InnerLoop("ideal"),
+                     bool(delay) and model == "gaa", model, rcid_params)  # fmt: skip
+    problems, rtol = [], 1e-6
     for w in ws:
         imp = Impedance(mass, 2.0 * zeta * mass * w, mass * w * w)
-        # kf_max_discrete(...) > 0 at every Ke, without searching each bound
-        if model == "gaa":
-            ok.append(
-                all(
-                    has_stable_gain(imp, imp, k, controller_dt, inner_dt, inner_loop, delay)
-                    for k in grid
-                )
-            )
-        else:
-            ok.append(
-                all(
-                    has_stable_gain_rcid(imp, imp, k, rcid_params, controller_dt, inner_dt)
-                    for k in grid
-                )
-            )
-    good = ws[np.array(ok, dtype=bool)]
+        found, rtol = _problems(imp, imp, grid, loop, 0)
+        problems += found
+    has = largest_stable_gains(problems, rtol, stop_at_stable=True) > 0.0
+    ok = has.reshape(ws.size, grid.size).all(axis=1) if ws.size else np.zeros(0, dtype=bool)
+    good = ws[ok]
     if good.size == 0:
         return math.nan, math.nan
     return float(good.min()), float(good.max())

@@ -22,8 +22,8 @@ from __future__ import annotations
 import functools
 import math
 import warnings
+from typing import TYPE_CHECKING, NamedTuple
 
-import control as ct
 import numpy as np
 
 from forceimpedance import _validate as v
@@ -31,6 +31,9 @@ from forceimpedance.controllers.gains import Impedance, require_force_limited
 from forceimpedance.controllers.linear import linear_maps
 from forceimpedance.laws.force_impedance import pack
 from forceimpedance.plants.onedof.inner_loop import InnerLoop, discretize
+
+if TYPE_CHECKING:  # python-control is imported where a transfer function is built
+    import control as ct
 
 
 class DiscreteLoop:
@@ -98,6 +101,8 @@ class DiscreteLoop:
         """The force loop broken at the integrator: from its output u [m] to fe [N]
         (python-control, built on first use)."""
         if self._open_ss is None:
+            import control as ct
+
             if self._force_output is None:
                 raise ValueError("DiscreteLoop without open_ss needs force_output")
             keep = self._keep()
@@ -130,11 +135,15 @@ class DiscreteLoop:
     def loop_transfer(self) -> ct.TransferFunction:
         """Force loop broken at the integrator: ``L(z) = g/(z - 1) G_fe,u(z)`` (negative
         feedback), for margins."""
+        import control as ct
+
         integ = ct.tf([self._integrator_gain], [1.0, -1.0], self._period)
         return integ * ct.ss2tf(self.open_ss)
 
     def margins(self) -> dict:
         """Gain margin (factor), phase margin [deg] and their frequencies [rad/s]."""
+        import control as ct
+
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # python-control's method fallback
             gm, pm, _, wpc, wgc, _ = ct.stability_margins(self.loop_transfer(), returnall=False)
@@ -221,6 +230,28 @@ def _assemble(maps, phi, g_new, g_old, n, Ke, delay):
     return a
 
 
+class GainProblem(NamedTuple):
+    """One loop affine in KF for the gain search: closed-loop matrix
+    ``base + (KF g_unit) slope`` (stable: spectral radius < 1).
+
+    Parameters
+    ----------
+    base, slope : (n, n) arrays
+        The KF-independent parts of the closed-loop matrix [-].
+    g_unit : float
+        The integrator gain per unit KF [m/N per 1/s].
+    integrator : int
+        The force loop's integrator state: without it (the matrix at KF = 1 less its row
+        and column) the loop is the impedance alone, whose instability makes the search's
+        answer 0 at once.
+    """
+
+    base: np.ndarray
+    slope: np.ndarray
+    g_unit: float
+    integrator: int
+
+
 class _LoopParts:
     """The KF-independent parts of one discrete loop: ``A(KF) = base + g(KF) slope``."""
 
@@ -228,7 +259,12 @@ class _LoopParts:
         self.base, self.slope = base, slope
         self.g_unit, self.period = g_unit, period
         self.integrator, self.force_output = integrator, force_output
-        self.impedance_only = self.loop(1.0).impedance_only_stable()
+
+    @functools.cached_property
+    def impedance_only(self) -> bool:
+        """Stability without the force loop (computed on first use: the batched searches
+        compute it for many loops at once)."""
+        return self.loop(1.0).impedance_only_stable()
 
     def gain(self, KF: float) -> float:
         return KF * self.g_unit
@@ -251,6 +287,11 @@ class _LoopParts:
     def loop(self, KF: float) -> DiscreteLoop:
         return DiscreteLoop(self.closed(KF), None, self.gain(KF), self.period, self.integrator,
                             self.force_output)  # fmt: skip
+
+    @property
+    def problem(self) -> GainProblem:
+        """The loop as a :class:`GainProblem` (for :func:`largest_stable_gains`)."""
+        return GainProblem(self.base, self.slope, self.g_unit, self.integrator)
 
 
 @functools.lru_cache(maxsize=8192)
@@ -379,6 +420,39 @@ def controller_loop(
     return DiscreteLoop(closed, None, 0.0, tc)
 
 
+def kf_max_discrete_grid(
+    free: Impedance,
+    contact: Impedance,
+    Ke,
+    controller_dt: float = 2e-3,
+    inner_dt: float = 1e-3,
+    inner_loop: InnerLoop | None = None,
+    delay: bool = False,
+    axis: int = 0,
+    rtol: float = 1e-6,
+) -> np.ndarray:
+    """:func:`kf_max_discrete` at each stiffness of ``Ke``, the searches run side by side
+    (:func:`largest_stable_gains`: one batched eigenvalue call per step of all of them).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    Ke : sequence of float
+        Surface stiffnesses [N/m], each > 0.
+    controller_dt, inner_dt, inner_loop, delay, axis, rtol
+        As for :func:`kf_max_discrete` (periods [s], ``rtol`` [-]).
+
+    Returns
+    -------
+    np.ndarray
+        The bound at each stiffness [1/s], :func:`kf_max_discrete`'s to the bit.
+    """
+    parts = [_parts(free, contact, k, controller_dt, inner_dt, inner_loop, delay, axis)
+             for k in np.atleast_1d(np.asarray(Ke, dtype=float))]  # fmt: skip
+    return largest_stable_gains([p.problem for p in parts], rtol)
+
+
 def kf_max_discrete(
     free: Impedance,
     contact: Impedance,
@@ -457,6 +531,95 @@ def has_stable_gain(
         return largest_stable_gain(probe, parts.impedance_only) > 0.0
     except _Found:
         return True
+
+
+_SCAN, _BISECT, _DONE = 0, 1, 2
+
+
+def largest_stable_gains(problems, rtol: float = 1e-6, start: float = 1e-2, cap: float = 1e9,
+                         stop_at_stable: bool = False) -> np.ndarray:  # fmt: skip
+    """:func:`largest_stable_gain` for several loops at once, in lockstep.
+
+    Each loop follows the very sequence of gains the scalar search tries (the geometric
+    scan from ``start``, then the bisection to ``rtol``), with its matrix formed as
+    :meth:`_LoopParts.closed` forms it, so each answer is the scalar one's to the bit; the
+    loops still searching are tested together, one batched eigenvalue call per step (a
+    6 x 6 eigenvalue problem costs about 10 us batched against 60 to 140 us alone, most
+    of it numpy's per-call overhead).
+
+    Parameters
+    ----------
+    problems : sequence of GainProblem
+        The loops (any sizes).
+    rtol : float
+        Relative width of the final bracket [-].
+    start, cap : float
+        First and largest gain tried [1/s].
+    stop_at_stable : bool
+        Stop each search at its first stable gain (:func:`has_stable_gain`'s question).
+
+    Returns
+    -------
+    np.ndarray
+        The bounds [1/s] (0 when unstable without the force loop, ``inf`` when nothing
+        below ``cap`` is unstable); with ``stop_at_stable``, 1.0 where some gain of the
+        sequence is stable and 0.0 where none is.
+    """
+    result = np.zeros(len(problems))
+    sizes = np.array([(p.base.shape[0], p.integrator % p.base.shape[0]) for p in problems],
+                     dtype=int).reshape(-1, 2)  # fmt: skip
+    for n, i_int in np.unique(sizes, axis=0):  # one stack per matrix size and integrator
+        sel = np.flatnonzero((sizes[:, 0] == n) & (sizes[:, 1] == i_int))
+        group = [problems[i] for i in sel]
+        base = np.stack([p.base for p in group])
+        slope = np.stack([p.slope for p in group])
+        g_unit = np.array([p.g_unit for p in group], dtype=float)
+        # without the force loop (as DiscreteLoop.impedance_only_stable: KF = 1, the
+        # integrator's row and column removed), all in one eigenvalue call
+        keep = np.array([j for j in range(n) if j != i_int])
+        full = base + g_unit[:, None, None] * slope
+        sub = full[:, keep[:, None], keep[None, :]]
+        alone = np.max(np.abs(np.linalg.eigvals(sub)), axis=-1) < 1.0
+        result[sel] = _lockstep(base, slope, g_unit, alone, rtol, float(start), cap,
+                                stop_at_stable)  # fmt: skip
+    return result
+
+
+def _lockstep(base, slope, g_unit, impedance_only, rtol, start, cap, stop_at_stable):
+    """:func:`largest_stable_gains` on stacked matrices of one size."""
+    k = base.shape[0]
+    lo = np.zeros(k)
+    hi = np.full(k, start)
+    result = np.zeros(k)
+    phase = np.where(impedance_only, _SCAN, _DONE)
+    while True:
+        act = np.flatnonzero(phase != _DONE)
+        if act.size == 0:
+            return result
+        scan = phase[act] == _SCAN
+        test = np.where(scan, hi[act], 0.5 * (lo[act] + hi[act]))
+        gain = test * g_unit[act]  # KF g_unit, then times the slope: as closed() does
+        mats = base[act] + gain[:, None, None] * slope[act]
+        ok = np.max(np.abs(np.linalg.eigvals(mats)), axis=-1) < 1.0
+        if stop_at_stable:
+            result[act[ok]] = 1.0
+            phase[act[ok]] = _DONE
+            act, scan, test, ok = act[~ok], scan[~ok], test[~ok], ok[~ok]
+        # the scan: a stable gain moves on by 1.5 (to the cap at most)
+        up = act[scan & ok]
+        lo[up] = hi[up]
+        hi[up] *= 1.5
+        capped = up[hi[up] > cap]
+        result[capped] = 1.0 if stop_at_stable else math.inf
+        phase[capped] = _DONE
+        # the first unstable gain of the scan starts the bisection of (lo, hi]
+        phase[act[scan & ~ok]] = _BISECT
+        lo[act[~scan & ok]] = test[~scan & ok]
+        hi[act[~scan & ~ok]] = test[~scan & ~ok]
+        moved = act[~(scan & ok)]  # the bracket changed or was entered: is it narrow?
+        narrow = moved[~(hi[moved] - lo[moved] > rtol * hi[moved])]
+        result[narrow] = (lo[narrow] > 0.0).astype(float) if stop_at_stable else lo[narrow]
+        phase[narrow] = _DONE
 
 
 def largest_stable_gain(stable, stable_without_force_loop: bool, rtol: float = 1e-6,

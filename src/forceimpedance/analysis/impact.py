@@ -23,7 +23,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import control as ct
 import numpy as np
 
 from forceimpedance import _validate as v
@@ -139,6 +138,8 @@ def contact_response(
         If ``Ke`` is not > 0 or ``axis`` is out of range.
     """
     a, b, c = contact_model(free, contact, Ke, axis)
+    import control as ct  # here: importing the analysis loads no python-control
+
     sys = ct.ss(a, b, c, np.zeros((1, 4)))
     t = np.asarray(t, float)
     ve = np.zeros_like(t) if ve is None else np.asarray(ve, float)

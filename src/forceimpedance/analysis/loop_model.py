@@ -6,17 +6,19 @@ covers (:func:`stiffness_grid`)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance.analysis.discrete import _parts, kf_max_discrete
-from forceimpedance.analysis.rcid_axis import _stability as _rcid_stability
-from forceimpedance.analysis.rcid_axis import kf_max_rcid
+from forceimpedance.analysis.discrete import _parts, kf_max_discrete, largest_stable_gains
 from forceimpedance.controllers.gains import Impedance
 from forceimpedance.errors import ParameterError
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
-from forceimpedance.plants.rcid.params import RCIDParams
+
+if TYPE_CHECKING:  # the RCID's model (scipy.spatial, 0.6 s) is imported by the RCID model's
+    # branches: the 1-dof analysis does not load it
+    from forceimpedance.plants.rcid.params import RCIDParams
 
 PLANTS = ("1dof", "rcid")
 MODELS = ("gaa", "rcid")
@@ -211,6 +213,8 @@ def sampled_kf_max(free: Impedance, contact: Impedance, Ke: float, loop: LoopMod
     """
     loop = loop or LoopModel()
     if loop.model == "rcid":
+        from forceimpedance.analysis.rcid_axis import kf_max_rcid
+
         rcid_axis = axis if free.n_axes > 1 or contact.n_axes > 1 else 2
         if rcid_axis > 2:
             raise ParameterError(
@@ -221,6 +225,111 @@ def sampled_kf_max(free: Impedance, contact: Impedance, Ke: float, loop: LoopMod
                            rcid_axis)  # fmt: skip
     return kf_max_discrete(free, contact, Ke, loop.controller_dt, loop.inner_dt, loop.inner_loop,
                            loop.delay, axis)  # fmt: skip
+
+
+def _problems(free: Impedance, contact: Impedance, Ke, loop: LoopModel, axis: int):
+    """The loops at the stiffnesses ``Ke`` [N/m] as :class:`~.discrete.GainProblem`, and
+    the relative tolerance of their bound's search (the scalar functions' own: 1e-6 for
+    the 1-dof model, 1e-5 for the RCID axis model)."""
+    kes = [float(k) for k in np.atleast_1d(np.asarray(Ke, dtype=float))]
+    if loop.model == "rcid":
+        from forceimpedance.analysis.rcid_axis import gain_problem
+
+        rcid_axis = axis if free.n_axes > 1 or contact.n_axes > 1 else 2
+        if rcid_axis > 2:
+            raise ParameterError(
+                f"the RCID axis model covers the translational axes 0..2, got axis {axis}"
+            )
+        f1, c1 = _one_axis(free, axis), _one_axis(contact, axis)
+        return [gain_problem(f1, c1, k, loop.rcid_params, loop.controller_dt, loop.inner_dt,
+                             rcid_axis) for k in kes], 1e-5  # fmt: skip
+    return [_parts(free, contact, k, loop.controller_dt, loop.inner_dt, loop.inner_loop,
+                   loop.delay, axis).problem for k in kes], 1e-6  # fmt: skip
+
+
+def sampled_kf_max_grid(free: Impedance, contact: Impedance, Ke, loop: LoopModel | None = None,
+                        axis: int = 0) -> np.ndarray:  # fmt: skip
+    """:func:`sampled_kf_max` at each stiffness of ``Ke``, the searches side by side
+    (:func:`.discrete.largest_stable_gains`; the same numbers, bit for bit).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    Ke : sequence of float
+        Surface stiffnesses [N/m], each > 0.
+    loop : LoopModel, optional
+        Rates and model (default :class:`LoopModel`'s).
+    axis : int
+        Axis of the gain sets.
+
+    Returns
+    -------
+    np.ndarray
+        The bound at each stiffness [1/s]; 0 where no positive KF is stable.
+    """
+    problems, rtol = _problems(free, contact, Ke, loop or LoopModel(), axis)
+    return largest_stable_gains(problems, rtol)
+
+
+def sampled_has_stable_gain(free: Impedance, contact: Impedance, Ke, loop: LoopModel | None = None,
+                            axis: int = 0) -> np.ndarray:  # fmt: skip
+    """Whether ``sampled_kf_max(...) > 0`` at each stiffness of ``Ke``, each search stopped
+    at its first stable gain (:func:`.discrete.has_stable_gain`'s question, side by side).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    Ke : sequence of float
+        Surface stiffnesses [N/m], each > 0.
+    loop : LoopModel, optional
+        Rates and model (default :class:`LoopModel`'s).
+    axis : int
+        Axis of the gain sets.
+
+    Returns
+    -------
+    np.ndarray of bool
+        True where some positive KF [1/s] is stable.
+    """
+    problems, rtol = _problems(free, contact, Ke, loop or LoopModel(), axis)
+    return largest_stable_gains(problems, rtol, stop_at_stable=True) > 0.0
+
+
+def sampled_stable_grid(free: Impedance, contact: Impedance, KF: float, Ke,
+                        loop: LoopModel | None = None, axis: int = 0) -> np.ndarray:  # fmt: skip
+    """:func:`sampled_stable` at each stiffness of ``Ke`` (one batched eigenvalue call).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m].
+    KF : float
+        Force-loop gain [1/s], > 0.
+    Ke : sequence of float
+        Surface stiffnesses [N/m], each > 0.
+    loop : LoopModel, optional
+        Rates and model (default :class:`LoopModel`'s).
+    axis : int
+        Axis of the gain sets (RCID model: its task axis, 0..2).
+
+    Returns
+    -------
+    np.ndarray of bool
+        Every closed-loop eigenvalue inside the unit circle, at each stiffness.
+    """
+    KF = v.positive("KF", KF)
+    problems, _ = _problems(free, contact, Ke, loop or LoopModel(), axis)
+    out = np.zeros(len(problems), dtype=bool)
+    sizes = np.array([p.base.shape[0] for p in problems], dtype=int)
+    for n in np.unique(sizes):
+        sel = np.flatnonzero(sizes == n)
+        gain = np.array([KF * problems[i].g_unit for i in sel])
+        mats = (np.stack([problems[i].base for i in sel])
+                + gain[:, None, None] * np.stack([problems[i].slope for i in sel]))  # fmt: skip
+        out[sel] = np.max(np.abs(np.linalg.eigvals(mats)), axis=-1) < 1.0
+    return out
 
 
 def _one_axis(imp: Impedance, axis: int) -> Impedance:
@@ -253,6 +362,8 @@ def sampled_stable(free: Impedance, contact: Impedance, KF: float, Ke: float,
     loop = loop or LoopModel()
     KF = v.positive("KF", KF)
     if loop.model == "rcid":
+        from forceimpedance.analysis.rcid_axis import _stability as _rcid_stability
+
         rcid_axis = axis if free.n_axes > 1 or contact.n_axes > 1 else 2
         stable, _ = _rcid_stability(_one_axis(free, axis), _one_axis(contact, axis), Ke,
                                     loop.rcid_params, loop.controller_dt, loop.inner_dt,

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance.analysis.discrete import _controller_maps, largest_stable_gain
+from forceimpedance.analysis.discrete import GainProblem, _controller_maps, largest_stable_gain
 from forceimpedance.controllers.gains import Impedance, require_force_limited
 from forceimpedance.plants.onedof.inner_loop import discretize
 from forceimpedance.plants.rcid.device import RCID
@@ -249,6 +249,29 @@ def _stability(free, contact, Ke, params, controller_dt, inner_dt, axis):
     full = base + g_unit * slope  # KF = 1
     keep = [i for i in range(N) if i != U]  # without the force loop's integrator
     return stable, radius(full[np.ix_(keep, keep)]) < 1.0
+
+
+def gain_problem(free: Impedance, contact: Impedance, Ke: float,
+                 params: RCIDParams | None = None, controller_dt: float = 2e-3,
+                 inner_dt: float = 1e-3, axis: int = 2) -> GainProblem:  # fmt: skip
+    """The RCID axis model's loop as a :class:`~.discrete.GainProblem`, for the searches
+    of :func:`.discrete.largest_stable_gains` (:func:`kf_max_rcid`'s, side by side).
+
+    Parameters
+    ----------
+    free, contact, Ke, params, controller_dt, inner_dt, axis
+        As for :func:`kf_max_rcid` (Ke [N/m], periods [s]).
+
+    Returns
+    -------
+    GainProblem
+        ``period_map = base + (KF g_unit) slope`` and the force loop's integrator (``U``).
+    """
+    params = params or RCIDParams()
+    Ke = v.stiffness("Ke", Ke)
+    require_force_limited(free, contact, "the force-loop analysis", [axis])
+    base, slope, g_unit = _map_parts(free, contact, Ke, params, controller_dt, inner_dt, axis)
+    return GainProblem(base, slope, g_unit, U)
 
 
 def has_stable_gain_rcid(free: Impedance, contact: Impedance, Ke: float,

@@ -18,10 +18,10 @@ from forceimpedance.analysis.continuous import kf_max
 from forceimpedance.analysis.loop_model import LoopModel, sampled_kf_max, stiffness_grid
 from forceimpedance.errors import ParameterError, StabilityError, StabilityWarning
 from forceimpedance.plants.onedof.inner_loop import InnerLoop
-from forceimpedance.plants.rcid.params import RCIDParams
 
 if TYPE_CHECKING:
     from forceimpedance.controllers.base import Controller
+    from forceimpedance.plants.rcid.params import RCIDParams  # (scipy.spatial: at use)
 
 #: Exit status of ``fic stability`` and ``fic design`` when the loop is unstable at the
 #: real rates or no stable choice exists (2 is bad input).

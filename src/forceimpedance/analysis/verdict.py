@@ -22,9 +22,7 @@ from forceimpedance.analysis.continuous import kf_max
 from forceimpedance.analysis.design import design_contact, least_damped, stable_dynamics_window
 from forceimpedance.analysis.discrete import discrete_loop
 from forceimpedance.analysis.loop_model import LoopModel, _hz, sampled_kf_max
-from forceimpedance.analysis.rcid_axis import period_map
 from forceimpedance.controllers.gains import Impedance
-from forceimpedance.plants.rcid.params import RCIDParams
 
 #: The smallest KF a verdict is told for [1/s]: below about 1e-15 1/s the sampled loop's
 #: integrator pole is 1 to double precision and the verdict read "UNSTABLE ... beyond the
@@ -117,6 +115,9 @@ class Verdict:
 
 def _closed_poles(free, contact, KF, Ke, loop, axis):
     if loop.model == "rcid":
+        from forceimpedance.analysis.rcid_axis import period_map
+        from forceimpedance.plants.rcid.params import RCIDParams
+
         params = loop.rcid_params or RCIDParams()
         mat = period_map(free, contact, KF, Ke, params, loop.controller_dt, loop.inner_dt,
                          2 if free.n_axes == 1 else axis)  # fmt: skip

@@ -50,7 +50,6 @@ def _print_proposal(p, label: str) -> None:
 
 def cmd_design(args) -> int:
     from forceimpedance.analysis.design import design_contact, design_kf
-    from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf
     from forceimpedance.sim.rates import Rates
 
     free, contact = dynamics(args)
@@ -79,7 +78,8 @@ def cmd_design(args) -> int:
         feasible = approach.speed > 0.0
     status = 0 if feasible else EXIT_UNSTABLE
     out["exit_status"] = status
-    if args.out:
+    if args.out:  # the maps (matplotlib's pyplot, 1 s to import) only when asked for
+        from forceimpedance.plotting.stability import map_ke_kf, map_ratio_kf
         from forceimpedance.studies.provenance import provenance
 
         rr = (loop.controller_dt, loop.inner_dt)
