@@ -103,16 +103,18 @@ def load_suite(name: str | Path = "contact") -> list[Case]:
     for i, raw in enumerate(raw_cases):
         plant = loader.string(f"case[{i}].plant", raw.get("plant", "1dof"),
                               ("1dof", "rcid", "arm"))  # fmt: skip
-        allowed = CASE_KEYS_COMMON | (CASE_KEYS_1DOF if plant == "1dof" else CASE_KEYS_RCID)
+        # a scenario (its own file: RCID, arm, or 1-dof), or the suite's own 1-dof case
+        own = plant == "1dof" and "scenario" not in raw
+        allowed = CASE_KEYS_COMMON | (CASE_KEYS_1DOF if own else CASE_KEYS_RCID)
         loader.check_keys(raw, allowed, f"case[{i}] of {label} ({plant})")
         name = loader.file_stem(f"case[{i}].name", raw.get("name"))
         if name in seen:
             raise ParameterError(f"case[{i}].name must be new, got {name!r} again")
         seen.add(name)
         quick = loader.boolean(f"case {name}: quick", raw.get("quick", False))
-        merged = {**defaults, **raw} if plant == "1dof" else dict(raw)
+        merged = {**defaults, **raw} if own else dict(raw)
         case = Case(name, plant, merged, str(raw.get("description", "")), quick)
-        if plant == "1dof":  # every number a run reads, before the first case runs
+        if own:  # every number a run reads, before the first case runs
             for key in NUMBERS_1DOF:
                 if key != "fd":  # a number or a profile: force_limit_1dof
                     _num(case, key)
@@ -343,12 +345,13 @@ def run_1dof_case(
 def run_rcid_case(
     case: Case, controller: str
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Run an RCID case (its scenario with its overrides) with one controller.
+    """Run a scenario case (its scenario with its overrides: the RCID, the arm, or the
+    1-dof plant) with one controller.
 
     Parameters
     ----------
     case : Case
-        An RCID case (keys ``scenario``, ``set``).
+        A case with keys ``scenario``, ``set``.
     controller : str
         A registered law (:func:`forceimpedance.laws.names`).
 
@@ -377,6 +380,12 @@ def run_rcid_case(
         sc = sc.with_overrides(list(sets))
     # the case's KF, alpha and [adaptation] go to the laws that take them
     run = sc.build(controller=controller)
+    if (run.plant == "1dof") != (case.plant == "1dof"):
+        raise ParameterError(f"case {case.name}: plant {case.plant!r}, but its scenario "
+                             f"{sc.name!r} is on plant {run.plant!r}")  # fmt: skip
+    if run.plant == "1dof":  # the 1-dof plant records every plant step
+        r = scenario.simulate(run, rec_every=1)
+        return r.t, r.fe, r.signals["fd"], r.x, r.xd, None, r.xe
 
     r = scenario.simulate(run, rec_every=2)
     drift = np.abs(r.tip_x - r.xd_x)
@@ -416,7 +425,8 @@ def run_case(case: Case, controller: str) -> dict:
     """
     row = {"case": case.name, "plant": case.plant, "controller": controller}
     try:
-        run = run_1dof_case if case.plant == "1dof" else run_rcid_case
+        own = case.plant == "1dof" and "scenario" not in case.data
+        run = run_1dof_case if own else run_rcid_case
         t, fe, fd, x, xd, drift, surface = run(case, controller)
     except SimulationError as exc:
         row["status"] = str(exc).split(": ", 1)[-1]

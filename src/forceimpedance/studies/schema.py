@@ -392,8 +392,10 @@ SUITE_CASE_1DOF = Table(
     ),
 )  # fmt: skip
 SUITE_CASE_RCID = Table(
-    "[[case]], plant = \"rcid\" or \"arm\"",
-    "A scenario on the full RCID simulator or on the MuJoCo arm.",
+    "[[case]], plant = \"rcid\" or \"arm\", or \"1dof\" with a scenario",
+    "A scenario on the full RCID simulator, on the MuJoCo arm, or on the 1-dof plant (a "
+    "1-dof case that names a scenario takes these keys instead of the 1-dof ones below; "
+    "the scenario's plant must be the case's).",
     (
         Key("scenario", "string", "-", Required(), "A registered scenario or a scenario file."),
         Key("set", "list of string", "-", [],
