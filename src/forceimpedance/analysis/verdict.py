@@ -233,8 +233,10 @@ def _remedies(free, contact, KF, Ke, loop, axis, bound, inner):
     fixes += sentences
     window, sentence = _window_fix(contact, Ke, loop, axis, inner)
     fixes.append(sentence)
-    prop = design_contact(free, contact, Ke, Ke, loop, n=2)
-    fixes += _proposal_fix(prop)
+    # fic design's own question and defaults (its grid over [Ke, 1.25 Ke]), so that
+    # `fic design --ke-min Ke --ke-max Ke` prints the proposal this sentence gives
+    prop = design_contact(free, contact, Ke, Ke, loop)
+    fixes += _proposal_fix(prop, Ke)
     return fixes, window, prop, faster
 
 
@@ -274,14 +276,16 @@ def _window_fix(contact, Ke, loop, axis, inner) -> tuple[tuple[float, float], st
     )
 
 
-def _proposal_fix(prop) -> list[str]:
-    """The sentence for :func:`.design.design_contact`'s proposal ``prop``: its contact
-    dynamics and KF, or those at the faster rates it found (none when neither exists)."""
+def _proposal_fix(prop, Ke: float) -> list[str]:
+    """The sentence for :func:`.design.design_contact`'s proposal ``prop`` at the stiffness
+    ``Ke`` [N/m]: its contact dynamics and KF, naming the ``fic design`` command that prints
+    them, or those at the faster rates it found (none when neither exists)."""
     if prop.feasible:
         c = prop.contact
         return [
             f"or contact dynamics Mf = {float(c.M[0]):.4g} kg, Bf = {float(c.B[0]):.4g} N s/m, "
-            f"Kf = {float(c.K[0]):.4g} N/m with KF = {prop.design.KF:.3g} 1/s (fic design)"
+            f"Kf = {float(c.K[0]):.4g} N/m with KF = {prop.design.KF:.3g} 1/s (fic design "
+            f"--ke-min {Ke:g} --ke-max {Ke:g}, the same gains and rates)"
         ]
     if prop.alternative is not None:
         a = prop.alternative

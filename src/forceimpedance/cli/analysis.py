@@ -115,7 +115,7 @@ def cmd_stability(args) -> int:
     free, contact = dynamics(args)
     KF = v.positive("KF", args.KF)
     Ke = v.stiffness("Ke", args.Ke)
-    loop = loop_model(args)
+    loop = loop_model(args, dt_options=True)
     # the continuous loop: the 1-dof inner-loop model, or (RCID) an ideal inner loop
     from forceimpedance.plants.onedof import InnerLoop
 
@@ -193,9 +193,10 @@ def cmd_stability_report(args) -> int:
     return 0
 
 
-def add_rates(p, dt_twins: bool = False, arm: bool = False) -> None:
-    """The options of the real rates: --plant, --controller-rate, --inner-rate, --delay
-    (with ``arm`` also ``--plant arm``)."""
+def add_rates(p, arm: bool = False) -> None:
+    """The options of the real rates: --plant, --controller-rate, --inner-rate (each with
+    its period as an alias, --controller-dt and --inner-dt), --delay (with ``arm`` also
+    ``--plant arm``)."""
     g = p.add_argument_group("rates (the sampled loop)")
     g.add_argument(
         "--plant",
@@ -223,6 +224,18 @@ def add_rates(p, dt_twins: bool = False, arm: bool = False) -> None:
         default=None,
         help="inner acceleration loop rate [Hz] (default 1000, the paper's); the controller "
         "period must be a whole multiple of the inner one",
+    )
+    g.add_argument(
+        "--controller-dt",
+        type=float,
+        default=None,
+        help="alias of --controller-rate as a period [s] (1 / rate; give one of them)",
+    )
+    g.add_argument(
+        "--inner-dt",
+        type=float,
+        default=None,
+        help="alias of --inner-rate as a period [s] (1 / rate; give one of them)",
     )
     g.add_argument(
         "--delay", action="store_true", help="one inner period of computation delay (1dof)"
@@ -310,21 +323,12 @@ def _add_design(sub) -> None:
     )
     add_gains(dz, loop_options=False)  # KF is the result, Ke a range
     add_inner(dz, "ideal")
-    add_rates(dz, dt_twins=True)
+    add_rates(dz)
     dz.add_argument(
         "--ke-min", type=float, default=1e4, help="smallest stiffness [N/m] (default %(default)g)"
     )
     dz.add_argument(
         "--ke-max", type=float, default=1e7, help="largest stiffness [N/m] (default %(default)g)"
-    )
-    dz.add_argument(
-        "--controller-dt",
-        type=float,
-        default=None,
-        help="controller period [s] (default 0.002; or --controller-rate)",
-    )
-    dz.add_argument(
-        "--inner-dt", type=float, default=None, help="inner-loop period [s] (default 0.001)"
     )
     dz.add_argument(
         "--model",

@@ -20,6 +20,8 @@ ARM_FROM_SCENARIO = {
     "inner_damping": "--set arm.servo_damping=...",
     "controller_rate": "--set rates.controller_dt=...",
     "inner_rate": "--set rates.inner_dt=...",
+    "controller_dt": "--set rates.controller_dt=...",
+    "inner_dt": "--set rates.inner_dt=...",
     "delay": "no extra delay: its model has the holds and the F/T sample's age",
 }  # fmt: skip
 ARM_ONLY = ("scenario", "set", "force", "capped", "dx")
