@@ -18,6 +18,43 @@ line loads before every command, the command itself).
 
 Bytecode caches stay on (``PYTHONDONTWRITEBYTECODE`` is removed from the children's
 environment): a user's installed package has them.
+
+Findings (issue 28; the 2-core machine shared with other sessions, load about 2; ``python
+-X importtime`` and cProfile of both commands, then the phases above):
+
+* Before (88fba24^^, 5 runs, same run as below): ``fic stability`` 4.27 s, ``fic design``
+  4.98 s (``--help`` 0.32 s). Imports were most of it: python-control 2.2-3 s (through
+  ``analysis.closed_loop`` and ``analysis.discrete`` at module level; it pulls in
+  scipy.signal, scipy.stats and matplotlib's pyplot), the RCID model's scipy.spatial
+  0.6 s (``analysis.loop_model``, ``design`` and ``verdict`` imported ``analysis.rcid_axis``
+  and ``plants.rcid`` at the top), pyplot again in ``fic design`` (its stability maps,
+  imported without ``--out``). Then the compiled law: the sampled loop's controller maps
+  were read off the kernel, whose first call loads its cached machine code (0.3-0.7 s).
+  The computation itself: ``fic design`` ran 145 bisections of about 45 eigenvalue
+  problems each, one 6 x 6 ``eigvals`` call at a time (6400 calls, 60-140 us each, mostly
+  numpy's per-call overhead), and built every candidate's loop at every stiffness before
+  a probe rejected it; ``fic stability`` one bisection (45 calls). ``Gaa(s)`` was built
+  as a python-control transfer function to read its coefficients.
+* After (this tree, same run): ``fic stability`` 1.40 s, ``fic design`` 1.87 s, with the
+  same output (text and JSON, every digit, on 25 option combinations). The analysis
+  imports python-control only to build a transfer function, the RCID model only in its
+  branches, pyplot only with ``--out``; the law's step runs in the interpreter for its
+  maps (bit for bit the kernel's); the searches of a grid run side by side, one batched
+  ``eigvals`` per step (``analysis.discrete.largest_stable_gains``), stiffest point first.
+* What is left (phases of one run): interpreter and numpy 0.2 s, the parser 0.05 s, numba
+  and matplotlib 0.55 s that ``forceimpedance.cli.main`` loads before every command
+  (matplotlib is not used by either command; numba is also imported by
+  ``kernels.jit`` when the law's module is, though no kernel runs), and the command:
+  0.38 s for ``stability``, 0.9 s for ``design``. Of the command's time, scipy.linalg's
+  import is 0.25-0.3 s (for ``expm`` in ``laws.force_impedance.zoh_coefficients`` and
+  ``plants.onedof.discretize``; it imports numpy.f2py, 0.1-0.2 s, through scipy's
+  array-API layer), and on a loaded machine scipy's multi-threaded OpenBLAS makes each
+  3 x 3 ``expm`` 8 ms instead of 40 us (``OPENBLAS_NUM_THREADS=1``: design's command
+  phase 0.78 -> 0.45 s); ``fic design``'s own computation is about 0.2 s (6400 eigenvalue
+  problems, 450 batched calls; 17 candidate gain sets' maps and ZOH).
+* Measured without the command line's preloads and with ``FORCEIMPEDANCE_NO_JIT=1`` (no
+  numba import), in a fresh process: ``fic stability`` 0.78 s, ``fic design`` 1.21 s
+  (with numba imported: 1.10 s and 1.52 s).
 """
 
 from __future__ import annotations
