@@ -22,7 +22,7 @@ environment): a user's installed package has them.
 Findings (issue 28; the 2-core machine shared with other sessions, load about 2; ``python
 -X importtime`` and cProfile of both commands, then the phases above):
 
-* Before (88fba24^^, 5 runs, same run as below): ``fic stability`` 4.27 s, ``fic design``
+* Before (575f8e8^, 5 runs, the same run as below): ``fic stability`` 4.27 s, ``fic design``
   4.98 s (``--help`` 0.32 s). Imports were most of it: python-control 2.2-3 s (through
   ``analysis.closed_loop`` and ``analysis.discrete`` at module level; it pulls in
   scipy.signal, scipy.stats and matplotlib's pyplot), the RCID model's scipy.spatial
