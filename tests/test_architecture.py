@@ -126,11 +126,17 @@ def test_import_forceimpedance_loads_no_heavy_module_until_a_name_is_used():
     code = ("import sys, forceimpedance as fi\n"
             f"print(sorted(m for m in {heavy!r} if m in sys.modules))\n"
             "fi.Impedance; fi.analysis\n"
+            "print('forceimpedance.analysis' in sys.modules, 'control' in sys.modules)\n"
+            "imp = fi.paper_impedance(1)\n"
+            "fi.analysis.closed_loop(imp, imp, 40.0, 2e6).from_xd\n"
             "print('control' in sys.modules)")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    before, after = out.stdout.split("\n")[:2]
+    before, analysis, after = out.stdout.split("\n")[:3]
     assert before == "[]"
-    assert after == "True"  # fi.analysis (an AttributeError before the lazy API) loads it
+    # fi.analysis (an AttributeError before the lazy API) loads the analysis, which loads
+    # python-control only where a transfer function is built
+    assert analysis == "True False"
+    assert after == "True"
 
 
 def test_no_backend_switch_anywhere():
