@@ -212,7 +212,6 @@ def cmd_run(args) -> int:
     from forceimpedance.plotting.rcid import time_panels
     from forceimpedance.reports.reproduce import run_scenario
     from forceimpedance.studies.metrics import format_metric
-    from forceimpedance.studies.provenance import provenance
     from forceimpedance.studies.scenario import load
     from forceimpedance.studies.stability_check import rcid_bound
 
@@ -237,13 +236,7 @@ def cmd_run(args) -> int:
         say(args, f"stability check: none before the run for {law.name} (the RCID axis "
                   "model's bound is the paper's law's); the run's contact status judges it",
             1)  # fmt: skip
-    with staged(out) as stage:
-        res.to_csv(stage.path / f"{sc.name}.csv", every=args.every)
-        time_panels(res, stage.path / f"{sc.name}.png", sc.name)
-        (stage.path / f"{sc.name}_metrics.json").write_text(json.dumps(metrics, indent=2))
-        (stage.path / f"{sc.name}_provenance.json").write_text(
-            json.dumps(provenance([sc]), indent=2))  # fmt: skip
-    replaced_note(args, stage)
+    _write_run(args, out, sc, res, metrics, time_panels)
     write_bag(args, run, res)
     for k, val in metrics.items():  # an undefined metric (None) says so; never "-0"
         say(args, f"{k}: {format_metric(val)}")
@@ -251,6 +244,20 @@ def cmd_run(args) -> int:
     say(args, f"wrote {out / (sc.name + '.csv')}, {out / (sc.name + '.png')}, the metrics and "
               "the provenance")  # fmt: skip
     return hard_limit(args, res, status_code(res.contact_status))
+
+
+def _write_run(args, out, sc, res, metrics, plot) -> None:
+    """A run's files, all or none: its CSV, its figure (``plot(result, path, title)``), its
+    metrics and its provenance."""
+    from forceimpedance.studies.provenance import provenance
+
+    with staged(out) as stage:
+        res.to_csv(stage.path / f"{sc.name}.csv", every=args.every)
+        plot(res, stage.path / f"{sc.name}.png", sc.name)
+        (stage.path / f"{sc.name}_metrics.json").write_text(json.dumps(metrics, indent=2))
+        (stage.path / f"{sc.name}_provenance.json").write_text(
+            json.dumps(provenance([sc]), indent=2))  # fmt: skip
+    replaced_note(args, stage)
 
 
 def _run_1dof(args, out, sc) -> int:
@@ -261,7 +268,6 @@ def _run_1dof(args, out, sc) -> int:
     from forceimpedance.plotting.onedof import plot_1dof
     from forceimpedance.reports.reproduce import run_scenario
     from forceimpedance.studies.metrics import format_metric
-    from forceimpedance.studies.provenance import provenance
 
     run = sc.build()
     say(args, describe_1dof(run, sc.data))
@@ -279,13 +285,7 @@ def _run_1dof(args, out, sc) -> int:
         warnings.warn(f"gains.KF is ignored by controller {law.name} (not one of its options: "
                       f"{', '.join(law.options) or 'none'})", UserWarning, stacklevel=2)
     sc, run, res, metrics = run_scenario(args.scenario, args.set or (), args.strict)
-    with staged(out) as stage:
-        res.to_csv(stage.path / f"{sc.name}.csv", every=args.every)
-        plot_1dof(res, stage.path / f"{sc.name}.png", sc.name)
-        (stage.path / f"{sc.name}_metrics.json").write_text(json.dumps(metrics, indent=2))
-        (stage.path / f"{sc.name}_provenance.json").write_text(
-            json.dumps(provenance([sc]), indent=2))  # fmt: skip
-    replaced_note(args, stage)
+    _write_run(args, out, sc, res, metrics, plot_1dof)
     # the bag's writer reads the law off the run (run.law.law): the 1-dof run's controller
     write_bag(args, types.SimpleNamespace(plant=run.plant, law=run.controller), res)
     for k, val in metrics.items():  # an undefined metric (None) says so; never "-0"
