@@ -359,14 +359,14 @@ class _Loop:
         if chol is None or np.min(np.diag(chol)) ** 2 < MIN_PIVOT:
             raise SimulationError(f"robot loop stopped at t={state.t:.4f} s: the tcp Jacobian "
                                   "is singular (the arm is at a singularity)")  # fmt: skip
+        lam = np.linalg.inv(lam_inv)  # the task-space inertia Lambda
         a_b -= dyn.jdot_qdot()
-        y = np.linalg.solve(chol, a_b)
-        lam_y = np.linalg.solve(chol.T, y)  # Lambda (a - Jdot qdot)
+        lam_y = lam @ a_b  # Lambda (a - Jdot qdot)
         lam_y += self.fe_b
         tau = jac.T @ lam_y + dyn.bias()
         nv, gain = self.backend.n_joints, self.posture_gain
         if nv > 6 and gain > 0.0:  # null space: only a redundant arm has one
-            jbar = minv_jt_t.T @ np.linalg.inv(jac @ minv_jt_t.T)
+            jbar = minv_jt_t.T @ lam
             post = dyn.mass() @ (gain * (self.posture - state.q) - 2.0 * math.sqrt(gain) *
                                  state.dq)  # fmt: skip
             tau += (np.eye(nv) - jac.T @ jbar.T) @ post
@@ -384,7 +384,8 @@ def _hold(backend, state) -> np.ndarray:
 
 
 class _Record:
-    """The loop's record, one row per recorded period, columns by name."""
+    """The loop's record, one row per recorded period: one preallocated array whose
+    columns are named (``col``), filled by slices, split into named signals at the end."""
 
     def __init__(self, n: int, every: int, nj: int, law_signals, command: str):
         self.every = every
@@ -393,68 +394,72 @@ class _Record:
         self.cmd = "tau" if command == "torque" else "cmd"
         self.width = 6 if command == "cartesian_pose" else nj
         self.ticks = np.arange(0, n, every)
-        m = self.ticks.size
+        self.law_signals = law_signals[:MAX_SIGNALS]
         names = ["t", *(f"tip_{a}" for a in "xyz"), *(f"tip_v{a}" for a in "xyz"),
                  *(f"rot_{a}" for a in "xyz"), *(f"fe_{a}" for a in "xyz"), "penetration",
                  *(f"fe_meas_{a}" for a in AXES), *(f"xd_{a}" for a in "xyz"), "fd",
                  *(f"acc_ref_{a}" for a in AXES), *(f"x_ref_{a}" for a in AXES),
-                 *(f"{s}_{a}" for s in law_signals[:MAX_SIGNALS] for a in AXES),
+                 *(f"{s}_{a}" for s in self.law_signals for a in AXES),
                  *(f"q_{j}" for j in range(nj)), *(f"tau_{j}" for j in range(nj)),
                  *(f"cmd_{j}" for j in range(self.width) if self.cmd == "cmd"),
                  "health", "fault_z", "fault_any", "guard"]  # fmt: skip
-        self.sig = {name: np.zeros(m) for name in names}
-        self.law_signals = law_signals[:MAX_SIGNALS]
+        self.names = names
+        self.col = {name: c for c, name in enumerate(names)}
+        self.data = np.zeros((self.ticks.size, len(names)))
+        c = self.col
+        self.s_tip = slice(c["tip_x"], c["tip_x"] + 3)
+        self.s_v = slice(c["tip_vx"], c["tip_vx"] + 3)
+        self.s_rot = slice(c["rot_x"], c["rot_x"] + 3)
+        self.s_fe = slice(c["fe_x"], c["fe_x"] + 3)
+        self.s_meas = slice(c["fe_meas_x"], c["fe_meas_x"] + 6)
+        self.s_acc = slice(c["acc_ref_x"], c["acc_ref_x"] + 6)
+        self.s_xref = slice(c["x_ref_x"], c["x_ref_x"] + 6)
+        self.s_xd = slice(c["xd_x"], c["xd_x"] + 3)
+        self.s_sig = [slice(c[f"{name}_x"], c[f"{name}_x"] + 6) for name in self.law_signals]
+        self.s_q, self.s_tau = slice(c["q_0"], c["q_0"] + nj), slice(c["tau_0"], c["tau_0"] + nj)
+        self.s_cmd = slice(c["cmd_0"], c["cmd_0"] + self.width) if self.cmd == "cmd" else None
         self.nj = nj
         self.truth = False
+        self._f = np.zeros(3)
 
     def row(self, k, t, loop, state, cmd, guard, health, i, backend) -> None:
         if k % self.every:
             return
-        r = k // self.every
-        s = self.sig
-        s["t"][r] = t
-        x = loop.r_tb @ (state.position - loop.origin)
-        v = loop.r6_tb @ state.twist
-        rot = orientation_error(loop.r_tb @ state.rotation, EYE3)
-        for j, a in enumerate("xyz"):
-            s[f"tip_{a}"][r], s[f"tip_v{a}"][r], s[f"rot_{a}"][r] = x[j], v[j], rot[j]
+        row, c = self.data[k // self.every], self.col
+        row[c["t"]] = t
+        np.matmul(loop.r_tb, state.position - loop.origin, out=row[self.s_tip])
+        row[self.s_v] = (loop.r6_tb @ state.twist)[:3]
+        row[self.s_rot] = orientation_error(loop.r_tb @ state.rotation, EYE3)
         if backend:
             self.truth = True
-            f = loop.r_tb @ backend.contact_force(np.zeros(3))
-            for j, a in enumerate("xyz"):
-                s[f"fe_{a}"][r] = f[j]
-            s["penetration"][r] = backend.penetration()
-        fe = loop.fe_t if np.all(np.isfinite(loop.fe_t)) else np.zeros(6)
+            np.matmul(loop.r_tb, backend.contact_force(self._f), out=row[self.s_fe])
+            row[c["penetration"]] = backend.penetration()
+        fe = loop.fe_t
+        if math.isfinite(float(fe.sum())):
+            row[self.s_meas] = fe
         out = loop.out
-        for j, a in enumerate(AXES):
-            s[f"fe_meas_{a}"][r] = fe[j]
-            s[f"acc_ref_{a}"][r] = loop.acc[j]
-            s[f"x_ref_{a}"][r] = out.x_ref[j]
+        row[self.s_acc] = loop.acc
+        row[self.s_xref] = out.x_ref
         if i is not None:
-            for j, a in enumerate("xyz"):
-                s[f"xd_{a}"][r] = loop.xd[i, j]
-            s["fd"][r] = loop.fd[i, 2]
+            row[self.s_xd] = loop.xd[i, :3]
+            row[c["fd"]] = loop.fd[i, 2]
             st = loop.ctrl.state_array
-            for name in self.law_signals:
-                for j, a in enumerate(AXES):
-                    s[f"{name}_{a}"][r] = st[name][j]
+            for name, sl in zip(self.law_signals, self.s_sig, strict=True):
+                row[sl] = st[name]
         cmd = np.asarray(cmd)
         first = cmd if cmd.ndim == 1 else cmd[0]
-        torques = first if self.cmd == "tau" else state.tau
-        for j in range(self.nj):
-            s[f"q_{j}"][r] = state.q[j]
-            s[f"tau_{j}"][r] = torques[j]
-        if self.cmd == "cmd":
-            for j in range(self.width):
-                s[f"cmd_{j}"][r] = first[j]
-        s["health"][r] = state.health | health
+        row[self.s_q] = state.q
+        row[self.s_tau] = first if self.cmd == "tau" else state.tau
+        if self.s_cmd is not None:
+            row[self.s_cmd] = first
+        row[c["health"]] = state.health | health
         fault = out.fault
-        s["fault_z"][r] = fault[2]
-        s["fault_any"][r] = np.bitwise_or.reduce(fault)
-        s["guard"][r] = guard
+        row[c["fault_z"]] = fault[2]
+        row[c["fault_any"]] = np.bitwise_or.reduce(fault)
+        row[c["guard"]] = guard
 
     def result(self, loop, backend) -> SimulationResult:
-        sig = dict(self.sig)
+        sig = {name: self.data[:, c].copy() for name, c in self.col.items()}
         if not self.truth:
             for a in "xyz":
                 del sig[f"fe_{a}"]
