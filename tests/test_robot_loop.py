@@ -130,8 +130,22 @@ def check_fault_run(r):
     assert periods_over(r, LIMIT) == 0
 
 
-def test_a_few_lost_states_hold_the_command_and_the_task_goes_on():
-    r = press([RobotFault("state_lost", FAULT_AT, 0.010)])
+@pytest.fixture(scope="module")
+def ridden():
+    """One press through the faults the task rides through, one after the other: 10 lost
+    states at 0.8 s, 5 N m on the shoulder's command for 10 ms at 0.9 s, 19 lost commands
+    at 1.0 s."""
+    n = int(round(1.15 / PERIOD))
+    glitch = np.zeros((n, 6))
+    i0 = int(round(0.9 / PERIOD))
+    glitch[i0 : i0 + 10, 1] = 5.0
+    faults = [RobotFault("state_lost", FAULT_AT, 0.010),
+              RobotFault("command_lost", 1.0, 0.019 - 1e-6)]  # fmt: skip
+    return press(faults, inject_torque=glitch)
+
+
+def test_a_few_lost_states_hold_the_command_and_the_task_goes_on(ridden):
+    r = ridden
     check_fault_run(r)
     held = guard_times(r, G_MISSED)
     assert held.size == 10 and held[0] == pytest.approx(FAULT_AT, abs=0.5 * PERIOD)
@@ -151,13 +165,12 @@ def test_twenty_lost_states_in_a_row_stop_the_task_under_control():
     assert np.abs(r.tip_vz[r.t > r.t[-1] - 0.05]).max() < 1e-3
 
 
-def test_the_robot_stops_itself_after_twenty_lost_commands():
+def test_the_robot_stops_itself_after_twenty_lost_commands(ridden):
     """libfranka's communication_constraints_violation: 19 lost commands are repeated by
-    the robot, the 20th in a row stops it."""
-    r = press([RobotFault("command_lost", FAULT_AT, 0.019 - 1e-6)])
-    check_fault_run(r)
+    the robot (the ridden press goes on), the 20th in a row stops it."""
+    assert abs(ridden.fe_z[-100:].mean() - FD) < 0.05 * FD
     with pytest.raises(SimulationError, match="20 periods in a row without a command"):
-        press([RobotFault("command_lost", FAULT_AT, 0.025)])
+        press([RobotFault("command_lost", FAULT_AT, 0.025)], duration=0.85)
 
 
 def test_a_frozen_sensor_stops_the_task():
@@ -188,16 +201,14 @@ def test_a_true_force_over_the_hard_limit_lasts_at_most_one_period():
     assert r.fe_z.max() < 45.0 + 2.0
 
 
-def test_a_torque_command_over_the_rate_limit_is_spread_over_periods():
-    n = int(round(1.15 / PERIOD))
-    glitch = np.zeros((n, 6))
-    i0 = int(round(FAULT_AT / PERIOD))
-    glitch[i0 : i0 + 10, 1] = 5.0  # 5 N m on the shoulder for 10 ms
-    r = press(inject_torque=glitch)
+def test_a_torque_command_over_the_rate_limit_is_spread_over_periods(ridden):
+    r = ridden
     check_fault_run(r)
-    assert guard_times(r, G_RATE).size >= 5
+    glitch = (r.t >= 0.9) & (r.t < 0.93)
+    rated = guard_times(r, G_RATE)
+    assert ((rated >= 0.9) & (rated < 0.93)).sum() >= 5
     assert not (r.guard.astype(int) & G_STOP).any()
-    assert abs(r.fe_z[-100:].mean() - FD) < 0.05 * FD
+    assert torque_steps(r)[glitch[1:]].max() == pytest.approx(STEP_MAX, rel=1e-9)
 
 
 def test_stop_while_pressing_and_restart_without_a_kick():
