@@ -27,6 +27,7 @@ from forceimpedance.cli.loop_args import LOOP_PLANTS, loop_model
 # The analysis (python-control, scipy.signal), the plots and the reports are imported by the
 # commands that use them, not here: building the parser (fic --help) stays light.
 
+
 def _continuous(free, contact, KF, Ke, inner, bound) -> dict:
     """The continuous-time loop at ``KF``: poles, characteristic polynomial, Routh column
     (``bound``: its KF bound, computed by the caller; KF-independent)."""
@@ -104,12 +105,22 @@ def _largest(bound: float) -> str:
 
 
 def cmd_stability(args) -> int:
+    adaptive_only = [k for k in ("ke_min", "ke_max") if getattr(args, k) is not None]
+    if args.controller == ADAPTIVE:
+        if args.plant == "arm":
+            raise v.ParameterError(f"--controller {ADAPTIVE} is analysed on --plant 1dof or "
+                                   "rcid; the arm's loop is the paper's law only")  # fmt: skip
+    elif adaptive_only:
+        raise v.ParameterError(f"--{adaptive_only[0].replace('_', '-')} applies to "
+                               f"--controller {ADAPTIVE}")  # fmt: skip
     if args.plant == "arm":
         return arm_stability(args)
     given = [k for k in ARM_ONLY if getattr(args, k) not in (None, False, 0.0)]
     if given:
         raise v.ParameterError(f"--{given[0]} applies to --plant arm, got --plant "
                                f"{args.plant or '1dof'}")  # fmt: skip
+    if args.controller == ADAPTIVE:
+        return _adaptive_stability(args)
     from forceimpedance.analysis.verdict import stability_verdict
 
     free, contact = dynamics(args)
@@ -179,6 +190,146 @@ def cmd_stability(args) -> int:
     print("what to change:")
     for fix in verdict.remedies:
         print(f"  - {fix}")
+    return status
+
+
+ADAPTIVE = "force_impedance_adaptive"
+#: the lowest estimate / truth the adaptive law's verdict assumes (docs/stability.md, 6)
+ADAPTIVE_FROM = 0.8
+FROZEN_NOTE = (
+    "a frozen-estimate analysis: each loop has its estimate held; it is not a "
+    "proof of stability while the estimate moves (docs/stability.md section 6)"
+)
+
+
+def _ke_grid(args) -> list[float]:
+    """The true stiffnesses [N/m] of the adaptive law's table: ``--Ke``, or ``--ke-min``
+    .. ``--ke-max`` on a log grid of two points a decade (ends included)."""
+    if args.ke_min is None and args.ke_max is None:
+        return [v.stiffness("Ke", args.Ke)]
+    if args.ke_min is None or args.ke_max is None:
+        raise v.ParameterError("give both --ke-min and --ke-max (a stiffness range), or "
+                               "neither (--Ke)")  # fmt: skip
+    lo, hi = v.stiffness("ke-min", args.ke_min), v.stiffness("ke-max", args.ke_max)
+    if not lo < hi:
+        raise v.ParameterError(f"--ke-min must be < --ke-max, got {lo:g} and {hi:g}")
+    n = max(2, int(np.ceil(2.0 * np.log10(hi / lo) - 1e-9)) + 1)
+    return [float(k) for k in np.geomspace(lo, hi, n)]
+
+
+def adaptive_frozen(params, adaptation, kes, loop, ratios) -> list[dict]:
+    """The adaptive law's frozen loops at ``loop``'s rates and inner loop: for each true
+    stiffness, the estimate known (``kappa`` 1) and not yet known (0), each estimate ratio
+    (None: the prior ``ke_max``; the estimate clipped to [ke_min, ke_max]), the compliance
+    estimate at the truth, as docs/stability.md section 6: the bandwidth margin
+    (:func:`~forceimpedance.analysis.adaptive.bandwidth_margin`) and the spectral radius of
+    the loop at the law's own bandwidth
+    (:func:`~forceimpedance.analysis.adaptive.closed_loop`)."""
+    from forceimpedance.analysis.adaptive import bandwidth_margin, closed_loop
+
+    plant = "1dof" if loop.model == "gaa" else "rcid"
+    kw = dict(plant=plant, controller_dt=loop.controller_dt, inner_dt=loop.inner_dt,
+              rcid_params=loop.rcid_params, inner_loop=loop.inner_loop)  # fmt: skip
+    a = adaptation
+    rows = []
+    for ke in kes:
+        for kappa in (1.0, 0.0):
+            points = []
+            for r in ratios:
+                kh = a.ke_max if r is None else min(max(r * ke, a.ke_min), a.ke_max)
+                m = bandwidth_margin(params, ke, kh, c_hat=1.0 / ke, kappa=kappa, **kw)
+                mat = closed_loop(params, ke, kh, c_hat=1.0 / ke, kappa=kappa, **kw)
+                rho = float(np.max(np.abs(np.linalg.eigvals(mat))))
+                points.append({"ratio": "ke_max" if r is None else r, "ke_hat": kh,
+                               "margin": float(m), "spectral_radius": rho,
+                               "stable": rho < 1.0})  # fmt: skip
+            rows.append({"Ke": ke, "known": kappa == 1.0, "kappa": kappa, "points": points})
+    return rows
+
+
+def _adaptive_stability(args) -> int:
+    """``fic stability --controller force_impedance_adaptive``: the frozen-estimate margins
+    over estimate ratios at the user's rates and inner loop, and the verdict."""
+    from forceimpedance.controllers.gains import PAPER_KF
+    from forceimpedance.laws import AdaptiveForceImpedanceController
+    from forceimpedance.laws.adaptation import StiffnessAdaptation
+    from forceimpedance.reports.adaptive_section import RATIOS
+
+    if args.KF != PAPER_KF:
+        raise v.ParameterError(f"--KF does not apply to --controller {ADAPTIVE}: its force-loop "
+                               "gain is scheduled on its stiffness estimate")  # fmt: skip
+    if args.delay:
+        raise v.ParameterError(f"--delay is not modelled for --controller {ADAPTIVE} (its "
+                               "frozen loops have no computation delay)")  # fmt: skip
+    free, contact = dynamics(args)
+    kes = _ke_grid(args)
+    loop = loop_model(args, dt_options=True)
+    a = StiffnessAdaptation()
+    ctrl = AdaptiveForceImpedanceController(loop.controller_dt, free, contact, adaptation=a)
+    rows = adaptive_frozen(ctrl.params, a, kes, loop, RATIOS)
+    judged = [(p, row) for row in rows for p in row["points"]
+              if p["ratio"] == "ke_max" or p["ratio"] >= ADAPTIVE_FROM]  # fmt: skip
+    unstable = [(p, row) for p, row in judged if not p["stable"]]
+    low = [(p, row) for row in rows for p in row["points"] if p["ratio"] != "ke_max"
+           and p["ratio"] < ADAPTIVE_FROM and not p["stable"]]  # fmt: skip
+    worst_p, worst_row = min(judged, key=lambda pr: pr[0]["margin"])
+    stable = not unstable
+    status = 0 if stable else EXIT_UNSTABLE
+
+    def where(p, row):
+        r = "the prior ke_max" if p["ratio"] == "ke_max" else f"{p['ratio']:g} x the truth"
+        known = "known" if row["known"] else "not yet known"
+        return f"Ke = {row['Ke']:g} N/m, estimate {r} ({known})"
+
+    if args.json:
+        out = {
+            "controller": ADAPTIVE,
+            "analysis": "frozen_estimate",
+            "verdict": "stable" if stable else "unstable",
+            "stable": stable,
+            "loop": loop.as_dict(),
+            "ratios": ["ke_max" if r is None else r for r in RATIOS],
+            "verdict_from_ratio": ADAPTIVE_FROM,
+            "rows": rows,
+            "smallest_margin": {
+                "margin": worst_p["margin"],
+                "Ke": worst_row["Ke"],
+                "ratio": worst_p["ratio"],
+                "known": worst_row["known"],
+            },
+            "unstable": [
+                {"Ke": row["Ke"], "ratio": p["ratio"], "known": row["known"]} for p, row in unstable
+            ],
+            "note": FROZEN_NOTE,
+            "exit_status": status,
+        }
+        print(json.dumps(json_safe(out), allow_nan=False, default=str))
+        return status
+    print(f"adaptive force loop ({ADAPTIVE}), frozen estimate: {loop.describe()}")
+    print("  margin: the largest factor on the scheduled bandwidth that keeps the frozen loop "
+          "stable (0: none; inf: none found up to 1e3); rho: its spectral radius at the law's "
+          "own; compliance estimate at the truth")  # fmt: skip
+    head = ["Ke_s = ke_max" if r is None else f"Ke_s = {r:g} Ke" for r in RATIOS]
+    for known in (True, False):
+        print("estimate known (surface feed-forward and lead acting):" if known else
+              "estimate not yet known (no surface feed-forward, no lead):")  # fmt: skip
+        print(f"  {'Ke [N/m]':>9}  " + "  ".join(f"{h:>17}" for h in head))
+        for row in (r for r in rows if r["known"] is known):
+            cells = [f"{p['margin']:.3g} (rho {p['spectral_radius']:.4f})" for p in
+                     row["points"]]  # fmt: skip
+            print(f"  {row['Ke']:>9.3g}  " + "  ".join(f"{c:>17}" for c in cells))
+    print(f"smallest margin from {ADAPTIVE_FROM:g} x the truth up: {worst_p['margin']:.3g} "
+          f"({where(worst_p, worst_row)})")  # fmt: skip
+    for p, row in low if stable else ():  # unstable in range: the verdict says it
+        print(f"note: unstable below {ADAPTIVE_FROM:g} x the truth, outside the range the "
+              f"verdict assumes: {where(p, row)}")  # fmt: skip
+    if stable:
+        print(f"verdict: stable: every frozen loop from {ADAPTIVE_FROM:g} x the truth up is "
+              f"stable; {FROZEN_NOTE}")  # fmt: skip
+        return 0
+    print(f"verdict: UNSTABLE (exit status {EXIT_UNSTABLE}): {len(unstable)} frozen loop(s) "
+          f"from {ADAPTIVE_FROM:g} x the truth up are unstable, e.g. "
+          f"{where(*unstable[0])}; {FROZEN_NOTE}")  # fmt: skip
     return status
 
 
@@ -267,6 +418,7 @@ def _add_stability(sub) -> None:
     add_gains(s)
     add_inner(s, "ideal")
     add_rates(s, arm=True)
+    _add_controller_options(s)
     _add_arm_options(s)
     s.add_argument(
         "--json",
@@ -277,6 +429,24 @@ def _add_stability(sub) -> None:
     )
     s.set_defaults(func=cmd_stability,
                    one_axis_defaults={k: s.get_default(k) for k in ARM_FROM_SCENARIO})  # fmt: skip
+
+
+def _add_controller_options(s) -> None:
+    """``fic stability --controller``: the paper's law or the stiffness-adaptive one, and
+    the latter's stiffness range."""
+    c = s.add_argument_group("controller")
+    c.add_argument("--controller", choices=("force_impedance", ADAPTIVE),
+                   default="force_impedance",
+                   help="the law: force_impedance (the paper's, default) or "
+                   f"{ADAPTIVE} (frozen-estimate margins over estimates from 0.4 to 10 x "
+                   "the true stiffness and the prior; stable if every frozen loop from 0.8 "
+                   "x the truth up is; not a proof while the estimate moves; KF is its "
+                   "schedule's, --delay not modelled)")  # fmt: skip
+    c.add_argument("--ke-min", type=float, default=None,
+                   help=f"with --controller {ADAPTIVE}: smallest true stiffness [N/m] of a "
+                   "range (with --ke-max; two points a decade), instead of --Ke")  # fmt: skip
+    c.add_argument("--ke-max", type=float, default=None,
+                   help="largest true stiffness [N/m] of the range (with --ke-min)")  # fmt: skip
 
 
 def _add_arm_options(s) -> None:
