@@ -355,3 +355,21 @@ def test_the_scenario_s_controller_and_references_for_any_robot():
                  safety=SafetyConfig(enabled=False))  # fmt: skip
     for name in ("tau_0", "tau_3", "x_ref_z", "fe_meas_z"):
         np.testing.assert_array_equal(r.signals[name], ref.signals[name])
+
+
+def test_lost_states_stop_a_robot_that_never_stops_on_its_own():
+    """A robot whose limits never stop it (a UR: max_missed = sys.maxsize) is stopped by
+    the safety layer after MAX_MISSED (20) lost states all the same."""
+    import sys
+
+    from forceimpedance.robots.protocol import RobotLimits
+    from forceimpedance.robots.safety import MAX_MISSED, SafetyLayer
+
+    task = arm_task(_run(0.1))
+    backend = task["backend"]
+    backend.limits = RobotLimits(backend.limits.torque_max, backend.limits.torque_rate,
+                                 max_missed=sys.maxsize)  # fmt: skip
+    layer = SafetyLayer(SafetyConfig(), backend, np.zeros(6))
+    for k in range(MAX_MISSED):
+        layer.missed_state(k * PERIOD)
+    assert MAX_MISSED == 20 and layer.stopped and "20 states missed" in layer.stop_reason

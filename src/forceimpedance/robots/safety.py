@@ -45,6 +45,9 @@ G_FORCE = 16  #: the measured force was over the hard limit: stop
 G_INVALID = 32  #: a non-finite state, wrench or command: stop
 G_STOP = 64  #: stopping or stopped
 G_ROBOT = 128  #: the robot reported an error: stop
+#: Missed states in a row held before a stop by default: libfranka's count (a robot that
+#: never stops on its own, a UR, is stopped there too).
+MAX_MISSED = 20
 #: The guards' names, bit by bit (the record and the events name them).
 GUARDS = {G_RATE: "rate", G_TORQUE_MAX: "torque_max", G_MISSED: "missed",
           G_STALE: "stale", G_FORCE: "force", G_INVALID: "invalid", G_STOP: "stop",
@@ -67,8 +70,8 @@ class SafetyConfig:
     force_limit : float
         Hard limit on the measured force's norm [N], > 0 (inf: none).
     max_missed : int or None
-        Missed states in a row held before a stop, >= 1 (None: the robot's
-        ``limits.max_missed``).
+        Missed states in a row held before a stop, >= 1 (None: :data:`MAX_MISSED`, or the
+        robot's ``limits.max_missed`` when it stops sooner).
     stale_after : int
         Periods of a stale or frozen wrench before a stop, >= 1.
     stop_damping : float
@@ -124,7 +127,8 @@ class SafetyLayer:
         self.step_max = np.broadcast_to(np.asarray(rate, float) * backend.period,
                                         (backend.n_joints,)).copy()  # fmt: skip
         self.torque_max = np.asarray(lim.torque_max, float)
-        self.max_missed = config.max_missed if config.max_missed is not None else lim.max_missed
+        self.max_missed = (config.max_missed if config.max_missed is not None
+                           else min(lim.max_missed, MAX_MISSED))  # fmt: skip
         self.torque = backend.command == "torque"
         self.last = np.array(start, dtype=float)
         self.missed = 0
