@@ -373,3 +373,71 @@ def test_lost_states_stop_a_robot_that_never_stops_on_its_own():
     for k in range(MAX_MISSED):
         layer.missed_state(k * PERIOD)
     assert MAX_MISSED == 20 and layer.stopped and "20 states missed" in layer.stop_reason
+
+
+# -- a robot that takes tcp poses -------------------------------------------------------------
+class _IdealPoseRobot:
+    """A robot that takes tcp poses (as a UR through servoL) and reaches each one in its
+    period, pressing an elastic floor at base z = 0 (``ke`` [N/m]); its wrench is the
+    compensated force the tool exerts on the floor, base frame (``wrench_frame = "base_tcp"``)."""
+
+    name, period, n_joints, command = "ideal-pose", 2e-3, 6, "cartesian_pose"
+    wrench_noisy = False  # an exact force: its repeats are no frozen sensor
+
+    def __init__(self, ke: float, z0: float):
+        from forceimpedance.robots.protocol import RobotLimits
+
+        self.limits = RobotLimits((math.inf,) * 6, (math.inf,) * 6)
+        self.ke, self.k = ke, 0
+        self.pose, self.twist = np.array([0.4, 0.0, z0, math.pi, 0.0, 0.0]), np.zeros(6)
+
+    def _state(self):
+        from scipy.spatial.transform import Rotation
+
+        from forceimpedance.robots.protocol import RobotState
+
+        depth = max(0.0, -self.pose[2])
+        wrench = np.array([0.0, 0.0, -self.ke * depth, 0.0, 0.0, 0.0])
+        return RobotState(t=self.k * self.period, q=np.zeros(6), dq=np.zeros(6),
+                          tau=np.zeros(6), position=self.pose[:3].copy(),
+                          rotation=Rotation.from_rotvec(self.pose[3:]).as_matrix(),
+                          twist=self.twist.copy(), wrench=wrench,
+                          wrench_frame="base_tcp")  # fmt: skip
+
+    def connect(self):
+        return self._state()
+
+    def read(self):
+        self.k += 1
+        return self._state()
+
+    def write(self, command):
+        self.pose, self.twist = np.array(command[0]), np.array(command[1])
+
+    def close(self):
+        pass
+
+
+def test_a_pose_robot_presses_at_fd():
+    """The cartesian_pose layer: the compliant reference as the tcp pose in the base frame.
+    On a robot that reaches each pose in its period, pressing a 1e5 N/m floor with the
+    reference 1 mm into it at 5 mm/s (100 N planned), the paper's law caps the force at
+    fd = 20 N (measured: 20.000 N from 1.6 s on; 38.3 N at the impact, 0.6 s)."""
+    import forceimpedance as fi
+
+    ctrl = fi.ForceImpedanceController(2e-3, fi.paper_impedance(6), KF=40.0, alpha=0.25)
+    n = 1500
+    t = np.arange(n) * 2e-3
+    xd, vd, ad, fd = (np.zeros((n, 6)) for _ in range(4))
+    xd[:, 2] = np.where(t < 0.2, -1e-3, np.clip(-1e-3 + 2e-3 * (t - 0.2) / 0.4, -1e-3, 1e-3))
+    fd[:, 2] = 20.0
+    origin, r_bt = np.array([0.4, 0.0, 0.0]), np.diag([1.0, -1.0, -1.0])
+    robot = _IdealPoseRobot(1e5, 1e-3)  # 1 mm above the floor
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run_task(robot, ctrl, (xd, vd, ad, fd), task_frame=(origin, r_bt))
+    late = r.t > 2.5
+    assert r.fe_meas_z[late].mean() == pytest.approx(20.0, rel=0.02)
+    assert r.fe_meas_z.max() < 2.5 * 20.0
+    assert not r.guard.any()
+    assert {f"cmd_{j}" for j in range(6)} <= set(r.signals)

@@ -94,6 +94,7 @@ class FaultyRobot(RobotBackend):
         self.name = f"{backend.name}+faults"
         self.period, self.n_joints = backend.period, backend.n_joints
         self.command, self.limits = backend.command, backend.limits
+        self.wrench_noisy = getattr(backend, "wrench_noisy", True)
         self._last: RobotState | None = None
         self._frozen = None
         self._t = 0.0

@@ -125,6 +125,7 @@ class MujocoArm(RobotBackend):
         self.n_joints = self._m.nv
         self.period = run.rates.inner_dt
         self.command = "torque" if run.arm.interface == "torque" else "joint_position"
+        self.wrench_noisy = run.arm.ft_noise > 0.0 or run.arm.ft_torque_noise > 0.0
         lo, hi = _limits(self._m)
         self._lo, self._hi = lo, hi
         self.limits = RobotLimits(torque_max=tuple(np.minimum(-lo, hi)),

@@ -216,9 +216,14 @@ class RobotBackend(abc.ABC):
         frame (position [m], rotation vector [rad]) and its twist [m/s, rad/s] (2, 6).
     limits : RobotLimits
         Peak torques, torque rate, missed-command count.
+    wrench_noisy : bool
+        Whether the wrench carries noise, so that a live sensor never repeats a sample
+        exactly (a real F/T sensor or torque-based estimate: True; a noise-free simulation:
+        False). The safety layer takes exact repeats for a frozen sensor only when True.
     """
 
     name: str = "robot"
+    wrench_noisy: bool = True
     period: float
     n_joints: int
     command: str

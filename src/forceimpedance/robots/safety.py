@@ -9,10 +9,10 @@ the guards that acted (``G_*``, recorded per period, with the first time each ac
   ``controller_torque_discontinuity``), then is clipped to the peak torques;
 * **missed state**: a period whose state did not arrive (``H_STATE_MISSED``) repeats the
   last command; ``max_missed`` in a row (libfranka's 20) stop the task;
-* **stale or frozen sensor**: a wrench flagged stale, or one that repeats the last sample
-  exactly (a frozen sensor: with any noise or quantisation above one ulp a real sample
-  never does), for ``stale_after`` periods in a row stops the task; a non-finite wrench
-  or state at once;
+* **stale or frozen sensor**: a wrench flagged stale, or, on a robot whose wrench is noisy
+  (``wrench_noisy``), one that repeats the last sample exactly (a frozen sensor: with any
+  noise a live sample never does), for ``stale_after`` periods in a row stops the task; a
+  non-finite wrench or state at once;
 * **hard force limit**: a measured force above ``force_limit`` (its norm) stops the task
   (KUKA's ``setMaxControlForce(..., addStopCondition)``);
 * **stop** (a guard, or the task's own end: :meth:`SafetyLayer.stop`): the command goes,
@@ -130,6 +130,7 @@ class SafetyLayer:
         self.max_missed = (config.max_missed if config.max_missed is not None
                            else min(lim.max_missed, MAX_MISSED))  # fmt: skip
         self.torque = backend.command == "torque"
+        self.noisy = bool(getattr(backend, "wrench_noisy", True))
         self.last = np.array(start, dtype=float)
         self.missed = 0
         self.stale = 0
@@ -222,7 +223,8 @@ class SafetyLayer:
         if not cfg.enabled:
             return 0
         w = state.wrench
-        frozen = self._last_wrench is not None and np.array_equal(w, self._last_wrench)
+        frozen = (self.noisy and self._last_wrench is not None
+                  and np.array_equal(w, self._last_wrench))  # fmt: skip
         if state.health & H_WRENCH_STALE or frozen:
             self.stale += 1
         else:
