@@ -333,7 +333,9 @@ def _main(argv: list[str] | None) -> int:
         parser = build_parser()  # loads no kernel: fic --help and a parser error stay light
         args = parser.parse_args(argv)
         _numba_ready()  # here, not at import, and both before the command
-        _matplotlib_ready()
+        figures = getattr(args, "figures", True)  # a command without figures says so
+        if figures(args) if callable(figures) else figures:
+            _matplotlib_ready()
         warnings.showwarning = show
         status = int(args.func(args) or 0)
         sys.stdout.flush()  # a closed pipe shows here, inside the handler, not at exit

@@ -427,8 +427,13 @@ def _add_stability(sub) -> None:
         "the sampled and continuous verdicts, reason, remedies (--plant arm: verdict, "
         "margins, the mode and the Bf / KF boundaries)",
     )
-    s.set_defaults(func=cmd_stability,
+    s.set_defaults(func=cmd_stability, figures=False,  # no figure: matplotlib not loaded
                    one_axis_defaults={k: s.get_default(k) for k in ARM_FROM_SCENARIO})  # fmt: skip
+
+
+def _design_figures(args) -> bool:
+    """Whether ``fic design`` draws (its maps, with ``--out``): matplotlib loads only then."""
+    return bool(args.out)
 
 
 def _add_controller_options(s) -> None:
@@ -540,7 +545,7 @@ def _add_design(sub) -> None:
     )
     _add_force_limit(dz)
     dz.add_argument("--json", action="store_true", help="print one JSON object")
-    dz.set_defaults(func=cmd_design)
+    dz.set_defaults(func=cmd_design, figures=_design_figures)
 
 
 def _add_force_limit(dz) -> None:
