@@ -337,3 +337,36 @@ def test_a_vanishing_force_loop_stiffness_is_refused_not_a_crash(option, value, 
 def test_a_small_but_representable_force_loop_stiffness_is_analysed(capsys):
     assert main(["stability", "--Kf", "1e-20", "--json"]) in (0, 3)
     assert "kf_max" in capsys.readouterr().out
+
+
+def test_an_error_an_interrupt_caused_is_the_interrupt(monkeypatch, capsys):
+    """An interrupt that lands inside a C extension's import reaches fic as that import's
+    ImportError (numpy's "PyCapsule_Import could not import module", seen once in CI while
+    the library loaded): it is reported as the interrupt, not as an internal error."""
+    import forceimpedance.cli as cli
+    from forceimpedance.cli import Interrupted
+
+    def failing_import(signal_exc):
+        def command(args):
+            try:
+                raise signal_exc
+            except KeyboardInterrupt as exc:
+                raise ImportError("PyCapsule_Import could not import module") from exc
+
+        return command
+
+    for exc, status, words in ((Interrupted(signal.SIGTERM), 143, "interrupted (SIGTERM)"),
+                               (KeyboardInterrupt(), 130, "interrupted")):  # fmt: skip
+        parser = cli.build_parser()
+        real = parser.parse_args
+
+        def parse(argv, real=real, exc=exc):
+            ns = real(argv)
+            ns.func = failing_import(exc)
+            return ns
+
+        monkeypatch.setattr(parser, "parse_args", parse)
+        monkeypatch.setattr(cli, "build_parser", lambda parser=parser: parser)
+        assert cli.main(["scenarios"]) == status
+        line = _one_line(capsys.readouterr().err)
+        assert line == f"fic: {words}"

@@ -196,6 +196,24 @@ def _standard_streams():
             setattr(sys, name, value)
 
 
+#: The signal that interrupted this process (SIGTERM, SIGHUP), once one has.
+_SIGNALLED: int | None = None
+
+
+def _interrupt_behind(exc: BaseException) -> int | None:
+    """The interrupt an exception comes from: a signal received (its number), or Ctrl-C
+    (``signal.SIGINT``) in the exception's chain. An interrupt that lands inside a C
+    extension's import reaches the command as that import's ImportError (numpy's)."""
+    seen = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, KeyboardInterrupt):
+            return getattr(e, "signum", None) or signal.SIGINT
+        e = e.__cause__ or e.__context__
+    return _SIGNALLED
+
+
 @contextlib.contextmanager
 def _interrupting_signals():
     """SIGTERM and SIGHUP raise :class:`Interrupted` (unless the process was started with
@@ -204,6 +222,8 @@ def _interrupting_signals():
     previous = {}
 
     def handler(signum, frame):
+        global _SIGNALLED
+        _SIGNALLED = signum
         for s in previous:  # asked twice: the default action (the process ends now)
             signal.signal(s, signal.SIG_DFL)
         raise Interrupted(signum)
@@ -313,6 +333,8 @@ def _stdout_failed() -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``fic`` with ``argv`` (default: the process arguments); returns the exit status."""
+    global _SIGNALLED
+    _SIGNALLED = None
     with _standard_streams() as sink, _interrupting_signals():
         status = _main(argv)
         if sink is not None and sink.lost and status == 0:
@@ -357,6 +379,13 @@ def _main(argv: list[str] | None) -> int:
         _say(f"fic: error: {exc}")
         return _EXIT_BAD_INPUT
     except Exception as exc:  # noqa: BLE001 - the last resort: never a bare traceback
+        signum = _interrupt_behind(exc)
+        if signum == signal.SIGINT:
+            _say("fic: interrupted")
+            return _EXIT_INTERRUPTED
+        if signum is not None:
+            _say(f"fic: interrupted ({Interrupted(signum).name})")
+            return 128 + signum
         return _report(exc, args, words)
     finally:
         warnings.showwarning = previous
