@@ -37,6 +37,7 @@ from forceimpedance.robots.protocol import (
 )
 from forceimpedance.robots.safety import SafetyConfig
 from forceimpedance.sim import arm as sim_arm
+from forceimpedance.sim._arm_loop import _actuator_limits, _contact_force, _JointServo
 from forceimpedance.sim.result import SimulationResult
 
 #: The torque-rate limit of the simulated arms [N m/s], per joint: the Franka's 1000 N m/s
@@ -126,7 +127,7 @@ class MujocoArm(RobotBackend):
         self.period = run.rates.inner_dt
         self.command = "torque" if run.arm.interface == "torque" else "joint_position"
         self.wrench_noisy = run.arm.ft_noise > 0.0 or run.arm.ft_torque_noise > 0.0
-        lo, hi = _limits(self._m)
+        lo, hi = _actuator_limits(self._m)
         self._lo, self._hi = lo, hi
         self.limits = RobotLimits(torque_max=tuple(np.minimum(-lo, hi)),
                                   torque_rate=(torque_rate,) * self.n_joints)  # fmt: skip
@@ -143,7 +144,10 @@ class MujocoArm(RobotBackend):
         self._cmd = None  # the command acting (torque [N m], or joint position and rate)
         self._written = True
         self._missed = 0
-        self._servo = _Servo(setup) if self.command == "joint_position" else None
+        # the position interface's joint servo inside the robot (the arm plant's, on the
+        # state's joint rates), and the torque it computes
+        self._servo = _JointServo(setup, self._qd) if self.command == "joint_position" else None
+        self._servo_tau = np.zeros(self.n_joints)
         self._dyn = _MujocoDynamics(self)
         self._kin = None
         # the torque applied last period [N m]: at the start, the hold of the preparation
@@ -247,8 +251,6 @@ class MujocoArm(RobotBackend):
         np.ndarray
             ``f``: the force in the base frame [N].
         """
-        from forceimpedance.sim._arm_loop import _contact_force
-
         return _contact_force(self._data, f)
 
     def penetration(self) -> float:
@@ -261,7 +263,10 @@ class MujocoArm(RobotBackend):
         mj = am_._mujoco()
         m, d, k = self._m, self._data, self._k
         if self._servo is not None:
-            tau = self._servo.torque(self._cmd)
+            if self._cmd is not None:  # else the start posture, at rest
+                self._servo.q_cmd, self._servo.qd_cmd = self._cmd[0], self._cmd[1]
+            self._servo.torque(k, self._servo_tau)
+            tau = self._servo_tau
         else:
             tau = self._cmd if self._cmd is not None else d.qfrc_bias.copy()
         np.minimum(np.maximum(tau, self._lo, out=self.applied), self._hi, out=self.applied)
@@ -311,45 +316,6 @@ class MujocoArm(RobotBackend):
             wrench=reading, wrench_frame="sensor", sensor_position=self._p_s.copy(),
             sensor_rotation=self._r_s.copy(), health=health,
         )  # fmt: skip
-
-
-class _Servo:
-    """The position interface's joint servo inside the simulated robot: computed-torque
-    PID on the last joint command, ``tau = M (kp e + kd de + ki int e) + b`` (the arm
-    plant's, :mod:`forceimpedance.sim.arm`)."""
-
-    def __init__(self, setup):
-        arm = setup.run.arm
-        self.m, self.data = setup.amod.model, setup.data
-        self.dt = setup.run.rates.inner_dt
-        wn, zeta = arm.servo_bandwidth, arm.servo_damping
-        self.kp, self.kd, self.ki = wn * wn, 2.0 * zeta * wn, arm.servo_integral * wn**3
-        nv = self.m.nv
-        self.q0 = setup.q0.copy()
-        self.e, self.e_int, self.tau = np.zeros(nv), np.zeros(nv), np.zeros(nv)
-        self.out = np.zeros(nv)
-
-    def torque(self, cmd) -> np.ndarray:
-        d = self.data
-        if cmd is None:
-            q_cmd, qd_cmd = self.q0, np.zeros(self.m.nv)
-        else:
-            q_cmd, qd_cmd = cmd[0], cmd[1]
-        e, e_int = self.e, self.e_int
-        np.subtract(q_cmd, d.qpos, out=e)
-        e_int += e * self.dt
-        am_._mujoco().mj_mulM(
-            self.m, d, self.tau, self.kp * e + self.kd * (qd_cmd - d.qvel) + self.ki * e_int
-        )
-        np.add(self.tau, d.qfrc_bias, out=self.out)
-        return self.out
-
-
-def _limits(m) -> tuple[np.ndarray, np.ndarray]:
-    limited = m.actuator_ctrllimited.astype(bool)
-    lo = np.where(limited, m.actuator_ctrlrange[:, 0], -np.inf)
-    hi = np.where(limited, m.actuator_ctrlrange[:, 1], np.inf)
-    return lo, hi
 
 
 def arm_task(run, torque_rate: float = TORQUE_RATE) -> dict:
