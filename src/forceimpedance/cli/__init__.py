@@ -217,8 +217,9 @@ def _interrupt_behind(exc: BaseException) -> int | None:
 @contextlib.contextmanager
 def _interrupting_signals():
     """SIGTERM and SIGHUP raise :class:`Interrupted` (unless the process was started with
-    them ignored, as under nohup); a second one takes the default action. Only in the
-    main thread; the previous handlers are restored after."""
+    them ignored, as under nohup); a second one takes the default action. Ctrl-C raises
+    KeyboardInterrupt as Python's handler does, and is remembered. Only in the main
+    thread; the previous handlers are restored after."""
     previous = {}
 
     def handler(signum, frame):
@@ -228,17 +229,27 @@ def _interrupting_signals():
             signal.signal(s, signal.SIG_DFL)
         raise Interrupted(signum)
 
+    def ctrl_c(signum, frame):  # Python's own, remembered (see _interrupt_behind)
+        global _SIGNALLED
+        _SIGNALLED = signum
+        raise KeyboardInterrupt
+
+    ctrl_c_before = None
     if threading.current_thread() is threading.main_thread():
         for s in INTERRUPTING:
             old = signal.getsignal(s)
             if old is not signal.SIG_IGN:
                 previous[s] = old
                 signal.signal(s, handler)
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            ctrl_c_before = signal.signal(signal.SIGINT, ctrl_c)
     try:
         yield
     finally:
         for s, old in previous.items():
             signal.signal(s, old if old is not None else signal.SIG_DFL)
+        if ctrl_c_before is not None:
+            signal.signal(signal.SIGINT, ctrl_c_before)
 
 
 def _environment_vars(prefixes: tuple[str, ...]) -> str:
