@@ -39,13 +39,24 @@ def _one_line(err: str) -> str:
 
 
 # -- D: errors before the command's body ------------------------------------------------
-@pytest.mark.parametrize("env, word", [({"MPLBACKEND": "bogus"}, "MPLBACKEND='bogus'"),
-                                       ({"NUMBA_NUM_THREADS": "0"}, "NUMBA_NUM_THREADS='0'")])
-def test_a_bad_environment_is_one_line_and_exit_2(env, word):
-    proc = _fic(["scenarios"], env={**os.environ, **env})
+@pytest.mark.parametrize("args, env, word", [
+    (["scenarios"], {"MPLBACKEND": "bogus"}, "MPLBACKEND='bogus'"),
+    # numba loads when a kernel first runs (the demo's simulation), and refuses there
+    (["demo", "--out", "{tmp}"], {"NUMBA_NUM_THREADS": "0"}, "NUMBA_NUM_THREADS='0'"),
+])  # fmt: skip
+def test_a_bad_environment_is_one_line_and_exit_2(args, env, word, tmp_path):
+    proc = _fic([a.format(tmp=tmp_path / "out") for a in args], env={**os.environ, **env})
     assert proc.returncode == 2, proc.stderr
     line = _one_line(proc.stderr)
     assert line.startswith("fic: error: ") and word in line
+
+
+def test_a_command_that_runs_no_kernel_does_not_load_numba():
+    # fic stability is analysis only: a NUMBA_* variable numba would refuse is not its
+    # business (and numba's half second of import is not spent)
+    proc = _fic(["stability"], env={**os.environ, "NUMBA_NUM_THREADS": "0"})
+    assert proc.returncode == 0, proc.stderr
+    assert "verdict: stable" in proc.stdout
 
 
 def _wait_for(pid: int, library: str, timeout: float = 60.0) -> None:

@@ -17,6 +17,12 @@ class SimulationError(ForceImpedanceError, RuntimeError):
     """A simulation could not go on (non-finite state, physical limit exceeded)."""
 
 
+class EnvironmentProblem(ForceImpedanceError, RuntimeError):
+    """A library refused the process's environment while loading (a bad ``NUMBA_*``
+    variable when the kernels first run, ``MPLBACKEND`` when figures are drawn): bad
+    input (the command line's exit status 2), not a bug."""
+
+
 class StabilityWarning(UserWarning):
     """A gain lies beyond a stability bound predicted by the analysis."""
 

@@ -31,6 +31,7 @@ import threading
 import warnings
 
 from forceimpedance import __version__
+from forceimpedance.errors import EnvironmentProblem
 
 # the exit statuses (forceimpedance.cli._common has the same names and values; it loads the
 # library, this module must not before main's handlers are in place)
@@ -78,10 +79,6 @@ class Interrupted(KeyboardInterrupt):
         except ValueError:  # pragma: no cover - every signal installed has a name
             return f"signal {self.signum}"
 
-
-class EnvironmentProblem(Exception):
-    """A library refused the process's environment (a bad ``MPLBACKEND``, ``NUMBA_*``, ...)
-    while loading: bad input (exit status 2), not a bug."""
 
 
 def _say(text: str) -> None:
@@ -272,13 +269,6 @@ def _load(module: str, prefixes: tuple[str, ...]):
         ) from None
 
 
-def _numba_ready() -> None:
-    """numba (when installed) loaded with this environment's NUMBA_* variables (a bad one,
-    ``NUMBA_NUM_THREADS=0``, raises on import)."""
-    with contextlib.suppress(ImportError):
-        _load("numba", ("NUMBA_",))
-
-
 def _matplotlib_ready() -> None:
     """matplotlib loaded (a bad ``MPLBACKEND`` raises on import) and drawing into files."""
     matplotlib = _load("matplotlib", ("MPL",))
@@ -365,7 +355,6 @@ def _main(argv: list[str] | None) -> int:
     try:
         parser = build_parser()  # loads no kernel: fic --help and a parser error stay light
         args = parser.parse_args(argv)
-        _numba_ready()  # here, not at import, and both before the command
         figures = getattr(args, "figures", True)  # a command without figures says so
         if figures(args) if callable(figures) else figures:
             _matplotlib_ready()
