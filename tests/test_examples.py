@@ -144,6 +144,28 @@ def check_07_own_law(g):
     assert g["loop"].is_stable() and clipped.f_cmd.max() > 30.0
 
 
+def check_08_never_exceed_30n(g):
+    # issue 25's goal: the tools' answer holds over the range at the proposed speed, and
+    # 1.2x faster goes over somewhere
+    limit, f_max = g["limit"], g["F_MAX"]
+    d = g["proposal"].design
+    assert d.KF == pytest.approx(d.kf_worst / 2.0)  # the gain margin of 2
+    assert limit.speed > 0.0 and limit.checked
+    assert limit.peaks.max() <= f_max < limit.peaks_faster.max()
+    # direct runs on stiffnesses the search did not use, and on its worst one: under the
+    # limit at the speed (measured at most 25.55 N between the grid's, 29.9 N at 5e6 N/m),
+    # over it 1.2x faster at the worst (31.8 N)
+    assert not np.isin(g["others"], limit.stiffnesses).any()
+    assert g["peak_at"].max() <= f_max and g["worst"].fe.max() <= f_max
+    assert g["worst_faster"].fe.max() > f_max
+    # while the reference presses on, the force stands above fd by the ramp error of the
+    # force loop's integrator, v Kf / KF (5.55 N; measured 5.549 N just before the stop)
+    res, speed = g["worst"], limit.speed
+    stop = res.t[np.argmax(res.fe > 0.0)] + limit.depth / speed
+    pressing = res.fe[(res.t > stop - 1.0) & (res.t < stop - 0.5)]
+    assert pressing.mean() - g["FD"] == pytest.approx(g["ramp_error"], rel=0.01)
+
+
 CHECKS = {name[6:]: f for name, f in globals().items() if name.startswith("check_")}
 
 
