@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from forceimpedance import _validate as v
-from forceimpedance.analysis._contact_search import best_candidate, infeasible_bands
+from forceimpedance.analysis._contact_search import infeasible_bands, worst_bound
 from forceimpedance.analysis.continuous import kf_max
 from forceimpedance.analysis.discrete import _parts, kf_max_discrete_grid, largest_stable_gains
 from forceimpedance.analysis.loop_model import LoopModel, _problems
@@ -504,14 +504,21 @@ def design_contact(
     top = ke_max * ke_margin
     grid = np.geomspace(ke_min, top, int(n))
     candidates = _candidates(given, top)
-    best, _ = best_candidate(free1, candidates, grid, loop)
 
     def kf_design(c):
         return design_kf(free1, c, ke_min, top, loop.controller_dt, loop.inner_dt,
                          loop.inner_loop, loop.delay, gain_margin, n, loop.model,
                          loop.rcid_params)  # fmt: skip
 
+    # the given dynamics' design first: its worst bound over the same grid is the first
+    # candidate's score (best_candidate's, bit for bit), not searched twice
     given_design = kf_design(given)
+    first = given_design.kf_worst if given_design.kf_worst > 0.0 else 0.0
+    best, floor = (given, first) if first > 0.0 else (None, 0.0)
+    for cand in candidates[1:]:  # best_candidate's search, from the given one's score
+        worst = worst_bound(free1, cand, grid, loop, floor)
+        if worst > floor:
+            best, floor = cand, worst
     infeasible, alternative = (), None
     if best is None:
         infeasible = infeasible_bands(free1, candidates, grid, loop)
@@ -570,3 +577,290 @@ def _faster(free, contact, ke_min, ke_max, loop, gain_margin, ke_margin):
         if d.feasible:
             return d
     return None
+
+
+# The free-space sizing rule of design_free_space (docs/sizing.md, "The recipe", step 2):
+# the loop's speed limit w_lim [rad/s] is the inner loop's bandwidth and the controller's
+# Nyquist frequency pi / Tc in series, 1 / (1 / w_ii + Tc / pi) (pi / Tc alone for an ideal
+# inner loop or the RCID model); the free-space natural frequency is FREE_FRACTION w_lim
+# (the paper's 30 rad/s with its 400 rad/s, 1 kHz inner loop and 500 Hz controller:
+# w_lim = 319 rad/s), critically damped; Md puts the contact mode sqrt((Kd + Ke) / Md) at
+# CONTACT_FRACTION w_lim on the stiffest surface checked (the paper's: 104 rad/s at 2e6
+# N/m, 0.26 w_lim). Md is then doubled (up to FREE_TRIES times) until a positive stable KF
+# exists at every Ke of the range at w and at w / ROOM and w ROOM (room from the window's
+# edges, where the largest stable KF falls to 0).
+FREE_FRACTION = 0.1
+CONTACT_FRACTION = 0.25
+FREE_ZETA = 1.0
+ROOM = 1.5
+FREE_TRIES = 6
+#: the window's frequency range [rad/s] and the resolution of its edges [-], those of
+#: stable_dynamics_window's grid (61 points from 1 to 3000 rad/s)
+W_RANGE = (1.0, 3000.0)
+W_STEP = 3000.0 ** (1.0 / 60.0)
+
+
+def _round_up(x: float) -> float:
+    """``x`` > 0 rounded up to two significant digits."""
+    e = math.floor(math.log10(x)) - 1
+    return math.ceil(round(x / 10.0**e, 9)) * 10.0**e
+
+
+def _round(x: float) -> float:
+    """``x`` > 0 rounded to two significant digits."""
+    return float(f"{x:.2g}")
+
+
+@dataclass(frozen=True)
+class FreeSpaceDesign:
+    """Free-space dynamics sized for a stiffness range, rates and an inner loop
+    (:func:`design_free_space`).
+
+    Parameters
+    ----------
+    free : Impedance or None
+        The proposed Md (Mx) [kg], Bd (Bx) [N s/m], Kd (Kx) [N/m], one axis; None when no
+        inertia tried has a stable KF at every Ke of the range.
+    wn : float
+        The free-space natural frequency sqrt(Kd / Md) [rad/s] (nan: none).
+    zeta : float
+        Its damping ratio Bd / (2 sqrt(Md Kd)) [-].
+    mass : float
+        Md [kg] (the last one tried when ``free`` is None).
+    w_target : float
+        The rule's natural frequency, ``FREE_FRACTION w_limit`` to two digits [rad/s].
+    w_limit : float
+        The loop's speed limit [rad/s]: the inner loop's bandwidth and ``pi / Tc`` in
+        series (``pi / Tc`` alone with an ideal inner loop or the RCID model).
+    inner_bandwidth : float or None
+        The inner loop's bandwidth [rad/s] (None: ideal, or the RCID model).
+    nyquist : float
+        The controller's Nyquist frequency ``pi / Tc`` [rad/s].
+    contact_mode : float
+        ``sqrt((Kd + ke_top) / Md)`` [rad/s], the contact mode of equal dynamics on the
+        stiffest surface checked.
+    window : (float, float)
+        Slowest and fastest w [rad/s] around ``wn`` for which a positive stable KF exists
+        at every Ke of 9 log-spaced points of ``[ke_min, ke_top]`` with this Md and
+        ``zeta`` (:func:`stable_dynamics_window`'s grid; edges bisected to
+        :data:`W_STEP` in [1, 3000] rad/s; nan: none).
+    tried : tuple of float
+        Every inertia tried [kg], in order.
+    moved : str
+        ``""`` when ``wn`` is ``w_target``; ``"slower"`` when the window's top over
+        :data:`ROOM` is below it (``wn`` is then that, rounded down to two digits);
+        ``"middle"`` when the window is too narrow for the room on both sides (``wn`` its
+        geometric middle).
+    ke_min, ke_max, ke_top : float
+        The requested range [N/m] and the stiffest surface checked, ``ke_max ke_margin``.
+    ke : np.ndarray
+        The stiffness grid checked [N/m] (:func:`design_contact`'s).
+    loop : LoopModel
+        The rates and model.
+    """
+
+    free: Impedance | None
+    wn: float
+    zeta: float
+    mass: float
+    w_target: float
+    w_limit: float
+    inner_bandwidth: float | None
+    nyquist: float
+    contact_mode: float
+    window: tuple
+    tried: tuple
+    moved: str
+    ke_min: float
+    ke_max: float
+    ke_top: float
+    ke: np.ndarray
+    loop: LoopModel
+
+    @property
+    def feasible(self) -> bool:
+        """Whether free-space dynamics were found."""
+        return self.free is not None
+
+    def as_dict(self) -> dict:
+        """JSON-ready (undefined numbers as None): ``feasible``, ``Md`` [kg], ``Bd`` [N
+        s/m], ``Kd`` [N/m], ``wn_rad_s``, ``zeta``, ``w_target_rad_s``, ``w_limit_rad_s``,
+        ``inner_bandwidth_rad_s``, ``nyquist_rad_s``, ``contact_mode_rad_s``,
+        ``window_rad_s``, ``tried_Md``, ``moved``, the range [N/m] and the rule's
+        constants."""
+
+        def num(x):
+            return None if x is None or not math.isfinite(x) else float(x)
+
+        f = self.free
+        return {
+            "feasible": self.feasible,
+            "Md": None if f is None else float(f.M[0]),
+            "Bd": None if f is None else float(f.B[0]),
+            "Kd": None if f is None else float(f.K[0]),
+            "wn_rad_s": num(self.wn),
+            "zeta": self.zeta,
+            "w_target_rad_s": self.w_target,
+            "w_limit_rad_s": self.w_limit,
+            "inner_bandwidth_rad_s": self.inner_bandwidth,
+            "nyquist_rad_s": self.nyquist,
+            "contact_mode_rad_s": num(self.contact_mode),
+            "window_rad_s": [num(self.window[0]), num(self.window[1])],
+            "tried_Md": list(self.tried),
+            "moved": self.moved,
+            "ke_min": self.ke_min,
+            "ke_max": self.ke_max,
+            "ke_top": self.ke_top,
+            "rule": {
+                "free_fraction": FREE_FRACTION,
+                "contact_fraction": CONTACT_FRACTION,
+                "room": ROOM,
+            },  # fmt: skip
+        }
+
+
+def _all_stable(mass: float, zeta: float, checks, loop: LoopModel) -> np.ndarray:
+    """For each ``(w, grid)`` of ``checks`` (a natural frequency [rad/s] and stiffnesses
+    [N/m]): whether equal dynamics ``M = mass``, ``B = 2 zeta M w``, ``K = M w^2`` have a
+    positive stable KF at every Ke of the grid (every pair's search side by side, each
+    stopped at its first stable gain, as :func:`stable_dynamics_window` asks)."""
+    problems, rtol, sizes = [], 1e-6, []
+    for w, grid in checks:
+        imp = Impedance(mass, 2.0 * zeta * mass * w, mass * w * w)
+        found, rtol = _problems(imp, imp, grid, loop, 0)
+        problems += found
+        sizes.append(len(found))
+    if not problems:
+        return np.zeros(0, dtype=bool)
+    has = largest_stable_gains(problems, rtol, stop_at_stable=True) > 0.0
+    return np.array([bool(part.all()) for part in np.split(has, np.cumsum(sizes)[:-1])])
+
+
+def _window_edges(mass, zeta, w, grid, loop, w_cap) -> tuple[float, float]:
+    """The window of stable w [rad/s] around ``w`` (stable) for ``mass`` [kg]: both edges
+    bisected in log together to :data:`W_STEP`, within [W_RANGE[0], w_cap] (the ends
+    themselves taken as unstable: an edge within W_STEP of an end may be beyond it)."""
+    lo_in, lo_out, hi_in, hi_out = w, W_RANGE[0], w, w_cap
+    while True:
+        probes = []
+        if lo_in / lo_out > W_STEP:
+            probes.append(("lo", math.sqrt(lo_in * lo_out)))
+        if hi_out / hi_in > W_STEP:
+            probes.append(("hi", math.sqrt(hi_in * hi_out)))
+        if not probes:
+            return lo_in, hi_in
+        ok = _all_stable(mass, zeta, [(p, grid) for _, p in probes], loop)
+        for (side, p), good in zip(probes, ok, strict=True):
+            if side == "lo":
+                lo_in, lo_out = (p, lo_out) if good else (lo_in, p)
+            else:
+                hi_in, hi_out = (p, hi_out) if good else (hi_in, p)
+
+
+def design_free_space(
+    ke_min: float,
+    ke_max: float,
+    loop: LoopModel | None = None,
+    ke_margin: float = 1.25,
+    n: int | None = None,
+    zeta: float = FREE_ZETA,
+) -> FreeSpaceDesign:
+    """Free-space dynamics Md, Bd, Kd for a stiffness range, the rates and the inner loop.
+
+    The recipe of docs/sizing.md (step 2), as a rule: the natural frequency ``w =
+    FREE_FRACTION w_lim`` with ``w_lim = 1 / (1 / w_ii + Tc / pi)`` (the inner loop's
+    bandwidth ``w_ii`` and the controller's Nyquist frequency in series; ``pi / Tc`` with
+    an ideal inner loop or the RCID model), to two digits; ``Md`` puts the contact mode
+    ``sqrt((Kd + Ke) / Md)`` at ``CONTACT_FRACTION w_lim`` on the stiffest surface checked,
+    ``Ke = ke_max ke_margin`` (rounded up to two digits); ``Kd = Md w^2``, ``Bd = 2 zeta Md
+    w``. The choice is checked on the sampled loop at the real rates: a positive stable KF
+    must exist at every Ke (9 log-spaced points of the checked range, as
+    :func:`stable_dynamics_window`) at ``w / ROOM``, room from the window's slow edge where
+    the largest stable KF falls to 0; if not, ``Md`` is doubled (a heavier Md lowers the
+    contact mode and widens the window at the slow end), at most :data:`FREE_TRIES` times
+    and up to 1e6 kg. The window around ``w`` is then bisected on the same grid; when its
+    top over ``ROOM`` is below ``w`` (the inner loop and the sampling limit it, not Md),
+    ``w`` is slowed to that, rounded down to two digits. The contact dynamics and KF are
+    designed on these dynamics (:func:`design_contact`, on its whole grid).
+
+    Parameters
+    ----------
+    ke_min, ke_max : float
+        Stiffness range [N/m], ``1 <= ke_min <= ke_max <= 1e12``.
+    loop : LoopModel, optional
+        Rates, inner loop and model (default: the 1-dof plant at 500 Hz / 1 kHz, ideal
+        inner loop).
+    ke_margin : float
+        The range is checked up to ``ke_max * ke_margin`` [-], in [1, 100] (as
+        :func:`design_contact`).
+    n : int, optional
+        Stiffness points, 2..400 (default: 8 per decade, at least 13; as
+        :func:`design_contact`).
+    zeta : float
+        Damping ratio of the free-space dynamics [-], in [0.1, 10] (default 1: critical).
+
+    Returns
+    -------
+    FreeSpaceDesign
+        The dynamics [kg, N s/m, N/m], the natural frequency and the window [rad/s], the
+        contact mode against the loop's limits [rad/s].
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range.
+
+    Examples
+    --------
+    >>> from forceimpedance.analysis.design import design_free_space
+    >>> from forceimpedance.analysis.loop_model import LoopModel
+    >>> from forceimpedance.plants.onedof.inner_loop import InnerLoop
+    >>> d = design_free_space(1e4, 1e7, LoopModel(inner_loop=InnerLoop("second_order")))
+    >>> d.wn, float(d.free.M[0])  # the paper's 30 rad/s; a heavier Md than its 200 kg
+    (32.0, 2400.0)
+    """
+    loop = loop or LoopModel()
+    ke_min, ke_max, _, ke_margin, n = _checked_range(ke_min, ke_max, 1.0, ke_margin, n)
+    zeta = v.in_range("zeta", zeta, 0.1, 10.0)
+    top = ke_max * ke_margin
+    grid = np.geomspace(ke_min, top, int(n))
+    nyquist = math.pi / loop.controller_dt
+    il = loop.inner_loop
+    bw = float(il.bandwidth) if loop.model == "gaa" and il.kind != "ideal" else None
+    w_lim = nyquist if bw is None else 1.0 / (1.0 / bw + 1.0 / nyquist)
+    w_target = _round(FREE_FRACTION * w_lim)
+    m_top = GAIN_RANGES["translational"]["M"][1]
+    mass = min(m_top, _round_up(top / ((CONTACT_FRACTION * w_lim) ** 2 - w_target**2)))
+    # the window's edges on stable_dynamics_window's grid of 9 stiffnesses (it is the
+    # explanation; the design on these dynamics checks the whole grid, whose loops at w are
+    # built here for it)
+    coarse = np.geomspace(ke_min, top, 9)
+    tried, ok = [], False
+    for attempt in range(FREE_TRIES + 1):
+        tried.append(mass)
+        # room at the slow end: a stable KF at w / ROOM (the fast end is the loop's, which
+        # a heavier Md does not move: w is slowed there instead)
+        ok = bool(_all_stable(mass, zeta, [(w_target / ROOM, coarse), (w_target, grid)],
+                              loop)[0])  # fmt: skip
+        if ok or attempt == FREE_TRIES or 2.0 * mass > m_top:
+            break
+        mass *= 2.0
+    if not ok:
+        return FreeSpaceDesign(None, math.nan, zeta, mass, w_target, w_lim, bw, nyquist,
+                               math.nan, (math.nan, math.nan), tuple(tried), "", ke_min,
+                               ke_max, top, grid, loop)  # fmt: skip
+    top_k, top_b = GAIN_RANGES["translational"]["K"][1], GAIN_RANGES["translational"]["B"][1]
+    w_cap = min(W_RANGE[1], math.sqrt(top_k / mass), top_b / (2.0 * zeta * mass))
+    window = _window_edges(mass, zeta, w_target / ROOM, coarse, loop, w_cap)
+    w, moved = w_target, ""
+    if w * ROOM > window[1]:  # slowed to the fastest stable w with room, two digits down
+        e = math.floor(math.log10(window[1] / ROOM)) - 1
+        w = math.floor(round(window[1] / ROOM / 10.0**e, 9)) * 10.0**e
+        moved = "slower"
+        if w < window[0] * ROOM:  # a window too narrow for the room: its middle
+            w, moved = _round(math.sqrt(window[0] * window[1])), "middle"
+    free = Impedance(mass, 2.0 * zeta * mass * w, mass * w * w, "x")
+    mode = math.sqrt((mass * w * w + top) / mass)
+    return FreeSpaceDesign(free, float(w), zeta, mass, w_target, w_lim, bw, nyquist, mode,
+                           window, tuple(tried), moved, ke_min, ke_max, top, grid,
+                           loop)  # fmt: skip
