@@ -21,7 +21,9 @@ loop with the scheduled gains and the lead.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import math
 
 import numpy as np
 
@@ -334,3 +336,211 @@ def variation_growth(params: np.ndarray, Ke: float, ratios: tuple, rates: tuple,
                 worst = max(worst, g)
         out.append(worst)
     return np.array(out)
+
+
+#: The estimate / truth ratios of the adaptive design's verdict (None: the prior ``ke_max``):
+#: those of ``fic stability --controller force_impedance_adaptive`` from 0.8 x the truth up
+#: (docs/stability.md section 6)
+DESIGN_RATIOS = (0.8, 1.0, 2.0, 10.0, None)
+
+
+@dataclasses.dataclass(frozen=True)
+class AdaptiveDesign:
+    """A force-loop bandwidth for the adaptive law over a stiffness range
+    (:func:`design_bandwidth`).
+
+    Parameters
+    ----------
+    bandwidth : float
+        The proposed bandwidth lambda [1/s]: ``bandwidth_max / gain_margin`` (0: none).
+    bandwidth_max : float
+        The largest bandwidth [1/s] for which every frozen loop of the verdict is stable
+        (0: none; inf: no bound found up to 1e3 x the reference bandwidth).
+    gain_margin : float
+        The requested factor [-] between ``bandwidth_max`` and ``bandwidth``.
+    ke_worst, ratio_worst, known_worst
+        Where ``bandwidth_max`` is set: the true stiffness [N/m], the estimate's ratio to
+        it (``"ke_max"``: the prior) and whether the estimate is known.
+    adaptation : StiffnessAdaptation
+        The law's configuration with the proposal: ``bandwidth`` (``bandwidth_max`` when
+        there is no proposal), ``ke_min``, ``ke_max`` the range; the rest as given.
+    ke : np.ndarray
+        The true stiffnesses checked [N/m].
+    rows : tuple of dict
+        Per true stiffness and confidence (``Ke``, ``known``, ``kappa``): ``points``, one
+        per ratio of :data:`DESIGN_RATIOS`: ``ratio``, ``ke_hat`` [N/m],
+        ``bandwidth_max`` [1/s], ``margin`` [-] and ``spectral_radius`` [-] at the proposed
+        bandwidth, ``stable``.
+    stable : bool
+        Whether every frozen loop is stable at the proposed bandwidth (spectral radius
+        < 1).
+    """
+
+    bandwidth: float
+    bandwidth_max: float
+    gain_margin: float
+    ke_worst: float
+    ratio_worst: object
+    known_worst: bool
+    adaptation: object
+    ke: np.ndarray
+    rows: tuple
+    stable: bool
+
+    @property
+    def feasible(self) -> bool:
+        """Whether a positive bandwidth is proposed."""
+        return self.bandwidth > 0.0
+
+    def as_dict(self) -> dict:
+        """JSON-ready (undefined numbers as None): ``bandwidth``, ``bandwidth_max``,
+        ``gain_margin``, ``worst`` (``Ke``, ``ratio``, ``known``), ``adaptation``
+        (``bandwidth``, ``ke_min``, ``ke_max``, ``slow_from``, ``damping_from``),
+        ``stable``, ``ratios`` and ``rows``."""
+
+        def num(x):
+            return None if not np.isfinite(x) else float(x)
+
+        a = self.adaptation
+        return {
+            "bandwidth": num(self.bandwidth),
+            "bandwidth_max": num(self.bandwidth_max),
+            "gain_margin": self.gain_margin,
+            "worst": {
+                "Ke": self.ke_worst,
+                "ratio": self.ratio_worst,
+                "known": self.known_worst,
+            },  # fmt: skip
+            "adaptation": {
+                "bandwidth": num(a.bandwidth),
+                "ke_min": a.ke_min,
+                "ke_max": a.ke_max,
+                "slow_from": a.slow_from,
+                "damping_from": a.damping_from,
+            },  # fmt: skip
+            "stable": self.stable,
+            "ratios": ["ke_max" if r is None else r for r in DESIGN_RATIOS],
+            "rows": [
+                {
+                    **row,
+                    "points": [
+                        {k: (num(x) if isinstance(x, float) else x) for k, x in p.items()}
+                        for p in row["points"]
+                    ],
+                }
+                for row in self.rows
+            ],  # fmt: skip
+        }
+
+
+def design_bandwidth(free, contact, ke_min: float, ke_max: float, plant: str = "1dof",
+                     controller_dt: float = 2e-3, inner_dt: float = 1e-3,
+                     rcid_params: RCIDParams | None = None,
+                     inner_loop: InnerLoop | None = None, gain_margin: float = 2.0,
+                     n: int | None = None, adaptation=None) -> AdaptiveDesign:  # fmt: skip
+    """The largest force-loop bandwidth of the adaptive law stable over a stiffness range,
+    divided by a gain margin.
+
+    The law's estimate ranges over ``[ke_min, ke_max]`` (the prior ``ke_max``). At each
+    true stiffness of the range, the estimate known (``kappa`` 1) and not yet known (0),
+    each estimate of :data:`DESIGN_RATIOS` times the truth (clipped to the range) and the
+    prior, the compliance estimate at the truth: the largest stable bandwidth is
+    :func:`bandwidth_margin` times the reference bandwidth (the frozen loop is affine in the
+    bandwidth, so it does not depend on that reference). ``bandwidth_max`` is the smallest
+    over them, and the proposal ``bandwidth_max / gain_margin``: every frozen loop has a
+    margin >= ``gain_margin`` there, and its spectral radius is checked < 1 (the verdict of
+    ``fic stability --controller force_impedance_adaptive``). A frozen-estimate analysis: not
+    a proof of stability while the estimate moves (docs/stability.md section 6).
+
+    Parameters
+    ----------
+    free, contact : Impedance
+        Free-space and contact dynamics [kg, N s/m, N/m] (axis 0).
+    ke_min, ke_max : float
+        Stiffness range [N/m], ``1 <= ke_min < ke_max <= 1e12``.
+    plant : {"1dof", "rcid"}
+        Which model.
+    controller_dt, inner_dt : float
+        Controller and inner-loop periods [s].
+    rcid_params : RCIDParams, optional
+        The RCID (default parameters).
+    inner_loop : InnerLoop, optional
+        The 1-dof model's inner loop (default: ideal).
+    gain_margin : float
+        Factor [-] between the largest stable bandwidth and the proposal, in [1, 1e6].
+    n : int, optional
+        True stiffnesses checked, log-spaced, 2..400 (default: 4 per decade, ends
+        included, at least 5).
+    adaptation : StiffnessAdaptation, optional
+        The law's other settings (default :class:`StiffnessAdaptation`'s); its
+        ``bandwidth``, ``ke_min`` and ``ke_max`` are replaced.
+
+    Returns
+    -------
+    AdaptiveDesign
+        The bandwidths [1/s], where the bound is set, the margins and spectral radii.
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range.
+
+    Examples
+    --------
+    >>> import forceimpedance as fi
+    >>> from forceimpedance.analysis.adaptive import design_bandwidth
+    >>> d = design_bandwidth(fi.paper_impedance(1), None, 1e5, 1e6, n=2)
+    >>> d.stable, round(d.bandwidth_max / d.bandwidth, 6)
+    (True, 2.0)
+    """
+    from forceimpedance.laws import AdaptiveForceImpedanceController
+    from forceimpedance.laws.adaptation import StiffnessAdaptation
+
+    if plant not in ("1dof", "rcid"):
+        raise v.ParameterError(f"plant must be '1dof' or 'rcid', got {plant!r}")
+    ke_min = v.stiffness("ke_min", ke_min)
+    ke_max = v.stiffness("ke_max", ke_max)
+    if not ke_min < ke_max:
+        raise v.ParameterError(f"ke_min must be < ke_max (the estimate's range), got "
+                               f"{ke_min:g} and {ke_max:g} N/m")  # fmt: skip
+    gain_margin = v.in_range("gain_margin", gain_margin, 1.0, 1e6)
+    if n is None:
+        n = max(5, math.ceil(4.0 * math.log10(ke_max / ke_min) - 1e-9) + 1)
+    if not 2 <= int(n) <= 400:
+        raise v.ParameterError(f"n must be in 2..400, got {n!r}")
+    base_a = adaptation or StiffnessAdaptation()
+    ref = dataclasses.replace(base_a, ke_min=ke_min, ke_max=ke_max)  # its own bandwidth
+    ctrl = AdaptiveForceImpedanceController(controller_dt, free, contact, adaptation=ref)
+    p = np.ascontiguousarray(ctrl.params[:1])
+    il = inner_loop or InnerLoop("ideal")
+    kes = np.geomspace(ke_min, ke_max, int(n))
+    found = []  # (row, ratio, ke_hat, lam_max, base, slope)
+    for ke in kes:
+        for kappa in (1.0, 0.0):
+            for r in DESIGN_RATIOS:
+                kh = ke_max if r is None else min(max(r * ke, ke_min), ke_max)
+                m = bandwidth_margin(ctrl.params, ke, kh, plant, controller_dt, inner_dt,
+                                     rcid_params, il, 1.0 / ke, kappa)  # fmt: skip
+                base, slope, _ = _parts(p.dtype, p.tobytes(), float(kh), float(ke), plant,
+                                        float(controller_dt), float(inner_dt), rcid_params,
+                                        il, 1.0 / ke, float(kappa))  # fmt: skip
+                found.append(((float(ke), kappa), r, kh, m * ref.bandwidth, base, slope))
+    i = int(np.argmin([f[3] for f in found]))
+    lam_max = found[i][3]
+    lam = 0.0 if lam_max <= 0.0 else min(lam_max / gain_margin, 1e4)
+    rows, stable = [], lam > 0.0
+    for j, ((ke, kappa), r, kh, top, base, slope) in enumerate(found):
+        if j % len(DESIGN_RATIOS) == 0:
+            rows.append({"Ke": ke, "known": kappa == 1.0, "kappa": kappa, "points": []})
+        rho = (float(np.max(np.abs(np.linalg.eigvals(base + (lam / ref.bandwidth) * slope))))
+               if lam > 0.0 else float("nan"))  # fmt: skip
+        stable = stable and rho < 1.0
+        rows[-1]["points"].append({
+            "ratio": "ke_max" if r is None else r, "ke_hat": float(kh),
+            "bandwidth_max": float(top), "margin": float(top / lam) if lam > 0 else 0.0,
+            "spectral_radius": rho, "stable": bool(rho < 1.0)})  # fmt: skip
+    (ke_w, kappa_w), r_w = found[i][0], found[i][1]
+    proposal = dataclasses.replace(ref, bandwidth=lam if lam > 0.0 else ref.bandwidth)
+    return AdaptiveDesign(float(lam), float(lam_max), gain_margin, ke_w,
+                          "ke_max" if r_w is None else r_w, kappa_w == 1.0, proposal, kes,
+                          tuple(rows), bool(stable))  # fmt: skip
