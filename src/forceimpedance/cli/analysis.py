@@ -21,7 +21,7 @@ from forceimpedance.cli._common import (
     staged,
 )
 from forceimpedance.cli.arm_stability import ARM_FROM_SCENARIO, ARM_ONLY, arm_stability
-from forceimpedance.cli.design import cmd_design
+from forceimpedance.cli.design import add_design_options, cmd_design
 from forceimpedance.cli.loop_args import LOOP_PLANTS, loop_model
 
 # The analysis (python-control, scipy.signal), the plots and the reports are imported by the
@@ -545,6 +545,7 @@ def _add_design(sub) -> None:
     )
     _add_force_limit(dz)
     dz.add_argument("--json", action="store_true", help="print one JSON object")
+    add_design_options(dz)
     dz.set_defaults(func=cmd_design, figures=_design_figures)
 
 
