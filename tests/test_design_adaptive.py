@@ -115,7 +115,9 @@ def test_no_stable_bandwidth_is_exit_3(capsys):
     assert main(argv) == 3
     text = capsys.readouterr().out
     assert "no bandwidth is stable: the frozen loop at Ke = 1e+07 N/m" in text
-    assert "not a proof" in text
+    assert "not a proof" in text and "fic design without --controller sizes" in text
+    assert main([*argv, "--Md", "200"]) == 3  # dynamics given: no hint to size them
+    assert "sizes free-space dynamics" not in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("extra, shown", [

@@ -586,9 +586,9 @@ def _faster(free, contact, ke_min, ke_max, loop, gain_margin, ke_margin):
 # (the paper's 30 rad/s with its 400 rad/s, 1 kHz inner loop and 500 Hz controller:
 # w_lim = 319 rad/s), critically damped; Md puts the contact mode sqrt((Kd + Ke) / Md) at
 # CONTACT_FRACTION w_lim on the stiffest surface checked (the paper's: 104 rad/s at 2e6
-# N/m, 0.26 w_lim). Md is then doubled (up to FREE_TRIES times) until a positive stable KF
-# exists at every Ke of the range at w and at w / ROOM and w ROOM (room from the window's
-# edges, where the largest stable KF falls to 0).
+# N/m, 0.33 w_lim). Md is then doubled (up to FREE_TRIES times) until a positive stable KF
+# exists at every Ke at w / ROOM (room from the window's slow edge, where the largest stable
+# KF falls to 0); w is slowed when the window's top over ROOM is below it.
 FREE_FRACTION = 0.1
 CONTACT_FRACTION = 0.25
 FREE_ZETA = 1.0

@@ -1,4 +1,5 @@
-"""``fic design``: contact dynamics and a force-loop gain for a stiffness range."""
+"""``fic design``: contact dynamics and a force-loop gain for a stiffness range, the
+free-space dynamics sized for it, and the adaptive law's force-loop bandwidth."""
 
 from __future__ import annotations
 
@@ -48,14 +49,21 @@ def add_design_options(dz) -> None:
     )
     for name in ("Md", "Bd", "Kd", "ke_margin"):
         dz.set_defaults(**{name: _Default(dz.get_default(name))})
+    more = {
+        "gain_margin": f"; with --controller {ADAPTIVE}: bandwidth = largest stable / this",
+        "points": f"; with --controller {ADAPTIVE}: 4 per decade, at least 5",
+    }
+    for action in dz._actions:
+        if action.dest in more:
+            action.help += more[action.dest]
     dz.description += (
-        " Without --Md/--Bd/--Kd (--Mx/--Bx/--Kx) it also sizes the free-space dynamics "
-        "for the range, the rates and the inner loop (docs/sizing.md: natural frequency "
-        "0.1 x the loop's limit, the inner loop's bandwidth and pi/Tc in series; Md putting "
-        "the contact mode at 0.25 x that limit on the stiffest surface, doubled until a "
-        "stable KF exists at every Ke) and designs the contact dynamics and KF on them; "
-        "with them, the sizing is printed for information. --controller "
-        f"{ADAPTIVE}: the adaptive law's force-loop bandwidth instead."
+        " It also sizes the free-space dynamics for the range, the rates and the inner loop "
+        "(docs/sizing.md: natural frequency 0.1 x the loop's limit, the inner loop's "
+        "bandwidth and pi/Tc in series; Md putting the contact mode at 0.25 x that limit on "
+        "the stiffest surface, doubled until a stable KF exists at every Ke) and, without "
+        "--Md/--Bd/--Kd (--Mx/--Bx/--Kx), designs the contact dynamics and KF on them; with "
+        "them, the sizing is printed for information (none with --kf-only or --model rcid). "
+        f"--controller {ADAPTIVE}: the adaptive law's force-loop bandwidth instead."
     )
 
 
@@ -419,6 +427,10 @@ def _adaptive_design(args) -> int:
     if not d.feasible:
         print(f"no bandwidth is stable: the frozen loop at {where} is unstable for any "
               f"force-loop gain at these rates (exit status {EXIT_UNSTABLE})")  # fmt: skip
+        if not _free_given(args):
+            print("  these are the default (the paper's) dynamics: fic design without "
+                  "--controller sizes free-space dynamics for these rates; give them with "
+                  "--Md, --Bd, --Kd")  # fmt: skip
         print(f"note: {FROZEN_NOTE}")
         return status
     print(f"proposed bandwidth = {d.bandwidth:.4g} 1/s: the largest stable bandwidth "
