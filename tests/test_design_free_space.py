@@ -137,24 +137,30 @@ TASK = ["design", "--ke-min", "5e3", "--ke-max", "5e6", "--controller-rate", "25
         "--inner-bandwidth", "400"]  # fmt: skip
 
 
-@pytest.fixture(scope="module")
-def task_run():
-    """``fic design`` on the task without free-space dynamics, text and JSON."""
+def _run(argv) -> tuple[int, str]:
     import contextlib
     import io
 
-    runs = []
-    for extra in ([], ["--json"]):
-        buf = io.StringIO()
-        with contextlib.redirect_stdout(buf):
-            status = main([*TASK, *extra])
-        runs.append((status, buf.getvalue()))
-    return runs
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        status = main(argv)
+    return status, buf.getvalue()
+
+
+@pytest.fixture(scope="module")
+def task_run():
+    """``fic design`` on the task without free-space dynamics (text), then with the whole
+    design it printed given back (JSON)."""
+    status, text = _run(TASK)
+    line = re.search(r"the whole design: (.*)", text).group(1).split()
+    given = line[: line.index("--KF")]
+    again = _run([*TASK, *given, "--json"])
+    return status, text, float(line[line.index("--KF") + 1]), again
 
 
 def test_the_command_sizes_and_designs_on_it(task_run, designs):
-    (status, text), (jstatus, js) = task_run
-    assert status == jstatus == 0
+    status, text, gain, _ = task_run
+    assert status == 0
     fs, on = designs["task"]
     md, bd, kd = (float(x[0]) for x in (fs.free.M, fs.free.B, fs.free.K))
     assert (f"free-space dynamics sized for this range, rates and inner loop: Md = {md:.4g} kg, "
@@ -163,32 +169,40 @@ def test_the_command_sizes_and_designs_on_it(task_run, designs):
     assert f"for w from {fs.window[0]:.3g} to {fs.window[1]:.3g} rad/s" in text
     assert "0.1 x the loop's limit 265 rad/s (the inner loop's 400 rad/s and pi/Tc" in text
     assert f"KF = {on.design.KF:.4g} 1/s" in text.split("designed on them")[1]
+    assert gain == float(f"{on.design.KF:.6g}")
     # today's lines come first, unchanged: the given dynamics' design and proposal
     assert text.index("proposed contact dynamics:") < text.index("free-space dynamics sized")
-    out = json.loads(js)
-    f = out["free_space"]
-    assert f["given"] is False and f["designed_on"] is True
-    assert (f["Md"], f["Bd"], f["Kd"], f["wn_rad_s"]) == (md, bd, kd, fs.wn)
-    assert f["window_rad_s"] == list(fs.window)
-    assert f["proposal"]["KF"] == on.design.KF and f["proposal"]["contact"]["Bf"] == float(
-        on.contact.B[0])  # fmt: skip
-    assert out["proposal"]["contact"]["Kf"] == 1.8e5  # the given (paper's) dynamics' proposal
 
 
-def test_the_whole_design_given_back_is_proposed_again(task_run, capsys):
+def test_the_whole_design_given_back_is_proposed_again(task_run, designs):
     """The printed whole design (6 digits), given as the dynamics, has the same contact
-    proposal and KF (to the 4 digits that line prints), and its sizing is then for
-    information only."""
-    text = task_run[0][1]
-    line = re.search(r"the whole design: (.*)", text).group(1).split()
-    gain = float(line[line.index("--KF") + 1])
-    given = line[: line.index("--KF")]
-    assert main([*TASK, *given]) == 0
-    again = capsys.readouterr().out
-    m = re.search(r"proposed contact dynamics: .*, KF = ([0-9.e+-]+) 1/s", again)
-    assert m and m.group(1) == f"{gain:.4g}"  # printed to 4 digits there
-    assert "for information (--Md/--Bd/--Kd given: the design above is on yours)" in again
-    assert "designed on them" not in again and "the whole design" not in again
+    proposal and KF (within 1e-5: the 6 digits; measured 1.3e-7), and the sizing is then
+    the same but for information only (--json: free_space, not designed on)."""
+    _, _, gain, (status, js) = task_run
+    assert status == 0
+    out = json.loads(js)
+    fs, on = designs["task"]
+    assert out["proposal"]["KF"] == pytest.approx(gain, rel=1e-5)
+    assert out["proposal"]["contact"]["Mf"] == float(on.contact.M[0])
+    f = out["free_space"]
+    assert f["given"] is True and f["designed_on"] is False and f["proposal"] is None
+    assert (f["Md"], f["Bd"], f["Kd"], f["wn_rad_s"]) == (
+        float(fs.free.M[0]), float(fs.free.B[0]), float(fs.free.K[0]), fs.wn)  # fmt: skip
+    assert f["window_rad_s"] == list(fs.window) and f["tried_Md"] == list(fs.tried)
+
+
+def test_json_and_text_of_a_small_grid(capsys):
+    """Without dynamics, --json carries the design on the sizing (the same as its
+    text); with --Md the sizing is for information."""
+    small = ["design", "--ke-min", "1e5", "--ke-max", "1e6", "--points", "3"]
+    assert main([*small, "--json"]) == 0
+    f = json.loads(capsys.readouterr().out)["free_space"]
+    assert f["given"] is False and f["designed_on"] is True
+    assert f["proposal"]["feasible"] and f["proposal"]["contact"]["Kf"] == f["Kd"]
+    assert main([*small, "--Md", "300"]) == 0
+    text = capsys.readouterr().out
+    assert "for information (--Md/--Bd/--Kd given: the design above is on yours)" in text
+    assert "designed on them" not in text and "the whole design" not in text
 
 
 def test_kf_only_has_no_sizing(capsys):
