@@ -42,8 +42,8 @@ def designs():
 def test_the_design_on_the_sized_dynamics_is_stable_over_the_range(designs, name):
     """At the real rates the designed KF is stable at every stiffness of a grid of 41 points
     offset from the design's (8 per decade): the sampled bound is above KF everywhere.
-    Measured: the smallest bound over KF is 2.0 (the gain margin, at a design grid point)
-    on all three; off the design grid it does not dip below 1.99, so 1.5 leaves room."""
+    Measured: the smallest bound over KF on this grid is 2.006, 2.001 and 2.004 (the gain
+    margin 2 holds between the design's points too); 1.5 is asked."""
     (lo, hi), loop = CASES[name]
     fs, on = designs[name]
     assert fs.feasible and on.feasible
