@@ -114,9 +114,28 @@ def add_inner(p: argparse.ArgumentParser, default: str) -> None:
     )
 
 
-def inner_loop(args):
+def check_inner_loop_options(args) -> None:
+    """``--inner-bandwidth`` and ``--inner-damping`` given another value than their default
+    for an ``--inner-loop`` kind that does not read them: refused (one line), never
+    ignored."""
     from forceimpedance.plants.onedof import InnerLoop  # at use: the parser loads no kernel
 
+    base = InnerLoop()
+    if args.inner_loop == "ideal" and args.inner_bandwidth != base.bandwidth:
+        raise v.ParameterError(f"--inner-bandwidth applies to --inner-loop first_order or "
+                               f"second_order, got {args.inner_bandwidth:g} rad/s with "
+                               f"--inner-loop ideal")  # fmt: skip
+    if args.inner_loop != "second_order" and args.inner_damping != base.damping:
+        raise v.ParameterError(f"--inner-damping applies to --inner-loop second_order, got "
+                               f"{args.inner_damping:g} with --inner-loop "
+                               f"{args.inner_loop}")  # fmt: skip
+
+
+def inner_loop(args):
+    """The ``Gaa(s)`` of the inner-loop options (:func:`check_inner_loop_options` first)."""
+    from forceimpedance.plants.onedof import InnerLoop  # at use: the parser loads no kernel
+
+    check_inner_loop_options(args)
     return InnerLoop(args.inner_loop, args.inner_bandwidth, args.inner_damping)
 
 

@@ -16,6 +16,7 @@ from forceimpedance.cli._common import (
     EXIT_UNSTABLE,
     add_gains,
     add_inner,
+    check_inner_loop_options,
     check_out,
     dynamics,
     inner_loop,
@@ -47,6 +48,7 @@ def demo_overrides(args) -> list[str]:
     the default: the scenario then refuses them, never ignores them)."""
     from forceimpedance.plants.onedof import InnerLoop
 
+    check_inner_loop_options(args)  # the options' own names in the error
     sets = [f"gains.{k}={getattr(args, k)!r}" for k in ("Md", "Bd", "Kd", "KF", "alpha")]
     sets += [f"gains.{k}={getattr(args, k)!r}" for k in ("Mx", "Bx", "Kx", "Mf", "Bf", "Kf")
              if getattr(args, k) is not None]  # fmt: skip

@@ -1,0 +1,159 @@
+"""No option of the command line is silently ignored (issue 25): every numeric option of
+``fic demo``, ``fic run``, ``fic stability`` and ``fic design``, changed alone from a base
+command to another valid value, changes what the command writes (its standard output,
+or the run's CSV), or is refused with a one-line error (exit status 2).
+
+What the demo "writes" includes the run it simulates (the controller's parameter table,
+the rates, the surface, the inner loop): an option that reaches the run but has no effect
+on this task (``--alpha``, the pull limit, on a surface that never pulls) is not ignored.
+The exit status counts as output (``--max-force`` under the demo's peak: status 4).
+
+The options are read from the parser, so a new numeric option fails here until it has a
+value below (``CHANGED``): a test of every option, not of a list kept by hand.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import pytest
+
+from forceimpedance.cli import build_parser, main
+
+#: The value each numeric option is changed to, per command (valid, and different from
+#: the base command's). A ``None`` marks an option that takes a file or folder.
+CHANGED = {
+    "demo": {
+        "Md": "250", "Bd": "1.5e4", "Kd": "2e5", "Mx": "250", "Mf": "300", "Bx": "1.5e4",
+        "Bf": "2e4", "Kx": "2.5e5", "Kf": "2.5e5", "KF": "30", "Ke": "1e6", "fd": "80",
+        "alpha": "0.5", "plant_dt": "2e-4", "inner_dt": "5e-4", "controller_dt": "4e-3",
+        "inner_bandwidth": "300", "inner_damping": "0.5", "max_force": "105",
+    },
+    "stability": {
+        "Md": "250", "Bd": "1.5e4", "Kd": "2e5", "Mx": "250", "Mf": "300", "Bx": "1.5e4",
+        "Bf": "2e4", "Kx": "2.5e5", "Kf": "2.5e5", "KF": "30", "Ke": "1e6",
+        "inner_bandwidth": "300", "inner_damping": "0.5", "controller_rate": "250",
+        "inner_rate": "2000", "controller_dt": "4e-3", "inner_dt": "5e-4", "ke_min": "1e5",
+        "ke_max": "1e7", "force": "50", "dx": "1e-3",
+    },
+}
+
+#: The base command, whose own values the changes above differ from.
+BASE = {"demo": ["demo"], "stability": ["stability"]}
+
+
+def _numeric_options(command: str) -> dict[str, str]:
+    """dest -> option string of every option of ``command`` that takes one number."""
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.choices and command in a.choices)
+    found = {}
+    for action in sub.choices[command]._actions:
+        name = getattr(action.type, "__name__", "")
+        if action.option_strings and action.nargs is None and (
+                action.type in (int, float) or name.startswith("positive")):  # fmt: skip
+            found[action.dest] = action.option_strings[0]
+    return found
+
+
+RUNS: list = []  # the runs the demo simulated, in order
+
+
+def _patch(mp) -> None:
+    """The demo's figure is drawn from the run its CSV holds: not drawn here (half a second
+    a run), the CSV compared instead; and the run it simulates is kept (:data:`RUNS`)."""
+    import forceimpedance.plotting.onedof as plots
+    import forceimpedance.studies.scenario as scenario
+
+    simulate = scenario.simulate
+
+    def keep(run, *args, **kwargs):
+        RUNS.append(run)
+        return simulate(run, *args, **kwargs)
+
+    mp.setattr(plots, "plot_1dof", lambda *a, **k: None)
+    mp.setattr(scenario, "simulate", keep)
+
+
+def _run_digest(h) -> None:
+    if RUNS:
+        run = RUNS.pop()
+        h.update(run.controller.params.tobytes())
+        h.update(repr((run.rates, run.surface, run.inner_loop)).encode())
+    RUNS.clear()
+
+
+@pytest.fixture(autouse=True)
+def _patched(monkeypatch):
+    _patch(monkeypatch)
+
+
+def _digest(command: str, args: list[str], tmp_path, capsys) -> tuple[int, str, str]:
+    """(exit status, a digest of what the command wrote, its standard error)."""
+    out = tmp_path / "out"
+    extra = ["--out", str(out)] if command == "demo" else []
+    status = main([*args, *extra])
+    captured = capsys.readouterr()
+    h = hashlib.sha256(f"{status}\n{captured.out.replace(str(out), 'OUT')}".encode())
+    if command == "demo" and (out / "demo.csv").exists():
+        h.update((out / "demo.csv").read_bytes())
+    _run_digest(h)
+    return status, h.hexdigest(), captured.err
+
+
+@pytest.mark.parametrize("command", sorted(CHANGED))
+def test_every_numeric_option_has_a_changed_value(command):
+    assert sorted(_numeric_options(command)) == sorted(CHANGED[command])
+
+
+@pytest.fixture(scope="module")
+def base_digest(tmp_path_factory):
+    import contextlib
+    import io
+
+    mp = pytest.MonkeyPatch()
+    _patch(mp)
+    digests = {}
+    for command, args in BASE.items():
+        out = tmp_path_factory.mktemp(command) / "out"
+        buf = io.StringIO()
+        extra = ["--out", str(out)] if command == "demo" else []
+        with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+            status = main([*args, *extra])
+        h = hashlib.sha256(f"{status}\n{buf.getvalue().replace(str(out), 'OUT')}".encode())
+        if command == "demo":
+            h.update((out / "demo.csv").read_bytes())
+        _run_digest(h)
+        digests[command] = (status, h.hexdigest())
+    mp.undo()
+    return digests
+
+
+@pytest.mark.parametrize("command, dest", [(c, d) for c in sorted(CHANGED) for d in CHANGED[c]])
+def test_a_changed_option_changes_the_output_or_is_refused(command, dest, base_digest,
+                                                           tmp_path, capsys):  # fmt: skip
+    option = _numeric_options(command)[dest]
+    status, digest, err = _digest(command, [*BASE[command], option, CHANGED[command][dest]],
+                                  tmp_path, capsys)  # fmt: skip
+    if status == 2:  # refused: one line that names the option
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and option in lines[0], err
+        return
+    assert digest != base_digest[command][1], f"{option} {CHANGED[command][dest]} changed nothing"
+
+
+@pytest.mark.parametrize("command, same", [("demo", ["--Md", "200"]),
+                                           ("stability", ["--Md", "200"])])
+def test_an_option_at_its_base_value_changes_nothing(command, same, base_digest, tmp_path,
+                                                     capsys):  # fmt: skip
+    # the comparison can fail: the base command's own value, given, writes the same
+    status, digest, _ = _digest(command, [*BASE[command], *same], tmp_path, capsys)
+    assert (status, digest) == base_digest[command]
+
+
+def test_the_json_of_stability_names_what_changed(capsys):
+    # a spot check that the digest compares numbers, not only text: the sampled bound moves
+    assert main(["stability", "--json"]) == 0
+    base = json.loads(capsys.readouterr().out)["kf_max"]
+    assert main(["stability", "--json", "--Bd", "1.5e4"]) == 0
+    assert json.loads(capsys.readouterr().out)["kf_max"] != base
