@@ -30,6 +30,15 @@ CHANGED = {
         "alpha": "0.5", "plant_dt": "2e-4", "inner_dt": "5e-4", "controller_dt": "4e-3",
         "inner_bandwidth": "300", "inner_damping": "0.5", "max_force": "105",
     },
+    "design": {
+        "Md": "250", "Bd": "1.5e4", "Kd": "2e5", "Mx": "250", "Mf": "300", "Bx": "1.5e4",
+        "Bf": "2e4", "Kx": "2.5e5", "Kf": "2.5e5", "inner_bandwidth": "300",
+        "inner_damping": "0.5", "controller_rate": "250", "inner_rate": "2000",
+        "controller_dt": "4e-3", "inner_dt": "5e-4", "ke_min": "1e5", "ke_max": "1e6",
+        "ke_margin": "1.5", "gain_margin": "3", "points": "7", "max_force": "150",
+        "fd": "90",
+    },
+    "run": {"every": "3", "max_force": "110"},
     "stability": {
         "Md": "250", "Bd": "1.5e4", "Kd": "2e5", "Mx": "250", "Mf": "300", "Bx": "1.5e4",
         "Bf": "2e4", "Kx": "2.5e5", "Kf": "2.5e5", "KF": "30", "Ke": "1e6",
@@ -39,8 +48,13 @@ CHANGED = {
     },
 }
 
-#: The base command, whose own values the changes above differ from.
-BASE = {"demo": ["demo"], "stability": ["stability"]}
+#: The base command, whose own values the changes above differ from (``fic design`` on a
+#: 5-point grid: a fifth of a second), and the file of its folder that is compared.
+BASE = {"demo": ["demo"], "stability": ["stability"], "design": ["design", "--points", "5"],
+        "run": ["run", "demo1dof"]}  # fmt: skip
+FILES = {"demo": "demo.csv", "run": "demo1dof.csv"}
+#: Lines of the standard output that change from run to run (timings).
+_TIMING = ("wall_time_s:", "compile_time_s:")
 
 
 def _numeric_options(command: str) -> dict[str, str]:
@@ -56,13 +70,14 @@ def _numeric_options(command: str) -> dict[str, str]:
     return found
 
 
-RUNS: list = []  # the runs the demo simulated, in order
+RUNS: list = []  # the runs the demo and fic run simulated, in order
 
 
 def _patch(mp) -> None:
-    """The demo's figure is drawn from the run its CSV holds: not drawn here (half a second
-    a run), the CSV compared instead; and the run it simulates is kept (:data:`RUNS`)."""
+    """A 1-dof run's figure is drawn from the run its CSV holds: not drawn here (half a
+    second a run), the CSV compared instead; and the run simulated is kept (:data:`RUNS`)."""
     import forceimpedance.plotting.onedof as plots
+    import forceimpedance.reports.reproduce as reproduce
     import forceimpedance.studies.scenario as scenario
 
     simulate = scenario.simulate
@@ -73,6 +88,7 @@ def _patch(mp) -> None:
 
     mp.setattr(plots, "plot_1dof", lambda *a, **k: None)
     mp.setattr(scenario, "simulate", keep)
+    mp.setattr(reproduce, "simulate", keep)  # fic run's (imported by name there)
 
 
 def _run_digest(h) -> None:
@@ -88,17 +104,25 @@ def _patched(monkeypatch):
     _patch(monkeypatch)
 
 
+def _written(command: str, status: int, stdout: str, out) -> str:
+    """A digest of what the command wrote: exit status, standard output (its folder's
+    name and timing lines left out), the compared file and the run simulated."""
+    lines = [ln for ln in stdout.replace(str(out), "OUT").splitlines()
+             if not ln.startswith(_TIMING)]  # fmt: skip
+    h = hashlib.sha256("\n".join([str(status), *lines]).encode())
+    if command in FILES and (out / FILES[command]).exists():
+        h.update((out / FILES[command]).read_bytes())
+    _run_digest(h)
+    return h.hexdigest()
+
+
 def _digest(command: str, args: list[str], tmp_path, capsys) -> tuple[int, str, str]:
     """(exit status, a digest of what the command wrote, its standard error)."""
     out = tmp_path / "out"
-    extra = ["--out", str(out)] if command == "demo" else []
+    extra = ["--out", str(out)] if command in FILES else []
     status = main([*args, *extra])
     captured = capsys.readouterr()
-    h = hashlib.sha256(f"{status}\n{captured.out.replace(str(out), 'OUT')}".encode())
-    if command == "demo" and (out / "demo.csv").exists():
-        h.update((out / "demo.csv").read_bytes())
-    _run_digest(h)
-    return status, h.hexdigest(), captured.err
+    return status, _written(command, status, captured.out, out), captured.err
 
 
 @pytest.mark.parametrize("command", sorted(CHANGED))
@@ -117,19 +141,22 @@ def base_digest(tmp_path_factory):
     for command, args in BASE.items():
         out = tmp_path_factory.mktemp(command) / "out"
         buf = io.StringIO()
-        extra = ["--out", str(out)] if command == "demo" else []
+        extra = ["--out", str(out)] if command in FILES else []
         with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
             status = main([*args, *extra])
-        h = hashlib.sha256(f"{status}\n{buf.getvalue().replace(str(out), 'OUT')}".encode())
-        if command == "demo":
-            h.update((out / "demo.csv").read_bytes())
-        _run_digest(h)
-        digests[command] = (status, h.hexdigest())
+        digests[command] = (status, _written(command, status, buf.getvalue(), out))
     mp.undo()
     return digests
 
 
-@pytest.mark.parametrize("command, dest", [(c, d) for c in sorted(CHANGED) for d in CHANGED[c]])
+#: Changes whose command is a study (fic design --max-force: a search by simulation, 12 s;
+#: tests/test_peak_force.py runs it in the default run): slow.
+SLOW = {("design", "max_force")}
+
+
+@pytest.mark.parametrize("command, dest", [
+    pytest.param(c, d, marks=[pytest.mark.slow] if (c, d) in SLOW else [])
+    for c in sorted(CHANGED) for d in CHANGED[c]])  # fmt: skip
 def test_a_changed_option_changes_the_output_or_is_refused(command, dest, base_digest,
                                                            tmp_path, capsys):  # fmt: skip
     option = _numeric_options(command)[dest]
@@ -143,7 +170,9 @@ def test_a_changed_option_changes_the_output_or_is_refused(command, dest, base_d
 
 
 @pytest.mark.parametrize("command, same", [("demo", ["--Md", "200"]),
-                                           ("stability", ["--Md", "200"])])
+                                           ("stability", ["--Md", "200"]),
+                                           ("design", ["--gain-margin", "2"]),
+                                           ("run", ["--every", "1"])])
 def test_an_option_at_its_base_value_changes_nothing(command, same, base_digest, tmp_path,
                                                      capsys):  # fmt: skip
     # the comparison can fail: the base command's own value, given, writes the same
