@@ -4,6 +4,9 @@
 #include "forceimpedance/force_impedance_adaptive.h"
 #include "internal.h"
 
+#include <stdint.h>
+#include <string.h>
+
 /* Thresholds in units of the force noise (contact, the estimate's smallest force change,
  * the surface feed-forward's dead band per period), the confidence bound's standard errors,
  * the innovation gate, the log step of the schedule (laws/adaptive.py). */
@@ -85,11 +88,13 @@ static void fia_zoh_admittance(double mf, double bf, double kf, double t, double
     c[5] = h1;
 }
 
-/* a and b the same double bit for bit, unless one is a NaN (then false: recompute): equal
- * values of one sign (only the zeros have two encodings of one value). */
-static int fia_same(double a, double b)
+/* The bits of a double (a memo's key is compared bit for bit: the same bits in, the same
+ * bits out). */
+static uint64_t fia_bits(double a)
 {
-    return a == b && (signbit(a) != 0) == (signbit(b) != 0);
+    uint64_t u;
+    memcpy(&u, &a, sizeof u);
+    return u;
 }
 
 /* The ZOH at (mf, bf, kf, t) from the memo if it holds these arguments bit for bit, else
@@ -97,8 +102,9 @@ static int fia_same(double a, double b)
 static void fia_zoh_memo(fia_memo *m, double mf, double bf, double kf, double t, double c[6])
 {
     int k;
-    if (m->zoh_held != 0.0 && fia_same(bf, m->bf) && fia_same(mf, m->Mf) && fia_same(kf, m->Kf) &&
-        fia_same(t, m->period)) {
+    if (m->zoh_held != 0.0 &&
+        ((fia_bits(bf) ^ fia_bits(m->bf)) | (fia_bits(mf) ^ fia_bits(m->Mf)) |
+         (fia_bits(kf) ^ fia_bits(m->Kf)) | (fia_bits(t) ^ fia_bits(m->period))) == 0u) {
         for (k = 0; k < 6; ++k) {
             c[k] = m->zoh[k];
         }
@@ -123,7 +129,7 @@ static void fia_zoh_memo(fia_memo *m, double mf, double bf, double kf, double t,
  * (and kept if finite): the same bits either way. */
 static void fia_exp_memo(fia_memo *m, double step, double *down, double *up)
 {
-    if (m->exp_held != 0.0 && fia_same(step, m->max_step)) {
+    if (m->exp_held != 0.0 && fia_bits(step) == fia_bits(m->max_step)) {
         *down = m->exp_down;
         *up = m->exp_up;
         return;
@@ -276,7 +282,7 @@ static int fia_axis(const void *pv, void *sv, double x, double v, double f, doub
     }
     u = u_push + u_pull;
     /* an active integrator follows the reference (feed-forward) */
-    active = u_push < 0.0 || u_pull > 0.0;
+    active = (u_push < 0.0) | (u_pull > 0.0);
     vr = active ? 0.0 : vd;
     ar = active ? 0.0 : ad;
     a_d = (-f - bf * v_d - p->Kf * x_d) / p->Mf;
@@ -316,12 +322,12 @@ static int fia_axis(const void *pv, void *sv, double x, double v, double f, doub
         }
         ul = fic__max(0.0, ul);
     }
-    if (!(isfinite(est.mx) && isfinite(est.mf) && isfinite(c) && isfinite(est.pc) &&
-          isfinite(est.rv))) {
-        return 1;
-    }
-    if (!(isfinite(acc) && isfinite(xc) && isfinite(vc) && isfinite(xn) && isfinite(vn) &&
-          isfinite(up) && isfinite(ul))) {
+    /* every result finite (x - x: 0 if x is finite, NaN if not; a sum of zeros is zero):
+     * the kernel's isfinite checks, without a branch each */
+    if (!((est.mx - est.mx) + (est.mf - est.mf) + (c - c) + (est.pc - est.pc) +
+              (est.rv - est.rv) + (acc - acc) + (xc - xc) + (vc - vc) + (xn - xn) +
+              (vn - vn) + (up - up) + (ul - ul) ==
+          0.0)) {
         return 1;
     }
     *o_acc = acc;
