@@ -30,7 +30,7 @@ again by direct simulation on stiffnesses the search did not use.
 
 What the runs show: the reference presses on past the surface at the approach speed
 ``v``, so while it moves the force sits above ``fd`` by the ramp error ``v Kf / KF``
-(5.5 N here); on aluminium the largest force is not the impact but the moment the
+(5.35 N here); on aluminium the largest force is not the impact but the moment the
 reference stops, when that error unwinds through the stiff surface's lightly damped
 contact mode. The guarantee covers the whole run, both transients.
 """
@@ -48,7 +48,12 @@ import forceimpedance as fi
 from forceimpedance.analysis import LoopModel
 from forceimpedance.analysis.design import design_contact
 from forceimpedance.sim.rates import Rates
-from forceimpedance.studies.peak_force import FASTER, approach_reference, max_approach_speed
+from forceimpedance.studies.peak_force import (
+    FASTER,
+    approach_reference,
+    guarded_approach,
+    max_approach_speed,
+)
 
 # the test suite sets this to run a shortened version (fewer stiffnesses)
 QUICK = os.environ.get("FORCEIMPEDANCE_EXAMPLES_QUICK") == "1"
@@ -71,10 +76,10 @@ print(f"contact dynamics: Mf = {contact.M[0]:.4g} kg, Bf = {contact.B[0]:.4g} N 
 # -------------------------------------
 rates = Rates(INNER_DT / 10.0, INNER_DT, CONTROLLER_DT)
 limit = max_approach_speed(F_MAX, FD, (KE_MIN, KE_MAX), free, contact, KF, rates=rates,
-                           inner_loop=inner, n=3 if QUICK else 9)  # fmt: skip
+                           inner_loop=inner, n=2 if QUICK else 9)  # fmt: skip
 print(f"approach at most {limit.speed * 1e3:.3g} mm/s (set by Ke = {limit.ke_worst:.3g} N/m): "
-      f"peak {limit.peaks.max():.4g} N over the range; {FASTER:g}x faster "
-      f"{limit.peaks_faster.max():.4g} N; boundary checked: {limit.checked}")  # fmt: skip
+      f"peak {limit.peaks.max():.5g} N over the range and the sampling phases; {FASTER:g}x "
+      f"faster {limit.peaks_faster.max():.4g} N; boundary checked: {limit.checked}")  # fmt: skip
 
 # %%
 # Checked again on other stiffnesses
@@ -131,6 +136,23 @@ for ax, title, xlabel in ((ax_hit, "the impact", "time from first contact [s]"),
            title=f"Ke = {limit.ke_worst:.3g} N/m: {title}")  # fmt: skip
     ax.legend(fontsize=8)
 fig.tight_layout()
+
+# %%
+# Faster where the part cannot be: a guarded approach
+# ---------------------------------------------------
+# 0.26 mm/s all the way is slow. The peak is set by the speed at which the tool meets the
+# part, so the reference may run fast (here 20 mm/s) where the part cannot be and slow
+# down to the guaranteed speed before the nearest position the part may have (here it
+# lies anywhere from 0 to 3 mm): early enough that the tool itself runs at that speed for
+# half a second before it (``studies.peak_force.guarded_approach``, checked with the
+# part at both ends of that band, on the range and at every sampling phase).
+guarded = guarded_approach(limit, 20e-3, (0.0, 3e-3), free, contact, KF, rates=rates,
+                           inner_loop=inner)  # fmt: skip
+print(f"guarded approach: {guarded.fast * 1e3:g} mm/s, slowed to {guarded.slow * 1e3:.3g} mm/s "
+      f"by {guarded.guard * 1e3:.3g} mm: peak {guarded.peaks.max():.5g} N (under "
+      f"{F_MAX:g} N: {guarded.holds}); a part 3 mm out met after {guarded.contact_time:.3g} s "
+      f"(constant {guarded.slow * 1e3:.3g} mm/s: {guarded.contact_time_slow:.3g} s); at a "
+      f"constant 20 mm/s the same gains hit {guarded.peaks_fast.max():.4g} N")  # fmt: skip
 
 # sphinx_gallery_start_ignore
 # Run directly (python examples/<this file>), the example saves its figures in the

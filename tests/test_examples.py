@@ -153,8 +153,9 @@ def check_08_never_exceed_30n(g):
     assert limit.speed > 0.0 and limit.checked
     assert limit.peaks.max() <= f_max < limit.peaks_faster.max()
     # direct runs on stiffnesses the search did not use, and on its worst one: under the
-    # limit at the speed (measured at most 25.55 N between the grid's, 29.9 N at 5e6 N/m),
-    # over it 1.2x faster at the worst (31.8 N)
+    # limit at the speed (quick run: at most 26.86 N between the grid's, 29.998 N at 5e6
+    # N/m and the worst sampling phase; phase 0 below that), over it 1.2x faster at the
+    # worst (31.95 N at the worst phase)
     assert not np.isin(g["others"], limit.stiffnesses).any()
     assert g["peak_at"].max() <= f_max and g["worst"].fe.max() <= f_max
     assert g["worst_faster"].fe.max() > f_max
@@ -164,6 +165,12 @@ def check_08_never_exceed_30n(g):
     stop = res.t[np.argmax(res.fe > 0.0)] + limit.depth / speed
     pressing = res.fe[(res.t > stop - 1.0) & (res.t < stop - 0.5)]
     assert pressing.mean() - g["FD"] == pytest.approx(g["ramp_error"], rel=0.01)
+    # the guarded approach: under the limit with the part anywhere in its band, sooner
+    # than the constant slow approach (17.4 against 56.4 s), where a constant 20 mm/s
+    # hits 1454 N
+    guarded = g["guarded"]
+    assert guarded.holds and guarded.contact_time < 0.5 * guarded.contact_time_slow
+    assert guarded.peaks_fast.max() > 10.0 * f_max
 
 
 CHECKS = {name[6:]: f for name, f in globals().items() if name.startswith("check_")}
@@ -180,7 +187,14 @@ def saved_names(stem: str, n: int) -> list[str]:
     return [f"{stem}.png"] if n == 1 else [f"{stem}_{i}.png" for i in range(1, n + 1)]
 
 
-@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.stem)
+#: Examples that are studies (plot_08: a search by simulation, about 25 s of computation
+#: even shortened; tests/test_peak_force.py covers its functions in the default run).
+SLOW = {"plot_08_never_exceed_30n"}
+
+
+@pytest.mark.parametrize("script", [
+    pytest.param(p, marks=[pytest.mark.slow] if p.stem in SLOW else []) for p in SCRIPTS
+], ids=lambda p: p.stem)  # fmt: skip
 def test_example_runs_and_makes_its_figure(script, monkeypatch, tmp_path, capsys):
     """Run as ``python examples/plot_*.py`` (outside sphinx-gallery, which captures the
     figures itself), an example saves its figures in the current folder and says where

@@ -26,10 +26,13 @@ def limit():
     return max_approach_speed(F_MAX, FD, RANGE, KF=KF, n=3)
 
 
-def _peak(speed, ke, depth):
+def _peak(speed, ke, depth, phase=0.0):
+    """The largest force [N] of the approach, its start shifted back by ``phase`` of a
+    controller period (2 ms)."""
     imp = fi.paper_impedance(1)
     ctrl = fi.ForceImpedanceController(2e-3, imp, KF=KF)
-    xd, duration = approach_reference(speed, depth, float(imp.B[0]) * speed / float(imp.K[0]))
+    lag = float(imp.B[0]) * speed / float(imp.K[0])
+    xd, duration = approach_reference(speed, depth, lag + phase * speed * 2e-3)
     r = fi.simulate_1dof(ctrl, fi.ElasticSurface(ke), xd, fd=FD, duration=duration,
                          inner_loop=fi.InnerLoop("ideal"))  # fmt: skip
     return float(r.fe.max())
@@ -51,6 +54,18 @@ def test_stiffnesses_the_search_never_ran_stay_under_the_limit(limit):
         assert _peak(limit.speed, ke, limit.depth) <= F_MAX, ke
 
 
+def test_sampling_phases_between_the_check_s_stay_under_the_limit(limit):
+    """The check runs PHASES = 4 phases of the reference against the controller's samples
+    (the stop's peak on a stiff part moves with its phase); the phases halfway between
+    them stay under the limit too (before the check ran phases, the search's own phase was
+    its best case: 29.90 N against 30.36 N at the worst of 8, on the gallery's task)."""
+    from forceimpedance.studies.peak_force import PHASES
+
+    peaks = [_peak(limit.speed, RANGE[1], limit.depth, (k + 0.5) / PHASES)
+             for k in range(PHASES)]  # fmt: skip
+    assert max(peaks) <= F_MAX, peaks
+
+
 def test_the_soft_end_is_the_ramp_error_of_the_limited_integrator(limit):
     """While the reference presses in at v, the integrator of eq. 8 follows it when
     (KF / Kf) (fd - fe) = -v: the force settles at fd + Kf v / KF (24.42 N at 0.49 mm/s),
@@ -63,9 +78,12 @@ def test_the_soft_end_is_the_ramp_error_of_the_limited_integrator(limit):
 
 
 def test_faster_is_the_documented_factor(limit):
+    from forceimpedance.studies.peak_force import PHASES
+
     assert FASTER == 1.2
-    assert _peak(FASTER * limit.speed, RANGE[1], limit.depth) == pytest.approx(
-        limit.peaks_faster[-1], rel=1e-12)  # fmt: skip
+    worst = max(_peak(FASTER * limit.speed, RANGE[1], limit.depth, k / PHASES)
+                for k in range(PHASES))  # fmt: skip
+    assert worst == pytest.approx(limit.peaks_faster[-1], rel=1e-12)
 
 
 @pytest.mark.parametrize("kw, message", [
@@ -131,3 +149,51 @@ def test_a_run_over_the_hard_limit_says_so_and_exits_4(tmp_path, capsys):
         r"fic: error: the contact force reached 12\d\.\d N at t = 2\.\d+ s, over --max-force "
         r"110 N \(exit status 4\)", err[0]), err  # fmt: skip
     assert (tmp_path / "b" / "demo.csv").exists()
+
+
+@pytest.fixture(scope="module")
+def guarded(limit):
+    from forceimpedance.studies.peak_force import guarded_approach
+
+    return guarded_approach(limit, 20e-3, (0.0, 3e-3), KF=KF)
+
+
+def test_a_guarded_approach_keeps_the_limit_and_saves_time(limit, guarded):
+    """Fast (20 mm/s) where the surface cannot be, at the guaranteed speed from where it
+    may be (0 to 3 mm): under the limit on every stiffness with the surface at either end
+    of the band and every sampling phase, where the same law at a constant 20 mm/s hits
+    hard (hundreds of N; issue 25: 474 N at 10 mm/s on aluminium); it meets the farthest
+    surface sooner than a constant approach at the guaranteed speed from the same start."""
+    assert guarded.holds and guarded.peaks.max() <= F_MAX
+    assert guarded.peaks_fast.max() > 10.0 * F_MAX
+    assert guarded.contact_time < 0.5 * guarded.contact_time_slow
+    # the guard: the tool runs RUN_UP at the slow speed before the nearest surface,
+    # after catching up the free-space lag Bx fast / Kx it had at speed
+    from forceimpedance.studies.peak_force import RUN_UP
+
+    lag_fast = 1.2e4 * 20e-3 / 1.8e5
+    assert guarded.guard == pytest.approx(0.0 - limit.speed * RUN_UP - lag_fast, rel=1e-12)
+
+
+def test_the_guarded_reference_runs_its_speeds(guarded):
+    xd, duration = guarded.reference()
+    t = np.linspace(0.0, duration, 200001)
+    x, speed, _ = xd.sample(t)
+    assert x[0] == pytest.approx(guarded.start) and x[-1] == pytest.approx(
+        guarded.far + guarded.limit.depth)  # fmt: skip
+    assert speed.max() == pytest.approx(guarded.fast, rel=1e-9)
+    assert speed[x >= guarded.guard].max() == pytest.approx(guarded.slow, rel=1e-9)
+    assert speed.min() >= 0.0  # never backs off
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"fast": 1e-5}, "fast must be >= limit.speed"),
+    ({"band": (3e-3, 0.0)}, "band must be finite"),
+    ({"fast": -1.0}, "fast must be > 0"),
+])  # fmt: skip
+def test_a_bad_guarded_approach_is_refused(limit, kw, message):
+    from forceimpedance.studies.peak_force import guarded_approach
+
+    args = {"fast": 20e-3, "band": (0.0, 3e-3), "KF": KF, **kw}
+    with pytest.raises(ParameterError, match=message):
+        guarded_approach(limit, **args)
