@@ -344,7 +344,15 @@ def main(argv: list[str] | None = None) -> int:
     return status
 
 
+#: OpenBLAS's threads for the command line, unless the environment sets them: every matrix
+#: the commands factor is a dozen rows at most, and a pool of threads only adds its start
+#: and hand-offs (fic design: 1.26 -> 1.09 s, medians of 5 on this 2-core machine; each
+#: 3x3 exponential about 10 ms under load with the default pool). Read when numpy loads.
+BLAS_THREADS = "1"
+
+
 def _main(argv: list[str] | None) -> int:
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", BLAS_THREADS)  # before numpy loads
     args = None
     words = sys.argv[1:] if argv is None else list(argv)
     previous = warnings.showwarning
