@@ -18,10 +18,14 @@ package's tools:
    the 1-dof plant and checked at the boundary: at that speed under 30 N everywhere,
    1.2x faster over it somewhere.
 
-The same answer on the command line::
+The same answer on the command line, with the paper's free-space dynamics given::
 
     fic design --max-force 30 --fd 20 --ke-min 5e3 --ke-max 5e6 --controller-rate 250 \\
-        --inner-rate 1000 --inner-loop second_order --inner-bandwidth 400
+        --inner-rate 1000 --inner-loop second_order --inner-bandwidth 400 \\
+        --Md 200 --Bd 1.2e4 --Kd 1.8e5
+
+(without them ``fic design`` sizes the free-space dynamics too, Md 1800 kg and a stiffer
+Kf 1.3e6 N/m, whose larger ramp error ``v Kf / KF`` allows only 0.165 mm/s here).
 
 The tool's 3 kg does not appear: the torque loop carries it, and the 1-dof model is the
 tool driven through that loop (``Gaa(s)``, modelled here as the paper's second-order

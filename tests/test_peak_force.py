@@ -115,8 +115,30 @@ def test_fic_design_answers_a_hard_limit(capsys):
     assert main(args) == 0
     out = json.loads(capsys.readouterr().out)
     a = out["approach"]
+    assert a["design"] == "given"  # --kf-only: the given dynamics with the KF design
     assert a["checked"] and a["peak_N"] <= 30.0 < a["peak_faster_N"]
     lib = max_approach_speed(F_MAX, FD, RANGE, KF=out["KF"], rates=fi.Rates(1e-4, 1e-3, 2e-3))
+    assert a["speed_m_s"] == lib.speed
+
+
+def test_fic_design_s_hard_limit_is_for_the_design_it_ends_on(capsys):
+    """Without free-space options fic design sizes them and designs on them: --max-force's
+    speed is that whole design's (the one its "the whole design" line gives)."""
+    import json
+
+    from forceimpedance.cli import main
+    from forceimpedance.controllers.gains import Impedance
+
+    args = ["design", "--ke-min", "1e6", "--ke-max", "2e6", "--points", "3",
+            "--max-force", "150", "--fd", "100", "--json"]  # fmt: skip
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    a, fs = out["approach"], out["free_space"]
+    assert a["design"] == "sized" and a["checked"]
+    free = Impedance(fs["Md"], fs["Bd"], fs["Kd"])
+    c = fs["proposal"]["contact"]
+    lib = max_approach_speed(150.0, 100.0, (1e6, 2e6), free, Impedance(c["Mf"], c["Bf"], c["Kf"]),
+                             fs["proposal"]["KF"], rates=fi.Rates(1e-4, 1e-3, 2e-3))  # fmt: skip
     assert a["speed_m_s"] == lib.speed
 
 

@@ -133,8 +133,9 @@ def cmd_design(args) -> int:
         feasible = feasible or on_free.feasible
     approach = None
     if args.max_force is not None and feasible:
-        approach = _approach_limit(args, free, contact, d, prop, loop)
-        out["approach"] = _approach_dict(approach)
+        approach, which = _approach_limit(args, free, contact, d, prop, loop, free_space,
+                                          on_free)  # fmt: skip
+        out["approach"] = {**_approach_dict(approach), "design": which}
         feasible = approach.speed > 0.0
     status = 0 if feasible else EXIT_UNSTABLE
     out["exit_status"] = status
@@ -206,7 +207,7 @@ def cmd_design(args) -> int:
         print("free-space dynamics: not sized for the RCID axis model (the sizing rule is "
               "the 1-dof model's, --model gaa)")  # fmt: skip
     if approach is not None:
-        _print_approach(approach)
+        _print_approach(approach, which)
     for m in out.get("maps", []):
         print(f"wrote {m}")
     if args.out:
@@ -232,19 +233,33 @@ def _check_max_force(args, loop) -> None:
     args.fd = fd
 
 
-def _approach_limit(args, free, contact, d, prop, loop):
-    """The largest approach speed under --max-force with the design: the proposal's
-    contact dynamics and KF when there is one, else the given dynamics and the KF design."""
+#: Which design --max-force's approach speed is for, as printed (and --json's
+#: ``approach.design``: the key).
+APPROACH_DESIGNS = {
+    "sized": "the whole design (sized free-space dynamics, contact dynamics and KF on them)",
+    "proposal": "the proposed contact dynamics and KF on the given free-space dynamics",
+    "given": "the given dynamics and the KF design",
+}
+
+
+def _approach_limit(args, free, contact, d, prop, loop, free_space=None, on_free=None):
+    """The largest approach speed under --max-force with the design the command ends on:
+    the whole sized design when the free-space dynamics were not given and it exists, else
+    the proposal's contact dynamics and KF when there is one, else the given dynamics and
+    the KF design; and which (a key of :data:`APPROACH_DESIGNS`)."""
     from forceimpedance.sim.rates import Rates
     from forceimpedance.studies.peak_force import max_approach_speed
 
-    if prop is not None and prop.feasible:
-        contact, KF = prop.contact, prop.design.KF
+    if on_free is not None and on_free.feasible:
+        which, free, contact, KF = "sized", free_space.free, on_free.contact, on_free.design.KF
+    elif prop is not None and prop.feasible:
+        which, contact, KF = "proposal", prop.contact, prop.design.KF
     else:
-        KF = d.KF
+        which, KF = "given", d.KF
     rates = Rates(loop.inner_dt / 10.0, loop.inner_dt, loop.controller_dt)
-    return max_approach_speed(args.max_force, args.fd, (args.ke_min, args.ke_max), free,
-                              contact, KF, rates=rates, inner_loop=loop.inner_loop)  # fmt: skip
+    limit = max_approach_speed(args.max_force, args.fd, (args.ke_min, args.ke_max), free,
+                               contact, KF, rates=rates, inner_loop=loop.inner_loop)  # fmt: skip
+    return limit, which
 
 
 def _approach_dict(a) -> dict:
@@ -254,16 +269,18 @@ def _approach_dict(a) -> dict:
             "ramp_bound_m_s": a.ramp_bound}  # fmt: skip
 
 
-def _print_approach(a) -> None:
+def _print_approach(a, which: str) -> None:
     from forceimpedance.studies.peak_force import FASTER
 
     if a.speed <= 0.0:
         print(
-            f"hard limit {a.f_max:g} N with fd = {a.fd:g} N: no approach speed of the search "
-            f"(down to 0.1 mm/s) keeps the force under it (exit status {EXIT_UNSTABLE})"
+            f"hard limit {a.f_max:g} N with fd = {a.fd:g} N, with {APPROACH_DESIGNS[which]}: "
+            f"no approach speed of the search (down to 0.1 mm/s) keeps the force under it "
+            f"(exit status {EXIT_UNSTABLE})"
         )
         return
-    print(f"hard limit {a.f_max:g} N with fd = {a.fd:g} N: approach at most "
+    print(f"hard limit {a.f_max:g} N with fd = {a.fd:g} N, with {APPROACH_DESIGNS[which]}: "
+          f"approach at most "
           f"{a.speed * 1e3:.3g} mm/s, set by Ke = {a.ke_worst:.3g} N/m (peak {a.peaks.max():.4g} N"
           f" over the range; {FASTER:g}x faster: {a.peaks_faster.max():.4g} N); the reference "
           f"pressing on to {a.depth * 1e3:.3g} mm past the surface (the ramp error alone "
