@@ -234,7 +234,11 @@ def test_every_contact_metric_is_registered_once(tmp_path):
     m = contact_metrics(t, fe, np.full_like(t, 50.0), t * 0.0, t * 0.0, [1.5, 1.9], [0.1, 0.4])
     names = [c.name for c in CONTACT_METRICS]
     assert len(set(names)) == len(names) and set(m) == set(names)
-    assert all(c.better in ("lower", "higher", "fd", "zero") for c in CONTACT_METRICS)
+    # every one a score, but for the instant the settling times count from (a quantity of
+    # the case's reference, the CSV's settling_start_s, no table column)
+    assert all(c.better in ("lower", "higher", "fd", "zero") for c in CONTACT_METRICS
+               if c.name != "settling_start_s")  # fmt: skip
+    assert not any(c.label for c in CONTACT_METRICS if c.better == "none")
     assert all(c.name.endswith(f"_{c.unit}") for c in CONTACT_METRICS if c.unit)
     row = {"case": "c", "plant": "1dof", "controller": "x", "status": "ok", **m}
     compare.write_csv([row], tmp_path / "c.csv")

@@ -30,7 +30,7 @@ from forceimpedance.sim.onedof import simulate_1dof
 from forceimpedance.sim.rates import Rates
 from forceimpedance.sim.reference import Waypoints
 from forceimpedance.studies import loader, metric_registry, scenario, schema
-from forceimpedance.studies.metrics import contact_metrics
+from forceimpedance.studies.metrics import contact_metrics, static_force
 
 # the allowed keys, from the one table of keys (which the format reference is made of)
 CASE_KEYS_1DOF = schema.SUITE_CASE_1DOF.names() | {"steady", "free"}
@@ -392,6 +392,47 @@ def run_rcid_case(
     return r.t, r.fe_z, r.fd, r.tip_z, r.xd_z, drift, r.surface_z
 
 
+def reference_static_force(case: Case, controller: str,
+                           penetration: np.ndarray) -> np.ndarray | None:  # fmt: skip
+    """The reference's static force of a case's run (where settling counts from:
+    :func:`~forceimpedance.studies.comparison_metrics.settle_start`): the impedance's
+    stiffness along the force axis in series with the surface, times the reference's
+    penetration (:func:`~forceimpedance.studies.comparison_metrics.static_force`).
+
+    The suite's own 1-dof cases: the paper's Kd (1.8e5 N/m, the gains every 1-dof case
+    runs with) and the case's surface (its stiffness, and its pad). A scenario case on the
+    RCID or the arm: the scenario's contact stiffness along the normal (``gains.Kd[2]``)
+    and its surface's stiffness; an incline or a hump moves the surface under the tool
+    (``penetration`` is taken there), the normal's tilt is neglected.
+
+    Parameters
+    ----------
+    case : Case
+        The case.
+    controller : str
+        The law the case ran with (a scenario is built for it).
+    penetration : np.ndarray
+        The reference's penetration past the surface at every sample, ``xd - xe`` [m].
+
+    Returns
+    -------
+    np.ndarray or None
+        The static force at every sample [N]; None for a 1-dof scenario case (its contact
+        stiffness is the law's, not read here): its settling counts from first contact.
+    """
+    if case.plant == "1dof" and "scenario" not in case.data:
+        s = surface_1dof(case)
+        kd = float(paper_impedance(1).K[0])
+        return static_force(penetration, kd, s.stiffness, s.pad_thickness, s.pad_stiffness)
+    if case.plant == "1dof":
+        return None
+    sc = scenario.load(case.data.get("scenario", ""))
+    if case.data.get("set"):
+        sc = sc.with_overrides(list(case.data["set"]))
+    run = sc.build(controller=controller)
+    return static_force(penetration, float(run.contact.K[2]), float(run.surface.stiffness))
+
+
 def _metrics() -> tuple:
     """The metrics of a row, in the CSV's order: the registry's contact metrics, read when
     a table is written (a metric registered after import is in it)."""
@@ -435,8 +476,9 @@ def run_case(case: Case, controller: str) -> dict:
         row["_trace"] = None
         return row
     row["status"] = "ok"
+    static = reference_static_force(case, controller, xd - surface)
     row.update(contact_metrics(t, fe, fd, x, xd, case.data.get("steady"), case.data.get("free"),
-                               drift))  # fmt: skip
+                               drift, static))  # fmt: skip
     row["contact_status"] = contact_status(t, fe, fd, xd - surface).status
     row["_trace"] = (t, fe, fd)
     return row

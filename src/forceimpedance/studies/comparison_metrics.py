@@ -65,6 +65,10 @@ class ContactRun:
         Index of the first contact sample (None: no contact).
     over : np.ndarray
         Mask of the samples violating the cap (``fe > fd (1 + 5 %) + 1 N``).
+    settle_from : int or None
+        Index of the sample the settling times count from: the later of the first contact
+        and the first sample up to the steady window's end where the reference's static
+        force reaches fd (:func:`settle_start`; None: no contact).
     """
 
     t: np.ndarray
@@ -79,9 +83,11 @@ class ContactRun:
     contact: np.ndarray
     first: int | None
     over: np.ndarray
+    settle_from: int | None = None
 
     @classmethod
-    def of(cls, t, fe, fd, x, xd, steady, free=None, drift=None) -> ContactRun:
+    def of(cls, t, fe, fd, x, xd, steady, free=None, drift=None,
+           static=None) -> ContactRun:  # fmt: skip
         """The run's arrays and windows, checked.
 
         Parameters
@@ -98,6 +104,9 @@ class ContactRun:
             Free-space window ``[t0, t1]`` [s].
         drift : np.ndarray, optional
             Tangential tracking error [m].
+        static : np.ndarray, optional
+            The reference's static force at every sample [N] (:func:`static_force`; None:
+            unknown, the settling times count from the first contact).
 
         Returns
         -------
@@ -113,12 +122,84 @@ class ContactRun:
         contact = fe > CONTACT_N
         first = int(np.argmax(contact)) if contact.any() else None
         over = fe > fd * (1.0 + CAP_MARGIN[0]) + CAP_MARGIN[1]
-        return cls(t, fe, fd, x, xd, ms, mf, drift, float(t[1] - t[0]), contact, first, over)
+        # settling is measured up to the steady window's end: a reference reaching fd
+        # after it (a hump further on) does not move where it counts from
+        end = int(np.flatnonzero(ms)[-1]) + 1
+        start = settle_start(first, fd[:end], None if static is None else static[:end])
+        return cls(t, fe, fd, x, xd, ms, mf, drift, float(t[1] - t[0]), contact, first, over,
+                   start)  # fmt: skip
 
     @property
     def steady_force(self) -> float:
         """Mean force over the steady window [N]."""
         return float(self.fe[self.steady].mean())
+
+
+def static_force(penetration, kd: float, ke: float, pad_thickness: float = 0.0,
+                 pad_stiffness: float = 0.0) -> np.ndarray:
+    """The reference's static force: the force at rest of the impedance's stiffness ``kd``
+    in series with the surface, the reference ``penetration`` past the surface.
+
+    A plain surface gives ``Kd Ke / (Kd + Ke) s`` (``s`` the reference's penetration); a pad
+    of thickness d0 and stiffness k1 over the part (bilinear, as
+    :class:`~forceimpedance.plants.onedof.surface.Surface`) gives ``Kd k1 / (Kd + k1) s``
+    up to ``k1 d0`` (the pad pressed through, at ``s = d0 (1 + k1 / Kd)``) and
+    ``Kd Ke / (Kd + Ke) (s - (1 - k1 / Ke) d0)`` beyond it. The surface's damping does not
+    act at rest. 0 off the surface (``s <= 0``).
+
+    Parameters
+    ----------
+    penetration : array_like
+        The reference's penetration past the surface, ``xd - xe`` [m].
+    kd : float
+        The impedance's stiffness along the force axis (the contact dynamics' Kf) [N/m].
+    ke : float
+        The surface's stiffness (under the pad, when there is one) [N/m].
+    pad_thickness : float
+        d0 [m] (0: no pad).
+    pad_stiffness : float
+        k1 [N/m] (with a pad).
+
+    Returns
+    -------
+    np.ndarray
+        The static force at each sample [N], >= 0.
+    """
+    s = np.maximum(np.asarray(penetration, dtype=float), 0.0)
+    if pad_thickness <= 0.0:
+        return kd * ke / (kd + ke) * s
+    k1, d0 = pad_stiffness, pad_thickness
+    on_pad = kd * k1 / (kd + k1) * s
+    through = kd * ke / (kd + ke) * (s - (1.0 - k1 / ke) * d0)
+    return np.where(on_pad < k1 * d0, on_pad, through)
+
+
+def settle_start(first: int | None, fd: np.ndarray, static: np.ndarray | None) -> int | None:
+    """The sample the settling times count from: the later of the first contact and the
+    first sample where the reference's static force reaches the limit (``static >= fd``).
+    Before that moment the reference itself does not ask for fd (a soft part, a slow
+    approach): the force rising with it is the plan, not the loop's transient. A run whose
+    reference never reaches fd (force limited impedance control), or without ``static``,
+    counts from the first contact.
+
+    Parameters
+    ----------
+    first : int or None
+        Index of the first contact sample (None: no contact).
+    fd : np.ndarray
+        Force limit at every sample [N].
+    static : np.ndarray or None
+        The reference's static force at every sample [N] (:func:`static_force`).
+
+    Returns
+    -------
+    int or None
+        The index (None without contact).
+    """
+    if first is None or static is None:
+        return first
+    reached = np.flatnonzero(np.asarray(static) >= fd)
+    return first if reached.size == 0 else max(first, int(reached[0]))
 
 
 def _impact(r: ContactRun):
@@ -142,8 +223,10 @@ def _cap_after(grace: float):
 
 
 def _settling(band: float):
-    """The time from first contact to the last exit from ``+-band`` of the steady force
-    (at least ``band * SETTLE_FLOOR``), taken up to the end of the steady window [s]."""
+    """The time from ``r.settle_from`` (the later of the first contact and the reference's
+    static force reaching fd) to the last exit from ``+-band`` of the steady force (at least
+    ``band * SETTLE_FLOOR``), taken up to the end of the steady window [s]; 0 when the
+    force is in the band from that moment on."""
 
     def settling(r: ContactRun):
         if r.first is None:
@@ -151,7 +234,8 @@ def _settling(band: float):
         f_ss = r.steady_force
         end = int(np.flatnonzero(r.steady)[-1])
         width = band * max(abs(f_ss), SETTLE_FLOOR)
-        outside = np.flatnonzero(np.abs(r.fe[r.first : end + 1] - f_ss) > width)
+        start = r.settle_from
+        outside = np.flatnonzero(np.abs(r.fe[start : end + 1] - f_ss) > width)
         return float(outside[-1] + 1) * r.dt if outside.size else 0.0
 
     return settling
@@ -187,10 +271,21 @@ for _m in (
              f"time with {_CAP} from {g:g} s after first contact on", compute=_cap_after(g))
       for g in (CAP_GRACE_SHORT, CAP_GRACE_LONG)),
     Metric("settling_s", "s", "settle",
-           f"first contact to the last exit from the +-{SETTLE_BAND * 100:g} % band",
-           compute=_settling(SETTLE_BAND)),
+           "the later of first contact and the moment the reference's static force (the "
+           "impedance in series with the surface, Kd Ke / (Kd + Ke) times the reference's "
+           "penetration) reaches fd (first, before the steady window's end), to the last "
+           "exit from the "
+           f"+-{SETTLE_BAND * 100:g} % band of the steady force (at least "
+           f"+-{SETTLE_BAND * SETTLE_FLOOR:g} N)", compute=_settling(SETTLE_BAND)),
     Metric("settling_2pct_s", "s", "settle 2 %",
-           f"the same with +-{SETTLE_BAND_FINE * 100:g} %", compute=_settling(SETTLE_BAND_FINE)),
+           f"the same with +-{SETTLE_BAND_FINE * 100:g} % (at least "
+           f"+-{SETTLE_BAND_FINE * SETTLE_FLOOR:g} N)", compute=_settling(SETTLE_BAND_FINE)),
+    Metric("settling_start_s", "s", "",
+           "from first contact to the moment the settling times count from (the "
+           "reference's static force reaching fd; 0 when it reaches fd before the contact "
+           "or never)", "none",
+           compute=lambda r: (None if r.first is None
+                              else float(r.settle_from - r.first) * r.dt)),
     Metric("steady_force_N", "N", "steady f", "mean force in the steady window", "fd",
            compute=lambda r: r.steady_force),
     Metric("chatter_N", "N", "chatter",
@@ -232,6 +327,7 @@ def contact_metrics(
     steady: list[float],
     free: list[float] | None = None,
     drift: np.ndarray | None = None,
+    static: np.ndarray | None = None,
 ) -> dict:
     """Every registered contact metric of one run (:data:`CONTACT_METRICS`; their
     definitions: :func:`~forceimpedance.studies.metric_registry.markdown`,
@@ -253,6 +349,9 @@ def contact_metrics(
         Free-space window ``[t0, t1]`` [s] (default: none, ``free_error_mm`` is None).
     drift : np.ndarray, optional
         Tangential tracking error [m] (RCID; default: none).
+    static : np.ndarray, optional
+        The reference's static force at every sample [N] (:func:`static_force`; default:
+        unknown, the settling times count from the first contact).
 
     Returns
     -------
@@ -264,5 +363,5 @@ def contact_metrics(
     ParameterError
         If a window is not ``[t0, t1]`` or holds no sample.
     """
-    run = ContactRun.of(t, fe, fd, x, xd, steady, free, drift)
+    run = ContactRun.of(t, fe, fd, x, xd, steady, free, drift, static)
     return clean({m.name: m.compute(run) for m in metrics("contact")})

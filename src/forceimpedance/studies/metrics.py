@@ -13,7 +13,12 @@ import numpy as np
 from forceimpedance.errors import ParameterError
 from forceimpedance.sim.rcid import RCIDRun
 from forceimpedance.sim.result import SimulationResult
-from forceimpedance.studies.comparison_metrics import CONTACT_METRICS, contact_metrics
+from forceimpedance.studies.comparison_metrics import (
+    CONTACT_METRICS,
+    contact_metrics,
+    settle_start,
+    static_force,
+)
 from forceimpedance.studies.metric_registry import (
     CAP_GRACE,
     CAP_MARGIN,
@@ -580,6 +585,6 @@ __all__ = [
     "SETTLE_BAND", "SETTLE_BAND_FINE", "Metric", "arm_metrics", "case1_metrics",
     "case2_metrics", "check_metrics", "clean", "contact_metrics", "format_metric",
     "free_space_error_after", "impact_peak", "onedof_metrics", "percent_of",
-    "scenario_metrics",
+    "scenario_metrics", "settle_start", "static_force",
     "status_metrics", "tracking_error",
 ]  # fmt: skip
