@@ -320,8 +320,20 @@ class GuardedApproach:
         return bool(np.all(self.peaks <= self.limit.f_max))
 
     def reference(self, depth: float | None = None) -> tuple[Waypoints, float]:
-        """The guarded reference to ``depth`` past ``far`` (default: the search's depth)
-        and the run's duration [s] (:func:`guarded_reference`)."""
+        """The guarded reference and its run's duration (:func:`guarded_reference`).
+
+        Parameters
+        ----------
+        depth : float, optional
+            Where it stops, past ``far`` [m] (default: the search's depth).
+
+        Returns
+        -------
+        Waypoints
+            The desired position [m].
+        float
+            The run's duration [s].
+        """
         depth = self.limit.depth if depth is None else depth
         return guarded_reference(self.fast, self.slow, self.start, self.guard, self.far + depth)
 
@@ -440,11 +452,7 @@ def guarded_approach(limit: ApproachLimit, fast: float, band: tuple[float, float
                        for z in (near, far)] for ke in limit.stiffnesses])  # fmt: skip
     stiff_far = run(ke_stiff, xd, duration, far)
     contact_time = float(stiff_far.t[np.argmax(stiff_far.fe > 0.0)])
-    fast_ref = Waypoints((0.0, BLEND, BLEND + (end - start - fast * BLEND) / fast,
-                          (end - start) / fast + BLEND),
-                         (start, start + 0.5 * fast * BLEND, end - 0.5 * fast * BLEND, end),
-                         (0.0, fast, fast, 0.0))  # fmt: skip
-    fast_duration = (end - start) / fast + BLEND + HOLD
+    fast_ref, fast_duration = guarded_reference(fast, fast, start, guard, end)  # no guard
     peaks_fast = np.array([run(ke, fast_ref, fast_duration, near).fe.max()
                            for ke in limit.stiffnesses])  # fmt: skip
     # a constant approach at the contact speed from the same start meets far after the
