@@ -193,9 +193,9 @@ def test_compare_quick_end_to_end(tmp_path):
 
 @pytest.mark.slow
 def test_full_compare_reproduces_the_benchmark_tables(tmp_path):
-    """A study (132 runs): `fic compare` on the whole suite gives the tables of the
-    committed docs/benchmarks.md row for row (every metric of every case and controller;
-    the runs are deterministic). The prose is left out: it names code paths, which move."""
+    """A study: `fic compare` on the whole suite gives the tables of the committed
+    docs/benchmarks.md row for row (every metric of every case and controller; the runs
+    are deterministic). The prose is left out: it names code paths, which move."""
     doc = tmp_path / "bench.md"
     assert main(["compare", "--out", str(tmp_path), "--doc", str(doc)]) == 0
 
