@@ -206,7 +206,8 @@ class _Timer:
 
 @strict_kwargs
 def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int = 1,
-                 timer: _Timer | None = None) -> SimulationResult:  # fmt: skip
+                 timer: _Timer | None = None,
+                 compiled: bool = False) -> SimulationResult:  # fmt: skip
     """Simulate an arm run.
 
     Parameters
@@ -220,6 +221,11 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
         Record every ``rec_every``-th inner-loop tick, >= 1.
     timer : optional
         A ``_Timer`` collecting the wall time inside MuJoCo's step functions [s].
+    compiled : bool
+        Run the torque interface's loop compiled (:mod:`forceimpedance.sim._arm_loop_compiled`:
+        one numba kernel calling MuJoCo's C functions; every signal within 1e-10 of its
+        range of the Python loop's, measured 6e-11 over arm_case1; its loop 16 times
+        faster there); needs numba. Default: the Python loop.
 
     Returns
     -------
@@ -242,7 +248,8 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
         controller period), unreachable start, a fault kind the arm has no sensor for.
     SimulationError
         Non-finite state, penetration beyond ``penetration_limit``, or (torque interface)
-        a tcp Jacobian without full rank (the arm at a singularity).
+        a tcp Jacobian without full rank (the arm at a singularity); compiled, an
+        orientation error beyond 2.94 rad (the Python loop takes it).
 
     Warns
     -----
@@ -260,14 +267,23 @@ def simulate_arm(run: ArmRun, inject: np.ndarray | None = None, rec_every: int =
     hold the arm against gravity at the start are refused (``ParameterError``).
     """
     with am_.mujoco_messages():
-        return _simulate(run, inject, rec_every, timer)
+        return _simulate(run, inject, rec_every, timer, compiled)
 
 
-def _simulate(run: ArmRun, inject, rec_every: int, timer) -> SimulationResult:
+def _simulate(run: ArmRun, inject, rec_every: int, timer, compiled: bool = False
+              ) -> SimulationResult:  # fmt: skip
     if isinstance(rec_every, bool) or not isinstance(rec_every, int) or rec_every < 1:
         raise ParameterError(f"rec_every must be an integer >= 1, got {rec_every!r}")
+    if not isinstance(compiled, bool):
+        raise ParameterError(f"compiled must be True or False, got {compiled!r}")
+    if compiled:
+        from forceimpedance.sim import _arm_loop_compiled
+
+        loop = _arm_loop_compiled.checked_loop(run)
+    else:
+        loop = _loop
     setup = _prepare(run, inject)
-    rec, wall, t_mj = _loop(setup, rec_every)
+    rec, wall, t_mj = loop(setup, rec_every)
     if timer is not None:
         timer.mujoco += t_mj
     return _result(rec, run, wall, setup.payload, setup.amod, setup.ctrl.law)
