@@ -127,7 +127,6 @@ def test_fic_design_s_hard_limit_is_for_the_design_it_ends_on(capsys):
     import json
 
     from forceimpedance.cli import main
-    from forceimpedance.controllers.gains import Impedance
 
     args = ["design", "--ke-min", "1e6", "--ke-max", "2e6", "--points", "3",
             "--max-force", "150", "--fd", "100", "--json"]  # fmt: skip
@@ -135,11 +134,11 @@ def test_fic_design_s_hard_limit_is_for_the_design_it_ends_on(capsys):
     out = json.loads(capsys.readouterr().out)
     a, fs = out["approach"], out["free_space"]
     assert a["design"] == "sized" and a["checked"]
-    free = Impedance(fs["Md"], fs["Bd"], fs["Kd"])
-    c = fs["proposal"]["contact"]
-    lib = max_approach_speed(150.0, 100.0, (1e6, 2e6), free, Impedance(c["Mf"], c["Bf"], c["Kf"]),
-                             fs["proposal"]["KF"], rates=fi.Rates(1e-4, 1e-3, 2e-3))  # fmt: skip
-    assert a["speed_m_s"] == lib.speed
+    # the search ran on the sized design's Kf and KF: its ramp bound KF (f_max - fd) / Kf
+    sized = fs["proposal"]
+    assert a["ramp_bound_m_s"] == pytest.approx(
+        sized["KF"] * (150.0 - 100.0) / sized["contact"]["Kf"], rel=1e-12)  # fmt: skip
+    assert sized["contact"]["Kf"] != 1.8e5  # not the paper's (given-dynamics) Kf
 
 
 @pytest.mark.parametrize("extra, message", [

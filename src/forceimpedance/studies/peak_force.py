@@ -152,11 +152,19 @@ def _peak(free, contact, KF, alpha, fd, ke, speed, depth, rates, inner_loop,
     return float(r.fe.max())
 
 
-def _fastest(peak, f_max: float) -> float:
+def _fastest(peak, f_max: float, below: float | None = None) -> float:
     """The search for one stiffness: the largest speed of ``SPEED_RANGE`` [m/s] whose
     ``peak(speed)`` [N] stays under ``f_max`` [N], by bisection of ``log(speed)`` to
-    ``RESOLUTION`` (0 when even the slowest exceeds it, the fastest when even that stays under)."""
+    ``RESOLUTION`` (0 when even the slowest exceeds it, the fastest when even that stays under).
+    ``below``: a speed known to exceed ``f_max``; the search starts in ``[below / 2, below]``
+    (the whole range when ``below / 2`` exceeds it too)."""
     a, b = SPEED_RANGE
+    if below is not None and below / 2.0 > a and peak(below / 2.0) <= f_max:
+        a, b = below / 2.0, below
+        while b / a > 1.0 + RESOLUTION:
+            m = math.sqrt(a * b)
+            a, b = (m, b) if peak(m) <= f_max else (a, m)
+        return a
     if peak(a) > f_max:
         return 0.0
     if peak(b) <= f_max:
@@ -240,8 +248,8 @@ def max_approach_speed(
         return max(_peak(free, contact, KF, alpha, fd, ke, speed, depth, rates, inner_loop,
                          k / phases) for k in range(phases))  # fmt: skip
 
-    def fastest(ke, phases=1):
-        return _fastest(lambda speed: peak(ke, speed, phases), f_max)
+    def fastest(ke, phases=1, below=None):
+        return _fastest(lambda speed: peak(ke, speed, phases), f_max, below)
 
     speeds = [fastest(ke) for ke in grid]  # the search: one phase
     worst = int(np.argmin(speeds))
@@ -255,7 +263,7 @@ def max_approach_speed(
         if np.all(peaks <= f_max):
             break
         i = int(np.argmax(peaks - f_max))
-        speed, ke_worst = min(speed, fastest(float(check[i]), PHASES)), float(check[i])
+        speed, ke_worst = min(speed, fastest(float(check[i]), PHASES, speed)), float(check[i])
     faster = (np.array([peak(ke, FASTER * speed, PHASES) for ke in check]) if speed > 0
               else peaks)  # fmt: skip
     return ApproachLimit(
