@@ -34,7 +34,7 @@ again by direct simulation on stiffnesses the search did not use.
 
 What the runs show: the reference presses on past the surface at the approach speed
 ``v``, so while it moves the force sits above ``fd`` by the ramp error ``v Kf / KF``
-(5.35 N here); on aluminium the largest force is not the impact but the moment the
+(5.3 N here); on aluminium the largest force is not the impact but the moment the
 reference stops, when that error unwinds through the stiff surface's lightly damped
 contact mode. The guarantee covers the whole run, both transients.
 """

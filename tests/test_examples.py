@@ -166,7 +166,7 @@ def check_08_never_exceed_30n(g):
     pressing = res.fe[(res.t > stop - 1.0) & (res.t < stop - 0.5)]
     assert pressing.mean() - g["FD"] == pytest.approx(g["ramp_error"], rel=0.01)
     # the guarded approach: under the limit with the part anywhere in its band, sooner
-    # than the constant slow approach (17.4 against 56.4 s), where a constant 20 mm/s
+    # than the constant slow approach (17.5 against 56.5 s), where a constant 20 mm/s
     # hits 1454 N
     guarded = g["guarded"]
     assert guarded.holds and guarded.contact_time < 0.5 * guarded.contact_time_slow
