@@ -132,6 +132,22 @@ def test_simulate_arm_compiled_option():
         sa.simulate_arm(run, compiled=1)
 
 
+def test_a_scenario_s_loop_compiled_runs_it():
+    """``loop = "compiled"`` in a scenario (``fic run arm_case1 --set loop=compiled``): the
+    run is compiled and gives the plant loop's signals (within TOLERANCE of their range); on
+    the position interface it is refused in one line naming both keys."""
+    sets = ["duration=0.3", "task.z_times=[0.05, 0.25]", "task.z=[-0.001, 0.0003]"]
+    sc = load("arm_case1").with_overrides(sets)
+    run = sc.with_overrides(['loop="compiled"']).build()
+    assert run.compiled and not sc.build().compiled
+    fast, slow = run.simulate(), sc.build().simulate()
+    for name, sig in slow.signals.items():
+        assert np.max(np.abs(fast.signals[name] - sig)) <= TOLERANCE * float(np.ptp(sig)), name
+    with pytest.raises(ParameterError, match=r'loop = "compiled" runs the torque interface.*'
+                                             r'arm.interface = "position"'):  # fmt: skip
+        sc.with_overrides(['loop="compiled"', "arm.interface=position"]).build()
+
+
 @pytest.mark.slow
 def test_compiled_loop_fr3_null_space():
     """The redundant FR3 (7 joints, the null-space posture term): within TOLERANCE of the

@@ -90,6 +90,9 @@ class ArmRun:
         Penetration beyond which the run stops as diverged [m].
     faults : tuple of Fault
         Injected F/T faults (force_nan, force_inf, force_dropout).
+    compiled : bool
+        Run the torque interface's loop compiled (:func:`simulate_arm`'s ``compiled``;
+        a scenario's ``loop = "compiled"``).
     """
 
     task: RCIDTask
@@ -102,6 +105,7 @@ class ArmRun:
     seed: int = 0
     penetration_limit: float = 5e-3
     faults: tuple = ()
+    compiled: bool = False
 
     plant: ClassVar[str] = "arm"
 
@@ -120,7 +124,7 @@ class ArmRun:
         -------
         SimulationResult
         """
-        return simulate_arm(self, inject=inject, rec_every=rec_every)
+        return simulate_arm(self, inject=inject, rec_every=rec_every, compiled=self.compiled)
 
 
 def identify(arm_model, arm: ArmParams, q_start, rng) -> tuple:

@@ -75,7 +75,7 @@ ARM_PLANTS = ("arm", "mujoco")
 RCID_ONLY = set(DEVICE_SECTIONS)
 ARM_ONLY = {"arm", "safety"}
 #: The arm's loops (top-level key ``loop``): its own, or through the robot protocol.
-LOOPS = ("plant", "robot")
+LOOPS = ("plant", "compiled", "robot")
 
 
 def scenario_dir() -> Path:
@@ -418,8 +418,11 @@ def _build_arm(d: dict, controller: str | None = None) -> ArmRun:
         return RobotArmRun(**fields, safety=SafetyConfig(**d.get("safety", {})))
     if "safety" in d:
         raise ParameterError('section [safety] applies to loop = "robot" (the arm through '
-                             'the robot protocol), got loop = "plant"')  # fmt: skip
-    return ArmRun(**fields)
+                             f'the robot protocol), got loop = "{loop}"')  # fmt: skip
+    if loop == "compiled" and arm.interface != "torque":
+        raise ParameterError('loop = "compiled" runs the torque interface (arm.interface = '
+                             f'"torque"), got arm.interface = "{arm.interface}"')  # fmt: skip
+    return ArmRun(**fields, compiled=loop == "compiled")
 
 
 def _build_rcid(d: dict, controller: str | None = None) -> RCIDRun:
