@@ -323,7 +323,7 @@ def test_a_scenario_with_loop_robot_runs_through_the_protocol():
 @pytest.mark.parametrize(
     "overrides, match",
     [
-        (["loop=robotic"], "loop must be one of plant, robot"),
+        (["loop=robotic"], "loop must be one of plant, compiled, robot"),
         (["safety.force_limit=50.0"], r'section \[safety\] applies to loop = "robot"'),
         (["loop=robot", "safety.stale_after=0"], "safety.stale_after must be an integer >= 1"),
     ],

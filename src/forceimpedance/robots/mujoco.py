@@ -359,11 +359,20 @@ class RobotArmRun(sim_arm.ArmRun):
     ----------
     task, surface, free, contact, law, rates, arm, seed, penetration_limit, faults
         As :class:`~forceimpedance.sim.arm.ArmRun`'s.
+    compiled : bool
+        False: the protocol's loop is the robot's (the arm plant's compiled loop is
+        another loop).
     safety : SafetyConfig
         The safety layer (scenario section ``[safety]``).
     """
 
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+
+    def __post_init__(self):
+        if self.compiled:
+            raise ParameterError("compiled applies to the arm plant's loop (loop = "
+                                 '"compiled"), not to a run through the robot '
+                                 "protocol")  # fmt: skip
 
     def simulate(self, rec_every: int = 1, inject: np.ndarray | None = None):
         """Run it through the protocol.
