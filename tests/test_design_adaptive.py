@@ -4,6 +4,7 @@ truth up, and the prior) are stable over the range, over the gain margin; the ma
 the proposal, a real boundary at 1.2 x, other rates, --json, and the options it refuses."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -90,8 +91,9 @@ def test_the_command_is_the_analysis(designs):
     """The JSON is design_bandwidth's, with the estimate's range set from the range."""
     _, (lo, hi), tc, ti, inner, gm = CASES["1 kHz first order"]
     d = designs["1 kHz first order"][1]
+    # --points 3 is raised to the default grid (4 per decade, at least 5): 9 over 2 decades
     direct = design_bandwidth(paper_impedance(1), None, lo, hi, "1dof", tc, ti, None, inner,
-                              gm, 3).as_dict()  # fmt: skip
+                              gm, 9).as_dict()  # fmt: skip
     assert {k: d[k] for k in direct} == direct
     assert d["adaptation"]["ke_min"] == lo and d["adaptation"]["ke_max"] == hi
     assert d["analysis"] == "frozen_estimate" and "not a proof" in d["note"]
@@ -114,7 +116,7 @@ def test_no_stable_bandwidth_is_exit_3(capsys):
             "--controller-rate", "50"]  # fmt: skip
     assert main(argv) == 3
     text = capsys.readouterr().out
-    assert "no bandwidth is stable: the frozen loop at Ke = 1e+07 N/m" in text
+    assert re.search(r"no bandwidth is stable: the frozen loop at Ke = \S+ N/m", text), text
     assert "not a proof" in text and "fic design without --controller sizes" in text
     assert main([*argv, "--Md", "200"]) == 3  # dynamics given: no hint to size them
     assert "sizes free-space dynamics" not in capsys.readouterr().out

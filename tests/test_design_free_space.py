@@ -152,7 +152,7 @@ def task_run():
     """``fic design`` on the task without free-space dynamics (text), then with the whole
     design it printed given back (JSON)."""
     status, text = _run(TASK)
-    line = re.search(r"the whole design: (.*)", text).group(1).split()
+    line = re.search(r"the whole design, as options .*?: (--Md .*)", text).group(1).split()
     given = line[: line.index("--KF")]
     again = _run([*TASK, *given, "--json"])
     return status, text, float(line[line.index("--KF") + 1]), again

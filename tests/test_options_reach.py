@@ -186,3 +186,25 @@ def test_the_json_of_stability_names_what_changed(capsys):
     base = json.loads(capsys.readouterr().out)["kf_max"]
     assert main(["stability", "--json", "--Bd", "1.5e4"]) == 0
     assert json.loads(capsys.readouterr().out)["kf_max"] != base
+
+
+@pytest.mark.parametrize("args, option", [
+    (["stability", "--inner-bandwidth", "400"], "--inner-bandwidth"),  # the default's value
+    (["design", "--kf-only", "--inner-damping", "0.7071", "--inner-loop", "first_order"],
+     "--inner-damping"),
+    (["design", "--controller", "force_impedance_adaptive", "--max-force", "0"],
+     "--max-force"),  # 0 is given too (it once passed as "not given")
+])  # fmt: skip
+def test_an_option_given_where_it_does_not_apply_is_refused_whatever_its_value(args, option,
+                                                                              capsys):  # fmt: skip
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and option in err[0], err
+
+
+def test_points_refines_the_proposal_s_grid_and_never_coarsens_it(capsys):
+    # 2 stiffnesses once gave a proposal whose claimed margin did not hold between them
+    assert main(["design", "--points", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["range"]) == 2  # the KF design's own grid is the one asked for
+    assert len(out["proposal"]["design"]["range"]) >= 13

@@ -218,3 +218,18 @@ def test_a_bad_guarded_approach_is_refused(limit, kw, message):
     args = {"fast": 20e-3, "band": (0.0, 3e-3), "KF": KF, **kw}
     with pytest.raises(ParameterError, match=message):
         guarded_approach(limit, **args)
+
+
+def test_a_force_limit_too_large_to_search_is_refused_naming_fd():
+    # the approach's end 2 fd (1/Kx + 1/ke_min) past the surface, run at the search's
+    # slowest speed: over the simulator's budget (it used to fail inside the reference)
+    for f_max in (1e6, 1e308):
+        with pytest.raises(ParameterError, match=r"fd \(.* N\) puts the approach's end"):
+            max_approach_speed(f_max, f_max / 1.5, RANGE, KF=KF)
+
+
+def test_a_guarded_band_too_deep_to_simulate_is_refused_naming_band(limit):
+    from forceimpedance.studies.peak_force import guarded_approach
+
+    with pytest.raises(ParameterError, match=r"band \(0\.0, 1000\.0\) m is 1e\+06 mm deep"):
+        guarded_approach(limit, 20e-3, (0.0, 1e3), KF=KF)

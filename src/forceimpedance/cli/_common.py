@@ -93,6 +93,19 @@ def add_gains(p: argparse.ArgumentParser, loop_options: bool = True) -> None:
     )
 
 
+class Default(float):
+    """An option's default value: argparse keeps a default that is not a string as it is,
+    and converts a value typed on the command line to a plain float, so that
+    :func:`given` tells them apart whatever the value."""
+
+
+def given(args, name: str) -> bool:
+    """Whether option ``name`` (its dest) was given on the command line (its default is a
+    :class:`Default`)."""
+    value = getattr(args, name, None)
+    return value is not None and not isinstance(value, Default)
+
+
 def add_inner(p: argparse.ArgumentParser, default: str) -> None:
     p.add_argument(
         "--inner-loop",
@@ -103,29 +116,25 @@ def add_inner(p: argparse.ArgumentParser, default: str) -> None:
     p.add_argument(
         "--inner-bandwidth",
         type=float,
-        default=400.0,
+        default=Default(400.0),
         help="inner-loop bandwidth [rad/s] (default %(default)g)",
     )
     p.add_argument(
         "--inner-damping",
         type=float,
-        default=2.0**-0.5,
+        default=Default(2.0**-0.5),
         help="second-order inner-loop damping ratio (default %(default).4g)",
     )
 
 
 def check_inner_loop_options(args) -> None:
-    """``--inner-bandwidth`` and ``--inner-damping`` given another value than their default
-    for an ``--inner-loop`` kind that does not read them: refused (one line), never
-    ignored."""
-    from forceimpedance.plants.onedof import InnerLoop  # at use: the parser loads no kernel
-
-    base = InnerLoop()
-    if args.inner_loop == "ideal" and args.inner_bandwidth != base.bandwidth:
+    """``--inner-bandwidth`` and ``--inner-damping`` given for an ``--inner-loop`` kind that
+    does not read them (whatever the value): refused (one line), never ignored."""
+    if args.inner_loop == "ideal" and given(args, "inner_bandwidth"):
         raise v.ParameterError(f"--inner-bandwidth applies to --inner-loop first_order or "
                                f"second_order, got {args.inner_bandwidth:g} rad/s with "
                                f"--inner-loop ideal")  # fmt: skip
-    if args.inner_loop != "second_order" and args.inner_damping != base.damping:
+    if args.inner_loop != "second_order" and given(args, "inner_damping"):
         raise v.ParameterError(f"--inner-damping applies to --inner-loop second_order, got "
                                f"{args.inner_damping:g} with --inner-loop "
                                f"{args.inner_loop}")  # fmt: skip

@@ -535,7 +535,8 @@ def _add_design(sub) -> None:
         type=int,
         default=None,
         help="stiffness grid points (default 13 for the KF design, 8 per decade and at least "
-        "13 for the proposal)",
+        "13 for the proposals; given, it is the KF design's grid and refines the proposals', "
+        "never coarser than their default)",
     )
     dz.add_argument(
         "--out",

@@ -4,6 +4,7 @@ free-space dynamics sized for it, and the adaptive law's force-loop bandwidth.""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from forceimpedance import _validate as v
@@ -120,7 +121,7 @@ def cmd_design(args) -> int:
     prop = None
     if not args.kf_only:
         prop = design_contact(free, contact, args.ke_min, args.ke_max, loop, args.gain_margin,
-                              args.ke_margin, args.points)  # fmt: skip
+                              args.ke_margin, _proposal_points(args))  # fmt: skip
         out["proposal"] = prop.as_dict()
     free_space = on_free = None
     if not args.kf_only and loop.model == "gaa":  # the sizing rule is the Gaa(s) model's
@@ -215,6 +216,18 @@ def cmd_design(args) -> int:
     return status
 
 
+def _proposal_points(args) -> int | None:
+    """The proposals' grid: --points refines it, never coarsens it below its default (8 per
+    decade over the range widened by --ke-margin, at least 13): a proposal checked on 2
+    stiffnesses claimed a margin it does not have between them."""
+    if args.points is None:
+        return None
+    lo, hi = float(args.ke_min), float(args.ke_max) * float(args.ke_margin)
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+        return args.points  # the analysis refuses the range itself, naming it
+    return min(400, max(args.points, 13, math.ceil(8 * math.log10(hi / lo)) + 1))
+
+
 def _check_max_force(args, loop) -> None:
     """--max-force and --fd: positive, fd below the limit, the 1-dof model; before any
     design runs."""
@@ -305,7 +318,8 @@ def _free_space(args, loop):
     from forceimpedance.analysis.design import design_contact, design_free_space
     from forceimpedance.controllers.gains import Impedance
 
-    fs = design_free_space(args.ke_min, args.ke_max, loop, args.ke_margin, args.points)
+    fs = design_free_space(args.ke_min, args.ke_max, loop, args.ke_margin,
+                           _proposal_points(args))  # fmt: skip
     if _free_given(args) or not fs.feasible:
         return fs, None
     f = fs.free
@@ -316,7 +330,7 @@ def _free_space(args, loop):
 
     start = Impedance(pick("Mf", f.M[0]), pick("Bf", f.B[0]), pick("Kf", f.K[0]), "f")
     on = design_contact(f, start, args.ke_min, args.ke_max, loop, args.gain_margin,
-                        args.ke_margin, args.points, suggest=False)  # fmt: skip
+                        args.ke_margin, _proposal_points(args), suggest=False)  # fmt: skip
     return fs, on
 
 
@@ -372,7 +386,8 @@ def _print_free_space(args, fs, on) -> None:
     _print_proposal(on, "  designed on them: contact dynamics")
     c = on.contact
     mf, bf, kf, gain = float(c.M[0]), float(c.B[0]), float(c.K[0]), on.design.KF
-    print(f"  the whole design: --Md {md:.6g} --Bd {bd:.6g} --Kd {kd:.6g} --Mf {mf:.6g} --Bf "
+    print(f"  the whole design, as options of fic stability and fic demo (with the same rates "
+          f"and inner loop): --Md {md:.6g} --Bd {bd:.6g} --Kd {kd:.6g} --Mf {mf:.6g} --Bf "
           f"{bf:.6g} --Kf {kf:.6g} --KF {gain:.6g}")  # fmt: skip
     soft = gain * fs.ke_min / (kf + fs.ke_min)
     print(f"  on the softest surface the force settles at about KF Ke/(Kf + Ke) = {soft:.3g} "
@@ -394,7 +409,9 @@ def _refuse_for_adaptive(args) -> None:
     }
     for name, reason in why.items():
         value = getattr(args, name, None)
-        given = _given(args, name) if name == "ke_margin" else value not in (None, False)
+        # "is", not "in": --max-force 0 (== False) is given too
+        given = _given(args, name) if name == "ke_margin" else (
+            value is not None and value is not False)
         if given:
             shown = "" if value is True else f" {value}"
             raise v.ParameterError(f"--{name.replace('_', '-')}{shown} does not apply to "
@@ -421,9 +438,12 @@ def _adaptive_design(args) -> int:
     if args.points is not None and not 2 <= args.points <= 400:
         raise v.ParameterError(f"--points must be an integer in 2..400, got {args.points!r}")
     plant = "1dof" if loop.model == "gaa" else "rcid"
+    # --points refines the grid, never coarsens it below the default (4 per decade, >= 5):
+    # a proposal checked on 2 stiffnesses claimed a margin it does not have between them
+    floor = max(5, math.ceil(4.0 * math.log10(hi / lo) - 1e-9) + 1)
+    n = None if args.points is None else max(args.points, floor)
     d = design_bandwidth(free, contact, lo, hi, plant, loop.controller_dt, loop.inner_dt,
-                         loop.rcid_params, loop.inner_loop, args.gain_margin,
-                         args.points)  # fmt: skip
+                         loop.rcid_params, loop.inner_loop, args.gain_margin, n)  # fmt: skip
     ok = d.feasible and d.stable
     status = 0 if ok else EXIT_UNSTABLE
     a = d.adaptation

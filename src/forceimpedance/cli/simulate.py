@@ -19,6 +19,7 @@ from forceimpedance.cli._common import (
     check_inner_loop_options,
     check_out,
     dynamics,
+    given,
     inner_loop,
     out_folder,
     positive_int,
@@ -44,9 +45,8 @@ def demo_overrides(args) -> list[str]:
     """``fic demo``'s options as ``--set`` overrides of :data:`DEMO_SCENARIO`: the gains
     (``--Mx`` ... ``--Kf`` only when given: they default to ``--*d``), ``--KF``, ``--alpha``,
     ``--Ke`` (``surface.stiffness``), ``--fd`` (``task.fd``), the rates and the inner loop
-    (its bandwidth and damping where the kind reads them, or when given another value than
-    the default: the scenario then refuses them, never ignores them)."""
-    from forceimpedance.plants.onedof import InnerLoop
+    (its bandwidth and damping where the kind reads them; given for a kind that does not
+    read them, refused: :func:`~forceimpedance.cli._common.check_inner_loop_options`)."""
 
     check_inner_loop_options(args)  # the options' own names in the error
     sets = [f"gains.{k}={getattr(args, k)!r}" for k in ("Md", "Bd", "Kd", "KF", "alpha")]
@@ -56,11 +56,10 @@ def demo_overrides(args) -> list[str]:
     sets += [f"rates.{k}={getattr(args, k)!r}" for k in ("plant_dt", "inner_dt",
                                                         "controller_dt")]  # fmt: skip
     sets.append(f"inner_loop.kind={args.inner_loop!r}".replace("'", '"'))
-    base = InnerLoop()
-    if args.inner_loop != "ideal" or args.inner_bandwidth != base.bandwidth:
-        sets.append(f"inner_loop.bandwidth={args.inner_bandwidth!r}")
-    if args.inner_loop == "second_order" or args.inner_damping != base.damping:
-        sets.append(f"inner_loop.damping={args.inner_damping!r}")
+    if args.inner_loop != "ideal" or given(args, "inner_bandwidth"):
+        sets.append(f"inner_loop.bandwidth={float(args.inner_bandwidth)!r}")
+    if args.inner_loop == "second_order" or given(args, "inner_damping"):
+        sets.append(f"inner_loop.damping={float(args.inner_damping)!r}")
     return sets
 
 

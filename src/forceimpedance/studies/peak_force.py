@@ -38,6 +38,7 @@ from forceimpedance.errors import ParameterError, StabilityWarning
 from forceimpedance.laws import ForceImpedanceController
 from forceimpedance.plants.onedof import ElasticSurface, InnerLoop
 from forceimpedance.sim import Rates, Waypoints, simulate_1dof
+from forceimpedance.sim.rates import MAX_PLANT_STEPS
 
 #: Time the reference runs at full speed before it reaches the surface [s]: the free-space
 #: impedance's tracking lag has settled by then (the paper's gains: a double pole at
@@ -241,6 +242,17 @@ def max_approach_speed(
                                on_unstable="raise")  # fmt: skip
     kx = float(free.K[0])
     depth = 2.0 * fd * (1.0 / kx + 1.0 / lo)  # the static force would reach 2 fd on ke_min
+    slowest = SPEED_RANGE[0]  # the search's longest run, at its slowest speed [s]
+    # approach_reference's duration at that speed (computed, not built: a huge fd overflows)
+    longest = (depth + slowest * RUN_UP + float(free.B[0]) * slowest / kx) / slowest + BLEND + HOLD
+    if not longest / rates.plant_dt <= MAX_PLANT_STEPS:
+        raise ParameterError(
+            f"fd ({fd:g} N) puts the approach's end {depth * 1e3:.4g} mm past the surface (2 fd "
+            f"(1/Kx + 1/ke_min), ke_min {lo:g} N/m): at the search's slowest speed "
+            f"({slowest * 1e3:g} mm/s) a run of {longest:.4g} s, over the simulator's budget "
+            f"of {MAX_PLANT_STEPS:.3g} plant steps of {rates.plant_dt:g} s; a smaller fd or "
+            "a stiffer ke_min"
+        )
     grid = np.geomspace(lo, hi, int(n)) if hi > lo else np.array([lo])
 
     def peak(ke, speed, phases=1):
@@ -453,6 +465,12 @@ def guarded_approach(limit: ApproachLimit, fast: float, band: tuple[float, float
                                  inner_loop=inner_loop)  # fmt: skip
 
     xd, duration = guarded_reference(fast, slow, start, guard, end)
+    if not duration / rates.plant_dt <= MAX_PLANT_STEPS:
+        raise ParameterError(
+            f"band {band!r} m is {(far - near) * 1e3:.4g} mm deep: at the contact speed "
+            f"({slow * 1e3:.3g} mm/s) a run of {duration:.4g} s, over the simulator's budget "
+            f"of {MAX_PLANT_STEPS:.3g} plant steps of {rates.plant_dt:g} s"
+        )
     ke_stiff = float(limit.stiffnesses[-1])
     # the surface's position within a controller period of travel: the sampling phases
     shift = slow * rates.controller_dt / PHASES
