@@ -45,17 +45,23 @@ def warm_up(sc: Scenario) -> float | None:
     -------
     float or None
         The wall time of the warm-up's compiled call [s] (on a process's first call the
-        compilation or the cache's loading, then about a millisecond); None when the short
-        run could not be built (the real run reports its own error).
+        compilation or the cache's loading, then about a millisecond); for an arm run the
+        whole warm-up call, MuJoCo's model building included (its kernels, the compiled
+        loop's too, compile in the set-up, outside the loop's own timing); None when the
+        short run could not be built (the real run reports its own error).
     """
+    import time
+
     try:
         warm = sc.with_overrides([f"duration={WARM_S!r}"]).build()
     except ForceImpedanceError:
         return None
     try:
-        return simulate(warm).meta["wall_time_s"]  # the compiled call alone
+        start = time.perf_counter()
+        wall = simulate(warm).meta["wall_time_s"]  # the compiled call alone
     except ForceImpedanceError:
         return None
+    return time.perf_counter() - start if warm.plant == "arm" else wall
 
 
 def run_scenario(

@@ -574,7 +574,8 @@ for _m in (
     Metric("wall_time_s", "s", "", "wall time of the simulation (compilation apart)",
            **_kinds("run")),
     Metric("compile_time_s", "s", "", "wall time of the warm-up run that compiles the kernels "
-           "or loads them from numba's cache", **_kinds("run")),
+           "or loads them from numba's cache (an arm run's: the whole warm-up call, MuJoCo's "
+           "model building included)", **_kinds("run")),
     Metric("simulated_s", "s", "", "simulated time (fic reproduce)", "none", **_kinds("run")),
 ):
     register(_m)
