@@ -219,7 +219,13 @@ def test_stop_while_pressing_and_restart_without_a_kick():
     the stop, and after the restart (the law reset, its reference ramped over 0.3 s from
     where the tool is) the force is within 5 % of fd within 0.5 s (measured 0.31 s; 48.8 N
     at most, the first contact's impact 51 N)."""
-    r = press(duration=1.55, stops=(Stop(0.8, 1.0),))
+    check_stop_and_restart(press(duration=1.55, stops=(Stop(0.8, 1.0),)))
+
+
+def check_stop_and_restart(r):
+    """A press stopped at 0.8 s and restarted at 1.0 s: one stop and one resume, no torque
+    step over the rate limit, unloaded before the restart, within 5 % of fd within 0.5 s of
+    it and under the hard limit after it."""
     check_fault_run(r)
     events = [e[1] for e in r.meta["events"]]
     assert events.count("stop") == 1 and events.count("resume") == 1
@@ -241,13 +247,7 @@ def test_fr3_stop_while_pressing_and_restart_without_a_kick():
     (arm_fr3_case1.toml's comment)."""
     r = press(duration=1.55, stops=(Stop(0.8, 1.0),), name="arm_fr3_case1")
     assert run_joints(r) == 7
-    check_fault_run(r)
-    events = [e[1] for e in r.meta["events"]]
-    assert events.count("stop") == 1 and events.count("resume") == 1
-    assert r.fe_z[(r.t > 0.95) & (r.t < 1.0)].max() < 1.0  # unloaded
-    late = (r.t > 1.0) & (np.abs(r.fe_z - FD) > 0.05 * FD)
-    assert r.t[late].max() < 1.0 + 0.5
-    assert r.fe_z[r.t > 1.0].max() < LIMIT
+    check_stop_and_restart(r)
 
 
 def test_a_position_robot_holds_its_last_command_through_a_stop():
