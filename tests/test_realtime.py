@@ -141,3 +141,17 @@ def test_controller_file_errors_name_the_key(tmp_path, text, message):
     path.write_text(text)
     with pytest.raises(fi.ParameterError, match=message):
         load_controller(path)
+
+
+@pytest.mark.parametrize("key", ['loop = "robot"', 'law_file = "own.py"'])
+def test_a_controller_file_refuses_the_scenario_only_keys(tmp_path, key):
+    # loop and law_file are a scenario's keys; a controller file once took them, unused
+    from forceimpedance.studies.controller_file import load_controller
+
+    path = tmp_path / "ctrl.toml"
+    path.write_text(f'controller = "force_impedance"\nperiod = 0.002\n{key}\n'
+                    "[admittance]\nmass = 200.0\ndamping = 1.2e4\nstiffness = 1.8e5\n")
+    name = key.split(" = ")[0]
+    with pytest.raises(fi.ParameterError, match=f"unknown key '{name}'.*allowed: controller, "
+                                             "period"):  # fmt: skip
+        load_controller(path)

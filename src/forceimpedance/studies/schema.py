@@ -435,18 +435,6 @@ CONTROLLER_TOP = Table(
     "top level",
     "The controller and its period.",
     (
-        Key("law_file", "string", "-", Derived("none"),
-            "A Python file that registers a law of your own (`forceimpedance.laws.register`),"
-            " loaded before `controller` is read; a relative path is found beside the "
-            "scenario file (with `--set`, from the current folder)."),
-        Key("loop", "string", "-", "plant",
-            "The arm's loop (plant `arm`): `plant`, the arm plant's own "
-            "(`forceimpedance.sim.arm`); `compiled`, the same loop compiled (the torque "
-            "interface only: one numba kernel calling MuJoCo's C functions, within 1e-10 of "
-            "each signal's range of `plant`'s, about 12x faster; docs/arm.md); or `robot`, "
-            "through the robot backend protocol with its safety layer "
-            "(`forceimpedance.robots`, section [safety]): the MuJoCo arm run as a robot is "
-            "run."),
         Key("controller", "string", "-", "force_impedance",
             "`force_impedance` or `impedance` (the conventional impedance, eq. 2: reads "
             "only [admittance])."),
