@@ -265,6 +265,7 @@ def torque_loop(fn, m, d, offs, mj, work, const, inputs, ctl, rec, rec_ctrl, sta
     tw, fe_t, fe_b, sample, w = np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6)
     r_ts, s_ad, off = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
     f_con, g = np.zeros(3), np.zeros(3)
+    lam6, u = np.zeros((6, 6)), np.zeros(nv)  # the null-space term's J M^-1 J^T and input
     n_nwarn = vint.shape[0]
     fr, alpha = ftp[FTP_RANGE], ftp[FTP_ALPHA]
     sat = 0
@@ -419,6 +420,8 @@ def torque_loop(fn, m, d, offs, mj, work, const, inputs, ctl, rec, rec_ctrl, sta
                 for q in range(nv):
                     acc += jac[i, q] * minv_jt_t[j, q]
                 lam_inv[i, j] = acc
+        if null_space:  # kept before the factorisation overwrites it in place
+            lam6[:, :] = lam_inv
         if call_i_pid(fn[FN_CHOL_FACTOR], a_lam, 6, min_pivot) < 6:
             status[0] = ST_SINGULAR
             status[1] = k
@@ -438,16 +441,8 @@ def torque_loop(fn, m, d, offs, mj, work, const, inputs, ctl, rec, rec_ctrl, sta
             tau[j] = acc + qfrc_bias[j]
         if null_space:
             call_v_ppp(fn[FN_FULL_M], m, d, a_mass)
-            lam6 = np.zeros((6, 6))
-            for i in range(6):
-                for j in range(6):
-                    acc = 0.0
-                    for q in range(nv):
-                        acc += jac[i, q] * minv_jt_t[j, q]
-                    lam6[i, j] = acc
             jbar = minv_jt_t.T @ np.linalg.inv(lam6)
             kd = 2.0 * math.sqrt(gain)
-            u = np.zeros(nv)
             for j in range(nv):
                 u[j] = gain * (q_post[j] - qpos[j]) - kd * qd[j]
             posture = mass @ u
