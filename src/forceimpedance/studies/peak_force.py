@@ -143,14 +143,20 @@ def _peak(free, contact, KF, alpha, fd, ke, speed, depth, rates, inner_loop,
     """The run's largest force [N]; ``phase`` shifts the reference's start back by that
     fraction of a controller period (contact and stop that much later against the
     samples)."""
-    ctrl = ForceImpedanceController(rates.controller_dt, free, contact, KF=KF, alpha=alpha)
     lag = float(free.B[0]) * speed / float(free.K[0])  # the free-space tracking lag
     xd, duration = approach_reference(speed, depth, lag + phase * speed * rates.controller_dt)
-    with warnings.catch_warnings():  # a run over the limit is a result here, not a warning
-        warnings.simplefilter("ignore", StabilityWarning)
-        r = simulate_1dof(ctrl, ElasticSurface(ke, 0.0), xd, fd=fd, duration=duration,
-                          rates=rates, inner_loop=inner_loop)  # fmt: skip
+    r = _approach(free, contact, KF, alpha, fd, ke, 0.0, xd, duration, rates, inner_loop)
     return float(r.fe.max())
+
+
+def _approach(free, contact, KF, alpha, fd, ke, surface_at, xd, duration, rates, inner_loop):
+    """The 1-dof run of reference ``xd`` onto a surface of ``ke`` [N/m] at ``surface_at``
+    [m], fresh controller; a run over the limit is a result here, not a warning."""
+    ctrl = ForceImpedanceController(rates.controller_dt, free, contact, KF=KF, alpha=alpha)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StabilityWarning)
+        return simulate_1dof(ctrl, ElasticSurface(ke, surface_at), xd, fd=fd, duration=duration,
+                             rates=rates, inner_loop=inner_loop)  # fmt: skip
 
 
 def _fastest(peak, f_max: float, below: float | None = None) -> float:
@@ -457,12 +463,8 @@ def guarded_approach(limit: ApproachLimit, fast: float, band: tuple[float, float
     end = far + limit.depth
 
     def run(ke, xd, duration, surface_at):
-        ctrl = ForceImpedanceController(rates.controller_dt, free, contact, KF=KF, alpha=alpha)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", StabilityWarning)
-            return simulate_1dof(ctrl, ElasticSurface(ke, surface_at), xd, fd=limit.fd,
-                                 duration=duration, rates=rates,
-                                 inner_loop=inner_loop)  # fmt: skip
+        return _approach(free, contact, KF, alpha, limit.fd, ke, surface_at, xd, duration,
+                         rates, inner_loop)  # fmt: skip
 
     xd, duration = guarded_reference(fast, slow, start, guard, end)
     if not duration / rates.plant_dt <= MAX_PLANT_STEPS:
